@@ -1,0 +1,26 @@
+//! IdleRattle: the lubricated idle-gear-rattle model of a seven-speed front-wheel-drive
+//! manual transaxle (the tribo-dynamic model of chapters 3–4 of the thesis, see README), as a
+//! Rust library and an FMI 2.0 co-simulation FMU.
+//!
+//! Layout (mirrors the thesis):
+//! - [`transmission`]: the TOML data model and its validation;
+//! - [`physics`]: mesh geometry (3.3), kinematics and films (3.4–3.5), drag and friction (3.6),
+//!   bearings (4.4), lubricant, equations of motion (4.1–4.15);
+//! - [`solver`]: Newmark substepping (3.7) in thesis and production modes;
+//! - [`eigen`]: the linearised 12-DOF eigen-analysis (4.5);
+//! - [`metrics`]: rattle ratio, squeeze-to-roll ratio, impacts;
+//! - [`simulation`]: the plain API that the FMI layer and the CLI use;
+//! - [`fmi2`]: the FMI 2.0 co-simulation layer (ABI, state machine, logging, variables).
+
+pub mod eigen;
+pub mod error;
+pub mod excitation;
+pub mod fmi2;
+pub mod metrics;
+pub mod physics;
+pub mod simulation;
+pub mod solver;
+pub mod transmission;
+
+pub use error::{Error, SolverError};
+pub use simulation::{Config, Inputs, Outputs, Simulation};

@@ -1,0 +1,96 @@
+//! Newmark substepping for M q̈ = Q(t, q, q̇) with a constant diagonal mass matrix
+//! (section 3.7 of the thesis, and a production variant).
+//!
+//! The physics implements [`System`]; the integrators in [`newmark`] advance a
+//! [`NewmarkState`] to an exact end time. Everything is fixed-size (nalgebra `SVector` /
+//! `SMatrix` of dimension [`N`]) so no step allocates.
+
+use nalgebra::{SMatrix, SVector};
+
+pub mod newmark;
+
+/// Number of generalized coordinates (7 wheel angles, x1, y1, x2, y2).
+pub const N: usize = 11;
+/// A vector of generalized coordinates (or forces).
+pub type Vector = SVector<f64, N>;
+/// An N × N matrix (Jacobians, iteration matrix).
+pub type Matrix = SMatrix<f64, N, N>;
+
+/// What one evaluation of the equations of motion returns.
+#[derive(Debug, Clone, Copy)]
+pub struct Evaluation {
+    /// Generalized forces Q(t, q, q̇) [N·m for wheels, N for shafts].
+    pub force: Vector,
+    /// ∂Q/∂q (filled only when the Jacobian was requested).
+    pub d_force_dq: Matrix,
+    /// ∂Q/∂q̇ (filled only when the Jacobian was requested).
+    pub d_force_dv: Matrix,
+}
+
+impl Default for Evaluation {
+    fn default() -> Self {
+        Self {
+            force: Vector::zeros(),
+            d_force_dq: Matrix::zeros(),
+            d_force_dv: Matrix::zeros(),
+        }
+    }
+}
+
+/// Why a trial state was refused by the physics (the integrator shortens the step).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Rejection {
+    /// Mesh index (thesis order, 0..7) when a mesh is the cause.
+    pub mesh: Option<usize>,
+    /// Short cause, e.g. "drive film closed to zero".
+    pub cause: &'static str,
+}
+
+/// A second-order system M q̈ = Q(t, q, q̇).
+pub trait System {
+    /// The diagonal of M (all entries > 0, also for held coordinates).
+    fn mass(&self) -> &Vector;
+    /// `true` for coordinates that are integrated; held ones keep q, q̇ and q̈ = 0.
+    fn active(&self) -> &[bool; N];
+    /// Weights w_i that turn a coordinate difference into the tolerance metric (metres of
+    /// normal-plane gap for wheels, metres for shafts): error_i = w_i |Δq_i|.
+    fn error_weights(&self) -> &Vector;
+    /// Evaluate Q (and, if `jacobian`, ∂Q/∂q and ∂Q/∂q̇) at (t, q, q̇). Returns a
+    /// [`Rejection`] when the state is not admissible (a film at or below zero).
+    fn evaluate(
+        &mut self,
+        t: f64,
+        q: &Vector,
+        v: &Vector,
+        jacobian: bool,
+        out: &mut Evaluation,
+    ) -> Result<(), Rejection>;
+    /// Called once per accepted substep with the accepted state (for diagnostics such as the
+    /// minimum film, impacts, energy bookkeeping). `h` is the substep just taken.
+    fn on_accept(&mut self, t: f64, h: f64, q: &Vector, v: &Vector, a: &Vector);
+}
+
+/// The integrator's state: time, displacement, velocity, acceleration, and the step the
+/// adaptive controller proposes next.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NewmarkState {
+    pub t: f64,
+    pub q: Vector,
+    pub v: Vector,
+    pub a: Vector,
+    /// Production mode: proposed next substep [s] (0 = not yet chosen).
+    pub h_next: f64,
+}
+
+/// Counters of one `advance` call (diagnostics, benchmarks).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct StepStats {
+    /// Accepted substeps.
+    pub accepted: u64,
+    /// Rejected trial steps (error too large, film closed, Newton failed).
+    pub rejected: u64,
+    /// Force evaluations.
+    pub evaluations: u64,
+    /// LU factorisations.
+    pub factorizations: u64,
+}

@@ -1,0 +1,1 @@
+//! Newmark integrators (placeholder).

@@ -1,0 +1,244 @@
+//! The transmission definition: the serde data model of a TOML gearbox file, its validation,
+//! and loading. Derived geometry (base radii, line of action, mesh cycle, ...) lives in
+//! [`crate::physics::mesh`]; this module only holds what the user writes.
+//!
+//! Every quantity is SI unless its field name says otherwise (`_deg`, `_mm`, `_um`): the TOML
+//! file is written in the units an engineer reads off a drawing (mm, degrees, µm), and the
+//! accessors convert. Unknown keys are rejected (`deny_unknown_fields`).
+
+use serde::Deserialize;
+
+mod validate;
+
+pub use validate::validate;
+
+/// Names of the seven pairs in thesis order (1st..6th, reverse).
+pub const PAIR_NAMES: [&str; 7] = ["1st", "2nd", "3rd", "4th", "5th", "6th", "reverse"];
+
+/// Index of the reverse pair in thesis order.
+pub const REVERSE: usize = 6;
+
+/// A complete transmission definition (one TOML file).
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct TransmissionDef {
+    /// Free text: what this gearbox is.
+    #[serde(default)]
+    pub description: String,
+    /// The seven gear pairs, thesis order: 1st, 2nd, 3rd, 4th, 5th, 6th, reverse.
+    pub pairs: Vec<GearPairDef>,
+    /// The two output shafts (index 0 = shaft 1 carrying 1st..4th, index 1 = shaft 2).
+    pub shafts: Vec<ShaftDef>,
+    /// The four tapered roller bearings a, b (shaft 1), c, d (shaft 2).
+    pub bearings: Vec<BearingDef>,
+    /// The lubricant.
+    pub lubricant: LubricantDef,
+    /// Drag model options.
+    #[serde(default)]
+    pub drag: DragDef,
+    /// Input-shaft polar inertia [kg·m²] (used only by the 12-DOF eigen-analysis, eq. 4.25/4.35).
+    pub input_shaft_inertia: f64,
+}
+
+/// One gear pair (pinion on the input shaft, loose wheel on an output shaft; for reverse the
+/// pinion is the one body with the 1st wheel).
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct GearPairDef {
+    /// Display name ("1st", ...). Must match thesis order.
+    pub name: String,
+    /// Pinion tooth number.
+    pub pinion_teeth: u32,
+    /// Wheel tooth number.
+    pub wheel_teeth: u32,
+    /// Normal module [mm].
+    pub normal_module_mm: f64,
+    /// Normal pressure angle α_n [deg].
+    pub normal_pressure_angle_deg: f64,
+    /// Helix angle at the reference circle β [deg].
+    pub helix_angle_deg: f64,
+    /// Face width b [mm].
+    pub face_width_mm: f64,
+    /// Operating centre distance [mm].
+    pub centre_distance_mm: f64,
+    /// Profile-shift coefficients x (pinion, wheel) [-]. Default 0.
+    #[serde(default)]
+    pub pinion_profile_shift: f64,
+    #[serde(default)]
+    pub wheel_profile_shift: f64,
+    /// Tip radii [mm]. Either both tip radii or both addendum coefficients must be given.
+    #[serde(default)]
+    pub pinion_tip_radius_mm: Option<f64>,
+    #[serde(default)]
+    pub wheel_tip_radius_mm: Option<f64>,
+    /// Tip addendum coefficients h*_a (× m_n, measured from the reference circle plus x·m_n).
+    #[serde(default)]
+    pub pinion_addendum: Option<f64>,
+    #[serde(default)]
+    pub wheel_addendum: Option<f64>,
+    /// Normal backlash [µm].
+    pub backlash_um: f64,
+    /// Which output shaft carries the wheel: 1 or 2.
+    pub output_shaft: u8,
+    /// Polar inertia of the loose wheel [kg·m²] (1st wheel: including the reverse pinion).
+    pub wheel_inertia: f64,
+    /// Bore radius of the loose wheel r_os [mm] (Petrov journal, eq. 3.27).
+    pub bore_radius_mm: f64,
+    /// Bore contact length l_1 [mm] (eq. 3.27).
+    pub bore_length_mm: f64,
+    /// Bore radial clearance C [µm] (eq. 3.27).
+    pub bore_clearance_um: f64,
+}
+
+/// One output shaft.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ShaftDef {
+    /// Mass with its wheels [kg] (eq. 4.3–4.6, 4.35).
+    pub mass: f64,
+    /// Angle ε between the reverse pair's centre line and this shaft's x axis [deg] (fig. 4.2).
+    /// Optional: when absent it is derived from the centre-distance triangle.
+    #[serde(default)]
+    pub epsilon_deg: Option<f64>,
+}
+
+/// One tapered roller bearing (eq. 4.16–4.21).
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct BearingDef {
+    /// "a", "b", "c" or "d".
+    pub name: String,
+    /// Roller length l_k [mm] (eq. 4.18). Give this with `rollers` and `contact_angle_deg`,
+    /// or give `stiffness` directly.
+    #[serde(default)]
+    pub roller_length_mm: Option<f64>,
+    /// Rollers per row m_k.
+    #[serde(default)]
+    pub rollers: Option<u32>,
+    /// Contact angle γ_k [deg].
+    #[serde(default)]
+    pub contact_angle_deg: Option<f64>,
+    /// Direct Hertz coefficient K_k [N/m^(10/9)] of eq. 4.18 (SI, metres).
+    #[serde(default)]
+    pub stiffness: Option<f64>,
+    /// Radial clearance Δ_k [µm] (eq. 4.19). Mutually exclusive with a preload > 0.
+    #[serde(default)]
+    pub radial_clearance_um: f64,
+    /// Preload deflection [µm]: the rows are pressed together by this much at rest, so the
+    /// bearing has stiffness at zero displacement (thesis 4.3: "maintained in a preloaded
+    /// condition"). 0 = none.
+    #[serde(default)]
+    pub preload_um: f64,
+}
+
+/// The lubricant: viscosity law.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, tag = "law", rename_all = "snake_case")]
+pub enum LubricantDef {
+    /// Vogel: η = a · exp(b / (T[°C] + c)) Pa·s, valid between `t_min_c` and `t_max_c`.
+    Vogel {
+        a: f64,
+        b: f64,
+        c: f64,
+        t_min_c: f64,
+        t_max_c: f64,
+    },
+    /// Walther / ASTM D341 from kinematic viscosities at 40 and 100 °C [mm²/s] and density
+    /// at 15 °C [kg/m³].
+    Walther {
+        nu40_mm2s: f64,
+        nu100_mm2s: f64,
+        density_kg_m3: f64,
+        t_min_c: f64,
+        t_max_c: f64,
+    },
+}
+
+/// Which Petrov drag form to use (thesis errata 5).
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum PetrovForm {
+    /// Eq. 3.27–3.28 as printed: F = π η v l1 r_os / C, v = ½ (r_os + C) φ̇_w.
+    #[default]
+    Printed,
+    /// Textbook concentric journal: T = 2π η r_os³ l1 φ̇_w / C (4× the printed form).
+    Textbook,
+}
+
+/// Drag options.
+#[derive(Debug, Clone, Deserialize, PartialEq, Default)]
+#[serde(deny_unknown_fields)]
+pub struct DragDef {
+    /// Petrov form (default: printed).
+    #[serde(default)]
+    pub petrov: PetrovForm,
+}
+
+/// An error in a transmission definition: which field, what value, which rule.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DefinitionError {
+    /// Where the definition came from (file path or "<string>").
+    pub origin: String,
+    /// Dotted field path, e.g. `pairs[2].backlash_um`.
+    pub field: String,
+    /// The offending value, as text.
+    pub value: String,
+    /// The rule that was broken.
+    pub rule: String,
+}
+
+impl std::fmt::Display for DefinitionError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{}: field `{}` = {}: {}",
+            self.origin, self.field, self.value, self.rule
+        )
+    }
+}
+
+impl std::error::Error for DefinitionError {}
+
+impl TransmissionDef {
+    /// Parse and validate a definition from TOML text. `origin` names the source in errors.
+    pub fn from_toml_str(text: &str, origin: &str) -> Result<Self, DefinitionError> {
+        let def: TransmissionDef = toml::from_str(text).map_err(|e| {
+            // toml's message names the key and the line/column.
+            let span = e
+                .span()
+                .map(|s| {
+                    let line = text[..s.start.min(text.len())].matches('\n').count() + 1;
+                    format!("line {line}")
+                })
+                .unwrap_or_default();
+            DefinitionError {
+                origin: origin.to_string(),
+                field: span,
+                value: String::new(),
+                rule: format!("TOML: {}", e.message()),
+            }
+        })?;
+        validate(&def, origin)?;
+        Ok(def)
+    }
+
+    /// Load, parse and validate a definition file.
+    pub fn load(path: &std::path::Path) -> Result<Self, DefinitionError> {
+        let origin = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| DefinitionError {
+            origin: origin.clone(),
+            field: String::new(),
+            value: String::new(),
+            rule: format!("cannot read file: {e}"),
+        })?;
+        Self::from_toml_str(&text, &origin)
+    }
+
+    /// The reference transaxle shipped in `resources/reference-transaxle.toml` (compiled in).
+    pub fn reference() -> Result<Self, DefinitionError> {
+        Self::from_toml_str(REFERENCE_TOML, "resources/reference-transaxle.toml")
+    }
+}
+
+/// Text of the shipped reference transaxle (compiled in, so the library works without files).
+pub const REFERENCE_TOML: &str = include_str!("../../resources/reference-transaxle.toml");
