@@ -1,1 +1,302 @@
-//! placeholder
+//! The linearised 12-DOF eigen-analysis of thesis section 4.5 (eq. 4.22–4.36, figure 4.7).
+//!
+//! Coordinates (thesis order of eq. 4.35): (φ_in, φ1 … φ7, x1, y1, x2, y2).
+//!
+//! - Film stiffness (eq. 4.22–4.23): for each pair the mean over one mesh cycle of
+//!   |∂W/∂h| at the steady operating point (wheel turning with its pinion, film at the
+//!   quasi-static balance of film torque against drag and friction, ∂h/∂t = 0). With two
+//!   flanks both films stiffen the pair: K0 = ⟨|∂W_drive/∂h| + |∂W_coast/∂h|⟩. Only the first
+//!   Fourier term K0 is kept, as in the thesis.
+//! - Stiffness matrix (figure 4.7): each pair contributes c·m·K0 g gᵀ through its transverse
+//!   force (g = ∂s/∂q, s the pitch-circle displacement of eq. 4.12–4.15; c = cos α_n cos β the
+//!   force mapping of eq. 3.26, m the gap mapping) and, through its radial force (eq. 4.8), the
+//!   non-symmetric shaft rows K_x·, K_y· of figure 4.7. Bearings add their tangent stiffness
+//!   at rest (eq. 4.24); drag and friction are dropped (damping, as in the thesis).
+//! - Inertia matrix eq. 4.35; eigenproblem eq. 4.34/4.36 solved as the eigenvalues of
+//!   M^{-1/2} K M^{-1/2} (general real matrix: the radial coupling makes K non-symmetric),
+//!   mode shapes by inverse iteration.
+//!
+//! The torsional system has no stiffness to ground (drag is dropped), so one eigenvalue is a
+//! rigid-body rotation at 0 Hz, reported as such.
+
+use crate::error::Error;
+use crate::physics::dynamics::{Dynamics, PinionSource, SHAFT0};
+use crate::physics::film::{film_force, FlankSums};
+use crate::simulation::{FlankModel, Inputs, Simulation, PAIRS};
+use nalgebra::{DMatrix, DVector};
+
+/// Number of coordinates of the eigen-analysis.
+pub const EIGEN_DOF: usize = 12;
+
+/// Names of the 12 coordinates.
+pub const COORDINATES: [&str; EIGEN_DOF] = [
+    "input", "1st", "2nd", "3rd", "4th", "5th", "6th", "reverse", "x1", "y1", "x2", "y2",
+];
+
+/// Linearisation of one pair at the operating point.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PairLinearisation {
+    /// Mean steady drive film over a mesh cycle [m].
+    pub mean_drive_film: f64,
+    /// K0 of eq. 4.23: mean of |∂W_drive/∂h| + |∂W_coast/∂h| [N/m].
+    pub film_stiffness: f64,
+    /// Mean of |∂W_drive/∂h| − |∂W_coast/∂h| [N/m] (radial coupling).
+    pub film_stiffness_difference: f64,
+    /// Single-wheel torsional frequency √(c m K0 r_w² / I_w) / 2π [Hz] (wheel on a fixed
+    /// pinion), for orientation.
+    pub single_wheel_hz: f64,
+}
+
+/// Result of the eigen-analysis.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Modes {
+    /// Natural frequencies [Hz], ascending (the first is the 0 Hz rigid-body rotation).
+    pub frequencies_hz: [f64; EIGEN_DOF],
+    /// Mode shapes, one per frequency, in physical coordinates, scaled to max |entry| = 1.
+    pub shapes: Vec<[f64; EIGEN_DOF]>,
+    /// Per-pair linearisation.
+    pub pairs: [PairLinearisation; PAIRS],
+    /// The stiffness matrix K (row-major 12 × 12).
+    pub stiffness: DMatrix<f64>,
+    /// The diagonal of the inertia matrix (eq. 4.35).
+    pub inertia: [f64; EIGEN_DOF],
+}
+
+/// Samples per mesh cycle for the mean of eq. 4.23.
+const CYCLE_SAMPLES: usize = 96;
+
+/// Linearise pair `i` at pinion speed `pinion_speed` (the dynamics' current viscosity).
+pub fn linearise_pair(
+    dynamics: &Dynamics,
+    i: usize,
+    pinion_speed: f64,
+) -> Result<PairLinearisation, Error> {
+    let p = &dynamics.pairs[i];
+    let g = &p.geometry;
+    let eta = dynamics.viscosity;
+    let w_w = pinion_speed * g.ratio();
+    let cos_bb = g.base_helix_angle.cos();
+    let two_flank = dynamics.film.flank == FlankModel::TwoFlank;
+    let (mut sum_k, mut sum_d, mut sum_h) = (0.0, 0.0, 0.0);
+    for k in 0..CYCLE_SAMPLES {
+        let angle = g.pinion_mesh_angle * (k as f64 + 0.5) / CYCLE_SAMPLES as f64;
+        let h = dynamics.steady_drive_film(i, angle, pinion_speed).ok_or_else(|| {
+            Error::value(
+                format!("mesh[{}]", i + 1),
+                format!("{pinion_speed} rad/s"),
+                "no steady film at this speed and temperature (drag exceeds what the film can carry)",
+            )
+        })?;
+        let (cd, cc) = dynamics.contacts(i, angle);
+        let kd = film_force(
+            &FlankSums::new(&cd, cos_bb, pinion_speed, w_w),
+            eta,
+            g.contact_line_length,
+            h,
+            0.0,
+        )
+        .d_h
+        .abs();
+        let kc = if two_flank {
+            film_force(
+                &FlankSums::new(&cc, cos_bb, pinion_speed, w_w),
+                eta,
+                g.contact_line_length,
+                p.backlash - h,
+                0.0,
+            )
+            .d_h
+            .abs()
+        } else {
+            0.0
+        };
+        sum_k += kd + kc;
+        sum_d += kd - kc;
+        sum_h += h;
+    }
+    let n = CYCLE_SAMPLES as f64;
+    let k0 = sum_k / n;
+    let kt = g.gap_factor * p.gap_map * k0;
+    Ok(PairLinearisation {
+        mean_drive_film: sum_h / n,
+        film_stiffness: k0,
+        film_stiffness_difference: sum_d / n,
+        single_wheel_hz: (kt * g.wheel_pitch_radius.powi(2) / p.inertia).sqrt()
+            / (2.0 * std::f64::consts::PI),
+    })
+}
+
+/// Run the eigen-analysis of a simulation's model at the operating point of `inputs` (input
+/// speed and oil temperature).
+pub fn analyse(sim: &Simulation, inputs: &Inputs) -> Result<Modes, Error> {
+    let mut dynamics = sim.dynamics().clone();
+    dynamics.viscosity = sim.viscosity_at(inputs.oil_temperature)?;
+    let input_inertia = sim.config().transmission.input_shaft_inertia;
+    analyse_dynamics(&dynamics, inputs.speed, input_inertia)
+}
+
+/// The eigen-analysis of assembled dynamics (all seven pairs are linearised regardless of the
+/// simulated variant: section 4.5 is the full 12-DOF model).
+pub fn analyse_dynamics(
+    dynamics: &Dynamics,
+    input_speed: f64,
+    input_inertia: f64,
+) -> Result<Modes, Error> {
+    let mut k = DMatrix::<f64>::zeros(EIGEN_DOF, EIGEN_DOF);
+    let mut inertia = [0.0; EIGEN_DOF];
+    inertia[0] = input_inertia;
+    let mut pairs = [PairLinearisation::default(); PAIRS];
+    let speed_1st = input_speed * dynamics.pairs[0].geometry.ratio();
+    for i in 0..PAIRS {
+        let p = &dynamics.pairs[i];
+        let g = &p.geometry;
+        inertia[1 + i] = p.inertia;
+        // The reverse pinion is the 1st wheel in the 12-DOF model whatever the variant.
+        let reverse_on_first = i == crate::transmission::REVERSE;
+        let pinion_speed = if reverse_on_first {
+            speed_1st
+        } else {
+            input_speed
+        };
+        let lin = linearise_pair(dynamics, i, pinion_speed)?;
+        pairs[i] = lin;
+        // g = ∂s/∂(φ_in, φ1..φ7, x1, y1, x2, y2), eq. 4.12–4.15.
+        let mut gv = DVector::<f64>::zeros(EIGEN_DOF);
+        gv[1 + i] = g.wheel_pitch_radius;
+        if reverse_on_first || p.pinion == PinionSource::FirstWheel {
+            gv[1] -= g.pinion_pitch_radius;
+        } else {
+            gv[0] -= g.pinion_pitch_radius;
+        }
+        for s in 0..4 {
+            gv[1 + SHAFT0 + s] += p.ds_dshaft[s];
+        }
+        let kt = g.gap_factor * p.gap_map * lin.film_stiffness;
+        k += kt * &gv * gv.transpose();
+        // Radial force −(W_d + W_c) sin α_n along radial_dir; ∂/∂s = sin α_n m (k_d − k_c).
+        let kr = g.normal_pressure_angle.sin() * p.gap_map * lin.film_stiffness_difference;
+        for s in 0..4 {
+            let row = 1 + SHAFT0 + s;
+            for col in 0..EIGEN_DOF {
+                k[(row, col)] -= p.radial_dir[s] * kr * gv[col];
+            }
+        }
+    }
+    let shaft_mass = [0usize, 0, 1, 1];
+    let masses = [dynamics.mass()[SHAFT0], dynamics.mass()[SHAFT0 + 2]];
+    for s in 0..4 {
+        let row = 1 + SHAFT0 + s;
+        inertia[row] = masses[shaft_mass[s]];
+        let shaft = s / 2;
+        k[(row, row)] += dynamics.bearings[2 * shaft].stiffness_at_rest()
+            + dynamics.bearings[2 * shaft + 1].stiffness_at_rest();
+    }
+    solve(k, inertia, pairs)
+}
+
+fn solve(
+    k: DMatrix<f64>,
+    inertia: [f64; EIGEN_DOF],
+    pairs: [PairLinearisation; PAIRS],
+) -> Result<Modes, Error> {
+    let inv_sqrt: Vec<f64> = inertia.iter().map(|m| 1.0 / m.sqrt()).collect();
+    let mut a = k.clone();
+    for r in 0..EIGEN_DOF {
+        for c in 0..EIGEN_DOF {
+            a[(r, c)] *= inv_sqrt[r] * inv_sqrt[c];
+        }
+    }
+    let eig = a.clone().complex_eigenvalues();
+    let mut lambdas: Vec<f64> = eig.iter().map(|z| z.re.max(0.0)).collect();
+    lambdas.sort_by(|x, y| x.total_cmp(y));
+    if lambdas.len() != EIGEN_DOF || lambdas.iter().any(|l| !l.is_finite()) {
+        return Err(Error::value(
+            "eigen",
+            format!("{lambdas:?}"),
+            "eigenvalue computation failed",
+        ));
+    }
+    let mut frequencies_hz = [0.0; EIGEN_DOF];
+    let mut shapes = Vec::with_capacity(EIGEN_DOF);
+    let scale = lambdas.last().copied().unwrap_or(1.0).max(1.0);
+    for (n, &lambda) in lambdas.iter().enumerate() {
+        frequencies_hz[n] = lambda.sqrt() / (2.0 * std::f64::consts::PI);
+        // Inverse iteration with a small shift.
+        let shift = lambda + 1e-9 * scale * (1.0 + n as f64);
+        let mut shifted = a.clone();
+        for d in 0..EIGEN_DOF {
+            shifted[(d, d)] -= shift;
+        }
+        let lu = shifted.lu();
+        let mut x = DVector::<f64>::from_fn(EIGEN_DOF, |i, _| 1.0 + 0.1 * i as f64);
+        for _ in 0..30 {
+            let Some(y) = lu.solve(&x) else { break };
+            let norm = y.norm();
+            if !(norm.is_finite() && norm > 0.0) {
+                break;
+            }
+            x = y / norm;
+        }
+        let mut phys = [0.0; EIGEN_DOF];
+        for i in 0..EIGEN_DOF {
+            phys[i] = x[i] * inv_sqrt[i];
+        }
+        let maxabs = phys.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        if maxabs > 0.0 {
+            // Sign convention: the largest entry positive.
+            let imax = phys
+                .iter()
+                .enumerate()
+                .fold(0, |b, (i, v)| if v.abs() > phys[b].abs() { i } else { b });
+            let sgn = phys[imax].signum();
+            for v in &mut phys {
+                *v *= sgn / maxabs;
+            }
+        }
+        shapes.push(phys);
+    }
+    Ok(Modes {
+        frequencies_hz,
+        shapes,
+        pairs,
+        stiffness: k,
+        inertia,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Two masses on a spring: the solver returns 0 and √(k (m1 + m2)/(m1 m2)) / 2π.
+    #[test]
+    fn two_mass_closed_form() {
+        let mut k = DMatrix::<f64>::zeros(EIGEN_DOF, EIGEN_DOF);
+        let mut inertia = [1.0; EIGEN_DOF];
+        // Coordinates 0 and 1 coupled by a spring of 1e4; the rest on springs to ground of
+        // distinct stiffness (1e6 · (i + 1)) with unit mass.
+        k[(0, 0)] = 1e4;
+        k[(1, 1)] = 1e4;
+        k[(0, 1)] = -1e4;
+        k[(1, 0)] = -1e4;
+        inertia[0] = 2.0;
+        inertia[1] = 3.0;
+        for i in 2..EIGEN_DOF {
+            k[(i, i)] = 1e6 * (i as f64 + 1.0);
+        }
+        let m = solve(k, inertia, [PairLinearisation::default(); PAIRS]).unwrap();
+        assert!(m.frequencies_hz[0].abs() < 1e-3);
+        let f = (1e4f64 * 5.0 / 6.0).sqrt() / (2.0 * std::f64::consts::PI);
+        assert!(
+            (m.frequencies_hz[1] / f - 1.0).abs() < 1e-9,
+            "{:?}",
+            m.frequencies_hz
+        );
+        // Mode shape of the coupled mode: x0/x1 = −m1/m2... for the relative mode the momentum is
+        // zero: m0 x0 + m1 x1 = 0 → x0 / x1 = −3/2.
+        let s = m.shapes[1];
+        assert!((s[0] / s[1] + 1.5).abs() < 1e-6, "{s:?}");
+        let f3 = (3e6f64).sqrt() / (2.0 * std::f64::consts::PI);
+        assert!((m.frequencies_hz[2] / f3 - 1.0).abs() < 1e-9);
+    }
+}

@@ -24,7 +24,11 @@ impl std::fmt::Display for SolverError {
                 crate::transmission::PAIR_NAMES[m],
                 self.cause
             ),
-            None => write!(f, "solver stopped at t = {:.9} s: {}", self.time, self.cause),
+            None => write!(
+                f,
+                "solver stopped at t = {:.9} s: {}",
+                self.time, self.cause
+            ),
         }
     }
 }
@@ -51,7 +55,11 @@ pub enum Error {
 
 impl Error {
     /// Shorthand for [`Error::Value`].
-    pub fn value(name: impl Into<String>, value: impl std::fmt::Display, rule: impl Into<String>) -> Self {
+    pub fn value(
+        name: impl Into<String>,
+        value: impl std::fmt::Display,
+        rule: impl Into<String>,
+    ) -> Self {
         Error::Value {
             name: name.into(),
             value: value.to_string(),

@@ -3,12 +3,18 @@
 //! command-line tool are thin clients of this module; nothing here knows about FMI.
 
 use crate::error::Error;
+use crate::metrics::{rattle_ratio, ImpactCounter, REGIME_FILM_THRESHOLD};
+use crate::physics::bearing::Bearing;
+use crate::physics::dynamics::{Diagnostics, Dynamics, PinionMotion, PinionSource, SHAFT0};
+use crate::physics::lubricant::ViscosityLaw;
+use crate::physics::mesh::TransmissionGeometry;
+use crate::solver::{newmark, Evaluation, NewmarkState, Rejection, StepStats, System, Vector, N};
 use crate::transmission::TransmissionDef;
 
 /// Number of gear pairs (thesis order 1st..6th, reverse).
 pub const PAIRS: usize = 7;
 /// Number of generalized coordinates of the full model (7 wheel angles, x1, y1, x2, y2).
-pub const DOF: usize = 11;
+pub const DOF: usize = N;
 
 /// Which of the thesis's three models is integrated (one code path; held coordinates are
 /// simply not integrated).
@@ -254,23 +260,239 @@ pub struct Outputs {
     pub substeps: u64,
 }
 
+/// Per-interval and running diagnostics accumulated by the substep loop (fixed size).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+struct Tracker {
+    min_drive: [f64; PAIRS],
+    min_coast: [f64; PAIRS],
+    impacts: [[ImpactCounter; 2]; PAIRS],
+    regime: [bool; PAIRS],
+    energy: EnergyLedger,
+}
+
+/// Work done on the system by each kind of force since initialisation (trapezoidal rule over
+/// accepted substeps), for the energy-balance check.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct EnergyLedger {
+    /// Whether the ledger is kept (it costs one extra force evaluation per substep).
+    pub enabled: bool,
+    /// Work of the film forces on the wheels (and shafts) [J].
+    pub film_work: f64,
+    /// Work of the Petrov drag (≤ 0) [J].
+    pub drag_work: f64,
+    /// Work of the flank friction on the wheels (≤ 0 for forward-turning wheels) [J].
+    pub friction_work: f64,
+    /// Work of the bearing forces on the shafts [J].
+    pub bearing_work: f64,
+    last_power: [f64; 4],
+}
+
+impl EnergyLedger {
+    fn powers(d: &Diagnostics, v: &Vector) -> [f64; 4] {
+        let mut p = [0.0; 4];
+        for i in 0..N {
+            p[0] += d.q_film[i] * v[i];
+            p[1] += d.q_drag[i] * v[i];
+            p[2] += d.q_friction[i] * v[i];
+            p[3] += d.q_bearing[i] * v[i];
+        }
+        p
+    }
+}
+
+/// The [`System`] the integrator sees: the dynamics plus the diagnostics accumulated at every
+/// accepted substep.
+struct Stepper<'a> {
+    dynamics: &'a mut Dynamics,
+    tracker: &'a mut Tracker,
+    scratch: Evaluation,
+}
+
+impl System for Stepper<'_> {
+    fn mass(&self) -> &Vector {
+        self.dynamics.mass()
+    }
+    fn active(&self) -> &[bool; N] {
+        self.dynamics.active()
+    }
+    fn error_weights(&self) -> &Vector {
+        self.dynamics.weights()
+    }
+    fn evaluate(
+        &mut self,
+        t: f64,
+        q: &Vector,
+        v: &Vector,
+        jacobian: bool,
+        out: &mut Evaluation,
+    ) -> Result<(), Rejection> {
+        self.dynamics.evaluate(t, q, v, jacobian, out)
+    }
+    fn on_accept(&mut self, t: f64, h: f64, q: &Vector, v: &Vector, _a: &Vector) {
+        if self.tracker.energy.enabled {
+            // Diagnostics exactly at the accepted state.
+            let _ = self.dynamics.evaluate(t, q, v, false, &mut self.scratch);
+            let p = EnergyLedger::powers(&self.dynamics.diagnostics, v);
+            let e = &mut self.tracker.energy;
+            e.film_work += 0.5 * h * (p[0] + e.last_power[0]);
+            e.drag_work += 0.5 * h * (p[1] + e.last_power[1]);
+            e.friction_work += 0.5 * h * (p[2] + e.last_power[2]);
+            e.bearing_work += 0.5 * h * (p[3] + e.last_power[3]);
+            e.last_power = p;
+        }
+        // Otherwise the diagnostics of the last evaluation (the converged iterate) are used:
+        // they differ from the accepted state by less than the solver tolerance.
+        let d = &self.dynamics.diagnostics;
+        for i in 0..PAIRS {
+            if !self.dynamics.pairs[i].active {
+                continue;
+            }
+            let m = &d.mesh[i];
+            let tr = &mut *self.tracker;
+            tr.min_drive[i] = tr.min_drive[i].min(m.drive_film);
+            tr.min_coast[i] = tr.min_coast[i].min(m.coast_film);
+            tr.impacts[i][0].update(m.drive.squeeze_to_roll());
+            tr.impacts[i][1].update(m.coast.squeeze_to_roll());
+            if m.drive_film.min(m.coast_film) < REGIME_FILM_THRESHOLD {
+                tr.regime[i] = true;
+            }
+        }
+    }
+}
+
 /// A configured model with its integrator state. `Clone` gives an in-memory snapshot (all
 /// values, no pointers into anything else); [`Simulation::serialize_state`] gives bytes.
 #[derive(Debug, Clone)]
 pub struct Simulation {
     config: Config,
+    law: ViscosityLaw,
+    dynamics: Dynamics,
+    state: NewmarkState,
+    tracker: Tracker,
     outputs: Outputs,
-    time: f64,
+    temperature: f64,
+    initialized: bool,
+    stats: StepStats,
+    warnings: Vec<String>,
+}
+
+fn check_finite(name: &str, value: f64) -> Result<(), Error> {
+    if value.is_finite() {
+        Ok(())
+    } else {
+        Err(Error::value(name, value, "must be a finite number"))
+    }
 }
 
 impl Simulation {
     /// Build the model (derive geometry, validate overrides). Fails with a message naming
     /// the field, the value and the rule.
     pub fn new(config: Config) -> Result<Self, Error> {
+        let def = &config.transmission;
+        let origin = "transmission";
+        crate::transmission::validate(def, origin)?;
+        let geometry = TransmissionGeometry::from_def(def, origin)?;
+        let law = ViscosityLaw::from_def(&def.lubricant, origin)?;
+        let mut bearings = [Bearing {
+            stiffness: 0.0,
+            clearance: 0.0,
+            preload: 0.0,
+        }; 4];
+        for (k, b) in def.bearings.iter().enumerate().take(4) {
+            bearings[k] = Bearing::from_def(b, k, origin)?;
+        }
+        let mut backlash = [0.0; PAIRS];
+        let mut clearance = [0.0; PAIRS];
+        for i in 0..PAIRS {
+            let name = crate::transmission::PAIR_NAMES[i];
+            backlash[i] = match config.backlash[i] {
+                Some(b) => {
+                    if !(b.is_finite() && b > 0.0 && b < 2e-3) {
+                        return Err(Error::value(
+                            format!("mesh[{}].backlash", i + 1),
+                            format!("{b} m"),
+                            format!("backlash of the {name} pair must be finite, > 0 and < 2 mm"),
+                        ));
+                    }
+                    b
+                }
+                None => def.pairs[i].backlash_um * 1e-6,
+            };
+            clearance[i] = match config.bore_clearance[i] {
+                Some(c) => {
+                    if !(c.is_finite() && c > 0.0 && c < 1e-3) {
+                        return Err(Error::value(
+                            format!("mesh[{}].bore_clearance", i + 1),
+                            format!("{c} m"),
+                            format!(
+                                "bore clearance of the {name} wheel must be finite, > 0 and < 1 mm"
+                            ),
+                        ));
+                    }
+                    c
+                }
+                None => def.pairs[i].bore_clearance_um * 1e-6,
+            };
+        }
+        if let Variant::SinglePair(k) = config.variant {
+            if k >= PAIRS {
+                return Err(Error::value(
+                    "model.single_pair",
+                    k + 1,
+                    "must be 1..7 (thesis order 1st..6th, reverse)",
+                ));
+            }
+        }
+        let s = &config.solver;
+        for (name, v, lo, hi) in [
+            ("solver.fixed_step", s.fixed_step, 1e-9, 1e-3),
+            ("solver.tolerance", s.tolerance, 1e-15, 1e-5),
+            ("solver.min_step", s.min_step, 1e-15, 1e-4),
+            ("solver.max_step", s.max_step, 1e-8, 1e-2),
+        ] {
+            if !(v.is_finite() && v >= lo && v <= hi) {
+                return Err(Error::value(
+                    name,
+                    v,
+                    format!("must be in [{lo:e}, {hi:e}]"),
+                ));
+            }
+        }
+        if let Some(f) = config.initial.drive_film_fraction {
+            if !(f.is_finite() && f > 0.0 && f < 1.0) {
+                return Err(Error::value(
+                    "initial.drive_film_fraction",
+                    f,
+                    "must be in (0, 1)",
+                ));
+            }
+        }
+        let dynamics = Dynamics::new(
+            def,
+            &geometry,
+            bearings,
+            config.variant,
+            config.film,
+            backlash,
+            clearance,
+        );
         Ok(Self {
-            config,
+            law,
+            dynamics,
+            state: NewmarkState {
+                t: 0.0,
+                q: Vector::zeros(),
+                v: Vector::zeros(),
+                a: Vector::zeros(),
+                h_next: 0.0,
+            },
+            tracker: Tracker::default(),
             outputs: Outputs::default(),
-            time: 0.0,
+            temperature: f64::NAN,
+            initialized: false,
+            stats: StepStats::default(),
+            warnings: Vec::new(),
+            config,
         })
     }
 
@@ -279,26 +501,288 @@ impl Simulation {
         &self.config
     }
 
+    /// The assembled equations of motion (constants, current viscosity and pinion motion).
+    pub fn dynamics(&self) -> &Dynamics {
+        &self.dynamics
+    }
+
+    /// Warnings raised at initialisation (e.g. no steady film found for a pair).
+    pub fn warnings(&self) -> &[String] {
+        &self.warnings
+    }
+
+    /// Keep the energy ledger (one extra force evaluation per substep). Call before
+    /// [`Simulation::initialize`].
+    pub fn enable_energy_ledger(&mut self) {
+        self.tracker.energy.enabled = true;
+    }
+
+    /// The energy ledger since initialisation.
+    pub fn energy(&self) -> &EnergyLedger {
+        &self.tracker.energy
+    }
+
+    /// Kinetic energy ½ q̇ᵀ M q̇ of the integrated coordinates [J].
+    pub fn kinetic_energy(&self) -> f64 {
+        let m = self.dynamics.mass();
+        (0..N)
+            .map(|i| 0.5 * m[i] * self.state.v[i] * self.state.v[i])
+            .sum()
+    }
+
+    /// Oil viscosity [Pa·s] the definition's law gives at `temperature` [°C].
+    pub fn viscosity_at(&self, temperature: f64) -> Result<f64, Error> {
+        self.law.viscosity(temperature)
+    }
+
+    /// Counters of the last `advance`.
+    pub fn stats(&self) -> &StepStats {
+        &self.stats
+    }
+
+    /// The integrator state (time, q, q̇, q̈).
+    pub fn state(&self) -> &NewmarkState {
+        &self.state
+    }
+
+    fn validate_inputs(inputs: &Inputs) -> Result<(), Error> {
+        check_finite("input_shaft.angle", inputs.angle)?;
+        check_finite("input_shaft.speed", inputs.speed)?;
+        check_finite("input_shaft.acceleration", inputs.acceleration)?;
+        check_finite("input_shaft.jerk", inputs.jerk)?;
+        check_finite("oil_temperature", inputs.oil_temperature)?;
+        if inputs.speed.abs() > 2000.0 {
+            return Err(Error::value(
+                "input_shaft.speed",
+                format!("{} rad/s", inputs.speed),
+                "must be within ±2000 rad/s (±19 100 rpm)",
+            ));
+        }
+        Ok(())
+    }
+
+    fn set_temperature(&mut self, temperature: f64) -> Result<(), Error> {
+        if temperature != self.temperature {
+            let eta = self.law.viscosity(temperature)?;
+            self.dynamics.viscosity = eta;
+            self.temperature = temperature;
+        }
+        Ok(())
+    }
+
     /// Set the initial state at `start_time` from the inputs (speed sets the wheels' speeds,
     /// temperature the viscosity) and the initial conditions of the config.
-    pub fn initialize(&mut self, start_time: f64, _inputs: &Inputs) -> Result<(), Error> {
-        self.time = start_time;
-        self.outputs.time = start_time;
+    pub fn initialize(&mut self, start_time: f64, inputs: &Inputs) -> Result<(), Error> {
+        check_finite("start_time", start_time)?;
+        Self::validate_inputs(inputs)?;
+        self.temperature = f64::NAN;
+        self.set_temperature(inputs.oil_temperature)?;
+        self.warnings.clear();
+        self.dynamics.pinion = PinionMotion {
+            t0: start_time,
+            angle: inputs.angle,
+            speed: inputs.speed,
+            acceleration: inputs.acceleration,
+            jerk: inputs.jerk,
+        };
+        let mut q = Vector::zeros();
+        let mut v = Vector::zeros();
+        // Wheels follow their pinions kinematically (first the input-driven ones, then reverse).
+        for pass in 0..2 {
+            for i in 0..PAIRS {
+                let p = &self.dynamics.pairs[i];
+                if !p.active || (pass == 0) != (p.pinion == PinionSource::Input) {
+                    continue;
+                }
+                let (phi_p, w_p) = self
+                    .dynamics
+                    .pinion_of(i, inputs.angle, inputs.speed, &q, &v);
+                let ratio = p.geometry.ratio();
+                q[i] = phi_p * ratio;
+                v[i] = w_p * ratio;
+            }
+        }
+        // Offsets s0: the initial film of each pair.
+        for i in 0..PAIRS {
+            if !self.dynamics.pairs[i].active {
+                continue;
+            }
+            let (phi_p, w_p) = self
+                .dynamics
+                .pinion_of(i, inputs.angle, inputs.speed, &q, &v);
+            let (s_raw, _) = self.dynamics.raw_displacement(i, phi_p, w_p, &q, &v);
+            let p = &self.dynamics.pairs[i];
+            let b = p.backlash;
+            let m = p.gap_map;
+            let s0 = match self.config.film.flank {
+                FlankModel::SingleFilm => {
+                    s_raw - p.geometry.wheel_pitch_radius * self.config.initial.single_film_offset
+                }
+                FlankModel::TwoFlank => {
+                    let h0 = match self.config.initial.drive_film_fraction {
+                        Some(f) => f * b,
+                        None => match self.dynamics.steady_drive_film(i, phi_p, w_p) {
+                            Some(h) => h,
+                            None => {
+                                self.warnings.push(format!(
+                                    "mesh[{}] ({}): no steady film at the initial speed; starting centred in the backlash",
+                                    i + 1,
+                                    crate::transmission::PAIR_NAMES[i]
+                                ));
+                                0.5 * b
+                            }
+                        },
+                    };
+                    s_raw - (h0 - 0.5 * b) / m
+                }
+            };
+            self.dynamics.pairs[i].s0 = s0;
+        }
+        let energy_enabled = self.tracker.energy.enabled;
+        self.tracker = Tracker::default();
+        self.tracker.energy.enabled = energy_enabled;
+        self.stats = StepStats::default();
+        let mut stepper = Stepper {
+            dynamics: &mut self.dynamics,
+            tracker: &mut self.tracker,
+            scratch: Evaluation::default(),
+        };
+        self.state = newmark::initial_state(&mut stepper, start_time, q, v)?;
+        let p0 = EnergyLedger::powers(&self.dynamics.diagnostics, &self.state.v);
+        self.tracker.energy.last_power = p0;
+        self.initialized = true;
+        self.begin_interval();
+        self.update_outputs();
         Ok(())
+    }
+
+    fn begin_interval(&mut self) {
+        let d = &self.dynamics.diagnostics;
+        for i in 0..PAIRS {
+            self.tracker.min_drive[i] = d.mesh[i].drive_film;
+            self.tracker.min_coast[i] = d.mesh[i].coast_film;
+            self.tracker.regime[i] = false;
+        }
     }
 
     /// Advance to `t_end` with the input kinematics given at the current time (extrapolated
     /// inside the interval), substepping inside. On failure the state is that of the last
     /// successful substep and the error says where and why.
-    pub fn advance(&mut self, t_end: f64, _inputs: &Inputs) -> Result<(), Error> {
-        self.time = t_end;
-        self.outputs.time = t_end;
-        Ok(())
+    pub fn advance(&mut self, t_end: f64, inputs: &Inputs) -> Result<(), Error> {
+        if !self.initialized {
+            return Err(Error::value(
+                "time",
+                self.state.t,
+                "advance called before initialize",
+            ));
+        }
+        check_finite("t_end", t_end)?;
+        if t_end <= self.state.t {
+            return Err(Error::value(
+                "t_end",
+                t_end,
+                format!("must be greater than the current time {}", self.state.t),
+            ));
+        }
+        Self::validate_inputs(inputs)?;
+        self.set_temperature(inputs.oil_temperature)?;
+        self.dynamics.pinion = PinionMotion {
+            t0: self.state.t,
+            angle: inputs.angle,
+            speed: inputs.speed,
+            acceleration: inputs.acceleration,
+            jerk: inputs.jerk,
+        };
+        self.begin_interval();
+        self.stats = StepStats::default();
+        let settings = self.config.solver;
+        let mut stepper = Stepper {
+            dynamics: &mut self.dynamics,
+            tracker: &mut self.tracker,
+            scratch: Evaluation::default(),
+        };
+        let result = match settings.method {
+            SolverMethod::ThesisFixed => newmark::advance_thesis(
+                &mut stepper,
+                &mut self.state,
+                t_end,
+                &newmark::ThesisSettings {
+                    step: settings.fixed_step,
+                    xi: settings.tolerance,
+                    max_iterations: 100,
+                },
+                &mut self.stats,
+            ),
+            SolverMethod::Adaptive => newmark::advance_adaptive(
+                &mut stepper,
+                &mut self.state,
+                t_end,
+                &newmark::AdaptiveSettings {
+                    tolerance: settings.tolerance,
+                    min_step: settings.min_step,
+                    max_step: settings.max_step,
+                    initial_step: settings.max_step.min(1e-6),
+                    max_newton: 8,
+                },
+                &mut self.stats,
+            ),
+        };
+        self.update_outputs();
+        result.map_err(Error::Solver)
+    }
+
+    /// Fill the outputs from the current state (one exact evaluation).
+    fn update_outputs(&mut self) {
+        let mut scratch = Evaluation::default();
+        let st = self.state;
+        let _ = self
+            .dynamics
+            .evaluate(st.t, &st.q, &st.v, false, &mut scratch);
+        let d = &self.dynamics.diagnostics;
+        let (_, _, alpha_in) = self.dynamics.pinion.at(st.t);
+        let o = &mut self.outputs;
+        o.time = st.t;
+        for i in 0..PAIRS {
+            let p = &self.dynamics.pairs[i];
+            let m = &d.mesh[i];
+            o.wheel_angle[i] = st.q[i];
+            o.wheel_speed[i] = st.v[i];
+            o.wheel_acceleration[i] = st.a[i];
+            o.drive_film[i] = m.drive_film;
+            o.coast_film[i] = m.coast_film;
+            o.min_drive_film[i] = self.tracker.min_drive[i].min(m.drive_film);
+            o.min_coast_film[i] = self.tracker.min_coast[i].min(m.coast_film);
+            o.film_force[i] = m.net_force;
+            o.friction_force[i] = m.friction_force;
+            o.drag_torque[i] = m.drag_torque;
+            let alpha_p = match p.pinion {
+                PinionSource::Input => alpha_in,
+                PinionSource::FirstWheel => st.a[0],
+            };
+            o.rattle_ratio[i] = if p.active {
+                rattle_ratio(p.inertia, alpha_p * p.geometry.ratio(), m.drag_torque)
+            } else {
+                0.0
+            };
+            o.squeeze_to_roll[i] = m.drive.squeeze_to_roll().max(m.coast.squeeze_to_roll());
+            o.impacts[i] = self.tracker.impacts[i][0].count + self.tracker.impacts[i][1].count;
+            o.regime_warning[i] = self.tracker.regime[i]
+                || o.min_drive_film[i].min(o.min_coast_film[i]) < REGIME_FILM_THRESHOLD;
+        }
+        for k in 0..4 {
+            o.shaft_displacement[k] = st.q[SHAFT0 + k];
+            o.shaft_velocity[k] = st.v[SHAFT0 + k];
+            o.shaft_acceleration[k] = st.a[SHAFT0 + k];
+        }
+        o.bearing_force = d.bearing_force;
+        o.input_reaction_torque = d.input_reaction_torque;
+        o.oil_viscosity = self.dynamics.viscosity;
+        o.substeps = self.stats.accepted;
     }
 
     /// Current simulation time [s].
     pub fn time(&self) -> f64 {
-        self.time
+        self.state.t
     }
 
     /// Outputs at the end of the last interval.
@@ -308,22 +792,167 @@ impl Simulation {
 
     /// Undamped natural frequencies [Hz] of the linearised 12-DOF model (section 4.5) at the
     /// operating point given by `inputs` (speed and temperature), ascending.
-    pub fn natural_frequencies(&self, _inputs: &Inputs) -> Result<[f64; 12], Error> {
-        Ok([0.0; 12])
+    pub fn natural_frequencies(&self, inputs: &Inputs) -> Result<[f64; 12], Error> {
+        let modes = crate::eigen::analyse(self, inputs)?;
+        Ok(modes.frequencies_hz)
     }
 
-    /// The dynamic state as bytes (versioned by the caller; plain little-endian values).
+    /// Serialise the dynamic state (everything that changes after `new`) as plain
+    /// little-endian values. The caller adds versioning and identity checks.
     pub fn serialize_state(&self) -> Vec<u8> {
-        self.time.to_le_bytes().to_vec()
+        let mut w = Words::default();
+        w.f(self.state.t);
+        for x in self
+            .state
+            .q
+            .iter()
+            .chain(self.state.v.iter())
+            .chain(self.state.a.iter())
+        {
+            w.f(*x);
+        }
+        w.f(self.state.h_next);
+        let pm = self.dynamics.pinion;
+        for x in [
+            pm.t0,
+            pm.angle,
+            pm.speed,
+            pm.acceleration,
+            pm.jerk,
+            self.dynamics.viscosity,
+            self.temperature,
+        ] {
+            w.f(x);
+        }
+        for p in &self.dynamics.pairs {
+            w.f(p.s0);
+        }
+        let t = &self.tracker;
+        for i in 0..PAIRS {
+            w.f(t.min_drive[i]);
+            w.f(t.min_coast[i]);
+            w.u(u64::from(t.regime[i]));
+            for c in &t.impacts[i] {
+                let (armed, count) = c.to_raw();
+                w.u(u64::from(armed));
+                w.u(count);
+            }
+        }
+        let e = &t.energy;
+        for x in [e.film_work, e.drag_work, e.friction_work, e.bearing_work] {
+            w.f(x);
+        }
+        for x in e.last_power {
+            w.f(x);
+        }
+        w.u(u64::from(e.enabled));
+        w.u(u64::from(self.initialized));
+        w.0
     }
 
     /// Restore a state produced by [`Simulation::serialize_state`] of a simulation with the
     /// same configuration.
     pub fn deserialize_state(&mut self, bytes: &[u8]) -> Result<(), Error> {
-        let arr: [u8; 8] = bytes
-            .try_into()
-            .map_err(|_| Error::State(format!("expected 8 bytes, got {}", bytes.len())))?;
-        self.time = f64::from_le_bytes(arr);
+        let expected = self.serialize_state().len();
+        if bytes.len() != expected {
+            return Err(Error::State(format!(
+                "serialized model state has {} bytes, this configuration needs {expected}",
+                bytes.len()
+            )));
+        }
+        let mut r = Reader { bytes, pos: 0 };
+        let mut st = self.state;
+        st.t = r.f();
+        for i in 0..N {
+            st.q[i] = r.f();
+        }
+        for i in 0..N {
+            st.v[i] = r.f();
+        }
+        for i in 0..N {
+            st.a[i] = r.f();
+        }
+        st.h_next = r.f();
+        let pm = PinionMotion {
+            t0: r.f(),
+            angle: r.f(),
+            speed: r.f(),
+            acceleration: r.f(),
+            jerk: r.f(),
+        };
+        let viscosity = r.f();
+        let temperature = r.f();
+        let mut s0 = [0.0; PAIRS];
+        for x in &mut s0 {
+            *x = r.f();
+        }
+        let mut t = Tracker::default();
+        for i in 0..PAIRS {
+            t.min_drive[i] = r.f();
+            t.min_coast[i] = r.f();
+            t.regime[i] = r.u() != 0;
+            for c in &mut t.impacts[i] {
+                let armed = r.u() != 0;
+                let count = r.u();
+                *c = ImpactCounter::from_raw(armed, count);
+            }
+        }
+        t.energy.film_work = r.f();
+        t.energy.drag_work = r.f();
+        t.energy.friction_work = r.f();
+        t.energy.bearing_work = r.f();
+        for k in 0..4 {
+            t.energy.last_power[k] = r.f();
+        }
+        t.energy.enabled = r.u() != 0;
+        let initialized = r.u() != 0;
+        // All values read: commit.
+        self.state = st;
+        self.dynamics.pinion = pm;
+        self.dynamics.viscosity = viscosity;
+        self.temperature = temperature;
+        for (p, s) in self.dynamics.pairs.iter_mut().zip(s0) {
+            p.s0 = s;
+        }
+        self.tracker = t;
+        self.initialized = initialized;
+        if initialized {
+            self.update_outputs();
+        }
         Ok(())
+    }
+}
+
+#[derive(Default)]
+struct Words(Vec<u8>);
+
+impl Words {
+    fn f(&mut self, x: f64) {
+        self.0.extend_from_slice(&x.to_le_bytes());
+    }
+    fn u(&mut self, x: u64) {
+        self.0.extend_from_slice(&x.to_le_bytes());
+    }
+}
+
+struct Reader<'a> {
+    bytes: &'a [u8],
+    pos: usize,
+}
+
+impl Reader<'_> {
+    fn raw(&mut self) -> [u8; 8] {
+        let mut b = [0u8; 8];
+        if let Some(s) = self.bytes.get(self.pos..self.pos + 8) {
+            b.copy_from_slice(s);
+        }
+        self.pos += 8;
+        b
+    }
+    fn f(&mut self) -> f64 {
+        f64::from_le_bytes(self.raw())
+    }
+    fn u(&mut self) -> u64 {
+        u64::from_le_bytes(self.raw())
     }
 }

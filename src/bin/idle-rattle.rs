@@ -1,1 +1,267 @@
-fn main(){}
+//! `idle-rattle`: command-line companion of the IdleRattle FMU.
+//!
+//! ```text
+//! idle-rattle inspect FILE [--speed-rpm N] [--oil-temp C] [--json]
+//! idle-rattle modes FILE [--speed-rpm N] [--oil-temp C] [--json]
+//! idle-rattle run --input IN.csv --output OUT.csv [--set NAME=VALUE ...]
+//! ```
+//! `FILE` may be `reference` for the shipped reference transaxle.
+
+use idle_rattle::eigen::{analyse, Modes, COORDINATES};
+use idle_rattle::simulation::{Config, Inputs, Simulation};
+use idle_rattle::transmission::{TransmissionDef, PAIR_NAMES};
+use serde_json::json;
+use std::process::ExitCode;
+
+const USAGE: &str = "usage:
+  idle-rattle inspect FILE [--speed-rpm N] [--oil-temp C] [--json]
+      derived geometry, contact ratios, meshing and rolling frequencies, steady films,
+      natural frequencies of the linearised model, warnings (defaults: 800 rpm, 39.4 °C)
+  idle-rattle modes FILE [--speed-rpm N] [--oil-temp C] [--json]
+      natural frequencies and mode shapes over the 12 coordinates (section 4.5)
+  idle-rattle run --input IN.csv --output OUT.csv [--set NAME=VALUE ...]
+      drive the library exactly as the FMU does: IN.csv has columns time,
+      input_shaft.angle, input_shaft.speed, input_shaft.acceleration, oil_temperature
+      [, input_shaft.jerk]; row k's inputs apply from t_k to t_(k+1); OUT.csv gets
+      time and every FMU output, one row per communication point
+FILE may be `reference` for the shipped reference transaxle.";
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let result = match args.first().map(String::as_str) {
+        Some("inspect") => inspect(&args[1..], false),
+        Some("modes") => inspect(&args[1..], true),
+        Some("run") => run(&args[1..]),
+        Some("-h") | Some("--help") | None => {
+            println!("{USAGE}");
+            Ok(())
+        }
+        Some(other) => Err(format!("unknown command `{other}`\n{USAGE}")),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+struct InspectArgs {
+    file: String,
+    speed_rpm: f64,
+    oil_temp: f64,
+    json: bool,
+}
+
+fn parse_inspect(args: &[String]) -> Result<InspectArgs, String> {
+    let mut out = InspectArgs {
+        file: String::new(),
+        speed_rpm: 800.0,
+        oil_temp: 39.4,
+        json: false,
+    };
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        match a.as_str() {
+            "--json" => out.json = true,
+            "--speed-rpm" | "--oil-temp" => {
+                let v = it.next().ok_or_else(|| format!("{a} needs a value"))?;
+                let x: f64 = v
+                    .parse()
+                    .map_err(|_| format!("{a}: `{v}` is not a number"))?;
+                if !x.is_finite() {
+                    return Err(format!("{a}: `{v}` is not finite"));
+                }
+                if a == "--speed-rpm" {
+                    out.speed_rpm = x;
+                } else {
+                    out.oil_temp = x;
+                }
+            }
+            s if s.starts_with("--") => return Err(format!("unknown option `{s}`\n{USAGE}")),
+            s => {
+                if !out.file.is_empty() {
+                    return Err(format!(
+                        "more than one FILE given (`{}` and `{s}`)",
+                        out.file
+                    ));
+                }
+                out.file = s.to_string();
+            }
+        }
+    }
+    if out.file.is_empty() {
+        return Err(format!("FILE is missing\n{USAGE}"));
+    }
+    Ok(out)
+}
+
+fn load(file: &str) -> Result<TransmissionDef, String> {
+    if file == "reference" {
+        TransmissionDef::reference().map_err(|e| e.to_string())
+    } else {
+        TransmissionDef::load(std::path::Path::new(file)).map_err(|e| e.to_string())
+    }
+}
+
+fn inspect(args: &[String], modes_only: bool) -> Result<(), String> {
+    let a = parse_inspect(args)?;
+    let def = load(&a.file)?;
+    let sim = Simulation::new(Config::new(def)).map_err(|e| e.to_string())?;
+    let inputs = Inputs {
+        speed: a.speed_rpm * std::f64::consts::PI / 30.0,
+        oil_temperature: a.oil_temp,
+        ..Inputs::default()
+    };
+    let mut warnings: Vec<String> = Vec::new();
+    let modes: Option<Modes> = match analyse(&sim, &inputs) {
+        Ok(m) => Some(m),
+        Err(e) => {
+            warnings.push(format!("eigen-analysis: {e}"));
+            None
+        }
+    };
+    let eta = sim.viscosity_at(a.oil_temp).map_err(|e| e.to_string())?;
+    let d = sim.dynamics();
+    let first_wheel_speed = inputs.speed * d.pairs[0].geometry.ratio();
+    if modes_only {
+        let m = modes.ok_or_else(|| warnings.join("; "))?;
+        if a.json {
+            let list: Vec<_> = m
+                .frequencies_hz
+                .iter()
+                .zip(&m.shapes)
+                .map(|(f, s)| json!({"frequency_hz": f, "shape": s.to_vec()}))
+                .collect();
+            println!(
+                "{}",
+                json!({"coordinates": COORDINATES.to_vec(), "speed_rpm": a.speed_rpm,
+                       "oil_temperature_c": a.oil_temp, "modes": list})
+            );
+        } else {
+            println!(
+                "Natural frequencies and mode shapes at {} rpm, {} °C",
+                a.speed_rpm, a.oil_temp
+            );
+            print!("{:>10}", "f [Hz]");
+            for c in COORDINATES {
+                print!("{c:>8}");
+            }
+            println!();
+            for (f, s) in m.frequencies_hz.iter().zip(&m.shapes) {
+                print!("{f:>10.1}");
+                for v in s {
+                    print!("{v:>8.3}");
+                }
+                println!();
+            }
+        }
+        return Ok(());
+    }
+    let mut pairs = Vec::new();
+    for (i, p) in d.pairs.iter().enumerate() {
+        let g = &p.geometry;
+        let pinion_speed = if i == idle_rattle::transmission::REVERSE {
+            first_wheel_speed
+        } else {
+            inputs.speed
+        };
+        let lin = modes.as_ref().map(|m| m.pairs[i]);
+        pairs.push(json!({
+            "name": PAIR_NAMES[i],
+            "pinion_teeth": g.pinion_teeth,
+            "wheel_teeth": g.wheel_teeth,
+            "centre_distance_mm": g.centre_distance * 1e3,
+            "pinion_pitch_radius_mm": g.pinion_pitch_radius * 1e3,
+            "wheel_pitch_radius_mm": g.wheel_pitch_radius * 1e3,
+            "pinion_base_radius_mm": g.pinion_base_radius * 1e3,
+            "wheel_base_radius_mm": g.wheel_base_radius * 1e3,
+            "working_pressure_angle_deg": g.working_pressure_angle.to_degrees(),
+            "line_of_action_mm": g.line_of_action_length * 1e3,
+            "contact_line_length_mm": g.contact_line_length * 1e3,
+            "transverse_contact_ratio": g.transverse_contact_ratio,
+            "overlap_ratio": g.overlap_ratio,
+            "mesh_frequency_hz": g.mesh_frequency_hz(pinion_speed),
+            "rolling_frequency_hz": g.rolling_frequency_hz(pinion_speed),
+            "backlash_um": p.backlash * 1e6,
+            "wheel_speed_rpm": pinion_speed * g.ratio() * 30.0 / std::f64::consts::PI,
+            "drag_torque_nm": p.drag_per_viscosity * eta * pinion_speed * g.ratio(),
+            "steady_film_um": lin.map(|l| l.mean_drive_film * 1e6),
+            "film_stiffness_n_per_m": lin.map(|l| l.film_stiffness),
+            "single_wheel_mode_hz": lin.map(|l| l.single_wheel_hz),
+        }));
+    }
+    let freqs: Vec<f64> = modes
+        .as_ref()
+        .map(|m| m.frequencies_hz.to_vec())
+        .unwrap_or_default();
+    if a.json {
+        println!(
+            "{}",
+            json!({
+                "file": a.file, "speed_rpm": a.speed_rpm, "oil_temperature_c": a.oil_temp,
+                "oil_viscosity_pa_s": eta, "epsilon_deg": [d.epsilon[0].to_degrees(), d.epsilon[1].to_degrees()],
+                "pairs": pairs, "natural_frequencies_hz": freqs, "warnings": warnings,
+            })
+        );
+        return Ok(());
+    }
+    println!(
+        "Transmission: {}  ({} rpm, {} °C, η0 = {:.5} Pa·s)",
+        a.file, a.speed_rpm, a.oil_temp, eta
+    );
+    println!(
+        "ε1 = {:.2}°, ε2 = {:.2}°",
+        d.epsilon[0].to_degrees(),
+        d.epsilon[1].to_degrees()
+    );
+    println!(
+        "{:<8}{:>7}{:>9}{:>8}{:>8}{:>11}{:>11}{:>10}{:>10}{:>10}{:>9}",
+        "pair",
+        "z_p/z_w",
+        "c_c mm",
+        "ε_α",
+        "ε_β",
+        "f_mesh Hz",
+        "f_roll Hz",
+        "b µm",
+        "drag mNm",
+        "h_ss µm",
+        "f_w Hz"
+    );
+    for p in &pairs {
+        let f = |k: &str| p[k].as_f64().unwrap_or(f64::NAN);
+        println!(
+            "{:<8}{:>7}{:>9.2}{:>8.3}{:>8.3}{:>11.2}{:>11.2}{:>10.0}{:>10.2}{:>10.2}{:>9.0}",
+            p["name"].as_str().unwrap_or(""),
+            format!("{}/{}", p["pinion_teeth"], p["wheel_teeth"]),
+            f("centre_distance_mm"),
+            f("transverse_contact_ratio"),
+            f("overlap_ratio"),
+            f("mesh_frequency_hz"),
+            f("rolling_frequency_hz"),
+            f("backlash_um"),
+            f("drag_torque_nm") * 1e3,
+            f("steady_film_um"),
+            f("single_wheel_mode_hz"),
+        );
+    }
+    println!("Natural frequencies of the linearised 12-DOF model [Hz]:");
+    println!(
+        "  {}",
+        freqs
+            .iter()
+            .map(|f| format!("{f:.1}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    for w in &warnings {
+        println!("warning: {w}");
+    }
+    Ok(())
+}
+
+fn run(_args: &[String]) -> Result<(), String> {
+    Err("`run` is not available yet".into())
+}

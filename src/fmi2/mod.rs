@@ -1,1 +1,13 @@
-//! placeholder
+//! The FMI 2.0 co-simulation layer, structured like the Modelica Association's Reference FMUs:
+//!
+//! - [`variables`]: THE variable table (value references, get/set dispatch, units, types, GUID);
+//! - [`model`]: the IdleRattle model adapter (parameters, inputs, outputs ↔ [`crate::simulation`]);
+//! - [`instance`]: the generic instance (state machine, status escalation, time handling);
+//! - [`logger`]: logging through the master's callback, with categories;
+//! - [`state`]: FMU-state snapshots and their versioned, GUID-checked serialisation;
+//! - [`ffi`]: every exported `fmi2...` function (null checks, panic guard, delegate).
+//!
+//! No physics here: the model is reached only through [`crate::simulation::Simulation`].
+
+pub mod logger;
+pub mod variables;

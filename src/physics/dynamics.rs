@@ -1,1 +1,706 @@
-//! placeholder
+//! Equations of motion of the loose wheels and output shafts, thesis sections 3.2, 4.2 and 4.3
+//! (eq. 3.1–3.3, 4.1–4.15, with the bearing reactions 4.16–4.21), as one code path for the
+//! three variants: one pair (SDOF), seven torsional DOF (shafts held), eleven DOF.
+//!
+//! Generalized coordinates q = (φ1 … φ7, x1, y1, x2, y2); M q̈ = Q(t, q, q̇) with
+//! M = diag(I1 … I7, M1, M1, M2, M2).
+//!
+//! ## Films
+//! For pair i the transverse pitch-circle displacement of eq. 4.12 is
+//! s_i = r_w φ_w + δh − r_p φ_p − s0_i, with δh from eq. 4.13–4.15 (y1 for pairs 1–4, y2 for
+//! 5–6, (x2 sin ε2 − y2 cos ε2) − (x1 sin ε1 + y1 cos ε1) for reverse, whose pinion is the 1st
+//! wheel). s0_i is fixed at initialisation (initial film). Then:
+//! - two-flank model (default): h_drive = b/2 + m s, h_coast = b/2 − m s (h_drive + h_coast = b,
+//!   the normal backlash), each film pushing its flanks apart; the squeeze velocity of each
+//!   film is its true time derivative (thesis errata 2, 3);
+//! - thesis single film (eq. 3.23–3.24): h = b − m |s|, squeeze −m |ṡ| (or the true
+//!   derivative), the film always pushing the wheel forward.
+//!
+//! m is the gap mapping: cos α_n cos β (errata 1, default) or 1/(cos α_n cos β) as printed.
+//! The transverse film force is W_t = (W_drive − W_coast) cos α_n cos β (eq. 3.26); its
+//! generalized force is W_t ∂s/∂q, which reproduces eq. 3.1, 4.1, 4.2 and the transverse terms
+//! of 4.7, 4.9–4.11. The radial component is −(W_drive + W_coast) sin α_n (eq. 4.8 with both
+//! flanks, errata 4), along x1 (pairs 1–4), x2 (5–6), and for reverse along the reverse pair's
+//! centre line as in eq. 4.7, 4.9–4.11.
+//!
+//! ## Bearings
+//! Eq. 4.3–4.6 write M ẍ = F − Λ_a − Λ_b with Λ of eq. 4.21 already carrying −sign(d): taken
+//! literally the two minus signs make the bearings push the shaft away. The bearing force used
+//! here is the restoring one (opposite to the displacement), which is what the thesis means.
+
+use super::bearing::Bearing;
+use super::drag::petrov_coefficient;
+use super::film::{film_force, FilmForce, FlankSums};
+use super::mesh::{ContactSet, PairGeometry, TransmissionGeometry};
+use crate::simulation::{FilmOptions, FlankModel, GapMapping, SqueezeForm, Variant, PAIRS};
+use crate::solver::{Evaluation, Matrix, Rejection, Vector, N};
+use crate::transmission::{PetrovForm, TransmissionDef, REVERSE};
+
+/// Index of the first shaft coordinate (x1) in q.
+pub const SHAFT0: usize = 7;
+
+/// Films thinner than this [m] are refused as collapsed (the integrator shortens its step).
+pub const FILM_FLOOR: f64 = 1e-10;
+
+/// Where a pair's pinion motion comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PinionSource {
+    /// The input shaft (prescribed kinematics).
+    Input,
+    /// The 1st wheel (coordinate 0): the reverse pinion is one body with it (section 4.2).
+    FirstWheel,
+}
+
+/// Constants of one pair, derived once at initialisation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PairModel {
+    pub geometry: PairGeometry,
+    pub pinion: PinionSource,
+    /// Normal backlash b [m].
+    pub backlash: f64,
+    /// Wheel inertia [kg·m²].
+    pub inertia: f64,
+    /// Petrov coefficient per unit viscosity [N·m·s/(rad·Pa·s)]: T_drag = −k η0 φ̇_w.
+    pub drag_per_viscosity: f64,
+    /// ∂s/∂(x1, y1, x2, y2) (eq. 4.13–4.15).
+    pub ds_dshaft: [f64; 4],
+    /// Direction of the radial force on (x1, y1, x2, y2) (eq. 4.7–4.11).
+    pub radial_dir: [f64; 4],
+    /// Gap mapping m (normal gap per unit of s).
+    pub gap_map: f64,
+    /// Offset s0 fixed at initialisation [m].
+    pub s0: f64,
+    /// Whether this pair takes part (SDOF: only one does).
+    pub active: bool,
+}
+
+/// Pinion (input shaft) kinematics over one interval: φ(τ) = φ0 + ω0 τ + ½ α0 τ² + ⅙ j τ³.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PinionMotion {
+    pub t0: f64,
+    pub angle: f64,
+    pub speed: f64,
+    pub acceleration: f64,
+    pub jerk: f64,
+}
+
+impl PinionMotion {
+    /// (angle, speed, acceleration) at time t.
+    #[inline]
+    pub fn at(&self, t: f64) -> (f64, f64, f64) {
+        let tau = t - self.t0;
+        let j = self.jerk;
+        (
+            self.angle + tau * (self.speed + tau * (0.5 * self.acceleration + tau * j / 6.0)),
+            self.speed + tau * (self.acceleration + 0.5 * j * tau),
+            self.acceleration + j * tau,
+        )
+    }
+}
+
+/// Per-mesh quantities of the last evaluation.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct MeshState {
+    pub drive_film: f64,
+    pub coast_film: f64,
+    pub drive_film_rate: f64,
+    pub coast_film_rate: f64,
+    pub drive: FilmForce,
+    pub coast: FilmForce,
+    /// Net normal force W_drive − W_coast [N].
+    pub net_force: f64,
+    /// Flank friction, both flanks, normal plane magnitude [N] (eq. 3.40).
+    pub friction_force: f64,
+    /// Generalized film force on the wheel, W_t r_w [N·m].
+    pub film_torque: f64,
+    /// Friction torque on the wheel [N·m] (≤ 0 for a forward-turning wheel).
+    pub friction_torque: f64,
+    /// Petrov drag torque on the wheel [N·m].
+    pub drag_torque: f64,
+    /// Pinion acceleration used for the rattle ratio [rad/s²] (input or 1st wheel).
+    pub pinion_speed: f64,
+}
+
+/// Everything the evaluation records besides Q (read by the simulation after a step).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Diagnostics {
+    pub mesh: [MeshState; PAIRS],
+    /// [a_x, a_y, b_x, b_y, c_x, c_y, d_x, d_y] [N].
+    pub bearing_force: [f64; 8],
+    /// Reaction torque of the meshes on the input shaft [N·m].
+    pub input_reaction_torque: f64,
+    /// Generalized forces split by origin (for energy bookkeeping): films, drag, friction,
+    /// bearings.
+    pub q_film: [f64; N],
+    pub q_drag: [f64; N],
+    pub q_friction: [f64; N],
+    pub q_bearing: [f64; N],
+}
+
+/// The assembled model: constants plus the current viscosity and pinion motion.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Dynamics {
+    pub pairs: [PairModel; PAIRS],
+    pub bearings: [Bearing; 4],
+    pub epsilon: [f64; 2],
+    pub variant: Variant,
+    pub film: FilmOptions,
+    pub viscosity: f64,
+    pub pinion: PinionMotion,
+    mass: Vector,
+    active: [bool; N],
+    weights: Vector,
+    /// Quantities of the last evaluation.
+    pub diagnostics: Diagnostics,
+}
+
+/// Thesis order index of the coordinate that drives `pair`'s pinion, if it is a coordinate.
+#[inline]
+fn pinion_coordinate(p: &PairModel) -> Option<usize> {
+    match p.pinion {
+        PinionSource::Input => None,
+        PinionSource::FirstWheel => Some(0),
+    }
+}
+
+impl Dynamics {
+    /// Assemble from a definition, its derived geometry and the per-pair overrides [m].
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        def: &TransmissionDef,
+        geometry: &TransmissionGeometry,
+        bearings: [Bearing; 4],
+        variant: Variant,
+        film: FilmOptions,
+        backlash: [f64; PAIRS],
+        bore_clearance: [f64; PAIRS],
+    ) -> Self {
+        let [e1, e2] = geometry.epsilon;
+        let petrov: PetrovForm = def.drag.petrov;
+        let pairs: [PairModel; PAIRS] = std::array::from_fn(|i| {
+            let g = geometry.pairs[i].clone();
+            let d = &def.pairs[i];
+            let (ds_dshaft, radial_dir) = if i == REVERSE {
+                // eq. 4.15 and 4.7, 4.9, 4.10, 4.11
+                (
+                    [-e1.sin(), -e1.cos(), e2.sin(), -e2.cos()],
+                    [e1.cos(), -e1.sin(), e2.cos(), e2.sin()],
+                )
+            } else if i < 4 {
+                ([0.0, 1.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0]) // eq. 4.13, 4.7
+            } else {
+                ([0.0, 0.0, 0.0, 1.0], [0.0, 0.0, 1.0, 0.0]) // eq. 4.14, 4.10
+            };
+            let pinion = match variant {
+                Variant::SinglePair(_) => PinionSource::Input,
+                _ if i == REVERSE => PinionSource::FirstWheel,
+                _ => PinionSource::Input,
+            };
+            let active = match variant {
+                Variant::SinglePair(k) => k == i,
+                _ => true,
+            };
+            let gap_map = match film.gap_mapping {
+                GapMapping::Multiply => g.gap_factor,
+                GapMapping::PrintedDivide => 1.0 / g.gap_factor,
+            };
+            PairModel {
+                pinion,
+                backlash: backlash[i],
+                inertia: d.wheel_inertia,
+                drag_per_viscosity: petrov_coefficient(
+                    petrov,
+                    1.0,
+                    d.bore_radius_mm * 1e-3,
+                    d.bore_length_mm * 1e-3,
+                    bore_clearance[i],
+                ),
+                ds_dshaft,
+                radial_dir,
+                gap_map,
+                s0: 0.0,
+                active,
+                geometry: g,
+            }
+        });
+        let m1 = def.shafts[0].mass;
+        let m2 = def.shafts[1].mass;
+        let mut mass = Vector::zeros();
+        let mut weights = Vector::zeros();
+        let mut active = [false; N];
+        for (i, p) in pairs.iter().enumerate() {
+            mass[i] = p.inertia;
+            // Error metric for a wheel: normal-plane gap per radian.
+            weights[i] = p.geometry.wheel_pitch_radius * p.gap_map;
+            active[i] = p.active;
+        }
+        for k in 0..4 {
+            mass[SHAFT0 + k] = if k < 2 { m1 } else { m2 };
+            weights[SHAFT0 + k] = 1.0;
+            active[SHAFT0 + k] = variant == Variant::Full;
+        }
+        Self {
+            pairs,
+            bearings,
+            epsilon: geometry.epsilon,
+            variant,
+            film,
+            viscosity: 0.0,
+            pinion: PinionMotion::default(),
+            mass,
+            active,
+            weights,
+            diagnostics: Diagnostics::default(),
+        }
+    }
+
+    /// Diagonal of M.
+    pub fn mass(&self) -> &Vector {
+        &self.mass
+    }
+    /// Integrated coordinates.
+    pub fn active(&self) -> &[bool; N] {
+        &self.active
+    }
+    /// Error weights.
+    pub fn weights(&self) -> &Vector {
+        &self.weights
+    }
+
+    /// The raw displacement r_w φ_w + δh − r_p φ_p of pair `i` (without s0) and its rate.
+    #[inline]
+    pub fn raw_displacement(
+        &self,
+        i: usize,
+        pinion_angle: f64,
+        pinion_speed: f64,
+        q: &Vector,
+        v: &Vector,
+    ) -> (f64, f64) {
+        let p = &self.pairs[i];
+        let g = &p.geometry;
+        let mut s = g.wheel_pitch_radius * q[i] - g.pinion_pitch_radius * pinion_angle;
+        let mut sd = g.wheel_pitch_radius * v[i] - g.pinion_pitch_radius * pinion_speed;
+        if self.variant == Variant::Full {
+            for k in 0..4 {
+                s += p.ds_dshaft[k] * q[SHAFT0 + k];
+                sd += p.ds_dshaft[k] * v[SHAFT0 + k];
+            }
+        }
+        (s, sd)
+    }
+
+    /// Pinion angle and speed of pair `i` at input kinematics (φ_in, ω_in).
+    #[inline]
+    pub fn pinion_of(
+        &self,
+        i: usize,
+        input_angle: f64,
+        input_speed: f64,
+        q: &Vector,
+        v: &Vector,
+    ) -> (f64, f64) {
+        match self.pairs[i].pinion {
+            PinionSource::Input => (input_angle, input_speed),
+            PinionSource::FirstWheel => (q[0], v[0]),
+        }
+    }
+
+    /// Film thicknesses and their rates (drive, coast) of pair `i` for displacement s (with
+    /// s0 removed) and rate ṡ. Single-film model: coast = drive.
+    #[inline]
+    pub fn films(&self, i: usize, s: f64, sd: f64) -> (f64, f64, f64, f64) {
+        let p = &self.pairs[i];
+        let m = p.gap_map;
+        match self.film.flank {
+            FlankModel::TwoFlank => {
+                let hd = 0.5 * p.backlash + m * s;
+                let hc = 0.5 * p.backlash - m * s;
+                let (rd, rc) = match self.film.squeeze {
+                    SqueezeForm::Derivative => (m * sd, -m * sd),
+                    SqueezeForm::PrintedNegativeAbs => (-(m * sd).abs(), -(m * sd).abs()),
+                };
+                (hd, hc, rd, rc)
+            }
+            FlankModel::SingleFilm => {
+                let h = p.backlash - m * s.abs();
+                let r = match self.film.squeeze {
+                    SqueezeForm::Derivative => -m * s.signum() * sd,
+                    SqueezeForm::PrintedNegativeAbs => -(m * sd).abs(),
+                };
+                (h, h, r, r)
+            }
+        }
+    }
+
+    /// Contact sets of the drive and coast flanks at pinion angle φ_p. The coast flank of a
+    /// symmetric tooth runs along the mirror image of the drive path, so its contacts are those
+    /// of the mirrored mesh position −φ_p.
+    #[inline]
+    pub fn contacts(&self, i: usize, pinion_angle: f64) -> (ContactSet, ContactSet) {
+        let g = &self.pairs[i].geometry;
+        let angle = self.film.frozen_mesh_angle.unwrap_or(pinion_angle);
+        let drive = g.contacts(angle);
+        let coast = match self.film.flank {
+            FlankModel::TwoFlank => g.contacts(-angle),
+            FlankModel::SingleFilm => ContactSet::default(),
+        };
+        (drive, coast)
+    }
+
+    /// Evaluate Q(t, q, q̇) and optionally its Jacobians; records [`Diagnostics`].
+    pub fn evaluate(
+        &mut self,
+        t: f64,
+        q: &Vector,
+        v: &Vector,
+        jacobian: bool,
+        out: &mut Evaluation,
+    ) -> Result<(), Rejection> {
+        let (phi_in, w_in, _) = self.pinion.at(t);
+        let eta = self.viscosity;
+        out.force = Vector::zeros();
+        if jacobian {
+            out.d_force_dq = Matrix::zeros();
+            out.d_force_dv = Matrix::zeros();
+        }
+        let mut diag = Diagnostics::default();
+        let two_flank = self.film.flank == FlankModel::TwoFlank;
+        let full = self.variant == Variant::Full;
+        for i in 0..PAIRS {
+            let p = &self.pairs[i];
+            if !p.active {
+                continue;
+            }
+            let g = &p.geometry;
+            let (phi_p, w_p) = self.pinion_of(i, phi_in, w_in, q, v);
+            let (s_raw, sd) = self.raw_displacement(i, phi_p, w_p, q, v);
+            let s = s_raw - p.s0;
+            let (hd, hc, rd, rc) = self.films(i, s, sd);
+            if hd <= FILM_FLOOR {
+                return Err(Rejection {
+                    mesh: Some(i),
+                    cause: "drive film closed to zero",
+                });
+            }
+            if two_flank && hc <= FILM_FLOOR {
+                return Err(Rejection {
+                    mesh: Some(i),
+                    cause: "coast film closed to zero",
+                });
+            }
+            let w_w = v[i];
+            let cos_bb = g.base_helix_angle.cos();
+            let (cd, cc) = self.contacts(i, phi_p);
+            let sums_d = FlankSums::new(&cd, cos_bb, w_p, w_w);
+            let fd = film_force(&sums_d, eta, g.contact_line_length, hd, rd);
+            let (sums_c, fc) = if two_flank {
+                let sc = FlankSums::new(&cc, cos_bb, w_p, w_w);
+                let f = film_force(&sc, eta, g.contact_line_length, hc, rc);
+                (sc, f)
+            } else {
+                (FlankSums::default(), FilmForce::default())
+            };
+            // Transverse film force, eq. 3.26 (both flanks), and its generalized force W_t ∂s/∂q.
+            let c = g.gap_factor;
+            let f_t = c * (fd.force - fc.force);
+            let r_w = g.wheel_pitch_radius;
+            let r_p = g.pinion_pitch_radius;
+            let pc = pinion_coordinate(p);
+            let q_film_w = f_t * r_w;
+            out.force[i] += q_film_w;
+            diag.q_film[i] += q_film_w;
+            if let Some(j) = pc {
+                out.force[j] -= f_t * r_p;
+                diag.q_film[j] -= f_t * r_p;
+            } else {
+                diag.input_reaction_torque -= f_t * r_p;
+            }
+            // Radial component, eq. 4.8 with both flanks (errata 4).
+            let w_r = -(fd.force + fc.force) * g.normal_pressure_angle.sin();
+            if full {
+                for k in 0..4 {
+                    let qk = f_t * p.ds_dshaft[k] + w_r * p.radial_dir[k];
+                    out.force[SHAFT0 + k] += qk;
+                    diag.q_film[SHAFT0 + k] += qk;
+                }
+            }
+            // Flank friction, eq. 3.40 and 3.3 (transverse component F sin α_t), resisting the
+            // wheel's rotation; the reaction acts on the pinion.
+            let sin_at = g.working_pressure_angle.sin();
+            let sign_w = if w_w >= 0.0 { 1.0 } else { -1.0 };
+            let (fr, fr_dh_d, fr_dh_c, fr_dwp, fr_dww) = if self.film.flank_friction {
+                let kf = std::f64::consts::PI * eta * g.contact_line_length;
+                let inv_d = 1.0 / (2.0 * hd).sqrt();
+                let f_d = kf * sums_d.slide * inv_d;
+                let (f_c, inv_c) = if two_flank {
+                    let inv_c = 1.0 / (2.0 * hc).sqrt();
+                    (kf * sums_c.slide * inv_c, inv_c)
+                } else {
+                    (0.0, 0.0)
+                };
+                (
+                    f_d + f_c,
+                    -0.5 * f_d / hd,
+                    if two_flank { -0.5 * f_c / hc } else { 0.0 },
+                    kf * (sums_d.slide_d_wp * inv_d + sums_c.slide_d_wp * inv_c),
+                    kf * (sums_d.slide_d_ww * inv_d + sums_c.slide_d_ww * inv_c),
+                )
+            } else {
+                (0.0, 0.0, 0.0, 0.0, 0.0)
+            };
+            let fric_torque = -sign_w * fr * sin_at * r_w;
+            out.force[i] += fric_torque;
+            diag.q_friction[i] += fric_torque;
+            if let Some(j) = pc {
+                out.force[j] += sign_w * fr * sin_at * r_p;
+                diag.q_friction[j] += sign_w * fr * sin_at * r_p;
+            } else {
+                diag.input_reaction_torque += sign_w * fr * sin_at * r_p;
+            }
+            // Petrov drag, eq. 3.27–3.28 (output shafts at rest at idle).
+            let c_drag = p.drag_per_viscosity * eta;
+            let drag = -c_drag * w_w;
+            out.force[i] += drag;
+            diag.q_drag[i] += drag;
+
+            if jacobian {
+                // ∂s/∂q (= ∂ṡ/∂q̇): sparse.
+                let mut ds = [(0usize, 0.0f64); 6];
+                let mut nds = 0;
+                ds[nds] = (i, r_w);
+                nds += 1;
+                if let Some(j) = pc {
+                    ds[nds] = (j, -r_p);
+                    nds += 1;
+                }
+                if full {
+                    for k in 0..4 {
+                        if p.ds_dshaft[k] != 0.0 {
+                            ds[nds] = (SHAFT0 + k, p.ds_dshaft[k]);
+                            nds += 1;
+                        }
+                    }
+                }
+                let m = p.gap_map;
+                // ∂h/∂s and ∂ḣ/∂ṡ for each flank.
+                let (dhd_ds, dhc_ds, drd_dsd, drc_dsd) = match self.film.flank {
+                    FlankModel::TwoFlank => {
+                        let (a, b) = match self.film.squeeze {
+                            SqueezeForm::Derivative => (m, -m),
+                            SqueezeForm::PrintedNegativeAbs => {
+                                let r = -m * sd.signum();
+                                (r, r)
+                            }
+                        };
+                        (m, -m, a, b)
+                    }
+                    FlankModel::SingleFilm => {
+                        let dh = -m * s.signum();
+                        let dr = match self.film.squeeze {
+                            SqueezeForm::Derivative => -m * s.signum(),
+                            SqueezeForm::PrintedNegativeAbs => -m * sd.signum(),
+                        };
+                        (dh, 0.0, dr, 0.0)
+                    }
+                };
+                // dW_d, dW_c as coefficients on ∂s/∂q (q) and ∂ṡ/∂q̇ (v), plus speed terms.
+                let wd_s = fd.d_h * dhd_ds;
+                let wc_s = fc.d_h * dhc_ds;
+                let wd_sd = fd.d_hdot * drd_dsd;
+                let wc_sd = fc.d_hdot * drc_dsd;
+                // Speed dependence through Σ r_eq u (wheel speed, and pinion speed if it is a
+                // coordinate).
+                let wd_ww = fd.d_req_u * sums_d.req_u_d_ww;
+                let wc_ww = fc.d_req_u * sums_c.req_u_d_ww;
+                let wd_wp = fd.d_req_u * sums_d.req_u_d_wp;
+                let wc_wp = fc.d_req_u * sums_c.req_u_d_wp;
+                // Rows that receive the transverse force (with coefficient ∂s/∂q_row) and the
+                // radial force (coefficient −sin α_n radial_dir).
+                let sin_an = g.normal_pressure_angle.sin();
+                let mut rows_t = [(0usize, 0.0f64, 0.0f64); 6]; // (row, transverse coef, radial coef)
+                let mut nr = 0;
+                for &(r, coef) in &ds[..nds] {
+                    rows_t[nr] = (r, coef, 0.0);
+                    nr += 1;
+                }
+                if full {
+                    for k in 0..4 {
+                        if p.radial_dir[k] != 0.0 {
+                            let row = SHAFT0 + k;
+                            if let Some(e) = rows_t[..nr].iter_mut().find(|e| e.0 == row) {
+                                e.2 = -sin_an * p.radial_dir[k];
+                            } else {
+                                rows_t[nr] = (row, 0.0, -sin_an * p.radial_dir[k]);
+                                nr += 1;
+                            }
+                        }
+                    }
+                }
+                for &(row, ct, cr) in &rows_t[..nr] {
+                    // d(W_t)/d· = c (dW_d − dW_c); d(W_d + W_c)/d· for the radial part.
+                    let kt = ct * c;
+                    for &(col, dcol) in &ds[..nds] {
+                        out.d_force_dq[(row, col)] +=
+                            (kt * (wd_s - wc_s) + cr * (wd_s + wc_s)) * dcol;
+                        out.d_force_dv[(row, col)] +=
+                            (kt * (wd_sd - wc_sd) + cr * (wd_sd + wc_sd)) * dcol;
+                    }
+                    out.d_force_dv[(row, i)] += kt * (wd_ww - wc_ww) + cr * (wd_ww + wc_ww);
+                    if let Some(j) = pc {
+                        out.d_force_dv[(row, j)] += kt * (wd_wp - wc_wp) + cr * (wd_wp + wc_wp);
+                    }
+                }
+                // Friction: T = −sign · F(h_d, h_c, ω) sin α_t r_w on the wheel, + … r_p on the
+                // pinion coordinate.
+                if self.film.flank_friction {
+                    let fr_s = fr_dh_d * dhd_ds + fr_dh_c * dhc_ds;
+                    let mut fric_rows = [(i, -sign_w * sin_at * r_w), (0, 0.0)];
+                    if let Some(j) = pc {
+                        fric_rows[1] = (j, sign_w * sin_at * r_p);
+                    }
+                    for &(row, coef) in &fric_rows {
+                        if coef == 0.0 {
+                            continue;
+                        }
+                        for &(col, dcol) in &ds[..nds] {
+                            out.d_force_dq[(row, col)] += coef * fr_s * dcol;
+                        }
+                        out.d_force_dv[(row, i)] += coef * fr_dww;
+                        if let Some(j) = pc {
+                            out.d_force_dv[(row, j)] += coef * fr_dwp;
+                        }
+                    }
+                }
+                out.d_force_dv[(i, i)] -= c_drag;
+            }
+
+            diag.mesh[i] = MeshState {
+                drive_film: hd,
+                coast_film: hc,
+                drive_film_rate: rd,
+                coast_film_rate: rc,
+                drive: fd,
+                coast: fc,
+                net_force: fd.force - fc.force,
+                friction_force: fr,
+                film_torque: q_film_w,
+                friction_torque: fric_torque,
+                drag_torque: drag,
+                pinion_speed: w_p,
+            };
+        }
+        // Bearings, eq. 4.3–4.6 and 4.16–4.21 (restoring; see module doc).
+        if full {
+            for shaft in 0..2 {
+                for dir in 0..2 {
+                    let coord = SHAFT0 + 2 * shaft + dir;
+                    let d = q[coord];
+                    for b in 0..2 {
+                        let k = 2 * shaft + b;
+                        let (f, df) = self.bearings[k].force(d);
+                        out.force[coord] += f;
+                        diag.q_bearing[coord] += f;
+                        diag.bearing_force[2 * k + dir] = f;
+                        if jacobian {
+                            out.d_force_dq[(coord, coord)] += df;
+                        }
+                    }
+                }
+            }
+        }
+        self.diagnostics = diag;
+        Ok(())
+    }
+
+    /// The steady drive film of pair `i` at mesh position `mesh_angle`, pinion speed ω_p and the
+    /// current viscosity: the film at which the film torque balances drag and friction with the
+    /// wheel turning at ω_p r_p / r_w and the film not moving (∂h/∂t = 0). Found by bisection
+    /// on (0, b) — the two-flank balance is monotone in h.
+    pub fn steady_drive_film(&self, i: usize, mesh_angle: f64, pinion_speed: f64) -> Option<f64> {
+        let p = &self.pairs[i];
+        let g = &p.geometry;
+        let b = p.backlash;
+        let w_w = pinion_speed * g.ratio();
+        let cos_bb = g.base_helix_angle.cos();
+        let angle = self.film.frozen_mesh_angle.unwrap_or(mesh_angle);
+        let cd = g.contacts(angle);
+        let two_flank = self.film.flank == FlankModel::TwoFlank;
+        let cc = if two_flank {
+            g.contacts(-angle)
+        } else {
+            ContactSet::default()
+        };
+        let sd = FlankSums::new(&cd, cos_bb, pinion_speed, w_w);
+        let sc = FlankSums::new(&cc, cos_bb, pinion_speed, w_w);
+        let eta = self.viscosity;
+        let lcl = g.contact_line_length;
+        let c = g.gap_factor;
+        let r_w = g.wheel_pitch_radius;
+        let sin_at = g.working_pressure_angle.sin();
+        let drag = p.drag_per_viscosity * eta * w_w;
+        let kf = std::f64::consts::PI * eta * lcl;
+        let balance = |h: f64| {
+            let hc = if two_flank { b - h } else { f64::INFINITY };
+            let wd = film_force(&sd, eta, lcl, h, 0.0).force;
+            let wc = if two_flank {
+                film_force(&sc, eta, lcl, hc, 0.0).force
+            } else {
+                0.0
+            };
+            let fric = if self.film.flank_friction {
+                kf * (sd.slide / (2.0 * h).sqrt()
+                    + if two_flank {
+                        sc.slide / (2.0 * hc).sqrt()
+                    } else {
+                        0.0
+                    })
+            } else {
+                0.0
+            };
+            c * r_w * (wd - wc) - drag - fric * sin_at * r_w
+        };
+        let (mut lo, mut hi) = (
+            1e-3 * FILM_FLOOR.max(b * 1e-6),
+            if two_flank { b * (1.0 - 1e-9) } else { b },
+        );
+        if !(balance(lo) > 0.0) || balance(hi) > 0.0 {
+            return None;
+        }
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if balance(mid) > 0.0 {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+            if hi - lo < 1e-15 * b {
+                break;
+            }
+        }
+        Some(0.5 * (lo + hi))
+    }
+}
+
+impl crate::solver::System for Dynamics {
+    fn mass(&self) -> &Vector {
+        &self.mass
+    }
+    fn active(&self) -> &[bool; N] {
+        &self.active
+    }
+    fn error_weights(&self) -> &Vector {
+        &self.weights
+    }
+    fn evaluate(
+        &mut self,
+        t: f64,
+        q: &Vector,
+        v: &Vector,
+        jacobian: bool,
+        out: &mut Evaluation,
+    ) -> Result<(), Rejection> {
+        Dynamics::evaluate(self, t, q, v, jacobian, out)
+    }
+    fn on_accept(&mut self, _t: f64, _h: f64, _q: &Vector, _v: &Vector, _a: &Vector) {}
+}

@@ -1,1 +1,246 @@
-//! placeholder
+//! Kinematics of contact and the hydrodynamic film, thesis sections 3.4–3.5 and 6.3.
+//!
+//! For one flank of one pair, with every tooth in contact sharing the film thickness h (rigid
+//! teeth) and squeeze velocity ∂h/∂t, the reaction of eq. 3.25 summed over the teeth is
+//!
+//! W = Σ_j (L η0 r_eq,j / h) (2 u_j − 3π/√(2h/r_eq,j) · ∂h/∂t)   (squeeze term only if ∂h/∂t < 0)
+//!
+//! with the entraining velocity u_j of eq. 3.19–3.21: u_j = ½ cos β_b (ω_p ρ_p,j + ω_w ρ_w,j)
+//! (the rolling velocity of an involute flank is ω times its transverse radius of curvature
+//! ρ, which is what eq. 3.19 writes as v_pitch (sin α_t ± l_j / r)), and the sliding velocity
+//! of eq. 3.22: u_s,j = cos β_b (ω_p ρ_p,j − ω_w ρ_w,j).
+//!
+//! Departure from the printed equations: a film cannot carry tension (half-Sommerfeld
+//! cavitation, the same boundary condition the thesis uses for friction in 3.6.2), so W is
+//! clamped at zero if the entraining velocity turns negative.
+
+use super::mesh::ContactSet;
+
+/// Per-flank sums over the teeth in contact that the film force needs. Computed once per
+/// evaluation from the contact set and the speeds.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct FlankSums {
+    /// Σ r_eq,j u_j [m²/s] (rolling term of eq. 3.25).
+    pub req_u: f64,
+    /// ∂(Σ r_eq u)/∂ω_p and ∂/∂ω_w [m³/rad]: ½ cos β_b Σ r_eq ρ.
+    pub req_u_d_wp: f64,
+    pub req_u_d_ww: f64,
+    /// Σ r_eq,j^{3/2} [m^{3/2}] (squeeze term of eq. 3.25).
+    pub req_15: f64,
+    /// Σ |u_s,j| √r_eq,j [m^{3/2}/s] (friction, eq. 3.40), and its derivatives by ω_p, ω_w.
+    pub slide: f64,
+    pub slide_d_wp: f64,
+    pub slide_d_ww: f64,
+    /// Σ r_eq,j / count, for the squeeze-to-roll ratio's reporting (mean r_eq) [m].
+    pub mean_req: f64,
+}
+
+impl FlankSums {
+    /// Sums of eq. 3.19–3.22 over the teeth in `contacts` for pinion and wheel speeds ω_p, ω_w
+    /// [rad/s] and base helix angle β_b.
+    #[inline]
+    pub fn new(contacts: &ContactSet, cos_base_helix: f64, omega_p: f64, omega_w: f64) -> Self {
+        let mut s = FlankSums::default();
+        let n = contacts.count.min(contacts.teeth.len());
+        for tooth in &contacts.teeth[..n] {
+            let r = tooth.r_eq;
+            let sr = r.sqrt();
+            // eq. 3.19–3.21
+            s.req_u +=
+                0.5 * cos_base_helix * r * (omega_p * tooth.rho_pinion + omega_w * tooth.rho_wheel);
+            s.req_u_d_wp += 0.5 * cos_base_helix * r * tooth.rho_pinion;
+            s.req_u_d_ww += 0.5 * cos_base_helix * r * tooth.rho_wheel;
+            s.req_15 += r * sr;
+            // eq. 3.22
+            let us = cos_base_helix * (omega_p * tooth.rho_pinion - omega_w * tooth.rho_wheel);
+            let sign = if us >= 0.0 { 1.0 } else { -1.0 };
+            s.slide += us.abs() * sr;
+            s.slide_d_wp += sign * cos_base_helix * tooth.rho_pinion * sr;
+            s.slide_d_ww -= sign * cos_base_helix * tooth.rho_wheel * sr;
+            s.mean_req += r;
+        }
+        if n > 0 {
+            s.mean_req /= n as f64;
+        }
+        s
+    }
+}
+
+/// The film reaction of one flank and its partial derivatives.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct FilmForce {
+    /// Normal reaction W ≥ 0 [N], eq. 3.25 summed over the teeth.
+    pub force: f64,
+    /// Rolling (entraining) part [N].
+    pub rolling: f64,
+    /// Squeeze part [N] (0 unless the film closes).
+    pub squeeze: f64,
+    /// ∂W/∂h [N/m].
+    pub d_h: f64,
+    /// ∂W/∂(∂h/∂t) [N·s/m].
+    pub d_hdot: f64,
+    /// ∂W/∂(Σ r_eq u) [N·s/m²]: multiply by FlankSums::req_u_d_w* for the speed derivatives.
+    pub d_req_u: f64,
+}
+
+impl FilmForce {
+    /// Squeeze-to-roll force ratio of eq. 6.1 (the squeeze term over the rolling term of
+    /// eq. 3.25; 0 while the film opens).
+    pub fn squeeze_to_roll(&self) -> f64 {
+        if self.rolling > 0.0 {
+            self.squeeze / self.rolling
+        } else if self.squeeze > 0.0 {
+            f64::INFINITY
+        } else {
+            0.0
+        }
+    }
+}
+
+/// Eq. 3.25 for one flank: film thickness `h` [m] (> 0), squeeze velocity `hdot` [m/s] (the
+/// squeeze term acts only while hdot < 0), viscosity η0 [Pa·s], contact-line length L [m].
+#[inline]
+pub fn film_force(
+    sums: &FlankSums,
+    viscosity: f64,
+    contact_length: f64,
+    h: f64,
+    hdot: f64,
+) -> FilmForce {
+    let le = contact_length * viscosity;
+    // Rolling term: 2 L η0 Σ r_eq u / h.
+    let rolling = 2.0 * le * sums.req_u / h;
+    let d_rolling_d_h = -rolling / h;
+    let d_rolling_d_requ = 2.0 * le / h;
+    // Squeeze term: (L η0 r_eq / h) · 3π/√(2h/r_eq) · (−ḣ) = 3π L η0 r_eq^{3/2} (−ḣ) / (√2 h^{3/2}).
+    let (squeeze, d_sq_d_h, d_sq_d_hdot) = if hdot < 0.0 {
+        let c = 3.0 * std::f64::consts::PI * le * sums.req_15
+            / (std::f64::consts::SQRT_2 * h * h.sqrt());
+        let sq = -c * hdot;
+        (sq, -1.5 * sq / h, -c)
+    } else {
+        (0.0, 0.0, 0.0)
+    };
+    let total = rolling + squeeze;
+    if total <= 0.0 {
+        // Cavitated: no tension (see module doc).
+        return FilmForce {
+            force: 0.0,
+            rolling: rolling.max(0.0),
+            squeeze,
+            ..FilmForce::default()
+        };
+    }
+    FilmForce {
+        force: total,
+        rolling,
+        squeeze,
+        d_h: d_rolling_d_h + d_sq_d_h,
+        d_hdot: d_sq_d_hdot,
+        d_req_u: d_rolling_d_requ,
+    }
+}
+
+/// Closed-form equilibrium of a frozen mesh, rolling term only (∂h/∂t = 0, no friction): the
+/// drive film h that makes the transverse film torque balance a resisting torque `torque` on
+/// the wheel, with the coast film (gap backlash − h) pushing back:
+///   g r_w (A/h − A_c/(b − h)) = T,  A = 2 L η0 Σ r_eq u (drive), A_c (coast).
+/// Solved as the root in (0, b) of T h (b − h) − g r_w (A (b − h) − A_c h) = 0. `g` is the
+/// transverse mapping cos α_n cos β of eq. 3.26.
+pub fn equilibrium_film(a_drive: f64, a_coast: f64, backlash: f64, g_rw: f64, torque: f64) -> f64 {
+    // T h² − (T b + g r_w (A + A_c)) h + g r_w A b = 0 (multiplying out), smaller positive root
+    // is the one inside (0, b).
+    let qa = torque;
+    let qb = -(torque * backlash + g_rw * (a_drive + a_coast));
+    let qc = g_rw * a_drive * backlash;
+    if qa.abs() < 1e-300 {
+        return -qc / qb;
+    }
+    let disc = (qb * qb - 4.0 * qa * qc).max(0.0);
+    // Numerically stable form of the smaller root.
+    2.0 * qc / (-qb + disc.sqrt())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::physics::mesh::{ContactSet, ToothContact};
+
+    fn one_tooth(r_eq: f64, rho_p: f64, rho_w: f64) -> ContactSet {
+        let mut c = ContactSet::default();
+        c.count = 1;
+        c.teeth[0] = ToothContact {
+            rho_pinion: rho_p,
+            rho_wheel: rho_w,
+            r_eq,
+        };
+        c
+    }
+
+    /// Eq. 3.25 by hand: L = 0.02 m, η = 0.05 Pa·s, r_eq = 5 mm, u = 2 m/s, h = 5 µm:
+    /// rolling = 0.02·0.05·0.005·2·2/5e-6 = 4.0 N; with ∂h/∂t = −1 mm/s the squeeze term is
+    /// (0.02·0.05·0.005/5e-6)·3π/√(2·5e-6/0.005)·1e-3 = 1.0 · 9.4248/0.044721 · 1e-3 = 0.21075 N.
+    #[test]
+    fn film_force_matches_hand_calculation() {
+        // Choose ρ so that u = ½ cos β_b (ω_p ρ_p + ω_w ρ_w) = 2 m/s with cos β_b = 1.
+        let c = one_tooth(0.005, 0.02, 0.02);
+        let sums = FlankSums::new(&c, 1.0, 100.0, 100.0);
+        assert!((sums.req_u - 0.005 * 2.0).abs() < 1e-15);
+        let f = film_force(&sums, 0.05, 0.02, 5e-6, 0.0);
+        assert!((f.force - 4.0).abs() < 1e-12, "{f:?}");
+        assert_eq!(f.squeeze, 0.0);
+        let f = film_force(&sums, 0.05, 0.02, 5e-6, -1e-3);
+        assert!((f.squeeze - 0.210744).abs() < 1e-5, "{f:?}");
+        // Opening film: no squeeze term (eq. 3.25, second line).
+        let f = film_force(&sums, 0.05, 0.02, 5e-6, 1e-3);
+        assert_eq!(f.force, 4.0);
+        // Eq. 6.1 gives the same ratio as the force terms: (3π/(2√2)) |ḣ| / (u √(h/r_eq)).
+        let f = film_force(&sums, 0.05, 0.02, 5e-6, -1e-3);
+        let eq61 = 3.0 * std::f64::consts::PI / (2.0 * std::f64::consts::SQRT_2) * 1e-3
+            / (2.0 * (5e-6f64 / 0.005).sqrt());
+        assert!((f.squeeze_to_roll() / eq61 - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn derivatives_match_finite_differences() {
+        let c = one_tooth(0.004, 0.015, 0.025);
+        let sums = FlankSums::new(&c, 0.9, 80.0, 60.0);
+        let (h, hd) = (3e-6, -2e-3);
+        let f = film_force(&sums, 0.05, 0.018, h, hd);
+        let e = 1e-12;
+        let dh = (film_force(&sums, 0.05, 0.018, h + e, hd).force
+            - film_force(&sums, 0.05, 0.018, h - e, hd).force)
+            / (2.0 * e);
+        assert!((f.d_h / dh - 1.0).abs() < 1e-5, "{} {}", f.d_h, dh);
+        let e = 1e-8;
+        let dhd = (film_force(&sums, 0.05, 0.018, h, hd + e).force
+            - film_force(&sums, 0.05, 0.018, h, hd - e).force)
+            / (2.0 * e);
+        assert!((f.d_hdot / dhd - 1.0).abs() < 1e-6);
+        // Speed derivative through Σ r_eq u.
+        let e = 1e-4;
+        let s2 = FlankSums::new(&c, 0.9, 80.0, 60.0 + e);
+        let s1 = FlankSums::new(&c, 0.9, 80.0, 60.0 - e);
+        let dw = (film_force(&s2, 0.05, 0.018, h, hd).force
+            - film_force(&s1, 0.05, 0.018, h, hd).force)
+            / (2.0 * e);
+        assert!((f.d_req_u * sums.req_u_d_ww / dw - 1.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn no_tension() {
+        let c = one_tooth(0.004, 0.015, 0.025);
+        let sums = FlankSums::new(&c, 1.0, -80.0, -60.0);
+        let f = film_force(&sums, 0.05, 0.018, 3e-6, 0.0);
+        assert_eq!(f.force, 0.0);
+    }
+
+    #[test]
+    fn equilibrium_balances() {
+        let (a, ac, b, g, t) = (2e-8, 1.5e-8, 100e-6, 0.05, 0.02);
+        let h = equilibrium_film(a, ac, b, g, t);
+        assert!(h > 0.0 && h < b);
+        let resid = g * (a / h - ac / (b - h)) - t;
+        assert!(resid.abs() < 1e-12 * t.max(1.0), "{resid}");
+    }
+}

@@ -1,1 +1,655 @@
-//! placeholder
+//! Mesh geometry of a helical involute gear pair: the meshing sequence of thesis section 3.3
+//! (eq. 3.4–3.17) and the contact-path quantities of section 3.4 (eq. 3.19–3.20).
+//!
+//! Everything here is derived once from a [`GearPairDef`] when a model is built
+//! ([`PairGeometry::from_def`], [`TransmissionGeometry::from_def`]); the only per-substep call is
+//! [`PairGeometry::contacts`], which neither allocates nor panics.
+//!
+//! # Conventions
+//! - SI units (m, rad) throughout; the definition's mm/deg/µm are converted on entry.
+//! - The pinion sits on the input shaft (for the reverse pair: the reverse pinion, one body
+//!   with the 1st wheel), the wheel on an output shaft.
+//! - Positions along the transverse path of contact are measured from its start (point A of
+//!   thesis figure 3.3), which is where the wheel's tip circle cuts the line of action:
+//!   at position `s` the wheel's transverse radius of curvature is `√(r_ow² − r_bw²) − s` and the
+//!   pinion's is `c_c sin α_wt − ρ_w`.
+//!
+//! # Operating (working) pressure angle
+//! The thesis writes α_t (the transverse pressure angle of the reference circle) in eq. 3.4,
+//! 3.15, 3.19 and 3.20. That is exact only for a pair running at its standard centre distance
+//! (x_p + x_w = 0). With profile shift the line of action is inclined at the working pressure
+//! angle α_wt of the operating centre distance, cos α_wt = (r_bp + r_bw) / c_c, and the pitch
+//! point lies on the operating pitch circles r = r_b / cos α_wt. This module uses α_wt and the
+//! operating pitch radii everywhere the thesis writes α_t and r_p, r_w in these equations
+//! (they coincide with the printed ones when x_p + x_w = 0).
+//!
+//! # Kinematics (eq. 3.19–3.20) in terms of the radii of curvature
+//! With l_j = r_w sin α_wt − ρ_w,j (eq. 3.20, see [`PairGeometry::pitch_point_distance`]) and
+//! r_p sin α_wt = r_bp tan α_wt, the bracket of eq. 3.19 is (sin α_wt + l_j / r_p) r_p = ρ_p,j,
+//! so v_jp = ω_p ρ_p,j cos β_b and v_jw = ω_w ρ_w,j cos β_b: the rolling velocity of an
+//! involute flank is its angular speed times its transverse radius of curvature.
+
+#![allow(
+    clippy::neg_cmp_op_on_partial_ord,
+    reason = "`!(x > y)` is deliberate: it also rejects NaN, which `x <= y` would let through"
+)]
+
+use crate::transmission::{
+    check_definition_fields, check_pair_fields, pair_field_prefix, DefinitionError, GearPairDef,
+    TransmissionDef, REVERSE,
+};
+use std::f64::consts::PI;
+
+/// Most teeth pairs a [`ContactSet`] holds. Definitions whose total contact ratio
+/// ε_α + ε_β reaches this number are rejected (the diagonal scheme has at most
+/// ⌊ε_α + ε_β⌋ + 1 teeth in contact).
+pub const MAX_TEETH: usize = 6;
+
+/// Tolerance on the centre distance implied by the profile shifts (involute function
+/// relation) against the one given [m].
+pub const CENTRE_DISTANCE_SHIFT_TOLERANCE: f64 = 0.05e-3;
+/// Tolerance within which all pairs on one output shaft must share one centre distance [m].
+pub const SHARED_CENTRE_DISTANCE_TOLERANCE: f64 = 0.01e-3;
+
+/// One pair of teeth in contact.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ToothContact {
+    /// Transverse radius of curvature of the pinion flank at the contact point = distance
+    /// along the transverse line of action from the pinion's base-circle tangent point [m].
+    pub rho_pinion: f64,
+    /// Same for the wheel [m]. rho_pinion + rho_wheel = centre_distance · sin(α_wt).
+    pub rho_wheel: f64,
+    /// Equivalent radius of curvature in the normal plane, eq. 3.17 [m] (> 0).
+    pub r_eq: f64,
+}
+
+/// The teeth in contact at one instant: `teeth[..count]` are valid, ordered from the start
+/// of contact (wheel tip, thesis point A) towards its end (pinion tip, point B).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ContactSet {
+    /// Number of teeth pairs in simultaneous contact, N_total of eq. 3.13 (≤ [`MAX_TEETH`]).
+    pub count: usize,
+    /// The teeth; entries from `count` on are unused (default).
+    pub teeth: [ToothContact; MAX_TEETH],
+}
+
+/// Derived geometry of one gear pair (SI units). Built by [`PairGeometry::from_def`], which
+/// validates every geometric rule.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PairGeometry {
+    /// Tooth number of the pinion z_p.
+    pub pinion_teeth: u32,
+    /// Tooth number of the wheel z_w.
+    pub wheel_teeth: u32,
+    /// Normal module m_n [m].
+    pub normal_module: f64,
+    /// Normal pressure angle α_n [rad].
+    pub normal_pressure_angle: f64,
+    /// Helix angle at the reference circle β [rad].
+    pub helix_angle: f64,
+    /// Base helix angle β_b, tan β_b = tan β cos α_t [rad].
+    pub base_helix_angle: f64,
+    /// Transverse pressure angle at the reference circle α_t, tan α_t = tan α_n / cos β [rad].
+    pub transverse_pressure_angle: f64,
+    /// Working transverse pressure angle α_wt at the operating centre distance,
+    /// cos α_wt = (r_bp + r_bw) / c_c [rad].
+    pub working_pressure_angle: f64,
+    /// Operating centre distance c_c [m].
+    pub centre_distance: f64,
+    /// Operating pitch radius of the pinion r_p = r_bp / cos α_wt [m].
+    pub pinion_pitch_radius: f64,
+    /// Operating pitch radius of the wheel r_w = r_bw / cos α_wt [m].
+    pub wheel_pitch_radius: f64,
+    /// Base radius of the pinion r_bp = r cos α_t, r = z m_n / (2 cos β) [m].
+    pub pinion_base_radius: f64,
+    /// Base radius of the wheel r_bw [m].
+    pub wheel_base_radius: f64,
+    /// Tip radius of the pinion r_op [m].
+    pub pinion_tip_radius: f64,
+    /// Tip radius of the wheel r_ow [m].
+    pub wheel_tip_radius: f64,
+    /// Face width F_w = b [m].
+    pub face_width: f64,
+    /// Length of the transverse path of contact Z_act, eq. 3.4 [m].
+    pub line_of_action_length: f64,
+    /// Mesh cycle angle of the pinion φ_mp = Z_act / r_bp, eq. 3.5 [rad].
+    pub pinion_mesh_angle: f64,
+    /// Mesh cycle angle of the wheel φ_mw = Z_act / r_bw, eq. 3.5 [rad].
+    pub wheel_mesh_angle: f64,
+    /// Diagonal of the contact plane L_act = √(Z_act² + F_w²), eq. 3.7 [m].
+    pub diagonal_length: f64,
+    /// Gradient of the diagonal against the face-width line γ = atan(Z_act / F_w), eq. 3.8
+    /// [rad].
+    pub diagonal_gradient: f64,
+    /// Transverse base pitch p_tb = 2π r_bp / z_p (= 2π r_bw / z_w) [m].
+    pub transverse_base_pitch: f64,
+    /// Diagonal pitch L_pitch = p_tb cos β_b / sin(γ + β_b), eq. 3.9 [m].
+    pub diagonal_pitch: f64,
+    /// Contact-line length L of eq. 3.25 = F_w / cos β_b (the length of one tooth's contact
+    /// line across the face, the value the thesis's film uses per tooth) [m].
+    pub contact_line_length: f64,
+    /// Transverse contact ratio ε_α = Z_act / p_tb [-].
+    pub transverse_contact_ratio: f64,
+    /// Overlap ratio ε_β = F_w sin β / (π m_n) [-].
+    pub overlap_ratio: f64,
+    /// Normal backlash [m].
+    pub normal_backlash: f64,
+    /// cos α_n cos β: maps transverse pitch-circle displacement to normal-plane gap and the
+    /// normal force to the transverse plane (thesis errata 1, eq. 3.2, 3.26) [-].
+    pub gap_factor: f64,
+}
+
+/// tan α − α.
+fn involute(angle: f64) -> f64 {
+    angle.tan() - angle
+}
+
+/// The angle in (0, 1.5 rad) whose involute function is `value`, by bisection (init only).
+/// `None` when there is none (value ≤ 0 or beyond inv(1.5 rad) ≈ 12.6).
+fn inverse_involute(value: f64) -> Option<f64> {
+    let (mut lo, mut hi) = (0.0_f64, 1.5_f64);
+    if !(value > 0.0 && value < involute(hi)) {
+        return None;
+    }
+    for _ in 0..100 {
+        let mid = 0.5 * (lo + hi);
+        if involute(mid) < value {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    Some(0.5 * (lo + hi))
+}
+
+/// Metres as millimetres, for messages.
+fn mm(metres: f64) -> f64 {
+    metres * 1e3
+}
+
+impl PairGeometry {
+    /// Derive the geometry of one pair and check every geometric rule. `field_prefix` names
+    /// the pair in error messages (e.g. `pairs[2] (3rd)`, see
+    /// [`crate::transmission::pair_field_prefix`]); `origin` names the definition's source.
+    ///
+    /// Rules (besides the field rules of the pair, which are checked first):
+    /// - the wheel's bore radius is below its base radius;
+    /// - c_c > r_bp + r_bw (else there is no working pressure angle);
+    /// - the profile shifts agree with the centre distance: the involute relation
+    ///   inv α_wt' = inv α_t + 2 tan α_n (x_p + x_w) / (z_p + z_w) gives a centre distance
+    ///   (r_bp + r_bw) / cos α_wt' within 0.05 mm of c_c ("inconsistent centre distance");
+    /// - tip radii above the base radii (r_a = r + (h*_a + x) m_n when given as addenda);
+    /// - transverse contact ratio ε_α ≥ 1;
+    /// - contact starts outside the pinion's base circle, ρ_p(A) = c_c sin α_wt −
+    ///   √(r_ow² − r_bw²) > 0, and ends outside the wheel's, ρ_w(B) = c_c sin α_wt −
+    ///   √(r_op² − r_bp²) > 0 (else r_eq of eq. 3.17 would be negative: interference);
+    /// - total contact ratio ε_α + ε_β < [`MAX_TEETH`].
+    pub fn from_def(
+        def: &GearPairDef,
+        field_prefix: &str,
+        origin: &str,
+    ) -> Result<Self, DefinitionError> {
+        check_pair_fields(def, field_prefix, origin)?;
+        let field = |name: &str| format!("{field_prefix}.{name}");
+        let z_p = f64::from(def.pinion_teeth);
+        let z_w = f64::from(def.wheel_teeth);
+        let m_n = def.normal_module_mm * 1e-3;
+        let alpha_n = def.normal_pressure_angle_deg.to_radians();
+        let beta = def.helix_angle_deg.to_radians();
+        let alpha_t = (alpha_n.tan() / beta.cos()).atan();
+        let beta_b = (beta.tan() * alpha_t.cos()).atan();
+        let reference_radius_p = z_p * m_n / (2.0 * beta.cos());
+        let reference_radius_w = z_w * m_n / (2.0 * beta.cos());
+        let r_bp = reference_radius_p * alpha_t.cos();
+        let r_bw = reference_radius_w * alpha_t.cos();
+        let c_c = def.centre_distance_mm * 1e-3;
+
+        let bore_radius = def.bore_radius_mm * 1e-3;
+        if !(bore_radius < r_bw) {
+            return Err(DefinitionError::new(
+                origin,
+                field("bore_radius_mm"),
+                def.bore_radius_mm,
+                format!(
+                    "the wheel's bore radius must be below its base radius r_bw = {:.4} mm \
+                     (the bore lies inside the gear body)",
+                    mm(r_bw)
+                ),
+            ));
+        }
+        if !(c_c > r_bp + r_bw) {
+            return Err(DefinitionError::new(
+                origin,
+                field("centre_distance_mm"),
+                def.centre_distance_mm,
+                format!(
+                    "the centre distance must exceed the sum of the base radii r_bp + r_bw = \
+                     {:.4} mm (cos α_wt = (r_bp + r_bw) / c_c)",
+                    mm(r_bp + r_bw)
+                ),
+            ));
+        }
+        let alpha_wt = ((r_bp + r_bw) / c_c).acos();
+
+        // Centre distance implied by the profile shifts (involute function relation).
+        let x_sum = def.pinion_profile_shift + def.wheel_profile_shift;
+        let inv_from_shifts = involute(alpha_t) + 2.0 * alpha_n.tan() * x_sum / (z_p + z_w);
+        let shift_for_given =
+            (involute(alpha_wt) - involute(alpha_t)) * (z_p + z_w) / (2.0 * alpha_n.tan());
+        let Some(alpha_wt_shifts) = inverse_involute(inv_from_shifts) else {
+            return Err(DefinitionError::new(
+                origin,
+                field("pinion_profile_shift"),
+                format!(
+                    "{} (x_p + x_w = {x_sum})",
+                    def.pinion_profile_shift
+                ),
+                format!(
+                    "the profile shifts admit no working pressure angle (inv α_wt = {inv_from_shifts:.6} \
+                     must be in (0, 12.6)); for the given centre distance x_p + x_w = {shift_for_given:.4}"
+                ),
+            ));
+        };
+        let c_from_shifts = (r_bp + r_bw) / alpha_wt_shifts.cos();
+        if (c_from_shifts - c_c).abs() > CENTRE_DISTANCE_SHIFT_TOLERANCE {
+            return Err(DefinitionError::new(
+                origin,
+                field("centre_distance_mm"),
+                def.centre_distance_mm,
+                format!(
+                    "inconsistent centre distance: the profile shifts x_p + x_w = {x_sum:.4} give \
+                     {:.4} mm by the involute relation inv α_wt = inv α_t + 2 tan α_n (x_p + x_w) / \
+                     (z_p + z_w) (difference {:.4} mm, tolerance {:.2} mm); this centre distance \
+                     needs x_p + x_w = {shift_for_given:.4}",
+                    mm(c_from_shifts),
+                    mm(c_from_shifts - c_c),
+                    mm(CENTRE_DISTANCE_SHIFT_TOLERANCE)
+                ),
+            ));
+        }
+
+        // Tip radii: given, or r_a = r + (h*_a + x) m_n.
+        let (r_op, r_ow, pinion_tip_field, wheel_tip_field) = match (
+            def.pinion_tip_radius_mm,
+            def.wheel_tip_radius_mm,
+            def.pinion_addendum,
+            def.wheel_addendum,
+        ) {
+            (Some(rp), Some(rw), None, None) => (
+                rp * 1e-3,
+                rw * 1e-3,
+                "pinion_tip_radius_mm",
+                "wheel_tip_radius_mm",
+            ),
+            (None, None, Some(hp), Some(hw)) => (
+                reference_radius_p + (hp + def.pinion_profile_shift) * m_n,
+                reference_radius_w + (hw + def.wheel_profile_shift) * m_n,
+                "pinion_addendum",
+                "wheel_addendum",
+            ),
+            _ => {
+                return Err(DefinitionError::new(
+                    origin,
+                    field("pinion_tip_radius_mm"),
+                    "(tip radii and addenda mixed or missing)",
+                    "give either both tip radii or both addendum coefficients",
+                ))
+            }
+        };
+        for (tip, base, name, gear) in [
+            (r_op, r_bp, pinion_tip_field, "pinion"),
+            (r_ow, r_bw, wheel_tip_field, "wheel"),
+        ] {
+            if !(tip > base) {
+                return Err(DefinitionError::new(
+                    origin,
+                    field(name),
+                    format!("tip radius {:.4} mm", mm(tip)),
+                    format!(
+                        "the {gear}'s tip radius must be above its base radius r_b = {:.4} mm",
+                        mm(base)
+                    ),
+                ));
+            }
+        }
+
+        // Eq. 3.4 with the working pressure angle.
+        let action_length = c_c * alpha_wt.sin();
+        let pinion_path = (r_op * r_op - r_bp * r_bp).sqrt();
+        let wheel_path = (r_ow * r_ow - r_bw * r_bw).sqrt();
+        let z_act = pinion_path + wheel_path - action_length;
+        let p_tb = 2.0 * PI * r_bp / z_p;
+        let eps_alpha = z_act / p_tb;
+        if !(eps_alpha >= 1.0) {
+            return Err(DefinitionError::new(
+                origin,
+                field_prefix,
+                format!("transverse contact ratio ε_α = {eps_alpha:.4}"),
+                format!(
+                    "the transverse contact ratio must be at least 1 (Z_act = {:.4} mm, \
+                     p_tb = {:.4} mm): raise the tip radii or addenda",
+                    mm(z_act),
+                    mm(p_tb)
+                ),
+            ));
+        }
+        let rho_pinion_at_start = action_length - wheel_path;
+        if !(rho_pinion_at_start > 0.0) {
+            return Err(DefinitionError::new(
+                origin,
+                field(wheel_tip_field),
+                format!(
+                    "pinion radius of curvature at the start of contact {:.3} mm",
+                    mm(rho_pinion_at_start)
+                ),
+                format!(
+                    "contact must start outside the pinion's base circle (> 0 mm): the wheel's \
+                     tip (√(r_ow² − r_bw²) = {:.3} mm) reaches past the pinion's interference \
+                     point (c_c sin α_wt = {:.3} mm); shorten the wheel's tip or shift the pinion \
+                     positively (x_p > 0, x_w < 0)",
+                    mm(wheel_path),
+                    mm(action_length)
+                ),
+            ));
+        }
+        let rho_wheel_at_end = action_length - pinion_path;
+        if !(rho_wheel_at_end > 0.0) {
+            return Err(DefinitionError::new(
+                origin,
+                field(pinion_tip_field),
+                format!(
+                    "wheel radius of curvature at the end of contact {:.3} mm",
+                    mm(rho_wheel_at_end)
+                ),
+                format!(
+                    "contact must end outside the wheel's base circle (> 0 mm): the pinion's tip \
+                     (√(r_op² − r_bp²) = {:.3} mm) reaches past the wheel's interference point \
+                     (c_c sin α_wt = {:.3} mm); shorten the pinion's tip or shift the wheel \
+                     positively",
+                    mm(pinion_path),
+                    mm(action_length)
+                ),
+            ));
+        }
+
+        let face_width = def.face_width_mm * 1e-3;
+        // Eq. 3.7–3.9.
+        let diagonal_length = z_act.hypot(face_width);
+        let diagonal_gradient = z_act.atan2(face_width);
+        let diagonal_pitch = p_tb * beta_b.cos() / (diagonal_gradient + beta_b).sin();
+        let overlap_ratio = face_width * beta.sin() / (PI * m_n);
+        if !(eps_alpha + overlap_ratio < MAX_TEETH as f64) {
+            return Err(DefinitionError::new(
+                origin,
+                field_prefix,
+                format!(
+                    "total contact ratio ε_α + ε_β = {:.4}",
+                    eps_alpha + overlap_ratio
+                ),
+                format!(
+                    "the total contact ratio must be below {MAX_TEETH} (the most teeth pairs the \
+                     model holds in contact at once)"
+                ),
+            ));
+        }
+
+        Ok(Self {
+            pinion_teeth: def.pinion_teeth,
+            wheel_teeth: def.wheel_teeth,
+            normal_module: m_n,
+            normal_pressure_angle: alpha_n,
+            helix_angle: beta,
+            base_helix_angle: beta_b,
+            transverse_pressure_angle: alpha_t,
+            working_pressure_angle: alpha_wt,
+            centre_distance: c_c,
+            pinion_pitch_radius: r_bp / alpha_wt.cos(),
+            wheel_pitch_radius: r_bw / alpha_wt.cos(),
+            pinion_base_radius: r_bp,
+            wheel_base_radius: r_bw,
+            pinion_tip_radius: r_op,
+            wheel_tip_radius: r_ow,
+            face_width,
+            line_of_action_length: z_act,
+            pinion_mesh_angle: z_act / r_bp,
+            wheel_mesh_angle: z_act / r_bw,
+            diagonal_length,
+            diagonal_gradient,
+            transverse_base_pitch: p_tb,
+            diagonal_pitch,
+            contact_line_length: face_width / beta_b.cos(),
+            transverse_contact_ratio: eps_alpha,
+            overlap_ratio,
+            normal_backlash: def.backlash_um * 1e-6,
+            gap_factor: alpha_n.cos() * beta.cos(),
+        })
+    }
+
+    /// The teeth in contact at pinion angle φ_p (any real value; normalised by eq. 3.6).
+    /// Eq. 3.6 and 3.10–3.17. Must not allocate; must not panic for any finite input.
+    ///
+    /// The scheme, as in the thesis:
+    /// - eq. 3.6: φ_p is reduced to the pinion's mesh cycle [0, φ_mp) (`rem_euclid`, so
+    ///   negative angles work; a non-finite angle is treated as 0);
+    /// - eq. 3.10: the considered tooth sits at l_l = φ_p r_bp / sin γ on the contact-plane
+    ///   diagonal, i.e. at transverse position φ_p r_bp along the path of contact;
+    /// - eq. 3.11–3.13: N_beh = ⌊l_l / L_pitch⌋ teeth behind it and N_front =
+    ///   ⌊(L_act − l_l) / L_pitch⌋ in front, N_total = N_beh + N_front + 1;
+    /// - eq. 3.14: tooth n = 0..=N_beh + N_front is at diagonal position
+    ///   l_l + (n − N_beh) L_pitch, i.e. at transverse position (l_l + (n − N_beh) L_pitch) sin γ
+    ///   (eq. 3.14's φ_jp r_bp; written without the division by l_l so that l_l = 0 is fine);
+    /// - eq. 3.15: ρ_w = √(r_ow² − r_bw²) − φ_jp r_bp, ρ_p = c_c sin α_wt − ρ_w;
+    /// - eq. 3.17: r_eq = ρ_p ρ_w / ((ρ_p + ρ_w) cos β_b).
+    ///
+    /// Deviation from eq. 3.15 as printed: the thesis divides both transverse radii of
+    /// curvature by cos β and then divides the equivalent radius by cos β_b again in eq. 3.17.
+    /// The normal-plane equivalent radius of a helical involute pair is
+    /// ρ_p ρ_w / ((ρ_p + ρ_w) cos β_b) with ρ the transverse radii (distances along the line of
+    /// action), which is eq. 3.17 applied to the transverse radii. Applying 3.15's 1/cos β as
+    /// well would count the helix twice (r_eq too large by 1/cos β ≈ 1.12–1.15), so the
+    /// `rho_*` returned here are transverse and 3.15's 1/cos β is not applied.
+    ///
+    /// What the scheme implies (see tests/geometry.rs): L_act / L_pitch = ε_α + ε_β exactly, so
+    /// `count` is ⌊ε_α + ε_β⌋ or ⌊ε_α + ε_β⌋ + 1. Because eq. 3.6 restarts the considered tooth
+    /// at the start of the diagonal every φ_mp (not every base pitch 2π / z_p), the contact
+    /// pattern repeats with the pinion mesh angle φ_mp = ε_α · 2π / z_p — the "rolling
+    /// frequency" f_mesh / ε_α of thesis section 6.2 — and the mean of `count` over a cycle is
+    /// 1 + 2 Σ_{k=1..⌊ε⌋} (1 − k/ε) with ε = ε_α + ε_β, not ε itself (a physical helical mesh
+    /// would average ε_α + ε_β and repeat every base pitch).
+    pub fn contacts(&self, pinion_angle: f64) -> ContactSet {
+        let mut set = ContactSet::default();
+        let cycle = self.pinion_mesh_angle;
+        // Eq. 3.6 (rem_euclid may round up to `cycle` for tiny negative angles).
+        let mut phi = if pinion_angle.is_finite() && cycle > 0.0 {
+            pinion_angle.rem_euclid(cycle)
+        } else {
+            0.0
+        };
+        if !(phi < cycle) {
+            phi = 0.0;
+        }
+        let sin_gamma = self.line_of_action_length / self.diagonal_length;
+        // Eq. 3.10.
+        let l_main = phi * self.pinion_base_radius / sin_gamma;
+        // Eq. 3.11–3.13.
+        let behind = (l_main / self.diagonal_pitch).floor().max(0.0);
+        let in_front = ((self.diagonal_length - l_main) / self.diagonal_pitch)
+            .floor()
+            .max(0.0);
+        // `as usize` saturates (NaN → 0); capped at MAX_TEETH.
+        let total = ((behind + in_front) as usize)
+            .saturating_add(1)
+            .min(MAX_TEETH);
+        let wheel_path = (self.wheel_tip_radius * self.wheel_tip_radius
+            - self.wheel_base_radius * self.wheel_base_radius)
+            .sqrt();
+        let action_length = self.centre_distance * self.working_pressure_angle.sin();
+        let cos_beta_b = self.base_helix_angle.cos();
+        for (n, tooth) in set.teeth.iter_mut().take(total).enumerate() {
+            // Eq. 3.14: diagonal position, mapped to the transverse path of contact.
+            let diagonal = l_main + (n as f64 - behind) * self.diagonal_pitch;
+            let position = (diagonal * sin_gamma).clamp(0.0, self.line_of_action_length);
+            // Eq. 3.15 (transverse, see the doc comment) and 3.17.
+            let rho_wheel = wheel_path - position;
+            let rho_pinion = action_length - rho_wheel;
+            let r_eq = rho_pinion * rho_wheel / ((rho_pinion + rho_wheel) * cos_beta_b);
+            *tooth = ToothContact {
+                rho_pinion,
+                rho_wheel,
+                r_eq,
+            };
+        }
+        set.count = total;
+        set
+    }
+
+    /// l_j of eq. 3.20: signed distance of a contact point from the pitch point along the
+    /// transverse line of action, l_j = r_w sin α_wt − ρ_w,j (positive towards the pinion's
+    /// tip, i.e. on the recess side) [m].
+    pub fn pitch_point_distance(&self, tooth: &ToothContact) -> f64 {
+        self.wheel_pitch_radius * self.working_pressure_angle.sin() - tooth.rho_wheel
+    }
+
+    /// f_mesh = z_p · ω_p / 2π [Hz].
+    pub fn mesh_frequency_hz(&self, pinion_speed: f64) -> f64 {
+        f64::from(self.pinion_teeth) * pinion_speed / (2.0 * PI)
+    }
+
+    /// f_roll = f_mesh / ε_α [Hz] (thesis section 6.2).
+    pub fn rolling_frequency_hz(&self, pinion_speed: f64) -> f64 {
+        self.mesh_frequency_hz(pinion_speed) / self.transverse_contact_ratio
+    }
+
+    /// Speed ratio r_p / r_w = z_p / z_w.
+    pub fn ratio(&self) -> f64 {
+        f64::from(self.pinion_teeth) / f64::from(self.wheel_teeth)
+    }
+}
+
+/// The whole gearbox's derived geometry.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TransmissionGeometry {
+    /// The seven pairs, thesis order (1st..6th, reverse).
+    pub pairs: [PairGeometry; 7],
+    /// ε1, ε2 of figure 4.2 [rad] (from the definition if given, else from the triangle of
+    /// centre distances: input–shaft 1 (pairs 1–4), input–shaft 2 (pairs 5–6), shaft 1–shaft 2
+    /// (reverse pair), by the law of cosines: ε1 is the angle at shaft 1 between the line to
+    /// the input shaft and the line to shaft 2, ε2 likewise at shaft 2).
+    pub epsilon: [f64; 2],
+}
+
+impl TransmissionGeometry {
+    /// Check the whole definition (field rules first, then each pair's geometry, then that the
+    /// pairs on one output shaft share one centre distance within 0.01 mm and that the three
+    /// shaft axes form a triangle) and derive the geometry.
+    pub fn from_def(def: &TransmissionDef, origin: &str) -> Result<Self, DefinitionError> {
+        check_definition_fields(def, origin)?;
+        let mut derived = Vec::with_capacity(def.pairs.len());
+        for (index, pair) in def.pairs.iter().enumerate() {
+            derived.push(PairGeometry::from_def(
+                pair,
+                &pair_field_prefix(index),
+                origin,
+            )?);
+        }
+        let pairs: [PairGeometry; 7] = derived.try_into().map_err(|v: Vec<PairGeometry>| {
+            DefinitionError::new(
+                origin,
+                "pairs",
+                format!("{} entries", v.len()),
+                "exactly 7 gear pairs are required (1st..6th, reverse)",
+            )
+        })?;
+
+        // Pairs on one output shaft share one centre distance.
+        for (index, pair) in def.pairs.iter().enumerate() {
+            if index == REVERSE {
+                continue;
+            }
+            let first = def
+                .pairs
+                .iter()
+                .enumerate()
+                .find(|(i, p)| *i != REVERSE && p.output_shaft == pair.output_shaft);
+            if let Some((first_index, first_pair)) = first {
+                let diff = (pair.centre_distance_mm - first_pair.centre_distance_mm) * 1e-3;
+                if diff.abs() > SHARED_CENTRE_DISTANCE_TOLERANCE {
+                    return Err(DefinitionError::new(
+                        origin,
+                        format!("{}.centre_distance_mm", pair_field_prefix(index)),
+                        pair.centre_distance_mm,
+                        format!(
+                            "pairs on output shaft {} must share one centre distance (within \
+                             {:.2} mm): {}.centre_distance_mm = {}",
+                            pair.output_shaft,
+                            mm(SHARED_CENTRE_DISTANCE_TOLERANCE),
+                            pair_field_prefix(first_index),
+                            first_pair.centre_distance_mm
+                        ),
+                    ));
+                }
+            }
+        }
+
+        // The triangle of shaft axes: input–shaft 1, input–shaft 2, shaft 1–shaft 2.
+        let [p1, _, _, _, p5, _, p_rev] = &pairs;
+        let input_to_1 = p1.centre_distance;
+        let input_to_2 = p5.centre_distance;
+        let shaft_to_shaft = p_rev.centre_distance;
+        let sides = [input_to_1, input_to_2, shaft_to_shaft];
+        let longest = sides.iter().copied().fold(0.0_f64, f64::max);
+        let sum: f64 = sides.iter().sum();
+        if !(longest < sum - longest) {
+            return Err(DefinitionError::new(
+                origin,
+                format!("{}.centre_distance_mm", pair_field_prefix(REVERSE)),
+                def.pairs
+                    .get(REVERSE)
+                    .map_or(mm(shaft_to_shaft), |p| p.centre_distance_mm),
+                format!(
+                    "the three shaft axes must form a triangle: input–shaft 1 = {:.3} mm \
+                     (pairs 1–4), input–shaft 2 = {:.3} mm (pairs 5–6), shaft 1–shaft 2 = \
+                     {:.3} mm (reverse); each side must be shorter than the sum of the others",
+                    mm(input_to_1),
+                    mm(input_to_2),
+                    mm(shaft_to_shaft)
+                ),
+            ));
+        }
+        let law_of_cosines = |adjacent_a: f64, adjacent_b: f64, opposite: f64| {
+            ((adjacent_a * adjacent_a + adjacent_b * adjacent_b - opposite * opposite)
+                / (2.0 * adjacent_a * adjacent_b))
+                .clamp(-1.0, 1.0)
+                .acos()
+        };
+        let triangle = [
+            law_of_cosines(input_to_1, shaft_to_shaft, input_to_2),
+            law_of_cosines(input_to_2, shaft_to_shaft, input_to_1),
+        ];
+        let mut epsilon = triangle;
+        for (eps, shaft) in epsilon.iter_mut().zip(&def.shafts) {
+            if let Some(deg) = shaft.epsilon_deg {
+                *eps = deg.to_radians();
+            }
+        }
+        Ok(Self { pairs, epsilon })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// inv 20° = tan 20° − 20° π/180 = 0.363970 − 0.349066 = 0.014904 (gear tables).
+    #[test]
+    fn involute_and_its_inverse() {
+        let twenty = 20.0_f64.to_radians();
+        assert!((involute(twenty) - 0.014904).abs() < 1e-6);
+        let back = inverse_involute(0.014904).unwrap();
+        assert!((back.to_degrees() - 20.0).abs() < 1e-3);
+        assert_eq!(inverse_involute(0.0), None);
+        assert_eq!(inverse_involute(-0.01), None);
+        assert_eq!(inverse_involute(f64::NAN), None);
+        assert_eq!(inverse_involute(1e6), None);
+    }
+}

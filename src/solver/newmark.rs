@@ -1,1 +1,676 @@
-//! Newmark integrators (placeholder).
+//! The two Newmark integrators of M q̈ = Q(t, q, q̇) (thesis section 3.7 and a production
+//! variant), written over the [`System`] trait.
+//!
+//! Both use the Newmark update (Newmark 1959; Timoshenko et al. 1974, as cited in section 3.7)
+//!
+//! ```text
+//! q_{n+1} = q_n + h v_n + h² [(½ − β) a_n + β a_{n+1}]
+//! v_{n+1} = v_n + h [(1 − γ) a_n + γ a_{n+1}]
+//! ```
+//!
+//! - **Thesis mode** ([`advance_thesis`]): Newmark's *linear acceleration method*, γ = ½,
+//!   β = ⅙ (section 3.7: γ = ½ for no numerical damping, β = ⅙ for accuracy, conditionally
+//!   stable), fixed step, each step iterated by substitution a^{k+1} = M⁻¹ Q(t+h, q^k, v^k)
+//!   until the displacement change satisfies the convergence criterion eq. 3.41,
+//!   max_i w_i |q^{k+1}_i − q^k_i| ≤ ξ.
+//! - **Production mode** ([`advance_adaptive`]): the implicit *trapezoidal rule* (Newmark's
+//!   average acceleration method, γ = ½, β = ¼: unconditionally stable, no numerical damping),
+//!   solved by modified Newton on the analytic Jacobian, with the Zienkiewicz–Xie local error
+//!   estimate e = (β − ⅙) h² (a_{n+1} − a_n) and step-size control.
+//!
+//! Held coordinates (`active = false`) keep q and v bit for bit and have a = 0. Nothing here
+//! allocates on the heap while stepping (the LU factorisation is nalgebra's fixed-size one);
+//! only the error paths build a `String`.
+
+use super::{Evaluation, Matrix, NewmarkState, Rejection, StepStats, System, Vector, N};
+use crate::error::SolverError;
+
+/// γ of both schemes (section 3.7: γ = ½ minimises numerical damping).
+pub const GAMMA: f64 = 0.5;
+/// β of the thesis's linear acceleration method (section 3.7).
+pub const THESIS_BETA: f64 = 1.0 / 6.0;
+/// β of the production scheme (trapezoidal rule / average acceleration).
+pub const TRAPEZOIDAL_BETA: f64 = 0.25;
+
+/// Newton stops when the (predicted) remaining displacement correction is below this fraction
+/// of the local error tolerance, in the weighted metric.
+const NEWTON_TOLERANCE_FRACTION: f64 = 0.01;
+/// Modified Newton refreshes the Jacobian and refactors when the observed contraction rate of
+/// the corrections exceeds this.
+const NEWTON_SLOW_RATE: f64 = 0.5;
+/// Safety factor of the step-size controller.
+const STEP_SAFETY: f64 = 0.9;
+/// Bounds of the step-size ratio h_new / h after an accepted or error-rejected step.
+const STEP_MIN_RATIO: f64 = 0.2;
+const STEP_MAX_RATIO: f64 = 2.0;
+/// Step ratio after the physics refused a trial state (a film closed).
+const REJECTION_RATIO: f64 = 0.25;
+/// Step ratio after Newton failed.
+const NEWTON_FAILURE_RATIO: f64 = 0.5;
+/// Production mode stretches a step by up to this fraction rather than leave a remainder
+/// below this fraction of the step before t_end.
+const SLIVER_FRACTION: f64 = 0.01;
+/// Thesis mode: a remainder below this fraction of the fixed step is floating-point rounding
+/// of the step count, not a real remainder, and is absorbed into the last step.
+const THESIS_ROUNDING_FRACTION: f64 = 1e-6;
+
+/// Settings of thesis mode (section 3.7).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ThesisSettings {
+    /// Fixed step h [s] (the thesis uses 1 µs). The last step of an interval is shortened to
+    /// land on its end.
+    pub step: f64,
+    /// ξ of the convergence criterion eq. 3.41, in the weighted metric of
+    /// [`System::error_weights`] (metres of gap).
+    pub xi: f64,
+    /// Iterations of eq. 3.41 per step before the step is declared failed.
+    pub max_iterations: u32,
+}
+
+/// Settings of production mode.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AdaptiveSettings {
+    /// Local error tolerance, weighted max norm of the Zienkiewicz–Xie estimate (metres).
+    pub tolerance: f64,
+    /// Smallest substep before the integrator gives up [s].
+    pub min_step: f64,
+    /// Largest substep [s].
+    pub max_step: f64,
+    /// First substep when the state has no proposal yet (`h_next == 0`) [s].
+    pub initial_step: f64,
+    /// Newton iterations per trial step before the step is rejected.
+    pub max_newton: u32,
+}
+
+/// Compute a₀ = M⁻¹ Q(t₀, q₀, v₀) (held coordinates: a = 0) and return a ready
+/// [`NewmarkState`] with no step proposal (`h_next = 0`).
+///
+/// Fails (with `time = t0`) when the physics rejects the initial state or returns a
+/// non-finite force.
+pub fn initial_state<S: System>(
+    sys: &mut S,
+    t0: f64,
+    q0: Vector,
+    v0: Vector,
+) -> Result<NewmarkState, SolverError> {
+    if !t0.is_finite() {
+        return Err(setting_error(t0, "t0", t0, "must be finite"));
+    }
+    for i in 0..N {
+        if !q0[i].is_finite() {
+            return Err(setting_error(
+                t0,
+                &format!("q0[{i}]"),
+                q0[i],
+                "must be finite",
+            ));
+        }
+        if !v0[i].is_finite() {
+            return Err(setting_error(
+                t0,
+                &format!("v0[{i}]"),
+                v0[i],
+                "must be finite",
+            ));
+        }
+    }
+    let model = Model::of(sys);
+    let mut eval = Evaluation::default();
+    let mut stats = StepStats::default();
+    evaluate(sys, t0, &q0, &v0, false, &mut eval, &mut stats).map_err(|r| SolverError {
+        time: t0,
+        mesh: r.mesh,
+        cause: format!("the initial state was rejected: {}", r.cause),
+    })?;
+    Ok(NewmarkState {
+        t: t0,
+        q: q0,
+        v: v0,
+        a: model.acceleration(&eval.force),
+        h_next: 0.0,
+    })
+}
+
+/// Thesis mode (section 3.7): Newmark's linear acceleration method (γ = ½, β = ⅙) with the
+/// fixed step `set.step`, from `st.t` to `t_end` (the last step is shortened to land exactly
+/// on `t_end`; step times are `t_start + k h`, so time does not accumulate rounding).
+///
+/// Each step starts from the predictor a⁰ = a_n and iterates
+/// q^k = q_n + h v_n + h²[(½ − β) a_n + β a^k], v^k = v_n + h[(1 − γ) a_n + γ a^k],
+/// a^{k+1} = M⁻¹ Q(t + h, q^k, v^k) until eq. 3.41, max_i w_i |q^{k+1}_i − q^k_i| ≤ ξ, holds;
+/// the step is then accepted with (q^{k+1}, v^{k+1}, a^{k+1}) and [`System::on_accept`] is
+/// called. A fixed-step method cannot shorten its step, so a [`Rejection`] from the physics,
+/// a non-finite force, or no convergence within `max_iterations` is a [`SolverError`] with the
+/// time of the last accepted step (`st` is then that step's state). Counters are added to
+/// `stats`.
+pub fn advance_thesis<S: System>(
+    sys: &mut S,
+    st: &mut NewmarkState,
+    t_end: f64,
+    set: &ThesisSettings,
+    stats: &mut StepStats,
+) -> Result<(), SolverError> {
+    check_interval(st, t_end)?;
+    check_positive(st.t, "ThesisSettings.step", set.step)?;
+    check_positive(st.t, "ThesisSettings.xi", set.xi)?;
+    if set.max_iterations == 0 {
+        return Err(setting_error(
+            st.t,
+            "ThesisSettings.max_iterations",
+            0,
+            "must be at least 1",
+        ));
+    }
+    let model = Model::of(sys);
+    let mut eval = Evaluation::default();
+    let t_start = st.t;
+    let mut step_index: f64 = 0.0;
+    while st.t < t_end {
+        step_index += 1.0;
+        let mut t_new = t_start + step_index * set.step;
+        if t_new >= t_end - THESIS_ROUNDING_FRACTION * set.step {
+            t_new = t_end;
+        }
+        let h = t_new - st.t;
+        if h <= 0.0 {
+            return Err(resolution_error(st.t, set.step));
+        }
+        let (q, v, a) = thesis_step(sys, &model, st, t_new, h, set, stats, &mut eval)?;
+        st.t = t_new;
+        st.q = q;
+        st.v = v;
+        st.a = a;
+        stats.accepted += 1;
+        sys.on_accept(st.t, h, &st.q, &st.v, &st.a);
+    }
+    Ok(())
+}
+
+/// Production mode: the implicit trapezoidal rule (Newmark γ = ½, β = ¼; unconditionally
+/// stable, no numerical damping) with adaptive substeps, from `st.t` to exactly `t_end`.
+///
+/// Each trial step of size h solves M a_{n+1} = Q(t+h, q_{n+1}, v_{n+1}) (q_{n+1}, v_{n+1}
+/// from the Newmark relations) by modified Newton on the iteration matrix
+/// S = M/(β h²) − ∂Q/∂q − (γ/(β h)) ∂Q/∂q̇ (held coordinates: identity rows and columns;
+/// applied as β h² S with the acceleration as unknown), starting from the predictor a = a_n,
+/// factorised once per trial and refactorised with a fresh Jacobian when the corrections
+/// contract slower than ½; it has converged when the predicted remaining displacement
+/// correction is below 1 % of the tolerance (weighted metric). The Zienkiewicz–Xie local
+/// error estimate e = (β − ⅙) h² (a_{n+1} − a_n) (weighted max norm) accepts the step if
+/// ‖e‖ ≤ tol; the next step is h · clamp(0.9 (tol/‖e‖)^{1/3}, 0.2, 2) (no growth right after
+/// a rejection), capped at `max_step`. A trial is rejected and shortened on ‖e‖ > tol (same
+/// formula), Newton failure (× ½) or a [`Rejection`] from the physics (× ¼). The step never
+/// passes `t_end`, and a step that would leave less than 1 % of itself before `t_end` is
+/// stretched to land (so a landing step may exceed `max_step` by up to 1 %). When a
+/// rejection would take h below `min_step`, it fails with a [`SolverError`] carrying the last
+/// accepted time (`st` is that state) and, when the final failure was a physics rejection,
+/// its mesh. [`System::on_accept`] is called after every accepted step; `st.h_next` keeps the
+/// controller's proposal between calls. Counters are added to `stats`.
+pub fn advance_adaptive<S: System>(
+    sys: &mut S,
+    st: &mut NewmarkState,
+    t_end: f64,
+    set: &AdaptiveSettings,
+    stats: &mut StepStats,
+) -> Result<(), SolverError> {
+    check_interval(st, t_end)?;
+    check_positive(st.t, "AdaptiveSettings.tolerance", set.tolerance)?;
+    check_positive(st.t, "AdaptiveSettings.min_step", set.min_step)?;
+    check_positive(st.t, "AdaptiveSettings.initial_step", set.initial_step)?;
+    check_positive(st.t, "AdaptiveSettings.max_step", set.max_step)?;
+    if set.max_step < set.min_step {
+        return Err(setting_error(
+            st.t,
+            "AdaptiveSettings.max_step",
+            set.max_step,
+            "must be at least AdaptiveSettings.min_step",
+        ));
+    }
+    if set.max_newton == 0 {
+        return Err(setting_error(
+            st.t,
+            "AdaptiveSettings.max_newton",
+            0,
+            "must be at least 1",
+        ));
+    }
+    let model = Model::of(sys);
+    let mut eval = Evaluation::default();
+    let mut h_proposed = if st.h_next > 0.0 && st.h_next.is_finite() {
+        st.h_next
+    } else {
+        set.initial_step
+    };
+    h_proposed = h_proposed.clamp(set.min_step, set.max_step);
+    let mut rejected_since_accept = false;
+    while st.t < t_end {
+        let remaining = t_end - st.t;
+        let h_wanted = h_proposed.min(set.max_step);
+        // Land on t_end; stretch by up to 1 % rather than leave a sliver.
+        let lands = remaining <= (1.0 + SLIVER_FRACTION) * h_wanted;
+        let h = if lands { remaining } else { h_wanted };
+        let t_new = if lands { t_end } else { st.t + h };
+        if t_new <= st.t {
+            return Err(resolution_error(st.t, h));
+        }
+        let outcome = trapezoidal_step(sys, &model, st, t_new, h, set, stats, &mut eval);
+        let failure = match outcome {
+            Ok((q, v, a)) => {
+                let error = model.local_error(h, &a, &st.a);
+                if error <= set.tolerance {
+                    st.t = t_new;
+                    st.q = q;
+                    st.v = v;
+                    st.a = a;
+                    stats.accepted += 1;
+                    sys.on_accept(st.t, h, &st.q, &st.v, &st.a);
+                    let mut ratio = error_ratio(set.tolerance, error);
+                    if rejected_since_accept {
+                        ratio = ratio.min(1.0);
+                    }
+                    rejected_since_accept = false;
+                    // A step shortened to land says nothing against the step wanted.
+                    h_proposed = (h * ratio).max(if h < h_wanted { h_wanted } else { 0.0 });
+                    h_proposed = h_proposed.clamp(set.min_step, set.max_step);
+                    st.h_next = h_proposed;
+                    continue;
+                }
+                TrialFailure::Error(error)
+            }
+            Err(failure) => failure,
+        };
+        stats.rejected += 1;
+        rejected_since_accept = true;
+        let h_shrunk = h * failure.step_ratio(set.tolerance);
+        if h_shrunk < set.min_step {
+            return Err(failure.into_error(st.t, h_shrunk, set));
+        }
+        h_proposed = h_shrunk;
+    }
+    Ok(())
+}
+
+/// Constant data of the system, copied once per advance call (so the system can be borrowed
+/// mutably for evaluations).
+struct Model {
+    mass: Vector,
+    active: [bool; N],
+    weights: Vector,
+}
+
+impl Model {
+    fn of<S: System>(sys: &S) -> Self {
+        Self {
+            mass: *sys.mass(),
+            active: *sys.active(),
+            weights: *sys.error_weights(),
+        }
+    }
+
+    /// a = M⁻¹ Q on active coordinates, 0 on held ones (M diagonal).
+    fn acceleration(&self, force: &Vector) -> Vector {
+        let mut a = Vector::zeros();
+        for i in 0..N {
+            if self.active[i] {
+                a[i] = force[i] / self.mass[i];
+            }
+        }
+        a
+    }
+
+    /// max_i w_i |d_i| over active coordinates (the metric of eq. 3.41 and of the tolerance).
+    fn weighted_norm(&self, d: &Vector) -> f64 {
+        let mut norm = 0.0_f64;
+        for i in 0..N {
+            if self.active[i] {
+                let e = self.weights[i] * d[i].abs();
+                // NaN compares false: propagate it so callers see a non-finite norm.
+                if e.is_nan() {
+                    return f64::NAN;
+                }
+                norm = norm.max(e);
+            }
+        }
+        norm
+    }
+
+    /// Zienkiewicz–Xie local displacement error estimate of the Newmark family,
+    /// e = (β − ⅙) h² (a_{n+1} − a_n), weighted max norm.
+    fn local_error(&self, h: f64, a_new: &Vector, a_old: &Vector) -> f64 {
+        let scale = (TRAPEZOIDAL_BETA - 1.0 / 6.0) * h * h;
+        (self.weighted_norm(&(a_new - a_old)) * scale).abs()
+    }
+
+    /// The explicit parts of the Newmark update (section 3.7):
+    /// q̃ = q_n + h v_n + h² (½ − β) a_n, ṽ = v_n + h (1 − γ) a_n; held coordinates keep q_n,
+    /// v_n.
+    fn newmark_explicit_part(&self, st: &NewmarkState, h: f64, beta: f64) -> (Vector, Vector) {
+        let mut q_tilde = st.q;
+        let mut v_tilde = st.v;
+        for i in 0..N {
+            if self.active[i] {
+                q_tilde[i] = st.q[i] + h * st.v[i] + h * h * (0.5 - beta) * st.a[i];
+                v_tilde[i] = st.v[i] + h * (1.0 - GAMMA) * st.a[i];
+            }
+        }
+        (q_tilde, v_tilde)
+    }
+}
+
+impl Model {
+    /// The implicit parts of the Newmark update (section 3.7): q = q̃ + β h² a,
+    /// v = ṽ + γ h a on active coordinates; held ones keep q̃ = q_n, ṽ = v_n bit for bit.
+    fn newmark_implicit_part(
+        &self,
+        q_tilde: &Vector,
+        v_tilde: &Vector,
+        a: &Vector,
+        beta_h2: f64,
+        gamma_h: f64,
+    ) -> (Vector, Vector) {
+        let mut q = *q_tilde;
+        let mut v = *v_tilde;
+        for i in 0..N {
+            if self.active[i] {
+                q[i] += beta_h2 * a[i];
+                v[i] += gamma_h * a[i];
+            }
+        }
+        (q, v)
+    }
+}
+
+/// One evaluation of Q, counted, with non-finite results turned into a rejection.
+fn evaluate<S: System>(
+    sys: &mut S,
+    t: f64,
+    q: &Vector,
+    v: &Vector,
+    jacobian: bool,
+    eval: &mut Evaluation,
+    stats: &mut StepStats,
+) -> Result<(), Rejection> {
+    stats.evaluations += 1;
+    sys.evaluate(t, q, v, jacobian, eval)?;
+    let finite = eval.force.iter().all(|f| f.is_finite())
+        && (!jacobian
+            || (eval.d_force_dq.iter().all(|f| f.is_finite())
+                && eval.d_force_dv.iter().all(|f| f.is_finite())));
+    if finite {
+        Ok(())
+    } else {
+        Err(Rejection {
+            mesh: None,
+            cause: "the force evaluation returned a non-finite value",
+        })
+    }
+}
+
+/// One step of the linear acceleration method iterated to eq. 3.41 (see [`advance_thesis`]).
+#[allow(clippy::too_many_arguments)]
+fn thesis_step<S: System>(
+    sys: &mut S,
+    model: &Model,
+    st: &NewmarkState,
+    t_new: f64,
+    h: f64,
+    set: &ThesisSettings,
+    stats: &mut StepStats,
+    eval: &mut Evaluation,
+) -> Result<(Vector, Vector, Vector), SolverError> {
+    let (q_tilde, v_tilde) = model.newmark_explicit_part(st, h, THESIS_BETA);
+    let beta_h2 = THESIS_BETA * h * h;
+    let gamma_h = GAMMA * h;
+    // Predictor a⁰ = a_n.
+    let mut a = st.a;
+    let (mut q, mut v) = model.newmark_implicit_part(&q_tilde, &v_tilde, &a, beta_h2, gamma_h);
+    let mut change = f64::INFINITY;
+    for _ in 0..set.max_iterations {
+        evaluate(sys, t_new, &q, &v, false, eval, stats).map_err(|r| SolverError {
+            time: st.t,
+            mesh: r.mesh,
+            cause: format!(
+                "thesis mode: the state at t = {t_new:.9} s was rejected ({}); the fixed step \
+                 h = {h:.3e} s cannot be shortened",
+                r.cause
+            ),
+        })?;
+        a = model.acceleration(&eval.force);
+        let (q_next, v_next) =
+            model.newmark_implicit_part(&q_tilde, &v_tilde, &a, beta_h2, gamma_h);
+        v = v_next;
+        change = model.weighted_norm(&(q_next - q));
+        q = q_next;
+        if change <= set.xi {
+            return Ok((q, v, a));
+        }
+        if !change.is_finite() {
+            break;
+        }
+    }
+    Err(SolverError {
+        time: st.t,
+        mesh: None,
+        cause: format!(
+            "thesis mode: the iteration of eq. 3.41 did not converge at t = {t_new:.9} s: \
+             displacement change {change:.3e} > xi = {:.3e} after {} iterations \
+             (reduce ThesisSettings.step = {:.3e} s)",
+            set.xi, set.max_iterations, set.step
+        ),
+    })
+}
+
+/// Why a trial step of production mode was not accepted.
+#[derive(Debug, Clone, Copy)]
+enum TrialFailure {
+    /// The physics refused a trial state.
+    Rejected(Rejection),
+    /// Newton's corrections grew although the Jacobian was fresh.
+    NewtonDiverged,
+    /// Newton did not converge within `max_newton` iterations.
+    NewtonNotConverged,
+    /// The iteration matrix could not be factorised.
+    Singular,
+    /// The local error estimate exceeded the tolerance.
+    Error(f64),
+}
+
+impl TrialFailure {
+    /// h_retry / h.
+    fn step_ratio(&self, tolerance: f64) -> f64 {
+        match self {
+            TrialFailure::Rejected(_) => REJECTION_RATIO,
+            TrialFailure::NewtonDiverged
+            | TrialFailure::NewtonNotConverged
+            | TrialFailure::Singular => NEWTON_FAILURE_RATIO,
+            TrialFailure::Error(e) => error_ratio(tolerance, *e).min(STEP_SAFETY),
+        }
+    }
+
+    fn into_error(self, time: f64, h: f64, set: &AdaptiveSettings) -> SolverError {
+        let (mesh, reason) = match self {
+            TrialFailure::Rejected(r) => (r.mesh, format!("the state was rejected: {}", r.cause)),
+            TrialFailure::NewtonDiverged => (None, "the Newton iteration diverged".to_string()),
+            TrialFailure::NewtonNotConverged => (
+                None,
+                format!(
+                    "the Newton iteration did not converge in AdaptiveSettings.max_newton = {} \
+                     iterations",
+                    set.max_newton
+                ),
+            ),
+            TrialFailure::Singular => (None, "the iteration matrix is singular".to_string()),
+            TrialFailure::Error(e) => (
+                None,
+                format!(
+                    "the local error estimate {e:.3e} exceeds AdaptiveSettings.tolerance = {:.3e}",
+                    set.tolerance
+                ),
+            ),
+        };
+        SolverError {
+            time,
+            mesh,
+            cause: format!(
+                "{reason}; the substep would fall to {h:.3e} s, below AdaptiveSettings.min_step = \
+                 {:.3e} s",
+                set.min_step
+            ),
+        }
+    }
+}
+
+/// h_new / h = clamp(0.9 (tol/‖e‖)^{1/3}, 0.2, 2) (local error of order h³).
+fn error_ratio(tolerance: f64, error: f64) -> f64 {
+    if error > 0.0 {
+        (STEP_SAFETY * (tolerance / error).cbrt()).clamp(STEP_MIN_RATIO, STEP_MAX_RATIO)
+    } else {
+        STEP_MAX_RATIO
+    }
+}
+
+/// One trial step of the trapezoidal rule by modified Newton (see [`advance_adaptive`]).
+/// Returns (q_{n+1}, v_{n+1}, a_{n+1}).
+#[allow(clippy::too_many_arguments)]
+fn trapezoidal_step<S: System>(
+    sys: &mut S,
+    model: &Model,
+    st: &NewmarkState,
+    t_new: f64,
+    h: f64,
+    set: &AdaptiveSettings,
+    stats: &mut StepStats,
+    eval: &mut Evaluation,
+) -> Result<(Vector, Vector, Vector), TrialFailure> {
+    let (q_tilde, v_tilde) = model.newmark_explicit_part(st, h, TRAPEZOIDAL_BETA);
+    let beta_h2 = TRAPEZOIDAL_BETA * h * h;
+    let gamma_h = GAMMA * h;
+    let newton_tolerance = NEWTON_TOLERANCE_FRACTION * set.tolerance;
+    // The unknown is a_{n+1} (q and v follow from the Newmark relations): iterating on a
+    // avoids recovering it as (q − q̃)/(β h²), which would cancel digits of large q.
+    // Predictor a = a_n.
+    let mut a = st.a;
+    let mut factorization = None;
+    let mut refresh = true;
+    let mut previous_norm = f64::INFINITY;
+    for iteration in 0..set.max_newton {
+        let (q, v) = model.newmark_implicit_part(&q_tilde, &v_tilde, &a, beta_h2, gamma_h);
+        let fresh = refresh;
+        evaluate(sys, t_new, &q, &v, fresh, eval, stats).map_err(TrialFailure::Rejected)?;
+        if fresh {
+            factorization = Some(iteration_matrix(model, eval, beta_h2, gamma_h).lu());
+            stats.factorizations += 1;
+            refresh = false;
+        }
+        let Some(lu) = factorization.as_ref() else {
+            return Err(TrialFailure::Singular);
+        };
+        // Newton correction (β h² S) Δa = −R, R = M a − Q(t+h, q, v); held rows: 0.
+        let mut correction = Vector::zeros();
+        for i in 0..N {
+            if model.active[i] {
+                correction[i] = eval.force[i] - model.mass[i] * a[i];
+            }
+        }
+        if !lu.solve_mut(&mut correction) {
+            return Err(TrialFailure::Singular);
+        }
+        for i in 0..N {
+            if model.active[i] {
+                a[i] += correction[i];
+            }
+        }
+        // Size of the correction as a displacement, Δq = β h² Δa, in the weighted metric.
+        let norm = beta_h2 * model.weighted_norm(&correction);
+        if !norm.is_finite() {
+            return Err(TrialFailure::NewtonDiverged);
+        }
+        // Rounding floor: displacements cannot be resolved below a few ulps.
+        let floor = 16.0 * f64::EPSILON * model.weighted_norm(&q);
+        let rate = if iteration > 0 {
+            norm / previous_norm
+        } else {
+            0.0
+        };
+        // Predicted remaining error of a linearly converging iteration (rate/(1 − rate)).
+        let remaining = if iteration > 0 && rate < 1.0 {
+            rate / (1.0 - rate) * norm
+        } else {
+            norm
+        };
+        if remaining <= newton_tolerance.max(floor) {
+            let (q, v) = model.newmark_implicit_part(&q_tilde, &v_tilde, &a, beta_h2, gamma_h);
+            return Ok((q, v, a));
+        }
+        if iteration > 0 && rate >= 1.0 && fresh {
+            return Err(TrialFailure::NewtonDiverged);
+        }
+        if rate > NEWTON_SLOW_RATE {
+            refresh = true;
+        }
+        previous_norm = norm;
+    }
+    Err(TrialFailure::NewtonNotConverged)
+}
+
+/// The production iteration matrix S = M/(β h²) − ∂Q/∂q − (γ/(β h)) ∂Q/∂q̇, scaled by β h²
+/// because the unknown is the acceleration: β h² S = M − β h² ∂Q/∂q − γ h ∂Q/∂q̇. Held rows
+/// and columns are replaced by the identity.
+fn iteration_matrix(model: &Model, eval: &Evaluation, beta_h2: f64, gamma_h: f64) -> Matrix {
+    let mut s = -eval.d_force_dq * beta_h2 - eval.d_force_dv * gamma_h;
+    for i in 0..N {
+        s[(i, i)] += model.mass[i];
+    }
+    for i in 0..N {
+        if !model.active[i] {
+            s.row_mut(i).fill(0.0);
+            s.column_mut(i).fill(0.0);
+            s[(i, i)] = 1.0;
+        }
+    }
+    s
+}
+
+fn check_interval(st: &NewmarkState, t_end: f64) -> Result<(), SolverError> {
+    if !st.t.is_finite() {
+        return Err(setting_error(
+            st.t,
+            "NewmarkState.t",
+            st.t,
+            "must be finite",
+        ));
+    }
+    if !t_end.is_finite() || t_end < st.t {
+        return Err(setting_error(
+            st.t,
+            "t_end",
+            t_end,
+            "must be finite and not before the current time",
+        ));
+    }
+    Ok(())
+}
+
+fn check_positive(time: f64, name: &str, value: f64) -> Result<(), SolverError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(setting_error(time, name, value, "must be finite and > 0"))
+    }
+}
+
+fn setting_error(time: f64, name: &str, value: impl std::fmt::Display, rule: &str) -> SolverError {
+    SolverError {
+        time,
+        mesh: None,
+        cause: format!("`{name}` = {value}: {rule}"),
+    }
+}
+
+fn resolution_error(time: f64, h: f64) -> SolverError {
+    SolverError {
+        time,
+        mesh: None,
+        cause: format!("the substep {h:.3e} s is below the time resolution at t = {time:.9} s"),
+    }
+}

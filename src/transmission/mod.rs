@@ -11,6 +11,7 @@ use serde::Deserialize;
 mod validate;
 
 pub use validate::validate;
+pub(crate) use validate::{check_definition_fields, check_pair_fields};
 
 /// Names of the seven pairs in thesis order (1st..6th, reverse).
 pub const PAIR_NAMES: [&str; 7] = ["1st", "2nd", "3rd", "4th", "5th", "6th", "reverse"];
@@ -199,23 +200,47 @@ impl std::fmt::Display for DefinitionError {
 
 impl std::error::Error for DefinitionError {}
 
+impl DefinitionError {
+    /// An error at `field` of the definition from `origin`: `value` broke `rule`.
+    pub fn new(
+        origin: &str,
+        field: impl Into<String>,
+        value: impl std::fmt::Display,
+        rule: impl Into<String>,
+    ) -> Self {
+        Self {
+            origin: origin.to_string(),
+            field: field.into(),
+            value: value.to_string(),
+            rule: rule.into(),
+        }
+    }
+}
+
+/// The field-path prefix of pair `index` (0-based, thesis order) in error messages:
+/// `pairs[2] (3rd)`.
+pub fn pair_field_prefix(index: usize) -> String {
+    match PAIR_NAMES.get(index) {
+        Some(name) => format!("pairs[{index}] ({name})"),
+        None => format!("pairs[{index}]"),
+    }
+}
+
 impl TransmissionDef {
     /// Parse and validate a definition from TOML text. `origin` names the source in errors.
     pub fn from_toml_str(text: &str, origin: &str) -> Result<Self, DefinitionError> {
         let def: TransmissionDef = toml::from_str(text).map_err(|e| {
-            // toml's message names the key and the line/column.
-            let span = e
-                .span()
-                .map(|s| {
-                    let line = text[..s.start.min(text.len())].matches('\n').count() + 1;
-                    format!("line {line}")
-                })
-                .unwrap_or_default();
+            // toml's message names the key (unknown / missing field, wrong type); the span
+            // gives the line, and the line's text and enclosing table are added here.
+            let (field, value) = match e.span() {
+                Some(span) => toml_location(text, span.start),
+                None => (String::new(), String::new()),
+            };
             DefinitionError {
                 origin: origin.to_string(),
-                field: span,
-                value: String::new(),
-                rule: format!("TOML: {}", e.message()),
+                field,
+                value,
+                rule: format!("TOML: {}", e.message().trim().replace('\n', "; ")),
             }
         })?;
         validate(&def, origin)?;
@@ -238,6 +263,56 @@ impl TransmissionDef {
     pub fn reference() -> Result<Self, DefinitionError> {
         Self::from_toml_str(REFERENCE_TOML, "resources/reference-transaxle.toml")
     }
+}
+
+/// Where a TOML parse error is: (`line N (in pairs[1] (2nd))`, the line's text in
+/// backticks). Byte-based, so it cannot panic on any offset or any text.
+fn toml_location(text: &str, offset: usize) -> (String, String) {
+    let bytes = text.as_bytes();
+    let end = offset.min(bytes.len());
+    let line_no = bytes
+        .get(..end)
+        .map_or(0, |b| b.iter().filter(|&&c| c == b'\n').count())
+        + 1;
+    let mut table: Option<String> = None;
+    let mut array_counts: Vec<(String, usize)> = Vec::new();
+    for line in text.lines().take(line_no) {
+        let line = line.trim_start();
+        if let Some(rest) = line.strip_prefix("[[") {
+            let name = rest.split("]]").next().unwrap_or("").trim().to_string();
+            let count = match array_counts.iter_mut().find(|(n, _)| *n == name) {
+                Some((_, c)) => {
+                    *c += 1;
+                    *c
+                }
+                None => {
+                    array_counts.push((name.clone(), 1));
+                    1
+                }
+            };
+            let index = count - 1;
+            table = Some(if name == "pairs" {
+                pair_field_prefix(index)
+            } else {
+                format!("{name}[{index}]")
+            });
+        } else if let Some(rest) = line.strip_prefix('[') {
+            table = Some(format!("[{}]", rest.split(']').next().unwrap_or("").trim()));
+        }
+    }
+    let field = match table {
+        Some(t) => format!("line {line_no} (in {t})"),
+        None => format!("line {line_no}"),
+    };
+    let line_text: String = text
+        .lines()
+        .nth(line_no - 1)
+        .unwrap_or("")
+        .trim()
+        .chars()
+        .take(100)
+        .collect();
+    (field, format!("`{line_text}`"))
 }
 
 /// Text of the shipped reference transaxle (compiled in, so the library works without files).

@@ -1,7 +1,548 @@
-//! Validation of a transmission definition (placeholder).
-use super::{DefinitionError, TransmissionDef};
+//! Validation of a transmission definition: every rule returns a [`DefinitionError`] naming
+//! the field (a path such as `pairs[2] (3rd).backlash_um`), the value and the rule. The
+//! first broken rule is returned.
+//!
+//! Two layers:
+//! - field rules (this module): counts, names and order, signs, ranges, which optional
+//!   fields go together;
+//! - geometric rules ([`crate::physics::mesh::PairGeometry::from_def`] and
+//!   [`crate::physics::mesh::TransmissionGeometry::from_def`]): tip above base circle,
+//!   contact ratio, interference, profile shifts against centre distance, one centre
+//!   distance per output shaft, the triangle of shaft axes.
+//!
+//! [`validate`] runs both. Unknown keys, missing fields and wrong types are caught while
+//! parsing (serde, `deny_unknown_fields`), see [`super::TransmissionDef::from_toml_str`].
 
-/// Check every rule; the first broken one is returned.
-pub fn validate(_def: &TransmissionDef, _origin: &str) -> Result<(), DefinitionError> {
+#![allow(
+    clippy::neg_cmp_op_on_partial_ord,
+    reason = "`!(x > y)` is deliberate: it also rejects NaN, which `x <= y` would let through"
+)]
+
+use super::{
+    pair_field_prefix, BearingDef, DefinitionError, GearPairDef, LubricantDef, ShaftDef,
+    TransmissionDef, PAIR_NAMES, REVERSE,
+};
+use crate::physics::mesh::TransmissionGeometry;
+
+/// Smallest tooth number accepted.
+pub const MIN_TEETH: u32 = 5;
+/// Open range of the normal pressure angle α_n [deg].
+pub const NORMAL_PRESSURE_ANGLE_RANGE_DEG: (f64, f64) = (5.0, 35.0);
+/// Half-open range [min, max) of the helix angle β [deg].
+pub const HELIX_ANGLE_RANGE_DEG: (f64, f64) = (0.0, 45.0);
+/// Bearing names in order.
+pub const BEARING_NAMES: [&str; 4] = ["a", "b", "c", "d"];
+/// Lowest temperature of a viscosity law's validity range [°C] (absolute zero).
+const ABSOLUTE_ZERO_C: f64 = -273.15;
+
+/// Check every rule (field rules, then the derived geometry); the first broken one is
+/// returned.
+pub fn validate(def: &TransmissionDef, origin: &str) -> Result<(), DefinitionError> {
+    TransmissionGeometry::from_def(def, origin).map(|_| ())
+}
+
+/// Shorthand for the error constructor.
+fn err(
+    origin: &str,
+    field: impl Into<String>,
+    value: impl std::fmt::Display,
+    rule: impl Into<String>,
+) -> DefinitionError {
+    DefinitionError::new(origin, field, value, rule)
+}
+
+/// `value` must be finite and > 0.
+fn positive(origin: &str, field: &str, value: f64, what: &str) -> Result<(), DefinitionError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(err(
+            origin,
+            field,
+            value,
+            format!("{what} must be finite and positive (> 0)"),
+        ))
+    }
+}
+
+/// `value` must be finite and ≥ 0.
+fn non_negative(origin: &str, field: &str, value: f64, what: &str) -> Result<(), DefinitionError> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(())
+    } else {
+        Err(err(
+            origin,
+            field,
+            value,
+            format!("{what} must be finite and not negative (≥ 0)"),
+        ))
+    }
+}
+
+/// `value` must be finite.
+fn finite(origin: &str, field: &str, value: f64, what: &str) -> Result<(), DefinitionError> {
+    if value.is_finite() {
+        Ok(())
+    } else {
+        Err(err(origin, field, value, format!("{what} must be finite")))
+    }
+}
+
+/// The rules of the whole definition that need no derived geometry, including the field
+/// rules of every pair ([`check_pair_fields`]) and those that depend on a pair's position
+/// (name, output shaft).
+pub(crate) fn check_definition_fields(
+    def: &TransmissionDef,
+    origin: &str,
+) -> Result<(), DefinitionError> {
+    if def.pairs.len() != PAIR_NAMES.len() {
+        return Err(err(
+            origin,
+            "pairs",
+            format!("{} entries", def.pairs.len()),
+            format!(
+                "exactly {} gear pairs are required, in thesis order: {}",
+                PAIR_NAMES.len(),
+                PAIR_NAMES.join(", ")
+            ),
+        ));
+    }
+    for (index, (pair, expected)) in def.pairs.iter().zip(PAIR_NAMES).enumerate() {
+        let prefix = pair_field_prefix(index);
+        if pair.name != expected {
+            return Err(err(
+                origin,
+                format!("{prefix}.name"),
+                format!("\"{}\"", pair.name),
+                format!(
+                    "pairs must be in thesis order ({}): entry {index} must be named \"{expected}\"",
+                    PAIR_NAMES.join(", ")
+                ),
+            ));
+        }
+        check_pair_fields(pair, &prefix, origin)?;
+        let shaft = if index < 4 { 1 } else { 2 };
+        if pair.output_shaft != shaft {
+            let layout = if index == REVERSE {
+                "the reverse wheel runs on output shaft 2 (its pinion is the 1st wheel on shaft 1)"
+                    .to_string()
+            } else {
+                format!(
+                    "the {expected} wheel runs on output shaft {shaft} (shaft 1: 1st–4th, \
+                     shaft 2: 5th, 6th, reverse)"
+                )
+            };
+            return Err(err(
+                origin,
+                format!("{prefix}.output_shaft"),
+                pair.output_shaft,
+                format!("output_shaft must be 1 or 2 and match the layout: {layout}"),
+            ));
+        }
+    }
+
+    if def.shafts.len() != 2 {
+        return Err(err(
+            origin,
+            "shafts",
+            format!("{} entries", def.shafts.len()),
+            "exactly 2 output shafts are required (shaft 1: 1st–4th, shaft 2: 5th, 6th, reverse)",
+        ));
+    }
+    for (index, shaft) in def.shafts.iter().enumerate() {
+        check_shaft(shaft, &format!("shafts[{index}]"), origin)?;
+    }
+
+    if def.bearings.len() != BEARING_NAMES.len() {
+        return Err(err(
+            origin,
+            "bearings",
+            format!("{} entries", def.bearings.len()),
+            "exactly 4 bearings are required: a, b (shaft 1), c, d (shaft 2)",
+        ));
+    }
+    for (index, (bearing, expected)) in def.bearings.iter().zip(BEARING_NAMES).enumerate() {
+        let prefix = format!("bearings[{index}]");
+        if bearing.name != expected {
+            return Err(err(
+                origin,
+                format!("{prefix}.name"),
+                format!("\"{}\"", bearing.name),
+                format!(
+                    "bearings must be named a, b, c, d in this order: entry {index} must be \
+                     named \"{expected}\""
+                ),
+            ));
+        }
+        check_bearing(bearing, &prefix, origin)?;
+    }
+
+    check_lubricant(&def.lubricant, origin)?;
+    positive(
+        origin,
+        "input_shaft_inertia",
+        def.input_shaft_inertia,
+        "the input-shaft inertia [kg·m²]",
+    )?;
+    Ok(())
+}
+
+/// The rules of one pair that need no derived geometry (called by
+/// [`crate::physics::mesh::PairGeometry::from_def`] before it derives anything).
+pub(crate) fn check_pair_fields(
+    pair: &GearPairDef,
+    prefix: &str,
+    origin: &str,
+) -> Result<(), DefinitionError> {
+    let f = |name: &str| format!("{prefix}.{name}");
+    for (name, teeth) in [
+        ("pinion_teeth", pair.pinion_teeth),
+        ("wheel_teeth", pair.wheel_teeth),
+    ] {
+        if teeth < MIN_TEETH {
+            return Err(err(
+                origin,
+                f(name),
+                teeth,
+                format!("a gear needs at least {MIN_TEETH} teeth"),
+            ));
+        }
+    }
+    positive(
+        origin,
+        &f("normal_module_mm"),
+        pair.normal_module_mm,
+        "the normal module",
+    )?;
+    let (lo, hi) = NORMAL_PRESSURE_ANGLE_RANGE_DEG;
+    let alpha_n = pair.normal_pressure_angle_deg;
+    if !(alpha_n > lo && alpha_n < hi) {
+        return Err(err(
+            origin,
+            f("normal_pressure_angle_deg"),
+            alpha_n,
+            format!("the normal pressure angle must be in ({lo}°, {hi}°)"),
+        ));
+    }
+    let (lo, hi) = HELIX_ANGLE_RANGE_DEG;
+    let beta = pair.helix_angle_deg;
+    if !(beta >= lo && beta < hi) {
+        return Err(err(
+            origin,
+            f("helix_angle_deg"),
+            beta,
+            format!("the helix angle must be in [{lo}°, {hi}°)"),
+        ));
+    }
+    positive(
+        origin,
+        &f("face_width_mm"),
+        pair.face_width_mm,
+        "the face width",
+    )?;
+    positive(
+        origin,
+        &f("centre_distance_mm"),
+        pair.centre_distance_mm,
+        "the centre distance",
+    )?;
+    finite(
+        origin,
+        &f("pinion_profile_shift"),
+        pair.pinion_profile_shift,
+        "the profile-shift coefficient",
+    )?;
+    finite(
+        origin,
+        &f("wheel_profile_shift"),
+        pair.wheel_profile_shift,
+        "the profile-shift coefficient",
+    )?;
+
+    // Tip geometry: both tip radii or both addenda, not a mix, not neither.
+    let radii = [pair.pinion_tip_radius_mm, pair.wheel_tip_radius_mm];
+    let addenda = [pair.pinion_addendum, pair.wheel_addendum];
+    let radii_given = radii.iter().filter(|r| r.is_some()).count();
+    let addenda_given = addenda.iter().filter(|a| a.is_some()).count();
+    let tip_rule = "give either both tip radii (pinion_tip_radius_mm, wheel_tip_radius_mm) or \
+                    both addendum coefficients (pinion_addendum, wheel_addendum), not a mix";
+    match (radii_given, addenda_given) {
+        (2, 0) | (0, 2) => {}
+        (0, 0) => {
+            return Err(err(
+                origin,
+                f("pinion_tip_radius_mm"),
+                "(missing, and no addenda)",
+                format!("the tip geometry is missing: {tip_rule}"),
+            ))
+        }
+        _ => {
+            let given: Vec<&str> = [
+                ("pinion_tip_radius_mm", radii[0].is_some()),
+                ("wheel_tip_radius_mm", radii[1].is_some()),
+                ("pinion_addendum", addenda[0].is_some()),
+                ("wheel_addendum", addenda[1].is_some()),
+            ]
+            .iter()
+            .filter(|(_, g)| *g)
+            .map(|(n, _)| *n)
+            .collect();
+            return Err(err(
+                origin,
+                f(given.first().copied().unwrap_or("pinion_tip_radius_mm")),
+                format!("(given: {})", given.join(", ")),
+                tip_rule,
+            ));
+        }
+    }
+    for (name, value) in [
+        ("pinion_tip_radius_mm", pair.pinion_tip_radius_mm),
+        ("wheel_tip_radius_mm", pair.wheel_tip_radius_mm),
+    ] {
+        if let Some(v) = value {
+            positive(origin, &f(name), v, "the tip radius")?;
+        }
+    }
+    for (name, value) in [
+        ("pinion_addendum", pair.pinion_addendum),
+        ("wheel_addendum", pair.wheel_addendum),
+    ] {
+        if let Some(v) = value {
+            positive(origin, &f(name), v, "the tip addendum coefficient")?;
+        }
+    }
+
+    if !(pair.backlash_um.is_finite() && pair.backlash_um > 0.0) {
+        return Err(err(
+            origin,
+            f("backlash_um"),
+            pair.backlash_um,
+            "the normal backlash must be finite and positive: negative or zero backlash is not \
+             allowed (the films share it)",
+        ));
+    }
+    if !(pair.output_shaft == 1 || pair.output_shaft == 2) {
+        return Err(err(
+            origin,
+            f("output_shaft"),
+            pair.output_shaft,
+            "output_shaft must be 1 or 2",
+        ));
+    }
+    positive(
+        origin,
+        &f("wheel_inertia"),
+        pair.wheel_inertia,
+        "the wheel inertia [kg·m²]",
+    )?;
+    positive(
+        origin,
+        &f("bore_radius_mm"),
+        pair.bore_radius_mm,
+        "the bore radius",
+    )?;
+    positive(
+        origin,
+        &f("bore_length_mm"),
+        pair.bore_length_mm,
+        "the bore length",
+    )?;
+    positive(
+        origin,
+        &f("bore_clearance_um"),
+        pair.bore_clearance_um,
+        "the bore radial clearance",
+    )?;
+    Ok(())
+}
+
+fn check_shaft(shaft: &ShaftDef, prefix: &str, origin: &str) -> Result<(), DefinitionError> {
+    positive(
+        origin,
+        &format!("{prefix}.mass"),
+        shaft.mass,
+        "the shaft mass [kg]",
+    )?;
+    if let Some(eps) = shaft.epsilon_deg {
+        if !(eps.is_finite() && eps > 0.0 && eps < 180.0) {
+            return Err(err(
+                origin,
+                format!("{prefix}.epsilon_deg"),
+                eps,
+                "the angle ε must be in (0°, 180°) (omit it to derive it from the centre \
+                 distances)",
+            ));
+        }
+    }
+    Ok(())
+}
+
+fn check_bearing(bearing: &BearingDef, prefix: &str, origin: &str) -> Result<(), DefinitionError> {
+    let f = |name: &str| format!("{prefix}.{name}");
+    let rule = "give either `stiffness` or all of roller_length_mm, rollers and \
+                contact_angle_deg, not both";
+    let geometry = [
+        bearing.roller_length_mm.is_some(),
+        bearing.rollers.is_some(),
+        bearing.contact_angle_deg.is_some(),
+    ];
+    let geometry_given = geometry.iter().filter(|g| **g).count();
+    match (bearing.stiffness, geometry_given) {
+        (Some(k), 0) => positive(origin, &f("stiffness"), k, "the bearing stiffness")?,
+        (Some(k), _) => {
+            return Err(err(
+                origin,
+                f("stiffness"),
+                k,
+                format!("{rule} (stiffness and roller geometry are both given)"),
+            ))
+        }
+        (None, 3) => {
+            if let Some(l) = bearing.roller_length_mm {
+                positive(origin, &f("roller_length_mm"), l, "the roller length")?;
+            }
+            if let Some(m) = bearing.rollers {
+                if m == 0 {
+                    return Err(err(
+                        origin,
+                        f("rollers"),
+                        m,
+                        "a bearing needs at least 1 roller",
+                    ));
+                }
+            }
+            if let Some(a) = bearing.contact_angle_deg {
+                if !(a.is_finite() && a > 0.0 && a < 90.0) {
+                    return Err(err(
+                        origin,
+                        f("contact_angle_deg"),
+                        a,
+                        "the contact angle must be in (0°, 90°)",
+                    ));
+                }
+            }
+        }
+        (None, _) => {
+            let missing: Vec<&str> = ["roller_length_mm", "rollers", "contact_angle_deg"]
+                .iter()
+                .zip(geometry)
+                .filter(|(_, g)| !*g)
+                .map(|(n, _)| *n)
+                .collect();
+            return Err(err(
+                origin,
+                f(missing.first().copied().unwrap_or("stiffness")),
+                "(missing)",
+                format!("{rule}; missing: {}", missing.join(", ")),
+            ));
+        }
+    }
+    non_negative(
+        origin,
+        &f("radial_clearance_um"),
+        bearing.radial_clearance_um,
+        "the radial clearance",
+    )?;
+    non_negative(origin, &f("preload_um"), bearing.preload_um, "the preload")?;
+    if bearing.radial_clearance_um > 0.0 && bearing.preload_um > 0.0 {
+        return Err(err(
+            origin,
+            f("preload_um"),
+            bearing.preload_um,
+            format!(
+                "a bearing has either a clearance or a preload, not both (radial_clearance_um = {})",
+                bearing.radial_clearance_um
+            ),
+        ));
+    }
+    Ok(())
+}
+
+fn check_lubricant(lubricant: &LubricantDef, origin: &str) -> Result<(), DefinitionError> {
+    let (t_min, t_max) = match *lubricant {
+        LubricantDef::Vogel {
+            a,
+            b,
+            c,
+            t_min_c,
+            t_max_c,
+        } => {
+            positive(origin, "lubricant.a", a, "the Vogel coefficient a [Pa·s]")?;
+            positive(
+                origin,
+                "lubricant.b",
+                b,
+                "the Vogel coefficient b [°C] (viscosity falls with temperature)",
+            )?;
+            finite(origin, "lubricant.c", c, "the Vogel coefficient c [°C]")?;
+            finite(
+                origin,
+                "lubricant.t_min_c",
+                t_min_c,
+                "the lowest valid temperature",
+            )?;
+            if !(t_min_c + c > 0.0) {
+                return Err(err(
+                    origin,
+                    "lubricant.t_min_c",
+                    t_min_c,
+                    format!(
+                        "the Vogel law needs T + c > 0 over its whole range (c = {c}): raise \
+                         t_min_c above {}",
+                        -c
+                    ),
+                ));
+            }
+            (t_min_c, t_max_c)
+        }
+        LubricantDef::Walther {
+            nu40_mm2s,
+            nu100_mm2s,
+            density_kg_m3,
+            t_min_c,
+            t_max_c,
+        } => {
+            positive(
+                origin,
+                "lubricant.nu100_mm2s",
+                nu100_mm2s,
+                "the kinematic viscosity at 100 °C",
+            )?;
+            if !(nu40_mm2s.is_finite() && nu40_mm2s > nu100_mm2s) {
+                return Err(err(
+                    origin,
+                    "lubricant.nu40_mm2s",
+                    nu40_mm2s,
+                    format!(
+                        "the Walther law needs nu40 > nu100 > 0 (nu100_mm2s = {nu100_mm2s}): \
+                         viscosity falls with temperature"
+                    ),
+                ));
+            }
+            positive(
+                origin,
+                "lubricant.density_kg_m3",
+                density_kg_m3,
+                "the density",
+            )?;
+            (t_min_c, t_max_c)
+        }
+    };
+    if !(t_min.is_finite() && t_min > ABSOLUTE_ZERO_C) {
+        return Err(err(
+            origin,
+            "lubricant.t_min_c",
+            t_min,
+            "the lowest valid temperature must be finite and above −273.15 °C",
+        ));
+    }
+    if !(t_max.is_finite() && t_max > t_min) {
+        return Err(err(
+            origin,
+            "lubricant.t_max_c",
+            t_max,
+            format!("the validity range needs t_min_c < t_max_c (t_min_c = {t_min})"),
+        ));
+    }
     Ok(())
 }

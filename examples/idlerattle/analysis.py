@@ -1,0 +1,134 @@
+"""Post-processing of a run: settling, amplitude spectra, peaks and per-gear rattle metrics.
+
+All metrics are taken after an initial settling time (default :data:`DEFAULT_SETTLE_S`),
+which the report states: the start transient of the initial conditions (thesis section 3.7,
+errata 7) is not part of the steady idle response.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from . import GEAR_NAMES, PAIRS
+
+#: Default initial settling time discarded before any metric or spectrum [s].
+DEFAULT_SETTLE_S = 0.2
+
+#: Rattle threshold: inertia torque = drag torque (thesis 3.8.2, RR = 1).
+RATTLE_THRESHOLD = 1.0
+
+
+def settled_mask(time: np.ndarray, settle_s: float) -> np.ndarray:
+    """Samples at or after ``settle_s`` (the first one whose time ≥ settle_s − 1e-12)."""
+    return np.asarray(time) >= settle_s - 1e-12
+
+
+def check_settle(time: np.ndarray, settle_s: float, min_samples: int = 2) -> None:
+    """Raise ValueError when fewer than ``min_samples`` samples remain after ``settle_s``."""
+    remaining = int(np.count_nonzero(settled_mask(time, settle_s)))
+    if remaining < min_samples:
+        end = float(time[-1]) if len(time) else 0.0
+        raise ValueError(
+            f"settle time {settle_s:g} s leaves {remaining} samples of a run ending at "
+            f"{end:g} s: use a longer --duration or a shorter --settle"
+        )
+
+
+def amplitude_spectrum(values: np.ndarray, sample_interval_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """Single-sided amplitude spectrum with a (periodic) Hann window, mean removed.
+
+    Scaled so that a sinusoid a·cos(2π f t) on a bin shows a peak of height a (amplitude,
+    not power): |X_k| · 2 / Σ w. Returns (frequencies [Hz], amplitudes [unit of values]).
+    """
+    x = np.asarray(values, dtype=float)
+    x = x - np.mean(x)
+    window = 0.5 - 0.5 * np.cos(2.0 * np.pi * np.arange(x.size) / x.size)
+    spectrum = np.fft.rfft(x * window)
+    amplitude = np.abs(spectrum) * 2.0 / np.sum(window)
+    amplitude[0] *= 0.5
+    freqs = np.fft.rfftfreq(x.size, sample_interval_s)
+    return freqs, amplitude
+
+
+def top_peaks(
+    freqs: np.ndarray, amplitude: np.ndarray, f_max: float, count: int, f_min: float = 0.0
+) -> list[tuple[float, float]]:
+    """The ``count`` highest local maxima with f_min < f ≤ f_max, highest first, as
+    (frequency [Hz], amplitude); a peak is interpolated over its three bins (parabola)."""
+    from scipy.signal import find_peaks
+
+    band = (freqs > f_min) & (freqs <= f_max)
+    idx_band = np.flatnonzero(band)
+    if idx_band.size < 3:
+        return []
+    local, _ = find_peaks(amplitude[idx_band])
+    peaks = []
+    for j in local:
+        k = idx_band[j]
+        a, b, c = amplitude[k - 1], amplitude[k], amplitude[k + 1]
+        denom = a - 2.0 * b + c
+        shift = 0.5 * (a - c) / denom if denom != 0.0 else 0.0
+        df = freqs[1] - freqs[0]
+        peaks.append((float(freqs[k] + shift * df), float(b)))
+    peaks.sort(key=lambda p: -p[1])
+    return peaks[:count]
+
+
+def peak_near(
+    freqs: np.ndarray, amplitude: np.ndarray, frequency_hz: float, tolerance_hz: float
+) -> float:
+    """Largest amplitude within ±tolerance of a frequency."""
+    band = np.abs(freqs - frequency_hz) <= tolerance_hz
+    return float(np.max(amplitude[band])) if np.any(band) else 0.0
+
+
+def rms(values: np.ndarray) -> float:
+    """Root mean square (about zero, as the thesis's figure 6.5)."""
+    v = np.asarray(values, dtype=float)
+    return float(np.sqrt(np.mean(v * v))) if v.size else math.nan
+
+
+def gear_metrics(outputs: dict[str, np.ndarray], time: np.ndarray, settle_s: float) -> list[dict]:
+    """One row per gear: RMS wheel acceleration [rad/s²], minimum drive and coast film [µm],
+    peak rattle ratio, fraction of time with rattle ratio > 1, peak squeeze-to-roll ratio,
+    impacts per second, fraction of intervals with a regime warning. Only pairs whose
+    outputs are present (all seven for 11/7 DOF) are listed."""
+    check_settle(time, settle_s)
+    mask = settled_mask(time, settle_s)
+    t = np.asarray(time)[mask]
+    span = float(t[-1] - t[0]) if t.size > 1 else math.nan
+    rows = []
+    for i in range(1, PAIRS + 1):
+        acc = outputs.get(f"wheel[{i}].acceleration")
+        if acc is None:
+            continue
+
+        def series(name: str, default: float = math.nan) -> np.ndarray:
+            values = outputs.get(f"mesh[{i}].{name}")
+            if values is None:
+                return np.full(t.size, default)
+            return np.asarray(values, dtype=float)[mask]
+
+        drive_min = series("min_film_thickness")
+        coast_min = series("min_coast_film_thickness")
+        rattle = series("rattle_ratio")
+        squeeze = series("squeeze_to_roll")
+        impacts = series("impacts")
+        warnings = series("regime_warning", 0.0)
+        rows.append(
+            {
+                "gear": GEAR_NAMES[i - 1],
+                "pair": i,
+                "rms_acceleration_rad_s2": rms(np.asarray(acc, dtype=float)[mask]),
+                "min_drive_film_um": float(np.min(drive_min)) * 1e6,
+                "min_coast_film_um": float(np.min(coast_min)) * 1e6,
+                "peak_rattle_ratio": float(np.max(rattle)),
+                "time_fraction_rattle_above_1": float(np.mean(rattle > RATTLE_THRESHOLD)),
+                "peak_squeeze_to_roll": float(np.max(squeeze)),
+                "impacts_per_s": float(impacts[-1] - impacts[0]) / span if span > 0 else math.nan,
+                "regime_warning_fraction": float(np.mean(warnings > 0.5)),
+            }
+        )
+    return rows

@@ -1,0 +1,208 @@
+"""The thesis's case studies and the command line and pipeline every study script shares:
+simulate through the FMU → per-gear metrics → figures → summary.csv, printed table,
+natural_frequencies.csv, results.npz and report.html in the output directory."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from . import GEAR_NAMES, PAIRS, analysis, frequencies, plots, report, signals
+from .run import DEFAULT_OUTPUT_INTERVAL_S, RunFailed, RunSpec, simulate
+
+#: Simulated time of a --quick run [s] and its settling time [s].
+QUICK_DURATION_S = 0.4
+QUICK_SETTLE_S = 0.1
+
+#: FMI enumeration values (src/fmi2/variables.rs).
+FLANK_MODELS = {"two_flank": 1, "thesis": 2}
+SOLVER_METHODS = {"adaptive": 1, "thesis": 2}
+
+
+@dataclass
+class CaseStudy:
+    """A named operating point: excitation, oil temperature [°C], FMI parameters."""
+
+    name: str
+    title: str
+    excitation: object
+    oil_temperature_c: float
+    parameters: dict = field(default_factory=dict)
+    transmission: Path | None = None
+    pairs: tuple[int, ...] = tuple(range(1, PAIRS + 1))
+    default_duration_s: float = 1.0
+
+
+def vehicle_case1() -> CaseStudy:
+    """Thesis section 6.3, first case: reference transaxle, 810 rpm idle, 39.4 °C, 11 DOF."""
+    return CaseStudy(
+        name="case1",
+        title="Case 1 (vehicle idle, 810 rpm, 11 DOF)",
+        excitation=signals.engine_idle_excitation(810.0),
+        oil_temperature_c=39.4,
+        parameters={"model.dof": 11},
+    )
+
+
+def vehicle_case2() -> CaseStudy:
+    """Thesis section 6.3, second case: as case 1 at 24.2 °C (η = 0.09512 Pa·s)."""
+    return CaseStudy(
+        name="case2",
+        title="Case 2 (vehicle idle, 810 rpm, 11 DOF)",
+        excitation=signals.engine_idle_excitation(810.0),
+        oil_temperature_c=24.2,
+        parameters={"model.dof": 11},
+    )
+
+
+def rig_case() -> CaseStudy:
+    """Thesis section 6.4, third case: test rig, 616.4 rpm mean + 10 Hz sinusoid, 28.51 °C."""
+    return CaseStudy(
+        name="rig",
+        title="Case 3 (test rig, 616.4 rpm + 10 Hz sinusoid, 11 DOF)",
+        excitation=signals.rig_excitation(),
+        oil_temperature_c=28.51,
+        parameters={"model.dof": 11},
+    )
+
+
+def add_common_arguments(parser: argparse.ArgumentParser, default_duration_s: float = 1.0) -> None:
+    parser.add_argument("--duration", type=float, default=None,
+                        help=f"simulated time [s] (default {default_duration_s:g}; "
+                             f"--quick: {QUICK_DURATION_S:g})")
+    parser.add_argument("--quick", action="store_true",
+                        help=f"short run for tests: {QUICK_DURATION_S:g} s, settling "
+                             f"{QUICK_SETTLE_S:g} s")
+    parser.add_argument("--settle", type=float, default=None,
+                        help=f"initial settling time discarded before metrics/spectra [s] "
+                             f"(default {analysis.DEFAULT_SETTLE_S:g}; --quick: {QUICK_SETTLE_S:g})")
+    parser.add_argument("--out", type=Path, default=Path("out"), help="output directory (default out/)")
+    parser.add_argument("--output-interval", type=float, default=DEFAULT_OUTPUT_INTERVAL_S,
+                        help=f"communication/output interval [s] (default {DEFAULT_OUTPUT_INTERVAL_S:g})")
+    parser.add_argument("--fmu", type=Path, default=None,
+                        help="the FMU (default target/fmu/IdleRattle.fmu or $IDLE_RATTLE_FMU)")
+    parser.add_argument("--solver", choices=sorted(SOLVER_METHODS), default=None,
+                        help="solver.method: adaptive (default) or thesis (fixed-step Newmark)")
+    parser.add_argument("--flank-model", choices=sorted(FLANK_MODELS), default=None,
+                        help="model.flank_model: two_flank (default) or thesis (single film)")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def durations(args, default_duration_s: float = 1.0) -> tuple[float, float]:
+    """(duration, settle) [s] from --duration/--settle/--quick."""
+    duration = args.duration if args.duration is not None else (
+        QUICK_DURATION_S if args.quick else default_duration_s)
+    settle = args.settle if args.settle is not None else (
+        QUICK_SETTLE_S if args.quick else analysis.DEFAULT_SETTLE_S)
+    if not duration > settle >= 0.0:
+        raise SystemExit(f"--duration {duration:g} must exceed --settle {settle:g} (≥ 0)")
+    return duration, settle
+
+
+def model_options(args) -> dict:
+    """FMI parameters chosen on the command line (--solver, --flank-model)."""
+    options = {}
+    if getattr(args, "solver", None):
+        options["solver.method"] = SOLVER_METHODS[args.solver]
+    if getattr(args, "flank_model", None):
+        options["model.flank_model"] = FLANK_MODELS[args.flank_model]
+    return options
+
+
+def pair_frequencies(transmission, speed_rpm: float, oil_temperature_c: float):
+    """({pair: (mesh Hz, rolling Hz)}, natural frequencies [Hz], problems) from the CLI."""
+    frequencies.LAST_PROBLEM.clear()
+    found = frequencies.inspect(transmission, speed_rpm, oil_temperature_c)
+    if found is None:
+        return {}, [], list(frequencies.LAST_PROBLEM)
+    marks = {
+        i + 1: (p.mesh_frequency_hz, p.rolling_frequency_hz)
+        for i, p in enumerate(found.pairs[:PAIRS])
+    }
+    return marks, list(found.natural_frequencies_hz), []
+
+
+def run_study(study: CaseStudy, args, extra_notes: list[str] | None = None) -> dict:
+    """Simulate one case through the FMU and write the full report to ``args.out``."""
+    duration, settle = durations(args, study.default_duration_s)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    parameters = dict(study.parameters)
+    parameters.update(model_options(args))
+    if study.transmission is not None:
+        parameters.setdefault("transmission_file", str(Path(study.transmission).resolve()))
+    spec = RunSpec(
+        excitation=study.excitation,
+        oil_temperature_c=study.oil_temperature_c,
+        duration_s=duration,
+        output_interval_s=args.output_interval,
+        parameters=parameters,
+        label=study.name,
+    )
+    print(f"{study.title}: {study.excitation.describe()}; oil {study.oil_temperature_c:g} °C; "
+          f"{duration:g} s simulated, output every {args.output_interval:g} s")
+    try:
+        result = simulate(spec, fmu=args.fmu, progress=not args.no_progress)
+    except RunFailed as failure:
+        print(failure.result.failure_report(), file=sys.stderr)
+        raise SystemExit(1) from None
+    rows = [r for r in analysis.gear_metrics(result.outputs, result.time, settle)
+            if r["pair"] in study.pairs]
+    natural = result.natural_frequencies()
+    marks, cli_natural, problems = pair_frequencies(
+        study.transmission, study.excitation.mean_speed_rpm, study.oil_temperature_c)
+    source = "FMU eigen.frequency"
+    if not any(f > 0 for f in natural):
+        natural, source = cli_natural, "idle-rattle inspect"
+    ctx = plots.PlotContext(
+        case=study.title,
+        oil_temperature_c=study.oil_temperature_c,
+        settle_s=settle,
+        out_dir=out,
+        engine_marks=study.excitation.marked_frequencies(),
+        pair_frequencies=marks,
+        natural_frequencies_hz=[f for f in natural if f > 0],
+    )
+    figures = plots.all_figures(result.time, result.outputs, result.inputs, study.pairs, rows, ctx)
+    report.write_summary_csv(rows, out / "summary.csv")
+    report.write_natural_frequencies_csv(natural, out / "natural_frequencies.csv")
+    result.save_npz(out / "results.npz")
+    notes = [
+        f"{study.title}; oil temperature {study.oil_temperature_c:g} °C",
+        study.excitation.describe(),
+        f"simulated {duration:g} s through the FMU (fmpy FMU2Slave, output interval "
+        f"{args.output_interval:g} s) in {result.wall_time_s:.1f} s wall time",
+        f"metrics and spectra after an initial settling time of {settle:g} s",
+        f"FMI parameters: {parameters or 'defaults'}",
+        f"natural frequencies from {source}",
+    ]
+    if marks:
+        notes.append("meshing/rolling frequencies from `idle-rattle inspect` at "
+                     f"{study.excitation.mean_speed_rpm:g} rpm")
+    notes += [f"note: {p}" for p in problems]
+    notes += extra_notes or []
+    report.write_html(out / "report.html", f"IdleRattle — {study.title}, oil "
+                      f"{study.oil_temperature_c:g} °C", rows, natural, figures, notes)
+    print()
+    print(report.format_table(rows))
+    print(report.format_natural_frequencies(natural))
+    print(f"settling time discarded: {settle:g} s")
+    for p in problems:
+        print(f"note: {p}")
+    print(f"wrote {out / 'summary.csv'}, {out / 'report.html'} and {len(figures)} figures")
+    return {"rows": rows, "figures": figures, "result": result, "natural": natural}
+
+
+def main_for(study_factory, description: str, argv=None) -> dict:
+    """Command line of a single-case script."""
+    study = study_factory()
+    parser = argparse.ArgumentParser(description=description)
+    add_common_arguments(parser, study.default_duration_s)
+    args = parser.parse_args(argv)
+    return run_study(study, args)
+
+
+__all__ = ["CaseStudy", "GEAR_NAMES", "run_study", "main_for", "vehicle_case1",
+           "vehicle_case2", "rig_case"]

@@ -1,0 +1,268 @@
+"""Thesis-style figures of one run (matplotlib, Agg backend, PNG files).
+
+Per gear: the wheel acceleration time history and its amplitude spectrum with the engine
+orders, the pair's meshing and rolling frequencies (and rolling harmonics) marked (figures
+6.1, 6.13, 6.14); drive and coast film thickness in µm with the film spectrum (6.2); rattle
+ratio with the threshold line 1 and the squeeze-to-roll ratio (6.16–6.18). For the run: the
+input-shaft acceleration spectrum (3.10), the output-shaft displacement spectra (6.6, 6.7)
+and the bearing force spectra, with the natural frequencies marked. Everything after the
+settling time; titles say case, gear and temperature.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from . import GEAR_NAMES  # noqa: E402
+from .analysis import RATTLE_THRESHOLD, amplitude_spectrum, settled_mask  # noqa: E402
+
+#: Upper frequency of the wheel and film spectra [Hz] (mesh frequencies ≤ 510 Hz, third
+#: rolling harmonics ≤ 910 Hz at idle).
+WHEEL_SPECTRUM_MAX_HZ = 1200.0
+#: Upper frequency of the shaft and bearing spectra [Hz] (shaft modes 1.8–2.1 kHz).
+SHAFT_SPECTRUM_MAX_HZ = 3000.0
+
+_ENGINE_STYLE = dict(color="0.35", linestyle="--", linewidth=0.8)
+_MESH_STYLE = dict(color="tab:red", linestyle="-", linewidth=0.9)
+_ROLL_STYLE = dict(color="tab:green", linestyle=":", linewidth=1.1)
+_NATURAL_STYLE = dict(color="tab:purple", linestyle="-.", linewidth=0.8)
+
+
+@dataclass
+class PlotContext:
+    """What every figure needs besides the data."""
+
+    case: str
+    oil_temperature_c: float
+    settle_s: float
+    out_dir: Path
+    engine_marks: list[tuple[float, str]] = field(default_factory=list)
+    #: pair index (1..7) → (mesh frequency [Hz], rolling frequency [Hz])
+    pair_frequencies: dict[int, tuple[float, float]] = field(default_factory=dict)
+    natural_frequencies_hz: list[float] = field(default_factory=list)
+    rolling_harmonics: int = 3
+
+    def title(self, what: str, gear: str | None = None) -> str:
+        gear_part = f" — {gear} gear" if gear else ""
+        return f"{self.case}{gear_part} — oil {self.oil_temperature_c:g} °C — {what}"
+
+
+def _mark(ax, freq: float, label: str, style: dict, f_max: float, level: float) -> None:
+    if not (0.0 < freq <= f_max):
+        return
+    ax.axvline(freq, **style)
+    ax.text(
+        freq, level, f" {label}", rotation=90, va="top", ha="right", fontsize=6.5,
+        color=style["color"], transform=ax.get_xaxis_transform(),
+    )
+
+
+def spectrum_axes(ax, time, values, f_max, unit, scale=1.0):
+    dt = float(time[1] - time[0])
+    freqs, amp = amplitude_spectrum(np.asarray(values) * scale, dt)
+    band = (freqs > 0) & (freqs <= f_max)
+    ax.semilogy(freqs[band], np.maximum(amp[band], 1e-300), color="tab:blue", linewidth=0.7)
+    top = float(np.max(amp[band])) if np.any(band) else 1.0
+    if np.isfinite(top) and top > 0.0:
+        ax.set_ylim(top * 1e-5, top * 3.0)
+    ax.set_xlim(0.0, f_max)
+    ax.set_xlabel("frequency [Hz]")
+    ax.set_ylabel(f"amplitude [{unit}]")
+    ax.grid(True, which="major", alpha=0.3)
+    df = freqs[1] - freqs[0] if freqs.size > 1 else float("nan")
+    ax.text(0.995, 0.02, f"Hann window, Δf = {df:.2f} Hz", transform=ax.transAxes,
+            ha="right", va="bottom", fontsize=6.5, color="0.4")
+
+
+def mark_pair(ax, ctx: PlotContext, pair: int, f_max: float) -> None:
+    for freq, label in ctx.engine_marks:
+        _mark(ax, freq, label, _ENGINE_STYLE, f_max, 0.98)
+    mesh_roll = ctx.pair_frequencies.get(pair)
+    if mesh_roll:
+        mesh, roll = mesh_roll
+        _mark(ax, mesh, f"mesh {mesh:.1f} Hz", _MESH_STYLE, f_max, 0.98)
+        for n in range(1, ctx.rolling_harmonics + 1):
+            label = f"rolling {roll:.1f} Hz" if n == 1 else f"{n}× rolling {n * roll:.0f} Hz"
+            _mark(ax, n * roll, label, _ROLL_STYLE, f_max, 0.60)
+
+
+def mark_natural(ax, ctx: PlotContext, f_max: float, f_min: float = 0.0) -> None:
+    for k, freq in enumerate(ctx.natural_frequencies_hz, start=1):
+        if f_min < freq <= f_max:
+            _mark(ax, freq, f"mode {k}: {freq:.0f} Hz", _NATURAL_STYLE, f_max, 0.60)
+
+
+def _save(fig, ctx: PlotContext, name: str) -> Path:
+    ctx.out_dir.mkdir(parents=True, exist_ok=True)
+    path = ctx.out_dir / name
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def gear_slug(pair: int) -> str:
+    return f"{pair}_{GEAR_NAMES[pair - 1]}"
+
+
+def wheel_acceleration(time, outputs, pair: int, ctx: PlotContext) -> Path:
+    """Figure 6.1/6.13/6.14: wheel acceleration time history and spectrum."""
+    gear = GEAR_NAMES[pair - 1]
+    mask = settled_mask(time, ctx.settle_s)
+    t, acc = np.asarray(time)[mask], np.asarray(outputs[f"wheel[{pair}].acceleration"])[mask]
+    fig, (ax_t, ax_f) = plt.subplots(2, 1, figsize=(10, 7.2))
+    ax_t.plot(t, acc, linewidth=0.6)
+    ax_t.set_xlabel(f"time [s] (first {ctx.settle_s:g} s discarded as settling)")
+    ax_t.set_ylabel("wheel acceleration [rad/s²]")
+    ax_t.set_title(ctx.title("wheel angular acceleration", gear), fontsize=10)
+    ax_t.grid(True, alpha=0.3)
+    spectrum_axes(ax_f, t, acc, WHEEL_SPECTRUM_MAX_HZ, "rad/s²")
+    mark_pair(ax_f, ctx, pair, WHEEL_SPECTRUM_MAX_HZ)
+    ax_f.set_title("amplitude spectrum (engine orders, meshing and rolling frequencies marked)",
+                   fontsize=9)
+    fig.tight_layout()
+    return _save(fig, ctx, f"wheel_{gear_slug(pair)}_acceleration.png")
+
+
+def films(time, outputs, pair: int, ctx: PlotContext) -> Path:
+    """Figure 6.2: drive and coast film thickness [µm] and the drive-film spectrum."""
+    gear = GEAR_NAMES[pair - 1]
+    mask = settled_mask(time, ctx.settle_s)
+    t = np.asarray(time)[mask]
+    drive = np.asarray(outputs[f"mesh[{pair}].film_thickness"])[mask] * 1e6
+    coast_values = outputs.get(f"mesh[{pair}].coast_film_thickness")
+    fig, (ax_t, ax_f) = plt.subplots(2, 1, figsize=(10, 7.2))
+    ax_t.plot(t, drive, linewidth=0.7, label="drive flank")
+    if coast_values is not None:
+        ax_t.plot(t, np.asarray(coast_values)[mask] * 1e6, linewidth=0.7, label="coast flank")
+    ax_t.set_xlabel(f"time [s] (first {ctx.settle_s:g} s discarded as settling)")
+    ax_t.set_ylabel("film thickness [µm]")
+    ax_t.set_title(ctx.title("lubricant film thickness", gear), fontsize=10)
+    ax_t.legend(loc="upper right", fontsize=8)
+    ax_t.grid(True, alpha=0.3)
+    spectrum_axes(ax_f, t, drive, WHEEL_SPECTRUM_MAX_HZ, "µm")
+    mark_pair(ax_f, ctx, pair, WHEEL_SPECTRUM_MAX_HZ)
+    ax_f.set_title("drive-film amplitude spectrum", fontsize=9)
+    fig.tight_layout()
+    return _save(fig, ctx, f"wheel_{gear_slug(pair)}_film.png")
+
+
+def ratios(time, outputs, pair: int, ctx: PlotContext) -> Path:
+    """Figures 6.16–6.18: rattle ratio (threshold 1) and squeeze-to-roll ratio."""
+    gear = GEAR_NAMES[pair - 1]
+    mask = settled_mask(time, ctx.settle_s)
+    t = np.asarray(time)[mask]
+    rattle = np.asarray(outputs[f"mesh[{pair}].rattle_ratio"])[mask]
+    squeeze = np.asarray(outputs[f"mesh[{pair}].squeeze_to_roll"])[mask]
+    fig, (ax_r, ax_s) = plt.subplots(2, 1, figsize=(10, 6.4), sharex=True)
+    ax_r.plot(t, rattle, linewidth=0.7, label="rattle ratio")
+    ax_r.axhline(RATTLE_THRESHOLD, color="tab:red", linestyle="--", linewidth=1.0,
+                 label="rattle threshold RR = 1")
+    ax_r.set_ylabel("rattle ratio [–]\n(inertia torque / drag torque)")
+    ax_r.set_title(ctx.title("rattle and squeeze-to-roll ratios", gear), fontsize=10)
+    ax_r.legend(loc="upper right", fontsize=8)
+    ax_r.grid(True, alpha=0.3)
+    ax_s.plot(t, squeeze, linewidth=0.7, color="tab:orange")
+    ax_s.set_ylabel("squeeze-to-roll ratio [–]\n(eq. 6.1)")
+    ax_s.set_xlabel(f"time [s] (first {ctx.settle_s:g} s discarded as settling)")
+    ax_s.grid(True, alpha=0.3)
+    fig.tight_layout()
+    return _save(fig, ctx, f"wheel_{gear_slug(pair)}_ratios.png")
+
+
+def input_spectrum(time, inputs, ctx: PlotContext) -> Path:
+    """Figure 3.10: the input-shaft acceleration fed to the FMU, time history and spectrum."""
+    mask = settled_mask(time, ctx.settle_s)
+    t = np.asarray(time)[mask]
+    acc = np.asarray(inputs["input_shaft.acceleration"])[mask]
+    speed = np.asarray(inputs["input_shaft.speed"])[mask] * 30.0 / np.pi
+    fig, (ax_t, ax_f) = plt.subplots(2, 1, figsize=(10, 7.2))
+    ax_t.plot(t, acc, linewidth=0.7, color="tab:blue")
+    ax_t.set_ylabel("input-shaft acceleration [rad/s²]", color="tab:blue")
+    ax_speed = ax_t.twinx()
+    ax_speed.plot(t, speed, linewidth=0.7, color="tab:gray")
+    ax_speed.set_ylabel("input-shaft speed [rpm]", color="tab:gray")
+    ax_t.set_xlabel(f"time [s] (first {ctx.settle_s:g} s discarded as settling)")
+    ax_t.set_title(ctx.title("input-shaft excitation"), fontsize=10)
+    ax_t.grid(True, alpha=0.3)
+    f_max = 200.0
+    spectrum_axes(ax_f, t, acc, f_max, "rad/s²")
+    for freq, label in ctx.engine_marks:
+        _mark(ax_f, freq, label, _ENGINE_STYLE, f_max, 0.98)
+    ax_f.set_title("input-shaft acceleration spectrum (cf. thesis figure 3.10)", fontsize=9)
+    fig.tight_layout()
+    return _save(fig, ctx, "input_excitation.png")
+
+
+def shaft_spectra(time, outputs, ctx: PlotContext) -> Path | None:
+    """Figures 6.6/6.7: output-shaft displacement spectra (x, y; shafts 1 and 2) [µm]."""
+    names = [f"shaft[{j}].{axis}" for j in (1, 2) for axis in ("x", "y")]
+    if not all(n in outputs for n in names):
+        return None
+    mask = settled_mask(time, ctx.settle_s)
+    t = np.asarray(time)[mask]
+    fig, axes = plt.subplots(2, 2, figsize=(12, 7.5))
+    for ax, name in zip(axes.ravel(), names):
+        spectrum_axes(ax, t, np.asarray(outputs[name])[mask], SHAFT_SPECTRUM_MAX_HZ, "µm", 1e6)
+        mark_natural(ax, ctx, SHAFT_SPECTRUM_MAX_HZ, 500.0)
+        ax.set_title(f"output shaft {name[6]} {name[-1]} displacement", fontsize=9)
+    fig.suptitle(ctx.title("output-shaft displacement spectra (natural frequencies marked)"),
+                 fontsize=10)
+    fig.tight_layout()
+    return _save(fig, ctx, "shaft_spectra.png")
+
+
+def bearing_spectra(time, outputs, ctx: PlotContext) -> Path | None:
+    """Bearing force spectra, bearings a..d, x and y [N]."""
+    names = [f"bearing[{k}].force_{axis}" for k in (1, 2, 3, 4) for axis in ("x", "y")]
+    if not all(n in outputs for n in names):
+        return None
+    mask = settled_mask(time, ctx.settle_s)
+    t = np.asarray(time)[mask]
+    fig, axes = plt.subplots(4, 2, figsize=(12, 11))
+    for ax, name in zip(axes.ravel(), names):
+        spectrum_axes(ax, t, np.asarray(outputs[name])[mask], SHAFT_SPECTRUM_MAX_HZ, "N")
+        mark_natural(ax, ctx, SHAFT_SPECTRUM_MAX_HZ, 500.0)
+        bearing = "abcd"[int(name[8]) - 1]
+        ax.set_title(f"bearing {bearing} force {name[-1]}", fontsize=9)
+    fig.suptitle(ctx.title("bearing force spectra (natural frequencies marked)"), fontsize=10)
+    fig.tight_layout()
+    return _save(fig, ctx, "bearing_spectra.png")
+
+
+def rattle_overview(rows: list[dict], ctx: PlotContext) -> Path:
+    """Bar chart per gear: peak rattle ratio (threshold 1) and RMS acceleration."""
+    gears = [r["gear"] for r in rows]
+    fig, (ax_r, ax_a) = plt.subplots(1, 2, figsize=(11, 4))
+    ax_r.bar(gears, [r["peak_rattle_ratio"] for r in rows], color="tab:blue")
+    ax_r.axhline(RATTLE_THRESHOLD, color="tab:red", linestyle="--", label="RR = 1")
+    ax_r.set_ylabel("peak rattle ratio [–]")
+    ax_r.set_xlabel("gear")
+    ax_r.legend(fontsize=8)
+    ax_a.bar(gears, [r["rms_acceleration_rad_s2"] for r in rows], color="tab:orange")
+    ax_a.set_ylabel("RMS wheel acceleration [rad/s²]")
+    ax_a.set_xlabel("gear")
+    fig.suptitle(ctx.title(f"per-gear overview (after {ctx.settle_s:g} s settling)"), fontsize=10)
+    fig.tight_layout()
+    return _save(fig, ctx, "overview.png")
+
+
+def all_figures(time, outputs, inputs, pairs, rows, ctx: PlotContext) -> list[Path]:
+    """Every figure of one run, in report order."""
+    figures = [input_spectrum(time, inputs, ctx)]
+    if rows:
+        figures.append(rattle_overview(rows, ctx))
+    for pair in pairs:
+        figures.append(wheel_acceleration(time, outputs, pair, ctx))
+        figures.append(films(time, outputs, pair, ctx))
+        figures.append(ratios(time, outputs, pair, ctx))
+    for extra in (shaft_spectra(time, outputs, ctx), bearing_spectra(time, outputs, ctx)):
+        if extra is not None:
+            figures.append(extra)
+    return figures

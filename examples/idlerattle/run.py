@@ -1,0 +1,500 @@
+"""Run the packaged IdleRattle FMU with fmpy: one instance, many runs.
+
+:class:`FmuSession` instantiates the co-simulation FMU once (``fmpy.fmi2.FMU2Slave``) and
+runs :class:`RunSpec` s on it, calling ``fmi2Reset`` between runs (fmpy's
+parameter_variation pattern). Each run is the plain FMI 2.0 master loop: set the parameters,
+initialise with the inputs at t = 0, then per communication interval set the input-shaft
+angle/speed/acceleration/jerk and oil temperature at the interval's start, ``fmi2DoStep``,
+and read every output. A tqdm bar shows progress on long runs. Inputs and outputs move
+through preallocated ctypes buffers (no per-step allocation in the loop).
+
+A run that fails (an FMI call returns error/discard) does not raise by default: its
+:class:`RunResult` has ``ok = False``, the error, the last successful time and the FMU's log.
+
+:func:`simulate` is the one-call version.
+"""
+
+from __future__ import annotations
+
+import collections
+import ctypes
+import math
+import shutil
+import tempfile
+import time as wallclock
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import paths
+
+#: FMI names of the inputs, in the order they are fed each interval.
+INPUT_NAMES = (
+    "input_shaft.angle",
+    "input_shaft.speed",
+    "input_shaft.acceleration",
+    "input_shaft.jerk",
+    "oil_temperature",
+)
+
+#: Default communication (and output) interval [s]: 10 kHz sampling, spectra to 5 kHz
+#: (the output shafts' modes are at 1.8–2.1 kHz, thesis 6.3).
+DEFAULT_OUTPUT_INTERVAL_S = 1e-4
+
+#: Status-log categories asked for when the FMU declares them.
+STATUS_LOG_CATEGORIES = (
+    "logStatusWarning",
+    "logStatusError",
+    "logStatusDiscard",
+    "logStatusFatal",
+)
+
+_STATUS_LABELS = ("OK", "WARNING", "DISCARD", "ERROR", "FATAL", "PENDING")
+
+
+class RunFailed(RuntimeError):
+    """A run did not complete; carries its :class:`RunResult` (partial data, log)."""
+
+    def __init__(self, result: "RunResult"):
+        super().__init__(result.failure_report())
+        self.result = result
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One simulation: excitation, oil temperature [°C], duration [s], output interval [s]
+    and FMI parameter values by name (e.g. ``{"model.dof": 1, "mesh[5].backlash": 79e-6}``)."""
+
+    excitation: Any
+    oil_temperature_c: float
+    duration_s: float
+    output_interval_s: float = DEFAULT_OUTPUT_INTERVAL_S
+    parameters: dict = field(default_factory=dict)
+    label: str = ""
+
+    def validate(self) -> None:
+        if not (math.isfinite(self.duration_s) and self.duration_s > 0.0):
+            raise ValueError(f"duration_s = {self.duration_s}: must be finite and > 0")
+        if not (math.isfinite(self.output_interval_s) and 0.0 < self.output_interval_s <= self.duration_s):
+            raise ValueError(
+                f"output_interval_s = {self.output_interval_s}: must be > 0 and ≤ "
+                f"duration_s = {self.duration_s}"
+            )
+        if not math.isfinite(self.oil_temperature_c):
+            raise ValueError(f"oil_temperature_c = {self.oil_temperature_c}: must be finite")
+        available = getattr(self.excitation, "duration_s", math.inf)
+        if self.duration_s > available * (1 + 1e-9):
+            raise ValueError(
+                f"duration_s = {self.duration_s:g} s is longer than the excitation "
+                f"({available:g} s)"
+            )
+
+    @property
+    def steps(self) -> int:
+        """Number of communication intervals (duration / interval, rounded)."""
+        return max(1, int(round(self.duration_s / self.output_interval_s)))
+
+
+@dataclass
+class RunResult:
+    """Outputs of one run: ``time`` [s] (one row after initialisation, then one per
+    interval), ``outputs`` (FMI name → array), ``inputs`` (the values fed, same rows),
+    ``calculated`` (calculated parameters, e.g. ``eigen.frequency[1]``), ``parameters``
+    (effective parameter values read back after initialisation)."""
+
+    spec: RunSpec
+    time: np.ndarray
+    outputs: dict[str, np.ndarray]
+    inputs: dict[str, np.ndarray]
+    calculated: dict[str, float]
+    parameters: dict[str, Any]
+    ok: bool = True
+    error: str = ""
+    last_successful_time: float = math.nan
+    log: list[str] = field(default_factory=list)
+    wall_time_s: float = 0.0
+
+    def natural_frequencies(self) -> list[float]:
+        """eigen.frequency[1..12] [Hz] as reported by the FMU (empty if not declared)."""
+        values = []
+        k = 1
+        while f"eigen.frequency[{k}]" in self.calculated:
+            values.append(float(self.calculated[f"eigen.frequency[{k}]"]))
+            k += 1
+        return values
+
+    def failure_report(self) -> str:
+        lines = [
+            f"run {self.spec.label or '(unnamed)'} failed: {self.error}",
+            f"  parameters: oil_temperature_c={self.spec.oil_temperature_c}, "
+            f"duration_s={self.spec.duration_s}, {self.spec.parameters}",
+        ]
+        if math.isfinite(self.last_successful_time):
+            lines.append(f"  last successful time: {self.last_successful_time:g} s")
+        lines.append("  FMU log:" if self.log else "  FMU log: (empty)")
+        lines.extend(f"    {line}" for line in self.log[-40:])
+        return "\n".join(lines)
+
+    def save_npz(self, path: str | Path) -> Path:
+        """Save time, inputs, outputs and calculated parameters to a .npz file."""
+        path = Path(path)
+        arrays = {"time": self.time}
+        arrays.update({f"out:{k}": v for k, v in self.outputs.items()})
+        arrays.update({f"in:{k}": v for k, v in self.inputs.items()})
+        arrays.update({f"calc:{k}": np.array(v) for k, v in self.calculated.items()})
+        np.savez_compressed(path, **arrays)
+        return path
+
+
+def load_npz(path: str | Path) -> dict[str, Any]:
+    """Read a file written by :meth:`RunResult.save_npz` → {'time', 'outputs', 'inputs',
+    'calculated'}."""
+    with np.load(path) as data:
+        out: dict[str, Any] = {"time": data["time"], "outputs": {}, "inputs": {}, "calculated": {}}
+        for key in data.files:
+            kind, _, name = key.partition(":")
+            if kind == "out":
+                out["outputs"][name] = data[key]
+            elif kind == "in":
+                out["inputs"][name] = data[key]
+            elif kind == "calc":
+                out["calculated"][name] = float(data[key])
+    return out
+
+
+class _Group:
+    """Value references of one FMI type and a preallocated ctypes buffer for them."""
+
+    def __init__(self, names: list[str], vrs: list[int], ctype):
+        self.names = names
+        self.count = len(names)
+        self.vr = (ctypes.c_uint * self.count)(*vrs)
+        self.buffer = (ctype * self.count)()
+
+
+class FmuSession:
+    """One instance of the FMU, reused for many runs (reset in between).
+
+    ``fmu`` defaults to :func:`paths.fmu_path`; ``unzip_dir`` is an already extracted FMU
+    (used by sweep workers); otherwise the FMU is extracted into a temporary directory that
+    :meth:`close` removes.
+    """
+
+    def __init__(
+        self,
+        fmu: str | Path | None = None,
+        unzip_dir: str | Path | None = None,
+        instance_name: str = "idle_rattle",
+        debug_logging: bool = False,
+        log_capacity: int = 400,
+    ):
+        import fmpy
+        from fmpy.fmi2 import FMU2Slave
+
+        self.fmu_path = paths.require_fmu(fmu) if unzip_dir is None else Path(fmu or "")
+        if unzip_dir is None:
+            self._own_dir = Path(fmpy.extract(str(self.fmu_path)))
+            self.unzip_dir = self._own_dir
+        else:
+            self._own_dir = None
+            self.unzip_dir = Path(unzip_dir)
+        self.model_description = fmpy.read_model_description(str(self.unzip_dir))
+        self.variables = {v.name: v for v in self.model_description.modelVariables}
+        self.log: collections.deque[str] = collections.deque(maxlen=log_capacity)
+        self._debug_logging = debug_logging
+        self._instance_name = instance_name
+        self._slave_class = FMU2Slave
+        self._callbacks = self._make_callbacks()
+        self.slave = None
+        self._fresh = True
+        self._instantiate()
+        self._build_groups()
+
+    # -- set-up -----------------------------------------------------------------------------
+
+    def _make_callbacks(self):
+        from fmpy.fmi2 import (
+            fmi2CallbackAllocateMemoryTYPE,
+            fmi2CallbackFreeMemoryTYPE,
+            fmi2CallbackFunctions,
+            fmi2CallbackLoggerTYPE,
+        )
+        from fmpy import calloc, free
+
+        def logger(_env, instance_name, status, category, message):
+            label = _STATUS_LABELS[status] if 0 <= status < len(_STATUS_LABELS) else str(status)
+            text = message.decode("utf-8", "replace") if message else ""
+            cat = category.decode("utf-8", "replace") if category else ""
+            self.log.append(f"[{label}] [{cat}] {text}")
+
+        callbacks = fmi2CallbackFunctions()
+        callbacks.logger = fmi2CallbackLoggerTYPE(logger)
+        callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        try:  # formats the variadic message in C (fmpy's own logger proxy)
+            from fmpy.logging import addLoggerProxy
+
+            addLoggerProxy(ctypes.byref(callbacks))
+        except Exception as err:  # pragma: no cover - depends on the fmpy build
+            self.log.append(f"[host] logger proxy unavailable: {err}")
+        self._logger_ref = logger  # keep the Python callable alive
+        return callbacks
+
+    def _instantiate(self) -> None:
+        md = self.model_description
+        if md.coSimulation is None:
+            raise ValueError(f"{self.fmu_path}: the FMU has no co-simulation interface")
+        self.slave = self._slave_class(
+            guid=md.guid,
+            unzipDirectory=str(self.unzip_dir),
+            modelIdentifier=md.coSimulation.modelIdentifier,
+            instanceName=self._instance_name,
+        )
+        self.slave.instantiate(callbacks=self._callbacks, loggingOn=True)
+        declared = {c.name if hasattr(c, "name") else str(c) for c in md.logCategories}
+        wanted = [c for c in STATUS_LOG_CATEGORIES if c in declared]
+        if self._debug_logging:
+            wanted = sorted(declared)
+        if wanted:
+            self.slave.setDebugLogging(True, wanted)
+        self._fresh = True
+
+    def _build_groups(self) -> None:
+        outputs = [v for v in self.model_description.modelVariables if v.causality == "output"]
+        by_type: dict[str, list] = {"Real": [], "Integer": [], "Boolean": []}
+        for v in outputs:
+            kind = "Integer" if v.type == "Enumeration" else v.type
+            if kind in by_type:
+                by_type[kind].append(v)
+        self._out_real = _Group([v.name for v in by_type["Real"]], [v.valueReference for v in by_type["Real"]], ctypes.c_double)
+        self._out_int = _Group([v.name for v in by_type["Integer"]], [v.valueReference for v in by_type["Integer"]], ctypes.c_int)
+        self._out_bool = _Group([v.name for v in by_type["Boolean"]], [v.valueReference for v in by_type["Boolean"]], ctypes.c_int)
+        missing = [n for n in INPUT_NAMES if n not in self.variables]
+        if missing:
+            raise KeyError(f"{self.fmu_path}: the FMU lacks the input variables {missing}")
+        self._inputs = _Group(
+            list(INPUT_NAMES), [self.variables[n].valueReference for n in INPUT_NAMES], ctypes.c_double
+        )
+        self._calculated = [
+            v for v in self.model_description.modelVariables if v.causality == "calculatedParameter"
+        ]
+        self._parameters = [
+            v for v in self.model_description.modelVariables if v.causality == "parameter"
+        ]
+
+    @property
+    def output_names(self) -> list[str]:
+        return self._out_real.names + self._out_int.names + self._out_bool.names
+
+    # -- values by name ---------------------------------------------------------------------
+
+    def variable(self, name: str):
+        try:
+            return self.variables[name]
+        except KeyError:
+            import difflib
+
+            close = difflib.get_close_matches(name, self.variables.keys(), n=3)
+            raise KeyError(
+                f"the FMU has no variable '{name}'" + (f" (did you mean {close}?)" if close else "")
+            ) from None
+
+    def set_value(self, name: str, value) -> None:
+        """Set one variable by FMI name, dispatching on its declared type."""
+        v = self.variable(name)
+        vr = [v.valueReference]
+        if v.type == "Real":
+            self.slave.setReal(vr, [float(value)])
+        elif v.type in ("Integer", "Enumeration"):
+            self.slave.setInteger(vr, [int(value)])
+        elif v.type == "Boolean":
+            self.slave.setBoolean(vr, [bool(value)])
+        elif v.type == "String":
+            self.slave.setString(vr, [str(value)])
+        else:
+            raise TypeError(f"variable '{name}' has unsupported type {v.type}")
+
+    def get_value(self, name: str):
+        v = self.variable(name)
+        vr = [v.valueReference]
+        if v.type == "Real":
+            return self.slave.getReal(vr)[0]
+        if v.type in ("Integer", "Enumeration"):
+            return self.slave.getInteger(vr)[0]
+        if v.type == "Boolean":
+            return bool(self.slave.getBoolean(vr)[0])
+        if v.type == "String":
+            raw = self.slave.getString(vr)[0]
+            return raw.decode("utf-8") if isinstance(raw, bytes) else raw
+        raise TypeError(f"variable '{name}' has unsupported type {v.type}")
+
+    # -- runs -------------------------------------------------------------------------------
+
+    def _prepare(self) -> None:
+        """Bring the instance back to 'instantiated' (reset; re-instantiate if reset fails)."""
+        if self._fresh:
+            self._fresh = False
+            return
+        try:
+            self.slave.reset()
+        except Exception as err:
+            self.log.append(f"[host] fmi2Reset failed ({err}): instantiating anew")
+            try:
+                self.slave.fmi2FreeInstance(self.slave.component)
+            except Exception:
+                pass
+            self._instantiate()
+            self._fresh = False
+
+    def _last_successful_time(self) -> float:
+        from fmpy.fmi2 import fmi2LastSuccessfulTime
+
+        value = ctypes.c_double(math.nan)
+        try:
+            self.slave.fmi2GetRealStatus(self.slave.component, fmi2LastSuccessfulTime, ctypes.byref(value))
+        except Exception:
+            return math.nan
+        return float(value.value)
+
+    def run(self, spec: RunSpec, progress: bool = False, raise_on_failure: bool = False) -> RunResult:
+        """Simulate ``spec`` on this instance (see the module doc)."""
+        spec.validate()
+        self._prepare()
+        self.log.clear()
+        steps = spec.steps
+        h = spec.output_interval_s
+        time = np.arange(steps + 1, dtype=float) * h
+        kin = spec.excitation.kinematics(time)
+        feed = np.column_stack(
+            [kin.angle, kin.speed, kin.acceleration, kin.jerk, np.full(time.size, float(spec.oil_temperature_c))]
+        )
+        real = np.full((steps + 1, self._out_real.count), np.nan)
+        integer = np.zeros((steps + 1, self._out_int.count), dtype=np.int64)
+        boolean = np.zeros((steps + 1, self._out_bool.count), dtype=bool)
+        calculated: dict[str, float] = {}
+        parameters: dict[str, Any] = {}
+        slave = self.slave
+        rows_done = 0
+        error = ""
+        last_ok = math.nan
+        started = wallclock.perf_counter()
+        bar = None
+        try:
+            slave.setupExperiment(startTime=0.0, stopTime=float(time[-1]))
+            for name, value in spec.parameters.items():
+                self.set_value(name, value)
+            slave.enterInitializationMode()
+            self._set_inputs(feed[0])
+            slave.exitInitializationMode()
+            for v in self._calculated:
+                calculated[v.name] = self.get_value(v.name)
+            for v in self._parameters:
+                try:
+                    parameters[v.name] = self.get_value(v.name)
+                except Exception:
+                    pass
+            self._read_outputs(real, integer, boolean, 0)
+            rows_done = 1
+            if progress:
+                from tqdm import tqdm
+
+                bar = tqdm(total=steps, unit="step", desc=spec.label or "simulating", leave=True)
+            chunk = max(1, steps // 200)
+            for k in range(steps):
+                self._set_inputs(feed[k])
+                slave.doStep(float(time[k]), h)
+                self._read_outputs(real, integer, boolean, k + 1)
+                rows_done = k + 2
+                if bar is not None and (k + 1) % chunk == 0:
+                    bar.update(chunk)
+            if bar is not None:
+                bar.update(steps - bar.n)
+            slave.terminate()
+        except Exception as err:  # an FMI call failed: report, keep the partial data
+            error = f"{type(err).__name__}: {err}"
+            last_ok = self._last_successful_time()
+        finally:
+            if bar is not None:
+                bar.close()
+        outputs: dict[str, np.ndarray] = {}
+        for j, name in enumerate(self._out_real.names):
+            outputs[name] = real[:rows_done, j].copy()
+        for j, name in enumerate(self._out_int.names):
+            outputs[name] = integer[:rows_done, j].copy()
+        for j, name in enumerate(self._out_bool.names):
+            outputs[name] = boolean[:rows_done, j].astype(float)
+        inputs = {name: feed[:rows_done, j].copy() for j, name in enumerate(INPUT_NAMES)}
+        result = RunResult(
+            spec=spec,
+            time=time[:rows_done].copy(),
+            outputs=outputs,
+            inputs=inputs,
+            calculated=calculated,
+            parameters=parameters,
+            ok=not error,
+            error=error,
+            last_successful_time=last_ok,
+            log=list(self.log),
+            wall_time_s=wallclock.perf_counter() - started,
+        )
+        if error and raise_on_failure:
+            raise RunFailed(result)
+        return result
+
+    def _set_inputs(self, row: np.ndarray) -> None:
+        buf = self._inputs.buffer
+        for j in range(self._inputs.count):
+            buf[j] = row[j]
+        self.slave.fmi2SetReal(self.slave.component, self._inputs.vr, self._inputs.count, buf)
+
+    def _read_outputs(self, real, integer, boolean, row: int) -> None:
+        slave, c = self.slave, self.slave.component
+        g = self._out_real
+        if g.count:
+            slave.fmi2GetReal(c, g.vr, g.count, g.buffer)
+            real[row, :] = np.frombuffer(g.buffer, dtype=np.float64, count=g.count)
+        g = self._out_int
+        if g.count:
+            slave.fmi2GetInteger(c, g.vr, g.count, g.buffer)
+            integer[row, :] = np.frombuffer(g.buffer, dtype=np.int32, count=g.count)
+        g = self._out_bool
+        if g.count:
+            slave.fmi2GetBoolean(c, g.vr, g.count, g.buffer)
+            boolean[row, :] = np.frombuffer(g.buffer, dtype=np.int32, count=g.count) != 0
+
+    def close(self) -> None:
+        """Free the instance and unload the library; remove our extraction directory."""
+        if self.slave is not None:
+            try:
+                self.slave.freeInstance()
+            except Exception:
+                pass
+            self.slave = None
+        if self._own_dir is not None:
+            shutil.rmtree(self._own_dir, ignore_errors=True)
+            self._own_dir = None
+
+    def __enter__(self) -> "FmuSession":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def simulate(
+    spec: RunSpec, fmu: str | Path | None = None, progress: bool = True, raise_on_failure: bool = True
+) -> RunResult:
+    """Instantiate the FMU, run ``spec`` with a progress bar, free the FMU."""
+    with FmuSession(fmu) as session:
+        return session.run(spec, progress=progress, raise_on_failure=raise_on_failure)
+
+
+def temporary_extract(fmu: str | Path) -> Path:
+    """Extract an FMU into a fresh temporary directory (caller removes it)."""
+    import fmpy
+
+    target = Path(tempfile.mkdtemp(prefix="idlerattle-fmu-"))
+    fmpy.extract(str(fmu), str(target))
+    return target

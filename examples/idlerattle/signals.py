@@ -1,0 +1,428 @@
+"""Input-shaft excitations: analytic idle and rig signals, and measured speed/angle traces.
+
+Every excitation gives, for any time array, a *mutually consistent* angle φ [rad], speed
+ω = dφ/dt [rad/s], acceleration α = dω/dt [rad/s²] and jerk j = dα/dt [rad/s³]: exactly so
+for the analytic signals, to the accuracy of the stated filter and finite differences for
+traces. The FMU extrapolates the pinion inside each communication interval from these four
+values (φ0 + ω0 τ + ½ α0 τ² + ⅙ j τ³), so consistency matters.
+
+Default idle excitation (the ONE place to retune it: :data:`DEFAULT_ORDER_AMPLITUDES`)
+-------------------------------------------------------------------------------------
+A 4-cylinder four-stroke diesel fires twice per crank revolution, so its torque, and the
+transmission input shaft's torsional vibration at idle (clutch engaged, gearbox in neutral),
+is dominated by the 2nd engine order with smaller 4th and 6th orders (thesis section 3.8 and
+figure 3.10: about 26, 53 and 80 Hz, "the most influential is clearly the second engine
+order"). Cylinder-to-cylinder differences add a 1st-order (rotational) component, which makes
+alternate firing peaks unequal: the thesis sees the pinion acceleration peaks "stronger at a
+spacing of 13 Hz (engine rotational frequency)" (3.8.2, figure 3.14) and 13 Hz modulation in
+every spectrum. At 810 rpm the rotational frequency is 13.5 Hz and the orders are 27, 54 and
+81 Hz.
+
+Amplitudes of the input-shaft acceleration [rad/s²]: 2nd order 250, 4th 60, 6th 20,
+1st (rotational) 25. Why: measured idle input-shaft accelerations of 4-cylinder diesels are
+typically 100–500 rad/s² in the 2nd order; 250 rad/s² is mid-range and is the level at which
+the reference transaxle's wheels with the lowest drag-to-inertia margin (1st, reverse) start
+to separate while the others stay in mesh (/work/shared/reference-transmission.md,
+"Calibration targets"), which is the thesis's case-1 picture (only the 1st gear crosses the
+rattle ratio 1). The 4th and 6th orders at about a quarter and a twelfth of the 2nd, and the
+1st order at a tenth, follow the relative line heights of figure 3.10 (2nd dominant, 4th
+clearly visible, 6th small). With all phases zero every order peaks at t = 0, as at a firing
+event, so the acceleration has sharp firing peaks. The speed fluctuation this implies is
+±1.5 rad/s (±14 rpm) in the 2nd order, a typical diesel idle irregularity.
+
+Rig excitation (thesis section 6.4): 616.4 rpm mean with a 10 Hz sinusoid from the signal
+generator. The thesis gives no amplitude; :data:`RIG_SINUSOID_ACCELERATION` = 100 rad/s²
+(±1.6 rad/s, ±15 rpm at 10 Hz) is an assumption of the same order as the idle excitation.
+
+Measured traces (:func:`read_trace`)
+------------------------------------
+A CSV with a time column and a speed column (rpm or rad/s, told by the column name) or an
+angle column (rad or degrees). Speed → angle by trapezoidal integration; → acceleration and
+jerk by a zero-phase low-pass filter (4th-order Butterworth applied forward and backward with
+``scipy.signal.filtfilt``: no phase shift, magnitude |H|² = 1/(1 + (f/f_c)⁸), −6 dB at the
+cut-off f_c, default 250 Hz, i.e. > 99.98 % of the 6th order at 81 Hz passes) followed by
+second-order central differences (``numpy.gradient``). An angle trace is unwrapped, its linear
+trend removed before filtering and restored after (so the filter does not see a ramp), then
+differentiated the same way.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+#: rad/s per rpm.
+RPM = math.pi / 30.0
+
+#: Default idle mean speed of the thesis's vehicle cases [rpm] (section 6.3).
+DEFAULT_IDLE_SPEED_RPM = 810.0
+
+#: Default input-shaft acceleration amplitude per engine order [rad/s²] (see module doc).
+#: Order 1 is the rotational (cylinder-imbalance) component. Retune HERE only.
+DEFAULT_ORDER_AMPLITUDES: dict[int, float] = {1: 25.0, 2: 250.0, 4: 60.0, 6: 20.0}
+
+#: Default phase per engine order [rad] (cosine convention; all zero = firing peak at t = 0).
+DEFAULT_ORDER_PHASES: dict[int, float] = {1: 0.0, 2: 0.0, 4: 0.0, 6: 0.0}
+
+#: Rig case (section 6.4): mean speed [rpm], sinusoid frequency [Hz], acceleration amplitude
+#: [rad/s²] (the amplitude is an assumption, see module doc).
+RIG_MEAN_SPEED_RPM = 616.4
+RIG_SINUSOID_FREQUENCY_HZ = 10.0
+RIG_SINUSOID_ACCELERATION = 100.0
+
+#: Default cut-off of the zero-phase Butterworth filter used to differentiate traces [Hz].
+DEFAULT_TRACE_CUTOFF_HZ = 250.0
+#: Order of that Butterworth filter (applied twice by filtfilt).
+TRACE_FILTER_ORDER = 4
+
+
+@dataclass(frozen=True)
+class Kinematics:
+    """Input-shaft kinematics sampled at ``time``: angle [rad], speed [rad/s],
+    acceleration [rad/s²], jerk [rad/s³]."""
+
+    time: np.ndarray
+    angle: np.ndarray
+    speed: np.ndarray
+    acceleration: np.ndarray
+    jerk: np.ndarray
+
+
+@dataclass(frozen=True)
+class Harmonic:
+    """One sinusoidal acceleration component α(t) = a cos(2π f t + p)."""
+
+    frequency_hz: float
+    acceleration_amplitude: float
+    phase_rad: float = 0.0
+    label: str = ""
+
+
+@dataclass(frozen=True)
+class AnalyticExcitation:
+    """Mean speed plus a sum of harmonics, with closed-form kinematics.
+
+    With Ω the mean speed, ω_k = 2π f_k:
+    α(t) = Σ a_k cos(ω_k t + p_k), ω(t) = Ω + Σ (a_k/ω_k) sin(ω_k t + p_k) (mean exactly Ω),
+    φ(t) = φ0 + Ω t − Σ (a_k/ω_k²) [cos(ω_k t + p_k) − cos p_k] (φ(0) = φ0),
+    j(t) = −Σ a_k ω_k sin(ω_k t + p_k).
+    """
+
+    mean_speed_rpm: float
+    harmonics: tuple[Harmonic, ...]
+    name: str = "analytic excitation"
+    initial_angle_rad: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.mean_speed_rpm) and self.mean_speed_rpm > 0.0):
+            raise ValueError(
+                f"mean_speed_rpm = {self.mean_speed_rpm}: must be finite and > 0"
+            )
+        for harmonic in self.harmonics:
+            if not (math.isfinite(harmonic.frequency_hz) and harmonic.frequency_hz > 0.0):
+                raise ValueError(
+                    f"harmonic {harmonic.label or '?'}: frequency_hz = "
+                    f"{harmonic.frequency_hz}: must be finite and > 0"
+                )
+            if not math.isfinite(harmonic.acceleration_amplitude):
+                raise ValueError(
+                    f"harmonic {harmonic.label or '?'}: acceleration_amplitude = "
+                    f"{harmonic.acceleration_amplitude}: must be finite"
+                )
+
+    @property
+    def mean_speed(self) -> float:
+        """Mean speed [rad/s]."""
+        return self.mean_speed_rpm * RPM
+
+    @property
+    def duration_s(self) -> float:
+        """Analytic signals last for ever."""
+        return math.inf
+
+    def kinematics(self, time: np.ndarray) -> Kinematics:
+        """Angle, speed, acceleration and jerk at ``time`` [s] (closed form)."""
+        t = np.asarray(time, dtype=float)
+        angle = self.initial_angle_rad + self.mean_speed * t
+        speed = np.full_like(t, self.mean_speed)
+        acceleration = np.zeros_like(t)
+        jerk = np.zeros_like(t)
+        for h in self.harmonics:
+            w = 2.0 * math.pi * h.frequency_hz
+            arg = w * t + h.phase_rad
+            a = h.acceleration_amplitude
+            acceleration += a * np.cos(arg)
+            speed += (a / w) * np.sin(arg)
+            angle -= (a / w**2) * (np.cos(arg) - math.cos(h.phase_rad))
+            jerk -= a * w * np.sin(arg)
+        return Kinematics(t, angle, speed, acceleration, jerk)
+
+    def marked_frequencies(self) -> list[tuple[float, str]]:
+        """(frequency [Hz], label) of every harmonic, for marking spectra."""
+        return [(h.frequency_hz, h.label or f"{h.frequency_hz:.1f} Hz") for h in self.harmonics]
+
+    def describe(self) -> str:
+        parts = [
+            f"{h.label} {h.acceleration_amplitude:g} rad/s² @ {h.frequency_hz:.1f} Hz"
+            for h in self.harmonics
+        ]
+        return f"{self.name}: {self.mean_speed_rpm:g} rpm mean; " + ", ".join(parts)
+
+
+def order_label(order: int) -> str:
+    """'1st (rot.)', '2nd', '4th', ... engine-order label."""
+    suffix = {1: "st", 2: "nd", 3: "rd"}.get(order if order < 20 else order % 10, "th")
+    return f"{order}{suffix} order" + (" (rot.)" if order == 1 else "")
+
+
+def engine_order_frequency(order: float, mean_speed_rpm: float) -> float:
+    """Frequency [Hz] of an engine order at a crank speed [rpm] (order × rpm / 60)."""
+    return order * mean_speed_rpm / 60.0
+
+
+def engine_idle_excitation(
+    mean_speed_rpm: float = DEFAULT_IDLE_SPEED_RPM,
+    amplitudes: dict[int, float] | None = None,
+    phases: dict[int, float] | None = None,
+    scale: float = 1.0,
+) -> AnalyticExcitation:
+    """4-cylinder diesel idle: mean speed + engine orders (module doc gives the defaults).
+
+    ``amplitudes`` maps engine order → input-shaft acceleration amplitude [rad/s²],
+    ``phases`` order → phase [rad] (missing orders: 0); ``scale`` multiplies every amplitude.
+    """
+    amplitudes = dict(DEFAULT_ORDER_AMPLITUDES if amplitudes is None else amplitudes)
+    phases = dict(DEFAULT_ORDER_PHASES if phases is None else phases)
+    harmonics = tuple(
+        Harmonic(
+            frequency_hz=engine_order_frequency(order, mean_speed_rpm),
+            acceleration_amplitude=scale * amplitude,
+            phase_rad=phases.get(order, 0.0),
+            label=order_label(order),
+        )
+        for order, amplitude in sorted(amplitudes.items())
+        if amplitude != 0.0
+    )
+    return AnalyticExcitation(
+        mean_speed_rpm=mean_speed_rpm,
+        harmonics=harmonics,
+        name=f"4-cylinder diesel idle, {mean_speed_rpm:g} rpm",
+    )
+
+
+def rig_excitation(
+    mean_speed_rpm: float = RIG_MEAN_SPEED_RPM,
+    frequency_hz: float = RIG_SINUSOID_FREQUENCY_HZ,
+    acceleration_amplitude: float = RIG_SINUSOID_ACCELERATION,
+) -> AnalyticExcitation:
+    """Test rig of section 6.4: mean speed + one sinusoid (module doc)."""
+    return AnalyticExcitation(
+        mean_speed_rpm=mean_speed_rpm,
+        harmonics=(
+            Harmonic(frequency_hz, acceleration_amplitude, 0.0, f"{frequency_hz:g} Hz input"),
+        ),
+        name=f"rig, {mean_speed_rpm:g} rpm + {frequency_hz:g} Hz sinusoid",
+    )
+
+
+@dataclass(frozen=True)
+class TraceExcitation:
+    """A measured (or synthetic) trace, resampled on a uniform grid, with consistent
+    kinematics; between samples the values are interpolated linearly."""
+
+    samples: Kinematics
+    name: str = "trace"
+    source: str = ""
+    cutoff_hz: float = DEFAULT_TRACE_CUTOFF_HZ
+    notes: tuple[str, ...] = field(default_factory=tuple)
+
+    @property
+    def mean_speed(self) -> float:
+        """Mean speed over the trace [rad/s]."""
+        return float(np.mean(self.samples.speed))
+
+    @property
+    def mean_speed_rpm(self) -> float:
+        return self.mean_speed / RPM
+
+    @property
+    def duration_s(self) -> float:
+        """Length of the trace from its first sample [s]."""
+        return float(self.samples.time[-1] - self.samples.time[0])
+
+    def kinematics(self, time: np.ndarray) -> Kinematics:
+        """Kinematics at ``time`` [s], measured from the trace's first sample."""
+        t = np.asarray(time, dtype=float)
+        if t.size and (t.min() < -1e-12 or t.max() > self.duration_s * (1 + 1e-9) + 1e-12):
+            raise ValueError(
+                f"trace {self.source or self.name}: time {t.min():g}..{t.max():g} s requested, "
+                f"but the trace covers 0..{self.duration_s:g} s"
+            )
+        s = self.samples
+        t0 = s.time - s.time[0]
+        return Kinematics(
+            t,
+            np.interp(t, t0, s.angle),
+            np.interp(t, t0, s.speed),
+            np.interp(t, t0, s.acceleration),
+            np.interp(t, t0, s.jerk),
+        )
+
+    def marked_frequencies(self) -> list[tuple[float, str]]:
+        """Engine orders 1, 2, 4, 6 at the trace's mean speed."""
+        return [
+            (engine_order_frequency(order, self.mean_speed_rpm), order_label(order))
+            for order in (1, 2, 4, 6)
+        ]
+
+    def describe(self) -> str:
+        return (
+            f"{self.name}: {self.mean_speed_rpm:.1f} rpm mean over {self.duration_s:g} s "
+            f"(zero-phase Butterworth, cut-off {self.cutoff_hz:g} Hz)"
+        )
+
+
+def _normalise(name: str) -> str:
+    return re.sub(r"\s+", "", name.strip().lower())
+
+
+def _classify_column(name: str) -> str | None:
+    """'time', 'speed_rpm', 'speed_rad_s', 'angle_rad', 'angle_deg' or None."""
+    n = _normalise(name)
+    if n in ("t", "time", "t_s", "time_s", "time[s]", "t[s]", "time(s)", "t(s)", "times"):
+        return "time"
+    if "rpm" in n or "1/min" in n:
+        return "speed_rpm"
+    if "rad/s" in n or "rad_s" in n or "rads" in n or n in ("omega", "speed", "w"):
+        if "rad/s2" in n or "rad/s^2" in n or "rad_s2" in n or "acc" in n:
+            return None
+        return "speed_rad_s"
+    if "angle" in n or n.startswith("phi") or n.startswith("theta"):
+        return "angle_deg" if "deg" in n else "angle_rad"
+    return None
+
+
+def butterworth_zero_phase(
+    values: np.ndarray, sample_interval_s: float, cutoff_hz: float
+) -> np.ndarray:
+    """Low-pass ``values`` with a :data:`TRACE_FILTER_ORDER`-order Butterworth filter run
+    forward and backward (scipy.signal.filtfilt): zero phase, −6 dB at ``cutoff_hz``."""
+    from scipy.signal import butter, filtfilt
+
+    nyquist = 0.5 / sample_interval_s
+    if not (0.0 < cutoff_hz < nyquist):
+        raise ValueError(
+            f"cutoff_hz = {cutoff_hz:g}: must be > 0 and below the trace's Nyquist "
+            f"frequency {nyquist:g} Hz"
+        )
+    b, a = butter(TRACE_FILTER_ORDER, cutoff_hz / nyquist)
+    return filtfilt(b, a, values)
+
+
+def kinematics_from_speed(
+    time: np.ndarray, speed: np.ndarray, cutoff_hz: float = DEFAULT_TRACE_CUTOFF_HZ,
+    initial_angle_rad: float = 0.0,
+) -> Kinematics:
+    """Uniformly sampled speed [rad/s] → filtered speed, trapezoid-integrated angle,
+    central-difference acceleration and jerk (module doc)."""
+    from scipy.integrate import cumulative_trapezoid
+
+    dt = float(time[1] - time[0])
+    speed_f = butterworth_zero_phase(speed, dt, cutoff_hz)
+    angle = initial_angle_rad + cumulative_trapezoid(speed_f, time, initial=0.0)
+    acceleration = np.gradient(speed_f, dt)
+    jerk = np.gradient(acceleration, dt)
+    return Kinematics(time, angle, speed_f, acceleration, jerk)
+
+
+def kinematics_from_angle(
+    time: np.ndarray, angle: np.ndarray, cutoff_hz: float = DEFAULT_TRACE_CUTOFF_HZ
+) -> Kinematics:
+    """Uniformly sampled angle [rad] → unwrapped, detrended, filtered, re-trended angle and
+    its central-difference derivatives (module doc)."""
+    dt = float(time[1] - time[0])
+    unwrapped = np.unwrap(angle)
+    slope, intercept = np.polyfit(time, unwrapped, 1)
+    trend = slope * time + intercept
+    angle_f = trend + butterworth_zero_phase(unwrapped - trend, dt, cutoff_hz)
+    speed = np.gradient(angle_f, dt)
+    acceleration = np.gradient(speed, dt)
+    jerk = np.gradient(acceleration, dt)
+    return Kinematics(time, angle_f, speed, acceleration, jerk)
+
+
+def read_trace(
+    path: str | Path, cutoff_hz: float = DEFAULT_TRACE_CUTOFF_HZ, name: str | None = None
+) -> TraceExcitation:
+    """Read a CSV trace (header row; time [s] plus speed [rpm or rad/s] or angle [rad or
+    deg], told by the column names, e.g. ``time_s,speed_rpm`` or ``time,angle_rad``).
+
+    If both a speed and an angle column are present the speed is used (integrating is better
+    conditioned than differentiating twice). Non-uniform sampling is resampled linearly onto
+    the median sample interval. Errors name the file, the column and the rule.
+    """
+    path = Path(path)
+    with path.open(newline="") as handle:
+        reader = csv.reader(row for row in handle if row.strip() and not row.startswith("#"))
+        try:
+            header = next(reader)
+        except StopIteration:
+            raise ValueError(f"trace {path}: empty file (expected a header row)") from None
+        rows = [row for row in reader]
+    kinds = {_classify_column(col): i for i, col in reversed(list(enumerate(header)))}
+    kinds.pop(None, None)
+    if "time" not in kinds:
+        raise ValueError(
+            f"trace {path}: no time column in header {header} (expected e.g. 'time_s')"
+        )
+    signal_kind = next(
+        (k for k in ("speed_rpm", "speed_rad_s", "angle_rad", "angle_deg") if k in kinds), None
+    )
+    if signal_kind is None:
+        raise ValueError(
+            f"trace {path}: no speed or angle column in header {header} "
+            "(expected e.g. 'speed_rpm', 'speed_rad_s', 'angle_rad' or 'angle_deg')"
+        )
+    try:
+        data = np.array(
+            [[float(row[kinds["time"]]), float(row[kinds[signal_kind]])] for row in rows]
+        )
+    except (ValueError, IndexError) as err:
+        raise ValueError(f"trace {path}: a row is not numeric or is short ({err})") from None
+    if data.shape[0] < 16:
+        raise ValueError(f"trace {path}: {data.shape[0]} samples; at least 16 are needed")
+    time, values = data[:, 0], data[:, 1]
+    if not np.all(np.isfinite(data)):
+        raise ValueError(f"trace {path}: non-finite values in the time or signal column")
+    steps = np.diff(time)
+    if np.any(steps <= 0.0):
+        raise ValueError(f"trace {path}: time must be strictly increasing")
+    notes = []
+    dt = float(np.median(steps))
+    if np.max(np.abs(steps - dt)) > 1e-6 * dt:
+        uniform = time[0] + dt * np.arange(int(math.floor((time[-1] - time[0]) / dt)) + 1)
+        values = np.interp(uniform, time, values)
+        time = uniform
+        notes.append(f"resampled onto a uniform {dt:g} s grid")
+    time = time - time[0]
+    if signal_kind == "speed_rpm":
+        samples = kinematics_from_speed(time, values * RPM, cutoff_hz)
+    elif signal_kind == "speed_rad_s":
+        samples = kinematics_from_speed(time, values, cutoff_hz)
+    elif signal_kind == "angle_deg":
+        samples = kinematics_from_angle(time, np.deg2rad(values), cutoff_hz)
+    else:
+        samples = kinematics_from_angle(time, values, cutoff_hz)
+    notes.append(f"column '{header[kinds[signal_kind]]}' read as {signal_kind}")
+    return TraceExcitation(
+        samples=samples,
+        name=name or f"trace {path.name}",
+        source=str(path),
+        cutoff_hz=cutoff_hz,
+        notes=tuple(notes),
+    )

@@ -1,0 +1,265 @@
+"""Parameter sweeps as dask.distributed tasks.
+
+By default a ``LocalCluster(n_workers=2, threads_per_worker=1)`` on this machine; with
+``scheduler="tcp://host:port"`` (``--scheduler`` of the scripts) the same tasks go to an
+existing cluster unchanged. The sweep points are split into partitions; each partition is
+one task that instantiates the FMU once and resets it between its runs (fmpy's
+``parameter_variation`` pattern). The FMU travels to the workers as bytes (scattered once),
+so a remote worker needs no shared file system; for a remote scheduler this package is
+uploaded to the workers too (``Client.upload_file``).
+
+Each run returns the per-gear metrics of :func:`idlerattle.analysis.gear_metrics` (and, if
+asked, a few output time series). A failed run is reported with its parameters and the FMU's
+log, and the sweep goes on; a task that dies (e.g. a worker crash) fails only its own points.
+A tqdm bar counts completed tasks.
+"""
+
+from __future__ import annotations
+
+import atexit
+import csv
+import hashlib
+import logging
+import math
+import shutil
+import tempfile
+import zipfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from . import analysis, paths
+from .run import RunSpec
+
+#: Worker-side cache: FMU digest → extraction directory (one per worker process).
+_EXTRACTED: dict[str, Path] = {}
+
+
+@dataclass(frozen=True)
+class SweepPoint:
+    """One run of a sweep and the coordinates (``tags``) that identify it in the table."""
+
+    spec: RunSpec
+    tags: dict = field(default_factory=dict)
+
+
+@dataclass
+class SweepResult:
+    """``rows``: one per (successful point, gear) = tags + metrics; ``failures``: one per
+    failed point (tags, parameters, error, FMU log); ``series``: point index → {'time': …,
+    output name: array} for the names asked in ``keep``."""
+
+    rows: list[dict]
+    failures: list[dict]
+    series: dict[int, dict]
+    points: list[SweepPoint]
+
+    def write_csv(self, path: Path) -> Path:
+        """All rows in one CSV table (tag columns first)."""
+        path.parent.mkdir(parents=True, exist_ok=True)
+        keys = list(dict.fromkeys(k for row in self.rows for k in row))
+        with path.open("w", newline="") as handle:
+            writer = csv.DictWriter(handle, fieldnames=keys)
+            writer.writeheader()
+            writer.writerows(self.rows)
+        return path
+
+    def write_failures(self, path: Path) -> Path | None:
+        """The failed points with their error and log (None when every run succeeded)."""
+        if not self.failures:
+            if path.exists():
+                path.unlink()
+            return None
+        with path.open("w", newline="") as handle:
+            writer = csv.DictWriter(handle, fieldnames=["index", "tags", "parameters", "error", "log"])
+            writer.writeheader()
+            for f in self.failures:
+                writer.writerow({
+                    "index": f["index"], "tags": f["tags"], "parameters": f["parameters"],
+                    "error": f["error"], "log": " | ".join(f["log"]),
+                })
+        return path
+
+    def report_failures(self) -> str:
+        lines = []
+        for f in self.failures:
+            lines.append(f"FAILED point {f['index']} {f['tags']}: {f['error']}")
+            lines.append(f"  parameters: {f['parameters']}")
+            lines.extend(f"  log: {line}" for line in f["log"][-20:])
+        return "\n".join(lines)
+
+
+def _extract_once(fmu_bytes: bytes, digest: str) -> Path:
+    """Extract the FMU into this process's own temporary directory, once per digest."""
+    path = _EXTRACTED.get(digest)
+    if path is not None and path.is_dir():
+        return path
+    import io
+
+    target = Path(tempfile.mkdtemp(prefix=f"idlerattle-{digest[:8]}-"))
+    with zipfile.ZipFile(io.BytesIO(fmu_bytes)) as archive:
+        archive.extractall(target)
+    atexit.register(shutil.rmtree, target, True)
+    _EXTRACTED[digest] = target
+    return target
+
+
+def run_partition(fmu_bytes: bytes, digest: str, indexed_points: list, settle_s: float,
+                  keep: tuple[str, ...]) -> list[dict]:
+    """One task: instantiate the FMU once, run every point (reset in between), return one
+    record per point: {'index', 'ok', 'rows' | 'error', 'log', 'series'}."""
+    from .run import FmuSession
+
+    unzip_dir = _extract_once(fmu_bytes, digest)
+    records = []
+    session = None
+    try:
+        session = FmuSession(unzip_dir=unzip_dir, instance_name=f"sweep-{indexed_points[0][0]}")
+        for index, point in indexed_points:
+            record = {"index": index, "tags": point.tags, "parameters": dict(point.spec.parameters),
+                      "oil_temperature_c": point.spec.oil_temperature_c}
+            try:
+                result = session.run(point.spec)
+                if not result.ok:
+                    raise RuntimeError(result.error)
+                rows = analysis.gear_metrics(result.outputs, result.time, settle_s)
+                record.update(ok=True, rows=rows, log=result.log[-40:])
+                if keep:
+                    series = {"time": result.time}
+                    series.update({k: result.outputs[k] for k in keep if k in result.outputs})
+                    series.update({k: result.inputs[k] for k in keep if k in result.inputs})
+                    record["series"] = series
+            except Exception as err:  # report and go on with the next point
+                record.update(ok=False, error=f"{type(err).__name__}: {err}",
+                              log=list(session.log)[-40:])
+            records.append(record)
+    except Exception as err:  # the FMU could not even be instantiated: fail every point
+        done = {r["index"] for r in records}
+        for index, point in indexed_points:
+            if index not in done:
+                records.append({"index": index, "tags": point.tags, "ok": False,
+                                "parameters": dict(point.spec.parameters),
+                                "error": f"{type(err).__name__}: {err}",
+                                "log": list(session.log)[-40:] if session else []})
+    finally:
+        if session is not None:
+            session.close()
+    return records
+
+
+def _package_zip() -> Path:
+    """This package as a zip (for Client.upload_file on a remote cluster)."""
+    package = Path(__file__).resolve().parent
+    target = Path(tempfile.mkdtemp(prefix="idlerattle-pkg-")) / "idlerattle.zip"
+    with zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as archive:
+        for file in sorted(package.glob("*.py")):
+            archive.write(file, f"idlerattle/{file.name}")
+    return target
+
+
+def _partitions(points: list[SweepPoint], count: int) -> list[list]:
+    indexed = list(enumerate(points))
+    count = max(1, min(count, len(indexed)))
+    return [indexed[k::count] for k in range(count)]
+
+
+def run_sweep(
+    points: list[SweepPoint],
+    *,
+    fmu: str | Path | None = None,
+    scheduler: str | None = None,
+    n_workers: int = 2,
+    partitions: int | None = None,
+    settle_s: float = analysis.DEFAULT_SETTLE_S,
+    keep: tuple[str, ...] = (),
+    progress: bool = True,
+) -> SweepResult:
+    """Run every point as dask tasks (see the module doc) and collect one table."""
+    from distributed import Client, LocalCluster, as_completed
+
+    if not points:
+        raise ValueError("run_sweep: no sweep points given")
+    fmu_file = paths.require_fmu(fmu)
+    fmu_bytes = fmu_file.read_bytes()
+    digest = hashlib.sha256(fmu_bytes).hexdigest()
+    cluster = None
+    package_zip = None
+    if scheduler:
+        client = Client(scheduler)
+        package_zip = _package_zip()
+        client.upload_file(str(package_zip))
+    else:
+        cluster = LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
+                               dashboard_address=None, silence_logs=logging.ERROR)
+        client = Client(cluster)
+    try:
+        workers = max(1, len(client.scheduler_info().get("workers", {})))
+        chunks = _partitions(points, partitions or 2 * workers)
+        fmu_future = client.scatter(fmu_bytes, broadcast=True)
+        futures = {
+            client.submit(run_partition, fmu_future, digest, chunk, settle_s, tuple(keep),
+                          pure=False): chunk
+            for chunk in chunks
+        }
+        records: list[dict] = []
+        bar = None
+        if progress:
+            from tqdm import tqdm
+
+            bar = tqdm(total=len(futures), unit="task",
+                       desc=f"sweep ({len(points)} runs, {len(futures)} tasks)")
+        for future in as_completed(futures):
+            chunk = futures[future]
+            try:
+                records.extend(future.result())
+            except Exception as err:  # the task itself died: its points fail, the rest go on
+                for index, point in chunk:
+                    records.append({"index": index, "tags": point.tags, "ok": False,
+                                    "parameters": dict(point.spec.parameters),
+                                    "error": f"task failed: {type(err).__name__}: {err}",
+                                    "log": []})
+            if bar is not None:
+                bar.update(1)
+        if bar is not None:
+            bar.close()
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+        if package_zip is not None:
+            shutil.rmtree(package_zip.parent, ignore_errors=True)
+    records.sort(key=lambda r: r["index"])
+    rows, failures, series = [], [], {}
+    for record in records:
+        if record["ok"]:
+            for gear_row in record["rows"]:
+                row = {"point": record["index"], **record["tags"]}
+                row.update(gear_row)
+                rows.append(row)
+            if "series" in record:
+                series[record["index"]] = record["series"]
+        else:
+            failures.append(record)
+    return SweepResult(rows=rows, failures=failures, series=series, points=points)
+
+
+def add_sweep_arguments(parser) -> None:
+    parser.add_argument("--scheduler", default=None,
+                        help="address of an existing dask scheduler (e.g. tcp://host:8786); "
+                             "default: a LocalCluster with --workers workers")
+    parser.add_argument("--workers", type=int, default=2,
+                        help="LocalCluster workers (default 2, one thread each)")
+
+
+def metric_grid(rows: list[dict], x_key: str, y_key: str | None, metric: str, pair: int):
+    """Pivot the sweep table for one gear: (x values, y values, grid[y, x]) (NaN = missing)."""
+    sel = [r for r in rows if r["pair"] == pair]
+    xs = sorted({r[x_key] for r in sel})
+    ys = sorted({r[y_key] for r in sel}) if y_key else [None]
+    grid = np.full((len(ys), len(xs)), math.nan)
+    for r in sel:
+        j = xs.index(r[x_key])
+        i = ys.index(r[y_key]) if y_key else 0
+        grid[i, j] = r[metric]
+    return xs, ys, grid

@@ -1,0 +1,54 @@
+#!/usr/bin/env python3
+"""Your own gearbox: a transmission definition file and a measured speed/angle trace in,
+the same report as the main job out.
+
+The transmission file (TOML, the format of resources/reference-transaxle.toml) is passed to
+the FMU as the parameter transmission_file (absolute path); the trace CSV (time plus speed
+in rpm or rad/s, or angle in rad or deg; see idlerattle/signals.py for the columns and the
+zero-phase differentiation filter) becomes the input-shaft angle, speed, acceleration and
+jerk. Defaults: the reference transaxle and the shipped synthetic sample trace
+examples/data/sample_trace.csv.
+
+    python examples/own_gearbox.py [--transmission FILE.toml] [--trace FILE.csv]
+                                   [--temperature C] [--duration S] [--quick] [--out DIR]
+"""
+
+import argparse
+from pathlib import Path
+
+from idlerattle import paths, signals
+from idlerattle.cases import CaseStudy, add_common_arguments, run_study
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--transmission", type=Path, default=None,
+                        help="transmission definition TOML (default resources/reference-transaxle.toml)")
+    parser.add_argument("--trace", type=Path, default=paths.SAMPLE_TRACE,
+                        help="trace CSV (default examples/data/sample_trace.csv)")
+    parser.add_argument("--temperature", type=float, default=39.4, help="oil temperature [°C] (default 39.4)")
+    parser.add_argument("--cutoff", type=float, default=signals.DEFAULT_TRACE_CUTOFF_HZ,
+                        help="cut-off of the zero-phase Butterworth differentiation filter [Hz] "
+                             f"(default {signals.DEFAULT_TRACE_CUTOFF_HZ:g})")
+    parser.add_argument("--dof", type=int, choices=[1, 7, 11], default=11, help="model.dof (default 11)")
+    add_common_arguments(parser, default_duration_s=1.0)
+    args = parser.parse_args(argv)
+    transmission = (args.transmission or paths.reference_transmission()).resolve()
+    if not transmission.is_file():
+        raise SystemExit(f"--transmission {transmission}: no such file")
+    excitation = signals.read_trace(args.trace, cutoff_hz=args.cutoff)
+    if args.duration is None and not args.quick:
+        args.duration = min(1.0, excitation.duration_s)
+    study = CaseStudy(
+        name="own_gearbox",
+        title=f"Own gearbox ({transmission.name}, trace {Path(args.trace).name}, {args.dof} DOF)",
+        excitation=excitation,
+        oil_temperature_c=args.temperature,
+        parameters={"model.dof": args.dof},
+        transmission=transmission,
+    )
+    return run_study(study, args, extra_notes=[f"trace: {n}" for n in excitation.notes])
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,195 @@
+#!/usr/bin/env python3
+"""Oil-temperature sweep (thesis figure 6.5) and a temperature × bore-clearance map.
+
+Case-1 excitation (810 rpm idle, reference transaxle, 11 DOF). Sweep 1: oil temperature
+20–80 °C → RMS wheel acceleration against temperature, per gear (the thesis finds a minimum
+around 40–50 °C). Sweep 2: temperature × loose-wheel bore clearance (the same clearance for
+every wheel) → maps of RMS acceleration and peak rattle ratio per gear. Runs as dask tasks:
+a LocalCluster with --workers workers, or an existing cluster with --scheduler ADDRESS.
+
+Writes to --out: temperature_sweep.csv (one row per run and gear), sweep_failures.csv (if
+any run failed), rms_vs_temperature.png, map_rms_acceleration.png, map_peak_rattle_ratio.png,
+report.html.
+
+    python examples/temperature_sweep.py [--quick] [--scheduler tcp://HOST:PORT] [--out DIR]
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from idlerattle import GEAR_NAMES, PAIRS, report, signals  # noqa: E402
+from idlerattle.analysis import DEFAULT_SETTLE_S  # noqa: E402
+from idlerattle.cases import QUICK_SETTLE_S, model_options  # noqa: E402
+from idlerattle.run import DEFAULT_OUTPUT_INTERVAL_S, RunSpec  # noqa: E402
+from idlerattle.sweep import SweepPoint, add_sweep_arguments, metric_grid, run_sweep  # noqa: E402
+
+DEFAULT_TEMPERATURES = [20.0, 25.0, 30.0, 35.0, 40.0, 45.0, 50.0, 55.0, 60.0, 65.0, 70.0, 75.0, 80.0]
+DEFAULT_MAP_TEMPERATURES = [20.0, 30.0, 40.0, 50.0, 60.0, 70.0, 80.0]
+DEFAULT_CLEARANCES_UM = [10.0, 35.0, 60.0]
+QUICK_TEMPERATURES = [20.0, 50.0, 80.0]
+QUICK_MAP_TEMPERATURES = [20.0, 80.0]
+QUICK_CLEARANCES_UM = [10.0, 60.0]
+DEFAULT_DURATION_S = 0.6
+QUICK_DURATION_S = 0.3
+
+
+def build_points(temperatures, map_temperatures, clearances_um, duration, interval, extra):
+    excitation = signals.engine_idle_excitation(810.0)
+    points = []
+    for temp in temperatures:
+        spec = RunSpec(excitation, temp, duration, interval, {"model.dof": 11, **extra},
+                       label=f"T={temp:g}")
+        points.append(SweepPoint(spec, {"sweep": "temperature", "temperature_c": temp,
+                                        "bore_clearance_um": float("nan")}))
+    for temp in map_temperatures:
+        for clearance in clearances_um:
+            parameters = {"model.dof": 11, **extra}
+            parameters.update({f"mesh[{i}].bore_clearance": clearance * 1e-6
+                               for i in range(1, PAIRS + 1)})
+            spec = RunSpec(excitation, temp, duration, interval, parameters,
+                           label=f"T={temp:g} C={clearance:g}")
+            points.append(SweepPoint(spec, {"sweep": "map", "temperature_c": temp,
+                                            "bore_clearance_um": clearance}))
+    return points
+
+
+def plot_rms_vs_temperature(rows, out: Path, settle: float) -> Path:
+    fig, axes = plt.subplots(2, 4, figsize=(14, 6.5), sharex=True)
+    for pair, ax in zip(range(1, PAIRS + 1), axes.ravel()):
+        xs, _, grid = metric_grid(rows, "temperature_c", None, "rms_acceleration_rad_s2", pair)
+        ax.plot(xs, grid[0], "o-")
+        ax.set_title(f"{GEAR_NAMES[pair - 1]} gear", fontsize=9)
+        ax.set_xlabel("oil temperature [°C]")
+        ax.set_ylabel("RMS wheel acceleration [rad/s²]")
+        ax.grid(True, alpha=0.3)
+    axes.ravel()[-1].axis("off")
+    fig.suptitle("Case-1 excitation (810 rpm idle, 11 DOF) — RMS wheel acceleration vs oil "
+                 f"temperature (cf. thesis figure 6.5; after {settle:g} s settling)", fontsize=10)
+    fig.tight_layout()
+    path = out / "rms_vs_temperature.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_map(rows, metric: str, label: str, out: Path, name: str, settle: float) -> Path:
+    fig, axes = plt.subplots(2, 4, figsize=(15, 7))
+    for pair, ax in zip(range(1, PAIRS + 1), axes.ravel()):
+        xs, ys, grid = metric_grid(rows, "temperature_c", "bore_clearance_um", metric, pair)
+        mesh = ax.pcolormesh(_edges(xs), _edges(ys), grid, shading="flat", cmap="viridis")
+        fig.colorbar(mesh, ax=ax, label=label)
+        for i, y in enumerate(ys):
+            for j, x in enumerate(xs):
+                if np.isfinite(grid[i, j]):
+                    ax.text(x, y, f"{grid[i, j]:.3g}", ha="center", va="center", fontsize=6.5,
+                            color="white")
+        ax.set_title(f"{GEAR_NAMES[pair - 1]} gear", fontsize=9)
+        ax.set_xlabel("oil temperature [°C]")
+        ax.set_ylabel("bore clearance [µm]")
+    axes.ravel()[-1].axis("off")
+    fig.suptitle(f"Case-1 excitation (810 rpm idle, 11 DOF) — {label}: oil temperature × "
+                 f"bore clearance (after {settle:g} s settling)", fontsize=10)
+    fig.tight_layout()
+    path = out / name
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _edges(values):
+    v = np.asarray(values, dtype=float)
+    if v.size == 1:
+        return np.array([v[0] - 0.5, v[0] + 0.5])
+    mids = 0.5 * (v[1:] + v[:-1])
+    return np.concatenate([[2 * v[0] - mids[0]], mids, [2 * v[-1] - mids[-1]]])
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--quick", action="store_true",
+                        help=f"short runs, few points: temperatures {QUICK_TEMPERATURES}, map "
+                             f"{QUICK_MAP_TEMPERATURES} × {QUICK_CLEARANCES_UM} µm, "
+                             f"{QUICK_DURATION_S:g} s each")
+    parser.add_argument("--duration", type=float, default=None,
+                        help=f"simulated time per run [s] (default {DEFAULT_DURATION_S:g})")
+    parser.add_argument("--settle", type=float, default=None,
+                        help=f"settling time discarded [s] (default {DEFAULT_SETTLE_S:g}; "
+                             f"--quick {QUICK_SETTLE_S:g})")
+    parser.add_argument("--temperatures", type=float, nargs="+", default=None,
+                        help="oil temperatures of sweep 1 [°C] (default 20, 25, …, 80)")
+    parser.add_argument("--map-temperatures", type=float, nargs="+", default=None,
+                        help="oil temperatures of the map [°C] (default 20, 30, …, 80)")
+    parser.add_argument("--clearances", type=float, nargs="+", default=None,
+                        help="bore clearances of the map [µm] (default 10 35 60)")
+    parser.add_argument("--no-map", action="store_true", help="skip the temperature × clearance map")
+    parser.add_argument("--output-interval", type=float, default=DEFAULT_OUTPUT_INTERVAL_S,
+                        help=f"output interval [s] (default {DEFAULT_OUTPUT_INTERVAL_S:g})")
+    parser.add_argument("--out", type=Path, default=Path("out/temperature_sweep"),
+                        help="output directory (default out/temperature_sweep)")
+    parser.add_argument("--fmu", type=Path, default=None, help="the FMU (default target/fmu/IdleRattle.fmu)")
+    parser.add_argument("--solver", choices=["adaptive", "thesis"], default=None, help="solver.method")
+    parser.add_argument("--flank-model", choices=["two_flank", "thesis"], default=None,
+                        help="model.flank_model")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_sweep_arguments(parser)
+    args = parser.parse_args(argv)
+
+    duration = args.duration or (QUICK_DURATION_S if args.quick else DEFAULT_DURATION_S)
+    settle = args.settle if args.settle is not None else (QUICK_SETTLE_S if args.quick else DEFAULT_SETTLE_S)
+    temperatures = args.temperatures or (QUICK_TEMPERATURES if args.quick else DEFAULT_TEMPERATURES)
+    map_temperatures = [] if args.no_map else (
+        args.map_temperatures or (QUICK_MAP_TEMPERATURES if args.quick else DEFAULT_MAP_TEMPERATURES))
+    clearances = args.clearances or (QUICK_CLEARANCES_UM if args.quick else DEFAULT_CLEARANCES_UM)
+    points = build_points(temperatures, map_temperatures, clearances, duration,
+                          args.output_interval, model_options(args))
+    out = args.out
+    out.mkdir(parents=True, exist_ok=True)
+    where = args.scheduler or f"a LocalCluster with {args.workers} workers"
+    print(f"temperature sweep: {len(points)} runs of {duration:g} s on {where}")
+    result = run_sweep(points, fmu=args.fmu, scheduler=args.scheduler, n_workers=args.workers,
+                       settle_s=settle, progress=not args.no_progress)
+    table = result.write_csv(out / "temperature_sweep.csv")
+    failures = result.write_failures(out / "sweep_failures.csv")
+    if result.failures:
+        print(result.report_failures(), file=sys.stderr)
+    figures = []
+    temp_rows = [r for r in result.rows if r["sweep"] == "temperature"]
+    map_rows = [r for r in result.rows if r["sweep"] == "map"]
+    if temp_rows:
+        figures.append(plot_rms_vs_temperature(temp_rows, out, settle))
+        print("\nRMS wheel acceleration [rad/s²] vs oil temperature:")
+        header = "  T [°C]  " + "  ".join(f"{g:>8}" for g in GEAR_NAMES)
+        print(header)
+        for temp in sorted({r["temperature_c"] for r in temp_rows}):
+            values = {r["pair"]: r["rms_acceleration_rad_s2"] for r in temp_rows if r["temperature_c"] == temp}
+            print(f"  {temp:6.1f}  " + "  ".join(f"{values.get(p, float('nan')):8.1f}" for p in range(1, PAIRS + 1)))
+    if map_rows:
+        figures.append(plot_map(map_rows, "rms_acceleration_rad_s2", "RMS wheel acceleration [rad/s²]",
+                                out, "map_rms_acceleration.png", settle))
+        figures.append(plot_map(map_rows, "peak_rattle_ratio", "peak rattle ratio [–]", out,
+                                "map_peak_rattle_ratio.png", settle))
+    notes = [
+        f"{len(points)} runs of {duration:g} s ({len(result.failures)} failed) on {where}",
+        f"metrics after {settle:g} s settling; excitation {points[0].spec.excitation.describe()}",
+    ]
+    links = [("temperature_sweep.csv", table.name)]
+    if failures:
+        links.append(("sweep_failures.csv", failures.name))
+    report.write_figure_page(out / "report.html", "IdleRattle — oil temperature sweep", notes,
+                             figures, links)
+    print(f"wrote {table}, {len(figures)} figures and {out / 'report.html'}"
+          + (f"; {len(result.failures)} runs failed (see {failures})" if failures else ""))
+    return 0 if temp_rows or map_rows else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

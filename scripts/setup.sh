@@ -1,0 +1,131 @@
+#!/usr/bin/env bash
+# Set-up for IdleRattle on a Debian 12 machine with a Rust toolchain and python3 (>= 3.11):
+#   1. system packages (only the missing ones; apt-get update first),
+#   2. the Python virtual environment .venv with the pinned requirements.txt
+#      (pip runs only when requirements.txt or the Python version changed),
+#   3. the FMU: `cargo run --release -p fmu-build` -> target/fmu/IdleRattle.fmu.
+# Idempotent, and quick when everything is in place.
+#
+# Use:  bash scripts/setup.sh         (prints where the venv python and the FMU are)
+#       source scripts/setup.sh       (the same, then exports IDLE_RATTLE_ROOT,
+#                                      IDLE_RATTLE_PYTHON and IDLE_RATTLE_FMU to the caller)
+# Environment:
+#   SETUP_VALGRIND=1   also install valgrind (optional; for memory checks of the cdylib)
+#   SETUP_SKIP_APT=1   do not touch system packages (e.g. a machine without apt)
+#   SETUP_SKIP_FMU=1   do not build the FMU
+
+# --- sourced: run the set-up in a child bash (so `set -e` applies fully and the caller's
+# shell options stay untouched), then export the paths.
+if [[ "${BASH_SOURCE[0]}" != "${0}" ]]; then
+    _ir_setup_script="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)/$(basename "${BASH_SOURCE[0]}")"
+    bash "${_ir_setup_script}" || return $?
+    IDLE_RATTLE_ROOT="$(cd "$(dirname "${_ir_setup_script}")/.." && pwd)"
+    IDLE_RATTLE_PYTHON="${IDLE_RATTLE_ROOT}/.venv/bin/python"
+    IDLE_RATTLE_FMU="${IDLE_RATTLE_FMU:-${CARGO_TARGET_DIR:-${IDLE_RATTLE_ROOT}/target}/fmu/IdleRattle.fmu}"
+    export IDLE_RATTLE_ROOT IDLE_RATTLE_PYTHON IDLE_RATTLE_FMU
+    unset _ir_setup_script
+    return 0
+fi
+
+set -euo pipefail
+
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "${ROOT}"
+
+VENV="${ROOT}/.venv"
+VENV_PYTHON="${VENV}/bin/python"
+REQUIREMENTS="${ROOT}/requirements.txt"
+STAMP="${VENV}/.requirements.sha256"
+TARGET_DIR="${CARGO_TARGET_DIR:-${ROOT}/target}"
+FMU="${TARGET_DIR}/fmu/IdleRattle.fmu"
+
+# Debian packages: libclang-dev for bindgen (fmi-sys), binutils for nm/objdump (export-table
+# checks). python3-venv only when this python3 cannot create a venv by itself.
+REQUIRED_DEBS=(libclang-dev binutils)
+
+phase() { printf '\n==> setup: %s\n' "$*"; }
+fail() {
+    printf 'setup: ERROR: %s\n' "$*" >&2
+    exit 1
+}
+
+# Tools installed per user (rustup) may be missing from PATH in a non-login shell.
+if ! command -v cargo >/dev/null 2>&1 && [[ -x "${HOME}/.cargo/bin/cargo" ]]; then
+    export PATH="${HOME}/.cargo/bin:${PATH}"
+fi
+command -v cargo >/dev/null 2>&1 || fail "cargo not found on PATH (a Rust toolchain is required)"
+command -v python3 >/dev/null 2>&1 || fail "python3 not found on PATH (Python >= 3.11 is required)"
+python3 -c 'import sys; sys.exit(0 if sys.version_info >= (3, 11) else 1)' ||
+    fail "python3 is $(python3 --version 2>&1); Python >= 3.11 is required (numpy 2.4)"
+
+# ---------------------------------------------------------------------------------------------
+phase "system packages"
+debs=("${REQUIRED_DEBS[@]}")
+if [[ "${SETUP_VALGRIND:-0}" == "1" ]]; then
+    debs+=(valgrind)
+fi
+if ! python3 -c 'import ensurepip, venv' >/dev/null 2>&1; then
+    debs+=(python3-venv)
+fi
+if [[ "${SETUP_SKIP_APT:-0}" == "1" ]]; then
+    echo "SETUP_SKIP_APT=1: not checking ${debs[*]}"
+elif ! command -v dpkg >/dev/null 2>&1; then
+    echo "no dpkg on this machine: not checking ${debs[*]} (install the equivalents by hand)"
+else
+    missing=()
+    for deb in "${debs[@]}"; do
+        if ! dpkg -s "${deb}" 2>/dev/null | grep -q '^Status: install ok installed'; then
+            missing+=("${deb}")
+        fi
+    done
+    if [[ ${#missing[@]} -eq 0 ]]; then
+        echo "already installed: ${debs[*]}"
+    else
+        echo "installing: ${missing[*]}"
+        sudo_cmd=()
+        if [[ "$(id -u)" != "0" ]]; then
+            command -v sudo >/dev/null 2>&1 || fail "not root and no sudo: apt-get install ${missing[*]} by hand"
+            sudo_cmd=(sudo)
+        fi
+        export DEBIAN_FRONTEND=noninteractive
+        "${sudo_cmd[@]}" apt-get update -q
+        "${sudo_cmd[@]}" apt-get install -y -q --no-install-recommends "${missing[@]}"
+    fi
+fi
+
+# ---------------------------------------------------------------------------------------------
+phase "python virtual environment (${VENV})"
+if [[ -x "${VENV_PYTHON}" ]] && ! "${VENV_PYTHON}" -c 'import sys' >/dev/null 2>&1; then
+    echo "existing .venv is broken (its python does not run): recreating it"
+    rm -rf "${VENV}"
+fi
+if [[ ! -x "${VENV_PYTHON}" ]]; then
+    echo "creating .venv with $(python3 --version 2>&1)"
+    python3 -m venv "${VENV}"
+fi
+# The stamp covers the requirements and the interpreter, so a new python re-runs pip.
+wanted_hash="$({
+    cat "${REQUIREMENTS}"
+    "${VENV_PYTHON}" -c 'import sys; print(sys.version)'
+} | sha256sum | cut -d' ' -f1)"
+if [[ -f "${STAMP}" && "$(cat "${STAMP}")" == "${wanted_hash}" ]]; then
+    echo "requirements unchanged since the last install (stamp ${STAMP}): skipping pip"
+else
+    echo "installing requirements.txt"
+    rm -f "${STAMP}"
+    "${VENV_PYTHON}" -m pip install --disable-pip-version-check --no-input -q -r "${REQUIREMENTS}"
+    printf '%s\n' "${wanted_hash}" >"${STAMP}"
+fi
+
+# ---------------------------------------------------------------------------------------------
+if [[ "${SETUP_SKIP_FMU:-0}" == "1" ]]; then
+    phase "FMU: skipped (SETUP_SKIP_FMU=1)"
+else
+    phase "FMU (cargo run --release -p fmu-build)"
+    cargo run --release -p fmu-build
+    [[ -f "${FMU}" ]] || fail "fmu-build finished but ${FMU} does not exist"
+fi
+
+phase "done"
+echo "venv python: ${VENV_PYTHON}"
+echo "FMU:         ${FMU}"

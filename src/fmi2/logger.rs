@@ -1,0 +1,342 @@
+//! Logging through the master's `fmi2CallbackLogger`.
+//!
+//! - The callback fields and the instance name are copied at instantiation; nothing of the
+//!   importer's memory is kept.
+//! - The logger is a variadic C function: it is always called with the format `"%s"` and the
+//!   message as the single vararg, so a message containing `%` is never interpreted. User text
+//!   is never passed as the format.
+//! - FMI 2.0 gives `#` a meaning in messages (`#r12#` refers to the Real with value reference
+//!   12, `##` is a literal `#`): every `#` that does not start such a value-reference escape is
+//!   doubled.
+//! - Categories ([`LOG_CATEGORIES`], also the `<LogCategories>` of the model description) are
+//!   switched by `fmi2SetDebugLogging`. A message of category `c` reaches the master when `c`
+//!   or `logAll` is enabled. At instantiation every category is enabled when `loggingOn` is
+//!   true; when it is false only `logStatusError` and `logStatusFatal` are (so the master
+//!   always learns why a call failed, as the Reference FMUs do), and the master can switch
+//!   those off too with `fmi2SetDebugLogging(fmi2False, ...)`.
+
+use std::ffi::{CStr, CString};
+
+use fmi_sys::fmi2 as sys;
+use sys::{fmi2CallbackFunctions, fmi2CallbackLogger, fmi2ComponentEnvironment, fmi2Status};
+
+/// FMI status as a Rust enum (ordered by severity).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Status {
+    Ok,
+    Warning,
+    Discard,
+    Error,
+    Fatal,
+    Pending,
+}
+
+impl Status {
+    /// The C value.
+    pub fn to_fmi(self) -> fmi2Status {
+        match self {
+            Status::Ok => sys::fmi2Status_fmi2OK,
+            Status::Warning => sys::fmi2Status_fmi2Warning,
+            Status::Discard => sys::fmi2Status_fmi2Discard,
+            Status::Error => sys::fmi2Status_fmi2Error,
+            Status::Fatal => sys::fmi2Status_fmi2Fatal,
+            Status::Pending => sys::fmi2Status_fmi2Pending,
+        }
+    }
+
+    /// From the C value (unknown values map to `Error`).
+    pub fn from_fmi(status: fmi2Status) -> Self {
+        match status {
+            sys::fmi2Status_fmi2OK => Status::Ok,
+            sys::fmi2Status_fmi2Warning => Status::Warning,
+            sys::fmi2Status_fmi2Discard => Status::Discard,
+            sys::fmi2Status_fmi2Fatal => Status::Fatal,
+            sys::fmi2Status_fmi2Pending => Status::Pending,
+            _ => Status::Error,
+        }
+    }
+}
+
+/// The log categories of this FMU.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LogCategory {
+    StatusWarning,
+    StatusError,
+    StatusDiscard,
+    StatusFatal,
+    All,
+    Solver,
+    Events,
+}
+
+/// Name and description of a log category.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct LogCategoryInfo {
+    pub category: LogCategory,
+    pub name: &'static CStr,
+    pub description: &'static str,
+}
+
+/// Every category, in `<LogCategories>` order (index = `LogCategory as usize`).
+pub static LOG_CATEGORIES: [LogCategoryInfo; 7] = [
+    LogCategoryInfo {
+        category: LogCategory::StatusWarning,
+        name: c"logStatusWarning",
+        description: "Calls that return fmi2Warning",
+    },
+    LogCategoryInfo {
+        category: LogCategory::StatusError,
+        name: c"logStatusError",
+        description: "Calls that return fmi2Error (illegal call sequence, invalid value, ...)",
+    },
+    LogCategoryInfo {
+        category: LogCategory::StatusDiscard,
+        name: c"logStatusDiscard",
+        description: "fmi2DoStep returning fmi2Discard (the model cannot continue)",
+    },
+    LogCategoryInfo {
+        category: LogCategory::StatusFatal,
+        name: c"logStatusFatal",
+        description: "Calls that return fmi2Fatal (internal failure)",
+    },
+    LogCategoryInfo {
+        category: LogCategory::All,
+        name: c"logAll",
+        description: "Every message, including the trace of each FMI call",
+    },
+    LogCategoryInfo {
+        category: LogCategory::Solver,
+        name: c"logSolver",
+        description: "Integrator diagnostics: substeps per communication step",
+    },
+    LogCategoryInfo {
+        category: LogCategory::Events,
+        name: c"logEvents",
+        description: "Impacts and lubrication-regime warnings",
+    },
+];
+
+impl LogCategory {
+    /// The category's name as a C string.
+    pub fn name(self) -> &'static CStr {
+        LOG_CATEGORIES[self as usize].name
+    }
+
+    /// The category named `name`.
+    pub fn from_name(name: &str) -> Option<Self> {
+        LOG_CATEGORIES
+            .iter()
+            .find(|c| c.name.to_bytes() == name.as_bytes())
+            .map(|c| c.category)
+    }
+
+    /// The category of a message whose status is `status` (non-OK statuses have their own).
+    pub fn for_status(status: Status, otherwise: LogCategory) -> Self {
+        match status {
+            Status::Warning => LogCategory::StatusWarning,
+            Status::Discard => LogCategory::StatusDiscard,
+            Status::Error => LogCategory::StatusError,
+            Status::Fatal => LogCategory::StatusFatal,
+            Status::Ok | Status::Pending => otherwise,
+        }
+    }
+}
+
+/// Double every `#` that does not start a value-reference escape `#<r|i|b|s><digits>#`.
+pub fn escape_hashes(message: &str) -> String {
+    let bytes = message.as_bytes();
+    let mut out = String::with_capacity(message.len() + 8);
+    let mut i = 0;
+    let mut copied = 0;
+    while i < bytes.len() {
+        if bytes.get(i) == Some(&b'#') {
+            let escape_len = value_reference_escape_len(&bytes[i..]);
+            out.push_str(&message[copied..i]);
+            if escape_len > 0 {
+                out.push_str(&message[i..i + escape_len]);
+                i += escape_len;
+            } else {
+                out.push_str("##");
+                i += 1;
+            }
+            copied = i;
+        } else {
+            i += 1;
+        }
+    }
+    out.push_str(&message[copied..]);
+    out
+}
+
+/// Length of a `#r12#` escape at the start of `bytes`, 0 if there is none.
+fn value_reference_escape_len(bytes: &[u8]) -> usize {
+    if !matches!(bytes.get(1), Some(b'r' | b'i' | b'b' | b's')) {
+        return 0;
+    }
+    let digits = bytes
+        .iter()
+        .skip(2)
+        .take_while(|b| b.is_ascii_digit())
+        .count();
+    if digits > 0 && bytes.get(2 + digits) == Some(&b'#') {
+        3 + digits
+    } else {
+        0
+    }
+}
+
+/// The instance's logger: the copied callback and the category switches.
+#[derive(Debug, Clone)]
+pub struct Logger {
+    callback: fmi2CallbackLogger,
+    environment: fmi2ComponentEnvironment,
+    instance_name: CString,
+    enabled: [bool; LOG_CATEGORIES.len()],
+}
+
+impl Logger {
+    /// Copy the logger callback and environment out of `functions` (which may be `None`: no
+    /// logging) and set the categories from `logging_on` (see the module doc).
+    pub fn new(
+        functions: Option<&fmi2CallbackFunctions>,
+        instance_name: &str,
+        logging_on: bool,
+    ) -> Self {
+        let (callback, environment) = match functions {
+            Some(f) => (f.logger, f.componentEnvironment),
+            None => (None, std::ptr::null_mut()),
+        };
+        let mut enabled = [logging_on; LOG_CATEGORIES.len()];
+        enabled[LogCategory::StatusError as usize] = true;
+        enabled[LogCategory::StatusFatal as usize] = true;
+        Self {
+            callback,
+            environment,
+            instance_name: to_c_string(instance_name),
+            enabled,
+        }
+    }
+
+    /// Whether a message of `category` would reach the master (check this before formatting
+    /// a message on a hot path).
+    pub fn enabled(&self, category: LogCategory) -> bool {
+        self.callback.is_some()
+            && (self.enabled[category as usize] || self.enabled[LogCategory::All as usize])
+    }
+
+    /// `fmi2SetDebugLogging`: with no categories, `on` applies to every category; otherwise
+    /// to the listed ones. An unknown category name is an error (nothing is changed).
+    pub fn set_debug_logging(&mut self, on: bool, categories: &[&str]) -> Result<(), String> {
+        if categories.is_empty() {
+            self.enabled = [on; LOG_CATEGORIES.len()];
+            return Ok(());
+        }
+        let mut chosen = Vec::with_capacity(categories.len());
+        for name in categories {
+            match LogCategory::from_name(name) {
+                Some(c) => chosen.push(c),
+                None => {
+                    let known: Vec<&str> = LOG_CATEGORIES
+                        .iter()
+                        .map(|c| c.name.to_str().unwrap_or("?"))
+                        .collect();
+                    return Err(format!(
+                        "fmi2SetDebugLogging: unknown log category \"{name}\" (known: {})",
+                        known.join(", ")
+                    ));
+                }
+            }
+        }
+        for c in chosen {
+            self.enabled[c as usize] = on;
+        }
+        Ok(())
+    }
+
+    /// Send `message` with `status` under `category` (non-OK statuses always use their own
+    /// `logStatus...` category), if enabled.
+    pub fn log(&self, status: Status, category: LogCategory, message: &str) {
+        let category = LogCategory::for_status(status, category);
+        if !self.enabled(category) {
+            return;
+        }
+        let Some(callback) = self.callback else {
+            return;
+        };
+        let text = to_c_string(&escape_hashes(message));
+        // SAFETY: the callback is the master's fmi2CallbackLogger, called with valid
+        // NUL-terminated strings that outlive the call, the format "%s" and exactly one
+        // `const char*` vararg that matches it.
+        unsafe {
+            callback(
+                self.environment,
+                self.instance_name.as_ptr(),
+                status.to_fmi(),
+                category.name().as_ptr(),
+                c"%s".as_ptr(),
+                text.as_ptr(),
+            );
+        }
+    }
+
+    /// Log an error (category logStatusError).
+    pub fn error(&self, message: &str) {
+        self.log(Status::Error, LogCategory::StatusError, message);
+    }
+
+    /// Log an OK-status trace message under `logAll`.
+    pub fn trace(&self, message: &str) {
+        self.log(Status::Ok, LogCategory::All, message);
+    }
+}
+
+/// A C string from text; interior NUL bytes become `?`.
+pub fn to_c_string(text: &str) -> CString {
+    CString::new(text.replace('\0', "?")).unwrap_or_default()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hashes_are_doubled_except_value_reference_escapes() {
+        assert_eq!(escape_hashes("a#b"), "a##b");
+        assert_eq!(escape_hashes("#r12# is 3"), "#r12# is 3");
+        assert_eq!(escape_hashes("##"), "####");
+        assert_eq!(escape_hashes("#r# #x1# #r1"), "##r## ##x1## ##r1");
+        assert_eq!(escape_hashes("100% #i7#!"), "100% #i7#!");
+        assert_eq!(escape_hashes("µm #"), "µm ##");
+    }
+
+    #[test]
+    fn categories_have_the_brief_names() {
+        let names: Vec<&str> = LOG_CATEGORIES
+            .iter()
+            .map(|c| c.name.to_str().unwrap_or(""))
+            .collect();
+        assert_eq!(
+            names,
+            [
+                "logStatusWarning",
+                "logStatusError",
+                "logStatusDiscard",
+                "logStatusFatal",
+                "logAll",
+                "logSolver",
+                "logEvents"
+            ]
+        );
+        for (i, c) in LOG_CATEGORIES.iter().enumerate() {
+            assert_eq!(c.category as usize, i);
+        }
+    }
+
+    #[test]
+    fn unknown_category_changes_nothing() {
+        let mut l = Logger::new(None, "x", false);
+        let before = l.enabled;
+        assert!(l.set_debug_logging(true, &["logSolver", "nope"]).is_err());
+        assert_eq!(l.enabled, before);
+    }
+}

@@ -1,0 +1,767 @@
+//! The IdleRattle model adapter: the FMU's parameters and inputs, their mapping onto
+//! [`crate::simulation::Config`] / [`crate::simulation::Inputs`], and the outputs read back
+//! from [`crate::simulation::Simulation`]. No physics here.
+//!
+//! The simulation is built lazily: at `fmi2ExitInitializationMode`, or earlier when the master
+//! reads an initial unknown (an output, a calculated parameter or an effective backlash) in
+//! initialization mode. Setting a parameter or an input before initialisation is complete
+//! drops the built simulation so that the next read rebuilds it from the current values.
+
+use std::path::{Path, PathBuf};
+
+use super::instance::{FmuModel, StepFailure};
+use super::logger::{LogCategory, Logger, Status};
+use super::state::{ByteReader, ByteWriter};
+use super::variables::{
+    self, CalculatedField, ParameterField, ReferenceValue, Slot, Start, VarType, Variable,
+    FLANK_THESIS_SINGLE_FILM, FLANK_TWO_FLANK, SOLVER_ADAPTIVE, SOLVER_THESIS_FIXED_STEP,
+    VARIABLES,
+};
+use crate::error::Error;
+use crate::simulation::{
+    Config, FilmOptions, Inputs, Simulation, SolverMethod, Variant, PAIRS,
+};
+use crate::transmission::TransmissionDef;
+
+/// File name of the shipped reference transaxle (the start value of `transmission_file`).
+pub const REFERENCE_FILE_NAME: &str = "reference-transaxle.toml";
+
+/// Number of natural frequencies reported (`eigen.frequency[1..12]`).
+pub const EIGEN_COUNT: usize = 12;
+
+/// The FMU's parameters (causality parameter).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Parameters {
+    /// `transmission_file`.
+    pub transmission_file: String,
+    /// `mesh[i].backlash` [m]: `Some` only when the master set it.
+    pub backlash: [Option<f64>; PAIRS],
+    /// `mesh[i].bore_clearance` [m]: `Some` only when the master set it.
+    pub bore_clearance: [Option<f64>; PAIRS],
+    /// `model.dof`: 11, 7 or 1.
+    pub dof: i32,
+    /// `model.single_pair`: 1..7.
+    pub single_pair: i32,
+    /// `model.flank_model` (enumeration FlankModel).
+    pub flank_model: i32,
+    /// `solver.method` (enumeration SolverMethod).
+    pub solver_method: i32,
+    /// `solver.fixed_step` [s].
+    pub fixed_step: f64,
+    /// `solver.tolerance` [m].
+    pub tolerance: f64,
+    /// `initial.steady_film`.
+    pub steady_film: bool,
+    /// `initial.drive_film_fraction`.
+    pub drive_film_fraction: f64,
+}
+
+impl Default for Parameters {
+    /// The start values of the variable table (the table is the only place they are written).
+    fn default() -> Self {
+        let mut p = Parameters {
+            transmission_file: String::new(),
+            backlash: [None; PAIRS],
+            bore_clearance: [None; PAIRS],
+            dof: 0,
+            single_pair: 0,
+            flank_model: 0,
+            solver_method: 0,
+            fixed_step: 0.0,
+            tolerance: 0.0,
+            steady_film: false,
+            drive_film_fraction: 0.0,
+        };
+        for var in VARIABLES.iter() {
+            let Slot::Parameter(field) = var.slot else {
+                continue;
+            };
+            match var.start {
+                Start::Real(x) => p.set_real(field, var.element, x),
+                Start::Integer(x) => p.set_integer(field, x),
+                Start::Boolean(x) => p.set_boolean(field, x),
+                Start::String(x) => p.transmission_file = x.to_string(),
+                // Reference values are not "set": the transmission file's own value is used.
+                Start::Reference(_) | Start::None => {}
+            }
+        }
+        p
+    }
+}
+
+impl Parameters {
+    fn set_real(&mut self, field: ParameterField, element: usize, value: f64) {
+        match field {
+            ParameterField::Backlash => {
+                if let Some(slot) = self.backlash.get_mut(element) {
+                    *slot = Some(value);
+                }
+            }
+            ParameterField::BoreClearance => {
+                if let Some(slot) = self.bore_clearance.get_mut(element) {
+                    *slot = Some(value);
+                }
+            }
+            ParameterField::FixedStep => self.fixed_step = value,
+            ParameterField::Tolerance => self.tolerance = value,
+            ParameterField::DriveFilmFraction => self.drive_film_fraction = value,
+            _ => {}
+        }
+    }
+
+    fn set_integer(&mut self, field: ParameterField, value: i32) {
+        match field {
+            ParameterField::ModelDof => self.dof = value,
+            ParameterField::SinglePair => self.single_pair = value,
+            ParameterField::FlankModel => self.flank_model = value,
+            ParameterField::SolverMethod => self.solver_method = value,
+            _ => {}
+        }
+    }
+
+    fn set_boolean(&mut self, field: ParameterField, value: bool) {
+        if field == ParameterField::SteadyFilm {
+            self.steady_film = value;
+        }
+    }
+
+    /// The model variant (`model.dof`, `model.single_pair`).
+    pub fn variant(&self) -> Result<Variant, Error> {
+        match self.dof {
+            11 => Ok(Variant::Full),
+            7 => Ok(Variant::Torsional),
+            1 => usize::try_from(self.single_pair - 1)
+                .ok()
+                .filter(|&p| p < PAIRS)
+                .map(Variant::SinglePair)
+                .ok_or_else(|| Error::value("model.single_pair", self.single_pair, "must be 1..7")),
+            other => Err(Error::value("model.dof", other, "must be 11, 7 or 1")),
+        }
+    }
+
+    /// The film options (`model.flank_model`).
+    pub fn film(&self) -> Result<FilmOptions, Error> {
+        match self.flank_model {
+            FLANK_TWO_FLANK => Ok(FilmOptions::default()),
+            FLANK_THESIS_SINGLE_FILM => Ok(FilmOptions::thesis()),
+            other => Err(Error::value(
+                "model.flank_model",
+                other,
+                "must be 1 (two_flank) or 2 (thesis_single_film)",
+            )),
+        }
+    }
+
+    /// The integrator (`solver.method`).
+    pub fn solver_method(&self) -> Result<SolverMethod, Error> {
+        match self.solver_method {
+            SOLVER_ADAPTIVE => Ok(SolverMethod::Adaptive),
+            SOLVER_THESIS_FIXED_STEP => Ok(SolverMethod::ThesisFixed),
+            other => Err(Error::value(
+                "solver.method",
+                other,
+                "must be 1 (adaptive) or 2 (thesis_fixed_step)",
+            )),
+        }
+    }
+
+    /// The initial drive-film fraction (`initial.steady_film`, `initial.drive_film_fraction`).
+    pub fn drive_film_fraction(&self) -> Option<f64> {
+        (!self.steady_film).then_some(self.drive_film_fraction)
+    }
+
+    /// The simulation configuration for `transmission`.
+    pub fn config(&self, transmission: TransmissionDef) -> Result<Config, Error> {
+        let mut config = Config::new(transmission);
+        config.variant = self.variant()?;
+        config.film = self.film()?;
+        config.solver.method = self.solver_method()?;
+        config.solver.fixed_step = self.fixed_step;
+        config.solver.tolerance = self.tolerance;
+        config.initial.drive_film_fraction = self.drive_film_fraction();
+        config.backlash = self.backlash;
+        config.bore_clearance = self.bore_clearance;
+        Ok(config)
+    }
+}
+
+/// Load the transmission definition named by `transmission_file`: an absolute path is used as
+/// is; a relative one (normally a bare file name) is looked up in the FMU's resources
+/// directory. Without a resources directory, the reference name gives the compiled-in
+/// reference transaxle.
+pub fn load_transmission(name: &str, resources: Option<&Path>) -> Result<TransmissionDef, String> {
+    if name.is_empty() {
+        return Err("`transmission_file` = \"\": must name a transmission definition (TOML)".into());
+    }
+    let path = Path::new(name);
+    if path.is_absolute() {
+        return TransmissionDef::load(path).map_err(|e| format!("`transmission_file` = \"{name}\": {e}"));
+    }
+    match resources {
+        Some(dir) => {
+            let candidate = dir.join(path);
+            if candidate.is_file() {
+                TransmissionDef::load(&candidate)
+                    .map_err(|e| format!("`transmission_file` = \"{name}\": {e}"))
+            } else if name == REFERENCE_FILE_NAME {
+                TransmissionDef::reference().map_err(|e| e.to_string())
+            } else {
+                Err(format!(
+                    "`transmission_file` = \"{name}\": no such file in the FMU's resources \
+                     directory {} (a relative name is looked up there; give an absolute path \
+                     for a file elsewhere)",
+                    dir.display()
+                ))
+            }
+        }
+        None if name == REFERENCE_FILE_NAME => {
+            TransmissionDef::reference().map_err(|e| e.to_string())
+        }
+        None => Err(format!(
+            "`transmission_file` = \"{name}\": the master gave no fmuResourceLocation, so a \
+             relative name cannot be resolved; give an absolute path"
+        )),
+    }
+}
+
+/// The model once configured and initialised.
+#[derive(Debug, Clone)]
+struct Built {
+    simulation: Simulation,
+    eigen_frequencies: [f64; EIGEN_COUNT],
+}
+
+/// The IdleRattle model behind the generic FMI instance.
+#[derive(Debug, Clone)]
+pub struct IdleRattle {
+    resources: Option<PathBuf>,
+    parameters: Parameters,
+    inputs: Inputs,
+    start_time: f64,
+    /// `true` after `fmi2ExitInitializationMode`.
+    initialized: bool,
+    built: Option<Built>,
+}
+
+impl IdleRattle {
+    /// The parameters.
+    pub fn parameters(&self) -> &Parameters {
+        &self.parameters
+    }
+
+    /// The current inputs.
+    pub fn inputs(&self) -> &Inputs {
+        &self.inputs
+    }
+
+    /// Build (configure, initialise, eigen-analyse) the simulation if it is not built yet.
+    fn ensure_built(&mut self) -> Result<&mut Built, String> {
+        if self.built.is_none() {
+            let transmission =
+                load_transmission(&self.parameters.transmission_file, self.resources.as_deref())?;
+            let config = self.parameters.config(transmission).map_err(|e| e.to_string())?;
+            let mut simulation = Simulation::new(config).map_err(|e| e.to_string())?;
+            simulation
+                .initialize(self.start_time, &self.inputs)
+                .map_err(|e| format!("initialisation: {e}"))?;
+            let eigen_frequencies = simulation
+                .natural_frequencies(&self.inputs)
+                .map_err(|e| format!("eigen-analysis: {e}"))?;
+            self.built = Some(Built {
+                simulation,
+                eigen_frequencies,
+            });
+        }
+        self.built
+            .as_mut()
+            .ok_or_else(|| "internal: simulation not built".to_string())
+    }
+
+    /// The built simulation, building it first when `may_initialize`.
+    fn built(&mut self, may_initialize: bool) -> Result<Option<&Built>, String> {
+        if may_initialize {
+            self.ensure_built()?;
+        }
+        Ok(self.built.as_ref())
+    }
+
+    /// Effective backlash / bore clearance [m] of pair `element`: the master's value if set,
+    /// else the transmission file's (once built), else the reference transaxle's.
+    fn effective_clearance(
+        &mut self,
+        what: ReferenceValue,
+        element: usize,
+        may_initialize: bool,
+    ) -> Result<f64, String> {
+        let set = match what {
+            ReferenceValue::Backlash => self.parameters.backlash.get(element).copied().flatten(),
+            ReferenceValue::BoreClearance => {
+                self.parameters.bore_clearance.get(element).copied().flatten()
+            }
+        };
+        if let Some(v) = set {
+            return Ok(v);
+        }
+        let from_def = |def: &TransmissionDef| {
+            def.pairs.get(element).map(|p| match what {
+                ReferenceValue::Backlash => p.backlash_um * 1e-6,
+                ReferenceValue::BoreClearance => p.bore_clearance_um * 1e-6,
+            })
+        };
+        let value = match self.built(may_initialize)? {
+            Some(b) => from_def(&b.simulation.config().transmission),
+            None => from_def(&TransmissionDef::reference().map_err(|e| e.to_string())?),
+        };
+        value.ok_or_else(|| format!("transmission definition has no pair {}", element + 1))
+    }
+
+    /// The input or parameter changed: before initialisation is complete the built
+    /// simulation no longer matches.
+    fn invalidate(&mut self) {
+        if !self.initialized {
+            self.built = None;
+        }
+    }
+}
+
+fn value_error(var: &Variable, value: impl std::fmt::Display, rule: impl Into<String>) -> String {
+    Error::value(var.full_name(), value, rule).to_string()
+}
+
+fn wrong_type(var: &Variable, used: VarType) -> String {
+    format!(
+        "`{}` is of type {}, not {}",
+        var.full_name(),
+        var.var_type.xml_name(),
+        used.xml_name()
+    )
+}
+
+fn range_text(var: &Variable) -> String {
+    let unit = var.unit.map(|u| format!(" {u}")).unwrap_or_default();
+    match (var.min, var.max) {
+        (Some(lo), Some(hi)) => format!("must be within [{lo}, {hi}]{unit}"),
+        (Some(lo), None) => format!("must be >= {lo}{unit}"),
+        (None, Some(hi)) => format!("must be <= {hi}{unit}"),
+        (None, None) => "must be finite".to_string(),
+    }
+}
+
+impl FmuModel for IdleRattle {
+    fn new(resources: Option<PathBuf>) -> Self {
+        Self {
+            resources,
+            parameters: Parameters::default(),
+            inputs: Inputs::default(),
+            start_time: 0.0,
+            initialized: false,
+            built: None,
+        }
+    }
+
+    fn set_start_time(&mut self, start_time: f64) {
+        self.start_time = start_time;
+        self.invalidate();
+    }
+
+    fn check_real(&self, var: &Variable, value: f64) -> Result<(), String> {
+        if var.var_type != VarType::Real {
+            return Err(wrong_type(var, VarType::Real));
+        }
+        if !value.is_finite() {
+            return Err(value_error(var, value, range_text(var)));
+        }
+        let below = var.min.is_some_and(|lo| value < lo);
+        let above = var.max.is_some_and(|hi| value > hi);
+        if below || above {
+            return Err(value_error(var, value, range_text(var)));
+        }
+        Ok(())
+    }
+
+    fn set_real(&mut self, var: &Variable, value: f64) {
+        match var.slot {
+            Slot::Input(field) => field.set(&mut self.inputs, value),
+            Slot::Parameter(field) => self.parameters.set_real(field, var.element, value),
+            Slot::Output(_) | Slot::Calculated(_) => return,
+        }
+        self.invalidate();
+    }
+
+    fn get_real(&mut self, var: &Variable, may_initialize: bool) -> Result<f64, String> {
+        if var.var_type != VarType::Real {
+            return Err(wrong_type(var, VarType::Real));
+        }
+        let missing = || format!("internal: no Real value for `{}`", var.full_name());
+        match var.slot {
+            Slot::Input(field) => Ok(field.get(&self.inputs)),
+            Slot::Output(field) => match self.built(may_initialize)? {
+                Some(b) => field
+                    .real(b.simulation.outputs(), var.element)
+                    .ok_or_else(missing),
+                None => Ok(0.0),
+            },
+            Slot::Calculated(CalculatedField::EigenFrequency) => {
+                match self.built(may_initialize)? {
+                    Some(b) => b.eigen_frequencies.get(var.element).copied().ok_or_else(missing),
+                    None => Ok(0.0),
+                }
+            }
+            Slot::Parameter(field) => match field {
+                ParameterField::Backlash => {
+                    self.effective_clearance(ReferenceValue::Backlash, var.element, may_initialize)
+                }
+                ParameterField::BoreClearance => self.effective_clearance(
+                    ReferenceValue::BoreClearance,
+                    var.element,
+                    may_initialize,
+                ),
+                ParameterField::FixedStep => Ok(self.parameters.fixed_step),
+                ParameterField::Tolerance => Ok(self.parameters.tolerance),
+                ParameterField::DriveFilmFraction => Ok(self.parameters.drive_film_fraction),
+                _ => Err(missing()),
+            },
+        }
+    }
+
+    fn check_integer(&self, var: &Variable, value: i32) -> Result<(), String> {
+        if !matches!(var.var_type, VarType::Integer | VarType::Enumeration) {
+            return Err(wrong_type(var, VarType::Integer));
+        }
+        if let Some(t) = variables::enumeration_type(var) {
+            if !t.contains(value) {
+                let items: Vec<String> = t
+                    .items
+                    .iter()
+                    .map(|i| format!("{} = {}", i.value, i.name))
+                    .collect();
+                return Err(value_error(
+                    var,
+                    value,
+                    format!("must be one of {}", items.join(", ")),
+                ));
+            }
+        }
+        if var.slot == Slot::Parameter(ParameterField::ModelDof) && ![1, 7, 11].contains(&value) {
+            return Err(value_error(var, value, "must be 11, 7 or 1"));
+        }
+        let below = var.min.is_some_and(|lo| f64::from(value) < lo);
+        let above = var.max.is_some_and(|hi| f64::from(value) > hi);
+        if below || above {
+            return Err(value_error(var, value, range_text(var)));
+        }
+        Ok(())
+    }
+
+    fn set_integer(&mut self, var: &Variable, value: i32) {
+        if let Slot::Parameter(field) = var.slot {
+            self.parameters.set_integer(field, value);
+            self.invalidate();
+        }
+    }
+
+    fn get_integer(&mut self, var: &Variable, may_initialize: bool) -> Result<i32, String> {
+        let missing = || format!("internal: no Integer value for `{}`", var.full_name());
+        match var.slot {
+            Slot::Output(field) if var.var_type == VarType::Integer => {
+                match self.built(may_initialize)? {
+                    Some(b) => field
+                        .integer(b.simulation.outputs(), var.element)
+                        .ok_or_else(missing),
+                    None => Ok(0),
+                }
+            }
+            Slot::Parameter(field) => match field {
+                ParameterField::ModelDof => Ok(self.parameters.dof),
+                ParameterField::SinglePair => Ok(self.parameters.single_pair),
+                ParameterField::FlankModel => Ok(self.parameters.flank_model),
+                ParameterField::SolverMethod => Ok(self.parameters.solver_method),
+                _ => Err(wrong_type(var, VarType::Integer)),
+            },
+            _ => Err(wrong_type(var, VarType::Integer)),
+        }
+    }
+
+    fn check_boolean(&self, var: &Variable, _value: bool) -> Result<(), String> {
+        if var.var_type != VarType::Boolean {
+            return Err(wrong_type(var, VarType::Boolean));
+        }
+        Ok(())
+    }
+
+    fn set_boolean(&mut self, var: &Variable, value: bool) {
+        if let Slot::Parameter(field) = var.slot {
+            self.parameters.set_boolean(field, value);
+            self.invalidate();
+        }
+    }
+
+    fn get_boolean(&mut self, var: &Variable, may_initialize: bool) -> Result<bool, String> {
+        match var.slot {
+            Slot::Output(field) if var.var_type == VarType::Boolean => {
+                match self.built(may_initialize)? {
+                    Some(b) => field
+                        .boolean(b.simulation.outputs(), var.element)
+                        .ok_or_else(|| format!("internal: no Boolean for `{}`", var.full_name())),
+                    None => Ok(false),
+                }
+            }
+            Slot::Parameter(ParameterField::SteadyFilm) => Ok(self.parameters.steady_film),
+            _ => Err(wrong_type(var, VarType::Boolean)),
+        }
+    }
+
+    fn check_string(&self, var: &Variable, value: &str) -> Result<(), String> {
+        if var.var_type != VarType::String {
+            return Err(wrong_type(var, VarType::String));
+        }
+        if value.is_empty() {
+            return Err(value_error(var, "\"\"", "must name a transmission definition (TOML)"));
+        }
+        Ok(())
+    }
+
+    fn set_string(&mut self, var: &Variable, value: &str) {
+        if var.slot == Slot::Parameter(ParameterField::TransmissionFile) {
+            self.parameters.transmission_file = value.to_string();
+            self.invalidate();
+        }
+    }
+
+    fn get_string(&mut self, var: &Variable) -> Result<String, String> {
+        match var.slot {
+            Slot::Parameter(ParameterField::TransmissionFile) => {
+                Ok(self.parameters.transmission_file.clone())
+            }
+            _ => Err(wrong_type(var, VarType::String)),
+        }
+    }
+
+    fn initialize(&mut self) -> Result<(), String> {
+        self.ensure_built()?;
+        self.initialized = true;
+        Ok(())
+    }
+
+    fn advance(&mut self, t_end: f64, logger: &Logger) -> Result<(), StepFailure> {
+        let inputs = self.inputs;
+        let built = self
+            .built
+            .as_mut()
+            .filter(|_| self.initialized)
+            .ok_or_else(|| StepFailure::Error("internal: doStep before initialisation".into()))?;
+        let sim = &mut built.simulation;
+        let impacts_before = sim.outputs().impacts;
+        let t_start = sim.time();
+        let result = sim.advance(t_end, &inputs);
+        let outputs = sim.outputs();
+        if logger.enabled(LogCategory::Solver) {
+            logger.log(
+                Status::Ok,
+                LogCategory::Solver,
+                &format!(
+                    "doStep [{t_start:.9}, {t_end:.9}] s: {} substeps",
+                    outputs.substeps
+                ),
+            );
+        }
+        if logger.enabled(LogCategory::Events) {
+            for pair in 0..PAIRS {
+                let before = impacts_before.get(pair).copied().unwrap_or(0);
+                let after = outputs.impacts.get(pair).copied().unwrap_or(0);
+                let name = crate::transmission::PAIR_NAMES.get(pair).copied().unwrap_or("?");
+                if after > before {
+                    logger.log(
+                        Status::Ok,
+                        LogCategory::Events,
+                        &format!(
+                            "t = {:.9} s: {} impact(s) on pair {} ({name}), {after} in total",
+                            sim.time(),
+                            after - before,
+                            pair + 1
+                        ),
+                    );
+                }
+                if outputs.regime_warning.get(pair).copied().unwrap_or(false) {
+                    logger.log(
+                        Status::Ok,
+                        LogCategory::Events,
+                        &format!(
+                            "t = {:.9} s: film of pair {} ({name}) below the isoviscous \
+                             validity threshold ({} um) in the last interval",
+                            sim.time(),
+                            pair + 1,
+                            crate::metrics::REGIME_FILM_THRESHOLD * 1e6
+                        ),
+                    );
+                }
+            }
+        }
+        match result {
+            Ok(()) => Ok(()),
+            Err(Error::Solver(e)) => Err(StepFailure::Discard {
+                time: sim.time(),
+                message: e.to_string(),
+            }),
+            Err(e) => Err(StepFailure::Error(e.to_string())),
+        }
+    }
+
+    fn time(&self) -> Option<f64> {
+        self.built.as_ref().map(|b| b.simulation.time())
+    }
+
+    fn write_state(&self, w: &mut ByteWriter) {
+        let p = &self.parameters;
+        w.str(&p.transmission_file);
+        for v in p.backlash.iter().chain(p.bore_clearance.iter()) {
+            w.opt_f64(*v);
+        }
+        for v in [p.dof, p.single_pair, p.flank_model, p.solver_method] {
+            w.i32(v);
+        }
+        w.f64(p.fixed_step);
+        w.f64(p.tolerance);
+        w.bool(p.steady_film);
+        w.f64(p.drive_film_fraction);
+        let i = &self.inputs;
+        for v in [i.angle, i.speed, i.acceleration, i.jerk, i.oil_temperature] {
+            w.f64(v);
+        }
+        w.f64(self.start_time);
+        w.bool(self.initialized);
+        match &self.built {
+            Some(b) => {
+                w.bool(true);
+                for f in b.eigen_frequencies {
+                    w.f64(f);
+                }
+                w.bytes(&b.simulation.serialize_state());
+            }
+            None => w.bool(false),
+        }
+    }
+
+    fn read_state(&self, r: &mut ByteReader) -> Result<Self, String> {
+        let mut p = Parameters {
+            transmission_file: r.str("transmission_file")?,
+            ..Parameters::default()
+        };
+        for k in 0..PAIRS {
+            p.backlash[k] = r.opt_f64("mesh.backlash")?;
+        }
+        for k in 0..PAIRS {
+            p.bore_clearance[k] = r.opt_f64("mesh.bore_clearance")?;
+        }
+        p.dof = r.i32("model.dof")?;
+        p.single_pair = r.i32("model.single_pair")?;
+        p.flank_model = r.i32("model.flank_model")?;
+        p.solver_method = r.i32("solver.method")?;
+        p.fixed_step = r.f64("solver.fixed_step")?;
+        p.tolerance = r.f64("solver.tolerance")?;
+        p.steady_film = r.bool("initial.steady_film")?;
+        p.drive_film_fraction = r.f64("initial.drive_film_fraction")?;
+        let inputs = Inputs {
+            angle: r.f64("input_shaft.angle")?,
+            speed: r.f64("input_shaft.speed")?,
+            acceleration: r.f64("input_shaft.acceleration")?,
+            jerk: r.f64("input_shaft.jerk")?,
+            oil_temperature: r.f64("oil_temperature")?,
+        };
+        let mut model = IdleRattle {
+            resources: self.resources.clone(),
+            parameters: p,
+            inputs,
+            start_time: r.f64("start time")?,
+            initialized: r.bool("initialized flag")?,
+            built: None,
+        };
+        if r.bool("built flag")? {
+            let mut eigen_frequencies = [0.0; EIGEN_COUNT];
+            for f in eigen_frequencies.iter_mut() {
+                *f = r.f64("eigen.frequency")?;
+            }
+            let sim_bytes = r.bytes("simulation state")?;
+            // Rebuild the simulation from the saved parameters (this reloads the transmission
+            // file), then overwrite its dynamic state.
+            let transmission = load_transmission(
+                &model.parameters.transmission_file,
+                model.resources.as_deref(),
+            )?;
+            let config = model
+                .parameters
+                .config(transmission)
+                .map_err(|e| e.to_string())?;
+            let mut simulation = Simulation::new(config).map_err(|e| e.to_string())?;
+            simulation
+                .initialize(model.start_time, &model.inputs)
+                .map_err(|e| e.to_string())?;
+            simulation
+                .deserialize_state(sim_bytes)
+                .map_err(|e| e.to_string())?;
+            model.built = Some(Built {
+                simulation,
+                eigen_frequencies,
+            });
+        }
+        Ok(model)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parameter_defaults_are_the_brief_start_values() {
+        let p = Parameters::default();
+        assert_eq!(p.transmission_file, "reference-transaxle.toml");
+        assert_eq!(p.backlash, [None; PAIRS]);
+        assert_eq!(p.bore_clearance, [None; PAIRS]);
+        assert_eq!((p.dof, p.single_pair, p.flank_model, p.solver_method), (11, 5, 1, 1));
+        assert_eq!((p.fixed_step, p.tolerance), (1e-6, 1e-9));
+        assert!(p.steady_film);
+        assert_eq!(p.drive_film_fraction, 0.5);
+    }
+
+    #[test]
+    fn config_mapping() -> Result<(), Error> {
+        let mut p = Parameters::default();
+        assert_eq!(p.variant()?, Variant::Full);
+        assert_eq!(p.film()?, FilmOptions::default());
+        assert_eq!(p.solver_method()?, SolverMethod::Adaptive);
+        assert_eq!(p.drive_film_fraction(), None);
+        p.dof = 7;
+        assert_eq!(p.variant()?, Variant::Torsional);
+        p.dof = 1;
+        p.single_pair = 7;
+        p.flank_model = 2;
+        p.solver_method = 2;
+        p.steady_film = false;
+        p.drive_film_fraction = 0.25;
+        assert_eq!(p.variant()?, Variant::SinglePair(6));
+        assert_eq!(p.film()?, FilmOptions::thesis());
+        assert_eq!(p.solver_method()?, SolverMethod::ThesisFixed);
+        assert_eq!(p.drive_film_fraction(), Some(0.25));
+        p.single_pair = 8;
+        let e = p.variant().err().map(|e| e.to_string()).unwrap_or_default();
+        assert!(e.contains("model.single_pair") && e.contains('8'), "{e}");
+        p.dof = 5;
+        let e = p.variant().err().map(|e| e.to_string()).unwrap_or_default();
+        assert!(e.contains("model.dof") && e.contains('5'), "{e}");
+        Ok(())
+    }
+
+    #[test]
+    fn transmission_file_resolution() {
+        let e = load_transmission("nope.toml", Some(Path::new("/nonexistent dir"))).err();
+        let e = e.unwrap_or_default();
+        assert!(e.contains("nope.toml") && e.contains("/nonexistent dir"), "{e}");
+        let e = load_transmission("nope.toml", None).err().unwrap_or_default();
+        assert!(e.contains("nope.toml") && e.contains("absolute"), "{e}");
+        let e = load_transmission("/abs/x%y.toml", None).err().unwrap_or_default();
+        assert!(e.contains("/abs/x%y.toml"), "{e}");
+        let e = load_transmission("", None).err().unwrap_or_default();
+        assert!(e.contains("transmission_file"), "{e}");
+    }
+}

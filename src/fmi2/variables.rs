@@ -1,0 +1,1224 @@
+//! THE variable table of the IdleRattle FMU: one static array of records, the single source of
+//! truth for value references, get/set dispatch, the GUID and `modelDescription.xml`.
+//!
+//! The table is written as a short list of templates ([`TEMPLATES`]); a template with a count
+//! above one (seven gear pairs, two shafts, four bearings, twelve modes) expands, at compile
+//! time, into one record per element with an FMI structured name (`wheel[3].acceleration`).
+//! The expanded [`VARIABLES`] array is what everything else reads; a record's value reference
+//! is its position in that array.
+//!
+//! Pairs are numbered in thesis order: i = 1..7 = 1st, 2nd, 3rd, 4th, 5th, 6th, reverse;
+//! shafts j = 1, 2; bearings k = 1..4 = a, b (shaft 1), c, d (shaft 2); modes k = 1..12,
+//! ascending frequency.
+
+use crate::simulation::{Inputs, Outputs};
+use crate::transmission::{TransmissionDef, PAIR_NAMES};
+
+/// The `modelIdentifier` of the co-simulation interface (and the binary's file stem).
+pub const MODEL_IDENTIFIER: &str = "IdleRattle";
+/// The `modelName` of the model description.
+pub const MODEL_NAME: &str = "IdleRattle";
+/// The FMU's version (the library's crate version).
+pub const MODEL_VERSION: &str = env!("CARGO_PKG_VERSION");
+/// One-line description of the model (the `description` attribute of the model description).
+pub const MODEL_DESCRIPTION: &str =
+    "Lubricated idle gear rattle of a seven-speed front-wheel-drive manual \
+transaxle: 11-DOF tribo-dynamic model (seven loose wheels with hydrodynamic flank films and Petrov \
+bore drag, lateral motion of both output shafts on tapered roller bearings), driven by the \
+input-shaft motion and the oil temperature";
+/// DefaultExperiment: start time [s].
+pub const DEFAULT_START_TIME: f64 = 0.0;
+/// DefaultExperiment: stop time [s].
+pub const DEFAULT_STOP_TIME: f64 = 1.0;
+/// DefaultExperiment: preferred communication step [s].
+pub const DEFAULT_STEP_SIZE: f64 = 1e-4;
+
+/// Capability flags of the `<CoSimulation>` element (name, value), in the order written.
+pub const CO_SIMULATION_FLAGS: [(&str, &str); 9] = [
+    ("needsExecutionTool", "false"),
+    ("canHandleVariableCommunicationStepSize", "true"),
+    ("canInterpolateInputs", "false"),
+    ("maxOutputDerivativeOrder", "0"),
+    ("canRunAsynchronuously", "false"),
+    ("canBeInstantiatedOnlyOncePerProcess", "false"),
+    ("canNotUseMemoryManagementFunctions", "true"),
+    ("canGetAndSetFMUstate", "true"),
+    ("canSerializeFMUstate", "true"),
+];
+
+/// The `providesDirectionalDerivative` flag (written after the flags above).
+pub const PROVIDES_DIRECTIONAL_DERIVATIVE: bool = false;
+
+/// Basic type of a variable.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum VarType {
+    Real,
+    Integer,
+    Boolean,
+    String,
+    Enumeration,
+}
+
+impl VarType {
+    /// The element name in `modelDescription.xml`.
+    pub const fn xml_name(self) -> &'static str {
+        match self {
+            VarType::Real => "Real",
+            VarType::Integer => "Integer",
+            VarType::Boolean => "Boolean",
+            VarType::String => "String",
+            VarType::Enumeration => "Enumeration",
+        }
+    }
+}
+
+/// FMI causality (only the ones this FMU uses).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Causality {
+    Parameter,
+    CalculatedParameter,
+    Input,
+    Output,
+}
+
+impl Causality {
+    /// The attribute value in `modelDescription.xml`.
+    pub const fn xml_name(self) -> &'static str {
+        match self {
+            Causality::Parameter => "parameter",
+            Causality::CalculatedParameter => "calculatedParameter",
+            Causality::Input => "input",
+            Causality::Output => "output",
+        }
+    }
+}
+
+/// FMI variability (only the ones this FMU uses).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Variability {
+    Fixed,
+    Tunable,
+    Discrete,
+    Continuous,
+}
+
+impl Variability {
+    /// The attribute value in `modelDescription.xml`.
+    pub const fn xml_name(self) -> &'static str {
+        match self {
+            Variability::Fixed => "fixed",
+            Variability::Tunable => "tunable",
+            Variability::Discrete => "discrete",
+            Variability::Continuous => "continuous",
+        }
+    }
+}
+
+/// FMI `initial` attribute.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Initial {
+    Exact,
+    Calculated,
+}
+
+impl Initial {
+    /// The attribute value in `modelDescription.xml`.
+    pub const fn xml_name(self) -> &'static str {
+        match self {
+            Initial::Exact => "exact",
+            Initial::Calculated => "calculated",
+        }
+    }
+}
+
+/// A start value.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Start {
+    /// No start value (outputs and calculated parameters: `initial="calculated"`).
+    None,
+    Real(f64),
+    Integer(i32),
+    Boolean(bool),
+    String(&'static str),
+    /// The value of this pair in the shipped reference transaxle
+    /// ([`TransmissionDef::reference`]); see [`Variable::resolved_start`].
+    Reference(ReferenceValue),
+}
+
+/// A start value taken from the reference transaxle definition.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ReferenceValue {
+    /// `pairs[i].backlash_um`, in metres.
+    Backlash,
+    /// `pairs[i].bore_clearance_um`, in metres.
+    BoreClearance,
+}
+
+/// What the index in a structured name counts (used for descriptions and documentation).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Family {
+    /// Not indexed.
+    Scalar,
+    /// Gear pair i = 1..7 (thesis order 1st..6th, reverse).
+    Pair,
+    /// Output shaft j = 1, 2.
+    Shaft,
+    /// Bearing k = 1..4 = a..d.
+    Bearing,
+    /// Mode k = 1..12 of the linearised model.
+    Mode,
+}
+
+/// Names of the bearings in index order.
+pub const BEARING_NAMES: [&str; 4] = ["a", "b", "c", "d"];
+
+impl Family {
+    /// Human-readable label of element `element` (0-based), e.g. "pair 3rd", "bearing b".
+    pub fn label(self, element: usize) -> String {
+        match self {
+            Family::Scalar => String::new(),
+            Family::Pair => format!("pair {}", PAIR_NAMES.get(element).copied().unwrap_or("?")),
+            Family::Shaft => format!("output shaft {}", element + 1),
+            Family::Bearing => format!(
+                "bearing {}",
+                BEARING_NAMES.get(element).copied().unwrap_or("?")
+            ),
+            Family::Mode => format!("mode {}", element + 1),
+        }
+    }
+}
+
+/// Input-shaft quantities and the oil temperature ([`Inputs`] fields).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum InputField {
+    Angle,
+    Speed,
+    Acceleration,
+    Jerk,
+    OilTemperature,
+}
+
+impl InputField {
+    /// Read the field.
+    pub fn get(self, inputs: &Inputs) -> f64 {
+        match self {
+            InputField::Angle => inputs.angle,
+            InputField::Speed => inputs.speed,
+            InputField::Acceleration => inputs.acceleration,
+            InputField::Jerk => inputs.jerk,
+            InputField::OilTemperature => inputs.oil_temperature,
+        }
+    }
+
+    /// Write the field.
+    pub fn set(self, inputs: &mut Inputs, value: f64) {
+        match self {
+            InputField::Angle => inputs.angle = value,
+            InputField::Speed => inputs.speed = value,
+            InputField::Acceleration => inputs.acceleration = value,
+            InputField::Jerk => inputs.jerk = value,
+            InputField::OilTemperature => inputs.oil_temperature = value,
+        }
+    }
+}
+
+/// [`Outputs`] fields.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OutputField {
+    WheelAcceleration,
+    WheelSpeed,
+    WheelAngle,
+    DriveFilm,
+    CoastFilm,
+    MinDriveFilm,
+    MinCoastFilm,
+    FilmForce,
+    FrictionForce,
+    DragTorque,
+    RattleRatio,
+    SqueezeToRoll,
+    Impacts,
+    RegimeWarning,
+    ShaftX,
+    ShaftY,
+    BearingForceX,
+    BearingForceY,
+    InputReactionTorque,
+    OilViscosity,
+    Substeps,
+}
+
+impl OutputField {
+    /// The Real value of element `element` (0-based), `None` if the field is not Real or the
+    /// element is out of range.
+    pub fn real(self, outputs: &Outputs, element: usize) -> Option<f64> {
+        let o = outputs;
+        match self {
+            OutputField::WheelAcceleration => o.wheel_acceleration.get(element).copied(),
+            OutputField::WheelSpeed => o.wheel_speed.get(element).copied(),
+            OutputField::WheelAngle => o.wheel_angle.get(element).copied(),
+            OutputField::DriveFilm => o.drive_film.get(element).copied(),
+            OutputField::CoastFilm => o.coast_film.get(element).copied(),
+            OutputField::MinDriveFilm => o.min_drive_film.get(element).copied(),
+            OutputField::MinCoastFilm => o.min_coast_film.get(element).copied(),
+            OutputField::FilmForce => o.film_force.get(element).copied(),
+            OutputField::FrictionForce => o.friction_force.get(element).copied(),
+            OutputField::DragTorque => o.drag_torque.get(element).copied(),
+            OutputField::RattleRatio => o.rattle_ratio.get(element).copied(),
+            OutputField::SqueezeToRoll => o.squeeze_to_roll.get(element).copied(),
+            // shaft_displacement = [x1, y1, x2, y2]
+            OutputField::ShaftX => o.shaft_displacement.get(2 * element).copied(),
+            OutputField::ShaftY => o.shaft_displacement.get(2 * element + 1).copied(),
+            // bearing_force = [a_x, a_y, b_x, b_y, c_x, c_y, d_x, d_y]
+            OutputField::BearingForceX => o.bearing_force.get(2 * element).copied(),
+            OutputField::BearingForceY => o.bearing_force.get(2 * element + 1).copied(),
+            OutputField::InputReactionTorque => (element == 0).then_some(o.input_reaction_torque),
+            OutputField::OilViscosity => (element == 0).then_some(o.oil_viscosity),
+            OutputField::Impacts | OutputField::RegimeWarning | OutputField::Substeps => None,
+        }
+    }
+
+    /// The Integer value (counters saturate at `i32::MAX`).
+    pub fn integer(self, outputs: &Outputs, element: usize) -> Option<i32> {
+        let count = match self {
+            OutputField::Impacts => outputs.impacts.get(element).copied()?,
+            OutputField::Substeps => (element == 0).then_some(outputs.substeps)?,
+            _ => return None,
+        };
+        Some(i32::try_from(count).unwrap_or(i32::MAX))
+    }
+
+    /// The Boolean value.
+    pub fn boolean(self, outputs: &Outputs, element: usize) -> Option<bool> {
+        match self {
+            OutputField::RegimeWarning => outputs.regime_warning.get(element).copied(),
+            _ => None,
+        }
+    }
+}
+
+/// Parameters of the model adapter ([`super::model::Parameters`] fields).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ParameterField {
+    TransmissionFile,
+    Backlash,
+    BoreClearance,
+    ModelDof,
+    SinglePair,
+    FlankModel,
+    SolverMethod,
+    FixedStep,
+    Tolerance,
+    SteadyFilm,
+    DriveFilmFraction,
+}
+
+/// Calculated parameters.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CalculatedField {
+    /// Undamped natural frequency of the linearised 12-DOF model (section 4.5).
+    EigenFrequency,
+}
+
+/// Where a variable's value lives.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Slot {
+    Input(InputField),
+    Output(OutputField),
+    Parameter(ParameterField),
+    Calculated(CalculatedField),
+}
+
+/// An FMI structured name: `base[index].member`, e.g. `wheel[3].acceleration`,
+/// `eigen.frequency[2]`, `input_shaft.speed`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct VarName {
+    pub base: &'static str,
+    /// 1-based index, for indexed families.
+    pub index: Option<u16>,
+    /// Member after the index ("" when none).
+    pub member: &'static str,
+}
+
+impl std::fmt::Display for VarName {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.base)?;
+        if let Some(i) = self.index {
+            write!(f, "[{i}]")?;
+        }
+        if !self.member.is_empty() {
+            write!(f, ".{}", self.member)?;
+        }
+        Ok(())
+    }
+}
+
+/// One record of the variable table.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Variable {
+    pub name: VarName,
+    /// Value reference (= position in [`VARIABLES`]).
+    pub value_reference: u32,
+    /// Element index (0-based) within the family (pair, shaft, bearing, mode).
+    pub element: usize,
+    /// Number of elements of the template this record was expanded from.
+    pub count: usize,
+    pub family: Family,
+    pub var_type: VarType,
+    pub causality: Causality,
+    pub variability: Variability,
+    /// `None` for inputs (the attribute is not allowed for causality input).
+    pub initial: Option<Initial>,
+    pub start: Start,
+    pub unit: Option<&'static str>,
+    pub display_unit: Option<&'static str>,
+    pub min: Option<f64>,
+    pub max: Option<f64>,
+    pub description: &'static str,
+    /// Enumerations: the name of the type in `<TypeDefinitions>`.
+    pub declared_type: Option<&'static str>,
+    pub slot: Slot,
+}
+
+impl Variable {
+    const fn new(
+        base: &'static str,
+        member: &'static str,
+        count: usize,
+        family: Family,
+        var_type: VarType,
+        causality: Causality,
+        slot: Slot,
+        description: &'static str,
+    ) -> Self {
+        let (variability, initial) = match causality {
+            Causality::Input => (Variability::Continuous, None),
+            Causality::Output => (
+                match var_type {
+                    VarType::Real => Variability::Continuous,
+                    _ => Variability::Discrete,
+                },
+                Some(Initial::Calculated),
+            ),
+            Causality::Parameter => (Variability::Fixed, Some(Initial::Exact)),
+            Causality::CalculatedParameter => (Variability::Fixed, Some(Initial::Calculated)),
+        };
+        Self {
+            name: VarName {
+                base,
+                index: None,
+                member,
+            },
+            value_reference: 0,
+            element: 0,
+            count,
+            family,
+            var_type,
+            causality,
+            variability,
+            initial,
+            start: Start::None,
+            unit: None,
+            display_unit: None,
+            min: None,
+            max: None,
+            description,
+            declared_type: None,
+            slot,
+        }
+    }
+
+    const fn input(
+        base: &'static str,
+        field: InputField,
+        start: f64,
+        description: &'static str,
+    ) -> Self {
+        Self::new(
+            base,
+            "",
+            1,
+            Family::Scalar,
+            VarType::Real,
+            Causality::Input,
+            Slot::Input(field),
+            description,
+        )
+        .start(Start::Real(start))
+    }
+
+    const fn output(
+        base: &'static str,
+        member: &'static str,
+        count: usize,
+        family: Family,
+        var_type: VarType,
+        field: OutputField,
+        description: &'static str,
+    ) -> Self {
+        Self::new(
+            base,
+            member,
+            count,
+            family,
+            var_type,
+            Causality::Output,
+            Slot::Output(field),
+            description,
+        )
+    }
+
+    const fn parameter(
+        base: &'static str,
+        member: &'static str,
+        count: usize,
+        family: Family,
+        var_type: VarType,
+        field: ParameterField,
+        start: Start,
+        description: &'static str,
+    ) -> Self {
+        Self::new(
+            base,
+            member,
+            count,
+            family,
+            var_type,
+            Causality::Parameter,
+            Slot::Parameter(field),
+            description,
+        )
+        .start(start)
+    }
+
+    const fn start(mut self, start: Start) -> Self {
+        self.start = start;
+        self
+    }
+
+    const fn unit(mut self, unit: &'static str) -> Self {
+        self.unit = Some(unit);
+        self
+    }
+
+    const fn display(mut self, display_unit: &'static str) -> Self {
+        self.display_unit = Some(display_unit);
+        self
+    }
+
+    const fn range(mut self, min: f64, max: f64) -> Self {
+        self.min = Some(min);
+        self.max = Some(max);
+        self
+    }
+
+    const fn declared(mut self, type_name: &'static str) -> Self {
+        self.declared_type = Some(type_name);
+        self
+    }
+
+    /// The full structured name.
+    pub fn full_name(&self) -> String {
+        self.name.to_string()
+    }
+
+    /// Description with the element label, e.g. "Drive-flank film thickness (pair 3rd)".
+    pub fn full_description(&self) -> String {
+        match self.family {
+            Family::Scalar => self.description.to_string(),
+            family => format!("{} ({})", self.description, family.label(self.element)),
+        }
+    }
+
+    /// The start value with [`Start::Reference`] resolved against `reference` (metres).
+    /// `None` for variables without a start value, or when the reference lacks the pair.
+    pub fn resolved_start(&self, reference: &TransmissionDef) -> Option<Start> {
+        match self.start {
+            Start::None => None,
+            Start::Reference(what) => {
+                let pair = reference.pairs.get(self.element)?;
+                let um = match what {
+                    ReferenceValue::Backlash => pair.backlash_um,
+                    ReferenceValue::BoreClearance => pair.bore_clearance_um,
+                };
+                Some(Start::Real(um * 1e-6))
+            }
+            other => Some(other),
+        }
+    }
+}
+
+/// 810 rpm, the default idle speed, in rad/s.
+pub const IDLE_SPEED_RAD_S: f64 = 810.0 * std::f64::consts::PI / 30.0;
+
+/// Name of the `FlankModel` enumeration type.
+pub const FLANK_MODEL_TYPE: &str = "FlankModel";
+/// Name of the `SolverMethod` enumeration type.
+pub const SOLVER_METHOD_TYPE: &str = "SolverMethod";
+
+/// The templates of the table, in model-description order: inputs, outputs (this is also the
+/// order of `<ModelStructure><Outputs>`), parameters, calculated parameters.
+pub const TEMPLATES: &[Variable] =
+    &{
+        use Family::{Bearing, Mode, Pair, Scalar, Shaft};
+        use VarType::{Boolean, Integer, Real};
+        const P: usize = crate::simulation::PAIRS;
+        [
+        // ---- inputs --------------------------------------------------------------------
+        Variable::input(
+            "input_shaft.angle",
+            InputField::Angle,
+            0.0,
+            "Input-shaft (pinion) angle at the start of the communication interval; inside the \
+             interval the pinions follow angle + speed t + acceleration t^2/2 + jerk t^3/6",
+        )
+        .unit("rad"),
+        Variable::input(
+            "input_shaft.speed",
+            InputField::Speed,
+            IDLE_SPEED_RAD_S,
+            "Input-shaft speed at the start of the communication interval",
+        )
+        .unit("rad/s")
+        .display("rpm"),
+        Variable::input(
+            "input_shaft.acceleration",
+            InputField::Acceleration,
+            0.0,
+            "Input-shaft angular acceleration at the start of the communication interval",
+        )
+        .unit("rad/s2"),
+        Variable::input(
+            "input_shaft.jerk",
+            InputField::Jerk,
+            0.0,
+            "Input-shaft angular jerk (optional third derivative, used only to extrapolate the \
+             pinion motion inside the interval)",
+        )
+        .unit("rad/s3"),
+        Variable::input(
+            "oil_temperature",
+            InputField::OilTemperature,
+            39.4,
+            "Oil temperature (sets the dynamic viscosity through the lubricant's viscosity law)",
+        )
+        .unit("degC")
+        .range(-50.0, 200.0),
+        // ---- outputs -------------------------------------------------------------------
+        Variable::output("wheel", "acceleration", P, Pair, Real, OutputField::WheelAcceleration,
+            "Angular acceleration of the loose wheel")
+        .unit("rad/s2"),
+        Variable::output("wheel", "speed", P, Pair, Real, OutputField::WheelSpeed,
+            "Angular speed of the loose wheel")
+        .unit("rad/s")
+        .display("rpm"),
+        Variable::output("wheel", "angle", P, Pair, Real, OutputField::WheelAngle,
+            "Angle of the loose wheel")
+        .unit("rad"),
+        Variable::output("mesh", "film_thickness", P, Pair, Real, OutputField::DriveFilm,
+            "Drive-flank film thickness at the end of the interval (normal plane)")
+        .unit("m")
+        .display("um"),
+        Variable::output("mesh", "coast_film_thickness", P, Pair, Real, OutputField::CoastFilm,
+            "Coast-flank film thickness at the end of the interval (single-film model: equals \
+             the drive film)")
+        .unit("m")
+        .display("um"),
+        Variable::output("mesh", "min_film_thickness", P, Pair, Real, OutputField::MinDriveFilm,
+            "Minimum drive-flank film thickness over the last communication interval")
+        .unit("m")
+        .display("um"),
+        Variable::output("mesh", "min_coast_film_thickness", P, Pair, Real,
+            OutputField::MinCoastFilm,
+            "Minimum coast-flank film thickness over the last communication interval")
+        .unit("m")
+        .display("um"),
+        Variable::output("mesh", "force", P, Pair, Real, OutputField::FilmForce,
+            "Net normal film force, drive minus coast, summed over the teeth in contact")
+        .unit("N"),
+        Variable::output("mesh", "friction_force", P, Pair, Real, OutputField::FrictionForce,
+            "Flank friction force summed over teeth and flanks (eq. 3.40)")
+        .unit("N"),
+        Variable::output("mesh", "drag_torque", P, Pair, Real, OutputField::DragTorque,
+            "Petrov bore drag torque on the loose wheel (eq. 3.27)")
+        .unit("N.m"),
+        Variable::output("mesh", "rattle_ratio", P, Pair, Real, OutputField::RattleRatio,
+            "Rattle ratio: inertia torque over drag torque (rattle when above 1)")
+        .unit("1"),
+        Variable::output("mesh", "squeeze_to_roll", P, Pair, Real, OutputField::SqueezeToRoll,
+            "Squeeze-to-roll ratio of the film (eq. 6.1), the larger of the two flanks")
+        .unit("1"),
+        Variable::output("mesh", "impacts", P, Pair, Integer, OutputField::Impacts,
+            "Number of impacts since initialisation (squeeze-dominated film closures)"),
+        Variable::output("mesh", "regime_warning", P, Pair, Boolean, OutputField::RegimeWarning,
+            "True when the film fell below the isoviscous-hydrodynamic validity threshold \
+             (1 um) during the last interval"),
+        Variable::output("shaft", "x", 2, Shaft, Real, OutputField::ShaftX,
+            "Lateral displacement of the output shaft, x direction")
+        .unit("m")
+        .display("um"),
+        Variable::output("shaft", "y", 2, Shaft, Real, OutputField::ShaftY,
+            "Lateral displacement of the output shaft, y direction")
+        .unit("m")
+        .display("um"),
+        Variable::output("bearing", "force_x", 4, Bearing, Real, OutputField::BearingForceX,
+            "Tapered roller bearing force, x component (eq. 4.21)")
+        .unit("N"),
+        Variable::output("bearing", "force_y", 4, Bearing, Real, OutputField::BearingForceY,
+            "Tapered roller bearing force, y component (eq. 4.21)")
+        .unit("N"),
+        Variable::output("input_shaft.reaction_torque", "", 1, Scalar, Real,
+            OutputField::InputReactionTorque,
+            "Reaction torque of all meshes on the input shaft")
+        .unit("N.m"),
+        Variable::output("oil_viscosity", "", 1, Scalar, Real, OutputField::OilViscosity,
+            "Dynamic viscosity of the oil at the input temperature")
+        .unit("Pa.s")
+        .display("mPa.s"),
+        Variable::output("solver.substeps", "", 1, Scalar, Integer, OutputField::Substeps,
+            "Integrator substeps taken in the last communication interval (diagnostic)"),
+        // ---- parameters ----------------------------------------------------------------
+        Variable::parameter("transmission_file", "", 1, Scalar, VarType::String,
+            ParameterField::TransmissionFile, Start::String("reference-transaxle.toml"),
+            "Transmission definition (TOML): a bare file name is looked up in the FMU's \
+             resources directory, an absolute path is used as is"),
+        Variable::parameter("mesh", "backlash", P, Pair, Real, ParameterField::Backlash,
+            Start::Reference(ReferenceValue::Backlash),
+            "Normal backlash; overrides the transmission file only when set (start value: \
+             the reference transaxle)")
+        .unit("m")
+        .display("um")
+        .range(1e-6, 1e-3),
+        Variable::parameter("mesh", "bore_clearance", P, Pair, Real,
+            ParameterField::BoreClearance, Start::Reference(ReferenceValue::BoreClearance),
+            "Radial clearance of the loose wheel's bore (Petrov drag); overrides the \
+             transmission file only when set (start value: the reference transaxle)")
+        .unit("m")
+        .display("um")
+        .range(1e-7, 1e-3),
+        Variable::parameter("model.dof", "", 1, Scalar, Integer, ParameterField::ModelDof,
+            Start::Integer(11),
+            "Model variant: 11 (seven wheels and both output shafts, section 4.3), 7 (wheels \
+             only, shafts held, section 4.2) or 1 (one pair, section 3.2)")
+        .range(1.0, 11.0),
+        Variable::parameter("model.single_pair", "", 1, Scalar, Integer,
+            ParameterField::SinglePair, Start::Integer(5),
+            "Pair integrated by the 1-DOF variant: 1..7 = 1st..6th, reverse")
+        .range(1.0, 7.0),
+        Variable::parameter("model.flank_model", "", 1, Scalar, VarType::Enumeration,
+            ParameterField::FlankModel, Start::Integer(1),
+            "Film model: two_flank (drive and coast films sharing the backlash) or \
+             thesis_single_film (the printed eq. 3.23/3.24)")
+        .declared(FLANK_MODEL_TYPE),
+        Variable::parameter("solver.method", "", 1, Scalar, VarType::Enumeration,
+            ParameterField::SolverMethod, Start::Integer(1),
+            "Integrator: adaptive (implicit Newmark with error control) or thesis_fixed_step \
+             (Newmark linear acceleration, fixed step, section 3.7)")
+        .declared(SOLVER_METHOD_TYPE),
+        Variable::parameter("solver.fixed_step", "", 1, Scalar, Real, ParameterField::FixedStep,
+            Start::Real(1e-6), "Substep of the thesis fixed-step scheme")
+        .unit("s")
+        .range(1e-9, 1e-4),
+        Variable::parameter("solver.tolerance", "", 1, Scalar, Real, ParameterField::Tolerance,
+            Start::Real(1e-9),
+            "Local error tolerance on displacements (normal-plane gap for wheels, metres for \
+             shafts); thesis mode: the convergence criterion of eq. 3.41")
+        .unit("m")
+        .range(1e-15, 1e-6),
+        Variable::parameter("initial.steady_film", "", 1, Scalar, Boolean,
+            ParameterField::SteadyFilm, Start::Boolean(true),
+            "Start every pair at the steady film of the initial speed and temperature (false: \
+             use initial.drive_film_fraction)"),
+        Variable::parameter("initial.drive_film_fraction", "", 1, Scalar, Real,
+            ParameterField::DriveFilmFraction, Start::Real(0.5),
+            "Initial drive-flank film as a fraction of the backlash (0.5 = wheel centred), used \
+             when initial.steady_film = false")
+        .unit("1")
+        .range(0.01, 0.99),
+        // ---- calculated parameters -----------------------------------------------------
+        Variable::new("eigen.frequency", "", 12, Mode, Real, Causality::CalculatedParameter,
+            Slot::Calculated(CalculatedField::EigenFrequency),
+            "Undamped natural frequency of the linearised 12-DOF model at the initial \
+             operating point, ascending (section 4.5)")
+        .unit("Hz"),
+    ]
+    };
+
+/// Filler for the expansion buffer (never visible: every slot is overwritten).
+const PLACEHOLDER: Variable = Variable::new(
+    "",
+    "",
+    0,
+    Family::Scalar,
+    VarType::Real,
+    Causality::Output,
+    Slot::Output(OutputField::OilViscosity),
+    "",
+);
+
+const fn expanded_count(templates: &[Variable]) -> usize {
+    let mut n = 0;
+    let mut i = 0;
+    while i < templates.len() {
+        n += templates[i].count;
+        i += 1;
+    }
+    n
+}
+
+/// Number of variables.
+pub const VARIABLE_COUNT: usize = expanded_count(TEMPLATES);
+
+const fn expand(templates: &[Variable]) -> [Variable; VARIABLE_COUNT] {
+    let mut out = [PLACEHOLDER; VARIABLE_COUNT];
+    let mut n = 0;
+    let mut t = 0;
+    while t < templates.len() {
+        let template = templates[t];
+        let mut k = 0;
+        while k < template.count {
+            let mut v = template;
+            v.value_reference = n as u32;
+            v.element = k;
+            if !matches!(template.family, Family::Scalar) {
+                v.name.index = Some((k + 1) as u16);
+            }
+            out[n] = v;
+            n += 1;
+            k += 1;
+        }
+        t += 1;
+    }
+    out
+}
+
+/// Every variable, in model-description order; `VARIABLES[vr]` has value reference `vr`.
+pub static VARIABLES: [Variable; VARIABLE_COUNT] = expand(TEMPLATES);
+
+/// The variable with value reference `vr`.
+pub fn by_value_reference(vr: u32) -> Option<&'static Variable> {
+    VARIABLES.get(usize::try_from(vr).ok()?)
+}
+
+/// The variable with the given full structured name.
+pub fn by_name(name: &str) -> Option<&'static Variable> {
+    VARIABLES.iter().find(|v| v.name.to_string() == name)
+}
+
+/// A display unit of a [`UnitDefinition`]: value_display = factor · value + offset.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DisplayUnitDefinition {
+    pub name: &'static str,
+    pub factor: f64,
+    pub offset: f64,
+}
+
+/// SI base-unit exponents of a unit, with factor and offset: value_SI = factor · value + offset.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct BaseUnit {
+    pub kg: i8,
+    pub m: i8,
+    pub s: i8,
+    pub k: i8,
+    pub rad: i8,
+    pub factor: f64,
+    pub offset: f64,
+}
+
+/// A `<Unit>` of `<UnitDefinitions>`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct UnitDefinition {
+    pub name: &'static str,
+    pub base: BaseUnit,
+    pub display_units: &'static [DisplayUnitDefinition],
+}
+
+const fn base(kg: i8, m: i8, s: i8, k: i8, rad: i8) -> BaseUnit {
+    BaseUnit {
+        kg,
+        m,
+        s,
+        k,
+        rad,
+        factor: 1.0,
+        offset: 0.0,
+    }
+}
+
+const fn display(name: &'static str, factor: f64) -> DisplayUnitDefinition {
+    DisplayUnitDefinition {
+        name,
+        factor,
+        offset: 0.0,
+    }
+}
+
+/// rad/s → rpm.
+pub const RPM_PER_RAD_S: f64 = 30.0 / std::f64::consts::PI;
+
+/// The unit definitions (every unit and display unit used by a variable, plus kg.m2 for
+/// inertias).
+pub static UNITS: [UnitDefinition; 15] = [
+    UnitDefinition {
+        name: "1",
+        base: base(0, 0, 0, 0, 0),
+        display_units: &[],
+    },
+    UnitDefinition {
+        name: "rad",
+        base: base(0, 0, 0, 0, 1),
+        display_units: &[display("deg", 180.0 / std::f64::consts::PI)],
+    },
+    UnitDefinition {
+        name: "rad/s",
+        base: base(0, 0, -1, 0, 1),
+        display_units: &[display("rpm", RPM_PER_RAD_S)],
+    },
+    UnitDefinition {
+        name: "rad/s2",
+        base: base(0, 0, -2, 0, 1),
+        display_units: &[],
+    },
+    UnitDefinition {
+        name: "rad/s3",
+        base: base(0, 0, -3, 0, 1),
+        display_units: &[],
+    },
+    UnitDefinition {
+        name: "degC",
+        base: BaseUnit {
+            offset: 273.15,
+            ..base(0, 0, 0, 1, 0)
+        },
+        display_units: &[],
+    },
+    UnitDefinition {
+        name: "m",
+        base: base(0, 1, 0, 0, 0),
+        display_units: &[display("um", 1e6), display("mm", 1e3)],
+    },
+    UnitDefinition {
+        name: "s",
+        base: base(0, 0, 1, 0, 0),
+        display_units: &[display("ms", 1e3), display("us", 1e6)],
+    },
+    UnitDefinition {
+        name: "N",
+        base: base(1, 1, -2, 0, 0),
+        display_units: &[],
+    },
+    UnitDefinition {
+        name: "N.m",
+        base: base(1, 2, -2, 0, 0),
+        display_units: &[],
+    },
+    UnitDefinition {
+        name: "Pa.s",
+        base: base(1, -1, -1, 0, 0),
+        display_units: &[display("mPa.s", 1e3)],
+    },
+    UnitDefinition {
+        name: "Hz",
+        base: base(0, 0, -1, 0, 0),
+        display_units: &[],
+    },
+    UnitDefinition {
+        name: "kg.m2",
+        base: base(1, 2, 0, 0, 0),
+        display_units: &[],
+    },
+    UnitDefinition {
+        name: "kg",
+        base: base(1, 0, 0, 0, 0),
+        display_units: &[],
+    },
+    UnitDefinition {
+        name: "Pa",
+        base: base(1, -1, -2, 0, 0),
+        display_units: &[display("MPa", 1e-6)],
+    },
+];
+
+/// An `<Item>` of an enumeration type.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct EnumerationItem {
+    pub name: &'static str,
+    pub value: i32,
+    pub description: &'static str,
+}
+
+/// An enumeration `<SimpleType>`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct EnumerationType {
+    pub name: &'static str,
+    pub description: &'static str,
+    pub items: &'static [EnumerationItem],
+}
+
+impl EnumerationType {
+    /// Whether `value` is one of the items.
+    pub fn contains(&self, value: i32) -> bool {
+        self.items.iter().any(|item| item.value == value)
+    }
+}
+
+/// `model.flank_model` = two_flank.
+pub const FLANK_TWO_FLANK: i32 = 1;
+/// `model.flank_model` = thesis_single_film.
+pub const FLANK_THESIS_SINGLE_FILM: i32 = 2;
+/// `solver.method` = adaptive.
+pub const SOLVER_ADAPTIVE: i32 = 1;
+/// `solver.method` = thesis_fixed_step.
+pub const SOLVER_THESIS_FIXED_STEP: i32 = 2;
+
+/// The enumeration types of `<TypeDefinitions>`.
+pub static ENUMERATION_TYPES: [EnumerationType; 2] = [
+    EnumerationType {
+        name: FLANK_MODEL_TYPE,
+        description: "How the film between a pinion and its wheel is modelled",
+        items: &[
+            EnumerationItem {
+                name: "two_flank",
+                value: FLANK_TWO_FLANK,
+                description: "Drive- and coast-flank films sharing the backlash, product default",
+            },
+            EnumerationItem {
+                name: "thesis_single_film",
+                value: FLANK_THESIS_SINGLE_FILM,
+                description: "The thesis's printed forms: one film h = Cb - |s| (eq. 3.23), \
+                              divided gap mapping, -|ds/dt| squeeze (eq. 3.24)",
+            },
+        ],
+    },
+    EnumerationType {
+        name: SOLVER_METHOD_TYPE,
+        description: "Integrator",
+        items: &[
+            EnumerationItem {
+                name: "adaptive",
+                value: SOLVER_ADAPTIVE,
+                description: "Implicit Newmark (beta 1/4, gamma 1/2) with Newton on the analytic \
+                              Jacobian and local error control, product default",
+            },
+            EnumerationItem {
+                name: "thesis_fixed_step",
+                value: SOLVER_THESIS_FIXED_STEP,
+                description: "Newmark linear acceleration (beta 1/6, gamma 1/2), fixed step, \
+                              iterated to eq. 3.41 (section 3.7)",
+            },
+        ],
+    },
+];
+
+/// The enumeration type of a variable, if it is an enumeration.
+pub fn enumeration_type(var: &Variable) -> Option<&'static EnumerationType> {
+    let name = var.declared_type?;
+    ENUMERATION_TYPES.iter().find(|t| t.name == name)
+}
+
+/// The unit definition named `name`.
+pub fn unit(name: &str) -> Option<&'static UnitDefinition> {
+    UNITS.iter().find(|u| u.name == name)
+}
+
+/// 128-bit FNV-1a, the fingerprint behind [`guid`].
+#[derive(Debug, Clone, Copy)]
+pub struct Fnv1a128(u128);
+
+impl Fnv1a128 {
+    const OFFSET_BASIS: u128 = 0x6c62_272e_07bb_0142_62b8_2175_6295_c58d;
+    const PRIME: u128 = 0x0000_0000_0100_0000_0000_0000_0000_013b;
+
+    pub fn new() -> Self {
+        Self(Self::OFFSET_BASIS)
+    }
+
+    pub fn update(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 ^= u128::from(b);
+            self.0 = self.0.wrapping_mul(Self::PRIME);
+        }
+    }
+
+    /// Hash a field followed by a separator (so that field boundaries matter).
+    pub fn field(&mut self, text: &str) {
+        self.update(text.as_bytes());
+        self.update(&[0x1f]);
+    }
+
+    pub fn finish(self) -> u128 {
+        self.0
+    }
+}
+
+impl Default for Fnv1a128 {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// The GUID of this FMU: a 128-bit FNV-1a fingerprint of every record of the table (all
+/// fields), the unit and type definitions, the log categories, the co-simulation flags, the
+/// model constants and the text of the shipped reference transaxle (which supplies start
+/// values), formatted `{xxxxxxxx-xxxx-xxxx-xxxx-xxxxxxxxxxxx}`. Deterministic: the same table
+/// always gives the same GUID; any change to it gives another.
+pub fn guid() -> String {
+    let mut h = Fnv1a128::new();
+    for text in [
+        MODEL_IDENTIFIER,
+        MODEL_NAME,
+        MODEL_VERSION,
+        MODEL_DESCRIPTION,
+    ] {
+        h.field(text);
+    }
+    h.field(&format!(
+        "{DEFAULT_START_TIME:?}|{DEFAULT_STOP_TIME:?}|{DEFAULT_STEP_SIZE:?}|{PROVIDES_DIRECTIONAL_DERIVATIVE}"
+    ));
+    for (name, value) in CO_SIMULATION_FLAGS {
+        h.field(name);
+        h.field(value);
+    }
+    for v in VARIABLES.iter() {
+        h.field(&format!("{v:?}"));
+    }
+    for u in UNITS.iter() {
+        h.field(&format!("{u:?}"));
+    }
+    for t in ENUMERATION_TYPES.iter() {
+        h.field(&format!("{t:?}"));
+    }
+    for c in super::logger::LOG_CATEGORIES.iter() {
+        h.field(&format!("{c:?}"));
+    }
+    h.field(crate::transmission::REFERENCE_TOML);
+    let x = h.finish();
+    format!(
+        "{{{:08x}-{:04x}-{:04x}-{:04x}-{:012x}}}",
+        (x >> 96) as u32,
+        (x >> 80) as u16,
+        (x >> 64) as u16,
+        (x >> 48) as u16,
+        x & 0xffff_ffff_ffff
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn value_reference_is_position_and_names_are_unique() {
+        for (i, v) in VARIABLES.iter().enumerate() {
+            assert_eq!(v.value_reference as usize, i);
+        }
+        let mut names: Vec<String> = VARIABLES.iter().map(|v| v.full_name()).collect();
+        let n = names.len();
+        names.sort();
+        names.dedup();
+        assert_eq!(names.len(), n, "duplicate variable names");
+    }
+
+    #[test]
+    fn expected_count_and_structured_names() {
+        // 5 inputs; outputs 14 per pair (12 Real + impacts + regime_warning) x 7, 4 shaft
+        // coordinates, 8 bearing forces, 3 scalars; parameters 1 + 2 x 7 + 8; 12 modes.
+        assert_eq!(VARIABLE_COUNT, 5 + 14 * 7 + 4 + 8 + 3 + 1 + 14 + 8 + 12);
+        assert_eq!(VARIABLES[5].full_name(), "wheel[1].acceleration");
+        assert_eq!(VARIABLES[11].full_name(), "wheel[7].acceleration");
+        assert_eq!(by_name("wheel[3].speed").map(|v| v.element), Some(2));
+        assert_eq!(by_name("eigen.frequency[12]").map(|v| v.element), Some(11));
+        assert_eq!(
+            by_name("input_shaft.speed").map(|v| v.family),
+            Some(Family::Scalar)
+        );
+        assert!(by_name("wheel[8].speed").is_none());
+    }
+
+    #[test]
+    fn idle_speed_is_810_rpm() {
+        // 810 rpm = 810 * 2 pi / 60 rad/s = 84.823 rad/s (hand calculation).
+        assert!((IDLE_SPEED_RAD_S - 84.823_001_646_924_4).abs() < 1e-9);
+        assert!((IDLE_SPEED_RAD_S * RPM_PER_RAD_S - 810.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn every_unit_and_display_unit_is_declared() {
+        for v in VARIABLES.iter() {
+            if let Some(u) = v.unit {
+                let def =
+                    unit(u).unwrap_or_else(|| panic!("{} uses undeclared unit {u}", v.full_name()));
+                if let Some(d) = v.display_unit {
+                    assert!(
+                        def.display_units.iter().any(|x| x.name == d),
+                        "{}: display unit {d} not declared for {u}",
+                        v.full_name()
+                    );
+                }
+            } else {
+                assert!(v.display_unit.is_none());
+            }
+        }
+    }
+
+    #[test]
+    fn guid_is_deterministic_and_well_formed() {
+        let g = guid();
+        assert_eq!(g, guid());
+        assert_eq!(g.len(), 38);
+        let parts: Vec<&str> = g
+            .trim_matches(|c| c == '{' || c == '}')
+            .split('-')
+            .collect();
+        let lens: Vec<usize> = parts.iter().map(|p| p.len()).collect();
+        assert_eq!(lens, vec![8, 4, 4, 4, 12]);
+    }
+
+    #[test]
+    fn fnv1a_128_matches_published_vectors() {
+        // Published FNV-1a 128-bit test vectors: "" -> offset basis, "a" ->
+        // d228cb696f1a8caf78912b704e4a8964.
+        assert_eq!(Fnv1a128::new().finish(), 0x6c62272e07bb014262b821756295c58d);
+        let mut h = Fnv1a128::new();
+        h.update(b"a");
+        assert_eq!(h.finish(), 0xd228cb696f1a8caf78912b704e4a8964);
+    }
+
+    #[test]
+    fn legal_causality_variability_initial_triples() {
+        for v in VARIABLES.iter() {
+            let ok = match (v.causality, v.variability, v.initial) {
+                (
+                    Causality::Parameter,
+                    Variability::Fixed | Variability::Tunable,
+                    Some(Initial::Exact),
+                ) => true,
+                (
+                    Causality::CalculatedParameter,
+                    Variability::Fixed | Variability::Tunable,
+                    Some(Initial::Calculated),
+                ) => true,
+                (Causality::Input, Variability::Continuous | Variability::Discrete, None) => true,
+                (
+                    Causality::Output,
+                    Variability::Continuous | Variability::Discrete,
+                    Some(Initial::Calculated),
+                ) => true,
+                _ => false,
+            };
+            assert!(ok, "{}: illegal triple", v.full_name());
+            let has_start = !matches!(v.start, Start::None);
+            let needs_start =
+                matches!(v.initial, Some(Initial::Exact)) || v.causality == Causality::Input;
+            assert_eq!(
+                has_start,
+                needs_start,
+                "{}: start value rule",
+                v.full_name()
+            );
+            if v.variability == Variability::Continuous {
+                assert_eq!(v.var_type, VarType::Real, "{}", v.full_name());
+            }
+        }
+    }
+}

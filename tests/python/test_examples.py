@@ -1,0 +1,437 @@
+"""The examples of issue 4, under pytest at reduced duration (--quick).
+
+Two kinds of tests:
+- the helpers (signals, trace reader, spectra, metrics, report) against closed forms and
+  hand calculations — no FMU needed;
+- every example script run as a user runs it (a fresh `python examples/X.py --quick` process
+  on the packaged FMU), checking that its outputs exist and hold sane numbers. Checks of
+  physical content (films positive, the wheel spectra peaking at the engine orders they were
+  fed) are in tests marked `physics` and carry "[needs physics]" in their messages.
+
+The temperature sweep runs on a LocalCluster with 2 workers (the script's default), and again
+through `--scheduler ADDRESS` against a LocalCluster this module starts.
+"""
+
+from __future__ import annotations
+
+import csv
+import importlib.util
+import math
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+EXAMPLES = ROOT / "examples"
+sys.path.insert(0, str(EXAMPLES))
+
+from idlerattle import GEAR_NAMES, analysis, paths, report, signals  # noqa: E402
+from idlerattle.run import load_npz  # noqa: E402
+
+#: Engine-order frequencies fed at 810 rpm [Hz] (order × 810 / 60).
+F_ROT, F2, F4, F6 = 13.5, 27.0, 54.0, 81.0
+
+
+def physics_check(condition: bool, message: str) -> None:
+    assert condition, f"[needs physics] {message}"
+
+
+def run_example(script: str, *args: str, timeout: float = 170.0) -> subprocess.CompletedProcess:
+    """Run examples/<script> in a fresh interpreter, as a user would; fail with its output."""
+    env = dict(os.environ)
+    env.setdefault("MPLBACKEND", "Agg")
+    done = subprocess.run(
+        [sys.executable, str(EXAMPLES / script), *args],
+        cwd=str(ROOT), env=env, capture_output=True, text=True, timeout=timeout,
+    )
+    assert done.returncode == 0, (
+        f"{script} {' '.join(args)} exited {done.returncode}\n--- stdout\n{done.stdout[-3000:]}"
+        f"\n--- stderr\n{done.stderr[-5000:]}"
+    )
+    return done
+
+
+def read_csv(path: Path) -> list[dict]:
+    with path.open(newline="") as handle:
+        return list(csv.DictReader(handle))
+
+
+def html_targets(page: Path) -> list[str]:
+    text = page.read_text(encoding="utf-8")
+    return re.findall(r'(?:src|href)="([^"]+)"', text)
+
+
+def assert_report_links_resolve(page: Path) -> None:
+    targets = html_targets(page)
+    assert targets, f"{page} links nothing"
+    for target in targets:
+        assert not target.startswith("/") and "://" not in target, f"{page}: non-relative link {target}"
+        assert (page.parent / target).is_file(), f"{page}: link {target} points to nothing"
+
+
+def fmu_or_fail() -> Path:
+    fmu = paths.fmu_path()
+    if not fmu.is_file():
+        pytest.fail(f"{fmu} missing: build it with `bash scripts/setup.sh`")
+    return fmu
+
+
+# =====================================================================================
+# helpers, no FMU
+# =====================================================================================
+
+def test_idle_excitation_is_mutually_consistent_and_has_the_stated_orders():
+    ex = signals.engine_idle_excitation()
+    # Hand calculation: orders n·810/60 Hz; amplitudes as documented (2nd 250, 4th 60, 6th 20,
+    # 1st 25 rad/s²), so the firing peak at t = 0 (all phases 0) is 250 + 60 + 20 + 25 = 355.
+    freqs = {round(h.frequency_hz, 9): h.acceleration_amplitude for h in ex.harmonics}
+    assert freqs == {F_ROT: 25.0, F2: 250.0, F4: 60.0, F6: 20.0}
+    dt = 1e-5
+    t = np.arange(0.0, 2.0, dt)  # 2 s = 27 rotations: every order completes whole periods
+    k = ex.kinematics(t)
+    assert k.acceleration[0] == pytest.approx(355.0)
+    assert k.angle[0] == 0.0
+    # derivatives by central differences (error O(dt² ω³ a/ω²) ≪ tolerances)
+    np.testing.assert_allclose(np.gradient(k.angle, dt)[1:-1], k.speed[1:-1], atol=1e-6)
+    np.testing.assert_allclose(np.gradient(k.speed, dt)[1:-1], k.acceleration[1:-1], atol=2e-3)
+    np.testing.assert_allclose(np.gradient(k.acceleration, dt)[1:-1], k.jerk[1:-1], atol=2.0)
+    assert np.mean(k.speed) == pytest.approx(810.0 * math.pi / 30.0, rel=1e-6)
+    # speed fluctuation of the 2nd order alone: a/ω = 250 / (2π·27) = 1.4737 rad/s
+    assert 250.0 / (2 * math.pi * 27.0) == pytest.approx(1.4737, rel=1e-4)
+
+
+def test_rig_excitation_is_the_section_6_4_signal():
+    ex = signals.rig_excitation()
+    assert ex.mean_speed_rpm == 616.4
+    assert [h.frequency_hz for h in ex.harmonics] == [10.0]
+
+
+def test_amplitude_spectrum_reads_a_sinusoid_amplitude():
+    dt, n = 1e-3, 4000  # Δf = 0.25 Hz, 27 Hz on a bin
+    t = np.arange(n) * dt
+    freqs, amp = analysis.amplitude_spectrum(3.0 * np.cos(2 * np.pi * 27.0 * t) + 7.0, dt)
+    k = int(np.argmax(amp))
+    assert freqs[k] == pytest.approx(27.0)
+    assert amp[k] == pytest.approx(3.0, rel=1e-9)
+    peaks = analysis.top_peaks(freqs, amp, 100.0, 1)
+    assert peaks[0][0] == pytest.approx(27.0, abs=0.01)
+
+
+def _sample_trace_generator():
+    spec = importlib.util.spec_from_file_location("make_sample_trace", EXAMPLES / "data" / "make_sample_trace.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_sample_trace_reads_back_the_accelerations_it_was_made_from():
+    gen = _sample_trace_generator()
+    trace = signals.read_trace(paths.SAMPLE_TRACE)
+    s = trace.samples
+    assert trace.duration_s == pytest.approx(gen.DURATION_S)
+    # the noise-free acceleration of the generator, differentiated in closed form:
+    # α = Σ a cos(ω t) + drift·(π/30)·2π f_d cos(2π f_d t)
+    expected = gen.DRIFT_RPM * math.pi / 30 * 2 * math.pi * gen.DRIFT_HZ * np.cos(2 * math.pi * gen.DRIFT_HZ * s.time)
+    for order, amplitude in gen.ORDER_AMPLITUDES.items():
+        expected = expected + amplitude * np.cos(2 * math.pi * order * gen.MEAN_SPEED_RPM / 60 * s.time)
+    inner = slice(200, -200)  # 0.1 s at each end: the filter's start-up
+    error = s.acceleration[inner] - expected[inner]
+    # white speed noise of 0.05 rpm through a 250 Hz zero-phase filter and a derivative:
+    # ≈ 2.5 rad/s² RMS; the 2nd order is 250 rad/s²
+    assert analysis.rms(error) < 5.0, f"RMS error {analysis.rms(error):.2f} rad/s²"
+    # mean speed: 810 rpm + the drift's mean over 1.5 of its periods (5·(2/3π) = 1.06 rpm)
+    assert np.mean(s.speed) * 30 / math.pi == pytest.approx(810.0 + 5.0 * 2 / (3 * math.pi), abs=0.05)
+    # angle = trapezoid integral of the speed: its derivative gives the speed back
+    np.testing.assert_allclose(np.diff(s.angle) / np.diff(s.time), 0.5 * (s.speed[1:] + s.speed[:-1]), rtol=1e-12)
+
+
+@pytest.mark.parametrize("column", ["speed_rad_s", "angle_deg", "angle_rad"])
+def test_trace_reader_recovers_analytic_kinematics(tmp_path, column):
+    ex = signals.engine_idle_excitation()
+    t = np.arange(0.0, 1.0, 2e-4)  # 5 kHz
+    k = ex.kinematics(t)
+    values = {"speed_rad_s": k.speed, "angle_deg": np.rad2deg(k.angle) % 360.0,
+              "angle_rad": k.angle}[column]
+    path = tmp_path / "trace.csv"
+    np.savetxt(path, np.column_stack([t, values]), delimiter=",", header=f"time_s,{column}",
+               comments="", fmt="%.12g")
+    trace = signals.read_trace(path)
+    inner = slice(500, -500)
+    err = trace.samples.acceleration[inner] - k.acceleration[inner]
+    # the 250 Hz Butterworth passes 81 Hz with |H|² = 1/(1 + (81/250)^8) = 0.99988: the
+    # residual is the finite-difference error, well below 1 % of the 355 rad/s² peak
+    assert np.max(np.abs(err)) < 3.55, f"{column}: max error {np.max(np.abs(err)):.3f}"
+    np.testing.assert_allclose(trace.samples.speed[inner], k.speed[inner], atol=1e-3)
+
+
+def test_trace_reader_errors_name_the_problem(tmp_path):
+    bad = tmp_path / "bad.csv"
+    bad.write_text("time_s,pressure\n0,1\n1,2\n")
+    with pytest.raises(ValueError, match="no speed or angle column"):
+        signals.read_trace(bad)
+    bad.write_text("seconds,speed_rpm\n0,1\n")
+    with pytest.raises(ValueError, match="no time column"):
+        signals.read_trace(bad)
+    rows = "\n".join(f"{t},{800 + t}" for t in [0, 1, 1, 2] * 5)
+    bad.write_text("time_s,speed_rpm\n" + rows + "\n")
+    with pytest.raises(ValueError, match="strictly increasing"):
+        signals.read_trace(bad)
+
+
+def test_gear_metrics_against_hand_calculation():
+    # 11 samples at 0.1 s; settle 0.2 s keeps t = 0.2 … 1.0 (9 samples, 0.8 s)
+    time = np.round(np.arange(11) * 0.1, 12)
+    ones = np.ones(11)
+    outputs = {
+        "wheel[1].acceleration": np.array([100.0, -100.0] * 5 + [100.0]),  # RMS 100
+        "mesh[1].min_film_thickness": np.linspace(10e-6, 2e-6, 11),  # min 2 µm at the end
+        "mesh[1].min_coast_film_thickness": 5e-6 * ones,
+        "mesh[1].rattle_ratio": np.array([9, 9, 0.5, 1.5, 0.5, 1.5, 0.5, 0.5, 0.5, 2.0, 0.5]),
+        "mesh[1].squeeze_to_roll": np.array([5, 5, 0.1, 0.3, 0.2, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1]),
+        "mesh[1].impacts": np.array([0, 3, 4, 4, 6, 6, 8, 8, 10, 10, 12]),
+        "mesh[1].regime_warning": np.array([1, 1, 0, 0, 0, 1, 0, 0, 0, 0, 0]),
+    }
+    (row,) = analysis.gear_metrics(outputs, time, 0.2)
+    assert row["gear"] == "1st"
+    assert row["rms_acceleration_rad_s2"] == pytest.approx(100.0)
+    assert row["min_drive_film_um"] == pytest.approx(2.0)
+    assert row["min_coast_film_um"] == pytest.approx(5.0)
+    assert row["peak_rattle_ratio"] == pytest.approx(2.0)  # the 9s are in the settling
+    assert row["time_fraction_rattle_above_1"] == pytest.approx(3 / 9)
+    assert row["peak_squeeze_to_roll"] == pytest.approx(0.3)
+    assert row["impacts_per_s"] == pytest.approx((12 - 4) / 0.8)
+    assert row["regime_warning_fraction"] == pytest.approx(1 / 9)
+    with pytest.raises(ValueError, match="settle time"):
+        analysis.gear_metrics(outputs, time, 0.95)
+
+
+def test_report_writes_table_and_relative_links(tmp_path):
+    fig = tmp_path / "fig.png"
+    fig.write_bytes(b"\x89PNG")
+    rows = [{"gear": "1st", "pair": 1, "rms_acceleration_rad_s2": 1.0, "min_drive_film_um": 2.0,
+             "min_coast_film_um": 3.0, "peak_rattle_ratio": 1.2, "time_fraction_rattle_above_1": 0.1,
+             "peak_squeeze_to_roll": 0.2, "impacts_per_s": 5.0, "regime_warning_fraction": 0.0}]
+    report.write_summary_csv(rows, tmp_path / "summary.csv")
+    page = report.write_html(tmp_path / "report.html", "t", rows, [250.0], [fig], ["n"])
+    assert_report_links_resolve(page)
+    assert read_csv(tmp_path / "summary.csv")[0]["peak_rattle_ratio"] == "1.2"
+    assert "1.200" in report.format_table(rows)
+
+
+# =====================================================================================
+# the scripts, on the packaged FMU
+# =====================================================================================
+
+SUMMARY_NUMBERS = ("rms_acceleration_rad_s2", "min_drive_film_um", "min_coast_film_um",
+                   "peak_rattle_ratio", "time_fraction_rattle_above_1", "peak_squeeze_to_roll",
+                   "impacts_per_s")
+
+
+@pytest.fixture(scope="module")
+def idle_case(tmp_path_factory):
+    fmu_or_fail()
+    out = tmp_path_factory.mktemp("idle case")  # a space in the path, on purpose
+    done = run_example("idle_case.py", "--quick", "--no-progress", "--out", str(out))
+    return out, done
+
+
+@pytest.fixture(scope="module")
+def rig(tmp_path_factory):
+    fmu_or_fail()
+    out = tmp_path_factory.mktemp("rig")
+    return out, run_example("rig_case.py", "--quick", "--no-progress", "--out", str(out))
+
+
+def assert_case_outputs(out: Path, done: subprocess.CompletedProcess) -> list[dict]:
+    rows = read_csv(out / "summary.csv")
+    assert [r["gear"] for r in rows] == list(GEAR_NAMES)
+    for r in rows:
+        for key in SUMMARY_NUMBERS:
+            assert math.isfinite(float(r[key])), f"{r['gear']} {key} = {r[key]}"
+    nat = read_csv(out / "natural_frequencies.csv")
+    assert len(nat) == 12
+    page = out / "report.html"
+    assert_report_links_resolve(page)
+    pngs = {p.name for p in out.glob("*.png")}
+    for i, gear in enumerate(GEAR_NAMES, start=1):
+        for what in ("acceleration", "film", "ratios"):
+            assert f"wheel_{i}_{gear}_{what}.png" in pngs
+    assert {"input_excitation.png", "shaft_spectra.png", "bearing_spectra.png", "overview.png"} <= pngs
+    for name in pngs:
+        assert name in page.read_text(encoding="utf-8"), f"{name} not in the report"
+    assert "settling time discarded" in done.stdout and "peak RR" in done.stdout
+    return rows
+
+
+def test_idle_case_writes_the_report(idle_case):
+    out, done = idle_case
+    assert_case_outputs(out, done)
+    data = load_npz(out / "results.npz")
+    t = data["time"]
+    assert t[-1] == pytest.approx(0.4) and np.allclose(np.diff(t), 1e-4)
+    # the input that was fed: its spectrum must show the 2nd order on top (plumbing)
+    mask = analysis.settled_mask(t, 0.1)
+    freqs, amp = analysis.amplitude_spectrum(data["inputs"]["input_shaft.acceleration"][mask], 1e-4)
+    assert analysis.top_peaks(freqs, amp, 100.0, 1)[0][0] == pytest.approx(F2, abs=1.0)
+    for name in ("wheel[1].acceleration", "mesh[7].film_thickness", "shaft[2].y", "bearing[4].force_x"):
+        assert np.all(np.isfinite(data["outputs"][name])), name
+
+
+@pytest.mark.physics
+def test_idle_case_physics_is_sane(idle_case):
+    out, _ = idle_case
+    rows = read_csv(out / "summary.csv")
+    for r in rows:
+        physics_check(float(r["min_drive_film_um"]) > 0, f"{r['gear']}: min drive film {r['min_drive_film_um']} µm")
+        physics_check(float(r["min_coast_film_um"]) > 0, f"{r['gear']}: min coast film {r['min_coast_film_um']} µm")
+        physics_check(float(r["rms_acceleration_rad_s2"]) > 0, f"{r['gear']}: RMS acceleration 0")
+    nat = [float(r["frequency_hz"]) for r in read_csv(out / "natural_frequencies.csv")]
+    physics_check(all(f > 0 for f in nat), f"natural frequencies {nat}")
+    data = load_npz(out / "results.npz")
+    t = data["time"]
+    mask = analysis.settled_mask(t, 0.1)
+    for i, gear in enumerate(GEAR_NAMES, start=1):
+        freqs, amp = analysis.amplitude_spectrum(data["outputs"][f"wheel[{i}].acceleration"][mask], 1e-4)
+        peaks = [f for f, _ in analysis.top_peaks(freqs, amp, 100.0, 3)]
+        physics_check(any(abs(f - F2) < 2.0 for f in peaks),
+                      f"{gear} wheel: top peaks below 100 Hz at {peaks} Hz, the 2nd order "
+                      f"({F2} Hz) fed is not among them")
+
+
+def test_vehicle_case2_quick(tmp_path):
+    fmu_or_fail()
+    done = run_example("vehicle_case2.py", "--quick", "--no-progress", "--out", str(tmp_path))
+    assert_case_outputs(tmp_path, done)
+    assert "24.2 °C" in (tmp_path / "report.html").read_text(encoding="utf-8")
+
+
+def test_rig_case_quick(rig):
+    out, done = rig
+    assert_case_outputs(out, done)
+    data = load_npz(out / "results.npz")
+    mask = analysis.settled_mask(data["time"], 0.1)
+    freqs, amp = analysis.amplitude_spectrum(data["inputs"]["input_shaft.acceleration"][mask], 1e-4)
+    assert analysis.top_peaks(freqs, amp, 100.0, 1)[0][0] == pytest.approx(10.0, abs=1.0)
+    assert np.mean(data["inputs"]["input_shaft.speed"]) * 30 / np.pi == pytest.approx(616.4, rel=2e-3)
+
+
+@pytest.mark.physics
+def test_rig_case_wheels_follow_the_10_hz_input(rig):
+    out, _ = rig
+    data = load_npz(out / "results.npz")
+    mask = analysis.settled_mask(data["time"], 0.1)
+    for i, gear in enumerate(GEAR_NAMES, start=1):
+        freqs, amp = analysis.amplitude_spectrum(data["outputs"][f"wheel[{i}].acceleration"][mask], 1e-4)
+        peaks = [f for f, _ in analysis.top_peaks(freqs, amp, 100.0, 3)]
+        physics_check(any(abs(f - 10.0) < 2.0 for f in peaks),
+                      f"{gear} wheel: top peaks below 100 Hz at {peaks} Hz, no 10 Hz line")
+
+
+def test_own_gearbox_with_file_and_trace(tmp_path):
+    fmu_or_fail()
+    gearbox = tmp_path / "my box" / "gearbox.toml"
+    gearbox.parent.mkdir()
+    gearbox.write_bytes(paths.reference_transmission().read_bytes())
+    out = tmp_path / "out"
+    done = run_example("own_gearbox.py", "--transmission", str(gearbox), "--trace", str(paths.SAMPLE_TRACE),
+                       "--quick", "--no-progress", "--out", str(out))
+    rows = assert_case_outputs(out, done)
+    assert len(rows) == 7
+    assert "gearbox.toml" in (out / "report.html").read_text(encoding="utf-8")
+
+
+def test_single_gear_quick(tmp_path):
+    fmu_or_fail()
+    done = run_example("single_gear.py", "--quick", "--no-progress", "--out", str(tmp_path))
+    rows = read_csv(tmp_path / "single_gear.csv")
+    # --quick: 2 temperatures × 1 backlash × 2 clearances, one row (the 5th gear) each
+    assert len(rows) == 4, done.stdout
+    assert {r["gear"] for r in rows} == {"5th"}
+    assert {(float(r["temperature_c"]), float(r["bore_clearance_um"])) for r in rows} == {
+        (20.0, 10.0), (20.0, 60.0), (80.0, 10.0), (80.0, 60.0)}
+    for r in rows:
+        assert math.isfinite(float(r["rms_acceleration_rad_s2"]))
+        physics_check(float(r["min_drive_film_um"]) > 0, f"min drive film {r['min_drive_film_um']} µm")
+    assert len(list(tmp_path.glob("single_T*.png"))) == 4
+    assert (tmp_path / "single_gear_overview.png").is_file()
+    assert_report_links_resolve(tmp_path / "report.html")
+
+
+def test_eigen_modes(tmp_path):
+    fmu_or_fail()
+    done = run_example("eigen_modes.py", "--quick", "--out", str(tmp_path))
+    rows = read_csv(tmp_path / "natural_frequencies.csv")
+    assert len(rows) == 12
+    assert (tmp_path / "natural_frequencies.png").is_file()
+    if not (tmp_path / "mode_shapes.png").is_file():
+        assert "mode shapes skipped" in done.stdout
+    assert_report_links_resolve(tmp_path / "report.html")
+
+
+def _check_sweep_table(out: Path, expected_runs: int) -> list[dict]:
+    rows = read_csv(out / "temperature_sweep.csv")
+    assert len(rows) == 7 * expected_runs, f"{len(rows)} rows for {expected_runs} runs"
+    for r in rows:
+        assert math.isfinite(float(r["rms_acceleration_rad_s2"]))
+    assert not (out / "sweep_failures.csv").exists(), (out / "sweep_failures.csv").read_text()
+    return rows
+
+
+def test_temperature_sweep_on_a_local_cluster(tmp_path):
+    fmu_or_fail()
+    done = run_example("temperature_sweep.py", "--quick", "--workers", "2", "--no-progress",
+                       "--out", str(tmp_path))
+    assert "LocalCluster with 2 workers" in done.stdout
+    rows = _check_sweep_table(tmp_path, 3 + 2 * 2)
+    assert {float(r["temperature_c"]) for r in rows if r["sweep"] == "temperature"} == {20.0, 50.0, 80.0}
+    for name in ("rms_vs_temperature.png", "map_rms_acceleration.png", "map_peak_rattle_ratio.png"):
+        assert (tmp_path / name).is_file(), name
+    assert_report_links_resolve(tmp_path / "report.html")
+
+
+@pytest.fixture(scope="module")
+def scheduler_address():
+    """A LocalCluster of our own (2 worker processes): its address goes to --scheduler."""
+    from distributed import LocalCluster
+
+    import logging
+
+    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                           dashboard_address=None, silence_logs=logging.ERROR)
+    try:
+        yield cluster.scheduler_address
+    finally:
+        cluster.close()
+
+
+def test_temperature_sweep_through_a_scheduler_address(tmp_path, scheduler_address):
+    fmu_or_fail()
+    done = run_example("temperature_sweep.py", "--scheduler", scheduler_address, "--no-map",
+                       "--temperatures", "30", "60", "--duration", "0.25", "--no-progress",
+                       "--out", str(tmp_path))
+    assert scheduler_address in done.stdout
+    _check_sweep_table(tmp_path, 2)
+
+
+def test_a_failed_run_is_reported_and_the_sweep_goes_on(scheduler_address):
+    from idlerattle.run import RunSpec
+    from idlerattle.sweep import SweepPoint, run_sweep
+
+    fmu_or_fail()
+    ex = signals.engine_idle_excitation()
+    good = SweepPoint(RunSpec(ex, 39.4, 0.05, 1e-4, {"model.dof": 1}), {"case": "good"})
+    bad = SweepPoint(RunSpec(ex, 39.4, 0.05, 1e-4, {"model.dof": 1, "mesh[5].backlash": -1e-6}),
+                     {"case": "bad"})
+    result = run_sweep([bad, good], scheduler=scheduler_address, settle_s=0.01, progress=False)
+    assert {r["case"] for r in result.rows} == {"good"}
+    (failure,) = result.failures
+    assert failure["tags"] == {"case": "bad"}
+    assert failure["parameters"]["mesh[5].backlash"] == -1e-6
+    assert failure["error"]
+    # the FMU's own log names the variable it rejected
+    assert any("backlash" in line for line in failure["log"]), failure["log"]

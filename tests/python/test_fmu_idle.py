@@ -1,0 +1,135 @@
+"""The idle case (thesis section 6.3: 810 rpm with 2nd, 4th and 6th engine orders, 39.4 °C)
+through fmpy.simulate_fmu with a structured input array, compared with the library driven
+directly by `idle-rattle run`, plus what the physics must show in that run."""
+
+import subprocess
+
+import fmpy
+import numpy as np
+import pytest
+
+from conftest import (
+    IDLE_TEMPERATURE,
+    PAIRS,
+    REVERSE,
+    THESIS_VISCOSITY,
+    TRANSMISSION_FILE,
+    assert_close,
+    communication_times,
+    idle_inputs,
+    idle_kinematics,
+    output_names,
+    physics_check,
+    read_output_csv,
+    read_resource_toml,
+    write_input_csv,
+)
+
+STOP_TIME = 0.05
+OUTPUT_INTERVAL = 1e-4
+
+
+@pytest.fixture(scope="module")
+def idle_signal():
+    return idle_inputs(communication_times(STOP_TIME, OUTPUT_INTERVAL))
+
+
+@pytest.fixture(scope="module")
+def idle_result(fmu_path, model_description, idle_signal):
+    """fmpy.simulate_fmu on the packaged FMU: structured array, time + every output."""
+    return fmpy.simulate_fmu(
+        str(fmu_path),
+        start_time=0.0,
+        stop_time=STOP_TIME,
+        output_interval=OUTPUT_INTERVAL,
+        input=idle_signal,
+        output=output_names(model_description),
+    )
+
+
+def columns(result, names):
+    return np.column_stack([np.asarray(result[n], dtype=float) for n in names])
+
+
+def test_simulate_fmu_samples_every_communication_point(idle_result, idle_signal, model_description):
+    names = output_names(model_description)
+    assert len(idle_result) == len(idle_signal), "one row per communication point, t0 included"
+    np.testing.assert_allclose(idle_result["time"], idle_signal["time"], rtol=0, atol=1e-12)
+    values = columns(idle_result, names)
+    bad = sorted({names[c] for c in np.nonzero(~np.isfinite(values))[1]})
+    assert not bad, f"non-finite outputs: {bad}"
+    for i in range(1, PAIRS + 1):
+        impacts = np.asarray(idle_result[f"mesh[{i}].impacts"], dtype=float)
+        assert (impacts >= 0).all() and (np.diff(impacts) >= 0).all(), (
+            f"mesh[{i}].impacts must be a running count (non-negative, non-decreasing)"
+        )
+
+
+@pytest.mark.cli
+def test_fmu_matches_library_run_through_cli(idle_result, idle_signal, model_description, cli_path, tmp_path):
+    """Same inputs (row k applies from t_k to t_{k+1}) → same outputs to 1e-9 relative."""
+    in_csv = tmp_path / "IN.csv"
+    out_csv = tmp_path / "OUT.csv"
+    write_input_csv(in_csv, idle_signal)
+    run = subprocess.run(
+        [str(cli_path), "run", "--input", str(in_csv), "--output", str(out_csv)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert run.returncode == 0, f"idle-rattle run failed ({run.returncode}):\n{run.stderr[-4000:]}"
+    header, data = read_output_csv(out_csv)
+    names = output_names(model_description)
+    assert header[0] == "time", f"OUT.csv must start with `time`, has {header[:3]}"
+    assert sorted(header[1:]) == sorted(names), (
+        f"OUT.csv columns differ from the FMU outputs: only CLI {sorted(set(header[1:]) - set(names))}, "
+        f"only FMU {sorted(set(names) - set(header[1:]))}"
+    )
+    assert data.shape[0] == len(idle_signal), f"OUT.csv has {data.shape[0]} rows, expected {len(idle_signal)}"
+    index = {h: c for c, h in enumerate(header)}
+    cli_values = data[:, [index[n] for n in names]]
+    assert_close(data[:, 0:1], idle_signal["time"].reshape(-1, 1), ["time"], what="time column")
+    assert_close(columns(idle_result, names), cli_values, names, rtol=1e-9, what="FMU vs CLI")
+
+
+@pytest.mark.physics
+def test_films_positive_and_finite(idle_result):
+    for i in range(1, PAIRS + 1):
+        for name in (f"mesh[{i}].film_thickness", f"mesh[{i}].coast_film_thickness"):
+            film = np.asarray(idle_result[name])
+            physics_check(
+                bool(np.isfinite(film).all() and (film > 0).all() and (film < 1e-3).all()),
+                f"`{name}` must stay in (0, 1 mm); range [{film.min():.3e}, {film.max():.3e}] m",
+            )
+
+
+@pytest.mark.physics
+def test_viscosity_matches_thesis_at_idle_temperature(idle_result):
+    # Thesis 3.8 / 6.3: 0.05122 Pa·s at 39.4 °C (the Vogel fit of the reference data is within 0.03 %).
+    expected = THESIS_VISCOSITY[IDLE_TEMPERATURE]
+    eta = np.asarray(idle_result["oil_viscosity"])
+    physics_check(
+        bool(np.allclose(eta, expected, rtol=0.01)),
+        f"oil_viscosity at {IDLE_TEMPERATURE} °C should be {expected} Pa·s ±1 %, got {eta.min()}..{eta.max()}",
+    )
+
+
+@pytest.mark.physics
+def test_wheels_follow_their_pinions_on_average(idle_result, model_description, unzipdir):
+    """Over the run each loose wheel turns by the pinion's angle × z_p / z_w (the backlash
+    bounds the lag to ~2 mrad, against ~1 rad turned), reverse through the 1st wheel's
+    reverse pinion; tooth numbers from the shipped default transmission file."""
+    default_file = {v.name: v for v in model_description.modelVariables}[TRANSMISSION_FILE].start
+    pairs = read_resource_toml(unzipdir, default_file)["pairs"]
+    ratios = [p["pinion_teeth"] / p["wheel_teeth"] for p in pairs]
+    ratios[REVERSE] = ratios[0] * ratios[REVERSE]
+    angle, _, _ = idle_kinematics(np.asarray(idle_result["time"]))
+    input_turn = angle[-1] - angle[0]
+    for i in range(PAIRS):
+        wheel = np.asarray(idle_result[f"wheel[{i + 1}].angle"])
+        turned = abs(wheel[-1] - wheel[0])
+        expected = ratios[i] * abs(input_turn)
+        physics_check(
+            abs(turned - expected) <= 0.01 * expected,
+            f"wheel[{i + 1}] turned {turned:.6f} rad, expected {expected:.6f} rad (ratio {ratios[i]:.4f})",
+        )

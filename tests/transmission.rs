@@ -1,0 +1,562 @@
+//! The transmission definition: the reference data set against the thesis's tables, and
+//! every rejection rule of the loader (each error must name the field and the value).
+//!
+//! Run: `cargo test --test transmission`.
+
+use idle_rattle::physics::mesh::TransmissionGeometry;
+use idle_rattle::transmission::{
+    validate, DefinitionError, LubricantDef, PetrovForm, TransmissionDef, REFERENCE_TOML,
+};
+use std::f64::consts::PI;
+
+fn reference() -> TransmissionDef {
+    TransmissionDef::reference().expect("the reference definition loads")
+}
+
+fn geometry() -> TransmissionGeometry {
+    TransmissionGeometry::from_def(&reference(), "reference").expect("reference geometry")
+}
+
+/// Pinion speeds [rad/s] of the seven pairs for an input speed in rpm: the input shaft
+/// drives pairs 1–6; the reverse pinion turns with the 1st wheel (13/48 of the input, the
+/// tooth numbers of the 1st pair).
+fn pinion_speeds(rpm: f64) -> [f64; 7] {
+    let input = rpm * 2.0 * PI / 60.0;
+    let def = reference();
+    let first_wheel =
+        input * f64::from(def.pairs[0].pinion_teeth) / f64::from(def.pairs[0].wheel_teeth);
+    [input, input, input, input, input, input, first_wheel]
+}
+
+fn within(actual: f64, expected: f64, relative: f64) -> bool {
+    ((actual - expected) / expected).abs() <= relative
+}
+
+// ---------------------------------------------------------------- the reference data set
+
+#[test]
+fn reference_loads_and_geometry_derives() {
+    let def = reference();
+    assert_eq!(def.pairs.len(), 7);
+    assert_eq!(def.drag.petrov, PetrovForm::Textbook);
+    assert!(matches!(def.lubricant, LubricantDef::Vogel { .. }));
+    TransmissionGeometry::from_def(&def, "reference").expect("geometry");
+}
+
+/// Thesis Table 6.1, 800 rpm: meshing frequencies within 0.1 %, transverse contact ratios
+/// and rolling frequencies within 2 %.
+#[test]
+fn table_6_1_at_800_rpm() {
+    const MESH_HZ: [f64; 7] = [173.33, 293.33, 386.67, 506.67, 466.67, 506.67, 108.33];
+    const CONTACT_RATIO: [f64; 7] = [1.45, 1.52, 1.28, 2.10, 1.82, 1.95, 1.64];
+    const ROLLING_HZ: [f64; 7] = [119.54, 192.98, 302.09, 241.27, 256.41, 259.83, 66.05];
+    let g = geometry();
+    let speeds = pinion_speeds(800.0);
+    for i in 0..7 {
+        let pair = &g.pairs[i];
+        let f_mesh = pair.mesh_frequency_hz(speeds[i]);
+        assert!(
+            within(f_mesh, MESH_HZ[i], 1e-3),
+            "pair {i}: f_mesh {f_mesh}"
+        );
+        let eps = pair.transverse_contact_ratio;
+        assert!(within(eps, CONTACT_RATIO[i], 0.02), "pair {i}: ε_α {eps}");
+        let f_roll = pair.rolling_frequency_hz(speeds[i]);
+        assert!(
+            within(f_roll, ROLLING_HZ[i], 0.02),
+            "pair {i}: f_roll {f_roll}"
+        );
+    }
+}
+
+/// Thesis Table 6.3, 616.4 rpm: meshing frequencies within 0.1 %.
+#[test]
+fn table_6_3_at_616_4_rpm() {
+    const MESH_HZ: [f64; 7] = [133.6, 226.0, 297.9, 390.4, 359.6, 390.4, 83.5];
+    let g = geometry();
+    let speeds = pinion_speeds(616.4);
+    for i in 0..7 {
+        let f_mesh = g.pairs[i].mesh_frequency_hz(speeds[i]);
+        assert!(
+            within(f_mesh, MESH_HZ[i], 1e-3),
+            "pair {i}: f_mesh {f_mesh}"
+        );
+    }
+}
+
+/// Layout rules of the data set: one centre distance per output shaft, the 4th and 6th
+/// pairs share one 38-tooth input gear (identical pinion geometry, tip radius included).
+#[test]
+fn reference_layout() {
+    let g = geometry();
+    for i in 1..4 {
+        assert_eq!(
+            g.pairs[i].centre_distance, g.pairs[0].centre_distance,
+            "pair {i}"
+        );
+    }
+    assert_eq!(g.pairs[5].centre_distance, g.pairs[4].centre_distance);
+    let (p4, p6) = (&g.pairs[3], &g.pairs[5]);
+    assert_eq!(p4.pinion_teeth, 38);
+    assert_eq!(p6.pinion_teeth, 38);
+    assert_eq!(p4.normal_module, p6.normal_module);
+    assert_eq!(p4.helix_angle, p6.helix_angle);
+    assert_eq!(p4.normal_pressure_angle, p6.normal_pressure_angle);
+    assert_eq!(p4.pinion_base_radius, p6.pinion_base_radius);
+    assert_eq!(p4.pinion_tip_radius, p6.pinion_tip_radius);
+    let def = reference();
+    assert_eq!(
+        def.pairs[3].pinion_profile_shift,
+        def.pairs[5].pinion_profile_shift
+    );
+    // ε1, ε2 are left to the triangle.
+    assert!(def.shafts.iter().all(|s| s.epsilon_deg.is_none()));
+}
+
+/// Viscosity law of the data file against the thesis's four points (sections 3.8, 6.3)
+/// within 0.1 %: 0.1154 Pa·s at 20 °C, 0.09512 at 24.2, 0.05122 at 39.4, 0.0152 at 80.
+#[test]
+fn reference_vogel_law_reproduces_thesis_viscosities() {
+    let LubricantDef::Vogel { a, b, c, .. } = reference().lubricant else {
+        panic!("the reference uses the Vogel law");
+    };
+    for (t, eta) in [
+        (20.0, 0.1154),
+        (24.2, 0.09512),
+        (39.4, 0.05122),
+        (80.0, 0.0152),
+    ] {
+        let model: f64 = a * (b / (t + c)).exp();
+        assert!(within(model, eta, 1e-3), "{t} °C: {model}");
+    }
+}
+
+// ---------------------------------------------------------------- rejection rules
+
+/// Validate a modified definition, expect an error at `field` whose value contains
+/// `value`, and whose text names both.
+fn rejected(def: &TransmissionDef, field: &str, value: &str) -> DefinitionError {
+    let e = validate(def, "test.toml").expect_err("the definition must be rejected");
+    assert_eq!(e.field, field, "{e}");
+    assert!(
+        e.value.contains(value),
+        "value {:?} lacks {value:?}: {e}",
+        e.value
+    );
+    let text = e.to_string();
+    assert!(
+        text.contains(&format!("`{field}`")) && text.contains(value),
+        "{text}"
+    );
+    assert!(text.starts_with("test.toml: "), "{text}");
+    e
+}
+
+fn rule_contains(e: &DefinitionError, words: &str) {
+    assert!(e.rule.contains(words), "rule {:?} lacks {words:?}", e.rule);
+}
+
+#[test]
+fn rejects_wrong_pair_count() {
+    let mut def = reference();
+    def.pairs.pop();
+    rejected(&def, "pairs", "6 entries");
+}
+
+#[test]
+fn rejects_pairs_out_of_thesis_order() {
+    let mut def = reference();
+    def.pairs.swap(1, 2);
+    let e = rejected(&def, "pairs[1] (2nd).name", "\"3rd\"");
+    rule_contains(&e, "thesis order");
+}
+
+#[test]
+fn rejects_wrong_shaft_and_bearing_counts_and_names() {
+    let mut def = reference();
+    def.shafts.pop();
+    rejected(&def, "shafts", "1 entries");
+    let mut def = reference();
+    def.bearings.pop();
+    rejected(&def, "bearings", "3 entries");
+    let mut def = reference();
+    def.bearings[2].name = "e".into();
+    rejected(&def, "bearings[2].name", "\"e\"");
+}
+
+#[test]
+fn rejects_too_few_teeth() {
+    let mut def = reference();
+    def.pairs[0].pinion_teeth = 4;
+    let e = rejected(&def, "pairs[0] (1st).pinion_teeth", "4");
+    rule_contains(&e, "at least 5");
+}
+
+#[test]
+fn rejects_non_positive_or_non_finite_sizes() {
+    type Setter = fn(&mut TransmissionDef);
+    let cases: [(Setter, &str, &str); 9] = [
+        (
+            |d| d.pairs[1].normal_module_mm = 0.0,
+            "pairs[1] (2nd).normal_module_mm",
+            "0",
+        ),
+        (
+            |d| d.pairs[2].face_width_mm = -15.0,
+            "pairs[2] (3rd).face_width_mm",
+            "-15",
+        ),
+        (
+            |d| d.pairs[3].centre_distance_mm = f64::NAN,
+            "pairs[3] (4th).centre_distance_mm",
+            "NaN",
+        ),
+        (
+            |d| d.pairs[4].bore_radius_mm = 0.0,
+            "pairs[4] (5th).bore_radius_mm",
+            "0",
+        ),
+        (
+            |d| d.pairs[5].bore_length_mm = f64::INFINITY,
+            "pairs[5] (6th).bore_length_mm",
+            "inf",
+        ),
+        (
+            |d| d.pairs[6].bore_clearance_um = 0.0,
+            "pairs[6] (reverse).bore_clearance_um",
+            "0",
+        ),
+        (|d| d.shafts[1].mass = -3.5, "shafts[1].mass", "-3.5"),
+        (
+            |d| d.pairs[0].pinion_profile_shift = f64::NAN,
+            "pairs[0] (1st).pinion_profile_shift",
+            "NaN",
+        ),
+        (
+            |d| d.bearings[0].stiffness = Some(0.0),
+            "bearings[0].stiffness",
+            "0",
+        ),
+    ];
+    for (set, field, value) in cases {
+        let mut def = reference();
+        set(&mut def);
+        rejected(&def, field, value);
+    }
+}
+
+/// 6th wheel base radius by hand: 29 · 1.9 / (2 cos 30°) · cos α_t, tan α_t = tan 15° / cos 30°
+/// → 31.812 mm · 0.95533 = 30.391 mm; a 31 mm bore does not fit.
+#[test]
+fn rejects_bore_outside_the_wheel() {
+    let mut def = reference();
+    def.pairs[5].bore_radius_mm = 31.0;
+    let e = rejected(&def, "pairs[5] (6th).bore_radius_mm", "31");
+    rule_contains(&e, "r_bw = 30.39");
+}
+
+#[test]
+fn rejects_zero_inertia() {
+    let mut def = reference();
+    def.pairs[3].wheel_inertia = 0.0;
+    let e = rejected(&def, "pairs[3] (4th).wheel_inertia", "0");
+    rule_contains(&e, "positive");
+    let mut def = reference();
+    def.input_shaft_inertia = 0.0;
+    rejected(&def, "input_shaft_inertia", "0");
+}
+
+#[test]
+fn rejects_zero_or_negative_backlash() {
+    for backlash in [0.0, -20.0] {
+        let mut def = reference();
+        def.pairs[1].backlash_um = backlash;
+        let e = rejected(&def, "pairs[1] (2nd).backlash_um", &format!("{backlash}"));
+        rule_contains(&e, "negative or zero");
+    }
+}
+
+#[test]
+fn rejects_angles_out_of_range() {
+    for alpha in [5.0, 35.0, 40.0, f64::NAN] {
+        let mut def = reference();
+        def.pairs[0].normal_pressure_angle_deg = alpha;
+        rejected(
+            &def,
+            "pairs[0] (1st).normal_pressure_angle_deg",
+            &format!("{alpha}"),
+        );
+    }
+    for beta in [-1.0, 45.0, 60.0] {
+        let mut def = reference();
+        def.pairs[0].helix_angle_deg = beta;
+        rejected(&def, "pairs[0] (1st).helix_angle_deg", &format!("{beta}"));
+    }
+    let mut def = reference();
+    def.shafts[0].epsilon_deg = Some(180.0);
+    rejected(&def, "shafts[0].epsilon_deg", "180");
+}
+
+#[test]
+fn rejects_wrong_output_shaft() {
+    let mut def = reference();
+    def.pairs[2].output_shaft = 3;
+    rejected(&def, "pairs[2] (3rd).output_shaft", "3");
+    let mut def = reference();
+    def.pairs[0].output_shaft = 2;
+    let e = rejected(&def, "pairs[0] (1st).output_shaft", "2");
+    rule_contains(&e, "shaft 1");
+    let mut def = reference();
+    def.pairs[6].output_shaft = 1;
+    let e = rejected(&def, "pairs[6] (reverse).output_shaft", "1");
+    rule_contains(&e, "1st wheel");
+}
+
+#[test]
+fn rejects_mixed_or_missing_tip_geometry() {
+    let mut def = reference();
+    def.pairs[1].pinion_addendum = None;
+    def.pairs[1].pinion_tip_radius_mm = Some(29.265);
+    let e = rejected(
+        &def,
+        "pairs[1] (2nd).pinion_tip_radius_mm",
+        "wheel_addendum",
+    );
+    rule_contains(&e, "not a mix");
+    let mut def = reference();
+    def.pairs[1].pinion_addendum = None;
+    def.pairs[1].wheel_addendum = None;
+    let e = rejected(&def, "pairs[1] (2nd).pinion_tip_radius_mm", "missing");
+    rule_contains(&e, "either both tip radii");
+}
+
+/// 1st pinion base radius by hand: r = 13 · 2.35 / (2 cos 26.5°) = 17.068 mm,
+/// tan α_t = tan 17.5° / cos 26.5° → α_t = 19.408°, r_b = 16.098 mm. A 15 mm tip is below it.
+#[test]
+fn rejects_tip_radius_not_above_base_radius() {
+    let mut def = reference();
+    let pair = &mut def.pairs[0];
+    pair.pinion_addendum = None;
+    pair.wheel_addendum = None;
+    pair.pinion_tip_radius_mm = Some(15.0);
+    pair.wheel_tip_radius_mm = Some(64.3945);
+    let e = rejected(&def, "pairs[0] (1st).pinion_tip_radius_mm", "15.0000 mm");
+    rule_contains(&e, "above its base radius r_b = 16.098");
+}
+
+/// Short teeth on the 2nd pair (h*a = 0.5): by hand Z_act ≈ 5.6 mm < p_tb = 7.31 mm.
+#[test]
+fn rejects_contact_ratio_below_one() {
+    let mut def = reference();
+    def.pairs[1].pinion_addendum = Some(0.5);
+    def.pairs[1].wheel_addendum = Some(0.5);
+    let e = rejected(&def, "pairs[1] (2nd)", "transverse contact ratio ε_α = 0.");
+    rule_contains(&e, "at least 1");
+}
+
+/// The 1st pair without the V-zero shift (tip addendum 0.98 of the shared doc): the contact
+/// would start inside the pinion's base circle. Hand calculation from the raw numbers.
+#[test]
+fn rejects_contact_starting_inside_the_pinion_base_circle() {
+    let mut def = reference();
+    let pair = &mut def.pairs[0];
+    pair.pinion_profile_shift = 0.0;
+    pair.wheel_profile_shift = 0.0;
+    pair.pinion_addendum = Some(0.98);
+    pair.wheel_addendum = Some(0.98);
+    let (m, z_p, z_w) = (2.35e-3, 13.0, 48.0);
+    let (an, b): (f64, f64) = (17.5_f64.to_radians(), 26.5_f64.to_radians());
+    let at = (an.tan() / b.cos()).atan();
+    let (r_p, r_w) = (z_p * m / (2.0 * b.cos()), z_w * m / (2.0 * b.cos()));
+    let (r_bp, r_bw) = (r_p * at.cos(), r_w * at.cos());
+    let c: f64 = 80.1e-3;
+    let a_wt = ((r_bp + r_bw) / c).acos();
+    let r_ow = r_w + 0.98 * m;
+    let rho_start = c * a_wt.sin() - (r_ow * r_ow - r_bw * r_bw).sqrt();
+    assert!(rho_start < -0.4e-3 && rho_start > -0.6e-3, "{rho_start}");
+    let e = rejected(
+        &def,
+        "pairs[0] (1st).wheel_addendum",
+        &format!("{:.3} mm", rho_start * 1e3),
+    );
+    rule_contains(&e, "outside the pinion's base circle");
+}
+
+/// The 3rd pair (standard distance 66 · 2.1 / (2 cos 28°) = 78.487 mm) without its profile
+/// shifts at shaft 1's 80.1 mm: 1.6 mm off, far beyond 0.05 mm.
+#[test]
+fn rejects_inconsistent_centre_distance() {
+    let mut def = reference();
+    def.pairs[2].pinion_profile_shift = 0.0;
+    def.pairs[2].wheel_profile_shift = 0.0;
+    let e = rejected(&def, "pairs[2] (3rd).centre_distance_mm", "80.1");
+    rule_contains(&e, "inconsistent centre distance");
+    rule_contains(&e, "78.48");
+    // Within the tolerance (0.03 mm off) is accepted.
+    let mut def = reference();
+    def.pairs[2].centre_distance_mm = 80.13;
+    for p in def.pairs.iter_mut().take(4) {
+        if p.name != "3rd" {
+            p.centre_distance_mm = 80.13;
+        }
+    }
+    // 1st, 2nd, 4th at 80.13 are also within 0.05 mm of their shifts' distances.
+    validate(&def, "test").expect("0.03 mm is within the tolerance");
+}
+
+/// The 2nd pair without shift runs at its own standard distance 65 · 2.2 / (2 cos 27°) =
+/// 80.246 mm: self-consistent, but shaft 1's other pairs are at 80.1 mm.
+#[test]
+fn rejects_different_centre_distances_on_one_shaft() {
+    let mut def = reference();
+    def.pairs[1].pinion_profile_shift = 0.0;
+    def.pairs[1].wheel_profile_shift = 0.0;
+    def.pairs[1].centre_distance_mm = 80.246;
+    let e = rejected(&def, "pairs[1] (2nd).centre_distance_mm", "80.246");
+    rule_contains(&e, "pairs[0] (1st).centre_distance_mm = 80.1");
+    rule_contains(&e, "output shaft 1");
+}
+
+/// A reverse pair far larger than the other two sides (70/80 teeth, m 2, β 25°: standard
+/// distance 150 · 2 / (2 cos 25°) = 165.507 mm > 80.1 + 74.6 mm): no triangle.
+#[test]
+fn rejects_impossible_shaft_triangle() {
+    let mut def = reference();
+    let rev = &mut def.pairs[6];
+    rev.pinion_teeth = 70;
+    rev.wheel_teeth = 80;
+    rev.centre_distance_mm = 150.0 * 2.0 / (2.0 * 25.0_f64.to_radians().cos());
+    rev.pinion_addendum = Some(1.0);
+    rev.wheel_addendum = Some(1.0);
+    let e = rejected(&def, "pairs[6] (reverse).centre_distance_mm", "165.50");
+    rule_contains(&e, "triangle");
+}
+
+#[test]
+fn rejects_bad_bearings() {
+    let mut def = reference();
+    def.bearings[1].roller_length_mm = Some(15.0);
+    let e = rejected(&def, "bearings[1].stiffness", "5700000");
+    rule_contains(&e, "not both");
+    let mut def = reference();
+    def.bearings[1].stiffness = None;
+    let e = rejected(&def, "bearings[1].roller_length_mm", "missing");
+    rule_contains(&e, "roller_length_mm, rollers, contact_angle_deg");
+    let mut def = reference();
+    def.bearings[1].stiffness = None;
+    def.bearings[1].roller_length_mm = Some(15.0);
+    def.bearings[1].rollers = Some(18);
+    let e = rejected(&def, "bearings[1].contact_angle_deg", "missing");
+    rule_contains(&e, "missing: contact_angle_deg");
+    def.bearings[1].contact_angle_deg = Some(95.0);
+    rejected(&def, "bearings[1].contact_angle_deg", "95");
+    def.bearings[1].contact_angle_deg = Some(15.0);
+    validate(&def, "test").expect("complete roller geometry is accepted");
+    let mut def = reference();
+    def.bearings[3].preload_um = -1.0;
+    rejected(&def, "bearings[3].preload_um", "-1");
+    let mut def = reference();
+    def.bearings[3].radial_clearance_um = -2.0;
+    def.bearings[3].preload_um = 0.0;
+    rejected(&def, "bearings[3].radial_clearance_um", "-2");
+    let mut def = reference();
+    def.bearings[3].radial_clearance_um = 3.0;
+    let e = rejected(&def, "bearings[3].preload_um", "5");
+    rule_contains(&e, "not both");
+}
+
+#[test]
+fn rejects_bad_lubricant() {
+    let vogel = |a: f64, b: f64, c: f64, t_min_c: f64, t_max_c: f64| LubricantDef::Vogel {
+        a,
+        b,
+        c,
+        t_min_c,
+        t_max_c,
+    };
+    let mut def = reference();
+    def.lubricant = vogel(0.0, 1067.45, 130.27, -20.0, 150.0);
+    rejected(&def, "lubricant.a", "0");
+    def.lubricant = vogel(9.486e-5, 1067.45, 130.27, 150.0, 100.0);
+    let e = rejected(&def, "lubricant.t_max_c", "100");
+    rule_contains(&e, "t_min_c < t_max_c");
+    def.lubricant = vogel(9.486e-5, 1067.45, 130.27, -140.0, 150.0);
+    rejected(&def, "lubricant.t_min_c", "-140");
+    def.lubricant = LubricantDef::Walther {
+        nu40_mm2s: 12.0,
+        nu100_mm2s: 59.5,
+        density_kg_m3: 860.0,
+        t_min_c: -20.0,
+        t_max_c: 150.0,
+    };
+    let e = rejected(&def, "lubricant.nu40_mm2s", "12");
+    rule_contains(&e, "nu40 > nu100 > 0");
+    def.lubricant = LubricantDef::Walther {
+        nu40_mm2s: 59.5,
+        nu100_mm2s: 12.0,
+        density_kg_m3: 860.0,
+        t_min_c: -20.0,
+        t_max_c: 150.0,
+    };
+    validate(&def, "test").expect("a sane Walther law is accepted");
+}
+
+// ---------------------------------------------------------------- TOML-level errors
+
+/// 1-based line of the first occurrence of `needle` in `text`.
+fn line_of(text: &str, needle: &str) -> usize {
+    let at = text.find(needle).expect("needle present");
+    text[..at].matches('\n').count() + 1
+}
+
+#[test]
+fn unknown_key_names_key_and_line() {
+    let text = REFERENCE_TOML.replacen("name = \"2nd\"", "name = \"2nd\"\ncolour = 3", 1);
+    let e = TransmissionDef::from_toml_str(&text, "test.toml").unwrap_err();
+    let line = line_of(&text, "colour = 3");
+    assert_eq!(e.field, format!("line {line} (in pairs[1] (2nd))"), "{e}");
+    assert!(e.rule.contains("unknown field `colour`"), "{e}");
+    assert!(e.to_string().contains("colour = 3"), "{e}");
+}
+
+#[test]
+fn missing_field_names_key_and_table() {
+    let text = REFERENCE_TOML.replacen("backlash_um = 130.0\n", "", 1);
+    let e = TransmissionDef::from_toml_str(&text, "test.toml").unwrap_err();
+    assert!(e.rule.contains("missing field `backlash_um`"), "{e}");
+    assert!(e.field.contains("pairs[1] (2nd)"), "{e}");
+    assert!(e.field.starts_with("line "), "{e}");
+}
+
+#[test]
+fn syntax_error_names_the_line() {
+    let text = REFERENCE_TOML.replacen("backlash_um = 110.0", "backlash_um = = 110.0", 1);
+    let e = TransmissionDef::from_toml_str(&text, "test.toml").unwrap_err();
+    let line = line_of(&text, "backlash_um = = 110.0");
+    assert_eq!(e.field, format!("line {line} (in pairs[2] (3rd))"), "{e}");
+    assert!(e.value.contains("backlash_um = = 110.0"), "{e}");
+    assert!(e.rule.starts_with("TOML: "), "{e}");
+}
+
+#[test]
+fn wrong_type_and_nan_are_caught() {
+    let text = REFERENCE_TOML.replacen("pinion_teeth = 22", "pinion_teeth = -22", 1);
+    let e = TransmissionDef::from_toml_str(&text, "test.toml").unwrap_err();
+    assert!(e.rule.contains("-22"), "{e}");
+    assert_eq!(
+        e.field,
+        format!("line {} (in pairs[1] (2nd))", line_of(&text, "-22"))
+    );
+    // TOML has a `nan` literal: the validator catches it.
+    let text = REFERENCE_TOML.replacen("face_width_mm = 17.0", "face_width_mm = nan", 1);
+    let e = TransmissionDef::from_toml_str(&text, "test.toml").unwrap_err();
+    assert_eq!(e.field, "pairs[1] (2nd).face_width_mm");
+    assert_eq!(e.value, "NaN");
+}
+
+#[test]
+fn load_reports_unreadable_file() {
+    let e = TransmissionDef::load(std::path::Path::new("/nonexistent/gearbox.toml")).unwrap_err();
+    assert_eq!(e.origin, "/nonexistent/gearbox.toml");
+    assert!(e.rule.contains("cannot read file"), "{e}");
+}
