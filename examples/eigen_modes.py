@@ -54,9 +54,9 @@ def plot_frequencies(fmu_freqs, cli_freqs, title, out: Path) -> Path:
         ax.bar(k[: len(fmu_freqs)] - 0.2, fmu_freqs, width=0.4, label="FMU eigen.frequency[k]")
     if cli_freqs:
         ax.bar(k[: len(cli_freqs)] + 0.2, cli_freqs, width=0.4, label="idle-rattle inspect")
-    for freq, label in THESIS_MODES_HZ:
-        ax.axhline(freq, color="0.4", linestyle=":", linewidth=0.8)
-        ax.text(0.5, freq, f" thesis: {label}", fontsize=7, va="bottom", color="0.3")
+    for n, (freq, _) in enumerate(THESIS_MODES_HZ):
+        ax.axhline(freq, color="0.3", linestyle=":", linewidth=0.9,
+                   label="thesis 6.3: " + ", ".join(lab for _, lab in THESIS_MODES_HZ) if n == 0 else None)
     ax.set_xticks(k)
     ax.set_xlabel("mode number k [–]")
     ax.set_ylabel("natural frequency [Hz]")
@@ -88,7 +88,7 @@ def plot_shapes(modes, labels, title, out: Path) -> Path:
         ax.set_title(f"mode {k}: {mode.frequency_hz:.1f} Hz", fontsize=9)
     for ax in axes.ravel()[len(modes):]:
         ax.axis("off")
-    fig.suptitle(title + " (coordinates: wheel angles, then shaft x/y; sign = phase)", fontsize=10)
+    fig.suptitle(title + " (coordinates: input shaft and wheel angles, output-shaft x/y; sign = phase)", fontsize=10)
     fig.tight_layout()
     path = out / "mode_shapes.png"
     fig.savefig(path, dpi=100)

@@ -33,7 +33,7 @@ pub struct IdleExcitation {
 /// order gives the 13 Hz modulation; the 4th and 6th fall off. The values are chosen with the
 /// drag data of the reference transaxle so that the first vehicle case reproduces the
 /// thesis's picture (section 6.3; see README "Calibration").
-pub const DEFAULT_ORDERS: [(f64, f64); 4] = [(1.0, 25.0), (2.0, 250.0), (4.0, 60.0), (6.0, 20.0)];
+pub const DEFAULT_ORDERS: [(f64, f64); 4] = [(1.0, 25.0), (2.0, 420.0), (4.0, 60.0), (6.0, 20.0)];
 
 impl IdleExcitation {
     /// The thesis's first vehicle case: 810 rpm, default orders, 39.4 °C.

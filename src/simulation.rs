@@ -127,7 +127,7 @@ impl Default for SolverSettings {
             fixed_step: 1e-6,
             tolerance: 1e-9,
             min_step: 1e-10,
-            max_step: 2e-5,
+            max_step: 5e-5,
         }
     }
 }

@@ -154,7 +154,7 @@ def run_study(study: CaseStudy, args, extra_notes: list[str] | None = None) -> d
     marks, cli_natural, problems = pair_frequencies(
         study.transmission, study.excitation.mean_speed_rpm, study.oil_temperature_c)
     source = "FMU eigen.frequency"
-    if not any(f > 0 for f in natural):
+    if not any(f > 1.0 for f in natural):
         natural, source = cli_natural, "idle-rattle inspect"
     ctx = plots.PlotContext(
         case=study.title,
@@ -163,7 +163,7 @@ def run_study(study: CaseStudy, args, extra_notes: list[str] | None = None) -> d
         out_dir=out,
         engine_marks=study.excitation.marked_frequencies(),
         pair_frequencies=marks,
-        natural_frequencies_hz=[f for f in natural if f > 0],
+        natural_frequencies_hz=list(natural),
     )
     figures = plots.all_figures(result.time, result.outputs, result.inputs, study.pairs, rows, ctx)
     report.write_summary_csv(rows, out / "summary.csv")

@@ -46,6 +46,7 @@ class PlotContext:
     engine_marks: list[tuple[float, str]] = field(default_factory=list)
     #: pair index (1..7) → (mesh frequency [Hz], rolling frequency [Hz])
     pair_frequencies: dict[int, tuple[float, float]] = field(default_factory=dict)
+    #: all natural frequencies in the FMU's order (a rigid-body 0 Hz mode is not marked)
     natural_frequencies_hz: list[float] = field(default_factory=list)
     rolling_harmonics: int = 3
 
@@ -81,9 +82,18 @@ def spectrum_axes(ax, time, values, f_max, unit, scale=1.0):
             ha="right", va="bottom", fontsize=6.5, color="0.4")
 
 
-def mark_pair(ax, ctx: PlotContext, pair: int, f_max: float) -> None:
-    for freq, label in ctx.engine_marks:
-        _mark(ax, freq, label, _ENGINE_STYLE, f_max, 0.98)
+#: Upper frequency of the low-frequency zoom panel [Hz] (engine orders up to the 6th: 81 Hz).
+ZOOM_MAX_HZ = 120.0
+
+
+def mark_pair(ax, ctx: PlotContext, pair: int, f_max: float, label_orders: bool = True) -> None:
+    """Engine orders (labelled, or as one legend entry), the pair's meshing frequency and
+    its rolling frequency with harmonics."""
+    for n, (freq, label) in enumerate(ctx.engine_marks):
+        if label_orders:
+            _mark(ax, freq, f"{label} {freq:.1f} Hz", _ENGINE_STYLE, f_max, 0.98)
+        elif 0.0 < freq <= f_max:
+            ax.axvline(freq, **_ENGINE_STYLE, label="engine orders" if n == 0 else None)
     mesh_roll = ctx.pair_frequencies.get(pair)
     if mesh_roll:
         mesh, roll = mesh_roll
@@ -91,12 +101,38 @@ def mark_pair(ax, ctx: PlotContext, pair: int, f_max: float) -> None:
         for n in range(1, ctx.rolling_harmonics + 1):
             label = f"rolling {roll:.1f} Hz" if n == 1 else f"{n}× rolling {n * roll:.0f} Hz"
             _mark(ax, n * roll, label, _ROLL_STYLE, f_max, 0.60)
+    if not label_orders and ctx.engine_marks:
+        ax.legend(loc="upper right", fontsize=7)
+
+
+def spectrum_panels(fig, grid_row, time, values, unit: str, ctx: PlotContext, pair: int,
+                    what: str, scale: float = 1.0):
+    """Two spectrum axes side by side: a 0–ZOOM_MAX_HZ zoom with the engine orders labelled,
+    and 0–WHEEL_SPECTRUM_MAX_HZ with meshing and rolling frequencies labelled."""
+    inner = grid_row.subgridspec(1, 2, width_ratios=[1, 3], wspace=0.22)
+    ax_zoom = fig.add_subplot(inner[0, 0])
+    ax_full = fig.add_subplot(inner[0, 1])
+    spectrum_axes(ax_zoom, time, values, ZOOM_MAX_HZ, unit, scale)
+    for freq, label in ctx.engine_marks:
+        _mark(ax_zoom, freq, f"{label} {freq:.1f} Hz", _ENGINE_STYLE, ZOOM_MAX_HZ, 0.98)
+    ax_zoom.set_title(f"{what}: engine orders", fontsize=9)
+    spectrum_axes(ax_full, time, values, WHEEL_SPECTRUM_MAX_HZ, unit, scale)
+    mark_pair(ax_full, ctx, pair, WHEEL_SPECTRUM_MAX_HZ, label_orders=False)
+    ax_full.set_title(f"{what}: meshing and rolling frequencies", fontsize=9)
+    return ax_zoom, ax_full
 
 
 def mark_natural(ax, ctx: PlotContext, f_max: float, f_min: float = 0.0) -> None:
+    """Natural frequencies (numbered as the FMU numbers them) in (f_min, f_max]; labels of
+    lines closer than 4 % of f_max alternate in height so they stay readable."""
+    previous = -np.inf
+    level = 0.60
     for k, freq in enumerate(ctx.natural_frequencies_hz, start=1):
-        if f_min < freq <= f_max:
-            _mark(ax, freq, f"mode {k}: {freq:.0f} Hz", _NATURAL_STYLE, f_max, 0.60)
+        if not (max(f_min, 1.0) < freq <= f_max):
+            continue
+        level = (0.35 if level == 0.60 else 0.60) if freq - previous < 0.04 * f_max else 0.60
+        _mark(ax, freq, f"mode {k}: {freq:.0f} Hz", _NATURAL_STYLE, f_max, level)
+        previous = freq
 
 
 def _save(fig, ctx: PlotContext, name: str) -> Path:
@@ -116,17 +152,15 @@ def wheel_acceleration(time, outputs, pair: int, ctx: PlotContext) -> Path:
     gear = GEAR_NAMES[pair - 1]
     mask = settled_mask(time, ctx.settle_s)
     t, acc = np.asarray(time)[mask], np.asarray(outputs[f"wheel[{pair}].acceleration"])[mask]
-    fig, (ax_t, ax_f) = plt.subplots(2, 1, figsize=(10, 7.2))
+    fig = plt.figure(figsize=(12, 7.5), layout="constrained")
+    rows = fig.add_gridspec(2, 1)
+    ax_t = fig.add_subplot(rows[0])
     ax_t.plot(t, acc, linewidth=0.6)
     ax_t.set_xlabel(f"time [s] (first {ctx.settle_s:g} s discarded as settling)")
     ax_t.set_ylabel("wheel acceleration [rad/s²]")
     ax_t.set_title(ctx.title("wheel angular acceleration", gear), fontsize=10)
     ax_t.grid(True, alpha=0.3)
-    spectrum_axes(ax_f, t, acc, WHEEL_SPECTRUM_MAX_HZ, "rad/s²")
-    mark_pair(ax_f, ctx, pair, WHEEL_SPECTRUM_MAX_HZ)
-    ax_f.set_title("amplitude spectrum (engine orders, meshing and rolling frequencies marked)",
-                   fontsize=9)
-    fig.tight_layout()
+    spectrum_panels(fig, rows[1], t, acc, "rad/s²", ctx, pair, "amplitude spectrum")
     return _save(fig, ctx, f"wheel_{gear_slug(pair)}_acceleration.png")
 
 
@@ -137,7 +171,9 @@ def films(time, outputs, pair: int, ctx: PlotContext) -> Path:
     t = np.asarray(time)[mask]
     drive = np.asarray(outputs[f"mesh[{pair}].film_thickness"])[mask] * 1e6
     coast_values = outputs.get(f"mesh[{pair}].coast_film_thickness")
-    fig, (ax_t, ax_f) = plt.subplots(2, 1, figsize=(10, 7.2))
+    fig = plt.figure(figsize=(12, 7.5), layout="constrained")
+    rows = fig.add_gridspec(2, 1)
+    ax_t = fig.add_subplot(rows[0])
     ax_t.plot(t, drive, linewidth=0.7, label="drive flank")
     if coast_values is not None:
         ax_t.plot(t, np.asarray(coast_values)[mask] * 1e6, linewidth=0.7, label="coast flank")
@@ -146,10 +182,7 @@ def films(time, outputs, pair: int, ctx: PlotContext) -> Path:
     ax_t.set_title(ctx.title("lubricant film thickness", gear), fontsize=10)
     ax_t.legend(loc="upper right", fontsize=8)
     ax_t.grid(True, alpha=0.3)
-    spectrum_axes(ax_f, t, drive, WHEEL_SPECTRUM_MAX_HZ, "µm")
-    mark_pair(ax_f, ctx, pair, WHEEL_SPECTRUM_MAX_HZ)
-    ax_f.set_title("drive-film amplitude spectrum", fontsize=9)
-    fig.tight_layout()
+    spectrum_panels(fig, rows[1], t, drive, "µm", ctx, pair, "drive-film spectrum")
     return _save(fig, ctx, f"wheel_{gear_slug(pair)}_film.png")
 
 

@@ -11,3 +11,10 @@
 
 pub mod logger;
 pub mod variables;
+pub mod ffi;
+pub mod instance;
+pub mod model;
+pub mod state;
+
+pub use ffi::EXPORTED_FUNCTIONS;
+pub use variables::{guid, MODEL_IDENTIFIER, VARIABLES};

@@ -537,10 +537,19 @@ impl FmuModel for IdleRattle {
         }
     }
 
-    fn initialize(&mut self) -> Result<(), String> {
-        self.ensure_built()?;
+    fn initialize(&mut self, logger: &Logger) -> Result<Status, String> {
+        let built = self.ensure_built()?;
+        let warnings = built.simulation.warnings();
+        for w in warnings {
+            logger.log(Status::Warning, LogCategory::StatusWarning, w);
+        }
+        let status = if warnings.is_empty() {
+            Status::Ok
+        } else {
+            Status::Warning
+        };
         self.initialized = true;
-        Ok(())
+        Ok(status)
     }
 
     fn advance(&mut self, t_end: f64, logger: &Logger) -> Result<(), StepFailure> {

@@ -218,20 +218,39 @@ def _decode(raw) -> str:
     return raw.decode("utf-8", errors="replace") if raw is not None else ""
 
 
+# Instances created by `Slave` are only collected; messages of any other instance (e.g. those
+# of fmpy.simulate_fmu) are also printed the way fmpy's default logger prints them.
+_COLLECT_ONLY: set[str] = set()
+_STATUS_LABELS = ("OK", "WARNING", "DISCARD", "ERROR", "FATAL", "PENDING")
+
+
 def _log_callback(_environment, instance_name, status, category, message):
     # Never raise into the FMU.
     try:
-        LOG.add(LogMessage(_decode(instance_name), int(status), _decode(category), _decode(message)))
+        entry = LogMessage(_decode(instance_name), int(status), _decode(category), _decode(message))
+        LOG.add(entry)
+        if entry.instance not in _COLLECT_ONLY:
+            label = _STATUS_LABELS[entry.status] if 0 <= entry.status < len(_STATUS_LABELS) else entry.status
+            print(f"[{label}] {entry.message}")
     except Exception as exc:  # pragma: no cover - diagnostic only
         print(f"log callback failed: {exc!r}", file=sys.stderr)
 
 
 _LOGGER = fmi2CallbackLoggerTYPE(_log_callback)
 CALLBACKS = fmi2CallbackFunctions()
-CALLBACKS.logger = _LOGGER
 CALLBACKS.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
 CALLBACKS.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-addLoggerProxy(ctypes.byref(CALLBACKS))
+
+
+def claim_logger() -> None:
+    """Make `_log_callback` the target of fmpy's process-wide logger proxy again (other code,
+    e.g. examples/idlerattle, registers its own). addLoggerProxy only re-targets when the
+    struct still holds the Python function, hence the reset first."""
+    CALLBACKS.logger = _LOGGER
+    addLoggerProxy(ctypes.byref(CALLBACKS))
+
+
+claim_logger()
 
 FMI2_OK, FMI2_WARNING, FMI2_DISCARD, FMI2_ERROR, FMI2_FATAL = range(5)
 
@@ -249,6 +268,8 @@ class Slave:
         self.variables = {v.name: v for v in model_description.modelVariables}
         self.instance_name = instance_name
         LOG.clear(instance_name)  # messages() then holds this instance's messages only
+        _COLLECT_ONLY.add(instance_name)
+        claim_logger()
         self.fmu = FMU2Slave(
             guid=model_description.guid,
             unzipDirectory=str(unzipdir),
