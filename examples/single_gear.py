@@ -21,7 +21,6 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
 
 from idlerattle import report, signals  # noqa: E402
 from idlerattle.analysis import DEFAULT_SETTLE_S, RATTLE_THRESHOLD, settled_mask  # noqa: E402
@@ -90,18 +89,16 @@ def overview_figure(result, ctx: PlotContext, temperatures, clearances, out: Pat
         j = temperatures.index(tags["temperature_c"])
         ax = axes[i][j]
         mask = settled_mask(series["time"], ctx.settle_s)
-        from idlerattle.analysis import amplitude_spectrum
-
-        freqs, amp = amplitude_spectrum(series[f"wheel[{PAIR}].acceleration"][mask],
-                                        float(series["time"][1] - series["time"][0]))
-        band = (freqs > 0) & (freqs <= WHEEL_SPECTRUM_MAX_HZ)
-        ax.semilogy(freqs[band], np.maximum(amp[band], 1e-300), linewidth=0.6,
-                    label=f"backlash {tags['backlash_um']:g} µm")
+        first = not ax.lines
+        color = "tab:blue" if tags["backlash_um"] == min(BACKLASHES_UM) else "tab:orange"
+        spectrum_axes(ax, series["time"][mask], series[f"wheel[{PAIR}].acceleration"][mask],
+                      WHEEL_SPECTRUM_MAX_HZ, "rad/s²", label=f"backlash {tags['backlash_um']:g} µm",
+                      color=color)
+        if first:
+            mark_pair(ax, ctx, PAIR, WHEEL_SPECTRUM_MAX_HZ, label_orders=False)
+        ax.legend(loc="upper right", fontsize=6)
         ax.set_title(f"{tags['temperature_c']:g} °C, clearance {tags['bore_clearance_um']:g} µm",
                      fontsize=8)
-        ax.set_xlabel("frequency [Hz]", fontsize=8)
-        ax.set_ylabel("amplitude [rad/s²]", fontsize=8)
-        ax.legend(fontsize=6)
     fig.suptitle("Single gear (5th, 1 DOF, 810 rpm): wheel acceleration spectra, bore clearance "
                  "(rows) × oil temperature (columns)", fontsize=10)
     fig.tight_layout()

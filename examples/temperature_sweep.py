@@ -63,7 +63,7 @@ def build_points(temperatures, map_temperatures, clearances_um, duration, interv
 
 
 def plot_rms_vs_temperature(rows, out: Path, settle: float) -> Path:
-    fig, axes = plt.subplots(2, 4, figsize=(14, 6.5), sharex=True)
+    fig, axes = plt.subplots(2, 4, figsize=(14, 6.5))
     for pair, ax in zip(range(1, PAIRS + 1), axes.ravel()):
         xs, _, grid = metric_grid(rows, "temperature_c", None, "rms_acceleration_rad_s2", pair)
         ax.plot(xs, grid[0], "o-")
@@ -85,13 +85,19 @@ def plot_map(rows, metric: str, label: str, out: Path, name: str, settle: float)
     fig, axes = plt.subplots(2, 4, figsize=(15, 7))
     for pair, ax in zip(range(1, PAIRS + 1), axes.ravel()):
         xs, ys, grid = metric_grid(rows, "temperature_c", "bore_clearance_um", metric, pair)
-        mesh = ax.pcolormesh(_edges(xs), _edges(ys), grid, shading="flat", cmap="viridis")
+        # one cell per sweep value (categorical axes: the values need not be evenly spaced)
+        mesh = ax.pcolormesh(np.arange(len(xs) + 1) - 0.5, np.arange(len(ys) + 1) - 0.5, grid,
+                             shading="flat", cmap="viridis")
         fig.colorbar(mesh, ax=ax, label=label)
-        for i, y in enumerate(ys):
-            for j, x in enumerate(xs):
+        finite = grid[np.isfinite(grid)]
+        middle = 0.5 * (finite.min() + finite.max()) if finite.size else 0.0
+        for i in range(len(ys)):
+            for j in range(len(xs)):
                 if np.isfinite(grid[i, j]):
-                    ax.text(x, y, f"{grid[i, j]:.3g}", ha="center", va="center", fontsize=6.5,
-                            color="white")
+                    ax.text(j, i, f"{grid[i, j]:.3g}", ha="center", va="center", fontsize=7,
+                            color="black" if grid[i, j] > middle else "white")
+        ax.set_xticks(range(len(xs)), [f"{x:g}" for x in xs])
+        ax.set_yticks(range(len(ys)), [f"{y:g}" for y in ys])
         ax.set_title(f"{GEAR_NAMES[pair - 1]} gear", fontsize=9)
         ax.set_xlabel("oil temperature [°C]")
         ax.set_ylabel("bore clearance [µm]")
@@ -103,14 +109,6 @@ def plot_map(rows, metric: str, label: str, out: Path, name: str, settle: float)
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
-
-
-def _edges(values):
-    v = np.asarray(values, dtype=float)
-    if v.size == 1:
-        return np.array([v[0] - 0.5, v[0] + 0.5])
-    mids = 0.5 * (v[1:] + v[:-1])
-    return np.concatenate([[2 * v[0] - mids[0]], mids, [2 * v[-1] - mids[-1]]])
 
 
 def main(argv=None) -> int:

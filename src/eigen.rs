@@ -52,7 +52,9 @@ pub struct PairLinearisation {
 pub struct Modes {
     /// Natural frequencies [Hz], ascending (the first is the 0 Hz rigid-body rotation).
     pub frequencies_hz: [f64; EIGEN_DOF],
-    /// Mode shapes, one per frequency, in physical coordinates, scaled to max |entry| = 1.
+    /// Mode shapes, one per frequency, mass-weighted (√M φ, so that angles and displacements
+    /// compare: the squares are each coordinate's share of the modal kinetic energy), scaled
+    /// to max |entry| = 1 with the largest entry positive.
     pub shapes: Vec<[f64; EIGEN_DOF]>,
     /// Per-pair linearisation.
     pub pairs: [PairLinearisation; PAIRS],
@@ -237,9 +239,11 @@ fn solve(
             }
             x = y / norm;
         }
+        // Mass-weighted shape √M φ (= x): comparable across angles and displacements, its
+        // squares are the coordinates' shares of the modal kinetic energy.
         let mut phys = [0.0; EIGEN_DOF];
         for i in 0..EIGEN_DOF {
-            phys[i] = x[i] * inv_sqrt[i];
+            phys[i] = x[i];
         }
         let maxabs = phys.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         if maxabs > 0.0 {
@@ -292,10 +296,10 @@ mod tests {
             "{:?}",
             m.frequencies_hz
         );
-        // Mode shape of the coupled mode: x0/x1 = −m1/m2... for the relative mode the momentum is
-        // zero: m0 x0 + m1 x1 = 0 → x0 / x1 = −3/2.
+        // Coupled mode: zero momentum, m0 φ0 + m1 φ1 = 0 → φ0/φ1 = −3/2; the mass-weighted
+        // shape is √m φ: (√2 φ0)/(√3 φ1) = −1.5 √2/√3.
         let s = m.shapes[1];
-        assert!((s[0] / s[1] + 1.5).abs() < 1e-6, "{s:?}");
+        assert!((s[0] / s[1] + 1.5 * (2.0f64 / 3.0).sqrt()).abs() < 1e-6, "{s:?}");
         let f3 = (3e6f64).sqrt() / (2.0 * std::f64::consts::PI);
         assert!((m.frequencies_hz[2] / f3 - 1.0).abs() < 1e-9);
     }

@@ -65,11 +65,13 @@ def _mark(ax, freq: float, label: str, style: dict, f_max: float, level: float) 
     )
 
 
-def spectrum_axes(ax, time, values, f_max, unit, scale=1.0):
+def spectrum_axes(ax, time, values, f_max, unit, scale=1.0, label=None, color="tab:blue"):
+    """Amplitude spectrum (log scale, 5 decades) of ``values`` sampled at ``time``."""
     dt = float(time[1] - time[0])
     freqs, amp = amplitude_spectrum(np.asarray(values) * scale, dt)
     band = (freqs > 0) & (freqs <= f_max)
-    ax.semilogy(freqs[band], np.maximum(amp[band], 1e-300), color="tab:blue", linewidth=0.7)
+    ax.semilogy(freqs[band], np.maximum(amp[band], 1e-300), color=color, linewidth=0.7,
+                label=label)
     top = float(np.max(amp[band])) if np.any(band) else 1.0
     if np.isfinite(top) and top > 0.0:
         ax.set_ylim(top * 1e-5, top * 3.0)
@@ -227,7 +229,7 @@ def input_spectrum(time, inputs, ctx: PlotContext) -> Path:
     f_max = 200.0
     spectrum_axes(ax_f, t, acc, f_max, "rad/s²")
     for freq, label in ctx.engine_marks:
-        _mark(ax_f, freq, label, _ENGINE_STYLE, f_max, 0.98)
+        _mark(ax_f, freq, f"{label} {freq:.1f} Hz", _ENGINE_STYLE, f_max, 0.98)
     ax_f.set_title("input-shaft acceleration spectrum (cf. thesis figure 3.10)", fontsize=9)
     fig.tight_layout()
     return _save(fig, ctx, "input_excitation.png")

@@ -20,7 +20,7 @@ use std::path::PathBuf;
 use super::logger::{LogCategory, Logger, Status};
 use super::state::{self, ByteReader, ByteWriter, Snapshot, SNAPSHOT_MAGIC};
 use super::variables::{self, Causality, VarType, Variability, Variable};
-use fmi_sys::fmi2::fmi2CallbackFunctions;
+use super::types::fmi2CallbackFunctions;
 
 /// Relative tolerance on communication points.
 pub const TIME_TOLERANCE: f64 = 1e-9;
@@ -868,7 +868,7 @@ impl<M: FmuModel> Instance<M> {
     /// `fmi2GetStatus(fmi2DoStepStatus)`; other kinds are not available (`Discard`).
     pub fn get_status(&mut self, kind: u32, value: &mut Status) -> Status {
         self.call("fmi2GetStatus", mask::GET_STATUS, |inst| {
-            if kind == fmi_sys::fmi2::fmi2StatusKind_fmi2DoStepStatus {
+            if kind == super::types::fmi2StatusKind_fmi2DoStepStatus {
                 *value = inst.layer.last_do_step_status;
                 Status::Ok
             } else {
@@ -880,7 +880,7 @@ impl<M: FmuModel> Instance<M> {
     /// `fmi2GetRealStatus(fmi2LastSuccessfulTime)`.
     pub fn get_real_status(&mut self, kind: u32, value: &mut f64) -> Status {
         self.call("fmi2GetRealStatus", mask::GET_STATUS, |inst| {
-            if kind == fmi_sys::fmi2::fmi2StatusKind_fmi2LastSuccessfulTime {
+            if kind == super::types::fmi2StatusKind_fmi2LastSuccessfulTime {
                 *value = inst.layer.last_successful_time;
                 Status::Ok
             } else {
@@ -899,7 +899,7 @@ impl<M: FmuModel> Instance<M> {
     /// `fmi2GetBooleanStatus(fmi2Terminated)`.
     pub fn get_boolean_status(&mut self, kind: u32, value: &mut bool) -> Status {
         self.call("fmi2GetBooleanStatus", mask::GET_STATUS, |inst| {
-            if kind == fmi_sys::fmi2::fmi2StatusKind_fmi2Terminated {
+            if kind == super::types::fmi2StatusKind_fmi2Terminated {
                 *value = inst.layer.terminated;
                 Status::Ok
             } else {

@@ -17,7 +17,7 @@
 
 use std::ffi::{CStr, CString};
 
-use fmi_sys::fmi2 as sys;
+use super::types as sys;
 use sys::{fmi2CallbackFunctions, fmi2CallbackLogger, fmi2ComponentEnvironment, fmi2Status};
 
 /// FMI status as a Rust enum (ordered by severity).

@@ -5,6 +5,7 @@
 //! - [`instance`]: the generic instance (state machine, status escalation, time handling);
 //! - [`logger`]: logging through the master's callback, with categories;
 //! - [`state`]: FMU-state snapshots and their versioned, GUID-checked serialisation;
+//! - [`types`]: the FMI 2.0 C types;
 //! - [`ffi`]: every exported `fmi2...` function (null checks, panic guard, delegate).
 //!
 //! No physics here: the model is reached only through [`crate::simulation::Simulation`].
@@ -15,6 +16,7 @@ pub mod ffi;
 pub mod instance;
 pub mod model;
 pub mod state;
+pub mod types;
 
 pub use ffi::EXPORTED_FUNCTIONS;
 pub use variables::{guid, MODEL_IDENTIFIER, VARIABLES};

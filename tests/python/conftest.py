@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import csv
 import ctypes
-import json
 import math
 import os
 import subprocess
@@ -230,7 +229,11 @@ def _log_callback(_environment, instance_name, status, category, message):
         entry = LogMessage(_decode(instance_name), int(status), _decode(category), _decode(message))
         LOG.add(entry)
         if entry.instance not in _COLLECT_ONLY:
-            label = _STATUS_LABELS[entry.status] if 0 <= entry.status < len(_STATUS_LABELS) else entry.status
+            label = (
+                _STATUS_LABELS[entry.status]
+                if 0 <= entry.status < len(_STATUS_LABELS)
+                else entry.status
+            )
             print(f"[{label}] {entry.message}")
     except Exception as exc:  # pragma: no cover - diagnostic only
         print(f"log callback failed: {exc!r}", file=sys.stderr)
@@ -285,7 +288,11 @@ class Slave:
         self.freed = False
 
     def _refs(self, names, types):
-        picked = [(i, self.variables[n].valueReference) for i, n in enumerate(names) if self.variables[n].type in types]
+        picked = [
+            (i, self.variables[n].valueReference)
+            for i, n in enumerate(names)
+            if self.variables[n].type in types
+        ]
         return [i for i, _ in picked], [vr for _, vr in picked]
 
     def vr(self, name: str) -> int:
@@ -378,7 +385,10 @@ def assert_close(actual, expected, names, rtol=1e-9, what=""):
     actual = np.asarray(actual, dtype=float)
     expected = np.asarray(expected, dtype=float)
     assert actual.shape == expected.shape, f"{what}: shapes {actual.shape} != {expected.shape}"
-    scale = np.maximum(np.nanmax(np.abs(actual), axis=0, initial=0.0), np.nanmax(np.abs(expected), axis=0, initial=0.0))
+    scale = np.maximum(
+        np.nanmax(np.abs(actual), axis=0, initial=0.0),
+        np.nanmax(np.abs(expected), axis=0, initial=0.0),
+    )
     floor = 1e-12 * scale
     diff = np.abs(actual - expected)
     bound = rtol * np.maximum(np.abs(actual), np.abs(expected)) + floor
@@ -388,7 +398,7 @@ def assert_close(actual, expected, names, rtol=1e-9, what=""):
         rows, cols = np.nonzero(bad)
         lines = [
             f"  row {r} `{names[c]}`: {actual[r, c]!r} vs {expected[r, c]!r}"
-            for r, c in list(zip(rows, cols))[:12]
+            for r, c in list(zip(rows, cols, strict=True))[:12]
         ]
         raise AssertionError(
             f"{what}: {bad.sum()} values differ beyond rtol={rtol} "
@@ -404,7 +414,9 @@ def physics_check(condition: bool, message: str) -> None:
 def run_python(script: str, *args: str, timeout: float = 120.0) -> subprocess.CompletedProcess:
     """Run a Python snippet in a fresh interpreter (same venv) that can `import conftest`."""
     env = dict(os.environ)
-    env["PYTHONPATH"] = os.pathsep.join([str(TESTS_DIR)] + [p for p in [env.get("PYTHONPATH")] if p])
+    env["PYTHONPATH"] = os.pathsep.join(
+        [str(TESTS_DIR)] + [p for p in [env.get("PYTHONPATH")] if p]
+    )
     return subprocess.run(
         [sys.executable, "-c", script, *args],
         env=env,
@@ -419,20 +431,17 @@ def fmu_resource_files(fmu_path: Path, suffix: str = ".toml") -> list[str]:
     """Names of the files shipped in the FMU's resources/ (top level) with the suffix."""
     with zipfile.ZipFile(fmu_path) as zf:
         return sorted(
-            n[len("resources/"):]
+            n[len("resources/") :]
             for n in zf.namelist()
-            if n.startswith("resources/") and n.endswith(suffix) and "/" not in n[len("resources/"):]
+            if n.startswith("resources/")
+            and n.endswith(suffix)
+            and "/" not in n[len("resources/") :]
         )
 
 
 def read_resource_toml(unzipdir: Path, name: str) -> dict:
     with open(Path(unzipdir) / "resources" / name, "rb") as f:
         return tomllib.load(f)
-
-
-def dump_json(path: Path, data) -> None:
-    with open(path, "w") as f:
-        json.dump(data, f)
 
 
 # --- fixtures ------------------------------------------------------------------------------

@@ -291,7 +291,11 @@ def test_idle_case_physics_is_sane(idle_case):
         physics_check(float(r["min_coast_film_um"]) > 0, f"{r['gear']}: min coast film {r['min_coast_film_um']} µm")
         physics_check(float(r["rms_acceleration_rad_s2"]) > 0, f"{r['gear']}: RMS acceleration 0")
     nat = [float(r["frequency_hz"]) for r in read_csv(out / "natural_frequencies.csv")]
-    physics_check(all(f > 0 for f in nat), f"natural frequencies {nat}")
+    # one rigid-body mode (the free input/wheel rotation, ≈ 0 Hz) at most; the four
+    # output-shaft modes of thesis 6.3 (1775, 1800, 2016, 2139 Hz) within 1.5–2.5 kHz
+    physics_check(sum(f > 1.0 for f in nat) >= 11, f"natural frequencies {nat}")
+    physics_check(sum(1500.0 < f < 2500.0 for f in nat) >= 4,
+                  f"natural frequencies {nat}: fewer than 4 shaft modes in 1.5–2.5 kHz")
     data = load_npz(out / "results.npz")
     t = data["time"]
     mask = analysis.settled_mask(t, 0.1)

@@ -40,7 +40,9 @@ def test_variables_of_issue_3_are_declared(model_description):
     by_name = {v.name: v for v in model_description.modelVariables}
     for name in INPUT_NAMES:
         assert name in by_name, f"input `{name}` missing"
-        assert by_name[name].causality == "input", f"`{name}` has causality {by_name[name].causality}"
+        assert by_name[name].causality == "input", (
+            f"`{name}` has causality {by_name[name].causality}"
+        )
         assert by_name[name].type == "Real"
     outputs = set(output_names(model_description))
     missing = [n for n in expected_output_names() if n not in outputs]

@@ -51,7 +51,9 @@ def columns(result, names):
     return np.column_stack([np.asarray(result[n], dtype=float) for n in names])
 
 
-def test_simulate_fmu_samples_every_communication_point(idle_result, idle_signal, model_description):
+def test_simulate_fmu_samples_every_communication_point(
+    idle_result, idle_signal, model_description
+):
     names = output_names(model_description)
     assert len(idle_result) == len(idle_signal), "one row per communication point, t0 included"
     np.testing.assert_allclose(idle_result["time"], idle_signal["time"], rtol=0, atol=1e-12)
@@ -66,7 +68,9 @@ def test_simulate_fmu_samples_every_communication_point(idle_result, idle_signal
 
 
 @pytest.mark.cli
-def test_fmu_matches_library_run_through_cli(idle_result, idle_signal, model_description, cli_path, tmp_path):
+def test_fmu_matches_library_run_through_cli(
+    idle_result, idle_signal, model_description, cli_path, tmp_path
+):
     """Same inputs (row k applies from t_k to t_{k+1}) → same outputs to 1e-9 relative."""
     in_csv = tmp_path / "IN.csv"
     out_csv = tmp_path / "OUT.csv"
@@ -85,7 +89,9 @@ def test_fmu_matches_library_run_through_cli(idle_result, idle_signal, model_des
         f"OUT.csv columns differ from the FMU outputs: only CLI {sorted(set(header[1:]) - set(names))}, "
         f"only FMU {sorted(set(names) - set(header[1:]))}"
     )
-    assert data.shape[0] == len(idle_signal), f"OUT.csv has {data.shape[0]} rows, expected {len(idle_signal)}"
+    assert data.shape[0] == len(idle_signal), (
+        f"OUT.csv has {data.shape[0]} rows, expected {len(idle_signal)}"
+    )
     index = {h: c for c, h in enumerate(header)}
     cli_values = data[:, [index[n] for n in names]]
     assert_close(data[:, 0:1], idle_signal["time"].reshape(-1, 1), ["time"], what="time column")

@@ -30,7 +30,10 @@ def signals():
 
 @pytest.fixture(scope="module")
 def separate_runs(model_description, unzipdir, signals):
-    return {t: full_run(model_description, unzipdir, s, instance_name=f"alone-{t:g}") for t, s in signals.items()}
+    return {
+        t: full_run(model_description, unzipdir, s, instance_name=f"alone-{t:g}")
+        for t, s in signals.items()
+    }
 
 
 def test_two_instances_stepped_interleaved(model_description, unzipdir, signals, separate_runs):
@@ -47,19 +50,24 @@ def test_two_instances_stepped_interleaved(model_description, unzipdir, signals,
         for slave in slaves.values():
             slave.free()
     for t in signals:
-        np.testing.assert_array_equal(np.array(rows[t]), separate_runs[t], err_msg=f"instance at {t} °C")
+        np.testing.assert_array_equal(
+            np.array(rows[t]), separate_runs[t], err_msg=f"instance at {t} °C"
+        )
 
-    names = output_names(model_description)
-    eta = names.index("oil_viscosity")
-    for t in signals:
+
+@pytest.mark.physics
+def test_temperature_reaches_the_physics(model_description, separate_runs):
+    """The interleaving test proves independence only when the two temperatures give
+    different runs; the viscosities are the thesis's (sections 3.8, 6.3)."""
+    eta = output_names(model_description).index("oil_viscosity")
+    for t, rows in separate_runs.items():
         physics_check(
-            bool(np.allclose(separate_runs[t][:, eta], THESIS_VISCOSITY[t], rtol=0.01)),
-            f"oil_viscosity at {t} °C should be {THESIS_VISCOSITY[t]} Pa·s (thesis 3.8) ±1 %, "
-            f"got {separate_runs[t][-1, eta]}",
+            bool(np.allclose(rows[:, eta], THESIS_VISCOSITY[t], rtol=0.01)),
+            f"oil_viscosity at {t} °C should be {THESIS_VISCOSITY[t]} Pa·s ±1 %, got {rows[-1, eta]}",
         )
     physics_check(
         not np.array_equal(separate_runs[COLD], separate_runs[HOT]),
-        f"runs at {COLD} and {HOT} °C ({INPUT_TEMPERATURE}) must differ",
+        f"runs at {COLD} and {HOT} °C (`{INPUT_TEMPERATURE}`) do not differ",
     )
 
 

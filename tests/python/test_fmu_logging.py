@@ -20,7 +20,13 @@ from conftest import (
 )
 
 INTERVAL = 1e-4
-STATUS_CATEGORIES = ("logStatusWarning", "logStatusError")
+STATUS_CATEGORIES = (
+    "logStatusWarning",
+    "logStatusDiscard",
+    "logStatusError",
+    "logStatusFatal",
+    "logStatusPending",
+)
 
 
 @pytest.fixture(scope="module")
@@ -54,25 +60,40 @@ def test_debug_logging_on_off_and_category_filter(model_description, unzipdir, s
         LOG.clear(name)
         slave.run(signal, 0, 10)
         every = slave.messages()
-        assert every, "with every category on, stepping logged nothing (expected e.g. solver statistics)"
+        assert every, (
+            "with every category on, stepping logged nothing (expected e.g. solver statistics)"
+        )
         undeclared = {m.category for m in every} - declared
-        assert not undeclared, f"messages in undeclared categories {undeclared} (declared {sorted(declared)})"
+        assert not undeclared, (
+            f"messages in undeclared categories {undeclared} (declared {sorted(declared)})"
+        )
 
-        seen = sorted({m.category for m in every})
-        chosen = next((c for c in seen if c not in STATUS_CATEGORIES), seen[0])
+        # FMI 2.0 (fmi2SetDebugLogging): with categories given, "only debug messages according
+        # to the categories argument shall be output". logAll means every message, so the
+        # filter is tried with a specific category: one seen above if there is one.
+        seen = {m.category for m in every}
+        specific = sorted(c for c in declared if c not in STATUS_CATEGORIES and c != "logAll")
+        assert specific, f"no category besides logAll and the status ones: {sorted(declared)}"
+        seen_specific = [c for c in specific if c in seen]
+        chosen = seen_specific[0] if seen_specific else specific[0]
         LOG.clear(name)
         slave.fmu.setDebugLogging(True, [chosen])
         slave.run(signal, 10, 20)
         filtered = slave.messages()
-        assert filtered, f"category `{chosen}` alone produced nothing, although it did with every category on"
         others = sorted({m.category for m in filtered} - {chosen})
         assert not others, f"filtered to `{chosen}`, yet got messages in {others}"
+        if seen_specific:
+            assert filtered, (
+                f"`{chosen}` alone produced nothing, although it did with every category on"
+            )
 
         LOG.clear(name)
         slave.fmu.setDebugLogging(False, [])
         slave.run(signal, 20, 30)
         chatter = debug_messages(slave.messages())
-        assert chatter == [], f"logging switched off, yet {len(chatter)} debug messages, first: {chatter[0]}"
+        assert chatter == [], (
+            f"logging switched off, yet {len(chatter)} debug messages, first: {chatter[0]}"
+        )
     finally:
         slave.free()
 
@@ -104,15 +125,25 @@ def test_message_with_percent_signs_reaches_the_logger_intact(unzipdir, tmp_path
     runs in a fresh process, and the message must contain the name verbatim."""
     file_name = str(tmp_path / "gearbox 100% %s %d %n %% %x %.toml")
     child = run_python(PERCENT_SCRIPT, str(unzipdir), file_name, timeout=60)
-    assert child.returncode == 0, f"process died ({child.returncode}):\n{child.stdout[-2000:]}\n{child.stderr[-4000:]}"
+    assert child.returncode == 0, (
+        f"process died ({child.returncode}):\n{child.stdout[-2000:]}\n{child.stderr[-4000:]}"
+    )
     report = json.loads(child.stdout.strip().splitlines()[-1])
-    assert report["status"] == FMI2_ERROR, f"expected fmi2Error for a missing file, got {report['status']}"
+    assert report["status"] == FMI2_ERROR, (
+        f"expected fmi2Error for a missing file, got {report['status']}"
+    )
     errors = [m["message"] for m in report["messages"] if m["status"] >= FMI2_ERROR]
-    assert any(file_name in m for m in errors), f"no error message contains {file_name!r} verbatim: {errors}"
+    assert any(file_name in m for m in errors), (
+        f"no error message contains {file_name!r} verbatim: {errors}"
+    )
 
 
-@pytest.mark.parametrize("file_name", ["no_such_gearbox.toml", "/nonexistent/dir/no_such_gearbox.toml"])
-def test_unknown_transmission_file_is_an_error_naming_the_file(model_description, unzipdir, signal, file_name):
+@pytest.mark.parametrize(
+    "file_name", ["no_such_gearbox.toml", "/nonexistent/dir/no_such_gearbox.toml"]
+)
+def test_unknown_transmission_file_is_an_error_naming_the_file(
+    model_description, unzipdir, signal, file_name
+):
     """Relative names are looked up in the FMU's resources, absolute ones as given. Errors are
     logged even with debug logging off, in category logStatusError; afterwards the instance
     can be reset and run with the default transmission."""
@@ -120,7 +151,9 @@ def test_unknown_transmission_file_is_an_error_naming_the_file(model_description
     try:
         with pytest.raises(FMICallException) as info:
             slave.initialize(signal, {TRANSMISSION_FILE: file_name})
-        assert info.value.status == FMI2_ERROR, f"expected fmi2Error, got status {info.value.status}"
+        assert info.value.status == FMI2_ERROR, (
+            f"expected fmi2Error, got status {info.value.status}"
+        )
         errors = [m for m in slave.messages() if m.status >= FMI2_ERROR]
         naming = [m for m in errors if file_name in m.message]
         assert naming, f"no error message names {file_name!r}: {[m.message for m in errors]}"

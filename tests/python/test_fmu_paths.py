@@ -32,7 +32,9 @@ def shipped_transmissions(fmu_path):
 
 
 @pytest.mark.parametrize("dir_name", AWKWARD_DIRS)
-def test_simulate_from_awkward_directory(fmu_path, model_description, unzipdir, signal, tmp_path, dir_name):
+def test_simulate_from_awkward_directory(
+    fmu_path, model_description, unzipdir, signal, tmp_path, dir_name
+):
     awkward = tmp_path / dir_name / "IdleRattle"
     fmpy.extract(str(fmu_path), str(awkward))
     names = output_names(model_description)

@@ -29,14 +29,12 @@ def signal():
     return idle_inputs(communication_times(STOP_TIME, INTERVAL))
 
 
-def assert_not_constant(rows, what):
-    physics_check(
-        bool((np.ptp(rows, axis=0) > 0).any()),
-        f"{what}: the outputs never change, so identical runs prove nothing yet",
-    )
+@pytest.fixture(scope="module")
+def default_run(model_description, unzipdir, signal):
+    return full_run(model_description, unzipdir, signal, instance_name="default-run")
 
 
-def test_rollback_get_step_set_step_is_identical(model_description, unzipdir, signal):
+def test_rollback_get_step_set_step_is_identical(model_description, unzipdir, signal, default_run):
     last = len(signal) - 1
     slave = Slave(model_description, unzipdir, "rollback")
     try:
@@ -47,15 +45,15 @@ def test_rollback_get_step_set_step_is_identical(model_description, unzipdir, si
         first = slave.run(signal, SNAPSHOT_STEP, last)
         for attempt in (1, 2):  # a state can be restored more than once
             slave.fmu.setFMUstate(state)
-            np.testing.assert_array_equal(slave.outputs(), at_snapshot, err_msg=f"outputs after set #{attempt}")
+            np.testing.assert_array_equal(
+                slave.outputs(), at_snapshot, err_msg=f"outputs after set #{attempt}"
+            )
             again = slave.run(signal, SNAPSHOT_STEP, last)
             np.testing.assert_array_equal(again, first, err_msg=f"steps after set #{attempt}")
         slave.fmu.freeFMUstate(state)
     finally:
         slave.free()
-    uninterrupted = full_run(model_description, unzipdir, signal)
-    np.testing.assert_array_equal(first, uninterrupted[SNAPSHOT_STEP + 1 :])
-    assert_not_constant(first, "roll-back")
+    np.testing.assert_array_equal(first, default_run[SNAPSHOT_STEP + 1 :])
 
 
 RESTORE_SCRIPT = r"""
@@ -110,11 +108,16 @@ def test_serialized_state_restored_in_fresh_process(model_description, unzipdir,
     }
     (tmp_path / "config.json").write_text(json.dumps(config))
     child = run_python(RESTORE_SCRIPT, str(tmp_path / "config.json"))
-    assert child.returncode == 0, f"restore process failed ({child.returncode}):\n{child.stdout}\n{child.stderr}"
+    assert child.returncode == 0, (
+        f"restore process failed ({child.returncode}):\n{child.stdout}\n{child.stderr}"
+    )
     restored = np.load(tmp_path / "restored.npy")
-    np.testing.assert_array_equal(restored[0], at_snapshot, err_msg="outputs right after the restore")
-    np.testing.assert_array_equal(restored[1:], uninterrupted, err_msg="continuation after the restore")
-    assert_not_constant(uninterrupted, "fresh-process restore")
+    np.testing.assert_array_equal(
+        restored[0], at_snapshot, err_msg="outputs right after the restore"
+    )
+    np.testing.assert_array_equal(
+        restored[1:], uninterrupted, err_msg="continuation after the restore"
+    )
 
 
 @pytest.mark.parametrize(
@@ -139,12 +142,16 @@ def test_damaged_serialized_state_is_rejected(model_description, unzipdir, signa
             bad = b""
         with pytest.raises(FMICallException) as info:
             slave.fmu.deSerializeFMUstate(bad)
-        assert info.value.status == FMI2_ERROR, f"expected fmi2Error, got status {info.value.status}"
+        assert info.value.status == FMI2_ERROR, (
+            f"expected fmi2Error, got status {info.value.status}"
+        )
     finally:
         slave.free()
 
 
-def test_reset_then_rerun_is_identical_to_first_and_fresh_run(model_description, unzipdir, signal):
+def test_reset_then_rerun_is_identical_to_first_and_fresh_run(
+    model_description, unzipdir, signal, default_run
+):
     slave = Slave(model_description, unzipdir, "reset")
     try:
         slave.initialize(signal)
@@ -155,11 +162,10 @@ def test_reset_then_rerun_is_identical_to_first_and_fresh_run(model_description,
     finally:
         slave.free()
     np.testing.assert_array_equal(second, first, err_msg="run after fmi2Reset")
-    np.testing.assert_array_equal(first, full_run(model_description, unzipdir, signal), err_msg="vs fresh instance")
-    assert_not_constant(first, "reset")
+    np.testing.assert_array_equal(first, default_run, err_msg="vs fresh instance")
 
 
-def test_reset_restores_start_values(model_description, unzipdir, signal):
+def test_reset_restores_start_values(model_description, unzipdir, signal, default_run):
     """A parameter changed before the reset must be back at its start value after it."""
     by_name = {v.name: v for v in model_description.modelVariables}
     assert SOLVER_TOLERANCE in by_name, f"the FMU has no `{SOLVER_TOLERANCE}`"
@@ -167,15 +173,29 @@ def test_reset_restores_start_values(model_description, unzipdir, signal):
     slave = Slave(model_description, unzipdir, "reset-start-values")
     try:
         slave.initialize(signal, {SOLVER_TOLERANCE: changed})
-        with_changed = np.vstack([slave.outputs(), slave.run(signal, 0, len(signal) - 1)])
+        slave.run(signal, 0, len(signal) - 1)
         slave.fmu.reset()
         slave.initialize(signal)
         after_reset = np.vstack([slave.outputs(), slave.run(signal, 0, len(signal) - 1)])
     finally:
         slave.free()
-    default = full_run(model_description, unzipdir, signal)
-    np.testing.assert_array_equal(after_reset, default, err_msg="after reset: start values not restored")
+    np.testing.assert_array_equal(
+        after_reset, default_run, err_msg="after reset: start values not restored"
+    )
+
+
+@pytest.mark.physics
+def test_runs_compared_above_are_not_trivial(model_description, unzipdir, signal, default_run):
+    """The identity tests of this module prove something only when the outputs move, and the
+    start-value test only when the tolerance changes the run."""
     physics_check(
-        not np.array_equal(with_changed, default),
-        f"{SOLVER_TOLERANCE} × 100 should change the run, else this test cannot see a missed reset",
+        bool((np.ptp(default_run, axis=0) > 0).any()),
+        "the outputs never change over the run, so 'identical' above proves nothing yet",
+    )
+    by_name = {v.name: v for v in model_description.modelVariables}
+    changed = float(by_name[SOLVER_TOLERANCE].start) * 100.0
+    with_changed = full_run(model_description, unzipdir, signal, {SOLVER_TOLERANCE: changed})
+    physics_check(
+        not np.array_equal(with_changed, default_run),
+        f"{SOLVER_TOLERANCE} × 100 does not change the run, so a reset that kept it would go unseen",
     )

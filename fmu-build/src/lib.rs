@@ -1,0 +1,620 @@
+//! fmu-build: generates `modelDescription.xml` and `documentation/index.html` from the
+//! variable table of the library ([`idle_rattle::fmi2::variables`]), builds the cdylib,
+//! checks its export table and packages `IdleRattle.fmu`.
+//!
+//! The generators are plain functions of the table (and of the reference transaxle, which
+//! supplies the start values of the clearance overrides), so tests can call them.
+
+use std::collections::BTreeSet;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use idle_rattle::fmi2::logger::LOG_CATEGORIES;
+use idle_rattle::fmi2::variables::{
+    self, Causality, Initial, Start, VarType, Variable, CO_SIMULATION_FLAGS,
+    DEFAULT_START_TIME, DEFAULT_STEP_SIZE, DEFAULT_STOP_TIME, ENUMERATION_TYPES, MODEL_DESCRIPTION,
+    MODEL_IDENTIFIER, MODEL_NAME, MODEL_VERSION, PROVIDES_DIRECTIONAL_DERIVATIVE, UNITS, VARIABLES,
+};
+use idle_rattle::transmission::TransmissionDef;
+use quick_xml::events::{BytesDecl, BytesText, Event};
+use quick_xml::Writer;
+
+/// Path of the binary inside the FMU.
+pub const BINARY_PATH_IN_FMU: &str = "binaries/linux64/IdleRattle.so";
+
+/// The repository root (the workspace).
+pub fn workspace_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .map(Path::to_path_buf)
+        .unwrap_or_else(|| PathBuf::from("."))
+}
+
+/// Cargo's target directory: `CARGO_TARGET_DIR` if set (relative to the current directory, as
+/// cargo reads it), else `<workspace>/target`.
+pub fn target_dir() -> PathBuf {
+    match std::env::var_os("CARGO_TARGET_DIR") {
+        Some(dir) if !dir.is_empty() => {
+            let dir = PathBuf::from(dir);
+            if dir.is_absolute() {
+                dir
+            } else {
+                std::env::current_dir().map(|cwd| cwd.join(&dir)).unwrap_or(dir)
+            }
+        }
+        _ => workspace_root().join("target"),
+    }
+}
+
+/// Where `fmu-build` writes the FMU.
+pub fn fmu_path() -> PathBuf {
+    target_dir().join("fmu").join(format!("{MODEL_IDENTIFIER}.fmu"))
+}
+
+/// The committed copy of the model description.
+pub fn committed_model_description_path() -> PathBuf {
+    workspace_root().join("modelDescription").join("modelDescription.xml")
+}
+
+/// The release cdylib cargo builds.
+pub fn release_library_path() -> PathBuf {
+    target_dir().join("release").join("libidle_rattle.so")
+}
+
+/// A Real for an XML attribute: shortest round-trip text, in exponent form when very small or
+/// large.
+pub fn format_real(x: f64) -> String {
+    if x == 0.0 {
+        "0".to_string()
+    } else if (1e-4..1e7).contains(&x.abs()) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
+}
+
+fn format_start(start: Start) -> Option<String> {
+    match start {
+        Start::None | Start::Reference(_) => None,
+        Start::Real(x) => Some(format_real(x)),
+        Start::Integer(i) => Some(i.to_string()),
+        Start::Boolean(b) => Some(b.to_string()),
+        Start::String(s) => Some(s.to_string()),
+    }
+}
+
+fn format_bound(var: &Variable, x: f64) -> String {
+    match var.var_type {
+        VarType::Real => format_real(x),
+        _ => format!("{}", x as i64),
+    }
+}
+
+/// The attributes of a variable's type element (`<Real unit=... start=.../>`), in schema order.
+pub fn type_attributes(var: &Variable, reference: &TransmissionDef) -> Result<Vec<(&'static str, String)>, String> {
+    let mut attrs = Vec::new();
+    if let Some(t) = var.declared_type {
+        attrs.push(("declaredType", t.to_string()));
+    }
+    if let Some(u) = var.unit {
+        attrs.push(("unit", u.to_string()));
+    }
+    if let Some(d) = var.display_unit {
+        attrs.push(("displayUnit", d.to_string()));
+    }
+    if let Some(lo) = var.min {
+        attrs.push(("min", format_bound(var, lo)));
+    }
+    if let Some(hi) = var.max {
+        attrs.push(("max", format_bound(var, hi)));
+    }
+    let start = match var.start {
+        Start::Reference(_) => Some(var.resolved_start(reference).ok_or_else(|| {
+            format!(
+                "{}: the reference transaxle has no pair {}",
+                var.full_name(),
+                var.element + 1
+            )
+        })?),
+        Start::None => None,
+        other => Some(other),
+    };
+    if let Some(s) = start.and_then(format_start) {
+        attrs.push(("start", s));
+    }
+    Ok(attrs)
+}
+
+fn io_err(e: impl std::fmt::Display) -> String {
+    format!("XML writer: {e}")
+}
+
+/// `modelDescription.xml`, generated from the variable table. `reference` supplies the start
+/// values of `mesh[i].backlash` and `mesh[i].bore_clearance`.
+pub fn model_description(reference: &TransmissionDef) -> Result<String, String> {
+    let mut w = Writer::new_with_indent(Vec::new(), b' ', 2);
+    w.write_event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None)))
+        .map_err(io_err)?;
+    let guid = variables::guid();
+    let mut result: Result<(), String> = Ok(());
+    w.create_element("fmiModelDescription")
+        .with_attributes([
+            ("fmiVersion", "2.0"),
+            ("modelName", MODEL_NAME),
+            ("guid", guid.as_str()),
+            ("description", MODEL_DESCRIPTION),
+            ("version", MODEL_VERSION),
+            ("generationTool", "IdleRattle fmu-build"),
+            ("variableNamingConvention", "structured"),
+            ("numberOfEventIndicators", "0"),
+        ])
+        .write_inner_content(|w| {
+            let mut cs = w.create_element("CoSimulation").with_attribute(("modelIdentifier", MODEL_IDENTIFIER));
+            for (name, value) in CO_SIMULATION_FLAGS {
+                cs = cs.with_attribute((name, value));
+            }
+            cs.with_attribute((
+                "providesDirectionalDerivative",
+                if PROVIDES_DIRECTIONAL_DERIVATIVE { "true" } else { "false" },
+            ))
+            .write_empty()?;
+            write_units(w)?;
+            write_types(w)?;
+            w.create_element("LogCategories").write_inner_content(|w| {
+                for c in LOG_CATEGORIES.iter() {
+                    w.create_element("Category")
+                        .with_attribute(("name", c.name.to_str().unwrap_or("?")))
+                        .with_attribute(("description", c.description))
+                        .write_empty()?;
+                }
+                Ok(())
+            })?;
+            w.create_element("DefaultExperiment")
+                .with_attribute(("startTime", format_real(DEFAULT_START_TIME).as_str()))
+                .with_attribute(("stopTime", format_real(DEFAULT_STOP_TIME).as_str()))
+                .with_attribute(("stepSize", format_real(DEFAULT_STEP_SIZE).as_str()))
+                .write_empty()?;
+            w.create_element("ModelVariables").write_inner_content(|w| {
+                for (index, var) in VARIABLES.iter().enumerate() {
+                    match type_attributes(var, reference) {
+                        Ok(attrs) => write_variable(w, index + 1, var, &attrs)?,
+                        Err(e) => result = Err(e),
+                    }
+                }
+                Ok(())
+            })?;
+            write_model_structure(w)?;
+            Ok(())
+        })
+        .map_err(io_err)?;
+    result?;
+    let mut bytes = w.into_inner();
+    bytes.push(b'\n');
+    String::from_utf8(bytes).map_err(io_err)
+}
+
+/// [`model_description`] for the compiled-in reference transaxle.
+pub fn model_description_for_reference() -> Result<String, String> {
+    let reference = TransmissionDef::reference().map_err(|e| e.to_string())?;
+    model_description(&reference)
+}
+
+fn write_variable(
+    w: &mut Writer<Vec<u8>>,
+    index: usize,
+    var: &Variable,
+    type_attrs: &[(&'static str, String)],
+) -> std::io::Result<()> {
+    w.write_event(Event::Comment(BytesText::new(&format!(" index {index} "))))?;
+    let name = var.full_name();
+    let vr = var.value_reference.to_string();
+    let description = var.full_description();
+    let mut e = w
+        .create_element("ScalarVariable")
+        .with_attribute(("name", name.as_str()))
+        .with_attribute(("valueReference", vr.as_str()))
+        .with_attribute(("description", description.as_str()))
+        .with_attribute(("causality", var.causality.xml_name()))
+        .with_attribute(("variability", var.variability.xml_name()));
+    if let Some(i) = var.initial {
+        e = e.with_attribute(("initial", i.xml_name()));
+    }
+    e.write_inner_content(|w| {
+        let mut t = w.create_element(var.var_type.xml_name());
+        for (k, v) in type_attrs {
+            t = t.with_attribute((*k, v.as_str()));
+        }
+        t.write_empty()?;
+        Ok(())
+    })?;
+    Ok(())
+}
+
+fn write_units(w: &mut Writer<Vec<u8>>) -> std::io::Result<()> {
+    w.create_element("UnitDefinitions").write_inner_content(|w| {
+        for u in UNITS.iter() {
+            w.create_element("Unit")
+                .with_attribute(("name", u.name))
+                .write_inner_content(|w| {
+                    let b = u.base;
+                    let mut attrs: Vec<(&str, String)> = Vec::new();
+                    for (name, exp) in [("kg", b.kg), ("m", b.m), ("s", b.s), ("K", b.k), ("rad", b.rad)] {
+                        if exp != 0 {
+                            attrs.push((name, exp.to_string()));
+                        }
+                    }
+                    if b.factor != 1.0 {
+                        attrs.push(("factor", format_real(b.factor)));
+                    }
+                    if b.offset != 0.0 {
+                        attrs.push(("offset", format_real(b.offset)));
+                    }
+                    let mut e = w.create_element("BaseUnit");
+                    for (k, v) in &attrs {
+                        e = e.with_attribute((*k, v.as_str()));
+                    }
+                    e.write_empty()?;
+                    for d in u.display_units {
+                        let mut e = w
+                            .create_element("DisplayUnit")
+                            .with_attribute(("name", d.name))
+                            .with_attribute(("factor", format_real(d.factor).as_str()));
+                        if d.offset != 0.0 {
+                            e = e.with_attribute(("offset", format_real(d.offset).as_str()));
+                        }
+                        e.write_empty()?;
+                    }
+                    Ok(())
+                })?;
+        }
+        Ok(())
+    })?;
+    Ok(())
+}
+
+fn write_types(w: &mut Writer<Vec<u8>>) -> std::io::Result<()> {
+    w.create_element("TypeDefinitions").write_inner_content(|w| {
+        for t in ENUMERATION_TYPES.iter() {
+            w.create_element("SimpleType")
+                .with_attribute(("name", t.name))
+                .with_attribute(("description", t.description))
+                .write_inner_content(|w| {
+                    w.create_element("Enumeration").write_inner_content(|w| {
+                        for item in t.items {
+                            w.create_element("Item")
+                                .with_attribute(("name", item.name))
+                                .with_attribute(("value", item.value.to_string().as_str()))
+                                .with_attribute(("description", item.description))
+                                .write_empty()?;
+                        }
+                        Ok(())
+                    })?;
+                    Ok(())
+                })?;
+        }
+        Ok(())
+    })?;
+    Ok(())
+}
+
+/// 1-based indices of the outputs (in table order).
+pub fn output_indices() -> Vec<usize> {
+    VARIABLES
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| v.causality == Causality::Output)
+        .map(|(i, _)| i + 1)
+        .collect()
+}
+
+/// 1-based indices of the initial unknowns: outputs and calculated parameters (ascending).
+pub fn initial_unknown_indices() -> Vec<usize> {
+    VARIABLES
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| {
+            v.causality == Causality::Output
+                || (v.causality == Causality::CalculatedParameter
+                    && v.initial == Some(Initial::Calculated))
+        })
+        .map(|(i, _)| i + 1)
+        .collect()
+}
+
+fn write_model_structure(w: &mut Writer<Vec<u8>>) -> std::io::Result<()> {
+    w.create_element("ModelStructure").write_inner_content(|w| {
+        // Outputs are values at the end of the last doStep: they do not depend directly on
+        // the inputs set since (no direct feedthrough), hence empty dependency lists.
+        w.create_element("Outputs").write_inner_content(|w| {
+            for i in output_indices() {
+                w.create_element("Unknown")
+                    .with_attribute(("index", i.to_string().as_str()))
+                    .with_attribute(("dependencies", ""))
+                    .write_empty()?;
+            }
+            Ok(())
+        })?;
+        // Initial unknowns depend on the parameters and the initial inputs: no list (= all).
+        w.create_element("InitialUnknowns").write_inner_content(|w| {
+            for i in initial_unknown_indices() {
+                w.create_element("Unknown")
+                    .with_attribute(("index", i.to_string().as_str()))
+                    .write_empty()?;
+            }
+            Ok(())
+        })?;
+        Ok(())
+    })?;
+    Ok(())
+}
+
+/// Minimal HTML escaping.
+pub fn html_escape(text: &str) -> String {
+    text.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+/// Where the product departs from the thesis's printed equations (the selectable thesis forms
+/// are listed with each), for the documentation.
+pub const THESIS_DEVIATIONS: [(&str, &str); 7] = [
+    (
+        "Film thickness from shaft angles (eq. 3.23 / 4.12)",
+        "The printed form divides the pitch-circle displacement by cos αn cos β; the normal-plane \
+         gap is that displacement multiplied by cos αn cos β, the only form consistent with the \
+         force mapping of eq. 3.26. Default: multiply; the printed division is part of \
+         model.flank_model = thesis_single_film.",
+    ),
+    (
+        "Squeeze velocity (eq. 3.24)",
+        "The printed −|ṡ| is never positive, so every motion counts as a closing film. Default: \
+         the time derivative of each film, sign included (shaft velocities included); the \
+         printed form is part of thesis_single_film.",
+    ),
+    (
+        "One film for both flanks (eq. 3.23)",
+        "The absolute value pushes a wheel that overtakes its pinion forward as if still driven. \
+         Default: a drive-flank and a coast-flank film sharing the backlash (two_flank); the \
+         single film is model.flank_model = thesis_single_film.",
+    ),
+    (
+        "Radial force with two flanks (eq. 4.8)",
+        "Both films push the gears apart radially: radial force −(W_drive + W_coast) sin αn, \
+         transverse (W_drive − W_coast) cos αn cos β.",
+    ),
+    (
+        "Petrov drag (eq. 3.27–3.28)",
+        "The printed form is a quarter of the textbook concentric-journal result. The printed \
+         form is the default (fidelity); the textbook form is selectable in the transmission \
+         file ([drag] petrov = \"textbook\").",
+    ),
+    (
+        "Harris's bearing constants (eq. 4.16–4.18)",
+        "They are for millimetres and newtons and are converted before use in SI units.",
+    ),
+    (
+        "Initial condition (section 3.7)",
+        "φw0 = 1e-12 rad puts the single film at the full backlash. With two films each wheel \
+         starts at its steady film (initial.steady_film = true) or at a given fraction of the \
+         backlash; let the run settle before taking metrics.",
+    ),
+];
+
+/// `documentation/index.html`: what the model is, the variables with units and ranges, the
+/// thesis deviations and a usage snippet.
+pub fn documentation_html(reference: &TransmissionDef) -> Result<String, String> {
+    let mut h = String::new();
+    let guid = variables::guid();
+    h.push_str("<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n");
+    h.push_str("<title>IdleRattle FMU</title>\n<style>body{font-family:sans-serif;max-width:70em;margin:auto}table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:2px 6px;font-size:90%}code{background:#f4f4f4}</style>\n</head>\n<body>\n");
+    h.push_str(&format!(
+        "<h1>IdleRattle {}</h1>\n<p>{}.</p>\n<p>FMI 2.0 co-simulation FMU, modelIdentifier <code>{}</code>, GUID <code>{}</code>.</p>\n",
+        html_escape(MODEL_VERSION),
+        html_escape(MODEL_DESCRIPTION),
+        MODEL_IDENTIFIER,
+        html_escape(&guid)
+    ));
+    h.push_str(
+        "<h2>What it is</h2>\n<p>The tribo-dynamic idle gear rattle model of chapters 3–4 of the \
+         thesis it implements: at idle, the engine's firing pulses make the input shaft's speed \
+         fluctuate; the unloaded (loose) wheels of the six forward pairs and reverse are carried \
+         by hydrodynamic films between the flanks and dragged by the oil in their bores, and \
+         rattle when the drag cannot make them follow their pinions. The master supplies the \
+         input-shaft motion (angle, speed, acceleration, optionally jerk) at each communication \
+         point and the oil temperature; the FMU integrates the wheels (and, in the 11-DOF model, \
+         the lateral motion of both output shafts on their tapered roller bearings) with \
+         substeps inside each communication step, and reports wheel motion, film thicknesses, \
+         forces, drag, rattle indicators and bearing forces. Pairs are numbered in thesis \
+         order: 1..7 = 1st, 2nd, 3rd, 4th, 5th, 6th, reverse; bearings 1..4 = a, b (shaft 1), \
+         c, d (shaft 2).</p>\n",
+    );
+    h.push_str("<h2>Variables</h2>\n<table>\n<tr><th>name</th><th>vr</th><th>causality</th><th>variability</th><th>type</th><th>unit</th><th>display unit</th><th>start</th><th>min</th><th>max</th><th>description</th></tr>\n");
+    for var in VARIABLES.iter() {
+        let attrs = type_attributes(var, reference)?;
+        let get = |k: &str| {
+            attrs
+                .iter()
+                .find(|(name, _)| *name == k)
+                .map(|(_, v)| html_escape(v))
+                .unwrap_or_default()
+        };
+        let type_name = match var.declared_type {
+            Some(t) => format!("Enumeration {t}"),
+            None => var.var_type.xml_name().to_string(),
+        };
+        h.push_str(&format!(
+            "<tr><td><code>{}</code></td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
+            html_escape(&var.full_name()),
+            var.value_reference,
+            var.causality.xml_name(),
+            var.variability.xml_name(),
+            html_escape(&type_name),
+            html_escape(var.unit.unwrap_or("")),
+            html_escape(var.display_unit.unwrap_or("")),
+            get("start"),
+            get("min"),
+            get("max"),
+            html_escape(&var.full_description()),
+        ));
+    }
+    h.push_str("</table>\n<h3>Enumerations</h3>\n<ul>\n");
+    for t in ENUMERATION_TYPES.iter() {
+        h.push_str(&format!("<li><code>{}</code>: ", html_escape(t.name)));
+        let items: Vec<String> = t
+            .items
+            .iter()
+            .map(|i| format!("{} = <code>{}</code> ({})", i.value, html_escape(i.name), html_escape(i.description)))
+            .collect();
+        h.push_str(&items.join("; "));
+        h.push_str("</li>\n");
+    }
+    h.push_str("</ul>\n<h2>Where the model departs from the thesis</h2>\n<ol>\n");
+    for (title, text) in THESIS_DEVIATIONS {
+        h.push_str(&format!("<li><b>{}</b>: {}</li>\n", html_escape(title), html_escape(text)));
+    }
+    h.push_str("</ol>\n<h2>Usage with fmpy</h2>\n<pre><code>");
+    h.push_str(&html_escape(USAGE_SNIPPET));
+    h.push_str("</code></pre>\n<h2>Logging</h2>\n<p>Log categories:</p>\n<ul>\n");
+    for c in LOG_CATEGORIES.iter() {
+        h.push_str(&format!(
+            "<li><code>{}</code>: {}</li>\n",
+            html_escape(c.name.to_str().unwrap_or("?")),
+            html_escape(c.description)
+        ));
+    }
+    h.push_str("</ul>\n</body>\n</html>\n");
+    Ok(h)
+}
+
+/// The five-line fmpy example of the documentation.
+pub const USAGE_SNIPPET: &str = "import numpy as np, fmpy
+t = np.arange(0.0, 0.05, 1e-4); w = 84.823 + 3.0 * np.sin(2 * np.pi * 27 * t)
+u = np.array(list(zip(t, np.cumsum(w) * 1e-4, w, 3.0 * 2 * np.pi * 27 * np.cos(2 * np.pi * 27 * t), 0 * t + 39.4)), dtype=[('time', 'f8'), ('input_shaft.angle', 'f8'), ('input_shaft.speed', 'f8'), ('input_shaft.acceleration', 'f8'), ('oil_temperature', 'f8')])
+r = fmpy.simulate_fmu('IdleRattle.fmu', stop_time=0.05, output_interval=1e-4, input=u, output=['wheel[2].acceleration', 'mesh[2].film_thickness'])
+print(r['mesh[2].film_thickness'].min())
+";
+
+/// Defined dynamic symbols of a shared library (`nm -D --defined-only`), or `None` when `nm`
+/// is not available.
+pub fn exported_symbols(library: &Path) -> Result<Option<BTreeSet<String>>, String> {
+    let output = match Command::new("nm").arg("-D").arg("--defined-only").arg(library).output() {
+        Ok(o) => o,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => return Err(format!("running nm: {e}")),
+    };
+    if !output.status.success() {
+        return Err(format!(
+            "nm -D --defined-only {} failed: {}",
+            library.display(),
+            String::from_utf8_lossy(&output.stderr)
+        ));
+    }
+    let text = String::from_utf8_lossy(&output.stdout);
+    Ok(Some(
+        text.lines()
+            .filter_map(|line| line.split_whitespace().last())
+            .map(str::to_string)
+            .collect(),
+    ))
+}
+
+/// Check that the library exports exactly the FMI 2.0 common and co-simulation functions.
+/// `Ok(false)` when `nm` is missing (nothing checked).
+pub fn check_exports(library: &Path) -> Result<bool, String> {
+    let Some(found) = exported_symbols(library)? else {
+        return Ok(false);
+    };
+    let expected: BTreeSet<String> = idle_rattle::fmi2::EXPORTED_FUNCTIONS
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    let missing: Vec<&String> = expected.difference(&found).collect();
+    let extra: Vec<&String> = found.difference(&expected).collect();
+    if missing.is_empty() && extra.is_empty() {
+        Ok(true)
+    } else {
+        Err(format!(
+            "export table of {}: missing {missing:?}, unexpected {extra:?}",
+            library.display()
+        ))
+    }
+}
+
+/// The newest GLIBC symbol version the library needs (`objdump -T`), for information.
+pub fn glibc_baseline(library: &Path) -> Option<String> {
+    let output = Command::new("objdump").arg("-T").arg(library).output().ok()?;
+    let text = String::from_utf8_lossy(&output.stdout);
+    let mut best: Option<(Vec<u32>, String)> = None;
+    for token in text.split_whitespace() {
+        let token = token.trim_matches(|c| c == '(' || c == ')');
+        if let Some(version) = token.strip_prefix("GLIBC_") {
+            let parts: Option<Vec<u32>> = version.split('.').map(|p| p.parse().ok()).collect();
+            if let Some(parts) = parts {
+                if best.as_ref().is_none_or(|(b, _)| parts > *b) {
+                    best = Some((parts, token.to_string()));
+                }
+            }
+        }
+    }
+    best.map(|(_, name)| name)
+}
+
+/// The files that go into the FMU: (path inside the archive, bytes, executable).
+pub struct FmuContents {
+    pub entries: Vec<(String, Vec<u8>, bool)>,
+}
+
+impl FmuContents {
+    /// Assemble: model description, binary, every `*.toml` of `resources_dir`, documentation.
+    pub fn assemble(library: &Path, resources_dir: &Path, reference: &TransmissionDef) -> Result<Self, String> {
+        let mut entries = vec![(
+            "modelDescription.xml".to_string(),
+            model_description(reference)?.into_bytes(),
+            false,
+        )];
+        let binary = std::fs::read(library).map_err(|e| format!("reading {}: {e}", library.display()))?;
+        entries.push((BINARY_PATH_IN_FMU.to_string(), binary, true));
+        let mut tomls: Vec<PathBuf> = std::fs::read_dir(resources_dir)
+            .map_err(|e| format!("reading {}: {e}", resources_dir.display()))?
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+            .collect();
+        tomls.sort();
+        for p in tomls {
+            let name = p
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .ok_or_else(|| format!("bad resource path {}", p.display()))?;
+            let bytes = std::fs::read(&p).map_err(|e| format!("reading {}: {e}", p.display()))?;
+            entries.push((format!("resources/{name}"), bytes, false));
+        }
+        entries.push((
+            "documentation/index.html".to_string(),
+            documentation_html(reference)?.into_bytes(),
+            false,
+        ));
+        Ok(Self { entries })
+    }
+
+    /// Write the zip (deflate, fixed timestamps so that the archive is reproducible).
+    pub fn write_zip(&self, path: &Path) -> Result<(), String> {
+        if let Some(dir) = path.parent() {
+            std::fs::create_dir_all(dir).map_err(|e| format!("creating {}: {e}", dir.display()))?;
+        }
+        let file = std::fs::File::create(path).map_err(|e| format!("creating {}: {e}", path.display()))?;
+        let mut zip = zip::ZipWriter::new(file);
+        for (name, bytes, executable) in &self.entries {
+            let options = zip::write::SimpleFileOptions::default()
+                .compression_method(zip::CompressionMethod::Deflated)
+                .last_modified_time(zip::DateTime::default())
+                .unix_permissions(if *executable { 0o755 } else { 0o644 });
+            zip.start_file(name.as_str(), options)
+                .map_err(|e| format!("zip {name}: {e}"))?;
+            zip.write_all(bytes).map_err(|e| format!("zip {name}: {e}"))?;
+        }
+        zip.finish().map_err(|e| format!("zip {}: {e}", path.display()))?;
+        Ok(())
+    }
+}
