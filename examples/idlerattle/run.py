@@ -20,7 +20,6 @@ import collections
 import ctypes
 import math
 import shutil
-import tempfile
 import time as wallclock
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -490,11 +489,3 @@ def simulate(
     with FmuSession(fmu) as session:
         return session.run(spec, progress=progress, raise_on_failure=raise_on_failure)
 
-
-def temporary_extract(fmu: str | Path) -> Path:
-    """Extract an FMU into a fresh temporary directory (caller removes it)."""
-    import fmpy
-
-    target = Path(tempfile.mkdtemp(prefix="idlerattle-fmu-"))
-    fmpy.extract(str(fmu), str(target))
-    return target

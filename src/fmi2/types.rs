@@ -5,7 +5,7 @@
 //! `#[no_mangle] callback_log` into the export table, and the FMU must export exactly the
 //! fmi2 functions. `tests/fmi_abi.rs` checks these definitions against fmi-sys (sizes,
 //! alignments, field offsets and constant values).
-#![allow(non_camel_case_types, non_upper_case_globals)]
+#![allow(non_camel_case_types, non_upper_case_globals, non_snake_case)]
 
 use std::ffi::{c_char, c_int, c_uint, c_void};
 

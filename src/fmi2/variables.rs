@@ -684,15 +684,16 @@ pub const TEMPLATES: &[Variable] =
              resources directory, an absolute path is used as is"),
         Variable::parameter("mesh", "backlash", P, Pair, Real, ParameterField::Backlash,
             Start::Reference(ReferenceValue::Backlash),
-            "Normal backlash; overrides the transmission file only when set (start value: \
-             the reference transaxle)")
+            "Normal backlash: replaces the transmission file's value only when set; the \
+             start value is the reference transaxle's")
         .unit("m")
         .display("um")
         .range(1e-6, 1e-3),
         Variable::parameter("mesh", "bore_clearance", P, Pair, Real,
             ParameterField::BoreClearance, Start::Reference(ReferenceValue::BoreClearance),
-            "Radial clearance of the loose wheel's bore (Petrov drag); overrides the \
-             transmission file only when set (start value: the reference transaxle)")
+            "Radial clearance of the loose wheel's bore (Petrov drag): replaces the \
+             transmission file's value only when set; the start value is the reference \
+             transaxle's")
         .unit("m")
         .display("um")
         .range(1e-7, 1e-3),

@@ -1,0 +1,130 @@
+//! The thesis-faithful options are enum parameters of one code path; each test here shows
+//! what one of them changes (thesis errata 1–3, 5).
+
+use idle_rattle::eigen::analyse;
+use idle_rattle::excitation::IdleExcitation;
+use idle_rattle::physics::drag::petrov_coefficient;
+use idle_rattle::physics::dynamics::Dynamics;
+use idle_rattle::simulation::*;
+use idle_rattle::solver::{Evaluation, Vector};
+use idle_rattle::transmission::PetrovForm;
+
+fn sim_with(film: FilmOptions, variant: Variant) -> Simulation {
+    let mut cfg = Config::reference().unwrap();
+    cfg.film = film;
+    cfg.variant = variant;
+    Simulation::new(cfg).unwrap()
+}
+
+/// Evaluate the generalized force on wheel `i` with the wheel displaced by `s` [m] of pitch-
+/// circle displacement from its initial position (pinion at rest in angle, both turning at the
+/// kinematic speed).
+fn wheel_force(sim: &Simulation, i: usize, s: f64) -> f64 {
+    let mut d: Dynamics = sim.dynamics().clone();
+    let st = sim.state();
+    let mut q: Vector = st.q;
+    let v: Vector = st.v;
+    q[i] += s / d.pairs[i].geometry.wheel_pitch_radius;
+    let mut out = Evaluation::default();
+    d.evaluate(st.t, &q, &v, false, &mut out).unwrap();
+    // Film part only: remove drag and friction.
+    out.force[i] - d.diagnostics.mesh[i].drag_torque - d.diagnostics.mesh[i].friction_torque
+}
+
+/// Errata 3: with one film (eq. 3.23) a wheel that overtakes its pinion is still pushed
+/// forward; with two flank films the coast film pushes it back.
+#[test]
+fn single_film_pushes_an_overtaking_wheel_forward_two_flanks_catch_it() {
+    let ins = Inputs::default();
+    let mut two = sim_with(FilmOptions::default(), Variant::SinglePair(4));
+    two.initialize(0.0, &ins).unwrap();
+    let b = two.dynamics().pairs[4].backlash;
+    let c = two.dynamics().pairs[4].gap_map;
+    // Wheel ahead so far that the coast film is 1 µm (drive film ~ b − 1 µm).
+    let h_drive0 = two.outputs().drive_film[4];
+    let s_ahead = (b - 1e-6 - h_drive0) / c;
+    let film_torque_two = wheel_force(&two, 4, s_ahead);
+    assert!(film_torque_two < 0.0, "two-flank film torque on an overtaking wheel: {film_torque_two}");
+
+    let mut one = sim_with(FilmOptions::thesis(), Variant::SinglePair(4));
+    one.initialize(0.0, &ins).unwrap();
+    // Single film: h = b − |s|/c_map; a wheel ahead by the same amount is pushed forward.
+    let c1 = one.dynamics().pairs[4].gap_map;
+    let film_torque_one = wheel_force(&one, 4, 0.5 * b / c1);
+    assert!(film_torque_one > 0.0, "single-film torque: {film_torque_one}");
+    let film_torque_one_behind = wheel_force(&one, 4, -0.5 * b / c1);
+    assert!(film_torque_one_behind > 0.0);
+    // |s| symmetric: same magnitude ahead and behind (rolling term only, mesh unchanged).
+    // (up to the 1e-12 rad initial offset of section 3.7)
+    assert!((film_torque_one / film_torque_one_behind - 1.0).abs() < 1e-6, "{film_torque_one} vs {film_torque_one_behind}");
+}
+
+/// Errata 1: the printed gap mapping (divide by cos α_n cos β) instead of multiply changes the
+/// film stiffness seen by the wheel by (cos α_n cos β)⁻²: the single-wheel mode frequency
+/// scales by exactly 1/(cos α_n cos β) while the steady film is unchanged.
+#[test]
+fn printed_gap_mapping_scales_film_stiffness() {
+    let ins = Inputs::default();
+    let normal = sim_with(FilmOptions::default(), Variant::Full);
+    let printed = sim_with(
+        FilmOptions {
+            gap_mapping: GapMapping::PrintedDivide,
+            ..FilmOptions::default()
+        },
+        Variant::Full,
+    );
+    let a = analyse(&normal, &ins).unwrap();
+    let b = analyse(&printed, &ins).unwrap();
+    for i in 0..PAIRS {
+        let c = normal.dynamics().pairs[i].geometry.gap_factor;
+        let ratio = b.pairs[i].single_wheel_hz / a.pairs[i].single_wheel_hz;
+        assert!((ratio * c - 1.0).abs() < 1e-9, "pair {i}: ratio {ratio}, 1/c = {}", 1.0 / c);
+        assert!((b.pairs[i].mean_drive_film / a.pairs[i].mean_drive_film - 1.0).abs() < 1e-9);
+        assert!(c > 0.75 && c < 0.9);
+    }
+}
+
+/// Errata 2: the printed squeeze velocity −|ṡ| makes every motion a closing one, so the squeeze
+/// term never switches off; with the true derivative it is zero whenever the film opens.
+#[test]
+fn printed_squeeze_sign_never_switches_off() {
+    let x = IdleExcitation::thesis_case_1();
+    let mut zero_fraction = Vec::new();
+    for squeeze in [SqueezeForm::Derivative, SqueezeForm::PrintedNegativeAbs] {
+        let mut sim = sim_with(
+            FilmOptions {
+                squeeze,
+                ..FilmOptions::default()
+            },
+            Variant::SinglePair(4),
+        );
+        sim.initialize(0.0, &x.at(0.0)).unwrap();
+        let (mut zeros, mut n) = (0, 0);
+        for k in 0..2000 {
+            sim.advance((k + 1) as f64 * 1e-4, &x.at(k as f64 * 1e-4)).unwrap();
+            if k > 500 {
+                let m = &sim.dynamics().diagnostics.mesh[4];
+                n += 1;
+                if m.drive.squeeze == 0.0 {
+                    zeros += 1;
+                }
+            }
+        }
+        zero_fraction.push(zeros as f64 / n as f64);
+    }
+    assert!(zero_fraction[0] > 0.2, "true derivative: opening phases have no squeeze term: {zero_fraction:?}");
+    assert!(zero_fraction[1] < 0.01, "printed −|ṡ|: squeeze always on: {zero_fraction:?}");
+}
+
+/// Errata 5: textbook Petrov drag is (R + C)/(4R)⁻¹ ≈ 4× the printed form; the reference data
+/// declare the textbook form.
+#[test]
+fn petrov_forms_and_reference_choice() {
+    let p = petrov_coefficient(PetrovForm::Printed, 0.05, 0.024, 0.02, 10e-6);
+    let t = petrov_coefficient(PetrovForm::Textbook, 0.05, 0.024, 0.02, 10e-6);
+    assert!((p / t - (0.024 + 10e-6) / (4.0 * 0.024)).abs() < 1e-12);
+    let def = idle_rattle::transmission::TransmissionDef::reference().unwrap();
+    assert_eq!(def.drag.petrov, PetrovForm::Textbook);
+    // The code default when the file says nothing is the printed form.
+    assert_eq!(PetrovForm::default(), PetrovForm::Printed);
+}
