@@ -847,6 +847,10 @@ impl Simulation {
         }
         w.u(u64::from(e.enabled));
         w.u(u64::from(self.initialized));
+        let st = &self.stats;
+        for x in [st.accepted, st.rejected, st.evaluations, st.factorizations] {
+            w.u(x);
+        }
         w.0
     }
 
@@ -906,6 +910,12 @@ impl Simulation {
         }
         t.energy.enabled = r.u() != 0;
         let initialized = r.u() != 0;
+        let stats = StepStats {
+            accepted: r.u(),
+            rejected: r.u(),
+            evaluations: r.u(),
+            factorizations: r.u(),
+        };
         // All values read: commit.
         self.state = st;
         self.dynamics.pinion = pm;
@@ -916,6 +926,7 @@ impl Simulation {
         }
         self.tracker = t;
         self.initialized = initialized;
+        self.stats = stats;
         if initialized {
             self.update_outputs();
         }

@@ -436,7 +436,7 @@ fn rejects_impossible_shaft_triangle() {
 fn rejects_bad_bearings() {
     let mut def = reference();
     def.bearings[1].roller_length_mm = Some(15.0);
-    let e = rejected(&def, "bearings[1].stiffness", "5700000");
+    let e = rejected(&def, "bearings[1].stiffness", "544000000");
     rule_contains(&e, "not both");
     let mut def = reference();
     def.bearings[1].stiffness = None;
