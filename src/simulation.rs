@@ -360,6 +360,24 @@ impl System for Stepper<'_> {
     }
 }
 
+/// Pitch-line displacement r_p |Δφ| [m] above which an input angle that jumps against the
+/// extrapolated pinion motion (the integral of the speed and acceleration given at the previous
+/// communication point) is reported: 1 µm is of the order of the thinnest steady films.
+pub const INPUT_JUMP_WARNING: f64 = 1e-6;
+
+/// What the last `advance` noticed about its inputs (fixed size; the FMI layer logs it).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct InputCheck {
+    /// Input angle minus the angle extrapolated from the previous interval's inputs [rad].
+    pub angle_jump: f64,
+    /// The largest pitch-line displacement r_p |Δφ| that jump causes over the pairs [m].
+    pub pitch_line_jump: f64,
+    /// Index of that pair.
+    pub worst_pair: usize,
+    /// `pitch_line_jump` exceeded [`INPUT_JUMP_WARNING`].
+    pub warn: bool,
+}
+
 /// A configured model with its integrator state. `Clone` gives an in-memory snapshot (all
 /// values, no pointers into anything else); [`Simulation::serialize_state`] gives bytes.
 #[derive(Debug, Clone)]
@@ -374,6 +392,7 @@ pub struct Simulation {
     initialized: bool,
     stats: StepStats,
     warnings: Vec<String>,
+    input_check: InputCheck,
 }
 
 fn check_finite(name: &str, value: f64) -> Result<(), Error> {
@@ -492,6 +511,7 @@ impl Simulation {
             initialized: false,
             stats: StepStats::default(),
             warnings: Vec::new(),
+            input_check: InputCheck::default(),
             config,
         })
     }
@@ -533,6 +553,14 @@ impl Simulation {
     /// Oil viscosity [Pa·s] the definition's law gives at `temperature` [°C].
     pub fn viscosity_at(&self, temperature: f64) -> Result<f64, Error> {
         self.law.viscosity(temperature)
+    }
+
+    /// The input-consistency check of the last `advance`: an input angle that jumps against
+    /// the integral of the previous speed and acceleration moves every film at once; above
+    /// [`INPUT_JUMP_WARNING`] of pitch-line displacement it is flagged (a jump that would close
+    /// a film is refused by the integrator and reported as a solver error, never silently).
+    pub fn input_check(&self) -> &InputCheck {
+        &self.input_check
     }
 
     /// Counters of the last `advance`.
@@ -686,6 +714,24 @@ impl Simulation {
         }
         Self::validate_inputs(inputs)?;
         self.set_temperature(inputs.oil_temperature)?;
+        // Consistency of the input angle with the motion extrapolated from the last inputs.
+        let (predicted, _, _) = self.dynamics.pinion.at(self.state.t);
+        let jump = inputs.angle - predicted;
+        let mut check = InputCheck {
+            angle_jump: jump,
+            ..InputCheck::default()
+        };
+        for (i, p) in self.dynamics.pairs.iter().enumerate() {
+            if p.active && p.pinion == PinionSource::Input {
+                let d = (jump * p.geometry.pinion_pitch_radius).abs();
+                if d > check.pitch_line_jump {
+                    check.pitch_line_jump = d;
+                    check.worst_pair = i;
+                }
+            }
+        }
+        check.warn = check.pitch_line_jump > INPUT_JUMP_WARNING;
+        self.input_check = check;
         self.dynamics.pinion = PinionMotion {
             t0: self.state.t,
             angle: inputs.angle,
