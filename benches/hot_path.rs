@@ -110,7 +110,8 @@ fn substep(c: &mut Criterion) {
                 let start = Instant::now();
                 while substeps < iters {
                     let t = t0 + k as f64 * COMMUNICATION_STEP;
-                    sim.advance(t + COMMUNICATION_STEP, &x.at(t)).expect("advance");
+                    sim.advance(t + COMMUNICATION_STEP, &x.at(t))
+                        .expect("advance");
                     substeps += sim.stats().accepted;
                     k += 1;
                 }

@@ -31,6 +31,8 @@ def main(argv=None):
                         help="cut-off of the zero-phase Butterworth differentiation filter [Hz] "
                              f"(default {signals.DEFAULT_TRACE_CUTOFF_HZ:g})")
     parser.add_argument("--dof", type=int, choices=[1, 7, 11], default=11, help="model.dof (default 11)")
+    parser.add_argument("--single-pair", type=int, choices=range(1, 8), default=5,
+                        help="model.single_pair for --dof 1 (1..7 = 1st..reverse, default 5)")
     add_common_arguments(parser, default_duration_s=1.0)
     args = parser.parse_args(argv)
     transmission = (args.transmission or paths.reference_transmission()).resolve()
@@ -44,8 +46,9 @@ def main(argv=None):
         title=f"Own gearbox ({transmission.name}, trace {Path(args.trace).name}, {args.dof} DOF)",
         excitation=excitation,
         oil_temperature_c=args.temperature,
-        parameters={"model.dof": args.dof},
+        parameters={"model.dof": args.dof, **({"model.single_pair": args.single_pair} if args.dof == 1 else {})},
         transmission=transmission,
+        pairs=(args.single_pair,) if args.dof == 1 else tuple(range(1, 8)),
     )
     return run_study(study, args, extra_notes=[f"trace: {n}" for n in excitation.notes])
 

@@ -6,7 +6,8 @@ factorial: oil 20 / 39.4 / 80 °C × backlash 79 / 158 µm × bore clearance 10 
 (18 runs, as dask tasks). Per run a figure like thesis figures 3.11–3.26: wheel acceleration
 spectrum with engine orders, the 5th pair's meshing and rolling frequencies marked, rattle
 ratio with the threshold 1, and the drive/coast films. Plus an overview grid of the spectra
-(clearance × temperature) and single_gear.csv with the metrics of every run.
+(clearance × temperature), single_gear.csv with the metrics of every run and
+single_gear_series.npz with the kept time series (keys "<run index>:<output name>").
 
     python examples/single_gear.py [--quick] [--scheduler tcp://HOST:PORT] [--out DIR]
 """
@@ -21,6 +22,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
 
 from idlerattle import report, signals  # noqa: E402
 from idlerattle.analysis import DEFAULT_SETTLE_S, RATTLE_THRESHOLD, settled_mask  # noqa: E402
@@ -157,6 +159,10 @@ def main(argv=None) -> int:
     failures = result.write_failures(out / "sweep_failures.csv")
     if result.failures:
         print(result.report_failures(), file=sys.stderr)
+    series_file = out / "single_gear_series.npz"
+    np.savez_compressed(series_file, **{f"{index}:{name}": values
+                                        for index, series in result.series.items()
+                                        for name, values in series.items()})
     marks, _, problems = pair_frequencies(None, SPEED_RPM, temperatures[0])
     figures = []
     for index, point in enumerate(points):

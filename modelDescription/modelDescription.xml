@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="IdleRattle" guid="{12daf753-5078-ce26-a427-e32801046a32}" description="Lubricated idle gear rattle of a seven-speed front-wheel-drive manual transaxle: 11-DOF tribo-dynamic model (seven loose wheels with hydrodynamic flank films and Petrov bore drag, lateral motion of both output shafts on tapered roller bearings), driven by the input-shaft motion and the oil temperature" version="0.1.0" generationTool="IdleRattle fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="IdleRattle" guid="{71c13700-0398-6ddf-e188-ade6cada812d}" description="Lubricated idle gear rattle of a seven-speed front-wheel-drive manual transaxle: 11-DOF tribo-dynamic model (seven loose wheels with hydrodynamic flank films and Petrov bore drag, lateral motion of both output shafts on tapered roller bearings), driven by the input-shaft motion and the oil temperature" version="0.1.0" generationTool="IdleRattle fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="IdleRattle" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -558,59 +558,59 @@
       <String start="reference-transaxle.toml"/>
     </ScalarVariable>
     <!-- index 120 -->
-    <ScalarVariable name="mesh[1].backlash" valueReference="119" description="Normal backlash; overrides the transmission file only when set (start value: the reference transaxle) (pair 1st)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="mesh[1].backlash" valueReference="119" description="Normal backlash: replaces the transmission file&apos;s value only when set; the start value is the reference transaxle&apos;s (pair 1st)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" displayUnit="um" min="1e-6" max="0.001" start="0.00015"/>
     </ScalarVariable>
     <!-- index 121 -->
-    <ScalarVariable name="mesh[2].backlash" valueReference="120" description="Normal backlash; overrides the transmission file only when set (start value: the reference transaxle) (pair 2nd)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="mesh[2].backlash" valueReference="120" description="Normal backlash: replaces the transmission file&apos;s value only when set; the start value is the reference transaxle&apos;s (pair 2nd)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" displayUnit="um" min="1e-6" max="0.001" start="0.00013"/>
     </ScalarVariable>
     <!-- index 122 -->
-    <ScalarVariable name="mesh[3].backlash" valueReference="121" description="Normal backlash; overrides the transmission file only when set (start value: the reference transaxle) (pair 3rd)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="mesh[3].backlash" valueReference="121" description="Normal backlash: replaces the transmission file&apos;s value only when set; the start value is the reference transaxle&apos;s (pair 3rd)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" displayUnit="um" min="1e-6" max="0.001" start="0.00010999999999999999"/>
     </ScalarVariable>
     <!-- index 123 -->
-    <ScalarVariable name="mesh[4].backlash" valueReference="122" description="Normal backlash; overrides the transmission file only when set (start value: the reference transaxle) (pair 4th)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="mesh[4].backlash" valueReference="122" description="Normal backlash: replaces the transmission file&apos;s value only when set; the start value is the reference transaxle&apos;s (pair 4th)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" displayUnit="um" min="1e-6" max="0.001" start="9.999999999999999e-5"/>
     </ScalarVariable>
     <!-- index 124 -->
-    <ScalarVariable name="mesh[5].backlash" valueReference="123" description="Normal backlash; overrides the transmission file only when set (start value: the reference transaxle) (pair 5th)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="mesh[5].backlash" valueReference="123" description="Normal backlash: replaces the transmission file&apos;s value only when set; the start value is the reference transaxle&apos;s (pair 5th)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" displayUnit="um" min="1e-6" max="0.001" start="9.999999999999999e-5"/>
     </ScalarVariable>
     <!-- index 125 -->
-    <ScalarVariable name="mesh[6].backlash" valueReference="124" description="Normal backlash; overrides the transmission file only when set (start value: the reference transaxle) (pair 6th)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="mesh[6].backlash" valueReference="124" description="Normal backlash: replaces the transmission file&apos;s value only when set; the start value is the reference transaxle&apos;s (pair 6th)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" displayUnit="um" min="1e-6" max="0.001" start="8.999999999999999e-5"/>
     </ScalarVariable>
     <!-- index 126 -->
-    <ScalarVariable name="mesh[7].backlash" valueReference="125" description="Normal backlash; overrides the transmission file only when set (start value: the reference transaxle) (pair reverse)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="mesh[7].backlash" valueReference="125" description="Normal backlash: replaces the transmission file&apos;s value only when set; the start value is the reference transaxle&apos;s (pair reverse)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" displayUnit="um" min="1e-6" max="0.001" start="0.00011999999999999999"/>
     </ScalarVariable>
     <!-- index 127 -->
-    <ScalarVariable name="mesh[1].bore_clearance" valueReference="126" description="Radial clearance of the loose wheel&apos;s bore (Petrov drag); overrides the transmission file only when set (start value: the reference transaxle) (pair 1st)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="mesh[1].bore_clearance" valueReference="126" description="Radial clearance of the loose wheel&apos;s bore (Petrov drag): replaces the transmission file&apos;s value only when set; the start value is the reference transaxle&apos;s (pair 1st)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" displayUnit="um" min="1e-7" max="0.001" start="9.999999999999999e-6"/>
     </ScalarVariable>
     <!-- index 128 -->
-    <ScalarVariable name="mesh[2].bore_clearance" valueReference="127" description="Radial clearance of the loose wheel&apos;s bore (Petrov drag); overrides the transmission file only when set (start value: the reference transaxle) (pair 2nd)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="mesh[2].bore_clearance" valueReference="127" description="Radial clearance of the loose wheel&apos;s bore (Petrov drag): replaces the transmission file&apos;s value only when set; the start value is the reference transaxle&apos;s (pair 2nd)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" displayUnit="um" min="1e-7" max="0.001" start="9.999999999999999e-6"/>
     </ScalarVariable>
     <!-- index 129 -->
-    <ScalarVariable name="mesh[3].bore_clearance" valueReference="128" description="Radial clearance of the loose wheel&apos;s bore (Petrov drag); overrides the transmission file only when set (start value: the reference transaxle) (pair 3rd)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="mesh[3].bore_clearance" valueReference="128" description="Radial clearance of the loose wheel&apos;s bore (Petrov drag): replaces the transmission file&apos;s value only when set; the start value is the reference transaxle&apos;s (pair 3rd)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" displayUnit="um" min="1e-7" max="0.001" start="9.999999999999999e-6"/>
     </ScalarVariable>
     <!-- index 130 -->
-    <ScalarVariable name="mesh[4].bore_clearance" valueReference="129" description="Radial clearance of the loose wheel&apos;s bore (Petrov drag); overrides the transmission file only when set (start value: the reference transaxle) (pair 4th)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="mesh[4].bore_clearance" valueReference="129" description="Radial clearance of the loose wheel&apos;s bore (Petrov drag): replaces the transmission file&apos;s value only when set; the start value is the reference transaxle&apos;s (pair 4th)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" displayUnit="um" min="1e-7" max="0.001" start="9.999999999999999e-6"/>
     </ScalarVariable>
     <!-- index 131 -->
-    <ScalarVariable name="mesh[5].bore_clearance" valueReference="130" description="Radial clearance of the loose wheel&apos;s bore (Petrov drag); overrides the transmission file only when set (start value: the reference transaxle) (pair 5th)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="mesh[5].bore_clearance" valueReference="130" description="Radial clearance of the loose wheel&apos;s bore (Petrov drag): replaces the transmission file&apos;s value only when set; the start value is the reference transaxle&apos;s (pair 5th)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" displayUnit="um" min="1e-7" max="0.001" start="9.999999999999999e-6"/>
     </ScalarVariable>
     <!-- index 132 -->
-    <ScalarVariable name="mesh[6].bore_clearance" valueReference="131" description="Radial clearance of the loose wheel&apos;s bore (Petrov drag); overrides the transmission file only when set (start value: the reference transaxle) (pair 6th)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="mesh[6].bore_clearance" valueReference="131" description="Radial clearance of the loose wheel&apos;s bore (Petrov drag): replaces the transmission file&apos;s value only when set; the start value is the reference transaxle&apos;s (pair 6th)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" displayUnit="um" min="1e-7" max="0.001" start="9.999999999999999e-6"/>
     </ScalarVariable>
     <!-- index 133 -->
-    <ScalarVariable name="mesh[7].bore_clearance" valueReference="132" description="Radial clearance of the loose wheel&apos;s bore (Petrov drag); overrides the transmission file only when set (start value: the reference transaxle) (pair reverse)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="mesh[7].bore_clearance" valueReference="132" description="Radial clearance of the loose wheel&apos;s bore (Petrov drag): replaces the transmission file&apos;s value only when set; the start value is the reference transaxle&apos;s (pair reverse)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" displayUnit="um" min="1e-7" max="0.001" start="9.999999999999999e-6"/>
     </ScalarVariable>
     <!-- index 134 -->

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Full check of IdleRattle, as CI runs it (.ci/run):
 #   set-up (scripts/setup.sh: system packages, .venv, the FMU), then
-#   cargo fmt --check, cargo clippy -D warnings, cargo test --release --workspace,
+#   cargo fmt --check, cargo clippy -D warnings, cargo test --release --workspace (all test
+#   binaries even when one fails: --no-fail-fast),
 #   and the fmpy-driven pytest suite on target/fmu/IdleRattle.fmu.
 # Every check runs even when an earlier one failed; the exit status is non-zero when any
 # failed, and the last line summarises.
@@ -40,7 +41,7 @@ if [[ "${SKIP_CLIPPY:-0}" == "1" ]]; then
 else
     run_check clippy cargo clippy --all-targets -- -D warnings
 fi
-run_check cargo-test cargo test --release --workspace
+run_check cargo-test cargo test --release --workspace --no-fail-fast
 # shellcheck disable=SC2086  # PYTEST_ARGS is deliberately word-split
 eval "pytest_extra=(${PYTEST_ARGS:-})"
 run_check pytest "${ROOT}/.venv/bin/python" -m pytest tests/python -q "${pytest_extra[@]}"

@@ -299,7 +299,10 @@ mod tests {
         // Coupled mode: zero momentum, m0 φ0 + m1 φ1 = 0 → φ0/φ1 = −3/2; the mass-weighted
         // shape is √m φ: (√2 φ0)/(√3 φ1) = −1.5 √2/√3.
         let s = m.shapes[1];
-        assert!((s[0] / s[1] + 1.5 * (2.0f64 / 3.0).sqrt()).abs() < 1e-6, "{s:?}");
+        assert!(
+            (s[0] / s[1] + 1.5 * (2.0f64 / 3.0).sqrt()).abs() < 1e-6,
+            "{s:?}"
+        );
         let f3 = (3e6f64).sqrt() / (2.0 * std::f64::consts::PI);
         assert!((m.frequencies_hz[2] / f3 - 1.0).abs() < 1e-9);
     }

@@ -11,8 +11,15 @@ fn bin() -> Command {
 /// frequencies are those of thesis Table 6.1.
 #[test]
 fn inspect_json_has_table_6_1() {
-    let out = bin().args(["inspect", "reference", "--json"]).output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = bin()
+        .args(["inspect", "reference", "--json"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let pairs = v["pairs"].as_array().unwrap();
     let names = ["1st", "2nd", "3rd", "4th", "5th", "6th", "reverse"];
@@ -29,14 +36,29 @@ fn inspect_json_has_table_6_1() {
         let fr = p["rolling_frequency_hz"].as_f64().unwrap();
         assert!((fr / f_roll[i] - 1.0).abs() < 0.02);
     }
-    let nf: Vec<f64> = v["natural_frequencies_hz"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+    let nf: Vec<f64> = v["natural_frequencies_hz"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
     assert_eq!(nf.len(), 12);
     assert!(nf.windows(2).all(|w| w[0] <= w[1]), "{nf:?}");
 }
 
 #[test]
 fn inspect_text_and_options() {
-    let out = bin().args(["inspect", "reference", "--speed-rpm", "616.4", "--oil-temp", "28.51"]).output().unwrap();
+    let out = bin()
+        .args([
+            "inspect",
+            "reference",
+            "--speed-rpm",
+            "616.4",
+            "--oil-temp",
+            "28.51",
+        ])
+        .output()
+        .unwrap();
     assert!(out.status.success());
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.contains("Natural frequencies"), "{text}");
@@ -46,20 +68,35 @@ fn inspect_text_and_options() {
 
 #[test]
 fn bad_file_and_bad_options_are_reported() {
-    let out = bin().args(["inspect", "/nonexistent/box.toml"]).output().unwrap();
+    let out = bin()
+        .args(["inspect", "/nonexistent/box.toml"])
+        .output()
+        .unwrap();
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("/nonexistent/box.toml") && err.contains("cannot read"), "{err}");
-    let out = bin().args(["inspect", "reference", "--oil-temp", "400"]).output().unwrap();
+    assert!(
+        err.contains("/nonexistent/box.toml") && err.contains("cannot read"),
+        "{err}"
+    );
+    let out = bin()
+        .args(["inspect", "reference", "--oil-temp", "400"])
+        .output()
+        .unwrap();
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("oil_temperature"));
-    let out = bin().args(["inspect", "reference", "--bogus"]).output().unwrap();
+    let out = bin()
+        .args(["inspect", "reference", "--bogus"])
+        .output()
+        .unwrap();
     assert!(!out.status.success());
 }
 
 #[test]
 fn modes_json() {
-    let out = bin().args(["modes", "reference", "--json"]).output().unwrap();
+    let out = bin()
+        .args(["modes", "reference", "--json"])
+        .output()
+        .unwrap();
     assert!(out.status.success());
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let modes = v["modes"].as_array().unwrap();

@@ -42,7 +42,13 @@ fn closed_form_film(sim: &Simulation, i: usize, theta: f64, wp: f64) -> f64 {
     let a = 2.0 * g.contact_line_length * eta * sum_req_u(&g.contacts(theta), cos_bb, wp, ww);
     let ac = 2.0 * g.contact_line_length * eta * sum_req_u(&g.contacts(-theta), cos_bb, wp, ww);
     let torque = p.drag_per_viscosity * eta * ww;
-    equilibrium_film(a, ac, p.backlash, g.gap_factor * g.wheel_pitch_radius, torque)
+    equilibrium_film(
+        a,
+        ac,
+        p.backlash,
+        g.gap_factor * g.wheel_pitch_radius,
+        torque,
+    )
 }
 
 fn run_constant(sim: &mut Simulation, inputs: &Inputs, until: f64, dt: f64) {
@@ -95,13 +101,21 @@ fn frozen_mesh_settles_at_closed_form_equilibrium() {
 /// above checks the equilibrium itself to 0.5 %.
 #[test]
 fn moving_mesh_mean_film_matches_cycle_average_of_equilibrium() {
-    for (pair, rpm, temp) in [(3usize, 810.0, 39.4), (4, 810.0, 39.4), (5, 810.0, 39.4), (3, 100.0, 0.0)] {
+    for (pair, rpm, temp) in [
+        (3usize, 810.0, 39.4),
+        (4, 810.0, 39.4),
+        (5, 810.0, 39.4),
+        (3, 100.0, 0.0),
+    ] {
         let speed = rpm * std::f64::consts::PI / 30.0;
         let mut cfg = Config::reference().unwrap();
         cfg.variant = Variant::SinglePair(pair);
         cfg.film.flank_friction = false;
         let mut sim = Simulation::new(cfg).unwrap();
-        let ins = Inputs { speed, ..steady_inputs(temp) };
+        let ins = Inputs {
+            speed,
+            ..steady_inputs(temp)
+        };
         sim.initialize(0.0, &ins).unwrap();
         let g = sim.dynamics().pairs[pair].geometry.clone();
         // Settle for 20 mesh cycles, then average over 20 more.
@@ -111,7 +125,10 @@ fn moving_mesh_mean_film_matches_cycle_average_of_equilibrium() {
         let dt = cycle / 200.0;
         let (mut sum, mut n) = (0.0, 0);
         while t < settle + 20.0 * cycle {
-            let ins_t = Inputs { angle: speed * t, ..ins };
+            let ins_t = Inputs {
+                angle: speed * t,
+                ..ins
+            };
             t += dt;
             sim.advance(t, &ins_t).unwrap();
             if t > settle {
@@ -122,7 +139,14 @@ fn moving_mesh_mean_film_matches_cycle_average_of_equilibrium() {
         let mean = sum / n as f64;
         let samples = 400;
         let avg: f64 = (0..samples)
-            .map(|k| closed_form_film(&sim, pair, g.pinion_mesh_angle * (k as f64 + 0.5) / samples as f64, speed))
+            .map(|k| {
+                closed_form_film(
+                    &sim,
+                    pair,
+                    g.pinion_mesh_angle * (k as f64 + 0.5) / samples as f64,
+                    speed,
+                )
+            })
             .sum::<f64>()
             / samples as f64;
         eprintln!("pair {pair} at {rpm} rpm, {temp} °C: mean film {mean:e} m vs cycle average of the equilibrium {avg:e} m");
@@ -143,7 +167,11 @@ fn energy_balance_over_a_transient() {
         cfg.variant = Variant::Torsional;
         cfg.initial.drive_film_fraction = Some(0.5);
         cfg.solver.method = method;
-        cfg.solver.tolerance = if method == SolverMethod::Adaptive { 1e-10 } else { 1e-12 };
+        cfg.solver.tolerance = if method == SolverMethod::Adaptive {
+            1e-10
+        } else {
+            1e-12
+        };
         let x = IdleExcitation::thesis_case_1();
         let mut sim = Simulation::new(cfg).unwrap();
         sim.enable_energy_ledger();
@@ -151,7 +179,8 @@ fn energy_balance_over_a_transient() {
         let ke0 = sim.kinetic_energy();
         let dt = 1e-4;
         for k in 0..1000 {
-            sim.advance((k + 1) as f64 * dt, &x.at(k as f64 * dt)).unwrap();
+            sim.advance((k + 1) as f64 * dt, &x.at(k as f64 * dt))
+                .unwrap();
         }
         let e = *sim.energy();
         let dke = sim.kinetic_energy() - ke0;
@@ -177,7 +206,8 @@ fn rms_and_min(cfg: Config, settle: f64, window: f64, dt: f64) -> ([f64; PAIRS],
     let mut sq = [0.0; PAIRS];
     let mut minh = [f64::INFINITY; PAIRS];
     for k in 0..n {
-        sim.advance((k + 1) as f64 * dt, &x.at(k as f64 * dt)).unwrap();
+        sim.advance((k + 1) as f64 * dt, &x.at(k as f64 * dt))
+            .unwrap();
         if k >= ns {
             let o = sim.outputs();
             for i in 0..PAIRS {
@@ -204,10 +234,20 @@ fn production_mode_matches_thesis_mode() {
     for i in 0..PAIRS {
         let d_rms = (prod.0[i] / thesis.0[i] - 1.0).abs();
         let d_min = (prod.1[i] / thesis.1[i] - 1.0).abs();
-        assert!(d_rms < 0.01 && d_min < 0.01, "pair {i}: rms {} vs {}, min film {} vs {}", prod.0[i], thesis.0[i], prod.1[i], thesis.1[i]);
+        assert!(
+            d_rms < 0.01 && d_min < 0.01,
+            "pair {i}: rms {} vs {}, min film {} vs {}",
+            prod.0[i],
+            thesis.0[i],
+            prod.1[i],
+            thesis.1[i]
+        );
         let h_rms = (half.0[i] / thesis.0[i] - 1.0).abs();
         let h_min = (half.1[i] / thesis.1[i] - 1.0).abs();
-        assert!(h_rms < 1e-3 && h_min < 1e-3, "pair {i}: halving the step changed rms by {h_rms:e}, min film by {h_min:e}");
+        assert!(
+            h_rms < 1e-3 && h_min < 1e-3,
+            "pair {i}: halving the step changed rms by {h_rms:e}, min film by {h_min:e}"
+        );
     }
 }
 
@@ -226,7 +266,8 @@ fn seven_dof_reduces_to_single_pair() {
         sim.initialize(0.0, &x.at(0.0)).unwrap();
         let mut trace = Vec::new();
         for k in 0..200 {
-            sim.advance((k + 1) as f64 * 1e-4, &x.at(k as f64 * 1e-4)).unwrap();
+            sim.advance((k + 1) as f64 * 1e-4, &x.at(k as f64 * 1e-4))
+                .unwrap();
             let o = sim.outputs();
             trace.push((o.wheel_angle[4], o.wheel_acceleration[4], o.drive_film[4]));
         }
@@ -237,8 +278,18 @@ fn seven_dof_reduces_to_single_pair() {
         // eq. 3.41, the SDOF run until one does, so the iterates stop at different points
         // below ξ (1e-14 m of gap); the thesis scheme takes the acceleration of the last
         // iterate, which amplifies that into ~1e-5 relative on the acceleration.
-        assert!((a.0 - b.0).abs() <= 1e-9 * a.0.abs().max(1.0), "{} vs {}", a.0, b.0);
-        assert!((a.1 - b.1).abs() <= 1e-4 * a.1.abs().max(1.0), "{} vs {}", a.1, b.1);
+        assert!(
+            (a.0 - b.0).abs() <= 1e-9 * a.0.abs().max(1.0),
+            "{} vs {}",
+            a.0,
+            b.0
+        );
+        assert!(
+            (a.1 - b.1).abs() <= 1e-4 * a.1.abs().max(1.0),
+            "{} vs {}",
+            a.1,
+            b.1
+        );
         assert!((a.2 - b.2).abs() <= 1e-6 * a.2.abs(), "{} vs {}", a.2, b.2);
     }
 }
@@ -259,8 +310,18 @@ fn eleven_dof_with_held_shafts_reduces_to_seven_dof() {
     let a = rms_and_min(full, 0.05, 0.05, 1e-4);
     let b = rms_and_min(tors, 0.05, 0.05, 1e-4);
     for i in 0..PAIRS {
-        assert!((a.0[i] / b.0[i] - 1.0).abs() < 1e-3, "pair {i}: {} vs {}", a.0[i], b.0[i]);
-        assert!((a.1[i] / b.1[i] - 1.0).abs() < 1e-3, "pair {i}: {} vs {}", a.1[i], b.1[i]);
+        assert!(
+            (a.0[i] / b.0[i] - 1.0).abs() < 1e-3,
+            "pair {i}: {} vs {}",
+            a.0[i],
+            b.0[i]
+        );
+        assert!(
+            (a.1[i] / b.1[i] - 1.0).abs() < 1e-3,
+            "pair {i}: {} vs {}",
+            a.1[i],
+            b.1[i]
+        );
     }
 }
 
@@ -274,23 +335,41 @@ fn eigen_analysis_matches_thesis() {
     // Shaft modes: the four modes whose mass-weighted shape is dominated by x1, y1, x2, y2.
     let mut shaft_freq = [0.0; 4];
     for (f, s) in modes.frequencies_hz.iter().zip(&modes.shapes) {
-        let (imax, _) = s.iter().enumerate().fold((0, 0.0f64), |b, (i, v)| if v.abs() > b.1 { (i, v.abs()) } else { b });
+        let (imax, _) =
+            s.iter().enumerate().fold(
+                (0, 0.0f64),
+                |b, (i, v)| if v.abs() > b.1 { (i, v.abs()) } else { b },
+            );
         if imax >= 8 {
             shaft_freq[imax - 8] = *f;
         }
     }
     for (got, want) in shaft_freq.iter().zip([1775.0, 1800.0, 2016.0, 2139.0]) {
-        assert!((got / want - 1.0).abs() < 0.05, "shaft modes {shaft_freq:?}");
+        assert!(
+            (got / want - 1.0).abs() < 0.05,
+            "shaft modes {shaft_freq:?}"
+        );
     }
     // 1st-gear mode: the mode in which the 1st wheel (coordinate 1) has its largest
     // participation.
-    let (f1, _) = modes
-        .frequencies_hz
-        .iter()
-        .zip(&modes.shapes)
-        .skip(1)
-        .fold((0.0, 0.0f64), |b, (f, s)| if s[1].abs() > b.1 { (*f, s[1].abs()) } else { b });
-    assert!((f1 / 250.0 - 1.0).abs() < 0.15, "1st-gear mode {f1} Hz; all {:?}", modes.frequencies_hz);
+    let (f1, _) =
+        modes
+            .frequencies_hz
+            .iter()
+            .zip(&modes.shapes)
+            .skip(1)
+            .fold((0.0, 0.0f64), |b, (f, s)| {
+                if s[1].abs() > b.1 {
+                    (*f, s[1].abs())
+                } else {
+                    b
+                }
+            });
+    assert!(
+        (f1 / 250.0 - 1.0).abs() < 0.15,
+        "1st-gear mode {f1} Hz; all {:?}",
+        modes.frequencies_hz
+    );
     assert!(modes.frequencies_hz[0] < 1.0, "rigid-body rotation");
 }
 
@@ -305,7 +384,8 @@ fn sdof_5th(temp: f64) -> (f64, f64) {
     let (mut rr, mut hmin, mut hmax) = (0.0f64, f64::INFINITY, 0.0f64);
     let dt = 1e-4;
     for k in 0..5000 {
-        sim.advance((k + 1) as f64 * dt, &x.at(k as f64 * dt)).unwrap();
+        sim.advance((k + 1) as f64 * dt, &x.at(k as f64 * dt))
+            .unwrap();
         if k >= 2000 {
             let o = sim.outputs();
             rr = rr.max(o.rattle_ratio[4]);
@@ -324,8 +404,14 @@ fn sdof_fifth_gear_temperature_trend() {
     let r20 = sdof_5th(20.0);
     let r39 = sdof_5th(39.4);
     let r80 = sdof_5th(80.0);
-    assert!(r20.0 < r39.0 && r39.0 < r80.0, "peak rattle ratio {r20:?} {r39:?} {r80:?}");
-    assert!(r20.1 < r39.1 && r39.1 < r80.1, "film p-p {r20:?} {r39:?} {r80:?}");
+    assert!(
+        r20.0 < r39.0 && r39.0 < r80.0,
+        "peak rattle ratio {r20:?} {r39:?} {r80:?}"
+    );
+    assert!(
+        r20.1 < r39.1 && r39.1 < r80.1,
+        "film p-p {r20:?} {r39:?} {r80:?}"
+    );
     // Thesis: crossing the threshold at 80 °C, not at 20 °C.
     assert!(r20.0 < 1.0 && r80.0 > 1.0, "{r20:?} {r80:?}");
 }
@@ -345,7 +431,8 @@ fn first_vehicle_case_picture() {
     let mut hmin = [f64::INFINITY; PAIRS];
     let mut hmax = [0.0f64; PAIRS];
     for k in 0..7000 {
-        sim.advance((k + 1) as f64 * dt, &x.at(k as f64 * dt)).unwrap();
+        sim.advance((k + 1) as f64 * dt, &x.at(k as f64 * dt))
+            .unwrap();
         if k >= 2000 {
             let o = sim.outputs();
             for i in 0..PAIRS {
@@ -362,6 +449,11 @@ fn first_vehicle_case_picture() {
         assert!(srr[i] < 1.0, "squeeze-to-roll of pair {i}: {srr:?}");
     }
     for i in 0..PAIRS {
-        assert!(hmin[i] > 0.5e-6 && hmax[i] < 20e-6, "pair {i}: films {} .. {} µm", hmin[i] * 1e6, hmax[i] * 1e6);
+        assert!(
+            hmin[i] > 0.5e-6 && hmax[i] < 20e-6,
+            "pair {i}: films {} .. {} µm",
+            hmin[i] * 1e6,
+            hmax[i] * 1e6
+        );
     }
 }

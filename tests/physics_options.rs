@@ -44,19 +44,28 @@ fn single_film_pushes_an_overtaking_wheel_forward_two_flanks_catch_it() {
     let h_drive0 = two.outputs().drive_film[4];
     let s_ahead = (b - 1e-6 - h_drive0) / c;
     let film_torque_two = wheel_force(&two, 4, s_ahead);
-    assert!(film_torque_two < 0.0, "two-flank film torque on an overtaking wheel: {film_torque_two}");
+    assert!(
+        film_torque_two < 0.0,
+        "two-flank film torque on an overtaking wheel: {film_torque_two}"
+    );
 
     let mut one = sim_with(FilmOptions::thesis(), Variant::SinglePair(4));
     one.initialize(0.0, &ins).unwrap();
     // Single film: h = b − |s|/c_map; a wheel ahead by the same amount is pushed forward.
     let c1 = one.dynamics().pairs[4].gap_map;
     let film_torque_one = wheel_force(&one, 4, 0.5 * b / c1);
-    assert!(film_torque_one > 0.0, "single-film torque: {film_torque_one}");
+    assert!(
+        film_torque_one > 0.0,
+        "single-film torque: {film_torque_one}"
+    );
     let film_torque_one_behind = wheel_force(&one, 4, -0.5 * b / c1);
     assert!(film_torque_one_behind > 0.0);
     // |s| symmetric: same magnitude ahead and behind (rolling term only, mesh unchanged).
     // (up to the 1e-12 rad initial offset of section 3.7)
-    assert!((film_torque_one / film_torque_one_behind - 1.0).abs() < 1e-6, "{film_torque_one} vs {film_torque_one_behind}");
+    assert!(
+        (film_torque_one / film_torque_one_behind - 1.0).abs() < 1e-6,
+        "{film_torque_one} vs {film_torque_one_behind}"
+    );
 }
 
 /// Errata 1: the printed gap mapping (divide by cos α_n cos β) instead of multiply changes the
@@ -78,7 +87,11 @@ fn printed_gap_mapping_scales_film_stiffness() {
     for i in 0..PAIRS {
         let c = normal.dynamics().pairs[i].geometry.gap_factor;
         let ratio = b.pairs[i].single_wheel_hz / a.pairs[i].single_wheel_hz;
-        assert!((ratio * c - 1.0).abs() < 1e-9, "pair {i}: ratio {ratio}, 1/c = {}", 1.0 / c);
+        assert!(
+            (ratio * c - 1.0).abs() < 1e-9,
+            "pair {i}: ratio {ratio}, 1/c = {}",
+            1.0 / c
+        );
         assert!((b.pairs[i].mean_drive_film / a.pairs[i].mean_drive_film - 1.0).abs() < 1e-9);
         assert!(c > 0.75 && c < 0.9);
     }
@@ -101,7 +114,8 @@ fn printed_squeeze_sign_never_switches_off() {
         sim.initialize(0.0, &x.at(0.0)).unwrap();
         let (mut zeros, mut n) = (0, 0);
         for k in 0..2000 {
-            sim.advance((k + 1) as f64 * 1e-4, &x.at(k as f64 * 1e-4)).unwrap();
+            sim.advance((k + 1) as f64 * 1e-4, &x.at(k as f64 * 1e-4))
+                .unwrap();
             if k > 500 {
                 let m = &sim.dynamics().diagnostics.mesh[4];
                 n += 1;
@@ -112,8 +126,14 @@ fn printed_squeeze_sign_never_switches_off() {
         }
         zero_fraction.push(zeros as f64 / n as f64);
     }
-    assert!(zero_fraction[0] > 0.2, "true derivative: opening phases have no squeeze term: {zero_fraction:?}");
-    assert!(zero_fraction[1] < 0.01, "printed −|ṡ|: squeeze always on: {zero_fraction:?}");
+    assert!(
+        zero_fraction[0] > 0.2,
+        "true derivative: opening phases have no squeeze term: {zero_fraction:?}"
+    );
+    assert!(
+        zero_fraction[1] < 0.01,
+        "printed −|ṡ|: squeeze always on: {zero_fraction:?}"
+    );
 }
 
 /// Errata 5: textbook Petrov drag is (R + C)/(4R)⁻¹ ≈ 4× the printed form; the reference data

@@ -10,7 +10,8 @@ fn started() -> (Simulation, IdleExcitation) {
     let mut sim = Simulation::new(Config::reference().unwrap()).unwrap();
     sim.initialize(0.0, &x.at(0.0)).unwrap();
     for k in 0..10 {
-        sim.advance((k + 1) as f64 * 1e-4, &x.at(k as f64 * 1e-4)).unwrap();
+        sim.advance((k + 1) as f64 * 1e-4, &x.at(k as f64 * 1e-4))
+            .unwrap();
     }
     (sim, x)
 }
@@ -20,17 +21,57 @@ fn non_finite_inputs_are_refused_and_the_state_is_untouched() {
     let (mut sim, x) = started();
     let before = sim.serialize_state();
     for (name, bad) in [
-        ("input_shaft.angle", Inputs { angle: f64::NAN, ..x.at(1e-3) }),
-        ("input_shaft.speed", Inputs { speed: f64::INFINITY, ..x.at(1e-3) }),
-        ("input_shaft.acceleration", Inputs { acceleration: f64::NAN, ..x.at(1e-3) }),
-        ("oil_temperature", Inputs { oil_temperature: f64::NAN, ..x.at(1e-3) }),
-        ("oil_temperature", Inputs { oil_temperature: 400.0, ..x.at(1e-3) }),
-        ("input_shaft.speed", Inputs { speed: 1e5, ..x.at(1e-3) }),
+        (
+            "input_shaft.angle",
+            Inputs {
+                angle: f64::NAN,
+                ..x.at(1e-3)
+            },
+        ),
+        (
+            "input_shaft.speed",
+            Inputs {
+                speed: f64::INFINITY,
+                ..x.at(1e-3)
+            },
+        ),
+        (
+            "input_shaft.acceleration",
+            Inputs {
+                acceleration: f64::NAN,
+                ..x.at(1e-3)
+            },
+        ),
+        (
+            "oil_temperature",
+            Inputs {
+                oil_temperature: f64::NAN,
+                ..x.at(1e-3)
+            },
+        ),
+        (
+            "oil_temperature",
+            Inputs {
+                oil_temperature: 400.0,
+                ..x.at(1e-3)
+            },
+        ),
+        (
+            "input_shaft.speed",
+            Inputs {
+                speed: 1e5,
+                ..x.at(1e-3)
+            },
+        ),
     ] {
         let e = sim.advance(1.1e-3, &bad).unwrap_err();
         assert!(matches!(e, Error::Value { .. }), "{e}");
         assert!(e.to_string().contains(name), "{e}");
-        assert_eq!(sim.serialize_state(), before, "state changed by a refused call ({name})");
+        assert_eq!(
+            sim.serialize_state(),
+            before,
+            "state changed by a refused call ({name})"
+        );
     }
     // A later valid value works.
     sim.advance(1.1e-3, &x.at(1e-3)).unwrap();
@@ -43,7 +84,10 @@ fn bad_overrides_name_the_variable_and_range() {
         let mut cfg = Config::reference().unwrap();
         cfg.backlash[i] = Some(b);
         let e = Simulation::new(cfg).unwrap_err().to_string();
-        assert!(e.contains(&format!("mesh[{}].backlash", i + 1)) && e.contains("> 0"), "{e}");
+        assert!(
+            e.contains(&format!("mesh[{}].backlash", i + 1)) && e.contains("> 0"),
+            "{e}"
+        );
     }
     let mut cfg = Config::reference().unwrap();
     cfg.bore_clearance[2] = Some(0.0);
@@ -51,7 +95,10 @@ fn bad_overrides_name_the_variable_and_range() {
     assert!(e.contains("mesh[3].bore_clearance"), "{e}");
     let mut cfg = Config::reference().unwrap();
     cfg.solver.fixed_step = 0.0;
-    assert!(Simulation::new(cfg).unwrap_err().to_string().contains("solver.fixed_step"));
+    assert!(Simulation::new(cfg)
+        .unwrap_err()
+        .to_string()
+        .contains("solver.fixed_step"));
 }
 
 #[test]
@@ -62,13 +109,21 @@ fn angle_jumps_against_the_speed_integral_are_flagged() {
     assert!(!sim.input_check().warn, "{:?}", sim.input_check());
     let t = sim.time();
     // Backwards by 0.2 mrad: the drive films open, the (wide) coast films close by a few µm.
-    let jumped = Inputs { angle: x.at(t).angle - 2e-4, ..x.at(t) };
+    let jumped = Inputs {
+        angle: x.at(t).angle - 2e-4,
+        ..x.at(t)
+    };
     sim.advance(t + 1e-4, &jumped).unwrap();
     let c = *sim.input_check();
     assert!(c.warn && (c.angle_jump + 2e-4).abs() < 1e-9, "{c:?}");
     // The largest pinion is the 4th/6th input gear (r ≈ 41.7 mm): r_p · 0.2 mrad ≈ 8.3 µm.
-    let r = sim.dynamics().pairs[c.worst_pair].geometry.pinion_pitch_radius;
-    assert!((c.pitch_line_jump / (r * c.angle_jump.abs()) - 1.0).abs() < 1e-12 && r > 0.04, "{c:?} r = {r}");
+    let r = sim.dynamics().pairs[c.worst_pair]
+        .geometry
+        .pinion_pitch_radius;
+    assert!(
+        (c.pitch_line_jump / (r * c.angle_jump.abs()) - 1.0).abs() < 1e-12 && r > 0.04,
+        "{c:?} r = {r}"
+    );
 }
 
 /// A film that would collapse is a value: the solver error names the mesh and the time, and
@@ -93,7 +148,14 @@ fn collapsing_film_is_reported_with_mesh_and_time() {
     assert!(sim.input_check().warn);
     // Going on with consistent inputs works.
     let t = sim.time();
-    sim.advance(t + 1e-4, &Inputs { angle: ins.speed * t, ..ins }).unwrap();
+    sim.advance(
+        t + 1e-4,
+        &Inputs {
+            angle: ins.speed * t,
+            ..ins
+        },
+    )
+    .unwrap();
 }
 
 #[test]
@@ -102,11 +164,13 @@ fn state_round_trip_and_rejection() {
     let saved = sim.serialize_state();
     let mut copy = sim.clone();
     for k in 10..20 {
-        sim.advance((k + 1) as f64 * 1e-4, &x.at(k as f64 * 1e-4)).unwrap();
+        sim.advance((k + 1) as f64 * 1e-4, &x.at(k as f64 * 1e-4))
+            .unwrap();
     }
     copy.deserialize_state(&saved).unwrap();
     for k in 10..20 {
-        copy.advance((k + 1) as f64 * 1e-4, &x.at(k as f64 * 1e-4)).unwrap();
+        copy.advance((k + 1) as f64 * 1e-4, &x.at(k as f64 * 1e-4))
+            .unwrap();
     }
     assert_eq!(sim.outputs(), copy.outputs());
     assert!(copy.deserialize_state(&saved[..saved.len() - 8]).is_err());

@@ -148,6 +148,9 @@ def run_study(study: CaseStudy, args, extra_notes: list[str] | None = None) -> d
     except RunFailed as failure:
         print(failure.result.failure_report(), file=sys.stderr)
         raise SystemExit(1) from None
+    except (FileNotFoundError, RuntimeError, KeyError, ValueError) as err:
+        print(f"{study.name}: {err}", file=sys.stderr)
+        raise SystemExit(1) from None
     rows = [r for r in analysis.gear_metrics(result.outputs, result.time, settle)
             if r["pair"] in study.pairs]
     natural = result.natural_frequencies()
@@ -164,6 +167,7 @@ def run_study(study: CaseStudy, args, extra_notes: list[str] | None = None) -> d
         engine_marks=study.excitation.marked_frequencies(),
         pair_frequencies=marks,
         natural_frequencies_hz=list(natural),
+        marks_label=getattr(study.excitation, "marks_label", "engine orders"),
     )
     figures = plots.all_figures(result.time, result.outputs, result.inputs, study.pairs, rows, ctx)
     report.write_summary_csv(rows, out / "summary.csv")

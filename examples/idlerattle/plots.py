@@ -48,7 +48,9 @@ class PlotContext:
     pair_frequencies: dict[int, tuple[float, float]] = field(default_factory=dict)
     #: all natural frequencies in the FMU's order (a rigid-body 0 Hz mode is not marked)
     natural_frequencies_hz: list[float] = field(default_factory=list)
-    rolling_harmonics: int = 3
+    rolling_harmonics: int = 4
+    #: what the excitation marks are ("engine orders", "input sinusoid")
+    marks_label: str = "engine orders"
 
     def title(self, what: str, gear: str | None = None) -> str:
         gear_part = f" — {gear} gear" if gear else ""
@@ -62,6 +64,7 @@ def _mark(ax, freq: float, label: str, style: dict, f_max: float, level: float) 
     ax.text(
         freq, level, f" {label}", rotation=90, va="top", ha="right", fontsize=6.5,
         color=style["color"], transform=ax.get_xaxis_transform(),
+        bbox=dict(facecolor="white", alpha=0.75, edgecolor="none", pad=0.3),
     )
 
 
@@ -95,7 +98,7 @@ def mark_pair(ax, ctx: PlotContext, pair: int, f_max: float, label_orders: bool 
         if label_orders:
             _mark(ax, freq, f"{label} {freq:.1f} Hz", _ENGINE_STYLE, f_max, 0.98)
         elif 0.0 < freq <= f_max:
-            ax.axvline(freq, **_ENGINE_STYLE, label="engine orders" if n == 0 else None)
+            ax.axvline(freq, **_ENGINE_STYLE, label=ctx.marks_label if n == 0 else None)
     mesh_roll = ctx.pair_frequencies.get(pair)
     if mesh_roll:
         mesh, roll = mesh_roll
@@ -117,7 +120,7 @@ def spectrum_panels(fig, grid_row, time, values, unit: str, ctx: PlotContext, pa
     spectrum_axes(ax_zoom, time, values, ZOOM_MAX_HZ, unit, scale)
     for freq, label in ctx.engine_marks:
         _mark(ax_zoom, freq, f"{label} {freq:.1f} Hz", _ENGINE_STYLE, ZOOM_MAX_HZ, 0.98)
-    ax_zoom.set_title(f"{what}: engine orders", fontsize=9)
+    ax_zoom.set_title(f"{what}: {ctx.marks_label}", fontsize=9)
     spectrum_axes(ax_full, time, values, WHEEL_SPECTRUM_MAX_HZ, unit, scale)
     mark_pair(ax_full, ctx, pair, WHEEL_SPECTRUM_MAX_HZ, label_orders=False)
     ax_full.set_title(f"{what}: meshing and rolling frequencies", fontsize=9)
@@ -173,18 +176,22 @@ def films(time, outputs, pair: int, ctx: PlotContext) -> Path:
     t = np.asarray(time)[mask]
     drive = np.asarray(outputs[f"mesh[{pair}].film_thickness"])[mask] * 1e6
     coast_values = outputs.get(f"mesh[{pair}].coast_film_thickness")
-    fig = plt.figure(figsize=(12, 7.5), layout="constrained")
-    rows = fig.add_gridspec(2, 1)
+    fig = plt.figure(figsize=(12, 9), layout="constrained")
+    rows = fig.add_gridspec(3, 1, height_ratios=[1.0, 1.0, 1.5])
+    # drive and coast film on their own axes: the coast film (≈ backlash − drive film) is
+    # tens of µm, the drive film a few µm
     ax_t = fig.add_subplot(rows[0])
-    ax_t.plot(t, drive, linewidth=0.7, label="drive flank")
-    if coast_values is not None:
-        ax_t.plot(t, np.asarray(coast_values)[mask] * 1e6, linewidth=0.7, label="coast flank")
-    ax_t.set_xlabel(f"time [s] (first {ctx.settle_s:g} s discarded as settling)")
-    ax_t.set_ylabel("film thickness [µm]")
+    ax_t.plot(t, drive, linewidth=0.7, color="tab:blue")
+    ax_t.set_ylabel("drive-flank film [µm]")
     ax_t.set_title(ctx.title("lubricant film thickness", gear), fontsize=10)
-    ax_t.legend(loc="upper right", fontsize=8)
     ax_t.grid(True, alpha=0.3)
-    spectrum_panels(fig, rows[1], t, drive, "µm", ctx, pair, "drive-film spectrum")
+    ax_c = fig.add_subplot(rows[1], sharex=ax_t)
+    if coast_values is not None:
+        ax_c.plot(t, np.asarray(coast_values)[mask] * 1e6, linewidth=0.7, color="tab:orange")
+    ax_c.set_ylabel("coast-flank film [µm]")
+    ax_c.set_xlabel(f"time [s] (first {ctx.settle_s:g} s discarded as settling)")
+    ax_c.grid(True, alpha=0.3)
+    spectrum_panels(fig, rows[2], t, drive, "µm", ctx, pair, "drive-film spectrum")
     return _save(fig, ctx, f"wheel_{gear_slug(pair)}_film.png")
 
 
@@ -238,8 +245,8 @@ def input_spectrum(time, inputs, ctx: PlotContext) -> Path:
 def shaft_spectra(time, outputs, ctx: PlotContext) -> Path | None:
     """Figures 6.6/6.7: output-shaft displacement spectra (x, y; shafts 1 and 2) [µm]."""
     names = [f"shaft[{j}].{axis}" for j in (1, 2) for axis in ("x", "y")]
-    if not all(n in outputs for n in names):
-        return None
+    if not all(n in outputs for n in names) or not any(np.any(outputs[n]) for n in names):
+        return None  # not an output, or held shafts (7 and 1 DOF)
     mask = settled_mask(time, ctx.settle_s)
     t = np.asarray(time)[mask]
     fig, axes = plt.subplots(2, 2, figsize=(12, 7.5))
@@ -256,8 +263,8 @@ def shaft_spectra(time, outputs, ctx: PlotContext) -> Path | None:
 def bearing_spectra(time, outputs, ctx: PlotContext) -> Path | None:
     """Bearing force spectra, bearings a..d, x and y [N]."""
     names = [f"bearing[{k}].force_{axis}" for k in (1, 2, 3, 4) for axis in ("x", "y")]
-    if not all(n in outputs for n in names):
-        return None
+    if not all(n in outputs for n in names) or not any(np.any(outputs[n]) for n in names):
+        return None  # not an output, or no bearing forces (held shafts)
     mask = settled_mask(time, ctx.settle_s)
     t = np.asarray(time)[mask]
     fig, axes = plt.subplots(4, 2, figsize=(12, 11))

@@ -192,7 +192,7 @@ class FmuSession:
         import fmpy
         from fmpy.fmi2 import FMU2Slave
 
-        self.fmu_path = paths.require_fmu(fmu) if unzip_dir is None else Path(fmu or "")
+        self.fmu_path = paths.require_fmu(fmu) if unzip_dir is None else Path(fmu or unzip_dir)
         if unzip_dir is None:
             self._own_dir = Path(fmpy.extract(str(self.fmu_path)))
             self.unzip_dir = self._own_dir
@@ -251,7 +251,13 @@ class FmuSession:
             modelIdentifier=md.coSimulation.modelIdentifier,
             instanceName=self._instance_name,
         )
-        self.slave.instantiate(callbacks=self._callbacks, loggingOn=True)
+        try:
+            self.slave.instantiate(callbacks=self._callbacks, loggingOn=True)
+        except Exception as err:
+            log = "\n".join(f"    {line}" for line in self.log) or "    (the FMU logged nothing)"
+            raise RuntimeError(
+                f"{self.fmu_path}: fmi2Instantiate failed ({err}); FMU log:\n{log}"
+            ) from None
         declared = {c.name if hasattr(c, "name") else str(c) for c in md.logCategories}
         wanted = [c for c in STATUS_LOG_CATEGORIES if c in declared]
         if self._debug_logging:

@@ -117,6 +117,8 @@ class AnalyticExcitation:
     harmonics: tuple[Harmonic, ...]
     name: str = "analytic excitation"
     initial_angle_rad: float = 0.0
+    #: what the marked harmonics are called on the figures
+    marks_label: str = "engine orders"
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.mean_speed_rpm) and self.mean_speed_rpm > 0.0):
@@ -227,6 +229,7 @@ def rig_excitation(
             Harmonic(frequency_hz, acceleration_amplitude, 0.0, f"{frequency_hz:g} Hz input"),
         ),
         name=f"rig, {mean_speed_rpm:g} rpm + {frequency_hz:g} Hz sinusoid",
+        marks_label="input sinusoid",
     )
 
 
@@ -240,6 +243,7 @@ class TraceExcitation:
     source: str = ""
     cutoff_hz: float = DEFAULT_TRACE_CUTOFF_HZ
     notes: tuple[str, ...] = field(default_factory=tuple)
+    marks_label: str = "engine orders"
 
     @property
     def mean_speed(self) -> float:

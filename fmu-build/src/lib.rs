@@ -12,9 +12,9 @@ use std::process::Command;
 
 use idle_rattle::fmi2::logger::LOG_CATEGORIES;
 use idle_rattle::fmi2::variables::{
-    self, Causality, Initial, Start, VarType, Variable, CO_SIMULATION_FLAGS,
-    DEFAULT_START_TIME, DEFAULT_STEP_SIZE, DEFAULT_STOP_TIME, ENUMERATION_TYPES, MODEL_DESCRIPTION,
-    MODEL_IDENTIFIER, MODEL_NAME, MODEL_VERSION, PROVIDES_DIRECTIONAL_DERIVATIVE, UNITS, VARIABLES,
+    self, Causality, Initial, Start, VarType, Variable, CO_SIMULATION_FLAGS, DEFAULT_START_TIME,
+    DEFAULT_STEP_SIZE, DEFAULT_STOP_TIME, ENUMERATION_TYPES, MODEL_DESCRIPTION, MODEL_IDENTIFIER,
+    MODEL_NAME, MODEL_VERSION, PROVIDES_DIRECTIONAL_DERIVATIVE, UNITS, VARIABLES,
 };
 use idle_rattle::transmission::TransmissionDef;
 use quick_xml::events::{BytesDecl, BytesText, Event};
@@ -40,7 +40,9 @@ pub fn target_dir() -> PathBuf {
             if dir.is_absolute() {
                 dir
             } else {
-                std::env::current_dir().map(|cwd| cwd.join(&dir)).unwrap_or(dir)
+                std::env::current_dir()
+                    .map(|cwd| cwd.join(&dir))
+                    .unwrap_or(dir)
             }
         }
         _ => workspace_root().join("target"),
@@ -49,12 +51,16 @@ pub fn target_dir() -> PathBuf {
 
 /// Where `fmu-build` writes the FMU.
 pub fn fmu_path() -> PathBuf {
-    target_dir().join("fmu").join(format!("{MODEL_IDENTIFIER}.fmu"))
+    target_dir()
+        .join("fmu")
+        .join(format!("{MODEL_IDENTIFIER}.fmu"))
 }
 
 /// The committed copy of the model description.
 pub fn committed_model_description_path() -> PathBuf {
-    workspace_root().join("modelDescription").join("modelDescription.xml")
+    workspace_root()
+        .join("modelDescription")
+        .join("modelDescription.xml")
 }
 
 /// The release cdylib cargo builds.
@@ -92,7 +98,10 @@ fn format_bound(var: &Variable, x: f64) -> String {
 }
 
 /// The attributes of a variable's type element (`<Real unit=... start=.../>`), in schema order.
-pub fn type_attributes(var: &Variable, reference: &TransmissionDef) -> Result<Vec<(&'static str, String)>, String> {
+pub fn type_attributes(
+    var: &Variable,
+    reference: &TransmissionDef,
+) -> Result<Vec<(&'static str, String)>, String> {
     let mut attrs = Vec::new();
     if let Some(t) = var.declared_type {
         attrs.push(("declaredType", t.to_string()));
@@ -150,13 +159,19 @@ pub fn model_description(reference: &TransmissionDef) -> Result<String, String> 
             ("numberOfEventIndicators", "0"),
         ])
         .write_inner_content(|w| {
-            let mut cs = w.create_element("CoSimulation").with_attribute(("modelIdentifier", MODEL_IDENTIFIER));
+            let mut cs = w
+                .create_element("CoSimulation")
+                .with_attribute(("modelIdentifier", MODEL_IDENTIFIER));
             for (name, value) in CO_SIMULATION_FLAGS {
                 cs = cs.with_attribute((name, value));
             }
             cs.with_attribute((
                 "providesDirectionalDerivative",
-                if PROVIDES_DIRECTIONAL_DERIVATIVE { "true" } else { "false" },
+                if PROVIDES_DIRECTIONAL_DERIVATIVE {
+                    "true"
+                } else {
+                    "false"
+                },
             ))
             .write_empty()?;
             write_units(w)?;
@@ -175,15 +190,16 @@ pub fn model_description(reference: &TransmissionDef) -> Result<String, String> 
                 .with_attribute(("stopTime", format_real(DEFAULT_STOP_TIME).as_str()))
                 .with_attribute(("stepSize", format_real(DEFAULT_STEP_SIZE).as_str()))
                 .write_empty()?;
-            w.create_element("ModelVariables").write_inner_content(|w| {
-                for (index, var) in VARIABLES.iter().enumerate() {
-                    match type_attributes(var, reference) {
-                        Ok(attrs) => write_variable(w, index + 1, var, &attrs)?,
-                        Err(e) => result = Err(e),
+            w.create_element("ModelVariables")
+                .write_inner_content(|w| {
+                    for (index, var) in VARIABLES.iter().enumerate() {
+                        match type_attributes(var, reference) {
+                            Ok(attrs) => write_variable(w, index + 1, var, &attrs)?,
+                            Err(e) => result = Err(e),
+                        }
                     }
-                }
-                Ok(())
-            })?;
+                    Ok(())
+                })?;
             write_model_structure(w)?;
             Ok(())
         })
@@ -232,69 +248,77 @@ fn write_variable(
 }
 
 fn write_units(w: &mut Writer<Vec<u8>>) -> std::io::Result<()> {
-    w.create_element("UnitDefinitions").write_inner_content(|w| {
-        for u in UNITS.iter() {
-            w.create_element("Unit")
-                .with_attribute(("name", u.name))
-                .write_inner_content(|w| {
-                    let b = u.base;
-                    let mut attrs: Vec<(&str, String)> = Vec::new();
-                    for (name, exp) in [("kg", b.kg), ("m", b.m), ("s", b.s), ("K", b.k), ("rad", b.rad)] {
-                        if exp != 0 {
-                            attrs.push((name, exp.to_string()));
+    w.create_element("UnitDefinitions")
+        .write_inner_content(|w| {
+            for u in UNITS.iter() {
+                w.create_element("Unit")
+                    .with_attribute(("name", u.name))
+                    .write_inner_content(|w| {
+                        let b = u.base;
+                        let mut attrs: Vec<(&str, String)> = Vec::new();
+                        for (name, exp) in [
+                            ("kg", b.kg),
+                            ("m", b.m),
+                            ("s", b.s),
+                            ("K", b.k),
+                            ("rad", b.rad),
+                        ] {
+                            if exp != 0 {
+                                attrs.push((name, exp.to_string()));
+                            }
                         }
-                    }
-                    if b.factor != 1.0 {
-                        attrs.push(("factor", format_real(b.factor)));
-                    }
-                    if b.offset != 0.0 {
-                        attrs.push(("offset", format_real(b.offset)));
-                    }
-                    let mut e = w.create_element("BaseUnit");
-                    for (k, v) in &attrs {
-                        e = e.with_attribute((*k, v.as_str()));
-                    }
-                    e.write_empty()?;
-                    for d in u.display_units {
-                        let mut e = w
-                            .create_element("DisplayUnit")
-                            .with_attribute(("name", d.name))
-                            .with_attribute(("factor", format_real(d.factor).as_str()));
-                        if d.offset != 0.0 {
-                            e = e.with_attribute(("offset", format_real(d.offset).as_str()));
+                        if b.factor != 1.0 {
+                            attrs.push(("factor", format_real(b.factor)));
+                        }
+                        if b.offset != 0.0 {
+                            attrs.push(("offset", format_real(b.offset)));
+                        }
+                        let mut e = w.create_element("BaseUnit");
+                        for (k, v) in &attrs {
+                            e = e.with_attribute((*k, v.as_str()));
                         }
                         e.write_empty()?;
-                    }
-                    Ok(())
-                })?;
-        }
-        Ok(())
-    })?;
+                        for d in u.display_units {
+                            let mut e = w
+                                .create_element("DisplayUnit")
+                                .with_attribute(("name", d.name))
+                                .with_attribute(("factor", format_real(d.factor).as_str()));
+                            if d.offset != 0.0 {
+                                e = e.with_attribute(("offset", format_real(d.offset).as_str()));
+                            }
+                            e.write_empty()?;
+                        }
+                        Ok(())
+                    })?;
+            }
+            Ok(())
+        })?;
     Ok(())
 }
 
 fn write_types(w: &mut Writer<Vec<u8>>) -> std::io::Result<()> {
-    w.create_element("TypeDefinitions").write_inner_content(|w| {
-        for t in ENUMERATION_TYPES.iter() {
-            w.create_element("SimpleType")
-                .with_attribute(("name", t.name))
-                .with_attribute(("description", t.description))
-                .write_inner_content(|w| {
-                    w.create_element("Enumeration").write_inner_content(|w| {
-                        for item in t.items {
-                            w.create_element("Item")
-                                .with_attribute(("name", item.name))
-                                .with_attribute(("value", item.value.to_string().as_str()))
-                                .with_attribute(("description", item.description))
-                                .write_empty()?;
-                        }
+    w.create_element("TypeDefinitions")
+        .write_inner_content(|w| {
+            for t in ENUMERATION_TYPES.iter() {
+                w.create_element("SimpleType")
+                    .with_attribute(("name", t.name))
+                    .with_attribute(("description", t.description))
+                    .write_inner_content(|w| {
+                        w.create_element("Enumeration").write_inner_content(|w| {
+                            for item in t.items {
+                                w.create_element("Item")
+                                    .with_attribute(("name", item.name))
+                                    .with_attribute(("value", item.value.to_string().as_str()))
+                                    .with_attribute(("description", item.description))
+                                    .write_empty()?;
+                            }
+                            Ok(())
+                        })?;
                         Ok(())
                     })?;
-                    Ok(())
-                })?;
-        }
-        Ok(())
-    })?;
+            }
+            Ok(())
+        })?;
     Ok(())
 }
 
@@ -323,29 +347,31 @@ pub fn initial_unknown_indices() -> Vec<usize> {
 }
 
 fn write_model_structure(w: &mut Writer<Vec<u8>>) -> std::io::Result<()> {
-    w.create_element("ModelStructure").write_inner_content(|w| {
-        // Outputs are values at the end of the last doStep: they do not depend directly on
-        // the inputs set since (no direct feedthrough), hence empty dependency lists.
-        w.create_element("Outputs").write_inner_content(|w| {
-            for i in output_indices() {
-                w.create_element("Unknown")
-                    .with_attribute(("index", i.to_string().as_str()))
-                    .with_attribute(("dependencies", ""))
-                    .write_empty()?;
-            }
+    w.create_element("ModelStructure")
+        .write_inner_content(|w| {
+            // Outputs are values at the end of the last doStep: they do not depend directly on
+            // the inputs set since (no direct feedthrough), hence empty dependency lists.
+            w.create_element("Outputs").write_inner_content(|w| {
+                for i in output_indices() {
+                    w.create_element("Unknown")
+                        .with_attribute(("index", i.to_string().as_str()))
+                        .with_attribute(("dependencies", ""))
+                        .write_empty()?;
+                }
+                Ok(())
+            })?;
+            // Initial unknowns depend on the parameters and the initial inputs: no list (= all).
+            w.create_element("InitialUnknowns")
+                .write_inner_content(|w| {
+                    for i in initial_unknown_indices() {
+                        w.create_element("Unknown")
+                            .with_attribute(("index", i.to_string().as_str()))
+                            .write_empty()?;
+                    }
+                    Ok(())
+                })?;
             Ok(())
         })?;
-        // Initial unknowns depend on the parameters and the initial inputs: no list (= all).
-        w.create_element("InitialUnknowns").write_inner_content(|w| {
-            for i in initial_unknown_indices() {
-                w.create_element("Unknown")
-                    .with_attribute(("index", i.to_string().as_str()))
-                    .write_empty()?;
-            }
-            Ok(())
-        })?;
-        Ok(())
-    })?;
     Ok(())
 }
 
@@ -465,14 +491,25 @@ pub fn documentation_html(reference: &TransmissionDef) -> Result<String, String>
         let items: Vec<String> = t
             .items
             .iter()
-            .map(|i| format!("{} = <code>{}</code> ({})", i.value, html_escape(i.name), html_escape(i.description)))
+            .map(|i| {
+                format!(
+                    "{} = <code>{}</code> ({})",
+                    i.value,
+                    html_escape(i.name),
+                    html_escape(i.description)
+                )
+            })
             .collect();
         h.push_str(&items.join("; "));
         h.push_str("</li>\n");
     }
     h.push_str("</ul>\n<h2>Where the model departs from the thesis</h2>\n<ol>\n");
     for (title, text) in THESIS_DEVIATIONS {
-        h.push_str(&format!("<li><b>{}</b>: {}</li>\n", html_escape(title), html_escape(text)));
+        h.push_str(&format!(
+            "<li><b>{}</b>: {}</li>\n",
+            html_escape(title),
+            html_escape(text)
+        ));
     }
     h.push_str("</ol>\n<h2>Usage with fmpy</h2>\n<pre><code>");
     h.push_str(&html_escape(USAGE_SNIPPET));
@@ -499,7 +536,12 @@ print(r['mesh[2].film_thickness'].min())
 /// Defined dynamic symbols of a shared library (`nm -D --defined-only`), or `None` when `nm`
 /// is not available.
 pub fn exported_symbols(library: &Path) -> Result<Option<BTreeSet<String>>, String> {
-    let output = match Command::new("nm").arg("-D").arg("--defined-only").arg(library).output() {
+    let output = match Command::new("nm")
+        .arg("-D")
+        .arg("--defined-only")
+        .arg(library)
+        .output()
+    {
         Ok(o) => o,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
         Err(e) => return Err(format!("running nm: {e}")),
@@ -544,7 +586,11 @@ pub fn check_exports(library: &Path) -> Result<bool, String> {
 
 /// The newest GLIBC symbol version the library needs (`objdump -T`), for information.
 pub fn glibc_baseline(library: &Path) -> Option<String> {
-    let output = Command::new("objdump").arg("-T").arg(library).output().ok()?;
+    let output = Command::new("objdump")
+        .arg("-T")
+        .arg(library)
+        .output()
+        .ok()?;
     let text = String::from_utf8_lossy(&output.stdout);
     let mut best: Option<(Vec<u32>, String)> = None;
     for token in text.split_whitespace() {
@@ -568,13 +614,18 @@ pub struct FmuContents {
 
 impl FmuContents {
     /// Assemble: model description, binary, every `*.toml` of `resources_dir`, documentation.
-    pub fn assemble(library: &Path, resources_dir: &Path, reference: &TransmissionDef) -> Result<Self, String> {
+    pub fn assemble(
+        library: &Path,
+        resources_dir: &Path,
+        reference: &TransmissionDef,
+    ) -> Result<Self, String> {
         let mut entries = vec![(
             "modelDescription.xml".to_string(),
             model_description(reference)?.into_bytes(),
             false,
         )];
-        let binary = std::fs::read(library).map_err(|e| format!("reading {}: {e}", library.display()))?;
+        let binary =
+            std::fs::read(library).map_err(|e| format!("reading {}: {e}", library.display()))?;
         entries.push((BINARY_PATH_IN_FMU.to_string(), binary, true));
         let mut tomls: Vec<PathBuf> = std::fs::read_dir(resources_dir)
             .map_err(|e| format!("reading {}: {e}", resources_dir.display()))?
@@ -603,7 +654,8 @@ impl FmuContents {
         if let Some(dir) = path.parent() {
             std::fs::create_dir_all(dir).map_err(|e| format!("creating {}: {e}", dir.display()))?;
         }
-        let file = std::fs::File::create(path).map_err(|e| format!("creating {}: {e}", path.display()))?;
+        let file =
+            std::fs::File::create(path).map_err(|e| format!("creating {}: {e}", path.display()))?;
         let mut zip = zip::ZipWriter::new(file);
         for (name, bytes, executable) in &self.entries {
             let options = zip::write::SimpleFileOptions::default()
@@ -612,9 +664,11 @@ impl FmuContents {
                 .unix_permissions(if *executable { 0o755 } else { 0o644 });
             zip.start_file(name.as_str(), options)
                 .map_err(|e| format!("zip {name}: {e}"))?;
-            zip.write_all(bytes).map_err(|e| format!("zip {name}: {e}"))?;
+            zip.write_all(bytes)
+                .map_err(|e| format!("zip {name}: {e}"))?;
         }
-        zip.finish().map_err(|e| format!("zip {}: {e}", path.display()))?;
+        zip.finish()
+            .map_err(|e| format!("zip {}: {e}", path.display()))?;
         Ok(())
     }
 }

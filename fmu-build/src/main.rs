@@ -6,8 +6,8 @@ use std::path::PathBuf;
 use std::process::{Command, ExitCode};
 
 use fmu_build::{
-    check_exports, committed_model_description_path, fmu_path, glibc_baseline,
-    model_description, release_library_path, workspace_root, FmuContents,
+    check_exports, committed_model_description_path, fmu_path, glibc_baseline, model_description,
+    release_library_path, workspace_root, FmuContents,
 };
 use idle_rattle::transmission::TransmissionDef;
 
@@ -29,7 +29,9 @@ fn run() -> Result<(), String> {
         }
     }
     let root = workspace_root();
-    let cargo = std::env::var_os("CARGO").map(PathBuf::from).unwrap_or_else(|| "cargo".into());
+    let cargo = std::env::var_os("CARGO")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| "cargo".into());
     println!("fmu-build: building the cdylib: cargo build --release -p idle-rattle --lib");
     let status = Command::new(&cargo)
         .args(["build", "--release", "-p", "idle-rattle", "--lib"])

@@ -262,6 +262,129 @@ fn inspect(args: &[String], modes_only: bool) -> Result<(), String> {
     Ok(())
 }
 
-fn run(_args: &[String]) -> Result<(), String> {
-    Err("`run` is not available yet".into())
+/// `run`: the library driven exactly as the FMU drives it (same parameter mapping, same
+/// `Simulation` calls), for comparisons with any importer.
+fn run(args: &[String]) -> Result<(), String> {
+    use idle_rattle::fmi2::model::{load_transmission, Parameters};
+    use idle_rattle::fmi2::variables::{by_name, Causality, Slot, VarType, VARIABLES};
+    let (mut input, mut output) = (None, None);
+    let mut params = Parameters::default();
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        match a.as_str() {
+            "--input" => input = it.next().cloned(),
+            "--output" => output = it.next().cloned(),
+            "--set" => {
+                let kv = it.next().ok_or("--set needs NAME=VALUE")?;
+                let (k, v) = kv
+                    .split_once('=')
+                    .ok_or_else(|| format!("--set `{kv}`: expected NAME=VALUE"))?;
+                let var = by_name(k).ok_or_else(|| format!("--set: no variable named `{k}`"))?;
+                params.set_from_text(var, v)?;
+            }
+            other => return Err(format!("run: unknown argument `{other}`\n{USAGE}")),
+        }
+    }
+    let input = input.ok_or("run: --input IN.csv is required")?;
+    let output = output.ok_or("run: --output OUT.csv is required")?;
+    let text = std::fs::read_to_string(&input).map_err(|e| format!("{input}: {e}"))?;
+    let mut lines = text.lines().filter(|l| !l.trim().is_empty());
+    let header: Vec<&str> = lines
+        .next()
+        .ok_or_else(|| format!("{input}: empty file"))?
+        .split(',')
+        .map(str::trim)
+        .collect();
+    let col = |name: &str| header.iter().position(|h| *h == name);
+    let required = [
+        "time",
+        "input_shaft.angle",
+        "input_shaft.speed",
+        "input_shaft.acceleration",
+        "oil_temperature",
+    ];
+    let mut idx = [0usize; 5];
+    for (k, name) in required.iter().enumerate() {
+        idx[k] = col(name).ok_or_else(|| format!("{input}: missing column `{name}`"))?;
+    }
+    let jerk_col = col("input_shaft.jerk");
+    let mut rows: Vec<(f64, Inputs)> = Vec::new();
+    for (n, line) in lines.enumerate() {
+        let cells: Vec<&str> = line.split(',').map(str::trim).collect();
+        let num = |c: usize| -> Result<f64, String> {
+            cells
+                .get(c)
+                .and_then(|v| v.parse::<f64>().ok())
+                .ok_or_else(|| {
+                    format!(
+                        "{input}: row {}: bad number in column `{}`",
+                        n + 2,
+                        header[c]
+                    )
+                })
+        };
+        rows.push((
+            num(idx[0])?,
+            Inputs {
+                angle: num(idx[1])?,
+                speed: num(idx[2])?,
+                acceleration: num(idx[3])?,
+                oil_temperature: num(idx[4])?,
+                jerk: match jerk_col {
+                    Some(c) => num(c)?,
+                    None => 0.0,
+                },
+            },
+        ));
+    }
+    if rows.len() < 2 {
+        return Err(format!(
+            "{input}: need at least two rows (communication points)"
+        ));
+    }
+    let def = if std::path::Path::new(&params.transmission_file).is_file() {
+        TransmissionDef::load(std::path::Path::new(&params.transmission_file))
+            .map_err(|e| e.to_string())?
+    } else {
+        load_transmission(&params.transmission_file, None)?
+    };
+    let config = params.config(def).map_err(|e| e.to_string())?;
+    let mut sim = Simulation::new(config).map_err(|e| e.to_string())?;
+    sim.initialize(rows[0].0, &rows[0].1)
+        .map_err(|e| e.to_string())?;
+    let outputs: Vec<_> = VARIABLES
+        .iter()
+        .filter(|v| v.causality == Causality::Output)
+        .collect();
+    let mut csv = String::from("time");
+    for v in &outputs {
+        csv.push(',');
+        csv.push_str(&v.name.to_string());
+    }
+    csv.push('\n');
+    let write_row = |sim: &Simulation, csv: &mut String| {
+        let o = sim.outputs();
+        csv.push_str(&format!("{:?}", sim.time()));
+        for v in &outputs {
+            let Slot::Output(f) = v.slot else { continue };
+            let cell = match v.var_type {
+                VarType::Real => format!("{:?}", f.real(o, v.element).unwrap_or(f64::NAN)),
+                VarType::Integer => f.integer(o, v.element).unwrap_or(0).to_string(),
+                VarType::Boolean => u8::from(f.boolean(o, v.element).unwrap_or(false)).to_string(),
+                _ => String::new(),
+            };
+            csv.push(',');
+            csv.push_str(&cell);
+        }
+        csv.push('\n');
+    };
+    write_row(&sim, &mut csv);
+    for k in 0..rows.len() - 1 {
+        let t_next = rows[k + 1].0;
+        sim.advance(t_next, &rows[k].1)
+            .map_err(|e| format!("at t = {}: {e}", rows[k].0))?;
+        write_row(&sim, &mut csv);
+    }
+    std::fs::write(&output, csv).map_err(|e| format!("{output}: {e}"))?;
+    Ok(())
 }

@@ -22,7 +22,7 @@ use sys::{
     fmi2Real, fmi2Status, fmi2StatusKind, fmi2String, fmi2Type, fmi2ValueReference,
 };
 
-use super::instance::{mask, FmuState, InstantiateArgs, Instance};
+use super::instance::{mask, FmuState, Instance, InstantiateArgs};
 use super::logger::{Logger, Status};
 use super::model::IdleRattle;
 use super::state::SNAPSHOT_MAGIC;
@@ -266,12 +266,20 @@ pub unsafe extern "C" fn fmi2SetupExperiment(
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status {
-    unsafe { with_instance(c, "fmi2EnterInitializationMode", |i| i.enter_initialization_mode()) }
+    unsafe {
+        with_instance(c, "fmi2EnterInitializationMode", |i| {
+            i.enter_initialization_mode()
+        })
+    }
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status {
-    unsafe { with_instance(c, "fmi2ExitInitializationMode", |i| i.exit_initialization_mode()) }
+    unsafe {
+        with_instance(c, "fmi2ExitInitializationMode", |i| {
+            i.exit_initialization_mode()
+        })
+    }
 }
 
 #[no_mangle]
@@ -428,7 +436,10 @@ pub unsafe extern "C" fn fmi2SetString(
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2GetFMUstate(c: fmi2Component, FMUstate: *mut fmi2FMUstate) -> fmi2Status {
+pub unsafe extern "C" fn fmi2GetFMUstate(
+    c: fmi2Component,
+    FMUstate: *mut fmi2FMUstate,
+) -> fmi2Status {
     unsafe {
         with_instance(c, "fmi2GetFMUstate", |inst| {
             let Some(slot) = FMUstate.as_mut() else {
@@ -460,7 +471,10 @@ pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, FMUstate: fmi2FMUstat
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2FreeFMUstate(c: fmi2Component, FMUstate: *mut fmi2FMUstate) -> fmi2Status {
+pub unsafe extern "C" fn fmi2FreeFMUstate(
+    c: fmi2Component,
+    FMUstate: *mut fmi2FMUstate,
+) -> fmi2Status {
     unsafe {
         with_instance(c, "fmi2FreeFMUstate", |inst| {
             let Some(slot) = FMUstate.as_mut() else {
@@ -490,9 +504,11 @@ pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
     size: *mut usize,
 ) -> fmi2Status {
     unsafe {
-        with_instance(c, "fmi2SerializedFMUstateSize", |inst| match size.as_mut() {
-            Some(size) => inst.serialized_size(snapshot(FMUstate).map(|s| &*s), size),
-            None => bad_argument(inst, "fmi2SerializedFMUstateSize", "size"),
+        with_instance(c, "fmi2SerializedFMUstateSize", |inst| {
+            match size.as_mut() {
+                Some(size) => inst.serialized_size(snapshot(FMUstate).map(|s| &*s), size),
+                None => bad_argument(inst, "fmi2SerializedFMUstateSize", "size"),
+            }
         })
     }
 }
@@ -523,9 +539,10 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
 ) -> fmi2Status {
     unsafe {
         with_instance(c, "fmi2DeSerializeFMUstate", |inst| {
-            let (Some(bytes), Some(slot)) =
-                (slice_in(serializedState as *const u8, size), FMUstate.as_mut())
-            else {
+            let (Some(bytes), Some(slot)) = (
+                slice_in(serializedState as *const u8, size),
+                FMUstate.as_mut(),
+            ) else {
                 return bad_argument(inst, "fmi2DeSerializeFMUstate", "serializedState/FMUstate");
             };
             let (status, created) = inst.deserialize(bytes);
@@ -551,7 +568,14 @@ pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
     dvKnown: *const fmi2Real,
     dvUnknown: *mut fmi2Real,
 ) -> fmi2Status {
-    let _ = (vUnknown_ref, nUnknown, vKnown_ref, nKnown, dvKnown, dvUnknown);
+    let _ = (
+        vUnknown_ref,
+        nUnknown,
+        vKnown_ref,
+        nKnown,
+        dvKnown,
+        dvUnknown,
+    );
     unsafe {
         with_instance(c, "fmi2GetDirectionalDerivative", |inst| {
             inst.unsupported(

@@ -19,11 +19,14 @@ use std::path::PathBuf;
 
 use super::logger::{LogCategory, Logger, Status};
 use super::state::{self, ByteReader, ByteWriter, Snapshot, SNAPSHOT_MAGIC};
-use super::variables::{self, Causality, VarType, Variability, Variable};
 use super::types::fmi2CallbackFunctions;
+use super::variables::{self, Causality, VarType, Variability, Variable};
 
 /// Relative tolerance on communication points.
 pub const TIME_TOLERANCE: f64 = 1e-9;
+
+/// Name of the one function whose trace is written after its body.
+const SET_DEBUG_LOGGING: &str = "fmi2SetDebugLogging";
 
 /// Marks a live instance (best-effort check of the `fmi2Component` handed back by the master).
 pub const INSTANCE_MAGIC: u64 = 0x4944_4c45_5241_5454; // "IDLERATT"
@@ -148,11 +151,8 @@ pub mod mask {
         | Error.bit();
     pub const SET_REAL_INPUT_DERIVATIVES: u16 =
         Instantiated.bit() | InitializationMode.bit() | StepComplete.bit();
-    pub const GET_REAL_OUTPUT_DERIVATIVES: u16 = StepComplete.bit()
-        | StepFailed.bit()
-        | StepCanceled.bit()
-        | Terminated.bit()
-        | Error.bit();
+    pub const GET_REAL_OUTPUT_DERIVATIVES: u16 =
+        StepComplete.bit() | StepFailed.bit() | StepCanceled.bit() | Terminated.bit() | Error.bit();
     pub const DO_STEP: u16 = StepComplete.bit();
     pub const CANCEL_STEP: u16 = StepInProgress.bit();
     pub const GET_STATUS: u16 =
@@ -461,7 +461,8 @@ impl<M: FmuModel> Instance<M> {
         allowed: u16,
         body: impl FnOnce(&mut Self) -> Status,
     ) -> Status {
-        if self.logger.enabled(LogCategory::All) {
+        // fmi2SetDebugLogging traces itself under the settings it installs.
+        if function != SET_DEBUG_LOGGING && self.logger.enabled(LogCategory::All) {
             self.logger.trace(function);
         }
         let status = if self.layer.state.bit() & allowed == 0 {
@@ -504,9 +505,15 @@ impl<M: FmuModel> Instance<M> {
     }
 
     pub fn set_debug_logging(&mut self, logging_on: bool, categories: &[&str]) -> Status {
-        self.call("fmi2SetDebugLogging", mask::SET_DEBUG_LOGGING, |inst| {
+        self.call(SET_DEBUG_LOGGING, mask::SET_DEBUG_LOGGING, |inst| {
             match inst.logger.set_debug_logging(logging_on, categories) {
-                Ok(()) => Status::Ok,
+                Ok(()) => {
+                    // Traced under the settings just installed (see `call`).
+                    if inst.logger.enabled(LogCategory::All) {
+                        inst.logger.trace(SET_DEBUG_LOGGING);
+                    }
+                    Status::Ok
+                }
                 Err(e) => inst.fail(&e),
             }
         })
@@ -594,7 +601,12 @@ impl<M: FmuModel> Instance<M> {
         })
     }
 
-    fn variable(&self, function: &str, vr: u32, expected: &[VarType]) -> Result<&'static Variable, String> {
+    fn variable(
+        &self,
+        function: &str,
+        vr: u32,
+        expected: &[VarType],
+    ) -> Result<&'static Variable, String> {
         let var = variables::by_value_reference(vr).ok_or_else(|| {
             format!(
                 "{function}: unknown value reference {vr} (valid: 0..{})",
@@ -710,9 +722,13 @@ impl<M: FmuModel> Instance<M> {
     }
 
     pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Status {
-        self.get_values("fmi2GetReal", &[VarType::Real], vrs, values, |m, v, init| {
-            m.get_real(v, init)
-        })
+        self.get_values(
+            "fmi2GetReal",
+            &[VarType::Real],
+            vrs,
+            values,
+            |m, v, init| m.get_real(v, init),
+        )
     }
 
     pub fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> Status {
@@ -726,9 +742,13 @@ impl<M: FmuModel> Instance<M> {
     }
 
     pub fn get_boolean(&mut self, vrs: &[u32], values: &mut [i32]) -> Status {
-        self.get_values("fmi2GetBoolean", &[VarType::Boolean], vrs, values, |m, v, init| {
-            m.get_boolean(v, init).map(i32::from)
-        })
+        self.get_values(
+            "fmi2GetBoolean",
+            &[VarType::Boolean],
+            vrs,
+            values,
+            |m, v, init| m.get_boolean(v, init).map(i32::from),
+        )
     }
 
     /// `fmi2GetString`: the strings are kept in the instance until the next call;
@@ -942,7 +962,10 @@ impl<M: FmuModel> Instance<M> {
     }
 
     /// `fmi2GetFMUstate`: overwrite `existing` if given, else return a new snapshot.
-    pub fn get_fmu_state(&mut self, existing: Option<&mut FmuState<M>>) -> (Status, Option<Box<FmuState<M>>>) {
+    pub fn get_fmu_state(
+        &mut self,
+        existing: Option<&mut FmuState<M>>,
+    ) -> (Status, Option<Box<FmuState<M>>>) {
         let mut created = None;
         let status = self.call("fmi2GetFMUstate", mask::FMU_STATE, |inst| {
             let snapshot = Snapshot::new(inst.layer.clone(), inst.model.clone());
@@ -981,33 +1004,45 @@ impl<M: FmuModel> Instance<M> {
 
     /// `fmi2SerializedFMUstateSize`.
     pub fn serialized_size(&mut self, snapshot: Option<&FmuState<M>>, size: &mut usize) -> Status {
-        self.call("fmi2SerializedFMUstateSize", mask::FMU_STATE, |inst| match snapshot {
-            Some(s) if s.magic == SNAPSHOT_MAGIC => {
-                *size = inst.serialize_snapshot(s).len();
-                Status::Ok
-            }
-            _ => inst.fail("fmi2SerializedFMUstateSize: FMUstate is NULL or not a state of this FMU"),
-        })
+        self.call(
+            "fmi2SerializedFMUstateSize",
+            mask::FMU_STATE,
+            |inst| match snapshot {
+                Some(s) if s.magic == SNAPSHOT_MAGIC => {
+                    *size = inst.serialize_snapshot(s).len();
+                    Status::Ok
+                }
+                _ => inst.fail(
+                    "fmi2SerializedFMUstateSize: FMUstate is NULL or not a state of this FMU",
+                ),
+            },
+        )
     }
 
     /// `fmi2SerializeFMUstate` into `buffer`, whose length must be the serialised size.
     pub fn serialize(&mut self, snapshot: Option<&FmuState<M>>, buffer: &mut [u8]) -> Status {
-        self.call("fmi2SerializeFMUstate", mask::FMU_STATE, |inst| match snapshot {
-            Some(s) if s.magic == SNAPSHOT_MAGIC => {
-                let bytes = inst.serialize_snapshot(s);
-                if bytes.len() != buffer.len() {
-                    return inst.fail(&format!(
-                        "fmi2SerializeFMUstate: size = {} but the state needs {} bytes (ask \
+        self.call(
+            "fmi2SerializeFMUstate",
+            mask::FMU_STATE,
+            |inst| match snapshot {
+                Some(s) if s.magic == SNAPSHOT_MAGIC => {
+                    let bytes = inst.serialize_snapshot(s);
+                    if bytes.len() != buffer.len() {
+                        return inst.fail(&format!(
+                            "fmi2SerializeFMUstate: size = {} but the state needs {} bytes (ask \
                          fmi2SerializedFMUstateSize)",
-                        buffer.len(),
-                        bytes.len()
-                    ));
+                            buffer.len(),
+                            bytes.len()
+                        ));
+                    }
+                    buffer.copy_from_slice(&bytes);
+                    Status::Ok
                 }
-                buffer.copy_from_slice(&bytes);
-                Status::Ok
-            }
-            _ => inst.fail("fmi2SerializeFMUstate: FMUstate is NULL or not a state of this FMU"),
-        })
+                _ => {
+                    inst.fail("fmi2SerializeFMUstate: FMUstate is NULL or not a state of this FMU")
+                }
+            },
+        )
     }
 
     /// `fmi2DeSerializeFMUstate`: a new snapshot from bytes, rejected with the reason logged.
@@ -1050,7 +1085,10 @@ mod tests {
         for _ in 0..10_000 {
             sum += 1e-4;
         }
-        assert!((sum - 1.0).abs() > 1e-14, "the accumulated sum drifts: {sum}");
+        assert!(
+            (sum - 1.0).abs() > 1e-14,
+            "the accumulated sum drifts: {sum}"
+        );
         // A different step re-bases at the current time.
         let c2 = c.after(0.5);
         assert_eq!((c2.origin, c2.step, c2.count), (c.now(), 0.5, 1));

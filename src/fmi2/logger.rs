@@ -11,9 +11,12 @@
 //! - Categories ([`LOG_CATEGORIES`], also the `<LogCategories>` of the model description) are
 //!   switched by `fmi2SetDebugLogging`. A message of category `c` reaches the master when `c`
 //!   or `logAll` is enabled. At instantiation every category is enabled when `loggingOn` is
-//!   true; when it is false only `logStatusError` and `logStatusFatal` are (so the master
-//!   always learns why a call failed, as the Reference FMUs do), and the master can switch
-//!   those off too with `fmi2SetDebugLogging(fmi2False, ...)`.
+//!   true; when it is false only the status categories are (`logStatusWarning`,
+//!   `logStatusDiscard`, `logStatusError`, `logStatusFatal`: the master always learns why a
+//!   call did not return fmi2OK, as with the Reference FMUs), and the master can switch those
+//!   off too by naming them in `fmi2SetDebugLogging(fmi2False, ...)`. `loggingOn` is "debug
+//!   logging": the trace (`logAll`), the solver (`logSolver`) and the event (`logEvents`)
+//!   messages; see [`Logger::set_debug_logging`] for the rules.
 
 use std::ffi::{CStr, CString};
 
@@ -130,6 +133,17 @@ impl LogCategory {
             .map(|c| c.category)
     }
 
+    /// Whether this is one of the `logStatus...` categories.
+    pub fn is_status(self) -> bool {
+        matches!(
+            self,
+            LogCategory::StatusWarning
+                | LogCategory::StatusError
+                | LogCategory::StatusDiscard
+                | LogCategory::StatusFatal
+        )
+    }
+
     /// The category of a message whose status is `status` (non-OK statuses have their own).
     pub fn for_status(status: Status, otherwise: LogCategory) -> Self {
         match status {
@@ -207,8 +221,14 @@ impl Logger {
             None => (None, std::ptr::null_mut()),
         };
         let mut enabled = [logging_on; LOG_CATEGORIES.len()];
-        enabled[LogCategory::StatusError as usize] = true;
-        enabled[LogCategory::StatusFatal as usize] = true;
+        for status_category in [
+            LogCategory::StatusWarning,
+            LogCategory::StatusDiscard,
+            LogCategory::StatusError,
+            LogCategory::StatusFatal,
+        ] {
+            enabled[status_category as usize] = true;
+        }
         Self {
             callback,
             environment,
@@ -224,13 +244,14 @@ impl Logger {
             && (self.enabled[category as usize] || self.enabled[LogCategory::All as usize])
     }
 
-    /// `fmi2SetDebugLogging`: with no categories, `on` applies to every category; otherwise
-    /// to the listed ones. An unknown category name is an error (nothing is changed).
+    /// `fmi2SetDebugLogging`. The debug categories (`logAll`, `logSolver`, `logEvents`):
+    /// on with no list → all on; on with a list → exactly the listed ones on (FMI 2.0: "only
+    /// debug messages according to the categories argument shall be output"); off with no
+    /// list → all off; off with a list → the listed ones off. The status categories
+    /// (`logStatus...`) are switched only when listed by name (or all on with on and no
+    /// list), so that warnings and errors keep reaching the master unless it asks otherwise.
+    /// An unknown category name is an error (nothing is changed).
     pub fn set_debug_logging(&mut self, on: bool, categories: &[&str]) -> Result<(), String> {
-        if categories.is_empty() {
-            self.enabled = [on; LOG_CATEGORIES.len()];
-            return Ok(());
-        }
         let mut chosen = Vec::with_capacity(categories.len());
         for name in categories {
             match LogCategory::from_name(name) {
@@ -247,8 +268,17 @@ impl Logger {
                 }
             }
         }
-        for c in chosen {
-            self.enabled[c as usize] = on;
+        for info in LOG_CATEGORIES.iter() {
+            let c = info.category;
+            let listed = chosen.contains(&c);
+            let slot = &mut self.enabled[c as usize];
+            *slot = match (on, chosen.is_empty(), c.is_status()) {
+                (true, true, _) => true,
+                (true, false, false) => listed,
+                (false, true, false) => false,
+                (_, _, _) if listed => on,
+                (_, _, _) => *slot,
+            };
         }
         Ok(())
     }
@@ -338,5 +368,46 @@ mod tests {
         let before = l.enabled;
         assert!(l.set_debug_logging(true, &["logSolver", "nope"]).is_err());
         assert_eq!(l.enabled, before);
+    }
+
+    #[test]
+    fn set_debug_logging_semantics() {
+        use LogCategory::*;
+        let on = |l: &Logger| -> Vec<LogCategory> {
+            LOG_CATEGORIES
+                .iter()
+                .map(|c| c.category)
+                .filter(|&c| l.enabled[c as usize])
+                .collect()
+        };
+        let mut l = Logger::new(None, "x", false);
+        let status = vec![StatusWarning, StatusError, StatusDiscard, StatusFatal];
+        assert_eq!(on(&l), status, "loggingOn = false at instantiation");
+        assert_eq!(l.set_debug_logging(true, &[]), Ok(()));
+        assert_eq!(on(&l).len(), 7);
+        assert_eq!(l.set_debug_logging(true, &["logEvents"]), Ok(()));
+        assert_eq!(
+            on(&l),
+            [status.clone(), vec![Events]].concat(),
+            "only the listed debug one"
+        );
+        assert_eq!(l.set_debug_logging(false, &[]), Ok(()));
+        assert_eq!(on(&l), status, "debug off, status kept");
+        assert_eq!(l.set_debug_logging(false, &["logStatusWarning"]), Ok(()));
+        assert_eq!(on(&l), vec![StatusError, StatusDiscard, StatusFatal]);
+        assert_eq!(
+            l.set_debug_logging(true, &["logStatusWarning", "logSolver"]),
+            Ok(())
+        );
+        assert_eq!(
+            on(&l),
+            vec![
+                StatusWarning,
+                StatusError,
+                StatusDiscard,
+                StatusFatal,
+                Solver
+            ]
+        );
     }
 }

@@ -10,13 +10,13 @@
 //!
 //! No physics here: the model is reached only through [`crate::simulation::Simulation`].
 
-pub mod logger;
-pub mod variables;
 pub mod ffi;
 pub mod instance;
+pub mod logger;
 pub mod model;
 pub mod state;
 pub mod types;
+pub mod variables;
 
 pub use ffi::EXPORTED_FUNCTIONS;
 pub use variables::{guid, MODEL_IDENTIFIER, VARIABLES};

@@ -18,9 +18,7 @@ use super::variables::{
     VARIABLES,
 };
 use crate::error::Error;
-use crate::simulation::{
-    Config, FilmOptions, Inputs, Simulation, SolverMethod, Variant, PAIRS,
-};
+use crate::simulation::{Config, FilmOptions, Inputs, Simulation, SolverMethod, Variant, PAIRS};
 use crate::transmission::TransmissionDef;
 
 /// File name of the shipped reference transaxle (the start value of `transmission_file`).
@@ -90,6 +88,36 @@ impl Default for Parameters {
 }
 
 impl Parameters {
+    /// Set the parameter `var` from text (the CLI's `--set NAME=VALUE`): Real and Integer
+    /// values as numbers, Booleans as true/false/1/0, Strings verbatim. Range rules are
+    /// checked later, by [`Parameters::config`] and [`Simulation::new`].
+    pub fn set_from_text(&mut self, var: &Variable, text: &str) -> Result<(), String> {
+        let Slot::Parameter(field) = var.slot else {
+            return Err(format!("`{}` is not a parameter", var.name));
+        };
+        let bad = |what: &str| format!("`{}` = `{text}`: not {what}", var.name);
+        match var.var_type {
+            VarType::Real => {
+                let x: f64 = text.trim().parse().map_err(|_| bad("a number"))?;
+                self.set_real(field, var.element, x);
+            }
+            VarType::Integer | VarType::Enumeration => {
+                let x: i32 = text.trim().parse().map_err(|_| bad("an integer"))?;
+                self.set_integer(field, x);
+            }
+            VarType::Boolean => {
+                let x = match text.trim() {
+                    "true" | "1" => true,
+                    "false" | "0" => false,
+                    _ => return Err(bad("a Boolean (true/false/1/0)")),
+                };
+                self.set_boolean(field, x);
+            }
+            VarType::String => self.transmission_file = text.to_string(),
+        }
+        Ok(())
+    }
+
     fn set_real(&mut self, field: ParameterField, element: usize, value: f64) {
         match field {
             ParameterField::Backlash => {
@@ -191,11 +219,14 @@ impl Parameters {
 /// reference transaxle.
 pub fn load_transmission(name: &str, resources: Option<&Path>) -> Result<TransmissionDef, String> {
     if name.is_empty() {
-        return Err("`transmission_file` = \"\": must name a transmission definition (TOML)".into());
+        return Err(
+            "`transmission_file` = \"\": must name a transmission definition (TOML)".into(),
+        );
     }
     let path = Path::new(name);
     if path.is_absolute() {
-        return TransmissionDef::load(path).map_err(|e| format!("`transmission_file` = \"{name}\": {e}"));
+        return TransmissionDef::load(path)
+            .map_err(|e| format!("`transmission_file` = \"{name}\": {e}"));
     }
     match resources {
         Some(dir) => {
@@ -257,9 +288,14 @@ impl IdleRattle {
     /// Build (configure, initialise, eigen-analyse) the simulation if it is not built yet.
     fn ensure_built(&mut self) -> Result<&mut Built, String> {
         if self.built.is_none() {
-            let transmission =
-                load_transmission(&self.parameters.transmission_file, self.resources.as_deref())?;
-            let config = self.parameters.config(transmission).map_err(|e| e.to_string())?;
+            let transmission = load_transmission(
+                &self.parameters.transmission_file,
+                self.resources.as_deref(),
+            )?;
+            let config = self
+                .parameters
+                .config(transmission)
+                .map_err(|e| e.to_string())?;
             let mut simulation = Simulation::new(config).map_err(|e| e.to_string())?;
             simulation
                 .initialize(self.start_time, &self.inputs)
@@ -295,9 +331,12 @@ impl IdleRattle {
     ) -> Result<f64, String> {
         let set = match what {
             ReferenceValue::Backlash => self.parameters.backlash.get(element).copied().flatten(),
-            ReferenceValue::BoreClearance => {
-                self.parameters.bore_clearance.get(element).copied().flatten()
-            }
+            ReferenceValue::BoreClearance => self
+                .parameters
+                .bore_clearance
+                .get(element)
+                .copied()
+                .flatten(),
         };
         if let Some(v) = set {
             return Ok(v);
@@ -403,7 +442,11 @@ impl FmuModel for IdleRattle {
             },
             Slot::Calculated(CalculatedField::EigenFrequency) => {
                 match self.built(may_initialize)? {
-                    Some(b) => b.eigen_frequencies.get(var.element).copied().ok_or_else(missing),
+                    Some(b) => b
+                        .eigen_frequencies
+                        .get(var.element)
+                        .copied()
+                        .ok_or_else(missing),
                     None => Ok(0.0),
                 }
             }
@@ -516,7 +559,11 @@ impl FmuModel for IdleRattle {
             return Err(wrong_type(var, VarType::String));
         }
         if value.is_empty() {
-            return Err(value_error(var, "\"\"", "must name a transmission definition (TOML)"));
+            return Err(value_error(
+                var,
+                "\"\"",
+                "must name a transmission definition (TOML)",
+            ));
         }
         Ok(())
     }
@@ -578,7 +625,10 @@ impl FmuModel for IdleRattle {
             for pair in 0..PAIRS {
                 let before = impacts_before.get(pair).copied().unwrap_or(0);
                 let after = outputs.impacts.get(pair).copied().unwrap_or(0);
-                let name = crate::transmission::PAIR_NAMES.get(pair).copied().unwrap_or("?");
+                let name = crate::transmission::PAIR_NAMES
+                    .get(pair)
+                    .copied()
+                    .unwrap_or("?");
                 if after > before {
                     logger.log(
                         Status::Ok,
@@ -727,7 +777,10 @@ mod tests {
         assert_eq!(p.transmission_file, "reference-transaxle.toml");
         assert_eq!(p.backlash, [None; PAIRS]);
         assert_eq!(p.bore_clearance, [None; PAIRS]);
-        assert_eq!((p.dof, p.single_pair, p.flank_model, p.solver_method), (11, 5, 1, 1));
+        assert_eq!(
+            (p.dof, p.single_pair, p.flank_model, p.solver_method),
+            (11, 5, 1, 1)
+        );
         assert_eq!((p.fixed_step, p.tolerance), (1e-6, 1e-9));
         assert!(p.steady_film);
         assert_eq!(p.drive_film_fraction, 0.5);
@@ -765,10 +818,17 @@ mod tests {
     fn transmission_file_resolution() {
         let e = load_transmission("nope.toml", Some(Path::new("/nonexistent dir"))).err();
         let e = e.unwrap_or_default();
-        assert!(e.contains("nope.toml") && e.contains("/nonexistent dir"), "{e}");
-        let e = load_transmission("nope.toml", None).err().unwrap_or_default();
+        assert!(
+            e.contains("nope.toml") && e.contains("/nonexistent dir"),
+            "{e}"
+        );
+        let e = load_transmission("nope.toml", None)
+            .err()
+            .unwrap_or_default();
         assert!(e.contains("nope.toml") && e.contains("absolute"), "{e}");
-        let e = load_transmission("/abs/x%y.toml", None).err().unwrap_or_default();
+        let e = load_transmission("/abs/x%y.toml", None)
+            .err()
+            .unwrap_or_default();
         assert!(e.contains("/abs/x%y.toml"), "{e}");
         let e = load_transmission("", None).err().unwrap_or_default();
         assert!(e.contains("transmission_file"), "{e}");

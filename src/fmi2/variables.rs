@@ -380,12 +380,68 @@ pub struct Variable {
     pub slot: Slot,
 }
 
+/// Name pattern and multiplicity of a template: `base[index].member` for `count` elements.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Shape {
+    pub base: &'static str,
+    pub member: &'static str,
+    pub count: usize,
+    pub family: Family,
+}
+
+/// One unindexed variable.
+const fn scalar(name: &'static str) -> Shape {
+    Shape {
+        base: name,
+        member: "",
+        count: 1,
+        family: Family::Scalar,
+    }
+}
+
+/// `base[i].member`, i = 1..7 (pairs).
+const fn per_pair(base: &'static str, member: &'static str) -> Shape {
+    Shape {
+        base,
+        member,
+        count: crate::simulation::PAIRS,
+        family: Family::Pair,
+    }
+}
+
+/// `base[j].member`, j = 1, 2 (output shafts).
+const fn per_shaft(base: &'static str, member: &'static str) -> Shape {
+    Shape {
+        base,
+        member,
+        count: 2,
+        family: Family::Shaft,
+    }
+}
+
+/// `base[k].member`, k = 1..4 (bearings a..d).
+const fn per_bearing(base: &'static str, member: &'static str) -> Shape {
+    Shape {
+        base,
+        member,
+        count: BEARING_NAMES.len(),
+        family: Family::Bearing,
+    }
+}
+
+/// `base[k]`, k = 1..12 (modes).
+const fn per_mode(base: &'static str) -> Shape {
+    Shape {
+        base,
+        member: "",
+        count: 12,
+        family: Family::Mode,
+    }
+}
+
 impl Variable {
     const fn new(
-        base: &'static str,
-        member: &'static str,
-        count: usize,
-        family: Family,
+        shape: Shape,
         var_type: VarType,
         causality: Causality,
         slot: Slot,
@@ -405,14 +461,14 @@ impl Variable {
         };
         Self {
             name: VarName {
-                base,
+                base: shape.base,
                 index: None,
-                member,
+                member: shape.member,
             },
             value_reference: 0,
             element: 0,
-            count,
-            family,
+            count: shape.count,
+            family: shape.family,
             var_type,
             causality,
             variability,
@@ -429,16 +485,13 @@ impl Variable {
     }
 
     const fn input(
-        base: &'static str,
+        name: &'static str,
         field: InputField,
         start: f64,
         description: &'static str,
     ) -> Self {
         Self::new(
-            base,
-            "",
-            1,
-            Family::Scalar,
+            scalar(name),
             VarType::Real,
             Causality::Input,
             Slot::Input(field),
@@ -448,19 +501,13 @@ impl Variable {
     }
 
     const fn output(
-        base: &'static str,
-        member: &'static str,
-        count: usize,
-        family: Family,
+        shape: Shape,
         var_type: VarType,
         field: OutputField,
         description: &'static str,
     ) -> Self {
         Self::new(
-            base,
-            member,
-            count,
-            family,
+            shape,
             var_type,
             Causality::Output,
             Slot::Output(field),
@@ -469,20 +516,14 @@ impl Variable {
     }
 
     const fn parameter(
-        base: &'static str,
-        member: &'static str,
-        count: usize,
-        family: Family,
+        shape: Shape,
         var_type: VarType,
         field: ParameterField,
         start: Start,
         description: &'static str,
     ) -> Self {
         Self::new(
-            base,
-            member,
-            count,
-            family,
+            shape,
             var_type,
             Causality::Parameter,
             Slot::Parameter(field),
@@ -560,9 +601,7 @@ pub const SOLVER_METHOD_TYPE: &str = "SolverMethod";
 /// order of `<ModelStructure><Outputs>`), parameters, calculated parameters.
 pub const TEMPLATES: &[Variable] =
     &{
-        use Family::{Bearing, Mode, Pair, Scalar, Shaft};
         use VarType::{Boolean, Integer, Real};
-        const P: usize = crate::simulation::PAIRS;
         [
         // ---- inputs --------------------------------------------------------------------
         Variable::input(
@@ -605,91 +644,91 @@ pub const TEMPLATES: &[Variable] =
         .unit("degC")
         .range(-50.0, 200.0),
         // ---- outputs -------------------------------------------------------------------
-        Variable::output("wheel", "acceleration", P, Pair, Real, OutputField::WheelAcceleration,
+        Variable::output(per_pair("wheel", "acceleration"), Real, OutputField::WheelAcceleration,
             "Angular acceleration of the loose wheel")
         .unit("rad/s2"),
-        Variable::output("wheel", "speed", P, Pair, Real, OutputField::WheelSpeed,
+        Variable::output(per_pair("wheel", "speed"), Real, OutputField::WheelSpeed,
             "Angular speed of the loose wheel")
         .unit("rad/s")
         .display("rpm"),
-        Variable::output("wheel", "angle", P, Pair, Real, OutputField::WheelAngle,
+        Variable::output(per_pair("wheel", "angle"), Real, OutputField::WheelAngle,
             "Angle of the loose wheel")
         .unit("rad"),
-        Variable::output("mesh", "film_thickness", P, Pair, Real, OutputField::DriveFilm,
+        Variable::output(per_pair("mesh", "film_thickness"), Real, OutputField::DriveFilm,
             "Drive-flank film thickness at the end of the interval (normal plane)")
         .unit("m")
         .display("um"),
-        Variable::output("mesh", "coast_film_thickness", P, Pair, Real, OutputField::CoastFilm,
+        Variable::output(per_pair("mesh", "coast_film_thickness"), Real, OutputField::CoastFilm,
             "Coast-flank film thickness at the end of the interval (single-film model: equals \
              the drive film)")
         .unit("m")
         .display("um"),
-        Variable::output("mesh", "min_film_thickness", P, Pair, Real, OutputField::MinDriveFilm,
+        Variable::output(per_pair("mesh", "min_film_thickness"), Real, OutputField::MinDriveFilm,
             "Minimum drive-flank film thickness over the last communication interval")
         .unit("m")
         .display("um"),
-        Variable::output("mesh", "min_coast_film_thickness", P, Pair, Real,
+        Variable::output(per_pair("mesh", "min_coast_film_thickness"), Real,
             OutputField::MinCoastFilm,
             "Minimum coast-flank film thickness over the last communication interval")
         .unit("m")
         .display("um"),
-        Variable::output("mesh", "force", P, Pair, Real, OutputField::FilmForce,
+        Variable::output(per_pair("mesh", "force"), Real, OutputField::FilmForce,
             "Net normal film force, drive minus coast, summed over the teeth in contact")
         .unit("N"),
-        Variable::output("mesh", "friction_force", P, Pair, Real, OutputField::FrictionForce,
+        Variable::output(per_pair("mesh", "friction_force"), Real, OutputField::FrictionForce,
             "Flank friction force summed over teeth and flanks (eq. 3.40)")
         .unit("N"),
-        Variable::output("mesh", "drag_torque", P, Pair, Real, OutputField::DragTorque,
+        Variable::output(per_pair("mesh", "drag_torque"), Real, OutputField::DragTorque,
             "Petrov bore drag torque on the loose wheel (eq. 3.27)")
         .unit("N.m"),
-        Variable::output("mesh", "rattle_ratio", P, Pair, Real, OutputField::RattleRatio,
+        Variable::output(per_pair("mesh", "rattle_ratio"), Real, OutputField::RattleRatio,
             "Rattle ratio: inertia torque over drag torque (rattle when above 1)")
         .unit("1"),
-        Variable::output("mesh", "squeeze_to_roll", P, Pair, Real, OutputField::SqueezeToRoll,
+        Variable::output(per_pair("mesh", "squeeze_to_roll"), Real, OutputField::SqueezeToRoll,
             "Squeeze-to-roll ratio of the film (eq. 6.1), the larger of the two flanks")
         .unit("1"),
-        Variable::output("mesh", "impacts", P, Pair, Integer, OutputField::Impacts,
+        Variable::output(per_pair("mesh", "impacts"), Integer, OutputField::Impacts,
             "Number of impacts since initialisation (squeeze-dominated film closures)"),
-        Variable::output("mesh", "regime_warning", P, Pair, Boolean, OutputField::RegimeWarning,
+        Variable::output(per_pair("mesh", "regime_warning"), Boolean, OutputField::RegimeWarning,
             "True when the film fell below the isoviscous-hydrodynamic validity threshold \
              (1 um) during the last interval"),
-        Variable::output("shaft", "x", 2, Shaft, Real, OutputField::ShaftX,
+        Variable::output(per_shaft("shaft", "x"), Real, OutputField::ShaftX,
             "Lateral displacement of the output shaft, x direction")
         .unit("m")
         .display("um"),
-        Variable::output("shaft", "y", 2, Shaft, Real, OutputField::ShaftY,
+        Variable::output(per_shaft("shaft", "y"), Real, OutputField::ShaftY,
             "Lateral displacement of the output shaft, y direction")
         .unit("m")
         .display("um"),
-        Variable::output("bearing", "force_x", 4, Bearing, Real, OutputField::BearingForceX,
+        Variable::output(per_bearing("bearing", "force_x"), Real, OutputField::BearingForceX,
             "Tapered roller bearing force, x component (eq. 4.21)")
         .unit("N"),
-        Variable::output("bearing", "force_y", 4, Bearing, Real, OutputField::BearingForceY,
+        Variable::output(per_bearing("bearing", "force_y"), Real, OutputField::BearingForceY,
             "Tapered roller bearing force, y component (eq. 4.21)")
         .unit("N"),
-        Variable::output("input_shaft.reaction_torque", "", 1, Scalar, Real,
+        Variable::output(scalar("input_shaft.reaction_torque"), Real,
             OutputField::InputReactionTorque,
             "Reaction torque of all meshes on the input shaft")
         .unit("N.m"),
-        Variable::output("oil_viscosity", "", 1, Scalar, Real, OutputField::OilViscosity,
+        Variable::output(scalar("oil_viscosity"), Real, OutputField::OilViscosity,
             "Dynamic viscosity of the oil at the input temperature")
         .unit("Pa.s")
         .display("mPa.s"),
-        Variable::output("solver.substeps", "", 1, Scalar, Integer, OutputField::Substeps,
+        Variable::output(scalar("solver.substeps"), Integer, OutputField::Substeps,
             "Integrator substeps taken in the last communication interval (diagnostic)"),
         // ---- parameters ----------------------------------------------------------------
-        Variable::parameter("transmission_file", "", 1, Scalar, VarType::String,
+        Variable::parameter(scalar("transmission_file"), VarType::String,
             ParameterField::TransmissionFile, Start::String("reference-transaxle.toml"),
             "Transmission definition (TOML): a bare file name is looked up in the FMU's \
              resources directory, an absolute path is used as is"),
-        Variable::parameter("mesh", "backlash", P, Pair, Real, ParameterField::Backlash,
+        Variable::parameter(per_pair("mesh", "backlash"), Real, ParameterField::Backlash,
             Start::Reference(ReferenceValue::Backlash),
             "Normal backlash: replaces the transmission file's value only when set; the \
              start value is the reference transaxle's")
         .unit("m")
         .display("um")
         .range(1e-6, 1e-3),
-        Variable::parameter("mesh", "bore_clearance", P, Pair, Real,
+        Variable::parameter(per_pair("mesh", "bore_clearance"), Real,
             ParameterField::BoreClearance, Start::Reference(ReferenceValue::BoreClearance),
             "Radial clearance of the loose wheel's bore (Petrov drag): replaces the \
              transmission file's value only when set; the start value is the reference \
@@ -697,47 +736,47 @@ pub const TEMPLATES: &[Variable] =
         .unit("m")
         .display("um")
         .range(1e-7, 1e-3),
-        Variable::parameter("model.dof", "", 1, Scalar, Integer, ParameterField::ModelDof,
+        Variable::parameter(scalar("model.dof"), Integer, ParameterField::ModelDof,
             Start::Integer(11),
             "Model variant: 11 (seven wheels and both output shafts, section 4.3), 7 (wheels \
              only, shafts held, section 4.2) or 1 (one pair, section 3.2)")
         .range(1.0, 11.0),
-        Variable::parameter("model.single_pair", "", 1, Scalar, Integer,
+        Variable::parameter(scalar("model.single_pair"), Integer,
             ParameterField::SinglePair, Start::Integer(5),
             "Pair integrated by the 1-DOF variant: 1..7 = 1st..6th, reverse")
         .range(1.0, 7.0),
-        Variable::parameter("model.flank_model", "", 1, Scalar, VarType::Enumeration,
+        Variable::parameter(scalar("model.flank_model"), VarType::Enumeration,
             ParameterField::FlankModel, Start::Integer(1),
             "Film model: two_flank (drive and coast films sharing the backlash) or \
              thesis_single_film (the printed eq. 3.23/3.24)")
         .declared(FLANK_MODEL_TYPE),
-        Variable::parameter("solver.method", "", 1, Scalar, VarType::Enumeration,
+        Variable::parameter(scalar("solver.method"), VarType::Enumeration,
             ParameterField::SolverMethod, Start::Integer(1),
             "Integrator: adaptive (implicit Newmark with error control) or thesis_fixed_step \
              (Newmark linear acceleration, fixed step, section 3.7)")
         .declared(SOLVER_METHOD_TYPE),
-        Variable::parameter("solver.fixed_step", "", 1, Scalar, Real, ParameterField::FixedStep,
+        Variable::parameter(scalar("solver.fixed_step"), Real, ParameterField::FixedStep,
             Start::Real(1e-6), "Substep of the thesis fixed-step scheme")
         .unit("s")
         .range(1e-9, 1e-4),
-        Variable::parameter("solver.tolerance", "", 1, Scalar, Real, ParameterField::Tolerance,
+        Variable::parameter(scalar("solver.tolerance"), Real, ParameterField::Tolerance,
             Start::Real(1e-9),
             "Local error tolerance on displacements (normal-plane gap for wheels, metres for \
              shafts); thesis mode: the convergence criterion of eq. 3.41")
         .unit("m")
         .range(1e-15, 1e-6),
-        Variable::parameter("initial.steady_film", "", 1, Scalar, Boolean,
+        Variable::parameter(scalar("initial.steady_film"), Boolean,
             ParameterField::SteadyFilm, Start::Boolean(true),
             "Start every pair at the steady film of the initial speed and temperature (false: \
              use initial.drive_film_fraction)"),
-        Variable::parameter("initial.drive_film_fraction", "", 1, Scalar, Real,
+        Variable::parameter(scalar("initial.drive_film_fraction"), Real,
             ParameterField::DriveFilmFraction, Start::Real(0.5),
             "Initial drive-flank film as a fraction of the backlash (0.5 = wheel centred), used \
              when initial.steady_film = false")
         .unit("1")
         .range(0.01, 0.99),
         // ---- calculated parameters -----------------------------------------------------
-        Variable::new("eigen.frequency", "", 12, Mode, Real, Causality::CalculatedParameter,
+        Variable::new(per_mode("eigen.frequency"), Real, Causality::CalculatedParameter,
             Slot::Calculated(CalculatedField::EigenFrequency),
             "Undamped natural frequency of the linearised 12-DOF model at the initial \
              operating point, ascending (section 4.5)")
@@ -747,10 +786,12 @@ pub const TEMPLATES: &[Variable] =
 
 /// Filler for the expansion buffer (never visible: every slot is overwritten).
 const PLACEHOLDER: Variable = Variable::new(
-    "",
-    "",
-    0,
-    Family::Scalar,
+    Shape {
+        base: "",
+        member: "",
+        count: 0,
+        family: Family::Scalar,
+    },
     VarType::Real,
     Causality::Output,
     Slot::Output(OutputField::OilViscosity),
@@ -1073,24 +1114,51 @@ pub fn guid() -> String {
     ] {
         h.field(text);
     }
-    h.field(&format!(
-        "{DEFAULT_START_TIME:?}|{DEFAULT_STOP_TIME:?}|{DEFAULT_STEP_SIZE:?}|{PROVIDES_DIRECTIONAL_DERIVATIVE}"
-    ));
+    for x in [DEFAULT_START_TIME, DEFAULT_STOP_TIME, DEFAULT_STEP_SIZE] {
+        h.field(&real_text(x));
+    }
+    h.field(if PROVIDES_DIRECTIONAL_DERIVATIVE {
+        "true"
+    } else {
+        "false"
+    });
     for (name, value) in CO_SIMULATION_FLAGS {
         h.field(name);
         h.field(value);
     }
     for v in VARIABLES.iter() {
-        h.field(&format!("{v:?}"));
+        h.field(&canonical_variable(v));
     }
     for u in UNITS.iter() {
-        h.field(&format!("{u:?}"));
+        let b = u.base;
+        h.field(&format!(
+            "{}|{} {} {} {} {}|{}|{}",
+            u.name,
+            b.kg,
+            b.m,
+            b.s,
+            b.k,
+            b.rad,
+            real_text(b.factor),
+            real_text(b.offset)
+        ));
+        for d in u.display_units {
+            h.field(&format!(
+                "{}|{}|{}",
+                d.name,
+                real_text(d.factor),
+                real_text(d.offset)
+            ));
+        }
     }
     for t in ENUMERATION_TYPES.iter() {
-        h.field(&format!("{t:?}"));
+        h.field(&format!("{}|{}", t.name, t.description));
+        for i in t.items {
+            h.field(&format!("{}|{}|{}", i.name, i.value, i.description));
+        }
     }
     for c in super::logger::LOG_CATEGORIES.iter() {
-        h.field(&format!("{c:?}"));
+        h.field(&format!("{}|{}", c.name.to_string_lossy(), c.description));
     }
     h.field(crate::transmission::REFERENCE_TOML);
     let x = h.finish();
@@ -1102,6 +1170,51 @@ pub fn guid() -> String {
         (x >> 48) as u16,
         x & 0xffff_ffff_ffff
     )
+}
+
+/// Exact text of a Real (its bit pattern), for fingerprints.
+fn real_text(x: f64) -> String {
+    format!("{:016x}", x.to_bits())
+}
+
+/// Every field of a record as text, for the GUID.
+fn canonical_variable(v: &Variable) -> String {
+    let opt_real = |x: Option<f64>| x.map(real_text).unwrap_or_else(|| "-".into());
+    let start = match v.start {
+        Start::None => "-".to_string(),
+        Start::Real(x) => format!("R{}", real_text(x)),
+        Start::Integer(i) => format!("I{i}"),
+        Start::Boolean(b) => format!("B{b}"),
+        Start::String(s) => format!("S{s}"),
+        Start::Reference(ReferenceValue::Backlash) => "ref:backlash".into(),
+        Start::Reference(ReferenceValue::BoreClearance) => "ref:bore_clearance".into(),
+    };
+    let slot = match v.slot {
+        Slot::Input(f) => format!("input:{f:?}"),
+        Slot::Output(f) => format!("output:{f:?}"),
+        Slot::Parameter(f) => format!("parameter:{f:?}"),
+        Slot::Calculated(f) => format!("calculated:{f:?}"),
+    };
+    [
+        v.full_name(),
+        v.value_reference.to_string(),
+        v.element.to_string(),
+        v.count.to_string(),
+        format!("{:?}", v.family),
+        v.var_type.xml_name().into(),
+        v.causality.xml_name().into(),
+        v.variability.xml_name().into(),
+        v.initial.map_or("-", Initial::xml_name).into(),
+        start,
+        v.unit.unwrap_or("-").into(),
+        v.display_unit.unwrap_or("-").into(),
+        opt_real(v.min),
+        opt_real(v.max),
+        v.description.into(),
+        v.declared_type.unwrap_or("-").into(),
+        slot,
+    ]
+    .join("|")
 }
 
 #[cfg(test)]
@@ -1188,25 +1301,26 @@ mod tests {
     #[test]
     fn legal_causality_variability_initial_triples() {
         for v in VARIABLES.iter() {
-            let ok = match (v.causality, v.variability, v.initial) {
+            let ok = matches!(
+                (v.causality, v.variability, v.initial),
                 (
                     Causality::Parameter,
                     Variability::Fixed | Variability::Tunable,
-                    Some(Initial::Exact),
-                ) => true,
-                (
+                    Some(Initial::Exact)
+                ) | (
                     Causality::CalculatedParameter,
                     Variability::Fixed | Variability::Tunable,
-                    Some(Initial::Calculated),
-                ) => true,
-                (Causality::Input, Variability::Continuous | Variability::Discrete, None) => true,
-                (
+                    Some(Initial::Calculated)
+                ) | (
+                    Causality::Input,
+                    Variability::Continuous | Variability::Discrete,
+                    None
+                ) | (
                     Causality::Output,
                     Variability::Continuous | Variability::Discrete,
-                    Some(Initial::Calculated),
-                ) => true,
-                _ => false,
-            };
+                    Some(Initial::Calculated)
+                )
+            );
             assert!(ok, "{}: illegal triple", v.full_name());
             let has_start = !matches!(v.start, Start::None);
             let needs_start =

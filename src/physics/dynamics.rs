@@ -154,6 +154,28 @@ pub struct Dynamics {
     pub diagnostics: Diagnostics,
 }
 
+/// The generalized forces of one evaluation split by origin, and the input reaction torque
+/// (see [`Diagnostics`]).
+#[derive(Default)]
+struct ForceSplit {
+    q_film: [f64; N],
+    q_drag: [f64; N],
+    q_friction: [f64; N],
+    q_bearing: [f64; N],
+    input_reaction_torque: f64,
+}
+
+/// A bearing's restoring force and, if `jacobian`, its slope (else 0, and the slope is not
+/// computed: eq. 4.16–4.21 through [`Bearing::force`]).
+#[inline]
+fn bearing_force_law(bearing: &Bearing, d: f64, jacobian: bool) -> (f64, f64) {
+    if jacobian {
+        bearing.force(d)
+    } else {
+        (bearing.force(d).0, 0.0)
+    }
+}
+
 /// Thesis order index of the coordinate that drives `pair`'s pinion, if it is a coordinate.
 #[inline]
 fn pinion_coordinate(p: &PairModel) -> Option<usize> {
@@ -340,12 +362,47 @@ impl Dynamics {
     pub fn contacts(&self, i: usize, pinion_angle: f64) -> (ContactSet, ContactSet) {
         let g = &self.pairs[i].geometry;
         let angle = self.film.frozen_mesh_angle.unwrap_or(pinion_angle);
-        let drive = g.contacts(angle);
-        let coast = match self.film.flank {
-            FlankModel::TwoFlank => g.contacts(-angle),
-            FlankModel::SingleFilm => ContactSet::default(),
-        };
-        (drive, coast)
+        match self.film.flank {
+            FlankModel::TwoFlank => {
+                // Eq. 3.6 for ±φ_p with one remainder (bit for bit two `contacts` calls).
+                let (drive_phase, coast_phase) = g.mirrored_mesh_phases(angle);
+                (
+                    g.contacts_at_phase(drive_phase),
+                    g.contacts_at_phase(coast_phase),
+                )
+            }
+            FlankModel::SingleFilm => (g.contacts(angle), ContactSet::default()),
+        }
+    }
+
+    /// The sums of eq. 3.19–3.22 of the drive and coast flanks of pair `i` at pinion angle φ_p
+    /// and speeds ω_p, ω_w: bit for bit `FlankSums::new` of the two sets of
+    /// [`Dynamics::contacts`], without building them (coast: zero sums in the single-film
+    /// model).
+    #[inline]
+    fn flank_sums(
+        &self,
+        i: usize,
+        pinion_angle: f64,
+        cos_bb: f64,
+        w_p: f64,
+        w_w: f64,
+    ) -> (FlankSums, FlankSums) {
+        let g = &self.pairs[i].geometry;
+        let angle = self.film.frozen_mesh_angle.unwrap_or(pinion_angle);
+        match self.film.flank {
+            FlankModel::TwoFlank => {
+                let (drive_phase, coast_phase) = g.mirrored_mesh_phases(angle);
+                (
+                    FlankSums::at_phase(g, drive_phase, cos_bb, w_p, w_w),
+                    FlankSums::at_phase(g, coast_phase, cos_bb, w_p, w_w),
+                )
+            }
+            FlankModel::SingleFilm => (
+                FlankSums::at_phase(g, g.mesh_phase(angle), cos_bb, w_p, w_w),
+                FlankSums::default(),
+            ),
+        }
     }
 
     /// Evaluate Q(t, q, q̇) and optionally its Jacobians; records [`Diagnostics`].
@@ -364,12 +421,15 @@ impl Dynamics {
             out.d_force_dq = Matrix::zeros();
             out.d_force_dv = Matrix::zeros();
         }
-        let mut diag = Diagnostics::default();
+        // Generalized forces by origin and the input reaction, accumulated here and stored in
+        // `self.diagnostics` at the end (the per-mesh entries are written in place).
+        let mut split = ForceSplit::default();
         let two_flank = self.film.flank == FlankModel::TwoFlank;
         let full = self.variant == Variant::Full;
         for i in 0..PAIRS {
             let p = &self.pairs[i];
             if !p.active {
+                self.diagnostics.mesh[i] = MeshState::default();
                 continue;
             }
             let g = &p.geometry;
@@ -390,16 +450,13 @@ impl Dynamics {
                 });
             }
             let w_w = v[i];
-            let cos_bb = g.base_helix_angle.cos();
-            let (cd, cc) = self.contacts(i, phi_p);
-            let sums_d = FlankSums::new(&cd, cos_bb, w_p, w_w);
+            let cos_bb = g.cos_base_helix();
+            let (sums_d, sums_c) = self.flank_sums(i, phi_p, cos_bb, w_p, w_w);
             let fd = film_force(&sums_d, eta, g.contact_line_length, hd, rd);
-            let (sums_c, fc) = if two_flank {
-                let sc = FlankSums::new(&cc, cos_bb, w_p, w_w);
-                let f = film_force(&sc, eta, g.contact_line_length, hc, rc);
-                (sc, f)
+            let fc = if two_flank {
+                film_force(&sums_c, eta, g.contact_line_length, hc, rc)
             } else {
-                (FlankSums::default(), FilmForce::default())
+                FilmForce::default()
             };
             // Transverse film force, eq. 3.26 (both flanks), and its generalized force W_t ∂s/∂q.
             let c = g.gap_factor;
@@ -409,25 +466,26 @@ impl Dynamics {
             let pc = pinion_coordinate(p);
             let q_film_w = f_t * r_w;
             out.force[i] += q_film_w;
-            diag.q_film[i] += q_film_w;
+            split.q_film[i] += q_film_w;
             if let Some(j) = pc {
                 out.force[j] -= f_t * r_p;
-                diag.q_film[j] -= f_t * r_p;
+                split.q_film[j] -= f_t * r_p;
             } else {
-                diag.input_reaction_torque -= f_t * r_p;
+                split.input_reaction_torque -= f_t * r_p;
             }
             // Radial component, eq. 4.8 with both flanks (errata 4).
-            let w_r = -(fd.force + fc.force) * g.normal_pressure_angle.sin();
+            let sin_an = g.sin_normal_pressure();
+            let w_r = -(fd.force + fc.force) * sin_an;
             if full {
                 for k in 0..4 {
                     let qk = f_t * p.ds_dshaft[k] + w_r * p.radial_dir[k];
                     out.force[SHAFT0 + k] += qk;
-                    diag.q_film[SHAFT0 + k] += qk;
+                    split.q_film[SHAFT0 + k] += qk;
                 }
             }
             // Flank friction, eq. 3.40 and 3.3 (transverse component F sin α_t), resisting the
             // wheel's rotation; the reaction acts on the pinion.
-            let sin_at = g.working_pressure_angle.sin();
+            let sin_at = g.sin_working_pressure();
             let sign_w = if w_w >= 0.0 { 1.0 } else { -1.0 };
             let (fr, fr_dh_d, fr_dh_c, fr_dwp, fr_dww) = if self.film.flank_friction {
                 let kf = std::f64::consts::PI * eta * g.contact_line_length;
@@ -451,18 +509,18 @@ impl Dynamics {
             };
             let fric_torque = -sign_w * fr * sin_at * r_w;
             out.force[i] += fric_torque;
-            diag.q_friction[i] += fric_torque;
+            split.q_friction[i] += fric_torque;
             if let Some(j) = pc {
                 out.force[j] += sign_w * fr * sin_at * r_p;
-                diag.q_friction[j] += sign_w * fr * sin_at * r_p;
+                split.q_friction[j] += sign_w * fr * sin_at * r_p;
             } else {
-                diag.input_reaction_torque += sign_w * fr * sin_at * r_p;
+                split.input_reaction_torque += sign_w * fr * sin_at * r_p;
             }
             // Petrov drag, eq. 3.27–3.28 (output shafts at rest at idle).
             let c_drag = p.drag_per_viscosity * eta;
             let drag = -c_drag * w_w;
             out.force[i] += drag;
-            diag.q_drag[i] += drag;
+            split.q_drag[i] += drag;
 
             if jacobian {
                 // ∂s/∂q (= ∂ṡ/∂q̇): sparse.
@@ -517,7 +575,6 @@ impl Dynamics {
                 let wc_wp = fc.d_req_u * sums_c.req_u_d_wp;
                 // Rows that receive the transverse force (with coefficient ∂s/∂q_row) and the
                 // radial force (coefficient −sin α_n radial_dir).
-                let sin_an = g.normal_pressure_angle.sin();
                 let mut rows_t = [(0usize, 0.0f64, 0.0f64); 6]; // (row, transverse coef, radial coef)
                 let mut nr = 0;
                 for &(r, coef) in &ds[..nds] {
@@ -575,7 +632,7 @@ impl Dynamics {
                 out.d_force_dv[(i, i)] -= c_drag;
             }
 
-            diag.mesh[i] = MeshState {
+            self.diagnostics.mesh[i] = MeshState {
                 drive_film: hd,
                 coast_film: hc,
                 drive_film_rate: rd,
@@ -591,17 +648,26 @@ impl Dynamics {
             };
         }
         // Bearings, eq. 4.3–4.6 and 4.16–4.21 (restoring; see module doc).
+        let mut bearing_force = [0.0; 8];
         if full {
             for shaft in 0..2 {
+                // The two bearings of a shaft see the same displacement: when their laws are
+                // equal (as in the reference transaxle) the second force is the first.
+                let same_law = self.bearings[2 * shaft] == self.bearings[2 * shaft + 1];
                 for dir in 0..2 {
                     let coord = SHAFT0 + 2 * shaft + dir;
                     let d = q[coord];
+                    let mut previous = None;
                     for b in 0..2 {
                         let k = 2 * shaft + b;
-                        let (f, df) = self.bearings[k].force(d);
+                        let (f, df) = match previous {
+                            Some(result) if same_law => result,
+                            _ => bearing_force_law(&self.bearings[k], d, jacobian),
+                        };
+                        previous = Some((f, df));
                         out.force[coord] += f;
-                        diag.q_bearing[coord] += f;
-                        diag.bearing_force[2 * k + dir] = f;
+                        split.q_bearing[coord] += f;
+                        bearing_force[2 * k + dir] = f;
                         if jacobian {
                             out.d_force_dq[(coord, coord)] += df;
                         }
@@ -609,7 +675,13 @@ impl Dynamics {
                 }
             }
         }
-        self.diagnostics = diag;
+        let diag = &mut self.diagnostics;
+        diag.bearing_force = bearing_force;
+        diag.input_reaction_torque = split.input_reaction_torque;
+        diag.q_film = split.q_film;
+        diag.q_drag = split.q_drag;
+        diag.q_friction = split.q_friction;
+        diag.q_bearing = split.q_bearing;
         Ok(())
     }
 
@@ -622,7 +694,7 @@ impl Dynamics {
         let g = &p.geometry;
         let b = p.backlash;
         let w_w = pinion_speed * g.ratio();
-        let cos_bb = g.base_helix_angle.cos();
+        let cos_bb = g.cos_base_helix();
         let angle = self.film.frozen_mesh_angle.unwrap_or(mesh_angle);
         let cd = g.contacts(angle);
         let two_flank = self.film.flank == FlankModel::TwoFlank;
@@ -637,7 +709,7 @@ impl Dynamics {
         let lcl = g.contact_line_length;
         let c = g.gap_factor;
         let r_w = g.wheel_pitch_radius;
-        let sin_at = g.working_pressure_angle.sin();
+        let sin_at = g.sin_working_pressure();
         let drag = p.drag_per_viscosity * eta * w_w;
         let kf = std::f64::consts::PI * eta * lcl;
         let balance = |h: f64| {

@@ -14,7 +14,7 @@
 //! cavitation, the same boundary condition the thesis uses for friction in 3.6.2), so W is
 //! clamped at zero if the entraining velocity turns negative.
 
-use super::mesh::ContactSet;
+use super::mesh::{ContactSet, PairGeometry, ToothContact};
 
 /// Per-flank sums over the teeth in contact that the film force needs. Computed once per
 /// evaluation from the contact set and the speeds.
@@ -43,26 +43,60 @@ impl FlankSums {
         let mut s = FlankSums::default();
         let n = contacts.count.min(contacts.teeth.len());
         for tooth in &contacts.teeth[..n] {
-            let r = tooth.r_eq;
-            let sr = r.sqrt();
-            // eq. 3.19–3.21
-            s.req_u +=
-                0.5 * cos_base_helix * r * (omega_p * tooth.rho_pinion + omega_w * tooth.rho_wheel);
-            s.req_u_d_wp += 0.5 * cos_base_helix * r * tooth.rho_pinion;
-            s.req_u_d_ww += 0.5 * cos_base_helix * r * tooth.rho_wheel;
-            s.req_15 += r * sr;
-            // eq. 3.22
-            let us = cos_base_helix * (omega_p * tooth.rho_pinion - omega_w * tooth.rho_wheel);
-            let sign = if us >= 0.0 { 1.0 } else { -1.0 };
-            s.slide += us.abs() * sr;
-            s.slide_d_wp += sign * cos_base_helix * tooth.rho_pinion * sr;
-            s.slide_d_ww -= sign * cos_base_helix * tooth.rho_wheel * sr;
-            s.mean_req += r;
+            s.add_tooth(tooth, cos_base_helix, omega_p, omega_w);
         }
-        if n > 0 {
-            s.mean_req /= n as f64;
-        }
+        s.finish(n);
         s
+    }
+
+    /// The same sums for the teeth in contact at the reduced mesh phase φ of eq. 3.6 (see
+    /// [`PairGeometry::mesh_phase`]), without building the [`ContactSet`]: equal bit for bit
+    /// to `FlankSums::new(&geometry.contacts_at_phase(phase), …)`.
+    #[inline]
+    pub fn at_phase(
+        geometry: &PairGeometry,
+        phase: f64,
+        cos_base_helix: f64,
+        omega_p: f64,
+        omega_w: f64,
+    ) -> Self {
+        let mut s = FlankSums::default();
+        let mut n = 0;
+        geometry.for_each_contact(phase, |tooth| {
+            s.add_tooth(&tooth, cos_base_helix, omega_p, omega_w);
+            n += 1;
+        });
+        s.finish(n);
+        s
+    }
+
+    /// Add one tooth's terms (eq. 3.19–3.22).
+    #[inline(always)]
+    fn add_tooth(&mut self, tooth: &ToothContact, cos_base_helix: f64, omega_p: f64, omega_w: f64) {
+        let s = self;
+        let r = tooth.r_eq;
+        let sr = r.sqrt();
+        // eq. 3.19–3.21
+        s.req_u +=
+            0.5 * cos_base_helix * r * (omega_p * tooth.rho_pinion + omega_w * tooth.rho_wheel);
+        s.req_u_d_wp += 0.5 * cos_base_helix * r * tooth.rho_pinion;
+        s.req_u_d_ww += 0.5 * cos_base_helix * r * tooth.rho_wheel;
+        s.req_15 += r * sr;
+        // eq. 3.22
+        let us = cos_base_helix * (omega_p * tooth.rho_pinion - omega_w * tooth.rho_wheel);
+        let sign = if us >= 0.0 { 1.0 } else { -1.0 };
+        s.slide += us.abs() * sr;
+        s.slide_d_wp += sign * cos_base_helix * tooth.rho_pinion * sr;
+        s.slide_d_ww -= sign * cos_base_helix * tooth.rho_wheel * sr;
+        s.mean_req += r;
+    }
+
+    /// Turn the sum of r_eq into the mean over `teeth` teeth.
+    #[inline(always)]
+    fn finish(&mut self, teeth: usize) {
+        if teeth > 0 {
+            self.mean_req /= teeth as f64;
+        }
     }
 }
 

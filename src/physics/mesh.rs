@@ -137,6 +137,31 @@ pub struct PairGeometry {
     /// cos α_n cos β: maps transverse pitch-circle displacement to normal-plane gap and the
     /// normal force to the transverse plane (thesis errata 1, eq. 3.2, 3.26) [-].
     pub gap_factor: f64,
+    /// Constants of the per-substep functions, derived from the fields above by
+    /// [`PairGeometry::from_def`] (like every derived field, not updated if a field is changed
+    /// afterwards).
+    hot: HotConstants,
+}
+
+/// Values [`PairGeometry::contacts`] and the equations of motion need at every evaluation,
+/// computed once (each with the same expression the per-substep code used, so the results
+/// are bit for bit those of computing them on the fly).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct HotConstants {
+    /// √(r_ow² − r_bw²): the wheel's transverse radius of curvature at the start of contact
+    /// (eq. 3.4, 3.15) [m].
+    wheel_path: f64,
+    /// c_c sin α_wt: the length of the line of action between the base-circle tangent points,
+    /// ρ_p + ρ_w (eq. 3.4, 3.15) [m].
+    action_length: f64,
+    /// cos β_b (eq. 3.17, 3.19–3.22, 3.25).
+    cos_base_helix: f64,
+    /// sin γ = Z_act / L_act (eq. 3.8, 3.10, 3.14).
+    sin_gamma: f64,
+    /// sin α_n (radial film force, eq. 4.8).
+    sin_normal_pressure: f64,
+    /// sin α_wt (transverse component of the flank friction, eq. 3.3, 3.40).
+    sin_working_pressure: f64,
 }
 
 /// tan α − α.
@@ -160,6 +185,18 @@ fn inverse_involute(value: f64) -> Option<f64> {
         }
     }
     Some(0.5 * (lo + hi))
+}
+
+/// ⌊x⌋ clamped at 0 (eq. 3.11–3.12), equal to `x.floor().max(0.0)` for every x (NaN gives
+/// 0) but without a call into libm for the usual 0 ≤ x < 2⁵², where truncation is the floor.
+#[inline]
+fn floor_at_least_zero(x: f64) -> f64 {
+    if (0.0..4.0e15).contains(&x) {
+        // Signed conversions are single instructions on x86-64 (unsigned ones are not).
+        (x as i64) as f64
+    } else {
+        x.floor().max(0.0)
+    }
 }
 
 /// Metres as millimetres, for messages.
@@ -374,7 +411,8 @@ impl PairGeometry {
 
         let face_width = def.face_width_mm * 1e-3;
         // Eq. 3.7–3.9.
-        let diagonal_length = z_act.hypot(face_width);
+        // (not f64::hypot: it needs glibc 2.35 and would raise the FMU's glibc baseline)
+        let diagonal_length = (z_act * z_act + face_width * face_width).sqrt();
         let diagonal_gradient = z_act.atan2(face_width);
         let diagonal_pitch = p_tb * beta_b.cos() / (diagonal_gradient + beta_b).sin();
         let overlap_ratio = face_width * beta.sin() / (PI * m_n);
@@ -393,6 +431,14 @@ impl PairGeometry {
             ));
         }
 
+        let hot = HotConstants {
+            wheel_path: (r_ow * r_ow - r_bw * r_bw).sqrt(),
+            action_length: c_c * alpha_wt.sin(),
+            cos_base_helix: beta_b.cos(),
+            sin_gamma: z_act / diagonal_length,
+            sin_normal_pressure: alpha_n.sin(),
+            sin_working_pressure: alpha_wt.sin(),
+        };
         Ok(Self {
             pinion_teeth: def.pinion_teeth,
             wheel_teeth: def.wheel_teeth,
@@ -422,7 +468,63 @@ impl PairGeometry {
             overlap_ratio,
             normal_backlash: def.backlash_um * 1e-6,
             gap_factor: alpha_n.cos() * beta.cos(),
+            hot,
         })
+    }
+
+    /// cos β_b of the base helix angle (precomputed).
+    #[inline]
+    pub fn cos_base_helix(&self) -> f64 {
+        self.hot.cos_base_helix
+    }
+
+    /// sin α_n of the normal pressure angle (precomputed; radial film force, eq. 4.8).
+    #[inline]
+    pub fn sin_normal_pressure(&self) -> f64 {
+        self.hot.sin_normal_pressure
+    }
+
+    /// sin α_wt of the working pressure angle (precomputed; flank friction, eq. 3.3, 3.40).
+    #[inline]
+    pub fn sin_working_pressure(&self) -> f64 {
+        self.hot.sin_working_pressure
+    }
+
+    /// Eq. 3.6: the pinion angle reduced to the pinion's mesh cycle [0, φ_mp) (`rem_euclid`,
+    /// so negative angles work; a non-finite angle, or a rounding up to φ_mp, gives 0).
+    #[inline]
+    pub fn mesh_phase(&self, pinion_angle: f64) -> f64 {
+        let cycle = self.pinion_mesh_angle;
+        if !(pinion_angle.is_finite() && cycle > 0.0) {
+            return 0.0;
+        }
+        Self::euclid_phase(pinion_angle % cycle, cycle)
+    }
+
+    /// The phases of eq. 3.6 of φ_p and of its mirror image −φ_p (the coast flank, see
+    /// [`crate::physics::dynamics::Dynamics::contacts`]) with one floating-point remainder:
+    /// IEEE remainders are exact and odd, (−φ) % c = −(φ % c), so this equals
+    /// `(self.mesh_phase(φ), self.mesh_phase(-φ))` bit for bit.
+    #[inline]
+    pub fn mirrored_mesh_phases(&self, pinion_angle: f64) -> (f64, f64) {
+        let cycle = self.pinion_mesh_angle;
+        if !(pinion_angle.is_finite() && cycle > 0.0) {
+            return (0.0, 0.0);
+        }
+        let r = pinion_angle % cycle;
+        (Self::euclid_phase(r, cycle), Self::euclid_phase(-r, cycle))
+    }
+
+    /// `rem_euclid` from the truncated remainder `r` = φ % cycle (as in `f64::rem_euclid`),
+    /// with a rounding up to `cycle` (tiny negative r) mapped to 0.
+    #[inline]
+    fn euclid_phase(r: f64, cycle: f64) -> f64 {
+        let phi = if r < 0.0 { r + cycle } else { r };
+        if phi < cycle {
+            phi
+        } else {
+            0.0
+        }
     }
 
     /// The teeth in contact at pinion angle φ_p (any real value; normalised by eq. 3.6).
@@ -456,51 +558,73 @@ impl PairGeometry {
     /// frequency" f_mesh / ε_α of thesis section 6.2 — and the mean of `count` over a cycle is
     /// 1 + 2 Σ_{k=1..⌊ε⌋} (1 − k/ε) with ε = ε_α + ε_β, not ε itself (a physical helical mesh
     /// would average ε_α + ε_β and repeat every base pitch).
+    #[inline]
     pub fn contacts(&self, pinion_angle: f64) -> ContactSet {
+        self.contacts_at_phase(self.mesh_phase(pinion_angle))
+    }
+
+    /// [`PairGeometry::contacts`] from the phase φ of eq. 3.6 already reduced to [0, φ_mp)
+    /// (see [`PairGeometry::mesh_phase`]); eq. 3.10–3.17. A phase outside that range is not
+    /// an error (positions are clamped to the path of contact) but is not a mesh position.
+    #[inline]
+    pub fn contacts_at_phase(&self, phi: f64) -> ContactSet {
         let mut set = ContactSet::default();
-        let cycle = self.pinion_mesh_angle;
-        // Eq. 3.6 (rem_euclid may round up to `cycle` for tiny negative angles).
-        let mut phi = if pinion_angle.is_finite() && cycle > 0.0 {
-            pinion_angle.rem_euclid(cycle)
-        } else {
-            0.0
-        };
-        if !(phi < cycle) {
-            phi = 0.0;
-        }
-        let sin_gamma = self.line_of_action_length / self.diagonal_length;
+        let mut count = 0;
+        self.for_each_contact(phi, |tooth| {
+            if let Some(slot) = set.teeth.get_mut(count) {
+                *slot = tooth;
+                count += 1;
+            }
+        });
+        set.count = count;
+        set
+    }
+
+    /// Calls `visit` for each tooth in contact at the reduced phase φ of eq. 3.6, in the
+    /// order of [`ContactSet::teeth`] (at most [`MAX_TEETH`] times): the scheme of
+    /// [`PairGeometry::contacts`] (eq. 3.10–3.17) without building the set, for the
+    /// per-substep sums of the film (see `FlankSums::at_phase` in `physics::film`).
+    #[inline(always)]
+    pub fn for_each_contact(&self, phi: f64, mut visit: impl FnMut(ToothContact)) {
+        let sin_gamma = self.hot.sin_gamma;
         // Eq. 3.10.
         let l_main = phi * self.pinion_base_radius / sin_gamma;
         // Eq. 3.11–3.13.
-        let behind = (l_main / self.diagonal_pitch).floor().max(0.0);
-        let in_front = ((self.diagonal_length - l_main) / self.diagonal_pitch)
-            .floor()
-            .max(0.0);
-        // `as usize` saturates (NaN → 0); capped at MAX_TEETH.
-        let total = ((behind + in_front) as usize)
-            .saturating_add(1)
-            .min(MAX_TEETH);
-        let wheel_path = (self.wheel_tip_radius * self.wheel_tip_radius
-            - self.wheel_base_radius * self.wheel_base_radius)
-            .sqrt();
-        let action_length = self.centre_distance * self.working_pressure_angle.sin();
-        let cos_beta_b = self.base_helix_angle.cos();
-        for (n, tooth) in set.teeth.iter_mut().take(total).enumerate() {
+        let behind = floor_at_least_zero(l_main / self.diagonal_pitch);
+        let in_front = floor_at_least_zero((self.diagonal_length - l_main) / self.diagonal_pitch);
+        // Both counts are whole numbers ≥ 0, so the sum converts exactly (`as` saturates;
+        // capped at MAX_TEETH, which also bounds the conversion).
+        let total =
+            ((behind + in_front).min(MAX_TEETH as f64) as i64 + 1).min(MAX_TEETH as i64) as usize;
+        let wheel_path = self.hot.wheel_path;
+        let action_length = self.hot.action_length;
+        let cos_beta_b = self.hot.cos_base_helix;
+        let path_end = self.line_of_action_length;
+        // n − N_beh of eq. 3.14 as a float (whole numbers, so exact).
+        let mut offset = -behind;
+        for _ in 0..total {
             // Eq. 3.14: diagonal position, mapped to the transverse path of contact.
-            let diagonal = l_main + (n as f64 - behind) * self.diagonal_pitch;
-            let position = (diagonal * sin_gamma).clamp(0.0, self.line_of_action_length);
-            // Eq. 3.15 (transverse, see the doc comment) and 3.17.
+            let diagonal = l_main + offset * self.diagonal_pitch;
+            offset += 1.0;
+            // Clamped to [0, Z_act] as `f64::clamp` does (its bounds are valid by
+            // construction, so its assertion is left out).
+            let mut position = diagonal * sin_gamma;
+            if position < 0.0 {
+                position = 0.0;
+            }
+            if position > path_end {
+                position = path_end;
+            }
+            // Eq. 3.15 (transverse, see the doc comment of `contacts`) and 3.17.
             let rho_wheel = wheel_path - position;
             let rho_pinion = action_length - rho_wheel;
             let r_eq = rho_pinion * rho_wheel / ((rho_pinion + rho_wheel) * cos_beta_b);
-            *tooth = ToothContact {
+            visit(ToothContact {
                 rho_pinion,
                 rho_wheel,
                 r_eq,
-            };
+            });
         }
-        set.count = total;
-        set
     }
 
     /// l_j of eq. 3.20: signed distance of a contact point from the pitch point along the

@@ -22,7 +22,7 @@
 //! allocates on the heap while stepping (the LU factorisation is nalgebra's fixed-size one);
 //! only the error paths build a `String`.
 
-use super::{Evaluation, Matrix, NewmarkState, Rejection, StepStats, System, Vector, N};
+use super::{Evaluation, NewmarkState, Rejection, StepStats, System, Vector, N};
 use crate::error::SolverError;
 
 /// γ of both schemes (section 3.7: γ = ½ minimises numerical damping).
@@ -392,10 +392,9 @@ fn evaluate<S: System>(
 ) -> Result<(), Rejection> {
     stats.evaluations += 1;
     sys.evaluate(t, q, v, jacobian, eval)?;
-    let finite = eval.force.iter().all(|f| f.is_finite())
+    let finite = all_finite(eval.force.as_slice())
         && (!jacobian
-            || (eval.d_force_dq.iter().all(|f| f.is_finite())
-                && eval.d_force_dv.iter().all(|f| f.is_finite())));
+            || (all_finite(eval.d_force_dq.as_slice()) && all_finite(eval.d_force_dv.as_slice())));
     if finite {
         Ok(())
     } else {
@@ -404,6 +403,12 @@ fn evaluate<S: System>(
             cause: "the force evaluation returned a non-finite value",
         })
     }
+}
+
+/// Whether every value is finite (no early exit, so the check vectorises).
+#[inline]
+fn all_finite(values: &[f64]) -> bool {
+    values.iter().fold(true, |ok, x| ok & x.is_finite())
 }
 
 /// One step of the linear acceleration method iterated to eq. 3.41 (see [`advance_thesis`]).
@@ -558,7 +563,7 @@ fn trapezoidal_step<S: System>(
         let fresh = refresh;
         evaluate(sys, t_new, &q, &v, fresh, eval, stats).map_err(TrialFailure::Rejected)?;
         if fresh {
-            factorization = Some(iteration_matrix(model, eval, beta_h2, gamma_h).lu());
+            factorization = DenseLu::factor(iteration_matrix(model, eval, beta_h2, gamma_h));
             stats.factorizations += 1;
             refresh = false;
         }
@@ -572,9 +577,7 @@ fn trapezoidal_step<S: System>(
                 correction[i] = eval.force[i] - model.mass[i] * a[i];
             }
         }
-        if !lu.solve_mut(&mut correction) {
-            return Err(TrialFailure::Singular);
-        }
+        lu.solve(&mut correction);
         for i in 0..N {
             if model.active[i] {
                 a[i] += correction[i];
@@ -616,19 +619,112 @@ fn trapezoidal_step<S: System>(
 /// The production iteration matrix S = M/(β h²) − ∂Q/∂q − (γ/(β h)) ∂Q/∂q̇, scaled by β h²
 /// because the unknown is the acceleration: β h² S = M − β h² ∂Q/∂q − γ h ∂Q/∂q̇. Held rows
 /// and columns are replaced by the identity.
-fn iteration_matrix(model: &Model, eval: &Evaluation, beta_h2: f64, gamma_h: f64) -> Matrix {
-    let mut s = -eval.d_force_dq * beta_h2 - eval.d_force_dv * gamma_h;
-    for i in 0..N {
-        s[(i, i)] += model.mass[i];
+/// The matrix is returned row by row, for [`DenseLu`].
+fn iteration_matrix(model: &Model, eval: &Evaluation, beta_h2: f64, gamma_h: f64) -> [[f64; N]; N] {
+    let mut s = [[0.0; N]; N];
+    // nalgebra matrices are stored column by column.
+    let dq = eval.d_force_dq.as_slice();
+    let dv = eval.d_force_dv.as_slice();
+    for (col, (dq_col, dv_col)) in dq.chunks_exact(N).zip(dv.chunks_exact(N)).enumerate() {
+        for (row, (&k, &c)) in dq_col.iter().zip(dv_col).enumerate() {
+            s[row][col] = -k * beta_h2 - c * gamma_h;
+        }
+    }
+    for (i, row) in s.iter_mut().enumerate() {
+        row[i] += model.mass[i];
     }
     for i in 0..N {
         if !model.active[i] {
-            s.row_mut(i).fill(0.0);
-            s.column_mut(i).fill(0.0);
-            s[(i, i)] = 1.0;
+            s[i] = [0.0; N];
+            for row in s.iter_mut() {
+                row[i] = 0.0;
+            }
+            s[i][i] = 1.0;
         }
     }
     s
+}
+
+/// LU factorisation with partial (row) pivoting of an N × N matrix, on the stack: P S = L U
+/// with L unit lower triangular. Rows whose multiplier is zero are skipped, which makes the
+/// factorisation cheap for the nearly block-diagonal iteration matrix of the gearbox (each
+/// wheel couples only to its output shaft, and the reverse wheel to the 1st).
+struct DenseLu {
+    /// L below the diagonal (without its unit diagonal), U on and above it; row i is row
+    /// `permutation[i]` of the factorised matrix.
+    lu: [[f64; N]; N],
+    permutation: [usize; N],
+}
+
+impl DenseLu {
+    /// Factorise `a`; `None` when it is singular (a zero pivot column). Non-finite entries are
+    /// not checked here: they make the solution non-finite.
+    fn factor(mut a: [[f64; N]; N]) -> Option<Self> {
+        let mut permutation = [0usize; N];
+        for (i, p) in permutation.iter_mut().enumerate() {
+            *p = i;
+        }
+        for k in 0..N {
+            let mut pivot_row = k;
+            let mut largest = a[k][k].abs();
+            for (r, row) in a.iter().enumerate().skip(k + 1) {
+                let v = row[k].abs();
+                if v > largest {
+                    largest = v;
+                    pivot_row = r;
+                }
+            }
+            if largest == 0.0 {
+                return None;
+            }
+            if pivot_row != k {
+                a.swap(pivot_row, k);
+                permutation.swap(pivot_row, k);
+            }
+            let (upper, lower) = a.split_at_mut(k + 1);
+            let pivot = &upper[k];
+            let inverse = 1.0 / pivot[k];
+            for row in lower.iter_mut() {
+                let factor = row[k] * inverse;
+                row[k] = factor;
+                if factor != 0.0 {
+                    for (x, &p) in row[k + 1..].iter_mut().zip(&pivot[k + 1..]) {
+                        *x -= factor * p;
+                    }
+                }
+            }
+        }
+        Some(Self { lu: a, permutation })
+    }
+
+    /// Solve S x = b in place (b becomes x).
+    fn solve(&self, b: &mut Vector) {
+        let mut x = [0.0; N];
+        for (xi, &p) in x.iter_mut().zip(&self.permutation) {
+            *xi = b[p];
+        }
+        // L y = P b (unit diagonal).
+        for i in 0..N {
+            let row = &self.lu[i];
+            let mut sum = x[i];
+            for j in 0..i {
+                sum -= row[j] * x[j];
+            }
+            x[i] = sum;
+        }
+        // U x = y.
+        for i in (0..N).rev() {
+            let row = &self.lu[i];
+            let mut sum = x[i];
+            for j in i + 1..N {
+                sum -= row[j] * x[j];
+            }
+            x[i] = sum / row[i];
+        }
+        for (bi, xi) in b.iter_mut().zip(x) {
+            *bi = xi;
+        }
+    }
 }
 
 fn check_interval(st: &NewmarkState, t_end: f64) -> Result<(), SolverError> {

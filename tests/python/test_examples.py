@@ -349,21 +349,45 @@ def test_own_gearbox_with_file_and_trace(tmp_path):
     assert "gearbox.toml" in (out / "report.html").read_text(encoding="utf-8")
 
 
-def test_single_gear_quick(tmp_path):
+@pytest.fixture(scope="module")
+def single_gear(tmp_path_factory):
     fmu_or_fail()
-    done = run_example("single_gear.py", "--quick", "--no-progress", "--out", str(tmp_path))
-    rows = read_csv(tmp_path / "single_gear.csv")
+    out = tmp_path_factory.mktemp("single")
+    return out, run_example("single_gear.py", "--quick", "--no-progress", "--out", str(out))
+
+
+def test_single_gear_quick(single_gear):
+    out, done = single_gear
+    rows = read_csv(out / "single_gear.csv")
     # --quick: 2 temperatures × 1 backlash × 2 clearances, one row (the 5th gear) each
     assert len(rows) == 4, done.stdout
     assert {r["gear"] for r in rows} == {"5th"}
     assert {(float(r["temperature_c"]), float(r["bore_clearance_um"])) for r in rows} == {
         (20.0, 10.0), (20.0, 60.0), (80.0, 10.0), (80.0, 60.0)}
     for r in rows:
-        assert math.isfinite(float(r["rms_acceleration_rad_s2"]))
+        for key in SUMMARY_NUMBERS:
+            assert math.isfinite(float(r[key])), f"{key} = {r[key]}"
+    assert len(list(out.glob("single_T*.png"))) == 4
+    assert (out / "single_gear_overview.png").is_file()
+    assert_report_links_resolve(out / "report.html")
+
+
+@pytest.mark.physics
+def test_single_gear_films_positive_and_engine_orders_fed(single_gear):
+    out, _ = single_gear
+    for r in read_csv(out / "single_gear.csv"):
         physics_check(float(r["min_drive_film_um"]) > 0, f"min drive film {r['min_drive_film_um']} µm")
-    assert len(list(tmp_path.glob("single_T*.png"))) == 4
-    assert (tmp_path / "single_gear_overview.png").is_file()
-    assert_report_links_resolve(tmp_path / "report.html")
+        physics_check(float(r["min_coast_film_um"]) > 0, f"min coast film {r['min_coast_film_um']} µm")
+    with np.load(out / "single_gear_series.npz") as data:
+        runs = sorted({key.split(":")[0] for key in data.files})
+        assert len(runs) == 4
+        for run in runs:
+            t = data[f"{run}:time"]
+            mask = analysis.settled_mask(t, 0.1)
+            freqs, amp = analysis.amplitude_spectrum(data[f"{run}:wheel[5].acceleration"][mask], 1e-4)
+            peaks = [f for f, _ in analysis.top_peaks(freqs, amp, 100.0, 3)]
+            physics_check(any(abs(f - F2) < 2.0 for f in peaks),
+                          f"run {run}: 5th wheel top peaks below 100 Hz at {peaks} Hz, no {F2} Hz line")
 
 
 def test_eigen_modes(tmp_path):

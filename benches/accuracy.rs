@@ -1,0 +1,190 @@
+//! Wall time per simulated second of the 11-DOF idle case with the accuracy beside it
+//! (issue 5): RMS wheel accelerations and minimum drive films of each mode against a
+//! converged reference computed in the same run.
+//!
+//! Case: reference transaxle, `IdleExcitation::thesis_case_1()` (810 rpm, default engine
+//! orders, 39.4 °C), communication step 1e-4 s with the inputs sampled at each step's start,
+//! statistics over a window after a settling transient (as `rms_and_min` of tests/physics.rs).
+//! Reference: production mode at a tolerance 100× tighter than the default (1e-11 m) and
+//! max_step 5e-6 s. Each run is timed from initialisation to the end of the window; the
+//! reported time is the median of `--repeats` runs.
+//!
+//! Run: `cargo bench --bench accuracy` (prints a table; `-- --json FILE` also writes JSON;
+//! `-- --quick` shortens the window; `-- --sweep` adds a tolerance / max_step sweep).
+
+use std::time::Instant;
+
+use idle_rattle::excitation::IdleExcitation;
+use idle_rattle::simulation::{Config, SolverMethod, PAIRS};
+use idle_rattle::Simulation;
+
+const COMMUNICATION_STEP: f64 = 1e-4;
+
+/// One run's statistics: RMS wheel acceleration and minimum drive film per pair, wall time,
+/// substeps.
+#[derive(Debug, Clone)]
+struct RunStats {
+    rms: [f64; PAIRS],
+    min_film: [f64; PAIRS],
+    wall_per_simulated_second: f64,
+    substeps_per_simulated_second: f64,
+    evaluations_per_substep: f64,
+    factorizations_per_substep: f64,
+}
+
+fn run(cfg: &Config, settle: f64, window: f64) -> RunStats {
+    let x = IdleExcitation::thesis_case_1();
+    let start = Instant::now();
+    let mut sim = Simulation::new(cfg.clone()).expect("simulation");
+    sim.initialize(0.0, &x.at(0.0)).expect("initialize");
+    let dt = COMMUNICATION_STEP;
+    let n = ((settle + window) / dt).round() as usize;
+    let ns = (settle / dt).round() as usize;
+    let mut sq = [0.0; PAIRS];
+    let mut min_film = [f64::INFINITY; PAIRS];
+    let mut substeps = 0u64;
+    let (mut evaluations, mut factorizations) = (0u64, 0u64);
+    for k in 0..n {
+        sim.advance((k + 1) as f64 * dt, &x.at(k as f64 * dt))
+            .expect("advance");
+        substeps += sim.stats().accepted;
+        evaluations += sim.stats().evaluations;
+        factorizations += sim.stats().factorizations;
+        if k >= ns {
+            let o = sim.outputs();
+            for i in 0..PAIRS {
+                sq[i] += o.wheel_acceleration[i].powi(2);
+                min_film[i] = min_film[i].min(o.min_drive_film[i]);
+            }
+        }
+    }
+    let wall = start.elapsed().as_secs_f64();
+    let simulated = settle + window;
+    RunStats {
+        rms: sq.map(|s| (s / (n - ns) as f64).sqrt()),
+        min_film,
+        wall_per_simulated_second: wall / simulated,
+        substeps_per_simulated_second: substeps as f64 / simulated,
+        evaluations_per_substep: evaluations as f64 / substeps as f64,
+        factorizations_per_substep: factorizations as f64 / substeps as f64,
+    }
+}
+
+/// Largest relative deviation over the pairs of (RMS acceleration, minimum film).
+fn deviation(run: &RunStats, reference: &RunStats) -> (f64, f64) {
+    let mut d = (0.0f64, 0.0f64);
+    for i in 0..PAIRS {
+        d.0 = d.0.max((run.rms[i] / reference.rms[i] - 1.0).abs());
+        d.1 =
+            d.1.max((run.min_film[i] / reference.min_film[i] - 1.0).abs());
+    }
+    d
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+fn production(tolerance: f64, max_step: f64) -> Config {
+    let mut cfg = Config::reference().expect("reference transaxle");
+    cfg.solver.method = SolverMethod::Adaptive;
+    cfg.solver.tolerance = tolerance;
+    cfg.solver.max_step = max_step;
+    cfg
+}
+
+fn thesis(step: f64, xi: f64) -> Config {
+    let mut cfg = Config::reference().expect("reference transaxle");
+    cfg.solver.method = SolverMethod::ThesisFixed;
+    cfg.solver.fixed_step = step;
+    cfg.solver.tolerance = xi;
+    cfg
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let has = |flag: &str| args.iter().any(|a| a == flag);
+    let value = |flag: &str| {
+        args.iter()
+            .position(|a| a == flag)
+            .and_then(|i| args.get(i + 1))
+            .cloned()
+    };
+    let quick = has("--quick");
+    let (settle, window) = if quick { (0.05, 0.1) } else { (0.2, 0.5) };
+    let repeats: usize = value("--repeats")
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(if quick { 1 } else { 3 });
+    let defaults = Config::reference().expect("reference transaxle").solver;
+
+    let reference_cfg = production(defaults.tolerance / 100.0, 5e-6);
+    let reference = run(&reference_cfg, settle, window);
+
+    let mut cases: Vec<(String, Config)> = vec![
+        (
+            format!(
+                "production (default: tol {:e} m, max_step {:e} s)",
+                defaults.tolerance, defaults.max_step
+            ),
+            Config::reference().expect("reference transaxle"),
+        ),
+        ("thesis mode, h = 1 µs".to_string(), thesis(1e-6, 1e-9)),
+    ];
+    if has("--sweep") {
+        for tol in [1e-9, 3e-9, 1e-8, 3e-8, 1e-7] {
+            for max_step in [5e-5, 1e-4, 2e-4] {
+                cases.push((
+                    format!("production tol {tol:e} m, max_step {max_step:e} s"),
+                    production(tol, max_step),
+                ));
+            }
+        }
+    }
+    println!(
+        "11-DOF idle case, reference transaxle, 810 rpm, 39.4 °C, comm. step 1e-4 s; \
+         window {window} s after {settle} s; reference = production tol {:e} m, max_step 5e-6 s \
+         ({:.0} substeps/s); median of {repeats} runs",
+        defaults.tolerance / 100.0,
+        reference.substeps_per_simulated_second
+    );
+    println!(
+        "{:<58} {:>14} {:>12} {:>7} {:>7} {:>12} {:>12}",
+        "case", "ms/sim-second", "substeps/s", "eval/s", "LU/s", "max ΔRMS", "max Δmin h"
+    );
+    let mut json = Vec::new();
+    for (label, cfg) in &cases {
+        let runs: Vec<RunStats> = (0..repeats).map(|_| run(cfg, settle, window)).collect();
+        let wall = median(runs.iter().map(|r| r.wall_per_simulated_second).collect());
+        let (d_rms, d_min) = deviation(&runs[0], &reference);
+        println!(
+            "{label:<58} {:>14.2} {:>12.0} {:>7.2} {:>7.2} {:>11.3}% {:>11.3}%",
+            wall * 1e3,
+            runs[0].substeps_per_simulated_second,
+            runs[0].evaluations_per_substep,
+            runs[0].factorizations_per_substep,
+            d_rms * 100.0,
+            d_min * 100.0
+        );
+        json.push(format!(
+            "{{\"case\": \"{label}\", \"ms_per_simulated_second\": {:.4}, \"substeps_per_simulated_second\": {:.0}, \"evaluations_per_substep\": {:.3}, \"factorizations_per_substep\": {:.3}, \"max_rel_dev_rms\": {:e}, \"max_rel_dev_min_film\": {:e}}}",
+            wall * 1e3,
+            runs[0].substeps_per_simulated_second,
+            runs[0].evaluations_per_substep,
+            runs[0].factorizations_per_substep,
+            d_rms,
+            d_min
+        ));
+    }
+    if let Some(path) = value("--json") {
+        let text = format!("[\n  {}\n]\n", json.join(",\n  "));
+        if let Err(e) = std::fs::write(&path, text) {
+            eprintln!("could not write {path}: {e}");
+        }
+    }
+}

@@ -1,0 +1,445 @@
+//! The generated model description against the variable table, the committed copy, the FMI
+//! schema (fmi-schema's parser) and the reference transaxle; the packaging.
+//!
+//! Run: `cargo test -p fmu-build`.
+
+use std::collections::BTreeMap;
+use std::str::FromStr;
+
+use fmi_schema::fmi2::{
+    Causality as SCausality, Fmi2ModelDescription, Initial as SInitial, ScalarVariableElement,
+    Variability as SVariability,
+};
+use fmu_build::{
+    committed_model_description_path, documentation_html, initial_unknown_indices,
+    model_description, output_indices, FmuContents, BINARY_PATH_IN_FMU, USAGE_SNIPPET,
+};
+use idle_rattle::fmi2::variables::{
+    self, Causality, Initial, Start, VarType, Variability, Variable, VARIABLES,
+};
+use idle_rattle::transmission::TransmissionDef;
+use quick_xml::events::Event;
+
+fn reference() -> TransmissionDef {
+    TransmissionDef::reference().unwrap_or_else(|e| panic!("reference transaxle: {e}"))
+}
+
+fn generated() -> String {
+    model_description(&reference()).unwrap_or_else(|e| panic!("{e}"))
+}
+
+#[test]
+fn committed_model_description_equals_the_generated_one() {
+    let path = committed_model_description_path();
+    let committed = std::fs::read_to_string(&path).unwrap_or_default();
+    assert!(
+        committed == generated(),
+        "{} differs from the model description generated from the variable table: run \
+         `cargo run --release -p fmu-build -- --write-committed` and commit the result",
+        path.display()
+    );
+}
+
+/// (name → attribute map) of every `<ScalarVariable>`'s type element, read with quick-xml
+/// (fmi-schema does not keep `unit`/`displayUnit`/`min`/`max`).
+fn type_element_attributes(xml: &str) -> BTreeMap<String, BTreeMap<String, String>> {
+    let mut reader = quick_xml::Reader::from_str(xml);
+    let mut out = BTreeMap::new();
+    let mut current: Option<String> = None;
+    loop {
+        match reader.read_event() {
+            Ok(Event::Start(e)) | Ok(Event::Empty(e)) => {
+                let name = String::from_utf8_lossy(e.name().as_ref()).into_owned();
+                let attrs: BTreeMap<String, String> = e
+                    .attributes()
+                    .filter_map(|a| a.ok())
+                    .map(|a| {
+                        (
+                            String::from_utf8_lossy(a.key.as_ref()).into_owned(),
+                            a.unescape_value()
+                                .map(|v| v.into_owned())
+                                .unwrap_or_default(),
+                        )
+                    })
+                    .collect();
+                if name == "ScalarVariable" {
+                    current = attrs.get("name").cloned();
+                } else if let Some(var) = current.take() {
+                    out.insert(var, attrs);
+                }
+            }
+            Ok(Event::Eof) => break,
+            Err(e) => panic!("XML: {e}"),
+            _ => {}
+        }
+    }
+    out
+}
+
+#[test]
+fn generated_xml_parses_with_fmi_schema_and_matches_the_table() {
+    let xml = generated();
+    let md = Fmi2ModelDescription::from_str(&xml).unwrap_or_else(|e| panic!("fmi-schema: {e}"));
+    assert_eq!(md.fmi_version, "2.0");
+    assert_eq!(md.guid, variables::guid());
+    assert_eq!(md.variable_naming_convention.as_deref(), Some("structured"));
+    let cs = md.co_simulation.as_ref().expect("CoSimulation");
+    assert_eq!(cs.model_identifier, "IdleRattle");
+    assert_eq!(cs.can_handle_variable_communication_step_size, Some(true));
+    assert_eq!(cs.can_get_and_set_fmu_state, Some(true));
+    assert_eq!(cs.can_serialize_fmu_state, Some(true));
+    assert_eq!(cs.can_not_use_memory_management_functions, Some(true));
+    assert_eq!(cs.can_be_instantiated_only_once_per_process, Some(false));
+    assert_eq!(cs.can_interpolate_inputs, Some(false));
+    assert_eq!(cs.max_output_derivative_order, Some(0));
+    let de = md.default_experiment.as_ref().expect("DefaultExperiment");
+    assert_eq!(
+        (de.start_time, de.stop_time, de.step_size),
+        (Some(0.0), Some(1.0), Some(1e-4))
+    );
+
+    let reference = reference();
+    let types = type_element_attributes(&xml);
+    assert_eq!(md.model_variables.variables.len(), VARIABLES.len());
+    for (sv, var) in md.model_variables.variables.iter().zip(VARIABLES.iter()) {
+        let name = var.full_name();
+        assert_eq!(sv.name, name);
+        assert_eq!(sv.value_reference, var.value_reference, "{name}");
+        let causality = match var.causality {
+            Causality::Parameter => SCausality::Parameter,
+            Causality::CalculatedParameter => SCausality::CalculatedParameter,
+            Causality::Input => SCausality::Input,
+            Causality::Output => SCausality::Output,
+        };
+        assert_eq!(sv.causality, causality, "{name}");
+        let variability = match var.variability {
+            Variability::Fixed => SVariability::Fixed,
+            Variability::Tunable => SVariability::Tunable,
+            Variability::Discrete => SVariability::Discrete,
+            Variability::Continuous => SVariability::Continuous,
+        };
+        assert_eq!(sv.variability, Some(variability), "{name}");
+        let initial = var.initial.map(|i| match i {
+            Initial::Exact => SInitial::Exact,
+            Initial::Calculated => SInitial::Calculated,
+        });
+        assert_eq!(sv.initial, initial, "{name}");
+        let attrs = types
+            .get(&name)
+            .unwrap_or_else(|| panic!("{name}: no type element"));
+        assert_eq!(
+            attrs.get("unit").map(String::as_str),
+            var.unit,
+            "{name}: unit"
+        );
+        assert_eq!(
+            attrs.get("displayUnit").map(String::as_str),
+            var.display_unit,
+            "{name}: displayUnit"
+        );
+        assert_eq!(
+            attrs.get("min").map(|s| s.parse::<f64>().unwrap()),
+            var.min,
+            "{name}: min"
+        );
+        assert_eq!(
+            attrs.get("max").map(|s| s.parse::<f64>().unwrap()),
+            var.max,
+            "{name}: max"
+        );
+        match (&sv.elem, var.var_type, var.resolved_start(&reference)) {
+            (ScalarVariableElement::Real(r), VarType::Real, start) => {
+                let expected = match start {
+                    Some(Start::Real(x)) => Some(x),
+                    None => None,
+                    other => panic!("{name}: start {other:?}"),
+                };
+                assert_eq!(r.start, expected, "{name}: start");
+            }
+            (ScalarVariableElement::Integer(i), VarType::Integer, start) => {
+                let expected = match start {
+                    Some(Start::Integer(x)) => Some(x),
+                    None => None,
+                    other => panic!("{name}: start {other:?}"),
+                };
+                assert_eq!(i.start, expected, "{name}: start");
+            }
+            (ScalarVariableElement::Boolean(b), VarType::Boolean, start) => {
+                let expected = match start {
+                    Some(Start::Boolean(x)) => Some(x),
+                    None => None,
+                    other => panic!("{name}: start {other:?}"),
+                };
+                assert_eq!(b.start, expected, "{name}: start");
+            }
+            (ScalarVariableElement::String, VarType::String, Some(Start::String(s))) => {
+                assert_eq!(attrs.get("start").map(String::as_str), Some(s));
+            }
+            (ScalarVariableElement::Enumeration, VarType::Enumeration, Some(Start::Integer(s))) => {
+                assert_eq!(attrs.get("start"), Some(&s.to_string()));
+                assert_eq!(
+                    attrs.get("declaredType").map(String::as_str),
+                    var.declared_type
+                );
+            }
+            (elem, t, s) => panic!("{name}: element {elem:?} vs type {t:?}, start {s:?}"),
+        }
+    }
+
+    // ModelStructure: exactly the outputs, in order, without direct feedthrough; initial
+    // unknowns = outputs + calculated parameters.
+    let outputs: Vec<usize> = md
+        .model_structure
+        .outputs
+        .unknowns
+        .iter()
+        .map(|u| {
+            assert!(u.dependencies.is_empty());
+            u.index as usize
+        })
+        .collect();
+    let expected_outputs: Vec<usize> = VARIABLES
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| v.causality == Causality::Output)
+        .map(|(i, _)| i + 1)
+        .collect();
+    assert_eq!(outputs, expected_outputs);
+    assert_eq!(outputs, output_indices());
+    let initial: Vec<usize> = md
+        .model_structure
+        .initial_unknowns
+        .unknowns
+        .iter()
+        .map(|u| u.index as usize)
+        .collect();
+    assert_eq!(initial, initial_unknown_indices());
+    assert_eq!(initial.len(), expected_outputs.len() + 12);
+    assert!(md.model_structure.derivatives.unknowns.is_empty());
+
+    // Units: every unit and display unit used is declared, degC with its offset, rpm 30/pi.
+    let units = md.unit_definitions.as_ref().expect("UnitDefinitions");
+    for var in VARIABLES.iter() {
+        if let Some(u) = var.unit {
+            let def = units
+                .units
+                .iter()
+                .find(|d| d.name == u)
+                .unwrap_or_else(|| panic!("unit {u}"));
+            if let Some(d) = var.display_unit {
+                assert!(def.display_unit.iter().any(|x| x.name == d), "{u}: {d}");
+            }
+        }
+    }
+    let unit = |n: &str| units.units.iter().find(|d| d.name == n).unwrap();
+    let degc = unit("degC").base_unit.as_ref().unwrap();
+    assert_eq!((degc.k, degc.offset), (Some(1), Some(273.15)));
+    let rpm = unit("rad/s")
+        .display_unit
+        .iter()
+        .find(|d| d.name == "rpm")
+        .unwrap();
+    assert!((rpm.factor.unwrap() - 30.0 / std::f64::consts::PI).abs() < 1e-15);
+    let um = unit("m")
+        .display_unit
+        .iter()
+        .find(|d| d.name == "um")
+        .unwrap();
+    assert_eq!(um.factor, Some(1e6));
+    let categories: Vec<&str> = md
+        .log_categories
+        .as_ref()
+        .unwrap()
+        .categories
+        .iter()
+        .map(|c| c.name.as_str())
+        .collect();
+    for c in [
+        "logStatusWarning",
+        "logStatusError",
+        "logAll",
+        "logSolver",
+        "logEvents",
+    ] {
+        assert!(categories.contains(&c), "{c}");
+    }
+}
+
+#[test]
+fn brief_variables_exist_with_their_units() {
+    let expect = |name: &str, unit: Option<&str>, causality: Causality| {
+        let v: &Variable = variables::by_name(name).unwrap_or_else(|| panic!("{name} missing"));
+        assert_eq!(v.unit, unit, "{name}");
+        assert_eq!(v.causality, causality, "{name}");
+    };
+    expect("input_shaft.angle", Some("rad"), Causality::Input);
+    expect("input_shaft.speed", Some("rad/s"), Causality::Input);
+    expect("input_shaft.acceleration", Some("rad/s2"), Causality::Input);
+    expect("input_shaft.jerk", Some("rad/s3"), Causality::Input);
+    expect("oil_temperature", Some("degC"), Causality::Input);
+    for i in 1..=7 {
+        expect(
+            &format!("wheel[{i}].acceleration"),
+            Some("rad/s2"),
+            Causality::Output,
+        );
+        expect(
+            &format!("wheel[{i}].speed"),
+            Some("rad/s"),
+            Causality::Output,
+        );
+        expect(&format!("wheel[{i}].angle"), Some("rad"), Causality::Output);
+        for m in [
+            "film_thickness",
+            "coast_film_thickness",
+            "min_film_thickness",
+            "min_coast_film_thickness",
+        ] {
+            expect(&format!("mesh[{i}].{m}"), Some("m"), Causality::Output);
+        }
+        expect(&format!("mesh[{i}].force"), Some("N"), Causality::Output);
+        expect(
+            &format!("mesh[{i}].friction_force"),
+            Some("N"),
+            Causality::Output,
+        );
+        expect(
+            &format!("mesh[{i}].drag_torque"),
+            Some("N.m"),
+            Causality::Output,
+        );
+        expect(
+            &format!("mesh[{i}].rattle_ratio"),
+            Some("1"),
+            Causality::Output,
+        );
+        expect(
+            &format!("mesh[{i}].squeeze_to_roll"),
+            Some("1"),
+            Causality::Output,
+        );
+        expect(&format!("mesh[{i}].impacts"), None, Causality::Output);
+        expect(
+            &format!("mesh[{i}].regime_warning"),
+            None,
+            Causality::Output,
+        );
+        expect(
+            &format!("mesh[{i}].backlash"),
+            Some("m"),
+            Causality::Parameter,
+        );
+        expect(
+            &format!("mesh[{i}].bore_clearance"),
+            Some("m"),
+            Causality::Parameter,
+        );
+    }
+    for j in 1..=2 {
+        expect(&format!("shaft[{j}].x"), Some("m"), Causality::Output);
+        expect(&format!("shaft[{j}].y"), Some("m"), Causality::Output);
+    }
+    for k in 1..=4 {
+        expect(
+            &format!("bearing[{k}].force_x"),
+            Some("N"),
+            Causality::Output,
+        );
+        expect(
+            &format!("bearing[{k}].force_y"),
+            Some("N"),
+            Causality::Output,
+        );
+    }
+    expect(
+        "input_shaft.reaction_torque",
+        Some("N.m"),
+        Causality::Output,
+    );
+    expect("oil_viscosity", Some("Pa.s"), Causality::Output);
+    expect("solver.substeps", None, Causality::Output);
+    expect("transmission_file", None, Causality::Parameter);
+    expect("model.dof", None, Causality::Parameter);
+    expect("model.single_pair", None, Causality::Parameter);
+    expect("model.flank_model", None, Causality::Parameter);
+    expect("solver.method", None, Causality::Parameter);
+    expect("solver.fixed_step", Some("s"), Causality::Parameter);
+    expect("solver.tolerance", Some("m"), Causality::Parameter);
+    expect("initial.steady_film", None, Causality::Parameter);
+    expect(
+        "initial.drive_film_fraction",
+        Some("1"),
+        Causality::Parameter,
+    );
+    for k in 1..=12 {
+        expect(
+            &format!("eigen.frequency[{k}]"),
+            Some("Hz"),
+            Causality::CalculatedParameter,
+        );
+    }
+}
+
+#[test]
+fn clearance_start_values_are_the_reference_transaxles() {
+    let xml = generated();
+    let types = type_element_attributes(&xml);
+    let reference = reference();
+    for (i, pair) in reference.pairs.iter().enumerate() {
+        let backlash = &types[&format!("mesh[{}].backlash", i + 1)]["start"];
+        assert_eq!(backlash.parse::<f64>().unwrap(), pair.backlash_um * 1e-6);
+        let bore = &types[&format!("mesh[{}].bore_clearance", i + 1)]["start"];
+        assert_eq!(bore.parse::<f64>().unwrap(), pair.bore_clearance_um * 1e-6);
+    }
+    let speed = &types["input_shaft.speed"]["start"];
+    assert!((speed.parse::<f64>().unwrap() - 84.823).abs() < 1e-3);
+}
+
+#[test]
+fn documentation_lists_every_variable_and_the_usage() {
+    let html = documentation_html(&reference()).unwrap();
+    for v in VARIABLES.iter() {
+        assert!(
+            html.contains(&format!("<code>{}</code>", v.full_name())),
+            "{}",
+            v.full_name()
+        );
+    }
+    assert_eq!(USAGE_SNIPPET.lines().count(), 5);
+    assert!(html.contains("simulate_fmu"));
+    assert!(html.contains("Petrov"));
+    assert!(html.contains("um") && html.contains("rpm") && html.contains("degC"));
+}
+
+#[test]
+fn fmu_archive_has_the_standard_layout() {
+    let dir = std::env::temp_dir().join(format!("fmu-build-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let fake_library = dir.join("libfake.so");
+    std::fs::write(&fake_library, b"\x7fELF not really").unwrap();
+    let resources = fmu_build::workspace_root().join("resources");
+    let contents = FmuContents::assemble(&fake_library, &resources, &reference()).unwrap();
+    let fmu = dir.join("out").join("IdleRattle.fmu");
+    contents.write_zip(&fmu).unwrap();
+    let mut zip = zip::ZipArchive::new(std::fs::File::open(&fmu).unwrap()).unwrap();
+    let names: Vec<String> = (0..zip.len())
+        .map(|i| zip.by_index(i).unwrap().name().to_string())
+        .collect();
+    assert!(names.contains(&"modelDescription.xml".to_string()));
+    assert!(names.contains(&BINARY_PATH_IN_FMU.to_string()));
+    assert!(names.contains(&"resources/reference-transaxle.toml".to_string()));
+    assert!(names.contains(&"documentation/index.html".to_string()));
+    let mut xml = String::new();
+    std::io::Read::read_to_string(&mut zip.by_name("modelDescription.xml").unwrap(), &mut xml)
+        .unwrap();
+    assert_eq!(xml, generated());
+    let so = zip.by_name(BINARY_PATH_IN_FMU).unwrap();
+    assert_eq!(so.compression(), zip::CompressionMethod::Deflated);
+    assert_eq!(so.unix_mode().map(|m| m & 0o777), Some(0o755));
+    drop(so);
+    // Reproducible: the same contents give the same bytes.
+    let again = dir.join("again.fmu");
+    contents.write_zip(&again).unwrap();
+    assert_eq!(std::fs::read(&fmu).unwrap(), std::fs::read(&again).unwrap());
+    std::fs::remove_dir_all(&dir).ok();
+}

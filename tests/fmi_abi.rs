@@ -1,0 +1,1542 @@
+//! The FMI 2.0 ABI of the IdleRattle FMU, exercised by calling the exported `extern "C"`
+//! functions directly (as a master would through the shared library), with a C-ABI logger
+//! callback that records every message.
+//!
+//! Run: `cargo test --test fmi_abi` (the export-table test needs the release library:
+//! `cargo run --release -p fmu-build` first).
+
+use std::ffi::{c_char, c_void, CStr, CString};
+use std::path::{Path, PathBuf};
+use std::ptr::{null, null_mut};
+use std::sync::Mutex;
+
+use idle_rattle::fmi2::ffi::*;
+use idle_rattle::fmi2::types::*;
+use idle_rattle::fmi2::variables::{self, Causality, VarType};
+use idle_rattle::simulation::{Config, Inputs, Simulation};
+use idle_rattle::transmission::TransmissionDef;
+
+// ---------------------------------------------------------------------------------------
+// Harness
+// ---------------------------------------------------------------------------------------
+
+/// One message received by the logger.
+#[derive(Debug, Clone)]
+struct Message {
+    instance: String,
+    status: fmi2Status,
+    category: String,
+    format: String,
+    text: String,
+}
+
+#[derive(Default)]
+struct Recorder {
+    messages: Mutex<Vec<Message>>,
+}
+
+unsafe fn c_text(p: *const c_char) -> String {
+    if p.is_null() {
+        "<NULL>".into()
+    } else {
+        unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
+    }
+}
+
+/// The recording logger. FMI's logger is variadic; Rust cannot define a variadic function,
+/// so this takes the one `const char*` vararg the FMU passes after its "%s" format as a sixth
+/// fixed argument (on the x86-64 System V and AArch64 Linux ABIs the first six integer or
+/// pointer arguments travel in the same registers either way). The FMU must always use "%s";
+/// the format is recorded and checked.
+extern "C" fn record(
+    env: fmi2ComponentEnvironment,
+    instance: fmi2String,
+    status: fmi2Status,
+    category: fmi2String,
+    format: fmi2String,
+    arg: *const c_char,
+) {
+    let Some(recorder) = (unsafe { (env as *const Recorder).as_ref() }) else {
+        return;
+    };
+    let message = unsafe {
+        Message {
+            instance: c_text(instance),
+            status,
+            category: c_text(category),
+            format: c_text(format),
+            text: c_text(arg),
+        }
+    };
+    if let Ok(mut m) = recorder.messages.lock() {
+        m.push(message);
+    }
+}
+
+type FixedLogger = extern "C" fn(
+    fmi2ComponentEnvironment,
+    fmi2String,
+    fmi2Status,
+    fmi2String,
+    fmi2String,
+    *const c_char,
+);
+
+fn recording_logger() -> fmi2CallbackLogger {
+    // SAFETY: see `record`.
+    Some(unsafe {
+        std::mem::transmute::<
+            FixedLogger,
+            unsafe extern "C" fn(
+                fmi2ComponentEnvironment,
+                fmi2String,
+                fmi2Status,
+                fmi2String,
+                fmi2String,
+                ...
+            ),
+        >(record as FixedLogger)
+    })
+}
+
+fn repo_resources() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("resources")
+}
+
+/// `file://` URI of a directory, percent-encoding everything but unreserved characters and '/'.
+fn file_uri(dir: &Path) -> String {
+    let mut s = String::from("file://");
+    for b in dir.to_string_lossy().as_bytes() {
+        if b.is_ascii_alphanumeric() || b"/-._~".contains(b) {
+            s.push(*b as char);
+        } else {
+            s.push_str(&format!("%{b:02X}"));
+        }
+    }
+    s
+}
+
+fn vr(name: &str) -> fmi2ValueReference {
+    variables::by_name(name)
+        .map(|v| v.value_reference)
+        .unwrap_or_else(|| panic!("no variable {name}"))
+}
+
+const OK: fmi2Status = fmi2Status_fmi2OK;
+const ERROR: fmi2Status = fmi2Status_fmi2Error;
+const DISCARD: fmi2Status = fmi2Status_fmi2Discard;
+
+/// An instance with its recorder and callback struct (kept alive for the instance's life,
+/// although the FMU copies what it needs).
+struct Fmu {
+    c: fmi2Component,
+    recorder: Box<Recorder>,
+    _functions: Box<fmi2CallbackFunctions>,
+    /// Input-shaft kinematics used by `step`: angle = speed (t - start), consistent with the
+    /// start value angle = 0 at the start time.
+    start: std::cell::Cell<f64>,
+    speed: f64,
+}
+
+impl Fmu {
+    fn with(
+        name: &str,
+        guid: &str,
+        resources: Option<&str>,
+        logging_on: bool,
+    ) -> (Option<Self>, Box<Recorder>) {
+        let recorder = Box::new(Recorder::default());
+        let functions = Box::new(fmi2CallbackFunctions {
+            logger: recording_logger(),
+            allocateMemory: None,
+            freeMemory: None,
+            stepFinished: None,
+            componentEnvironment: &*recorder as *const Recorder as *mut c_void,
+        });
+        let name = CString::new(name).unwrap();
+        let guid = CString::new(guid).unwrap();
+        let location = resources.map(|r| CString::new(r).unwrap());
+        let c = unsafe {
+            fmi2Instantiate(
+                name.as_ptr(),
+                fmi2Type_fmi2CoSimulation,
+                guid.as_ptr(),
+                location.as_ref().map_or(null(), |l| l.as_ptr()),
+                &*functions,
+                fmi2False,
+                if logging_on { fmi2True } else { fmi2False },
+            )
+        };
+        // The FMU must have copied the callbacks: wipe the struct it was given (kept
+        // allocated, so a non-copying FMU would read NULLs, not freed memory).
+        let mut functions = functions;
+        *functions = fmi2CallbackFunctions {
+            logger: None,
+            allocateMemory: None,
+            freeMemory: None,
+            stepFinished: None,
+            componentEnvironment: null_mut(),
+        };
+        if c.is_null() {
+            (None, recorder)
+        } else {
+            (
+                Some(Self {
+                    c,
+                    recorder,
+                    _functions: functions,
+                    start: std::cell::Cell::new(0.0),
+                    speed: variables::IDLE_SPEED_RAD_S,
+                }),
+                Box::new(Recorder::default()),
+            )
+        }
+    }
+
+    fn new(name: &str) -> Self {
+        let uri = file_uri(&repo_resources());
+        Self::with(name, &variables::guid(), Some(&uri), false)
+            .0
+            .expect("instantiate")
+    }
+
+    fn messages(&self) -> Vec<Message> {
+        self.recorder.messages.lock().unwrap().clone()
+    }
+
+    fn clear(&self) {
+        self.recorder.messages.lock().unwrap().clear();
+    }
+
+    fn logged(&self, needle: &str) -> bool {
+        self.messages().iter().any(|m| m.text.contains(needle))
+    }
+
+    fn set_real(&self, name: &str, value: f64) -> fmi2Status {
+        unsafe { fmi2SetReal(self.c, &vr(name), 1, &value) }
+    }
+
+    fn get_real(&self, name: &str) -> (fmi2Status, f64) {
+        let mut v = f64::NAN;
+        let s = unsafe { fmi2GetReal(self.c, &vr(name), 1, &mut v) };
+        (s, v)
+    }
+
+    fn set_integer(&self, name: &str, value: i32) -> fmi2Status {
+        unsafe { fmi2SetInteger(self.c, &vr(name), 1, &value) }
+    }
+
+    fn set_string(&self, name: &str, value: &str) -> fmi2Status {
+        let v = CString::new(value).unwrap();
+        let p = v.as_ptr();
+        unsafe { fmi2SetString(self.c, &vr(name), 1, &p) }
+    }
+
+    fn init(&self, start: f64) -> fmi2Status {
+        self.start.set(start);
+        unsafe {
+            let s = fmi2SetupExperiment(self.c, fmi2False, 0.0, start, fmi2False, 0.0);
+            if s != OK {
+                return s;
+            }
+            let s = fmi2EnterInitializationMode(self.c);
+            if s != OK {
+                return s;
+            }
+            fmi2ExitInitializationMode(self.c)
+        }
+    }
+
+    /// One doStep from `t` with consistent input kinematics (constant speed).
+    fn step(&self, t: f64, h: f64) -> fmi2Status {
+        let angle = self.speed * (t - self.start.get());
+        let vrs = [vr("input_shaft.angle"), vr("input_shaft.speed")];
+        let values = [angle, self.speed];
+        unsafe {
+            let s = fmi2SetReal(self.c, vrs.as_ptr(), 2, values.as_ptr());
+            if s != OK {
+                return s;
+            }
+            fmi2DoStep(self.c, t, h, fmi2True)
+        }
+    }
+
+    /// Every Real, Integer and Boolean output, as f64 bit patterns (for exact comparison).
+    fn outputs(&self) -> Vec<(String, u64)> {
+        let mut out = Vec::new();
+        for v in variables::VARIABLES
+            .iter()
+            .filter(|v| v.causality == Causality::Output)
+        {
+            let value = unsafe {
+                match v.var_type {
+                    VarType::Real => {
+                        let mut x = 0.0;
+                        assert_eq!(fmi2GetReal(self.c, &v.value_reference, 1, &mut x), OK);
+                        x.to_bits()
+                    }
+                    VarType::Integer => {
+                        let mut x = 0;
+                        assert_eq!(fmi2GetInteger(self.c, &v.value_reference, 1, &mut x), OK);
+                        x as u64
+                    }
+                    VarType::Boolean => {
+                        let mut x = 0;
+                        assert_eq!(fmi2GetBoolean(self.c, &v.value_reference, 1, &mut x), OK);
+                        x as u64
+                    }
+                    _ => unreachable!(),
+                }
+            };
+            out.push((v.full_name(), value));
+        }
+        out
+    }
+
+    /// Initialise at 0 and take `n` steps of `h`; returns the outputs after each step.
+    fn run(&self, n: usize, h: f64) -> Vec<Vec<(String, u64)>> {
+        assert_eq!(self.init(0.0), OK, "{:?}", self.messages());
+        (0..n)
+            .map(|k| {
+                assert_eq!(self.step(k as f64 * h, h), OK, "{:?}", self.messages());
+                self.outputs()
+            })
+            .collect()
+    }
+}
+
+impl Drop for Fmu {
+    fn drop(&mut self) {
+        unsafe { fmi2FreeInstance(self.c) };
+    }
+}
+
+/// A named call sequence that ends in an illegal call.
+type Case = (&'static str, fn(&Fmu) -> fmi2Status);
+
+fn assert_illegal(fmu: &Fmu, status: fmi2Status, what: &str) {
+    assert_eq!(status, ERROR, "{what}: expected fmi2Error");
+    assert!(
+        fmu.logged("illegal call sequence"),
+        "{what}: no 'illegal call sequence' in {:?}",
+        fmu.messages()
+    );
+    fmu.clear();
+}
+
+// ---------------------------------------------------------------------------------------
+// Types and exports
+// ---------------------------------------------------------------------------------------
+
+/// The FMI 2.0 standard's common and co-simulation function sets (section 2.1 and 4.2 of the
+/// standard), written out independently of the library's list.
+const STANDARD_FUNCTIONS: [&str; 34] = [
+    "fmi2GetTypesPlatform",
+    "fmi2GetVersion",
+    "fmi2SetDebugLogging",
+    "fmi2Instantiate",
+    "fmi2FreeInstance",
+    "fmi2SetupExperiment",
+    "fmi2EnterInitializationMode",
+    "fmi2ExitInitializationMode",
+    "fmi2Terminate",
+    "fmi2Reset",
+    "fmi2GetReal",
+    "fmi2GetInteger",
+    "fmi2GetBoolean",
+    "fmi2GetString",
+    "fmi2SetReal",
+    "fmi2SetInteger",
+    "fmi2SetBoolean",
+    "fmi2SetString",
+    "fmi2GetFMUstate",
+    "fmi2SetFMUstate",
+    "fmi2FreeFMUstate",
+    "fmi2SerializedFMUstateSize",
+    "fmi2SerializeFMUstate",
+    "fmi2DeSerializeFMUstate",
+    "fmi2GetDirectionalDerivative",
+    "fmi2SetRealInputDerivatives",
+    "fmi2GetRealOutputDerivatives",
+    "fmi2DoStep",
+    "fmi2CancelStep",
+    "fmi2GetStatus",
+    "fmi2GetRealStatus",
+    "fmi2GetIntegerStatus",
+    "fmi2GetBooleanStatus",
+    "fmi2GetStringStatus",
+];
+
+#[test]
+fn export_table_is_exactly_the_fmi2_functions() {
+    let mut listed: Vec<&str> = EXPORTED_FUNCTIONS.to_vec();
+    let mut standard: Vec<&str> = STANDARD_FUNCTIONS.to_vec();
+    listed.sort();
+    standard.sort();
+    assert_eq!(listed, standard, "library list differs from the standard's");
+
+    let target = std::env::var_os("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("target"));
+    let library = target.join("release").join("libidle_rattle.so");
+    assert!(
+        library.is_file(),
+        "{} is missing: run `cargo run --release -p fmu-build` first",
+        library.display()
+    );
+    let output = match std::process::Command::new("nm")
+        .args(["-D", "--defined-only"])
+        .arg(&library)
+        .output()
+    {
+        Ok(o) => o,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            eprintln!("SKIPPED: `nm` is not installed, export table not checked");
+            return;
+        }
+        Err(e) => panic!("nm: {e}"),
+    };
+    assert!(output.status.success(), "nm failed");
+    let mut exported: Vec<String> = String::from_utf8_lossy(&output.stdout)
+        .lines()
+        .filter_map(|l| l.split_whitespace().last().map(str::to_string))
+        .collect();
+    exported.sort();
+    assert_eq!(exported, standard, "export table of {}", library.display());
+}
+
+#[test]
+fn c_types_match_fmi_sys_bindings() {
+    use fmi_sys::fmi2 as sys;
+    use std::mem::{align_of, offset_of, size_of};
+    assert_eq!(
+        size_of::<fmi2CallbackFunctions>(),
+        size_of::<sys::fmi2CallbackFunctions>()
+    );
+    assert_eq!(
+        align_of::<fmi2CallbackFunctions>(),
+        align_of::<sys::fmi2CallbackFunctions>()
+    );
+    assert_eq!(
+        [
+            offset_of!(fmi2CallbackFunctions, logger),
+            offset_of!(fmi2CallbackFunctions, allocateMemory),
+            offset_of!(fmi2CallbackFunctions, freeMemory),
+            offset_of!(fmi2CallbackFunctions, stepFinished),
+            offset_of!(fmi2CallbackFunctions, componentEnvironment),
+        ],
+        [
+            offset_of!(sys::fmi2CallbackFunctions, logger),
+            offset_of!(sys::fmi2CallbackFunctions, allocateMemory),
+            offset_of!(sys::fmi2CallbackFunctions, freeMemory),
+            offset_of!(sys::fmi2CallbackFunctions, stepFinished),
+            offset_of!(sys::fmi2CallbackFunctions, componentEnvironment),
+        ]
+    );
+    assert_eq!(size_of::<fmi2Boolean>(), size_of::<sys::fmi2Boolean>());
+    assert_eq!(
+        size_of::<fmi2ValueReference>(),
+        size_of::<sys::fmi2ValueReference>()
+    );
+    assert_eq!(
+        [
+            fmi2Status_fmi2OK,
+            fmi2Status_fmi2Warning,
+            fmi2Status_fmi2Discard,
+            fmi2Status_fmi2Error,
+            fmi2Status_fmi2Fatal,
+            fmi2Status_fmi2Pending
+        ],
+        [
+            sys::fmi2Status_fmi2OK,
+            sys::fmi2Status_fmi2Warning,
+            sys::fmi2Status_fmi2Discard,
+            sys::fmi2Status_fmi2Error,
+            sys::fmi2Status_fmi2Fatal,
+            sys::fmi2Status_fmi2Pending
+        ]
+    );
+    assert_eq!(
+        [
+            fmi2StatusKind_fmi2DoStepStatus,
+            fmi2StatusKind_fmi2PendingStatus,
+            fmi2StatusKind_fmi2LastSuccessfulTime,
+            fmi2StatusKind_fmi2Terminated
+        ],
+        [
+            sys::fmi2StatusKind_fmi2DoStepStatus,
+            sys::fmi2StatusKind_fmi2PendingStatus,
+            sys::fmi2StatusKind_fmi2LastSuccessfulTime,
+            sys::fmi2StatusKind_fmi2Terminated
+        ]
+    );
+    assert_eq!(fmi2Type_fmi2CoSimulation, sys::fmi2Type_fmi2CoSimulation);
+    let platform = unsafe { CStr::from_ptr(fmi2GetTypesPlatform()) };
+    assert_eq!(platform.to_bytes_with_nul(), sys::fmi2TypesPlatform);
+    let version = unsafe { CStr::from_ptr(fmi2GetVersion()) };
+    assert_eq!(version.to_bytes_with_nul(), sys::fmi2Version);
+}
+
+// ---------------------------------------------------------------------------------------
+// Instantiation
+// ---------------------------------------------------------------------------------------
+
+#[test]
+fn instantiate_checks_guid_type_and_name() {
+    let uri = file_uri(&repo_resources());
+    let (fmu, rec) = Fmu::with(
+        "wrong",
+        "{00000000-0000-0000-0000-000000000000}",
+        Some(&uri),
+        false,
+    );
+    assert!(fmu.is_none(), "wrong GUID must give NULL");
+    let msgs = rec.messages.lock().unwrap().clone();
+    assert!(
+        msgs.iter().any(|m| m.text.contains("GUID mismatch")
+            && m.status == ERROR
+            && m.category == "logStatusError"),
+        "{msgs:?}"
+    );
+
+    // Model exchange is not offered.
+    let recorder = Recorder::default();
+    let functions = fmi2CallbackFunctions {
+        logger: recording_logger(),
+        allocateMemory: None,
+        freeMemory: None,
+        stepFinished: None,
+        componentEnvironment: &recorder as *const Recorder as *mut c_void,
+    };
+    let guid = CString::new(variables::guid()).unwrap();
+    let c = unsafe {
+        fmi2Instantiate(
+            c"me".as_ptr(),
+            fmi2Type_fmi2ModelExchange,
+            guid.as_ptr(),
+            null(),
+            &functions,
+            0,
+            0,
+        )
+    };
+    assert!(c.is_null());
+    // NULL name, NULL GUID, NULL callbacks.
+    let c = unsafe {
+        fmi2Instantiate(
+            null(),
+            fmi2Type_fmi2CoSimulation,
+            guid.as_ptr(),
+            null(),
+            &functions,
+            0,
+            0,
+        )
+    };
+    assert!(c.is_null());
+    let c = unsafe {
+        fmi2Instantiate(
+            c"x".as_ptr(),
+            fmi2Type_fmi2CoSimulation,
+            null(),
+            null(),
+            &functions,
+            0,
+            0,
+        )
+    };
+    assert!(c.is_null());
+    let c = unsafe {
+        fmi2Instantiate(
+            c"x".as_ptr(),
+            fmi2Type_fmi2CoSimulation,
+            guid.as_ptr(),
+            null(),
+            null(),
+            0,
+            0,
+        )
+    };
+    assert!(c.is_null());
+    let texts: Vec<String> = recorder
+        .messages
+        .lock()
+        .unwrap()
+        .iter()
+        .map(|m| m.text.clone())
+        .collect();
+    assert!(
+        texts.iter().any(|t| t.contains("fmi2CoSimulation")),
+        "{texts:?}"
+    );
+    assert!(
+        texts.iter().any(|t| t.contains("instanceName")),
+        "{texts:?}"
+    );
+    assert!(
+        texts.iter().any(|t| t.contains("fmuGUID is NULL")),
+        "{texts:?}"
+    );
+
+    // The instance name is copied: messages carry it after the caller's string is gone.
+    let fmu = Fmu::new("copied name");
+    assert_eq!(fmu.set_real("wheel[1].speed", 1.0), ERROR);
+    assert!(fmu.messages().iter().all(|m| m.instance == "copied name"));
+}
+
+#[test]
+fn resource_location_forms_and_percent_decoding() {
+    // A resources directory whose path has spaces, '%' and '{', holding a transmission file
+    // whose name has a space.
+    let base = std::env::temp_dir().join(format!("idle rattle {}%20 % {{x}}", std::process::id()));
+    let resources = base.join("resources");
+    std::fs::create_dir_all(&resources).unwrap();
+    std::fs::copy(
+        repo_resources().join("reference-transaxle.toml"),
+        resources.join("my gearbox.toml"),
+    )
+    .unwrap();
+    let encoded = file_uri(&resources);
+    assert!(encoded.starts_with("file:///") && encoded.contains("%25") && encoded.contains("%20"));
+    let localhost = encoded.replacen("file://", "file://localhost", 1);
+    let single_slash = encoded.replacen("file:///", "file:/", 1);
+    for uri in [encoded.clone(), localhost, single_slash] {
+        let (fmu, rec) = Fmu::with("res", &variables::guid(), Some(&uri), false);
+        let fmu = fmu.unwrap_or_else(|| panic!("{uri}: {:?}", rec.messages.lock().unwrap()));
+        assert_eq!(fmu.set_string("transmission_file", "my gearbox.toml"), OK);
+        assert_eq!(fmu.init(0.0), OK, "{uri}: {:?}", fmu.messages());
+    }
+    std::fs::remove_dir_all(&base).ok();
+}
+
+// ---------------------------------------------------------------------------------------
+// State machine
+// ---------------------------------------------------------------------------------------
+
+#[test]
+fn illegal_call_sequences_return_error_and_log() {
+    unsafe {
+        let f = Fmu::new("seq");
+        assert_illegal(&f, fmi2DoStep(f.c, 0.0, 1e-4, 1), "doStep in Instantiated");
+        // After an error only reset/free/get are possible: enterInitializationMode is now
+        // illegal too, and reset brings back a usable instance.
+        assert_illegal(&f, fmi2EnterInitializationMode(f.c), "enterInit in Error");
+        assert_eq!(fmi2Reset(f.c), OK);
+        assert_eq!(fmi2EnterInitializationMode(f.c), OK);
+
+        let cases: [Case; 9] = [
+            ("exitInit in Instantiated", |f| {
+                fmi2ExitInitializationMode(f.c)
+            }),
+            ("getReal in Instantiated", |f| {
+                f.get_real("wheel[1].speed").0
+            }),
+            ("terminate in Instantiated", |f| fmi2Terminate(f.c)),
+            ("enterInit twice", |f| {
+                assert_eq!(fmi2EnterInitializationMode(f.c), OK);
+                fmi2EnterInitializationMode(f.c)
+            }),
+            ("setupExperiment in InitializationMode", |f| {
+                assert_eq!(fmi2EnterInitializationMode(f.c), OK);
+                fmi2SetupExperiment(f.c, 0, 0.0, 0.0, 0, 0.0)
+            }),
+            ("cancelStep in StepComplete", |f| {
+                assert_eq!(f.init(0.0), OK);
+                fmi2CancelStep(f.c)
+            }),
+            ("exitInit in StepComplete", |f| {
+                assert_eq!(f.init(0.0), OK);
+                fmi2ExitInitializationMode(f.c)
+            }),
+            ("doStep after terminate", |f| {
+                assert_eq!(f.init(0.0), OK);
+                assert_eq!(fmi2Terminate(f.c), OK);
+                fmi2DoStep(f.c, 0.0, 1e-4, 1)
+            }),
+            ("setReal after terminate", |f| {
+                assert_eq!(f.init(0.0), OK);
+                assert_eq!(fmi2Terminate(f.c), OK);
+                f.set_real("oil_temperature", 40.0)
+            }),
+        ];
+        for (what, case) in cases {
+            let f = Fmu::new(what);
+            let status = case(&f);
+            assert_illegal(&f, status, what);
+        }
+    }
+}
+
+#[test]
+fn fixed_parameters_only_before_initialisation_inputs_always() {
+    let f = Fmu::new("fixed");
+    assert_eq!(f.set_real("solver.tolerance", 2e-9), OK, "Instantiated");
+    unsafe { assert_eq!(fmi2EnterInitializationMode(f.c), OK) };
+    assert_eq!(
+        f.set_real("solver.tolerance", 3e-9),
+        OK,
+        "InitializationMode"
+    );
+    unsafe { assert_eq!(fmi2ExitInitializationMode(f.c), OK) };
+    assert_eq!(f.get_real("solver.tolerance"), (OK, 3e-9));
+    assert_eq!(
+        f.set_real("oil_temperature", 45.0),
+        OK,
+        "input in StepComplete"
+    );
+    assert_eq!(f.set_real("solver.tolerance", 4e-9), ERROR);
+    assert!(f.logged("fixed parameter"), "{:?}", f.messages());
+    // Outputs and calculated parameters can never be set.
+    let g = Fmu::new("outputs");
+    assert_eq!(g.set_real("eigen.frequency[1]", 1.0), ERROR);
+    assert!(g.logged("calculatedParameter"), "{:?}", g.messages());
+}
+
+#[test]
+fn unknown_value_reference_and_wrong_type_are_errors() {
+    let f = Fmu::new("vr");
+    assert_eq!(f.init(0.0), OK);
+    let bad = variables::VARIABLE_COUNT as u32 + 7;
+    let mut x = 0.0;
+    assert_eq!(unsafe { fmi2GetReal(f.c, &bad, 1, &mut x) }, ERROR);
+    assert!(
+        f.logged(&format!("unknown value reference {bad}")),
+        "{:?}",
+        f.messages()
+    );
+
+    let f = Fmu::new("vr2");
+    assert_eq!(unsafe { fmi2SetReal(f.c, &bad, 1, &1.0) }, ERROR);
+    assert!(f.logged("unknown value reference"));
+
+    // A Real getter on an Integer variable.
+    let f = Fmu::new("vr3");
+    assert_eq!(f.init(0.0), OK);
+    assert_eq!(f.get_real("mesh[1].impacts").0, ERROR);
+    assert!(f.logged("of type Integer"), "{:?}", f.messages());
+}
+
+#[test]
+fn null_pointers_are_errors_not_crashes() {
+    unsafe {
+        let n = null_mut();
+        assert_eq!(fmi2DoStep(n, 0.0, 1e-4, 0), ERROR);
+        assert_eq!(fmi2GetReal(n, null(), 0, null_mut()), ERROR);
+        assert_eq!(fmi2SetString(n, null(), 0, null()), ERROR);
+        assert_eq!(fmi2Reset(n), ERROR);
+        assert_eq!(fmi2GetFMUstate(n, null_mut()), ERROR);
+        fmi2FreeInstance(n);
+
+        let f = Fmu::new("nulls");
+        assert_eq!(f.init(0.0), OK);
+        // nvr = 0 with NULL arrays is fine.
+        assert_eq!(fmi2GetReal(f.c, null(), 0, null_mut()), OK);
+        assert_eq!(fmi2GetReal(f.c, null(), 3, null_mut()), ERROR);
+        assert!(f.logged("NULL"), "{:?}", f.messages());
+
+        let f = Fmu::new("nulls2");
+        assert_eq!(f.init(0.0), OK);
+        assert_eq!(fmi2GetFMUstate(f.c, null_mut()), ERROR);
+        let f = Fmu::new("nulls3");
+        assert_eq!(f.init(0.0), OK);
+        assert_eq!(fmi2SetFMUstate(f.c, null_mut()), ERROR);
+        let f = Fmu::new("nulls4");
+        let p: fmi2String = null();
+        assert_eq!(fmi2SetString(f.c, &vr("transmission_file"), 1, &p), ERROR);
+        assert!(f.logged("NULL"));
+        let f = Fmu::new("nulls5");
+        assert_eq!(f.init(0.0), OK);
+        assert_eq!(
+            fmi2GetRealStatus(f.c, fmi2StatusKind_fmi2LastSuccessfulTime, null_mut()),
+            ERROR
+        );
+    }
+}
+
+#[test]
+fn unsupported_functions_log_why_and_fail() {
+    unsafe {
+        let f = Fmu::new("unsupported");
+        assert_eq!(f.init(0.0), OK);
+        let mut dv = 0.0;
+        let known = vr("input_shaft.speed");
+        let unknown = vr("wheel[1].speed");
+        assert_eq!(
+            fmi2GetDirectionalDerivative(f.c, &unknown, 1, &known, 1, &1.0, &mut dv),
+            ERROR
+        );
+        assert!(
+            f.logged("fmi2GetDirectionalDerivative is not supported"),
+            "{:?}",
+            f.messages()
+        );
+        let f = Fmu::new("unsupported2");
+        assert_eq!(f.init(0.0), OK);
+        assert_eq!(fmi2SetRealInputDerivatives(f.c, &known, 1, &1, &1.0), ERROR);
+        assert!(f.logged("canInterpolateInputs"));
+        let f = Fmu::new("unsupported3");
+        assert_eq!(f.init(0.0), OK);
+        assert_eq!(
+            fmi2GetRealOutputDerivatives(f.c, &unknown, 1, &1, &mut dv),
+            ERROR
+        );
+        assert!(f.logged("maxOutputDerivativeOrder"));
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Values
+// ---------------------------------------------------------------------------------------
+
+#[test]
+fn start_values_and_effective_clearances() {
+    let reference = TransmissionDef::reference().expect("reference transaxle");
+    let f = Fmu::new("starts");
+    unsafe { assert_eq!(fmi2EnterInitializationMode(f.c), OK) };
+    assert_eq!(
+        f.get_real("input_shaft.speed"),
+        (OK, 810.0 * std::f64::consts::PI / 30.0)
+    );
+    assert_eq!(f.get_real("oil_temperature"), (OK, 39.4));
+    assert_eq!(f.get_real("solver.fixed_step"), (OK, 1e-6));
+    let mut ints = [0; 4];
+    let vrs = [
+        vr("model.dof"),
+        vr("model.single_pair"),
+        vr("model.flank_model"),
+        vr("solver.method"),
+    ];
+    assert_eq!(
+        unsafe { fmi2GetInteger(f.c, vrs.as_ptr(), 4, ints.as_mut_ptr()) },
+        OK
+    );
+    assert_eq!(ints, [11, 5, 1, 1]);
+    let mut b = 0;
+    assert_eq!(
+        unsafe { fmi2GetBoolean(f.c, &vr("initial.steady_film"), 1, &mut b) },
+        OK
+    );
+    assert_eq!(b, fmi2True);
+    let mut s: fmi2String = null();
+    assert_eq!(
+        unsafe { fmi2GetString(f.c, &vr("transmission_file"), 1, &mut s) },
+        OK
+    );
+    assert_eq!(
+        unsafe { CStr::from_ptr(s) }.to_str(),
+        Ok("reference-transaxle.toml")
+    );
+    // Unset overrides read back the file's values (here the reference transaxle, in metres).
+    for i in 0..7 {
+        let (st, backlash) = f.get_real(&format!("mesh[{}].backlash", i + 1));
+        assert_eq!(st, OK);
+        assert_eq!(backlash, reference.pairs[i].backlash_um * 1e-6);
+        let (st, clearance) = f.get_real(&format!("mesh[{}].bore_clearance", i + 1));
+        assert_eq!(st, OK);
+        assert_eq!(clearance, reference.pairs[i].bore_clearance_um * 1e-6);
+    }
+    // A set override is what the master reads back after initialisation.
+    assert_eq!(f.set_real("mesh[3].backlash", 97e-6), OK);
+    unsafe { assert_eq!(fmi2ExitInitializationMode(f.c), OK) };
+    assert_eq!(f.get_real("mesh[3].backlash"), (OK, 97e-6));
+    assert_eq!(
+        f.get_real("mesh[2].backlash"),
+        (OK, reference.pairs[1].backlash_um * 1e-6)
+    );
+}
+
+#[test]
+fn invalid_values_are_rejected_with_name_value_and_range_and_change_nothing() {
+    let f = Fmu::new("invalid");
+    assert_eq!(f.set_real("mesh[2].backlash", f64::NAN), ERROR);
+    let m = f.messages();
+    assert!(
+        m.iter().any(|m| m.text.contains("mesh[2].backlash")
+            && m.text.contains("NaN")
+            && m.text.contains("[0.000001, 0.001]")),
+        "{m:?}"
+    );
+    let f = Fmu::new("invalid2");
+    assert_eq!(f.set_integer("model.dof", 5), ERROR);
+    assert!(
+        f.logged("`model.dof` = 5: must be 11, 7 or 1"),
+        "{:?}",
+        f.messages()
+    );
+    let f = Fmu::new("invalid3");
+    assert_eq!(f.set_integer("model.flank_model", 3), ERROR);
+    assert!(f.logged("thesis_single_film"), "{:?}", f.messages());
+
+    // Inputs: NaN/inf rejected, the whole call is atomic, the previous value stays.
+    let f = Fmu::new("invalid4");
+    assert_eq!(f.init(0.0), OK);
+    let vrs = [vr("oil_temperature"), vr("input_shaft.speed")];
+    let values = [50.0, f64::INFINITY];
+    assert_eq!(
+        unsafe { fmi2SetReal(f.c, vrs.as_ptr(), 2, values.as_ptr()) },
+        ERROR
+    );
+    assert!(
+        f.logged("input_shaft.speed") && f.logged("inf"),
+        "{:?}",
+        f.messages()
+    );
+    assert_eq!(f.get_real("oil_temperature"), (OK, 39.4));
+    assert_eq!(
+        f.get_real("input_shaft.speed"),
+        (OK, variables::IDLE_SPEED_RAD_S)
+    );
+}
+
+#[test]
+fn unknown_transmission_file_fails_initialisation_naming_the_file() {
+    let f = Fmu::new("tf");
+    assert_eq!(
+        f.set_string("transmission_file", "no-such-gearbox.toml"),
+        OK
+    );
+    assert_eq!(f.init(0.0), ERROR);
+    assert!(f.logged("no-such-gearbox.toml"), "{:?}", f.messages());
+}
+
+// ---------------------------------------------------------------------------------------
+// Logging
+// ---------------------------------------------------------------------------------------
+
+#[test]
+fn message_with_percent_and_hash_arrives_intact() {
+    let f = Fmu::new("percent");
+    assert_eq!(
+        f.set_string("transmission_file", "gear%s%n%d#1 #r5#.toml"),
+        OK
+    );
+    assert_eq!(f.init(0.0), ERROR);
+    let m = f.messages();
+    // '%' untouched; a '#' that is not a value-reference escape doubled; #r5# kept.
+    assert!(
+        m.iter().any(|m| m.text.contains("gear%s%n%d##1 #r5#.toml")),
+        "{m:?}"
+    );
+    assert!(m.iter().all(|m| m.format == "%s"), "{m:?}");
+}
+
+#[test]
+fn debug_logging_categories_filter_messages() {
+    let f = Fmu::new("log");
+    assert_eq!(f.init(0.0), OK);
+    assert_eq!(f.step(0.0, 1e-4), OK);
+    assert!(f.messages().is_empty(), "logging off: {:?}", f.messages());
+
+    let solver = c"logSolver".as_ptr();
+    assert_eq!(
+        unsafe { fmi2SetDebugLogging(f.c, fmi2True, 1, &solver) },
+        OK
+    );
+    assert_eq!(f.step(1e-4, 1e-4), OK);
+    let m = f.messages();
+    assert!(
+        m.iter()
+            .any(|m| m.category == "logSolver" && m.text.contains("substeps")),
+        "{m:?}"
+    );
+    assert!(
+        m.iter().all(|m| m.category == "logSolver"),
+        "only logSolver enabled: {m:?}"
+    );
+    f.clear();
+
+    assert_eq!(unsafe { fmi2SetDebugLogging(f.c, fmi2True, 0, null()) }, OK);
+    assert_eq!(f.step(2e-4, 1e-4), OK);
+    let m = f.messages();
+    assert!(
+        m.iter()
+            .any(|m| m.category == "logAll" && m.text == "fmi2DoStep"),
+        "{m:?}"
+    );
+    f.clear();
+
+    // Switching off: not even the trace of the call itself.
+    assert_eq!(
+        unsafe { fmi2SetDebugLogging(f.c, fmi2False, 0, null()) },
+        OK
+    );
+    assert_eq!(f.step(3e-4, 1e-4), OK);
+    assert!(f.messages().is_empty(), "{:?}", f.messages());
+
+    // A list enables exactly the listed debug categories.
+    let events = c"logEvents".as_ptr();
+    assert_eq!(unsafe { fmi2SetDebugLogging(f.c, fmi2True, 0, null()) }, OK);
+    f.clear();
+    assert_eq!(
+        unsafe { fmi2SetDebugLogging(f.c, fmi2True, 1, &events) },
+        OK
+    );
+    assert_eq!(f.step(4e-4, 1e-4), OK);
+    assert!(
+        f.messages().iter().all(|m| m.category == "logEvents"),
+        "{:?}",
+        f.messages()
+    );
+
+    // Unknown category: error, names it; errors still reach the master with debug logging
+    // off (status categories stay on unless named).
+    assert_eq!(
+        unsafe { fmi2SetDebugLogging(f.c, fmi2False, 0, null()) },
+        OK
+    );
+    let bogus = c"logNothing".as_ptr();
+    assert_eq!(
+        unsafe { fmi2SetDebugLogging(f.c, fmi2True, 1, &bogus) },
+        ERROR
+    );
+    assert!(
+        f.logged("unknown log category \"logNothing\""),
+        "{:?}",
+        f.messages()
+    );
+
+    // Naming a status category switches it off.
+    let g = Fmu::new("log2");
+    let errors = c"logStatusError".as_ptr();
+    assert_eq!(
+        unsafe { fmi2SetDebugLogging(g.c, fmi2False, 1, &errors) },
+        OK
+    );
+    assert_eq!(unsafe { fmi2DoStep(g.c, 0.0, 1e-4, 1) }, ERROR);
+    assert!(g.messages().is_empty(), "{:?}", g.messages());
+}
+
+// ---------------------------------------------------------------------------------------
+// Stepping and time
+// ---------------------------------------------------------------------------------------
+
+#[test]
+fn do_step_rejects_nonpositive_or_nan_step() {
+    for h in [0.0, -1e-4, f64::NAN, f64::INFINITY] {
+        let f = Fmu::new("h");
+        assert_eq!(f.init(0.0), OK);
+        assert_eq!(unsafe { fmi2DoStep(f.c, 0.0, h, 1) }, ERROR, "h = {h}");
+        assert!(f.logged("communicationStepSize"), "{:?}", f.messages());
+    }
+}
+
+#[test]
+fn communication_steps_from_1us_to_1s() {
+    let f = Fmu::new("sizes");
+    assert_eq!(f.init(0.0), OK);
+    let mut t = 0.0;
+    for h in [1e-6, 1e-6, 1e-5, 1e-4, 1e-3, 1e-2, 1e-1, 1.0] {
+        assert_eq!(f.step(t, h), OK, "h = {h}: {:?}", f.messages());
+        t += h;
+        let mut last = 0.0;
+        unsafe { fmi2GetRealStatus(f.c, fmi2StatusKind_fmi2LastSuccessfulTime, &mut last) };
+        assert!((last - t).abs() <= 1e-12 * t, "{last} vs {t}");
+    }
+    let mut substeps = 0;
+    unsafe {
+        assert_eq!(
+            fmi2GetInteger(f.c, &vr("solver.substeps"), 1, &mut substeps),
+            OK
+        )
+    };
+    assert!(substeps > 1, "the 1 s step must substep inside: {substeps}");
+}
+
+#[test]
+fn communication_point_tolerance_and_no_drift() {
+    let f = Fmu::new("time");
+    assert_eq!(f.init(0.25), OK);
+    // 1000 steps of 1e-4 with the master's points computed as start + k h: all accepted,
+    // and the FMU's time equals start + n h.
+    for k in 0..1000 {
+        let t = 0.25 + k as f64 * 1e-4;
+        assert_eq!(f.step(t, 1e-4), OK, "k = {k}");
+    }
+    let mut last = 0.0;
+    unsafe { fmi2GetRealStatus(f.c, fmi2StatusKind_fmi2LastSuccessfulTime, &mut last) };
+    assert_eq!(last, 0.25 + 1000.0 * 1e-4);
+    // Round-off in the master's point is accepted, a real mismatch is not.
+    assert_eq!(f.step(last * (1.0 + 1e-12), 1e-4), OK);
+    let now = last + 1e-4;
+    assert_eq!(f.step(now + 1e-6, 1e-4), ERROR);
+    assert!(f.logged("does not match"), "{:?}", f.messages());
+}
+
+#[test]
+fn stop_time_is_enforced() {
+    let f = Fmu::new("stop");
+    unsafe {
+        assert_eq!(fmi2SetupExperiment(f.c, 0, 0.0, 0.0, 1, 2e-4), OK);
+        assert_eq!(fmi2EnterInitializationMode(f.c), OK);
+        assert_eq!(fmi2ExitInitializationMode(f.c), OK);
+    }
+    assert_eq!(f.step(0.0, 1e-4), OK);
+    assert_eq!(f.step(1e-4, 1e-4), OK);
+    assert_eq!(f.step(2e-4, 1e-4), ERROR);
+    assert!(f.logged("stopTime"));
+}
+
+#[test]
+fn status_queries() {
+    let f = Fmu::new("status");
+    assert_eq!(f.init(0.0), OK);
+    assert_eq!(f.step(0.0, 1e-4), OK);
+    unsafe {
+        let mut st = 99;
+        assert_eq!(
+            fmi2GetStatus(f.c, fmi2StatusKind_fmi2DoStepStatus, &mut st),
+            OK
+        );
+        assert_eq!(st, OK);
+        let mut t = 0.0;
+        assert_eq!(
+            fmi2GetRealStatus(f.c, fmi2StatusKind_fmi2LastSuccessfulTime, &mut t),
+            OK
+        );
+        assert_eq!(t, 1e-4);
+        let mut term = 7;
+        assert_eq!(
+            fmi2GetBooleanStatus(f.c, fmi2StatusKind_fmi2Terminated, &mut term),
+            OK
+        );
+        assert_eq!(term, fmi2False);
+        let mut i = 0;
+        assert_eq!(
+            fmi2GetIntegerStatus(f.c, fmi2StatusKind_fmi2DoStepStatus, &mut i),
+            DISCARD
+        );
+        let mut s: fmi2String = null();
+        assert_eq!(
+            fmi2GetStringStatus(f.c, fmi2StatusKind_fmi2PendingStatus, &mut s),
+            DISCARD
+        );
+    }
+}
+
+/// A film collapses (the pinion is moved by a jump of 0.05 rad, about 1 mm at the pitch
+/// circles, far more than any backlash): fmi2Discard, LastSuccessfulTime inside the step,
+/// Terminated true, no further doStep; a saved state rolls back to a usable instance.
+#[test]
+fn discard_when_the_model_cannot_continue() {
+    let f = Fmu::new("discard");
+    assert_eq!(f.init(0.0), OK);
+    assert_eq!(f.step(0.0, 1e-4), OK);
+    let mut saved: fmi2FMUstate = null_mut();
+    unsafe { assert_eq!(fmi2GetFMUstate(f.c, &mut saved), OK) };
+    let angle = variables::IDLE_SPEED_RAD_S * 1e-4 + 0.05;
+    assert_eq!(f.set_real("input_shaft.angle", angle), OK);
+    let status = unsafe { fmi2DoStep(f.c, 1e-4, 1e-4, 1) };
+    assert_eq!(status, DISCARD, "{:?}", f.messages());
+    assert!(
+        f.messages()
+            .iter()
+            .any(|m| m.status == DISCARD && m.category == "logStatusDiscard"),
+        "{:?}",
+        f.messages()
+    );
+    unsafe {
+        let mut last = -1.0;
+        assert_eq!(
+            fmi2GetRealStatus(f.c, fmi2StatusKind_fmi2LastSuccessfulTime, &mut last),
+            OK
+        );
+        assert!((1e-4..2e-4).contains(&last), "last successful time {last}");
+        let mut term = 0;
+        assert_eq!(
+            fmi2GetBooleanStatus(f.c, fmi2StatusKind_fmi2Terminated, &mut term),
+            OK
+        );
+        assert_eq!(term, fmi2True);
+        let mut st = 0;
+        assert_eq!(
+            fmi2GetStatus(f.c, fmi2StatusKind_fmi2DoStepStatus, &mut st),
+            OK
+        );
+        assert_eq!(st, DISCARD);
+        // Outputs can still be read.
+        assert_eq!(f.get_real("wheel[1].speed").0, OK);
+        // Roll back and go on.
+        assert_eq!(fmi2SetFMUstate(f.c, saved), OK);
+        assert_eq!(f.step(1e-4, 1e-4), OK, "{:?}", f.messages());
+        assert_eq!(fmi2FreeFMUstate(f.c, &mut saved), OK);
+        assert!(saved.is_null());
+    }
+    let g = Fmu::new("discard2");
+    assert_eq!(g.init(0.0), OK);
+    assert_eq!(g.set_real("input_shaft.angle", 0.05), OK);
+    assert_eq!(unsafe { fmi2DoStep(g.c, 0.0, 1e-4, 1) }, DISCARD);
+    assert_illegal(
+        &g,
+        unsafe { fmi2DoStep(g.c, 1e-4, 1e-4, 1) },
+        "doStep after discard",
+    );
+}
+
+// ---------------------------------------------------------------------------------------
+// Reset, FMU state, instances
+// ---------------------------------------------------------------------------------------
+
+#[test]
+fn reset_gives_a_run_identical_to_a_fresh_instance() {
+    let f = Fmu::new("reset");
+    assert_eq!(f.set_real("oil_temperature", 30.0), OK);
+    assert_eq!(f.set_real("mesh[2].backlash", 90e-6), OK);
+    let first = f.run(10, 1e-4);
+    unsafe { assert_eq!(fmi2Reset(f.c), OK) };
+    // Start values are back.
+    unsafe { assert_eq!(fmi2EnterInitializationMode(f.c), OK) };
+    assert_eq!(f.get_real("oil_temperature"), (OK, 39.4));
+    let reference = TransmissionDef::reference().unwrap();
+    assert_eq!(
+        f.get_real("mesh[2].backlash"),
+        (OK, reference.pairs[1].backlash_um * 1e-6)
+    );
+    unsafe { assert_eq!(fmi2Reset(f.c), OK) };
+    let after_reset = f.run(10, 1e-4);
+
+    let fresh = Fmu::new("fresh");
+    let fresh_run = fresh.run(10, 1e-4);
+    assert_eq!(after_reset, fresh_run);
+
+    // And the same set-up as the first run reproduces it exactly.
+    unsafe { assert_eq!(fmi2Reset(f.c), OK) };
+    assert_eq!(f.set_real("oil_temperature", 30.0), OK);
+    assert_eq!(f.set_real("mesh[2].backlash", 90e-6), OK);
+    assert_eq!(f.run(10, 1e-4), first);
+    assert_ne!(
+        first, fresh_run,
+        "the two set-ups must differ for the test to mean something"
+    );
+}
+
+#[test]
+fn fmu_state_roll_back_is_identical() {
+    let f = Fmu::new("rollback");
+    f.run(5, 1e-4);
+    let mut state: fmi2FMUstate = null_mut();
+    unsafe { assert_eq!(fmi2GetFMUstate(f.c, &mut state), OK) };
+    assert!(!state.is_null());
+    let saved_outputs = f.outputs();
+    let ahead: Vec<_> = (5..10)
+        .map(|k| {
+            assert_eq!(f.step(k as f64 * 1e-4, 1e-4), OK);
+            f.outputs()
+        })
+        .collect();
+    unsafe { assert_eq!(fmi2SetFMUstate(f.c, state), OK) };
+    assert_eq!(
+        f.outputs(),
+        saved_outputs,
+        "outputs right after fmi2SetFMUstate"
+    );
+    let again: Vec<_> = (5..10)
+        .map(|k| {
+            assert_eq!(f.step(k as f64 * 1e-4, 1e-4), OK);
+            f.outputs()
+        })
+        .collect();
+    assert_eq!(ahead, again);
+    // Overwriting an existing state in place, then freeing it.
+    unsafe {
+        let before = state;
+        assert_eq!(fmi2GetFMUstate(f.c, &mut state), OK);
+        assert_eq!(state, before);
+        assert_eq!(fmi2FreeFMUstate(f.c, &mut state), OK);
+        assert!(state.is_null());
+    }
+}
+
+fn serialize(f: &Fmu, state: fmi2FMUstate) -> Vec<u8> {
+    unsafe {
+        let mut size = 0;
+        assert_eq!(fmi2SerializedFMUstateSize(f.c, state, &mut size), OK);
+        let mut bytes = vec![0u8; size];
+        assert_eq!(
+            fmi2SerializeFMUstate(f.c, state, bytes.as_mut_ptr() as *mut fmi2Byte, size),
+            OK
+        );
+        bytes
+    }
+}
+
+#[test]
+fn serialize_deserialize_round_trip_continues_identically() {
+    let f = Fmu::new("ser");
+    assert_eq!(f.set_real("oil_temperature", 60.0), OK);
+    f.run(5, 1e-4);
+    let mut state: fmi2FMUstate = null_mut();
+    unsafe { assert_eq!(fmi2GetFMUstate(f.c, &mut state), OK) };
+    let saved_outputs = f.outputs();
+    let bytes = serialize(&f, state);
+    assert_eq!(&bytes[..8], b"IDLERATL");
+    let ahead: Vec<_> = (5..10)
+        .map(|k| {
+            assert_eq!(f.step(k as f64 * 1e-4, 1e-4), OK);
+            f.outputs()
+        })
+        .collect();
+
+    // A fresh instance (never initialised) restores the state and continues.
+    let g = Fmu::new("deser");
+    let mut restored: fmi2FMUstate = null_mut();
+    unsafe {
+        assert_eq!(
+            fmi2DeSerializeFMUstate(
+                g.c,
+                bytes.as_ptr() as *const fmi2Byte,
+                bytes.len(),
+                &mut restored
+            ),
+            OK,
+            "{:?}",
+            g.messages()
+        );
+        assert_eq!(fmi2SetFMUstate(g.c, restored), OK);
+        assert_eq!(fmi2FreeFMUstate(g.c, &mut restored), OK);
+    }
+    // Right after restoring (in another instance, from bytes), every output is as saved,
+    // `solver.substeps` of the last interval included.
+    assert_eq!(g.outputs(), saved_outputs, "outputs right after restoring");
+    assert_eq!(g.get_real("oil_temperature"), (OK, 60.0));
+    let continued: Vec<_> = (5..10)
+        .map(|k| {
+            assert_eq!(g.step(k as f64 * 1e-4, 1e-4), OK);
+            g.outputs()
+        })
+        .collect();
+    assert_eq!(ahead, continued);
+    // Serialising the restored state again gives the same bytes.
+    unsafe {
+        let mut again: fmi2FMUstate = null_mut();
+        assert_eq!(
+            fmi2DeSerializeFMUstate(
+                g.c,
+                bytes.as_ptr() as *const fmi2Byte,
+                bytes.len(),
+                &mut again
+            ),
+            OK
+        );
+        assert_eq!(serialize(&g, again), bytes);
+        assert_eq!(fmi2FreeFMUstate(g.c, &mut again), OK);
+        assert_eq!(fmi2FreeFMUstate(f.c, &mut state), OK);
+    }
+}
+
+#[test]
+fn corrupted_truncated_and_foreign_states_are_rejected() {
+    let f = Fmu::new("corrupt");
+    f.run(2, 1e-4);
+    let mut state: fmi2FMUstate = null_mut();
+    unsafe { assert_eq!(fmi2GetFMUstate(f.c, &mut state), OK) };
+    let bytes = serialize(&f, state);
+    unsafe { assert_eq!(fmi2FreeFMUstate(f.c, &mut state), OK) };
+
+    let reject = |data: &[u8], reason: &str| {
+        let g = Fmu::new("reject");
+        let mut s: fmi2FMUstate = null_mut();
+        let status = unsafe {
+            fmi2DeSerializeFMUstate(g.c, data.as_ptr() as *const fmi2Byte, data.len(), &mut s)
+        };
+        assert_eq!(status, ERROR, "{reason}");
+        assert!(s.is_null());
+        assert!(g.logged(reason), "{reason}: {:?}", g.messages());
+    };
+    // Corruption in the payload (last value before the checksum).
+    let mut corrupt = bytes.clone();
+    let n = corrupt.len();
+    corrupt[n - 12] ^= 0x40;
+    reject(&corrupt, "checksum");
+    // Truncated.
+    reject(&bytes[..bytes.len() - 3], "length");
+    reject(&bytes[..10], "truncated");
+    // Another GUID (checksum recomputed so that only the GUID differs).
+    let mut foreign = bytes.clone();
+    let guid_start = 8 + 4 + 4;
+    foreign[guid_start + 1] = if foreign[guid_start + 1] == b'0' {
+        b'1'
+    } else {
+        b'0'
+    };
+    let body = foreign.len() - 8;
+    let sum = idle_rattle::fmi2::state::fnv1a_64(&foreign[..body]);
+    foreign[body..].copy_from_slice(&sum.to_le_bytes());
+    reject(&foreign, "GUID");
+    // Another format version.
+    let mut version = bytes.clone();
+    version[8] = 77;
+    reject(&version, "version 77");
+    // Not a state at all.
+    reject(
+        b"hello world, this is not an FMU state at all......",
+        "magic",
+    );
+}
+
+#[test]
+fn instances_are_independent_across_threads() {
+    let run = |temperature: f64| {
+        let f = Fmu::new(&format!("T{temperature}"));
+        assert_eq!(f.set_real("oil_temperature", temperature), OK);
+        f.run(8, 1e-4)
+    };
+    let sequential = (run(20.0), run(80.0));
+    let threads = std::thread::scope(|s| {
+        let a = s.spawn(|| run(20.0));
+        let b = s.spawn(|| run(80.0));
+        (a.join().unwrap(), b.join().unwrap())
+    });
+    assert_eq!(sequential, threads);
+    assert_ne!(sequential.0, sequential.1);
+
+    // Interleaved in one thread.
+    let a = Fmu::new("A");
+    let b = Fmu::new("B");
+    assert_eq!(a.set_real("oil_temperature", 20.0), OK);
+    assert_eq!(b.set_real("oil_temperature", 80.0), OK);
+    assert_eq!(a.init(0.0), OK);
+    assert_eq!(b.init(0.0), OK);
+    let mut ra = Vec::new();
+    let mut rb = Vec::new();
+    for k in 0..8 {
+        assert_eq!(a.step(k as f64 * 1e-4, 1e-4), OK);
+        assert_eq!(b.step(k as f64 * 1e-4, 1e-4), OK);
+        ra.push(a.outputs());
+        rb.push(b.outputs());
+    }
+    assert_eq!((ra, rb), sequential);
+}
+
+/// The FMU's outputs equal the library's, driven directly with the same inputs: the adapter
+/// maps every output to the right `Outputs` field and element.
+#[test]
+fn outputs_equal_the_library_driven_directly() {
+    let f = Fmu::new("equal");
+    assert_eq!(f.set_real("oil_temperature", 35.0), OK);
+    let fmu_run = f.run(6, 1e-4);
+    let mut sim = Simulation::new(Config::reference().unwrap()).unwrap();
+    let mut inputs = Inputs {
+        oil_temperature: 35.0,
+        ..Inputs::default()
+    };
+    sim.initialize(0.0, &inputs).unwrap();
+    let mut eigen = [0.0; 12];
+    for (k, e) in eigen.iter_mut().enumerate() {
+        *e = f.get_real(&format!("eigen.frequency[{}]", k + 1)).1;
+    }
+    assert_eq!(eigen, sim.natural_frequencies(&inputs).unwrap());
+    for (k, fmu_outputs) in fmu_run.iter().enumerate() {
+        inputs.angle = variables::IDLE_SPEED_RAD_S * k as f64 * 1e-4;
+        sim.advance((k + 1) as f64 * 1e-4, &inputs).unwrap();
+        let o = sim.outputs();
+        let get = |name: &str| {
+            fmu_outputs
+                .iter()
+                .find(|(n, _)| n == name)
+                .map(|(_, bits)| *bits)
+                .unwrap()
+        };
+        for i in 0..7 {
+            let p = |m: &str| get(m);
+            let n = i + 1;
+            assert_eq!(
+                p(&format!("wheel[{n}].acceleration")),
+                o.wheel_acceleration[i].to_bits()
+            );
+            assert_eq!(p(&format!("wheel[{n}].speed")), o.wheel_speed[i].to_bits());
+            assert_eq!(p(&format!("wheel[{n}].angle")), o.wheel_angle[i].to_bits());
+            assert_eq!(
+                p(&format!("mesh[{n}].film_thickness")),
+                o.drive_film[i].to_bits()
+            );
+            assert_eq!(
+                p(&format!("mesh[{n}].coast_film_thickness")),
+                o.coast_film[i].to_bits()
+            );
+            assert_eq!(
+                p(&format!("mesh[{n}].min_film_thickness")),
+                o.min_drive_film[i].to_bits()
+            );
+            assert_eq!(
+                p(&format!("mesh[{n}].min_coast_film_thickness")),
+                o.min_coast_film[i].to_bits()
+            );
+            assert_eq!(p(&format!("mesh[{n}].force")), o.film_force[i].to_bits());
+            assert_eq!(
+                p(&format!("mesh[{n}].friction_force")),
+                o.friction_force[i].to_bits()
+            );
+            assert_eq!(
+                p(&format!("mesh[{n}].drag_torque")),
+                o.drag_torque[i].to_bits()
+            );
+            assert_eq!(
+                p(&format!("mesh[{n}].rattle_ratio")),
+                o.rattle_ratio[i].to_bits()
+            );
+            assert_eq!(
+                p(&format!("mesh[{n}].squeeze_to_roll")),
+                o.squeeze_to_roll[i].to_bits()
+            );
+            assert_eq!(p(&format!("mesh[{n}].impacts")), o.impacts[i]);
+            assert_eq!(
+                p(&format!("mesh[{n}].regime_warning")),
+                u64::from(o.regime_warning[i])
+            );
+        }
+        for j in 0..2 {
+            assert_eq!(
+                get(&format!("shaft[{}].x", j + 1)),
+                o.shaft_displacement[2 * j].to_bits()
+            );
+            assert_eq!(
+                get(&format!("shaft[{}].y", j + 1)),
+                o.shaft_displacement[2 * j + 1].to_bits()
+            );
+        }
+        for b in 0..4 {
+            assert_eq!(
+                get(&format!("bearing[{}].force_x", b + 1)),
+                o.bearing_force[2 * b].to_bits()
+            );
+            assert_eq!(
+                get(&format!("bearing[{}].force_y", b + 1)),
+                o.bearing_force[2 * b + 1].to_bits()
+            );
+        }
+        assert_eq!(
+            get("input_shaft.reaction_torque"),
+            o.input_reaction_torque.to_bits()
+        );
+        assert_eq!(get("oil_viscosity"), o.oil_viscosity.to_bits());
+        assert_eq!(get("solver.substeps"), o.substeps);
+    }
+    // The physics runs (not all zeros): some film is positive.
+    assert!(sim.outputs().drive_film.iter().any(|&h| h > 0.0));
+}
+
+/// In initialization mode the initial unknowns are computed on demand from the values set so
+/// far, and a later set is reflected (the lazily built model is rebuilt).
+#[test]
+fn initial_unknowns_follow_values_set_in_initialization_mode() {
+    let f = Fmu::new("initial unknowns");
+    unsafe { assert_eq!(fmi2EnterInitializationMode(f.c), OK) };
+    let (status, eta_start) = f.get_real("oil_viscosity");
+    assert_eq!(status, OK);
+    let (status, top_mode) = f.get_real("eigen.frequency[12]");
+    assert_eq!(status, OK);
+    assert!(top_mode > 0.0);
+    assert_eq!(f.set_real("oil_temperature", 80.0), OK);
+    let (_, eta_hot) = f.get_real("oil_viscosity");
+    let sim = Simulation::new(Config::reference().unwrap()).unwrap();
+    assert_eq!(eta_start, sim.viscosity_at(39.4).unwrap());
+    assert_eq!(eta_hot, sim.viscosity_at(80.0).unwrap());
+    assert!(eta_hot < eta_start);
+    // Physics-dependent: the thesis's oil, 0.05122 Pa s at 39.4 degC (section 3.8).
+    assert!(
+        (eta_start / 0.05122 - 1.0).abs() < 0.02,
+        "eta(39.4 degC) = {eta_start}"
+    );
+    unsafe { assert_eq!(fmi2ExitInitializationMode(f.c), OK) };
+    assert_eq!(f.get_real("oil_viscosity"), (OK, eta_hot));
+}
