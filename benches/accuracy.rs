@@ -155,7 +155,7 @@ fn main() {
     );
     println!(
         "{:<58} {:>14} {:>12} {:>7} {:>7} {:>12} {:>12}",
-        "case", "ms/sim-second", "substeps/s", "eval/s", "LU/s", "max ΔRMS", "max Δmin h"
+        "case", "ms/sim-second", "substeps/s", "eval/st", "LU/st", "max ΔRMS", "max Δmin h"
     );
     let mut json = Vec::new();
     for (label, cfg) in &cases {

@@ -18,17 +18,21 @@ spacing of 13 Hz (engine rotational frequency)" (3.8.2, figure 3.14) and 13 Hz m
 every spectrum. At 810 rpm the rotational frequency is 13.5 Hz and the orders are 27, 54 and
 81 Hz.
 
-Amplitudes of the input-shaft acceleration [rad/s²]: 2nd order 250, 4th 60, 6th 20,
-1st (rotational) 25. Why: measured idle input-shaft accelerations of 4-cylinder diesels are
-typically 100–500 rad/s² in the 2nd order; 250 rad/s² is mid-range and is the level at which
-the reference transaxle's wheels with the lowest drag-to-inertia margin (1st, reverse) start
-to separate while the others stay in mesh (/work/shared/reference-transmission.md,
-"Calibration targets"), which is the thesis's case-1 picture (only the 1st gear crosses the
-rattle ratio 1). The 4th and 6th orders at about a quarter and a twelfth of the 2nd, and the
-1st order at a tenth, follow the relative line heights of figure 3.10 (2nd dominant, 4th
-clearly visible, 6th small). With all phases zero every order peaks at t = 0, as at a firing
-event, so the acceleration has sharp firing peaks. The speed fluctuation this implies is
-±1.5 rad/s (±14 rpm) in the 2nd order, a typical diesel idle irregularity.
+Amplitudes of the input-shaft acceleration [rad/s²]: 2nd order 420, 4th 60, 6th 20,
+1st (rotational) 25 — the same numbers as ``DEFAULT_ORDERS`` in ``src/excitation.rs`` (the
+Rust tests use those). Why: measured idle input-shaft accelerations of 4-cylinder diesels are
+typically 100–500 rad/s² in the 2nd order. With the reference transaxle's drag (textbook
+Petrov, 10 µm bore clearance, the 1st wheel's bore spanning the compound reverse pinion) the
+wheels separate at input accelerations of about 447 (1st), 479 (2nd), 760 (3rd), 1050 (4th,
+5th), 1330 (6th) and 880 rad/s² (reverse, through the 1st wheel); the firing peak of these
+orders is 525 rad/s², so the 1st and 2nd gears cross the rattle ratio 1 while the 4th and 6th
+do not and squeeze-to-roll ratios stay below 1 — the thesis's case-1 picture (sections 6.2,
+6.3; checked by ``tests/physics.rs::first_vehicle_case_picture``). The 4th and 6th orders at
+about a seventh and a twentieth of the 2nd, and the 1st order at a sixteenth, follow the
+relative line heights of figure 3.10 (2nd dominant, 4th clearly visible, 6th small). With all
+phases zero every order peaks at t = 0, as at a firing event, so the acceleration has sharp
+firing peaks. The speed fluctuation this implies is ±2.5 rad/s (±24 rpm) in the 2nd order, a
+typical diesel idle irregularity.
 
 Rig excitation (thesis section 6.4): 616.4 rpm mean with a 10 Hz sinusoid from the signal
 generator. The thesis gives no amplitude; :data:`RIG_SINUSOID_ACCELERATION` = 100 rad/s²
@@ -64,7 +68,7 @@ DEFAULT_IDLE_SPEED_RPM = 810.0
 
 #: Default input-shaft acceleration amplitude per engine order [rad/s²] (see module doc).
 #: Order 1 is the rotational (cylinder-imbalance) component. Retune HERE only.
-DEFAULT_ORDER_AMPLITUDES: dict[int, float] = {1: 25.0, 2: 250.0, 4: 60.0, 6: 20.0}
+DEFAULT_ORDER_AMPLITUDES: dict[int, float] = {1: 25.0, 2: 420.0, 4: 60.0, 6: 20.0}
 
 #: Default phase per engine order [rad] (cosine convention; all zero = firing peak at t = 0).
 DEFAULT_ORDER_PHASES: dict[int, float] = {1: 0.0, 2: 0.0, 4: 0.0, 6: 0.0}

@@ -236,6 +236,7 @@ pub fn advance_adaptive<S: System>(
     }
     let model = Model::of(sys);
     let mut eval = Evaluation::default();
+    let mut factorization: Option<DenseLu> = None;
     let mut h_proposed = if st.h_next > 0.0 && st.h_next.is_finite() {
         st.h_next
     } else {
@@ -253,7 +254,17 @@ pub fn advance_adaptive<S: System>(
         if t_new <= st.t {
             return Err(resolution_error(st.t, h));
         }
-        let outcome = trapezoidal_step(sys, &model, st, t_new, h, set, stats, &mut eval);
+        let outcome = trapezoidal_step(
+            sys,
+            &model,
+            st,
+            t_new,
+            h,
+            set,
+            stats,
+            &mut eval,
+            &mut factorization,
+        );
         let failure = match outcome {
             Ok((q, v, a)) => {
                 let error = model.local_error(h, &a, &st.a);
@@ -277,7 +288,13 @@ pub fn advance_adaptive<S: System>(
                 }
                 TrialFailure::Error(error)
             }
-            Err(failure) => failure,
+            Err(failure) => {
+                if !matches!(failure, TrialFailure::Rejected(_)) {
+                    // Newton failed: start the retry from a fresh iteration matrix.
+                    factorization = None;
+                }
+                failure
+            }
         };
         stats.rejected += 1;
         rejected_since_accept = true;
@@ -546,6 +563,7 @@ fn trapezoidal_step<S: System>(
     set: &AdaptiveSettings,
     stats: &mut StepStats,
     eval: &mut Evaluation,
+    factorization: &mut Option<DenseLu>,
 ) -> Result<(Vector, Vector, Vector), TrialFailure> {
     let (q_tilde, v_tilde) = model.newmark_explicit_part(st, h, TRAPEZOIDAL_BETA);
     let beta_h2 = TRAPEZOIDAL_BETA * h * h;
@@ -555,15 +573,16 @@ fn trapezoidal_step<S: System>(
     // avoids recovering it as (q − q̃)/(β h²), which would cancel digits of large q.
     // Predictor a = a_n.
     let mut a = st.a;
-    let mut factorization = None;
-    let mut refresh = true;
+    // The iteration matrix of an earlier trial (another h, another state) is kept while the
+    // corrections contract fast; it is rebuilt from a fresh Jacobian when they do not.
+    let mut refresh = factorization.is_none();
     let mut previous_norm = f64::INFINITY;
     for iteration in 0..set.max_newton {
         let (q, v) = model.newmark_implicit_part(&q_tilde, &v_tilde, &a, beta_h2, gamma_h);
         let fresh = refresh;
         evaluate(sys, t_new, &q, &v, fresh, eval, stats).map_err(TrialFailure::Rejected)?;
         if fresh {
-            factorization = DenseLu::factor(iteration_matrix(model, eval, beta_h2, gamma_h));
+            *factorization = DenseLu::factor(iteration_matrix(model, eval, beta_h2, gamma_h));
             stats.factorizations += 1;
             refresh = false;
         }

@@ -87,22 +87,24 @@ def fmu_or_fail() -> Path:
 
 def test_idle_excitation_is_mutually_consistent_and_has_the_stated_orders():
     ex = signals.engine_idle_excitation()
-    # Hand calculation: orders n·810/60 Hz; amplitudes as documented (2nd 250, 4th 60, 6th 20,
-    # 1st 25 rad/s²), so the firing peak at t = 0 (all phases 0) is 250 + 60 + 20 + 25 = 355.
+    # Hand calculation: orders n·810/60 Hz; amplitudes as documented (2nd 420, 4th 60, 6th 20,
+    # 1st 25 rad/s², the same as src/excitation.rs), so the firing peak at t = 0 (all phases 0)
+    # is 420 + 60 + 20 + 25 = 525.
     freqs = {round(h.frequency_hz, 9): h.acceleration_amplitude for h in ex.harmonics}
-    assert freqs == {F_ROT: 25.0, F2: 250.0, F4: 60.0, F6: 20.0}
+    assert freqs == {F_ROT: 25.0, F2: 420.0, F4: 60.0, F6: 20.0}
     dt = 1e-5
     t = np.arange(0.0, 2.0, dt)  # 2 s = 27 rotations: every order completes whole periods
     k = ex.kinematics(t)
-    assert k.acceleration[0] == pytest.approx(355.0)
+    assert k.acceleration[0] == pytest.approx(525.0)
     assert k.angle[0] == 0.0
     # derivatives by central differences (error O(dt² ω³ a/ω²) ≪ tolerances)
     np.testing.assert_allclose(np.gradient(k.angle, dt)[1:-1], k.speed[1:-1], atol=1e-6)
     np.testing.assert_allclose(np.gradient(k.speed, dt)[1:-1], k.acceleration[1:-1], atol=2e-3)
     np.testing.assert_allclose(np.gradient(k.acceleration, dt)[1:-1], k.jerk[1:-1], atol=2.0)
     assert np.mean(k.speed) == pytest.approx(810.0 * math.pi / 30.0, rel=1e-6)
-    # speed fluctuation of the 2nd order alone: a/ω = 250 / (2π·27) = 1.4737 rad/s
-    assert 250.0 / (2 * math.pi * 27.0) == pytest.approx(1.4737, rel=1e-4)
+    # speed fluctuation of the 2nd order alone: a/ω = 420 / (2π·27) = 2.4757 rad/s
+    only2 = signals.engine_idle_excitation(amplitudes={2: 420.0}).kinematics(t)
+    assert (only2.speed.max() - only2.speed.min()) / 2 == pytest.approx(2.4757, rel=1e-3)
 
 
 def test_rig_excitation_is_the_section_6_4_signal():
@@ -164,8 +166,8 @@ def test_trace_reader_recovers_analytic_kinematics(tmp_path, column):
     inner = slice(500, -500)
     err = trace.samples.acceleration[inner] - k.acceleration[inner]
     # the 250 Hz Butterworth passes 81 Hz with |H|² = 1/(1 + (81/250)^8) = 0.99988: the
-    # residual is the finite-difference error, well below 1 % of the 355 rad/s² peak
-    assert np.max(np.abs(err)) < 3.55, f"{column}: max error {np.max(np.abs(err)):.3f}"
+    # residual is the finite-difference error, well below 1 % of the 525 rad/s² peak
+    assert np.max(np.abs(err)) < 5.25, f"{column}: max error {np.max(np.abs(err)):.3f}"
     np.testing.assert_allclose(trace.samples.speed[inner], k.speed[inner], atol=1e-3)
 
 
