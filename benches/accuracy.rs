@@ -5,12 +5,15 @@
 //! Case: reference transaxle, `IdleExcitation::thesis_case_1()` (810 rpm, default engine
 //! orders, 39.4 °C), communication step 1e-4 s with the inputs sampled at each step's start,
 //! statistics over a window after a settling transient (as `rms_and_min` of tests/physics.rs).
-//! Reference: production mode at a tolerance 100× tighter than the default (1e-11 m) and
-//! max_step 5e-6 s. Each run is timed from initialisation to the end of the window; the
-//! reported time is the median of `--repeats` runs.
+//! Reference: production mode at a tolerance 100× tighter than the default (1e-11 m), as
+//! scripts/bench_fmu.py uses; the full run also compares thesis mode at 0.25 µs with it (the
+//! two kinds of converged reference of issue 5 agree). Each run is timed from
+//! initialisation to the end of the window; the reported time is the median of `--repeats`
+//! runs.
 //!
 //! Run: `cargo bench --bench accuracy` (prints a table; `-- --json FILE` also writes JSON;
-//! `-- --quick` shortens the window; `-- --sweep` adds a tolerance / max_step sweep).
+//! `-- --quick` shortens the window and skips the 0.25 µs check; `-- --sweep` adds a
+//! tolerance / max_step sweep).
 
 use std::time::Instant;
 
@@ -123,7 +126,7 @@ fn main() {
         .unwrap_or(if quick { 1 } else { 3 });
     let defaults = Config::reference().expect("reference transaxle").solver;
 
-    let reference_cfg = production(defaults.tolerance / 100.0, 5e-6);
+    let reference_cfg = production(defaults.tolerance / 100.0, defaults.max_step);
     let reference = run(&reference_cfg, settle, window);
 
     let mut cases: Vec<(String, Config)> = vec![
@@ -136,9 +139,15 @@ fn main() {
         ),
         ("thesis mode, h = 1 µs".to_string(), thesis(1e-6, 1e-9)),
     ];
+    if !quick {
+        cases.push((
+            "thesis mode, h = 0.25 µs, xi 1e-12 m (reference check)".to_string(),
+            thesis(0.25e-6, 1e-12),
+        ));
+    }
     if has("--sweep") {
-        for tol in [1e-9, 3e-9, 1e-8, 3e-8, 1e-7] {
-            for max_step in [5e-5, 1e-4, 2e-4] {
+        for tol in [1e-9, 1.5e-9, 2e-9, 3e-9, 5e-9] {
+            for max_step in [5e-5, 1e-4] {
                 cases.push((
                     format!("production tol {tol:e} m, max_step {max_step:e} s"),
                     production(tol, max_step),
@@ -148,9 +157,10 @@ fn main() {
     }
     println!(
         "11-DOF idle case, reference transaxle, 810 rpm, 39.4 °C, comm. step 1e-4 s; \
-         window {window} s after {settle} s; reference = production tol {:e} m, max_step 5e-6 s \
+         window {window} s after {settle} s; reference = production tol {:.3e} m, max_step {:e} s \
          ({:.0} substeps/s); median of {repeats} runs",
         defaults.tolerance / 100.0,
+        defaults.max_step,
         reference.substeps_per_simulated_second
     );
     println!(

@@ -2,7 +2,9 @@
 //! transaxle, `IdleExcitation::thesis_case_1()` (810 rpm, default engine orders, 39.4 °C),
 //! single thread, communication step 1e-4 s, started from a state settled for 50 ms.
 //!
-//! - `evaluate/*`: one force evaluation of the 11-DOF model, with and without the Jacobian.
+//! - `evaluate/*`: one force evaluation of the 11-DOF model at a new mesh position, with and
+//!   without the Jacobian, and one at the time of the previous evaluation (the contact sets
+//!   of the input-driven pairs are then memoised, as for the later Newton iterates).
 //! - `substep/*`: one accepted substep in each solver mode (the cost of advancing over many
 //!   substeps divided by the number of accepted substeps, rejected trials included).
 //! - `per_simulated_second/*`: wall time per simulated second, measured over 20 ms of
@@ -64,20 +66,38 @@ fn evaluate(c: &mut Criterion) {
     let st = *sim.state();
     let mut dynamics = sim.dynamics().clone();
     let mut out = Evaluation::default();
+    // Two states 1 µs apart on the trajectory: alternating between them, every evaluation
+    // meets a new mesh position (the contact sets are recomputed, as at the first iterate of
+    // a substep and at every thesis-mode step).
+    let dt = 1e-6;
+    let states = [
+        (st.t, st.q, st.v),
+        (st.t + dt, st.q + st.v * dt, st.v + st.a * dt),
+    ];
     let mut group = c.benchmark_group("evaluate");
     group
         .sample_size(30)
         .warm_up_time(Duration::from_millis(500))
         .measurement_time(Duration::from_secs(2));
-    group.bench_function("force_and_jacobian_11dof", |b| {
-        b.iter(|| {
-            dynamics
-                .evaluate(black_box(st.t), black_box(&st.q), &st.v, true, &mut out)
-                .expect("evaluate");
-            black_box(&out);
-        })
-    });
-    group.bench_function("force_only_11dof", |b| {
+    for (name, jacobian) in [
+        ("force_and_jacobian_11dof", true),
+        ("force_only_11dof", false),
+    ] {
+        let mut k = 0usize;
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                let (t, q, v) = &states[k & 1];
+                k += 1;
+                dynamics
+                    .evaluate(black_box(*t), black_box(q), v, jacobian, &mut out)
+                    .expect("evaluate");
+                black_box(&out);
+            })
+        });
+    }
+    // The same state again: the later Newton iterates of a production substep, which find
+    // the contact sets of the input-driven pairs memoised.
+    group.bench_function("force_only_11dof_same_time", |b| {
         b.iter(|| {
             dynamics
                 .evaluate(black_box(st.t), black_box(&st.q), &st.v, false, &mut out)

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="IdleRattle" guid="{71c13700-0398-6ddf-e188-ade6cada812d}" description="Lubricated idle gear rattle of a seven-speed front-wheel-drive manual transaxle: 11-DOF tribo-dynamic model (seven loose wheels with hydrodynamic flank films and Petrov bore drag, lateral motion of both output shafts on tapered roller bearings), driven by the input-shaft motion and the oil temperature" version="0.1.0" generationTool="IdleRattle fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="IdleRattle" guid="{a44d9c58-db60-8a8d-2f3e-cae59a7308d6}" description="Lubricated idle gear rattle of a seven-speed front-wheel-drive manual transaxle: 11-DOF tribo-dynamic model (seven loose wheels with hydrodynamic flank films and Petrov bore drag, lateral motion of both output shafts on tapered roller bearings), driven by the input-shaft motion and the oil temperature" version="0.1.0" generationTool="IdleRattle fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="IdleRattle" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -87,7 +87,7 @@
     </ScalarVariable>
     <!-- index 2 -->
     <ScalarVariable name="input_shaft.speed" valueReference="1" description="Input-shaft speed at the start of the communication interval" causality="input" variability="continuous">
-      <Real unit="rad/s" displayUnit="rpm" start="84.82300164692441"/>
+      <Real unit="rad/s" displayUnit="rpm" min="-2000" max="2000" start="84.82300164692441"/>
     </ScalarVariable>
     <!-- index 3 -->
     <ScalarVariable name="input_shaft.acceleration" valueReference="2" description="Input-shaft angular acceleration at the start of the communication interval" causality="input" variability="continuous">

@@ -3,12 +3,18 @@
 #   set-up (scripts/setup.sh: system packages, .venv, the FMU), then
 #   cargo fmt --check, cargo clippy -D warnings, cargo test --release --workspace (all test
 #   binaries even when one fails: --no-fail-fast),
-#   and the fmpy-driven pytest suite on target/fmu/IdleRattle.fmu.
+#   the fmpy-driven pytest suite on target/fmu/IdleRattle.fmu,
+#   and valgrind memcheck of the shared library over 1000 instantiate / initialise / step /
+#   free cycles (scripts/memcheck.sh, ~90 s; valgrind is installed by the set-up).
+# Long variants, by hand: scripts/fuzz.sh (randomised call sequences, 100 000 cases),
+#   IDLE_RATTLE_LONG_RUN_S=600 cargo test --release --test robustness_long -- --nocapture,
+#   scripts/memcheck.sh --asan (AddressSanitizer, nightly toolchain); see docs/errors.md.
 # Every check runs even when an earlier one failed; the exit status is non-zero when any
 # failed, and the last line summarises.
 # Environment:
 #   SKIP_CLIPPY=1   skip clippy (local speed)
 #   PYTEST_ARGS     extra pytest arguments, e.g. PYTEST_ARGS='-m "not physics"' or '-k rollback'
+#   MEMCHECK_CYCLES cycles of the valgrind check (default 1000); SKIP_MEMCHECK=1 skips it
 set -euo pipefail
 
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -18,7 +24,12 @@ phase() { printf '\n==> test: %s\n' "$*"; }
 
 # Set-up failing means nothing else can run meaningfully: stop here.
 phase "set-up (scripts/setup.sh)"
-bash scripts/setup.sh
+# valgrind for the memory check (a fresh CI machine has none).
+if [[ "${SKIP_MEMCHECK:-0}" == "1" ]]; then
+    bash scripts/setup.sh
+else
+    SETUP_VALGRIND=1 bash scripts/setup.sh
+fi
 
 results=()
 failed=0
@@ -45,6 +56,11 @@ run_check cargo-test cargo test --release --workspace --no-fail-fast
 # shellcheck disable=SC2086  # PYTEST_ARGS is deliberately word-split
 eval "pytest_extra=(${PYTEST_ARGS:-})"
 run_check pytest "${ROOT}/.venv/bin/python" -m pytest tests/python -q "${pytest_extra[@]}"
+if [[ "${SKIP_MEMCHECK:-0}" == "1" ]]; then
+    results+=("memcheck=skipped")
+else
+    run_check memcheck bash scripts/memcheck.sh "${MEMCHECK_CYCLES:-1000}"
+fi
 
 printf '\n'
 if [[ ${failed} -eq 0 ]]; then

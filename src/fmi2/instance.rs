@@ -25,6 +25,13 @@ use super::variables::{self, Causality, VarType, Variability, Variable};
 /// Relative tolerance on communication points.
 pub const TIME_TOLERANCE: f64 = 1e-9;
 
+/// Largest |time| [s] the FMU accepts for `startTime`, `stopTime` and the end of a
+/// communication step: 10⁶ s (11.6 days). At 10⁶ s one unit in the last place of an f64 is
+/// 1.16e-10 s, about the integrator's smallest substep (1e-10 s), so beyond it substeps
+/// would no longer advance the time; and a finite but absurd step (1e300 s) would otherwise
+/// keep the integrator busy forever instead of returning a status.
+pub const MAX_TIME: f64 = 1.0e6;
+
 /// Name of the one function whose trace is written after its body.
 const SET_DEBUG_LOGGING: &str = "fmi2SetDebugLogging";
 
@@ -64,8 +71,9 @@ pub trait FmuModel: Clone + Sized {
     /// `fmi2ExitInitializationMode`: build and initialise with the current values; returns
     /// `Warning` when warnings were logged.
     fn initialize(&mut self, logger: &Logger) -> Result<Status, String>;
-    /// Advance to `t_end` with the current inputs.
-    fn advance(&mut self, t_end: f64, logger: &Logger) -> Result<(), StepFailure>;
+    /// Advance to `t_end` with the current inputs; `Ok(Status::Warning)` when the step
+    /// completed but a warning was logged (e.g. inconsistent inputs).
+    fn advance(&mut self, t_end: f64, logger: &Logger) -> Result<Status, StepFailure>;
     /// The model's own time, once initialised.
     fn time(&self) -> Option<f64>;
     /// Serialise every value (parameters, inputs, dynamic state).
@@ -526,16 +534,17 @@ impl<M: FmuModel> Instance<M> {
         stop_time: Option<f64>,
     ) -> Status {
         self.call("fmi2SetupExperiment", mask::SETUP_EXPERIMENT, |inst| {
-            if !start_time.is_finite() {
+            if !(start_time.is_finite() && start_time.abs() <= MAX_TIME) {
                 return inst.fail(&format!(
-                    "fmi2SetupExperiment: startTime = {start_time}: must be finite"
+                    "fmi2SetupExperiment: startTime = {start_time:?} s: must be finite and within \
+                     ±{MAX_TIME:e} s"
                 ));
             }
             if let Some(stop) = stop_time {
-                if !stop.is_finite() || stop < start_time {
+                if !(stop.is_finite() && stop >= start_time && stop <= MAX_TIME) {
                     return inst.fail(&format!(
-                        "fmi2SetupExperiment: stopTime = {stop}: must be finite and >= \
-                         startTime = {start_time}"
+                        "fmi2SetupExperiment: stopTime = {stop:?} s: must be finite, >= \
+                         startTime = {start_time:?} s and <= {MAX_TIME:e} s"
                     ));
                 }
             }
@@ -840,19 +849,26 @@ impl<M: FmuModel> Instance<M> {
     fn do_step_body(&mut self, t: f64, h: f64) -> Status {
         if !(h.is_finite() && h > 0.0) {
             return self.fail(&format!(
-                "fmi2DoStep: communicationStepSize = {h}: must be finite and > 0"
+                "fmi2DoStep: communicationStepSize = {h:?}: must be finite and > 0"
             ));
         }
         let now = self.layer.clock.now();
         let tolerance = TIME_TOLERANCE * now.abs().max(h);
         if !t.is_finite() || (t - now).abs() > tolerance {
             return self.fail(&format!(
-                "fmi2DoStep: currentCommunicationPoint = {t} does not match the FMU's time \
+                "fmi2DoStep: currentCommunicationPoint = {t:?} does not match the FMU's time \
                  {now} (relative tolerance {TIME_TOLERANCE})"
             ));
         }
         let next = self.layer.clock.after(h);
         let t_end = next.now();
+        if t_end.is_nan() || t_end > MAX_TIME {
+            return self.fail(&format!(
+                "fmi2DoStep: communicationStepSize = {h:?} s: the step would end at {t_end:?} s, \
+                 beyond the FMU's time limit {MAX_TIME:e} s (where an f64 no longer resolves \
+                 the integrator's smallest substep)"
+            ));
+        }
         if let Some(stop) = self.layer.stop_time {
             if t_end > stop + TIME_TOLERANCE * stop.abs().max(h) {
                 return self.fail(&format!(
@@ -861,10 +877,10 @@ impl<M: FmuModel> Instance<M> {
             }
         }
         match self.model.advance(t_end, &self.logger) {
-            Ok(()) => {
+            Ok(status) => {
                 self.layer.clock = next;
                 self.layer.last_successful_time = t_end;
-                Status::Ok
+                status
             }
             Err(StepFailure::Discard { time, message }) => {
                 self.logger.log(

@@ -13,12 +13,16 @@ use super::instance::{FmuModel, StepFailure};
 use super::logger::{LogCategory, Logger, Status};
 use super::state::{ByteReader, ByteWriter};
 use super::variables::{
-    self, CalculatedField, ParameterField, ReferenceValue, Slot, Start, VarType, Variable,
-    FLANK_THESIS_SINGLE_FILM, FLANK_TWO_FLANK, SOLVER_ADAPTIVE, SOLVER_THESIS_FIXED_STEP,
+    self, CalculatedField, InputField, ParameterField, ReferenceValue, Slot, Start, VarType,
+    Variable, FLANK_THESIS_SINGLE_FILM, FLANK_TWO_FLANK, SOLVER_ADAPTIVE, SOLVER_THESIS_FIXED_STEP,
     VARIABLES,
 };
 use crate::error::Error;
-use crate::simulation::{Config, FilmOptions, Inputs, Simulation, SolverMethod, Variant, PAIRS};
+use crate::metrics::REGIME_FILM_THRESHOLD;
+use crate::simulation::{
+    Config, FilmOptions, InputCheck, Inputs, Outputs, Simulation, SolverMethod, Variant,
+    INPUT_JUMP_WARNING, PAIRS,
+};
 use crate::transmission::TransmissionDef;
 
 /// File name of the shipped reference transaxle (the start value of `transmission_file`).
@@ -225,15 +229,13 @@ pub fn load_transmission(name: &str, resources: Option<&Path>) -> Result<Transmi
     }
     let path = Path::new(name);
     if path.is_absolute() {
-        return TransmissionDef::load(path)
-            .map_err(|e| format!("`transmission_file` = \"{name}\": {e}"));
+        return load_definition_file(name, path);
     }
     match resources {
         Some(dir) => {
             let candidate = dir.join(path);
             if candidate.is_file() {
-                TransmissionDef::load(&candidate)
-                    .map_err(|e| format!("`transmission_file` = \"{name}\": {e}"))
+                load_definition_file(name, &candidate)
             } else if name == REFERENCE_FILE_NAME {
                 TransmissionDef::reference().map_err(|e| e.to_string())
             } else {
@@ -253,6 +255,101 @@ pub fn load_transmission(name: &str, resources: Option<&Path>) -> Result<Transmi
              relative name cannot be resolved; give an absolute path"
         )),
     }
+}
+
+/// Load the definition file at `path` (named `name` by the master). A rule broken by a value
+/// is reported by the library with its field path; this adds the line of that field in the
+/// file (parse errors, which the library locates itself, already carry one).
+fn load_definition_file(name: &str, path: &Path) -> Result<TransmissionDef, String> {
+    TransmissionDef::load(path).map_err(|e| {
+        let location = if e.field.is_empty() || e.field.starts_with("line ") {
+            String::new()
+        } else {
+            std::fs::read_to_string(path)
+                .ok()
+                .and_then(|text| field_line(&text, &e.field))
+                .map(|line| format!(" (line {line})"))
+                .unwrap_or_default()
+        };
+        if e.field.is_empty() {
+            format!("`transmission_file` = \"{name}\": {}: {}", e.origin, e.rule)
+        } else {
+            format!(
+                "`transmission_file` = \"{name}\": {}: field `{}`{location} = {}: {}",
+                e.origin, e.field, e.value, e.rule
+            )
+        }
+    })
+}
+
+/// The 1-based line of a definition field given as the validator's path — `key`,
+/// `table.key`, `array[i].key` or `pairs[i] (name).key` — in TOML `text`: the line that
+/// sets the key inside the i-th `[[array]]` (or the `[table]`); the table's header line when
+/// the key is not written there (a rule about a missing or a combined value); `None` when
+/// the table is not in the text either.
+pub fn field_line(text: &str, field: &str) -> Option<usize> {
+    // Split "pairs[2] (3rd).backlash_um" into table "pairs", index 2, key "backlash_um".
+    let (table_part, key) = match field.rsplit_once('.') {
+        Some((t, k)) => (Some(t), k),
+        None => (None, field),
+    };
+    let key = key.split_whitespace().next().unwrap_or(key);
+    let (table, index) = match table_part {
+        None => (None, None),
+        Some(t) => {
+            let t = t.split(" (").next().unwrap_or(t);
+            match t.split_once('[') {
+                Some((name, rest)) => {
+                    (Some(name), rest.trim_end_matches(']').parse::<usize>().ok())
+                }
+                None => (Some(t), None),
+            }
+        }
+    };
+    // Walk the lines, tracking which table (and which element of an array of tables) each
+    // line belongs to.
+    let mut current: Option<(String, usize)> = None;
+    let mut counts: Vec<(String, usize)> = Vec::new();
+    let mut header_line = None;
+    for (number, raw) in text.lines().enumerate() {
+        let line = raw.split('#').next().unwrap_or("").trim();
+        if let Some(rest) = line.strip_prefix("[[") {
+            let name = rest.split("]]").next().unwrap_or("").trim().to_string();
+            let count = match counts.iter_mut().find(|(n, _)| *n == name) {
+                Some((_, c)) => {
+                    *c += 1;
+                    *c - 1
+                }
+                None => {
+                    counts.push((name.clone(), 1));
+                    0
+                }
+            };
+            current = Some((name, count));
+        } else if let Some(rest) = line.strip_prefix('[') {
+            let name = rest.split(']').next().unwrap_or("").trim().to_string();
+            current = Some((name, 0));
+        } else {
+            let in_table = match (&current, table) {
+                (None, None) => true,
+                (Some((name, i)), Some(t)) => name == t && index.is_none_or(|want| want == *i),
+                _ => false,
+            };
+            let sets_key = line
+                .split_once('=')
+                .is_some_and(|(k, _)| k.trim().trim_matches('"') == key);
+            if in_table && sets_key {
+                return Some(number + 1);
+            }
+            continue;
+        }
+        if let (Some((name, i)), Some(t)) = (&current, table) {
+            if name == t && index.is_none_or(|want| want == *i) && header_line.is_none() {
+                header_line = Some(number + 1);
+            }
+        }
+    }
+    header_line
 }
 
 /// The model once configured and initialised.
@@ -363,6 +460,108 @@ impl IdleRattle {
     }
 }
 
+/// Name of pair `index` (0-based, thesis order) as the log writes it: `mesh[3] (3rd)`.
+fn mesh_label(index: usize) -> String {
+    let name = crate::transmission::PAIR_NAMES
+        .get(index)
+        .copied()
+        .unwrap_or("?");
+    format!("mesh[{}] ({name})", index + 1)
+}
+
+/// The warning text of an input-angle jump (see [`crate::simulation::InputCheck`]).
+fn input_jump_text(check: &InputCheck, angle: f64) -> String {
+    format!(
+        "input_shaft.angle = {angle} rad jumps by {:+.3e} rad against the angle extrapolated \
+         from the previous inputs (angle + speed h + acceleration h^2/2 + jerk h^3/6): \
+         {:.3} um at the pitch line of {}, above the {} um threshold; the pinions move by \
+         that much at once. Give mutually consistent angle, speed and acceleration (and jerk), \
+         or a smaller communication step",
+        check.angle_jump,
+        check.pitch_line_jump * 1e6,
+        mesh_label(check.worst_pair),
+        INPUT_JUMP_WARNING * 1e6
+    )
+}
+
+/// The thinnest film of the last interval over every pair and flank, for a solver failure
+/// that no single mesh caused (Newton divergence, error control).
+fn thinnest_film_text(outputs: &Outputs) -> String {
+    let mut thinnest: Option<(usize, &str, f64)> = None;
+    for pair in 0..PAIRS {
+        for (flank, film) in [
+            ("drive", outputs.min_drive_film.get(pair)),
+            ("coast", outputs.min_coast_film.get(pair)),
+        ] {
+            let Some(&film) = film else { continue };
+            if film.is_finite() && thinnest.is_none_or(|(_, _, h)| film < h) {
+                thinnest = Some((pair, flank, film));
+            }
+        }
+    }
+    match thinnest {
+        Some((pair, flank, film)) => format!(
+            "thinnest film of the interval: {}, {flank} flank, {:.4} um",
+            mesh_label(pair),
+            film * 1e6
+        ),
+        None => "no finite film in the interval".to_string(),
+    }
+}
+
+/// The logEvents messages of one interval [t_start, t_end]: new impacts per pair, and a
+/// pair's `regime_warning` turning on (naming the minimum film and its flank) or off.
+fn log_events(logger: &Logger, before: &Outputs, after: &Outputs, t_start: f64, t_end: f64) {
+    for pair in 0..PAIRS {
+        let label = mesh_label(pair);
+        let impacts_before = before.impacts.get(pair).copied().unwrap_or(0);
+        let impacts_after = after.impacts.get(pair).copied().unwrap_or(0);
+        if impacts_after > impacts_before {
+            logger.log(
+                Status::Ok,
+                LogCategory::Events,
+                &format!(
+                    "t = {t_end:.9} s: {} impact(s) on {label}, {impacts_after} in total",
+                    impacts_after - impacts_before,
+                ),
+            );
+        }
+        let was = before.regime_warning.get(pair).copied().unwrap_or(false);
+        let is = after.regime_warning.get(pair).copied().unwrap_or(false);
+        let drive = after.min_drive_film.get(pair).copied().unwrap_or(f64::NAN);
+        let coast = after.min_coast_film.get(pair).copied().unwrap_or(f64::NAN);
+        let (flank, film) = if coast < drive {
+            ("coast", coast)
+        } else {
+            ("drive", drive)
+        };
+        let threshold = REGIME_FILM_THRESHOLD * 1e6;
+        if is && !was {
+            logger.log(
+                Status::Ok,
+                LogCategory::Events,
+                &format!(
+                    "t = {t_end:.9} s: regime_warning on for {label}: minimum film {:.4} um \
+                     ({flank} flank) in [{t_start:.9}, {t_end:.9}] s, below the {threshold} um \
+                     validity threshold of the isoviscous rigid hydrodynamic film (eq. 3.25); \
+                     piezoviscous (EHL) or mixed lubrication is likely (thesis section 6.4)",
+                    film * 1e6
+                ),
+            );
+        } else if was && !is {
+            logger.log(
+                Status::Ok,
+                LogCategory::Events,
+                &format!(
+                    "t = {t_end:.9} s: regime_warning off for {label}: minimum film {:.4} um in \
+                     [{t_start:.9}, {t_end:.9}] s, back above {threshold} um",
+                    film * 1e6
+                ),
+            );
+        }
+    }
+}
+
 fn value_error(var: &Variable, value: impl std::fmt::Display, rule: impl Into<String>) -> String {
     Error::value(var.full_name(), value, rule).to_string()
 }
@@ -414,6 +613,15 @@ impl FmuModel for IdleRattle {
         let above = var.max.is_some_and(|hi| value > hi);
         if below || above {
             return Err(value_error(var, value, range_text(var)));
+        }
+        // Once a transmission is loaded, its viscosity law's validity range applies (before,
+        // the range is checked at initialisation).
+        if var.slot == Slot::Input(InputField::OilTemperature) {
+            if let Some(b) = &self.built {
+                b.simulation
+                    .viscosity_at(value)
+                    .map_err(|e| e.to_string())?;
+            }
         }
         Ok(())
     }
@@ -590,6 +798,11 @@ impl FmuModel for IdleRattle {
         for w in warnings {
             logger.log(Status::Warning, LogCategory::StatusWarning, w);
         }
+        if logger.enabled(LogCategory::Events) {
+            let outputs = built.simulation.outputs();
+            let t = built.simulation.time();
+            log_events(logger, &Outputs::default(), outputs, t, t);
+        }
         let status = if warnings.is_empty() {
             Status::Ok
         } else {
@@ -599,7 +812,7 @@ impl FmuModel for IdleRattle {
         Ok(status)
     }
 
-    fn advance(&mut self, t_end: f64, logger: &Logger) -> Result<(), StepFailure> {
+    fn advance(&mut self, t_end: f64, logger: &Logger) -> Result<Status, StepFailure> {
         let inputs = self.inputs;
         let built = self
             .built
@@ -607,10 +820,28 @@ impl FmuModel for IdleRattle {
             .filter(|_| self.initialized)
             .ok_or_else(|| StepFailure::Error("internal: doStep before initialisation".into()))?;
         let sim = &mut built.simulation;
-        let impacts_before = sim.outputs().impacts;
+        let before = *sim.outputs();
         let t_start = sim.time();
         let result = sim.advance(t_end, &inputs);
         let outputs = sim.outputs();
+        // The input check belongs to this call only if the simulation got as far as making it
+        // (a refused value returns before, leaving the previous call's check in place).
+        let check = match &result {
+            Ok(()) | Err(Error::Solver(_)) => Some(*sim.input_check()),
+            Err(_) => None,
+        };
+        let mut status = Status::Ok;
+        if let Some(check) = check.filter(|c| c.warn) {
+            logger.log(
+                Status::Warning,
+                LogCategory::StatusWarning,
+                &format!(
+                    "fmi2DoStep [{t_start}, {t_end}] s: {}",
+                    input_jump_text(&check, inputs.angle)
+                ),
+            );
+            status = Status::Warning;
+        }
         if logger.enabled(LogCategory::Solver) {
             logger.log(
                 Status::Ok,
@@ -622,46 +853,44 @@ impl FmuModel for IdleRattle {
             );
         }
         if logger.enabled(LogCategory::Events) {
-            for pair in 0..PAIRS {
-                let before = impacts_before.get(pair).copied().unwrap_or(0);
-                let after = outputs.impacts.get(pair).copied().unwrap_or(0);
-                let name = crate::transmission::PAIR_NAMES
-                    .get(pair)
-                    .copied()
-                    .unwrap_or("?");
-                if after > before {
-                    logger.log(
-                        Status::Ok,
-                        LogCategory::Events,
-                        &format!(
-                            "t = {:.9} s: {} impact(s) on pair {} ({name}), {after} in total",
-                            sim.time(),
-                            after - before,
-                            pair + 1
-                        ),
-                    );
-                }
-                if outputs.regime_warning.get(pair).copied().unwrap_or(false) {
-                    logger.log(
-                        Status::Ok,
-                        LogCategory::Events,
-                        &format!(
-                            "t = {:.9} s: film of pair {} ({name}) below the isoviscous \
-                             validity threshold ({} um) in the last interval",
-                            sim.time(),
-                            pair + 1,
-                            crate::metrics::REGIME_FILM_THRESHOLD * 1e6
-                        ),
-                    );
-                }
-            }
+            log_events(logger, &before, outputs, t_start, sim.time());
         }
         match result {
-            Ok(()) => Ok(()),
-            Err(Error::Solver(e)) => Err(StepFailure::Discard {
-                time: sim.time(),
-                message: e.to_string(),
-            }),
+            Ok(()) => Ok(status),
+            Err(Error::Solver(e)) => {
+                // The mesh named as the variables are (`mesh[5] (5th)`), else the thinnest
+                // film of the interval as the likeliest culprit.
+                let mut message = match e.mesh {
+                    Some(m) => format!(
+                        "solver stopped at t = {} s, {}: {}",
+                        e.time,
+                        mesh_label(m),
+                        e.cause
+                    ),
+                    None => format!(
+                        "solver stopped at t = {} s: {}; {}",
+                        e.time,
+                        e.cause,
+                        thinnest_film_text(outputs)
+                    ),
+                };
+                if let Some(check) = check.filter(|c| c.warn) {
+                    message.push_str(&format!(
+                        "; at the start of this step the input angle jumped by {:+.3e} rad \
+                         ({:.3} um at the pitch line of {}) against the motion extrapolated \
+                         over the previous interval: if that interval was too long for the \
+                         inputs' variation, roll back to a state before it and repeat it with a \
+                         smaller communication step",
+                        check.angle_jump,
+                        check.pitch_line_jump * 1e6,
+                        mesh_label(check.worst_pair)
+                    ));
+                }
+                Err(StepFailure::Discard {
+                    time: sim.time(),
+                    message,
+                })
+            }
             Err(e) => Err(StepFailure::Error(e.to_string())),
         }
     }
@@ -812,6 +1041,33 @@ mod tests {
         let e = p.variant().err().map(|e| e.to_string()).unwrap_or_default();
         assert!(e.contains("model.dof") && e.contains('5'), "{e}");
         Ok(())
+    }
+
+    #[test]
+    fn field_lines_of_validator_paths() {
+        let text = "description = \"x\"\n\
+                    input_shaft_inertia = 2e-3\n\
+                    [lubricant]\n\
+                    law = \"vogel\"\n\
+                    t_min_c = -20.0 # comment\n\
+                    [[pairs]]\n\
+                    name = \"1st\"\n\
+                    backlash_um = 150.0\n\
+                    [[pairs]]\n\
+                    name = \"2nd\"\n\
+                    backlash_um = 130.0\n\
+                    [[shafts]]\n\
+                    mass = 5.0\n";
+        assert_eq!(field_line(text, "input_shaft_inertia"), Some(2));
+        assert_eq!(field_line(text, "lubricant.t_min_c"), Some(5));
+        assert_eq!(field_line(text, "pairs[0] (1st).backlash_um"), Some(8));
+        assert_eq!(field_line(text, "pairs[1] (2nd).backlash_um"), Some(11));
+        // Not written in the pair: its header.
+        assert_eq!(field_line(text, "pairs[1] (2nd).wheel_inertia"), Some(9));
+        assert_eq!(field_line(text, "shafts[0].mass"), Some(13));
+        assert_eq!(field_line(text, "shafts[1].mass"), None);
+        assert_eq!(field_line(text, "bearings[0].stiffness"), None);
+        assert_eq!(field_line("", "pairs"), None);
     }
 
     #[test]

@@ -619,7 +619,10 @@ pub const TEMPLATES: &[Variable] =
             "Input-shaft speed at the start of the communication interval",
         )
         .unit("rad/s")
-        .display("rpm"),
+        .display("rpm")
+        // The library's limit (Simulation::advance refuses |speed| > 2000 rad/s): declared
+        // here so that fmi2SetReal refuses an absurd speed at once, naming the range.
+        .range(-2000.0, 2000.0),
         Variable::input(
             "input_shaft.acceleration",
             InputField::Acceleration,

@@ -30,7 +30,7 @@
 
 use super::bearing::Bearing;
 use super::drag::petrov_coefficient;
-use super::film::{film_force, FilmForce, FlankSums};
+use super::film::{film_force, FilmForce, FlankSums, FlankTeeth};
 use super::mesh::{ContactSet, PairGeometry, TransmissionGeometry};
 use crate::simulation::{FilmOptions, FlankModel, GapMapping, SqueezeForm, Variant, PAIRS};
 use crate::solver::{Evaluation, Matrix, Rejection, Vector, N};
@@ -150,8 +150,39 @@ pub struct Dynamics {
     mass: Vector,
     active: [bool; N],
     weights: Vector,
-    /// Quantities of the last evaluation.
+    /// Quantities of the last evaluation (after an evaluation that returned a
+    /// [`Rejection`], the entries of the pairs before the rejected one are already those of
+    /// that evaluation).
     pub diagnostics: Diagnostics,
+    /// The contact sets of the last evaluation of each pair (see [`ContactMemo`]).
+    contact_memo: ContactMemo,
+}
+
+/// The teeth in contact on both flanks of one pair at one pinion angle.
+#[derive(Debug, Clone, Copy, Default)]
+struct PairContacts {
+    /// Whether the entry holds anything.
+    valid: bool,
+    /// The key: mesh angle (bits), flank model, geometry derivation.
+    angle_bits: u64,
+    two_flank: bool,
+    derivation: u64,
+    drive: FlankTeeth,
+    coast: FlankTeeth,
+}
+
+/// Per pair, the contact sets of its last evaluation (eq. 3.6–3.17), reused when the next
+/// evaluation has the same mesh angle: within a substep every Newton iterate is evaluated at
+/// the same time, and the pinions of all pairs but reverse follow the prescribed input
+/// shaft, so their contacts repeat. A cache, not state: it takes no part in equality and a
+/// hit gives bit for bit what recomputing would.
+#[derive(Debug, Clone, Copy, Default)]
+struct ContactMemo([PairContacts; PAIRS]);
+
+impl PartialEq for ContactMemo {
+    fn eq(&self, _other: &Self) -> bool {
+        true
+    }
 }
 
 /// The generalized forces of one evaluation split by origin, and the input reaction torque
@@ -273,6 +304,7 @@ impl Dynamics {
             active,
             weights,
             diagnostics: Diagnostics::default(),
+            contact_memo: ContactMemo::default(),
         }
     }
 
@@ -375,34 +407,47 @@ impl Dynamics {
         }
     }
 
-    /// The sums of eq. 3.19–3.22 of the drive and coast flanks of pair `i` at pinion angle φ_p
+    /// The sums of eq. 3.19–3.22 of the drive and coast flanks of a pair at pinion angle φ_p
     /// and speeds ω_p, ω_w: bit for bit `FlankSums::new` of the two sets of
-    /// [`Dynamics::contacts`], without building them (coast: zero sums in the single-film
-    /// model).
+    /// [`Dynamics::contacts`], without building them, and with the contact sets memoised
+    /// (coast: zero sums in the single-film model).
     #[inline]
     fn flank_sums(
-        &self,
-        i: usize,
+        g: &PairGeometry,
+        film: &FilmOptions,
+        memo: &mut PairContacts,
         pinion_angle: f64,
         cos_bb: f64,
         w_p: f64,
         w_w: f64,
     ) -> (FlankSums, FlankSums) {
-        let g = &self.pairs[i].geometry;
-        let angle = self.film.frozen_mesh_angle.unwrap_or(pinion_angle);
-        match self.film.flank {
-            FlankModel::TwoFlank => {
+        let angle = film.frozen_mesh_angle.unwrap_or(pinion_angle);
+        let two_flank = film.flank == FlankModel::TwoFlank;
+        let hit = memo.valid
+            && memo.angle_bits == angle.to_bits()
+            && memo.two_flank == two_flank
+            && memo.derivation == g.derivation_id();
+        if !hit {
+            if two_flank {
                 let (drive_phase, coast_phase) = g.mirrored_mesh_phases(angle);
-                (
-                    FlankSums::at_phase(g, drive_phase, cos_bb, w_p, w_w),
-                    FlankSums::at_phase(g, coast_phase, cos_bb, w_p, w_w),
-                )
+                memo.drive.set_phase(g, drive_phase);
+                memo.coast.set_phase(g, coast_phase);
+            } else {
+                memo.drive.set_phase(g, g.mesh_phase(angle));
+                memo.coast.clear();
             }
-            FlankModel::SingleFilm => (
-                FlankSums::at_phase(g, g.mesh_phase(angle), cos_bb, w_p, w_w),
-                FlankSums::default(),
-            ),
+            memo.valid = true;
+            memo.angle_bits = angle.to_bits();
+            memo.two_flank = two_flank;
+            memo.derivation = g.derivation_id();
         }
+        let drive = memo.drive.sums(cos_bb, w_p, w_w);
+        let coast = if two_flank {
+            memo.coast.sums(cos_bb, w_p, w_w)
+        } else {
+            FlankSums::default()
+        };
+        (drive, coast)
     }
 
     /// Evaluate Q(t, q, q̇) and optionally its Jacobians; records [`Diagnostics`].
@@ -451,7 +496,15 @@ impl Dynamics {
             }
             let w_w = v[i];
             let cos_bb = g.cos_base_helix();
-            let (sums_d, sums_c) = self.flank_sums(i, phi_p, cos_bb, w_p, w_w);
+            let (sums_d, sums_c) = Self::flank_sums(
+                g,
+                &self.film,
+                &mut self.contact_memo.0[i],
+                phi_p,
+                cos_bb,
+                w_p,
+                w_w,
+            );
             let fd = film_force(&sums_d, eta, g.contact_line_length, hd, rd);
             let fc = if two_flank {
                 film_force(&sums_c, eta, g.contact_line_length, hc, rc)
@@ -497,10 +550,11 @@ impl Dynamics {
                 } else {
                     (0.0, 0.0)
                 };
+                // ∂F/∂h = −F/(2h), with 1/h = 2 (1/√(2h))².
                 (
                     f_d + f_c,
-                    -0.5 * f_d / hd,
-                    if two_flank { -0.5 * f_c / hc } else { 0.0 },
+                    -f_d * inv_d * inv_d,
+                    if two_flank { -f_c * inv_c * inv_c } else { 0.0 },
                     kf * (sums_d.slide_d_wp * inv_d + sums_c.slide_d_wp * inv_c),
                     kf * (sums_d.slide_d_ww * inv_d + sums_c.slide_d_ww * inv_c),
                 )
@@ -689,6 +743,10 @@ impl Dynamics {
     /// current viscosity: the film at which the film torque balances drag and friction with the
     /// wheel turning at ω_p r_p / r_w and the film not moving (∂h/∂t = 0). Found by bisection
     /// on (0, b) — the two-flank balance is monotone in h.
+    #[allow(
+        clippy::neg_cmp_op_on_partial_ord,
+        reason = "`!(x > 0.0)` is deliberate: it also rejects NaN"
+    )]
     pub fn steady_drive_film(&self, i: usize, mesh_angle: f64, pinion_speed: f64) -> Option<f64> {
         let p = &self.pairs[i];
         let g = &p.geometry;
@@ -775,4 +833,59 @@ impl crate::solver::System for Dynamics {
         Dynamics::evaluate(self, t, q, v, jacobian, out)
     }
     fn on_accept(&mut self, _t: f64, _h: f64, _q: &Vector, _v: &Vector, _a: &Vector) {}
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::simulation::{Config, Simulation};
+
+    fn same(a: &Evaluation, b: &Evaluation) -> bool {
+        let bits = |m: &[f64]| m.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        bits(a.force.as_slice()) == bits(b.force.as_slice())
+            && bits(a.d_force_dq.as_slice()) == bits(b.d_force_dq.as_slice())
+            && bits(a.d_force_dv.as_slice()) == bits(b.d_force_dv.as_slice())
+    }
+
+    /// The contact memo changes nothing: evaluations that hit it (same time, other
+    /// coordinates — which moves the reverse pair's pinion, the 1st wheel), miss it (another
+    /// time) or come back to an earlier state give, bit for bit, what a fresh copy of the
+    /// model with an empty memo gives.
+    #[test]
+    fn contact_memo_gives_what_recomputing_gives() {
+        let x = crate::excitation::IdleExcitation::thesis_case_1();
+        let mut sim = Simulation::new(Config::reference().unwrap()).unwrap();
+        sim.initialize(0.0, &x.at(0.0)).unwrap();
+        for k in 0..20 {
+            sim.advance((k + 1) as f64 * 1e-4, &x.at(k as f64 * 1e-4))
+                .unwrap();
+        }
+        let fresh = sim.dynamics().clone();
+        let mut memo = fresh.clone();
+        let st = *sim.state();
+        let mut q2 = st.q;
+        q2[0] += 1e-6; // moves the reverse pinion: a miss for that pair only
+        let mut v2 = st.v;
+        v2[3] += 0.5;
+        let dt = 3e-6;
+        let q_later = st.q + st.v * dt;
+        let states = [
+            (st.t, st.q, st.v),
+            (st.t, st.q, v2),
+            (st.t, q2, st.v),
+            (st.t + dt, q_later, st.v),
+            (st.t, st.q, st.v),
+        ];
+        for (t, q, v) in states {
+            for jacobian in [false, true] {
+                let mut a = Evaluation::default();
+                let mut b = Evaluation::default();
+                memo.evaluate(t, &q, &v, jacobian, &mut a).unwrap();
+                fresh.clone().evaluate(t, &q, &v, jacobian, &mut b).unwrap();
+                assert!(same(&a, &b), "t = {t}, jacobian = {jacobian}");
+            }
+        }
+        // The memo takes no part in equality.
+        assert_eq!(memo, fresh);
+    }
 }

@@ -14,7 +14,7 @@
 //! cavitation, the same boundary condition the thesis uses for friction in 3.6.2), so W is
 //! clamped at zero if the entraining velocity turns negative.
 
-use super::mesh::{ContactSet, PairGeometry, ToothContact};
+use super::mesh::{ContactSet, PairGeometry, ToothContact, MAX_TEETH};
 
 /// Per-flank sums over the teeth in contact that the film force needs. Computed once per
 /// evaluation from the contact set and the speeds.
@@ -40,13 +40,12 @@ impl FlankSums {
     /// [rad/s] and base helix angle β_b.
     #[inline]
     pub fn new(contacts: &ContactSet, cos_base_helix: f64, omega_p: f64, omega_w: f64) -> Self {
-        let mut s = FlankSums::default();
+        let mut teeth = FlankTeeth::default();
         let n = contacts.count.min(contacts.teeth.len());
         for tooth in &contacts.teeth[..n] {
-            s.add_tooth(tooth, cos_base_helix, omega_p, omega_w);
+            teeth.push(tooth);
         }
-        s.finish(n);
-        s
+        teeth.sums(cos_base_helix, omega_p, omega_w)
     }
 
     /// The same sums for the teeth in contact at the reduced mesh phase φ of eq. 3.6 (see
@@ -60,42 +59,122 @@ impl FlankSums {
         omega_p: f64,
         omega_w: f64,
     ) -> Self {
-        let mut s = FlankSums::default();
-        let mut n = 0;
-        geometry.for_each_contact(phase, |tooth| {
-            s.add_tooth(&tooth, cos_base_helix, omega_p, omega_w);
-            n += 1;
-        });
-        s.finish(n);
-        s
+        FlankTeeth::at_phase(geometry, phase).sums(cos_base_helix, omega_p, omega_w)
+    }
+}
+
+/// The teeth in contact on one flank at one mesh position with the parts of the sums of
+/// eq. 3.19–3.22 that do not depend on the speeds; [`FlankTeeth::sums`] completes them for
+/// any ω_p, ω_w. The equations of motion keep these between evaluations at the same pinion
+/// angle (every Newton iterate of a substep is evaluated at the same time, so a pair driven
+/// by the input shaft sees the same contacts).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct FlankTeeth {
+    /// Teeth in contact (≤ [`MAX_TEETH`]); the arrays are valid up to here.
+    count: usize,
+    /// ρ_p, ρ_w of each tooth [m] and √r_eq [m^{1/2}].
+    rho_pinion: [f64; MAX_TEETH],
+    rho_wheel: [f64; MAX_TEETH],
+    sqrt_req: [f64; MAX_TEETH],
+    /// Σ r_eq ρ_p, Σ r_eq ρ_w [m²].
+    req_rho_p: f64,
+    req_rho_w: f64,
+    /// Σ r_eq^{3/2} [m^{3/2}].
+    req_15: f64,
+    /// Σ r_eq [m].
+    req: f64,
+}
+
+impl FlankTeeth {
+    /// The teeth at the reduced mesh phase φ of eq. 3.6 (eq. 3.10–3.17, see
+    /// [`PairGeometry::contacts`]).
+    #[inline]
+    pub fn at_phase(geometry: &PairGeometry, phase: f64) -> Self {
+        let mut teeth = FlankTeeth::default();
+        teeth.set_phase(geometry, phase);
+        teeth
     }
 
-    /// Add one tooth's terms (eq. 3.19–3.22).
+    /// Replace the teeth by those at the reduced mesh phase φ (as [`FlankTeeth::at_phase`],
+    /// in place).
+    #[inline]
+    pub fn set_phase(&mut self, geometry: &PairGeometry, phase: f64) {
+        self.count = 0;
+        self.req_rho_p = 0.0;
+        self.req_rho_w = 0.0;
+        self.req_15 = 0.0;
+        self.req = 0.0;
+        geometry.for_each_contact(phase, |tooth| self.push(&tooth));
+    }
+
+    /// No teeth (the coast flank of the single-film model).
+    #[inline]
+    pub fn clear(&mut self) {
+        self.count = 0;
+        self.req_rho_p = 0.0;
+        self.req_rho_w = 0.0;
+        self.req_15 = 0.0;
+        self.req = 0.0;
+    }
+
+    /// Number of teeth in contact.
+    pub fn count(&self) -> usize {
+        self.count
+    }
+
+    /// Add one tooth (ignored beyond [`MAX_TEETH`], which the geometry never exceeds).
     #[inline(always)]
-    fn add_tooth(&mut self, tooth: &ToothContact, cos_base_helix: f64, omega_p: f64, omega_w: f64) {
-        let s = self;
+    fn push(&mut self, tooth: &ToothContact) {
+        let n = self.count;
+        if n >= MAX_TEETH {
+            return;
+        }
         let r = tooth.r_eq;
         let sr = r.sqrt();
-        // eq. 3.19–3.21
-        s.req_u +=
-            0.5 * cos_base_helix * r * (omega_p * tooth.rho_pinion + omega_w * tooth.rho_wheel);
-        s.req_u_d_wp += 0.5 * cos_base_helix * r * tooth.rho_pinion;
-        s.req_u_d_ww += 0.5 * cos_base_helix * r * tooth.rho_wheel;
-        s.req_15 += r * sr;
-        // eq. 3.22
-        let us = cos_base_helix * (omega_p * tooth.rho_pinion - omega_w * tooth.rho_wheel);
-        let sign = if us >= 0.0 { 1.0 } else { -1.0 };
-        s.slide += us.abs() * sr;
-        s.slide_d_wp += sign * cos_base_helix * tooth.rho_pinion * sr;
-        s.slide_d_ww -= sign * cos_base_helix * tooth.rho_wheel * sr;
-        s.mean_req += r;
+        self.rho_pinion[n] = tooth.rho_pinion;
+        self.rho_wheel[n] = tooth.rho_wheel;
+        self.sqrt_req[n] = sr;
+        self.req_rho_p += r * tooth.rho_pinion;
+        self.req_rho_w += r * tooth.rho_wheel;
+        self.req_15 += r * sr;
+        self.req += r;
+        self.count = n + 1;
     }
 
-    /// Turn the sum of r_eq into the mean over `teeth` teeth.
-    #[inline(always)]
-    fn finish(&mut self, teeth: usize) {
-        if teeth > 0 {
-            self.mean_req /= teeth as f64;
+    /// The sums of eq. 3.19–3.22 at pinion and wheel speeds ω_p, ω_w [rad/s] (β_b the base
+    /// helix angle). The sign of the sliding velocity u_s = cos β_b (ω_p ρ_p − ω_w ρ_w) is
+    /// that of ω_p ρ_p − ω_w ρ_w (cos β_b > 0), so Σ |u_s| √r_eq =
+    /// cos β_b (ω_p Σ sign ρ_p √r_eq − ω_w Σ sign ρ_w √r_eq).
+    #[inline]
+    pub fn sums(&self, cos_base_helix: f64, omega_p: f64, omega_w: f64) -> FlankSums {
+        let n = self.count.min(MAX_TEETH);
+        let (mut signed_rho_p, mut signed_rho_w) = (0.0, 0.0);
+        for ((&rho_p, &rho_w), &sr) in self.rho_pinion[..n]
+            .iter()
+            .zip(&self.rho_wheel[..n])
+            .zip(&self.sqrt_req[..n])
+        {
+            let sliding = omega_p * rho_p - omega_w * rho_w;
+            let signed_sr = if sliding >= 0.0 { sr } else { -sr };
+            signed_rho_p += rho_p * signed_sr;
+            signed_rho_w += rho_w * signed_sr;
+        }
+        // eq. 3.19–3.21: u = ½ cos β_b (ω_p ρ_p + ω_w ρ_w).
+        let req_u_d_wp = 0.5 * cos_base_helix * self.req_rho_p;
+        let req_u_d_ww = 0.5 * cos_base_helix * self.req_rho_w;
+        // eq. 3.22.
+        let slide_d_wp = cos_base_helix * signed_rho_p;
+        let slide_d_ww = -cos_base_helix * signed_rho_w;
+        FlankSums {
+            req_u: omega_p * req_u_d_wp + omega_w * req_u_d_ww,
+            req_u_d_wp,
+            req_u_d_ww,
+            req_15: self.req_15,
+            // Each term is ≥ 0; the sum is clamped against rounding.
+            slide: (omega_p * slide_d_wp + omega_w * slide_d_ww).max(0.0),
+            slide_d_wp,
+            slide_d_ww,
+            mean_req: if n > 0 { self.req / n as f64 } else { 0.0 },
         }
     }
 }
@@ -142,16 +221,18 @@ pub fn film_force(
     hdot: f64,
 ) -> FilmForce {
     let le = contact_length * viscosity;
+    let inverse_h = 1.0 / h;
     // Rolling term: 2 L η0 Σ r_eq u / h.
-    let rolling = 2.0 * le * sums.req_u / h;
-    let d_rolling_d_h = -rolling / h;
-    let d_rolling_d_requ = 2.0 * le / h;
+    let d_rolling_d_requ = 2.0 * le * inverse_h;
+    let rolling = d_rolling_d_requ * sums.req_u;
+    let d_rolling_d_h = -rolling * inverse_h;
     // Squeeze term: (L η0 r_eq / h) · 3π/√(2h/r_eq) · (−ḣ) = 3π L η0 r_eq^{3/2} (−ḣ) / (√2 h^{3/2}).
     let (squeeze, d_sq_d_h, d_sq_d_hdot) = if hdot < 0.0 {
-        let c = 3.0 * std::f64::consts::PI * le * sums.req_15
-            / (std::f64::consts::SQRT_2 * h * h.sqrt());
+        let c =
+            3.0 * std::f64::consts::PI / std::f64::consts::SQRT_2 * le * sums.req_15 * inverse_h
+                / h.sqrt();
         let sq = -c * hdot;
-        (sq, -1.5 * sq / h, -c)
+        (sq, -1.5 * sq * inverse_h, -c)
     } else {
         (0.0, 0.0, 0.0)
     };
@@ -201,14 +282,13 @@ mod tests {
     use crate::physics::mesh::{ContactSet, ToothContact};
 
     fn one_tooth(r_eq: f64, rho_p: f64, rho_w: f64) -> ContactSet {
-        let mut c = ContactSet::default();
-        c.count = 1;
-        c.teeth[0] = ToothContact {
+        let mut teeth = [ToothContact::default(); crate::physics::mesh::MAX_TEETH];
+        teeth[0] = ToothContact {
             rho_pinion: rho_p,
             rho_wheel: rho_w,
             r_eq,
         };
-        c
+        ContactSet { count: 1, teeth }
     }
 
     /// Eq. 3.25 by hand: L = 0.02 m, η = 0.05 Pa·s, r_eq = 5 mm, u = 2 m/s, h = 5 µm:
@@ -225,9 +305,11 @@ mod tests {
         assert_eq!(f.squeeze, 0.0);
         let f = film_force(&sums, 0.05, 0.02, 5e-6, -1e-3);
         assert!((f.squeeze - 0.210744).abs() < 1e-5, "{f:?}");
-        // Opening film: no squeeze term (eq. 3.25, second line).
+        // Opening film: no squeeze term (eq. 3.25, second line): exactly the rolling force.
         let f = film_force(&sums, 0.05, 0.02, 5e-6, 1e-3);
-        assert_eq!(f.force, 4.0);
+        assert_eq!(f.squeeze, 0.0);
+        assert_eq!(f.force, film_force(&sums, 0.05, 0.02, 5e-6, 0.0).force);
+        assert!((f.force - 4.0).abs() < 1e-12, "{f:?}");
         // Eq. 6.1 gives the same ratio as the force terms: (3π/(2√2)) |ḣ| / (u √(h/r_eq)).
         let f = film_force(&sums, 0.05, 0.02, 5e-6, -1e-3);
         let eq61 = 3.0 * std::f64::consts::PI / (2.0 * std::f64::consts::SQRT_2) * 1e-3
@@ -259,6 +341,60 @@ mod tests {
             - film_force(&s1, 0.05, 0.018, h, hd).force)
             / (2.0 * e);
         assert!((f.d_req_u * sums.req_u_d_ww / dw - 1.0).abs() < 1e-6);
+    }
+
+    /// The flank sums (accumulated once per mesh position, completed per speed) equal the
+    /// per-tooth sums of eq. 3.19–3.22 written out directly, also when the teeth slide in
+    /// both directions (before and after the pitch point) and for reversed speeds; and
+    /// `FlankSums::new` of a contact set equals `FlankTeeth::sums` of the same teeth.
+    #[test]
+    fn flank_sums_equal_the_per_tooth_sums() {
+        let teeth = [
+            (0.004, 0.010, 0.030),
+            (0.005, 0.018, 0.022),
+            (0.0045, 0.026, 0.014),
+            (0.003, 0.034, 0.006),
+        ];
+        let mut slots = [ToothContact::default(); MAX_TEETH];
+        for (slot, &(r_eq, rho_p, rho_w)) in slots.iter_mut().zip(&teeth) {
+            *slot = ToothContact {
+                rho_pinion: rho_p,
+                rho_wheel: rho_w,
+                r_eq,
+            };
+        }
+        let set = ContactSet {
+            count: teeth.len(),
+            teeth: slots,
+        };
+        let cos_bb = 0.93;
+        for (wp, ww) in [(85.0, 80.0), (85.0, 23.0), (-40.0, -35.0), (0.0, 12.0)] {
+            let s = FlankSums::new(&set, cos_bb, wp, ww);
+            let (mut req_u, mut slide, mut slide_d_wp, mut req_15) = (0.0, 0.0, 0.0, 0.0);
+            for &(r, rp, rw) in &teeth {
+                req_u += r * 0.5 * cos_bb * (wp * rp + ww * rw);
+                let us: f64 = cos_bb * (wp * rp - ww * rw);
+                slide += us.abs() * r.sqrt();
+                slide_d_wp += us.signum() * cos_bb * rp * r.sqrt();
+                req_15 += r.powf(1.5);
+            }
+            let close = |a: f64, b: f64| (a - b).abs() <= 1e-14 * b.abs().max(1e-6);
+            assert!(close(s.req_u, req_u), "{} vs {req_u}", s.req_u);
+            assert!(close(s.slide, slide), "{} vs {slide}", s.slide);
+            assert!(
+                close(s.slide_d_wp, slide_d_wp),
+                "{} vs {slide_d_wp}",
+                s.slide_d_wp
+            );
+            assert!(close(s.req_15, req_15));
+            assert!(close(s.mean_req, 0.004125));
+            let mut flank = FlankTeeth::default();
+            for tooth in &set.teeth[..set.count] {
+                flank.push(tooth);
+            }
+            assert_eq!(flank.count(), 4);
+            assert_eq!(flank.sums(cos_bb, wp, ww), s);
+        }
     }
 
     #[test]

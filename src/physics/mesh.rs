@@ -141,6 +141,28 @@ pub struct PairGeometry {
     /// [`PairGeometry::from_def`] (like every derived field, not updated if a field is changed
     /// afterwards).
     hot: HotConstants,
+    /// Which derivation these values came from (for memoising contact sets, see
+    /// [`PairGeometry::derivation_id`]).
+    derivation: DerivationId,
+}
+
+/// A number unique to each [`PairGeometry::from_def`] call (clones share it). It takes no
+/// part in equality: two geometries derived from equal definitions are equal.
+#[derive(Debug, Clone, Copy)]
+struct DerivationId(u64);
+
+impl PartialEq for DerivationId {
+    fn eq(&self, _other: &Self) -> bool {
+        true
+    }
+}
+
+impl DerivationId {
+    fn next() -> Self {
+        use std::sync::atomic::{AtomicU64, Ordering};
+        static NEXT: AtomicU64 = AtomicU64::new(1);
+        Self(NEXT.fetch_add(1, Ordering::Relaxed))
+    }
 }
 
 /// Values [`PairGeometry::contacts`] and the equations of motion need at every evaluation,
@@ -162,6 +184,17 @@ struct HotConstants {
     sin_normal_pressure: f64,
     /// sin α_wt (transverse component of the flank friction, eq. 3.3, 3.40).
     sin_working_pressure: f64,
+    /// 1 / (c_c sin α_wt cos β_b): eq. 3.17 as a product, with ρ_p + ρ_w = c_c sin α_wt.
+    inverse_action_cos_base_helix: f64,
+    /// 1 / φ_mp, and φ_mp split into a head of 26 significant bits and the rest, for the
+    /// reduction of eq. 3.6 (see [`PairGeometry::truncated_remainder`]).
+    inverse_cycle: f64,
+    cycle_head: f64,
+    cycle_tail: f64,
+    /// r_bp / sin γ: diagonal position per radian of mesh phase (eq. 3.10).
+    phase_to_diagonal: f64,
+    /// 1 / L_pitch (eq. 3.11–3.12).
+    inverse_diagonal_pitch: f64,
 }
 
 /// tan α − α.
@@ -431,6 +464,8 @@ impl PairGeometry {
             ));
         }
 
+        let cycle = z_act / r_bp;
+        let cycle_head = f64::from_bits(cycle.to_bits() & !((1u64 << 27) - 1));
         let hot = HotConstants {
             wheel_path: (r_ow * r_ow - r_bw * r_bw).sqrt(),
             action_length: c_c * alpha_wt.sin(),
@@ -438,6 +473,12 @@ impl PairGeometry {
             sin_gamma: z_act / diagonal_length,
             sin_normal_pressure: alpha_n.sin(),
             sin_working_pressure: alpha_wt.sin(),
+            inverse_action_cos_base_helix: 1.0 / (c_c * alpha_wt.sin() * beta_b.cos()),
+            inverse_cycle: 1.0 / cycle,
+            cycle_head,
+            cycle_tail: cycle - cycle_head,
+            phase_to_diagonal: r_bp / (z_act / diagonal_length),
+            inverse_diagonal_pitch: 1.0 / diagonal_pitch,
         };
         Ok(Self {
             pinion_teeth: def.pinion_teeth,
@@ -457,7 +498,7 @@ impl PairGeometry {
             wheel_tip_radius: r_ow,
             face_width,
             line_of_action_length: z_act,
-            pinion_mesh_angle: z_act / r_bp,
+            pinion_mesh_angle: cycle,
             wheel_mesh_angle: z_act / r_bw,
             diagonal_length,
             diagonal_gradient,
@@ -469,7 +510,16 @@ impl PairGeometry {
             normal_backlash: def.backlash_um * 1e-6,
             gap_factor: alpha_n.cos() * beta.cos(),
             hot,
+            derivation: DerivationId::next(),
         })
+    }
+
+    /// A number unique to the [`PairGeometry::from_def`] call that derived this geometry
+    /// (clones share it): contact sets memoised for one id are those of this geometry's
+    /// derived constants.
+    #[inline]
+    pub fn derivation_id(&self) -> u64 {
+        self.derivation.0
     }
 
     /// cos β_b of the base helix angle (precomputed).
@@ -498,12 +548,12 @@ impl PairGeometry {
         if !(pinion_angle.is_finite() && cycle > 0.0) {
             return 0.0;
         }
-        Self::euclid_phase(pinion_angle % cycle, cycle)
+        Self::euclid_phase(self.truncated_remainder(pinion_angle), cycle)
     }
 
     /// The phases of eq. 3.6 of φ_p and of its mirror image −φ_p (the coast flank, see
-    /// [`crate::physics::dynamics::Dynamics::contacts`]) with one floating-point remainder:
-    /// IEEE remainders are exact and odd, (−φ) % c = −(φ % c), so this equals
+    /// [`crate::physics::dynamics::Dynamics::contacts`]) with one remainder: the remainder
+    /// is odd, (−φ) rem c = −(φ rem c), so this equals
     /// `(self.mesh_phase(φ), self.mesh_phase(-φ))` bit for bit.
     #[inline]
     pub fn mirrored_mesh_phases(&self, pinion_angle: f64) -> (f64, f64) {
@@ -511,8 +561,40 @@ impl PairGeometry {
         if !(pinion_angle.is_finite() && cycle > 0.0) {
             return (0.0, 0.0);
         }
-        let r = pinion_angle % cycle;
+        let r = self.truncated_remainder(pinion_angle);
         (Self::euclid_phase(r, cycle), Self::euclid_phase(-r, cycle))
+    }
+
+    /// φ − k φ_mp with k = trunc(φ / φ_mp): the remainder of a truncating division (the sign
+    /// of φ, magnitude below φ_mp), as `φ % φ_mp` but without the libm call. The product
+    /// k φ_mp is formed in two parts (Cody–Waite): k times the 26-bit head of φ_mp is exact
+    /// for |k| < 2²⁶ and its difference from φ is exact (Sterbenz), so the only roundings
+    /// are those of k times the tail and of the final sum — the result is within an ulp of
+    /// φ_mp of the exact remainder. Beyond |k| ≥ 2²⁶ (φ above 10⁷ rad, days of running) it
+    /// falls back to `%`. `φ` must be finite.
+    #[inline]
+    fn truncated_remainder(&self, pinion_angle: f64) -> f64 {
+        let cycle = self.pinion_mesh_angle;
+        let quotient = pinion_angle * self.hot.inverse_cycle;
+        if !(quotient.abs() < 6.7e7) {
+            return pinion_angle % cycle;
+        }
+        // Truncation (|quotient| < 2⁶³: the conversion is exact).
+        let k = (quotient as i64) as f64;
+        let mut r = (pinion_angle - k * self.hot.cycle_head) - k * self.hot.cycle_tail;
+        // The rounded quotient may be one off: bring r into (−φ_mp, φ_mp) with φ's sign.
+        if pinion_angle >= 0.0 {
+            if r < 0.0 {
+                r += cycle;
+            } else if r >= cycle {
+                r -= cycle;
+            }
+        } else if r > 0.0 {
+            r -= cycle;
+        } else if r <= -cycle {
+            r += cycle;
+        }
+        r
     }
 
     /// `rem_euclid` from the truncated remainder `r` = φ % cycle (as in `f64::rem_euclid`),
@@ -587,18 +669,20 @@ impl PairGeometry {
     #[inline(always)]
     pub fn for_each_contact(&self, phi: f64, mut visit: impl FnMut(ToothContact)) {
         let sin_gamma = self.hot.sin_gamma;
-        // Eq. 3.10.
-        let l_main = phi * self.pinion_base_radius / sin_gamma;
+        // Eq. 3.10 (products with precomputed factors: the chain phase → tooth count is on
+        // the critical path of every evaluation).
+        let l_main = phi * self.hot.phase_to_diagonal;
         // Eq. 3.11–3.13.
-        let behind = floor_at_least_zero(l_main / self.diagonal_pitch);
-        let in_front = floor_at_least_zero((self.diagonal_length - l_main) / self.diagonal_pitch);
+        let inverse_pitch = self.hot.inverse_diagonal_pitch;
+        let behind = floor_at_least_zero(l_main * inverse_pitch);
+        let in_front = floor_at_least_zero((self.diagonal_length - l_main) * inverse_pitch);
         // Both counts are whole numbers ≥ 0, so the sum converts exactly (`as` saturates;
         // capped at MAX_TEETH, which also bounds the conversion).
         let total =
             ((behind + in_front).min(MAX_TEETH as f64) as i64 + 1).min(MAX_TEETH as i64) as usize;
         let wheel_path = self.hot.wheel_path;
         let action_length = self.hot.action_length;
-        let cos_beta_b = self.hot.cos_base_helix;
+        let inverse_action_cos = self.hot.inverse_action_cos_base_helix;
         let path_end = self.line_of_action_length;
         // n − N_beh of eq. 3.14 as a float (whole numbers, so exact).
         let mut offset = -behind;
@@ -615,10 +699,11 @@ impl PairGeometry {
             if position > path_end {
                 position = path_end;
             }
-            // Eq. 3.15 (transverse, see the doc comment of `contacts`) and 3.17.
+            // Eq. 3.15 (transverse, see the doc comment of `contacts`) and 3.17, whose
+            // ρ_p + ρ_w is the constant c_c sin α_wt.
             let rho_wheel = wheel_path - position;
             let rho_pinion = action_length - rho_wheel;
-            let r_eq = rho_pinion * rho_wheel / ((rho_pinion + rho_wheel) * cos_beta_b);
+            let r_eq = rho_pinion * rho_wheel * inverse_action_cos;
             visit(ToothContact {
                 rho_pinion,
                 rho_wheel,
@@ -763,6 +848,31 @@ impl TransmissionGeometry {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The two-part reduction of eq. 3.6 agrees with the exact IEEE remainder `%` to within
+    /// two ulps of the cycle, for angles of either sign up to 10⁶ rad, on every pair of the
+    /// reference transaxle; and it keeps the remainder's sign and range.
+    #[test]
+    fn truncated_remainder_matches_the_exact_remainder() {
+        let def = crate::transmission::TransmissionDef::reference().unwrap();
+        let geometry = TransmissionGeometry::from_def(&def, "reference").unwrap();
+        for g in &geometry.pairs {
+            let c = g.pinion_mesh_angle;
+            let mut x = 1e-9_f64;
+            while x < 1e6 {
+                for angle in [x, -x, x * 1.000_000_1, 7.0 * c, -3.0 * c, c, -c] {
+                    let exact = angle % c;
+                    let r = g.truncated_remainder(angle);
+                    assert!(
+                        (r - exact).abs() <= 2.0 * f64::EPSILON * c,
+                        "{angle} rem {c}: {r} vs {exact}"
+                    );
+                    assert!(r.abs() < c && (r == 0.0 || r.signum() == angle.signum()));
+                }
+                x *= 1.37;
+            }
+        }
+    }
 
     /// inv 20° = tan 20° − 20° π/180 = 0.363970 − 0.349066 = 0.014904 (gear tables).
     #[test]

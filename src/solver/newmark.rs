@@ -335,20 +335,25 @@ impl Model {
         a
     }
 
-    /// max_i w_i |d_i| over active coordinates (the metric of eq. 3.41 and of the tolerance).
+    /// max_i w_i |d_i| over active coordinates (the metric of eq. 3.41 and of the tolerance);
+    /// NaN if any of them is NaN (so callers see a non-finite norm).
     fn weighted_norm(&self, d: &Vector) -> f64 {
         let mut norm = 0.0_f64;
+        let mut nan = false;
         for i in 0..N {
-            if self.active[i] {
-                let e = self.weights[i] * d[i].abs();
-                // NaN compares false: propagate it so callers see a non-finite norm.
-                if e.is_nan() {
-                    return f64::NAN;
-                }
-                norm = norm.max(e);
-            }
+            let e = if self.active[i] {
+                self.weights[i] * d[i].abs()
+            } else {
+                0.0
+            };
+            nan |= e.is_nan();
+            norm = norm.max(e);
         }
-        norm
+        if nan {
+            f64::NAN
+        } else {
+            norm
+        }
     }
 
     /// Zienkiewicz–Xie local displacement error estimate of the Newmark family,
@@ -716,29 +721,32 @@ impl DenseLu {
         Some(Self { lu: a, permutation })
     }
 
-    /// Solve S x = b in place (b becomes x).
+    /// Solve S x = b in place (b becomes x). Column by column (each solved unknown updates
+    /// the rows below, then above, it), so the updates are independent of one another rather
+    /// than one long chain of dependent additions.
     fn solve(&self, b: &mut Vector) {
         let mut x = [0.0; N];
         for (xi, &p) in x.iter_mut().zip(&self.permutation) {
             *xi = b[p];
         }
         // L y = P b (unit diagonal).
-        for i in 0..N {
-            let row = &self.lu[i];
-            let mut sum = x[i];
-            for j in 0..i {
-                sum -= row[j] * x[j];
+        for j in 0..N {
+            let xj = x[j];
+            if xj != 0.0 {
+                for (xi, row) in x[j + 1..].iter_mut().zip(&self.lu[j + 1..]) {
+                    *xi -= row[j] * xj;
+                }
             }
-            x[i] = sum;
         }
         // U x = y.
-        for i in (0..N).rev() {
-            let row = &self.lu[i];
-            let mut sum = x[i];
-            for j in i + 1..N {
-                sum -= row[j] * x[j];
+        for j in (0..N).rev() {
+            let xj = x[j] / self.lu[j][j];
+            x[j] = xj;
+            if xj != 0.0 {
+                for (xi, row) in x[..j].iter_mut().zip(&self.lu[..j]) {
+                    *xi -= row[j] * xj;
+                }
             }
-            x[i] = sum / row[i];
         }
         for (bi, xi) in b.iter_mut().zip(x) {
             *bi = xi;
@@ -787,5 +795,83 @@ fn resolution_error(time: f64, h: f64) -> SolverError {
         time,
         mesh: None,
         cause: format!("the substep {h:.3e} s is below the time resolution at t = {time:.9} s"),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// S x for a row-major matrix.
+    fn multiply(s: &[[f64; N]; N], x: &Vector) -> Vector {
+        let mut y = Vector::zeros();
+        for (i, row) in s.iter().enumerate() {
+            y[i] = row.iter().zip(x.iter()).map(|(a, b)| a * b).sum();
+        }
+        y
+    }
+
+    /// The gearbox's pattern (a wheel block coupled to a dense shaft block) with a diagonal
+    /// far from dominant, and a matrix that needs row exchanges (zero leading diagonal):
+    /// the solution reproduces the right-hand side to round-off.
+    #[test]
+    fn dense_lu_solves_to_round_off() {
+        let mut arrow = [[0.0; N]; N];
+        for (i, row) in arrow.iter_mut().enumerate() {
+            row[i] = 1e-3 * (1.0 + i as f64);
+        }
+        for (i, row) in arrow.iter_mut().enumerate() {
+            for (k, x) in row.iter_mut().enumerate() {
+                if i < 7 && k >= 7 {
+                    *x = 0.3 * (i + k) as f64 - 2.0;
+                } else if i >= 7 && k < 7 {
+                    *x = 0.1 * (k as f64 - i as f64);
+                }
+            }
+        }
+        arrow[0][6] = 0.5;
+        arrow[6][0] = -0.25;
+        let mut permuted = [[0.0; N]; N];
+        for (i, row) in permuted.iter_mut().enumerate() {
+            row[(i + 1) % N] = 1.0 + i as f64;
+            row[(i + 3) % N] = 0.5;
+        }
+        for s in [arrow, permuted] {
+            let x_true = Vector::from_fn(|i, _| (i as f64 + 1.0).sin());
+            let mut b = multiply(&s, &x_true);
+            let lu = DenseLu::factor(s).expect("regular");
+            lu.solve(&mut b);
+            for i in 0..N {
+                assert!(
+                    (b[i] - x_true[i]).abs() < 1e-9,
+                    "x[{i}] = {} vs {}",
+                    b[i],
+                    x_true[i]
+                );
+            }
+        }
+    }
+
+    /// A matrix with a zero column is reported singular.
+    #[test]
+    fn dense_lu_reports_a_singular_matrix() {
+        let mut s = [[0.0; N]; N];
+        for (i, row) in s.iter_mut().enumerate() {
+            row[i] = 1.0;
+        }
+        s[4][4] = 0.0;
+        assert!(DenseLu::factor(s).is_none());
+    }
+
+    /// The vectorisable finiteness check finds a NaN or an infinity anywhere.
+    #[test]
+    fn all_finite_finds_non_finite_values() {
+        let mut v = [1.0; 121];
+        assert!(all_finite(&v));
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            v[77] = bad;
+            assert!(!all_finite(&v));
+            v[77] = 1.0;
+        }
     }
 }

@@ -1,0 +1,301 @@
+#!/usr/bin/env python3
+"""Benchmark of the packaged FMU through fmpy (issue 5).
+
+Drives ``target/fmu/IdleRattle.fmu`` with ``fmpy.fmi2.FMU2Slave`` the way a co-simulation
+master does — per communication step: ``setReal`` (input-shaft angle, speed, acceleration,
+jerk, oil temperature), ``doStep``, ``getReal`` (the 7 wheel accelerations and the 7 minimum
+drive films) — on the 11-DOF idle case (reference transaxle, 810 rpm with the default engine
+orders, 39.4 °C; the excitation of ``src/excitation.rs``), at communication steps of 1e-4 s
+and 1e-3 s. Reports, as medians of ``--repeats`` runs:
+
+- wall time per simulated second of the whole loop;
+- the share of it spent outside ``fmi2DoStep`` (every doStep call is timed with
+  ``time.perf_counter``; the rest is fmpy's ctypes marshalling of setReal/getReal, the
+  Python loop and the timer itself);
+- the accuracy: RMS wheel accelerations (sampled at the communication points of the window)
+  and minimum drive films (over the window) against a converged reference computed in the
+  same run — production mode at a tolerance 100× tighter (1e-11 m), 1e-4 s steps.
+
+Use:  .venv/bin/python scripts/bench_fmu.py [--fmu PATH] [--settle 0.2] [--window 0.5]
+      [--repeats 5] [--json OUT.json]
+The other scripts import :func:`run_fmu` and :func:`accuracy` from here.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import platform
+import statistics
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+DEFAULT_FMU = Path(os.environ.get("IDLE_RATTLE_FMU", ROOT / "target" / "fmu" / "IdleRattle.fmu"))
+
+#: Idle excitation of src/excitation.rs (DEFAULT_ORDERS): (order, acceleration amplitude
+#: [rad/s²]), phases 0, mean speed 810 rpm.
+ORDERS = ((1.0, 25.0), (2.0, 420.0), (4.0, 60.0), (6.0, 20.0))
+MEAN_SPEED = 810.0 * math.pi / 30.0
+OIL_TEMPERATURE = 39.4
+PAIRS = 7
+#: The default production tolerance [m] and the reference's, 100× tighter.
+DEFAULT_TOLERANCE = 1e-9
+REFERENCE_TOLERANCE = DEFAULT_TOLERANCE / 100.0
+
+
+def excitation(t):
+    """Angle, speed, acceleration, jerk of the input shaft at time(s) t (as src/excitation.rs)."""
+    t = np.asarray(t, dtype=float)
+    angle = MEAN_SPEED * t
+    speed = np.full_like(t, MEAN_SPEED)
+    acceleration = np.zeros_like(t)
+    jerk = np.zeros_like(t)
+    for order, amplitude in ORDERS:
+        w = order * MEAN_SPEED
+        arg = w * t
+        acceleration = acceleration + amplitude * np.cos(arg)
+        speed = speed + amplitude / w * np.sin(arg)
+        angle = angle + amplitude / (w * w) * (1.0 - np.cos(arg))
+        jerk = jerk - amplitude * w * np.sin(arg)
+    return angle, speed, acceleration, jerk
+
+
+@dataclass
+class Run:
+    """One FMU run: timing, and the outputs at every communication point."""
+
+    label: str
+    step: float
+    wall: float  # s, whole master loop
+    in_do_step: float  # s, sum over the fmi2DoStep calls
+    simulated: float  # s
+    settle: float  # s
+    acceleration: np.ndarray = field(repr=False)  # (steps, 7) at the end of each step
+    min_film: np.ndarray = field(repr=False)  # (steps, 7) minimum drive film of each step
+
+    @property
+    def ms_per_simulated_second(self) -> float:
+        return self.wall / self.simulated * 1e3
+
+    @property
+    def outside_share(self) -> float:
+        return 1.0 - self.in_do_step / self.wall
+
+    def window(self, step: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """RMS wheel acceleration over the window, sampled every `step` (default: this run's
+        communication step; must be a multiple of it), and the minimum drive film."""
+        stride = 1 if step is None else int(round(step / self.step))
+        first = int(round(self.settle / self.step))
+        # Row k is the state at (k + 1) * self.step: rows first + stride - 1, ... are the
+        # communication points of the coarser grid inside the window.
+        acc = self.acceleration[first + stride - 1::stride]
+        rms = np.sqrt(np.mean(acc ** 2, axis=0))
+        return rms, self.min_film[first:].min(axis=0)
+
+
+class Fmu:
+    """The FMU unzipped once; :meth:`run` instantiates a fresh slave per run."""
+
+    def __init__(self, path: Path = DEFAULT_FMU):
+        from fmpy import extract, read_model_description
+
+        if not Path(path).is_file():
+            raise SystemExit(f"{path}: no FMU (build it: cargo run --release -p fmu-build)")
+        self.path = Path(path)
+        self.md = read_model_description(str(path))
+        self.unzipdir = extract(str(path))
+        self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
+
+    def run(self, step: float, settle: float, window: float, tolerance: float | None = None,
+            label: str = "", loop: str = "fmpy") -> Run:
+        """One run. `loop` = "fmpy": FMU2Slave.setReal / doStep / getReal (fmpy builds the
+        ctypes arrays at every call, and checks every status in Python); "raw": the same
+        three FMI calls through the ctypes functions fmpy loaded, on arrays allocated once
+        (what a master written for speed does)."""
+        from fmpy.fmi2 import FMU2Slave
+
+        slave = FMU2Slave(guid=self.md.guid, unzipDirectory=self.unzipdir,
+                          modelIdentifier=self.md.coSimulation.modelIdentifier,
+                          instanceName="bench")
+        slave.instantiate(loggingOn=False)
+        try:
+            slave.setupExperiment(startTime=0.0)
+            slave.enterInitializationMode()
+            if tolerance is not None:
+                slave.setReal([self.vr["solver.tolerance"]], [tolerance])
+            inputs = [self.vr[n] for n in ("input_shaft.angle", "input_shaft.speed",
+                                           "input_shaft.acceleration", "input_shaft.jerk",
+                                           "oil_temperature")]
+            outputs = ([self.vr[f"wheel[{i}].acceleration"] for i in range(1, PAIRS + 1)]
+                       + [self.vr[f"mesh[{i}].min_film_thickness"] for i in range(1, PAIRS + 1)])
+            n = int(round((settle + window) / step))
+            times = np.arange(n + 1) * step
+            a, w, al, j = excitation(times)
+            rows = [[float(a[k]), float(w[k]), float(al[k]), float(j[k]), OIL_TEMPERATURE]
+                    for k in range(n + 1)]
+            slave.setReal(inputs, rows[0])
+            slave.exitInitializationMode()
+            values = np.empty((n, 2 * PAIRS))
+            if loop == "fmpy":
+                wall, in_do_step = self._loop_fmpy(slave, inputs, outputs, rows, times, step,
+                                                   values)
+            elif loop == "raw":
+                wall, in_do_step = self._loop_raw(slave, inputs, outputs, rows, times, step,
+                                                  values)
+            else:
+                raise ValueError(f"loop = {loop!r}: must be 'fmpy' or 'raw'")
+        finally:
+            try:
+                slave.terminate()
+            finally:
+                slave.freeInstance()
+        return Run(label=label, step=step, wall=wall, in_do_step=in_do_step,
+                   simulated=settle + window, settle=settle,
+                   acceleration=values[:, :PAIRS], min_film=values[:, PAIRS:])
+
+    @staticmethod
+    def _loop_fmpy(slave, inputs, outputs, rows, times, step, values):
+        set_real, do_step, get_real = slave.setReal, slave.doStep, slave.getReal
+        clock = time.perf_counter
+        in_do_step = 0.0
+        start = clock()
+        for k in range(len(values)):
+            set_real(inputs, rows[k])
+            t0 = clock()
+            do_step(currentCommunicationPoint=times[k], communicationStepSize=step)
+            in_do_step += clock() - t0
+            values[k] = get_real(outputs)
+        return clock() - start, in_do_step
+
+    @staticmethod
+    def _loop_raw(slave, inputs, outputs, rows, times, step, values):
+        import ctypes
+
+        functions = slave._functions  # the ctypes functions fmpy loaded (fmpy 0.3)
+        set_real = functions["fmi2SetReal"]
+        do_step = functions["fmi2DoStep"]
+        get_real = functions["fmi2GetReal"]
+        c = slave.component
+        in_vr = (ctypes.c_uint * len(inputs))(*inputs)
+        out_vr = (ctypes.c_uint * len(outputs))(*outputs)
+        n_in, n_out = len(inputs), len(outputs)
+        in_rows = [(ctypes.c_double * n_in)(*row) for row in rows]
+        out = (ctypes.c_double * n_out)()
+        out_view = np.frombuffer(out, dtype=np.float64)
+        step_c = ctypes.c_double(step)
+        t_c = [ctypes.c_double(float(t)) for t in times]
+        clock = time.perf_counter
+        in_do_step = 0.0
+        start = clock()
+        for k in range(len(values)):
+            if set_real(c, in_vr, n_in, in_rows[k]) != 0:
+                raise RuntimeError(f"fmi2SetReal failed at step {k}")
+            t0 = clock()
+            status = do_step(c, t_c[k], step_c, 1)
+            in_do_step += clock() - t0
+            if status != 0:
+                raise RuntimeError(f"fmi2DoStep returned {status} at step {k}")
+            if get_real(c, out_vr, n_out, out) != 0:
+                raise RuntimeError(f"fmi2GetReal failed at step {k}")
+            values[k] = out_view
+        return clock() - start, in_do_step
+
+
+def accuracy(rms, min_film, reference: Run, step: float | None = None) -> tuple[float, float]:
+    """Largest relative deviation over the pairs of (RMS acceleration, minimum film) from the
+    reference, whose RMS is sampled at the same communication points (every `step`)."""
+    ref_rms, ref_min = reference.window(step)
+    d_rms = float(np.max(np.abs(np.asarray(rms) / ref_rms - 1.0)))
+    d_min = float(np.max(np.abs(np.asarray(min_film) / ref_min - 1.0)))
+    return d_rms, d_min
+
+
+def machine() -> str:
+    cpu = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return f"{cpu}, {os.cpu_count()} CPUs, Python {platform.python_version()}"
+
+
+def median_run(fmu: Fmu, step: float, settle: float, window: float, repeats: int,
+               tolerance: float | None = None, label: str = "",
+               loop: str = "fmpy") -> tuple[Run, list[Run]]:
+    """`repeats` runs; returns the run with the median wall time and all runs."""
+    runs = [fmu.run(step, settle, window, tolerance, label, loop) for _ in range(repeats)]
+    ordered = sorted(runs, key=lambda r: r.wall)
+    return ordered[len(ordered) // 2], runs
+
+
+def benchmark(fmu: Fmu, settle: float, window: float, repeats: int,
+              steps=(1e-4, 1e-3), loops=("fmpy", "raw")) -> tuple[Run, list[dict]]:
+    """The reference and every (step, loop) case; a list of result rows."""
+    reference = fmu.run(1e-4, settle, window, REFERENCE_TOLERANCE, "reference", "raw")
+    results = []
+    for step in steps:
+        for loop in loops:
+            label = f"FMU, step {step:g} s, {loop} loop"
+            run, runs = median_run(fmu, step, settle, window, repeats, label=label, loop=loop)
+            rms, min_film = run.window()
+            d_rms, d_min = accuracy(rms, min_film, reference, step)
+            results.append({
+                "case": label,
+                "communication_step_s": step,
+                "loop": loop,
+                "ms_per_simulated_second": run.ms_per_simulated_second,
+                "ms_per_simulated_second_all": [r.ms_per_simulated_second for r in runs],
+                "ms_in_do_step_per_simulated_second": statistics.median(
+                    r.in_do_step / r.simulated * 1e3 for r in runs),
+                "outside_do_step_share": statistics.median(r.outside_share for r in runs),
+                "max_rel_dev_rms": d_rms,
+                "max_rel_dev_min_film": d_min,
+            })
+    return reference, results
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--fmu", type=Path, default=DEFAULT_FMU)
+    p.add_argument("--settle", type=float, default=0.2, help="transient before the window [s]")
+    p.add_argument("--window", type=float, default=0.5, help="statistics window [s]")
+    p.add_argument("--repeats", type=int, default=5)
+    p.add_argument("--json", type=Path, help="also write the results here")
+    args = p.parse_args(argv)
+
+    fmu = Fmu(args.fmu)
+    reference, results = benchmark(fmu, args.settle, args.window, args.repeats)
+    print(f"# FMU through fmpy: {args.fmu}")
+    print(f"# machine: {machine()}")
+    print(f"# case: 11-DOF idle, reference transaxle, 810 rpm, 39.4 °C; {args.settle} s "
+          f"settle + {args.window} s window; median of {args.repeats} runs; reference = "
+          f"production tol {REFERENCE_TOLERANCE:g} m at 1e-4 s steps "
+          f"({reference.ms_per_simulated_second:.0f} ms per simulated second)")
+    print(f"{'case':<30} {'ms/sim-s':>9} {'in doStep':>10} {'outside':>8} "
+          f"{'max dRMS':>9} {'max dmin h':>10}")
+    for r in results:
+        print(f"{r['case']:<30} {r['ms_per_simulated_second']:>9.1f} "
+              f"{r['ms_in_do_step_per_simulated_second']:>10.1f} "
+              f"{100 * r['outside_do_step_share']:>7.1f}% "
+              f"{100 * r['max_rel_dev_rms']:>8.3f}% {100 * r['max_rel_dev_min_film']:>9.3f}%")
+    if args.json:
+        args.json.write_text(json.dumps({"machine": machine(), "settle_s": args.settle,
+                                         "window_s": args.window, "repeats": args.repeats,
+                                         "reference_ms_per_simulated_second":
+                                             reference.ms_per_simulated_second,
+                                         "results": results}, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,407 @@
+//! Issue 5: the hot path does not allocate, and its cost is linear in the simulated time.
+//!
+//! - A counting `#[global_allocator]` (per thread, so the test harness's other threads do not
+//!   count) shows zero heap allocations inside `Simulation::advance` after the first call, in
+//!   both solver modes, and inside `fmi2DoStep` (the exported C functions of
+//!   `idle_rattle::fmi2::ffi` called directly as Rust functions, with a logger that records
+//!   nothing).
+//! - Linear cost: the CPU time of this thread per simulated second of the 11-DOF idle case
+//!   over 1 s (median of five runs) and 10 s of simulated time (after a 0.2 s settling
+//!   transient, untimed) agree within 10 %; `linear_cost_up_to_60_s` adds the 60 s case (slow: `#[ignore]`, run by
+//!   hand with `cargo test --release --test no_alloc -- --ignored`). Memory stays flat: the
+//!   resident set size (/proc/self/statm) after the long run is within 1 MiB of the one
+//!   before it.
+//!
+//! The tests take one lock each, so that the timing and the RSS are not disturbed by the
+//! other tests of this file. Run with `--release`: the timing test is skipped in debug builds
+//! (the numbers would say nothing about the product).
+
+use std::alloc::{GlobalAlloc, Layout, System as SystemAllocator};
+use std::cell::Cell;
+use std::ffi::{c_void, CString};
+use std::ptr::null_mut;
+use std::sync::Mutex;
+
+use idle_rattle::excitation::IdleExcitation;
+use idle_rattle::fmi2::ffi::{
+    fmi2DoStep, fmi2EnterInitializationMode, fmi2ExitInitializationMode, fmi2FreeInstance,
+    fmi2GetReal, fmi2Instantiate, fmi2SetReal, fmi2SetupExperiment,
+};
+use idle_rattle::fmi2::types::{
+    fmi2CallbackFunctions, fmi2CallbackLogger, fmi2ComponentEnvironment, fmi2False, fmi2Status,
+    fmi2Status_fmi2OK, fmi2String, fmi2True, fmi2Type_fmi2CoSimulation, fmi2ValueReference,
+};
+use idle_rattle::fmi2::variables;
+use idle_rattle::simulation::{Config, SolverMethod};
+use idle_rattle::Simulation;
+
+// ---------------------------------------------------------------------------------------------
+// Counting allocator (per thread).
+
+struct CountingAllocator;
+
+thread_local! {
+    static COUNTING: Cell<bool> = const { Cell::new(false) };
+    static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
+}
+
+fn note_allocation() {
+    if COUNTING.try_with(|c| c.get()).unwrap_or(false) {
+        let _ = ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
+    }
+}
+
+unsafe impl GlobalAlloc for CountingAllocator {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        note_allocation();
+        unsafe { SystemAllocator.alloc(layout) }
+    }
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        note_allocation();
+        unsafe { SystemAllocator.alloc_zeroed(layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        note_allocation();
+        unsafe { SystemAllocator.realloc(ptr, layout, new_size) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { SystemAllocator.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: CountingAllocator = CountingAllocator;
+
+/// Heap allocations (alloc, alloc_zeroed, realloc) made by `f` on this thread.
+fn allocations_during(f: impl FnOnce()) -> u64 {
+    ALLOCATIONS.with(|n| n.set(0));
+    COUNTING.with(|c| c.set(true));
+    f();
+    COUNTING.with(|c| c.set(false));
+    ALLOCATIONS.with(|n| n.get())
+}
+
+/// The counter counts: an allocation inside the closure is seen (guards the tests below
+/// against a counter that never fires).
+#[test]
+fn the_counter_sees_an_allocation() {
+    let _guard = serial();
+    let n = allocations_during(|| {
+        let v: Vec<u64> = std::hint::black_box(vec![1, 2, 3]);
+        drop(v);
+    });
+    assert_eq!(n, 1);
+}
+
+/// One test at a time in this file (timing and RSS are process-wide).
+fn serial() -> std::sync::MutexGuard<'static, ()> {
+    static LOCK: Mutex<()> = Mutex::new(());
+    LOCK.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
+}
+
+// ---------------------------------------------------------------------------------------------
+// Simulation::advance.
+
+const DT: f64 = 1e-4;
+
+fn idle_simulation(method: SolverMethod) -> (Simulation, IdleExcitation) {
+    let mut cfg = Config::reference().unwrap();
+    cfg.solver.method = method;
+    let x = IdleExcitation::thesis_case_1();
+    let mut sim = Simulation::new(cfg).unwrap();
+    sim.initialize(0.0, &x.at(0.0)).unwrap();
+    (sim, x)
+}
+
+/// Advance over communication steps `first..last` (step k covers [k DT, (k + 1) DT]).
+fn advance_steps(sim: &mut Simulation, x: &IdleExcitation, first: usize, last: usize) {
+    for k in first..last {
+        sim.advance((k + 1) as f64 * DT, &x.at(k as f64 * DT))
+            .unwrap();
+    }
+}
+
+#[test]
+fn advance_allocates_nothing_after_the_first_call() {
+    let _guard = serial();
+    for method in [SolverMethod::Adaptive, SolverMethod::ThesisFixed] {
+        let (mut sim, x) = idle_simulation(method);
+        advance_steps(&mut sim, &x, 0, 1);
+        let steps = if method == SolverMethod::Adaptive {
+            500
+        } else {
+            50
+        };
+        let mut substeps = 0;
+        let n = allocations_during(|| {
+            for k in 1..=steps {
+                sim.advance((k + 1) as f64 * DT, &x.at(k as f64 * DT))
+                    .unwrap();
+                substeps += sim.stats().accepted;
+            }
+        });
+        assert!(substeps > 0);
+        assert_eq!(
+            n, 0,
+            "{method:?}: {n} heap allocations in {steps} calls of advance ({substeps} substeps)"
+        );
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// fmi2DoStep, called directly.
+
+/// A logger that records nothing. FMI's logger is variadic and Rust cannot define a variadic
+/// function; one with the five fixed arguments is called correctly by a variadic call on the
+/// x86-64 System V and AArch64 Linux ABIs (extra arguments are ignored), as in
+/// tests/fmi_abi.rs.
+extern "C" fn silent_logger(
+    _env: fmi2ComponentEnvironment,
+    _instance: fmi2String,
+    _status: fmi2Status,
+    _category: fmi2String,
+    _message: fmi2String,
+) {
+}
+
+type FixedLogger =
+    extern "C" fn(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String);
+
+fn silent() -> fmi2CallbackLogger {
+    // SAFETY: see `silent_logger`.
+    Some(unsafe {
+        std::mem::transmute::<
+            FixedLogger,
+            unsafe extern "C" fn(
+                fmi2ComponentEnvironment,
+                fmi2String,
+                fmi2Status,
+                fmi2String,
+                fmi2String,
+                ...
+            ),
+        >(silent_logger as FixedLogger)
+    })
+}
+
+fn vr(name: &str) -> fmi2ValueReference {
+    variables::by_name(name)
+        .map(|v| v.value_reference)
+        .unwrap_or_else(|| panic!("no variable {name}"))
+}
+
+/// `file://` URI of the repository's resources directory (no characters to escape there
+/// except those percent-encoded here).
+fn resources_uri() -> String {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("resources");
+    let mut s = String::from("file://");
+    for b in dir.to_string_lossy().as_bytes() {
+        if b.is_ascii_alphanumeric() || b"/-._~".contains(b) {
+            s.push(*b as char);
+        } else {
+            s.push_str(&format!("%{b:02X}"));
+        }
+    }
+    s
+}
+
+#[test]
+fn do_step_allocates_nothing() {
+    let _guard = serial();
+    let functions = fmi2CallbackFunctions {
+        logger: silent(),
+        allocateMemory: None,
+        freeMemory: None,
+        stepFinished: None,
+        componentEnvironment: null_mut::<c_void>(),
+    };
+    let name = CString::new("no_alloc").unwrap();
+    let guid = CString::new(variables::guid()).unwrap();
+    let location = CString::new(resources_uri()).unwrap();
+    let ok = fmi2Status_fmi2OK;
+    let inputs = [
+        vr("input_shaft.angle"),
+        vr("input_shaft.speed"),
+        vr("input_shaft.acceleration"),
+        vr("input_shaft.jerk"),
+        vr("oil_temperature"),
+    ];
+    let outputs: Vec<fmi2ValueReference> = (1..=7)
+        .flat_map(|i| {
+            [
+                vr(&format!("wheel[{i}].acceleration")),
+                vr(&format!("mesh[{i}].min_film_thickness")),
+            ]
+        })
+        .collect();
+    let mut values = vec![0.0; outputs.len()];
+    let x = IdleExcitation::thesis_case_1();
+    // SAFETY: every pointer is valid for the call (FMI 2.0 contract); the component is freed
+    // at the end.
+    unsafe {
+        let c = fmi2Instantiate(
+            name.as_ptr(),
+            fmi2Type_fmi2CoSimulation,
+            guid.as_ptr(),
+            location.as_ptr(),
+            &functions,
+            fmi2False,
+            fmi2False,
+        );
+        assert!(!c.is_null(), "fmi2Instantiate failed");
+        assert_eq!(
+            fmi2SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0),
+            ok
+        );
+        assert_eq!(fmi2EnterInitializationMode(c), ok);
+        let i0 = x.at(0.0);
+        let start = [
+            i0.angle,
+            i0.speed,
+            i0.acceleration,
+            i0.jerk,
+            i0.oil_temperature,
+        ];
+        assert_eq!(
+            fmi2SetReal(c, inputs.as_ptr(), inputs.len(), start.as_ptr()),
+            ok
+        );
+        assert_eq!(fmi2ExitInitializationMode(c), ok);
+        // One master step: set inputs, do the step, get outputs.
+        let step = |k: usize, values: &mut [f64]| {
+            let t = k as f64 * DT;
+            let i = x.at(t);
+            let u = [i.angle, i.speed, i.acceleration, i.jerk, i.oil_temperature];
+            assert_eq!(
+                fmi2SetReal(c, inputs.as_ptr(), inputs.len(), u.as_ptr()),
+                ok
+            );
+            let mut status = ok;
+            let in_do_step = allocations_during(|| status = fmi2DoStep(c, t, DT, fmi2True));
+            assert_eq!(status, ok);
+            assert_eq!(
+                fmi2GetReal(c, outputs.as_ptr(), outputs.len(), values.as_mut_ptr()),
+                ok
+            );
+            in_do_step
+        };
+        step(0, &mut values);
+        let mut total = 0;
+        for k in 1..300 {
+            total += step(k, &mut values);
+        }
+        assert!(values.iter().all(|v| v.is_finite()));
+        assert_eq!(
+            total, 0,
+            "{total} heap allocations in 299 calls of fmi2DoStep"
+        );
+        fmi2FreeInstance(c);
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Linear cost and flat memory.
+
+#[repr(C)]
+struct Timespec {
+    seconds: i64,
+    nanoseconds: i64,
+}
+
+extern "C" {
+    fn clock_gettime(clock: i32, time: *mut Timespec) -> i32;
+}
+
+/// CPU time of the calling thread [s] (CLOCK_THREAD_CPUTIME_ID): less disturbed than wall
+/// time by the other processes on a shared machine.
+fn thread_cpu_time() -> f64 {
+    const CLOCK_THREAD_CPUTIME_ID: i32 = 3;
+    let mut t = Timespec {
+        seconds: 0,
+        nanoseconds: 0,
+    };
+    // SAFETY: a valid pointer to a timespec-layout struct (x86-64 / AArch64 Linux).
+    let rc = unsafe { clock_gettime(CLOCK_THREAD_CPUTIME_ID, &mut t) };
+    assert_eq!(rc, 0, "clock_gettime(CLOCK_THREAD_CPUTIME_ID) failed");
+    t.seconds as f64 + t.nanoseconds as f64 * 1e-9
+}
+
+/// Resident set size [bytes] from /proc/self/statm (second field, in pages of 4 KiB).
+fn resident_bytes() -> u64 {
+    let statm = std::fs::read_to_string("/proc/self/statm").expect("/proc/self/statm");
+    let pages: u64 = statm
+        .split_whitespace()
+        .nth(1)
+        .and_then(|s| s.parse().ok())
+        .expect("statm resident field");
+    pages * 4096
+}
+
+/// CPU seconds per simulated second over `span` simulated seconds, from a fresh simulation
+/// settled for 0.2 s (untimed), and the RSS growth over the run [bytes].
+fn cost_of_run(span: f64) -> (f64, i64) {
+    let settle_steps = (0.2 / DT).round() as usize;
+    let (mut sim, x) = idle_simulation(SolverMethod::Adaptive);
+    advance_steps(&mut sim, &x, 0, settle_steps);
+    let rss_before = resident_bytes() as i64;
+    let steps = (span / DT).round() as usize;
+    let start = thread_cpu_time();
+    advance_steps(&mut sim, &x, settle_steps, settle_steps + steps);
+    let per_second = (thread_cpu_time() - start) / span;
+    (per_second, resident_bytes() as i64 - rss_before)
+}
+
+/// For each span: the CPU time per simulated second (median of `repeats(span)` runs, so that
+/// the short runs are as robust against a noisy machine as the long ones), and the largest
+/// RSS growth of any run.
+fn check_linear(spans: &[f64]) {
+    let mut per_second = Vec::new();
+    let mut growth = 0i64;
+    for &span in spans {
+        let repeats = if span < 5.0 { 5 } else { 1 };
+        let mut costs: Vec<f64> = (0..repeats)
+            .map(|_| {
+                let (cost, grew) = cost_of_run(span);
+                growth = growth.max(grew);
+                cost
+            })
+            .collect();
+        costs.sort_by(f64::total_cmp);
+        per_second.push(costs[costs.len() / 2]);
+    }
+    let lo = per_second.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = per_second.iter().copied().fold(0.0, f64::max);
+    eprintln!(
+        "CPU time per simulated second for {spans:?} s: {:?} ms; largest RSS growth {} KiB",
+        per_second
+            .iter()
+            .map(|s| (s * 1e5).round() / 1e2)
+            .collect::<Vec<_>>(),
+        growth / 1024
+    );
+    assert!(
+        hi / lo - 1.0 < 0.10,
+        "cost per simulated second {per_second:?} s/s for spans {spans:?} s differ by more than 10 %"
+    );
+    assert!(
+        growth < 1 << 20,
+        "resident memory grew by {growth} bytes during a run"
+    );
+}
+
+#[test]
+fn linear_cost_and_flat_memory() {
+    if cfg!(debug_assertions) {
+        eprintln!("skipped in a debug build: run with --release");
+        return;
+    }
+    let _guard = serial();
+    check_linear(&[1.0, 10.0]);
+}
+
+#[test]
+#[ignore = "slow (about 75 s simulated, 5 s of CPU): run by hand with --release -- --ignored"]
+fn linear_cost_up_to_60_s() {
+    let _guard = serial();
+    check_linear(&[1.0, 10.0, 60.0]);
+}
