@@ -1043,6 +1043,28 @@ mod tests {
         Ok(())
     }
 
+    /// A solver failure no single mesh caused is attributed to the thinnest film.
+    #[test]
+    fn thinnest_film_names_pair_flank_and_film() {
+        let mut o = Outputs {
+            min_drive_film: [5e-6; PAIRS],
+            min_coast_film: [7e-6; PAIRS],
+            ..Outputs::default()
+        };
+        o.min_coast_film[2] = 0.25e-6;
+        o.min_drive_film[4] = f64::NAN;
+        assert_eq!(
+            thinnest_film_text(&o),
+            "thinnest film of the interval: mesh[3] (3rd), coast flank, 0.2500 um"
+        );
+        let none = Outputs {
+            min_drive_film: [f64::NAN; PAIRS],
+            min_coast_film: [f64::NAN; PAIRS],
+            ..Outputs::default()
+        };
+        assert_eq!(thinnest_film_text(&none), "no finite film in the interval");
+    }
+
     #[test]
     fn field_lines_of_validator_paths() {
         let text = "description = \"x\"\n\

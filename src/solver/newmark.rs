@@ -192,10 +192,14 @@ pub fn advance_thesis<S: System>(
 /// Each trial step of size h solves M a_{n+1} = Q(t+h, q_{n+1}, v_{n+1}) (q_{n+1}, v_{n+1}
 /// from the Newmark relations) by modified Newton on the iteration matrix
 /// S = M/(β h²) − ∂Q/∂q − (γ/(β h)) ∂Q/∂q̇ (held coordinates: identity rows and columns;
-/// applied as β h² S with the acceleration as unknown), starting from the predictor a = a_n,
-/// factorised once per trial and refactorised with a fresh Jacobian when the corrections
-/// contract slower than ½; it has converged when the predicted remaining displacement
-/// correction is below 1 % of the tolerance (weighted metric). The Zienkiewicz–Xie local
+/// applied as β h² S with the acceleration as unknown), starting from the predictor a = a_n.
+/// The factorised matrix is kept from trial to trial (it was built for an earlier h and
+/// state: modified Newton only needs it to be close) and rebuilt from a fresh Jacobian when
+/// the corrections contract slower than ½, after a Newton failure, and at the first trial of
+/// the call (keeping it between calls was measured: Newton then needs more iterations and
+/// the total is no faster); the iteration has converged when the predicted remaining
+/// displacement correction is below 1 % of the tolerance (weighted metric). The
+/// Zienkiewicz–Xie local
 /// error estimate e = (β − ⅙) h² (a_{n+1} − a_n) (weighted max norm) accepts the step if
 /// ‖e‖ ≤ tol; the next step is h · clamp(0.9 (tol/‖e‖)^{1/3}, 0.2, 2) (no growth right after
 /// a rejection), capped at `max_step`. A trial is rejected and shortened on ‖e‖ > tol (same
@@ -212,6 +216,20 @@ pub fn advance_adaptive<S: System>(
     t_end: f64,
     set: &AdaptiveSettings,
     stats: &mut StepStats,
+) -> Result<(), SolverError> {
+    let mut factorization = None;
+    adaptive_steps(sys, st, t_end, set, stats, &mut factorization)
+}
+
+/// The substeps of [`advance_adaptive`]; `factorization` is the factorised iteration matrix
+/// kept from trial to trial.
+fn adaptive_steps<S: System>(
+    sys: &mut S,
+    st: &mut NewmarkState,
+    t_end: f64,
+    set: &AdaptiveSettings,
+    stats: &mut StepStats,
+    factorization: &mut Option<DenseLu>,
 ) -> Result<(), SolverError> {
     check_interval(st, t_end)?;
     check_positive(st.t, "AdaptiveSettings.tolerance", set.tolerance)?;
@@ -236,7 +254,6 @@ pub fn advance_adaptive<S: System>(
     }
     let model = Model::of(sys);
     let mut eval = Evaluation::default();
-    let mut factorization: Option<DenseLu> = None;
     let mut h_proposed = if st.h_next > 0.0 && st.h_next.is_finite() {
         st.h_next
     } else {
@@ -263,7 +280,7 @@ pub fn advance_adaptive<S: System>(
             set,
             stats,
             &mut eval,
-            &mut factorization,
+            factorization,
         );
         let failure = match outcome {
             Ok((q, v, a)) => {
@@ -291,7 +308,7 @@ pub fn advance_adaptive<S: System>(
             Err(failure) => {
                 if !matches!(failure, TrialFailure::Rejected(_)) {
                     // Newton failed: start the retry from a fresh iteration matrix.
-                    factorization = None;
+                    *factorization = None;
                 }
                 failure
             }
@@ -673,10 +690,12 @@ fn iteration_matrix(model: &Model, eval: &Evaluation, beta_h2: f64, gamma_h: f64
 /// with L unit lower triangular. Rows whose multiplier is zero are skipped, which makes the
 /// factorisation cheap for the nearly block-diagonal iteration matrix of the gearbox (each
 /// wheel couples only to its output shaft, and the reverse wheel to the 1st).
+#[derive(Debug, Clone)]
 struct DenseLu {
-    /// L below the diagonal (without its unit diagonal), U on and above it; row i is row
-    /// `permutation[i]` of the factorised matrix.
-    lu: [[f64; N]; N],
+    /// The factors stored by column: `columns[j][i]` is L_ij below the diagonal (i > j; L's
+    /// unit diagonal is not stored), U_ij on and above it; row i is row `permutation[i]` of
+    /// the factorised matrix. Column storage makes the solve's updates contiguous.
+    columns: [[f64; N]; N],
     permutation: [usize; N],
 }
 
@@ -718,7 +737,16 @@ impl DenseLu {
                 }
             }
         }
-        Some(Self { lu: a, permutation })
+        let mut columns = [[0.0; N]; N];
+        for (i, row) in a.iter().enumerate() {
+            for (j, &x) in row.iter().enumerate() {
+                columns[j][i] = x;
+            }
+        }
+        Some(Self {
+            columns,
+            permutation,
+        })
     }
 
     /// Solve S x = b in place (b becomes x). Column by column (each solved unknown updates
@@ -730,22 +758,20 @@ impl DenseLu {
             *xi = b[p];
         }
         // L y = P b (unit diagonal).
-        for j in 0..N {
-            let xj = x[j];
-            if xj != 0.0 {
-                for (xi, row) in x[j + 1..].iter_mut().zip(&self.lu[j + 1..]) {
-                    *xi -= row[j] * xj;
-                }
+        for (j, column) in self.columns.iter().enumerate() {
+            let (solved, rest) = x.split_at_mut(j + 1);
+            let xj = solved[j];
+            for (xi, l) in rest.iter_mut().zip(&column[j + 1..]) {
+                *xi -= l * xj;
             }
         }
         // U x = y.
-        for j in (0..N).rev() {
-            let xj = x[j] / self.lu[j][j];
-            x[j] = xj;
-            if xj != 0.0 {
-                for (xi, row) in x[..j].iter_mut().zip(&self.lu[..j]) {
-                    *xi -= row[j] * xj;
-                }
+        for (j, column) in self.columns.iter().enumerate().rev() {
+            let (rest, solved) = x.split_at_mut(j);
+            let xj = solved[0] / column[j];
+            solved[0] = xj;
+            for (xi, u) in rest.iter_mut().zip(&column[..j]) {
+                *xi -= u * xj;
             }
         }
         for (bi, xi) in b.iter_mut().zip(x) {
