@@ -164,6 +164,10 @@ pub struct Config {
     pub backlash: [Option<f64>; PAIRS],
     /// Per-pair bore clearance override [m]; `None` keeps the definition's value.
     pub bore_clearance: [Option<f64>; PAIRS],
+    /// Pairs taking part (default all): a pair left out has its wheel held and no films.
+    pub pair_active: [bool; PAIRS],
+    /// Hold the output shafts of the 11-DOF model (their coordinates are not integrated).
+    pub hold_shafts: bool,
 }
 
 impl Config {
@@ -182,6 +186,8 @@ impl Config {
             initial: InitialConditions::default(),
             backlash: [None; PAIRS],
             bore_clearance: [None; PAIRS],
+            pair_active: [true; PAIRS],
+            hold_shafts: false,
         }
     }
 }
@@ -360,6 +366,9 @@ impl System for Stepper<'_> {
     }
 }
 
+/// Largest input-shaft speed magnitude accepted [rad/s] (≈ 19 100 rpm: beyond any engine).
+pub const MAX_INPUT_SPEED: f64 = 2000.0;
+
 /// Pitch-line displacement r_p |Δφ| [m] above which an input angle that jumps against the
 /// extrapolated pinion motion (the integral of the speed and acceleration given at the previous
 /// communication point) is reported: 1 µm is of the order of the thinnest steady films.
@@ -486,7 +495,7 @@ impl Simulation {
                 ));
             }
         }
-        let dynamics = Dynamics::new(
+        let mut dynamics = Dynamics::new(
             def,
             &geometry,
             bearings,
@@ -495,6 +504,14 @@ impl Simulation {
             backlash,
             clearance,
         );
+        if config.hold_shafts {
+            dynamics.hold_shafts();
+        }
+        for (i, &on) in config.pair_active.iter().enumerate() {
+            if !on {
+                dynamics.deactivate_pair(i);
+            }
+        }
         Ok(Self {
             law,
             dynamics,
@@ -579,7 +596,7 @@ impl Simulation {
         check_finite("input_shaft.acceleration", inputs.acceleration)?;
         check_finite("input_shaft.jerk", inputs.jerk)?;
         check_finite("oil_temperature", inputs.oil_temperature)?;
-        if inputs.speed.abs() > 2000.0 {
+        if inputs.speed.abs() > MAX_INPUT_SPEED {
             return Err(Error::value(
                 "input_shaft.speed",
                 format!("{} rad/s", inputs.speed),

@@ -7,10 +7,11 @@
 //!   nothing).
 //! - Linear cost: the CPU time of this thread per simulated second of the 11-DOF idle case
 //!   over 1 s (median of five runs) and 10 s of simulated time (after a 0.2 s settling
-//!   transient, untimed) agree within 10 %; `linear_cost_up_to_60_s` adds the 60 s case (slow: `#[ignore]`, run by
-//!   hand with `cargo test --release --test no_alloc -- --ignored`). Memory stays flat: the
-//!   resident set size (/proc/self/statm) after the long run is within 1 MiB of the one
-//!   before it.
+//!   transient, untimed) agree within 10 % (measured twice before failing, see
+//!   `check_linear`); `linear_cost_up_to_60_s` adds the 60 s case (`#[ignore]`, run by hand
+//!   with `cargo test --release --test no_alloc -- --ignored`). Memory stays flat: the
+//!   resident set size (/proc/self/statm) after each run is within 1 MiB of the one before
+//!   it.
 //!
 //! The tests take one lock each, so that the timing and the RSS are not disturbed by the
 //! other tests of this file. Run with `--release`: the timing test is skipped in debug builds
@@ -351,10 +352,10 @@ fn cost_of_run(span: f64) -> (f64, i64) {
     (per_second, resident_bytes() as i64 - rss_before)
 }
 
-/// For each span: the CPU time per simulated second (median of `repeats(span)` runs, so that
-/// the short runs are as robust against a noisy machine as the long ones), and the largest
-/// RSS growth of any run.
-fn check_linear(spans: &[f64]) {
+/// For each span: the CPU time per simulated second (median of five runs for the short spans,
+/// so that they are as robust against a noisy machine as the long ones), and the largest RSS
+/// growth of any run.
+fn measure(spans: &[f64]) -> (Vec<f64>, i64) {
     let mut per_second = Vec::new();
     let mut growth = 0i64;
     for &span in spans {
@@ -369,23 +370,45 @@ fn check_linear(spans: &[f64]) {
         costs.sort_by(f64::total_cmp);
         per_second.push(costs[costs.len() / 2]);
     }
-    let lo = per_second.iter().copied().fold(f64::INFINITY, f64::min);
-    let hi = per_second.iter().copied().fold(0.0, f64::max);
-    eprintln!(
-        "CPU time per simulated second for {spans:?} s: {:?} ms; largest RSS growth {} KiB",
-        per_second
-            .iter()
-            .map(|s| (s * 1e5).round() / 1e2)
-            .collect::<Vec<_>>(),
-        growth / 1024
-    );
-    assert!(
-        hi / lo - 1.0 < 0.10,
-        "cost per simulated second {per_second:?} s/s for spans {spans:?} s differ by more than 10 %"
-    );
-    assert!(
-        growth < 1 << 20,
-        "resident memory grew by {growth} bytes during a run"
+    (per_second, growth)
+}
+
+/// Largest over smallest, minus 1.
+fn spread(values: &[f64]) -> f64 {
+    let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = values.iter().copied().fold(0.0, f64::max);
+    hi / lo - 1.0
+}
+
+/// The costs per simulated second of `spans` agree within 10 % and no run grows the RSS by
+/// 1 MiB. Another job on a shared machine can slow one run: a spread above 10 % is measured
+/// once more, and only a second failure (which a cost growing with the simulated time always
+/// gives) fails the test.
+fn check_linear(spans: &[f64]) {
+    let mut attempts = Vec::new();
+    for _ in 0..2 {
+        let (per_second, growth) = measure(spans);
+        eprintln!(
+            "CPU time per simulated second for {spans:?} s: {:?} ms; largest RSS growth {} KiB",
+            per_second
+                .iter()
+                .map(|s| (s * 1e5).round() / 1e2)
+                .collect::<Vec<_>>(),
+            growth / 1024
+        );
+        assert!(
+            growth < 1 << 20,
+            "resident memory grew by {growth} bytes during a run"
+        );
+        let ok = spread(&per_second) < 0.10;
+        attempts.push(per_second);
+        if ok {
+            return;
+        }
+    }
+    panic!(
+        "cost per simulated second [s/s] for spans {spans:?} s differs by more than 10 % in two \
+         measurements: {attempts:?}"
     );
 }
 

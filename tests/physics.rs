@@ -457,3 +457,49 @@ fn first_vehicle_case_picture() {
         );
     }
 }
+
+/// Exact reductions of the one code path (issue 2): the 11-DOF model with its shafts held is
+/// the 7-DOF model, and the 7-DOF model with one pair left is the SDOF model — to round-off,
+/// in both solver modes.
+#[test]
+fn exact_reductions_of_the_one_code_path() {
+    let x = IdleExcitation::thesis_case_1();
+    let run = |cfg: Config| {
+        let mut sim = Simulation::new(cfg).unwrap();
+        sim.initialize(0.0, &x.at(0.0)).unwrap();
+        let mut rows = Vec::new();
+        for k in 0..300 {
+            sim.advance((k + 1) as f64 * 1e-4, &x.at(k as f64 * 1e-4)).unwrap();
+            let o = sim.outputs();
+            rows.push((o.wheel_acceleration, o.drive_film, o.coast_film));
+        }
+        rows
+    };
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * a.abs().max(b.abs()).max(1e-300);
+    for method in [SolverMethod::Adaptive, SolverMethod::ThesisFixed] {
+        let mut held = Config::reference().unwrap();
+        held.hold_shafts = true;
+        held.solver.method = method;
+        let mut tors = Config::reference().unwrap();
+        tors.variant = Variant::Torsional;
+        tors.solver.method = method;
+        for (a, b) in run(held).iter().zip(run(tors).iter()) {
+            for i in 0..PAIRS {
+                assert!(close(a.0[i], b.0[i]) && close(a.1[i], b.1[i]) && close(a.2[i], b.2[i]), "{method:?} pair {i}: {a:?} vs {b:?}");
+            }
+        }
+        for pair in [0usize, 4] {
+            let mut one = Config::reference().unwrap();
+            one.variant = Variant::Torsional;
+            one.solver.method = method;
+            one.pair_active = [false; PAIRS];
+            one.pair_active[pair] = true;
+            let mut sdof = Config::reference().unwrap();
+            sdof.variant = Variant::SinglePair(pair);
+            sdof.solver.method = method;
+            for (a, b) in run(one).iter().zip(run(sdof).iter()) {
+                assert!(close(a.0[pair], b.0[pair]) && close(a.1[pair], b.1[pair]), "{method:?} pair {pair}: {a:?} vs {b:?}");
+            }
+        }
+    }
+}

@@ -622,7 +622,7 @@ pub const TEMPLATES: &[Variable] =
         .display("rpm")
         // The library's limit (Simulation::advance refuses |speed| > 2000 rad/s): declared
         // here so that fmi2SetReal refuses an absurd speed at once, naming the range.
-        .range(-2000.0, 2000.0),
+        .range(-crate::simulation::MAX_INPUT_SPEED, crate::simulation::MAX_INPUT_SPEED),
         Variable::input(
             "input_shaft.acceleration",
             InputField::Acceleration,

@@ -104,20 +104,23 @@ impl Bearing {
     #[inline]
     pub fn force(&self, d: f64) -> (f64, f64) {
         let k = self.stiffness;
+        // x^(10/9) = x · x^(1/9): one root per row serves the force and its slope.
+        let ninth = |x: f64| if x > 0.0 { x.powf(HERTZ_EXPONENT - 1.0) } else { 0.0 };
         if self.preload > 0.0 {
             let a = (self.preload + d).max(0.0);
             let b = (self.preload - d).max(0.0);
-            let f = -k * (a.powf(HERTZ_EXPONENT) - b.powf(HERTZ_EXPONENT));
-            let df =
-                -k * HERTZ_EXPONENT * (a.powf(HERTZ_EXPONENT - 1.0) + b.powf(HERTZ_EXPONENT - 1.0));
+            let (ra, rb) = (ninth(a), ninth(b));
+            let f = -k * (a * ra - b * rb);
+            let df = -k * HERTZ_EXPONENT * (ra + rb);
             (f, df)
         } else {
             let pen = d.abs() - self.clearance;
             if pen <= 0.0 {
                 (0.0, 0.0)
             } else {
-                let f = -d.signum() * k * pen.powf(HERTZ_EXPONENT);
-                let df = -k * HERTZ_EXPONENT * pen.powf(HERTZ_EXPONENT - 1.0);
+                let r = ninth(pen);
+                let f = -d.signum() * k * pen * r;
+                let df = -k * HERTZ_EXPONENT * r;
                 (f, df)
             }
         }

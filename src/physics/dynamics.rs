@@ -308,6 +308,23 @@ impl Dynamics {
         }
     }
 
+    /// Hold the output shafts: the 11-DOF model with its shaft coordinates not integrated (they
+    /// stay at zero). This is how the 7-DOF model of section 4.2 is contained in the 11-DOF one.
+    pub fn hold_shafts(&mut self) {
+        for k in 0..4 {
+            self.active[SHAFT0 + k] = false;
+        }
+    }
+
+    /// Take pair `i` out of the model: its wheel is held and its films are not evaluated (the
+    /// SDOF model of section 3.2 is the 7-DOF model with one pair left).
+    pub fn deactivate_pair(&mut self, i: usize) {
+        if let Some(p) = self.pairs.get_mut(i) {
+            p.active = false;
+            self.active[i] = false;
+        }
+    }
+
     /// Diagonal of M.
     pub fn mass(&self) -> &Vector {
         &self.mass
