@@ -469,7 +469,8 @@ fn exact_reductions_of_the_one_code_path() {
         sim.initialize(0.0, &x.at(0.0)).unwrap();
         let mut rows = Vec::new();
         for k in 0..300 {
-            sim.advance((k + 1) as f64 * 1e-4, &x.at(k as f64 * 1e-4)).unwrap();
+            sim.advance((k + 1) as f64 * 1e-4, &x.at(k as f64 * 1e-4))
+                .unwrap();
             let o = sim.outputs();
             rows.push((o.wheel_acceleration, o.drive_film, o.coast_film));
         }
@@ -485,7 +486,10 @@ fn exact_reductions_of_the_one_code_path() {
         tors.solver.method = method;
         for (a, b) in run(held).iter().zip(run(tors).iter()) {
             for i in 0..PAIRS {
-                assert!(close(a.0[i], b.0[i]) && close(a.1[i], b.1[i]) && close(a.2[i], b.2[i]), "{method:?} pair {i}: {a:?} vs {b:?}");
+                assert!(
+                    close(a.0[i], b.0[i]) && close(a.1[i], b.1[i]) && close(a.2[i], b.2[i]),
+                    "{method:?} pair {i}: {a:?} vs {b:?}"
+                );
             }
         }
         for pair in [0usize, 4] {
@@ -498,7 +502,10 @@ fn exact_reductions_of_the_one_code_path() {
             sdof.variant = Variant::SinglePair(pair);
             sdof.solver.method = method;
             for (a, b) in run(one).iter().zip(run(sdof).iter()) {
-                assert!(close(a.0[pair], b.0[pair]) && close(a.1[pair], b.1[pair]), "{method:?} pair {pair}: {a:?} vs {b:?}");
+                assert!(
+                    close(a.0[pair], b.0[pair]) && close(a.1[pair], b.1[pair]),
+                    "{method:?} pair {pair}: {a:?} vs {b:?}"
+                );
             }
         }
     }

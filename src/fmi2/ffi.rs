@@ -730,3 +730,91 @@ pub unsafe extern "C" fn fmi2GetStringStatus(
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::atomic::{AtomicUsize, Ordering};
+
+    static FATAL_LINES: AtomicUsize = AtomicUsize::new(0);
+
+    /// A logger that counts `logStatusFatal` lines. FMI's logger is variadic; the FMU always
+    /// passes one `const char*` after its "%s" format, which a sixth fixed argument receives on
+    /// the x86-64 and AArch64 Linux ABIs (as in tests/fmi_abi.rs).
+    extern "C" fn count_fatal(
+        _env: sys::fmi2ComponentEnvironment,
+        _instance: fmi2String,
+        status: fmi2Status,
+        _category: fmi2String,
+        _format: fmi2String,
+        _text: *const std::ffi::c_char,
+    ) {
+        if status == sys::fmi2Status_fmi2Fatal {
+            FATAL_LINES.fetch_add(1, Ordering::SeqCst);
+        }
+    }
+
+    type Fixed = extern "C" fn(
+        sys::fmi2ComponentEnvironment,
+        fmi2String,
+        fmi2Status,
+        fmi2String,
+        fmi2String,
+        *const std::ffi::c_char,
+    );
+
+    /// No panic crosses the C boundary: a panic inside the body of an exported function is
+    /// caught by the shared wrapper every export uses, logged under logStatusFatal, and
+    /// returned as fmi2Fatal; the instance is then Fatal (only free is useful) and the process
+    /// lives on.
+    #[test]
+    fn a_panic_inside_an_export_is_caught_and_becomes_fatal() {
+        let functions = fmi2CallbackFunctions {
+            // SAFETY: see `count_fatal`.
+            logger: Some(unsafe {
+                std::mem::transmute::<
+                    Fixed,
+                    unsafe extern "C" fn(
+                        sys::fmi2ComponentEnvironment,
+                        fmi2String,
+                        fmi2Status,
+                        fmi2String,
+                        fmi2String,
+                        ...
+                    ),
+                >(count_fatal as Fixed)
+            }),
+            allocateMemory: None,
+            freeMemory: None,
+            stepFinished: None,
+            componentEnvironment: std::ptr::null_mut(),
+        };
+        let guid = std::ffi::CString::new(variables::guid()).unwrap();
+        // SAFETY: valid arguments per FMI 2.0.
+        let c = unsafe {
+            fmi2Instantiate(
+                c"panic-test".as_ptr(),
+                sys::fmi2Type_fmi2CoSimulation,
+                guid.as_ptr(),
+                std::ptr::null(),
+                &functions,
+                0,
+                0,
+            )
+        };
+        assert!(!c.is_null());
+        let before = FATAL_LINES.load(Ordering::SeqCst);
+        let hook = std::panic::take_hook();
+        std::panic::set_hook(Box::new(|_| {}));
+        // SAFETY: `c` is a live instance.
+        let status = unsafe { with_instance(c, "fmi2Test", |_| panic!("injected fault")) };
+        std::panic::set_hook(hook);
+        assert_eq!(status, sys::fmi2Status_fmi2Fatal);
+        assert_eq!(FATAL_LINES.load(Ordering::SeqCst), before + 1);
+        // The instance is Fatal now: a step is refused, freeing works.
+        // SAFETY: `c` is still a valid pointer (Fatal instances are freed by the master).
+        let step = unsafe { fmi2DoStep(c, 0.0, 1e-4, 1) };
+        assert_ne!(step, sys::fmi2Status_fmi2OK);
+        unsafe { fmi2FreeInstance(c) };
+    }
+}

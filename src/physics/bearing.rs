@@ -105,7 +105,13 @@ impl Bearing {
     pub fn force(&self, d: f64) -> (f64, f64) {
         let k = self.stiffness;
         // x^(10/9) = x · x^(1/9): one root per row serves the force and its slope.
-        let ninth = |x: f64| if x > 0.0 { x.powf(HERTZ_EXPONENT - 1.0) } else { 0.0 };
+        let ninth = |x: f64| {
+            if x > 0.0 {
+                x.powf(HERTZ_EXPONENT - 1.0)
+            } else {
+                0.0
+            }
+        };
         if self.preload > 0.0 {
             let a = (self.preload + d).max(0.0);
             let b = (self.preload - d).max(0.0);
