@@ -65,6 +65,10 @@ pub struct FilmOptions {
     pub squeeze: SqueezeForm,
     /// Include the flank friction of eq. 3.40 (default true).
     pub flank_friction: bool,
+    /// The squeeze term of eq. 3.25 acts only while a film closes (default true, the thesis).
+    /// `false` is a diagnostic that keeps it while the film opens too (no cavitation), see
+    /// [`crate::physics::film::film_force_with`].
+    pub squeeze_closing_only: bool,
     /// Test option: evaluate the mesh geometry at a fixed pinion angle (rad) instead of the
     /// moving one. `None` (default) = moving mesh.
     pub frozen_mesh_angle: Option<f64>,
@@ -77,6 +81,7 @@ impl Default for FilmOptions {
             gap_mapping: GapMapping::Multiply,
             squeeze: SqueezeForm::Derivative,
             flank_friction: true,
+            squeeze_closing_only: true,
             frozen_mesh_angle: None,
         }
     }

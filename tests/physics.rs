@@ -91,25 +91,34 @@ fn frozen_mesh_settles_at_closed_form_equilibrium() {
 }
 
 /// Moving mesh: the time-mean drive film against the mesh-cycle average of the closed-form
-/// equilibrium. Issue 2 asks for 5 %; the model gives 1.4 % (5th), 4.6 % (6th) and 9.4 % (4th), mean above
-/// the equilibrium, and this test pins that down (< 15 %): the film tracks the moving equilibrium, but its squeeze term acts
-/// only while the film closes (eq. 3.25), so after every drop in the number of teeth in contact
-/// the film closes slowly (squeeze-damped) while after every rise it opens freely. That
-/// rectification lifts the mean film. In the overdamped limit the relaxation time scales with
-/// the mesh period (A, drag ∝ η ω; squeeze coefficient ∝ η), so the offset does not vanish at
-/// low speed or in cold oil — the 100 rpm, 0 °C case shows the same offset. The frozen-mesh test
-/// above checks the equilibrium itself to 0.5 %.
+/// equilibrium. Issue 2 asks for 5 %. With the thesis's film (eq. 3.25: squeeze term only while
+/// the film closes) the model gives 1.4 % (5th), 4.6 % (6th) and 9.4 % (4th), the mean above
+/// the equilibrium; this test pins that down (< 15 %). The cause is the one-sided squeeze
+/// term: after every drop in the number of teeth in contact the film closes slowly
+/// (squeeze-damped), after every rise it opens freely, and that rectification lifts the mean.
+/// In the overdamped limit the relaxation scales with the mesh period (rolling term and drag
+/// ∝ η ω, squeeze coefficient ∝ η), so the offset does not vanish at low speed or in cold oil
+/// (the 100 rpm, 0 °C case shows it too). The second half of the test verifies the cause:
+/// with the squeeze term kept while the film opens as well (`squeeze_closing_only = false`, a
+/// diagnostic), every pair's mean film lies within 5 % of the cycle average of the equilibrium.
+/// The frozen-mesh test above checks the equilibrium itself to 0.5 %.
 #[test]
 fn moving_mesh_mean_film_matches_cycle_average_of_equilibrium() {
-    for (pair, rpm, temp) in [
-        (3usize, 810.0, 39.4),
-        (4, 810.0, 39.4),
-        (5, 810.0, 39.4),
-        (3, 100.0, 0.0),
+    for (pair, rpm, temp, closing_only) in [
+        (3usize, 810.0, 39.4, true),
+        (4, 810.0, 39.4, true),
+        (5, 810.0, 39.4, true),
+        (3, 100.0, 0.0, true),
+        (0, 810.0, 39.4, false),
+        (1, 810.0, 39.4, false),
+        (3, 810.0, 39.4, false),
+        (4, 810.0, 39.4, false),
+        (5, 810.0, 39.4, false),
     ] {
         let speed = rpm * std::f64::consts::PI / 30.0;
         let mut cfg = Config::reference().unwrap();
         cfg.variant = Variant::SinglePair(pair);
+        cfg.film.squeeze_closing_only = closing_only;
         cfg.film.flank_friction = false;
         let mut sim = Simulation::new(cfg).unwrap();
         let ins = Inputs {
@@ -149,11 +158,18 @@ fn moving_mesh_mean_film_matches_cycle_average_of_equilibrium() {
             })
             .sum::<f64>()
             / samples as f64;
-        eprintln!("pair {pair} at {rpm} rpm, {temp} °C: mean film {mean:e} m vs cycle average of the equilibrium {avg:e} m");
-        assert!(
-            mean > avg && mean / avg - 1.0 < 0.15,
-            "pair {pair}: mean film {mean:e} vs cycle average {avg:e}"
-        );
+        eprintln!("pair {pair} at {rpm} rpm, {temp} °C, squeeze closing only = {closing_only}: mean film {mean:e} m vs cycle average of the equilibrium {avg:e} m");
+        if closing_only {
+            assert!(
+                mean > avg && mean / avg - 1.0 < 0.15,
+                "pair {pair}: mean film {mean:e} vs cycle average {avg:e}"
+            );
+        } else {
+            assert!(
+                (mean / avg - 1.0).abs() < 0.05,
+                "pair {pair} (two-sided squeeze): mean film {mean:e} vs cycle average {avg:e}"
+            );
+        }
     }
 }
 

@@ -30,7 +30,7 @@
 
 use super::bearing::Bearing;
 use super::drag::petrov_coefficient;
-use super::film::{film_force, FilmForce, FlankSums, FlankTeeth};
+use super::film::{film_force, film_force_with, FilmForce, FlankSums, FlankTeeth};
 use super::mesh::{ContactSet, PairGeometry, TransmissionGeometry};
 use crate::simulation::{FilmOptions, FlankModel, GapMapping, SqueezeForm, Variant, PAIRS};
 use crate::solver::{Evaluation, Matrix, Rejection, Vector, N};
@@ -522,9 +522,10 @@ impl Dynamics {
                 w_p,
                 w_w,
             );
-            let fd = film_force(&sums_d, eta, g.contact_line_length, hd, rd);
+            let closing_only = self.film.squeeze_closing_only;
+            let fd = film_force_with(&sums_d, eta, g.contact_line_length, hd, rd, closing_only);
             let fc = if two_flank {
-                film_force(&sums_c, eta, g.contact_line_length, hc, rc)
+                film_force_with(&sums_c, eta, g.contact_line_length, hc, rc, closing_only)
             } else {
                 FilmForce::default()
             };

@@ -220,6 +220,24 @@ pub fn film_force(
     h: f64,
     hdot: f64,
 ) -> FilmForce {
+    film_force_with(sums, viscosity, contact_length, h, hdot, true)
+}
+
+/// [`film_force`] with a choice of where the squeeze term acts. `closing_only = true` is
+/// eq. 3.25 (the film cavitates while it opens, so only a closing film is squeezed);
+/// `false` keeps the squeeze term while the film opens too (Reynolds squeeze without
+/// cavitation: it then pulls the flanks together, limited by the no-tension clamp). The
+/// second is a diagnostic, not the thesis's model: it shows how much of the mean film's
+/// lift above the quasi-static equilibrium comes from the one-sided squeeze term.
+#[inline]
+pub fn film_force_with(
+    sums: &FlankSums,
+    viscosity: f64,
+    contact_length: f64,
+    h: f64,
+    hdot: f64,
+    closing_only: bool,
+) -> FilmForce {
     let le = contact_length * viscosity;
     let inverse_h = 1.0 / h;
     // Rolling term: 2 L η0 Σ r_eq u / h.
@@ -227,7 +245,7 @@ pub fn film_force(
     let rolling = d_rolling_d_requ * sums.req_u;
     let d_rolling_d_h = -rolling * inverse_h;
     // Squeeze term: (L η0 r_eq / h) · 3π/√(2h/r_eq) · (−ḣ) = 3π L η0 r_eq^{3/2} (−ḣ) / (√2 h^{3/2}).
-    let (squeeze, d_sq_d_h, d_sq_d_hdot) = if hdot < 0.0 {
+    let (squeeze, d_sq_d_h, d_sq_d_hdot) = if hdot < 0.0 || (!closing_only && hdot != 0.0) {
         let c =
             3.0 * std::f64::consts::PI / std::f64::consts::SQRT_2 * le * sums.req_15 * inverse_h
                 / h.sqrt();
