@@ -560,3 +560,23 @@ fn load_reports_unreadable_file() {
     assert_eq!(e.origin, "/nonexistent/gearbox.toml");
     assert!(e.rule.contains("cannot read file"), "{e}");
 }
+
+/// Pointed teeth are impossible geometry: an addendum so large that the flanks meet below the
+/// tip circle is rejected. Hand check for the 5th pinion (z = 35, m_n = 1.9, β = 30°,
+/// α_n = 16°, x = −0.2669): r = 38.40 mm; with h*a = 3.0, r_a = 43.59 mm and the tip
+/// thickness 2 r_a [(π/2 + 2 x tan α_n)/z + inv α_t − inv α_at] is −2.05 mm (< 0).
+#[test]
+fn rejects_pointed_teeth() {
+    let mut def = reference();
+    def.pairs[4].pinion_addendum = Some(3.0);
+    let e = rejected(&def, "pairs[4] (5th).pinion_addendum", "tip radius");
+    assert!(
+        e.rule.contains("pointed") && e.rule.contains("-2.048"),
+        "{e}"
+    );
+    // The shipped addenda are fine (checked by `reference_loads_and_geometry_derives`), and a
+    // moderate increase stays valid.
+    let mut def = reference();
+    def.pairs[4].pinion_addendum = Some(1.1);
+    assert!(validate(&def, "test.toml").is_ok());
+}

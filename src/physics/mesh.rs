@@ -382,6 +382,45 @@ impl PairGeometry {
                 ));
             }
         }
+        // Pointed teeth: the transverse tooth thickness at the tip circle,
+        // s_at = 2 r_a [(π/2 + 2 x tan α_n)/z + inv α_t − inv α_at], cos α_at = r_b / r_a,
+        // must be positive (a tip beyond the point where the two flanks meet is impossible).
+        for (tip, base, z, x, name, gear) in [
+            (
+                r_op,
+                r_bp,
+                z_p,
+                def.pinion_profile_shift,
+                pinion_tip_field,
+                "pinion",
+            ),
+            (
+                r_ow,
+                r_bw,
+                z_w,
+                def.wheel_profile_shift,
+                wheel_tip_field,
+                "wheel",
+            ),
+        ] {
+            let alpha_at = (base / tip).acos();
+            let s_at = 2.0
+                * tip
+                * ((PI / 2.0 + 2.0 * x * alpha_n.tan()) / z + involute(alpha_t)
+                    - involute(alpha_at));
+            if !(s_at > 0.0) {
+                return Err(DefinitionError::new(
+                    origin,
+                    field(name),
+                    format!("tip radius {:.4} mm", mm(tip)),
+                    format!(
+                        "the {gear}'s teeth would be pointed: the transverse tooth thickness at \
+                         the tip circle is {:.4} mm (must be > 0); lower the tip radius or addendum",
+                        mm(s_at)
+                    ),
+                ));
+            }
+        }
 
         // Eq. 3.4 with the working pressure angle.
         let action_length = c_c * alpha_wt.sin();
