@@ -5,10 +5,9 @@
 //! Run: `cargo test --test fmi_abi` (the export-table test needs the release library:
 //! `cargo run --release -p fmu-build` first).
 
-use std::ffi::{c_char, c_void, CStr, CString};
+use std::ffi::{c_void, CStr, CString};
 use std::path::{Path, PathBuf};
 use std::ptr::{null, null_mut};
-use std::sync::Mutex;
 
 use idle_rattle::fmi2::ffi::*;
 use idle_rattle::fmi2::types::*;
@@ -20,111 +19,11 @@ use idle_rattle::transmission::TransmissionDef;
 // Harness
 // ---------------------------------------------------------------------------------------
 
-/// One message received by the logger.
-#[derive(Debug, Clone)]
-struct Message {
-    instance: String,
-    status: fmi2Status,
-    category: String,
-    format: String,
-    text: String,
-}
-
-#[derive(Default)]
-struct Recorder {
-    messages: Mutex<Vec<Message>>,
-}
-
-unsafe fn c_text(p: *const c_char) -> String {
-    if p.is_null() {
-        "<NULL>".into()
-    } else {
-        unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
-    }
-}
-
-/// The recording logger. FMI's logger is variadic; Rust cannot define a variadic function,
-/// so this takes the one `const char*` vararg the FMU passes after its "%s" format as a sixth
-/// fixed argument (on the x86-64 System V and AArch64 Linux ABIs the first six integer or
-/// pointer arguments travel in the same registers either way). The FMU must always use "%s";
-/// the format is recorded and checked.
-extern "C" fn record(
-    env: fmi2ComponentEnvironment,
-    instance: fmi2String,
-    status: fmi2Status,
-    category: fmi2String,
-    format: fmi2String,
-    arg: *const c_char,
-) {
-    let Some(recorder) = (unsafe { (env as *const Recorder).as_ref() }) else {
-        return;
-    };
-    let message = unsafe {
-        Message {
-            instance: c_text(instance),
-            status,
-            category: c_text(category),
-            format: c_text(format),
-            text: c_text(arg),
-        }
-    };
-    if let Ok(mut m) = recorder.messages.lock() {
-        m.push(message);
-    }
-}
-
-type FixedLogger = extern "C" fn(
-    fmi2ComponentEnvironment,
-    fmi2String,
-    fmi2Status,
-    fmi2String,
-    fmi2String,
-    *const c_char,
-);
-
-fn recording_logger() -> fmi2CallbackLogger {
-    // SAFETY: see `record`.
-    Some(unsafe {
-        std::mem::transmute::<
-            FixedLogger,
-            unsafe extern "C" fn(
-                fmi2ComponentEnvironment,
-                fmi2String,
-                fmi2Status,
-                fmi2String,
-                fmi2String,
-                ...
-            ),
-        >(record as FixedLogger)
-    })
-}
-
-fn repo_resources() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("resources")
-}
-
-/// `file://` URI of a directory, percent-encoding everything but unreserved characters and '/'.
-fn file_uri(dir: &Path) -> String {
-    let mut s = String::from("file://");
-    for b in dir.to_string_lossy().as_bytes() {
-        if b.is_ascii_alphanumeric() || b"/-._~".contains(b) {
-            s.push(*b as char);
-        } else {
-            s.push_str(&format!("%{b:02X}"));
-        }
-    }
-    s
-}
-
-fn vr(name: &str) -> fmi2ValueReference {
-    variables::by_name(name)
-        .map(|v| v.value_reference)
-        .unwrap_or_else(|| panic!("no variable {name}"))
-}
-
-const OK: fmi2Status = fmi2Status_fmi2OK;
-const ERROR: fmi2Status = fmi2Status_fmi2Error;
-const DISCARD: fmi2Status = fmi2Status_fmi2Discard;
+// The recorder, the C-ABI logger and the small helpers are shared with the robustness tests.
+mod robustness_support;
+use robustness_support::{
+    file_uri, recording_logger, repo_resources, vr, Message, Recorder, DISCARD, ERROR, OK,
+};
 
 /// An instance with its recorder and callback struct (kept alive for the instance's life,
 /// although the FMU copies what it needs).

@@ -830,29 +830,6 @@ impl Dynamics {
     }
 }
 
-impl crate::solver::System for Dynamics {
-    fn mass(&self) -> &Vector {
-        &self.mass
-    }
-    fn active(&self) -> &[bool; N] {
-        &self.active
-    }
-    fn error_weights(&self) -> &Vector {
-        &self.weights
-    }
-    fn evaluate(
-        &mut self,
-        t: f64,
-        q: &Vector,
-        v: &Vector,
-        jacobian: bool,
-        out: &mut Evaluation,
-    ) -> Result<(), Rejection> {
-        Dynamics::evaluate(self, t, q, v, jacobian, out)
-    }
-    fn on_accept(&mut self, _t: f64, _h: f64, _q: &Vector, _v: &Vector, _a: &Vector) {}
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
