@@ -271,6 +271,48 @@ pub struct Outputs {
     pub substeps: u64,
 }
 
+impl Outputs {
+    /// Every value in one fixed order (floats, counters, flags), for the serialized state:
+    /// outputs depend on the diagnostics of the last evaluation, which the state does not hold.
+    fn for_each_value(
+        &mut self,
+        mut float: impl FnMut(&mut f64),
+        mut count: impl FnMut(&mut u64),
+        mut flag: impl FnMut(&mut bool),
+    ) {
+        float(&mut self.time);
+        for values in [
+            &mut self.wheel_angle,
+            &mut self.wheel_speed,
+            &mut self.wheel_acceleration,
+            &mut self.drive_film,
+            &mut self.coast_film,
+            &mut self.min_drive_film,
+            &mut self.min_coast_film,
+            &mut self.film_force,
+            &mut self.friction_force,
+            &mut self.drag_torque,
+            &mut self.rattle_ratio,
+            &mut self.squeeze_to_roll,
+        ] {
+            values.iter_mut().for_each(&mut float);
+        }
+        for values in [
+            &mut self.shaft_displacement,
+            &mut self.shaft_velocity,
+            &mut self.shaft_acceleration,
+        ] {
+            values.iter_mut().for_each(&mut float);
+        }
+        self.bearing_force.iter_mut().for_each(&mut float);
+        float(&mut self.input_reaction_torque);
+        float(&mut self.oil_viscosity);
+        self.impacts.iter_mut().for_each(&mut count);
+        count(&mut self.substeps);
+        self.regime_warning.iter_mut().for_each(&mut flag);
+    }
+}
+
 /// Per-interval and running diagnostics accumulated by the substep loop (fixed size).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 struct Tracker {
@@ -701,16 +743,19 @@ impl Simulation {
         let p0 = EnergyLedger::powers(&self.dynamics.diagnostics, &self.state.v);
         self.tracker.energy.last_power = p0;
         self.initialized = true;
+        // Films at the initial state first (outputs), then the interval's minima from them.
+        self.update_outputs(true);
         self.begin_interval();
-        self.update_outputs();
+        self.update_outputs(false);
         Ok(())
     }
 
+    /// Start the interval's minimum films at the films of the last outputs (the state's).
     fn begin_interval(&mut self) {
-        let d = &self.dynamics.diagnostics;
+        let o = &self.outputs;
         for i in 0..PAIRS {
-            self.tracker.min_drive[i] = d.mesh[i].drive_film;
-            self.tracker.min_coast[i] = d.mesh[i].coast_film;
+            self.tracker.min_drive[i] = o.drive_film[i];
+            self.tracker.min_coast[i] = o.coast_film[i];
             self.tracker.regime[i] = false;
         }
     }
@@ -795,17 +840,26 @@ impl Simulation {
                 &mut self.stats,
             ),
         };
-        self.update_outputs();
+        // After a failure the last evaluation may be of a refused trial: evaluate at the state.
+        self.update_outputs(result.is_err());
         result.map_err(Error::Solver)
     }
 
     /// Fill the outputs from the current state (one exact evaluation).
-    fn update_outputs(&mut self) {
-        let mut scratch = Evaluation::default();
+    /// Fill [`Outputs`] at the current state. With `evaluate`, the per-mesh quantities come
+    /// from an evaluation at exactly that state; without, from the diagnostics of the last
+    /// evaluation, which after a successful `advance` is the converged iterate of the last
+    /// substep (within the Newton tolerance, 1 % of the local error tolerance, or ξ in thesis
+    /// mode, of the accepted state, as the minimum films and impact counts of `on_accept`):
+    /// this saves one evaluation per communication step (about a tenth of the cost at 1e-4 s).
+    fn update_outputs(&mut self, evaluate: bool) {
         let st = self.state;
-        let _ = self
-            .dynamics
-            .evaluate(st.t, &st.q, &st.v, false, &mut scratch);
+        if evaluate {
+            let mut scratch = Evaluation::default();
+            let _ = self
+                .dynamics
+                .evaluate(st.t, &st.q, &st.v, false, &mut scratch);
+        }
         let d = &self.dynamics.diagnostics;
         let (_, _, alpha_in) = self.dynamics.pinion.at(st.t);
         let o = &mut self.outputs;
@@ -919,6 +973,14 @@ impl Simulation {
         for x in [st.accepted, st.rejected, st.evaluations, st.factorizations] {
             w.u(x);
         }
+        let mut outputs = self.outputs.clone();
+        let mut floats = Vec::new();
+        let mut counts = Vec::new();
+        let mut flags = Vec::new();
+        outputs.for_each_value(|x| floats.push(*x), |n| counts.push(*n), |b| flags.push(*b));
+        floats.into_iter().for_each(|x| w.f(x));
+        counts.into_iter().for_each(|n| w.u(n));
+        flags.into_iter().for_each(|b| w.u(u64::from(b)));
         w.0
     }
 
@@ -984,6 +1046,15 @@ impl Simulation {
             evaluations: r.u(),
             factorizations: r.u(),
         };
+        let mut outputs = Outputs::default();
+        {
+            let reader = std::cell::RefCell::new(&mut r);
+            outputs.for_each_value(
+                |x| *x = reader.borrow_mut().f(),
+                |n| *n = reader.borrow_mut().u(),
+                |b| *b = reader.borrow_mut().u() != 0,
+            );
+        }
         // All values read: commit.
         self.state = st;
         self.dynamics.pinion = pm;
@@ -995,9 +1066,10 @@ impl Simulation {
         self.tracker = t;
         self.initialized = initialized;
         self.stats = stats;
-        if initialized {
-            self.update_outputs();
-        }
+        // The outputs as saved (they came from the diagnostics of the evaluation before the
+        // save, which the restored state cannot reproduce bit for bit); the next `advance`
+        // evaluates afresh.
+        self.outputs = outputs;
         Ok(())
     }
 }

@@ -880,7 +880,11 @@ mod tests {
                 assert!(same(&a, &b), "t = {t}, jacobian = {jacobian}");
             }
         }
-        // The memo takes no part in equality.
-        assert_eq!(memo, fresh);
+        // The memo takes no part in equality (diagnostics of the same last evaluation).
+        let mut reference = fresh.clone();
+        reference
+            .evaluate(st.t, &st.q, &st.v, true, &mut Evaluation::default())
+            .unwrap();
+        assert_eq!(memo, reference);
     }
 }
