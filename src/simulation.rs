@@ -973,7 +973,7 @@ impl Simulation {
         for x in [st.accepted, st.rejected, st.evaluations, st.factorizations] {
             w.u(x);
         }
-        let mut outputs = self.outputs.clone();
+        let mut outputs = self.outputs;
         let mut floats = Vec::new();
         let mut counts = Vec::new();
         let mut flags = Vec::new();
