@@ -6,6 +6,9 @@
 #                                      each mode against a converged reference)
 #   3. the FMU through fmpy           (scripts/bench_fmu.py: 1e-4 s and 1e-3 s communication
 #                                      steps, share of the time outside fmi2DoStep, accuracy)
+#      and through a compiled master  (cargo bench --bench fmu_master: the same loop from Rust
+#                                      with the `fmi` importer crate, which separates the FMU's
+#                                      own cost outside doStep from Python's)
 #   4. the SciPy peer                 (scripts/scipy_peer.py: same equations with solve_ivp,
 #                                      accuracy against the same reference, FMU/peer ratio)
 # Every timing is a median of several runs; the machine (nproc, lscpu) and its load are
@@ -25,9 +28,11 @@ PYTHON="${IDLE_RATTLE_PYTHON:-${ROOT}/.venv/bin/python}"
 
 if [[ "${BENCH_QUICK:-0}" == 1 ]]; then
     ACC_ARGS=(--quick --repeats 1); FMU_ARGS=(--settle 0.05 --window 0.1 --repeats 1)
+    MASTER_ARGS=(--quick --repeats 1)
     PEER_ARGS=(--settle 0.01 --window 0.01 --tolerances 1e-9 --repeats 1)
 else
     ACC_ARGS=(--repeats 3); FMU_ARGS=(--settle 0.2 --window 0.5 --repeats 5)
+    MASTER_ARGS=(--repeats 5)
     PEER_ARGS=(--settle 0.05 --window 0.05 --tolerances 1e-8,1e-9,1e-10 --repeats 5)
 fi
 
@@ -51,6 +56,9 @@ cargo bench --bench accuracy -- "${ACC_ARGS[@]}" --json "${OUT}/accuracy.json" >
 phase "FMU (cargo run --release -p fmu-build)"
 cargo run --release -p fmu-build >&2
 FMU="${IDLE_RATTLE_FMU:-${TARGET_DIR}/fmu/IdleRattle.fmu}"
+
+phase "FMU through a compiled master (cargo bench --bench fmu_master)"
+IDLE_RATTLE_FMU="${FMU}" cargo bench --bench fmu_master -- "${MASTER_ARGS[@]}" --json "${OUT}/fmu_master.json" >&2
 
 phase "FMU through fmpy (scripts/bench_fmu.py)"
 "${PYTHON}" scripts/bench_fmu.py --fmu "${FMU}" "${FMU_ARGS[@]}" --json "${OUT}/fmu.json" >&2
@@ -76,6 +84,7 @@ def crit(name):
         return float("nan")
 
 fmu = json.loads((out / "fmu.json").read_text())
+master = json.loads((out / "fmu_master.json").read_text())
 peer = json.loads((out / "peer.json").read_text())
 
 def pct(x):
@@ -97,6 +106,11 @@ for r in fmu["results"]:
                  f"{r['ms_per_simulated_second']:.1f} ms/s",
                  f"outside doStep {pct(r['outside_do_step_share'])}; ΔRMS {pct(r['max_rel_dev_rms'])}, Δmin h {pct(r['max_rel_dev_min_film'])}",
                  "scripts/bench_fmu.py"))
+for r in master["results"]:
+    rows.append((f"FMU via compiled master (fmi crate): {r['step']:g} s steps",
+                 f"{r['ms_per_simulated_second']:.1f} ms/s",
+                 f"outside doStep {pct(r['outside_do_step_share'])} (setReal+getReal {r['set_get_us']:.2f} µs/step); ΔRMS {pct(r['max_rel_dev_rms'])}, Δmin h {pct(r['max_rel_dev_min_film'])}",
+                 "cargo bench --bench fmu_master"))
 for r in peer["rows"]:
     rows.append((f"Peer comparison: {r['case']}", f"{r['wall_s']:.3f} s ({r['ms_per_simulated_second']:.0f} ms/s)",
                  f"ΔRMS {pct(r['max_rel_dev_rms'])}, Δmin h {pct(r['max_rel_dev_min_film'])}",
