@@ -15,7 +15,9 @@
 //! `-- --quick` shortens the window and skips the 0.25 µs check; `-- --sweep` adds a
 //! tolerance / max_step sweep).
 
+mod support;
 use std::time::Instant;
+use support::median;
 
 use idle_rattle::excitation::IdleExcitation;
 use idle_rattle::simulation::{Config, SolverMethod, PAIRS};
@@ -82,16 +84,6 @@ fn deviation(run: &RunStats, reference: &RunStats) -> (f64, f64) {
             d.1.max((run.min_film[i] / reference.min_film[i] - 1.0).abs());
     }
     d
-}
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    }
 }
 
 fn production(tolerance: f64, max_step: f64) -> Config {

@@ -21,8 +21,10 @@
 //! Run: `cargo run --release -p fmu-build && cargo bench --bench fmu_master`
 //! (`-- --json FILE` writes the results; `-- --quick` shortens the window).
 
+mod support;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
+use support::median;
 
 use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{CoSimulation, Common};
@@ -210,16 +212,6 @@ fn max_relative_deviation(a: &[f64; PAIRS], b: &[f64; PAIRS]) -> f64 {
         .zip(b)
         .map(|(x, y)| (x / y - 1.0).abs())
         .fold(0.0, f64::max)
-}
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    }
 }
 
 fn main() {
