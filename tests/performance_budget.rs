@@ -1,0 +1,81 @@
+//! Keeps it fast (issue 5) without timing anything: wall time on a shared CI machine moves by
+//! ±10 % and more, but the work the integrator does on the idle case is deterministic. These
+//! budgets fail when a change makes the solver take more substeps, more evaluations or more
+//! factorisations than the performance table of README.md / docs/performance.md was measured
+//! with (25 900 substeps per simulated second, 2.6 evaluations and 0.39 factorisations per
+//! substep, 0.2 rejected trials per accepted one, one evaluation per thesis-mode step), with
+//! about 10 % of margin.
+//!
+//! Case: the benchmarks' 11-DOF idle case (reference transaxle, 810 rpm with the default engine
+//! orders, 39.4 °C), 1e-4 s communication steps, counted over 0.1 s after 0.05 s of settling.
+
+use idle_rattle::excitation::IdleExcitation;
+use idle_rattle::simulation::{Config, SolverMethod};
+use idle_rattle::solver::StepStats;
+use idle_rattle::Simulation;
+
+const STEP: f64 = 1e-4;
+
+/// Counters summed over the window, and the number of communication steps.
+fn counts(cfg: Config, settle: f64, window: f64) -> (StepStats, u64) {
+    let x = IdleExcitation::thesis_case_1();
+    let mut sim = Simulation::new(cfg).expect("simulation");
+    sim.initialize(0.0, &x.at(0.0)).expect("initialize");
+    let first = (settle / STEP).round() as usize;
+    let n = ((settle + window) / STEP).round() as usize;
+    let mut total = StepStats::default();
+    for k in 0..n {
+        sim.advance((k + 1) as f64 * STEP, &x.at(k as f64 * STEP))
+            .expect("advance");
+        if k >= first {
+            let s = sim.stats();
+            total.accepted += s.accepted;
+            total.rejected += s.rejected;
+            total.evaluations += s.evaluations;
+            total.factorizations += s.factorizations;
+        }
+    }
+    (total, (n - first) as u64)
+}
+
+#[test]
+fn production_mode_stays_within_its_work_budget() {
+    let window = 0.1;
+    let (s, steps) = counts(Config::reference().unwrap(), 0.05, window);
+    let substeps_per_second = s.accepted as f64 / window;
+    let per_substep = |x: u64| x as f64 / s.accepted as f64;
+    let summary = format!(
+        "{substeps_per_second:.0} substeps/s, {:.2} evaluations, {:.2} factorisations and {:.2} \
+         rejections per substep",
+        per_substep(s.evaluations),
+        per_substep(s.factorizations),
+        per_substep(s.rejected)
+    );
+    eprintln!("{summary}");
+    assert!(substeps_per_second <= 28_500.0, "{summary}");
+    assert!(per_substep(s.evaluations) <= 2.9, "{summary}");
+    assert!(per_substep(s.factorizations) <= 0.45, "{summary}");
+    assert!(per_substep(s.rejected) <= 0.25, "{summary}");
+    // At most one factorisation per communication step is refreshed at the first trial of the
+    // call; more means the iteration matrix is rebuilt inside the steps.
+    assert!(s.factorizations <= steps + steps / 5, "{summary}");
+}
+
+#[test]
+fn thesis_mode_takes_one_evaluation_per_step() {
+    let mut cfg = Config::reference().unwrap();
+    cfg.solver.method = SolverMethod::ThesisFixed;
+    cfg.solver.fixed_step = 1e-6;
+    let window = 0.01;
+    let (s, steps) = counts(cfg, 0.01, window);
+    // 1e-4 s / 1 µs = 100 fixed steps per communication step, none rejected.
+    assert_eq!(s.accepted, 100 * steps);
+    assert_eq!(s.rejected, 0);
+    // Eq. 3.41 converges in one substitution at 1 µs on this case (the thesis's step was
+    // chosen for that); allow a few steps with a second one.
+    let per_step = s.evaluations as f64 / s.accepted as f64;
+    assert!(
+        per_step <= 1.05,
+        "{per_step:.3} evaluations per thesis-mode step"
+    );
+}
