@@ -30,7 +30,8 @@
 
 use super::bearing::Bearing;
 use super::drag::petrov_coefficient;
-use super::film::{film_force, film_force_with, FilmForce, FlankSums, FlankTeeth};
+use super::film::{film_force, film_force_with, FilmForce, FlankSums};
+use super::lanes::{self, LaneConstants, LaneSums, LaneTeeth, LANES};
 use super::mesh::{ContactSet, PairGeometry, TransmissionGeometry};
 use crate::simulation::{FilmOptions, FlankModel, GapMapping, SqueezeForm, Variant, PAIRS};
 use crate::solver::{Evaluation, Matrix, Rejection, Vector, N};
@@ -158,26 +159,25 @@ pub struct Dynamics {
     contact_memo: ContactMemo,
 }
 
-/// The teeth in contact on both flanks of one pair at one pinion angle.
-#[derive(Debug, Clone, Copy, Default)]
-struct PairContacts {
-    /// Whether the entry holds anything.
-    valid: bool,
-    /// The key: mesh angle (bits), flank model, geometry derivation.
-    angle_bits: u64,
-    two_flank: bool,
-    derivation: u64,
-    drive: FlankTeeth,
-    coast: FlankTeeth,
-}
-
-/// Per pair, the contact sets of its last evaluation (eq. 3.6–3.17), reused when the next
+/// The teeth in contact of every flank at the mesh angles of their pairs' last evaluation
+/// (eq. 3.6–3.17), in lanes (see [`super::lanes`]), reused for a pair when the next
 /// evaluation has the same mesh angle: within a substep every Newton iterate is evaluated at
 /// the same time, and the pinions of all pairs but reverse follow the prescribed input
 /// shaft, so their contacts repeat. A cache, not state: it takes no part in equality and a
 /// hit gives bit for bit what recomputing would.
 #[derive(Debug, Clone, Copy, Default)]
-struct ContactMemo([PairContacts; PAIRS]);
+struct ContactMemo {
+    /// Per pair: whether its lanes hold anything, and the key (mesh angle bits, flank model).
+    valid: [bool; PAIRS],
+    angle_bits: [u64; PAIRS],
+    two_flank: [bool; PAIRS],
+    /// Per pair, the geometry derivation the lane constants come from (0: none yet).
+    derivation: [u64; PAIRS],
+    constants: LaneConstants,
+    teeth: LaneTeeth,
+    /// The sums of the current evaluation (scratch, written by `Dynamics::flank_sums`).
+    sums: LaneSums,
+}
 
 impl PartialEq for ContactMemo {
     fn eq(&self, _other: &Self) -> bool {
@@ -424,51 +424,144 @@ impl Dynamics {
         }
     }
 
-    /// The sums of eq. 3.19–3.22 of the drive and coast flanks of a pair at pinion angle φ_p
-    /// and speeds ω_p, ω_w: bit for bit `FlankSums::new` of the two sets of
-    /// [`Dynamics::contacts`], without building them, and with the contact sets memoised
-    /// (coast: zero sums in the single-film model).
-    #[inline]
-    fn flank_sums(
-        g: &PairGeometry,
-        film: &FilmOptions,
-        memo: &mut PairContacts,
-        pinion_angle: f64,
-        cos_bb: f64,
-        w_p: f64,
-        w_w: f64,
-    ) -> (FlankSums, FlankSums) {
-        let angle = film.frozen_mesh_angle.unwrap_or(pinion_angle);
-        let two_flank = film.flank == FlankModel::TwoFlank;
-        let hit = memo.valid
-            && memo.angle_bits == angle.to_bits()
-            && memo.two_flank == two_flank
-            && memo.derivation == g.derivation_id();
-        if !hit {
-            if two_flank {
-                let (drive_phase, coast_phase) = g.mirrored_mesh_phases(angle);
-                memo.drive.set_phase(g, drive_phase);
-                memo.coast.set_phase(g, coast_phase);
-            } else {
-                memo.drive.set_phase(g, g.mesh_phase(angle));
-                memo.coast.clear();
+    /// The sums of eq. 3.19–3.22 of the drive and coast flanks of every active pair (lanes
+    /// 2i, 2i + 1) at input kinematics (φ_in, ω_in) and coordinates q, q̇: bit for bit
+    /// `FlankSums::new` of the two sets of [`Dynamics::contacts`] (with the pinion of
+    /// [`Dynamics::pinion_of`] and ω_w = q̇_i), the contact sets memoised per pair (coast
+    /// lanes of the single-film model: not meaningful, its coast sums are zero).
+    #[inline(always)]
+    fn flank_sums(&mut self, phi_in: f64, w_in: f64, q: &Vector, v: &Vector) {
+        let two_flank = self.film.flank == FlankModel::TwoFlank;
+        let mut angles = [0.0; PAIRS];
+        let mut missed = [false; PAIRS];
+        let mut missed_pairs = 0usize;
+        let memo = &mut self.contact_memo;
+        for i in 0..PAIRS {
+            let p = &self.pairs[i];
+            if !p.active {
+                // Its lanes are overwritten by the batched recomputation.
+                memo.valid[i] = false;
+                continue;
             }
-            memo.valid = true;
-            memo.angle_bits = angle.to_bits();
-            memo.two_flank = two_flank;
-            memo.derivation = g.derivation_id();
+            let g = &p.geometry;
+            let derivation = g.derivation_id();
+            if memo.derivation[i] != derivation {
+                let c = g.contact_constants();
+                memo.constants.set(2 * i, &c);
+                memo.constants.set(2 * i + 1, &c);
+                memo.derivation[i] = derivation;
+                memo.valid[i] = false;
+            }
+            let (phi_p, first_wheel) = match p.pinion {
+                PinionSource::Input => (phi_in, 0.0),
+                PinionSource::FirstWheel => (q[0], 1.0),
+            };
+            if memo.constants.pinion_is_first_wheel[2 * i] != first_wheel {
+                memo.constants.pinion_is_first_wheel[2 * i] = first_wheel;
+                memo.constants.pinion_is_first_wheel[2 * i + 1] = first_wheel;
+            }
+            let angle = self.film.frozen_mesh_angle.unwrap_or(phi_p);
+            angles[i] = angle;
+            let hit = memo.valid[i]
+                && memo.angle_bits[i] == angle.to_bits()
+                && memo.two_flank[i] == two_flank;
+            if !hit {
+                missed[i] = true;
+                missed_pairs += 1;
+            }
         }
-        let drive = memo.drive.sums(cos_bb, w_p, w_w);
-        let coast = if two_flank {
-            memo.coast.sums(cos_bb, w_p, w_w)
-        } else {
-            FlankSums::default()
+        // Phases of eq. 3.6 (single-film model: the coast lane is not used).
+        let phases = |g: &PairGeometry, angle: f64| {
+            if two_flank {
+                g.mirrored_mesh_phases(angle)
+            } else {
+                (g.mesh_phase(angle), 0.0)
+            }
         };
-        (drive, coast)
+        if missed_pairs > 1 {
+            // A new mesh position: all active pairs at once (a recomputation gives what the
+            // memo holds, bit for bit).
+            let mut phase = [0.0; LANES];
+            for i in 0..PAIRS {
+                let p = &self.pairs[i];
+                if p.active {
+                    (phase[2 * i], phase[2 * i + 1]) = phases(&p.geometry, angles[i]);
+                    memo.valid[i] = true;
+                    memo.angle_bits[i] = angles[i].to_bits();
+                    memo.two_flank[i] = two_flank;
+                }
+            }
+            lanes::contacts_body(&memo.constants, &phase, &mut memo.teeth);
+        } else if missed_pairs == 1 {
+            // Typically the reverse pair alone (its pinion is the 1st wheel): lane by lane.
+            for i in 0..PAIRS {
+                if missed[i] {
+                    let (drive, coast) = phases(&self.pairs[i].geometry, angles[i]);
+                    lanes::contacts_one(&memo.constants, 2 * i, drive, &mut memo.teeth);
+                    lanes::contacts_one(&memo.constants, 2 * i + 1, coast, &mut memo.teeth);
+                    memo.valid[i] = true;
+                    memo.angle_bits[i] = angles[i].to_bits();
+                    memo.two_flank[i] = two_flank;
+                }
+            }
+        }
+        // The wheel speeds and x1's (read by the padding lanes).
+        let v8: [f64; 8] = std::array::from_fn(|k| v[k]);
+        lanes::sums_body(&memo.constants, &memo.teeth, w_in, &v8, &mut memo.sums);
     }
 
     /// Evaluate Q(t, q, q̇) and optionally its Jacobians; records [`Diagnostics`].
+    ///
+    /// Compiled twice: portable and with AVX2 (selected at run time, the detection is cached
+    /// by std), for the lane loops of [`super::lanes`]. No FMA: both give the same bits.
     pub fn evaluate(
+        &mut self,
+        t: f64,
+        q: &Vector,
+        v: &Vector,
+        jacobian: bool,
+        out: &mut Evaluation,
+    ) -> Result<(), Rejection> {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2 (checked at run time just above); the function is
+            // otherwise safe.
+            return unsafe { self.evaluate_avx2(t, q, v, jacobian, out) };
+        }
+        self.evaluate_body(t, q, v, jacobian, out)
+    }
+
+    /// [`Dynamics::evaluate`] always on the portable code path (for the test that the AVX2
+    /// path gives the same bits).
+    #[doc(hidden)]
+    pub fn evaluate_portable(
+        &mut self,
+        t: f64,
+        q: &Vector,
+        v: &Vector,
+        jacobian: bool,
+        out: &mut Evaluation,
+    ) -> Result<(), Rejection> {
+        self.evaluate_body(t, q, v, jacobian, out)
+    }
+
+    /// [`Dynamics::evaluate`] compiled with AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn evaluate_avx2(
+        &mut self,
+        t: f64,
+        q: &Vector,
+        v: &Vector,
+        jacobian: bool,
+        out: &mut Evaluation,
+    ) -> Result<(), Rejection> {
+        self.evaluate_body(t, q, v, jacobian, out)
+    }
+
+    /// The body of [`Dynamics::evaluate`].
+    #[inline(always)]
+    fn evaluate_body(
         &mut self,
         t: f64,
         q: &Vector,
@@ -488,6 +581,7 @@ impl Dynamics {
         let mut split = ForceSplit::default();
         let two_flank = self.film.flank == FlankModel::TwoFlank;
         let full = self.variant == Variant::Full;
+        self.flank_sums(phi_in, w_in, q, v);
         for i in 0..PAIRS {
             let p = &self.pairs[i];
             if !p.active {
@@ -512,16 +606,12 @@ impl Dynamics {
                 });
             }
             let w_w = v[i];
-            let cos_bb = g.cos_base_helix();
-            let (sums_d, sums_c) = Self::flank_sums(
-                g,
-                &self.film,
-                &mut self.contact_memo.0[i],
-                phi_p,
-                cos_bb,
-                w_p,
-                w_w,
-            );
+            let sums_d = self.contact_memo.sums.get(2 * i);
+            let sums_c = if two_flank {
+                self.contact_memo.sums.get(2 * i + 1)
+            } else {
+                FlankSums::default()
+            };
             let closing_only = self.film.squeeze_closing_only;
             let fd = film_force_with(&sums_d, eta, g.contact_line_length, hd, rd, closing_only);
             let fc = if two_flank {
@@ -840,6 +930,67 @@ mod tests {
         bits(a.force.as_slice()) == bits(b.force.as_slice())
             && bits(a.d_force_dq.as_slice()) == bits(b.d_force_dq.as_slice())
             && bits(a.d_force_dv.as_slice()) == bits(b.d_force_dv.as_slice())
+    }
+
+    /// The AVX2 copy of the evaluation (selected at run time where the CPU has it) gives the
+    /// portable path's bits: force, Jacobians, diagnostics and rejections, along an idle-case
+    /// trajectory and at perturbed states, for the two-flank and single-film models and for
+    /// the SDOF variant. On a CPU without AVX2 both calls take the portable path.
+    #[test]
+    fn avx2_path_gives_the_portable_bits() {
+        use crate::simulation::{FlankModel, Variant};
+        let x = crate::excitation::IdleExcitation::thesis_case_1();
+        let mut configs = vec![Config::reference().unwrap()];
+        let mut single = Config::reference().unwrap();
+        single.film.flank = FlankModel::SingleFilm;
+        configs.push(single);
+        let mut sdof = Config::reference().unwrap();
+        sdof.variant = Variant::SinglePair(4);
+        configs.push(sdof);
+        for cfg in configs {
+            let mut sim = Simulation::new(cfg).unwrap();
+            sim.initialize(0.0, &x.at(0.0)).unwrap();
+            let mut dispatched = sim.dynamics().clone();
+            let mut portable = sim.dynamics().clone();
+            for k in 0..40 {
+                sim.advance((k + 1) as f64 * 1e-4, &x.at(k as f64 * 1e-4))
+                    .unwrap();
+                let st = *sim.state();
+                dispatched.pinion = sim.dynamics().pinion;
+                dispatched.viscosity = sim.dynamics().viscosity;
+                portable.pinion = dispatched.pinion;
+                portable.viscosity = dispatched.viscosity;
+                let mut q2 = st.q;
+                q2[0] += 2e-6;
+                q2[8] -= 1e-6;
+                let mut v2 = st.v;
+                v2[2] *= 1.05;
+                let states = [
+                    (st.t, st.q, st.v),
+                    (st.t, q2, st.v),
+                    (st.t, st.q, v2),
+                    (st.t + 7e-6, st.q + st.v * 7e-6, st.v),
+                    // A film driven shut: both paths must reject alike.
+                    (st.t, st.q + Vector::from_element(1e-3), st.v),
+                ];
+                for (t, q, v) in states {
+                    for jacobian in [false, true] {
+                        let mut a = Evaluation::default();
+                        let mut b = Evaluation::default();
+                        let ra = dispatched.evaluate(t, &q, &v, jacobian, &mut a);
+                        let rb = portable.evaluate_portable(t, &q, &v, jacobian, &mut b);
+                        assert_eq!(ra, rb, "t = {t}");
+                        if ra.is_ok() {
+                            assert!(same(&a, &b), "t = {t}, jacobian = {jacobian}");
+                            assert_eq!(
+                                format!("{:?}", dispatched.diagnostics),
+                                format!("{:?}", portable.diagnostics)
+                            );
+                        }
+                    }
+                }
+            }
+        }
     }
 
     /// The contact memo changes nothing: evaluations that hit it (same time, other

@@ -197,6 +197,22 @@ struct HotConstants {
     inverse_diagonal_pitch: f64,
 }
 
+/// The constants of [`PairGeometry::for_each_contact`] (see
+/// [`PairGeometry::contact_constants`]); fields as in that function.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ContactConstants {
+    pub phase_to_diagonal: f64,
+    pub inverse_diagonal_pitch: f64,
+    pub diagonal_length: f64,
+    pub diagonal_pitch: f64,
+    pub sin_gamma: f64,
+    pub path_end: f64,
+    pub wheel_path: f64,
+    pub action_length: f64,
+    pub inverse_action_cos_base_helix: f64,
+    pub cos_base_helix: f64,
+}
+
 /// tan α − α.
 fn involute(angle: f64) -> f64 {
     angle.tan() - angle
@@ -559,6 +575,24 @@ impl PairGeometry {
     #[inline]
     pub fn derivation_id(&self) -> u64 {
         self.derivation.0
+    }
+
+    /// The constants [`PairGeometry::for_each_contact`] reads, for evaluating the contacts of
+    /// several flanks at once (`physics::lanes`): the same values, so the same bits.
+    #[inline]
+    pub fn contact_constants(&self) -> ContactConstants {
+        ContactConstants {
+            phase_to_diagonal: self.hot.phase_to_diagonal,
+            inverse_diagonal_pitch: self.hot.inverse_diagonal_pitch,
+            diagonal_length: self.diagonal_length,
+            diagonal_pitch: self.diagonal_pitch,
+            sin_gamma: self.hot.sin_gamma,
+            path_end: self.line_of_action_length,
+            wheel_path: self.hot.wheel_path,
+            action_length: self.hot.action_length,
+            inverse_action_cos_base_helix: self.hot.inverse_action_cos_base_helix,
+            cos_base_helix: self.hot.cos_base_helix,
+        }
     }
 
     /// cos β_b of the base helix angle (precomputed).

@@ -5,5 +5,6 @@ pub mod bearing;
 pub mod drag;
 pub mod dynamics;
 pub mod film;
+pub mod lanes;
 pub mod lubricant;
 pub mod mesh;

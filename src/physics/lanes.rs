@@ -1,0 +1,434 @@
+//! The per-flank work of [`crate::physics::dynamics::Dynamics::evaluate`] as
+//! structure-of-arrays loops across the 14 flanks (7 pairs × drive/coast, padded to 16 lanes),
+//! so that the compiler vectorises them: the contact geometry of eq. 3.10–3.17 of all flanks
+//! at once (lanes = flanks, a loop over the tooth slots) and the sums of eq. 3.19–3.22.
+//!
+//! Bit for bit: every lane performs exactly the floating-point operations of the scalar code
+//! ([`PairGeometry::for_each_contact`], `FlankTeeth::push`, `FlankTeeth::sums` in
+//! `physics::film`) in the same order; teeth slots beyond a lane's count are computed but
+//! selected away (stored as 0, adding +0, which changes no sum that starts from +0). The
+//! kernels are `#[inline(always)]` into `Dynamics::evaluate`, which is compiled twice,
+//! portable and with AVX2 (selected at run time); no FMA, so both give the same bits (Rust
+//! never contracts `a * b + c` by itself).
+//!
+//! [`PairGeometry::for_each_contact`]: crate::physics::mesh::PairGeometry::for_each_contact
+
+use super::film::FlankSums;
+use super::mesh::{ContactConstants, MAX_TEETH};
+
+/// Lanes: flank 2i is the drive flank of pair i, 2i + 1 its coast flank; 14 and 15 are padding.
+pub const LANES: usize = 16;
+
+/// One value per lane.
+pub type Lanes = [f64; LANES];
+
+/// [`ContactConstants`] per lane.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct LaneConstants {
+    pub phase_to_diagonal: Lanes,
+    pub inverse_diagonal_pitch: Lanes,
+    pub diagonal_length: Lanes,
+    pub diagonal_pitch: Lanes,
+    pub sin_gamma: Lanes,
+    pub path_end: Lanes,
+    pub wheel_path: Lanes,
+    pub action_length: Lanes,
+    pub inverse_action_cos_base_helix: Lanes,
+    pub cos_base_helix: Lanes,
+    /// 1 where the pair's pinion is coordinate 0 (the reverse pinion, one body with the 1st
+    /// wheel), 0 where it is the input shaft.
+    pub pinion_is_first_wheel: Lanes,
+}
+
+impl LaneConstants {
+    /// Set lane `l` from one pair's constants.
+    #[inline]
+    pub fn set(&mut self, l: usize, c: &ContactConstants) {
+        self.phase_to_diagonal[l] = c.phase_to_diagonal;
+        self.inverse_diagonal_pitch[l] = c.inverse_diagonal_pitch;
+        self.diagonal_length[l] = c.diagonal_length;
+        self.diagonal_pitch[l] = c.diagonal_pitch;
+        self.sin_gamma[l] = c.sin_gamma;
+        self.path_end[l] = c.path_end;
+        self.wheel_path[l] = c.wheel_path;
+        self.action_length[l] = c.action_length;
+        self.inverse_action_cos_base_helix[l] = c.inverse_action_cos_base_helix;
+        self.cos_base_helix[l] = c.cos_base_helix;
+    }
+}
+
+/// The teeth in contact of every flank (the lane form of `FlankTeeth`): slot k of lane l is
+/// valid when k < `count[l]`, and holds 0 beyond.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct LaneTeeth {
+    /// Teeth in contact (a whole number, as f64).
+    pub count: Lanes,
+    /// At least the largest count (slots from here on hold 0 in every lane).
+    pub slots: usize,
+    pub rho_pinion: [Lanes; MAX_TEETH],
+    pub rho_wheel: [Lanes; MAX_TEETH],
+    pub sqrt_req: [Lanes; MAX_TEETH],
+    /// Σ r_eq ρ_p, Σ r_eq ρ_w, Σ r_eq^{3/2}, Σ r_eq.
+    pub req_rho_p: Lanes,
+    pub req_rho_w: Lanes,
+    pub req_15: Lanes,
+    pub req: Lanes,
+}
+
+/// [`FlankSums`] per lane.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct LaneSums {
+    pub req_u: Lanes,
+    pub req_u_d_wp: Lanes,
+    pub req_u_d_ww: Lanes,
+    pub req_15: Lanes,
+    pub slide: Lanes,
+    pub slide_d_wp: Lanes,
+    pub slide_d_ww: Lanes,
+    pub mean_req: Lanes,
+}
+
+impl LaneSums {
+    /// The sums of lane `l`.
+    #[inline]
+    pub fn get(&self, l: usize) -> FlankSums {
+        FlankSums {
+            req_u: self.req_u[l],
+            req_u_d_wp: self.req_u_d_wp[l],
+            req_u_d_ww: self.req_u_d_ww[l],
+            req_15: self.req_15[l],
+            slide: self.slide[l],
+            slide_d_wp: self.slide_d_wp[l],
+            slide_d_ww: self.slide_d_ww[l],
+            mean_req: self.mean_req[l],
+        }
+    }
+}
+
+/// `floor_at_least_zero` of `physics::mesh` without the integer conversion (which has no
+/// vector form before AVX-512): ⌊x⌋ for x ≥ 0 (−0 gives +0) by rounding with 2⁵², x itself
+/// from 2⁵² on (whole already, and +∞), 0 for x < 0 and NaN. Exact, so equal to the
+/// scalar function for every x.
+#[inline(always)]
+fn floor_at_least_zero(x: f64) -> f64 {
+    const TWO52: f64 = 4_503_599_627_370_496.0;
+    let t = (x + TWO52) - TWO52; // x rounded to a whole number (0 ≤ x < 2⁵²)
+    let t = if t > x { t - 1.0 } else { t };
+    let r = if x < TWO52 { t } else { x };
+    if x >= 0.0 {
+        r
+    } else {
+        0.0
+    }
+}
+
+/// The largest of non-negative lanes (NaN-free), as a short tree.
+#[inline(always)]
+fn lanes_max(x: &Lanes) -> f64 {
+    let mut m = [0.0; 4];
+    for c in 0..LANES / 4 {
+        for j in 0..4 {
+            let y = x[4 * c + j];
+            m[j] = if y > m[j] { y } else { m[j] };
+        }
+    }
+    let a = if m[1] > m[0] { m[1] } else { m[0] };
+    let b = if m[3] > m[2] { m[3] } else { m[2] };
+    if b > a {
+        b
+    } else {
+        a
+    }
+}
+
+/// One tooth of lane `l` at diagonal position `diagonal` (eq. 3.14): the transverse radii of
+/// curvature ρ_p, ρ_w (eq. 3.15, transverse as in `PairGeometry::contacts`), r_eq (eq. 3.17)
+/// and √r_eq — the operations of `PairGeometry::for_each_contact` and `FlankTeeth::push`.
+#[inline(always)]
+fn tooth(c: &LaneConstants, l: usize, diagonal: f64) -> (f64, f64, f64, f64) {
+    // Clamped to the path of contact [0, Z_act].
+    let mut position = diagonal * c.sin_gamma[l];
+    if position < 0.0 {
+        position = 0.0;
+    }
+    if position > c.path_end[l] {
+        position = c.path_end[l];
+    }
+    let rho_wheel = c.wheel_path[l] - position;
+    let rho_pinion = c.action_length[l] - rho_wheel;
+    let r = rho_pinion * rho_wheel * c.inverse_action_cos_base_helix[l];
+    (rho_pinion, rho_wheel, r, r.sqrt())
+}
+
+/// Eq. 3.10–3.17 (the body of `PairGeometry::for_each_contact` and `FlankTeeth::push`) for
+/// every lane at reduced phases `phase` (lanes without a pair: anything).
+#[inline(always)]
+pub fn contacts_body(c: &LaneConstants, phase: &Lanes, t: &mut LaneTeeth) {
+    let mut l_main = [0.0; LANES];
+    let mut offset = [0.0; LANES];
+    let mut total = [0.0; LANES];
+    for l in 0..LANES {
+        let lm = phase[l] * c.phase_to_diagonal[l];
+        let ip = c.inverse_diagonal_pitch[l];
+        let behind = floor_at_least_zero(lm * ip);
+        let in_front = floor_at_least_zero((c.diagonal_length[l] - lm) * ip);
+        // ((behind + in_front).min(6) as i64 + 1).min(6): whole numbers, so exact as f64.
+        let n = (behind + in_front).min(MAX_TEETH as f64) + 1.0;
+        total[l] = n.min(MAX_TEETH as f64);
+        l_main[l] = lm;
+        offset[l] = -behind;
+    }
+    let slots = (lanes_max(&total) as usize).min(MAX_TEETH);
+    let mut req_rho_p = [0.0; LANES];
+    let mut req_rho_w = [0.0; LANES];
+    let mut req_15 = [0.0; LANES];
+    let mut req = [0.0; LANES];
+    for k in 0..slots {
+        let slot = k as f64;
+        for l in 0..LANES {
+            let diagonal = l_main[l] + offset[l] * c.diagonal_pitch[l];
+            offset[l] += 1.0;
+            let (rho_pinion, rho_wheel, r, sr) = tooth(c, l, diagonal);
+            // Dead slots hold 0 (see `sums_body`) and add +0 · 0 = +0, which changes no sum
+            // (a sum from +0 is never −0).
+            let live = slot < total[l];
+            let rho_pinion = if live { rho_pinion } else { 0.0 };
+            let rho_wheel = if live { rho_wheel } else { 0.0 };
+            let r = if live { r } else { 0.0 };
+            let sr = if live { sr } else { 0.0 };
+            req_rho_p[l] += r * rho_pinion;
+            req_rho_w[l] += r * rho_wheel;
+            req_15[l] += r * sr;
+            req[l] += r;
+            t.rho_pinion[k][l] = rho_pinion;
+            t.rho_wheel[k][l] = rho_wheel;
+            t.sqrt_req[k][l] = sr;
+        }
+    }
+    for k in slots..MAX_TEETH {
+        t.rho_pinion[k] = [0.0; LANES];
+        t.rho_wheel[k] = [0.0; LANES];
+        t.sqrt_req[k] = [0.0; LANES];
+    }
+    t.count = total;
+    t.slots = slots;
+    t.req_rho_p = req_rho_p;
+    t.req_rho_w = req_rho_w;
+    t.req_15 = req_15;
+    t.req = req;
+}
+
+/// `FlankTeeth::sums` for every lane at speeds ω_p, ω_w. Slots beyond a lane's count hold 0
+/// (see `contacts_body`, `contacts_one`; initially all 0): their terms are ±0, which
+/// change no sum (a sum from +0 is never −0), so no mask is needed.
+/// The speeds: ω_p = q̇_0 or the input speed `w_in` (see
+/// [`LaneConstants::pinion_is_first_wheel`]), ω_w = q̇_i for the lanes of pair i (`v`: the
+/// first eight coordinates; the padding lanes read q̇_7).
+#[inline(always)]
+pub fn sums_body(c: &LaneConstants, t: &LaneTeeth, w_in: f64, v: &[f64; 8], s: &mut LaneSums) {
+    // Built in registers from v and w_in (not stored lane by lane first: a vector load of
+    // narrower stores just made cannot be forwarded and stalls).
+    let mut wp = [0.0; LANES];
+    let mut ww = [0.0; LANES];
+    for l in 0..LANES {
+        ww[l] = v[l / 2];
+        wp[l] = if c.pinion_is_first_wheel[l] != 0.0 {
+            v[0]
+        } else {
+            w_in
+        };
+    }
+    let cos_bb = &c.cos_base_helix;
+    let mut sp = [0.0; LANES];
+    let mut sw = [0.0; LANES];
+    for k in 0..t.slots.min(MAX_TEETH) {
+        for l in 0..LANES {
+            let rho_p = t.rho_pinion[k][l];
+            let rho_w = t.rho_wheel[k][l];
+            let sr = t.sqrt_req[k][l];
+            let sliding = wp[l] * rho_p - ww[l] * rho_w;
+            let signed_sr = if sliding >= 0.0 { sr } else { -sr };
+            sp[l] += rho_p * signed_sr;
+            sw[l] += rho_w * signed_sr;
+        }
+    }
+    for l in 0..LANES {
+        let cb = cos_bb[l];
+        let req_u_d_wp = 0.5 * cb * t.req_rho_p[l];
+        let req_u_d_ww = 0.5 * cb * t.req_rho_w[l];
+        let slide_d_wp = cb * sp[l];
+        let slide_d_ww = -cb * sw[l];
+        s.req_u[l] = wp[l] * req_u_d_wp + ww[l] * req_u_d_ww;
+        s.req_u_d_wp[l] = req_u_d_wp;
+        s.req_u_d_ww[l] = req_u_d_ww;
+        s.req_15[l] = t.req_15[l];
+        s.slide[l] = (wp[l] * slide_d_wp + ww[l] * slide_d_ww).max(0.0);
+        s.slide_d_wp[l] = slide_d_wp;
+        s.slide_d_ww[l] = slide_d_ww;
+        let n = t.count[l];
+        let mean = t.req[l] / n;
+        s.mean_req[l] = if n > 0.0 { mean } else { 0.0 };
+    }
+}
+
+/// [`contacts_body`] for lane `l` alone (live slots only): the same operations.
+#[inline]
+pub fn contacts_one(c: &LaneConstants, l: usize, phase: f64, t: &mut LaneTeeth) {
+    let lm = phase * c.phase_to_diagonal[l];
+    let ip = c.inverse_diagonal_pitch[l];
+    let behind = floor_at_least_zero(lm * ip);
+    let in_front = floor_at_least_zero((c.diagonal_length[l] - lm) * ip);
+    let total = ((behind + in_front).min(MAX_TEETH as f64) + 1.0).min(MAX_TEETH as f64);
+    let mut offset = -behind;
+    let (mut req_rho_p, mut req_rho_w, mut req_15, mut req) = (0.0, 0.0, 0.0, 0.0);
+    for k in 0..(total as usize).min(MAX_TEETH) {
+        let diagonal = lm + offset * c.diagonal_pitch[l];
+        offset += 1.0;
+        let (rho_pinion, rho_wheel, r, sr) = tooth(c, l, diagonal);
+        req_rho_p += r * rho_pinion;
+        req_rho_w += r * rho_wheel;
+        req_15 += r * sr;
+        req += r;
+        t.rho_pinion[k][l] = rho_pinion;
+        t.rho_wheel[k][l] = rho_wheel;
+        t.sqrt_req[k][l] = sr;
+    }
+    for k in (total as usize).min(MAX_TEETH)..MAX_TEETH {
+        t.rho_pinion[k][l] = 0.0;
+        t.rho_wheel[k][l] = 0.0;
+        t.sqrt_req[k][l] = 0.0;
+    }
+    t.count[l] = total;
+    t.slots = t.slots.max((total as usize).min(MAX_TEETH));
+    t.req_rho_p[l] = req_rho_p;
+    t.req_rho_w[l] = req_rho_w;
+    t.req_15[l] = req_15;
+    t.req[l] = req;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::physics::film::FlankTeeth;
+    use crate::simulation::{Config, PAIRS};
+    use crate::Simulation;
+
+    fn sums_bits(s: &FlankSums) -> [u64; 8] {
+        [
+            s.req_u,
+            s.req_u_d_wp,
+            s.req_u_d_ww,
+            s.req_15,
+            s.slide,
+            s.slide_d_wp,
+            s.slide_d_ww,
+            s.mean_req,
+        ]
+        .map(f64::to_bits)
+    }
+
+    /// The lane kernels give, bit for bit, the scalar `FlankTeeth::at_phase(..).sums(..)` of
+    /// `physics::film` (which the rest of the model and its tests use) for every pair of the
+    /// reference transaxle, at phases across the whole mesh cycle (the ends included), on the
+    /// batched path (all flanks at once) and the one-lane path, for pinion and wheel speeds
+    /// around the idle case (which flip the signs of the sliding velocities of eq. 3.22).
+    #[test]
+    fn lane_kernels_equal_the_scalar_flank_sums_bit_for_bit() {
+        let sim = Simulation::new(Config::reference().unwrap()).unwrap();
+        let pairs = &sim.dynamics().pairs;
+        let mut constants = LaneConstants::default();
+        for (i, p) in pairs.iter().enumerate() {
+            let c = p.geometry.contact_constants();
+            constants.set(2 * i, &c);
+            constants.set(2 * i + 1, &c);
+        }
+        let samples = 997; // not a divisor of any tooth count: phases off the pattern
+        let mut compared = 0;
+        for k in 0..=samples {
+            let fraction = k as f64 / samples as f64;
+            let mut phase = [0.0; LANES];
+            for (i, p) in pairs.iter().enumerate() {
+                let cycle = p.geometry.pinion_mesh_angle;
+                // Drive at the fraction, coast at its mirror; the last sample is just below
+                // the cycle.
+                phase[2 * i] = (fraction * cycle).min(cycle * (1.0 - f64::EPSILON));
+                phase[2 * i + 1] = ((1.0 - fraction) * cycle).min(cycle * (1.0 - f64::EPSILON));
+            }
+            let mut batched = LaneTeeth::default();
+            contacts_body(&constants, &phase, &mut batched);
+            let mut one = LaneTeeth::default();
+            for (l, &ph) in phase.iter().enumerate().take(2 * PAIRS) {
+                contacts_one(&constants, l, ph, &mut one);
+            }
+            for (w_in, scale) in [(84.8, 1.0), (84.8, 1.02), (84.8, 0.97), (-30.0, 1.0)] {
+                let v: [f64; 8] = std::array::from_fn(|i| {
+                    if i < PAIRS {
+                        w_in * pairs[i].geometry.ratio() * scale
+                    } else {
+                        0.0
+                    }
+                });
+                let mut from_batch = LaneSums::default();
+                sums_body(&constants, &batched, w_in, &v, &mut from_batch);
+                let mut from_one = LaneSums::default();
+                sums_body(&constants, &one, w_in, &v, &mut from_one);
+                for (i, p) in pairs.iter().enumerate() {
+                    // The reference pinion is the input shaft for every lane here
+                    // (`pinion_is_first_wheel` = 0).
+                    let g = &p.geometry;
+                    for l in [2 * i, 2 * i + 1] {
+                        let scalar =
+                            FlankTeeth::at_phase(g, phase[l]).sums(g.cos_base_helix(), w_in, v[i]);
+                        let expected = sums_bits(&scalar);
+                        assert_eq!(
+                            sums_bits(&from_batch.get(l)),
+                            expected,
+                            "pair {i} lane {l} phase {}",
+                            phase[l]
+                        );
+                        assert_eq!(
+                            sums_bits(&from_one.get(l)),
+                            expected,
+                            "pair {i} lane {l} (one lane)"
+                        );
+                        compared += 1;
+                    }
+                }
+            }
+        }
+        assert_eq!(compared, (samples + 1) * 4 * 2 * PAIRS);
+    }
+
+    /// The floor of the lanes equals the scalar one for the values that matter and the edges.
+    #[test]
+    fn lane_floor_is_exact() {
+        for x in [
+            0.0,
+            -0.0,
+            0.4,
+            0.5,
+            0.999_999_999_999_9,
+            1.0,
+            1.5,
+            2.5,
+            3.5,
+            7.0 - 1e-15,
+            1e15 + 0.5,
+            4.0e15,
+            4_503_599_627_370_495.5,
+            4_503_599_627_370_496.0,
+            1e300,
+            f64::INFINITY,
+            -1.0,
+            -1e-300,
+            f64::NAN,
+        ] {
+            let expected = if x.is_nan() { 0.0 } else { x.floor().max(0.0) };
+            assert_eq!(
+                floor_at_least_zero(x).to_bits(),
+                expected.to_bits(),
+                "x = {x:e}"
+            );
+        }
+    }
+}
