@@ -17,6 +17,134 @@ pub struct Bearing {
     pub preload: f64,
 }
 
+/// 2^(−r/9) for r = 0 … 8 (starting values of [`ninth_roots`]; Newton corrects their rounding).
+const INVERSE_NINTH_ROOT_OF_POWERS_OF_TWO: [f64; 9] = [
+    1.0,
+    0.925_874_712_287_290_5,
+    0.857_243_982_853_072_8,
+    0.793_700_525_984_099_8,
+    0.734_867_246_137_799_4,
+    0.680_395_000_087_188_5,
+    0.629_960_524_947_436_6,
+    0.583_264_519_788_058_3,
+    0.540_029_869_446_153,
+];
+
+/// x^(1/9) for finite x > 0 (the root of the Hertz law 4.16, x^(10/9) = x · x^(1/9)),
+/// within 1e-15 of the exact root (tested over every binade). Zero, negative or non-finite x
+/// give NaN. One lane of [`ninth_roots`]; a numerical kernel, not an equation of the thesis.
+#[inline(always)]
+pub fn ninth_root(x: f64) -> f64 {
+    ninth_roots([x])[0]
+}
+
+/// x^(1/9) of every lane (see [`ninth_root`]). The eight row roots of one evaluation of the
+/// equations of motion (two rows of four shaft coordinates) are taken together, so that
+/// their Newton steps run as vector operations (the arithmetic after the exponent split is
+/// the same for every lane); eight libm `pow` calls were a fifth of an evaluation.
+///
+/// Method: x = 2^(9k + r) m with m ∈ [1, 2), r ∈ 0 … 8, so x^(1/9) = 2^k z^(1/9) with
+/// z = 2^r m ∈ [1, 512). The inverse root y ≈ z^(−1/9) starts from a degree-4 polynomial in m
+/// (Chebyshev fit of m^(−1/9) on [1, 2], relative error below 1e-5) times 2^(−r/9), and takes
+/// two Newton steps y ← y + y (1 − z y⁹)/9, which need no division and square the relative
+/// error (times 5): 1e-5 → 5e-10 → below rounding. Then z^(1/9) = z y⁸, refined once with
+/// the same residual t = z y⁹: z^(1/9) = z y⁸ t^(−8/9) ≈ z y⁸ (1 − (8/9)(t − 1)).
+/// Subnormal x is scaled by 2^54 first (54 = 6 · 9).
+#[inline(always)]
+pub fn ninth_roots<const L: usize>(x: [f64; L]) -> [f64; L] {
+    let mut z = [1.0; L];
+    let mut m = [1.0; L];
+    let mut seed = [1.0; L];
+    let mut scale = [f64::NAN; L];
+    // Exponent split (integer work, lane by lane).
+    for i in 0..L {
+        let xi = x[i];
+        if !(xi > 0.0 && xi.is_finite()) {
+            continue; // z = m = 1 (a harmless root), scale NaN
+        }
+        let (xi, rescale) = if xi < f64::MIN_POSITIVE {
+            (xi * 18_014_398_509_481_984.0, 1.0 / 64.0) // 2^54, 2^-6
+        } else {
+            (xi, 1.0)
+        };
+        let bits = xi.to_bits();
+        let exponent = ((bits >> 52) & 0x7ff) as i64 - 1023;
+        let mantissa_bits = bits & ((1u64 << 52) - 1);
+        let k = exponent.div_euclid(9);
+        let r = exponent.rem_euclid(9);
+        m[i] = f64::from_bits(mantissa_bits | (1023u64 << 52));
+        // z = 2^r m, exactly.
+        z[i] = f64::from_bits(mantissa_bits | (((1023 + r) as u64) << 52));
+        seed[i] = INVERSE_NINTH_ROOT_OF_POWERS_OF_TWO[r as usize];
+        // 2^k (k ∈ [−119, 113]: a normal power of two).
+        scale[i] = f64::from_bits(((1023 + k) as u64) << 52) * rescale;
+    }
+    // Floating-point work, the same for every lane.
+    let mut y = [0.0; L];
+    for i in 0..L {
+        let mi = m[i];
+        // m^(−1/9) on [1, 2]: Chebyshev fit (monomial form), |relative error| < 1e-5.
+        let poly = 1.202_930_759_148_142
+            + mi * (-0.337_601_549_848_901_1
+                + mi * (0.184_199_376_732_866_74
+                    + mi * (-0.056_745_353_556_015_066 + mi * 0.007_207_456_774_297_788)));
+        y[i] = poly * seed[i];
+    }
+    for _ in 0..2 {
+        for i in 0..L {
+            let y2 = y[i] * y[i];
+            let y4 = y2 * y2;
+            let t = z[i] * (y4 * y4 * y[i]);
+            y[i] += y[i] * (1.0 - t) * (1.0 / 9.0);
+        }
+    }
+    let mut root = [0.0; L];
+    for i in 0..L {
+        let y2 = y[i] * y[i];
+        let y4 = y2 * y2;
+        let y8 = y4 * y4;
+        let t = z[i] * (y8 * y[i]);
+        let w = z[i] * y8;
+        root[i] = (w - w * (8.0 / 9.0) * (t - 1.0)) * scale[i];
+    }
+    root
+}
+
+/// [`Bearing::force`] of `bearings[k]` at displacement `d[k]` for k = 0 … 3 (the four shaft
+/// coordinates of one evaluation of the equations of motion), with the eight row roots taken
+/// in one batch of [`ninth_roots`].
+#[inline(always)]
+pub fn forces4(bearings: [&Bearing; 4], d: [f64; 4]) -> [(f64, f64); 4] {
+    forces::<4, 8>(bearings, d)
+}
+
+/// [`forces4`] for `L` bearings; `R` must be 2 L (the rows).
+#[inline(always)]
+fn forces<const L: usize, const R: usize>(bearings: [&Bearing; L], d: [f64; L]) -> [(f64, f64); L] {
+    const { assert!(R == 2 * L) };
+    let deflections: [[f64; 2]; L] = std::array::from_fn(|k| bearings[k].row_deflections(d[k]));
+    // Rows not in contact take the root of 1 and are zeroed after.
+    let mut arguments = [1.0; R];
+    for k in 0..L {
+        for row in 0..2 {
+            if deflections[k][row] > 0.0 {
+                arguments[2 * k + row] = deflections[k][row];
+            }
+        }
+    }
+    let roots = ninth_roots(arguments);
+    std::array::from_fn(|k| {
+        let mut root = [roots[2 * k], roots[2 * k + 1]];
+        for (r, &deflection) in root.iter_mut().zip(&deflections[k]) {
+            // Deflections are ≥ 0 (clamped), so "not in contact" is `<= 0`.
+            if deflection <= 0.0 {
+                *r = 0.0;
+            }
+        }
+        bearings[k].law_from_rows(d[k], deflections[k], root)
+    })
+}
+
 /// Eq. 4.18 from roller data, converted from Harris's units. Harris's constant (eq. 4.16–4.17)
 /// is for newtons and millimetres: Λ[N] = (l[mm]^(8/9) m cos γ / 1.12e-4) · δ[mm]^(10/9).
 /// With δ[mm] = 1000 δ[m]: K_SI = K_mm · 1000^(10/9) (thesis errata 6).
@@ -101,34 +229,37 @@ impl Bearing {
     /// continuous at the edge of the clearance, with zero slope there.
     /// With preload p (two rows pressed together by p at rest, each following eq. 4.18):
     /// Λ = −K [(p + d)₊^(10/9) − (p − d)₊^(10/9)].
-    #[inline]
+    #[inline(always)]
     pub fn force(&self, d: f64) -> (f64, f64) {
-        let k = self.stiffness;
-        // x^(10/9) = x · x^(1/9): one root per row serves the force and its slope.
-        let ninth = |x: f64| {
-            if x > 0.0 {
-                x.powf(HERTZ_EXPONENT - 1.0)
-            } else {
-                0.0
-            }
-        };
+        forces::<1, 2>([self], [d])[0]
+    }
+
+    /// The deflections of the two rows at displacement d (eq. 4.16, 4.19): (p + d)₊ and
+    /// (p − d)₊ with preload, (|d| − Δ)₊ and 0 with clearance.
+    #[inline(always)]
+    fn row_deflections(&self, d: f64) -> [f64; 2] {
         if self.preload > 0.0 {
-            let a = (self.preload + d).max(0.0);
-            let b = (self.preload - d).max(0.0);
-            let (ra, rb) = (ninth(a), ninth(b));
-            let f = -k * (a * ra - b * rb);
-            let df = -k * HERTZ_EXPONENT * (ra + rb);
-            (f, df)
+            [(self.preload + d).max(0.0), (self.preload - d).max(0.0)]
         } else {
-            let pen = d.abs() - self.clearance;
-            if pen <= 0.0 {
-                (0.0, 0.0)
-            } else {
-                let r = ninth(pen);
-                let f = -d.signum() * k * pen * r;
-                let df = -k * HERTZ_EXPONENT * r;
-                (f, df)
-            }
+            [(d.abs() - self.clearance).max(0.0), 0.0]
+        }
+    }
+
+    /// Λ(d) and dΛ/dd from the row deflections δ and their ninth roots ρ (0 for δ = 0), with
+    /// x^(10/9) = x · x^(1/9): δ^(10/9) = δ ρ, d(δ^(10/9))/dδ = (10/9) ρ.
+    #[inline(always)]
+    fn law_from_rows(&self, d: f64, deflection: [f64; 2], root: [f64; 2]) -> (f64, f64) {
+        let k = self.stiffness;
+        if self.preload > 0.0 {
+            let f = -k * (deflection[0] * root[0] - deflection[1] * root[1]);
+            let df = -k * HERTZ_EXPONENT * (root[0] + root[1]);
+            (f, df)
+        } else if deflection[0] <= 0.0 {
+            (0.0, 0.0)
+        } else {
+            let f = -d.signum() * k * deflection[0] * root[0];
+            let df = -k * HERTZ_EXPONENT * root[0];
+            (f, df)
         }
     }
 
@@ -145,6 +276,82 @@ mod tests {
     /// Hand calculation of eq. 4.18: l = 15 mm, m = 20, γ = 15°:
     /// 15^(8/9) = 11.102, × 20 × cos 15° (0.96593) / 1.12e-4 = 1.9149e6 N/mm^(10/9);
     /// × 1000^(10/9) = 2154.43 → 4.1256e9 N/m^(10/9).
+    /// Relative error of [`ninth_root`] over every binade from the smallest subnormal to the
+    /// largest finite number against cbrt(cbrt(x)) (two roots each within an ulp), and densely
+    /// over the range of bearing penetrations (1e-12 … 1e-3 m) against `powf(1/9)`. (`powf`
+    /// is not the reference at the extremes: 1/9 is not a double, and its rounding times
+    /// |ln x| ≈ 700 costs `powf` about 4e-15 there.)
+    #[test]
+    fn ninth_root_matches_reference_roots_everywhere() {
+        let check = |x: f64, exact: f64| {
+            let err = (ninth_root(x) - exact).abs() / exact;
+            assert!(
+                err < 1e-15,
+                "ninth_root({x:e}) = {:e}, reference {exact:e}",
+                ninth_root(x)
+            );
+        };
+        let mut x = f64::from_bits(1); // smallest subnormal
+        while x.is_finite() {
+            for m in [1.0, 1.000_000_1, 1.25, 1.5, 1.75, 1.999_999_999] {
+                let v = x * m;
+                if v.is_finite() && v > 0.0 {
+                    check(v, v.cbrt().cbrt());
+                }
+            }
+            x *= 2.0;
+        }
+        check(f64::MAX, f64::MAX.cbrt().cbrt());
+        check(f64::MIN_POSITIVE, f64::MIN_POSITIVE.cbrt().cbrt());
+        let n = 200_000;
+        for i in 0..n {
+            let v = 10f64.powf(-12.0 + 9.0 * (i as f64 + 0.5) / n as f64);
+            check(v, v.powf(1.0 / 9.0));
+        }
+        // Exact ninth powers come back within two ulps.
+        for base in [0.5f64, 2.0, 3.0, 1e-3, 7.0] {
+            let v = base.powi(9);
+            assert!(
+                (ninth_root(v) - base).abs() <= 2.0 * f64::EPSILON * base,
+                "{base}"
+            );
+        }
+        for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+            assert!(ninth_root(bad).is_nan(), "{bad}");
+        }
+    }
+
+    /// The batch of four equals four single calls, for both laws and every contact case.
+    #[test]
+    fn batched_forces_equal_single_forces() {
+        let preloaded = Bearing {
+            stiffness: 5.44e8,
+            clearance: 0.0,
+            preload: 5e-6,
+        };
+        let loose = Bearing {
+            stiffness: 5.12e8,
+            clearance: 10e-6,
+            preload: 0.0,
+        };
+        for d in [-2e-5, -6e-6, -5e-6, -1e-6, 0.0, 3e-7, 5e-6, 1.2e-5, 4e-5] {
+            let batch = forces4(
+                [&preloaded, &loose, &preloaded, &loose],
+                [d, d, -d, 2.0 * d],
+            );
+            let single = [
+                preloaded.force(d),
+                loose.force(d),
+                preloaded.force(-d),
+                loose.force(2.0 * d),
+            ];
+            for (b, s) in batch.iter().zip(&single) {
+                assert_eq!(b.0.to_bits(), s.0.to_bits(), "d = {d:e}");
+                assert_eq!(b.1.to_bits(), s.1.to_bits(), "d = {d:e}");
+            }
+        }
+    }
+
     #[test]
     fn harris_units() {
         let k = harris_stiffness(0.015, 20, 15f64.to_radians());

@@ -28,7 +28,7 @@
 //! literally the two minus signs make the bearings push the shaft away. The bearing force used
 //! here is the restoring one (opposite to the displacement), which is what the thesis means.
 
-use super::bearing::Bearing;
+use super::bearing::{forces4, Bearing};
 use super::drag::petrov_coefficient;
 use super::film::{film_force, film_force_with, FilmForce, FlankSums};
 use super::lanes::{self, LaneConstants, LaneSums, LaneTeeth, LANES};
@@ -194,17 +194,6 @@ struct ForceSplit {
     q_friction: [f64; N],
     q_bearing: [f64; N],
     input_reaction_torque: f64,
-}
-
-/// A bearing's restoring force and, if `jacobian`, its slope (else 0, and the slope is not
-/// computed: eq. 4.16–4.21 through [`Bearing::force`]).
-#[inline]
-fn bearing_force_law(bearing: &Bearing, d: f64, jacobian: bool) -> (f64, f64) {
-    if jacobian {
-        bearing.force(d)
-    } else {
-        (bearing.force(d).0, 0.0)
-    }
 }
 
 /// Thesis order index of the coordinate that drives `pair`'s pinion, if it is a coordinate.
@@ -809,24 +798,28 @@ impl Dynamics {
                 pinion_speed: w_p,
             };
         }
-        // Bearings, eq. 4.3–4.6 and 4.16–4.21 (restoring; see module doc).
+        // Bearings, eq. 4.3–4.6 and 4.16–4.21 (restoring; see module doc): the four shaft
+        // coordinates in one batch (bearings a, a, c, c), and a second batch for b, b, d, d
+        // unless the two bearings of each shaft share one law (as in the reference transaxle:
+        // the second force is then the first).
         let mut bearing_force = [0.0; 8];
         if full {
-            for shaft in 0..2 {
-                // The two bearings of a shaft see the same displacement: when their laws are
-                // equal (as in the reference transaxle) the second force is the first.
-                let same_law = self.bearings[2 * shaft] == self.bearings[2 * shaft + 1];
+            let b = &self.bearings;
+            let d = [q[SHAFT0], q[SHAFT0 + 1], q[SHAFT0 + 2], q[SHAFT0 + 3]];
+            let first = forces4([&b[0], &b[0], &b[2], &b[2]], d);
+            let same_law = [b[0] == b[1], b[2] == b[3]];
+            let second = if same_law[0] && same_law[1] {
+                first
+            } else {
+                forces4([&b[1], &b[1], &b[3], &b[3]], d)
+            };
+            for (shaft, &same) in same_law.iter().enumerate() {
                 for dir in 0..2 {
-                    let coord = SHAFT0 + 2 * shaft + dir;
-                    let d = q[coord];
-                    let mut previous = None;
-                    for b in 0..2 {
-                        let k = 2 * shaft + b;
-                        let (f, df) = match previous {
-                            Some(result) if same_law => result,
-                            _ => bearing_force_law(&self.bearings[k], d, jacobian),
-                        };
-                        previous = Some((f, df));
+                    let c = 2 * shaft + dir;
+                    let coord = SHAFT0 + c;
+                    let results = [first[c], if same { first[c] } else { second[c] }];
+                    for (bearing, &(f, df)) in results.iter().enumerate() {
+                        let k = 2 * shaft + bearing;
                         out.force[coord] += f;
                         split.q_bearing[coord] += f;
                         bearing_force[2 * k + dir] = f;
