@@ -196,6 +196,17 @@ struct ForceSplit {
     input_reaction_torque: f64,
 }
 
+/// The phases of eq. 3.6 of a pair's drive flank and of its coast flank (the mirrored mesh
+/// position −φ_p); single-film model: the coast lane is not used (0).
+#[inline(always)]
+fn flank_phases(g: &PairGeometry, angle: f64, two_flank: bool) -> (f64, f64) {
+    if two_flank {
+        g.mirrored_mesh_phases(angle)
+    } else {
+        (g.mesh_phase(angle), 0.0)
+    }
+}
+
 /// Thesis order index of the coordinate that drives `pair`'s pinion, if it is a coordinate.
 #[inline]
 fn pinion_coordinate(p: &PairModel) -> Option<usize> {
@@ -460,13 +471,7 @@ impl Dynamics {
             }
         }
         // Phases of eq. 3.6 (single-film model: the coast lane is not used).
-        let phases = |g: &PairGeometry, angle: f64| {
-            if two_flank {
-                g.mirrored_mesh_phases(angle)
-            } else {
-                (g.mesh_phase(angle), 0.0)
-            }
-        };
+        let phases = |g: &PairGeometry, angle: f64| flank_phases(g, angle, two_flank);
         if missed_pairs > 1 {
             // A new mesh position: all active pairs at once (a recomputation gives what the
             // memo holds, bit for bit).
