@@ -696,6 +696,9 @@ struct DenseLu {
     /// unit diagonal is not stored), U_ij on and above it; row i is row `permutation[i]` of
     /// the factorised matrix. Column storage makes the solve's updates contiguous.
     columns: [[f64; N]; N],
+    /// 1 / U_jj: the back substitution multiplies (its eleven divisions formed one dependent
+    /// chain, a third of the solve).
+    inverse_diagonal: [f64; N],
     permutation: [usize; N],
 }
 
@@ -743,8 +746,10 @@ impl DenseLu {
                 columns[j][i] = x;
             }
         }
+        let inverse_diagonal = std::array::from_fn(|j| 1.0 / columns[j][j]);
         Some(Self {
             columns,
+            inverse_diagonal,
             permutation,
         })
     }
@@ -768,7 +773,7 @@ impl DenseLu {
         // U x = y.
         for (j, column) in self.columns.iter().enumerate().rev() {
             let (rest, solved) = x.split_at_mut(j);
-            let xj = solved[0] / column[j];
+            let xj = solved[0] * self.inverse_diagonal[j];
             solved[0] = xj;
             for (xi, u) in rest.iter_mut().zip(&column[..j]) {
                 *xi -= u * xj;
