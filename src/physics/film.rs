@@ -65,9 +65,8 @@ impl FlankSums {
 
 /// The teeth in contact on one flank at one mesh position with the parts of the sums of
 /// eq. 3.19–3.22 that do not depend on the speeds; [`FlankTeeth::sums`] completes them for
-/// any ω_p, ω_w. The equations of motion keep these between evaluations at the same pinion
-/// angle (every Newton iterate of a substep is evaluated at the same time, so a pair driven
-/// by the input shaft sees the same contacts).
+/// any ω_p, ω_w. This is the scalar form of the sums; the equations of motion use the lane
+/// form of `physics::lanes` (all flanks at once), tested bit for bit against this one.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct FlankTeeth {
     /// Teeth in contact (≤ [`MAX_TEETH`]); the arrays are valid up to here.

@@ -737,8 +737,9 @@ impl PairGeometry {
 
     /// Calls `visit` for each tooth in contact at the reduced phase φ of eq. 3.6, in the
     /// order of [`ContactSet::teeth`] (at most [`MAX_TEETH`] times): the scheme of
-    /// [`PairGeometry::contacts`] (eq. 3.10–3.17) without building the set, for the
-    /// per-substep sums of the film (see `FlankSums::at_phase` in `physics::film`).
+    /// [`PairGeometry::contacts`] (eq. 3.10–3.17) without building the set (the scalar form;
+    /// `physics::lanes` repeats these operations for all flanks at once, tested bit for bit
+    /// against `FlankSums::at_phase` in `physics::film`, which uses this).
     #[inline(always)]
     pub fn for_each_contact(&self, phi: f64, mut visit: impl FnMut(ToothContact)) {
         let sin_gamma = self.hot.sin_gamma;
