@@ -161,6 +161,52 @@ pub fn advance_thesis<S: System>(
             "must be at least 1",
         ));
     }
+    thesis_steps_with(sys, st, t_end, set, stats, true)
+}
+
+/// The steps of [`advance_thesis`] (settings checked), on the AVX2 copy of the loop when
+/// `allow_avx2` and the CPU has it (`false`: the portable copy, for the test that both give
+/// the same bits).
+fn thesis_steps_with<S: System>(
+    sys: &mut S,
+    st: &mut NewmarkState,
+    t_end: f64,
+    set: &ThesisSettings,
+    stats: &mut StepStats,
+    allow_avx2: bool,
+) -> Result<(), SolverError> {
+    #[cfg(target_arch = "x86_64")]
+    if allow_avx2 && std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU supports AVX2 (checked at run time just above).
+        return unsafe { thesis_steps_avx2(sys, st, t_end, set, stats) };
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = allow_avx2;
+    thesis_steps(sys, st, t_end, set, stats)
+}
+
+/// [`thesis_steps`] compiled with AVX2 (no FMA: the same bits as the portable copy).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn thesis_steps_avx2<S: System>(
+    sys: &mut S,
+    st: &mut NewmarkState,
+    t_end: f64,
+    set: &ThesisSettings,
+    stats: &mut StepStats,
+) -> Result<(), SolverError> {
+    thesis_steps(sys, st, t_end, set, stats)
+}
+
+/// The fixed steps of [`advance_thesis`] (settings checked).
+#[inline(always)]
+fn thesis_steps<S: System>(
+    sys: &mut S,
+    st: &mut NewmarkState,
+    t_end: f64,
+    set: &ThesisSettings,
+    stats: &mut StepStats,
+) -> Result<(), SolverError> {
     let model = Model::of(sys);
     let mut eval = Evaluation::default();
     let t_start = st.t;
@@ -175,11 +221,7 @@ pub fn advance_thesis<S: System>(
         if h <= 0.0 {
             return Err(resolution_error(st.t, set.step));
         }
-        let (q, v, a) = thesis_step(sys, &model, st, t_new, h, set, stats, &mut eval)?;
-        st.t = t_new;
-        st.q = q;
-        st.v = v;
-        st.a = a;
+        thesis_step(sys, &model, st, t_new, h, set, stats, &mut eval)?;
         stats.accepted += 1;
         sys.on_accept(st.t, h, &st.q, &st.v, &st.a);
     }
@@ -217,12 +259,47 @@ pub fn advance_adaptive<S: System>(
     set: &AdaptiveSettings,
     stats: &mut StepStats,
 ) -> Result<(), SolverError> {
+    advance_adaptive_with(sys, st, t_end, set, stats, true)
+}
+
+/// [`advance_adaptive`], on the AVX2 copy of the substep loop when `allow_avx2` and the CPU
+/// has it (`false`: the portable copy, for the test that both give the same bits).
+fn advance_adaptive_with<S: System>(
+    sys: &mut S,
+    st: &mut NewmarkState,
+    t_end: f64,
+    set: &AdaptiveSettings,
+    stats: &mut StepStats,
+    allow_avx2: bool,
+) -> Result<(), SolverError> {
     let mut factorization = None;
+    #[cfg(target_arch = "x86_64")]
+    if allow_avx2 && std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU supports AVX2 (checked at run time just above).
+        return unsafe { adaptive_steps_avx2(sys, st, t_end, set, stats, &mut factorization) };
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = allow_avx2;
     adaptive_steps(sys, st, t_end, set, stats, &mut factorization)
+}
+
+/// [`adaptive_steps`] compiled with AVX2 (no FMA: the same bits as the portable copy).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn adaptive_steps_avx2<S: System>(
+    sys: &mut S,
+    st: &mut NewmarkState,
+    t_end: f64,
+    set: &AdaptiveSettings,
+    stats: &mut StepStats,
+    factorization: &mut Option<DenseLu>,
+) -> Result<(), SolverError> {
+    adaptive_steps(sys, st, t_end, set, stats, factorization)
 }
 
 /// The substeps of [`advance_adaptive`]; `factorization` is the factorised iteration matrix
 /// kept from trial to trial.
+#[inline(always)]
 fn adaptive_steps<S: System>(
     sys: &mut S,
     st: &mut NewmarkState,
@@ -254,6 +331,7 @@ fn adaptive_steps<S: System>(
     }
     let model = Model::of(sys);
     let mut eval = Evaluation::default();
+    let mut trial = Trial::default();
     let mut h_proposed = if st.h_next > 0.0 && st.h_next.is_finite() {
         st.h_next
     } else {
@@ -281,15 +359,16 @@ fn adaptive_steps<S: System>(
             stats,
             &mut eval,
             factorization,
+            &mut trial,
         );
         let failure = match outcome {
-            Ok((q, v, a)) => {
-                let error = model.local_error(h, &a, &st.a);
+            Ok(()) => {
+                let error = model.local_error(h, &trial.a, &st.a);
                 if error <= set.tolerance {
                     st.t = t_new;
-                    st.q = q;
-                    st.v = v;
-                    st.a = a;
+                    st.q = trial.q;
+                    st.v = trial.v;
+                    st.a = trial.a;
                     stats.accepted += 1;
                     sys.on_accept(st.t, h, &st.q, &st.v, &st.a);
                     let mut ratio = error_ratio(set.tolerance, error);
@@ -379,47 +458,10 @@ impl Model {
         let scale = (TRAPEZOIDAL_BETA - 1.0 / 6.0) * h * h;
         (self.weighted_norm(&(a_new - a_old)) * scale).abs()
     }
-
-    /// The explicit parts of the Newmark update (section 3.7):
-    /// q̃ = q_n + h v_n + h² (½ − β) a_n, ṽ = v_n + h (1 − γ) a_n; held coordinates keep q_n,
-    /// v_n.
-    fn newmark_explicit_part(&self, st: &NewmarkState, h: f64, beta: f64) -> (Vector, Vector) {
-        let mut q_tilde = st.q;
-        let mut v_tilde = st.v;
-        for i in 0..N {
-            if self.active[i] {
-                q_tilde[i] = st.q[i] + h * st.v[i] + h * h * (0.5 - beta) * st.a[i];
-                v_tilde[i] = st.v[i] + h * (1.0 - GAMMA) * st.a[i];
-            }
-        }
-        (q_tilde, v_tilde)
-    }
-}
-
-impl Model {
-    /// The implicit parts of the Newmark update (section 3.7): q = q̃ + β h² a,
-    /// v = ṽ + γ h a on active coordinates; held ones keep q̃ = q_n, ṽ = v_n bit for bit.
-    fn newmark_implicit_part(
-        &self,
-        q_tilde: &Vector,
-        v_tilde: &Vector,
-        a: &Vector,
-        beta_h2: f64,
-        gamma_h: f64,
-    ) -> (Vector, Vector) {
-        let mut q = *q_tilde;
-        let mut v = *v_tilde;
-        for i in 0..N {
-            if self.active[i] {
-                q[i] += beta_h2 * a[i];
-                v[i] += gamma_h * a[i];
-            }
-        }
-        (q, v)
-    }
 }
 
 /// One evaluation of Q, counted, with non-finite results turned into a rejection.
+#[inline(always)]
 fn evaluate<S: System>(
     sys: &mut S,
     t: f64,
@@ -445,55 +487,109 @@ fn evaluate<S: System>(
 }
 
 /// Whether every value is finite (no early exit, so the check vectorises).
-#[inline]
+#[inline(always)]
 fn all_finite(values: &[f64]) -> bool {
     values.iter().fold(true, |ok, x| ok & x.is_finite())
 }
 
-/// One step of the linear acceleration method iterated to eq. 3.41 (see [`advance_thesis`]).
+/// One step of the linear acceleration method iterated to eq. 3.41 (see [`advance_thesis`]):
+/// on success `st` holds the new (t, q, v, a); on failure it is left as it was.
+///
+/// The Newmark relations of section 3.7, q̃ = q_n + h v_n + h² (½ − β) a_n,
+/// ṽ = v_n + h (1 − γ) a_n, q = q̃ + β h² a, v = ṽ + γ h a (held coordinates keep q_n, v_n
+/// bit for bit), are written out per coordinate in the loops that need them, which keeps the
+/// vectors in registers.
 #[allow(clippy::too_many_arguments)]
+#[inline(always)]
 fn thesis_step<S: System>(
     sys: &mut S,
     model: &Model,
-    st: &NewmarkState,
+    st: &mut NewmarkState,
     t_new: f64,
     h: f64,
     set: &ThesisSettings,
     stats: &mut StepStats,
     eval: &mut Evaluation,
-) -> Result<(Vector, Vector, Vector), SolverError> {
-    let (q_tilde, v_tilde) = model.newmark_explicit_part(st, h, THESIS_BETA);
+) -> Result<(), SolverError> {
     let beta_h2 = THESIS_BETA * h * h;
     let gamma_h = GAMMA * h;
-    // Predictor a⁰ = a_n.
-    let mut a = st.a;
-    let (mut q, mut v) = model.newmark_implicit_part(&q_tilde, &v_tilde, &a, beta_h2, gamma_h);
+    let explicit_q = h * h * (0.5 - THESIS_BETA);
+    let explicit_v = h * (1.0 - GAMMA);
+    // q̃, ṽ and the predictor a⁰ = a_n (held coordinates: q_n, v_n and a = 0 throughout).
+    let mut q_tilde = [0.0; N];
+    let mut v_tilde = [0.0; N];
+    let mut q = Vector::zeros();
+    let mut v = Vector::zeros();
+    for i in 0..N {
+        if model.active[i] {
+            q_tilde[i] = st.q[i] + h * st.v[i] + explicit_q * st.a[i];
+            v_tilde[i] = st.v[i] + explicit_v * st.a[i];
+            q[i] = q_tilde[i] + beta_h2 * st.a[i];
+            v[i] = v_tilde[i] + gamma_h * st.a[i];
+        } else {
+            q_tilde[i] = st.q[i];
+            v_tilde[i] = st.v[i];
+            q[i] = st.q[i];
+            v[i] = st.v[i];
+        }
+    }
+    let mut a = Vector::zeros();
     let mut change = f64::INFINITY;
     for _ in 0..set.max_iterations {
-        evaluate(sys, t_new, &q, &v, false, eval, stats).map_err(|r| SolverError {
-            time: st.t,
-            mesh: r.mesh,
-            cause: format!(
-                "thesis mode: the state at t = {t_new:.9} s was rejected ({}); the fixed step \
-                 h = {h:.3e} s cannot be shortened",
-                r.cause
-            ),
-        })?;
-        a = model.acceleration(&eval.force);
-        let (q_next, v_next) =
-            model.newmark_implicit_part(&q_tilde, &v_tilde, &a, beta_h2, gamma_h);
-        v = v_next;
-        change = model.weighted_norm(&(q_next - q));
-        q = q_next;
+        if let Err(r) = evaluate(sys, t_new, &q, &v, false, eval, stats) {
+            return Err(thesis_rejection(st.t, t_new, h, r));
+        }
+        // a = M⁻¹ Q, q, v from the Newmark relations, and the weighted max norm of the
+        // displacement change (eq. 3.41; NaN if any change is NaN).
+        let mut norm = 0.0_f64;
+        let mut nan = false;
+        for i in 0..N {
+            if model.active[i] {
+                a[i] = eval.force[i] / model.mass[i];
+                let q_next = q_tilde[i] + beta_h2 * a[i];
+                v[i] = v_tilde[i] + gamma_h * a[i];
+                let e = model.weights[i] * (q_next - q[i]).abs();
+                nan |= e.is_nan();
+                norm = norm.max(e);
+                q[i] = q_next;
+            }
+        }
+        change = if nan { f64::NAN } else { norm };
         if change <= set.xi {
-            return Ok((q, v, a));
+            st.t = t_new;
+            st.q = q;
+            st.v = v;
+            st.a = a;
+            return Ok(());
         }
         if !change.is_finite() {
             break;
         }
     }
-    Err(SolverError {
-        time: st.t,
+    Err(thesis_no_convergence(st.t, t_new, change, set))
+}
+
+/// The error of a thesis-mode step whose state the physics rejected.
+#[cold]
+#[inline(never)]
+fn thesis_rejection(t: f64, t_new: f64, h: f64, r: Rejection) -> SolverError {
+    SolverError {
+        time: t,
+        mesh: r.mesh,
+        cause: format!(
+            "thesis mode: the state at t = {t_new:.9} s was rejected ({}); the fixed step \
+             h = {h:.3e} s cannot be shortened",
+            r.cause
+        ),
+    }
+}
+
+/// The error of a thesis-mode step whose iteration of eq. 3.41 did not converge.
+#[cold]
+#[inline(never)]
+fn thesis_no_convergence(t: f64, t_new: f64, change: f64, set: &ThesisSettings) -> SolverError {
+    SolverError {
+        time: t,
         mesh: None,
         cause: format!(
             "thesis mode: the iteration of eq. 3.41 did not converge at t = {t_new:.9} s: \
@@ -501,7 +597,7 @@ fn thesis_step<S: System>(
              (reduce ThesisSettings.step = {:.3e} s)",
             set.xi, set.max_iterations, set.step
         ),
-    })
+    }
 }
 
 /// Why a trial step of production mode was not accepted.
@@ -573,9 +669,21 @@ fn error_ratio(tolerance: f64, error: f64) -> f64 {
     }
 }
 
-/// One trial step of the trapezoidal rule by modified Newton (see [`advance_adaptive`]).
-/// Returns (q_{n+1}, v_{n+1}, a_{n+1}).
+/// The state a trial step reaches: (q_{n+1}, v_{n+1}, a_{n+1}).
+#[derive(Debug, Clone, Copy, Default)]
+struct Trial {
+    q: Vector,
+    v: Vector,
+    a: Vector,
+}
+
+/// One trial step of the trapezoidal rule by modified Newton (see [`advance_adaptive`]);
+/// on success `trial` holds (q_{n+1}, v_{n+1}, a_{n+1}).
+///
+/// The Newmark relations of section 3.7 (as in [`thesis_step`], with β = ¼) are written out
+/// per coordinate and fused with the Newton update and its norms in one loop.
 #[allow(clippy::too_many_arguments)]
+#[inline(always)]
 fn trapezoidal_step<S: System>(
     sys: &mut S,
     model: &Model,
@@ -586,23 +694,40 @@ fn trapezoidal_step<S: System>(
     stats: &mut StepStats,
     eval: &mut Evaluation,
     factorization: &mut Option<DenseLu>,
-) -> Result<(Vector, Vector, Vector), TrialFailure> {
-    let (q_tilde, v_tilde) = model.newmark_explicit_part(st, h, TRAPEZOIDAL_BETA);
+    trial: &mut Trial,
+) -> Result<(), TrialFailure> {
     let beta_h2 = TRAPEZOIDAL_BETA * h * h;
     let gamma_h = GAMMA * h;
+    let explicit_q = h * h * (0.5 - TRAPEZOIDAL_BETA);
+    let explicit_v = h * (1.0 - GAMMA);
     let newton_tolerance = NEWTON_TOLERANCE_FRACTION * set.tolerance;
     // The unknown is a_{n+1} (q and v follow from the Newmark relations): iterating on a
     // avoids recovering it as (q − q̃)/(β h²), which would cancel digits of large q.
-    // Predictor a = a_n.
-    let mut a = st.a;
+    // q̃, ṽ and the predictor a = a_n (held coordinates: q_n, v_n, and a = a_n unchanged).
+    let mut q_tilde = [0.0; N];
+    let mut v_tilde = [0.0; N];
+    let Trial { q, v, a } = trial;
+    *a = st.a;
+    for i in 0..N {
+        if model.active[i] {
+            q_tilde[i] = st.q[i] + h * st.v[i] + explicit_q * st.a[i];
+            v_tilde[i] = st.v[i] + explicit_v * st.a[i];
+            q[i] = q_tilde[i] + beta_h2 * a[i];
+            v[i] = v_tilde[i] + gamma_h * a[i];
+        } else {
+            q_tilde[i] = st.q[i];
+            v_tilde[i] = st.v[i];
+            q[i] = st.q[i];
+            v[i] = st.v[i];
+        }
+    }
     // The iteration matrix of an earlier trial (another h, another state) is kept while the
     // corrections contract fast; it is rebuilt from a fresh Jacobian when they do not.
     let mut refresh = factorization.is_none();
     let mut previous_norm = f64::INFINITY;
     for iteration in 0..set.max_newton {
-        let (q, v) = model.newmark_implicit_part(&q_tilde, &v_tilde, &a, beta_h2, gamma_h);
         let fresh = refresh;
-        evaluate(sys, t_new, &q, &v, fresh, eval, stats).map_err(TrialFailure::Rejected)?;
+        evaluate(sys, t_new, q, v, fresh, eval, stats).map_err(TrialFailure::Rejected)?;
         if fresh {
             *factorization = DenseLu::factor(iteration_matrix(model, eval, beta_h2, gamma_h));
             stats.factorizations += 1;
@@ -619,18 +744,35 @@ fn trapezoidal_step<S: System>(
             }
         }
         lu.solve(&mut correction);
+        // a += Δa, the weighted max norms of Δa and of the evaluated q (NaN if any term is
+        // NaN), and q, v of the new a.
+        let (mut correction_norm, mut q_norm) = (0.0_f64, 0.0_f64);
+        let (mut correction_nan, mut q_nan) = (false, false);
         for i in 0..N {
             if model.active[i] {
                 a[i] += correction[i];
+                let ec = model.weights[i] * correction[i].abs();
+                correction_nan |= ec.is_nan();
+                correction_norm = correction_norm.max(ec);
+                let eq = model.weights[i] * q[i].abs();
+                q_nan |= eq.is_nan();
+                q_norm = q_norm.max(eq);
+                q[i] = q_tilde[i] + beta_h2 * a[i];
+                v[i] = v_tilde[i] + gamma_h * a[i];
             }
         }
         // Size of the correction as a displacement, Δq = β h² Δa, in the weighted metric.
-        let norm = beta_h2 * model.weighted_norm(&correction);
+        let norm = beta_h2
+            * if correction_nan {
+                f64::NAN
+            } else {
+                correction_norm
+            };
         if !norm.is_finite() {
             return Err(TrialFailure::NewtonDiverged);
         }
         // Rounding floor: displacements cannot be resolved below a few ulps.
-        let floor = 16.0 * f64::EPSILON * model.weighted_norm(&q);
+        let floor = 16.0 * f64::EPSILON * if q_nan { f64::NAN } else { q_norm };
         let rate = if iteration > 0 {
             norm / previous_norm
         } else {
@@ -643,8 +785,7 @@ fn trapezoidal_step<S: System>(
             norm
         };
         if remaining <= newton_tolerance.max(floor) {
-            let (q, v) = model.newmark_implicit_part(&q_tilde, &v_tilde, &a, beta_h2, gamma_h);
-            return Ok((q, v, a));
+            return Ok(());
         }
         if iteration > 0 && rate >= 1.0 && fresh {
             return Err(TrialFailure::NewtonDiverged);
@@ -661,6 +802,7 @@ fn trapezoidal_step<S: System>(
 /// because the unknown is the acceleration: β h² S = M − β h² ∂Q/∂q − γ h ∂Q/∂q̇. Held rows
 /// and columns are replaced by the identity.
 /// The matrix is returned row by row, for [`DenseLu`].
+#[inline(always)]
 fn iteration_matrix(model: &Model, eval: &Evaluation, beta_h2: f64, gamma_h: f64) -> [[f64; N]; N] {
     let mut s = [[0.0; N]; N];
     // nalgebra matrices are stored column by column.
@@ -705,6 +847,7 @@ struct DenseLu {
 impl DenseLu {
     /// Factorise `a`; `None` when it is singular (a zero pivot column). Non-finite entries are
     /// not checked here: they make the solution non-finite.
+    #[inline(always)]
     fn factor(mut a: [[f64; N]; N]) -> Option<Self> {
         let mut permutation = [0usize; N];
         for (i, p) in permutation.iter_mut().enumerate() {
@@ -757,6 +900,7 @@ impl DenseLu {
     /// Solve S x = b in place (b becomes x). Column by column (each solved unknown updates
     /// the rows below, then above, it), so the updates are independent of one another rather
     /// than one long chain of dependent additions.
+    #[inline(always)]
     fn solve(&self, b: &mut Vector) {
         let mut x = [0.0; N];
         for (xi, &p) in x.iter_mut().zip(&self.permutation) {
@@ -832,6 +976,147 @@ fn resolution_error(time: f64, h: f64) -> SolverError {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::solver::Matrix;
+
+    /// A nonlinear 11-coordinate system for the solver alone: hardening springs coupled to
+    /// their neighbours, damping, a harmonic drive, a force that jumps when q₀ changes sign
+    /// (contact-count changes in the gearbox) and a rejected region (a film shut), with
+    /// coordinate 9 held.
+    #[derive(Debug, Clone)]
+    struct Oscillators {
+        mass: Vector,
+        active: [bool; N],
+        weights: Vector,
+        accepted: Vec<(u64, u64, u64)>,
+    }
+
+    impl Oscillators {
+        fn new() -> Self {
+            let mut active = [true; N];
+            active[9] = false;
+            Self {
+                mass: Vector::from_fn(|i, _| 1e-3 * (1.0 + 0.7 * i as f64)),
+                active,
+                weights: Vector::from_fn(|i, _| 1.0 + 0.1 * i as f64),
+                accepted: Vec::new(),
+            }
+        }
+    }
+
+    impl System for Oscillators {
+        fn mass(&self) -> &Vector {
+            &self.mass
+        }
+        fn active(&self) -> &[bool; N] {
+            &self.active
+        }
+        fn error_weights(&self) -> &Vector {
+            &self.weights
+        }
+        fn evaluate(
+            &mut self,
+            t: f64,
+            q: &Vector,
+            v: &Vector,
+            jacobian: bool,
+            out: &mut Evaluation,
+        ) -> Result<(), Rejection> {
+            if q[3] > 2e-4 {
+                return Err(Rejection {
+                    mesh: Some(3),
+                    cause: "test: closed",
+                });
+            }
+            out.force = Vector::zeros();
+            if jacobian {
+                out.d_force_dq = Matrix::zeros();
+                out.d_force_dv = Matrix::zeros();
+            }
+            for i in 0..N {
+                let k = 40.0 * (1.0 + i as f64);
+                let k3 = 2e9;
+                let c = 0.02;
+                let left = if i > 0 { q[i - 1] } else { 0.0 };
+                let jump = if i == 1 && q[0] > 0.0 { 0.05 } else { 0.0 };
+                out.force[i] = -k * q[i] - k3 * q[i].powi(3) - c * v[i]
+                    + 15.0 * (left - q[i])
+                    + 0.02 * (900.0 * t + i as f64).sin()
+                    + jump;
+                if jacobian {
+                    out.d_force_dq[(i, i)] = -k - 3.0 * k3 * q[i] * q[i] - 15.0;
+                    if i > 0 {
+                        out.d_force_dq[(i, i - 1)] = 15.0;
+                    }
+                    out.d_force_dv[(i, i)] = -c;
+                }
+            }
+            Ok(())
+        }
+        fn on_accept(&mut self, t: f64, _h: f64, q: &Vector, _v: &Vector, a: &Vector) {
+            self.accepted
+                .push((t.to_bits(), q[4].to_bits(), a[7].to_bits()));
+        }
+    }
+
+    /// The AVX2 copies of the substep loops (selected at run time) give the bits of the
+    /// portable copies: states, counters and every accepted step, in production mode (with
+    /// rejected trials) and thesis mode.
+    #[test]
+    fn avx2_solver_loops_give_the_portable_bits() {
+        let adaptive = AdaptiveSettings {
+            tolerance: 1e-9,
+            min_step: 1e-12,
+            max_step: 5e-5,
+            initial_step: 1e-6,
+            max_newton: 8,
+        };
+        let thesis = ThesisSettings {
+            step: 1e-6,
+            xi: 1e-12,
+            max_iterations: 20,
+        };
+        let run = |allow_avx2: bool, production: bool| {
+            let mut sys = Oscillators::new();
+            let mut q0 = Vector::from_fn(|i, _| 1e-5 * (i as f64 - 4.0));
+            q0[9] = 0.0;
+            let mut st = initial_state(&mut sys, 0.0, q0, Vector::zeros()).unwrap();
+            let mut stats = StepStats::default();
+            for k in 0..40 {
+                let t_end = (k + 1) as f64 * 1e-4;
+                if production {
+                    advance_adaptive_with(
+                        &mut sys, &mut st, t_end, &adaptive, &mut stats, allow_avx2,
+                    )
+                    .unwrap();
+                } else {
+                    thesis_steps_with(&mut sys, &mut st, t_end, &thesis, &mut stats, allow_avx2)
+                        .unwrap();
+                }
+            }
+            (st, stats, sys.accepted)
+        };
+        for production in [true, false] {
+            let (sa, ca, aa) = run(true, production);
+            let (sb, cb, ab) = run(false, production);
+            let bits = |st: &NewmarkState| {
+                let mut b: Vec<u64> = vec![st.t.to_bits(), st.h_next.to_bits()];
+                for x in st.q.iter().chain(st.v.iter()).chain(st.a.iter()) {
+                    b.push(x.to_bits());
+                }
+                b
+            };
+            assert_eq!(bits(&sa), bits(&sb), "production = {production}");
+            assert_eq!(ca, cb, "production = {production}");
+            assert_eq!(aa, ab, "production = {production}");
+            if production {
+                assert!(
+                    ca.rejected > 0,
+                    "the case exercises rejected trials: {ca:?}"
+                );
+            }
+            assert!(sa.q[9] == 0.0 && sa.a[9] == 0.0, "held coordinate moved");
+        }
+    }
 
     /// S x for a row-major matrix.
     fn multiply(s: &[[f64; N]; N], x: &Vector) -> Vector {
