@@ -13,7 +13,9 @@
 //!
 //! Run: `cargo bench --bench accuracy` (prints a table; `-- --json FILE` also writes JSON;
 //! `-- --quick` shortens the window and skips the 0.25 µs check; `-- --sweep` adds a
-//! tolerance / max_step sweep).
+//! tolerance / max_step sweep; `-- --events` prints only where the substeps come from: the
+//! work of production mode with the real and a frozen mesh, at two `max_step` and two
+//! communication steps — a frozen mesh is another model, so that table has no accuracy).
 
 mod support;
 use std::time::Instant;
@@ -117,6 +119,10 @@ fn main() {
         .and_then(|s| s.parse().ok())
         .unwrap_or(if quick { 1 } else { 3 });
     let defaults = Config::reference().expect("reference transaxle").solver;
+    if has("--events") {
+        events_table(settle, window);
+        return;
+    }
 
     let reference_cfg = production(defaults.tolerance / 100.0, defaults.max_step);
     let reference = run(&reference_cfg, settle, window);
@@ -187,6 +193,66 @@ fn main() {
         let text = format!("[\n  {}\n]\n", json.join(",\n  "));
         if let Err(e) = std::fs::write(&path, text) {
             eprintln!("could not write {path}: {e}");
+        }
+    }
+}
+
+/// Where the substeps come from (`--events`): production mode at the default tolerance with
+/// the real mesh and with the mesh frozen (`FilmOptions::frozen_mesh_angle`: no tooth enters or
+/// leaves contact, so the film force has no jumps), `max_step` 5e-5 s and 1e-4 s,
+/// communication steps 1e-4 s and 1e-3 s. Counts over the window; wall time from
+/// initialisation per simulated second.
+fn events_table(settle: f64, window: f64) {
+    println!(
+        "production mode, tol 1e-9 m; counts over {window} s after {settle} s; wall time from \
+         initialisation"
+    );
+    println!(
+        "{:<8} {:>9} {:>10} {:>11} {:>17} {:>19} {:>8}",
+        "mesh",
+        "max_step",
+        "comm.",
+        "substeps/s",
+        "rejected/accepted",
+        "evaluations/substep",
+        "ms/s"
+    );
+    let x = IdleExcitation::thesis_case_1();
+    for frozen in [false, true] {
+        for (max_step, comm) in [(5e-5, 1e-4), (1e-4, 1e-4), (5e-5, 1e-3), (1e-4, 1e-3)] {
+            let mut cfg = Config::reference().expect("reference transaxle");
+            cfg.solver.max_step = max_step;
+            if frozen {
+                cfg.film.frozen_mesh_angle = Some(0.3);
+            }
+            let start = Instant::now();
+            let mut sim = Simulation::new(cfg).expect("simulation");
+            sim.initialize(0.0, &x.at(0.0)).expect("initialize");
+            let n = ((settle + window) / comm).round() as usize;
+            let ns = (settle / comm).round() as usize;
+            let (mut accepted, mut rejected, mut evaluations) = (0u64, 0u64, 0u64);
+            for k in 0..n {
+                let t = k as f64 * comm;
+                sim.advance((k + 1) as f64 * comm, &x.at(t))
+                    .expect("advance");
+                if k >= ns {
+                    let st = sim.stats();
+                    accepted += st.accepted;
+                    rejected += st.rejected;
+                    evaluations += st.evaluations;
+                }
+            }
+            let wall = start.elapsed().as_secs_f64() / (settle + window);
+            println!(
+                "{:<8} {:>9.0e} {:>10.0e} {:>11.0} {:>17.3} {:>19.2} {:>8.1}",
+                if frozen { "frozen" } else { "real" },
+                max_step,
+                comm,
+                accepted as f64 / window,
+                rejected as f64 / accepted as f64,
+                evaluations as f64 / accepted as f64,
+                wall * 1e3
+            );
         }
     }
 }
