@@ -106,6 +106,12 @@ for r in fmu["results"]:
                  f"{r['ms_per_simulated_second']:.1f} ms/s",
                  f"outside doStep {pct(r['outside_do_step_share'])}; ΔRMS {pct(r['max_rel_dev_rms'])}, Δmin h {pct(r['max_rel_dev_min_film'])}",
                  "scripts/bench_fmu.py"))
+c = fmu.get("python_side_costs")
+if c:
+    rows.append(("Python side of one FMU step, raw loop (set + get + timer + copy)",
+                 f"{c['raw_step_overhead_us']:.2f} µs",
+                 f"ctypes fmi2SetReal {c['raw_set_real_us']:.2f} µs, fmi2GetReal {c['raw_get_real_us']:.2f} µs; fmpy's setReal {c['fmpy_set_real_us']:.2f} µs, getReal {c['fmpy_get_real_us']:.2f} µs",
+                 "scripts/bench_fmu.py"))
 for r in master["results"]:
     rows.append((f"FMU via compiled master (fmi crate): {r['step']:g} s steps",
                  f"{r['ms_per_simulated_second']:.1f} ms/s",

@@ -208,6 +208,102 @@ class Fmu:
         return clock() - start, in_do_step
 
 
+def python_side_costs(fmu: Fmu, calls: int = 200_000) -> dict:
+    """What one communication step costs the Python master besides fmi2DoStep, call by call
+    [µs per call, median of 5 batches of `calls`]: the raw loop's ctypes ``fmi2SetReal`` (5
+    inputs) and ``fmi2GetReal`` (14 outputs), its timer pair around doStep, its copy of the
+    outputs into the result array; and fmpy's own ``setReal``/``getReal``. Measured on an
+    initialised slave between steps (the FMU's own share of a set + get is what the compiled
+    master measures: ~0.2 µs per step)."""
+    import ctypes
+    from fmpy.fmi2 import FMU2Slave
+
+    slave = FMU2Slave(guid=fmu.md.guid, unzipDirectory=fmu.unzipdir,
+                      modelIdentifier=fmu.md.coSimulation.modelIdentifier,
+                      instanceName="bench-calls")
+    slave.instantiate(loggingOn=False)
+    try:
+        slave.setupExperiment(startTime=0.0)
+        slave.enterInitializationMode()
+        inputs = [fmu.vr[n] for n in ("input_shaft.angle", "input_shaft.speed",
+                                      "input_shaft.acceleration", "input_shaft.jerk",
+                                      "oil_temperature")]
+        outputs = ([fmu.vr[f"wheel[{i}].acceleration"] for i in range(1, PAIRS + 1)]
+                   + [fmu.vr[f"mesh[{i}].min_film_thickness"] for i in range(1, PAIRS + 1)])
+        a, w, al, j = excitation(np.zeros(1))
+        row = [float(a[0]), float(w[0]), float(al[0]), float(j[0]), OIL_TEMPERATURE]
+        slave.setReal(inputs, row)
+        slave.exitInitializationMode()
+        functions = slave._functions  # the ctypes functions fmpy loaded (fmpy 0.3)
+        set_real, get_real = functions["fmi2SetReal"], functions["fmi2GetReal"]
+        c = slave.component
+        in_vr = (ctypes.c_uint * len(inputs))(*inputs)
+        out_vr = (ctypes.c_uint * len(outputs))(*outputs)
+        n_in, n_out = len(inputs), len(outputs)
+        in_row = (ctypes.c_double * n_in)(*row)
+        out = (ctypes.c_double * n_out)()
+        out_view = np.frombuffer(out, dtype=np.float64)
+        values = np.empty((calls, n_out))
+        clock = time.perf_counter
+
+        def raw_set():
+            for _ in range(calls):
+                set_real(c, in_vr, n_in, in_row)
+
+        def raw_get():
+            for _ in range(calls):
+                get_real(c, out_vr, n_out, out)
+
+        def timer_pair():
+            for _ in range(calls):
+                t0 = clock()
+                _ = clock() - t0
+
+        def copy_row():
+            for k in range(calls):
+                values[k] = out_view
+
+        def empty_loop():
+            for _ in range(calls):
+                pass
+
+        def fmpy_set():
+            for _ in range(calls // 10):
+                slave.setReal(inputs, row)
+
+        def fmpy_get():
+            for _ in range(calls // 10):
+                slave.getReal(outputs)
+
+        def per_call(f, n=calls):
+            batches = []
+            for _ in range(5):
+                start = clock()
+                f()
+                batches.append((clock() - start) / n * 1e6)
+            return statistics.median(batches)
+
+        loop = per_call(empty_loop)
+        costs = {
+            "empty_loop_iteration_us": loop,
+            "raw_set_real_us": per_call(raw_set) - loop,
+            "raw_get_real_us": per_call(raw_get) - loop,
+            "timer_pair_us": per_call(timer_pair) - loop,
+            "copy_outputs_us": per_call(copy_row) - loop,
+            "fmpy_set_real_us": per_call(fmpy_set, calls // 10) - loop,
+            "fmpy_get_real_us": per_call(fmpy_get, calls // 10) - loop,
+        }
+        costs["raw_step_overhead_us"] = (costs["raw_set_real_us"] + costs["raw_get_real_us"]
+                                         + costs["timer_pair_us"] + costs["copy_outputs_us"]
+                                         + loop)
+        return costs
+    finally:
+        try:
+            slave.terminate()
+        finally:
+            slave.freeInstance()
+
+
 def accuracy(rms, min_film, reference: Run, step: float | None = None) -> tuple[float, float]:
     """Largest relative deviation over the pairs of (RMS acceleration, minimum film) from the
     reference, whose RMS is sampled at the same communication points (every `step`)."""
@@ -275,6 +371,7 @@ def main(argv=None) -> int:
 
     fmu = Fmu(args.fmu)
     reference, results = benchmark(fmu, args.settle, args.window, args.repeats)
+    costs = python_side_costs(fmu)
     print(f"# FMU through fmpy: {args.fmu}")
     print(f"# machine: {machine()}")
     print(f"# case: 11-DOF idle, reference transaxle, 810 rpm, 39.4 °C; {args.settle} s "
@@ -288,8 +385,20 @@ def main(argv=None) -> int:
               f"{r['ms_in_do_step_per_simulated_second']:>10.1f} "
               f"{100 * r['outside_do_step_share']:>7.1f}% "
               f"{100 * r['max_rel_dev_rms']:>8.3f}% {100 * r['max_rel_dev_min_film']:>9.3f}%")
+    raw = [r for r in results if r["loop"] == "raw" and r["communication_step_s"] == 1e-4]
+    print(f"# Python side of one step, µs per call (raw loop): fmi2SetReal "
+          f"{costs['raw_set_real_us']:.2f}, fmi2GetReal {costs['raw_get_real_us']:.2f}, timer "
+          f"pair {costs['timer_pair_us']:.2f}, output copy {costs['copy_outputs_us']:.2f}, loop "
+          f"{costs['empty_loop_iteration_us']:.2f}: {costs['raw_step_overhead_us']:.2f} per step; "
+          f"fmpy's setReal {costs['fmpy_set_real_us']:.2f}, getReal "
+          f"{costs['fmpy_get_real_us']:.2f}")
+    if raw:
+        do_step_us = raw[0]["ms_in_do_step_per_simulated_second"] * 1e-3 / 1e4 * 1e6
+        print(f"# at 1e-4 s steps a doStep takes {do_step_us:.2f} µs; under 10 % outside would "
+              f"need a doStep of at least {9 * costs['raw_step_overhead_us']:.1f} µs")
     if args.json:
         args.json.write_text(json.dumps({"machine": machine(), "settle_s": args.settle,
+                                         "python_side_costs": costs,
                                          "window_s": args.window, "repeats": args.repeats,
                                          "reference_ms_per_simulated_second":
                                              reference.ms_per_simulated_second,
