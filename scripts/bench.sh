@@ -90,14 +90,28 @@ peer = json.loads((out / "peer.json").read_text())
 def pct(x):
     return f"{100 * x:.2f} %"
 
+accuracy_rows = json.loads((out / "accuracy.json").read_text())
+
+def mode_accuracy(prefix):
+    """The accuracy bench's deviations of the same configuration (criterion times it
+    settled; the accuracy bench runs it in this same bench.sh run)."""
+    for r in accuracy_rows:
+        if r["case"].startswith(prefix):
+            return (f"ΔRMS {pct(r['max_rel_dev_rms'])}, Δmin h {pct(r['max_rel_dev_min_film'])} "
+                    "(same configuration, accuracy bench)")
+    return "accuracy: see the accuracy bench"
+
+production_accuracy = mode_accuracy("production (default")
+thesis_accuracy = mode_accuracy("thesis mode, h = 1 µs")
 rows = []
 rows.append(("One force + Jacobian evaluation, 11 DOF", f"{crit('evaluate/force_and_jacobian_11dof'):.0f} ns", "", "cargo bench --bench hot_path"))
 rows.append(("One force evaluation, 11 DOF", f"{crit('evaluate/force_only_11dof'):.0f} ns", "", "cargo bench --bench hot_path"))
-rows.append(("One substep, production mode", f"{crit('substep/production'):.0f} ns", "", "cargo bench --bench hot_path"))
-rows.append(("One substep, thesis mode (1 µs)", f"{crit('substep/thesis_1us'):.0f} ns", "target ≤ 200 ns", "cargo bench --bench hot_path"))
-rows.append(("Production mode, per simulated second", f"{crit('per_simulated_second/production') / 1e6:.1f} ms", "target ≤ 20 ms", "cargo bench --bench hot_path"))
-rows.append(("Thesis mode 1 µs, per simulated second", f"{crit('per_simulated_second/thesis_1us') / 1e6:.0f} ms", "", "cargo bench --bench hot_path"))
-for r in json.loads((out / "accuracy.json").read_text()):
+rows.append(("One force evaluation at the same time (Newton iterate)", f"{crit('evaluate/force_only_11dof_same_time'):.0f} ns", "", "cargo bench --bench hot_path"))
+rows.append(("One substep, production mode", f"{crit('substep/production'):.0f} ns", production_accuracy, "cargo bench --bench hot_path"))
+rows.append(("One substep, thesis mode (1 µs)", f"{crit('substep/thesis_1us'):.0f} ns", "target ≤ 200 ns; " + thesis_accuracy, "cargo bench --bench hot_path"))
+rows.append(("Production mode, per simulated second", f"{crit('per_simulated_second/production') / 1e6:.1f} ms", "target ≤ 20 ms; " + production_accuracy, "cargo bench --bench hot_path"))
+rows.append(("Thesis mode 1 µs, per simulated second", f"{crit('per_simulated_second/thesis_1us') / 1e6:.0f} ms", thesis_accuracy, "cargo bench --bench hot_path"))
+for r in accuracy_rows:
     rows.append((f"Library: {r['case']}", f"{r['ms_per_simulated_second']:.1f} ms/s",
                  f"ΔRMS {pct(r['max_rel_dev_rms'])}, Δmin h {pct(r['max_rel_dev_min_film'])}",
                  "cargo bench --bench accuracy"))
