@@ -112,6 +112,29 @@ class Fmu:
         self.md = read_model_description(str(path))
         self.unzipdir = extract(str(path))
         self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
+        #: Value references of the inputs a master sets and the outputs it reads per step.
+        self.inputs = [self.vr[n] for n in ("input_shaft.angle", "input_shaft.speed",
+                                            "input_shaft.acceleration", "input_shaft.jerk",
+                                            "oil_temperature")]
+        self.outputs = ([self.vr[f"wheel[{i}].acceleration"] for i in range(1, PAIRS + 1)]
+                        + [self.vr[f"mesh[{i}].min_film_thickness"]
+                           for i in range(1, PAIRS + 1)])
+
+    def slave(self, name: str):
+        """A fresh FMU2Slave, instantiated, set up at t = 0 and in initialisation mode."""
+        from fmpy.fmi2 import FMU2Slave
+
+        slave = FMU2Slave(guid=self.md.guid, unzipDirectory=self.unzipdir,
+                          modelIdentifier=self.md.coSimulation.modelIdentifier,
+                          instanceName=name)
+        slave.instantiate(loggingOn=False)
+        try:
+            slave.setupExperiment(startTime=0.0)
+            slave.enterInitializationMode()
+        except BaseException:
+            slave.freeInstance()
+            raise
+        return slave
 
     def run(self, step: float, settle: float, window: float, tolerance: float | None = None,
             label: str = "", loop: str = "fmpy") -> Run:
@@ -119,22 +142,11 @@ class Fmu:
         ctypes arrays at every call, and checks every status in Python); "raw": the same
         three FMI calls through the ctypes functions fmpy loaded, on arrays allocated once
         (what a master written for speed does)."""
-        from fmpy.fmi2 import FMU2Slave
-
-        slave = FMU2Slave(guid=self.md.guid, unzipDirectory=self.unzipdir,
-                          modelIdentifier=self.md.coSimulation.modelIdentifier,
-                          instanceName="bench")
-        slave.instantiate(loggingOn=False)
+        slave = self.slave("bench")
         try:
-            slave.setupExperiment(startTime=0.0)
-            slave.enterInitializationMode()
             if tolerance is not None:
                 slave.setReal([self.vr["solver.tolerance"]], [tolerance])
-            inputs = [self.vr[n] for n in ("input_shaft.angle", "input_shaft.speed",
-                                           "input_shaft.acceleration", "input_shaft.jerk",
-                                           "oil_temperature")]
-            outputs = ([self.vr[f"wheel[{i}].acceleration"] for i in range(1, PAIRS + 1)]
-                       + [self.vr[f"mesh[{i}].min_film_thickness"] for i in range(1, PAIRS + 1)])
+            inputs, outputs = self.inputs, self.outputs
             n = int(round((settle + window) / step))
             times = np.arange(n + 1) * step
             a, w, al, j = excitation(times)
@@ -216,20 +228,10 @@ def python_side_costs(fmu: Fmu, calls: int = 200_000) -> dict:
     initialised slave between steps (the FMU's own share of a set + get is what the compiled
     master measures: ~0.2 µs per step)."""
     import ctypes
-    from fmpy.fmi2 import FMU2Slave
 
-    slave = FMU2Slave(guid=fmu.md.guid, unzipDirectory=fmu.unzipdir,
-                      modelIdentifier=fmu.md.coSimulation.modelIdentifier,
-                      instanceName="bench-calls")
-    slave.instantiate(loggingOn=False)
+    slave = fmu.slave("bench-calls")
     try:
-        slave.setupExperiment(startTime=0.0)
-        slave.enterInitializationMode()
-        inputs = [fmu.vr[n] for n in ("input_shaft.angle", "input_shaft.speed",
-                                      "input_shaft.acceleration", "input_shaft.jerk",
-                                      "oil_temperature")]
-        outputs = ([fmu.vr[f"wheel[{i}].acceleration"] for i in range(1, PAIRS + 1)]
-                   + [fmu.vr[f"mesh[{i}].min_film_thickness"] for i in range(1, PAIRS + 1)])
+        inputs, outputs = fmu.inputs, fmu.outputs
         a, w, al, j = excitation(np.zeros(1))
         row = [float(a[0]), float(w[0]), float(al[0]), float(j[0]), OIL_TEMPERATURE]
         slave.setReal(inputs, row)
