@@ -14,8 +14,10 @@
 //! Run: `cargo bench --bench accuracy` (prints a table; `-- --json FILE` also writes JSON;
 //! `-- --quick` shortens the window and skips the 0.25 µs check; `-- --sweep` adds a
 //! tolerance / max_step sweep; `-- --events` prints only where the substeps come from: the
-//! work of production mode with the real and a frozen mesh, at two `max_step` and two
-//! communication steps — a frozen mesh is another model, so that table has no accuracy).
+//! work of production mode with the real mesh (with the jump correction, and "plain"
+//! without it) and a frozen mesh, at two `max_step` and two communication steps — a frozen
+//! mesh is another model, so that table has no accuracy). The reference steps without the
+//! jump correction, so the default case is checked against a run that does not use it.
 
 mod support;
 use std::time::Instant;
@@ -124,7 +126,10 @@ fn main() {
         return;
     }
 
-    let reference_cfg = production(defaults.tolerance / 100.0, defaults.max_step);
+    // The reference steps the film-force jumps with substeps (no jump correction), so that the
+    // correction is checked against a reference that does not use it.
+    let mut reference_cfg = production(defaults.tolerance / 100.0, defaults.max_step);
+    reference_cfg.solver.jump_correction = false;
     let reference = run(&reference_cfg, settle, window);
 
     let mut cases: Vec<(String, Config)> = vec![
@@ -135,6 +140,11 @@ fn main() {
             ),
             Config::reference().expect("reference transaxle"),
         ),
+        ("production, jump correction off".to_string(), {
+            let mut cfg = Config::reference().expect("reference transaxle");
+            cfg.solver.jump_correction = false;
+            cfg
+        }),
         ("thesis mode, h = 1 µs".to_string(), thesis(1e-6, 1e-9)),
     ];
     if !quick {
@@ -198,7 +208,7 @@ fn main() {
 }
 
 /// Where the substeps come from (`--events`): production mode at the default tolerance with
-/// the real mesh and with the mesh frozen (`FilmOptions::frozen_mesh_angle`: no tooth enters or
+/// the real mesh (with the jump correction, and without it: "plain") and with the mesh frozen (`FilmOptions::frozen_mesh_angle`: no tooth enters or
 /// leaves contact, so the film force has no jumps), `max_step` 5e-5 s and 1e-4 s,
 /// communication steps 1e-4 s and 1e-3 s. Counts over the window; wall time from
 /// initialisation per simulated second.
@@ -218,10 +228,16 @@ fn events_table(settle: f64, window: f64) {
         "ms/s"
     );
     let x = IdleExcitation::thesis_case_1();
-    for frozen in [false, true] {
+    // The real mesh with and without the jump correction, and the frozen one (no jumps).
+    for (mesh, frozen, jump_correction) in [
+        ("real", false, true),
+        ("plain", false, false),
+        ("frozen", true, true),
+    ] {
         for (max_step, comm) in [(5e-5, 1e-4), (1e-4, 1e-4), (5e-5, 1e-3), (1e-4, 1e-3)] {
             let mut cfg = Config::reference().expect("reference transaxle");
             cfg.solver.max_step = max_step;
+            cfg.solver.jump_correction = jump_correction;
             if frozen {
                 cfg.film.frozen_mesh_angle = Some(0.3);
             }
@@ -245,7 +261,7 @@ fn events_table(settle: f64, window: f64) {
             let wall = start.elapsed().as_secs_f64() / (settle + window);
             println!(
                 "{:<8} {:>9.0e} {:>10.0e} {:>11.0} {:>17.3} {:>19.2} {:>8.1}",
-                if frozen { "frozen" } else { "real" },
+                mesh,
                 max_step,
                 comm,
                 accepted as f64 / window,

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="IdleRattle" guid="{a44d9c58-db60-8a8d-2f3e-cae59a7308d6}" description="Lubricated idle gear rattle of a seven-speed front-wheel-drive manual transaxle: 11-DOF tribo-dynamic model (seven loose wheels with hydrodynamic flank films and Petrov bore drag, lateral motion of both output shafts on tapered roller bearings), driven by the input-shaft motion and the oil temperature" version="0.1.0" generationTool="IdleRattle fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="IdleRattle" guid="{9eeacff1-fddd-a88d-0025-cf37a314b0f5}" description="Lubricated idle gear rattle of a seven-speed front-wheel-drive manual transaxle: 11-DOF tribo-dynamic model (seven loose wheels with hydrodynamic flank films and Petrov bore drag, lateral motion of both output shafts on tapered roller bearings), driven by the input-shaft motion and the oil temperature" version="0.1.0" generationTool="IdleRattle fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="IdleRattle" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -692,6 +692,10 @@
     <!-- index 153 -->
     <ScalarVariable name="eigen.frequency[12]" valueReference="152" description="Undamped natural frequency of the linearised 12-DOF model at the initial operating point, ascending (section 4.5) (mode 12)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="Hz"/>
+    </ScalarVariable>
+    <!-- index 154 -->
+    <ScalarVariable name="solver.jump_correction" valueReference="153" description="Adaptive solver: integrate the film-force jumps of teeth entering and leaving contact on the input-driven pairs exactly instead of resolving them with substeps (false: the plain trapezoidal rule; README &quot;Jump correction&quot;)" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="true"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

@@ -137,15 +137,18 @@ class Fmu:
         return slave
 
     def run(self, step: float, settle: float, window: float, tolerance: float | None = None,
-            label: str = "", loop: str = "fmpy") -> Run:
+            label: str = "", loop: str = "fmpy", jump_correction: bool | None = None) -> Run:
         """One run. `loop` = "fmpy": FMU2Slave.setReal / doStep / getReal (fmpy builds the
         ctypes arrays at every call, and checks every status in Python); "raw": the same
         three FMI calls through the ctypes functions fmpy loaded, on arrays allocated once
-        (what a master written for speed does)."""
+        (what a master written for speed does). `jump_correction`: set
+        `solver.jump_correction` (None: the FMU's default, on)."""
         slave = self.slave("bench")
         try:
             if tolerance is not None:
                 slave.setReal([self.vr["solver.tolerance"]], [tolerance])
+            if jump_correction is not None:
+                slave.setBoolean([self.vr["solver.jump_correction"]], [jump_correction])
             inputs, outputs = self.inputs, self.outputs
             n = int(round((settle + window) / step))
             times = np.arange(n + 1) * step
@@ -306,6 +309,14 @@ def python_side_costs(fmu: Fmu, calls: int = 200_000) -> dict:
             slave.freeInstance()
 
 
+def reference_run(fmu: "Fmu", settle: float, window: float) -> Run:
+    """The converged reference: production mode at REFERENCE_TOLERANCE, 1e-4 s steps, with
+    the plain trapezoidal rule (no jump correction), so that the default, which uses the
+    correction, is checked against a run that does not."""
+    return fmu.run(1e-4, settle, window, REFERENCE_TOLERANCE, "reference", "raw",
+                   jump_correction=False)
+
+
 def accuracy(rms, min_film, reference: Run, step: float | None = None) -> tuple[float, float]:
     """Largest relative deviation over the pairs of (RMS acceleration, minimum film) from the
     reference, whose RMS is sampled at the same communication points (every `step`)."""
@@ -339,7 +350,7 @@ def median_run(fmu: Fmu, step: float, settle: float, window: float, repeats: int
 def benchmark(fmu: Fmu, settle: float, window: float, repeats: int,
               steps=(1e-4, 1e-3), loops=("fmpy", "raw")) -> tuple[Run, list[dict]]:
     """The reference and every (step, loop) case; a list of result rows."""
-    reference = fmu.run(1e-4, settle, window, REFERENCE_TOLERANCE, "reference", "raw")
+    reference = reference_run(fmu, settle, window)
     results = []
     for step in steps:
         for loop in loops:

@@ -357,8 +357,7 @@ def main(argv=None) -> int:
     g = Gearbox()
     g.check_against_cli()
     fmu = bench_fmu.Fmu(args.fmu)
-    reference = fmu.run(1e-4, args.settle, args.window, bench_fmu.REFERENCE_TOLERANCE,
-                        "reference", "raw")
+    reference = bench_fmu.reference_run(fmu, args.settle, args.window)
     fmu_run, _ = bench_fmu.median_run(fmu, 1e-4, args.settle, args.window, args.repeats,
                                       label="FMU production (defaults), 1e-4 s, raw loop",
                                       loop="raw")

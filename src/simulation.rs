@@ -8,7 +8,9 @@ use crate::physics::bearing::Bearing;
 use crate::physics::dynamics::{Diagnostics, Dynamics, PinionMotion, PinionSource, SHAFT0};
 use crate::physics::lubricant::ViscosityLaw;
 use crate::physics::mesh::TransmissionGeometry;
-use crate::solver::{newmark, Evaluation, NewmarkState, Rejection, StepStats, System, Vector, N};
+use crate::solver::{
+    newmark, Evaluation, Jumps, NewmarkState, Rejection, StepStats, System, Vector, N,
+};
 use crate::transmission::TransmissionDef;
 
 /// Number of gear pairs (thesis order 1st..6th, reverse).
@@ -123,6 +125,11 @@ pub struct SolverSettings {
     pub min_step: f64,
     /// Largest substep production mode may take [s].
     pub max_step: f64,
+    /// Production mode: integrate the film-force jumps of teeth entering and leaving contact
+    /// on the input-driven pairs exactly (`Dynamics::jump_times`) instead of resolving them
+    /// with substeps (default `true`; a departure from the thesis's Newmark scheme, see
+    /// README "Jump correction").
+    pub jump_correction: bool,
 }
 
 impl Default for SolverSettings {
@@ -133,6 +140,7 @@ impl Default for SolverSettings {
             tolerance: 1e-9,
             min_step: 1e-10,
             max_step: 5e-5,
+            jump_correction: true,
         }
     }
 }
@@ -380,6 +388,12 @@ impl System for Stepper<'_> {
         out: &mut Evaluation,
     ) -> Result<(), Rejection> {
         self.dynamics.evaluate(t, q, v, jacobian, out)
+    }
+    fn jump_times(&mut self, t0: f64, t1: f64, jumps: &mut Jumps) -> bool {
+        self.dynamics.jump_times(t0, t1, jumps)
+    }
+    fn jump_forces(&mut self, q: &Vector, v: &Vector, jumps: &mut Jumps) {
+        self.dynamics.jump_forces(q, v, jumps)
     }
     fn on_accept(&mut self, t: f64, h: f64, q: &Vector, v: &Vector, _a: &Vector) {
         if self.tracker.energy.enabled {
@@ -836,6 +850,7 @@ impl Simulation {
                     max_step: settings.max_step,
                     initial_step: settings.max_step.min(1e-6),
                     max_newton: 8,
+                    jump_correction: settings.jump_correction,
                 },
                 &mut self.stats,
             ),

@@ -716,6 +716,12 @@ fn start_values_and_effective_clearances() {
         OK
     );
     assert_eq!(b, fmi2True);
+    let mut b = 0;
+    assert_eq!(
+        unsafe { fmi2GetBoolean(f.c, &vr("solver.jump_correction"), 1, &mut b) },
+        OK
+    );
+    assert_eq!(b, fmi2True);
     let mut s: fmi2String = null();
     assert_eq!(
         unsafe { fmi2GetString(f.c, &vr("transmission_file"), 1, &mut s) },

@@ -2,9 +2,12 @@
 //! ±10 % and more, but the work the integrator does on the idle case is deterministic. These
 //! budgets fail when a change makes the solver take more substeps, more evaluations or more
 //! factorisations than the performance table of README.md / docs/performance.md was measured
-//! with (25 900 substeps per simulated second, 2.6 evaluations and 0.39 factorisations per
-//! substep, 0.2 rejected trials per accepted one, one evaluation per thesis-mode step), with
-//! about 10 % of margin.
+//! with, with about 10 % of margin: with the jump correction (the default) 21 000 substeps per
+//! simulated second, 2.3 evaluations and 0.48 factorisations per substep (one per
+//! communication step), 0.01 rejected trials per accepted one; without it 25 900 substeps,
+//! 2.6 evaluations, 0.39 factorisations, 0.2 rejections; one evaluation per thesis-mode step.
+//! The independent floor of the substep count is the 20 000 per second of a frozen mesh (two
+//! per communication step, the `max_step` cap; docs/performance.md).
 //!
 //! Case: the benchmarks' 11-DOF idle case (reference transaxle, 810 rpm with the default engine
 //! orders, 39.4 °C), 1e-4 s communication steps, counted over 0.1 s after 0.05 s of settling.
@@ -38,27 +41,40 @@ fn counts(cfg: Config, settle: f64, window: f64) -> (StepStats, u64) {
     (total, (n - first) as u64)
 }
 
-#[test]
-fn production_mode_stays_within_its_work_budget() {
+/// Checks one production-mode configuration against its budget (per simulated second and
+/// per substep), and that at most one factorisation per communication step is refreshed
+/// beyond the one of the call's first trial (more: the iteration matrix is rebuilt inside the
+/// steps).
+fn check_budget(cfg: Config, substeps: f64, evaluations: f64, factorizations: f64, rejected: f64) {
     let window = 0.1;
-    let (s, steps) = counts(Config::reference().unwrap(), 0.05, window);
+    let (s, steps) = counts(cfg, 0.05, window);
     let substeps_per_second = s.accepted as f64 / window;
     let per_substep = |x: u64| x as f64 / s.accepted as f64;
     let summary = format!(
-        "{substeps_per_second:.0} substeps/s, {:.2} evaluations, {:.2} factorisations and {:.2} \
+        "{substeps_per_second:.0} substeps/s, {:.2} evaluations, {:.2} factorisations and {:.3} \
          rejections per substep",
         per_substep(s.evaluations),
         per_substep(s.factorizations),
         per_substep(s.rejected)
     );
     eprintln!("{summary}");
-    assert!(substeps_per_second <= 28_500.0, "{summary}");
-    assert!(per_substep(s.evaluations) <= 2.9, "{summary}");
-    assert!(per_substep(s.factorizations) <= 0.45, "{summary}");
-    assert!(per_substep(s.rejected) <= 0.25, "{summary}");
-    // At most one factorisation per communication step is refreshed at the first trial of the
-    // call; more means the iteration matrix is rebuilt inside the steps.
+    assert!(substeps_per_second <= substeps, "{summary}");
+    assert!(per_substep(s.evaluations) <= evaluations, "{summary}");
+    assert!(per_substep(s.factorizations) <= factorizations, "{summary}");
+    assert!(per_substep(s.rejected) <= rejected, "{summary}");
     assert!(s.factorizations <= steps + steps / 5, "{summary}");
+}
+
+#[test]
+fn production_mode_stays_within_its_work_budget() {
+    check_budget(Config::reference().unwrap(), 23_000.0, 2.5, 0.53, 0.03);
+}
+
+#[test]
+fn production_mode_without_the_jump_correction_stays_within_its_work_budget() {
+    let mut cfg = Config::reference().unwrap();
+    cfg.solver.jump_correction = false;
+    check_budget(cfg, 28_500.0, 2.9, 0.45, 0.25);
 }
 
 #[test]

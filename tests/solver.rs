@@ -11,7 +11,7 @@ use idle_rattle::solver::newmark::{
     TRAPEZOIDAL_BETA,
 };
 use idle_rattle::solver::{
-    Evaluation, Matrix, NewmarkState, Rejection, StepStats, System, Vector, N,
+    Evaluation, Jumps, Matrix, NewmarkState, Rejection, StepStats, System, Vector, N,
 };
 
 // ---------------------------------------------------------------------------------------------
@@ -252,6 +252,7 @@ fn trapezoidal_fixed(h: f64) -> AdaptiveSettings {
         max_step: h,
         initial_step: h,
         max_newton: 10,
+        jump_correction: true,
     }
 }
 
@@ -262,6 +263,7 @@ fn adaptive(tolerance: f64) -> AdaptiveSettings {
         max_step: 0.1,
         initial_step: 1e-4,
         max_newton: 10,
+        jump_correction: true,
     }
 }
 
@@ -580,6 +582,7 @@ fn adaptive_fails_at_a_refusing_wall_with_mesh_and_time() {
         max_step: 0.01,
         initial_step: 0.01,
         max_newton: 10,
+        jump_correction: true,
     };
     let mut stats = StepStats::default();
     let result = advance_adaptive(&mut sys, &mut st, 1.0, &set, &mut stats);
@@ -611,6 +614,7 @@ fn adaptive_recovers_from_a_closed_film() {
         max_step: 1e-4,
         initial_step: 1e-4,
         max_newton: 10,
+        jump_correction: true,
     };
     let mut stats = StepStats::default();
     let result = advance_adaptive(&mut sys, &mut st, 2e-3, &set, &mut stats);
@@ -720,6 +724,7 @@ fn film_system_adaptive_agrees_with_fine_thesis_mode() {
         max_step: 1e-5,
         initial_step: 1e-8,
         max_newton: 10,
+        jump_correction: true,
     };
     let mut thesis_stats = StepStats::default();
     let mut adaptive_stats = StepStats::default();
@@ -779,6 +784,7 @@ fn no_heap_allocation_while_stepping() {
         max_step: 1e-4,
         initial_step: 1e-4,
         max_newton: 10,
+        jump_correction: true,
     };
     let mut ok = true;
     let n = allocations_during(|| {
@@ -834,4 +840,215 @@ fn invalid_settings_are_reported() {
     // t_end == t is a no-op.
     assert!(advance_adaptive(&mut sys, &mut st, 0.0, &adaptive(1e-9), &mut stats).is_ok());
     assert_eq!(stats, StepStats::default());
+}
+
+/// An undamped oscillator m q̈ = −k q + F(t) under a square-wave force (F0 on the first half
+/// of each period P, 0 on the second): a force that jumps at known times, as the film force
+/// of a tooth entering or leaving contact. Reports its jumps to the solver when `report`.
+struct SquareWave {
+    mass: Vector,
+    active: [bool; N],
+    weights: Vector,
+    stiffness: f64,
+    amplitude: f64,
+    period: f64,
+    report: bool,
+    /// ΔQ of the jump found by the last `jump_times`.
+    pending: f64,
+}
+
+impl SquareWave {
+    /// ω = 1000 rad/s (period 6.3 ms), force period 1 ms: jumps every 0.5 ms.
+    fn new(report: bool) -> Self {
+        let mut mass = Vector::repeat(1.0);
+        mass[0] = 1.0;
+        Self {
+            mass,
+            active: active_only(&[0]),
+            weights: Vector::repeat(1.0),
+            stiffness: 1e6,
+            amplitude: 1e3,
+            period: 1e-3,
+            report,
+            pending: 0.0,
+        }
+    }
+
+    fn force(&self, t: f64) -> f64 {
+        let phase = (t / self.period).rem_euclid(1.0);
+        if phase < 0.5 {
+            self.amplitude
+        } else {
+            0.0
+        }
+    }
+
+    /// Exact q(t) from q(0) = v(0) = 0, piece by piece: on a piece with constant F,
+    /// q = F/k + (q0 − F/k) cos ωτ + v0/ω sin ωτ.
+    fn exact(&self, t: f64) -> f64 {
+        let omega = (self.stiffness / self.mass[0]).sqrt();
+        let (mut q, mut v, mut t0) = (0.0_f64, 0.0_f64, 0.0_f64);
+        let half = 0.5 * self.period;
+        while t0 < t {
+            let t1 = ((t0 / half).round() + 1.0) * half;
+            let end = t1.min(t);
+            let f = self.force(t0 + 1e-3 * half) / self.stiffness;
+            let tau = end - t0;
+            let (s, c) = (omega * tau).sin_cos();
+            let q1 = f + (q - f) * c + v / omega * s;
+            let v1 = -(q - f) * omega * s + v * c;
+            (q, v, t0) = (q1, v1, end);
+        }
+        q
+    }
+}
+
+impl System for SquareWave {
+    fn mass(&self) -> &Vector {
+        &self.mass
+    }
+    fn active(&self) -> &[bool; N] {
+        &self.active
+    }
+    fn error_weights(&self) -> &Vector {
+        &self.weights
+    }
+    fn evaluate(
+        &mut self,
+        t: f64,
+        q: &Vector,
+        _v: &Vector,
+        jacobian: bool,
+        out: &mut Evaluation,
+    ) -> Result<(), Rejection> {
+        out.force = Vector::zeros();
+        out.force[0] = self.force(t) - self.stiffness * q[0];
+        if jacobian {
+            out.d_force_dq = Matrix::zeros();
+            out.d_force_dv = Matrix::zeros();
+            out.d_force_dq[(0, 0)] = -self.stiffness;
+        }
+        Ok(())
+    }
+    fn on_accept(&mut self, _t: f64, _h: f64, _q: &Vector, _v: &Vector, _a: &Vector) {}
+    fn jump_times(&mut self, t0: f64, t1: f64, jumps: &mut Jumps) -> bool {
+        jumps.count = 0;
+        if !self.report {
+            return false;
+        }
+        // Jumps at multiples of P/2 inside (t0, t1] (one at most for the steps used here).
+        let half = 0.5 * self.period;
+        let k = (t1 / half).floor();
+        let tau = k * half;
+        if tau > t0 && tau <= t1 {
+            jumps.after[0] = (t1 - tau) / (t1 - t0);
+            jumps.count = 1;
+            // ΔQ = F(τ⁺) − F(τ⁻): +F0 at the start of a period, −F0 at its middle.
+            self.pending = if (k as i64) % 2 == 0 {
+                self.amplitude
+            } else {
+                -self.amplitude
+            };
+        }
+        jumps.count > 0
+    }
+    fn jump_forces(&mut self, _q: &Vector, _v: &Vector, jumps: &mut Jumps) {
+        jumps.force[0] = Vector::zeros();
+        jumps.force[0][0] = self.pending;
+    }
+}
+
+/// The jump correction integrates a force that jumps at known times exactly: against the
+/// closed-form solution of the square-wave-forced oscillator, production mode with the jumps
+/// reported is as accurate as without (within the same tolerance-sized error) with far fewer
+/// substeps and no rejected trial at the jumps; and at a fixed step the corrected trapezoidal
+/// rule keeps its second order across the jumps (the plain rule drops to first order).
+#[test]
+fn jump_correction_integrates_known_force_jumps_exactly() {
+    let t_end = 0.02;
+    let tolerance = 1e-9;
+    let set = AdaptiveSettings {
+        tolerance,
+        min_step: 1e-12,
+        max_step: 1e-3,
+        initial_step: 1e-6,
+        max_newton: 10,
+        jump_correction: true,
+    };
+    let mut results = Vec::new();
+    for report in [true, false] {
+        let mut sys = SquareWave::new(report);
+        let mut st = state(&mut sys, 0.0, 0.0, 0.0);
+        let mut stats = StepStats::default();
+        let mut worst = 0.0_f64;
+        // 1e-4 s communication steps, error checked at each.
+        for k in 1..=200 {
+            let t = k as f64 * 1e-4;
+            advance(&mut sys, &mut st, t, Scheme::Adaptive(set), &mut stats);
+            worst = worst.max((st.q[0] - sys.exact(t)).abs());
+        }
+        assert!((st.t - t_end).abs() < 1e-15);
+        results.push((worst, stats));
+    }
+    let (corrected, plain) = (results[0], results[1]);
+    let scale = 2.0 * 1e3 / 1e6; // the largest excursion, 2 F0/k
+    eprintln!(
+        "corrected: max error {:.3e} m, {} substeps, {} rejected; plain: {:.3e} m, {} substeps, \
+         {} rejected (excursion {scale:.1e} m)",
+        corrected.0,
+        corrected.1.accepted,
+        corrected.1.rejected,
+        plain.0,
+        plain.1.accepted,
+        plain.1.rejected
+    );
+    // The corrected run stays within the sum of its local tolerances (the global error of a
+    // run whose every step meets the tolerance), and is more accurate than the plain one,
+    // whose error estimate misjudges the steps with a jump (it exceeds that sum).
+    let budget = 2.0 * tolerance * corrected.1.accepted as f64;
+    assert!(
+        corrected.0 < budget,
+        "corrected error {:.3e} > {budget:.3e}",
+        corrected.0
+    );
+    assert!(corrected.0 < plain.0);
+    // The plain rule resolves each of the 40 jumps with small substeps and rejections; the
+    // corrected one steps across them.
+    assert!(
+        (corrected.1.accepted as f64) < 0.9 * plain.1.accepted as f64,
+        "{} against {} substeps",
+        corrected.1.accepted,
+        plain.1.accepted
+    );
+    assert!(
+        corrected.1.rejected * 4 < plain.1.rejected,
+        "{} against {} rejections",
+        corrected.1.rejected,
+        plain.1.rejected
+    );
+
+    // Order at a fixed step that does not land on the jumps (h = P/2 / 7.3): halving h cuts
+    // the corrected error by about 4 (second order), the plain one by about 2.
+    let fixed_error = |h: f64, report: bool| {
+        let mut sys = SquareWave::new(report);
+        let mut st = state(&mut sys, 0.0, 0.0, 0.0);
+        let mut stats = StepStats::default();
+        advance(
+            &mut sys,
+            &mut st,
+            0.01,
+            Scheme::Adaptive(trapezoidal_fixed(h)),
+            &mut stats,
+        );
+        (st.q[0] - sys.exact(st.t)).abs()
+    };
+    let h = 0.5e-3 / 7.3;
+    let corrected_ratio = fixed_error(h, true) / fixed_error(h / 2.0, true);
+    let plain_ratio = fixed_error(h, false) / fixed_error(h / 2.0, false);
+    eprintln!("error ratio on halving h: corrected {corrected_ratio:.2}, plain {plain_ratio:.2}");
+    assert!(
+        corrected_ratio > 3.0,
+        "corrected ratio {corrected_ratio:.2}"
+    );
+    assert!(fixed_error(h, true) < 0.2 * fixed_error(h, false));
 }

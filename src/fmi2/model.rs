@@ -56,6 +56,8 @@ pub struct Parameters {
     pub steady_film: bool,
     /// `initial.drive_film_fraction`.
     pub drive_film_fraction: f64,
+    /// `solver.jump_correction`.
+    pub jump_correction: bool,
 }
 
 impl Default for Parameters {
@@ -73,6 +75,7 @@ impl Default for Parameters {
             tolerance: 0.0,
             steady_film: false,
             drive_film_fraction: 0.0,
+            jump_correction: false,
         };
         for var in VARIABLES.iter() {
             let Slot::Parameter(field) = var.slot else {
@@ -152,8 +155,10 @@ impl Parameters {
     }
 
     fn set_boolean(&mut self, field: ParameterField, value: bool) {
-        if field == ParameterField::SteadyFilm {
-            self.steady_film = value;
+        match field {
+            ParameterField::SteadyFilm => self.steady_film = value,
+            ParameterField::JumpCorrection => self.jump_correction = value,
+            _ => {}
         }
     }
 
@@ -210,6 +215,7 @@ impl Parameters {
         config.solver.method = self.solver_method()?;
         config.solver.fixed_step = self.fixed_step;
         config.solver.tolerance = self.tolerance;
+        config.solver.jump_correction = self.jump_correction;
         config.initial.drive_film_fraction = self.drive_film_fraction();
         config.backlash = self.backlash;
         config.bore_clearance = self.bore_clearance;
@@ -758,6 +764,7 @@ impl FmuModel for IdleRattle {
                 }
             }
             Slot::Parameter(ParameterField::SteadyFilm) => Ok(self.parameters.steady_film),
+            Slot::Parameter(ParameterField::JumpCorrection) => Ok(self.parameters.jump_correction),
             _ => Err(wrong_type(var, VarType::Boolean)),
         }
     }
@@ -912,6 +919,7 @@ impl FmuModel for IdleRattle {
         w.f64(p.tolerance);
         w.bool(p.steady_film);
         w.f64(p.drive_film_fraction);
+        w.bool(p.jump_correction);
         let i = &self.inputs;
         for v in [i.angle, i.speed, i.acceleration, i.jerk, i.oil_temperature] {
             w.f64(v);
@@ -949,6 +957,7 @@ impl FmuModel for IdleRattle {
         p.tolerance = r.f64("solver.tolerance")?;
         p.steady_film = r.bool("initial.steady_film")?;
         p.drive_film_fraction = r.f64("initial.drive_film_fraction")?;
+        p.jump_correction = r.bool("solver.jump_correction")?;
         let inputs = Inputs {
             angle: r.f64("input_shaft.angle")?,
             speed: r.f64("input_shaft.speed")?,
@@ -1013,6 +1022,7 @@ mod tests {
         assert_eq!((p.fixed_step, p.tolerance), (1e-6, 1e-9));
         assert!(p.steady_film);
         assert_eq!(p.drive_film_fraction, 0.5);
+        assert!(p.jump_correction);
     }
 
     #[test]
@@ -1034,6 +1044,10 @@ mod tests {
         assert_eq!(p.film()?, FilmOptions::thesis());
         assert_eq!(p.solver_method()?, SolverMethod::ThesisFixed);
         assert_eq!(p.drive_film_fraction(), Some(0.25));
+        let transmission = crate::transmission::TransmissionDef::reference()?;
+        assert!(p.config(transmission.clone())?.solver.jump_correction);
+        p.jump_correction = false;
+        assert!(!p.config(transmission)?.solver.jump_correction);
         p.single_pair = 8;
         let e = p.variant().err().map(|e| e.to_string()).unwrap_or_default();
         assert!(e.contains("model.single_pair") && e.contains('8'), "{e}");

@@ -19,7 +19,7 @@
 /// First bytes of a serialised state.
 pub const STATE_MAGIC: [u8; 8] = *b"IDLERATL";
 /// Version of the serialised layout (2: the outputs are part of the model values).
-pub const STATE_FORMAT_VERSION: u32 = 2;
+pub const STATE_FORMAT_VERSION: u32 = 3;
 /// Marks a live in-memory snapshot (best-effort check of pointers handed back by the master).
 pub const SNAPSHOT_MAGIC: u64 = 0x4944_4c45_5354_4154; // "IDLESTAT"
 

@@ -311,6 +311,7 @@ pub enum ParameterField {
     Tolerance,
     SteadyFilm,
     DriveFilmFraction,
+    JumpCorrection,
 }
 
 /// Calculated parameters.
@@ -784,6 +785,12 @@ pub const TEMPLATES: &[Variable] =
             "Undamped natural frequency of the linearised 12-DOF model at the initial \
              operating point, ascending (section 4.5)")
         .unit("Hz"),
+        // Last, so that the value references of the variables above stay as they were.
+        Variable::parameter(scalar("solver.jump_correction"), Boolean,
+            ParameterField::JumpCorrection, Start::Boolean(true),
+            "Adaptive solver: integrate the film-force jumps of teeth entering and leaving \
+             contact on the input-driven pairs exactly instead of resolving them with \
+             substeps (false: the plain trapezoidal rule; README \"Jump correction\")"),
     ]
     };
 
@@ -1239,8 +1246,13 @@ mod tests {
     #[test]
     fn expected_count_and_structured_names() {
         // 5 inputs; outputs 14 per pair (12 Real + impacts + regime_warning) x 7, 4 shaft
-        // coordinates, 8 bearing forces, 3 scalars; parameters 1 + 2 x 7 + 8; 12 modes.
-        assert_eq!(VARIABLE_COUNT, 5 + 14 * 7 + 4 + 8 + 3 + 1 + 14 + 8 + 12);
+        // coordinates, 8 bearing forces, 3 scalars; parameters 1 + 2 x 7 + 8; 12 modes; the
+        // jump-correction switch (last).
+        assert_eq!(VARIABLE_COUNT, 5 + 14 * 7 + 4 + 8 + 3 + 1 + 14 + 8 + 12 + 1);
+        assert_eq!(
+            VARIABLES[VARIABLE_COUNT - 1].full_name(),
+            "solver.jump_correction"
+        );
         assert_eq!(VARIABLES[5].full_name(), "wheel[1].acceleration");
         assert_eq!(VARIABLES[11].full_name(), "wheel[7].acceleration");
         assert_eq!(by_name("wheel[3].speed").map(|v| v.element), Some(2));

@@ -37,6 +37,8 @@ use crate::simulation::{FilmOptions, FlankModel, GapMapping, SqueezeForm, Varian
 use crate::solver::{Evaluation, Matrix, Rejection, Vector, N};
 use crate::transmission::{PetrovForm, TransmissionDef, REVERSE};
 
+mod jumps;
+
 /// Index of the first shaft coordinate (x1) in q.
 pub const SHAFT0: usize = 7;
 
@@ -157,6 +159,8 @@ pub struct Dynamics {
     pub diagnostics: Diagnostics,
     /// The contact sets of the last evaluation of each pair (see [`ContactMemo`]).
     contact_memo: ContactMemo,
+    /// The film-force jumps of the current trial step (see [`Dynamics::jump_times`]).
+    jump_plan: jumps::JumpPlan,
 }
 
 /// The teeth in contact of every flank at the mesh angles of their pairs' last evaluation
@@ -305,6 +309,7 @@ impl Dynamics {
             weights,
             diagnostics: Diagnostics::default(),
             contact_memo: ContactMemo::default(),
+            jump_plan: jumps::JumpPlan::default(),
         }
     }
 

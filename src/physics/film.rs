@@ -106,6 +106,16 @@ impl FlankTeeth {
         geometry.for_each_contact(phase, |tooth| self.push(&tooth));
     }
 
+    /// Replace the teeth by `total` teeth around diagonal position `l_main` with `behind`
+    /// teeth behind the considered one (eq. 3.14–3.17, see
+    /// [`PairGeometry::for_each_tooth_of`]): the teeth of one mesh position carried on to
+    /// another without the counts changing (the jump correction's continued contact set).
+    #[inline]
+    pub fn set_carried(&mut self, geometry: &PairGeometry, l_main: f64, behind: f64, total: usize) {
+        self.clear();
+        geometry.for_each_tooth_of(l_main, behind, total, |tooth| self.push(&tooth));
+    }
+
     /// No teeth (the coast flank of the single-film model).
     #[inline]
     pub fn clear(&mut self) {

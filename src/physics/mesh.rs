@@ -741,11 +741,17 @@ impl PairGeometry {
     /// `physics::lanes` repeats these operations for all flanks at once, tested bit for bit
     /// against `FlankSums::at_phase` in `physics::film`, which uses this).
     #[inline(always)]
-    pub fn for_each_contact(&self, phi: f64, mut visit: impl FnMut(ToothContact)) {
-        let sin_gamma = self.hot.sin_gamma;
+    pub fn for_each_contact(&self, phi: f64, visit: impl FnMut(ToothContact)) {
+        let (behind, _, total) = self.tooth_counts(phi);
+        self.for_each_tooth_of(self.main_diagonal(phi), behind, total, visit);
+    }
+
+    /// The tooth counts of eq. 3.11–3.13 at the reduced phase φ: (N_beh, N_front, N_total).
+    #[inline(always)]
+    pub fn tooth_counts(&self, phi: f64) -> (f64, f64, usize) {
         // Eq. 3.10 (products with precomputed factors: the chain phase → tooth count is on
         // the critical path of every evaluation).
-        let l_main = phi * self.hot.phase_to_diagonal;
+        let l_main = self.main_diagonal(phi);
         // Eq. 3.11–3.13.
         let inverse_pitch = self.hot.inverse_diagonal_pitch;
         let behind = floor_at_least_zero(l_main * inverse_pitch);
@@ -754,6 +760,30 @@ impl PairGeometry {
         // capped at MAX_TEETH, which also bounds the conversion).
         let total =
             ((behind + in_front).min(MAX_TEETH as f64) as i64 + 1).min(MAX_TEETH as i64) as usize;
+        (behind, in_front, total)
+    }
+
+    /// The diagonal position l_l of eq. 3.10 of the considered tooth at phase φ (which may lie
+    /// outside the mesh cycle: the jump correction continues a phase past its boundaries).
+    #[inline(always)]
+    pub fn main_diagonal(&self, phi: f64) -> f64 {
+        phi * self.hot.phase_to_diagonal
+    }
+
+    /// Eq. 3.14–3.17 for `total` teeth around the considered tooth at diagonal position
+    /// `l_main` with `behind` teeth behind it (the second half of
+    /// [`PairGeometry::for_each_contact`]; called with the counts of another mesh position, it
+    /// gives the teeth of that position carried to `l_main`, see
+    /// `Dynamics::jump_times`).
+    #[inline(always)]
+    pub fn for_each_tooth_of(
+        &self,
+        l_main: f64,
+        behind: f64,
+        total: usize,
+        mut visit: impl FnMut(ToothContact),
+    ) {
+        let sin_gamma = self.hot.sin_gamma;
         let wheel_path = self.hot.wheel_path;
         let action_length = self.hot.action_length;
         let inverse_action_cos = self.hot.inverse_action_cos_base_helix;

@@ -46,6 +46,33 @@ pub struct Rejection {
     pub cause: &'static str,
 }
 
+/// Most force jumps one trial step of production mode corrects (one per flank).
+pub const MAX_JUMPS: usize = 14;
+
+/// Jumps of Q in time inside a trial step (t_n, t_{n+1}] whose times are known without the
+/// state (see [`System::jump_times`]): production mode integrates them exactly instead of
+/// resolving them with substeps (see `newmark::advance_adaptive`).
+#[derive(Debug, Clone, Copy)]
+pub struct Jumps {
+    /// Number of jumps (entries beyond it are unused).
+    pub count: usize,
+    /// θ_k = (t_{n+1} − τ_k)/h ∈ [0, 1]: the part of the step after jump k.
+    pub after: [f64; MAX_JUMPS],
+    /// ΔQ_k = Q⁺ − Q⁻, both at (t_{n+1}, q, q̇): the generalized force the jump adds (Q⁻ is
+    /// the force law before the jump carried on to t_{n+1}).
+    pub force: [Vector; MAX_JUMPS],
+}
+
+impl Default for Jumps {
+    fn default() -> Self {
+        Self {
+            count: 0,
+            after: [0.0; MAX_JUMPS],
+            force: [Vector::zeros(); MAX_JUMPS],
+        }
+    }
+}
+
 /// A second-order system M q̈ = Q(t, q, q̇).
 pub trait System {
     /// The diagonal of M (all entries > 0, also for held coordinates).
@@ -68,6 +95,17 @@ pub trait System {
     /// Called once per accepted substep with the accepted state (for diagnostics such as the
     /// minimum film, impacts, energy bookkeeping). `h` is the substep just taken.
     fn on_accept(&mut self, t: f64, h: f64, q: &Vector, v: &Vector, a: &Vector);
+    /// The jumps of Q in t inside (t0, t1] whose times follow from t alone (a tooth entering
+    /// or leaving contact under a prescribed pinion motion): write their count and fractions
+    /// θ_k to `jumps` and return `true`, or return `false` to have the trial step integrated
+    /// as a smooth one (the default: no jumps known).
+    fn jump_times(&mut self, _t0: f64, _t1: f64, _jumps: &mut Jumps) -> bool {
+        false
+    }
+    /// Called right after a successful [`System::evaluate`] at (t1, q, q̇) of a trial step for
+    /// which [`System::jump_times`] returned `true`: write ΔQ_k of each of its jumps at that
+    /// state to `jumps.force`.
+    fn jump_forces(&mut self, _q: &Vector, _v: &Vector, _jumps: &mut Jumps) {}
 }
 
 /// The integrator's state: time, displacement, velocity, acceleration, and the step the

@@ -16,13 +16,15 @@
 //! - **Production mode** ([`advance_adaptive`]): the implicit *trapezoidal rule* (Newmark's
 //!   average acceleration method, γ = ½, β = ¼: unconditionally stable, no numerical damping),
 //!   solved by modified Newton on the analytic Jacobian, with the Zienkiewicz–Xie local error
-//!   estimate e = (β − ⅙) h² (a_{n+1} − a_n) and step-size control.
+//!   estimate e = (β − ⅙) h² (a_{n+1} − a_n) and step-size control; force jumps at known times
+//!   (teeth entering and leaving contact) are integrated exactly (the jump correction, see
+//!   [`advance_adaptive`]).
 //!
 //! Held coordinates (`active = false`) keep q and v bit for bit and have a = 0. Nothing here
 //! allocates on the heap while stepping (the LU factorisation is nalgebra's fixed-size one);
 //! only the error paths build a `String`.
 
-use super::{Evaluation, NewmarkState, Rejection, StepStats, System, Vector, N};
+use super::{Evaluation, Jumps, NewmarkState, Rejection, StepStats, System, Vector, N};
 use crate::error::SolverError;
 
 /// γ of both schemes (section 3.7: γ = ½ minimises numerical damping).
@@ -80,6 +82,9 @@ pub struct AdaptiveSettings {
     pub initial_step: f64,
     /// Newton iterations per trial step before the step is rejected.
     pub max_newton: u32,
+    /// Integrate the force jumps the system reports ([`System::jump_times`]) exactly instead
+    /// of resolving them with substeps (see [`advance_adaptive`]).
+    pub jump_correction: bool,
 }
 
 /// Compute a₀ = M⁻¹ Q(t₀, q₀, v₀) (held coordinates: a = 0) and return a ready
@@ -252,6 +257,20 @@ fn thesis_steps<S: System>(
 /// accepted time (`st` is that state) and, when the final failure was a physics rejection,
 /// its mesh. [`System::on_accept`] is called after every accepted step; `st.h_next` keeps the
 /// controller's proposal between calls. Counters are added to `stats`.
+///
+/// **Jump correction** (`set.jump_correction`; a departure from the Newmark scheme of section
+/// 3.7, README "Jump correction"). Where [`System::jump_times`] reports jumps of Q at known
+/// times τ_k inside the trial step, the step integrates them exactly: with
+/// θ_k = (t_{n+1} − τ_k)/h and c_k = M⁻¹ ΔQ_k (from [`System::jump_forces`] at each Newton
+/// iterate), a(t) over the step is the trapezoidal rule's linear part plus the steps
+/// c_k H(t − τ_k), whose exact shares are θ_k h c_k in v and θ_k² h²/2 c_k in q instead of the
+/// rule's γ h c_k and β h² c_k:
+/// q_{n+1} = q̃ + β h² a_{n+1} + h² Σ_k (θ_k²/2 − β) c_k,
+/// v_{n+1} = ṽ + γ h a_{n+1} + h Σ_k (θ_k − γ) c_k,
+/// and the error estimate is that of the smooth part, (β − ⅙) h² (a_{n+1} − a_n − Σ_k c_k).
+/// The iteration matrix leaves out the dependence of c_k on the state (modified Newton); the
+/// convergence test adds the change of the jumps' share in q to the correction. Without jumps
+/// in the step the operations are exactly those of the plain rule.
 pub fn advance_adaptive<S: System>(
     sys: &mut S,
     st: &mut NewmarkState,
@@ -332,6 +351,7 @@ fn adaptive_steps<S: System>(
     let model = Model::of(sys);
     let mut eval = Evaluation::default();
     let mut trial = Trial::default();
+    let mut jumps = Jumps::default();
     let mut h_proposed = if st.h_next > 0.0 && st.h_next.is_finite() {
         st.h_next
     } else {
@@ -360,10 +380,18 @@ fn adaptive_steps<S: System>(
             &mut eval,
             factorization,
             &mut trial,
+            &mut jumps,
         );
         let failure = match outcome {
             Ok(()) => {
-                let error = model.local_error(h, &trial.a, &st.a);
+                // The estimate of the smooth part: a_{n+1} without the jumps' ΔQ (zero when
+                // there are none, which leaves a_{n+1} as it is).
+                let smooth = if trial.jumped {
+                    trial.a - trial.jump
+                } else {
+                    trial.a
+                };
+                let error = model.local_error(h, &smooth, &st.a);
                 if error <= set.tolerance {
                     st.t = t_new;
                     st.q = trial.q;
@@ -669,12 +697,16 @@ fn error_ratio(tolerance: f64, error: f64) -> f64 {
     }
 }
 
-/// The state a trial step reaches: (q_{n+1}, v_{n+1}, a_{n+1}).
+/// The state a trial step reaches: (q_{n+1}, v_{n+1}, a_{n+1}), and with the jump correction
+/// M⁻¹ Σ_k ΔQ_k of the jumps inside the step.
 #[derive(Debug, Clone, Copy, Default)]
 struct Trial {
     q: Vector,
     v: Vector,
     a: Vector,
+    /// Whether the step integrated jumps (`jump` is then M⁻¹ Σ_k ΔQ_k).
+    jumped: bool,
+    jump: Vector,
 }
 
 /// One trial step of the trapezoidal rule by modified Newton (see [`advance_adaptive`]);
@@ -695,6 +727,7 @@ fn trapezoidal_step<S: System>(
     eval: &mut Evaluation,
     factorization: &mut Option<DenseLu>,
     trial: &mut Trial,
+    jumps: &mut Jumps,
 ) -> Result<(), TrialFailure> {
     let beta_h2 = TRAPEZOIDAL_BETA * h * h;
     let gamma_h = GAMMA * h;
@@ -706,7 +739,20 @@ fn trapezoidal_step<S: System>(
     // q̃, ṽ and the predictor a = a_n (held coordinates: q_n, v_n, and a = a_n unchanged).
     let mut q_tilde = [0.0; N];
     let mut v_tilde = [0.0; N];
-    let Trial { q, v, a } = trial;
+    // Jumps of Q at known times inside the step (a tooth entering or leaving contact): the
+    // Newmark relations get the exact share of each jump, see `jump_shares`.
+    let jumping = set.jump_correction && sys.jump_times(st.t, t_new, jumps) && jumps.count > 0;
+    let Trial {
+        q,
+        v,
+        a,
+        jumped,
+        jump,
+    } = trial;
+    *jumped = jumping;
+    *jump = Vector::zeros();
+    let mut jump_q = [0.0; N];
+    let mut jump_v = [0.0; N];
     *a = st.a;
     for i in 0..N {
         if model.active[i] {
@@ -736,6 +782,13 @@ fn trapezoidal_step<S: System>(
         let Some(lu) = factorization.as_ref() else {
             return Err(TrialFailure::Singular);
         };
+        // The jumps' shares at this iterate (the iteration matrix leaves out their dependence
+        // on the state: modified Newton), and how far they moved q since the last iterate.
+        let mut jump_change = 0.0_f64;
+        if jumping {
+            sys.jump_forces(q, v, jumps);
+            jump_change = jump_shares(model, jumps, h, &mut jump_q, &mut jump_v, jump);
+        }
         // Newton correction (β h² S) Δa = −R, R = M a − Q(t+h, q, v); held rows: 0.
         let mut correction = Vector::zeros();
         for i in 0..N {
@@ -759,15 +812,21 @@ fn trapezoidal_step<S: System>(
                 q_norm = q_norm.max(eq);
                 q[i] = q_tilde[i] + beta_h2 * a[i];
                 v[i] = v_tilde[i] + gamma_h * a[i];
+                if jumping {
+                    q[i] += jump_q[i];
+                    v[i] += jump_v[i];
+                }
             }
         }
-        // Size of the correction as a displacement, Δq = β h² Δa, in the weighted metric.
+        // Size of the correction as a displacement, Δq = β h² Δa, in the weighted metric
+        // (with jumps: plus the change of their share in q, an upper bound).
         let norm = beta_h2
             * if correction_nan {
                 f64::NAN
             } else {
                 correction_norm
             };
+        let norm = if jumping { norm + jump_change } else { norm };
         if !norm.is_finite() {
             return Err(TrialFailure::NewtonDiverged);
         }
@@ -796,6 +855,52 @@ fn trapezoidal_step<S: System>(
         previous_norm = norm;
     }
     Err(TrialFailure::NewtonNotConverged)
+}
+
+/// The jump correction's shares in q and v (see [`advance_adaptive`]): for jumps k with
+/// θ_k = (t_{n+1} − τ_k)/h and c_k = M⁻¹ ΔQ_k,
+/// q_{n+1} = q̃ + β h² a_{n+1} + h² Σ_k (θ_k²/2 − β) c_k,
+/// v_{n+1} = ṽ + γ h a_{n+1} + h Σ_k (θ_k − γ) c_k;
+/// `jump` gets Σ_k c_k (for the error estimate). Returns the weighted max norm of the change
+/// of the share in q since the previous call (the shares start at 0; NaN propagates).
+#[inline(always)]
+fn jump_shares(
+    model: &Model,
+    jumps: &Jumps,
+    h: f64,
+    jump_q: &mut [f64; N],
+    jump_v: &mut [f64; N],
+    jump: &mut Vector,
+) -> f64 {
+    let count = jumps.count.min(jumps.after.len());
+    let mut change = 0.0_f64;
+    let mut nan = false;
+    for i in 0..N {
+        if !model.active[i] {
+            continue;
+        }
+        let (mut in_q, mut in_v, mut total) = (0.0, 0.0, 0.0);
+        for k in 0..count {
+            let theta = jumps.after[k];
+            let f = jumps.force[k][i];
+            in_q += (0.5 * theta * theta - TRAPEZOIDAL_BETA) * f;
+            in_v += (theta - GAMMA) * f;
+            total += f;
+        }
+        let inverse_mass = 1.0 / model.mass[i];
+        let q_share = h * h * in_q * inverse_mass;
+        let d = model.weights[i] * (q_share - jump_q[i]).abs();
+        nan |= d.is_nan();
+        change = change.max(d);
+        jump_q[i] = q_share;
+        jump_v[i] = h * in_v * inverse_mass;
+        jump[i] = total * inverse_mass;
+    }
+    if nan {
+        f64::NAN
+    } else {
+        change
+    }
 }
 
 /// The production iteration matrix S = M/(β h²) − ∂Q/∂q − (γ/(β h)) ∂Q/∂q̇, scaled by β h²
@@ -1069,6 +1174,7 @@ mod tests {
             max_step: 5e-5,
             initial_step: 1e-6,
             max_newton: 8,
+            jump_correction: true,
         };
         let thesis = ThesisSettings {
             step: 1e-6,

@@ -139,3 +139,31 @@ def test_wheels_follow_their_pinions_on_average(idle_result, model_description, 
             abs(turned - expected) <= 0.01 * expected,
             f"wheel[{i + 1}] turned {turned:.6f} rad, expected {expected:.6f} rad (ratio {ratios[i]:.4f})",
         )
+
+
+def test_jump_correction_switch(fmu_path, model_description, idle_signal, idle_result):
+    """`solver.jump_correction` (default true) reaches the solver: switched off, the plain
+    trapezoidal rule takes more substeps for the same case, and both runs agree on the RMS
+    wheel accelerations and minimum films of the second half to within 1 %."""
+    names = [f"wheel[{i}].acceleration" for i in range(1, PAIRS + 1)]
+    films = [f"mesh[{i}].min_film_thickness" for i in range(1, PAIRS + 1)]
+    plain = fmpy.simulate_fmu(
+        str(fmu_path),
+        start_time=0.0,
+        stop_time=STOP_TIME,
+        output_interval=OUTPUT_INTERVAL,
+        input=idle_signal,
+        start_values={"solver.jump_correction": False},
+        output=names + films + ["solver.substeps"],
+    )
+    half = len(plain) // 2
+    corrected_steps = np.asarray(idle_result["solver.substeps"], dtype=float)[half:].sum()
+    plain_steps = np.asarray(plain["solver.substeps"], dtype=float)[half:].sum()
+    assert corrected_steps < 0.9 * plain_steps, (corrected_steps, plain_steps)
+    for n in names:
+        rms = [np.sqrt(np.mean(np.asarray(r[n], dtype=float)[half:] ** 2))
+               for r in (idle_result, plain)]
+        assert abs(rms[0] / rms[1] - 1) < 0.01, (n, rms)
+    for n in films:
+        low = [np.asarray(r[n], dtype=float)[half:].min() for r in (idle_result, plain)]
+        assert abs(low[0] / low[1] - 1) < 0.01, (n, low)
