@@ -90,12 +90,14 @@ impl Accumulator {
     }
 }
 
-/// The converged reference: the library in production mode at 1e-11 m, 1e-4 s steps;
-/// statistics sampled every `stride` steps (to compare with a run at stride × 1e-4 s).
+/// The converged reference: the library in production mode at 1e-11 m, 1e-4 s steps, with
+/// the plain trapezoidal rule (no jump correction, which the FMU's default uses); statistics
+/// sampled every `stride` steps (to compare with a run at stride × 1e-4 s).
 fn reference(settle: f64, window: f64, strides: &[usize]) -> Vec<Statistics> {
     let x = IdleExcitation::thesis_case_1();
     let mut cfg = Config::reference().expect("reference transaxle");
     cfg.solver.tolerance = 1e-11;
+    cfg.solver.jump_correction = false;
     let mut sim = Simulation::new(cfg).expect("simulation");
     sim.initialize(0.0, &x.at(0.0)).expect("initialize");
     let dt = 1e-4;
