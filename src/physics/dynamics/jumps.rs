@@ -78,11 +78,14 @@ enum Crossing {
 /// at l = k L_p and l = L − k L_p, and eq. 3.6 wraps the phase at 0 and φ_mp. Moving forward
 /// from l0 the next boundaries are (N_beh + 1) L_p, L − N_front L_p and l(φ_mp); moving
 /// backward N_beh L_p, L − (N_front + 1) L_p and 0.
-/// The distances along the diagonal (units of l_l, ≥ 0) from phase `r` to the three
-/// boundaries ahead of it in the direction of motion (`forward`: the phase growing), see
-/// [`crossing`]; ∞ for a boundary that does not exist.
-fn boundary_distances(g: &PairGeometry, r: f64, forward: bool) -> [f64; 3] {
-    let (behind, front, _) = g.tooth_counts(r);
+/// The tooth counts (N_beh, N_front, N_total) of eq. 3.11–3.13 at a phase.
+type Counts = (f64, f64, usize);
+
+/// The distances along the diagonal (units of l_l, ≥ 0) from phase `r` (with its `counts`)
+/// to the three boundaries ahead of it in the direction of motion (`forward`: the phase
+/// growing), see [`crossing`]; ∞ for a boundary that does not exist.
+fn boundary_distances(g: &PairGeometry, r: f64, counts: Counts, forward: bool) -> [f64; 3] {
+    let (behind, front, _) = counts;
     let pitch = g.diagonal_pitch;
     let length = g.diagonal_length;
     let l0 = g.main_diagonal(r);
@@ -113,10 +116,10 @@ fn boundary_distances(g: &PairGeometry, r: f64, forward: bool) -> [f64; 3] {
 
 /// The nearest change of the teeth of a flank at phase `r` in each direction, as phase
 /// distances (ahead, behind), ≥ 0.
-fn nearest_changes(g: &PairGeometry, r: f64) -> (f64, f64) {
+fn nearest_changes(g: &PairGeometry, r: f64, counts: Counts) -> (f64, f64) {
     let per_phase = g.main_diagonal(1.0);
     let nearest = |forward| {
-        boundary_distances(g, r, forward)
+        boundary_distances(g, r, counts, forward)
             .iter()
             .copied()
             .fold(f64::INFINITY, f64::min)
@@ -125,19 +128,20 @@ fn nearest_changes(g: &PairGeometry, r: f64) -> (f64, f64) {
     (nearest(true), nearest(false))
 }
 
-fn crossing(g: &PairGeometry, r0: f64, r1: f64, du: f64) -> Crossing {
-    let (behind0, front0, total0) = g.tooth_counts(r0);
-    let (behind1, front1, total1) = g.tooth_counts(r1);
+fn crossing(
+    g: &PairGeometry,
+    (r0, counts0): (f64, Counts),
+    (r1, counts1): (f64, Counts),
+    du: f64,
+) -> Crossing {
     let forward = du > 0.0;
     let wrapped = if forward { r1 < r0 } else { r1 > r0 };
-    if !(du != 0.0 && du.is_finite())
-        || (!wrapped && (behind0, front0, total0) == (behind1, front1, total1))
-    {
+    if !(du != 0.0 && du.is_finite()) || (!wrapped && counts0 == counts1) {
         return Crossing::None;
     }
     let pitch = g.diagonal_pitch;
     let travel = g.main_diagonal(du).abs();
-    let distances = boundary_distances(g, r0, forward);
+    let distances = boundary_distances(g, r0, counts0, forward);
     let first = distances.iter().copied().fold(f64::INFINITY, f64::min);
     // Boundaries that coincide (to rounding) are one change.
     let same = 1e-9 * pitch;
@@ -218,13 +222,14 @@ impl Dynamics {
                 } else {
                     (coast0, coast1, -dphi)
                 };
-                let (ahead, behind) = nearest_changes(g, r1);
+                let (counts0, counts1) = (g.tooth_counts(r0), g.tooth_counts(r1));
+                let (ahead, behind) = nearest_changes(g, r1, counts1);
                 plan.quiet[lane] = if flank == 0 {
                     (phi1 - behind, phi1 + ahead)
                 } else {
                     (phi1 - ahead, phi1 + behind)
                 };
-                let at = match crossing(g, r0, r1, du) {
+                let at = match crossing(g, (r0, counts0), (r1, counts1), du) {
                     Crossing::None => continue,
                     Crossing::Several => {
                         plan.count = 0;
@@ -255,7 +260,7 @@ impl Dynamics {
                 };
                 jumps.after[k] = (t1 - tau) / h;
                 // The teeth before the jump, carried on to t1.
-                let (behind0, _, total0) = g.tooth_counts(r0);
+                let (behind0, _, total0) = counts0;
                 plan.carried[k].set_carried(g, g.main_diagonal(r0 + du), behind0, total0);
                 plan.lane[k] = lane;
                 plan.count = k + 1;
@@ -283,16 +288,17 @@ impl Dynamics {
             let p = &self.pairs[i];
             let g = &p.geometry;
             let mesh = &self.diagnostics.mesh[i];
-            let (h, hdot) = if flank == 0 {
-                (mesh.drive_film, mesh.drive_film_rate)
+            // The film of the flank, and its force with the teeth now in contact, as that
+            // evaluation computed them.
+            let (h, hdot, w_now) = if flank == 0 {
+                (mesh.drive_film, mesh.drive_film_rate, mesh.drive.force)
             } else {
-                (mesh.coast_film, mesh.coast_film_rate)
+                (mesh.coast_film, mesh.coast_film_rate, mesh.coast.force)
             };
             let w_w = v[i];
             let now = self.contact_memo.sums.get(lane);
             let before = plan.carried[k].sums(g.cos_base_helix(), plan.input_speed, w_w);
             let length = g.contact_line_length;
-            let w_now = film_force_with(&now, eta, length, h, hdot, closing_only).force;
             let w_before = film_force_with(&before, eta, length, h, hdot, closing_only).force;
             let dw = w_now - w_before;
             let d_friction = if self.film.flank_friction {
