@@ -13,7 +13,8 @@
 //!
 //! Run: `cargo bench --bench accuracy` (prints a table; `-- --json FILE` also writes JSON;
 //! `-- --quick` shortens the window and skips the 0.25 µs check; `-- --sweep` adds a
-//! tolerance / max_step sweep; `-- --events` prints only where the substeps come from: the
+//! tolerance / max_step sweep; `-- --caps` a sweep of max_step at the default tolerance with
+//! and without the jump correction; `-- --per-pair` prints each pair's deviations under its row; `-- --events` prints only where the substeps come from: the
 //! work of production mode with the real mesh (with the jump correction, and "plain"
 //! without it) and a frozen mesh, at two `max_step` and two communication steps — a frozen
 //! mesh is another model, so that table has no accuracy). The reference steps without the
@@ -80,6 +81,23 @@ fn run(cfg: &Config, settle: f64, window: f64) -> RunStats {
 }
 
 /// Largest relative deviation over the pairs of (RMS acceleration, minimum film).
+/// The relative deviation of each pair's RMS wheel acceleration and minimum drive film from the
+/// reference, in % (for `--per-pair`).
+fn deviations_per_pair(run: &RunStats, reference: &RunStats) -> String {
+    let percent = |x: f64, r: f64| format!("{:+.3}", (x / r - 1.0) * 100.0);
+    let rms: Vec<String> = (0..PAIRS)
+        .map(|i| percent(run.rms[i], reference.rms[i]))
+        .collect();
+    let film: Vec<String> = (0..PAIRS)
+        .map(|i| percent(run.min_film[i], reference.min_film[i]))
+        .collect();
+    format!(
+        "    per pair (1st..6th, reverse), ΔRMS %: {}; Δmin h %: {}",
+        rms.join(" "),
+        film.join(" ")
+    )
+}
+
 fn deviation(run: &RunStats, reference: &RunStats) -> (f64, f64) {
     let mut d = (0.0f64, 0.0f64);
     for i in 0..PAIRS {
@@ -153,6 +171,24 @@ fn main() {
             thesis(0.25e-6, 1e-12),
         ));
     }
+    if has("--caps") {
+        // The step cap at the default tolerance, with and without the jump correction: 8, 4, 3
+        // and 2 substeps per communication interval (3.34e-5 s lands the third substep within
+        // the 1 % stretch). Shows how each rule's deviation from the reference falls with h.
+        for jump_correction in [true, false] {
+            for max_step in [1.25e-5, 2.5e-5, 3.34e-5, 5e-5] {
+                let mut cfg = production(defaults.tolerance, max_step);
+                cfg.solver.jump_correction = jump_correction;
+                cases.push((
+                    format!(
+                        "max_step {max_step:e} s, jump correction {}",
+                        if jump_correction { "on" } else { "off" }
+                    ),
+                    cfg,
+                ));
+            }
+        }
+    }
     if has("--sweep") {
         for tol in [1e-9, 1.5e-9, 2e-9, 3e-9, 5e-9] {
             for max_step in [5e-5, 1e-4] {
@@ -189,6 +225,9 @@ fn main() {
             d_rms * 100.0,
             d_min * 100.0
         );
+        if has("--per-pair") {
+            println!("{}", deviations_per_pair(&runs[0], &reference));
+        }
         json.push(format!(
             "{{\"case\": \"{label}\", \"ms_per_simulated_second\": {:.4}, \"substeps_per_simulated_second\": {:.0}, \"evaluations_per_substep\": {:.3}, \"factorizations_per_substep\": {:.3}, \"max_rel_dev_rms\": {:e}, \"max_rel_dev_min_film\": {:e}}}",
             wall * 1e3,

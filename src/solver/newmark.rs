@@ -39,7 +39,7 @@ pub const TRAPEZOIDAL_BETA: f64 = 0.25;
 const NEWTON_TOLERANCE_FRACTION: f64 = 0.01;
 /// Modified Newton refreshes the Jacobian and refactors when the observed contraction rate of
 /// the corrections exceeds this.
-const NEWTON_SLOW_RATE: f64 = 0.5;
+const NEWTON_SLOW_RATE: f64 = 0.3;
 /// Safety factor of the step-size controller.
 const STEP_SAFETY: f64 = 0.9;
 /// Bounds of the step-size ratio h_new / h after an accepted or error-rejected step.
@@ -242,7 +242,7 @@ fn thesis_steps<S: System>(
 /// applied as β h² S with the acceleration as unknown), starting from the predictor a = a_n.
 /// The factorised matrix is kept from trial to trial (it was built for an earlier h and
 /// state: modified Newton only needs it to be close) and rebuilt from a fresh Jacobian when
-/// the corrections contract slower than ½, after a Newton failure, and at the first trial of
+/// the corrections contract slower than 0.3, after a Newton failure, and at the first trial of
 /// the call (keeping it between calls was measured: Newton then needs more iterations and
 /// the total is no faster); the iteration has converged when the predicted remaining
 /// displacement correction is below 1 % of the tolerance (weighted metric). The
