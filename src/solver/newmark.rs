@@ -789,11 +789,34 @@ fn trapezoidal_step<S: System>(
             sys.jump_forces(q, v, jumps);
             jump_change = jump_shares(model, jumps, h, &mut jump_q, &mut jump_v, jump);
         }
-        // Newton correction (β h² S) Δa = −R, R = M a − Q(t+h, q, v); held rows: 0.
+        // Newton correction (β h² S) Δa = −R, R = M a − Q(t+h, q, v); held rows: 0. With
+        // jumps, the first correction also moves q and q̇ by the jumps' whole shares (δq, δq̇),
+        // which its linearised Q includes: −R + (∂Q/∂q) δq + (∂Q/∂q̇) δq̇, with the Jacobians
+        // of the kept iteration matrix (`eval` keeps them: force-only evaluations leave them
+        // as they are, see `System::evaluate`). Without this term the first correction leaves
+        // the films' response to the shares to the next iterates. Later iterates move the
+        // shares little and are plain modified Newton on the exact residual, so the term
+        // only improves the first iterate and cannot move the root.
         let mut correction = Vector::zeros();
         for i in 0..N {
             if model.active[i] {
                 correction[i] = eval.force[i] - model.mass[i] * a[i];
+            }
+        }
+        if jumping && iteration == 0 {
+            let k = &eval.d_force_dq;
+            let c = &eval.d_force_dv;
+            // The shares start at 0: at the first iterate δq, δq̇ are the shares themselves.
+            for j in 0..N {
+                let (dq, dv) = (jump_q[j], jump_v[j]);
+                if dq == 0.0 && dv == 0.0 {
+                    continue;
+                }
+                for i in 0..N {
+                    if model.active[i] {
+                        correction[i] += k[(i, j)] * dq + c[(i, j)] * dv;
+                    }
+                }
             }
         }
         lu.solve(&mut correction);
