@@ -3,9 +3,11 @@
 //! budgets fail when a change makes the solver take more substeps, more evaluations or more
 //! factorisations than the performance table of README.md / docs/performance.md was measured
 //! with, with about 10 % of margin: with the jump correction (the default) 21 000 substeps per
-//! simulated second, 2.3 evaluations and 0.48 factorisations per substep (one per
-//! communication step), 0.01 rejected trials per accepted one; without it 25 900 substeps,
-//! 2.6 evaluations, 0.39 factorisations, 0.2 rejections; one evaluation per thesis-mode step.
+//! simulated second, 2.19 evaluations and 0.50 factorisations per substep (one per
+//! communication step), 0.01 rejected trials per accepted one; without it 25 700 substeps,
+//! 2.50 evaluations, 0.41 factorisations, 0.19 rejections; one evaluation per thesis-mode
+//! step. (Session 5's two Newton changes took the evaluations from 2.27 and 2.55; the budgets
+//! were tightened to about 10 % above the new counts.)
 //! The independent floor of the substep count is the 20 000 per second of a frozen mesh (two
 //! per communication step, the `max_step` cap; docs/performance.md).
 //!
@@ -67,14 +69,14 @@ fn check_budget(cfg: Config, substeps: f64, evaluations: f64, factorizations: f6
 
 #[test]
 fn production_mode_stays_within_its_work_budget() {
-    check_budget(Config::reference().unwrap(), 23_000.0, 2.5, 0.53, 0.03);
+    check_budget(Config::reference().unwrap(), 23_000.0, 2.4, 0.55, 0.03);
 }
 
 #[test]
 fn production_mode_without_the_jump_correction_stays_within_its_work_budget() {
     let mut cfg = Config::reference().unwrap();
     cfg.solver.jump_correction = false;
-    check_budget(cfg, 28_500.0, 2.9, 0.45, 0.25);
+    check_budget(cfg, 28_500.0, 2.75, 0.45, 0.25);
 }
 
 #[test]
