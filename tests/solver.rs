@@ -1052,3 +1052,42 @@ fn jump_correction_integrates_known_force_jumps_exactly() {
     );
     assert!(fixed_error(h, true) < 0.2 * fixed_error(h, false));
 }
+
+/// The first Newton correction of a step with jumps includes the linearised response to the
+/// jumps' shares in q and q̇ (`solver::newmark`, "Jump correction"). On a linear system at a
+/// constant step the kept iteration matrix is exact, so every trial then converges by its
+/// second evaluation, with a jump inside or not, and the matrix of the first trial serves
+/// all. The spring is stiff enough (β h² k = m) that its response to the shares is above the
+/// Newton tolerance: without that term the trials with a jump converge slowly and rebuild
+/// the matrix (measured with the term taken out: 293 evaluations and 12 factorisations,
+/// against 280 and 1).
+#[test]
+fn jump_steps_of_a_linear_system_converge_with_two_evaluations() {
+    // 146 steps over 0.01 s; the jumps (every 0.5 ms) fall at fractions of a step.
+    let h = 0.01 / 146.0;
+    let mut sys = SquareWave::new(true);
+    sys.stiffness = 1.0 / (0.25 * h * h); // β h² k = 1 = m
+    sys.amplitude = 1.0;
+    let set = AdaptiveSettings {
+        tolerance: 1e-8,
+        min_step: h,
+        max_step: h,
+        initial_step: h,
+        max_newton: 10,
+        jump_correction: true,
+    };
+    let mut st = state(&mut sys, 0.0, 0.0, 0.0);
+    let mut stats = StepStats::default();
+    // One call over 10 force periods: 20 jumps, 146 steps, one factorisation.
+    advance(&mut sys, &mut st, 0.01, Scheme::Adaptive(set), &mut stats);
+    assert_eq!(stats.accepted, 146);
+    assert_eq!(stats.rejected, 0);
+    eprintln!(
+        "{} evaluations, {} factorisations for {} steps with 20 jumps",
+        stats.evaluations, stats.factorizations, stats.accepted
+    );
+    // No trial contracted slower than the refresh threshold: the one matrix of the first
+    // trial served every step.
+    assert_eq!(stats.factorizations, 1);
+    assert!(stats.evaluations <= 2 * stats.accepted);
+}

@@ -773,7 +773,14 @@ fn trapezoidal_step<S: System>(
     let mut previous_norm = f64::INFINITY;
     for iteration in 0..set.max_newton {
         let fresh = refresh;
-        evaluate(sys, t_new, q, v, fresh, eval, stats).map_err(TrialFailure::Rejected)?;
+        if let Err(rejection) = evaluate(sys, t_new, q, v, fresh, eval, stats) {
+            if fresh {
+                // The refused evaluation may have written part of its Jacobian into `eval`,
+                // which must stay that of the kept matrix (see the jump term below): refresh.
+                *factorization = None;
+            }
+            return Err(TrialFailure::Rejected(rejection));
+        }
         if fresh {
             *factorization = DenseLu::factor(iteration_matrix(model, eval, beta_h2, gamma_h));
             stats.factorizations += 1;
