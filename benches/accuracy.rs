@@ -14,7 +14,8 @@
 //! Run: `cargo bench --bench accuracy` (prints a table; `-- --json FILE` also writes JSON;
 //! `-- --quick` shortens the window and skips the 0.25 µs check; `-- --sweep` adds a
 //! tolerance / max_step sweep; `-- --caps` a sweep of max_step at the default tolerance with
-//! and without the jump correction; `-- --per-pair` prints each pair's deviations under its row; `-- --events` prints only where the substeps come from: the
+//! and without the jump correction; `-- --per-pair` prints each pair's deviations under its
+//! row; `-- --events` prints only where the substeps come from: the
 //! work of production mode with the real mesh (with the jump correction, and "plain"
 //! without it) and a frozen mesh, at two `max_step` and two communication steps — a frozen
 //! mesh is another model, so that table has no accuracy). The reference steps without the
@@ -80,7 +81,6 @@ fn run(cfg: &Config, settle: f64, window: f64) -> RunStats {
     }
 }
 
-/// Largest relative deviation over the pairs of (RMS acceleration, minimum film).
 /// The relative deviation of each pair's RMS wheel acceleration and minimum drive film from the
 /// reference, in % (for `--per-pair`).
 fn deviations_per_pair(run: &RunStats, reference: &RunStats) -> String {
@@ -98,6 +98,7 @@ fn deviations_per_pair(run: &RunStats, reference: &RunStats) -> String {
     )
 }
 
+/// Largest relative deviation over the pairs of (RMS acceleration, minimum film).
 fn deviation(run: &RunStats, reference: &RunStats) -> (f64, f64) {
     let mut d = (0.0f64, 0.0f64);
     for i in 0..PAIRS {
@@ -173,8 +174,9 @@ fn main() {
     }
     if has("--caps") {
         // The step cap at the default tolerance, with and without the jump correction: 8, 4, 3
-        // and 2 substeps per communication interval (3.34e-5 s lands the third substep within
-        // the 1 % stretch). Shows how each rule's deviation from the reference falls with h.
+        // and 2 substeps per communication interval (with 3.34e-5 s the third substep lands,
+        // slightly shortened; 3.3e-5 s would leave a remainder and take four). Shows how each
+        // rule's deviation from the reference falls with h.
         for jump_correction in [true, false] {
             for max_step in [1.25e-5, 2.5e-5, 3.34e-5, 5e-5] {
                 let mut cfg = production(defaults.tolerance, max_step);

@@ -850,6 +850,8 @@ struct SquareWave {
     active: [bool; N],
     weights: Vector,
     stiffness: f64,
+    /// Viscous damping [N·s/m] (0 for the closed-form checks: `exact` is undamped).
+    damping: f64,
     amplitude: f64,
     period: f64,
     report: bool,
@@ -867,6 +869,7 @@ impl SquareWave {
             active: active_only(&[0]),
             weights: Vector::repeat(1.0),
             stiffness: 1e6,
+            damping: 0.0,
             amplitude: 1e3,
             period: 1e-3,
             report,
@@ -917,16 +920,17 @@ impl System for SquareWave {
         &mut self,
         t: f64,
         q: &Vector,
-        _v: &Vector,
+        v: &Vector,
         jacobian: bool,
         out: &mut Evaluation,
     ) -> Result<(), Rejection> {
         out.force = Vector::zeros();
-        out.force[0] = self.force(t) - self.stiffness * q[0];
+        out.force[0] = self.force(t) - self.stiffness * q[0] - self.damping * v[0];
         if jacobian {
             out.d_force_dq = Matrix::zeros();
             out.d_force_dv = Matrix::zeros();
             out.d_force_dq[(0, 0)] = -self.stiffness;
+            out.d_force_dv[(0, 0)] = -self.damping;
         }
         Ok(())
     }
@@ -1053,20 +1057,20 @@ fn jump_correction_integrates_known_force_jumps_exactly() {
     assert!(fixed_error(h, true) < 0.2 * fixed_error(h, false));
 }
 
-/// The first Newton correction of a step with jumps includes the linearised response to the
-/// jumps' shares in q and q̇ (`solver::newmark`, "Jump correction"). On a linear system at a
-/// constant step the kept iteration matrix is exact, so every trial then converges by its
-/// second evaluation, with a jump inside or not, and the matrix of the first trial serves
-/// all. The spring is stiff enough (β h² k = m) that its response to the shares is above the
-/// Newton tolerance: without that term the trials with a jump converge slowly and rebuild
-/// the matrix (measured with the term taken out: 293 evaluations and 12 factorisations,
-/// against 280 and 1).
+/// The Newton corrections of a step with jumps include the linearised response to the change
+/// of the jumps' shares in q and q̇ (`solver::newmark`, "Jump correction"). On a linear system
+/// at a constant step the kept iteration matrix is exact, so every trial then converges by
+/// its second evaluation, with a jump inside or not, and the matrix of the first trial
+/// serves all. The spring and the damper are stiff enough (β h² k = m, γ h c = m) that their
+/// responses to the shares in q and in q̇ are each above the Newton tolerance: with either
+/// half of the term taken out, the trials with a jump converge slowly and rebuild the matrix.
 #[test]
 fn jump_steps_of_a_linear_system_converge_with_two_evaluations() {
     // 146 steps over 0.01 s; the jumps (every 0.5 ms) fall at fractions of a step.
     let h = 0.01 / 146.0;
     let mut sys = SquareWave::new(true);
     sys.stiffness = 1.0 / (0.25 * h * h); // β h² k = 1 = m
+    sys.damping = 1.0 / (0.5 * h); // γ h c = 1 = m
     sys.amplitude = 1.0;
     let set = AdaptiveSettings {
         tolerance: 1e-8,

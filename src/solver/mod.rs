@@ -87,8 +87,9 @@ pub trait System {
     ///
     /// With `jacobian` false the Jacobian fields of `out` should be left as they are:
     /// production mode reads the ones of its last Jacobian evaluation again to linearise the
-    /// first Newton correction of a step with jumps. Other contents there only slow that
-    /// step's Newton iteration; its result stays within the Newton tolerance.
+    /// first Newton correction of a step with jumps. Other contents there can slow that
+    /// step's Newton iteration or make the trial fail (which shortens the step); a step that
+    /// is accepted still meets the Newton tolerance.
     fn evaluate(
         &mut self,
         t: f64,

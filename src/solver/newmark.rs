@@ -242,9 +242,10 @@ fn thesis_steps<S: System>(
 /// applied as β h² S with the acceleration as unknown), starting from the predictor a = a_n.
 /// The factorised matrix is kept from trial to trial (it was built for an earlier h and
 /// state: modified Newton only needs it to be close) and rebuilt from a fresh Jacobian when
-/// the corrections contract slower than 0.3, after a Newton failure, and at the first trial of
-/// the call (keeping it between calls was measured: Newton then needs more iterations and
-/// the total is no faster); the iteration has converged when the predicted remaining
+/// the corrections contract slower than 0.3, after a Newton failure, after the physics refused
+/// an evaluation that was to give a fresh Jacobian, and at the first trial of the call
+/// (keeping it between calls was measured: Newton then needs more iterations and the total is
+/// no faster); the iteration has converged when the predicted remaining
 /// displacement correction is below 1 % of the tolerance (weighted metric). The
 /// Zienkiewicz–Xie local
 /// error estimate e = (β − ⅙) h² (a_{n+1} − a_n) (weighted max norm) accepts the step if
@@ -269,8 +270,10 @@ fn thesis_steps<S: System>(
 /// v_{n+1} = ṽ + γ h a_{n+1} + h Σ_k (θ_k − γ) c_k,
 /// and the error estimate is that of the smooth part, (β − ⅙) h² (a_{n+1} − a_n − Σ_k c_k).
 /// The iteration matrix leaves out the dependence of c_k on the state (modified Newton); the
-/// convergence test adds the change of the jumps' share in q to the correction. Without jumps
-/// in the step the operations are exactly those of the plain rule.
+/// first correction includes the linearised response to the shares it adds to q and q̇,
+/// (∂Q/∂q) δq + (∂Q/∂q̇) δq̇ with the Jacobians of the kept matrix; the convergence test adds
+/// the change of the jumps' share in q to the correction. Without jumps in the step the
+/// operations are exactly those of the plain rule.
 pub fn advance_adaptive<S: System>(
     sys: &mut S,
     st: &mut NewmarkState,
@@ -797,13 +800,16 @@ fn trapezoidal_step<S: System>(
             jump_change = jump_shares(model, jumps, h, &mut jump_q, &mut jump_v, jump);
         }
         // Newton correction (β h² S) Δa = −R, R = M a − Q(t+h, q, v); held rows: 0. With
-        // jumps, the first correction also moves q and q̇ by the jumps' whole shares (δq, δq̇),
-        // which its linearised Q includes: −R + (∂Q/∂q) δq + (∂Q/∂q̇) δq̇, with the Jacobians
-        // of the kept iteration matrix (`eval` keeps them: force-only evaluations leave them
-        // as they are, see `System::evaluate`). Without this term the first correction leaves
-        // the films' response to the shares to the next iterates. Later iterates move the
-        // shares little and are plain modified Newton on the exact residual, so the term
-        // only improves the first iterate and cannot move the root.
+        // jumps, the first correction also moves q and q̇ by the jumps' whole shares (δq, δq̇;
+        // the q, q̇ just evaluated had none), which its linearised Q includes:
+        // −R + (∂Q/∂q) δq + (∂Q/∂q̇) δq̇, with the Jacobians of the kept iteration matrix
+        // (`eval` keeps them: force-only evaluations leave them as they are, see
+        // `System::evaluate`). Without this term the first correction leaves the films'
+        // response to the shares (on the idle case mostly through ∂Q/∂q̇, the squeeze term)
+        // to the next iterates. Later iterates change the shares little; the same term for
+        // those changes saved 0.01 evaluations per substep but cost more instructions than
+        // it saved, so they are plain modified Newton. The residual is exact, so the term
+        // changes the path of the iteration, not its root.
         let mut correction = Vector::zeros();
         for i in 0..N {
             if model.active[i] {
@@ -813,7 +819,6 @@ fn trapezoidal_step<S: System>(
         if jumping && iteration == 0 {
             let k = &eval.d_force_dq;
             let c = &eval.d_force_dv;
-            // The shares start at 0: at the first iterate δq, δq̇ are the shares themselves.
             for j in 0..N {
                 let (dq, dv) = (jump_q[j], jump_v[j]);
                 if dq == 0.0 && dv == 0.0 {
@@ -1115,14 +1120,30 @@ mod tests {
 
     /// A nonlinear 11-coordinate system for the solver alone: hardening springs coupled to
     /// their neighbours, damping, a harmonic drive, a force that jumps when q₀ changes sign
-    /// (contact-count changes in the gearbox) and a rejected region (a film shut), with
-    /// coordinate 9 held.
+    /// (the reverse pair's contact-count changes in the gearbox: left to the step control),
+    /// a force on coordinate 2 that jumps at known times, reported to the jump correction
+    /// (the input-driven pairs'), and a rejected region (a film shut), with coordinate 9
+    /// held.
     #[derive(Debug, Clone)]
     struct Oscillators {
         mass: Vector,
         active: [bool; N],
         weights: Vector,
         accepted: Vec<(u64, u64, u64)>,
+        /// ΔQ₂ of the jump found by the last `jump_times`, and the count of `jump_forces`.
+        pending: f64,
+        jump_evaluations: u64,
+    }
+
+    /// Period of the known-time square wave on coordinate 2 (jumps every half period).
+    const SQUARE_PERIOD: f64 = 3.4e-4;
+
+    fn square(t: f64) -> f64 {
+        if (t / SQUARE_PERIOD).rem_euclid(1.0) < 0.5 {
+            0.03
+        } else {
+            0.0
+        }
     }
 
     impl Oscillators {
@@ -1134,6 +1155,8 @@ mod tests {
                 active,
                 weights: Vector::from_fn(|i, _| 1.0 + 0.1 * i as f64),
                 accepted: Vec::new(),
+                pending: 0.0,
+                jump_evaluations: 0,
             }
         }
     }
@@ -1176,7 +1199,8 @@ mod tests {
                 out.force[i] = -k * q[i] - k3 * q[i].powi(3) - c * v[i]
                     + 15.0 * (left - q[i])
                     + 0.02 * (900.0 * t + i as f64).sin()
-                    + jump;
+                    + jump
+                    + if i == 2 { square(t) } else { 0.0 };
                 if jacobian {
                     out.d_force_dq[(i, i)] = -k - 3.0 * k3 * q[i] * q[i] - 15.0;
                     if i > 0 {
@@ -1191,11 +1215,29 @@ mod tests {
             self.accepted
                 .push((t.to_bits(), q[4].to_bits(), a[7].to_bits()));
         }
+        fn jump_times(&mut self, t0: f64, t1: f64, jumps: &mut Jumps) -> bool {
+            // The jumps of `square` at multiples of half its period (one at most per step).
+            let half = 0.5 * SQUARE_PERIOD;
+            let k = (t1 / half).floor();
+            let tau = k * half;
+            jumps.count = 0;
+            if tau > t0 && tau <= t1 {
+                jumps.after[0] = (t1 - tau) / (t1 - t0);
+                jumps.count = 1;
+                self.pending = if (k as i64) % 2 == 0 { 0.03 } else { -0.03 };
+            }
+            jumps.count > 0
+        }
+        fn jump_forces(&mut self, _q: &Vector, _v: &Vector, jumps: &mut Jumps) {
+            jumps.force[0] = Vector::zeros();
+            jumps.force[0][2] = self.pending;
+            self.jump_evaluations += 1;
+        }
     }
 
     /// The AVX2 copies of the substep loops (selected at run time) give the bits of the
     /// portable copies: states, counters and every accepted step, in production mode (with
-    /// rejected trials) and thesis mode.
+    /// rejected trials and jumps integrated by the jump correction) and thesis mode.
     #[test]
     fn avx2_solver_loops_give_the_portable_bits() {
         let adaptive = AdaptiveSettings {
@@ -1229,11 +1271,11 @@ mod tests {
                         .unwrap();
                 }
             }
-            (st, stats, sys.accepted)
+            (st, stats, sys.accepted, sys.jump_evaluations)
         };
         for production in [true, false] {
-            let (sa, ca, aa) = run(true, production);
-            let (sb, cb, ab) = run(false, production);
+            let (sa, ca, aa, ja) = run(true, production);
+            let (sb, cb, ab, jb) = run(false, production);
             let bits = |st: &NewmarkState| {
                 let mut b: Vec<u64> = vec![st.t.to_bits(), st.h_next.to_bits()];
                 for x in st.q.iter().chain(st.v.iter()).chain(st.a.iter()) {
@@ -1244,11 +1286,14 @@ mod tests {
             assert_eq!(bits(&sa), bits(&sb), "production = {production}");
             assert_eq!(ca, cb, "production = {production}");
             assert_eq!(aa, ab, "production = {production}");
+            assert_eq!(ja, jb, "production = {production}");
             if production {
                 assert!(
                     ca.rejected > 0,
                     "the case exercises rejected trials: {ca:?}"
                 );
+                // 4 ms over jumps every 0.17 ms: the correction's path is taken.
+                assert!(ja > 20, "the case exercises the jump correction: {ja}");
             }
             assert!(sa.q[9] == 0.0 && sa.a[9] == 0.0, "held coordinate moved");
         }
