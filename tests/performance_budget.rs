@@ -3,10 +3,10 @@
 //! budgets fail when a change makes the solver take more substeps, more evaluations or more
 //! factorisations than the performance table of README.md / docs/performance.md was measured
 //! with, with about 10 % of margin: with the jump correction (the default) 21 000 substeps per
-//! simulated second, 2.19 evaluations and 0.50 factorisations per substep (one per
+//! simulated second, 2.24 evaluations and 0.50 factorisations per substep (one per
 //! communication step), 0.01 rejected trials per accepted one; without it 25 700 substeps,
 //! 2.50 evaluations, 0.41 factorisations, 0.19 rejections; one evaluation per thesis-mode
-//! step. (Session 5's two Newton changes took the evaluations from 2.27 and 2.55; the budgets
+//! step. (Session 5's refresh threshold took the evaluations from 2.27 and 2.55; the budgets
 //! were tightened to about 10 % above the new counts.)
 //! The independent floor of the substep count is the 20 000 per second of a frozen mesh (two
 //! per communication step, the `max_step` cap; docs/performance.md).

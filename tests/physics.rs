@@ -267,6 +267,38 @@ fn production_mode_matches_thesis_mode() {
     }
 }
 
+/// Loose production settings stay on the converged motion. Integration error sustained by the
+/// Newton iteration can hold the reverse wheel (its pinion is the 1st wheel, its jumps left to
+/// the step control) in a spurious, harder rattle that decays within 0.1 s once the same
+/// state is integrated tightly (docs/performance.md, "Session 5"). A Newton stopping test
+/// fooled at the second iterate of jump steps did that here: tolerance 2e-9 m with `max_step`
+/// 1e-4 s, reverse wheel +1.7–2.0 % RMS and 20 100 instead of 17 500 substeps per second.
+/// Against production at 1e-11 m without the jump correction, every wheel's RMS acceleration
+/// over 0.7–1.2 s must stay within 1 % (0.2 % is typical).
+#[test]
+fn loose_settings_stay_on_the_converged_motion() {
+    let mut reference = Config::reference().unwrap();
+    reference.solver.tolerance = 1e-11;
+    reference.solver.jump_correction = false;
+    let reference = rms_and_min(reference, 0.7, 0.5, 1e-4);
+    let mut loose = Config::reference().unwrap();
+    loose.solver.tolerance = 2e-9;
+    loose.solver.max_step = 1e-4;
+    let loose = rms_and_min(loose, 0.7, 0.5, 1e-4);
+    let deviations: Vec<String> = (0..PAIRS)
+        .map(|i| format!("{:+.2}", 100.0 * (loose.0[i] / reference.0[i] - 1.0)))
+        .collect();
+    eprintln!("RMS deviations, %: {}", deviations.join(" "));
+    for i in 0..PAIRS {
+        let d_rms = loose.0[i] / reference.0[i] - 1.0;
+        assert!(
+            d_rms.abs() < 0.01,
+            "pair {i}: RMS acceleration {:+.2} % from the converged motion",
+            100.0 * d_rms
+        );
+    }
+}
+
 /// The 7-DOF model reduces to the SDOF model for a pair that is not coupled to another
 /// wheel (5th): the same wheel motion up to the iteration tolerance (thesis mode, ξ = 1e-14 m).
 #[test]

@@ -850,8 +850,6 @@ struct SquareWave {
     active: [bool; N],
     weights: Vector,
     stiffness: f64,
-    /// Viscous damping [N·s/m] (0 for the closed-form checks: `exact` is undamped).
-    damping: f64,
     amplitude: f64,
     period: f64,
     report: bool,
@@ -869,7 +867,6 @@ impl SquareWave {
             active: active_only(&[0]),
             weights: Vector::repeat(1.0),
             stiffness: 1e6,
-            damping: 0.0,
             amplitude: 1e3,
             period: 1e-3,
             report,
@@ -920,17 +917,16 @@ impl System for SquareWave {
         &mut self,
         t: f64,
         q: &Vector,
-        v: &Vector,
+        _v: &Vector,
         jacobian: bool,
         out: &mut Evaluation,
     ) -> Result<(), Rejection> {
         out.force = Vector::zeros();
-        out.force[0] = self.force(t) - self.stiffness * q[0] - self.damping * v[0];
+        out.force[0] = self.force(t) - self.stiffness * q[0];
         if jacobian {
             out.d_force_dq = Matrix::zeros();
             out.d_force_dv = Matrix::zeros();
             out.d_force_dq[(0, 0)] = -self.stiffness;
-            out.d_force_dv[(0, 0)] = -self.damping;
         }
         Ok(())
     }
@@ -1055,43 +1051,4 @@ fn jump_correction_integrates_known_force_jumps_exactly() {
         "corrected ratio {corrected_ratio:.2}"
     );
     assert!(fixed_error(h, true) < 0.2 * fixed_error(h, false));
-}
-
-/// The Newton corrections of a step with jumps include the linearised response to the change
-/// of the jumps' shares in q and q̇ (`solver::newmark`, "Jump correction"). On a linear system
-/// at a constant step the kept iteration matrix is exact, so every trial then converges by
-/// its second evaluation, with a jump inside or not, and the matrix of the first trial
-/// serves all. The spring and the damper are stiff enough (β h² k = m, γ h c = m) that their
-/// responses to the shares in q and in q̇ are each above the Newton tolerance: with either
-/// half of the term taken out, the trials with a jump converge slowly and rebuild the matrix.
-#[test]
-fn jump_steps_of_a_linear_system_converge_with_two_evaluations() {
-    // 146 steps over 0.01 s; the jumps (every 0.5 ms) fall at fractions of a step.
-    let h = 0.01 / 146.0;
-    let mut sys = SquareWave::new(true);
-    sys.stiffness = 1.0 / (0.25 * h * h); // β h² k = 1 = m
-    sys.damping = 1.0 / (0.5 * h); // γ h c = 1 = m
-    sys.amplitude = 1.0;
-    let set = AdaptiveSettings {
-        tolerance: 1e-8,
-        min_step: h,
-        max_step: h,
-        initial_step: h,
-        max_newton: 10,
-        jump_correction: true,
-    };
-    let mut st = state(&mut sys, 0.0, 0.0, 0.0);
-    let mut stats = StepStats::default();
-    // One call over 10 force periods: 20 jumps, 146 steps, one factorisation.
-    advance(&mut sys, &mut st, 0.01, Scheme::Adaptive(set), &mut stats);
-    assert_eq!(stats.accepted, 146);
-    assert_eq!(stats.rejected, 0);
-    eprintln!(
-        "{} evaluations, {} factorisations for {} steps with 20 jumps",
-        stats.evaluations, stats.factorizations, stats.accepted
-    );
-    // No trial contracted slower than the refresh threshold: the one matrix of the first
-    // trial served every step.
-    assert_eq!(stats.factorizations, 1);
-    assert!(stats.evaluations <= 2 * stats.accepted);
 }

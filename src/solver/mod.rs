@@ -84,12 +84,6 @@ pub trait System {
     fn error_weights(&self) -> &Vector;
     /// Evaluate Q (and, if `jacobian`, ∂Q/∂q and ∂Q/∂q̇) at (t, q, q̇). Returns a
     /// [`Rejection`] when the state is not admissible (a film at or below zero).
-    ///
-    /// With `jacobian` false the Jacobian fields of `out` should be left as they are:
-    /// production mode reads the ones of its last Jacobian evaluation again to linearise the
-    /// first Newton correction of a step with jumps. Other contents there can slow that
-    /// step's Newton iteration or make the trial fail (which shortens the step); a step that
-    /// is accepted still meets the Newton tolerance.
     fn evaluate(
         &mut self,
         t: f64,

@@ -242,10 +242,9 @@ fn thesis_steps<S: System>(
 /// applied as β h² S with the acceleration as unknown), starting from the predictor a = a_n.
 /// The factorised matrix is kept from trial to trial (it was built for an earlier h and
 /// state: modified Newton only needs it to be close) and rebuilt from a fresh Jacobian when
-/// the corrections contract slower than 0.3, after a Newton failure, after the physics refused
-/// an evaluation that was to give a fresh Jacobian, and at the first trial of the call
-/// (keeping it between calls was measured: Newton then needs more iterations and the total is
-/// no faster); the iteration has converged when the predicted remaining
+/// the corrections contract slower than 0.3, after a Newton failure, and at the first trial of
+/// the call (keeping it between calls was measured: Newton then needs more iterations and
+/// the total is no faster); the iteration has converged when the predicted remaining
 /// displacement correction is below 1 % of the tolerance (weighted metric). The
 /// Zienkiewicz–Xie local
 /// error estimate e = (β − ⅙) h² (a_{n+1} − a_n) (weighted max norm) accepts the step if
@@ -270,10 +269,8 @@ fn thesis_steps<S: System>(
 /// v_{n+1} = ṽ + γ h a_{n+1} + h Σ_k (θ_k − γ) c_k,
 /// and the error estimate is that of the smooth part, (β − ⅙) h² (a_{n+1} − a_n − Σ_k c_k).
 /// The iteration matrix leaves out the dependence of c_k on the state (modified Newton); the
-/// first correction includes the linearised response to the shares it adds to q and q̇,
-/// (∂Q/∂q) δq + (∂Q/∂q̇) δq̇ with the Jacobians of the kept matrix; the convergence test adds
-/// the change of the jumps' share in q to the correction. Without jumps in the step the
-/// operations are exactly those of the plain rule.
+/// convergence test adds the change of the jumps' share in q to the correction. Without jumps
+/// in the step the operations are exactly those of the plain rule.
 pub fn advance_adaptive<S: System>(
     sys: &mut S,
     st: &mut NewmarkState,
@@ -776,14 +773,7 @@ fn trapezoidal_step<S: System>(
     let mut previous_norm = f64::INFINITY;
     for iteration in 0..set.max_newton {
         let fresh = refresh;
-        if let Err(rejection) = evaluate(sys, t_new, q, v, fresh, eval, stats) {
-            if fresh {
-                // The refused evaluation may have written part of its Jacobian into `eval`,
-                // which must stay that of the kept matrix (see the jump term below): refresh.
-                *factorization = None;
-            }
-            return Err(TrialFailure::Rejected(rejection));
-        }
+        evaluate(sys, t_new, q, v, fresh, eval, stats).map_err(TrialFailure::Rejected)?;
         if fresh {
             *factorization = DenseLu::factor(iteration_matrix(model, eval, beta_h2, gamma_h));
             stats.factorizations += 1;
@@ -799,36 +789,11 @@ fn trapezoidal_step<S: System>(
             sys.jump_forces(q, v, jumps);
             jump_change = jump_shares(model, jumps, h, &mut jump_q, &mut jump_v, jump);
         }
-        // Newton correction (β h² S) Δa = −R, R = M a − Q(t+h, q, v); held rows: 0. With
-        // jumps, the first correction also moves q and q̇ by the jumps' whole shares (δq, δq̇;
-        // the q, q̇ just evaluated had none), which its linearised Q includes:
-        // −R + (∂Q/∂q) δq + (∂Q/∂q̇) δq̇, with the Jacobians of the kept iteration matrix
-        // (`eval` keeps them: force-only evaluations leave them as they are, see
-        // `System::evaluate`). Without this term the first correction leaves the films'
-        // response to the shares (on the idle case mostly through ∂Q/∂q̇, the squeeze term)
-        // to the next iterates. Later iterates change the shares little; the same term for
-        // those changes saved 0.01 evaluations per substep but cost more instructions than
-        // it saved, so they are plain modified Newton. The residual is exact, so the term
-        // changes the path of the iteration, not its root.
+        // Newton correction (β h² S) Δa = −R, R = M a − Q(t+h, q, v); held rows: 0.
         let mut correction = Vector::zeros();
         for i in 0..N {
             if model.active[i] {
                 correction[i] = eval.force[i] - model.mass[i] * a[i];
-            }
-        }
-        if jumping && iteration == 0 {
-            let k = &eval.d_force_dq;
-            let c = &eval.d_force_dv;
-            for j in 0..N {
-                let (dq, dv) = (jump_q[j], jump_v[j]);
-                if dq == 0.0 && dv == 0.0 {
-                    continue;
-                }
-                for i in 0..N {
-                    if model.active[i] {
-                        correction[i] += k[(i, j)] * dq + c[(i, j)] * dv;
-                    }
-                }
             }
         }
         lu.solve(&mut correction);
