@@ -274,7 +274,7 @@ fn production_mode_matches_thesis_mode() {
 /// fooled at the second iterate of jump steps did that here: tolerance 2e-9 m with `max_step`
 /// 1e-4 s, reverse wheel +1.7–2.0 % RMS and 20 100 instead of 17 500 substeps per second.
 /// Against production at 1e-11 m without the jump correction, every wheel's RMS acceleration
-/// over 0.7–1.2 s must stay within 1 % (0.2 % is typical).
+/// over 0.7–1.2 s must stay within 1 % (at most 0.44 % with the current code).
 #[test]
 fn loose_settings_stay_on_the_converged_motion() {
     let mut reference = Config::reference().unwrap();
