@@ -30,7 +30,7 @@
 
 use super::bearing::{forces4, Bearing};
 use super::drag::petrov_coefficient;
-use super::film::{film_force, film_force_with, FilmForce, FlankSums};
+use super::film::{film_force, film_force_at, FilmForce, FlankSums};
 use super::lanes::{self, LaneConstants, LaneSums, LaneTeeth, LANES};
 use super::mesh::{ContactSet, PairGeometry, TransmissionGeometry};
 use crate::simulation::{FilmOptions, FlankModel, GapMapping, SqueezeForm, Variant, PAIRS};
@@ -581,13 +581,17 @@ impl Dynamics {
         let two_flank = self.film.flank == FlankModel::TwoFlank;
         let full = self.variant == Variant::Full;
         self.flank_sums(phi_in, w_in, q, v);
+        // The films of every active pair first (eq. 3.23–3.24 with errata 1–3), so that the
+        // 14 flanks' 1/√h (film force, eq. 3.25, and friction, eq. 3.40) are one lane batch.
+        // Lanes 2i, 2i + 1: drive and coast film of pair i; (s, ṡ, ω_p) per pair.
+        let mut film = [1.0; LANES];
+        let mut film_rate = [0.0; LANES];
+        let mut kinematics = [(0.0, 0.0, 0.0); PAIRS];
         for i in 0..PAIRS {
             let p = &self.pairs[i];
             if !p.active {
-                self.diagnostics.mesh[i] = MeshState::default();
                 continue;
             }
-            let g = &p.geometry;
             let (phi_p, w_p) = self.pinion_of(i, phi_in, w_in, q, v);
             let (s_raw, sd) = self.raw_displacement(i, phi_p, w_p, q, v);
             let s = s_raw - p.s0;
@@ -604,6 +608,25 @@ impl Dynamics {
                     cause: "coast film closed to zero",
                 });
             }
+            (film[2 * i], film[2 * i + 1]) = (hd, hc);
+            (film_rate[2 * i], film_rate[2 * i + 1]) = (rd, rc);
+            kinematics[i] = (s, sd, w_p);
+        }
+        let mut inverse_sqrt_film = [0.0; LANES];
+        for l in 0..LANES {
+            inverse_sqrt_film[l] = 1.0 / film[l].sqrt();
+        }
+        for i in 0..PAIRS {
+            let p = &self.pairs[i];
+            if !p.active {
+                self.diagnostics.mesh[i] = MeshState::default();
+                continue;
+            }
+            let g = &p.geometry;
+            let (s, sd, w_p) = kinematics[i];
+            let (hd, hc) = (film[2 * i], film[2 * i + 1]);
+            let (rd, rc) = (film_rate[2 * i], film_rate[2 * i + 1]);
+            let (inv_sqrt_d, inv_sqrt_c) = (inverse_sqrt_film[2 * i], inverse_sqrt_film[2 * i + 1]);
             let w_w = v[i];
             let sums_d = self.contact_memo.sums.get(2 * i);
             let sums_c = if two_flank {
@@ -612,9 +635,10 @@ impl Dynamics {
                 FlankSums::default()
             };
             let closing_only = self.film.squeeze_closing_only;
-            let fd = film_force_with(&sums_d, eta, g.contact_line_length, hd, rd, closing_only);
+            let length = g.contact_line_length;
+            let fd = film_force_at(&sums_d, eta, length, inv_sqrt_d, rd, closing_only);
             let fc = if two_flank {
-                film_force_with(&sums_c, eta, g.contact_line_length, hc, rc, closing_only)
+                film_force_at(&sums_c, eta, length, inv_sqrt_c, rc, closing_only)
             } else {
                 FilmForce::default()
             };
@@ -649,10 +673,11 @@ impl Dynamics {
             let sign_w = if w_w >= 0.0 { 1.0 } else { -1.0 };
             let (fr, fr_dh_d, fr_dh_c, fr_dwp, fr_dww) = if self.film.flank_friction {
                 let kf = std::f64::consts::PI * eta * g.contact_line_length;
-                let inv_d = 1.0 / (2.0 * hd).sqrt();
+                // 1/√(2h) = (1/√h)/√2.
+                let inv_d = inv_sqrt_d * std::f64::consts::FRAC_1_SQRT_2;
                 let f_d = kf * sums_d.slide * inv_d;
                 let (f_c, inv_c) = if two_flank {
-                    let inv_c = 1.0 / (2.0 * hc).sqrt();
+                    let inv_c = inv_sqrt_c * std::f64::consts::FRAC_1_SQRT_2;
                     (kf * sums_c.slide * inv_c, inv_c)
                 } else {
                     (0.0, 0.0)

@@ -247,17 +247,44 @@ pub fn film_force_with(
     hdot: f64,
     closing_only: bool,
 ) -> FilmForce {
+    let inverse_sqrt_h = 1.0 / h.sqrt();
+    film_force_at(
+        sums,
+        viscosity,
+        contact_length,
+        inverse_sqrt_h,
+        hdot,
+        closing_only,
+    )
+}
+
+/// [`film_force_with`] (eq. 3.25) from 1/√h of the film thickness h: `inverse_sqrt_h` is
+/// `1.0 / h.sqrt()`
+/// (the evaluation of the equations of motion takes the 14 flanks' roots and divisions in one
+/// vector batch, and shares them with the friction of eq. 3.40). 1/h and 1/h^{3/2} are formed
+/// from it by multiplication.
+#[inline]
+pub fn film_force_at(
+    sums: &FlankSums,
+    viscosity: f64,
+    contact_length: f64,
+    inverse_sqrt_h: f64,
+    hdot: f64,
+    closing_only: bool,
+) -> FilmForce {
     let le = contact_length * viscosity;
-    let inverse_h = 1.0 / h;
+    let inverse_h = inverse_sqrt_h * inverse_sqrt_h;
     // Rolling term: 2 L η0 Σ r_eq u / h.
     let d_rolling_d_requ = 2.0 * le * inverse_h;
     let rolling = d_rolling_d_requ * sums.req_u;
     let d_rolling_d_h = -rolling * inverse_h;
     // Squeeze term: (L η0 r_eq / h) · 3π/√(2h/r_eq) · (−ḣ) = 3π L η0 r_eq^{3/2} (−ḣ) / (√2 h^{3/2}).
     let (squeeze, d_sq_d_h, d_sq_d_hdot) = if hdot < 0.0 || (!closing_only && hdot != 0.0) {
-        let c =
-            3.0 * std::f64::consts::PI / std::f64::consts::SQRT_2 * le * sums.req_15 * inverse_h
-                / h.sqrt();
+        let c = 3.0 * std::f64::consts::PI / std::f64::consts::SQRT_2
+            * le
+            * sums.req_15
+            * inverse_h
+            * inverse_sqrt_h;
         let sq = -c * hdot;
         (sq, -1.5 * sq * inverse_h, -c)
     } else {

@@ -302,7 +302,9 @@ impl Dynamics {
             let w_before = film_force_with(&before, eta, length, h, hdot, closing_only).force;
             let dw = w_now - w_before;
             let d_friction = if self.film.flank_friction {
-                std::f64::consts::PI * eta * length * (now.slide - before.slide) / (2.0 * h).sqrt()
+                // 1/√(2h) as the evaluation forms it (see `Dynamics::evaluate`).
+                let inverse_sqrt_2h = 1.0 / h.sqrt() * std::f64::consts::FRAC_1_SQRT_2;
+                std::f64::consts::PI * eta * length * (now.slide - before.slide) * inverse_sqrt_2h
             } else {
                 0.0
             };
