@@ -366,7 +366,7 @@ impl EnergyLedger {
 struct Stepper<'a> {
     dynamics: &'a mut Dynamics,
     tracker: &'a mut Tracker,
-    scratch: Evaluation,
+    scratch: &'a mut Evaluation,
 }
 
 impl System for Stepper<'_> {
@@ -398,7 +398,7 @@ impl System for Stepper<'_> {
     fn on_accept(&mut self, t: f64, h: f64, q: &Vector, v: &Vector, _a: &Vector) {
         if self.tracker.energy.enabled {
             // Diagnostics exactly at the accepted state.
-            let _ = self.dynamics.evaluate(t, q, v, false, &mut self.scratch);
+            let _ = self.dynamics.evaluate(t, q, v, false, self.scratch);
             let p = EnergyLedger::powers(&self.dynamics.diagnostics, v);
             let e = &mut self.tracker.energy;
             e.film_work += 0.5 * h * (p[0] + e.last_power[0]);
@@ -463,6 +463,17 @@ pub struct Simulation {
     stats: StepStats,
     warnings: Vec<String>,
     input_check: InputCheck,
+    /// Work buffers of the integrator and the stepper, kept so that `advance` does not zero
+    /// them at every call (scratch, not state: nothing in them outlives a call).
+    workspace: Workspace,
+}
+
+/// The work buffers [`Simulation::advance`] lends to the integrator (see
+/// [`newmark::AdaptiveWorkspace`]) and to the stepper's energy bookkeeping.
+#[derive(Debug, Clone, Default)]
+struct Workspace {
+    solver: newmark::AdaptiveWorkspace,
+    scratch: Evaluation,
 }
 
 fn check_finite(name: &str, value: f64) -> Result<(), Error> {
@@ -590,6 +601,7 @@ impl Simulation {
             stats: StepStats::default(),
             warnings: Vec::new(),
             input_check: InputCheck::default(),
+            workspace: Workspace::default(),
             config,
         })
     }
@@ -751,7 +763,7 @@ impl Simulation {
         let mut stepper = Stepper {
             dynamics: &mut self.dynamics,
             tracker: &mut self.tracker,
-            scratch: Evaluation::default(),
+            scratch: &mut self.workspace.scratch,
         };
         self.state = newmark::initial_state(&mut stepper, start_time, q, v)?;
         let p0 = EnergyLedger::powers(&self.dynamics.diagnostics, &self.state.v);
@@ -826,7 +838,7 @@ impl Simulation {
         let mut stepper = Stepper {
             dynamics: &mut self.dynamics,
             tracker: &mut self.tracker,
-            scratch: Evaluation::default(),
+            scratch: &mut self.workspace.scratch,
         };
         let result = match settings.method {
             SolverMethod::ThesisFixed => newmark::advance_thesis(
@@ -840,7 +852,7 @@ impl Simulation {
                 },
                 &mut self.stats,
             ),
-            SolverMethod::Adaptive => newmark::advance_adaptive(
+            SolverMethod::Adaptive => newmark::advance_adaptive_in(
                 &mut stepper,
                 &mut self.state,
                 t_end,
@@ -853,6 +865,7 @@ impl Simulation {
                     jump_correction: settings.jump_correction,
                 },
                 &mut self.stats,
+                &mut self.workspace.solver,
             ),
         };
         // After a failure the last evaluation may be of a refused trial: evaluate at the state.
@@ -870,10 +883,8 @@ impl Simulation {
     fn update_outputs(&mut self, evaluate: bool) {
         let st = self.state;
         if evaluate {
-            let mut scratch = Evaluation::default();
-            let _ = self
-                .dynamics
-                .evaluate(st.t, &st.q, &st.v, false, &mut scratch);
+            let scratch = &mut self.workspace.scratch;
+            let _ = self.dynamics.evaluate(st.t, &st.q, &st.v, false, scratch);
         }
         let d = &self.dynamics.diagnostics;
         let (_, _, alpha_in) = self.dynamics.pinion.at(st.t);

@@ -278,7 +278,37 @@ pub fn advance_adaptive<S: System>(
     set: &AdaptiveSettings,
     stats: &mut StepStats,
 ) -> Result<(), SolverError> {
-    advance_adaptive_with(sys, st, t_end, set, stats, true)
+    advance_adaptive_in(
+        sys,
+        st,
+        t_end,
+        set,
+        stats,
+        &mut AdaptiveWorkspace::default(),
+    )
+}
+
+/// The work buffers of [`advance_adaptive`] (the force evaluation, the trial state, the jumps
+/// of a trial step: about 3 kB). Their contents carry nothing from one call to the next (each
+/// is written before it is read); a caller that keeps one across calls saves zeroing them at
+/// every call.
+#[derive(Debug, Clone, Default)]
+pub struct AdaptiveWorkspace {
+    eval: Evaluation,
+    trial: Trial,
+    jumps: Jumps,
+}
+
+/// [`advance_adaptive`] with the caller's work buffers.
+pub fn advance_adaptive_in<S: System>(
+    sys: &mut S,
+    st: &mut NewmarkState,
+    t_end: f64,
+    set: &AdaptiveSettings,
+    stats: &mut StepStats,
+    work: &mut AdaptiveWorkspace,
+) -> Result<(), SolverError> {
+    advance_adaptive_with(sys, st, t_end, set, stats, true, work)
 }
 
 /// [`advance_adaptive`], on the AVX2 copy of the substep loop when `allow_avx2` and the CPU
@@ -290,16 +320,19 @@ fn advance_adaptive_with<S: System>(
     set: &AdaptiveSettings,
     stats: &mut StepStats,
     allow_avx2: bool,
+    work: &mut AdaptiveWorkspace,
 ) -> Result<(), SolverError> {
     let mut factorization = None;
     #[cfg(target_arch = "x86_64")]
     if allow_avx2 && std::arch::is_x86_feature_detected!("avx2") {
         // SAFETY: the CPU supports AVX2 (checked at run time just above).
-        return unsafe { adaptive_steps_avx2(sys, st, t_end, set, stats, &mut factorization) };
+        return unsafe {
+            adaptive_steps_avx2(sys, st, t_end, set, stats, &mut factorization, work)
+        };
     }
     #[cfg(not(target_arch = "x86_64"))]
     let _ = allow_avx2;
-    adaptive_steps(sys, st, t_end, set, stats, &mut factorization)
+    adaptive_steps(sys, st, t_end, set, stats, &mut factorization, work)
 }
 
 /// [`adaptive_steps`] compiled with AVX2 (no FMA: the same bits as the portable copy).
@@ -312,8 +345,9 @@ unsafe fn adaptive_steps_avx2<S: System>(
     set: &AdaptiveSettings,
     stats: &mut StepStats,
     factorization: &mut Option<DenseLu>,
+    work: &mut AdaptiveWorkspace,
 ) -> Result<(), SolverError> {
-    adaptive_steps(sys, st, t_end, set, stats, factorization)
+    adaptive_steps(sys, st, t_end, set, stats, factorization, work)
 }
 
 /// The substeps of [`advance_adaptive`]; `factorization` is the factorised iteration matrix
@@ -326,6 +360,7 @@ fn adaptive_steps<S: System>(
     set: &AdaptiveSettings,
     stats: &mut StepStats,
     factorization: &mut Option<DenseLu>,
+    work: &mut AdaptiveWorkspace,
 ) -> Result<(), SolverError> {
     check_interval(st, t_end)?;
     check_positive(st.t, "AdaptiveSettings.tolerance", set.tolerance)?;
@@ -349,9 +384,7 @@ fn adaptive_steps<S: System>(
         ));
     }
     let model = Model::of(sys);
-    let mut eval = Evaluation::default();
-    let mut trial = Trial::default();
-    let mut jumps = Jumps::default();
+    let AdaptiveWorkspace { eval, trial, jumps } = work;
     let mut h_proposed = if st.h_next > 0.0 && st.h_next.is_finite() {
         st.h_next
     } else {
@@ -377,10 +410,10 @@ fn adaptive_steps<S: System>(
             h,
             set,
             stats,
-            &mut eval,
+            eval,
             factorization,
-            &mut trial,
-            &mut jumps,
+            trial,
+            jumps,
         );
         let failure = match outcome {
             Ok(()) => {
@@ -1081,7 +1114,7 @@ fn resolution_error(time: f64, h: f64) -> SolverError {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::solver::Matrix;
+    use crate::solver::{Matrix, MAX_JUMPS};
 
     /// A nonlinear 11-coordinate system for the solver alone: hardening springs coupled to
     /// their neighbours, damping, a harmonic drive, a force that jumps when q₀ changes sign
@@ -1200,6 +1233,76 @@ mod tests {
         }
     }
 
+    /// A workspace kept across calls carries nothing from one call to the next: production
+    /// mode with one workspace filled with NaN (and absurd counts) before every call gives
+    /// the bits and counters of a fresh workspace per call (with rejected trials and jumps).
+    #[test]
+    fn a_kept_workspace_carries_nothing_between_calls() {
+        let adaptive = AdaptiveSettings {
+            tolerance: 1e-9,
+            min_step: 1e-12,
+            max_step: 5e-5,
+            initial_step: 1e-6,
+            max_newton: 8,
+            jump_correction: true,
+        };
+        let poisoned = || {
+            let nan = f64::NAN;
+            AdaptiveWorkspace {
+                eval: Evaluation {
+                    force: Vector::repeat(nan),
+                    d_force_dq: Matrix::repeat(nan),
+                    d_force_dv: Matrix::repeat(nan),
+                },
+                trial: Trial {
+                    q: Vector::repeat(nan),
+                    v: Vector::repeat(nan),
+                    a: Vector::repeat(nan),
+                    jumped: true,
+                    jump: Vector::repeat(nan),
+                },
+                jumps: Jumps {
+                    count: usize::MAX,
+                    after: [nan; MAX_JUMPS],
+                    force: [Vector::repeat(nan); MAX_JUMPS],
+                },
+            }
+        };
+        let run = |poison: bool| {
+            let mut sys = Oscillators::new();
+            let mut q0 = Vector::from_fn(|i, _| 1e-5 * (i as f64 - 4.0));
+            q0[9] = 0.0;
+            let mut st = initial_state(&mut sys, 0.0, q0, Vector::zeros()).unwrap();
+            let mut stats = StepStats::default();
+            let mut kept = poisoned();
+            for k in 0..40 {
+                let t_end = (k + 1) as f64 * 1e-4;
+                let mut fresh = AdaptiveWorkspace::default();
+                let work = if poison { &mut kept } else { &mut fresh };
+                advance_adaptive_in(&mut sys, &mut st, t_end, &adaptive, &mut stats, work).unwrap();
+                // Refilled with NaN for the next call.
+                kept = poisoned();
+            }
+            (st, stats, sys.jump_evaluations)
+        };
+        let (sa, ca, ja) = run(false);
+        let (sb, cb, jb) = run(true);
+        let bits = |st: &NewmarkState| {
+            let mut b: Vec<u64> = vec![st.t.to_bits(), st.h_next.to_bits()];
+            for x in st.q.iter().chain(st.v.iter()).chain(st.a.iter()) {
+                b.push(x.to_bits());
+            }
+            b
+        };
+        assert_eq!(bits(&sa), bits(&sb));
+        assert_eq!(ca, cb);
+        assert_eq!(ja, jb);
+        assert!(
+            ca.rejected > 0 && ja > 20,
+            "rejections and jumps exercised: {ca:?}, {ja}"
+        );
+    }
+
     /// The AVX2 copies of the substep loops (selected at run time) give the bits of the
     /// portable copies: states, counters and every accepted step, in production mode (with
     /// rejected trials and jumps integrated by the jump correction) and thesis mode.
@@ -1228,7 +1331,13 @@ mod tests {
                 let t_end = (k + 1) as f64 * 1e-4;
                 if production {
                     advance_adaptive_with(
-                        &mut sys, &mut st, t_end, &adaptive, &mut stats, allow_avx2,
+                        &mut sys,
+                        &mut st,
+                        t_end,
+                        &adaptive,
+                        &mut stats,
+                        allow_avx2,
+                        &mut AdaptiveWorkspace::default(),
                     )
                     .unwrap();
                 } else {
