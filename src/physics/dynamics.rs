@@ -30,8 +30,8 @@
 
 use super::bearing::{forces4, Bearing};
 use super::drag::petrov_coefficient;
-use super::film::{film_force, film_force_at, FilmForce, FlankSums};
-use super::lanes::{self, LaneConstants, LaneSums, LaneTeeth, LANES};
+use super::film::{film_force, FilmForce, FlankSums};
+use super::lanes::{self, LaneConstants, LaneFilms, LaneSums, LaneTeeth, LANES};
 use super::mesh::{ContactSet, PairGeometry, TransmissionGeometry};
 use crate::simulation::{FilmOptions, FlankModel, GapMapping, SqueezeForm, Variant, PAIRS};
 use crate::solver::{Evaluation, Matrix, Rejection, Vector, N};
@@ -181,6 +181,8 @@ struct ContactMemo {
     teeth: LaneTeeth,
     /// The sums of the current evaluation (scratch, written by `Dynamics::flank_sums`).
     sums: LaneSums,
+    /// The film forces and friction of the current evaluation (scratch).
+    films: LaneFilms,
 }
 
 impl PartialEq for ContactMemo {
@@ -616,6 +618,27 @@ impl Dynamics {
         for l in 0..LANES {
             inverse_sqrt_film[l] = 1.0 / film[l].sqrt();
         }
+        // Film forces (eq. 3.25) and friction (eq. 3.40) of the 14 flanks as lanes (single-film
+        // model: the coast lanes are not used).
+        let closing_only = self.film.squeeze_closing_only;
+        let mut viscous_length = [0.0; LANES];
+        let mut friction_factor = [0.0; LANES];
+        for i in 0..PAIRS {
+            let length = self.pairs[i].geometry.contact_line_length;
+            let le = length * eta;
+            let kf = std::f64::consts::PI * eta * length;
+            (viscous_length[2 * i], viscous_length[2 * i + 1]) = (le, le);
+            (friction_factor[2 * i], friction_factor[2 * i + 1]) = (kf, kf);
+        }
+        lanes::films_body(
+            &self.contact_memo.sums,
+            &viscous_length,
+            &friction_factor,
+            &inverse_sqrt_film,
+            &film_rate,
+            closing_only,
+            &mut self.contact_memo.films,
+        );
         for i in 0..PAIRS {
             let p = &self.pairs[i];
             if !p.active {
@@ -626,7 +649,6 @@ impl Dynamics {
             let (s, sd, w_p) = kinematics[i];
             let (hd, hc) = (film[2 * i], film[2 * i + 1]);
             let (rd, rc) = (film_rate[2 * i], film_rate[2 * i + 1]);
-            let (inv_sqrt_d, inv_sqrt_c) = (inverse_sqrt_film[2 * i], inverse_sqrt_film[2 * i + 1]);
             let w_w = v[i];
             let sums_d = self.contact_memo.sums.get(2 * i);
             let sums_c = if two_flank {
@@ -634,11 +656,19 @@ impl Dynamics {
             } else {
                 FlankSums::default()
             };
-            let closing_only = self.film.squeeze_closing_only;
-            let length = g.contact_line_length;
-            let fd = film_force_at(&sums_d, eta, length, inv_sqrt_d, rd, closing_only);
+            let films = &self.contact_memo.films;
+            let film_of = |l: usize| FilmForce {
+                force: films.force[l],
+                rolling: films.rolling[l],
+                squeeze: films.squeeze[l],
+                d_h: films.d_h[l],
+                d_hdot: films.d_hdot[l],
+                d_req_u: films.d_req_u[l],
+            };
+            let (drive, coast) = (2 * i, 2 * i + 1);
+            let fd = film_of(drive);
             let fc = if two_flank {
-                film_force_at(&sums_c, eta, length, inv_sqrt_c, rc, closing_only)
+                film_of(coast)
             } else {
                 FilmForce::default()
             };
@@ -672,23 +702,24 @@ impl Dynamics {
             let sin_at = g.sin_working_pressure();
             let sign_w = if w_w >= 0.0 { 1.0 } else { -1.0 };
             let (fr, fr_dh_d, fr_dh_c, fr_dwp, fr_dww) = if self.film.flank_friction {
-                let kf = std::f64::consts::PI * eta * g.contact_line_length;
-                // 1/√(2h) = (1/√h)/√2.
-                let inv_d = inv_sqrt_d * std::f64::consts::FRAC_1_SQRT_2;
-                let f_d = kf * sums_d.slide * inv_d;
-                let (f_c, inv_c) = if two_flank {
-                    let inv_c = inv_sqrt_c * std::f64::consts::FRAC_1_SQRT_2;
-                    (kf * sums_c.slide * inv_c, inv_c)
+                // Both flanks' friction and its derivatives from the lanes (single-film
+                // model: the drive flank's alone).
+                let (f_c, dh_c, dwp_c, dww_c) = if two_flank {
+                    (
+                        films.friction[coast],
+                        films.friction_d_h[coast],
+                        films.friction_d_wp[coast],
+                        films.friction_d_ww[coast],
+                    )
                 } else {
-                    (0.0, 0.0)
+                    (0.0, 0.0, 0.0, 0.0)
                 };
-                // ∂F/∂h = −F/(2h), with 1/h = 2 (1/√(2h))².
                 (
-                    f_d + f_c,
-                    -f_d * inv_d * inv_d,
-                    if two_flank { -f_c * inv_c * inv_c } else { 0.0 },
-                    kf * (sums_d.slide_d_wp * inv_d + sums_c.slide_d_wp * inv_c),
-                    kf * (sums_d.slide_d_ww * inv_d + sums_c.slide_d_ww * inv_c),
+                    films.friction[drive] + f_c,
+                    films.friction_d_h[drive],
+                    dh_c,
+                    films.friction_d_wp[drive] + dwp_c,
+                    films.friction_d_ww[drive] + dww_c,
                 )
             } else {
                 (0.0, 0.0, 0.0, 0.0, 0.0)

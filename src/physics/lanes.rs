@@ -1,7 +1,8 @@
 //! The per-flank work of [`crate::physics::dynamics::Dynamics::evaluate`] as
 //! structure-of-arrays loops across the 14 flanks (7 pairs × drive/coast, padded to 16 lanes),
 //! so that the compiler vectorises them: the contact geometry of eq. 3.10–3.17 of all flanks
-//! at once (lanes = flanks, a loop over the tooth slots) and the sums of eq. 3.19–3.22.
+//! at once (lanes = flanks, a loop over the tooth slots), the sums of eq. 3.19–3.22, and the
+//! film forces of eq. 3.25 and friction of eq. 3.40 ([`films_body`]).
 //!
 //! Bit for bit: every lane performs exactly the floating-point operations of the scalar code
 //! ([`PairGeometry::for_each_contact`], `FlankTeeth::push`, `FlankTeeth::sums` in
@@ -306,6 +307,87 @@ pub fn contacts_one(c: &LaneConstants, l: usize, phase: f64, t: &mut LaneTeeth) 
     t.req[l] = req;
 }
 
+/// The film reaction of eq. 3.25 and the flank friction of eq. 3.40 of every lane, with their
+/// partial derivatives (the lane form of `film_force_at` and of the friction in
+/// `Dynamics::evaluate`).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct LaneFilms {
+    /// `FilmForce` per lane: W, its rolling and squeeze parts, ∂W/∂h, ∂W/∂ḣ, ∂W/∂(Σ r_eq u).
+    pub force: Lanes,
+    pub rolling: Lanes,
+    pub squeeze: Lanes,
+    pub d_h: Lanes,
+    pub d_hdot: Lanes,
+    pub d_req_u: Lanes,
+    /// Friction F = π η0 L Σ |u_s| √r_eq / √(2h) of eq. 3.40 [N], ∂F/∂h = −F/(2h) and
+    /// ∂F/∂ω_p, ∂F/∂ω_w.
+    pub friction: Lanes,
+    pub friction_d_h: Lanes,
+    pub friction_d_wp: Lanes,
+    pub friction_d_ww: Lanes,
+}
+
+/// 3π/√2 of the squeeze term of eq. 3.25, formed as `film_force_at` forms it.
+const SQUEEZE_FACTOR: f64 = 3.0 * std::f64::consts::PI / std::f64::consts::SQRT_2;
+
+/// Eq. 3.25 and 3.40 for every lane: `viscous_length` = L η0 and `friction_factor` = π η0 L
+/// per lane, `inverse_sqrt_h` = 1/√h, `hdot` = ∂h/∂t, `closing_only` as in `film_force_at`.
+/// The film part performs exactly the operations of `film_force_at` (its branches as
+/// selections), so each lane equals it bit for bit.
+#[inline(always)]
+pub fn films_body(
+    s: &LaneSums,
+    viscous_length: &Lanes,
+    friction_factor: &Lanes,
+    inverse_sqrt_h: &Lanes,
+    hdot: &Lanes,
+    closing_only: bool,
+    out: &mut LaneFilms,
+) {
+    for l in 0..LANES {
+        let le = viscous_length[l];
+        let ish = inverse_sqrt_h[l];
+        let hd = hdot[l];
+        let inverse_h = ish * ish;
+        // Rolling term: 2 L η0 Σ r_eq u / h.
+        let d_rolling_d_requ = 2.0 * le * inverse_h;
+        let rolling = d_rolling_d_requ * s.req_u[l];
+        let d_rolling_d_h = -rolling * inverse_h;
+        // Squeeze term: 3π L η0 r_eq^{3/2} (−ḣ) / (√2 h^{3/2}), while the film closes.
+        let c = SQUEEZE_FACTOR * le * s.req_15[l] * inverse_h * ish;
+        let sq = -c * hd;
+        let squeezing = hd < 0.0 || (!closing_only && hd != 0.0);
+        let squeeze = if squeezing { sq } else { 0.0 };
+        let d_sq_d_h = if squeezing {
+            -1.5 * sq * inverse_h
+        } else {
+            0.0
+        };
+        let d_sq_d_hdot = if squeezing { -c } else { 0.0 };
+        let total = rolling + squeeze;
+        // Cavitated (total ≤ 0): no tension.
+        let carried = total > 0.0;
+        out.force[l] = if carried { total } else { 0.0 };
+        out.rolling[l] = if carried { rolling } else { rolling.max(0.0) };
+        out.squeeze[l] = squeeze;
+        out.d_h[l] = if carried {
+            d_rolling_d_h + d_sq_d_h
+        } else {
+            0.0
+        };
+        out.d_hdot[l] = if carried { d_sq_d_hdot } else { 0.0 };
+        out.d_req_u[l] = if carried { d_rolling_d_requ } else { 0.0 };
+        // Friction, eq. 3.40, with 1/√(2h) = (1/√h)/√2; ∂F/∂h = −F/(2h).
+        let kf = friction_factor[l];
+        let inverse_sqrt_2h = ish * std::f64::consts::FRAC_1_SQRT_2;
+        let friction = kf * s.slide[l] * inverse_sqrt_2h;
+        out.friction[l] = friction;
+        out.friction_d_h[l] = -friction * inverse_sqrt_2h * inverse_sqrt_2h;
+        out.friction_d_wp[l] = kf * s.slide_d_wp[l] * inverse_sqrt_2h;
+        out.friction_d_ww[l] = kf * s.slide_d_ww[l] * inverse_sqrt_2h;
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -397,6 +479,105 @@ mod tests {
             }
         }
         assert_eq!(compared, (samples + 1) * 4 * 2 * PAIRS);
+    }
+
+    /// The lane film forces equal `film_force_at` (eq. 3.25) bit for bit, on every branch:
+    /// closing, opening and still films, with and without the squeeze of an opening film,
+    /// carried and cavitated (negative entraining sums); the friction lanes equal eq. 3.40
+    /// written out (F = π η0 L Σ|u_s|√r_eq / √(2h), ∂F/∂h = −F/(2h)) to rounding.
+    #[test]
+    fn lane_films_equal_the_scalar_film_force_bit_for_bit() {
+        use crate::physics::film::film_force_at;
+        let eta = 0.012;
+        let length = 0.0185;
+        let (mut compared, mut cavitated, mut squeezed, mut pulled) = (0, 0, 0, 0);
+        for closing_only in [true, false] {
+            for round in 0..40 {
+                let mut sums = LaneSums::default();
+                let mut h = [0.0; LANES];
+                let mut hdot = [0.0; LANES];
+                for l in 0..LANES {
+                    let x = (round * LANES + l) as f64;
+                    // Entraining sums of both signs (cavitation when negative and not
+                    // outweighed by the squeeze), film 0.2–40 µm, squeeze rates of both signs
+                    // and exactly 0.
+                    sums.req_u[l] = 1e-4 * ((0.37 * x).sin() + 0.3);
+                    sums.req_15[l] = 1e-5 * (1.1 + (0.71 * x).cos());
+                    sums.slide[l] = 1e-4 * (1.0 + (0.13 * x).sin()).abs();
+                    sums.slide_d_wp[l] = 2e-6 * (0.29 * x).cos();
+                    sums.slide_d_ww[l] = -3e-6 * (0.41 * x).sin();
+                    h[l] = 2e-7 + 4e-5 * (0.5 + 0.5 * (0.23 * x).sin());
+                    hdot[l] = if l % 5 == 0 {
+                        0.0
+                    } else {
+                        1e-3 * (0.57 * x).sin()
+                    };
+                }
+                let inverse_sqrt_h = h.map(|h| 1.0 / h.sqrt());
+                let le = [length * eta; LANES];
+                let kf = [std::f64::consts::PI * eta * length; LANES];
+                let mut films = LaneFilms::default();
+                films_body(
+                    &sums,
+                    &le,
+                    &kf,
+                    &inverse_sqrt_h,
+                    &hdot,
+                    closing_only,
+                    &mut films,
+                );
+                for l in 0..LANES {
+                    let f = film_force_at(
+                        &sums.get(l),
+                        eta,
+                        length,
+                        inverse_sqrt_h[l],
+                        hdot[l],
+                        closing_only,
+                    );
+                    let lane = [
+                        films.force[l],
+                        films.rolling[l],
+                        films.squeeze[l],
+                        films.d_h[l],
+                        films.d_hdot[l],
+                        films.d_req_u[l],
+                    ];
+                    let scalar = [f.force, f.rolling, f.squeeze, f.d_h, f.d_hdot, f.d_req_u];
+                    assert_eq!(
+                        lane.map(f64::to_bits),
+                        scalar.map(f64::to_bits),
+                        "lane {l} round {round} closing_only {closing_only}"
+                    );
+                    let friction = kf[l] * sums.slide[l] / (2.0 * h[l]).sqrt();
+                    let close = |a: f64, b: f64| (a - b).abs() <= 1e-14 * b.abs().max(1e-300);
+                    assert!(close(films.friction[l], friction), "friction lane {l}");
+                    assert!(
+                        close(films.friction_d_h[l], -friction / (2.0 * h[l])),
+                        "∂F/∂h lane {l}"
+                    );
+                    assert!(close(
+                        films.friction_d_wp[l],
+                        kf[l] * sums.slide_d_wp[l] / (2.0 * h[l]).sqrt()
+                    ));
+                    assert!(close(
+                        films.friction_d_ww[l],
+                        kf[l] * sums.slide_d_ww[l] / (2.0 * h[l]).sqrt()
+                    ));
+                    compared += 1;
+                    cavitated += usize::from(f.force == 0.0);
+                    squeezed += usize::from(f.squeeze > 0.0);
+                    pulled += usize::from(f.squeeze < 0.0);
+                }
+            }
+        }
+        assert_eq!(compared, 2 * 40 * LANES);
+        // Every branch taken: cavitated films, closing films squeezed, opening films pulled
+        // (only without `closing_only`).
+        assert!(
+            cavitated > 20 && squeezed > 100 && pulled > 50,
+            "{cavitated} {squeezed} {pulled}"
+        );
     }
 
     /// The floor of the lanes equals the scalar one for the values that matter and the edges.
