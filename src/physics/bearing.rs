@@ -17,17 +17,13 @@ pub struct Bearing {
     pub preload: f64,
 }
 
-/// 2^(−r/9) for r = 0 … 8 (starting values of [`ninth_roots`]; Newton corrects their rounding).
-const INVERSE_NINTH_ROOT_OF_POWERS_OF_TWO: [f64; 9] = [
-    1.0,
-    0.925_874_712_287_290_5,
-    0.857_243_982_853_072_8,
-    0.793_700_525_984_099_8,
-    0.734_867_246_137_799_4,
-    0.680_395_000_087_188_5,
-    0.629_960_524_947_436_6,
-    0.583_264_519_788_058_3,
-    0.540_029_869_446_153,
+/// (d, 2^(−d/9)) for the binary digits d = 8, 4, 2, 1 of r ∈ 0 … 8 (the starting values of
+/// [`ninth_roots`] are products of these; Newton corrects their rounding).
+const INVERSE_NINTH_ROOT_OF_BINARY_DIGITS: [(f64, f64); 4] = [
+    (8.0, 0.540_029_869_446_153),
+    (4.0, 0.734_867_246_137_799_4),
+    (2.0, 0.857_243_982_853_072_8),
+    (1.0, 0.925_874_712_287_290_5),
 ];
 
 /// x^(1/9) for finite x > 0 (the root of the Hertz law 4.16, x^(10/9) = x · x^(1/9)),
@@ -52,32 +48,61 @@ pub fn ninth_root(x: f64) -> f64 {
 /// Subnormal x is scaled by 2^54 first (54 = 6 · 9).
 #[inline(always)]
 pub fn ninth_roots<const L: usize>(x: [f64; L]) -> [f64; L] {
+    const TWO52: f64 = 4_503_599_627_370_496.0;
+    const MANTISSA: u64 = (1u64 << 52) - 1;
     let mut z = [1.0; L];
     let mut m = [1.0; L];
     let mut seed = [1.0; L];
     let mut scale = [f64::NAN; L];
-    // Exponent split (integer work, lane by lane).
+    // Exponent split, branch-free (integer work on the bits and whole numbers held exactly as
+    // f64, so that it vectorises like the rest).
     for i in 0..L {
         let xi = x[i];
-        if !(xi > 0.0 && xi.is_finite()) {
-            continue; // z = m = 1 (a harmless root), scale NaN
-        }
-        let (xi, rescale) = if xi < f64::MIN_POSITIVE {
-            (xi * 18_014_398_509_481_984.0, 1.0 / 64.0) // 2^54, 2^-6
+        let valid = xi > 0.0 && xi < f64::INFINITY;
+        let subnormal = xi < f64::MIN_POSITIVE;
+        let xs = if !valid {
+            1.0 // z = m = 1 (a harmless root), scale NaN
+        } else if subnormal {
+            xi * 18_014_398_509_481_984.0 // 2^54
         } else {
-            (xi, 1.0)
+            xi
         };
-        let bits = xi.to_bits();
-        let exponent = ((bits >> 52) & 0x7ff) as i64 - 1023;
-        let mantissa_bits = bits & ((1u64 << 52) - 1);
-        let k = exponent.div_euclid(9);
-        let r = exponent.rem_euclid(9);
+        let bits = xs.to_bits();
+        // The biased exponent field e + 1023 ∈ [1, 2046] as f64 (2^52 + n has n in its low
+        // bits), then e = 9k + r with r ∈ 0 … 8 (e/9 is never within rounding of a whole
+        // number unless it is one).
+        let field = f64::from_bits(((bits >> 52) & 0x7ff) | TWO52.to_bits()) - TWO52;
+        let exponent = field - 1023.0;
+        let k = (exponent * (1.0 / 9.0)).floor();
+        let k = if exponent - 9.0 * k >= 9.0 {
+            k + 1.0
+        } else {
+            k
+        };
+        let r = exponent - 9.0 * k;
+        // 2^j for a whole j with j + 1023 ∈ [1, 2046]: the low bits of 2^52 + j + 1023
+        // shifted into the exponent field.
+        let power_of_two = |j: f64| f64::from_bits((TWO52 + (j + 1023.0)).to_bits() << 52);
+        let mantissa_bits = bits & MANTISSA;
         m[i] = f64::from_bits(mantissa_bits | (1023u64 << 52));
         // z = 2^r m, exactly.
-        z[i] = f64::from_bits(mantissa_bits | (((1023 + r) as u64) << 52));
-        seed[i] = INVERSE_NINTH_ROOT_OF_POWERS_OF_TWO[r as usize];
-        // 2^k (k ∈ [−119, 113]: a normal power of two).
-        scale[i] = f64::from_bits(((1023 + k) as u64) << 52) * rescale;
+        z[i] = m[i] * power_of_two(r);
+        // 2^(−r/9) from the binary digits of r (a seed: its rounding does not matter).
+        let mut rest = r;
+        let mut s = 1.0;
+        for (digit, factor) in INVERSE_NINTH_ROOT_OF_BINARY_DIGITS {
+            let take = rest >= digit;
+            s = if take { s * factor } else { s };
+            rest = if take { rest - digit } else { rest };
+        }
+        seed[i] = s;
+        // 2^k (k ∈ [−119, 113]: a normal power of two), 2^-6 back for a scaled subnormal.
+        let rescale = if subnormal { 1.0 / 64.0 } else { 1.0 };
+        scale[i] = if valid {
+            power_of_two(k) * rescale
+        } else {
+            f64::NAN
+        };
     }
     // Floating-point work, the same for every lane.
     let mut y = [0.0; L];
