@@ -559,28 +559,26 @@ fn exact_reductions_of_the_one_code_path() {
     }
 }
 
-/// The analytic Jacobians ∂Q/∂q and ∂Q/∂q̇ of the 11-DOF evaluation (which Newton's iteration
-/// matrix is built from) against central finite differences of Q, at states along the idle
-/// case (closing and opening films, both flanks, the reverse pair). Each column is compared
-/// entry by entry against its largest entry: within 1e-4 (measured: 3e-6). Left out of the
-/// analytic Jacobian is the dependence of the reverse pair's contact geometry on its pinion
-/// angle q₀ (it enters only through the tooth positions), so the q₀ column is held to 1e-3
-/// (measured: 1.1e-4, the size of that term). A difference step that
-/// crosses a switch of the force law (the squeeze term starting as a film begins to close,
-/// the friction's sign with the wheel speed) gives a difference quotient that no Jacobian
-/// matches; such entries are not counted, and the test requires that nearly all entries
-/// were compared.
-#[test]
-fn jacobians_match_finite_differences() {
+/// Worst relative deviations of the analytic Jacobians from central differences at
+/// `samples` states along the idle case (see `jacobians_match_finite_differences`):
+/// (entries compared, entries skipped at a switch, worst over all columns but q₀, worst of
+/// the q₀ column). Panics when a deviation exceeds `tolerance` (`tolerance_q0` for the q₀
+/// column).
+fn jacobian_deviations(
+    cfg: Config,
+    frozen_mesh: bool,
+    samples: usize,
+    tolerance: f64,
+    tolerance_q0: f64,
+) -> (usize, usize, f64, f64) {
     use idle_rattle::solver::{Evaluation, N};
     let x = IdleExcitation::thesis_case_1();
-    let mut sim = Simulation::new(Config::reference().unwrap()).unwrap();
+    let mut sim = Simulation::new(cfg).unwrap();
     sim.initialize(0.0, &x.at(0.0)).unwrap();
     let dt = 1e-4;
-    let mut compared = 0usize;
-    let mut skipped = 0usize;
+    let (mut compared, mut skipped) = (0usize, 0usize);
     let (mut worst, mut worst_q0) = (0.0_f64, 0.0_f64);
-    for sample in 0..12 {
+    for sample in 0..samples {
         let until = 0.05 + sample as f64 * 3.7e-4;
         while sim.time() < until - 1e-12 {
             let t = sim.time();
@@ -588,6 +586,11 @@ fn jacobians_match_finite_differences() {
         }
         let st = *sim.state();
         let mut d = sim.dynamics().clone();
+        if frozen_mesh {
+            // The teeth held where they are: the Jacobian then has every term.
+            let (angle, _, _) = d.pinion.at(st.t);
+            d.film.frozen_mesh_angle = Some(angle);
+        }
         let mut e = Evaluation::default();
         d.evaluate(st.t, &st.q, &st.v, true, &mut e).unwrap();
         let (jq, jv) = (e.d_force_dq, e.d_force_dv);
@@ -595,9 +598,7 @@ fn jacobians_match_finite_differences() {
         // 1e-7 rad/s / 1e-9 m/s in q̇.
         for (of_v, step_wheel, step_shaft) in [(false, 1e-10, 1e-12), (true, 1e-7, 1e-9)] {
             for col in 0..N {
-                // q₀ moves the reverse pair's teeth as well (not in the Jacobian): a looser
-                // bound on that column.
-                let tolerance = if col == 0 && !of_v { 1e-3 } else { 1e-4 };
+                let is_q0 = col == 0 && !of_v;
                 let step = if col < 7 { step_wheel } else { step_shaft };
                 let force_at = |delta: f64| {
                     let (mut q, mut v) = (st.q, st.v);
@@ -614,9 +615,15 @@ fn jacobians_match_finite_differences() {
                 let (plus, minus) = (force_at(step), force_at(-step));
                 let middle = e.force;
                 let analytic = if of_v { jv.column(col) } else { jq.column(col) };
-                let scale = analytic.amax().max(1e-300);
+                let differences: Vec<f64> = (0..N)
+                    .map(|row| (plus[row] - minus[row]) / (2.0 * step))
+                    .collect();
+                // The column's scale from both (a wrongly zero analytic column still fails).
+                let scale = differences
+                    .iter()
+                    .fold(analytic.amax(), |m, d| m.max(d.abs()))
+                    .max(1e-300);
                 for row in 0..N {
-                    let fd = (plus[row] - minus[row]) / (2.0 * step);
                     // A switch inside ±step shows as one-sided differences that disagree.
                     let right = (plus[row] - middle[row]) / step;
                     let left = (middle[row] - minus[row]) / step;
@@ -624,30 +631,66 @@ fn jacobians_match_finite_differences() {
                         skipped += 1;
                         continue;
                     }
-                    let err = (fd - analytic[row]).abs() / scale;
-                    if col == 0 && !of_v {
+                    let err = (differences[row] - analytic[row]).abs() / scale;
+                    let bound = if is_q0 { tolerance_q0 } else { tolerance };
+                    assert!(
+                        err < bound,
+                        "sample {sample} {} column {col} row {row}: analytic {:e}, \
+                         difference {:e} (column scale {scale:e})",
+                        if of_v { "dQ/dv" } else { "dQ/dq" },
+                        analytic[row],
+                        differences[row]
+                    );
+                    if is_q0 {
                         worst_q0 = worst_q0.max(err);
                     } else {
                         worst = worst.max(err);
                     }
-                    assert!(
-                        err < tolerance,
-                        "sample {sample} {} column {col} row {row}: analytic {:e}, \
-                         difference {fd:e} (column scale {scale:e})",
-                        if of_v { "dQ/dv" } else { "dQ/dq" },
-                        analytic[row]
-                    );
                     compared += 1;
                 }
             }
         }
     }
-    eprintln!(
-        "compared {compared}, skipped {skipped}, worst relative error {worst:e} \
-         (column q0: {worst_q0:e})"
-    );
-    assert!(
-        skipped * 50 < compared,
-        "too many switches: {skipped} of {compared}"
-    );
+    (compared, skipped, worst, worst_q0)
+}
+
+/// The analytic Jacobians ∂Q/∂q and ∂Q/∂q̇ of the 11-DOF evaluation (which Newton's iteration
+/// matrix is built from) against central finite differences of Q, at states along the idle
+/// case (closing and opening films, both flanks, the reverse pair). Each column is compared
+/// entry by entry against its scale (the largest entry of the analytic or the difference
+/// column): within 2e-5 (measured: 3e-6; dropping the friction's ∂F/∂h or ∂F/∂ω_w gives
+/// 1.2–1.6e-4). Left out of the analytic Jacobian is the dependence of the reverse pair's
+/// contact geometry on its pinion angle q₀ (it enters only through the tooth positions), so
+/// the q₀ column is held to 1e-3 (measured: 1.1e-4, the size of that term), and checked to
+/// 2e-5 again with the teeth held in place (`frozen_mesh_angle`), where that term is zero.
+/// Also for the single-film model and the printed squeeze form (their own Jacobian
+/// branches). A difference step that crosses a switch of the force law (the squeeze term
+/// starting as a film begins to close, the friction's sign with the wheel speed) gives a
+/// difference quotient that no Jacobian matches; such entries are not counted, and the test
+/// requires that nearly all entries were compared.
+#[test]
+fn jacobians_match_finite_differences() {
+    let reference = || Config::reference().unwrap();
+    let mut single = reference();
+    single.film.flank = FlankModel::SingleFilm;
+    let mut printed = reference();
+    printed.film.squeeze = SqueezeForm::PrintedNegativeAbs;
+    for (name, cfg, frozen, samples) in [
+        ("reference", reference(), false, 12),
+        ("reference, teeth held", reference(), true, 4),
+        ("single film", single, false, 4),
+        ("printed squeeze", printed, false, 4),
+    ] {
+        let tolerance_q0 = if frozen { 2e-5 } else { 1e-3 };
+        let (compared, skipped, worst, worst_q0) =
+            jacobian_deviations(cfg, frozen, samples, 2e-5, tolerance_q0);
+        eprintln!(
+            "{name}: compared {compared}, skipped {skipped}, worst relative error {worst:e} \
+             (column q0: {worst_q0:e})"
+        );
+        assert!(
+            skipped * 50 < compared,
+            "{name}: too many switches: {skipped} of {compared}"
+        );
+    }
 }

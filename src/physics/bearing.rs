@@ -17,13 +17,17 @@ pub struct Bearing {
     pub preload: f64,
 }
 
-/// (d, 2^(−d/9)) for the binary digits d = 8, 4, 2, 1 of r ∈ 0 … 8 (the starting values of
-/// [`ninth_roots`] are products of these; Newton corrects their rounding).
-const INVERSE_NINTH_ROOT_OF_BINARY_DIGITS: [(f64, f64); 4] = [
-    (8.0, 0.540_029_869_446_153),
-    (4.0, 0.734_867_246_137_799_4),
-    (2.0, 0.857_243_982_853_072_8),
-    (1.0, 0.925_874_712_287_290_5),
+/// 2^(−r/9) for r = 0 … 8 (starting values of [`ninth_roots`]; Newton corrects their rounding).
+const INVERSE_NINTH_ROOT_OF_POWERS_OF_TWO: [f64; 9] = [
+    1.0,
+    0.925_874_712_287_290_5,
+    0.857_243_982_853_072_8,
+    0.793_700_525_984_099_8,
+    0.734_867_246_137_799_4,
+    0.680_395_000_087_188_5,
+    0.629_960_524_947_436_6,
+    0.583_264_519_788_058_3,
+    0.540_029_869_446_153,
 ];
 
 /// x^(1/9) for finite x > 0 (the root of the Hertz law 4.16, x^(10/9) = x · x^(1/9)),
@@ -74,6 +78,8 @@ pub fn ninth_roots<const L: usize>(x: [f64; L]) -> [f64; L] {
         let field = f64::from_bits(((bits >> 52) & 0x7ff) | TWO52.to_bits()) - TWO52;
         let exponent = field - 1023.0;
         let k = (exponent * (1.0 / 9.0)).floor();
+        // A guard against the rounding of e · (1/9): for every e in [−1082, 1023] the floor
+        // is already exact (checked), so this never fires.
         let k = if exponent - 9.0 * k >= 9.0 {
             k + 1.0
         } else {
@@ -87,16 +93,19 @@ pub fn ninth_roots<const L: usize>(x: [f64; L]) -> [f64; L] {
         m[i] = f64::from_bits(mantissa_bits | (1023u64 << 52));
         // z = 2^r m, exactly.
         z[i] = m[i] * power_of_two(r);
-        // 2^(−r/9) from the binary digits of r (a seed: its rounding does not matter).
-        let mut rest = r;
-        let mut s = 1.0;
-        for (digit, factor) in INVERSE_NINTH_ROOT_OF_BINARY_DIGITS {
-            let take = rest >= digit;
-            s = if take { s * factor } else { s };
-            rest = if take { rest - digit } else { rest };
+        // 2^(−r/9) from the table, selected without an indexed load (the same value as the
+        // table lookup, so the same bits as before).
+        let mut s = INVERSE_NINTH_ROOT_OF_POWERS_OF_TWO[0];
+        for (j, &value) in INVERSE_NINTH_ROOT_OF_POWERS_OF_TWO
+            .iter()
+            .enumerate()
+            .skip(1)
+        {
+            s = if r == j as f64 { value } else { s };
         }
         seed[i] = s;
-        // 2^k (k ∈ [−119, 113]: a normal power of two), 2^-6 back for a scaled subnormal.
+        // 2^k (k ∈ [−114, 113], the scale ≥ 2^−120 after the 2^−6 of a scaled subnormal: a
+        // normal power of two).
         let rescale = if subnormal { 1.0 / 64.0 } else { 1.0 };
         scale[i] = if valid {
             power_of_two(k) * rescale

@@ -657,18 +657,10 @@ impl Dynamics {
                 FlankSums::default()
             };
             let films = &self.contact_memo.films;
-            let film_of = |l: usize| FilmForce {
-                force: films.force[l],
-                rolling: films.rolling[l],
-                squeeze: films.squeeze[l],
-                d_h: films.d_h[l],
-                d_hdot: films.d_hdot[l],
-                d_req_u: films.d_req_u[l],
-            };
             let (drive, coast) = (2 * i, 2 * i + 1);
-            let fd = film_of(drive);
+            let fd = films.get(drive);
             let fc = if two_flank {
-                film_of(coast)
+                films.get(coast)
             } else {
                 FilmForce::default()
             };

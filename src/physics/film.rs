@@ -260,10 +260,10 @@ pub fn film_force_with(
 
 /// [`film_force_with`] (eq. 3.25) from 1/√h of the film thickness h: `inverse_sqrt_h` is
 /// `1.0 / h.sqrt()`
-/// (the evaluation of the equations of motion takes the 14 flanks' roots and divisions in one
-/// vector batch, and shares them with the friction of eq. 3.40; its lane form,
-/// `lanes::films_body`, gives these bits). 1/h and 1/h^{3/2} are formed from it by
-/// multiplication.
+/// (one root and one division per flank, shared with the friction of eq. 3.40). 1/h and
+/// 1/h^{3/2} are formed from it by multiplication. The evaluation of the equations of motion
+/// uses its lane form, `lanes::films_body`, which gives these bits; the jumps of the jump
+/// correction, the steady film and the eigen-analysis call it through [`film_force_with`].
 #[inline]
 pub fn film_force_at(
     sums: &FlankSums,

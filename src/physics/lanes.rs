@@ -5,8 +5,9 @@
 //! film forces of eq. 3.25 and friction of eq. 3.40 ([`films_body`]).
 //!
 //! Bit for bit: every lane performs exactly the floating-point operations of the scalar code
-//! ([`PairGeometry::for_each_contact`], `FlankTeeth::push`, `FlankTeeth::sums` in
-//! `physics::film`) in the same order; teeth slots beyond a lane's count are computed but
+//! ([`PairGeometry::for_each_contact`], `FlankTeeth::push`, `FlankTeeth::sums` and
+//! `film_force_at` in `physics::film`) in the same order (the friction of [`films_body`] has
+//! no scalar twin: it is tested against eq. 3.40 written out); teeth slots beyond a lane's count are computed but
 //! selected away (stored as 0, adding +0, which changes no sum that starts from +0). The
 //! kernels are `#[inline(always)]` into `Dynamics::evaluate`, which is compiled twice,
 //! portable and with AVX2 (selected at run time); no FMA, so both give the same bits (Rust
@@ -14,7 +15,7 @@
 //!
 //! [`PairGeometry::for_each_contact`]: crate::physics::mesh::PairGeometry::for_each_contact
 
-use super::film::FlankSums;
+use super::film::{FilmForce, FlankSums};
 use super::mesh::{ContactConstants, MAX_TEETH};
 
 /// Lanes: flank 2i is the drive flank of pair i, 2i + 1 its coast flank; 14 and 15 are padding.
@@ -308,8 +309,7 @@ pub fn contacts_one(c: &LaneConstants, l: usize, phase: f64, t: &mut LaneTeeth) 
 }
 
 /// The film reaction of eq. 3.25 and the flank friction of eq. 3.40 of every lane, with their
-/// partial derivatives (the lane form of `film_force_at` and of the friction in
-/// `Dynamics::evaluate`).
+/// partial derivatives (the film part is the lane form of `film_force_at`).
 #[derive(Debug, Clone, Copy, Default)]
 pub struct LaneFilms {
     /// `FilmForce` per lane: W, its rolling and squeeze parts, ∂W/∂h, ∂W/∂ḣ, ∂W/∂(Σ r_eq u).
@@ -325,6 +325,21 @@ pub struct LaneFilms {
     pub friction_d_h: Lanes,
     pub friction_d_wp: Lanes,
     pub friction_d_ww: Lanes,
+}
+
+impl LaneFilms {
+    /// The film reaction of lane `l` (as `film_force_at` gives it).
+    #[inline]
+    pub fn get(&self, l: usize) -> FilmForce {
+        FilmForce {
+            force: self.force[l],
+            rolling: self.rolling[l],
+            squeeze: self.squeeze[l],
+            d_h: self.d_h[l],
+            d_hdot: self.d_hdot[l],
+            d_req_u: self.d_req_u[l],
+        }
+    }
 }
 
 /// 3π/√2 of the squeeze term of eq. 3.25, formed as `film_force_at` forms it.
@@ -365,8 +380,9 @@ pub fn films_body(
         };
         let d_sq_d_hdot = if squeezing { -c } else { 0.0 };
         let total = rolling + squeeze;
-        // Cavitated (total ≤ 0): no tension.
-        let carried = total > 0.0;
+        // Cavitated (total ≤ 0): no tension. Written as "not ≤ 0" so that a NaN total is
+        // carried, as in `film_force_at` (the evaluation then rejects the state).
+        let carried = total > 0.0 || total.is_nan();
         out.force[l] = if carried { total } else { 0.0 };
         out.rolling[l] = if carried { rolling } else { rolling.max(0.0) };
         out.squeeze[l] = squeeze;
@@ -491,6 +507,7 @@ mod tests {
         let eta = 0.012;
         let length = 0.0185;
         let (mut compared, mut cavitated, mut squeezed, mut pulled) = (0, 0, 0, 0);
+        let mut non_finite = 0;
         for closing_only in [true, false] {
             for round in 0..40 {
                 let mut sums = LaneSums::default();
@@ -512,6 +529,16 @@ mod tests {
                     } else {
                         1e-3 * (0.57 * x).sin()
                     };
+                }
+                let special = round == 0;
+                if special {
+                    // Non-finite inputs: a NaN total is carried (not cavitated) on both paths.
+                    sums.req_u[0] = f64::NAN;
+                    hdot[1] = f64::NAN;
+                    (sums.req_15[2], hdot[2]) = (0.0, f64::NEG_INFINITY);
+                    hdot[3] = f64::NEG_INFINITY;
+                    sums.req_u[4] = f64::INFINITY;
+                    sums.req_u[6] = f64::NEG_INFINITY;
                 }
                 let inverse_sqrt_h = h.map(|h| 1.0 / h.sqrt());
                 let le = [length * eta; LANES];
@@ -544,11 +571,18 @@ mod tests {
                         films.d_req_u[l],
                     ];
                     let scalar = [f.force, f.rolling, f.squeeze, f.d_h, f.d_hdot, f.d_req_u];
+                    // Bits, with any NaN equal to any NaN.
+                    let bits = |x: [f64; 6]| x.map(|v| if v.is_nan() { 1 } else { v.to_bits() });
                     assert_eq!(
-                        lane.map(f64::to_bits),
-                        scalar.map(f64::to_bits),
+                        bits(lane),
+                        bits(scalar),
                         "lane {l} round {round} closing_only {closing_only}"
                     );
+                    compared += 1;
+                    non_finite += usize::from(scalar.iter().any(|v| !v.is_finite()));
+                    if special && l < 7 {
+                        continue; // the friction check below is for finite inputs
+                    }
                     let friction = kf[l] * sums.slide[l] / (2.0 * h[l]).sqrt();
                     let close = |a: f64, b: f64| (a - b).abs() <= 1e-14 * b.abs().max(1e-300);
                     assert!(close(films.friction[l], friction), "friction lane {l}");
@@ -564,7 +598,6 @@ mod tests {
                         films.friction_d_ww[l],
                         kf[l] * sums.slide_d_ww[l] / (2.0 * h[l]).sqrt()
                     ));
-                    compared += 1;
                     cavitated += usize::from(f.force == 0.0);
                     squeezed += usize::from(f.squeeze > 0.0);
                     pulled += usize::from(f.squeeze < 0.0);
@@ -578,6 +611,7 @@ mod tests {
             cavitated > 20 && squeezed > 100 && pulled > 50,
             "{cavitated} {squeezed} {pulled}"
         );
+        assert!(non_finite >= 8, "non-finite cases exercised: {non_finite}");
     }
 
     /// The floor of the lanes equals the scalar one for the values that matter and the edges.

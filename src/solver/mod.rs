@@ -84,6 +84,10 @@ pub trait System {
     fn error_weights(&self) -> &Vector;
     /// Evaluate Q (and, if `jacobian`, ∂Q/∂q and ∂Q/∂q̇) at (t, q, q̇). Returns a
     /// [`Rejection`] when the state is not admissible (a film at or below zero).
+    ///
+    /// Contract: on success `out.force` is overwritten entirely, and with `jacobian` both
+    /// Jacobians are too (the integrator reuses `out` across calls without clearing it; see
+    /// `newmark::AdaptiveWorkspace`).
     fn evaluate(
         &mut self,
         t: f64,

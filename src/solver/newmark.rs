@@ -289,9 +289,9 @@ pub fn advance_adaptive<S: System>(
 }
 
 /// The work buffers of [`advance_adaptive`] (the force evaluation, the trial state, the jumps
-/// of a trial step: about 3 kB). Their contents carry nothing from one call to the next (each
-/// is written before it is read); a caller that keeps one across calls saves zeroing them at
-/// every call.
+/// of a trial step: about 4 kB). Their contents carry nothing from one call to the next (each
+/// is written before it is read, given the contract of [`System::evaluate`]); a caller that
+/// keeps one across calls saves zeroing them at every call.
 #[derive(Debug, Clone, Default)]
 pub struct AdaptiveWorkspace {
     eval: Evaluation,
@@ -1233,19 +1233,33 @@ mod tests {
         }
     }
 
-    /// A workspace kept across calls carries nothing from one call to the next: production
-    /// mode with one workspace filled with NaN (and absurd counts) before every call gives
-    /// the bits and counters of a fresh workspace per call (with rejected trials and jumps).
-    #[test]
-    fn a_kept_workspace_carries_nothing_between_calls() {
-        let adaptive = AdaptiveSettings {
+    /// Production settings for the `Oscillators` cases (tight, with the jump correction).
+    fn oscillator_settings() -> AdaptiveSettings {
+        AdaptiveSettings {
             tolerance: 1e-9,
             min_step: 1e-12,
             max_step: 5e-5,
             initial_step: 1e-6,
             max_newton: 8,
             jump_correction: true,
-        };
+        }
+    }
+
+    /// The bits of a state (time, proposed step, q, v, a).
+    fn state_bits(st: &NewmarkState) -> Vec<u64> {
+        let mut b: Vec<u64> = vec![st.t.to_bits(), st.h_next.to_bits()];
+        for x in st.q.iter().chain(st.v.iter()).chain(st.a.iter()) {
+            b.push(x.to_bits());
+        }
+        b
+    }
+
+    /// A workspace kept across calls carries nothing from one call to the next: production
+    /// mode with one workspace filled with NaN (and absurd counts) before every call gives
+    /// the bits and counters of a fresh workspace per call (with rejected trials and jumps).
+    #[test]
+    fn a_kept_workspace_carries_nothing_between_calls() {
+        let adaptive = oscillator_settings();
         let poisoned = || {
             let nan = f64::NAN;
             AdaptiveWorkspace {
@@ -1287,14 +1301,7 @@ mod tests {
         };
         let (sa, ca, ja) = run(false);
         let (sb, cb, jb) = run(true);
-        let bits = |st: &NewmarkState| {
-            let mut b: Vec<u64> = vec![st.t.to_bits(), st.h_next.to_bits()];
-            for x in st.q.iter().chain(st.v.iter()).chain(st.a.iter()) {
-                b.push(x.to_bits());
-            }
-            b
-        };
-        assert_eq!(bits(&sa), bits(&sb));
+        assert_eq!(state_bits(&sa), state_bits(&sb));
         assert_eq!(ca, cb);
         assert_eq!(ja, jb);
         assert!(
@@ -1308,14 +1315,7 @@ mod tests {
     /// rejected trials and jumps integrated by the jump correction) and thesis mode.
     #[test]
     fn avx2_solver_loops_give_the_portable_bits() {
-        let adaptive = AdaptiveSettings {
-            tolerance: 1e-9,
-            min_step: 1e-12,
-            max_step: 5e-5,
-            initial_step: 1e-6,
-            max_newton: 8,
-            jump_correction: true,
-        };
+        let adaptive = oscillator_settings();
         let thesis = ThesisSettings {
             step: 1e-6,
             xi: 1e-12,
@@ -1350,14 +1350,11 @@ mod tests {
         for production in [true, false] {
             let (sa, ca, aa, ja) = run(true, production);
             let (sb, cb, ab, jb) = run(false, production);
-            let bits = |st: &NewmarkState| {
-                let mut b: Vec<u64> = vec![st.t.to_bits(), st.h_next.to_bits()];
-                for x in st.q.iter().chain(st.v.iter()).chain(st.a.iter()) {
-                    b.push(x.to_bits());
-                }
-                b
-            };
-            assert_eq!(bits(&sa), bits(&sb), "production = {production}");
+            assert_eq!(
+                state_bits(&sa),
+                state_bits(&sb),
+                "production = {production}"
+            );
             assert_eq!(ca, cb, "production = {production}");
             assert_eq!(aa, ab, "production = {production}");
             assert_eq!(ja, jb, "production = {production}");

@@ -302,7 +302,7 @@ impl Dynamics {
             let w_before = film_force_with(&before, eta, length, h, hdot, closing_only).force;
             let dw = w_now - w_before;
             let d_friction = if self.film.flank_friction {
-                // 1/√(2h) as the evaluation forms it (see `Dynamics::evaluate`).
+                // 1/√(2h) as the evaluation forms it (see `lanes::films_body`).
                 let inverse_sqrt_2h = 1.0 / h.sqrt() * std::f64::consts::FRAC_1_SQRT_2;
                 std::f64::consts::PI * eta * length * (now.slide - before.slide) * inverse_sqrt_2h
             } else {
