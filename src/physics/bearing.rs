@@ -77,14 +77,9 @@ pub fn ninth_roots<const L: usize>(x: [f64; L]) -> [f64; L] {
         // number unless it is one).
         let field = f64::from_bits(((bits >> 52) & 0x7ff) | TWO52.to_bits()) - TWO52;
         let exponent = field - 1023.0;
+        // Exact for every e in [−1082, 1023]: 9n · fl(1/9) rounds back to n (the root test
+        // over every binade covers each exponent).
         let k = (exponent * (1.0 / 9.0)).floor();
-        // A guard against the rounding of e · (1/9): for every e in [−1082, 1023] the floor
-        // is already exact (checked), so this never fires.
-        let k = if exponent - 9.0 * k >= 9.0 {
-            k + 1.0
-        } else {
-            k
-        };
         let r = exponent - 9.0 * k;
         // 2^j for a whole j with j + 1023 ∈ [1, 2046]: the low bits of 2^52 + j + 1023
         // shifted into the exponent field.

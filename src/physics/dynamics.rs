@@ -620,23 +620,13 @@ impl Dynamics {
         }
         // Film forces (eq. 3.25) and friction (eq. 3.40) of the 14 flanks as lanes (single-film
         // model: the coast lanes are not used).
-        let closing_only = self.film.squeeze_closing_only;
-        let mut viscous_length = [0.0; LANES];
-        let mut friction_factor = [0.0; LANES];
-        for i in 0..PAIRS {
-            let length = self.pairs[i].geometry.contact_line_length;
-            let le = length * eta;
-            let kf = std::f64::consts::PI * eta * length;
-            (viscous_length[2 * i], viscous_length[2 * i + 1]) = (le, le);
-            (friction_factor[2 * i], friction_factor[2 * i + 1]) = (kf, kf);
-        }
         lanes::films_body(
+            &self.contact_memo.constants,
             &self.contact_memo.sums,
-            &viscous_length,
-            &friction_factor,
+            eta,
             &inverse_sqrt_film,
             &film_rate,
-            closing_only,
+            self.film.squeeze_closing_only,
             &mut self.contact_memo.films,
         );
         for i in 0..PAIRS {
@@ -650,12 +640,6 @@ impl Dynamics {
             let (hd, hc) = (film[2 * i], film[2 * i + 1]);
             let (rd, rc) = (film_rate[2 * i], film_rate[2 * i + 1]);
             let w_w = v[i];
-            let sums_d = self.contact_memo.sums.get(2 * i);
-            let sums_c = if two_flank {
-                self.contact_memo.sums.get(2 * i + 1)
-            } else {
-                FlankSums::default()
-            };
             let films = &self.contact_memo.films;
             let (drive, coast) = (2 * i, 2 * i + 1);
             let fd = films.get(drive);
@@ -778,6 +762,12 @@ impl Dynamics {
                 let wc_sd = fc.d_hdot * drc_dsd;
                 // Speed dependence through Σ r_eq u (wheel speed, and pinion speed if it is a
                 // coordinate).
+                let sums_d = self.contact_memo.sums.get(drive);
+                let sums_c = if two_flank {
+                    self.contact_memo.sums.get(coast)
+                } else {
+                    FlankSums::default()
+                };
                 let wd_ww = fd.d_req_u * sums_d.req_u_d_ww;
                 let wc_ww = fc.d_req_u * sums_c.req_u_d_ww;
                 let wd_wp = fd.d_req_u * sums_d.req_u_d_wp;

@@ -37,6 +37,7 @@ pub struct LaneConstants {
     pub action_length: Lanes,
     pub inverse_action_cos_base_helix: Lanes,
     pub cos_base_helix: Lanes,
+    pub contact_line_length: Lanes,
     /// 1 where the pair's pinion is coordinate 0 (the reverse pinion, one body with the 1st
     /// wheel), 0 where it is the input shaft.
     pub pinion_is_first_wheel: Lanes,
@@ -56,6 +57,7 @@ impl LaneConstants {
         self.action_length[l] = c.action_length;
         self.inverse_action_cos_base_helix[l] = c.inverse_action_cos_base_helix;
         self.cos_base_helix[l] = c.cos_base_helix;
+        self.contact_line_length[l] = c.contact_line_length;
     }
 }
 
@@ -345,22 +347,25 @@ impl LaneFilms {
 /// 3π/√2 of the squeeze term of eq. 3.25, formed as `film_force_at` forms it.
 const SQUEEZE_FACTOR: f64 = 3.0 * std::f64::consts::PI / std::f64::consts::SQRT_2;
 
-/// Eq. 3.25 and 3.40 for every lane: `viscous_length` = L η0 and `friction_factor` = π η0 L
-/// per lane, `inverse_sqrt_h` = 1/√h, `hdot` = ∂h/∂t, `closing_only` as in `film_force_at`.
-/// The film part performs exactly the operations of `film_force_at` (its branches as
-/// selections), so each lane equals it bit for bit.
+/// Eq. 3.25 and 3.40 for every lane: contact-line lengths L from `c`, viscosity η0,
+/// `inverse_sqrt_h` = 1/√h, `hdot` = ∂h/∂t, `closing_only` as in `film_force_at`. The film
+/// part performs exactly the operations of `film_force_at` (its branches as selections), so
+/// each lane equals it bit for bit.
 #[inline(always)]
 pub fn films_body(
+    c: &LaneConstants,
     s: &LaneSums,
-    viscous_length: &Lanes,
-    friction_factor: &Lanes,
+    viscosity: f64,
     inverse_sqrt_h: &Lanes,
     hdot: &Lanes,
     closing_only: bool,
     out: &mut LaneFilms,
 ) {
+    let friction_per_length = std::f64::consts::PI * viscosity;
     for l in 0..LANES {
-        let le = viscous_length[l];
+        let length = c.contact_line_length[l];
+        // L η0 as `film_force_at` forms it.
+        let le = length * viscosity;
         let ish = inverse_sqrt_h[l];
         let hd = hdot[l];
         let inverse_h = ish * ish;
@@ -393,8 +398,9 @@ pub fn films_body(
         };
         out.d_hdot[l] = if carried { d_sq_d_hdot } else { 0.0 };
         out.d_req_u[l] = if carried { d_rolling_d_requ } else { 0.0 };
-        // Friction, eq. 3.40, with 1/√(2h) = (1/√h)/√2; ∂F/∂h = −F/(2h).
-        let kf = friction_factor[l];
+        // Friction, eq. 3.40, F = π η0 L Σ|u_s|√r_eq / √(2h), with 1/√(2h) = (1/√h)/√2;
+        // ∂F/∂h = −F/(2h).
+        let kf = friction_per_length * length;
         let inverse_sqrt_2h = ish * std::f64::consts::FRAC_1_SQRT_2;
         let friction = kf * s.slide[l] * inverse_sqrt_2h;
         out.friction[l] = friction;
@@ -541,13 +547,16 @@ mod tests {
                     sums.req_u[6] = f64::NEG_INFINITY;
                 }
                 let inverse_sqrt_h = h.map(|h| 1.0 / h.sqrt());
-                let le = [length * eta; LANES];
+                let constants = LaneConstants {
+                    contact_line_length: [length; LANES],
+                    ..LaneConstants::default()
+                };
                 let kf = [std::f64::consts::PI * eta * length; LANES];
                 let mut films = LaneFilms::default();
                 films_body(
+                    &constants,
                     &sums,
-                    &le,
-                    &kf,
+                    eta,
                     &inverse_sqrt_h,
                     &hdot,
                     closing_only,

@@ -211,6 +211,8 @@ pub struct ContactConstants {
     pub action_length: f64,
     pub inverse_action_cos_base_helix: f64,
     pub cos_base_helix: f64,
+    /// The contact-line length L of eq. 3.25 (for the film forces of `physics::lanes`).
+    pub contact_line_length: f64,
 }
 
 /// tan α − α.
@@ -592,6 +594,7 @@ impl PairGeometry {
             action_length: self.hot.action_length,
             inverse_action_cos_base_helix: self.hot.inverse_action_cos_base_helix,
             cos_base_helix: self.hot.cos_base_helix,
+            contact_line_length: self.contact_line_length,
         }
     }
 
