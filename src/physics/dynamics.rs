@@ -716,23 +716,6 @@ impl Dynamics {
             split.q_drag[i] += drag;
 
             if jacobian {
-                // ∂s/∂q (= ∂ṡ/∂q̇): sparse.
-                let mut ds = [(0usize, 0.0f64); 6];
-                let mut nds = 0;
-                ds[nds] = (i, r_w);
-                nds += 1;
-                if let Some(j) = pc {
-                    ds[nds] = (j, -r_p);
-                    nds += 1;
-                }
-                if full {
-                    for k in 0..4 {
-                        if p.ds_dshaft[k] != 0.0 {
-                            ds[nds] = (SHAFT0 + k, p.ds_dshaft[k]);
-                            nds += 1;
-                        }
-                    }
-                }
                 let m = p.gap_map;
                 // ∂h/∂s and ∂ḣ/∂ṡ for each flank.
                 let (dhd_ds, dhc_ds, drd_dsd, drc_dsd) = match self.film.flank {
@@ -772,60 +755,75 @@ impl Dynamics {
                 let wc_ww = fc.d_req_u * sums_c.req_u_d_ww;
                 let wd_wp = fd.d_req_u * sums_d.req_u_d_wp;
                 let wc_wp = fc.d_req_u * sums_c.req_u_d_wp;
-                // Rows that receive the transverse force (with coefficient ∂s/∂q_row) and the
-                // radial force (coefficient −sin α_n radial_dir).
-                let mut rows_t = [(0usize, 0.0f64, 0.0f64); 6]; // (row, transverse coef, radial coef)
-                let mut nr = 0;
-                for &(r, coef) in &ds[..nds] {
-                    rows_t[nr] = (r, coef, 0.0);
-                    nr += 1;
+                // ∂s/∂q (= ∂ṡ/∂q̇) as a column over the coordinates (non-zero on the wheel, the
+                // pinion coordinate and the shafts), the radial force's direction −sin α_n
+                // radial_dir (shaft rows) and the friction torque's rows (wheel, pinion).
+                let mut ds = [0.0; N];
+                let mut radial = [0.0; N];
+                let mut friction_rows = [0.0; N];
+                ds[i] = r_w;
+                if let Some(j) = pc {
+                    ds[j] = -r_p;
                 }
                 if full {
                     for k in 0..4 {
-                        if p.radial_dir[k] != 0.0 {
-                            let row = SHAFT0 + k;
-                            if let Some(e) = rows_t[..nr].iter_mut().find(|e| e.0 == row) {
-                                e.2 = -sin_an * p.radial_dir[k];
-                            } else {
-                                rows_t[nr] = (row, 0.0, -sin_an * p.radial_dir[k]);
-                                nr += 1;
-                            }
-                        }
+                        ds[SHAFT0 + k] = p.ds_dshaft[k];
+                        radial[SHAFT0 + k] = -sin_an * p.radial_dir[k];
                     }
                 }
-                for &(row, ct, cr) in &rows_t[..nr] {
-                    // d(W_t)/d· = c (dW_d − dW_c); d(W_d + W_c)/d· for the radial part.
-                    let kt = ct * c;
-                    for &(col, dcol) in &ds[..nds] {
-                        out.d_force_dq[(row, col)] +=
-                            (kt * (wd_s - wc_s) + cr * (wd_s + wc_s)) * dcol;
-                        out.d_force_dv[(row, col)] +=
-                            (kt * (wd_sd - wc_sd) + cr * (wd_sd + wc_sd)) * dcol;
-                    }
-                    out.d_force_dv[(row, i)] += kt * (wd_ww - wc_ww) + cr * (wd_ww + wc_ww);
+                let (fr_s, fr_ww, fr_wp) = if self.film.flank_friction {
+                    friction_rows[i] = -sign_w * sin_at * r_w;
                     if let Some(j) = pc {
-                        out.d_force_dv[(row, j)] += kt * (wd_wp - wc_wp) + cr * (wd_wp + wc_wp);
+                        friction_rows[j] = sign_w * sin_at * r_p;
+                    }
+                    (fr_dh_d * dhd_ds + fr_dh_c * dhc_ds, fr_dww, fr_dwp)
+                } else {
+                    (0.0, 0.0, 0.0)
+                };
+                // The pair's Q_row = c (W_d − W_c) ∂s/∂q_row (eq. 3.26, 4.13–4.15) +
+                // (W_d + W_c) (−sin α_n radial_dir_row) (eq. 4.8) + F friction_row (eq. 3.40,
+                // 3.3): each derivative is one column over the rows, these three patterns
+                // weighted by the derivatives of c (W_d − W_c), W_d + W_c and F.
+                let column = |transverse: f64, radial_part: f64, friction: f64| -> [f64; N] {
+                    std::array::from_fn(|r| {
+                        transverse * ds[r] + radial_part * radial[r] + friction * friction_rows[r]
+                    })
+                };
+                // Through s (∂/∂q_col = ∂/∂s ∂s/∂q_col) and ṡ (∂/∂q̇_col), on every column where
+                // ∂s/∂q is not zero.
+                let by_s = column(c * (wd_s - wc_s), wd_s + wc_s, fr_s);
+                let by_sd = column(c * (wd_sd - wc_sd), wd_sd + wc_sd, 0.0);
+                let dq = out.d_force_dq.as_mut_slice();
+                let dv = out.d_force_dv.as_mut_slice();
+                let mut columns = [i, SHAFT0, SHAFT0 + 1, SHAFT0 + 2, SHAFT0 + 3, 0];
+                let mut count = if full { 5 } else { 1 };
+                if let Some(j) = pc {
+                    columns[count] = j;
+                    count += 1;
+                }
+                for &col in &columns[..count] {
+                    let dcol = ds[col];
+                    if dcol == 0.0 {
+                        continue;
+                    }
+                    let (q_col, v_col) = (&mut dq[col * N..][..N], &mut dv[col * N..][..N]);
+                    for r in 0..N {
+                        q_col[r] += by_s[r] * dcol;
+                        v_col[r] += by_sd[r] * dcol;
                     }
                 }
-                // Friction: T = −sign · F(h_d, h_c, ω) sin α_t r_w on the wheel, + … r_p on the
-                // pinion coordinate.
-                if self.film.flank_friction {
-                    let fr_s = fr_dh_d * dhd_ds + fr_dh_c * dhc_ds;
-                    let mut fric_rows = [(i, -sign_w * sin_at * r_w), (0, 0.0)];
-                    if let Some(j) = pc {
-                        fric_rows[1] = (j, sign_w * sin_at * r_p);
-                    }
-                    for &(row, coef) in &fric_rows {
-                        if coef == 0.0 {
-                            continue;
-                        }
-                        for &(col, dcol) in &ds[..nds] {
-                            out.d_force_dq[(row, col)] += coef * fr_s * dcol;
-                        }
-                        out.d_force_dv[(row, i)] += coef * fr_dww;
-                        if let Some(j) = pc {
-                            out.d_force_dv[(row, j)] += coef * fr_dwp;
-                        }
+                // Through the wheel speed and the pinion speed (Σ r_eq u and the sliding
+                // speeds), and the drag.
+                let by_ww = column(c * (wd_ww - wc_ww), wd_ww + wc_ww, fr_ww);
+                let v_col = &mut dv[i * N..][..N];
+                for r in 0..N {
+                    v_col[r] += by_ww[r];
+                }
+                if let Some(j) = pc {
+                    let by_wp = column(c * (wd_wp - wc_wp), wd_wp + wc_wp, fr_wp);
+                    let v_col = &mut dv[j * N..][..N];
+                    for r in 0..N {
+                        v_col[r] += by_wp[r];
                     }
                 }
                 out.d_force_dv[(i, i)] -= c_drag;
