@@ -504,7 +504,7 @@ impl Model {
                 0.0
             };
             nan |= e.is_nan();
-            norm = norm.max(e);
+            norm = larger(norm, e);
         }
         if nan {
             f64::NAN
@@ -544,6 +544,18 @@ fn evaluate<S: System>(
             mesh: None,
             cause: "the force evaluation returned a non-finite value",
         })
+    }
+}
+
+/// The larger of a running maximum and a new non-negative term, a NaN term ignored (the
+/// callers flag NaN separately): one compare-and-select, where `f64::max`'s NaN rule adds two
+/// more instructions to the loop-carried chain of the norms.
+#[inline(always)]
+fn larger(norm: f64, term: f64) -> f64 {
+    if term > norm {
+        term
+    } else {
+        norm
     }
 }
 
@@ -611,7 +623,7 @@ fn thesis_step<S: System>(
                 v[i] = v_tilde[i] + gamma_h * a[i];
                 let e = model.weights[i] * (q_next - q[i]).abs();
                 nan |= e.is_nan();
-                norm = norm.max(e);
+                norm = larger(norm, e);
                 q[i] = q_next;
             }
         }
@@ -839,10 +851,10 @@ fn trapezoidal_step<S: System>(
                 a[i] += correction[i];
                 let ec = model.weights[i] * correction[i].abs();
                 correction_nan |= ec.is_nan();
-                correction_norm = correction_norm.max(ec);
+                correction_norm = larger(correction_norm, ec);
                 let eq = model.weights[i] * q[i].abs();
                 q_nan |= eq.is_nan();
-                q_norm = q_norm.max(eq);
+                q_norm = larger(q_norm, eq);
                 q[i] = q_tilde[i] + beta_h2 * a[i];
                 v[i] = v_tilde[i] + gamma_h * a[i];
                 if jumping {
@@ -924,7 +936,7 @@ fn jump_shares(
         let q_share = h * h * in_q * inverse_mass;
         let d = model.weights[i] * (q_share - jump_q[i]).abs();
         nan |= d.is_nan();
-        change = change.max(d);
+        change = larger(change, d);
         jump_q[i] = q_share;
         jump_v[i] = h * in_v * inverse_mass;
         jump[i] = total * inverse_mass;
@@ -939,26 +951,26 @@ fn jump_shares(
 /// The production iteration matrix S = M/(β h²) − ∂Q/∂q − (γ/(β h)) ∂Q/∂q̇, scaled by β h²
 /// because the unknown is the acceleration: β h² S = M − β h² ∂Q/∂q − γ h ∂Q/∂q̇. Held rows
 /// and columns are replaced by the identity.
-/// The matrix is returned row by row, for [`DenseLu`].
+/// The matrix is returned column by column (`s[j][i]` = S_ij, as nalgebra stores the
+/// Jacobians), for [`DenseLu`].
 #[inline(always)]
 fn iteration_matrix(model: &Model, eval: &Evaluation, beta_h2: f64, gamma_h: f64) -> [[f64; N]; N] {
     let mut s = [[0.0; N]; N];
-    // nalgebra matrices are stored column by column.
     let dq = eval.d_force_dq.as_slice();
     let dv = eval.d_force_dv.as_slice();
-    for (col, (dq_col, dv_col)) in dq.chunks_exact(N).zip(dv.chunks_exact(N)).enumerate() {
-        for (row, (&k, &c)) in dq_col.iter().zip(dv_col).enumerate() {
-            s[row][col] = -k * beta_h2 - c * gamma_h;
+    for (column, (dq_col, dv_col)) in s.iter_mut().zip(dq.chunks_exact(N).zip(dv.chunks_exact(N))) {
+        for (x, (&k, &c)) in column.iter_mut().zip(dq_col.iter().zip(dv_col)) {
+            *x = -k * beta_h2 - c * gamma_h;
         }
     }
-    for (i, row) in s.iter_mut().enumerate() {
-        row[i] += model.mass[i];
+    for (i, column) in s.iter_mut().enumerate() {
+        column[i] += model.mass[i];
     }
     for i in 0..N {
         if !model.active[i] {
             s[i] = [0.0; N];
-            for row in s.iter_mut() {
-                row[i] = 0.0;
+            for column in s.iter_mut() {
+                column[i] = 0.0;
             }
             s[i][i] = 1.0;
         }
@@ -967,7 +979,7 @@ fn iteration_matrix(model: &Model, eval: &Evaluation, beta_h2: f64, gamma_h: f64
 }
 
 /// LU factorisation with partial (row) pivoting of an N × N matrix, on the stack: P S = L U
-/// with L unit lower triangular. Rows whose multiplier is zero are skipped, which makes the
+/// with L unit lower triangular. Columns whose U entry in the pivot row is zero are skipped, which makes the
 /// factorisation cheap for the nearly block-diagonal iteration matrix of the gearbox (each
 /// wheel couples only to its output shaft, and the reverse wheel to the 1st).
 #[derive(Debug, Clone)]
@@ -983,19 +995,22 @@ struct DenseLu {
 }
 
 impl DenseLu {
-    /// Factorise `a`; `None` when it is singular (a zero pivot column). Non-finite entries are
-    /// not checked here: they make the solution non-finite.
+    /// Factorise S given by columns (`columns[j][i]` = S_ij); `None` when it is singular (a
+    /// zero pivot column). Right-looking, column by column: the multipliers of column k, then
+    /// each later column j updated by its U_kj (skipped where U_kj = 0), contiguous in the
+    /// column storage. Non-finite entries are not checked here: they make the solution
+    /// non-finite.
     #[inline(always)]
-    fn factor(mut a: [[f64; N]; N]) -> Option<Self> {
+    fn factor(mut columns: [[f64; N]; N]) -> Option<Self> {
         let mut permutation = [0usize; N];
         for (i, p) in permutation.iter_mut().enumerate() {
             *p = i;
         }
         for k in 0..N {
             let mut pivot_row = k;
-            let mut largest = a[k][k].abs();
-            for (r, row) in a.iter().enumerate().skip(k + 1) {
-                let v = row[k].abs();
+            let mut largest = columns[k][k].abs();
+            for (r, &x) in columns[k].iter().enumerate().skip(k + 1) {
+                let v = x.abs();
                 if v > largest {
                     largest = v;
                     pivot_row = r;
@@ -1005,26 +1020,25 @@ impl DenseLu {
                 return None;
             }
             if pivot_row != k {
-                a.swap(pivot_row, k);
+                for column in columns.iter_mut() {
+                    column.swap(pivot_row, k);
+                }
                 permutation.swap(pivot_row, k);
             }
-            let (upper, lower) = a.split_at_mut(k + 1);
-            let pivot = &upper[k];
-            let inverse = 1.0 / pivot[k];
-            for row in lower.iter_mut() {
-                let factor = row[k] * inverse;
-                row[k] = factor;
-                if factor != 0.0 {
-                    for (x, &p) in row[k + 1..].iter_mut().zip(&pivot[k + 1..]) {
-                        *x -= factor * p;
+            let (done, rest) = columns.split_at_mut(k + 1);
+            let pivot_column = &mut done[k];
+            let inverse = 1.0 / pivot_column[k];
+            for l in pivot_column[k + 1..].iter_mut() {
+                *l *= inverse;
+            }
+            let multipliers = &pivot_column[k + 1..];
+            for column in rest.iter_mut() {
+                let u = column[k];
+                if u != 0.0 {
+                    for (x, &l) in column[k + 1..].iter_mut().zip(multipliers) {
+                        *x -= l * u;
                     }
                 }
-            }
-        }
-        let mut columns = [[0.0; N]; N];
-        for (i, row) in a.iter().enumerate() {
-            for (j, &x) in row.iter().enumerate() {
-                columns[j][i] = x;
             }
         }
         let inverse_diagonal = std::array::from_fn(|j| 1.0 / columns[j][j]);
@@ -1370,6 +1384,11 @@ mod tests {
         }
     }
 
+    /// The columns of a matrix given by rows.
+    fn columns_of(rows: &[[f64; N]; N]) -> [[f64; N]; N] {
+        std::array::from_fn(|j| std::array::from_fn(|i| rows[i][j]))
+    }
+
     /// S x for a row-major matrix.
     fn multiply(s: &[[f64; N]; N], x: &Vector) -> Vector {
         let mut y = Vector::zeros();
@@ -1407,7 +1426,7 @@ mod tests {
         for s in [arrow, permuted] {
             let x_true = Vector::from_fn(|i, _| (i as f64 + 1.0).sin());
             let mut b = multiply(&s, &x_true);
-            let lu = DenseLu::factor(s).expect("regular");
+            let lu = DenseLu::factor(columns_of(&s)).expect("regular");
             lu.solve(&mut b);
             for i in 0..N {
                 assert!(
@@ -1428,7 +1447,7 @@ mod tests {
             row[i] = 1.0;
         }
         s[4][4] = 0.0;
-        assert!(DenseLu::factor(s).is_none());
+        assert!(DenseLu::factor(columns_of(&s)).is_none());
     }
 
     /// The vectorisable finiteness check finds a NaN or an infinity anywhere.
