@@ -13,7 +13,7 @@ use idle_rattle::fmi2::ffi::*;
 use idle_rattle::fmi2::types::*;
 use idle_rattle::fmi2::variables::{self, Causality, VarType};
 use idle_rattle::simulation::{Config, Inputs, Simulation};
-use idle_rattle::transmission::TransmissionDef;
+use idle_rattle::transmission::{PetrovForm, TransmissionDef};
 
 // ---------------------------------------------------------------------------------------
 // Harness
@@ -748,6 +748,69 @@ fn start_values_and_effective_clearances() {
         f.get_real("mesh[2].backlash"),
         (OK, reference.pairs[1].backlash_um * 1e-6)
     );
+    // ... and what the model uses: the two flank films of a pair add up to its backlash
+    // (h = b/2 ± m s, eq. 3.23–3.24 with errata 1 and 3), for the overridden mesh and for one
+    // left at the file's value (the read-back above alone would pass if the override never
+    // reached the model).
+    let film_sum = |m: usize| {
+        let (s1, drive) = f.get_real(&format!("mesh[{m}].film_thickness"));
+        let (s2, coast) = f.get_real(&format!("mesh[{m}].coast_film_thickness"));
+        assert_eq!((s1, s2), (OK, OK));
+        assert!(drive > 0.0 && coast > 0.0, "mesh[{m}]: {drive}, {coast}");
+        drive + coast
+    };
+    let reference_b = reference.pairs[1].backlash_um * 1e-6;
+    assert!(
+        (film_sum(3) - 97e-6).abs() <= 1e-12 * 97e-6,
+        "{}",
+        film_sum(3)
+    );
+    assert!(
+        (film_sum(2) - reference_b).abs() <= 1e-12 * reference_b,
+        "{} against {reference_b}",
+        film_sum(2)
+    );
+}
+
+/// A bore-clearance override reaches the Petrov drag: with the reference transaxle's textbook
+/// form (eq. 3.27 as the concentric journal, errata 5: T = −2π η0 r_os³ l1 φ̇_w / C), twice the
+/// clearance gives half the drag torque at the same wheel speed, and the other meshes keep
+/// theirs.
+#[test]
+fn bore_clearance_override_scales_the_petrov_drag() {
+    let reference = TransmissionDef::reference().expect("reference transaxle");
+    assert_eq!(reference.drag.petrov, PetrovForm::Textbook);
+    let base = Fmu::new("drag_base");
+    assert_eq!(base.init(0.0), OK, "{:?}", base.messages());
+    let wide = Fmu::new("drag_wide");
+    let clearance = reference.pairs[1].bore_clearance_um * 1e-6;
+    assert_eq!(wide.set_real("mesh[2].bore_clearance", 2.0 * clearance), OK);
+    assert_eq!(wide.init(0.0), OK, "{:?}", wide.messages());
+    assert_eq!(
+        wide.get_real("mesh[2].bore_clearance"),
+        (OK, 2.0 * clearance)
+    );
+    let value = |f: &Fmu, name: String| {
+        let (s, v) = f.get_real(&name);
+        assert_eq!(s, OK, "{name}");
+        v
+    };
+    for m in 1..=7 {
+        let speed = format!("wheel[{m}].speed");
+        assert_eq!(value(&base, speed.clone()), value(&wide, speed));
+        let drag = format!("mesh[{m}].drag_torque");
+        let (d_base, d_wide) = (value(&base, drag.clone()), value(&wide, drag));
+        assert!(
+            d_base < 0.0,
+            "mesh[{m}] drag {d_base} (a forward-turning wheel)"
+        );
+        if m == 2 {
+            let ratio = d_wide / d_base;
+            assert!((ratio - 0.5).abs() < 1e-12, "mesh[2]: drag ratio {ratio}");
+        } else {
+            assert_eq!(d_base, d_wide, "mesh[{m}]");
+        }
+    }
 }
 
 #[test]

@@ -413,11 +413,8 @@ fn check_linear(spans: &[f64]) {
 }
 
 #[test]
+#[cfg_attr(debug_assertions, ignore = "a timing check: run with --release")]
 fn linear_cost_and_flat_memory() {
-    if cfg!(debug_assertions) {
-        eprintln!("skipped in a debug build: run with --release");
-        return;
-    }
     let _guard = serial();
     check_linear(&[1.0, 10.0]);
 }

@@ -75,13 +75,14 @@ fn input_angle_jump_warns_with_rad_um_and_pair() {
     let warnings = f.messages_with(WARNING, "logStatusWarning");
     assert_eq!(warnings.len(), 1, "{warnings:?}");
     let w = &warnings[0];
+    // By hand: the 6th pinion's pitch radius r_p = 74.6 mm · 38/67 = 42.31 mm, so the
+    // 2e-4 rad jump moves its pitch line by 8.462 µm.
     let r_6th_mm = 74.6 * 38.0 / 67.0;
-    let um = (jump.abs() * r_6th_mm * 1e3 * 1000.0).round() / 1000.0; // 8.462
-    assert!((um - 8.462).abs() < 1e-9, "hand calculation {um}");
+    let pitch_line = format!("{:.3} um", jump.abs() * r_6th_mm * 1e3);
     for needle in [
         "input_shaft.angle",
         "-2.000e-4 rad",
-        "8.462 um",
+        pitch_line.as_str(),
         "mesh[6] (6th)",
         "1 um threshold",
     ] {

@@ -162,16 +162,31 @@ fn collapsing_film_is_reported_with_mesh_and_time() {
 fn state_round_trip_and_rejection() {
     let (mut sim, x) = started();
     let saved = sim.serialize_state();
+    let (saved_time, saved_state, saved_outputs) = (sim.time(), *sim.state(), *sim.outputs());
+    // The copy runs on past the save point (so that restoring has something to undo)...
     let mut copy = sim.clone();
+    for k in 10..30 {
+        copy.advance((k + 1) as f64 * 1e-4, &x.at(k as f64 * 1e-4))
+            .unwrap();
+    }
+    assert!(copy.time() > saved_time && copy.state() != &saved_state);
+    // ... and is put back: time, state and outputs are those saved,
+    copy.deserialize_state(&saved).unwrap();
+    assert_eq!(copy.time(), saved_time);
+    assert_eq!(copy.state(), &saved_state);
+    assert_eq!(copy.outputs(), &saved_outputs);
+    assert_eq!(copy.serialize_state(), saved);
+    // and it continues as the original does from the save point.
     for k in 10..20 {
         sim.advance((k + 1) as f64 * 1e-4, &x.at(k as f64 * 1e-4))
             .unwrap();
-    }
-    copy.deserialize_state(&saved).unwrap();
-    for k in 10..20 {
         copy.advance((k + 1) as f64 * 1e-4, &x.at(k as f64 * 1e-4))
             .unwrap();
     }
     assert_eq!(sim.outputs(), copy.outputs());
+    assert_eq!(sim.state(), copy.state());
+    // A truncated snapshot is rejected and changes nothing.
+    let before = copy.serialize_state();
     assert!(copy.deserialize_state(&saved[..saved.len() - 8]).is_err());
+    assert_eq!(copy.serialize_state(), before);
 }

@@ -1095,16 +1095,9 @@ mod tests {
         for _ in 0..10_000 {
             c = c.after(1e-4);
         }
-        // 10 000 × 1e-4 = 1 exactly up to one rounding of the product.
+        // 10 000 × 1e-4 = 1 exactly up to one rounding of the product (a running sum of
+        // 1e-4 is off by about 1e-13 after as many steps, which is why the clock counts).
         assert!((c.now() - 1.0).abs() <= 2.0 * f64::EPSILON);
-        let mut sum: f64 = 0.0;
-        for _ in 0..10_000 {
-            sum += 1e-4;
-        }
-        assert!(
-            (sum - 1.0).abs() > 1e-14,
-            "the accumulated sum drifts: {sum}"
-        );
         // A different step re-bases at the current time.
         let c2 = c.after(0.5);
         assert_eq!((c2.origin, c2.step, c2.count), (c.now(), 0.5, 1));

@@ -1047,7 +1047,24 @@ mod tests {
         let transmission = crate::transmission::TransmissionDef::reference()?;
         assert!(p.config(transmission.clone())?.solver.jump_correction);
         p.jump_correction = false;
-        assert!(!p.config(transmission)?.solver.jump_correction);
+        assert!(!p.config(transmission.clone())?.solver.jump_correction);
+        // The per-mesh overrides and the solver's step and tolerance reach the configuration
+        // unchanged (unset overrides stay `None`, so the definition's values apply).
+        p.backlash[2] = Some(97e-6);
+        p.bore_clearance[5] = Some(41e-6);
+        p.fixed_step = 2.5e-7;
+        p.tolerance = 3e-9;
+        let c = p.config(transmission)?;
+        assert_eq!(c.backlash[2], Some(97e-6));
+        assert_eq!(c.bore_clearance[5], Some(41e-6));
+        for i in (0..PAIRS).filter(|&i| i != 2) {
+            assert_eq!(c.backlash[i], None, "backlash[{i}]");
+        }
+        for i in (0..PAIRS).filter(|&i| i != 5) {
+            assert_eq!(c.bore_clearance[i], None, "bore_clearance[{i}]");
+        }
+        assert_eq!(c.solver.fixed_step, 2.5e-7);
+        assert_eq!(c.solver.tolerance, 3e-9);
         p.single_pair = 8;
         let e = p.variant().err().map(|e| e.to_string()).unwrap_or_default();
         assert!(e.contains("model.single_pair") && e.contains('8'), "{e}");

@@ -4,7 +4,10 @@
 use crate::transmission::PetrovForm;
 
 /// Petrov drag coefficient c_d [N·m·s/rad] such that the drag torque on the wheel is
-/// T_drag = −c_d (φ̇_w − φ̇_os/(2π)·r_os/(r_os + C)), i.e. linear in the wheel speed.
+/// T_drag = −c_d φ̇_w, linear in the wheel speed. Eq. 3.28 as printed also has an output-shaft
+/// term, T_drag = −c_d (φ̇_w + φ̇_os/(2π)·r_os/(r_os + C)). The output shafts do not turn at
+/// idle (φ̇_os = 0), so the model leaves it out, together with the question its sign and its
+/// 1/(2π) raise: a journal's shear follows the relative speed φ̇_w − φ̇_os.
 ///
 /// - Printed form, eq. 3.27–3.28: F_p = π η0 v l1 r_os / C with
 ///   v = ½ [(r_os + C) φ̇_w + r_os φ̇_os / (2π)], applied at r_os (eq. 3.1):
