@@ -7,13 +7,34 @@
 #       bash scripts/demo.sh --duration 2   (a longer run)
 #       bash scripts/demo.sh --quick        (0.4 s, for a smoke test)
 # Environment:
-#   OUT=DIR          output directory (default out/ in the repository)
+#   OUT=DIR          output directory (default out/ in the repository; `--out DIR` among the
+#                    ARGS does the same)
 #   DEMO_SKIP_SETUP=1  do not run scripts/setup.sh (the venv and the FMU exist already)
 set -euo pipefail
 
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "${ROOT}"
 OUT="${OUT:-${ROOT}/out}"
+# An --out among the arguments sets the output directory too (so that the check at the end
+# looks where the run wrote); the others go to idle_case.py as they are.
+args=()
+while [[ $# -gt 0 ]]; do
+    case "$1" in
+        --out)
+            [[ $# -ge 2 ]] || { echo "demo: --out needs a directory" >&2; exit 2; }
+            OUT="$2"
+            shift 2
+            ;;
+        --out=*)
+            OUT="${1#--out=}"
+            shift
+            ;;
+        *)
+            args+=("$1")
+            shift
+            ;;
+    esac
+done
 started=${SECONDS}
 
 phase() { printf '\n==> demo: %s\n' "$*"; }
@@ -32,7 +53,7 @@ phase "command-line tool (cargo build --release --bin idle-rattle)"
 cargo build --release --bin idle-rattle
 
 phase "case 1: reference transaxle, 810 rpm, 39.4 °C, 11 DOF -> ${OUT}"
-"${PYTHON}" examples/idle_case.py --out "${OUT}" "$@"
+"${PYTHON}" examples/idle_case.py --out "${OUT}" "${args[@]}"
 
 for f in summary.csv report.html; do
     [[ -f "${OUT}/${f}" ]] || { echo "demo: ${OUT}/${f} was not written" >&2; exit 1; }

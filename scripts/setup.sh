@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Set-up for IdleRattle on a Debian 12 machine with a Rust toolchain and python3 (>= 3.11):
 #   1. system packages (only the missing ones; apt-get update first),
-#   2. the Python virtual environment .venv with the pinned requirements.txt
-#      (pip runs only when requirements.txt or the Python version changed),
+#   2. the Python virtual environment .venv with the pinned requirements.txt, their
+#      dependencies pinned by constraints.txt (pip runs only when either file or the Python
+#      version changed),
 #   3. the FMU: `cargo run --release -p fmu-build` -> target/fmu/IdleRattle.fmu.
 # Idempotent, and quick when everything is in place.
 #
@@ -35,9 +36,13 @@ cd "${ROOT}"
 VENV="${ROOT}/.venv"
 VENV_PYTHON="${VENV}/bin/python"
 REQUIREMENTS="${ROOT}/requirements.txt"
+CONSTRAINTS="${ROOT}/constraints.txt"
 STAMP="${VENV}/.requirements.sha256"
 TARGET_DIR="${CARGO_TARGET_DIR:-${ROOT}/target}"
 FMU="${TARGET_DIR}/fmu/IdleRattle.fmu"
+
+# Keep in step with `rust-version` in Cargo.toml.
+RUST_MINIMUM=1.89
 
 # Debian packages: libclang-dev for bindgen (fmi-sys), binutils for nm/objdump (export-table
 # checks). python3-venv only when this python3 cannot create a venv by itself.
@@ -53,7 +58,14 @@ fail() {
 if ! command -v cargo >/dev/null 2>&1 && [[ -x "${HOME}/.cargo/bin/cargo" ]]; then
     export PATH="${HOME}/.cargo/bin:${PATH}"
 fi
-command -v cargo >/dev/null 2>&1 || fail "cargo not found on PATH (a Rust toolchain is required)"
+command -v cargo >/dev/null 2>&1 ||
+    fail "cargo not found on PATH: install a Rust toolchain >= ${RUST_MINIMUM} with rustup (https://rustup.rs; Debian's own rustc is too old)"
+# The oldest Rust the dependencies accept (Cargo.toml `rust-version`); Debian 12's packaged
+# rustc 1.63 cannot read this Cargo.lock.
+rust_version="$(rustc --version 2>/dev/null | awk '{print $2}')"
+if ! printf '%s\n%s\n' "${RUST_MINIMUM}" "${rust_version%%-*}" | sort -V -C; then
+    fail "rustc ${rust_version:-(none)} is older than ${RUST_MINIMUM}, the oldest the dependencies accept: install a current toolchain with rustup (https://rustup.rs), e.g. \`rustup default stable\`"
+fi
 command -v python3 >/dev/null 2>&1 || fail "python3 not found on PATH (Python >= 3.11 is required)"
 python3 -c 'import sys; sys.exit(0 if sys.version_info >= (3, 11) else 1)' ||
     fail "python3 is $(python3 --version 2>&1); Python >= 3.11 is required (numpy 2.4)"
@@ -105,15 +117,16 @@ if [[ ! -x "${VENV_PYTHON}" ]]; then
 fi
 # The stamp covers the requirements and the interpreter, so a new python re-runs pip.
 wanted_hash="$({
-    cat "${REQUIREMENTS}"
+    cat "${REQUIREMENTS}" "${CONSTRAINTS}"
     "${VENV_PYTHON}" -c 'import sys; print(sys.version)'
 } | sha256sum | cut -d' ' -f1)"
 if [[ -f "${STAMP}" && "$(cat "${STAMP}")" == "${wanted_hash}" ]]; then
     echo "requirements unchanged since the last install (stamp ${STAMP}): skipping pip"
 else
-    echo "installing requirements.txt"
+    echo "installing requirements.txt (constraints.txt pins their dependencies)"
     rm -f "${STAMP}"
-    "${VENV_PYTHON}" -m pip install --disable-pip-version-check --no-input -q -r "${REQUIREMENTS}"
+    "${VENV_PYTHON}" -m pip install --disable-pip-version-check --no-input -q \
+        -r "${REQUIREMENTS}" -c "${CONSTRAINTS}"
     printf '%s\n' "${wanted_hash}" >"${STAMP}"
 fi
 

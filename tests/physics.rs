@@ -91,17 +91,20 @@ fn frozen_mesh_settles_at_closed_form_equilibrium() {
 }
 
 /// Moving mesh: the time-mean drive film against the mesh-cycle average of the closed-form
-/// equilibrium. Issue 2 asks for 5 %. With the thesis's film (eq. 3.25: squeeze term only while
-/// the film closes) the model gives 1.4 % (5th), 4.6 % (6th) and 9.4 % (4th), the mean above
-/// the equilibrium; this test pins that down (< 15 %). The cause is the one-sided squeeze
-/// term: after every drop in the number of teeth in contact the film closes slowly
-/// (squeeze-damped), after every rise it opens freely, and that rectification lifts the mean.
-/// In the overdamped limit the relaxation scales with the mesh period (rolling term and drag
-/// ∝ η ω, squeeze coefficient ∝ η), so the offset does not vanish at low speed or in cold oil
-/// (the 100 rpm, 0 °C case shows it too). The second half of the test verifies the cause:
+/// equilibrium, for every pair in 1 DOF. Issue 2 asks for 5 %. With the thesis's film (eq.
+/// 3.25: squeeze term only while the film closes) the mean lies above the equilibrium by
+/// 1.4 % (5th) to 15.6 % (reverse) at 810 rpm (1st 14.7, 2nd 7.4, 3rd 12.8, 4th 9.7, 6th 4.4 %;
+/// measured at 333efcd); this test pins that down (above, and < 20 %). The cause is the
+/// one-sided squeeze term: after every drop in the number of teeth in contact the film closes
+/// slowly (squeeze-damped), after every rise it opens freely, and that rectification lifts the
+/// mean. In the overdamped limit the relaxation scales with the mesh period (rolling term and
+/// drag ∝ η ω, squeeze coefficient ∝ η), so the offset does not vanish at low speed or in cold
+/// oil (the 4th at 100 rpm, 0 °C: 11.9 %). The second half of the test verifies the cause:
 /// with the squeeze term kept while the film opens as well (`squeeze_closing_only = false`, a
-/// diagnostic), every pair's mean film lies within 5 % of the cycle average of the equilibrium.
-/// The frozen-mesh test above checks the equilibrium itself to 0.5 %.
+/// diagnostic), every pair's mean film lies within 1.5 % of the cycle average of the
+/// equilibrium (measured −1.1 % for reverse to +0.1 % for the 5th: what is left is the
+/// nonlinearity of the film law over the cycle). The frozen-mesh test above checks the
+/// equilibrium itself to 0.5 %.
 #[test]
 fn moving_mesh_mean_film_matches_cycle_average_of_equilibrium() {
     for (pair, rpm, temp, closing_only) in [
@@ -111,9 +114,15 @@ fn moving_mesh_mean_film_matches_cycle_average_of_equilibrium() {
         (3, 100.0, 0.0, true),
         (0, 810.0, 39.4, false),
         (1, 810.0, 39.4, false),
+        (2, 810.0, 39.4, false),
         (3, 810.0, 39.4, false),
         (4, 810.0, 39.4, false),
         (5, 810.0, 39.4, false),
+        (6, 810.0, 39.4, false),
+        (2, 810.0, 39.4, true),
+        (6, 810.0, 39.4, true),
+        (0, 810.0, 39.4, true),
+        (1, 810.0, 39.4, true),
     ] {
         let speed = rpm * std::f64::consts::PI / 30.0;
         let mut cfg = Config::reference().unwrap();
@@ -161,12 +170,12 @@ fn moving_mesh_mean_film_matches_cycle_average_of_equilibrium() {
         eprintln!("pair {pair} at {rpm} rpm, {temp} °C, squeeze closing only = {closing_only}: mean film {mean:e} m vs cycle average of the equilibrium {avg:e} m");
         if closing_only {
             assert!(
-                mean > avg && mean / avg - 1.0 < 0.15,
+                mean > avg && mean / avg - 1.0 < 0.20,
                 "pair {pair}: mean film {mean:e} vs cycle average {avg:e}"
             );
         } else {
             assert!(
-                (mean / avg - 1.0).abs() < 0.05,
+                (mean / avg - 1.0).abs() < 0.015,
                 "pair {pair} (two-sided squeeze): mean film {mean:e} vs cycle average {avg:e}"
             );
         }
@@ -492,6 +501,8 @@ fn first_vehicle_case_picture() {
         }
     }
     assert!(rr[0] > 1.0, "1st gear must cross: {rr:?}");
+    // So does the 2nd, as in the thesis's 7-DOF run (section 6.2; README "Calibration").
+    assert!(rr[1] > 1.0, "2nd gear must cross: {rr:?}");
     assert!(rr[3] < 1.0 && rr[5] < 1.0, "4th and 6th must not: {rr:?}");
     for i in [0, 3, 5] {
         assert!(srr[i] < 1.0, "squeeze-to-roll of pair {i}: {srr:?}");
