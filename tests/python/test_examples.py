@@ -21,6 +21,7 @@ import os
 import re
 import subprocess
 import sys
+import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -33,12 +34,43 @@ sys.path.insert(0, str(EXAMPLES))
 from idlerattle import GEAR_NAMES, analysis, paths, report, signals  # noqa: E402
 from idlerattle.run import load_npz  # noqa: E402
 
+from conftest import THESIS_VISCOSITY  # noqa: E402  (thesis 3.8 / 6.3, dynamic viscosity [Pa·s])
+
 #: Engine-order frequencies fed at 810 rpm [Hz] (order × 810 / 60).
 F_ROT, F2, F4, F6 = 13.5, 27.0, 54.0, 81.0
 
 
 def physics_check(condition: bool, message: str) -> None:
     assert condition, f"[needs physics] {message}"
+
+
+# --- closed forms for the rattle ratio ------------------------------------------------------
+# R = I_w |φ̈_imposed| / T_drag (src/metrics.rs) with the reference transaxle's textbook Petrov
+# drag T_drag = 2π η r³ L |φ̇_w| / C (thesis eq. 3.27 with errata 5; [drag] petrov = "textbook"
+# in resources/reference-transaxle.toml). For pairs 1st–6th the imposed acceleration is the
+# input shaft's (an input: identical in runs with the same excitation) times z_p/z_w, and
+# |φ̇_w| stays near its mean (input speed × z_p/z_w) at the peak, so between runs with the same
+# excitation the peak rattle ratio scales as C/η. Not the reverse pair: its pinion turns with
+# the 1st wheel, whose acceleration (the imposed one) changes with the oil.
+PETROV_PAIRS = tuple(range(1, 7))
+#: Relative tolerance of the C/η scaling of peak rattle ratios. It absorbs the change of the
+#: wheel speed at the peak between the two runs (the auditor and this suite measured
+#: deviations ≤ 0.35 % on the quick runs used below).
+SCALING_RTOL = 0.02
+
+
+def vogel_viscosity(temperature_c: float) -> float:
+    """η = a exp(b / (T + c)) [Pa·s] with the [lubricant] constants of the reference TOML
+    (the law the FMU evaluates; fitted there to the four thesis points within 0.03 %)."""
+    with paths.reference_transmission().open("rb") as handle:
+        lubricant = tomllib.load(handle)["lubricant"]
+    assert lubricant["law"] == "vogel", lubricant
+    return lubricant["a"] * math.exp(lubricant["b"] / (temperature_c + lubricant["c"]))
+
+
+def test_vogel_helper_reproduces_the_thesis_viscosities():
+    for temperature, eta in THESIS_VISCOSITY.items():
+        assert vogel_viscosity(temperature) == pytest.approx(eta, rel=1e-3), temperature
 
 
 def run_example(script: str, *args: str, timeout: float = 170.0) -> subprocess.CompletedProcess:
@@ -309,11 +341,38 @@ def test_idle_case_physics_is_sane(idle_case):
                       f"({F2} Hz) fed is not among them")
 
 
-def test_vehicle_case2_quick(tmp_path):
+@pytest.fixture(scope="module")
+def case2(tmp_path_factory):
     fmu_or_fail()
-    done = run_example("vehicle_case2.py", "--quick", "--no-progress", "--out", str(tmp_path))
-    assert_case_outputs(tmp_path, done)
-    assert "24.2 °C" in (tmp_path / "report.html").read_text(encoding="utf-8")
+    out = tmp_path_factory.mktemp("case2")
+    return out, run_example("vehicle_case2.py", "--quick", "--no-progress", "--out", str(out))
+
+
+def test_vehicle_case2_quick(case2):
+    out, done = case2
+    assert_case_outputs(out, done)
+    assert "24.2 °C" in (out / "report.html").read_text(encoding="utf-8")
+
+
+@pytest.mark.physics
+def test_vehicle_case2_against_case1_scales_with_the_thesis_viscosities(idle_case, case2):
+    """Thesis 6.3: case 1 at 39.4 °C is η = 0.05122 Pa·s, case 2 at 24.2 °C η = 0.09512 Pa·s
+    (the same excitation, 11 DOF). The FMU's viscosity must be the thesis's, and with the
+    same input-shaft motion the peak rattle ratio of pairs 1st–6th scales as 1/η."""
+    for (out, _), temperature in ((idle_case, 39.4), (case2, 24.2)):
+        eta = load_npz(out / "results.npz")["outputs"]["oil_viscosity"]
+        physics_check(np.allclose(eta, THESIS_VISCOSITY[temperature], rtol=1e-3, atol=0.0),
+                      f"oil_viscosity at {temperature} °C: {eta.min()}…{eta.max()} Pa·s, the "
+                      f"thesis gives {THESIS_VISCOSITY[temperature]} (±0.1 %)")
+    case1_rows = {r["gear"]: r for r in read_csv(idle_case[0] / "summary.csv")}
+    case2_rows = {r["gear"]: r for r in read_csv(case2[0] / "summary.csv")}
+    expected = THESIS_VISCOSITY[24.2] / THESIS_VISCOSITY[39.4]  # R1/R2 = η2/η1 = 1.8571
+    for pair in PETROV_PAIRS:
+        r1 = float(case1_rows[GEAR_NAMES[pair - 1]]["peak_rattle_ratio"])
+        r2 = float(case2_rows[GEAR_NAMES[pair - 1]]["peak_rattle_ratio"])
+        physics_check(r2 > 0 and r1 / r2 == pytest.approx(expected, rel=SCALING_RTOL),
+                      f"{GEAR_NAMES[pair - 1]}: peak RR case 1 / case 2 = {r1} / {r2}, expected "
+                      f"η(24.2 °C)/η(39.4 °C) = {expected:.5f} ± {SCALING_RTOL:.0%}")
 
 
 def test_rig_case_quick(rig):
@@ -375,6 +434,27 @@ def test_single_gear_quick(single_gear):
 
 
 @pytest.mark.physics
+def test_single_gear_rattle_ratio_scales_with_clearance_and_viscosity(single_gear):
+    """1 DOF, the 5th pair driven by the same input in all four runs: peak R ∝ C/η, so
+    60 µm against 10 µm gives 6 and 80 °C against 20 °C gives η(20)/η(80) = 0.1154/0.0152
+    = 7.592 (thesis Table 3.1)."""
+    out, _ = single_gear
+    peak = {(float(r["temperature_c"]), float(r["bore_clearance_um"])): float(r["peak_rattle_ratio"])
+            for r in read_csv(out / "single_gear.csv")}
+    for temperature in (20.0, 80.0):
+        low, high = peak[(temperature, 10.0)], peak[(temperature, 60.0)]
+        physics_check(low > 0 and high / low == pytest.approx(60.0 / 10.0, rel=SCALING_RTOL),
+                      f"{temperature} °C: peak RR 60 µm / 10 µm = {high} / {low}, expected "
+                      f"C ratio 6 ± {SCALING_RTOL:.0%}")
+    expected = THESIS_VISCOSITY[20.0] / THESIS_VISCOSITY[80.0]
+    for clearance in (10.0, 60.0):
+        cold, hot = peak[(20.0, clearance)], peak[(80.0, clearance)]
+        physics_check(cold > 0 and hot / cold == pytest.approx(expected, rel=SCALING_RTOL),
+                      f"{clearance} µm: peak RR 80 °C / 20 °C = {hot} / {cold}, expected "
+                      f"η(20)/η(80) = {expected:.4f} ± {SCALING_RTOL:.0%}")
+
+
+@pytest.mark.physics
 def test_single_gear_films_positive_and_engine_orders_fed(single_gear):
     out, _ = single_gear
     for r in read_csv(out / "single_gear.csv"):
@@ -392,14 +472,39 @@ def test_single_gear_films_positive_and_engine_orders_fed(single_gear):
                           f"run {run}: 5th wheel top peaks below 100 Hz at {peaks} Hz, no {F2} Hz line")
 
 
-def test_eigen_modes(tmp_path):
+#: FMU eigen.frequency[k] against `idle-rattle inspect`: the same linearised model at the same
+#: operating point, written with 6 significant digits (%.6g: ≤ 5e-6 relative rounding each).
+EIGEN_RTOL = 1e-5
+EIGEN_ATOL_HZ = 1e-6  # for the 0 Hz rigid-body mode
+
+
+def test_eigen_modes(tmp_path, cli_path, monkeypatch):
+    """The example needs the CLI (`inspect`, `modes`): the `cli_path` fixture builds it (or
+    takes IDLE_RATTLE_CLI) and the example is pointed at it; a missing CLI or subcommand makes
+    the example skip columns or mode shapes, and this test fail."""
     fmu_or_fail()
+    monkeypatch.setenv("IDLE_RATTLE_CLI", str(cli_path))
     done = run_example("eigen_modes.py", "--quick", "--out", str(tmp_path))
+    assert "mode shapes skipped" not in done.stdout, done.stdout
     rows = read_csv(tmp_path / "natural_frequencies.csv")
     assert len(rows) == 12
+    fmu = [float(r["fmu_frequency_hz"]) for r in rows if r["fmu_frequency_hz"]]
+    cli = [float(r["cli_frequency_hz"]) for r in rows if r["cli_frequency_hz"]]
+    assert len(fmu) == len(cli) == 12, f"empty cells in {rows}"
+    for k, (f, c) in enumerate(zip(fmu, cli), start=1):
+        assert f == pytest.approx(c, rel=EIGEN_RTOL, abs=EIGEN_ATOL_HZ), (
+            f"mode {k}: FMU {f} Hz, idle-rattle inspect {c} Hz")
+    assert fmu == sorted(fmu), fmu
+    # the free rigid-body rotation (input shaft and wheels together: nothing holds them)
+    assert fmu[0] < 1.0, f"first mode {fmu[0]} Hz is not the free rigid-body mode"
     assert (tmp_path / "natural_frequencies.png").is_file()
-    if not (tmp_path / "mode_shapes.png").is_file():
-        assert "mode shapes skipped" in done.stdout
+    assert (tmp_path / "mode_shapes.png").is_file(), done.stdout
+    shapes = read_csv(tmp_path / "mode_shapes.csv")
+    assert len(shapes) == 12
+    for k, (row, c) in enumerate(zip(shapes, cli), start=1):
+        assert float(row["frequency_hz"]) == pytest.approx(c, rel=EIGEN_RTOL, abs=EIGEN_ATOL_HZ), k
+        values = [float(v) for key, v in row.items() if key not in ("mode", "frequency_hz")]
+        assert len(values) == 12 and all(map(math.isfinite, values)) and any(values), row
     assert_report_links_resolve(tmp_path / "report.html")
 
 
@@ -412,16 +517,51 @@ def _check_sweep_table(out: Path, expected_runs: int) -> list[dict]:
     return rows
 
 
-def test_temperature_sweep_on_a_local_cluster(tmp_path):
+@pytest.fixture(scope="module")
+def local_sweep(tmp_path_factory):
     fmu_or_fail()
-    done = run_example("temperature_sweep.py", "--quick", "--workers", "2", "--no-progress",
-                       "--out", str(tmp_path))
+    out = tmp_path_factory.mktemp("sweep")
+    return out, run_example("temperature_sweep.py", "--quick", "--workers", "2", "--no-progress",
+                            "--out", str(out))
+
+
+def test_temperature_sweep_on_a_local_cluster(local_sweep):
+    out, done = local_sweep
     assert "LocalCluster with 2 workers" in done.stdout
-    rows = _check_sweep_table(tmp_path, 3 + 2 * 2)
+    rows = _check_sweep_table(out, 3 + 2 * 2)
     assert {float(r["temperature_c"]) for r in rows if r["sweep"] == "temperature"} == {20.0, 50.0, 80.0}
     for name in ("rms_vs_temperature.png", "map_rms_acceleration.png", "map_peak_rattle_ratio.png"):
-        assert (tmp_path / name).is_file(), name
-    assert_report_links_resolve(tmp_path / "report.html")
+        assert (out / name).is_file(), name
+    assert_report_links_resolve(out / "report.html")
+
+
+@pytest.mark.physics
+def test_temperature_sweep_rattle_ratio_scales_with_viscosity_and_clearance(local_sweep):
+    """Case-1 excitation, 11 DOF, the same input in every run. Sweep 1 (the file's 10 µm
+    bores): peak R of pairs 1st–6th at T against 20 °C is η(20)/η(T), with η(80) from thesis
+    Table 3.1 and η(50) from the reference TOML's Vogel law (the thesis prints none at 50 °C).
+    The map at 20 °C: 60 µm against 10 µm gives 6. (Not at 80 °C: there the 1st wheel rattles
+    hard at 60 µm, peak R ≈ 25, and its speed at the peak leaves its mean: 3 % off.)"""
+    out, _ = local_sweep
+    rows = read_csv(out / "temperature_sweep.csv")
+    sweep = {(float(r["temperature_c"]), int(r["pair"])): float(r["peak_rattle_ratio"])
+             for r in rows if r["sweep"] == "temperature"}
+    grid = {(float(r["temperature_c"]), float(r["bore_clearance_um"]), int(r["pair"])):
+            float(r["peak_rattle_ratio"]) for r in rows if r["sweep"] == "map"}
+    eta = {20.0: THESIS_VISCOSITY[20.0], 50.0: vogel_viscosity(50.0), 80.0: THESIS_VISCOSITY[80.0]}
+    for pair in PETROV_PAIRS:
+        gear = GEAR_NAMES[pair - 1]
+        cold = sweep[(20.0, pair)]
+        for temperature in (50.0, 80.0):
+            expected = eta[20.0] / eta[temperature]
+            ratio = sweep[(temperature, pair)] / cold if cold > 0 else math.nan
+            physics_check(ratio == pytest.approx(expected, rel=SCALING_RTOL),
+                          f"{gear}: peak RR {temperature:g} °C / 20 °C = {ratio:.5f}, expected "
+                          f"η(20)/η({temperature:g}) = {expected:.5f} ± {SCALING_RTOL:.0%}")
+        low, high = grid[(20.0, 10.0, pair)], grid[(20.0, 60.0, pair)]
+        physics_check(low > 0 and high / low == pytest.approx(6.0, rel=SCALING_RTOL),
+                      f"{gear} at 20 °C: peak RR 60 µm / 10 µm = {high} / {low}, expected 6 "
+                      f"± {SCALING_RTOL:.0%}")
 
 
 @pytest.fixture(scope="module")
