@@ -755,76 +755,83 @@ impl Dynamics {
                 let wc_ww = fc.d_req_u * sums_c.req_u_d_ww;
                 let wd_wp = fd.d_req_u * sums_d.req_u_d_wp;
                 let wc_wp = fc.d_req_u * sums_c.req_u_d_wp;
-                // ∂s/∂q (= ∂ṡ/∂q̇) as a column over the coordinates (non-zero on the wheel, the
-                // pinion coordinate and the shafts), the radial force's direction −sin α_n
-                // radial_dir (shaft rows) and the friction torque's rows (wheel, pinion).
-                let mut ds = [0.0; N];
-                let mut radial = [0.0; N];
-                let mut friction_rows = [0.0; N];
-                ds[i] = r_w;
-                if let Some(j) = pc {
-                    ds[j] = -r_p;
-                }
-                if full {
-                    for k in 0..4 {
-                        ds[SHAFT0 + k] = p.ds_dshaft[k];
-                        radial[SHAFT0 + k] = -sin_an * p.radial_dir[k];
-                    }
-                }
-                let (fr_s, fr_ww, fr_wp) = if self.film.flank_friction {
-                    friction_rows[i] = -sign_w * sin_at * r_w;
-                    if let Some(j) = pc {
-                        friction_rows[j] = sign_w * sin_at * r_p;
-                    }
-                    (fr_dh_d * dhd_ds + fr_dh_c * dhc_ds, fr_dww, fr_dwp)
-                } else {
-                    (0.0, 0.0, 0.0)
-                };
                 // The pair's Q_row = c (W_d − W_c) ∂s/∂q_row (eq. 3.26, 4.13–4.15) +
                 // (W_d + W_c) (−sin α_n radial_dir_row) (eq. 4.8) + F friction_row (eq. 3.40,
-                // 3.3): each derivative is one column over the rows, these three patterns
-                // weighted by the derivatives of c (W_d − W_c), W_d + W_c and F.
-                let column = |transverse: f64, radial_part: f64, friction: f64| -> [f64; N] {
-                    std::array::from_fn(|r| {
-                        transverse * ds[r] + radial_part * radial[r] + friction * friction_rows[r]
-                    })
+                // 3.3), non-zero on three kinds of row: the wheel's (∂s/∂q_i = r_w and the
+                // friction torque), the pinion coordinate's (−r_p and the reaction) and the four
+                // shafts' (∂s/∂(x1 … y2) and the radial direction). Each derivative of Q is a
+                // column over these rows: the three patterns weighted by the derivatives of
+                // c (W_d − W_c), W_d + W_c and F.
+                let (shaft_ds, shaft_radial) = if full {
+                    (p.ds_dshaft, p.radial_dir.map(|r| -sin_an * r))
+                } else {
+                    ([0.0; 4], [0.0; 4])
                 };
-                // Through s (∂/∂q_col = ∂/∂s ∂s/∂q_col) and ṡ (∂/∂q̇_col), on every column where
-                // ∂s/∂q is not zero.
-                let by_s = column(c * (wd_s - wc_s), wd_s + wc_s, fr_s);
-                let by_sd = column(c * (wd_sd - wc_sd), wd_sd + wc_sd, 0.0);
+                let (wheel_friction, pinion_friction) = if self.film.flank_friction {
+                    (-sign_w * sin_at * r_w, sign_w * sin_at * r_p)
+                } else {
+                    (0.0, 0.0)
+                };
+                let fr_s = fr_dh_d * dhd_ds + fr_dh_c * dhc_ds;
+                // (wheel row, pinion row, shaft rows) of one column.
+                let column = |transverse: f64, radial_part: f64, friction: f64| {
+                    let shafts: [f64; 4] = std::array::from_fn(|k| {
+                        transverse * shaft_ds[k] + radial_part * shaft_radial[k]
+                    });
+                    (
+                        transverse * r_w + friction * wheel_friction,
+                        -transverse * r_p + friction * pinion_friction,
+                        shafts,
+                    )
+                };
                 let dq = out.d_force_dq.as_mut_slice();
                 let dv = out.d_force_dv.as_mut_slice();
-                let mut columns = [i, SHAFT0, SHAFT0 + 1, SHAFT0 + 2, SHAFT0 + 3, 0];
-                let mut count = if full { 5 } else { 1 };
-                if let Some(j) = pc {
-                    columns[count] = j;
-                    count += 1;
-                }
-                for &col in &columns[..count] {
-                    let dcol = ds[col];
-                    if dcol == 0.0 {
-                        continue;
+                // Adds `scale` × a column to column `col` of a Jacobian (nalgebra stores by
+                // column).
+                let add = |m: &mut [f64],
+                           col: usize,
+                           (w, pin, shafts): (f64, f64, [f64; 4]),
+                           scale: f64| {
+                    let target = &mut m[col * N..][..N];
+                    target[i] += w * scale;
+                    if let Some(j) = pc {
+                        target[j] += pin * scale;
                     }
-                    let (q_col, v_col) = (&mut dq[col * N..][..N], &mut dv[col * N..][..N]);
-                    for r in 0..N {
-                        q_col[r] += by_s[r] * dcol;
-                        v_col[r] += by_sd[r] * dcol;
+                    for (x, &y) in target[SHAFT0..].iter_mut().zip(&shafts) {
+                        *x += y * scale;
+                    }
+                };
+                // Through s (∂/∂q_col = ∂/∂s ∂s/∂q_col) and ṡ (∂/∂q̇_col), on every column where
+                // ∂s/∂q is not zero: the wheel's, the pinion coordinate's, the shafts'.
+                let by_s = column(c * (wd_s - wc_s), wd_s + wc_s, fr_s);
+                let by_sd = column(c * (wd_sd - wc_sd), wd_sd + wc_sd, 0.0);
+                add(dq, i, by_s, r_w);
+                add(dv, i, by_sd, r_w);
+                if let Some(j) = pc {
+                    add(dq, j, by_s, -r_p);
+                    add(dv, j, by_sd, -r_p);
+                }
+                for (k, &d) in shaft_ds.iter().enumerate() {
+                    if d != 0.0 {
+                        add(dq, SHAFT0 + k, by_s, d);
+                        add(dv, SHAFT0 + k, by_sd, d);
                     }
                 }
                 // Through the wheel speed and the pinion speed (Σ r_eq u and the sliding
                 // speeds), and the drag.
-                let by_ww = column(c * (wd_ww - wc_ww), wd_ww + wc_ww, fr_ww);
-                let v_col = &mut dv[i * N..][..N];
-                for r in 0..N {
-                    v_col[r] += by_ww[r];
-                }
+                add(
+                    dv,
+                    i,
+                    column(c * (wd_ww - wc_ww), wd_ww + wc_ww, fr_dww),
+                    1.0,
+                );
                 if let Some(j) = pc {
-                    let by_wp = column(c * (wd_wp - wc_wp), wd_wp + wc_wp, fr_wp);
-                    let v_col = &mut dv[j * N..][..N];
-                    for r in 0..N {
-                        v_col[r] += by_wp[r];
-                    }
+                    add(
+                        dv,
+                        j,
+                        column(c * (wd_wp - wc_wp), wd_wp + wc_wp, fr_dwp),
+                        1.0,
+                    );
                 }
                 out.d_force_dv[(i, i)] -= c_drag;
             }
