@@ -511,6 +511,168 @@ impl Dynamics {
         lanes::sums_body(&memo.constants, &memo.teeth, w_in, &v8, &mut memo.sums);
     }
 
+    /// ∂Q/∂q and ∂Q/∂q̇ of pair `i`'s film forces (eq. 3.25–3.26, 4.8), flank friction
+    /// (eq. 3.40, 3.3) and drag (eq. 3.27–3.28), added to `out`, at displacement s (s0
+    /// removed), its rate ṡ and wheel speed ω_w, from the lanes of the current evaluation.
+    #[inline(always)]
+    fn mesh_jacobian(&self, i: usize, s: f64, sd: f64, w_w: f64, out: &mut Evaluation) {
+        let p = &self.pairs[i];
+        let g = &p.geometry;
+        let two_flank = self.film.flank == FlankModel::TwoFlank;
+        let full = self.variant == Variant::Full;
+        let films = &self.contact_memo.films;
+        let (drive, coast) = (2 * i, 2 * i + 1);
+        let fd = films.get(drive);
+        let fc = if two_flank {
+            films.get(coast)
+        } else {
+            FilmForce::default()
+        };
+        let c = g.gap_factor;
+        let r_w = g.wheel_pitch_radius;
+        let r_p = g.pinion_pitch_radius;
+        let pc = pinion_coordinate(p);
+        let sin_an = g.sin_normal_pressure();
+        let sin_at = g.sin_working_pressure();
+        let sign_w = if w_w >= 0.0 { 1.0 } else { -1.0 };
+        let c_drag = p.drag_per_viscosity * self.viscosity;
+        // The friction's derivatives from the lanes (single-film model: the drive flank's).
+        let (fr_dh_d, fr_dh_c, fr_dwp, fr_dww) = if self.film.flank_friction {
+            let (dh_c, dwp_c, dww_c) = if two_flank {
+                (
+                    films.friction_d_h[coast],
+                    films.friction_d_wp[coast],
+                    films.friction_d_ww[coast],
+                )
+            } else {
+                (0.0, 0.0, 0.0)
+            };
+            (
+                films.friction_d_h[drive],
+                dh_c,
+                films.friction_d_wp[drive] + dwp_c,
+                films.friction_d_ww[drive] + dww_c,
+            )
+        } else {
+            (0.0, 0.0, 0.0, 0.0)
+        };
+        let m = p.gap_map;
+        // ∂h/∂s and ∂ḣ/∂ṡ for each flank.
+        let (dhd_ds, dhc_ds, drd_dsd, drc_dsd) = match self.film.flank {
+            FlankModel::TwoFlank => {
+                let (a, b) = match self.film.squeeze {
+                    SqueezeForm::Derivative => (m, -m),
+                    SqueezeForm::PrintedNegativeAbs => {
+                        let r = -m * sd.signum();
+                        (r, r)
+                    }
+                };
+                (m, -m, a, b)
+            }
+            FlankModel::SingleFilm => {
+                let dh = -m * s.signum();
+                let dr = match self.film.squeeze {
+                    SqueezeForm::Derivative => -m * s.signum(),
+                    SqueezeForm::PrintedNegativeAbs => -m * sd.signum(),
+                };
+                (dh, 0.0, dr, 0.0)
+            }
+        };
+        // dW_d, dW_c as coefficients on ∂s/∂q (q) and ∂ṡ/∂q̇ (v), plus speed terms.
+        let wd_s = fd.d_h * dhd_ds;
+        let wc_s = fc.d_h * dhc_ds;
+        let wd_sd = fd.d_hdot * drd_dsd;
+        let wc_sd = fc.d_hdot * drc_dsd;
+        // Speed dependence through Σ r_eq u (wheel speed, and pinion speed if it is a
+        // coordinate).
+        let sums_d = self.contact_memo.sums.get(drive);
+        let sums_c = if two_flank {
+            self.contact_memo.sums.get(coast)
+        } else {
+            FlankSums::default()
+        };
+        let wd_ww = fd.d_req_u * sums_d.req_u_d_ww;
+        let wc_ww = fc.d_req_u * sums_c.req_u_d_ww;
+        let wd_wp = fd.d_req_u * sums_d.req_u_d_wp;
+        let wc_wp = fc.d_req_u * sums_c.req_u_d_wp;
+        // The pair's Q_row = c (W_d − W_c) ∂s/∂q_row (eq. 3.26, 4.13–4.15) +
+        // (W_d + W_c) (−sin α_n radial_dir_row) (eq. 4.8) + F friction_row (eq. 3.40,
+        // 3.3), non-zero on three kinds of row: the wheel's (∂s/∂q_i = r_w and the
+        // friction torque), the pinion coordinate's (−r_p and the reaction) and the four
+        // shafts' (∂s/∂(x1 … y2) and the radial direction). Each derivative of Q is a
+        // column over these rows: the three patterns weighted by the derivatives of
+        // c (W_d − W_c), W_d + W_c and F.
+        let (shaft_ds, shaft_radial) = if full {
+            (p.ds_dshaft, p.radial_dir.map(|r| -sin_an * r))
+        } else {
+            ([0.0; 4], [0.0; 4])
+        };
+        let (wheel_friction, pinion_friction) = if self.film.flank_friction {
+            (-sign_w * sin_at * r_w, sign_w * sin_at * r_p)
+        } else {
+            (0.0, 0.0)
+        };
+        let fr_s = fr_dh_d * dhd_ds + fr_dh_c * dhc_ds;
+        // (wheel row, pinion row, shaft rows) of one column.
+        let column = |transverse: f64, radial_part: f64, friction: f64| {
+            let shafts: [f64; 4] =
+                std::array::from_fn(|k| transverse * shaft_ds[k] + radial_part * shaft_radial[k]);
+            (
+                transverse * r_w + friction * wheel_friction,
+                -transverse * r_p + friction * pinion_friction,
+                shafts,
+            )
+        };
+        let dq = out.d_force_dq.as_mut_slice();
+        let dv = out.d_force_dv.as_mut_slice();
+        // Adds `scale` × a column to column `col` of a Jacobian (nalgebra stores by
+        // column).
+        let add =
+            |m: &mut [f64], col: usize, (w, pin, shafts): (f64, f64, [f64; 4]), scale: f64| {
+                let target = &mut m[col * N..][..N];
+                target[i] += w * scale;
+                if let Some(j) = pc {
+                    target[j] += pin * scale;
+                }
+                for (x, &y) in target[SHAFT0..].iter_mut().zip(&shafts) {
+                    *x += y * scale;
+                }
+            };
+        // Through s (∂/∂q_col = ∂/∂s ∂s/∂q_col) and ṡ (∂/∂q̇_col), on every column where
+        // ∂s/∂q is not zero: the wheel's, the pinion coordinate's, the shafts'.
+        let by_s = column(c * (wd_s - wc_s), wd_s + wc_s, fr_s);
+        let by_sd = column(c * (wd_sd - wc_sd), wd_sd + wc_sd, 0.0);
+        add(dq, i, by_s, r_w);
+        add(dv, i, by_sd, r_w);
+        if let Some(j) = pc {
+            add(dq, j, by_s, -r_p);
+            add(dv, j, by_sd, -r_p);
+        }
+        for (k, &d) in shaft_ds.iter().enumerate() {
+            if d != 0.0 {
+                add(dq, SHAFT0 + k, by_s, d);
+                add(dv, SHAFT0 + k, by_sd, d);
+            }
+        }
+        // Through the wheel speed and the pinion speed (Σ r_eq u and the sliding
+        // speeds), and the drag.
+        add(
+            dv,
+            i,
+            column(c * (wd_ww - wc_ww), wd_ww + wc_ww, fr_dww),
+            1.0,
+        );
+        if let Some(j) = pc {
+            add(
+                dv,
+                j,
+                column(c * (wd_wp - wc_wp), wd_wp + wc_wp, fr_dwp),
+                1.0,
+            );
+        }
+        out.d_force_dv[(i, i)] -= c_drag;
+    }
+
     /// Evaluate Q(t, q, q̇) and optionally its Jacobians; records [`Diagnostics`].
     ///
     /// Compiled twice: portable and with AVX2 (selected at run time, the detection is cached
@@ -636,7 +798,7 @@ impl Dynamics {
                 continue;
             }
             let g = &p.geometry;
-            let (s, sd, w_p) = kinematics[i];
+            let (_, _, w_p) = kinematics[i];
             let (hd, hc) = (film[2 * i], film[2 * i + 1]);
             let (rd, rc) = (film_rate[2 * i], film_rate[2 * i + 1]);
             let w_w = v[i];
@@ -677,28 +839,16 @@ impl Dynamics {
             // wheel's rotation; the reaction acts on the pinion.
             let sin_at = g.sin_working_pressure();
             let sign_w = if w_w >= 0.0 { 1.0 } else { -1.0 };
-            let (fr, fr_dh_d, fr_dh_c, fr_dwp, fr_dww) = if self.film.flank_friction {
-                // Both flanks' friction and its derivatives from the lanes (single-film
-                // model: the drive flank's alone).
-                let (f_c, dh_c, dwp_c, dww_c) = if two_flank {
-                    (
-                        films.friction[coast],
-                        films.friction_d_h[coast],
-                        films.friction_d_wp[coast],
-                        films.friction_d_ww[coast],
-                    )
+            let fr = if self.film.flank_friction {
+                // Both flanks' friction from the lanes (single-film model: the drive flank's).
+                let coast_friction = if two_flank {
+                    films.friction[coast]
                 } else {
-                    (0.0, 0.0, 0.0, 0.0)
+                    0.0
                 };
-                (
-                    films.friction[drive] + f_c,
-                    films.friction_d_h[drive],
-                    dh_c,
-                    films.friction_d_wp[drive] + dwp_c,
-                    films.friction_d_ww[drive] + dww_c,
-                )
+                films.friction[drive] + coast_friction
             } else {
-                (0.0, 0.0, 0.0, 0.0, 0.0)
+                0.0
             };
             let fric_torque = -sign_w * fr * sin_at * r_w;
             out.force[i] += fric_torque;
@@ -715,127 +865,6 @@ impl Dynamics {
             out.force[i] += drag;
             split.q_drag[i] += drag;
 
-            if jacobian {
-                let m = p.gap_map;
-                // ∂h/∂s and ∂ḣ/∂ṡ for each flank.
-                let (dhd_ds, dhc_ds, drd_dsd, drc_dsd) = match self.film.flank {
-                    FlankModel::TwoFlank => {
-                        let (a, b) = match self.film.squeeze {
-                            SqueezeForm::Derivative => (m, -m),
-                            SqueezeForm::PrintedNegativeAbs => {
-                                let r = -m * sd.signum();
-                                (r, r)
-                            }
-                        };
-                        (m, -m, a, b)
-                    }
-                    FlankModel::SingleFilm => {
-                        let dh = -m * s.signum();
-                        let dr = match self.film.squeeze {
-                            SqueezeForm::Derivative => -m * s.signum(),
-                            SqueezeForm::PrintedNegativeAbs => -m * sd.signum(),
-                        };
-                        (dh, 0.0, dr, 0.0)
-                    }
-                };
-                // dW_d, dW_c as coefficients on ∂s/∂q (q) and ∂ṡ/∂q̇ (v), plus speed terms.
-                let wd_s = fd.d_h * dhd_ds;
-                let wc_s = fc.d_h * dhc_ds;
-                let wd_sd = fd.d_hdot * drd_dsd;
-                let wc_sd = fc.d_hdot * drc_dsd;
-                // Speed dependence through Σ r_eq u (wheel speed, and pinion speed if it is a
-                // coordinate).
-                let sums_d = self.contact_memo.sums.get(drive);
-                let sums_c = if two_flank {
-                    self.contact_memo.sums.get(coast)
-                } else {
-                    FlankSums::default()
-                };
-                let wd_ww = fd.d_req_u * sums_d.req_u_d_ww;
-                let wc_ww = fc.d_req_u * sums_c.req_u_d_ww;
-                let wd_wp = fd.d_req_u * sums_d.req_u_d_wp;
-                let wc_wp = fc.d_req_u * sums_c.req_u_d_wp;
-                // The pair's Q_row = c (W_d − W_c) ∂s/∂q_row (eq. 3.26, 4.13–4.15) +
-                // (W_d + W_c) (−sin α_n radial_dir_row) (eq. 4.8) + F friction_row (eq. 3.40,
-                // 3.3), non-zero on three kinds of row: the wheel's (∂s/∂q_i = r_w and the
-                // friction torque), the pinion coordinate's (−r_p and the reaction) and the four
-                // shafts' (∂s/∂(x1 … y2) and the radial direction). Each derivative of Q is a
-                // column over these rows: the three patterns weighted by the derivatives of
-                // c (W_d − W_c), W_d + W_c and F.
-                let (shaft_ds, shaft_radial) = if full {
-                    (p.ds_dshaft, p.radial_dir.map(|r| -sin_an * r))
-                } else {
-                    ([0.0; 4], [0.0; 4])
-                };
-                let (wheel_friction, pinion_friction) = if self.film.flank_friction {
-                    (-sign_w * sin_at * r_w, sign_w * sin_at * r_p)
-                } else {
-                    (0.0, 0.0)
-                };
-                let fr_s = fr_dh_d * dhd_ds + fr_dh_c * dhc_ds;
-                // (wheel row, pinion row, shaft rows) of one column.
-                let column = |transverse: f64, radial_part: f64, friction: f64| {
-                    let shafts: [f64; 4] = std::array::from_fn(|k| {
-                        transverse * shaft_ds[k] + radial_part * shaft_radial[k]
-                    });
-                    (
-                        transverse * r_w + friction * wheel_friction,
-                        -transverse * r_p + friction * pinion_friction,
-                        shafts,
-                    )
-                };
-                let dq = out.d_force_dq.as_mut_slice();
-                let dv = out.d_force_dv.as_mut_slice();
-                // Adds `scale` × a column to column `col` of a Jacobian (nalgebra stores by
-                // column).
-                let add = |m: &mut [f64],
-                           col: usize,
-                           (w, pin, shafts): (f64, f64, [f64; 4]),
-                           scale: f64| {
-                    let target = &mut m[col * N..][..N];
-                    target[i] += w * scale;
-                    if let Some(j) = pc {
-                        target[j] += pin * scale;
-                    }
-                    for (x, &y) in target[SHAFT0..].iter_mut().zip(&shafts) {
-                        *x += y * scale;
-                    }
-                };
-                // Through s (∂/∂q_col = ∂/∂s ∂s/∂q_col) and ṡ (∂/∂q̇_col), on every column where
-                // ∂s/∂q is not zero: the wheel's, the pinion coordinate's, the shafts'.
-                let by_s = column(c * (wd_s - wc_s), wd_s + wc_s, fr_s);
-                let by_sd = column(c * (wd_sd - wc_sd), wd_sd + wc_sd, 0.0);
-                add(dq, i, by_s, r_w);
-                add(dv, i, by_sd, r_w);
-                if let Some(j) = pc {
-                    add(dq, j, by_s, -r_p);
-                    add(dv, j, by_sd, -r_p);
-                }
-                for (k, &d) in shaft_ds.iter().enumerate() {
-                    if d != 0.0 {
-                        add(dq, SHAFT0 + k, by_s, d);
-                        add(dv, SHAFT0 + k, by_sd, d);
-                    }
-                }
-                // Through the wheel speed and the pinion speed (Σ r_eq u and the sliding
-                // speeds), and the drag.
-                add(
-                    dv,
-                    i,
-                    column(c * (wd_ww - wc_ww), wd_ww + wc_ww, fr_dww),
-                    1.0,
-                );
-                if let Some(j) = pc {
-                    add(
-                        dv,
-                        j,
-                        column(c * (wd_wp - wc_wp), wd_wp + wc_wp, fr_dwp),
-                        1.0,
-                    );
-                }
-                out.d_force_dv[(i, i)] -= c_drag;
-            }
-
             self.diagnostics.mesh[i] = MeshState {
                 drive_film: hd,
                 coast_film: hc,
@@ -850,6 +879,16 @@ impl Dynamics {
                 drag_torque: drag,
                 pinion_speed: w_p,
             };
+        }
+        // The Jacobian of the pairs' terms, in a loop of its own (kept out of the force loop,
+        // whose code the thesis mode's evaluations run).
+        if jacobian {
+            for i in 0..PAIRS {
+                if self.pairs[i].active {
+                    let (s, sd, _) = kinematics[i];
+                    self.mesh_jacobian(i, s, sd, v[i], out);
+                }
+            }
         }
         // Bearings, eq. 4.3–4.6 and 4.16–4.21 (restoring; see module doc): the four shaft
         // coordinates in one batch (bearings a, a, c, c), and a second batch for b, b, d, d
