@@ -791,16 +791,14 @@ impl Dynamics {
             self.film.squeeze_closing_only,
             &mut self.contact_memo.films,
         );
+        // Per pair: friction F, film, friction and drag torques on the wheel (diagnostics).
+        let mut mapped = [(0.0, 0.0, 0.0, 0.0); PAIRS];
         for i in 0..PAIRS {
             let p = &self.pairs[i];
             if !p.active {
-                self.diagnostics.mesh[i] = MeshState::default();
                 continue;
             }
             let g = &p.geometry;
-            let (_, _, w_p) = kinematics[i];
-            let (hd, hc) = (film[2 * i], film[2 * i + 1]);
-            let (rd, rc) = (film_rate[2 * i], film_rate[2 * i + 1]);
             let w_w = v[i];
             let films = &self.contact_memo.films;
             let (drive, coast) = (2 * i, 2 * i + 1);
@@ -865,19 +863,35 @@ impl Dynamics {
             out.force[i] += drag;
             split.q_drag[i] += drag;
 
+            mapped[i] = (fr, q_film_w, fric_torque, drag);
+        }
+        // The per-mesh diagnostics, in a loop of their own (as the Jacobian's).
+        for i in 0..PAIRS {
+            if !self.pairs[i].active {
+                self.diagnostics.mesh[i] = MeshState::default();
+                continue;
+            }
+            let films = &self.contact_memo.films;
+            let fd = films.get(2 * i);
+            let fc = if two_flank {
+                films.get(2 * i + 1)
+            } else {
+                FilmForce::default()
+            };
+            let (fr, film_torque, friction_torque, drag_torque) = mapped[i];
             self.diagnostics.mesh[i] = MeshState {
-                drive_film: hd,
-                coast_film: hc,
-                drive_film_rate: rd,
-                coast_film_rate: rc,
+                drive_film: film[2 * i],
+                coast_film: film[2 * i + 1],
+                drive_film_rate: film_rate[2 * i],
+                coast_film_rate: film_rate[2 * i + 1],
                 drive: fd,
                 coast: fc,
                 net_force: fd.force - fc.force,
                 friction_force: fr,
-                film_torque: q_film_w,
-                friction_torque: fric_torque,
-                drag_torque: drag,
-                pinion_speed: w_p,
+                film_torque,
+                friction_torque,
+                drag_torque,
+                pinion_speed: kinematics[i].2,
             };
         }
         // The Jacobian of the pairs' terms, in a loop of its own (kept out of the force loop,
