@@ -446,6 +446,11 @@ pub struct InputCheck {
     pub worst_pair: usize,
     /// `pitch_line_jump` exceeded [`INPUT_JUMP_WARNING`].
     pub warn: bool,
+    /// The input angle was the one of the previous call although the kinematics given then
+    /// move the shaft: taken as an input nobody drives (a master holding an unconnected input
+    /// at its start value), so the angle was integrated from them (see
+    /// [`Simulation::advance`]); `angle_jump` is then 0.
+    pub angle_held: bool,
 }
 
 /// A configured model with its integrator state. `Clone` gives an in-memory snapshot (all
@@ -463,6 +468,9 @@ pub struct Simulation {
     stats: StepStats,
     warnings: Vec<String>,
     input_check: InputCheck,
+    /// The input angle exactly as the caller gave it at the last `initialize` or `advance`
+    /// (to recognise an angle nobody drives; state: serialized).
+    last_input_angle: f64,
     /// Work buffers of the integrator and the stepper, kept so that `advance` does not zero
     /// them at every call (scratch, not state: nothing in them outlives a call).
     workspace: Workspace,
@@ -601,6 +609,7 @@ impl Simulation {
             stats: StepStats::default(),
             warnings: Vec::new(),
             input_check: InputCheck::default(),
+            last_input_angle: 0.0,
             workspace: Workspace::default(),
             config,
         })
@@ -696,6 +705,7 @@ impl Simulation {
         self.temperature = f64::NAN;
         self.set_temperature(inputs.oil_temperature)?;
         self.warnings.clear();
+        self.last_input_angle = inputs.angle;
         self.dynamics.pinion = PinionMotion {
             t0: start_time,
             angle: inputs.angle,
@@ -789,6 +799,12 @@ impl Simulation {
     /// Advance to `t_end` with the input kinematics given at the current time (extrapolated
     /// inside the interval), substepping inside. On failure the state is that of the last
     /// successful substep and the error says where and why.
+    ///
+    /// The input angle is followed as given, with one exception: an angle bit for bit equal
+    /// to the previous call's while the kinematics given then move the shaft is taken as an
+    /// input nobody drives, and the angle integrated from those kinematics is used instead
+    /// ([`InputCheck::angle_held`] reports it). A caller that drives the angle changes it
+    /// whenever the shaft turns, so this never overrides a driven input.
     pub fn advance(&mut self, t_end: f64, inputs: &Inputs) -> Result<(), Error> {
         if !self.initialized {
             return Err(Error::value(
@@ -808,10 +824,19 @@ impl Simulation {
         Self::validate_inputs(inputs)?;
         self.set_temperature(inputs.oil_temperature)?;
         // Consistency of the input angle with the motion extrapolated from the last inputs.
+        // An angle that has not changed since the last call while that motion moves the shaft
+        // is an input nobody drives (a master holds an unconnected input at its start value:
+        // `fmpy.simulate_fmu` without an input signal does): followed, it would pull the
+        // pinion back to it at every step. It is taken as not given: the angle is then the
+        // integral of the last kinematics, and the check reports it.
         let (predicted, _, _) = self.dynamics.pinion.at(self.state.t);
-        let jump = inputs.angle - predicted;
+        let held =
+            inputs.angle.to_bits() == self.last_input_angle.to_bits() && predicted != inputs.angle;
+        let angle = if held { predicted } else { inputs.angle };
+        let jump = angle - predicted;
         let mut check = InputCheck {
             angle_jump: jump,
+            angle_held: held,
             ..InputCheck::default()
         };
         for (i, p) in self.dynamics.pairs.iter().enumerate() {
@@ -825,9 +850,10 @@ impl Simulation {
         }
         check.warn = check.pitch_line_jump > INPUT_JUMP_WARNING;
         self.input_check = check;
+        self.last_input_angle = inputs.angle;
         self.dynamics.pinion = PinionMotion {
             t0: self.state.t,
-            angle: inputs.angle,
+            angle,
             speed: inputs.speed,
             acceleration: inputs.acceleration,
             jerk: inputs.jerk,
@@ -969,6 +995,7 @@ impl Simulation {
             pm.jerk,
             self.dynamics.viscosity,
             self.temperature,
+            self.last_input_angle,
         ] {
             w.f(x);
         }
@@ -1042,6 +1069,7 @@ impl Simulation {
         };
         let viscosity = r.f();
         let temperature = r.f();
+        let last_input_angle = r.f();
         let mut s0 = [0.0; PAIRS];
         for x in &mut s0 {
             *x = r.f();
@@ -1086,6 +1114,7 @@ impl Simulation {
         self.dynamics.pinion = pm;
         self.dynamics.viscosity = viscosity;
         self.temperature = temperature;
+        self.last_input_angle = last_input_angle;
         for (p, s) in self.dynamics.pairs.iter_mut().zip(s0) {
             p.s0 = s;
         }

@@ -22,7 +22,7 @@ use idle_rattle::transmission::{PetrovForm, TransmissionDef};
 // The recorder, the C-ABI logger and the small helpers are shared with the robustness tests.
 mod robustness_support;
 use robustness_support::{
-    file_uri, recording_logger, repo_resources, vr, Message, Recorder, DISCARD, ERROR, OK,
+    file_uri, recording_logger, repo_resources, vr, Message, Recorder, DISCARD, ERROR, OK, WARNING,
 };
 
 /// An instance with its recorder and callback struct (kept alive for the instance's life,
@@ -1507,4 +1507,57 @@ fn initial_unknowns_follow_values_set_in_initialization_mode() {
     );
     unsafe { assert_eq!(fmi2ExitInitializationMode(f.c), OK) };
     assert_eq!(f.get_real("oil_viscosity"), (OK, eta_hot));
+}
+
+/// A master that never sets `input_shaft.angle` (it holds the start value 0 while the speed's
+/// start value turns the shaft, as `fmpy.simulate_fmu` does without an input signal): the FMU
+/// integrates the angle, says so once under logStatusWarning (that step returns fmi2Warning,
+/// the others fmi2OK), and its outputs equal, to rounding, those of a master that drives the
+/// angle consistently (φ = ω t). Followed as given, the held angle closed a film on the second
+/// step (fmi2Discard).
+#[test]
+fn an_angle_input_nobody_sets_is_integrated_and_reported_once() {
+    let held = Fmu::new("held_angle");
+    assert_eq!(held.init(0.0), OK, "{:?}", held.messages());
+    let driven = Fmu::new("driven_angle");
+    assert_eq!(driven.init(0.0), OK, "{:?}", driven.messages());
+    let h = 1e-4;
+    let mut statuses = Vec::new();
+    for k in 0..200 {
+        let t = k as f64 * h;
+        statuses.push(unsafe { fmi2DoStep(held.c, t, h, fmi2True) });
+        assert_eq!(driven.step(t, h), OK, "{:?}", driven.messages());
+    }
+    assert_eq!(statuses[0], OK);
+    assert_eq!(statuses[1], WARNING, "{:?}", held.messages());
+    assert!(statuses[2..].iter().all(|&s| s == OK), "{statuses:?}");
+    let notes: Vec<String> = held
+        .messages()
+        .into_iter()
+        .filter(|m| m.status == WARNING && m.category == "logStatusWarning")
+        .map(|m| m.text)
+        .collect();
+    assert_eq!(notes.len(), 1, "{notes:?}");
+    assert!(
+        notes[0].contains("input_shaft.angle = 0 rad") && notes[0].contains("integrates the angle"),
+        "{}",
+        notes[0]
+    );
+    assert!(!driven.logged("taken as not connected"));
+    for i in 1..=7 {
+        for name in [
+            format!("wheel[{i}].speed"),
+            format!("mesh[{i}].film_thickness"),
+            format!("mesh[{i}].coast_film_thickness"),
+        ] {
+            let (a, b) = (held.get_real(&name), driven.get_real(&name));
+            assert_eq!((a.0, b.0), (OK, OK));
+            assert!(
+                (a.1 - b.1).abs() <= 1e-6 * b.1.abs(),
+                "{name}: held {} against driven {}",
+                a.1,
+                b.1
+            );
+        }
+    }
 }

@@ -190,3 +190,57 @@ fn state_round_trip_and_rejection() {
     assert!(copy.deserialize_state(&saved[..saved.len() - 8]).is_err());
     assert_eq!(copy.serialize_state(), before);
 }
+
+/// An input angle nobody drives (held at its start value while the speed turns the shaft, as
+/// a master holds an unconnected input) is integrated from the given kinematics instead of
+/// being followed: the run equals, to rounding, one whose angle is driven consistently
+/// (φ = ω t at constant speed), and the check says so. Followed, the held angle would pull
+/// the pinion back by ω h at every step (the films close within a few steps).
+#[test]
+fn an_angle_nobody_drives_is_integrated_from_the_speed() {
+    let speed = 810.0 * std::f64::consts::PI / 30.0;
+    let steady = Inputs {
+        angle: 0.0,
+        speed,
+        acceleration: 0.0,
+        jerk: 0.0,
+        oil_temperature: 39.4,
+    };
+    let run = |driven: bool| {
+        let mut sim = Simulation::new(Config::reference().unwrap()).unwrap();
+        sim.initialize(0.0, &steady).unwrap();
+        let mut held = Vec::new();
+        for k in 0..300 {
+            let t = k as f64 * 1e-4;
+            let angle = if driven { speed * t } else { 0.0 };
+            sim.advance(t + 1e-4, &Inputs { angle, ..steady }).unwrap();
+            held.push(sim.input_check().angle_held);
+            assert!(!sim.input_check().warn, "step {k}: {:?}", sim.input_check());
+        }
+        (*sim.outputs(), held)
+    };
+    let (driven, driven_held) = run(true);
+    let (held, held_flags) = run(false);
+    assert!(
+        driven_held.iter().all(|&h| !h),
+        "a driven angle is never taken as held"
+    );
+    // The first step starts where the angle was given (nothing to integrate yet); every
+    // later one integrates.
+    assert!(!held_flags[0] && held_flags[1..].iter().all(|&h| h));
+    for i in 0..7 {
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-6 * b.abs().max(1e-12);
+        assert!(
+            close(held.wheel_speed[i], driven.wheel_speed[i])
+                && close(held.drive_film[i], driven.drive_film[i])
+                && close(held.coast_film[i], driven.coast_film[i]),
+            "pair {i}: held {:?} against driven {:?}",
+            (held.wheel_speed[i], held.drive_film[i], held.coast_film[i]),
+            (
+                driven.wheel_speed[i],
+                driven.drive_film[i],
+                driven.coast_film[i]
+            )
+        );
+    }
+}

@@ -363,6 +363,9 @@ pub fn field_line(text: &str, field: &str) -> Option<usize> {
 struct Built {
     simulation: Simulation,
     eigen_frequencies: [f64; EIGEN_COUNT],
+    /// Whether the master has been told that `input_shaft.angle` is taken as not driven
+    /// (once per run).
+    held_angle_reported: bool,
 }
 
 /// The IdleRattle model behind the generic FMI instance.
@@ -409,6 +412,7 @@ impl IdleRattle {
             self.built = Some(Built {
                 simulation,
                 eigen_frequencies,
+                held_angle_reported: false,
             });
         }
         self.built
@@ -838,6 +842,22 @@ impl FmuModel for IdleRattle {
             Err(_) => None,
         };
         let mut status = Status::Ok;
+        if check.is_some_and(|c| c.angle_held) && !built.held_angle_reported {
+            built.held_angle_reported = true;
+            logger.log(
+                Status::Warning,
+                LogCategory::StatusWarning,
+                &format!(
+                    "fmi2DoStep [{t_start}, {t_end}] s: input_shaft.angle = {} rad is the value \
+                     of the previous step although input_shaft.speed = {} rad/s turns the shaft: \
+                     taken as not connected, so the FMU integrates the angle from the speed, \
+                     acceleration and jerk (said once per run; set input_shaft.angle at every \
+                     step to drive it)",
+                    inputs.angle, inputs.speed
+                ),
+            );
+            status = Status::Warning;
+        }
         if let Some(check) = check.filter(|c| c.warn) {
             logger.log(
                 Status::Warning,
@@ -999,6 +1019,7 @@ impl FmuModel for IdleRattle {
             model.built = Some(Built {
                 simulation,
                 eigen_frequencies,
+                held_angle_reported: false,
             });
         }
         Ok(model)
