@@ -3,7 +3,8 @@
 //! Each function is a few lines: check the pointers it is given, convert them into Rust slices
 //! and strings, and delegate to [`Instance`] inside `catch_unwind`, so that no panic crosses
 //! the C boundary (a caught panic logs under `logStatusFatal`, puts the instance into the
-//! Fatal state and returns `fmi2Fatal`). A NULL `fmi2Component` returns `fmi2Error` (there is
+//! Fatal state and returns `fmi2Fatal`; in `fmi2Instantiate`, which has no instance yet, it
+//! logs through the master's callbacks and returns NULL). A NULL `fmi2Component` returns `fmi2Error` (there is
 //! no logger to tell); any other NULL argument is logged and returns `fmi2Error`.
 //!
 //! Safety contract of every function (hence no per-function `# Safety` section): the pointers
@@ -23,7 +24,7 @@ use sys::{
 };
 
 use super::instance::{mask, FmuState, Instance, InstantiateArgs};
-use super::logger::{Logger, Status};
+use super::logger::{LogCategory, Logger, Status};
 use super::model::IdleRattle;
 use super::state::SNAPSHOT_MAGIC;
 use super::variables;
@@ -104,6 +105,33 @@ unsafe fn with_instance(
             let text = panic_text(payload.as_ref());
             let _ = catch_unwind(AssertUnwindSafe(|| inst.on_panic(function, &text)));
             sys::fmi2Status_fmi2Fatal
+        }
+    }
+}
+
+/// Run `body`, the work of `fmi2Instantiate`, catching panics. A caught panic is reported as
+/// one `logStatusFatal` line naming `fmi2Instantiate` and the panic message, through the
+/// master's logger when `functions` has one (there is no instance to log through yet), and
+/// gives NULL.
+fn instantiate_guarded(
+    functions: Option<&fmi2CallbackFunctions>,
+    instance_name: Option<&str>,
+    body: impl FnOnce() -> fmi2Component,
+) -> fmi2Component {
+    match catch_unwind(AssertUnwindSafe(body)) {
+        Ok(c) => c,
+        Err(payload) => {
+            let text = panic_text(payload.as_ref());
+            let _ = catch_unwind(AssertUnwindSafe(|| {
+                Logger::new(functions, instance_name.unwrap_or("?"), false).log(
+                    Status::Fatal,
+                    LogCategory::StatusFatal,
+                    &format!(
+                        "fmi2Instantiate: internal error (panic: {text}); no instance was created"
+                    ),
+                );
+            }));
+            std::ptr::null_mut()
         }
     }
 }
@@ -199,12 +227,12 @@ pub unsafe extern "C" fn fmi2Instantiate(
     loggingOn: fmi2Boolean,
 ) -> fmi2Component {
     let _ = visible;
-    let created = catch_unwind(|| {
-        // SAFETY: NULL or a valid callback struct, copied before this call returns.
-        let functions = unsafe { functions.as_ref() };
-        // SAFETY: strings per the contract.
-        let (name, guid, location) =
-            unsafe { (text(instanceName), text(fmuGUID), text(fmuResourceLocation)) };
+    // SAFETY: NULL or a valid callback struct, copied before this call returns.
+    let functions = unsafe { functions.as_ref() };
+    // SAFETY: strings per the contract.
+    let (name, guid, location) =
+        unsafe { (text(instanceName), text(fmuGUID), text(fmuResourceLocation)) };
+    instantiate_guarded(functions, name, || {
         let Some(name) = name.filter(|n| !n.is_empty()) else {
             Logger::new(functions, "?", true)
                 .error("fmi2Instantiate: instanceName is NULL, empty or not UTF-8");
@@ -227,8 +255,7 @@ pub unsafe extern "C" fn fmi2Instantiate(
             Some(boxed) => Box::into_raw(boxed) as fmi2Component,
             None => std::ptr::null_mut(),
         }
-    });
-    created.unwrap_or(std::ptr::null_mut())
+    })
 }
 
 #[no_mangle]
@@ -816,5 +843,79 @@ mod tests {
         let step = unsafe { fmi2DoStep(c, 0.0, 1e-4, 1) };
         assert_ne!(step, sys::fmi2Status_fmi2OK);
         unsafe { fmi2FreeInstance(c) };
+    }
+
+    /// (status, category, text) of every message, collected through `componentEnvironment`.
+    type Lines = std::sync::Mutex<Vec<(fmi2Status, String, String)>>;
+
+    /// A logger that records into the [`Lines`] behind the environment pointer (same ABI
+    /// reasoning as `count_fatal`).
+    extern "C" fn record(
+        env: sys::fmi2ComponentEnvironment,
+        _instance: fmi2String,
+        status: fmi2Status,
+        category: fmi2String,
+        _format: fmi2String,
+        text: *const std::ffi::c_char,
+    ) {
+        // SAFETY: the test passes a `Lines` that outlives the call; category and text are
+        // NUL-terminated strings from the FMU's logger.
+        let (lines, category, text) = unsafe {
+            (
+                &*(env as *const Lines),
+                CStr::from_ptr(category).to_string_lossy().into_owned(),
+                CStr::from_ptr(text).to_string_lossy().into_owned(),
+            )
+        };
+        if let Ok(mut lines) = lines.lock() {
+            lines.push((status, category, text));
+        }
+    }
+
+    /// fmi2Instantiate has no instance to put into the Fatal state: a panic in its body is
+    /// caught by the wrapper `fmi2Instantiate` runs its body in, reported as one
+    /// logStatusFatal line naming the function and the panic message through the master's
+    /// logger, and gives NULL (the process lives on).
+    #[test]
+    fn a_panic_inside_instantiate_is_logged_and_gives_null() {
+        let lines: Lines = std::sync::Mutex::new(Vec::new());
+        let functions = fmi2CallbackFunctions {
+            // SAFETY: see `record`.
+            logger: Some(unsafe {
+                std::mem::transmute::<
+                    Fixed,
+                    unsafe extern "C" fn(
+                        sys::fmi2ComponentEnvironment,
+                        fmi2String,
+                        fmi2Status,
+                        fmi2String,
+                        fmi2String,
+                        ...
+                    ),
+                >(record as Fixed)
+            }),
+            allocateMemory: None,
+            freeMemory: None,
+            stepFinished: None,
+            componentEnvironment: &lines as *const Lines as *mut std::ffi::c_void,
+        };
+        let c = instantiate_guarded(Some(&functions), Some("instantiate-panic"), || {
+            panic!("injected fault in instantiate")
+        });
+        assert!(c.is_null());
+        let lines = lines.lock().map(|l| l.clone()).unwrap_or_default();
+        assert_eq!(
+            lines,
+            [(
+                sys::fmi2Status_fmi2Fatal,
+                "logStatusFatal".to_string(),
+                "fmi2Instantiate: internal error (panic: injected fault in instantiate); no \
+                 instance was created"
+                    .to_string()
+            )]
+        );
+        // Without callbacks there is no one to tell, and still no crash.
+        let c = instantiate_guarded(None, None, || panic!("unheard"));
+        assert!(c.is_null());
     }
 }
