@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="IdleRattle" guid="{9eeacff1-fddd-a88d-0025-cf37a314b0f5}" description="Lubricated idle gear rattle of a seven-speed front-wheel-drive manual transaxle: 11-DOF tribo-dynamic model (seven loose wheels with hydrodynamic flank films and Petrov bore drag, lateral motion of both output shafts on tapered roller bearings), driven by the input-shaft motion and the oil temperature" version="0.1.0" generationTool="IdleRattle fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="IdleRattle" guid="{a1115f95-1958-568d-91b9-758f08f3c920}" description="Lubricated idle gear rattle of a seven-speed front-wheel-drive manual transaxle: 11-DOF tribo-dynamic model (seven loose wheels with hydrodynamic flank films and Petrov bore drag, lateral motion of both output shafts on tapered roller bearings), driven by the input-shaft motion and the oil temperature" version="0.1.0" generationTool="IdleRattle fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="IdleRattle" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -558,60 +558,60 @@
       <String start="reference-transaxle.toml"/>
     </ScalarVariable>
     <!-- index 120 -->
-    <ScalarVariable name="mesh[1].backlash" valueReference="119" description="Normal backlash: replaces the transmission file&apos;s value only when set; the start value is the reference transaxle&apos;s (pair 1st)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" displayUnit="um" min="1e-6" max="0.001" start="0.00015"/>
+    <ScalarVariable name="mesh[1].backlash" valueReference="119" description="Normal backlash override, in m (displayed in um): 0, the start value, uses the transmission file&apos;s backlash; any other value, 1e-6 to 1e-3 m (1 um to 1 mm), replaces it. The value used is mesh[i].effective_backlash (pair 1st)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" displayUnit="um" min="0" max="0.001" start="0"/>
     </ScalarVariable>
     <!-- index 121 -->
-    <ScalarVariable name="mesh[2].backlash" valueReference="120" description="Normal backlash: replaces the transmission file&apos;s value only when set; the start value is the reference transaxle&apos;s (pair 2nd)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" displayUnit="um" min="1e-6" max="0.001" start="0.00013"/>
+    <ScalarVariable name="mesh[2].backlash" valueReference="120" description="Normal backlash override, in m (displayed in um): 0, the start value, uses the transmission file&apos;s backlash; any other value, 1e-6 to 1e-3 m (1 um to 1 mm), replaces it. The value used is mesh[i].effective_backlash (pair 2nd)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" displayUnit="um" min="0" max="0.001" start="0"/>
     </ScalarVariable>
     <!-- index 122 -->
-    <ScalarVariable name="mesh[3].backlash" valueReference="121" description="Normal backlash: replaces the transmission file&apos;s value only when set; the start value is the reference transaxle&apos;s (pair 3rd)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" displayUnit="um" min="1e-6" max="0.001" start="0.00010999999999999999"/>
+    <ScalarVariable name="mesh[3].backlash" valueReference="121" description="Normal backlash override, in m (displayed in um): 0, the start value, uses the transmission file&apos;s backlash; any other value, 1e-6 to 1e-3 m (1 um to 1 mm), replaces it. The value used is mesh[i].effective_backlash (pair 3rd)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" displayUnit="um" min="0" max="0.001" start="0"/>
     </ScalarVariable>
     <!-- index 123 -->
-    <ScalarVariable name="mesh[4].backlash" valueReference="122" description="Normal backlash: replaces the transmission file&apos;s value only when set; the start value is the reference transaxle&apos;s (pair 4th)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" displayUnit="um" min="1e-6" max="0.001" start="9.999999999999999e-5"/>
+    <ScalarVariable name="mesh[4].backlash" valueReference="122" description="Normal backlash override, in m (displayed in um): 0, the start value, uses the transmission file&apos;s backlash; any other value, 1e-6 to 1e-3 m (1 um to 1 mm), replaces it. The value used is mesh[i].effective_backlash (pair 4th)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" displayUnit="um" min="0" max="0.001" start="0"/>
     </ScalarVariable>
     <!-- index 124 -->
-    <ScalarVariable name="mesh[5].backlash" valueReference="123" description="Normal backlash: replaces the transmission file&apos;s value only when set; the start value is the reference transaxle&apos;s (pair 5th)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" displayUnit="um" min="1e-6" max="0.001" start="9.999999999999999e-5"/>
+    <ScalarVariable name="mesh[5].backlash" valueReference="123" description="Normal backlash override, in m (displayed in um): 0, the start value, uses the transmission file&apos;s backlash; any other value, 1e-6 to 1e-3 m (1 um to 1 mm), replaces it. The value used is mesh[i].effective_backlash (pair 5th)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" displayUnit="um" min="0" max="0.001" start="0"/>
     </ScalarVariable>
     <!-- index 125 -->
-    <ScalarVariable name="mesh[6].backlash" valueReference="124" description="Normal backlash: replaces the transmission file&apos;s value only when set; the start value is the reference transaxle&apos;s (pair 6th)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" displayUnit="um" min="1e-6" max="0.001" start="8.999999999999999e-5"/>
+    <ScalarVariable name="mesh[6].backlash" valueReference="124" description="Normal backlash override, in m (displayed in um): 0, the start value, uses the transmission file&apos;s backlash; any other value, 1e-6 to 1e-3 m (1 um to 1 mm), replaces it. The value used is mesh[i].effective_backlash (pair 6th)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" displayUnit="um" min="0" max="0.001" start="0"/>
     </ScalarVariable>
     <!-- index 126 -->
-    <ScalarVariable name="mesh[7].backlash" valueReference="125" description="Normal backlash: replaces the transmission file&apos;s value only when set; the start value is the reference transaxle&apos;s (pair reverse)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" displayUnit="um" min="1e-6" max="0.001" start="0.00011999999999999999"/>
+    <ScalarVariable name="mesh[7].backlash" valueReference="125" description="Normal backlash override, in m (displayed in um): 0, the start value, uses the transmission file&apos;s backlash; any other value, 1e-6 to 1e-3 m (1 um to 1 mm), replaces it. The value used is mesh[i].effective_backlash (pair reverse)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" displayUnit="um" min="0" max="0.001" start="0"/>
     </ScalarVariable>
     <!-- index 127 -->
-    <ScalarVariable name="mesh[1].bore_clearance" valueReference="126" description="Radial clearance of the loose wheel&apos;s bore (Petrov drag): replaces the transmission file&apos;s value only when set; the start value is the reference transaxle&apos;s (pair 1st)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" displayUnit="um" min="1e-7" max="0.001" start="9.999999999999999e-6"/>
+    <ScalarVariable name="mesh[1].bore_clearance" valueReference="126" description="Radial clearance override of the loose wheel&apos;s bore (Petrov drag), in m (displayed in um): 0, the start value, uses the transmission file&apos;s clearance; any other value, 1e-7 to 1e-3 m (0.1 um to 1 mm), replaces it. The value used is mesh[i].effective_bore_clearance (pair 1st)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" displayUnit="um" min="0" max="0.001" start="0"/>
     </ScalarVariable>
     <!-- index 128 -->
-    <ScalarVariable name="mesh[2].bore_clearance" valueReference="127" description="Radial clearance of the loose wheel&apos;s bore (Petrov drag): replaces the transmission file&apos;s value only when set; the start value is the reference transaxle&apos;s (pair 2nd)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" displayUnit="um" min="1e-7" max="0.001" start="9.999999999999999e-6"/>
+    <ScalarVariable name="mesh[2].bore_clearance" valueReference="127" description="Radial clearance override of the loose wheel&apos;s bore (Petrov drag), in m (displayed in um): 0, the start value, uses the transmission file&apos;s clearance; any other value, 1e-7 to 1e-3 m (0.1 um to 1 mm), replaces it. The value used is mesh[i].effective_bore_clearance (pair 2nd)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" displayUnit="um" min="0" max="0.001" start="0"/>
     </ScalarVariable>
     <!-- index 129 -->
-    <ScalarVariable name="mesh[3].bore_clearance" valueReference="128" description="Radial clearance of the loose wheel&apos;s bore (Petrov drag): replaces the transmission file&apos;s value only when set; the start value is the reference transaxle&apos;s (pair 3rd)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" displayUnit="um" min="1e-7" max="0.001" start="9.999999999999999e-6"/>
+    <ScalarVariable name="mesh[3].bore_clearance" valueReference="128" description="Radial clearance override of the loose wheel&apos;s bore (Petrov drag), in m (displayed in um): 0, the start value, uses the transmission file&apos;s clearance; any other value, 1e-7 to 1e-3 m (0.1 um to 1 mm), replaces it. The value used is mesh[i].effective_bore_clearance (pair 3rd)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" displayUnit="um" min="0" max="0.001" start="0"/>
     </ScalarVariable>
     <!-- index 130 -->
-    <ScalarVariable name="mesh[4].bore_clearance" valueReference="129" description="Radial clearance of the loose wheel&apos;s bore (Petrov drag): replaces the transmission file&apos;s value only when set; the start value is the reference transaxle&apos;s (pair 4th)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" displayUnit="um" min="1e-7" max="0.001" start="9.999999999999999e-6"/>
+    <ScalarVariable name="mesh[4].bore_clearance" valueReference="129" description="Radial clearance override of the loose wheel&apos;s bore (Petrov drag), in m (displayed in um): 0, the start value, uses the transmission file&apos;s clearance; any other value, 1e-7 to 1e-3 m (0.1 um to 1 mm), replaces it. The value used is mesh[i].effective_bore_clearance (pair 4th)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" displayUnit="um" min="0" max="0.001" start="0"/>
     </ScalarVariable>
     <!-- index 131 -->
-    <ScalarVariable name="mesh[5].bore_clearance" valueReference="130" description="Radial clearance of the loose wheel&apos;s bore (Petrov drag): replaces the transmission file&apos;s value only when set; the start value is the reference transaxle&apos;s (pair 5th)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" displayUnit="um" min="1e-7" max="0.001" start="9.999999999999999e-6"/>
+    <ScalarVariable name="mesh[5].bore_clearance" valueReference="130" description="Radial clearance override of the loose wheel&apos;s bore (Petrov drag), in m (displayed in um): 0, the start value, uses the transmission file&apos;s clearance; any other value, 1e-7 to 1e-3 m (0.1 um to 1 mm), replaces it. The value used is mesh[i].effective_bore_clearance (pair 5th)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" displayUnit="um" min="0" max="0.001" start="0"/>
     </ScalarVariable>
     <!-- index 132 -->
-    <ScalarVariable name="mesh[6].bore_clearance" valueReference="131" description="Radial clearance of the loose wheel&apos;s bore (Petrov drag): replaces the transmission file&apos;s value only when set; the start value is the reference transaxle&apos;s (pair 6th)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" displayUnit="um" min="1e-7" max="0.001" start="9.999999999999999e-6"/>
+    <ScalarVariable name="mesh[6].bore_clearance" valueReference="131" description="Radial clearance override of the loose wheel&apos;s bore (Petrov drag), in m (displayed in um): 0, the start value, uses the transmission file&apos;s clearance; any other value, 1e-7 to 1e-3 m (0.1 um to 1 mm), replaces it. The value used is mesh[i].effective_bore_clearance (pair 6th)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" displayUnit="um" min="0" max="0.001" start="0"/>
     </ScalarVariable>
     <!-- index 133 -->
-    <ScalarVariable name="mesh[7].bore_clearance" valueReference="132" description="Radial clearance of the loose wheel&apos;s bore (Petrov drag): replaces the transmission file&apos;s value only when set; the start value is the reference transaxle&apos;s (pair reverse)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" displayUnit="um" min="1e-7" max="0.001" start="9.999999999999999e-6"/>
+    <ScalarVariable name="mesh[7].bore_clearance" valueReference="132" description="Radial clearance override of the loose wheel&apos;s bore (Petrov drag), in m (displayed in um): 0, the start value, uses the transmission file&apos;s clearance; any other value, 1e-7 to 1e-3 m (0.1 um to 1 mm), replaces it. The value used is mesh[i].effective_bore_clearance (pair reverse)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" displayUnit="um" min="0" max="0.001" start="0"/>
     </ScalarVariable>
     <!-- index 134 -->
     <ScalarVariable name="model.dof" valueReference="133" description="Model variant: 11 (seven wheels and both output shafts, section 4.3), 7 (wheels only, shafts held, section 4.2) or 1 (one pair, section 3.2)" causality="parameter" variability="fixed" initial="exact">
@@ -696,6 +696,62 @@
     <!-- index 154 -->
     <ScalarVariable name="solver.jump_correction" valueReference="153" description="Adaptive solver: integrate the film-force jumps of teeth entering and leaving contact on the input-driven pairs exactly instead of resolving them with substeps (false: the plain trapezoidal rule; README &quot;Jump correction&quot;)" causality="parameter" variability="fixed" initial="exact">
       <Boolean start="true"/>
+    </ScalarVariable>
+    <!-- index 155 -->
+    <ScalarVariable name="mesh[1].effective_backlash" valueReference="154" description="Normal backlash the model uses, in m (displayed in um): mesh[i].backlash when not 0, else the transmission file&apos;s value. Readable in initialization mode (the read loads the transmission file and builds the model from the values set so far) and after (pair 1st)" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real unit="m" displayUnit="um"/>
+    </ScalarVariable>
+    <!-- index 156 -->
+    <ScalarVariable name="mesh[2].effective_backlash" valueReference="155" description="Normal backlash the model uses, in m (displayed in um): mesh[i].backlash when not 0, else the transmission file&apos;s value. Readable in initialization mode (the read loads the transmission file and builds the model from the values set so far) and after (pair 2nd)" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real unit="m" displayUnit="um"/>
+    </ScalarVariable>
+    <!-- index 157 -->
+    <ScalarVariable name="mesh[3].effective_backlash" valueReference="156" description="Normal backlash the model uses, in m (displayed in um): mesh[i].backlash when not 0, else the transmission file&apos;s value. Readable in initialization mode (the read loads the transmission file and builds the model from the values set so far) and after (pair 3rd)" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real unit="m" displayUnit="um"/>
+    </ScalarVariable>
+    <!-- index 158 -->
+    <ScalarVariable name="mesh[4].effective_backlash" valueReference="157" description="Normal backlash the model uses, in m (displayed in um): mesh[i].backlash when not 0, else the transmission file&apos;s value. Readable in initialization mode (the read loads the transmission file and builds the model from the values set so far) and after (pair 4th)" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real unit="m" displayUnit="um"/>
+    </ScalarVariable>
+    <!-- index 159 -->
+    <ScalarVariable name="mesh[5].effective_backlash" valueReference="158" description="Normal backlash the model uses, in m (displayed in um): mesh[i].backlash when not 0, else the transmission file&apos;s value. Readable in initialization mode (the read loads the transmission file and builds the model from the values set so far) and after (pair 5th)" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real unit="m" displayUnit="um"/>
+    </ScalarVariable>
+    <!-- index 160 -->
+    <ScalarVariable name="mesh[6].effective_backlash" valueReference="159" description="Normal backlash the model uses, in m (displayed in um): mesh[i].backlash when not 0, else the transmission file&apos;s value. Readable in initialization mode (the read loads the transmission file and builds the model from the values set so far) and after (pair 6th)" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real unit="m" displayUnit="um"/>
+    </ScalarVariable>
+    <!-- index 161 -->
+    <ScalarVariable name="mesh[7].effective_backlash" valueReference="160" description="Normal backlash the model uses, in m (displayed in um): mesh[i].backlash when not 0, else the transmission file&apos;s value. Readable in initialization mode (the read loads the transmission file and builds the model from the values set so far) and after (pair reverse)" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real unit="m" displayUnit="um"/>
+    </ScalarVariable>
+    <!-- index 162 -->
+    <ScalarVariable name="mesh[1].effective_bore_clearance" valueReference="161" description="Bore clearance the model uses (Petrov drag), in m (displayed in um): mesh[i].bore_clearance when not 0, else the transmission file&apos;s value. Readable in initialization mode (the read loads the transmission file and builds the model from the values set so far) and after (pair 1st)" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real unit="m" displayUnit="um"/>
+    </ScalarVariable>
+    <!-- index 163 -->
+    <ScalarVariable name="mesh[2].effective_bore_clearance" valueReference="162" description="Bore clearance the model uses (Petrov drag), in m (displayed in um): mesh[i].bore_clearance when not 0, else the transmission file&apos;s value. Readable in initialization mode (the read loads the transmission file and builds the model from the values set so far) and after (pair 2nd)" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real unit="m" displayUnit="um"/>
+    </ScalarVariable>
+    <!-- index 164 -->
+    <ScalarVariable name="mesh[3].effective_bore_clearance" valueReference="163" description="Bore clearance the model uses (Petrov drag), in m (displayed in um): mesh[i].bore_clearance when not 0, else the transmission file&apos;s value. Readable in initialization mode (the read loads the transmission file and builds the model from the values set so far) and after (pair 3rd)" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real unit="m" displayUnit="um"/>
+    </ScalarVariable>
+    <!-- index 165 -->
+    <ScalarVariable name="mesh[4].effective_bore_clearance" valueReference="164" description="Bore clearance the model uses (Petrov drag), in m (displayed in um): mesh[i].bore_clearance when not 0, else the transmission file&apos;s value. Readable in initialization mode (the read loads the transmission file and builds the model from the values set so far) and after (pair 4th)" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real unit="m" displayUnit="um"/>
+    </ScalarVariable>
+    <!-- index 166 -->
+    <ScalarVariable name="mesh[5].effective_bore_clearance" valueReference="165" description="Bore clearance the model uses (Petrov drag), in m (displayed in um): mesh[i].bore_clearance when not 0, else the transmission file&apos;s value. Readable in initialization mode (the read loads the transmission file and builds the model from the values set so far) and after (pair 5th)" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real unit="m" displayUnit="um"/>
+    </ScalarVariable>
+    <!-- index 167 -->
+    <ScalarVariable name="mesh[6].effective_bore_clearance" valueReference="166" description="Bore clearance the model uses (Petrov drag), in m (displayed in um): mesh[i].bore_clearance when not 0, else the transmission file&apos;s value. Readable in initialization mode (the read loads the transmission file and builds the model from the values set so far) and after (pair 6th)" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real unit="m" displayUnit="um"/>
+    </ScalarVariable>
+    <!-- index 168 -->
+    <ScalarVariable name="mesh[7].effective_bore_clearance" valueReference="167" description="Bore clearance the model uses (Petrov drag), in m (displayed in um): mesh[i].bore_clearance when not 0, else the transmission file&apos;s value. Readable in initialization mode (the read loads the transmission file and builds the model from the values set so far) and after (pair reverse)" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real unit="m" displayUnit="um"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
@@ -940,6 +996,20 @@
       <Unknown index="151"/>
       <Unknown index="152"/>
       <Unknown index="153"/>
+      <Unknown index="155"/>
+      <Unknown index="156"/>
+      <Unknown index="157"/>
+      <Unknown index="158"/>
+      <Unknown index="159"/>
+      <Unknown index="160"/>
+      <Unknown index="161"/>
+      <Unknown index="162"/>
+      <Unknown index="163"/>
+      <Unknown index="164"/>
+      <Unknown index="165"/>
+      <Unknown index="166"/>
+      <Unknown index="167"/>
+      <Unknown index="168"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -11,7 +11,7 @@ use std::ptr::{null, null_mut};
 
 use idle_rattle::fmi2::ffi::*;
 use idle_rattle::fmi2::types::*;
-use idle_rattle::fmi2::variables::{self, Causality, VarType};
+use idle_rattle::fmi2::variables::{self, Causality, Start, VarType};
 use idle_rattle::simulation::{Config, Inputs, Simulation};
 use idle_rattle::transmission::{PetrovForm, TransmissionDef};
 
@@ -687,70 +687,100 @@ fn unsupported_functions_log_why_and_fail() {
 // Values
 // ---------------------------------------------------------------------------------------
 
+/// Every input and parameter reads back, in initialization mode, its declared start value
+/// from the variable table (the modelDescription's source): the model's initial values and
+/// the declared ones cannot disagree.
 #[test]
-fn start_values_and_effective_clearances() {
-    let reference = TransmissionDef::reference().expect("reference transaxle");
+fn every_input_and_parameter_reads_back_its_declared_start() {
     let f = Fmu::new("starts");
     unsafe { assert_eq!(fmi2EnterInitializationMode(f.c), OK) };
+    let mut checked = 0;
+    for v in variables::VARIABLES
+        .iter()
+        .filter(|v| matches!(v.causality, Causality::Input | Causality::Parameter))
+    {
+        let name = v.full_name();
+        let vr = v.value_reference;
+        match (v.var_type, v.start) {
+            (VarType::Real, Start::Real(start)) => {
+                let (s, x) = f.get_real(&name);
+                assert_eq!(s, OK, "{name}");
+                assert_eq!(
+                    x.to_bits(),
+                    start.to_bits(),
+                    "{name}: {x} against start {start}"
+                );
+            }
+            (VarType::Integer | VarType::Enumeration, Start::Integer(start)) => {
+                let mut x = 0;
+                assert_eq!(unsafe { fmi2GetInteger(f.c, &vr, 1, &mut x) }, OK, "{name}");
+                assert_eq!(x, start, "{name}");
+            }
+            (VarType::Boolean, Start::Boolean(start)) => {
+                let mut x = 0;
+                assert_eq!(unsafe { fmi2GetBoolean(f.c, &vr, 1, &mut x) }, OK, "{name}");
+                assert_eq!(x, fmi2Boolean::from(start), "{name}");
+            }
+            (VarType::String, Start::String(start)) => {
+                let mut x: fmi2String = null();
+                assert_eq!(unsafe { fmi2GetString(f.c, &vr, 1, &mut x) }, OK, "{name}");
+                assert_eq!(unsafe { CStr::from_ptr(x) }.to_str(), Ok(start), "{name}");
+            }
+            other => panic!("{name}: type and start {other:?}"),
+        }
+        checked += 1;
+    }
+    assert_eq!(checked, 5 + 1 + 2 * 7 + 9, "5 inputs and 24 parameters");
+    // The idle point of the brief, independently of the table.
     assert_eq!(
         f.get_real("input_shaft.speed"),
         (OK, 810.0 * std::f64::consts::PI / 30.0)
     );
     assert_eq!(f.get_real("oil_temperature"), (OK, 39.4));
-    assert_eq!(f.get_real("solver.fixed_step"), (OK, 1e-6));
-    let mut ints = [0; 4];
-    let vrs = [
-        vr("model.dof"),
-        vr("model.single_pair"),
-        vr("model.flank_model"),
-        vr("solver.method"),
-    ];
-    assert_eq!(
-        unsafe { fmi2GetInteger(f.c, vrs.as_ptr(), 4, ints.as_mut_ptr()) },
-        OK
-    );
-    assert_eq!(ints, [11, 5, 1, 1]);
-    let mut b = 0;
-    assert_eq!(
-        unsafe { fmi2GetBoolean(f.c, &vr("initial.steady_film"), 1, &mut b) },
-        OK
-    );
-    assert_eq!(b, fmi2True);
-    let mut b = 0;
-    assert_eq!(
-        unsafe { fmi2GetBoolean(f.c, &vr("solver.jump_correction"), 1, &mut b) },
-        OK
-    );
-    assert_eq!(b, fmi2True);
-    let mut s: fmi2String = null();
-    assert_eq!(
-        unsafe { fmi2GetString(f.c, &vr("transmission_file"), 1, &mut s) },
-        OK
-    );
-    assert_eq!(
-        unsafe { CStr::from_ptr(s) }.to_str(),
-        Ok("reference-transaxle.toml")
-    );
-    // Unset overrides read back the file's values (here the reference transaxle, in metres).
+}
+
+/// The clearance overrides read back what the master set (0 = the file's value, the start);
+/// the values the model uses are the calculated parameters `mesh[i].effective_backlash` and
+/// `mesh[i].effective_bore_clearance`, readable in initialization mode (the read loads the
+/// file) and after.
+#[test]
+fn clearance_overrides_and_effective_clearances() {
+    let reference = TransmissionDef::reference().expect("reference transaxle");
+    let f = Fmu::new("effective");
+    unsafe { assert_eq!(fmi2EnterInitializationMode(f.c), OK) };
     for i in 0..7 {
-        let (st, backlash) = f.get_real(&format!("mesh[{}].backlash", i + 1));
-        assert_eq!(st, OK);
-        assert_eq!(backlash, reference.pairs[i].backlash_um * 1e-6);
-        let (st, clearance) = f.get_real(&format!("mesh[{}].bore_clearance", i + 1));
-        assert_eq!(st, OK);
-        assert_eq!(clearance, reference.pairs[i].bore_clearance_um * 1e-6);
+        let m = i + 1;
+        assert_eq!(f.get_real(&format!("mesh[{m}].backlash")), (OK, 0.0));
+        assert_eq!(f.get_real(&format!("mesh[{m}].bore_clearance")), (OK, 0.0));
+        assert_eq!(
+            f.get_real(&format!("mesh[{m}].effective_backlash")),
+            (OK, reference.pairs[i].backlash_um * 1e-6)
+        );
+        assert_eq!(
+            f.get_real(&format!("mesh[{m}].effective_bore_clearance")),
+            (OK, reference.pairs[i].bore_clearance_um * 1e-6)
+        );
     }
-    // A set override is what the master reads back after initialisation.
+    // A set override is read back as set, and used, already in initialization mode ...
     assert_eq!(f.set_real("mesh[3].backlash", 97e-6), OK);
+    assert_eq!(f.set_real("mesh[4].bore_clearance", 23e-6), OK);
+    assert_eq!(f.get_real("mesh[3].effective_backlash"), (OK, 97e-6));
+    assert_eq!(f.get_real("mesh[4].effective_bore_clearance"), (OK, 23e-6));
+    // ... and 0 gives the file's value back.
+    assert_eq!(f.set_real("mesh[4].bore_clearance", 0.0), OK);
+    assert_eq!(
+        f.get_real("mesh[4].effective_bore_clearance"),
+        (OK, reference.pairs[3].bore_clearance_um * 1e-6)
+    );
     unsafe { assert_eq!(fmi2ExitInitializationMode(f.c), OK) };
     assert_eq!(f.get_real("mesh[3].backlash"), (OK, 97e-6));
-    assert_eq!(
-        f.get_real("mesh[2].backlash"),
-        (OK, reference.pairs[1].backlash_um * 1e-6)
-    );
+    assert_eq!(f.get_real("mesh[3].effective_backlash"), (OK, 97e-6));
+    assert_eq!(f.get_real("mesh[2].backlash"), (OK, 0.0));
+    let reference_b = reference.pairs[1].backlash_um * 1e-6;
+    assert_eq!(f.get_real("mesh[2].effective_backlash"), (OK, reference_b));
     // ... and what the model uses: the two flank films of a pair add up to its backlash
     // (h = b/2 ± m s, eq. 3.23–3.24 with errata 1 and 3), for the overridden mesh and for one
-    // left at the file's value (the read-back above alone would pass if the override never
+    // left at the file's value (the read-backs above alone would pass if the override never
     // reached the model).
     let film_sum = |m: usize| {
         let (s1, drive) = f.get_real(&format!("mesh[{m}].film_thickness"));
@@ -759,7 +789,6 @@ fn start_values_and_effective_clearances() {
         assert!(drive > 0.0 && coast > 0.0, "mesh[{m}]: {drive}, {coast}");
         drive + coast
     };
-    let reference_b = reference.pairs[1].backlash_um * 1e-6;
     assert!(
         (film_sum(3) - 97e-6).abs() <= 1e-12 * 97e-6,
         "{}",
@@ -770,6 +799,99 @@ fn start_values_and_effective_clearances() {
         "{} against {reference_b}",
         film_sum(2)
     );
+    // Calculated parameters cannot be set.
+    assert_eq!(f.set_real("mesh[3].effective_backlash", 97e-6), ERROR);
+    assert!(f.logged("calculatedParameter"), "{:?}", f.messages());
+}
+
+/// A master that writes every parameter's (and input's) declared start value before
+/// initialisation, as many do, gets exactly the run of one that writes none, also with a
+/// transmission file other than the reference: FMI 2.0's initial="exact" means the start
+/// value is the value the model has, so writing it changes nothing. The file here differs
+/// from the reference in the 3rd pair's backlash and bore clearance, which the run must use.
+#[test]
+fn writing_every_declared_start_value_changes_nothing() {
+    let reference_text = include_str!("../resources/reference-transaxle.toml");
+    // The 3rd [[pairs]] table (after the header text and two pairs) with its backlash and
+    // bore clearance changed.
+    let mut blocks: Vec<String> = reference_text
+        .split("[[pairs]]")
+        .map(String::from)
+        .collect();
+    assert_eq!(blocks.len(), 8, "seven [[pairs]] tables");
+    assert!(blocks[3].contains("name = \"3rd\""));
+    blocks[3] = blocks[3]
+        .replacen("backlash_um = 110.0", "backlash_um = 140.0", 1)
+        .replacen("bore_clearance_um = 10.0", "bore_clearance_um = 25.0", 1);
+    let text = blocks.join("[[pairs]]");
+    assert_ne!(text, reference_text);
+    let dir = std::env::temp_dir().join(format!("idle-rattle-abi-{} starts", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("other transaxle.toml");
+    std::fs::write(&path, &text).unwrap();
+    let parsed = TransmissionDef::load(&path).expect("the modified copy is valid");
+    let reference = TransmissionDef::reference().expect("reference transaxle");
+    for (k, (p, r)) in parsed.pairs.iter().zip(reference.pairs.iter()).enumerate() {
+        let expected = match k {
+            2 => (140.0, 25.0),
+            _ => (r.backlash_um, r.bore_clearance_um),
+        };
+        assert_eq!((p.backlash_um, p.bore_clearance_um), expected, "pair {k}");
+    }
+    let file = path.to_str().unwrap();
+
+    let plain = Fmu::new("file only");
+    assert_eq!(plain.set_string("transmission_file", file), OK);
+    let plain_run = plain.run(40, 1e-4);
+
+    let all = Fmu::new("every start value");
+    let mut written = 0;
+    for v in variables::VARIABLES
+        .iter()
+        .filter(|v| matches!(v.causality, Causality::Input | Causality::Parameter))
+    {
+        let vr = v.value_reference;
+        let status = unsafe {
+            match v.start {
+                Start::Real(x) => fmi2SetReal(all.c, &vr, 1, &x),
+                Start::Integer(x) => fmi2SetInteger(all.c, &vr, 1, &x),
+                Start::Boolean(x) => fmi2SetBoolean(all.c, &vr, 1, &fmi2Boolean::from(x)),
+                // The one value this master's user chose.
+                Start::String(_) => all.set_string(&v.full_name(), file),
+                Start::None => panic!("{}: no start value", v.full_name()),
+            }
+        };
+        assert_eq!(status, OK, "{}: {:?}", v.full_name(), all.messages());
+        written += 1;
+    }
+    assert_eq!(written, 5 + 24);
+    let all_run = all.run(40, 1e-4);
+    assert_eq!(all_run.len(), plain_run.len());
+    let first_difference =
+        all_run
+            .iter()
+            .zip(plain_run.iter())
+            .enumerate()
+            .find_map(|(k, (a, b))| {
+                a.iter()
+                    .zip(b.iter())
+                    .find(|(x, y)| x != y)
+                    .map(|(x, _)| format!("step {}: `{}`", k + 1, x.0))
+            });
+    assert_eq!(
+        first_difference, None,
+        "writing the declared start values changed the run"
+    );
+    // The file was used, by both.
+    for f in [&plain, &all] {
+        // (Micrometres in the file, converted as the model converts them.)
+        assert_eq!(f.get_real("mesh[3].effective_backlash"), (OK, 140.0 * 1e-6));
+        assert_eq!(
+            f.get_real("mesh[3].effective_bore_clearance"),
+            (OK, 25.0 * 1e-6)
+        );
+    }
+    std::fs::remove_dir_all(&dir).ok();
 }
 
 /// A bore-clearance override reaches the Petrov drag: with the reference transaxle's textbook
@@ -789,6 +911,14 @@ fn bore_clearance_override_scales_the_petrov_drag() {
     assert_eq!(
         wide.get_real("mesh[2].bore_clearance"),
         (OK, 2.0 * clearance)
+    );
+    assert_eq!(
+        wide.get_real("mesh[2].effective_bore_clearance"),
+        (OK, 2.0 * clearance)
+    );
+    assert_eq!(
+        base.get_real("mesh[2].effective_bore_clearance"),
+        (OK, clearance)
     );
     let value = |f: &Fmu, name: String| {
         let (s, v) = f.get_real(&name);
@@ -819,11 +949,23 @@ fn invalid_values_are_rejected_with_name_value_and_range_and_change_nothing() {
     assert_eq!(f.set_real("mesh[2].backlash", f64::NAN), ERROR);
     let m = f.messages();
     assert!(
-        m.iter().any(|m| m.text.contains("mesh[2].backlash")
-            && m.text.contains("NaN")
-            && m.text.contains("[0.000001, 0.001]")),
+        m.iter().any(|m| m.text.contains("`mesh[2].backlash` = NaN")
+            && m.text
+                .contains("must be 0 (use the transmission file's value) or within")
+            && m.text.contains("[0.000001, 0.001] m")),
         "{m:?}"
     );
+    let f = Fmu::new("invalid1");
+    assert_eq!(f.set_real("mesh[2].bore_clearance", -1e-5), ERROR);
+    assert!(
+        f.logged("`mesh[2].bore_clearance` = -0.00001: must be 0 (use the transmission file's value) or within [0.0000001, 0.001] m"),
+        "{:?}",
+        f.messages()
+    );
+    // 0 = "the file's value" is accepted (a fresh instance: the refusal put this one into
+    // the Error state).
+    let f = Fmu::new("invalid1b");
+    assert_eq!(f.set_real("mesh[2].bore_clearance", 0.0), OK);
     let f = Fmu::new("invalid2");
     assert_eq!(f.set_integer("model.dof", 5), ERROR);
     assert!(
@@ -1155,8 +1297,9 @@ fn reset_gives_a_run_identical_to_a_fresh_instance() {
     unsafe { assert_eq!(fmi2EnterInitializationMode(f.c), OK) };
     assert_eq!(f.get_real("oil_temperature"), (OK, 39.4));
     let reference = TransmissionDef::reference().unwrap();
+    assert_eq!(f.get_real("mesh[2].backlash"), (OK, 0.0));
     assert_eq!(
-        f.get_real("mesh[2].backlash"),
+        f.get_real("mesh[2].effective_backlash"),
         (OK, reference.pairs[1].backlash_um * 1e-6)
     );
     unsafe { assert_eq!(fmi2Reset(f.c), OK) };

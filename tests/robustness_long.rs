@@ -119,7 +119,7 @@ fn long_run_time_exact_memory_flat_results_finite() {
             }
             for i in 1..=7 {
                 let film = f.get_real(&format!("mesh[{i}].film_thickness"));
-                let backlash = f.get_real(&format!("mesh[{i}].backlash"));
+                let backlash = f.get_real(&format!("mesh[{i}].effective_backlash"));
                 assert!(film > 0.0 && film <= backlash, "mesh[{i}]: film {film} m");
             }
             let lag = f.get_real("wheel[1].angle") - ratio * excitation.at(t_next).angle;

@@ -100,8 +100,11 @@ class RunSpec:
 class RunResult:
     """Outputs of one run: ``time`` [s] (one row after initialisation, then one per
     interval), ``outputs`` (FMI name → array), ``inputs`` (the values fed, same rows),
-    ``calculated`` (calculated parameters, e.g. ``eigen.frequency[1]``), ``parameters``
-    (effective parameter values read back after initialisation)."""
+    ``calculated`` (calculated parameters, e.g. ``eigen.frequency[1]``, and the clearances the
+    model uses, ``mesh[i].effective_backlash`` / ``mesh[i].effective_bore_clearance``),
+    ``parameters`` (parameter values read back after initialisation: as set, so the clearance
+    overrides ``mesh[i].backlash`` / ``mesh[i].bore_clearance`` read 0 when the transmission
+    file's value is used)."""
 
     spec: RunSpec
     time: np.ndarray

@@ -2,8 +2,7 @@
 //! variable table of the library ([`idle_rattle::fmi2::variables`]), builds the cdylib,
 //! checks its export table and packages `IdleRattle.fmu`.
 //!
-//! The generators are plain functions of the table (and of the reference transaxle, which
-//! supplies the start values of the clearance overrides), so tests can call them.
+//! The generators are plain functions of the table, so tests can call them.
 
 use std::collections::BTreeSet;
 use std::io::Write;
@@ -16,7 +15,6 @@ use idle_rattle::fmi2::variables::{
     DEFAULT_STEP_SIZE, DEFAULT_STOP_TIME, ENUMERATION_TYPES, MODEL_DESCRIPTION, MODEL_IDENTIFIER,
     MODEL_NAME, MODEL_VERSION, PROVIDES_DIRECTIONAL_DERIVATIVE, UNITS, VARIABLES,
 };
-use idle_rattle::transmission::TransmissionDef;
 use quick_xml::events::{BytesDecl, BytesText, Event};
 use quick_xml::Writer;
 
@@ -82,7 +80,7 @@ pub fn format_real(x: f64) -> String {
 
 fn format_start(start: Start) -> Option<String> {
     match start {
-        Start::None | Start::Reference(_) => None,
+        Start::None => None,
         Start::Real(x) => Some(format_real(x)),
         Start::Integer(i) => Some(i.to_string()),
         Start::Boolean(b) => Some(b.to_string()),
@@ -98,10 +96,7 @@ fn format_bound(var: &Variable, x: f64) -> String {
 }
 
 /// The attributes of a variable's type element (`<Real unit=... start=.../>`), in schema order.
-pub fn type_attributes(
-    var: &Variable,
-    reference: &TransmissionDef,
-) -> Result<Vec<(&'static str, String)>, String> {
+pub fn type_attributes(var: &Variable) -> Vec<(&'static str, String)> {
     let mut attrs = Vec::new();
     if let Some(t) = var.declared_type {
         attrs.push(("declaredType", t.to_string()));
@@ -118,35 +113,22 @@ pub fn type_attributes(
     if let Some(hi) = var.max {
         attrs.push(("max", format_bound(var, hi)));
     }
-    let start = match var.start {
-        Start::Reference(_) => Some(var.resolved_start(reference).ok_or_else(|| {
-            format!(
-                "{}: the reference transaxle has no pair {}",
-                var.full_name(),
-                var.element + 1
-            )
-        })?),
-        Start::None => None,
-        other => Some(other),
-    };
-    if let Some(s) = start.and_then(format_start) {
+    if let Some(s) = format_start(var.start) {
         attrs.push(("start", s));
     }
-    Ok(attrs)
+    attrs
 }
 
 fn io_err(e: impl std::fmt::Display) -> String {
     format!("XML writer: {e}")
 }
 
-/// `modelDescription.xml`, generated from the variable table. `reference` supplies the start
-/// values of `mesh[i].backlash` and `mesh[i].bore_clearance`.
-pub fn model_description(reference: &TransmissionDef) -> Result<String, String> {
+/// `modelDescription.xml`, generated from the variable table.
+pub fn model_description() -> Result<String, String> {
     let mut w = Writer::new_with_indent(Vec::new(), b' ', 2);
     w.write_event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None)))
         .map_err(io_err)?;
     let guid = variables::guid();
-    let mut result: Result<(), String> = Ok(());
     w.create_element("fmiModelDescription")
         .with_attributes([
             ("fmiVersion", "2.0"),
@@ -193,10 +175,7 @@ pub fn model_description(reference: &TransmissionDef) -> Result<String, String> 
             w.create_element("ModelVariables")
                 .write_inner_content(|w| {
                     for (index, var) in VARIABLES.iter().enumerate() {
-                        match type_attributes(var, reference) {
-                            Ok(attrs) => write_variable(w, index + 1, var, &attrs)?,
-                            Err(e) => result = Err(e),
-                        }
+                        write_variable(w, index + 1, var, &type_attributes(var))?;
                     }
                     Ok(())
                 })?;
@@ -204,16 +183,9 @@ pub fn model_description(reference: &TransmissionDef) -> Result<String, String> 
             Ok(())
         })
         .map_err(io_err)?;
-    result?;
     let mut bytes = w.into_inner();
     bytes.push(b'\n');
     String::from_utf8(bytes).map_err(io_err)
-}
-
-/// [`model_description`] for the compiled-in reference transaxle.
-pub fn model_description_for_reference() -> Result<String, String> {
-    let reference = TransmissionDef::reference().map_err(|e| e.to_string())?;
-    model_description(&reference)
 }
 
 fn write_variable(
@@ -430,7 +402,7 @@ pub const THESIS_DEVIATIONS: [(&str, &str); 7] = [
 
 /// `documentation/index.html`: what the model is, the variables with units and ranges, the
 /// thesis deviations and a usage snippet.
-pub fn documentation_html(reference: &TransmissionDef) -> Result<String, String> {
+pub fn documentation_html() -> String {
     let mut h = String::new();
     let guid = variables::guid();
     h.push_str("<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n");
@@ -458,7 +430,7 @@ pub fn documentation_html(reference: &TransmissionDef) -> Result<String, String>
     );
     h.push_str("<h2>Variables</h2>\n<table>\n<tr><th>name</th><th>vr</th><th>causality</th><th>variability</th><th>type</th><th>unit</th><th>display unit</th><th>start</th><th>min</th><th>max</th><th>description</th></tr>\n");
     for var in VARIABLES.iter() {
-        let attrs = type_attributes(var, reference)?;
+        let attrs = type_attributes(var);
         let get = |k: &str| {
             attrs
                 .iter()
@@ -522,7 +494,7 @@ pub fn documentation_html(reference: &TransmissionDef) -> Result<String, String>
         ));
     }
     h.push_str("</ul>\n</body>\n</html>\n");
-    Ok(h)
+    h
 }
 
 /// The five-line fmpy example of the documentation.
@@ -614,14 +586,10 @@ pub struct FmuContents {
 
 impl FmuContents {
     /// Assemble: model description, binary, every `*.toml` of `resources_dir`, documentation.
-    pub fn assemble(
-        library: &Path,
-        resources_dir: &Path,
-        reference: &TransmissionDef,
-    ) -> Result<Self, String> {
+    pub fn assemble(library: &Path, resources_dir: &Path) -> Result<Self, String> {
         let mut entries = vec![(
             "modelDescription.xml".to_string(),
-            model_description(reference)?.into_bytes(),
+            model_description()?.into_bytes(),
             false,
         )];
         let binary =
@@ -643,7 +611,7 @@ impl FmuContents {
         }
         entries.push((
             "documentation/index.html".to_string(),
-            documentation_html(reference)?.into_bytes(),
+            documentation_html().into_bytes(),
             false,
         ));
         Ok(Self { entries })

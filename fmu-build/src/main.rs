@@ -9,7 +9,6 @@ use fmu_build::{
     check_exports, committed_model_description_path, fmu_path, glibc_baseline, model_description,
     release_library_path, workspace_root, FmuContents,
 };
-use idle_rattle::transmission::TransmissionDef;
 
 fn run() -> Result<(), String> {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -56,17 +55,16 @@ fn run() -> Result<(), String> {
     if let Some(glibc) = glibc_baseline(&library) {
         println!("fmu-build: newest glibc symbol version required: {glibc}");
     }
-    let reference = TransmissionDef::reference().map_err(|e| e.to_string())?;
     if write_committed {
         let path = committed_model_description_path();
         if let Some(dir) = path.parent() {
             std::fs::create_dir_all(dir).map_err(|e| format!("creating {}: {e}", dir.display()))?;
         }
-        std::fs::write(&path, model_description(&reference)?)
+        std::fs::write(&path, model_description()?)
             .map_err(|e| format!("writing {}: {e}", path.display()))?;
         println!("fmu-build: wrote {}", path.display());
     }
-    let contents = FmuContents::assemble(&library, &root.join("resources"), &reference)?;
+    let contents = FmuContents::assemble(&library, &root.join("resources"))?;
     let fmu = fmu_path();
     contents.write_zip(&fmu)?;
     println!("fmu-build: wrote {} with:", fmu.display());

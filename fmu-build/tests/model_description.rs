@@ -1,5 +1,5 @@
 //! The generated model description against the variable table, the committed copy, the FMI
-//! schema (fmi-schema's parser) and the reference transaxle; the packaging.
+//! schema (fmi-schema's parser); the packaging.
 //!
 //! Run: `cargo test -p fmu-build`.
 
@@ -17,15 +17,10 @@ use fmu_build::{
 use idle_rattle::fmi2::variables::{
     self, Causality, Initial, Start, VarType, Variability, Variable, VARIABLES,
 };
-use idle_rattle::transmission::TransmissionDef;
 use quick_xml::events::Event;
 
-fn reference() -> TransmissionDef {
-    TransmissionDef::reference().unwrap_or_else(|e| panic!("reference transaxle: {e}"))
-}
-
 fn generated() -> String {
-    model_description(&reference()).unwrap_or_else(|e| panic!("{e}"))
+    model_description().unwrap_or_else(|e| panic!("{e}"))
 }
 
 #[test]
@@ -98,7 +93,6 @@ fn generated_xml_parses_with_fmi_schema_and_matches_the_table() {
         (Some(0.0), Some(1.0), Some(1e-4))
     );
 
-    let reference = reference();
     let types = type_element_attributes(&xml);
     assert_eq!(md.model_variables.variables.len(), VARIABLES.len());
     for (sv, var) in md.model_variables.variables.iter().zip(VARIABLES.iter()) {
@@ -147,7 +141,8 @@ fn generated_xml_parses_with_fmi_schema_and_matches_the_table() {
             var.max,
             "{name}: max"
         );
-        match (&sv.elem, var.var_type, var.resolved_start(&reference)) {
+        let start = (var.start != Start::None).then_some(var.start);
+        match (&sv.elem, var.var_type, start) {
             (ScalarVariableElement::Real(r), VarType::Real, start) => {
                 let expected = match start {
                     Some(Start::Real(x)) => Some(x),
@@ -214,7 +209,8 @@ fn generated_xml_parses_with_fmi_schema_and_matches_the_table() {
         .map(|u| u.index as usize)
         .collect();
     assert_eq!(initial, initial_unknown_indices());
-    assert_eq!(initial.len(), expected_outputs.len() + 12);
+    // 12 eigenfrequencies, 7 effective backlashes, 7 effective bore clearances.
+    assert_eq!(initial.len(), expected_outputs.len() + 12 + 14);
     assert!(md.model_structure.derivatives.unknowns.is_empty());
 
     // Units: every unit and display unit used is declared, degC with its offset, rpm 30/pi.
@@ -334,6 +330,16 @@ fn brief_variables_exist_with_their_units() {
             Some("m"),
             Causality::Parameter,
         );
+        expect(
+            &format!("mesh[{i}].effective_backlash"),
+            Some("m"),
+            Causality::CalculatedParameter,
+        );
+        expect(
+            &format!("mesh[{i}].effective_bore_clearance"),
+            Some("m"),
+            Causality::CalculatedParameter,
+        );
     }
     for j in 1..=2 {
         expect(&format!("shaft[{j}].x"), Some("m"), Causality::Output);
@@ -380,16 +386,53 @@ fn brief_variables_exist_with_their_units() {
     }
 }
 
+/// The clearance overrides start at 0 = "use the transmission file's value" (so that writing
+/// the start value changes nothing, whatever the file), which their description says, with
+/// the unit; the values used are fixed calculated parameters without a start value, listed
+/// among the initial unknowns.
 #[test]
-fn clearance_start_values_are_the_reference_transaxles() {
+fn clearance_overrides_start_at_zero_and_the_values_used_are_calculated() {
     let xml = generated();
     let types = type_element_attributes(&xml);
-    let reference = reference();
-    for (i, pair) in reference.pairs.iter().enumerate() {
-        let backlash = &types[&format!("mesh[{}].backlash", i + 1)]["start"];
-        assert_eq!(backlash.parse::<f64>().unwrap(), pair.backlash_um * 1e-6);
-        let bore = &types[&format!("mesh[{}].bore_clearance", i + 1)]["start"];
-        assert_eq!(bore.parse::<f64>().unwrap(), pair.bore_clearance_um * 1e-6);
+    let md = Fmi2ModelDescription::from_str(&xml).expect("fmi-schema parses it");
+    let initial: Vec<usize> = initial_unknown_indices();
+    for i in 1..=7 {
+        for (name, lowest) in [
+            (format!("mesh[{i}].backlash"), "1e-6"),
+            (format!("mesh[{i}].bore_clearance"), "1e-7"),
+        ] {
+            let attrs = &types[&name];
+            assert_eq!(attrs["start"], "0", "{name}");
+            assert_eq!(attrs["min"], "0", "{name}");
+            assert_eq!(attrs["max"], "0.001", "{name}");
+            assert_eq!(attrs["unit"], "m", "{name}");
+            let var = variables::by_name(&name).unwrap();
+            for words in [
+                "0, the start value, uses the transmission file's",
+                "in m (displayed in um)",
+                lowest,
+            ] {
+                assert!(var.description.contains(words), "{name}: {words}");
+            }
+        }
+        for name in [
+            format!("mesh[{i}].effective_backlash"),
+            format!("mesh[{i}].effective_bore_clearance"),
+        ] {
+            let sv = md
+                .model_variables
+                .variables
+                .iter()
+                .find(|v| v.name == name)
+                .unwrap_or_else(|| panic!("{name} missing"));
+            assert_eq!(sv.causality, SCausality::CalculatedParameter, "{name}");
+            assert_eq!(sv.variability, Some(SVariability::Fixed), "{name}");
+            assert_eq!(sv.initial, Some(SInitial::Calculated), "{name}");
+            assert!(!types[&name].contains_key("start"), "{name}: no start");
+            assert_eq!(types[&name]["unit"], "m", "{name}");
+            let index = variables::by_name(&name).unwrap().value_reference as usize + 1;
+            assert!(initial.contains(&index), "{name}: an initial unknown");
+        }
     }
     let speed = &types["input_shaft.speed"]["start"];
     assert!((speed.parse::<f64>().unwrap() - 84.823).abs() < 1e-3);
@@ -397,7 +440,7 @@ fn clearance_start_values_are_the_reference_transaxles() {
 
 #[test]
 fn documentation_lists_every_variable_and_the_usage() {
-    let html = documentation_html(&reference()).unwrap();
+    let html = documentation_html();
     for v in VARIABLES.iter() {
         assert!(
             html.contains(&format!("<code>{}</code>", v.full_name())),
@@ -418,7 +461,7 @@ fn fmu_archive_has_the_standard_layout() {
     let fake_library = dir.join("libfake.so");
     std::fs::write(&fake_library, b"\x7fELF not really").unwrap();
     let resources = fmu_build::workspace_root().join("resources");
-    let contents = FmuContents::assemble(&fake_library, &resources, &reference()).unwrap();
+    let contents = FmuContents::assemble(&fake_library, &resources).unwrap();
     let fmu = dir.join("out").join("IdleRattle.fmu");
     contents.write_zip(&fmu).unwrap();
     let mut zip = zip::ZipArchive::new(std::fs::File::open(&fmu).unwrap()).unwrap();

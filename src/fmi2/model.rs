@@ -3,9 +3,13 @@
 //! from [`crate::simulation::Simulation`]. No physics here.
 //!
 //! The simulation is built lazily: at `fmi2ExitInitializationMode`, or earlier when the master
-//! reads an initial unknown (an output, a calculated parameter or an effective backlash) in
-//! initialization mode. Setting a parameter or an input before initialisation is complete
-//! drops the built simulation so that the next read rebuilds it from the current values.
+//! reads an initial unknown (an output or a calculated parameter: eigenfrequencies, effective
+//! backlash and bore clearance) in initialization mode. Setting a parameter or an input before
+//! initialisation is complete drops the built simulation so that the next read rebuilds it
+//! from the current values.
+//!
+//! Start values, of parameters ([`Parameters::default`]) and of inputs ([`start_inputs`]),
+//! are read from the variable table, the one place they are written.
 
 use std::path::{Path, PathBuf};
 
@@ -13,8 +17,8 @@ use super::instance::{FmuModel, StepFailure};
 use super::logger::{LogCategory, Logger, Status};
 use super::state::{ByteReader, ByteWriter};
 use super::variables::{
-    self, CalculatedField, InputField, ParameterField, ReferenceValue, Slot, Start, VarType,
-    Variable, FLANK_THESIS_SINGLE_FILM, FLANK_TWO_FLANK, SOLVER_ADAPTIVE, SOLVER_THESIS_FIXED_STEP,
+    self, CalculatedField, InputField, ParameterField, Slot, Start, VarType, Variable,
+    FLANK_THESIS_SINGLE_FILM, FLANK_TWO_FLANK, SOLVER_ADAPTIVE, SOLVER_THESIS_FIXED_STEP,
     VARIABLES,
 };
 use crate::error::Error;
@@ -36,10 +40,10 @@ pub const EIGEN_COUNT: usize = 12;
 pub struct Parameters {
     /// `transmission_file`.
     pub transmission_file: String,
-    /// `mesh[i].backlash` [m]: `Some` only when the master set it.
-    pub backlash: [Option<f64>; PAIRS],
-    /// `mesh[i].bore_clearance` [m]: `Some` only when the master set it.
-    pub bore_clearance: [Option<f64>; PAIRS],
+    /// `mesh[i].backlash` [m]: 0 (the start value) = the transmission file's value.
+    pub backlash: [f64; PAIRS],
+    /// `mesh[i].bore_clearance` [m]: 0 (the start value) = the transmission file's value.
+    pub bore_clearance: [f64; PAIRS],
     /// `model.dof`: 11, 7 or 1.
     pub dof: i32,
     /// `model.single_pair`: 1..7.
@@ -65,8 +69,8 @@ impl Default for Parameters {
     fn default() -> Self {
         let mut p = Parameters {
             transmission_file: String::new(),
-            backlash: [None; PAIRS],
-            bore_clearance: [None; PAIRS],
+            backlash: [0.0; PAIRS],
+            bore_clearance: [0.0; PAIRS],
             dof: 0,
             single_pair: 0,
             flank_model: 0,
@@ -86,8 +90,7 @@ impl Default for Parameters {
                 Start::Integer(x) => p.set_integer(field, x),
                 Start::Boolean(x) => p.set_boolean(field, x),
                 Start::String(x) => p.transmission_file = x.to_string(),
-                // Reference values are not "set": the transmission file's own value is used.
-                Start::Reference(_) | Start::None => {}
+                Start::None => {}
             }
         }
         p
@@ -129,12 +132,12 @@ impl Parameters {
         match field {
             ParameterField::Backlash => {
                 if let Some(slot) = self.backlash.get_mut(element) {
-                    *slot = Some(value);
+                    *slot = value;
                 }
             }
             ParameterField::BoreClearance => {
                 if let Some(slot) = self.bore_clearance.get_mut(element) {
-                    *slot = Some(value);
+                    *slot = value;
                 }
             }
             ParameterField::FixedStep => self.fixed_step = value,
@@ -217,10 +220,34 @@ impl Parameters {
         config.solver.tolerance = self.tolerance;
         config.solver.jump_correction = self.jump_correction;
         config.initial.drive_film_fraction = self.drive_film_fraction();
-        config.backlash = self.backlash;
-        config.bore_clearance = self.bore_clearance;
+        config.backlash = self.backlash.map(override_value);
+        config.bore_clearance = self.bore_clearance.map(override_value);
         Ok(config)
     }
+}
+
+/// A clearance override as the library takes it: 0 = `None` (the definition's value).
+fn override_value(value: f64) -> Option<f64> {
+    (value != 0.0).then_some(value)
+}
+
+/// The inputs at their start values, read from the variable table (the table is the only place
+/// they are written, as for [`Parameters::default`]). A field the table lacks would stay NaN,
+/// which initialisation refuses; the unit tests check that none does.
+pub fn start_inputs() -> Inputs {
+    let mut inputs = Inputs {
+        angle: f64::NAN,
+        speed: f64::NAN,
+        acceleration: f64::NAN,
+        jerk: f64::NAN,
+        oil_temperature: f64::NAN,
+    };
+    for var in VARIABLES.iter() {
+        if let (Slot::Input(field), Start::Real(x)) = (var.slot, var.start) {
+            field.set(&mut inputs, x);
+        }
+    }
+    inputs
 }
 
 /// Load the transmission definition named by `transmission_file`: an absolute path is used as
@@ -428,37 +455,35 @@ impl IdleRattle {
         Ok(self.built.as_ref())
     }
 
-    /// Effective backlash / bore clearance [m] of pair `element`: the master's value if set,
-    /// else the transmission file's (once built), else the reference transaxle's.
+    /// Effective backlash / bore clearance [m] of pair `element`, as the built model uses
+    /// it: the override when not 0, else the loaded transmission file's value (building the
+    /// model first when `may_initialize`; 0 while it is not built, as for the other
+    /// calculated values).
     fn effective_clearance(
         &mut self,
-        what: ReferenceValue,
+        what: CalculatedField,
         element: usize,
         may_initialize: bool,
     ) -> Result<f64, String> {
-        let set = match what {
-            ReferenceValue::Backlash => self.parameters.backlash.get(element).copied().flatten(),
-            ReferenceValue::BoreClearance => self
-                .parameters
-                .bore_clearance
-                .get(element)
-                .copied()
-                .flatten(),
+        let Some(built) = self.built(may_initialize)? else {
+            return Ok(0.0);
         };
-        if let Some(v) = set {
-            return Ok(v);
-        }
-        let from_def = |def: &TransmissionDef| {
-            def.pairs.get(element).map(|p| match what {
-                ReferenceValue::Backlash => p.backlash_um * 1e-6,
-                ReferenceValue::BoreClearance => p.bore_clearance_um * 1e-6,
-            })
+        let config = built.simulation.config();
+        let pair = config.transmission.pairs.get(element);
+        let (set, from_file) = match what {
+            CalculatedField::EffectiveBacklash => (
+                config.backlash.get(element),
+                pair.map(|p| p.backlash_um * 1e-6),
+            ),
+            _ => (
+                config.bore_clearance.get(element),
+                pair.map(|p| p.bore_clearance_um * 1e-6),
+            ),
         };
-        let value = match self.built(may_initialize)? {
-            Some(b) => from_def(&b.simulation.config().transmission),
-            None => from_def(&TransmissionDef::reference().map_err(|e| e.to_string())?),
-        };
-        value.ok_or_else(|| format!("transmission definition has no pair {}", element + 1))
+        set.copied()
+            .flatten()
+            .or(from_file)
+            .ok_or_else(|| format!("transmission definition has no pair {}", element + 1))
     }
 
     /// The input or parameter changed: before initialisation is complete the built
@@ -587,6 +612,11 @@ fn wrong_type(var: &Variable, used: VarType) -> String {
 
 fn range_text(var: &Variable) -> String {
     let unit = var.unit.map(|u| format!(" {u}")).unwrap_or_default();
+    if let (Some(lo), Some(hi)) = (var.min_nonzero, var.max) {
+        return format!(
+            "must be 0 (use the transmission file's value) or within [{lo}, {hi}]{unit}"
+        );
+    }
     match (var.min, var.max) {
         (Some(lo), Some(hi)) => format!("must be within [{lo}, {hi}]{unit}"),
         (Some(lo), None) => format!("must be >= {lo}{unit}"),
@@ -600,7 +630,7 @@ impl FmuModel for IdleRattle {
         Self {
             resources,
             parameters: Parameters::default(),
-            inputs: Inputs::default(),
+            inputs: start_inputs(),
             start_time: 0.0,
             initialized: false,
             built: None,
@@ -619,7 +649,12 @@ impl FmuModel for IdleRattle {
         if !value.is_finite() {
             return Err(value_error(var, value, range_text(var)));
         }
-        let below = var.min.is_some_and(|lo| value < lo);
+        let lowest = match var.min_nonzero {
+            Some(_) if value == 0.0 => None,
+            Some(lo) => Some(lo),
+            None => var.min,
+        };
+        let below = lowest.is_some_and(|lo| value < lo);
         let above = var.max.is_some_and(|hi| value > hi);
         if below || above {
             return Err(value_error(var, value, range_text(var)));
@@ -658,6 +693,10 @@ impl FmuModel for IdleRattle {
                     .ok_or_else(missing),
                 None => Ok(0.0),
             },
+            Slot::Calculated(
+                what @ (CalculatedField::EffectiveBacklash
+                | CalculatedField::EffectiveBoreClearance),
+            ) => self.effective_clearance(what, var.element, may_initialize),
             Slot::Calculated(CalculatedField::EigenFrequency) => {
                 match self.built(may_initialize)? {
                     Some(b) => b
@@ -669,14 +708,18 @@ impl FmuModel for IdleRattle {
                 }
             }
             Slot::Parameter(field) => match field {
-                ParameterField::Backlash => {
-                    self.effective_clearance(ReferenceValue::Backlash, var.element, may_initialize)
-                }
-                ParameterField::BoreClearance => self.effective_clearance(
-                    ReferenceValue::BoreClearance,
-                    var.element,
-                    may_initialize,
-                ),
+                ParameterField::Backlash => self
+                    .parameters
+                    .backlash
+                    .get(var.element)
+                    .copied()
+                    .ok_or_else(missing),
+                ParameterField::BoreClearance => self
+                    .parameters
+                    .bore_clearance
+                    .get(var.element)
+                    .copied()
+                    .ok_or_else(missing),
                 ParameterField::FixedStep => Ok(self.parameters.fixed_step),
                 ParameterField::Tolerance => Ok(self.parameters.tolerance),
                 ParameterField::DriveFilmFraction => Ok(self.parameters.drive_film_fraction),
@@ -930,7 +973,7 @@ impl FmuModel for IdleRattle {
         let p = &self.parameters;
         w.str(&p.transmission_file);
         for v in p.backlash.iter().chain(p.bore_clearance.iter()) {
-            w.opt_f64(*v);
+            w.f64(*v);
         }
         for v in [p.dof, p.single_pair, p.flank_model, p.solver_method] {
             w.i32(v);
@@ -964,10 +1007,10 @@ impl FmuModel for IdleRattle {
             ..Parameters::default()
         };
         for k in 0..PAIRS {
-            p.backlash[k] = r.opt_f64("mesh.backlash")?;
+            p.backlash[k] = r.f64("mesh.backlash")?;
         }
         for k in 0..PAIRS {
-            p.bore_clearance[k] = r.opt_f64("mesh.bore_clearance")?;
+            p.bore_clearance[k] = r.f64("mesh.bore_clearance")?;
         }
         p.dof = r.i32("model.dof")?;
         p.single_pair = r.i32("model.single_pair")?;
@@ -1034,8 +1077,8 @@ mod tests {
     fn parameter_defaults_are_the_brief_start_values() {
         let p = Parameters::default();
         assert_eq!(p.transmission_file, "reference-transaxle.toml");
-        assert_eq!(p.backlash, [None; PAIRS]);
-        assert_eq!(p.bore_clearance, [None; PAIRS]);
+        assert_eq!(p.backlash, [0.0; PAIRS]);
+        assert_eq!(p.bore_clearance, [0.0; PAIRS]);
         assert_eq!(
             (p.dof, p.single_pair, p.flank_model, p.solver_method),
             (11, 5, 1, 1)
@@ -1070,9 +1113,9 @@ mod tests {
         p.jump_correction = false;
         assert!(!p.config(transmission.clone())?.solver.jump_correction);
         // The per-mesh overrides and the solver's step and tolerance reach the configuration
-        // unchanged (unset overrides stay `None`, so the definition's values apply).
-        p.backlash[2] = Some(97e-6);
-        p.bore_clearance[5] = Some(41e-6);
+        // unchanged (overrides left at 0 become `None`, so the definition's values apply).
+        p.backlash[2] = 97e-6;
+        p.bore_clearance[5] = 41e-6;
         p.fixed_step = 2.5e-7;
         p.tolerance = 3e-9;
         let c = p.config(transmission)?;
@@ -1093,6 +1136,57 @@ mod tests {
         let e = p.variant().err().map(|e| e.to_string()).unwrap_or_default();
         assert!(e.contains("model.dof") && e.contains('5'), "{e}");
         Ok(())
+    }
+
+    /// The model's initial inputs are the table's start values, field by field (the table
+    /// has exactly one input per field, so none is left at the NaN placeholder).
+    #[test]
+    fn start_inputs_are_the_tables_start_values() {
+        let inputs = start_inputs();
+        let fields = [
+            InputField::Angle,
+            InputField::Speed,
+            InputField::Acceleration,
+            InputField::Jerk,
+            InputField::OilTemperature,
+        ];
+        for field in fields {
+            let vars: Vec<&Variable> = VARIABLES
+                .iter()
+                .filter(|v| v.slot == Slot::Input(field))
+                .collect();
+            assert_eq!(vars.len(), 1, "{field:?}: one input variable");
+            assert_eq!(vars[0].start, Start::Real(field.get(&inputs)), "{field:?}");
+        }
+        assert_eq!(IdleRattle::new(None).inputs(), &inputs);
+    }
+
+    /// The overrides accept 0 (the file's value) and [min_nonzero, max]; the refusal names
+    /// the variable, the value and both rules.
+    #[test]
+    fn clearance_overrides_accept_zero_or_their_range() {
+        let model = IdleRattle::new(None);
+        let backlash = variables::by_name("mesh[3].backlash").expect("mesh[3].backlash");
+        let bore = variables::by_name("mesh[3].bore_clearance").expect("mesh[3].bore_clearance");
+        for (var, lo) in [(backlash, 1e-6), (bore, 1e-7)] {
+            assert_eq!(var.start, Start::Real(0.0));
+            assert_eq!(
+                (var.min, var.max, var.min_nonzero),
+                (Some(0.0), Some(1e-3), Some(lo))
+            );
+            for ok in [0.0, lo, 1e-4, 1e-3] {
+                assert_eq!(model.check_real(var, ok), Ok(()), "{} = {ok}", var.name);
+            }
+            for bad in [0.5 * lo, -lo, 1.1e-3, f64::NAN, f64::INFINITY] {
+                let e = model.check_real(var, bad).err().unwrap_or_default();
+                assert!(
+                    e.contains(&format!("`{}` = {bad}", var.name))
+                        && e.contains("must be 0 (use the transmission file's value) or within")
+                        && e.contains(&format!("[{lo}, 0.001] m")),
+                    "{e}"
+                );
+            }
+        }
     }
 
     /// A solver failure no single mesh caused is attributed to the thinnest film.

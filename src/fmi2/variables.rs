@@ -12,7 +12,7 @@
 //! ascending frequency.
 
 use crate::simulation::{Inputs, Outputs};
-use crate::transmission::{TransmissionDef, PAIR_NAMES};
+use crate::transmission::PAIR_NAMES;
 
 /// The `modelIdentifier` of the co-simulation interface (and the binary's file stem).
 pub const MODEL_IDENTIFIER: &str = "IdleRattle";
@@ -140,18 +140,6 @@ pub enum Start {
     Integer(i32),
     Boolean(bool),
     String(&'static str),
-    /// The value of this pair in the shipped reference transaxle
-    /// ([`TransmissionDef::reference`]); see [`Variable::resolved_start`].
-    Reference(ReferenceValue),
-}
-
-/// A start value taken from the reference transaxle definition.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum ReferenceValue {
-    /// `pairs[i].backlash_um`, in metres.
-    Backlash,
-    /// `pairs[i].bore_clearance_um`, in metres.
-    BoreClearance,
 }
 
 /// What the index in a structured name counts (used for descriptions and documentation).
@@ -319,6 +307,12 @@ pub enum ParameterField {
 pub enum CalculatedField {
     /// Undamped natural frequency of the linearised 12-DOF model (section 4.5).
     EigenFrequency,
+    /// Normal backlash the model uses: `mesh[i].backlash` when not 0, else the transmission
+    /// file's.
+    EffectiveBacklash,
+    /// Bore clearance the model uses: `mesh[i].bore_clearance` when not 0, else the
+    /// transmission file's.
+    EffectiveBoreClearance,
 }
 
 /// Where a variable's value lives.
@@ -375,6 +369,10 @@ pub struct Variable {
     pub display_unit: Option<&'static str>,
     pub min: Option<f64>,
     pub max: Option<f64>,
+    /// Overrides where 0 (their start value) means "use the transmission file's value": the
+    /// smallest other value accepted (`min` is 0). The accepted values are 0 and
+    /// [`min_nonzero`, `max`].
+    pub min_nonzero: Option<f64>,
     pub description: &'static str,
     /// Enumerations: the name of the type in `<TypeDefinitions>`.
     pub declared_type: Option<&'static str>,
@@ -479,6 +477,7 @@ impl Variable {
             display_unit: None,
             min: None,
             max: None,
+            min_nonzero: None,
             description,
             declared_type: None,
             slot,
@@ -554,6 +553,16 @@ impl Variable {
         self
     }
 
+    /// An override: 0 (the start value) keeps the transmission file's value; any other value
+    /// must lie in [`lowest`, `max`].
+    const fn zero_or_range(mut self, lowest: f64, max: f64) -> Self {
+        self.start = Start::Real(0.0);
+        self.min = Some(0.0);
+        self.max = Some(max);
+        self.min_nonzero = Some(lowest);
+        self
+    }
+
     const fn declared(mut self, type_name: &'static str) -> Self {
         self.declared_type = Some(type_name);
         self
@@ -569,23 +578,6 @@ impl Variable {
         match self.family {
             Family::Scalar => self.description.to_string(),
             family => format!("{} ({})", self.description, family.label(self.element)),
-        }
-    }
-
-    /// The start value with [`Start::Reference`] resolved against `reference` (metres).
-    /// `None` for variables without a start value, or when the reference lacks the pair.
-    pub fn resolved_start(&self, reference: &TransmissionDef) -> Option<Start> {
-        match self.start {
-            Start::None => None,
-            Start::Reference(what) => {
-                let pair = reference.pairs.get(self.element)?;
-                let um = match what {
-                    ReferenceValue::Backlash => pair.backlash_um,
-                    ReferenceValue::BoreClearance => pair.bore_clearance_um,
-                };
-                Some(Start::Real(um * 1e-6))
-            }
-            other => Some(other),
         }
     }
 }
@@ -725,21 +717,25 @@ pub const TEMPLATES: &[Variable] =
             ParameterField::TransmissionFile, Start::String("reference-transaxle.toml"),
             "Transmission definition (TOML): a bare file name is looked up in the FMU's \
              resources directory, an absolute path is used as is"),
+        // The two overrides: 0 (the start value) keeps the transmission file's value, so that
+        // a master that writes every start value does not replace a file's clearances.
         Variable::parameter(per_pair("mesh", "backlash"), Real, ParameterField::Backlash,
-            Start::Reference(ReferenceValue::Backlash),
-            "Normal backlash: replaces the transmission file's value only when set; the \
-             start value is the reference transaxle's")
+            Start::Real(0.0),
+            "Normal backlash override, in m (displayed in um): 0, the start value, uses the \
+             transmission file's backlash; any other value, 1e-6 to 1e-3 m (1 um to 1 mm), \
+             replaces it. The value used is mesh[i].effective_backlash")
         .unit("m")
         .display("um")
-        .range(1e-6, 1e-3),
+        .zero_or_range(1e-6, 1e-3),
         Variable::parameter(per_pair("mesh", "bore_clearance"), Real,
-            ParameterField::BoreClearance, Start::Reference(ReferenceValue::BoreClearance),
-            "Radial clearance of the loose wheel's bore (Petrov drag): replaces the \
-             transmission file's value only when set; the start value is the reference \
-             transaxle's")
+            ParameterField::BoreClearance, Start::Real(0.0),
+            "Radial clearance override of the loose wheel's bore (Petrov drag), in m \
+             (displayed in um): 0, the start value, uses the transmission file's clearance; any \
+             other value, 1e-7 to 1e-3 m (0.1 um to 1 mm), replaces it. The value used is \
+             mesh[i].effective_bore_clearance")
         .unit("m")
         .display("um")
-        .range(1e-7, 1e-3),
+        .zero_or_range(1e-7, 1e-3),
         Variable::parameter(scalar("model.dof"), Integer, ParameterField::ModelDof,
             Start::Integer(11),
             "Model variant: 11 (seven wheels and both output shafts, section 4.3), 7 (wheels \
@@ -791,6 +787,24 @@ pub const TEMPLATES: &[Variable] =
             "Adaptive solver: integrate the film-force jumps of teeth entering and leaving \
              contact on the input-driven pairs exactly instead of resolving them with \
              substeps (false: the plain trapezoidal rule; README \"Jump correction\")"),
+        // Last, after the parameters they report on, for the same reason.
+        Variable::new(per_pair("mesh", "effective_backlash"), Real,
+            Causality::CalculatedParameter, Slot::Calculated(CalculatedField::EffectiveBacklash),
+            "Normal backlash the model uses, in m (displayed in um): mesh[i].backlash when not 0, \
+             else the transmission file's value. Readable in initialization mode (the read \
+             loads the transmission file and builds the model from the values set so far) and \
+             after")
+        .unit("m")
+        .display("um"),
+        Variable::new(per_pair("mesh", "effective_bore_clearance"), Real,
+            Causality::CalculatedParameter,
+            Slot::Calculated(CalculatedField::EffectiveBoreClearance),
+            "Bore clearance the model uses (Petrov drag), in m (displayed in um): \
+             mesh[i].bore_clearance when not 0, else the transmission file's value. Readable in \
+             initialization mode (the read loads the transmission file and builds the model \
+             from the values set so far) and after")
+        .unit("m")
+        .display("um"),
     ]
     };
 
@@ -1111,8 +1125,8 @@ impl Default for Fnv1a128 {
 
 /// The GUID of this FMU: a 128-bit FNV-1a fingerprint of every record of the table (all
 /// fields), the unit and type definitions, the log categories, the co-simulation flags, the
-/// model constants and the text of the shipped reference transaxle (which supplies start
-/// values), formatted `{xxxxxxxx-xxxx-xxxx-xxxx-xxxxxxxxxxxx}`. Deterministic: the same table
+/// model constants and the text of the shipped reference transaxle (the default
+/// `transmission_file`, compiled into the binary as its fallback), formatted `{xxxxxxxx-xxxx-xxxx-xxxx-xxxxxxxxxxxx}`. Deterministic: the same table
 /// always gives the same GUID; any change to it gives another.
 pub fn guid() -> String {
     let mut h = Fnv1a128::new();
@@ -1196,8 +1210,6 @@ fn canonical_variable(v: &Variable) -> String {
         Start::Integer(i) => format!("I{i}"),
         Start::Boolean(b) => format!("B{b}"),
         Start::String(s) => format!("S{s}"),
-        Start::Reference(ReferenceValue::Backlash) => "ref:backlash".into(),
-        Start::Reference(ReferenceValue::BoreClearance) => "ref:bore_clearance".into(),
     };
     let slot = match v.slot {
         Slot::Input(f) => format!("input:{f:?}"),
@@ -1220,6 +1232,7 @@ fn canonical_variable(v: &Variable) -> String {
         v.display_unit.unwrap_or("-").into(),
         opt_real(v.min),
         opt_real(v.max),
+        opt_real(v.min_nonzero),
         v.description.into(),
         v.declared_type.unwrap_or("-").into(),
         slot,
@@ -1247,11 +1260,20 @@ mod tests {
     fn expected_count_and_structured_names() {
         // 5 inputs; outputs 14 per pair (12 Real + impacts + regime_warning) x 7, 4 shaft
         // coordinates, 8 bearing forces, 3 scalars; parameters 1 + 2 x 7 + 8; 12 modes; the
-        // jump-correction switch (last).
-        assert_eq!(VARIABLE_COUNT, 5 + 14 * 7 + 4 + 8 + 3 + 1 + 14 + 8 + 12 + 1);
+        // jump-correction switch; the effective clearances 2 x 7 (last).
+        assert_eq!(
+            VARIABLE_COUNT,
+            5 + 14 * 7 + 4 + 8 + 3 + 1 + 14 + 8 + 12 + 1 + 14
+        );
+        let jump = by_name("solver.jump_correction").map(|v| v.value_reference);
+        assert_eq!(jump, Some(VARIABLE_COUNT as u32 - 15));
         assert_eq!(
             VARIABLES[VARIABLE_COUNT - 1].full_name(),
-            "solver.jump_correction"
+            "mesh[7].effective_bore_clearance"
+        );
+        assert_eq!(
+            by_name("mesh[1].effective_backlash").map(|v| v.causality),
+            Some(Causality::CalculatedParameter)
         );
         assert_eq!(VARIABLES[5].full_name(), "wheel[1].acceleration");
         assert_eq!(VARIABLES[11].full_name(), "wheel[7].acceleration");

@@ -11,6 +11,7 @@ import pytest
 
 from conftest import (
     TRANSMISSION_FILE,
+    Slave,
     communication_times,
     fmu_resource_files,
     full_run,
@@ -113,3 +114,53 @@ def test_resources_found_through_awkward_uri(
     )
     # (b) and it is the same file as from the plain directory
     np.testing.assert_array_equal(from_awkward, from_plain, err_msg=MODIFIED_FILE)
+
+
+def declared_start(variable):
+    """A variable's start value from the model description, as the Python type to set."""
+    text = variable.start
+    if variable.type == "Real":
+        return float(text)
+    if variable.type in ("Integer", "Enumeration"):
+        return int(text)
+    if variable.type == "Boolean":
+        assert text in ("true", "false", "1", "0"), f"{variable.name}: start {text!r}"
+        return text in ("true", "1")
+    return text
+
+
+def test_writing_every_declared_start_value_changes_nothing(
+    fmu_path, model_description, signal, tmp_path
+):
+    """A master that writes every parameter's declared start value (read from the shipped
+    modelDescription.xml) before initialisation, as many masters do, gets exactly the run of
+    one that writes none, with a transmission file other than the reference (the 3rd pair's
+    backlash × BACKLASH_FACTOR): an initial="exact" start value is the value the model has.
+    While the clearance overrides declared the reference transaxle's values as their start,
+    writing them replaced the file's."""
+    unzipdir = Path(fmpy.extract(str(fmu_path), str(tmp_path / "IdleRattle")))
+    text = modified_reference_text((unzipdir / "resources" / REFERENCE).read_text(encoding="utf-8"))
+    (unzipdir / "resources" / MODIFIED_FILE).write_text(text, encoding="utf-8")
+    parameters = [v for v in model_description.modelVariables if v.causality == "parameter"]
+    assert len(parameters) == 1 + 2 * 7 + 9
+    starts = {v.name: declared_start(v) for v in parameters}
+    starts[TRANSMISSION_FILE] = MODIFIED_FILE  # the one value this master's user chose
+    only_file = full_run(
+        model_description, unzipdir, signal, {TRANSMISSION_FILE: MODIFIED_FILE}, "file only"
+    )
+    slave = Slave(model_description, unzipdir, "every start value")
+    try:
+        slave.initialize(signal, starts)
+        every = np.vstack([slave.outputs(), slave.run(signal, 0, len(signal) - 1)])
+        np.testing.assert_array_equal(
+            every, only_file, err_msg="writing the declared start values changed the run"
+        )
+        # The file's 3rd-pair backlash is the one used, the override reads back its start, 0.
+        backlash_um = tomllib.loads(text)["pairs"][2]["backlash_um"]
+        effective, override = slave.fmu.getReal(
+            [slave.vr("mesh[3].effective_backlash"), slave.vr("mesh[3].backlash")]
+        )
+        assert effective == pytest.approx(backlash_um * 1e-6, rel=1e-12)
+        assert override == 0.0
+    finally:
+        slave.free()
