@@ -790,14 +790,12 @@ mod tests {
         *const std::ffi::c_char,
     );
 
-    /// No panic crosses the C boundary: a panic inside the body of an exported function is
-    /// caught by the shared wrapper every export uses, logged under logStatusFatal, and
-    /// returned as fmi2Fatal; the instance is then Fatal (only free is useful) and the process
-    /// lives on.
-    #[test]
-    fn a_panic_inside_an_export_is_caught_and_becomes_fatal() {
-        let functions = fmi2CallbackFunctions {
-            // SAFETY: see `count_fatal`.
+    /// Callbacks with `logger` (one fixed argument for the variadic text, see `count_fatal`)
+    /// and the environment pointer `environment`, no memory functions.
+    fn callbacks(logger: Fixed, environment: *mut std::ffi::c_void) -> fmi2CallbackFunctions {
+        fmi2CallbackFunctions {
+            // SAFETY: see `count_fatal`: the FMU passes exactly one text argument, which the
+            // sixth fixed parameter receives on the supported ABIs.
             logger: Some(unsafe {
                 std::mem::transmute::<
                     Fixed,
@@ -809,13 +807,22 @@ mod tests {
                         fmi2String,
                         ...
                     ),
-                >(count_fatal as Fixed)
+                >(logger)
             }),
             allocateMemory: None,
             freeMemory: None,
             stepFinished: None,
-            componentEnvironment: std::ptr::null_mut(),
-        };
+            componentEnvironment: environment,
+        }
+    }
+
+    /// No panic crosses the C boundary: a panic inside the body of an exported function is
+    /// caught by the shared wrapper every export uses, logged under logStatusFatal, and
+    /// returned as fmi2Fatal; the instance is then Fatal (only free is useful) and the process
+    /// lives on.
+    #[test]
+    fn a_panic_inside_an_export_is_caught_and_becomes_fatal() {
+        let functions = callbacks(count_fatal as Fixed, std::ptr::null_mut());
         let guid = std::ffi::CString::new(variables::guid()).unwrap();
         // SAFETY: valid arguments per FMI 2.0.
         let c = unsafe {
@@ -879,26 +886,10 @@ mod tests {
     #[test]
     fn a_panic_inside_instantiate_is_logged_and_gives_null() {
         let lines: Lines = std::sync::Mutex::new(Vec::new());
-        let functions = fmi2CallbackFunctions {
-            // SAFETY: see `record`.
-            logger: Some(unsafe {
-                std::mem::transmute::<
-                    Fixed,
-                    unsafe extern "C" fn(
-                        sys::fmi2ComponentEnvironment,
-                        fmi2String,
-                        fmi2Status,
-                        fmi2String,
-                        fmi2String,
-                        ...
-                    ),
-                >(record as Fixed)
-            }),
-            allocateMemory: None,
-            freeMemory: None,
-            stepFinished: None,
-            componentEnvironment: &lines as *const Lines as *mut std::ffi::c_void,
-        };
+        let functions = callbacks(
+            record as Fixed,
+            &lines as *const Lines as *mut std::ffi::c_void,
+        );
         let c = instantiate_guarded(Some(&functions), Some("instantiate-panic"), || {
             panic!("injected fault in instantiate")
         });

@@ -511,6 +511,19 @@ impl Dynamics {
         lanes::sums_body(&memo.constants, &memo.teeth, w_in, &v8, &mut memo.sums);
     }
 
+    /// The film reactions of pair `i`'s drive and coast flanks (eq. 3.25) from the current
+    /// evaluation's lanes (single-film model: the coast's is zero).
+    #[inline(always)]
+    fn flank_film_forces(&self, i: usize) -> (FilmForce, FilmForce) {
+        let films = &self.contact_memo.films;
+        let coast = if self.film.flank == FlankModel::TwoFlank {
+            films.get(2 * i + 1)
+        } else {
+            FilmForce::default()
+        };
+        (films.get(2 * i), coast)
+    }
+
     /// ∂Q/∂q and ∂Q/∂q̇ of pair `i`'s film forces (eq. 3.25–3.26, 4.8), flank friction
     /// (eq. 3.40, 3.3) and drag (eq. 3.27–3.28), added to `out`, at displacement s (s0
     /// removed), its rate ṡ and wheel speed ω_w, from the lanes of the current evaluation.
@@ -522,12 +535,7 @@ impl Dynamics {
         let full = self.variant == Variant::Full;
         let films = &self.contact_memo.films;
         let (drive, coast) = (2 * i, 2 * i + 1);
-        let fd = films.get(drive);
-        let fc = if two_flank {
-            films.get(coast)
-        } else {
-            FilmForce::default()
-        };
+        let (fd, fc) = self.flank_film_forces(i);
         let c = g.gap_factor;
         let r_w = g.wheel_pitch_radius;
         let r_p = g.pinion_pitch_radius;
@@ -802,12 +810,7 @@ impl Dynamics {
             let w_w = v[i];
             let films = &self.contact_memo.films;
             let (drive, coast) = (2 * i, 2 * i + 1);
-            let fd = films.get(drive);
-            let fc = if two_flank {
-                films.get(coast)
-            } else {
-                FilmForce::default()
-            };
+            let (fd, fc) = self.flank_film_forces(i);
             // Transverse film force, eq. 3.26 (both flanks), and its generalized force W_t ∂s/∂q.
             let c = g.gap_factor;
             let f_t = c * (fd.force - fc.force);
@@ -871,13 +874,7 @@ impl Dynamics {
                 self.diagnostics.mesh[i] = MeshState::default();
                 continue;
             }
-            let films = &self.contact_memo.films;
-            let fd = films.get(2 * i);
-            let fc = if two_flank {
-                films.get(2 * i + 1)
-            } else {
-                FilmForce::default()
-            };
+            let (fd, fc) = self.flank_film_forces(i);
             let (fr, film_torque, friction_torque, drag_torque) = mapped[i];
             self.diagnostics.mesh[i] = MeshState {
                 drive_film: film[2 * i],
