@@ -153,9 +153,8 @@ pub struct Dynamics {
     mass: Vector,
     active: [bool; N],
     weights: Vector,
-    /// Quantities of the last evaluation (after an evaluation that returned a
-    /// [`Rejection`], the entries of the pairs before the rejected one are already those of
-    /// that evaluation).
+    /// Quantities of the last evaluation that returned `Ok` (an evaluation that returns a
+    /// [`Rejection`] does so before it writes any of them).
     pub diagnostics: Diagnostics,
     /// The contact sets of the last evaluation of each pair (see [`ContactMemo`]).
     contact_memo: ContactMemo,
@@ -748,7 +747,8 @@ impl Dynamics {
             out.d_force_dv = Matrix::zeros();
         }
         // Generalized forces by origin and the input reaction, accumulated here and stored in
-        // `self.diagnostics` at the end (the per-mesh entries are written in place).
+        // `self.diagnostics` at the end (the per-mesh entries in a loop of their own after the
+        // force loop).
         let mut split = ForceSplit::default();
         let two_flank = self.film.flank == FlankModel::TwoFlank;
         let full = self.variant == Variant::Full;
