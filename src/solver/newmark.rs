@@ -468,14 +468,18 @@ fn adaptive_steps<S: System>(
 /// mutably for evaluations).
 struct Model {
     mass: Vector,
+    /// 1 / M_ii (for the jump shares, which multiply by it).
+    inverse_mass: [f64; N],
     active: [bool; N],
     weights: Vector,
 }
 
 impl Model {
     fn of<S: System>(sys: &S) -> Self {
+        let mass = *sys.mass();
         Self {
-            mass: *sys.mass(),
+            mass,
+            inverse_mass: std::array::from_fn(|i| 1.0 / mass[i]),
             active: *sys.active(),
             weights: *sys.error_weights(),
         }
@@ -835,33 +839,44 @@ fn trapezoidal_step<S: System>(
             jump_change = jump_shares(model, jumps, h, &mut jump_q, &mut jump_v, jump);
         }
         // Newton correction (β h² S) Δa = −R, R = M a − Q(t+h, q, v); held rows: 0.
+        // (Branch-free over the coordinates, held ones selected away, so that the loops
+        // vectorise.)
         let mut correction = Vector::zeros();
         for i in 0..N {
-            if model.active[i] {
-                correction[i] = eval.force[i] - model.mass[i] * a[i];
-            }
+            let r = eval.force[i] - model.mass[i] * a[i];
+            correction[i] = if model.active[i] { r } else { 0.0 };
         }
         lu.solve(&mut correction);
         // a += Δa, the weighted max norms of Δa and of the evaluated q (NaN if any term is
-        // NaN), and q, v of the new a.
+        // NaN), and q, v of the new a (held coordinates: a, q, v as they are).
         let (mut correction_norm, mut q_norm) = (0.0_f64, 0.0_f64);
         let (mut correction_nan, mut q_nan) = (false, false);
         for i in 0..N {
-            if model.active[i] {
-                a[i] += correction[i];
-                let ec = model.weights[i] * correction[i].abs();
-                correction_nan |= ec.is_nan();
-                correction_norm = larger(correction_norm, ec);
-                let eq = model.weights[i] * q[i].abs();
-                q_nan |= eq.is_nan();
-                q_norm = larger(q_norm, eq);
-                q[i] = q_tilde[i] + beta_h2 * a[i];
-                v[i] = v_tilde[i] + gamma_h * a[i];
-                if jumping {
-                    q[i] += jump_q[i];
-                    v[i] += jump_v[i];
-                }
+            let active = model.active[i];
+            let a_new = a[i] + correction[i];
+            let ec = if active {
+                model.weights[i] * correction[i].abs()
+            } else {
+                0.0
+            };
+            correction_nan |= ec.is_nan();
+            correction_norm = larger(correction_norm, ec);
+            let eq = if active {
+                model.weights[i] * q[i].abs()
+            } else {
+                0.0
+            };
+            q_nan |= eq.is_nan();
+            q_norm = larger(q_norm, eq);
+            let mut q_new = q_tilde[i] + beta_h2 * a_new;
+            let mut v_new = v_tilde[i] + gamma_h * a_new;
+            if jumping {
+                q_new += jump_q[i];
+                v_new += jump_v[i];
             }
+            a[i] = if active { a_new } else { a[i] };
+            q[i] = if active { q_new } else { q[i] };
+            v[i] = if active { v_new } else { v[i] };
         }
         // Size of the correction as a displacement, Δq = β h² Δa, in the weighted metric
         // (with jumps: plus the change of their share in q, an upper bound).
@@ -918,28 +933,46 @@ fn jump_shares(
     jump: &mut Vector,
 ) -> f64 {
     let count = jumps.count.min(jumps.after.len());
+    // The sums over the jumps, jump by jump across the coordinates (each coordinate's sum in
+    // the order of the jumps).
+    let (mut in_q, mut in_v, mut total) = ([0.0; N], [0.0; N], [0.0; N]);
+    for k in 0..count {
+        let theta = jumps.after[k];
+        let share_q = 0.5 * theta * theta - TRAPEZOIDAL_BETA;
+        let share_v = theta - GAMMA;
+        let force = &jumps.force[k];
+        for i in 0..N {
+            let f = force[i];
+            in_q[i] += share_q * f;
+            in_v[i] += share_v * f;
+            total[i] += f;
+        }
+    }
+    // Held coordinates keep their shares (0) and add nothing to the change.
     let mut change = 0.0_f64;
     let mut nan = false;
     for i in 0..N {
-        if !model.active[i] {
-            continue;
-        }
-        let (mut in_q, mut in_v, mut total) = (0.0, 0.0, 0.0);
-        for k in 0..count {
-            let theta = jumps.after[k];
-            let f = jumps.force[k][i];
-            in_q += (0.5 * theta * theta - TRAPEZOIDAL_BETA) * f;
-            in_v += (theta - GAMMA) * f;
-            total += f;
-        }
-        let inverse_mass = 1.0 / model.mass[i];
-        let q_share = h * h * in_q * inverse_mass;
-        let d = model.weights[i] * (q_share - jump_q[i]).abs();
+        let active = model.active[i];
+        let inverse_mass = model.inverse_mass[i];
+        let q_share = h * h * in_q[i] * inverse_mass;
+        let d = if active {
+            model.weights[i] * (q_share - jump_q[i]).abs()
+        } else {
+            0.0
+        };
         nan |= d.is_nan();
         change = larger(change, d);
-        jump_q[i] = q_share;
-        jump_v[i] = h * in_v * inverse_mass;
-        jump[i] = total * inverse_mass;
+        jump_q[i] = if active { q_share } else { jump_q[i] };
+        jump_v[i] = if active {
+            h * in_v[i] * inverse_mass
+        } else {
+            jump_v[i]
+        };
+        jump[i] = if active {
+            total[i] * inverse_mass
+        } else {
+            jump[i]
+        };
     }
     if nan {
         f64::NAN
