@@ -471,6 +471,9 @@ pub struct Simulation {
     /// The input angle exactly as the caller gave it at the last `initialize` or `advance`
     /// (to recognise an angle nobody drives; state: serialized).
     last_input_angle: f64,
+    /// Production mode's factorised iteration matrix, kept from one `advance` to the next
+    /// (state: serialized, so that a restored state continues bit for bit).
+    iteration_matrix: newmark::IterationMatrix,
     /// Work buffers of the integrator and the stepper, kept so that `advance` does not zero
     /// them at every call (scratch, not state: nothing in them outlives a call).
     workspace: Workspace,
@@ -610,6 +613,7 @@ impl Simulation {
             warnings: Vec::new(),
             input_check: InputCheck::default(),
             last_input_angle: 0.0,
+            iteration_matrix: newmark::IterationMatrix::default(),
             workspace: Workspace::default(),
             config,
         })
@@ -776,6 +780,7 @@ impl Simulation {
             scratch: &mut self.workspace.scratch,
         };
         self.state = newmark::initial_state(&mut stepper, start_time, q, v)?;
+        self.iteration_matrix.clear();
         let p0 = EnergyLedger::powers(&self.dynamics.diagnostics, &self.state.v);
         self.tracker.energy.last_power = p0;
         self.initialized = true;
@@ -892,6 +897,7 @@ impl Simulation {
                 },
                 &mut self.stats,
                 &mut self.workspace.solver,
+                &mut self.iteration_matrix,
             ),
         };
         // After a failure the last evaluation may be of a refused trial: evaluate at the state.
@@ -986,6 +992,9 @@ impl Simulation {
             w.f(*x);
         }
         w.f(self.state.h_next);
+        let (matrix_floats, matrix_ints) = self.iteration_matrix.to_words();
+        matrix_floats.into_iter().for_each(|x| w.f(x));
+        matrix_ints.into_iter().for_each(|n| w.u(n));
         let pm = self.dynamics.pinion;
         for x in [
             pm.t0,
@@ -1060,6 +1069,12 @@ impl Simulation {
             st.a[i] = r.f();
         }
         st.h_next = r.f();
+        let mut matrix_floats = [0.0; N * N];
+        let mut matrix_ints = [0; N + 1];
+        matrix_floats.iter_mut().for_each(|x| *x = r.f());
+        matrix_ints.iter_mut().for_each(|n| *n = r.u());
+        let iteration_matrix = newmark::IterationMatrix::from_words(&matrix_floats, &matrix_ints)
+            .map_err(|e| Error::State(format!("serialized model state: {e}")))?;
         let pm = PinionMotion {
             t0: r.f(),
             angle: r.f(),
@@ -1111,6 +1126,7 @@ impl Simulation {
         }
         // All values read: commit.
         self.state = st;
+        self.iteration_matrix = iteration_matrix;
         self.dynamics.pinion = pm;
         self.dynamics.viscosity = viscosity;
         self.temperature = temperature;

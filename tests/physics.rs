@@ -283,28 +283,40 @@ fn production_mode_matches_thesis_mode() {
 /// fooled at the second iterate of jump steps did that here: tolerance 2e-9 m with `max_step`
 /// 1e-4 s, reverse wheel +1.7–2.0 % RMS and 20 100 instead of 17 500 substeps per second.
 /// Against production at 1e-11 m without the jump correction, every wheel's RMS acceleration
-/// over 0.7–1.2 s must stay within 1 % (at most 0.44 % with the current code).
+/// over 0.7–1.2 s must stay within 1 %, at tolerances 1.5, 2, 2.5 and 3e-9 m (at most 0.69 %
+/// with the current code, the reverse wheel within 0.12 %). Session 8 kept the iteration
+/// matrix between calls: with the Newton test unchanged the reverse wheel was +0.57, +1.55,
+/// +2.65 and +3.93 % off at these four, which is why the first two iterates of a kept matrix
+/// stop at 0.7 % of the tolerance (`KEPT_MATRIX_STOP_FRACTION`). Not every loose tolerance
+/// escapes: at 2.2e-9 m the reverse wheel is +1.6 % off with that rule and was +2.2 % with the
+/// matrix built at every call (docs/performance.md, "Session 8").
 #[test]
 fn loose_settings_stay_on_the_converged_motion() {
     let mut reference = Config::reference().unwrap();
     reference.solver.tolerance = 1e-11;
     reference.solver.jump_correction = false;
     let reference = rms_and_min(reference, 0.7, 0.5, 1e-4);
-    let mut loose = Config::reference().unwrap();
-    loose.solver.tolerance = 2e-9;
-    loose.solver.max_step = 1e-4;
-    let loose = rms_and_min(loose, 0.7, 0.5, 1e-4);
-    let deviations: Vec<String> = (0..PAIRS)
-        .map(|i| format!("{:+.2}", 100.0 * (loose.0[i] / reference.0[i] - 1.0)))
-        .collect();
-    eprintln!("RMS deviations, %: {}", deviations.join(" "));
-    for i in 0..PAIRS {
-        let d_rms = loose.0[i] / reference.0[i] - 1.0;
-        assert!(
-            d_rms.abs() < 0.01,
-            "pair {i}: RMS acceleration {:+.2} % from the converged motion",
-            100.0 * d_rms
+    for tolerance in [1.5e-9, 2e-9, 2.5e-9, 3e-9] {
+        let mut loose = Config::reference().unwrap();
+        loose.solver.tolerance = tolerance;
+        loose.solver.max_step = 1e-4;
+        let loose = rms_and_min(loose, 0.7, 0.5, 1e-4);
+        let deviations: Vec<String> = (0..PAIRS)
+            .map(|i| format!("{:+.2}", 100.0 * (loose.0[i] / reference.0[i] - 1.0)))
+            .collect();
+        eprintln!(
+            "tolerance {tolerance:e} m: RMS deviations, %: {}",
+            deviations.join(" ")
         );
+        for i in 0..PAIRS {
+            let d_rms = loose.0[i] / reference.0[i] - 1.0;
+            assert!(
+                d_rms.abs() < 0.01,
+                "tolerance {tolerance:e} m, pair {i}: RMS acceleration {:+.2} % from the \
+                 converged motion",
+                100.0 * d_rms
+            );
+        }
     }
 }
 

@@ -244,3 +244,26 @@ fn an_angle_nobody_drives_is_integrated_from_the_speed() {
         );
     }
 }
+
+/// `initialize` starts afresh: a simulation that has run (and so keeps production mode's
+/// iteration matrix from its last step) and is initialised again gives the bits of a new one.
+#[test]
+fn initialize_again_gives_the_bits_of_a_new_simulation() {
+    let x = IdleExcitation::thesis_case_1();
+    let run = |sim: &mut Simulation| -> Vec<u8> {
+        sim.initialize(0.0, &x.at(0.0)).unwrap();
+        for k in 0..40 {
+            sim.advance((k + 1) as f64 * 1e-4, &x.at(k as f64 * 1e-4))
+                .unwrap();
+        }
+        sim.serialize_state()
+    };
+    let mut fresh = Simulation::new(Config::reference().unwrap()).unwrap();
+    let expected = run(&mut fresh);
+    let (mut used, _) = started();
+    for k in 10..300 {
+        used.advance((k + 1) as f64 * 1e-4, &x.at(k as f64 * 1e-4))
+            .unwrap();
+    }
+    assert!(run(&mut used) == expected, "re-initialised state differs");
+}

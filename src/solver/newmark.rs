@@ -37,9 +37,19 @@ pub const TRAPEZOIDAL_BETA: f64 = 0.25;
 /// Newton stops when the (predicted) remaining displacement correction is below this fraction
 /// of the local error tolerance, in the weighted metric.
 const NEWTON_TOLERANCE_FRACTION: f64 = 0.01;
+/// With an iteration matrix built before the trial (kept from earlier trials or calls), the
+/// first two iterates stop only below this fraction of the Newton tolerance: their
+/// contraction-rate estimate is less reliable with a matrix from another state. Without it
+/// the matrix kept between calls pushed the reverse wheel into the spurious rattle of
+/// `tests/physics.rs::loose_settings_stay_on_the_converged_motion` at 5 of 6 loose
+/// tolerances; at 0.7 as often as the matrix built afresh at every call (docs/performance.md,
+/// "Session 8").
+const KEPT_MATRIX_STOP_FRACTION: f64 = 0.7;
 /// Modified Newton refreshes the Jacobian and refactors when the observed contraction rate of
-/// the corrections exceeds this.
-const NEWTON_SLOW_RATE: f64 = 0.3;
+/// the corrections exceeds this (0.2 with the matrix kept between calls: at 0.3 the older
+/// matrices cost more iterations than their factorisations save, at 0.1 the reverse;
+/// docs/performance.md, "Session 8").
+const NEWTON_SLOW_RATE: f64 = 0.2;
 /// Safety factor of the step-size controller.
 const STEP_SAFETY: f64 = 0.9;
 /// Bounds of the step-size ratio h_new / h after an accepted or error-rejected step.
@@ -242,10 +252,11 @@ fn thesis_steps<S: System>(
 /// applied as β h² S with the acceleration as unknown), starting from the predictor a = a_n.
 /// The factorised matrix is kept from trial to trial (it was built for an earlier h and
 /// state: modified Newton only needs it to be close) and rebuilt from a fresh Jacobian when
-/// the corrections contract slower than 0.3, after a Newton failure, and at the first trial of
-/// the call (keeping it between calls was measured: Newton then needs more iterations and
-/// the total is no faster); the iteration has converged when the predicted remaining
-/// displacement correction is below 1 % of the tolerance (weighted metric). The
+/// the corrections contract slower than 0.2, after a Newton failure, and when there is none:
+/// here at the first trial of the call; [`advance_adaptive_in`] keeps it from call to call in
+/// the caller's [`IterationMatrix`]. The iteration has converged when the predicted remaining
+/// displacement correction is below 1 % of the tolerance (weighted metric; 0.7 % at the first
+/// two iterates of a trial that did not build its matrix). The
 /// Zienkiewicz–Xie local
 /// error estimate e = (β − ⅙) h² (a_{n+1} − a_n) (weighted max norm) accepts the step if
 /// ‖e‖ ≤ tol; the next step is h · clamp(0.9 (tol/‖e‖)^{1/3}, 0.2, 2) (no growth right after
@@ -285,7 +296,105 @@ pub fn advance_adaptive<S: System>(
         set,
         stats,
         &mut AdaptiveWorkspace::default(),
+        &mut IterationMatrix::default(),
     )
+}
+
+/// The factorised iteration matrix of [`advance_adaptive`], kept from one call of
+/// [`advance_adaptive_in`] to the next. It is solver state, like [`NewmarkState::h_next`]: the
+/// next call's result depends on it (through the Newton iterates, within the Newton
+/// tolerance), so a caller that saves and restores `NewmarkState` to replay a run bit for bit
+/// saves this with it ([`IterationMatrix::to_words`]). Empty by default: the first trial
+/// builds it.
+///
+/// Kept between calls because at 1e-4 s communication steps (two substeps per call) building
+/// it afresh at every call cost 0.50 Jacobians and factorisations per substep; kept, 0.12,
+/// for 0.3 more evaluations per substep: 7 % fewer instructions (docs/performance.md,
+/// "Session 8").
+#[derive(Debug, Clone, Default)]
+pub struct IterationMatrix {
+    lu: Option<DenseLu>,
+}
+
+impl IterationMatrix {
+    /// Forget the matrix (the next trial builds one).
+    pub fn clear(&mut self) {
+        self.lu = None;
+    }
+
+    /// Whether a factorised matrix is kept.
+    pub fn is_kept(&self) -> bool {
+        self.lu.is_some()
+    }
+
+    /// The matrix as plain words: the LU factors by column (`floats[N j + i]`, 0 when none is
+    /// kept) and `[kept (0 or 1), permutation…]`.
+    pub fn to_words(&self) -> ([f64; N * N], [u64; N + 1]) {
+        let mut floats = [0.0; N * N];
+        let mut ints = [0; N + 1];
+        if let Some(lu) = &self.lu {
+            for (j, column) in lu.columns.iter().enumerate() {
+                floats[N * j..N * (j + 1)].copy_from_slice(column);
+            }
+            ints[0] = 1;
+            for (x, &p) in ints[1..].iter_mut().zip(&lu.permutation) {
+                *x = p as u64;
+            }
+        }
+        (floats, ints)
+    }
+
+    /// The inverse of [`IterationMatrix::to_words`] (the same bits: 1/U_jj is recomputed as
+    /// the factorisation computed it). Fails, naming the word and the rule, on a flag other
+    /// than 0 or 1, a permutation that is not one of 0 … N − 1, or non-finite factors or a zero
+    /// pivot.
+    pub fn from_words(floats: &[f64; N * N], ints: &[u64; N + 1]) -> Result<Self, String> {
+        match ints[0] {
+            0 => return Ok(Self::default()),
+            1 => {}
+            flag => {
+                return Err(format!(
+                    "iteration matrix flag = {flag}: must be 0 (none kept) or 1 (kept)"
+                ))
+            }
+        }
+        let mut permutation = [0usize; N];
+        let mut seen = [false; N];
+        for (k, (p, &x)) in permutation.iter_mut().zip(&ints[1..]).enumerate() {
+            let index = usize::try_from(x).ok().filter(|&i| i < N && !seen[i]);
+            let Some(i) = index else {
+                return Err(format!(
+                    "iteration matrix permutation[{k}] = {x}: must be one of 0 … {} not used before",
+                    N - 1
+                ));
+            };
+            seen[i] = true;
+            *p = i;
+        }
+        let mut columns = [[0.0; N]; N];
+        for (j, column) in columns.iter_mut().enumerate() {
+            column.copy_from_slice(&floats[N * j..N * (j + 1)]);
+            if let Some(i) = column.iter().position(|x| !x.is_finite()) {
+                return Err(format!(
+                    "iteration matrix factor ({i}, {j}) = {}: must be finite",
+                    column[i]
+                ));
+            }
+            if column[j] == 0.0 {
+                return Err(format!(
+                    "iteration matrix pivot ({j}, {j}) = 0: must be non-zero"
+                ));
+            }
+        }
+        let inverse_diagonal = std::array::from_fn(|j| 1.0 / columns[j][j]);
+        Ok(Self {
+            lu: Some(DenseLu {
+                columns,
+                inverse_diagonal,
+                permutation,
+            }),
+        })
+    }
 }
 
 /// The work buffers of [`advance_adaptive`] (the force evaluation, the trial state, the jumps
@@ -299,7 +408,9 @@ pub struct AdaptiveWorkspace {
     jumps: Jumps,
 }
 
-/// [`advance_adaptive`] with the caller's work buffers.
+/// [`advance_adaptive`] with the caller's work buffers, and the iteration matrix kept from
+/// the caller's previous call in `matrix` (empty: built at the first trial), left there for
+/// the next.
 pub fn advance_adaptive_in<S: System>(
     sys: &mut S,
     st: &mut NewmarkState,
@@ -307,12 +418,14 @@ pub fn advance_adaptive_in<S: System>(
     set: &AdaptiveSettings,
     stats: &mut StepStats,
     work: &mut AdaptiveWorkspace,
+    matrix: &mut IterationMatrix,
 ) -> Result<(), SolverError> {
-    advance_adaptive_with(sys, st, t_end, set, stats, true, work)
+    advance_adaptive_with(sys, st, t_end, set, stats, true, work, matrix)
 }
 
-/// [`advance_adaptive`], on the AVX2 copy of the substep loop when `allow_avx2` and the CPU
-/// has it (`false`: the portable copy, for the test that both give the same bits).
+/// [`advance_adaptive_in`], on the AVX2 copy of the substep loop when `allow_avx2` and the
+/// CPU has it (`false`: the portable copy, for the test that both give the same bits).
+#[allow(clippy::too_many_arguments)]
 fn advance_adaptive_with<S: System>(
     sys: &mut S,
     st: &mut NewmarkState,
@@ -321,18 +434,17 @@ fn advance_adaptive_with<S: System>(
     stats: &mut StepStats,
     allow_avx2: bool,
     work: &mut AdaptiveWorkspace,
+    matrix: &mut IterationMatrix,
 ) -> Result<(), SolverError> {
-    let mut factorization = None;
+    let factorization = &mut matrix.lu;
     #[cfg(target_arch = "x86_64")]
     if allow_avx2 && std::arch::is_x86_feature_detected!("avx2") {
         // SAFETY: the CPU supports AVX2 (checked at run time just above).
-        return unsafe {
-            adaptive_steps_avx2(sys, st, t_end, set, stats, &mut factorization, work)
-        };
+        return unsafe { adaptive_steps_avx2(sys, st, t_end, set, stats, factorization, work) };
     }
     #[cfg(not(target_arch = "x86_64"))]
     let _ = allow_avx2;
-    adaptive_steps(sys, st, t_end, set, stats, &mut factorization, work)
+    adaptive_steps(sys, st, t_end, set, stats, factorization, work)
 }
 
 /// [`adaptive_steps`] compiled with AVX2 (no FMA: the same bits as the portable copy).
@@ -819,6 +931,8 @@ fn trapezoidal_step<S: System>(
     // The iteration matrix of an earlier trial (another h, another state) is kept while the
     // corrections contract fast; it is rebuilt from a fresh Jacobian when they do not.
     let mut refresh = factorization.is_none();
+    // Whether this trial built the matrix it iterates with (else the stricter early stop).
+    let mut built_here = false;
     let mut previous_norm = f64::INFINITY;
     for iteration in 0..set.max_newton {
         let fresh = refresh;
@@ -903,7 +1017,13 @@ fn trapezoidal_step<S: System>(
         } else {
             norm
         };
-        if remaining <= newton_tolerance.max(floor) {
+        built_here |= fresh;
+        let stop = if built_here || iteration >= 2 {
+            newton_tolerance
+        } else {
+            KEPT_MATRIX_STOP_FRACTION * newton_tolerance
+        };
+        if remaining <= stop.max(floor) {
             return Ok(());
         }
         if iteration > 0 && rate >= 1.0 && fresh {
@@ -1336,11 +1456,22 @@ mod tests {
             let mut st = initial_state(&mut sys, 0.0, q0, Vector::zeros()).unwrap();
             let mut stats = StepStats::default();
             let mut kept = poisoned();
+            // The iteration matrix is state, not scratch: kept across the calls in both runs.
+            let mut matrix = IterationMatrix::default();
             for k in 0..40 {
                 let t_end = (k + 1) as f64 * 1e-4;
                 let mut fresh = AdaptiveWorkspace::default();
                 let work = if poison { &mut kept } else { &mut fresh };
-                advance_adaptive_in(&mut sys, &mut st, t_end, &adaptive, &mut stats, work).unwrap();
+                advance_adaptive_in(
+                    &mut sys,
+                    &mut st,
+                    t_end,
+                    &adaptive,
+                    &mut stats,
+                    work,
+                    &mut matrix,
+                )
+                .unwrap();
                 // Refilled with NaN for the next call.
                 kept = poisoned();
             }
@@ -1355,6 +1486,75 @@ mod tests {
             ca.rejected > 0 && ja > 20,
             "rejections and jumps exercised: {ca:?}, {ja}"
         );
+    }
+
+    /// The iteration matrix kept between calls, saved as words and restored, continues bit for
+    /// bit; restoring the state without it does not (so the round trip is what carries it).
+    #[test]
+    fn the_kept_iteration_matrix_round_trips_through_words() {
+        let adaptive = oscillator_settings();
+        let calls = |sys: &mut Oscillators,
+                     st: &mut NewmarkState,
+                     matrix: &mut IterationMatrix,
+                     stats: &mut StepStats,
+                     from: usize| {
+            for k in from..from + 20 {
+                let t_end = (k + 1) as f64 * 1e-4;
+                let mut work = AdaptiveWorkspace::default();
+                advance_adaptive_in(sys, st, t_end, &adaptive, stats, &mut work, matrix).unwrap();
+            }
+        };
+        let mut sys = Oscillators::new();
+        let mut q0 = Vector::from_fn(|i, _| 1e-5 * (i as f64 - 4.0));
+        q0[9] = 0.0;
+        let mut st = initial_state(&mut sys, 0.0, q0, Vector::zeros()).unwrap();
+        let mut matrix = IterationMatrix::default();
+        let mut stats = StepStats::default();
+        calls(&mut sys, &mut st, &mut matrix, &mut stats, 0);
+        assert!(matrix.is_kept());
+        let (saved_state, saved_sys) = (st, sys.pending);
+        let (floats, ints) = matrix.to_words();
+        // Continued as it is.
+        let mut continued = StepStats::default();
+        calls(&mut sys, &mut st, &mut matrix, &mut continued, 20);
+        // Restored from the words.
+        let restore = |with_matrix: bool| {
+            let mut sys = Oscillators::new();
+            sys.pending = saved_sys;
+            let mut st = saved_state;
+            let mut matrix = if with_matrix {
+                IterationMatrix::from_words(&floats, &ints).unwrap()
+            } else {
+                IterationMatrix::default()
+            };
+            let mut stats = StepStats::default();
+            calls(&mut sys, &mut st, &mut matrix, &mut stats, 20);
+            (st, stats)
+        };
+        let (restored, restored_stats) = restore(true);
+        assert_eq!(state_bits(&restored), state_bits(&st));
+        assert_eq!(restored_stats, continued);
+        let (_, without_stats) = restore(false);
+        assert_ne!(without_stats, continued, "the kept matrix changes the work");
+        // An empty matrix round trips as empty; malformed words are refused with the rule.
+        let (f0, i0) = IterationMatrix::default().to_words();
+        assert!(!IterationMatrix::from_words(&f0, &i0).unwrap().is_kept());
+        let mut bad = ints;
+        bad[0] = 2;
+        let e = IterationMatrix::from_words(&floats, &bad).unwrap_err();
+        assert!(e.contains("flag = 2"), "{e}");
+        let mut bad = ints;
+        bad[2] = bad[1];
+        let e = IterationMatrix::from_words(&floats, &bad).unwrap_err();
+        assert!(e.contains("permutation[1]"), "{e}");
+        let mut bad = floats;
+        bad[N + 3] = f64::NAN;
+        let e = IterationMatrix::from_words(&bad, &ints).unwrap_err();
+        assert!(e.contains("(3, 1)") && e.contains("finite"), "{e}");
+        let mut bad = floats;
+        bad[N * 4 + 4] = 0.0;
+        let e = IterationMatrix::from_words(&bad, &ints).unwrap_err();
+        assert!(e.contains("pivot (4, 4)"), "{e}");
     }
 
     /// The AVX2 copies of the substep loops (selected at run time) give the bits of the
@@ -1374,6 +1574,7 @@ mod tests {
             q0[9] = 0.0;
             let mut st = initial_state(&mut sys, 0.0, q0, Vector::zeros()).unwrap();
             let mut stats = StepStats::default();
+            let mut matrix = IterationMatrix::default();
             for k in 0..40 {
                 let t_end = (k + 1) as f64 * 1e-4;
                 if production {
@@ -1385,6 +1586,7 @@ mod tests {
                         &mut stats,
                         allow_avx2,
                         &mut AdaptiveWorkspace::default(),
+                        &mut matrix,
                     )
                     .unwrap();
                 } else {
