@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Memory check of the FMU's shared library as a C master uses it (issue 6): a small C driver
-# (written out and compiled with gcc below) dlopens the .so and runs CYCLES cycles of
+# (written out and compiled with gcc below) dlopens the .so that is in the FMU (valgrind; the
+# --asan mode builds a library of its own) and runs CYCLES cycles of
 # instantiate / setup / initialise / step / free, with the error paths mixed in (every 10
 # cycles: a malformed transmission file failing initialisation, an input-angle jump ending in
 # fmi2Discard and a roll-back through a saved FMU state, a serialise/deserialise round trip,
@@ -280,9 +281,13 @@ if [[ "${mode}" == "valgrind" ]]; then
         echo "memcheck.sh: valgrind not found: install it with SETUP_VALGRIND=1 bash scripts/setup.sh" >&2
         exit 1
     fi
-    echo "memcheck.sh: building the release library"
-    cargo build --release --lib
-    lib="${TARGET_DIR}/release/libidle_rattle.so"
+    # The binary that ships: fmu-build builds and packages it (for glibc 2.17 when
+    # cargo-zigbuild is installed; IDLE_RATTLE_GLIBC chooses) and says where its copy is.
+    echo "memcheck.sh: building and packaging the FMU (cargo run --release -p fmu-build)"
+    cargo run --release -p fmu-build
+    lib="$(cargo run -q --release -p fmu-build -- --print-library-path)"
+    [[ -f "${lib}" ]] || { echo "memcheck.sh: fmu-build wrote no ${lib}" >&2; exit 1; }
+    echo "memcheck.sh: checking ${lib} (the FMU's binary)"
     gcc -std=c11 -D_GNU_SOURCE -O1 -g -Wall -Wextra -o "${WORK}/driver" "${WORK}/driver.c" -ldl -lm
     echo "memcheck.sh: valgrind memcheck over ${cycles} cycles"
     status=0

@@ -3,8 +3,9 @@
 #   1. system packages (only the missing ones; apt-get update first),
 #   2. the Python virtual environment .venv with the pinned requirements.txt, their
 #      dependencies pinned by constraints.txt (pip runs only when either file or the Python
-#      version changed),
-#   3. the FMU: `cargo run --release -p fmu-build` -> target/fmu/IdleRattle.fmu.
+#      version changed); among them zig and cargo-zigbuild, which fmu-build finds in .venv/bin,
+#   3. the FMU: `cargo run --release -p fmu-build` -> target/fmu/IdleRattle.fmu, its binary
+#      linked against glibc 2.17 (cargo zigbuild).
 # Idempotent, and quick when everything is in place.
 #
 # Use:  bash scripts/setup.sh         (prints where the venv python and the FMU are)

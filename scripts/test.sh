@@ -50,7 +50,7 @@ run_check fmt cargo fmt --all -- --check
 if [[ "${SKIP_CLIPPY:-0}" == "1" ]]; then
     results+=("clippy=skipped")
 else
-    run_check clippy cargo clippy --all-targets -- -D warnings
+    run_check clippy cargo clippy --workspace --all-targets -- -D warnings
 fi
 run_check cargo-test cargo test --release --workspace --no-fail-fast
 # shellcheck disable=SC2086  # PYTEST_ARGS is deliberately word-split

@@ -2,11 +2,9 @@
 //! functions directly (as a master would through the shared library), with a C-ABI logger
 //! callback that records every message.
 //!
-//! Run: `cargo test --test fmi_abi` (the export-table test needs the release library:
-//! `cargo run --release -p fmu-build` first).
+//! Run: `cargo test --test fmi_abi`.
 
 use std::ffi::{c_void, CStr, CString};
-use std::path::{Path, PathBuf};
 use std::ptr::{null, null_mut};
 
 use idle_rattle::fmi2::ffi::*;
@@ -266,42 +264,16 @@ const STANDARD_FUNCTIONS: [&str; 34] = [
     "fmi2GetStringStatus",
 ];
 
+/// The library's list of exported functions is the standard's. That the packaged binary
+/// exports exactly this list is checked on the binary that is in the FMU, by
+/// `fmu-build/tests/packaged_fmu.rs` (and by fmu-build when it packages).
 #[test]
-fn export_table_is_exactly_the_fmi2_functions() {
+fn export_list_is_exactly_the_fmi2_functions() {
     let mut listed: Vec<&str> = EXPORTED_FUNCTIONS.to_vec();
     let mut standard: Vec<&str> = STANDARD_FUNCTIONS.to_vec();
     listed.sort();
     standard.sort();
     assert_eq!(listed, standard, "library list differs from the standard's");
-
-    let target = std::env::var_os("CARGO_TARGET_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("target"));
-    let library = target.join("release").join("libidle_rattle.so");
-    assert!(
-        library.is_file(),
-        "{} is missing: run `cargo run --release -p fmu-build` first",
-        library.display()
-    );
-    let output = match std::process::Command::new("nm")
-        .args(["-D", "--defined-only"])
-        .arg(&library)
-        .output()
-    {
-        Ok(o) => o,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-            eprintln!("SKIPPED: `nm` is not installed, export table not checked");
-            return;
-        }
-        Err(e) => panic!("nm: {e}"),
-    };
-    assert!(output.status.success(), "nm failed");
-    let mut exported: Vec<String> = String::from_utf8_lossy(&output.stdout)
-        .lines()
-        .filter_map(|l| l.split_whitespace().last().map(str::to_string))
-        .collect();
-    exported.sort();
-    assert_eq!(exported, standard, "export table of {}", library.display());
 }
 
 #[test]

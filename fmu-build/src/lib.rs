@@ -61,9 +61,241 @@ pub fn committed_model_description_path() -> PathBuf {
         .join("modelDescription.xml")
 }
 
-/// The release cdylib cargo builds.
-pub fn release_library_path() -> PathBuf {
-    target_dir().join("release").join("libidle_rattle.so")
+/// The glibc a build of the cdylib links against.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum GlibcTarget {
+    /// `cargo build`: the glibc of the building machine (2.36 on Debian 12, whose symbols
+    /// make the binary need 2.34).
+    Native,
+    /// `cargo zigbuild --target x86_64-unknown-linux-gnu.2.17`: zig's glibc 2.17 stubs, so
+    /// the binary loads on RHEL 7/8, Ubuntu 20.04 and newer.
+    Glibc217,
+}
+
+/// The newest glibc the portable build may need.
+pub const PORTABLE_GLIBC: GlibcVersion = GlibcVersion(2, 17, 0);
+
+/// The target triple cargo-zigbuild is given for the portable build (the `.2.17` suffix is
+/// cargo-zigbuild's: cargo itself sees `x86_64-unknown-linux-gnu`).
+pub const ZIGBUILD_TARGET: &str = "x86_64-unknown-linux-gnu.2.17";
+
+/// The directory under `target/` that cargo writes the portable build into.
+pub const ZIGBUILD_TARGET_TRIPLE: &str = "x86_64-unknown-linux-gnu";
+
+/// Environment variable with the same meaning as `--glibc`.
+pub const GLIBC_ENV: &str = "IDLE_RATTLE_GLIBC";
+
+impl GlibcTarget {
+    /// `native` or `2.17`, as `--glibc` and `IDLE_RATTLE_GLIBC` take it.
+    pub fn name(self) -> &'static str {
+        match self {
+            GlibcTarget::Native => "native",
+            GlibcTarget::Glibc217 => "2.17",
+        }
+    }
+}
+
+/// What `--glibc` (or `IDLE_RATTLE_GLIBC`) asks for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum GlibcChoice {
+    /// The glibc 2.17 build when cargo-zigbuild and zig are found, else the native one.
+    Auto,
+    /// This build, or an error when it cannot be made.
+    Exactly(GlibcTarget),
+}
+
+impl GlibcChoice {
+    /// Parse `auto`, `native` or `2.17`; `source` names where the value came from (the flag
+    /// or the environment variable) for the error message.
+    pub fn parse(value: &str, source: &str) -> Result<Self, String> {
+        match value {
+            "auto" => Ok(GlibcChoice::Auto),
+            "native" => Ok(GlibcChoice::Exactly(GlibcTarget::Native)),
+            "2.17" => Ok(GlibcChoice::Exactly(GlibcTarget::Glibc217)),
+            other => Err(format!(
+                "{source} is `{other}`: it must be `auto`, `native` or `2.17`"
+            )),
+        }
+    }
+}
+
+/// Where cargo writes the release cdylib of a build: `<target>/release/libidle_rattle.so`
+/// for the native build, `<target>/x86_64-unknown-linux-gnu/release/libidle_rattle.so` for
+/// the glibc 2.17 one. Code that wants the library that went into the FMU uses
+/// [`packaged_library_path`].
+pub fn built_library_path(glibc: GlibcTarget) -> PathBuf {
+    let dir = match glibc {
+        GlibcTarget::Native => target_dir(),
+        GlibcTarget::Glibc217 => target_dir().join(ZIGBUILD_TARGET_TRIPLE),
+    };
+    dir.join("release").join("libidle_rattle.so")
+}
+
+/// The library that is in the FMU: `fmu-build` writes a copy of the FMU's
+/// `binaries/linux64/IdleRattle.so` here, beside [`fmu_path`], each time it packages. Tests and
+/// scripts that load the shared library directly (the export-table and glibc tests,
+/// `scripts/memcheck.sh` through `fmu-build --print-library-path`) use this path, so they check
+/// the binary that ships, whichever build made it.
+pub fn packaged_library_path() -> PathBuf {
+    target_dir()
+        .join("fmu")
+        .join(format!("{MODEL_IDENTIFIER}.so"))
+}
+
+/// A glibc symbol version, `GLIBC_major.minor[.patch]`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub struct GlibcVersion(pub u32, pub u32, pub u32);
+
+impl GlibcVersion {
+    /// Parse the part after `GLIBC_` (`2.2.5`, `2.34`); `None` for anything else
+    /// (`GLIBC_PRIVATE`).
+    pub fn parse(version: &str) -> Option<Self> {
+        let mut parts = version.split('.').map(|p| p.parse::<u32>().ok());
+        let major = parts.next()??;
+        let minor = parts.next()??;
+        let patch = match parts.next() {
+            None => 0,
+            Some(p) => p?,
+        };
+        if parts.next().is_some() {
+            return None;
+        }
+        Some(GlibcVersion(major, minor, patch))
+    }
+}
+
+impl std::fmt::Display for GlibcVersion {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if self.2 == 0 {
+            write!(f, "GLIBC_{}.{}", self.0, self.1)
+        } else {
+            write!(f, "GLIBC_{}.{}.{}", self.0, self.1, self.2)
+        }
+    }
+}
+
+/// How to run the glibc 2.17 build: cargo-zigbuild and a zig it will use.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ZigBuild {
+    /// The `cargo-zigbuild` executable (`.venv/bin` first, then PATH).
+    pub cargo_zigbuild: PathBuf,
+    /// Where zig comes from.
+    pub zig: Zig,
+}
+
+/// A zig for cargo-zigbuild.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Zig {
+    /// The `ziglang` package of this Python (`python -m ziglang`); passed to cargo-zigbuild as
+    /// `CARGO_ZIGBUILD_PYTHON_PATH`.
+    Python { python: PathBuf, version: String },
+    /// A `zig` executable; passed as `CARGO_ZIGBUILD_ZIG_PATH`.
+    Binary { zig: PathBuf, version: String },
+}
+
+impl ZigBuild {
+    /// The environment for the `cargo-zigbuild` process: the zig found, and the directory of
+    /// cargo-zigbuild (the venv's `bin`) first on PATH.
+    pub fn environment(&self) -> Vec<(String, std::ffi::OsString)> {
+        let mut env = Vec::new();
+        match &self.zig {
+            Zig::Python { python, .. } => {
+                env.push(("CARGO_ZIGBUILD_PYTHON_PATH".to_string(), python.into()));
+            }
+            Zig::Binary { zig, .. } => {
+                env.push(("CARGO_ZIGBUILD_ZIG_PATH".to_string(), zig.into()));
+            }
+        }
+        if let Some(bin) = self.cargo_zigbuild.parent() {
+            let mut dirs = vec![bin.to_path_buf()];
+            if let Some(path) = std::env::var_os("PATH") {
+                dirs.extend(std::env::split_paths(&path));
+            }
+            if let Ok(path) = std::env::join_paths(dirs) {
+                env.push(("PATH".to_string(), path));
+            }
+        }
+        env
+    }
+
+    /// One line for the build log: which cargo-zigbuild and which zig.
+    pub fn describe(&self) -> String {
+        let zig = match &self.zig {
+            Zig::Python { python, version } => {
+                format!("zig {version} from `{} -m ziglang`", python.display())
+            }
+            Zig::Binary { zig, version } => format!("zig {version} at {}", zig.display()),
+        };
+        format!("{}, {zig}", self.cargo_zigbuild.display())
+    }
+}
+
+/// The workspace's virtual environment `bin` directory (made by `scripts/setup.sh`).
+pub fn venv_bin() -> PathBuf {
+    workspace_root().join(".venv").join("bin")
+}
+
+/// `name` in `dir`, if it is an executable file.
+fn executable_in(dir: &Path, name: &str) -> Option<PathBuf> {
+    use std::os::unix::fs::PermissionsExt;
+    let path = dir.join(name);
+    let meta = std::fs::metadata(&path).ok()?;
+    (meta.is_file() && meta.permissions().mode() & 0o111 != 0).then_some(path)
+}
+
+/// `name` in `.venv/bin`, else on PATH.
+fn find_executable(name: &str) -> Option<PathBuf> {
+    executable_in(&venv_bin(), name).or_else(|| {
+        std::env::var_os("PATH")
+            .and_then(|path| std::env::split_paths(&path).find_map(|d| executable_in(&d, name)))
+    })
+}
+
+/// The trimmed stdout of a command that succeeded, else `None`.
+fn version_output(program: &Path, args: &[&str]) -> Option<String> {
+    let output = Command::new(program).args(args).output().ok()?;
+    let text = String::from_utf8_lossy(&output.stdout).trim().to_string();
+    (output.status.success() && !text.is_empty()).then_some(text)
+}
+
+/// Find what the glibc 2.17 build needs: `cargo-zigbuild` (`.venv/bin`, then PATH) and a zig
+/// (the venv's `python -m ziglang`, then `zig` on PATH). The error names what is missing and
+/// where it was looked for.
+pub fn find_zigbuild() -> Result<ZigBuild, String> {
+    let venv = venv_bin();
+    let cargo_zigbuild = find_executable("cargo-zigbuild");
+    let venv_python = venv.join("python");
+    let zig = match version_output(&venv_python, &["-m", "ziglang", "version"]) {
+        Some(version) => Some(Zig::Python {
+            python: venv_python,
+            version,
+        }),
+        None => find_executable("zig").and_then(|zig| {
+            version_output(&zig, &["version"]).map(|version| Zig::Binary { zig, version })
+        }),
+    };
+    match (cargo_zigbuild, zig) {
+        (Some(cargo_zigbuild), Some(zig)) => Ok(ZigBuild {
+            cargo_zigbuild,
+            zig,
+        }),
+        (cargo_zigbuild, zig) => {
+            let mut missing = Vec::new();
+            if cargo_zigbuild.is_none() {
+                missing.push(format!(
+                    "cargo-zigbuild is not in {} nor on PATH",
+                    venv.display()
+                ));
+            }
+            if zig.is_none() {
+                missing.push(format!(
+                    "no zig runs (neither `{} -m ziglang version` nor `zig version`)",
+                    venv.join("python").display()
+                ));
+            }
+            Err(missing.join("; "))
+        }
+    }
 }
 
 /// A Real for an XML attribute: shortest round-trip text, in exponent form when very small or
@@ -556,27 +788,160 @@ pub fn check_exports(library: &Path) -> Result<bool, String> {
     }
 }
 
-/// The newest GLIBC symbol version the library needs (`objdump -T`), for information.
-pub fn glibc_baseline(library: &Path) -> Option<String> {
-    let output = Command::new("objdump")
-        .arg("-T")
-        .arg(library)
-        .output()
-        .ok()?;
-    let text = String::from_utf8_lossy(&output.stdout);
-    let mut best: Option<(Vec<u32>, String)> = None;
-    for token in text.split_whitespace() {
-        let token = token.trim_matches(|c| c == '(' || c == ')');
-        if let Some(version) = token.strip_prefix("GLIBC_") {
-            let parts: Option<Vec<u32>> = version.split('.').map(|p| p.parse().ok()).collect();
-            if let Some(parts) = parts {
-                if best.as_ref().is_none_or(|(b, _)| parts > *b) {
-                    best = Some((parts, token.to_string()));
-                }
-            }
+/// How `fmu-build` builds the cdylib: the glibc target and, for 2.17, the tools.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct BuildPlan {
+    pub glibc: GlibcTarget,
+    /// cargo-zigbuild and zig, for [`GlibcTarget::Glibc217`].
+    pub zigbuild: Option<ZigBuild>,
+    /// Why `auto` fell back to the native build (what was missing), for the warning.
+    pub fallback: Option<String>,
+}
+
+impl BuildPlan {
+    /// Decide from the choice and what is installed: `auto` takes the glibc 2.17 build when
+    /// [`find_zigbuild`] finds the tools, else the native one (with [`BuildPlan::fallback`]
+    /// set); `2.17` without the tools is an error naming what is missing.
+    pub fn new(choice: GlibcChoice) -> Result<Self, String> {
+        match choice {
+            GlibcChoice::Exactly(GlibcTarget::Native) => Ok(BuildPlan {
+                glibc: GlibcTarget::Native,
+                zigbuild: None,
+                fallback: None,
+            }),
+            GlibcChoice::Exactly(GlibcTarget::Glibc217) => match find_zigbuild() {
+                Ok(z) => Ok(BuildPlan {
+                    glibc: GlibcTarget::Glibc217,
+                    zigbuild: Some(z),
+                    fallback: None,
+                }),
+                Err(missing) => Err(format!(
+                    "--glibc 2.17 (or {GLIBC_ENV}=2.17) needs cargo-zigbuild and zig: \
+                     {missing}; `bash scripts/setup.sh` installs both into .venv \
+                     (requirements.txt)"
+                )),
+            },
+            GlibcChoice::Auto => match find_zigbuild() {
+                Ok(z) => Ok(BuildPlan {
+                    glibc: GlibcTarget::Glibc217,
+                    zigbuild: Some(z),
+                    fallback: None,
+                }),
+                Err(missing) => Ok(BuildPlan {
+                    glibc: GlibcTarget::Native,
+                    zigbuild: None,
+                    fallback: Some(missing),
+                }),
+            },
         }
     }
-    best.map(|(_, name)| name)
+
+    /// The cargo arguments (after `cargo` or `cargo-zigbuild`).
+    pub fn cargo_args(&self) -> Vec<&'static str> {
+        match self.glibc {
+            GlibcTarget::Native => vec!["build", "--release", "-p", "idle-rattle", "--lib"],
+            GlibcTarget::Glibc217 => vec![
+                "zigbuild",
+                "--release",
+                "-p",
+                "idle-rattle",
+                "--lib",
+                "--target",
+                ZIGBUILD_TARGET,
+            ],
+        }
+    }
+
+    /// The command as a person would type it, for the build log.
+    pub fn command_line(&self) -> String {
+        format!("cargo {}", self.cargo_args().join(" "))
+    }
+
+    /// Build the cdylib in `root` with `cargo` (the native build; cargo-zigbuild finds cargo
+    /// itself) and return where it is ([`built_library_path`]).
+    pub fn build(&self, cargo: &Path, root: &Path) -> Result<PathBuf, String> {
+        let mut command = match &self.zigbuild {
+            Some(z) if self.glibc == GlibcTarget::Glibc217 => {
+                let mut c = Command::new(&z.cargo_zigbuild);
+                c.envs(z.environment());
+                c
+            }
+            _ => Command::new(cargo),
+        };
+        let program = PathBuf::from(command.get_program());
+        let status = command
+            .args(self.cargo_args())
+            .current_dir(root)
+            .status()
+            .map_err(|e| format!("running {}: {e}", program.display()))?;
+        if !status.success() {
+            return Err(format!("`{}` failed ({status})", self.command_line()));
+        }
+        let library = built_library_path(self.glibc);
+        if library.is_file() {
+            Ok(library)
+        } else {
+            Err(format!(
+                "`{}` succeeded but {} does not exist",
+                self.command_line(),
+                library.display()
+            ))
+        }
+    }
+}
+
+/// The newest GLIBC symbol version the library needs (`objdump -T`); `Ok(None)` when it
+/// needs no versioned glibc symbol. An error when objdump is missing or fails.
+pub fn glibc_baseline(library: &Path) -> Result<Option<GlibcVersion>, String> {
+    let output = match Command::new("objdump").arg("-T").arg(library).output() {
+        Ok(o) => o,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            return Err(
+                "objdump not found: the glibc baseline cannot be read (install binutils)"
+                    .to_string(),
+            )
+        }
+        Err(e) => return Err(format!("running objdump: {e}")),
+    };
+    if !output.status.success() {
+        return Err(format!(
+            "objdump -T {} failed: {}",
+            library.display(),
+            String::from_utf8_lossy(&output.stderr).trim()
+        ));
+    }
+    Ok(newest_glibc_version(&String::from_utf8_lossy(
+        &output.stdout,
+    )))
+}
+
+/// The newest `GLIBC_x.y[.z]` in `objdump -T` output.
+pub fn newest_glibc_version(objdump_output: &str) -> Option<GlibcVersion> {
+    objdump_output
+        .split_whitespace()
+        .filter_map(|token| {
+            token
+                .trim_matches(|c| c == '(' || c == ')')
+                .strip_prefix("GLIBC_")
+                .and_then(GlibcVersion::parse)
+        })
+        .max()
+}
+
+/// Check that `library` needs at most glibc `limit`; the newest version it needs on success.
+pub fn check_glibc_at_most(
+    library: &Path,
+    limit: GlibcVersion,
+) -> Result<Option<GlibcVersion>, String> {
+    let newest = glibc_baseline(library)?;
+    match newest {
+        Some(found) if found > limit => Err(format!(
+            "{} needs {found}: the binary must need at most {limit} (symbol versions from \
+             objdump -T)",
+            library.display()
+        )),
+        _ => Ok(newest),
+    }
 }
 
 /// The files that go into the FMU: (path inside the archive, bytes, executable).
@@ -615,6 +980,31 @@ impl FmuContents {
             false,
         ));
         Ok(Self { entries })
+    }
+
+    /// The binary's bytes (the [`BINARY_PATH_IN_FMU`] entry).
+    pub fn binary(&self) -> Result<&[u8], String> {
+        self.entries
+            .iter()
+            .find(|(name, _, _)| name == BINARY_PATH_IN_FMU)
+            .map(|(_, bytes, _)| bytes.as_slice())
+            .ok_or_else(|| format!("the FMU contents have no {BINARY_PATH_IN_FMU}"))
+    }
+
+    /// Write the binary to `path` (mode 755), through a temporary file renamed into place, so
+    /// that a process that has the old copy loaded keeps a consistent file.
+    pub fn write_binary(&self, path: &Path) -> Result<(), String> {
+        use std::os::unix::fs::PermissionsExt;
+        if let Some(dir) = path.parent() {
+            std::fs::create_dir_all(dir).map_err(|e| format!("creating {}: {e}", dir.display()))?;
+        }
+        let tmp = path.with_extension("so.tmp");
+        std::fs::write(&tmp, self.binary()?)
+            .map_err(|e| format!("writing {}: {e}", tmp.display()))?;
+        std::fs::set_permissions(&tmp, std::fs::Permissions::from_mode(0o755))
+            .map_err(|e| format!("setting the mode of {}: {e}", tmp.display()))?;
+        std::fs::rename(&tmp, path)
+            .map_err(|e| format!("renaming {} to {}: {e}", tmp.display(), path.display()))
     }
 
     /// Write the zip (deflate, fixed timestamps so that the archive is reproducible).

@@ -1,49 +1,103 @@
-//! `cargo run --release -p fmu-build [-- --write-committed]`: build the cdylib in release
-//! mode, check its export table, and write `target/fmu/IdleRattle.fmu`; with
-//! `--write-committed` also write `modelDescription/modelDescription.xml`.
+//! `cargo run --release -p fmu-build [-- --glibc auto|native|2.17] [--write-committed]`: build
+//! the cdylib in release mode (for glibc 2.17 with cargo-zigbuild when it is installed), check
+//! its export table and glibc baseline, and write `target/fmu/IdleRattle.fmu` (and a copy of
+//! its binary, `target/fmu/IdleRattle.so`); with `--write-committed` also write
+//! `modelDescription/modelDescription.xml`.
 
 use std::path::PathBuf;
-use std::process::{Command, ExitCode};
+use std::process::ExitCode;
 
 use fmu_build::{
-    check_exports, committed_model_description_path, fmu_path, glibc_baseline, model_description,
-    release_library_path, workspace_root, FmuContents,
+    check_exports, check_glibc_at_most, committed_model_description_path, fmu_path, glibc_baseline,
+    model_description, packaged_library_path, workspace_root, BuildPlan, FmuContents, GlibcChoice,
+    GlibcTarget, GLIBC_ENV, PORTABLE_GLIBC, ZIGBUILD_TARGET,
 };
 
+fn usage() -> String {
+    format!(
+        "usage: cargo run --release -p fmu-build [-- OPTIONS]\n\
+         builds the cdylib (release), checks its exports and glibc baseline, and writes\n\
+         {fmu}\n\
+         and {lib} (a copy of the binary in the FMU)\n\
+         \n\
+         options:\n\
+         \x20 --glibc VALUE          the glibc the binary is linked against ({env}=VALUE does\n\
+         \x20                        the same; the flag wins):\n\
+         \x20                        auto    the default: 2.17 when cargo-zigbuild and zig are\n\
+         \x20                                found (in .venv/bin, else on PATH), else native\n\
+         \x20                                with a warning\n\
+         \x20                        2.17    cargo zigbuild --target {zt}:\n\
+         \x20                                the FMU loads on glibc 2.17 and newer (RHEL 8,\n\
+         \x20                                Ubuntu 20.04); needs cargo-zigbuild and zig\n\
+         \x20                                (`bash scripts/setup.sh` installs them into .venv),\n\
+         \x20                                else an error; the build fails if the binary needs\n\
+         \x20                                a newer glibc\n\
+         \x20                        native  cargo build: the binary needs the glibc of this\n\
+         \x20                                machine (2.34 when built on Debian 12)\n\
+         \x20 --write-committed      also write {md}\n\
+         \x20 --print-library-path   print the path of the copy of the packaged binary, and exit\n\
+         \x20 -h, --help             this text",
+        fmu = fmu_path().display(),
+        lib = packaged_library_path().display(),
+        env = GLIBC_ENV,
+        zt = ZIGBUILD_TARGET,
+        md = committed_model_description_path().display(),
+    )
+}
+
 fn run() -> Result<(), String> {
-    let args: Vec<String> = std::env::args().skip(1).collect();
+    let mut args = std::env::args().skip(1);
     let mut write_committed = false;
-    for a in &args {
+    let mut choice = match std::env::var(GLIBC_ENV) {
+        Ok(value) if !value.is_empty() => GlibcChoice::parse(&value, GLIBC_ENV)?,
+        _ => GlibcChoice::Auto,
+    };
+    while let Some(a) = args.next() {
         match a.as_str() {
             "--write-committed" => write_committed = true,
-            "-h" | "--help" => {
-                println!(
-                    "usage: cargo run --release -p fmu-build [-- --write-committed]\n\
-                     builds the cdylib (release), checks its exports and writes {}",
-                    fmu_path().display()
-                );
+            "--glibc" => {
+                let value = args
+                    .next()
+                    .ok_or("--glibc needs a value: auto, native or 2.17")?;
+                choice = GlibcChoice::parse(&value, "--glibc")?;
+            }
+            "--print-library-path" => {
+                println!("{}", packaged_library_path().display());
                 return Ok(());
             }
-            other => return Err(format!("unknown argument `{other}` (try --help)")),
+            "-h" | "--help" => {
+                println!("{}", usage());
+                return Ok(());
+            }
+            other => match other.strip_prefix("--glibc=") {
+                Some(value) => choice = GlibcChoice::parse(value, "--glibc")?,
+                None => return Err(format!("unknown argument `{other}` (try --help)")),
+            },
         }
     }
     let root = workspace_root();
     let cargo = std::env::var_os("CARGO")
         .map(PathBuf::from)
         .unwrap_or_else(|| "cargo".into());
-    println!("fmu-build: building the cdylib: cargo build --release -p idle-rattle --lib");
-    let status = Command::new(&cargo)
-        .args(["build", "--release", "-p", "idle-rattle", "--lib"])
-        .current_dir(&root)
-        .status()
-        .map_err(|e| format!("running {}: {e}", cargo.display()))?;
-    if !status.success() {
-        return Err(format!("cargo build failed ({status})"));
+    let plan = BuildPlan::new(choice)?;
+    if let Some(missing) = &plan.fallback {
+        println!(
+            "fmu-build: {missing}: building for this machine's glibc, not for glibc 2.17 (see \
+             the warning at the end)"
+        );
     }
-    let library = release_library_path();
-    if !library.is_file() {
-        return Err(format!("expected {} after the build", library.display()));
+    match &plan.zigbuild {
+        Some(z) => println!(
+            "fmu-build: building the cdylib for glibc 2.17: {} ({})",
+            plan.command_line(),
+            z.describe()
+        ),
+        None => println!(
+            "fmu-build: building the cdylib (native glibc): {}",
+            plan.command_line()
+        ),
     }
+    let library = plan.build(&cargo, &root)?;
     if check_exports(&library)? {
         println!(
             "fmu-build: export table checked (nm -D --defined-only): exactly the {} fmi2 functions",
@@ -52,9 +106,29 @@ fn run() -> Result<(), String> {
     } else {
         println!("fmu-build: WARNING: nm not found, export table not checked");
     }
-    if let Some(glibc) = glibc_baseline(&library) {
-        println!("fmu-build: newest glibc symbol version required: {glibc}");
-    }
+    let newest_glibc = match plan.glibc {
+        GlibcTarget::Glibc217 => {
+            let newest = check_glibc_at_most(&library, PORTABLE_GLIBC)?;
+            println!(
+                "fmu-build: glibc baseline checked (objdump -T): newest symbol version {}, at most {PORTABLE_GLIBC}",
+                newest.map_or_else(|| "none".to_string(), |v| v.to_string())
+            );
+            newest
+        }
+        GlibcTarget::Native => match glibc_baseline(&library) {
+            Ok(newest) => {
+                println!(
+                    "fmu-build: newest glibc symbol version required: {}",
+                    newest.map_or_else(|| "none".to_string(), |v| v.to_string())
+                );
+                newest
+            }
+            Err(e) => {
+                println!("fmu-build: WARNING: {e}");
+                None
+            }
+        },
+    };
     if write_committed {
         let path = committed_model_description_path();
         if let Some(dir) = path.parent() {
@@ -71,7 +145,28 @@ fn run() -> Result<(), String> {
     for (name, bytes, _) in &contents.entries {
         println!("  {name} ({} bytes)", bytes.len());
     }
+    let copy = packaged_library_path();
+    contents.write_binary(&copy)?;
+    println!(
+        "fmu-build: wrote {} (the FMU's binary, built from {})",
+        copy.display(),
+        library.display()
+    );
     println!("fmu-build: GUID {}", idle_rattle::fmi2::guid());
+    if let Some(missing) = &plan.fallback {
+        let needs = newest_glibc.map_or_else(
+            || "the glibc of this machine".to_string(),
+            |v| format!("glibc {}.{} or newer (symbol version {v})", v.0, v.1),
+        );
+        eprintln!(
+            "fmu-build: WARNING: native build: the FMU's binary needs {needs} on the machine \
+             that loads it, and fails to load on older distributions (RHEL 8 has 2.28, Ubuntu \
+             20.04 2.31). The portable build (glibc 2.17) needs cargo-zigbuild and zig \
+             ({missing}): `bash scripts/setup.sh` installs both into .venv; then run fmu-build \
+             again. `--glibc 2.17` makes their absence an error; `--glibc native` builds \
+             natively without this warning."
+        );
+    }
     Ok(())
 }
 
