@@ -471,9 +471,10 @@ pub struct Simulation {
     /// The input angle exactly as the caller gave it at the last `initialize` or `advance`
     /// (to recognise an angle nobody drives; state: serialized).
     last_input_angle: f64,
-    /// Production mode's factorised iteration matrix, kept from one `advance` to the next
-    /// (state: serialized, so that a restored state continues bit for bit).
-    iteration_matrix: newmark::IterationMatrix,
+    /// What production mode carries from one `advance` to the next (the factorised iteration
+    /// matrix, the predictor's slope; state: serialized, so that a restored state continues
+    /// bit for bit).
+    solver_memory: newmark::SolverMemory,
     /// Work buffers of the integrator and the stepper, kept so that `advance` does not zero
     /// them at every call (scratch, not state: nothing in them outlives a call).
     workspace: Workspace,
@@ -613,7 +614,7 @@ impl Simulation {
             warnings: Vec::new(),
             input_check: InputCheck::default(),
             last_input_angle: 0.0,
-            iteration_matrix: newmark::IterationMatrix::default(),
+            solver_memory: newmark::SolverMemory::default(),
             workspace: Workspace::default(),
             config,
         })
@@ -780,7 +781,7 @@ impl Simulation {
             scratch: &mut self.workspace.scratch,
         };
         self.state = newmark::initial_state(&mut stepper, start_time, q, v)?;
-        self.iteration_matrix.clear();
+        self.solver_memory.clear();
         let p0 = EnergyLedger::powers(&self.dynamics.diagnostics, &self.state.v);
         self.tracker.energy.last_power = p0;
         self.initialized = true;
@@ -897,7 +898,7 @@ impl Simulation {
                 },
                 &mut self.stats,
                 &mut self.workspace.solver,
-                &mut self.iteration_matrix,
+                &mut self.solver_memory,
             ),
         };
         // After a failure the last evaluation may be of a refused trial: evaluate at the state.
@@ -992,9 +993,9 @@ impl Simulation {
             w.f(*x);
         }
         w.f(self.state.h_next);
-        let (matrix_floats, matrix_ints) = self.iteration_matrix.to_words();
-        matrix_floats.into_iter().for_each(|x| w.f(x));
-        matrix_ints.into_iter().for_each(|n| w.u(n));
+        let (memory_floats, memory_ints) = self.solver_memory.to_words();
+        memory_floats.into_iter().for_each(|x| w.f(x));
+        memory_ints.into_iter().for_each(|n| w.u(n));
         let pm = self.dynamics.pinion;
         for x in [
             pm.t0,
@@ -1069,11 +1070,11 @@ impl Simulation {
             st.a[i] = r.f();
         }
         st.h_next = r.f();
-        let mut matrix_floats = [0.0; N * N];
-        let mut matrix_ints = [0; N + 1];
-        matrix_floats.iter_mut().for_each(|x| *x = r.f());
-        matrix_ints.iter_mut().for_each(|n| *n = r.u());
-        let iteration_matrix = newmark::IterationMatrix::from_words(&matrix_floats, &matrix_ints)
+        let mut memory_floats = [0.0; newmark::SolverMemory::FLOATS];
+        let mut memory_ints = [0; newmark::SolverMemory::INTS];
+        memory_floats.iter_mut().for_each(|x| *x = r.f());
+        memory_ints.iter_mut().for_each(|n| *n = r.u());
+        let solver_memory = newmark::SolverMemory::from_words(&memory_floats, &memory_ints)
             .map_err(|e| Error::State(format!("serialized model state: {e}")))?;
         let pm = PinionMotion {
             t0: r.f(),
@@ -1126,7 +1127,7 @@ impl Simulation {
         }
         // All values read: commit.
         self.state = st;
-        self.iteration_matrix = iteration_matrix;
+        self.solver_memory = solver_memory;
         self.dynamics.pinion = pm;
         self.dynamics.viscosity = viscosity;
         self.temperature = temperature;

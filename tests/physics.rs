@@ -283,13 +283,13 @@ fn production_mode_matches_thesis_mode() {
 /// fooled at the second iterate of jump steps did that here: tolerance 2e-9 m with `max_step`
 /// 1e-4 s, reverse wheel +1.7–2.0 % RMS and 20 100 instead of 17 500 substeps per second.
 /// Against production at 1e-11 m without the jump correction, every wheel's RMS acceleration
-/// over 0.7–1.2 s must stay within 1 %, at tolerances 1.5, 2, 2.5 and 3e-9 m (at most 0.69 %
-/// with the current code, the reverse wheel within 0.12 %). Session 8 kept the iteration
-/// matrix between calls: with the Newton test unchanged the reverse wheel was +0.57, +1.55,
-/// +2.65 and +3.93 % off at these four, which is why the first two iterates of a kept matrix
-/// stop at 0.7 % of the tolerance (`KEPT_MATRIX_STOP_FRACTION`). Not every loose tolerance
-/// escapes: at 2.2e-9 m the reverse wheel is +1.6 % off with that rule and was +2.2 % with the
-/// matrix built at every call (docs/performance.md, "Session 8").
+/// over 0.7–1.2 s must stay within 1 %, at tolerances 1.5, 2, 2.5 and 3e-9 m (at most 0.67 %
+/// with the current code, the reverse wheel within 0.07 %). Session 8 keeps the iteration
+/// matrix between calls: with the constant predictor a = a_n that put the reverse wheel
+/// +0.57, +1.55, +2.65 and +3.93 % off at these four; with the extrapolating predictor it is
+/// within 0.07 % at all eight loose tolerances tried from 1.2 to 4e-9 m, where the matrix
+/// built at every call with a = a_n was +2.2 % off at 2.2e-9 m (docs/performance.md,
+/// "Session 8").
 #[test]
 fn loose_settings_stay_on_the_converged_motion() {
     let mut reference = Config::reference().unwrap();

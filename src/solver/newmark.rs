@@ -37,19 +37,11 @@ pub const TRAPEZOIDAL_BETA: f64 = 0.25;
 /// Newton stops when the (predicted) remaining displacement correction is below this fraction
 /// of the local error tolerance, in the weighted metric.
 const NEWTON_TOLERANCE_FRACTION: f64 = 0.01;
-/// With an iteration matrix built before the trial (kept from earlier trials or calls), the
-/// first two iterates stop only below this fraction of the Newton tolerance: their
-/// contraction-rate estimate is less reliable with a matrix from another state. Without it
-/// the matrix kept between calls pushed the reverse wheel into the spurious rattle of
-/// `tests/physics.rs::loose_settings_stay_on_the_converged_motion` at 5 of 6 loose
-/// tolerances; at 0.7 as often as the matrix built afresh at every call (docs/performance.md,
-/// "Session 8").
-const KEPT_MATRIX_STOP_FRACTION: f64 = 0.7;
 /// Modified Newton refreshes the Jacobian and refactors when the observed contraction rate of
-/// the corrections exceeds this (0.2 with the matrix kept between calls: at 0.3 the older
-/// matrices cost more iterations than their factorisations save, at 0.1 the reverse;
-/// docs/performance.md, "Session 8").
-const NEWTON_SLOW_RATE: f64 = 0.2;
+/// the corrections exceeds this. 0.25 with the matrix kept between calls and the
+/// extrapolating predictor: the fewest instructions of 0.15, 0.2, 0.25 and 0.3 at 1e-4 and
+/// 1e-3 s communication steps (docs/performance.md, "Session 8").
+const NEWTON_SLOW_RATE: f64 = 0.25;
 /// Safety factor of the step-size controller.
 const STEP_SAFETY: f64 = 0.9;
 /// Bounds of the step-size ratio h_new / h after an accepted or error-rejected step.
@@ -249,14 +241,15 @@ fn thesis_steps<S: System>(
 /// Each trial step of size h solves M a_{n+1} = Q(t+h, q_{n+1}, v_{n+1}) (q_{n+1}, v_{n+1}
 /// from the Newmark relations) by modified Newton on the iteration matrix
 /// S = M/(β h²) − ∂Q/∂q − (γ/(β h)) ∂Q/∂q̇ (held coordinates: identity rows and columns;
-/// applied as β h² S with the acceleration as unknown), starting from the predictor a = a_n.
+/// applied as β h² S with the acceleration as unknown), starting from the predictor
+/// a = a_n + (h / h_n) (ã_n − a_{n−1}): the last accepted step's smooth change of a (its jumps
+/// left out), extrapolated (a = a_n at the first step; see [`SolverMemory`]).
 /// The factorised matrix is kept from trial to trial (it was built for an earlier h and
 /// state: modified Newton only needs it to be close) and rebuilt from a fresh Jacobian when
-/// the corrections contract slower than 0.2, after a Newton failure, and when there is none:
+/// the corrections contract slower than 0.25, after a Newton failure, and when there is none:
 /// here at the first trial of the call; [`advance_adaptive_in`] keeps it from call to call in
-/// the caller's [`IterationMatrix`]. The iteration has converged when the predicted remaining
-/// displacement correction is below 1 % of the tolerance (weighted metric; 0.7 % at the first
-/// two iterates of a trial that did not build its matrix). The
+/// the caller's [`SolverMemory`]. The iteration has converged when the predicted remaining
+/// displacement correction is below 1 % of the tolerance (weighted metric). The
 /// Zienkiewicz–Xie local
 /// error estimate e = (β − ⅙) h² (a_{n+1} − a_n) (weighted max norm) accepts the step if
 /// ‖e‖ ≤ tol; the next step is h · clamp(0.9 (tol/‖e‖)^{1/3}, 0.2, 2) (no growth right after
@@ -296,30 +289,41 @@ pub fn advance_adaptive<S: System>(
         set,
         stats,
         &mut AdaptiveWorkspace::default(),
-        &mut IterationMatrix::default(),
+        &mut SolverMemory::default(),
     )
 }
 
-/// The factorised iteration matrix of [`advance_adaptive`], kept from one call of
-/// [`advance_adaptive_in`] to the next. It is solver state, like [`NewmarkState::h_next`]: the
-/// next call's result depends on it (through the Newton iterates, within the Newton
-/// tolerance), so a caller that saves and restores `NewmarkState` to replay a run bit for bit
-/// saves this with it ([`IterationMatrix::to_words`]). Empty by default: the first trial
-/// builds it.
+/// What production mode carries from one call of [`advance_adaptive_in`] to the next besides
+/// [`NewmarkState`]: the factorised iteration matrix and the predictor's slope. It is solver
+/// state, like [`NewmarkState::h_next`]: the next call's result depends on it (through the
+/// Newton iterates, within the Newton tolerance), so a caller that saves and restores
+/// `NewmarkState` to replay a run bit for bit saves this with it ([`SolverMemory::to_words`]).
+/// Empty by default: the first trial builds the matrix and predicts a = a_n.
 ///
-/// Kept between calls because at 1e-4 s communication steps (two substeps per call) building
-/// it afresh at every call cost 0.50 Jacobians and factorisations per substep; kept, 0.12,
-/// for 0.3 more evaluations per substep: 7 % fewer instructions (docs/performance.md,
-/// "Session 8").
+/// - The iteration matrix is kept between calls because at 1e-4 s communication steps (two
+///   substeps per call) building it afresh at every call cost 0.50 Jacobians and
+///   factorisations per substep; kept, 0.07 (docs/performance.md, "Session 8").
+/// - The predictor of a trial is a_n + (h / h_n) (ã_n − a_{n−1}), where ã_n − a_{n−1} is the
+///   smooth change of a over the last accepted step (its jumps' M⁻¹ ΔQ left out: a jump is not
+///   extrapolated) and h_n that step's size; a = a_n when there is none.
 #[derive(Debug, Clone, Default)]
-pub struct IterationMatrix {
+pub struct SolverMemory {
     lu: Option<DenseLu>,
+    /// ã_n − a_{n−1} of the last accepted step (0 on held coordinates).
+    slope: Vector,
+    /// That step's size h_n [s] (0: no step yet, the predictor is a_n).
+    last_step: f64,
 }
 
-impl IterationMatrix {
-    /// Forget the matrix (the next trial builds one).
+impl SolverMemory {
+    /// Words of [`SolverMemory::to_words`]: the LU factors (N²), the slope (N), the step.
+    pub const FLOATS: usize = N * N + N + 1;
+    /// Integer words: the matrix flag and the permutation.
+    pub const INTS: usize = N + 1;
+
+    /// Forget everything (the next trial builds the matrix and predicts a = a_n).
     pub fn clear(&mut self) {
-        self.lu = None;
+        *self = Self::default();
     }
 
     /// Whether a factorised matrix is kept.
@@ -327,11 +331,12 @@ impl IterationMatrix {
         self.lu.is_some()
     }
 
-    /// The matrix as plain words: the LU factors by column (`floats[N j + i]`, 0 when none is
-    /// kept) and `[kept (0 or 1), permutation…]`.
-    pub fn to_words(&self) -> ([f64; N * N], [u64; N + 1]) {
-        let mut floats = [0.0; N * N];
-        let mut ints = [0; N + 1];
+    /// The memory as plain words: floats = the LU factors by column (`floats[N j + i]`, 0
+    /// when no matrix is kept), the slope, the last step; ints = `[kept (0 or 1),
+    /// permutation…]`.
+    pub fn to_words(&self) -> ([f64; Self::FLOATS], [u64; Self::INTS]) {
+        let mut floats = [0.0; Self::FLOATS];
+        let mut ints = [0; Self::INTS];
         if let Some(lu) = &self.lu {
             for (j, column) in lu.columns.iter().enumerate() {
                 floats[N * j..N * (j + 1)].copy_from_slice(column);
@@ -341,23 +346,52 @@ impl IterationMatrix {
                 *x = p as u64;
             }
         }
+        floats[N * N..N * N + N].copy_from_slice(self.slope.as_slice());
+        floats[N * N + N] = self.last_step;
         (floats, ints)
     }
 
-    /// The inverse of [`IterationMatrix::to_words`] (the same bits: 1/U_jj is recomputed as
-    /// the factorisation computed it). Fails, naming the word and the rule, on a flag other
-    /// than 0 or 1, a permutation that is not one of 0 … N − 1, or non-finite factors or a zero
-    /// pivot.
-    pub fn from_words(floats: &[f64; N * N], ints: &[u64; N + 1]) -> Result<Self, String> {
-        match ints[0] {
-            0 => return Ok(Self::default()),
-            1 => {}
+    /// The inverse of [`SolverMemory::to_words`] (the same bits: 1/U_jj is recomputed as the
+    /// factorisation computed it). Fails, naming the word and the rule, on a flag other than
+    /// 0 or 1, a permutation that is not one of 0 … N − 1, non-finite factors or a zero pivot,
+    /// a non-finite slope, or a last step that is negative or not finite.
+    pub fn from_words(
+        floats: &[f64; Self::FLOATS],
+        ints: &[u64; Self::INTS],
+    ) -> Result<Self, String> {
+        let slope = Vector::from_column_slice(&floats[N * N..N * N + N]);
+        if let Some(i) = slope.iter().position(|x| !x.is_finite()) {
+            return Err(format!(
+                "predictor slope [{i}] = {}: must be finite",
+                slope[i]
+            ));
+        }
+        let last_step = floats[N * N + N];
+        if !(last_step.is_finite() && last_step >= 0.0) {
+            return Err(format!(
+                "predictor last step = {last_step}: must be finite and at least 0"
+            ));
+        }
+        let lu = match ints[0] {
+            0 => None,
+            1 => Some(Self::lu_from_words(floats, ints)?),
             flag => {
                 return Err(format!(
                     "iteration matrix flag = {flag}: must be 0 (none kept) or 1 (kept)"
                 ))
             }
-        }
+        };
+        Ok(Self {
+            lu,
+            slope,
+            last_step,
+        })
+    }
+
+    fn lu_from_words(
+        floats: &[f64; Self::FLOATS],
+        ints: &[u64; Self::INTS],
+    ) -> Result<DenseLu, String> {
         let mut permutation = [0usize; N];
         let mut seen = [false; N];
         for (k, (p, &x)) in permutation.iter_mut().zip(&ints[1..]).enumerate() {
@@ -387,12 +421,10 @@ impl IterationMatrix {
             }
         }
         let inverse_diagonal = std::array::from_fn(|j| 1.0 / columns[j][j]);
-        Ok(Self {
-            lu: Some(DenseLu {
-                columns,
-                inverse_diagonal,
-                permutation,
-            }),
+        Ok(DenseLu {
+            columns,
+            inverse_diagonal,
+            permutation,
         })
     }
 }
@@ -418,9 +450,9 @@ pub fn advance_adaptive_in<S: System>(
     set: &AdaptiveSettings,
     stats: &mut StepStats,
     work: &mut AdaptiveWorkspace,
-    matrix: &mut IterationMatrix,
+    memory: &mut SolverMemory,
 ) -> Result<(), SolverError> {
-    advance_adaptive_with(sys, st, t_end, set, stats, true, work, matrix)
+    advance_adaptive_with(sys, st, t_end, set, stats, true, work, memory)
 }
 
 /// [`advance_adaptive_in`], on the AVX2 copy of the substep loop when `allow_avx2` and the
@@ -434,17 +466,16 @@ fn advance_adaptive_with<S: System>(
     stats: &mut StepStats,
     allow_avx2: bool,
     work: &mut AdaptiveWorkspace,
-    matrix: &mut IterationMatrix,
+    memory: &mut SolverMemory,
 ) -> Result<(), SolverError> {
-    let factorization = &mut matrix.lu;
     #[cfg(target_arch = "x86_64")]
     if allow_avx2 && std::arch::is_x86_feature_detected!("avx2") {
         // SAFETY: the CPU supports AVX2 (checked at run time just above).
-        return unsafe { adaptive_steps_avx2(sys, st, t_end, set, stats, factorization, work) };
+        return unsafe { adaptive_steps_avx2(sys, st, t_end, set, stats, memory, work) };
     }
     #[cfg(not(target_arch = "x86_64"))]
     let _ = allow_avx2;
-    adaptive_steps(sys, st, t_end, set, stats, factorization, work)
+    adaptive_steps(sys, st, t_end, set, stats, memory, work)
 }
 
 /// [`adaptive_steps`] compiled with AVX2 (no FMA: the same bits as the portable copy).
@@ -456,14 +487,14 @@ unsafe fn adaptive_steps_avx2<S: System>(
     t_end: f64,
     set: &AdaptiveSettings,
     stats: &mut StepStats,
-    factorization: &mut Option<DenseLu>,
+    memory: &mut SolverMemory,
     work: &mut AdaptiveWorkspace,
 ) -> Result<(), SolverError> {
-    adaptive_steps(sys, st, t_end, set, stats, factorization, work)
+    adaptive_steps(sys, st, t_end, set, stats, memory, work)
 }
 
-/// The substeps of [`advance_adaptive`]; `factorization` is the factorised iteration matrix
-/// kept from trial to trial.
+/// The substeps of [`advance_adaptive`]; `memory` holds the factorised iteration matrix kept
+/// from trial to trial and the predictor's slope.
 #[inline(always)]
 fn adaptive_steps<S: System>(
     sys: &mut S,
@@ -471,7 +502,7 @@ fn adaptive_steps<S: System>(
     t_end: f64,
     set: &AdaptiveSettings,
     stats: &mut StepStats,
-    factorization: &mut Option<DenseLu>,
+    memory: &mut SolverMemory,
     work: &mut AdaptiveWorkspace,
 ) -> Result<(), SolverError> {
     check_interval(st, t_end)?;
@@ -515,17 +546,7 @@ fn adaptive_steps<S: System>(
             return Err(resolution_error(st.t, h));
         }
         let outcome = trapezoidal_step(
-            sys,
-            &model,
-            st,
-            t_new,
-            h,
-            set,
-            stats,
-            eval,
-            factorization,
-            trial,
-            jumps,
+            sys, &model, st, t_new, h, set, stats, eval, memory, trial, jumps,
         );
         let failure = match outcome {
             Ok(()) => {
@@ -538,6 +559,12 @@ fn adaptive_steps<S: System>(
                 };
                 let error = model.local_error(h, &smooth, &st.a);
                 if error <= set.tolerance {
+                    // The predictor's slope: the smooth change of a over this step.
+                    for i in 0..N {
+                        let d = smooth[i] - st.a[i];
+                        memory.slope[i] = if model.active[i] { d } else { 0.0 };
+                    }
+                    memory.last_step = h;
                     st.t = t_new;
                     st.q = trial.q;
                     st.v = trial.v;
@@ -560,7 +587,7 @@ fn adaptive_steps<S: System>(
             Err(failure) => {
                 if !matches!(failure, TrialFailure::Rejected(_)) {
                     // Newton failed: start the retry from a fresh iteration matrix.
-                    *factorization = None;
+                    memory.lu = None;
                 }
                 failure
             }
@@ -886,7 +913,7 @@ fn trapezoidal_step<S: System>(
     set: &AdaptiveSettings,
     stats: &mut StepStats,
     eval: &mut Evaluation,
-    factorization: &mut Option<DenseLu>,
+    memory: &mut SolverMemory,
     trial: &mut Trial,
     jumps: &mut Jumps,
 ) -> Result<(), TrialFailure> {
@@ -897,7 +924,7 @@ fn trapezoidal_step<S: System>(
     let newton_tolerance = NEWTON_TOLERANCE_FRACTION * set.tolerance;
     // The unknown is a_{n+1} (q and v follow from the Newmark relations): iterating on a
     // avoids recovering it as (q − q̃)/(β h²), which would cancel digits of large q.
-    // q̃, ṽ and the predictor a = a_n (held coordinates: q_n, v_n, and a = a_n unchanged).
+    // q̃, ṽ and the predictor (below; held coordinates: q_n, v_n, and a = a_n unchanged).
     let mut q_tilde = [0.0; N];
     let mut v_tilde = [0.0; N];
     // Jumps of Q at known times inside the step (a tooth entering or leaving contact): the
@@ -914,7 +941,17 @@ fn trapezoidal_step<S: System>(
     *jump = Vector::zeros();
     let mut jump_q = [0.0; N];
     let mut jump_v = [0.0; N];
-    *a = st.a;
+    // The predictor: a_n plus the last step's smooth change of a, scaled to this step (a_n
+    // when there is none; held coordinates: slope 0).
+    let theta = if memory.last_step > 0.0 {
+        h / memory.last_step
+    } else {
+        0.0
+    };
+    for i in 0..N {
+        let predicted = st.a[i] + theta * memory.slope[i];
+        a[i] = if model.active[i] { predicted } else { st.a[i] };
+    }
     for i in 0..N {
         if model.active[i] {
             q_tilde[i] = st.q[i] + h * st.v[i] + explicit_q * st.a[i];
@@ -930,9 +967,8 @@ fn trapezoidal_step<S: System>(
     }
     // The iteration matrix of an earlier trial (another h, another state) is kept while the
     // corrections contract fast; it is rebuilt from a fresh Jacobian when they do not.
+    let factorization = &mut memory.lu;
     let mut refresh = factorization.is_none();
-    // Whether this trial built the matrix it iterates with (else the stricter early stop).
-    let mut built_here = false;
     let mut previous_norm = f64::INFINITY;
     for iteration in 0..set.max_newton {
         let fresh = refresh;
@@ -1017,13 +1053,7 @@ fn trapezoidal_step<S: System>(
         } else {
             norm
         };
-        built_here |= fresh;
-        let stop = if built_here || iteration >= 2 {
-            newton_tolerance
-        } else {
-            KEPT_MATRIX_STOP_FRACTION * newton_tolerance
-        };
-        if remaining <= stop.max(floor) {
+        if remaining <= newton_tolerance.max(floor) {
             return Ok(());
         }
         if iteration > 0 && rate >= 1.0 && fresh {
@@ -1457,7 +1487,7 @@ mod tests {
             let mut stats = StepStats::default();
             let mut kept = poisoned();
             // The iteration matrix is state, not scratch: kept across the calls in both runs.
-            let mut matrix = IterationMatrix::default();
+            let mut matrix = SolverMemory::default();
             for k in 0..40 {
                 let t_end = (k + 1) as f64 * 1e-4;
                 let mut fresh = AdaptiveWorkspace::default();
@@ -1488,14 +1518,15 @@ mod tests {
         );
     }
 
-    /// The iteration matrix kept between calls, saved as words and restored, continues bit for
-    /// bit; restoring the state without it does not (so the round trip is what carries it).
+    /// The solver memory kept between calls (iteration matrix, predictor slope), saved as words
+    /// and restored, continues bit for bit; restoring the state without it does not (so the
+    /// round trip is what carries it).
     #[test]
-    fn the_kept_iteration_matrix_round_trips_through_words() {
+    fn the_solver_memory_round_trips_through_words() {
         let adaptive = oscillator_settings();
         let calls = |sys: &mut Oscillators,
                      st: &mut NewmarkState,
-                     matrix: &mut IterationMatrix,
+                     matrix: &mut SolverMemory,
                      stats: &mut StepStats,
                      from: usize| {
             for k in from..from + 20 {
@@ -1508,7 +1539,7 @@ mod tests {
         let mut q0 = Vector::from_fn(|i, _| 1e-5 * (i as f64 - 4.0));
         q0[9] = 0.0;
         let mut st = initial_state(&mut sys, 0.0, q0, Vector::zeros()).unwrap();
-        let mut matrix = IterationMatrix::default();
+        let mut matrix = SolverMemory::default();
         let mut stats = StepStats::default();
         calls(&mut sys, &mut st, &mut matrix, &mut stats, 0);
         assert!(matrix.is_kept());
@@ -1523,9 +1554,9 @@ mod tests {
             sys.pending = saved_sys;
             let mut st = saved_state;
             let mut matrix = if with_matrix {
-                IterationMatrix::from_words(&floats, &ints).unwrap()
+                SolverMemory::from_words(&floats, &ints).unwrap()
             } else {
-                IterationMatrix::default()
+                SolverMemory::default()
             };
             let mut stats = StepStats::default();
             calls(&mut sys, &mut st, &mut matrix, &mut stats, 20);
@@ -1537,24 +1568,46 @@ mod tests {
         let (_, without_stats) = restore(false);
         assert_ne!(without_stats, continued, "the kept matrix changes the work");
         // An empty matrix round trips as empty; malformed words are refused with the rule.
-        let (f0, i0) = IterationMatrix::default().to_words();
-        assert!(!IterationMatrix::from_words(&f0, &i0).unwrap().is_kept());
+        let (f0, i0) = SolverMemory::default().to_words();
+        assert!(!SolverMemory::from_words(&f0, &i0).unwrap().is_kept());
         let mut bad = ints;
         bad[0] = 2;
-        let e = IterationMatrix::from_words(&floats, &bad).unwrap_err();
+        let e = SolverMemory::from_words(&floats, &bad).unwrap_err();
         assert!(e.contains("flag = 2"), "{e}");
         let mut bad = ints;
         bad[2] = bad[1];
-        let e = IterationMatrix::from_words(&floats, &bad).unwrap_err();
+        let e = SolverMemory::from_words(&floats, &bad).unwrap_err();
         assert!(e.contains("permutation[1]"), "{e}");
         let mut bad = floats;
         bad[N + 3] = f64::NAN;
-        let e = IterationMatrix::from_words(&bad, &ints).unwrap_err();
+        let e = SolverMemory::from_words(&bad, &ints).unwrap_err();
         assert!(e.contains("(3, 1)") && e.contains("finite"), "{e}");
         let mut bad = floats;
         bad[N * 4 + 4] = 0.0;
-        let e = IterationMatrix::from_words(&bad, &ints).unwrap_err();
+        let e = SolverMemory::from_words(&bad, &ints).unwrap_err();
         assert!(e.contains("pivot (4, 4)"), "{e}");
+        let mut bad = floats;
+        bad[N * N + 2] = f64::INFINITY;
+        let e = SolverMemory::from_words(&bad, &ints).unwrap_err();
+        assert!(e.contains("slope [2]"), "{e}");
+        let mut bad = floats;
+        bad[N * N + N] = -1e-5;
+        let e = SolverMemory::from_words(&bad, &ints).unwrap_err();
+        assert!(e.contains("last step = -0.00001"), "{e}");
+        // The slope is carried too: restored without it (matrix kept), the work differs.
+        let mut no_slope = floats;
+        no_slope[N * N..].iter_mut().for_each(|x| *x = 0.0);
+        let mut sys2 = Oscillators::new();
+        sys2.pending = saved_sys;
+        let mut st2 = saved_state;
+        let mut memory2 = SolverMemory::from_words(&no_slope, &ints).unwrap();
+        let mut stats2 = StepStats::default();
+        calls(&mut sys2, &mut st2, &mut memory2, &mut stats2, 20);
+        assert_ne!(
+            state_bits(&st2),
+            state_bits(&st),
+            "the slope changes the iterates"
+        );
     }
 
     /// The AVX2 copies of the substep loops (selected at run time) give the bits of the
@@ -1574,7 +1627,7 @@ mod tests {
             q0[9] = 0.0;
             let mut st = initial_state(&mut sys, 0.0, q0, Vector::zeros()).unwrap();
             let mut stats = StepStats::default();
-            let mut matrix = IterationMatrix::default();
+            let mut matrix = SolverMemory::default();
             for k in 0..40 {
                 let t_end = (k + 1) as f64 * 1e-4;
                 if production {
