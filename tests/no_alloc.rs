@@ -382,11 +382,12 @@ fn spread(values: &[f64]) -> f64 {
 
 /// The costs per simulated second of `spans` agree within 10 % and no run grows the RSS by
 /// 1 MiB. Another job on a shared machine can slow one run: a spread above 10 % is measured
-/// once more, and only a second failure (which a cost growing with the simulated time always
-/// gives) fails the test.
+/// again, and only a third failure (which a cost growing with the simulated time always
+/// gives) fails the test. (Two attempts were not enough on this host: session 8 saw one run
+/// fail twice, with the host's speed moving from 30 to 50 ms/s between runs of one binary.)
 fn check_linear(spans: &[f64]) {
     let mut attempts = Vec::new();
-    for _ in 0..2 {
+    for _ in 0..3 {
         let (per_second, growth) = measure(spans);
         eprintln!(
             "CPU time per simulated second for {spans:?} s: {:?} ms; largest RSS growth {} KiB",
@@ -407,7 +408,7 @@ fn check_linear(spans: &[f64]) {
         }
     }
     panic!(
-        "cost per simulated second [s/s] for spans {spans:?} s differs by more than 10 % in two \
+        "cost per simulated second [s/s] for spans {spans:?} s differs by more than 10 % in three \
          measurements: {attempts:?}"
     );
 }

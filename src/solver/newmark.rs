@@ -242,8 +242,8 @@ fn thesis_steps<S: System>(
 /// from the Newmark relations) by modified Newton on the iteration matrix
 /// S = M/(β h²) − ∂Q/∂q − (γ/(β h)) ∂Q/∂q̇ (held coordinates: identity rows and columns;
 /// applied as β h² S with the acceleration as unknown), starting from the predictor
-/// a = a_n + (h / h_n) (ã_n − a_{n−1}): the last accepted step's smooth change of a (its jumps
-/// left out), extrapolated (a = a_n at the first step; see [`SolverMemory`]).
+/// a = a_n + min(h / h_n, 2) (ã_n − a_{n−1}): the last accepted step's smooth change of a (its
+/// jumps left out), extrapolated (a = a_n at the first step; see [`SolverMemory`]).
 /// The factorised matrix is kept from trial to trial (it was built for an earlier h and
 /// state: modified Newton only needs it to be close) and rebuilt from a fresh Jacobian when
 /// the corrections contract slower than 0.25, after a Newton failure, and when there is none:
@@ -303,9 +303,12 @@ pub fn advance_adaptive<S: System>(
 /// - The iteration matrix is kept between calls because at 1e-4 s communication steps (two
 ///   substeps per call) building it afresh at every call cost 0.50 Jacobians and
 ///   factorisations per substep; kept, 0.07 (docs/performance.md, "Session 8").
-/// - The predictor of a trial is a_n + (h / h_n) (ã_n − a_{n−1}), where ã_n − a_{n−1} is the
-///   smooth change of a over the last accepted step (its jumps' M⁻¹ ΔQ left out: a jump is not
-///   extrapolated) and h_n that step's size; a = a_n when there is none.
+/// - The predictor of a trial is a_n + θ (ã_n − a_{n−1}) with θ = min(h / h_n, 2), where
+///   ã_n − a_{n−1} is the smooth change of a over the last accepted step (its jumps' M⁻¹ ΔQ
+///   left out: a jump is not extrapolated) and h_n that step's size; a = a_n when there is
+///   none. The cap: with communication steps alternating between 5e-5 s and 2e-8 s, θ
+///   uncapped took 2.51 evaluations per substep, capped 1.83 (docs/performance.md,
+///   "Session 8").
 #[derive(Debug, Clone, Default)]
 pub struct SolverMemory {
     lu: Option<DenseLu>,
@@ -942,9 +945,11 @@ fn trapezoidal_step<S: System>(
     let mut jump_q = [0.0; N];
     let mut jump_v = [0.0; N];
     // The predictor: a_n plus the last step's smooth change of a, scaled to this step (a_n
-    // when there is none; held coordinates: slope 0).
+    // when there is none; held coordinates: slope 0). The scale is capped at the controller's
+    // largest growth: after a step much shorter than this one (a landing step, a tiny
+    // communication step) that change is mostly the last step's Newton error, not a trend.
     let theta = if memory.last_step > 0.0 {
-        h / memory.last_step
+        (h / memory.last_step).min(STEP_MAX_RATIO)
     } else {
         0.0
     };
