@@ -788,11 +788,11 @@ pub fn check_exports(library: &Path) -> Result<bool, String> {
     }
 }
 
-/// How `fmu-build` builds the cdylib: the glibc target and, for 2.17, the tools.
+/// How `fmu-build` builds the cdylib: with cargo-zigbuild for glibc 2.17 when `zigbuild` is
+/// set, else natively.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct BuildPlan {
-    pub glibc: GlibcTarget,
-    /// cargo-zigbuild and zig, for [`GlibcTarget::Glibc217`].
+    /// cargo-zigbuild and zig, for the glibc 2.17 build; `None`: the native build.
     pub zigbuild: Option<ZigBuild>,
     /// Why `auto` fell back to the native build (what was missing), for the warning.
     pub fallback: Option<String>,
@@ -803,18 +803,11 @@ impl BuildPlan {
     /// [`find_zigbuild`] finds the tools, else the native one (with [`BuildPlan::fallback`]
     /// set); `2.17` without the tools is an error naming what is missing.
     pub fn new(choice: GlibcChoice) -> Result<Self, String> {
+        let plan = |zigbuild, fallback| Ok(BuildPlan { zigbuild, fallback });
         match choice {
-            GlibcChoice::Exactly(GlibcTarget::Native) => Ok(BuildPlan {
-                glibc: GlibcTarget::Native,
-                zigbuild: None,
-                fallback: None,
-            }),
+            GlibcChoice::Exactly(GlibcTarget::Native) => plan(None, None),
             GlibcChoice::Exactly(GlibcTarget::Glibc217) => match find_zigbuild() {
-                Ok(z) => Ok(BuildPlan {
-                    glibc: GlibcTarget::Glibc217,
-                    zigbuild: Some(z),
-                    fallback: None,
-                }),
+                Ok(z) => plan(Some(z), None),
                 Err(missing) => Err(format!(
                     "--glibc 2.17 (or {GLIBC_ENV}=2.17) needs cargo-zigbuild and zig: \
                      {missing}; `bash scripts/setup.sh` installs both into .venv \
@@ -822,23 +815,24 @@ impl BuildPlan {
                 )),
             },
             GlibcChoice::Auto => match find_zigbuild() {
-                Ok(z) => Ok(BuildPlan {
-                    glibc: GlibcTarget::Glibc217,
-                    zigbuild: Some(z),
-                    fallback: None,
-                }),
-                Err(missing) => Ok(BuildPlan {
-                    glibc: GlibcTarget::Native,
-                    zigbuild: None,
-                    fallback: Some(missing),
-                }),
+                Ok(z) => plan(Some(z), None),
+                Err(missing) => plan(None, Some(missing)),
             },
+        }
+    }
+
+    /// The glibc this plan builds for.
+    pub fn glibc(&self) -> GlibcTarget {
+        if self.zigbuild.is_some() {
+            GlibcTarget::Glibc217
+        } else {
+            GlibcTarget::Native
         }
     }
 
     /// The cargo arguments (after `cargo` or `cargo-zigbuild`).
     pub fn cargo_args(&self) -> Vec<&'static str> {
-        match self.glibc {
+        match self.glibc() {
             GlibcTarget::Native => vec!["build", "--release", "-p", "idle-rattle", "--lib"],
             GlibcTarget::Glibc217 => vec![
                 "zigbuild",
@@ -861,12 +855,12 @@ impl BuildPlan {
     /// itself) and return where it is ([`built_library_path`]).
     pub fn build(&self, cargo: &Path, root: &Path) -> Result<PathBuf, String> {
         let mut command = match &self.zigbuild {
-            Some(z) if self.glibc == GlibcTarget::Glibc217 => {
+            Some(z) => {
                 let mut c = Command::new(&z.cargo_zigbuild);
                 c.envs(z.environment());
                 c
             }
-            _ => Command::new(cargo),
+            None => Command::new(cargo),
         };
         let program = PathBuf::from(command.get_program());
         let status = command
@@ -877,7 +871,7 @@ impl BuildPlan {
         if !status.success() {
             return Err(format!("`{}` failed ({status})", self.command_line()));
         }
-        let library = built_library_path(self.glibc);
+        let library = built_library_path(self.glibc());
         if library.is_file() {
             Ok(library)
         } else {

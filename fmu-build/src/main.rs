@@ -106,7 +106,7 @@ fn run() -> Result<(), String> {
     } else {
         println!("fmu-build: WARNING: nm not found, export table not checked");
     }
-    let newest_glibc = match plan.glibc {
+    let newest_glibc = match plan.glibc() {
         GlibcTarget::Glibc217 => {
             let newest = check_glibc_at_most(&library, PORTABLE_GLIBC)?;
             println!(

@@ -443,9 +443,9 @@ pub struct AdaptiveWorkspace {
     jumps: Jumps,
 }
 
-/// [`advance_adaptive`] with the caller's work buffers, and the iteration matrix kept from
-/// the caller's previous call in `matrix` (empty: built at the first trial), left there for
-/// the next.
+/// [`advance_adaptive`] with the caller's work buffers, and the [`SolverMemory`] of the
+/// caller's previous call in `memory` (empty: the first trial builds the matrix and predicts
+/// a = a_n), left there for the next.
 pub fn advance_adaptive_in<S: System>(
     sys: &mut S,
     st: &mut NewmarkState,
@@ -638,17 +638,24 @@ impl Model {
         a
     }
 
+    /// w_i |x| for coordinate i when it is active, 0 when it is held: a term of the weighted
+    /// max norm.
+    #[inline(always)]
+    fn weighted(&self, i: usize, x: f64) -> f64 {
+        if self.active[i] {
+            self.weights[i] * x.abs()
+        } else {
+            0.0
+        }
+    }
+
     /// max_i w_i |d_i| over active coordinates (the metric of eq. 3.41 and of the tolerance);
     /// NaN if any of them is NaN (so callers see a non-finite norm).
     fn weighted_norm(&self, d: &Vector) -> f64 {
         let mut norm = 0.0_f64;
         let mut nan = false;
         for i in 0..N {
-            let e = if self.active[i] {
-                self.weights[i] * d[i].abs()
-            } else {
-                0.0
-            };
+            let e = self.weighted(i, d[i]);
             nan |= e.is_nan();
             norm = larger(norm, e);
         }
@@ -1009,6 +1016,8 @@ fn trapezoidal_step<S: System>(
         for i in 0..N {
             let active = model.active[i];
             let a_new = a[i] + correction[i];
+            // `Model::weighted` written out with the `active` already loaded: calling it here
+            // compiled to 0.5 % more instructions in production mode.
             let ec = if active {
                 model.weights[i] * correction[i].abs()
             } else {
@@ -1110,11 +1119,7 @@ fn jump_shares(
         let active = model.active[i];
         let inverse_mass = model.inverse_mass[i];
         let q_share = h * h * in_q[i] * inverse_mass;
-        let d = if active {
-            model.weights[i] * (q_share - jump_q[i]).abs()
-        } else {
-            0.0
-        };
+        let d = model.weighted(i, q_share - jump_q[i]);
         nan |= d.is_nan();
         change = larger(change, d);
         jump_q[i] = if active { q_share } else { jump_q[i] };
@@ -1491,8 +1496,8 @@ mod tests {
             let mut st = initial_state(&mut sys, 0.0, q0, Vector::zeros()).unwrap();
             let mut stats = StepStats::default();
             let mut kept = poisoned();
-            // The iteration matrix is state, not scratch: kept across the calls in both runs.
-            let mut matrix = SolverMemory::default();
+            // The solver memory is state, not scratch: kept across the calls in both runs.
+            let mut memory = SolverMemory::default();
             for k in 0..40 {
                 let t_end = (k + 1) as f64 * 1e-4;
                 let mut fresh = AdaptiveWorkspace::default();
@@ -1504,7 +1509,7 @@ mod tests {
                     &adaptive,
                     &mut stats,
                     work,
-                    &mut matrix,
+                    &mut memory,
                 )
                 .unwrap();
                 // Refilled with NaN for the next call.
@@ -1531,48 +1536,43 @@ mod tests {
         let adaptive = oscillator_settings();
         let calls = |sys: &mut Oscillators,
                      st: &mut NewmarkState,
-                     matrix: &mut SolverMemory,
+                     memory: &mut SolverMemory,
                      stats: &mut StepStats,
                      from: usize| {
             for k in from..from + 20 {
                 let t_end = (k + 1) as f64 * 1e-4;
                 let mut work = AdaptiveWorkspace::default();
-                advance_adaptive_in(sys, st, t_end, &adaptive, stats, &mut work, matrix).unwrap();
+                advance_adaptive_in(sys, st, t_end, &adaptive, stats, &mut work, memory).unwrap();
             }
         };
         let mut sys = Oscillators::new();
         let mut q0 = Vector::from_fn(|i, _| 1e-5 * (i as f64 - 4.0));
         q0[9] = 0.0;
         let mut st = initial_state(&mut sys, 0.0, q0, Vector::zeros()).unwrap();
-        let mut matrix = SolverMemory::default();
+        let mut memory = SolverMemory::default();
         let mut stats = StepStats::default();
-        calls(&mut sys, &mut st, &mut matrix, &mut stats, 0);
-        assert!(matrix.is_kept());
+        calls(&mut sys, &mut st, &mut memory, &mut stats, 0);
+        assert!(memory.is_kept());
         let (saved_state, saved_sys) = (st, sys.pending);
-        let (floats, ints) = matrix.to_words();
+        let (floats, ints) = memory.to_words();
         // Continued as it is.
         let mut continued = StepStats::default();
-        calls(&mut sys, &mut st, &mut matrix, &mut continued, 20);
-        // Restored from the words.
-        let restore = |with_matrix: bool| {
+        calls(&mut sys, &mut st, &mut memory, &mut continued, 20);
+        // Restored with the given memory and continued.
+        let restore = |mut memory: SolverMemory| {
             let mut sys = Oscillators::new();
             sys.pending = saved_sys;
             let mut st = saved_state;
-            let mut matrix = if with_matrix {
-                SolverMemory::from_words(&floats, &ints).unwrap()
-            } else {
-                SolverMemory::default()
-            };
             let mut stats = StepStats::default();
-            calls(&mut sys, &mut st, &mut matrix, &mut stats, 20);
+            calls(&mut sys, &mut st, &mut memory, &mut stats, 20);
             (st, stats)
         };
-        let (restored, restored_stats) = restore(true);
+        let (restored, restored_stats) = restore(SolverMemory::from_words(&floats, &ints).unwrap());
         assert_eq!(state_bits(&restored), state_bits(&st));
         assert_eq!(restored_stats, continued);
-        let (_, without_stats) = restore(false);
+        let (_, without_stats) = restore(SolverMemory::default());
         assert_ne!(without_stats, continued, "the kept matrix changes the work");
-        // An empty matrix round trips as empty; malformed words are refused with the rule.
+        // An empty memory round trips as empty; malformed words are refused with the rule.
         let (f0, i0) = SolverMemory::default().to_words();
         assert!(!SolverMemory::from_words(&f0, &i0).unwrap().is_kept());
         let mut bad = ints;
@@ -1599,17 +1599,12 @@ mod tests {
         bad[N * N + N] = -1e-5;
         let e = SolverMemory::from_words(&bad, &ints).unwrap_err();
         assert!(e.contains("last step = -0.00001"), "{e}");
-        // The slope is carried too: restored without it (matrix kept), the work differs.
+        // The slope is carried too: restored without it (matrix kept), the iterates differ.
         let mut no_slope = floats;
         no_slope[N * N..].iter_mut().for_each(|x| *x = 0.0);
-        let mut sys2 = Oscillators::new();
-        sys2.pending = saved_sys;
-        let mut st2 = saved_state;
-        let mut memory2 = SolverMemory::from_words(&no_slope, &ints).unwrap();
-        let mut stats2 = StepStats::default();
-        calls(&mut sys2, &mut st2, &mut memory2, &mut stats2, 20);
+        let (without_slope, _) = restore(SolverMemory::from_words(&no_slope, &ints).unwrap());
         assert_ne!(
-            state_bits(&st2),
+            state_bits(&without_slope),
             state_bits(&st),
             "the slope changes the iterates"
         );
@@ -1632,7 +1627,7 @@ mod tests {
             q0[9] = 0.0;
             let mut st = initial_state(&mut sys, 0.0, q0, Vector::zeros()).unwrap();
             let mut stats = StepStats::default();
-            let mut matrix = SolverMemory::default();
+            let mut memory = SolverMemory::default();
             for k in 0..40 {
                 let t_end = (k + 1) as f64 * 1e-4;
                 if production {
@@ -1644,7 +1639,7 @@ mod tests {
                         &mut stats,
                         allow_avx2,
                         &mut AdaptiveWorkspace::default(),
-                        &mut matrix,
+                        &mut memory,
                     )
                     .unwrap();
                 } else {
