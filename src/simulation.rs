@@ -408,7 +408,8 @@ impl System for Stepper<'_> {
             e.last_power = p;
         }
         // Otherwise the diagnostics of the last evaluation (the converged iterate) are used:
-        // they differ from the accepted state by less than the solver tolerance.
+        // they differ from the accepted state by the last Newton correction (see
+        // `update_outputs`).
         let d = &self.dynamics.diagnostics;
         for i in 0..PAIRS {
             if !self.dynamics.pairs[i].active {
@@ -906,13 +907,14 @@ impl Simulation {
         result.map_err(Error::Solver)
     }
 
-    /// Fill the outputs from the current state (one exact evaluation).
     /// Fill [`Outputs`] at the current state. With `evaluate`, the per-mesh quantities come
     /// from an evaluation at exactly that state; without, from the diagnostics of the last
     /// evaluation, which after a successful `advance` is the converged iterate of the last
-    /// substep (within the Newton tolerance, 1 % of the local error tolerance, or ξ in thesis
-    /// mode, of the accepted state, as the minimum films and impact counts of `on_accept`):
-    /// this saves one evaluation per communication step (about a tenth of the cost at 1e-4 s).
+    /// substep, as for the minimum films and impact counts of `on_accept`. That iterate differs
+    /// from the accepted state by the last Newton correction (with its extrapolated tail), or
+    /// by less than ξ in thesis mode: over 0.25 s of the idle case the drive films differ by at
+    /// most 1.4e-9 m, 0.11 % of the film (mean 0.0014 %; docs/performance.md, "Session 9").
+    /// This saves one evaluation per communication step (about a fifth of the cost at 1e-4 s).
     fn update_outputs(&mut self, evaluate: bool) {
         let st = self.state;
         if evaluate {

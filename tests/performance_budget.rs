@@ -3,13 +3,16 @@
 //! budgets fail when a change makes the solver take more substeps, more evaluations or more
 //! factorisations than the performance table of README.md / docs/performance.md was measured
 //! with, with about 7–10 % of margin: with the jump correction (the default) 21 000 substeps per
-//! simulated second, 2.48 evaluations and 0.07 factorisations per substep, 0.01 rejected
-//! trials per accepted one; without it 25 700 substeps, 2.83 evaluations, 0.05
+//! simulated second, 2.17 evaluations and 0.05 factorisations per substep, 0.01 rejected
+//! trials per accepted one; without it 25 700 substeps, 2.50 evaluations, 0.03
 //! factorisations, 0.19 rejections; one evaluation per thesis-mode step. (Session 5's refresh
 //! threshold took the evaluations from 2.27 and 2.55 to 2.24 and 2.50. Session 8 keeps the
 //! iteration matrix from one communication step to the next and extrapolates the predictor:
 //! 0.50 → 0.07 and 0.41 → 0.05 factorisations for 2.24 → 2.48 and 2.50 → 2.83 evaluations,
-//! 11 % and 3.5 % fewer instructions; docs/performance.md, "Session 8".)
+//! 11 % and 3.5 % fewer instructions; docs/performance.md, "Session 8". Session 9's Newton
+//! test — 10 % of the tolerance with the Aitken tail added; a first correction alone only
+//! below 1 %, and never with a kept matrix — took them to 2.17 and 2.50 evaluations, 0.05
+//! and 0.03 factorisations; docs/performance.md, "Session 9".)
 //! The independent floor of the substep count is the 20 000 per second of a frozen mesh (two
 //! per communication step, the `max_step` cap; docs/performance.md).
 //!
@@ -71,14 +74,14 @@ fn check_budget(cfg: Config, substeps: f64, evaluations: f64, factorizations: f6
 
 #[test]
 fn production_mode_stays_within_its_work_budget() {
-    check_budget(Config::reference().unwrap(), 23_000.0, 2.65, 0.1, 0.03);
+    check_budget(Config::reference().unwrap(), 23_000.0, 2.3, 0.07, 0.03);
 }
 
 #[test]
 fn production_mode_without_the_jump_correction_stays_within_its_work_budget() {
     let mut cfg = Config::reference().unwrap();
     cfg.solver.jump_correction = false;
-    check_budget(cfg, 28_500.0, 3.05, 0.1, 0.25);
+    check_budget(cfg, 28_500.0, 2.65, 0.06, 0.25);
 }
 
 #[test]

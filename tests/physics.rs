@@ -289,7 +289,11 @@ fn production_mode_matches_thesis_mode() {
 /// +0.57, +1.55, +2.65 and +3.93 % off at these four; with the extrapolating predictor it is
 /// within 0.07 % at all eight loose tolerances tried from 1.2 to 4e-9 m, where the matrix
 /// built at every call with a = a_n was +2.2 % off at 2.2e-9 m (docs/performance.md,
-/// "Session 8").
+/// "Session 8"). Session 9's Newton test (10 % of the tolerance once a contraction rate is
+/// known, with the Aitken extrapolation; a first correction alone only below 1 %) keeps the
+/// reverse wheel within 0.06 % at eight tolerances from 1.2 to 4e-9 m; without the
+/// extrapolation this fails (+2.6 % at 2.5e-9 m), and so does allowing a first correction up
+/// to 10 % (+1.1 % at 1.5e-9 m) (docs/performance.md, "Session 9").
 #[test]
 fn loose_settings_stay_on_the_converged_motion() {
     let mut reference = Config::reference().unwrap();

@@ -34,9 +34,22 @@ pub const THESIS_BETA: f64 = 1.0 / 6.0;
 /// β of the production scheme (trapezoidal rule / average acceleration).
 pub const TRAPEZOIDAL_BETA: f64 = 0.25;
 
-/// Newton stops when the (predicted) remaining displacement correction is below this fraction
-/// of the local error tolerance, in the weighted metric.
-const NEWTON_TOLERANCE_FRACTION: f64 = 0.01;
+/// From the second correction on, Newton stops when the remaining displacement error that the
+/// observed contraction rate ρ predicts, ρ/(1 − ρ) ‖Δq‖, is below this fraction of the local
+/// error tolerance (weighted metric); the geometric tail it predicts is then added to the
+/// iterate (Aitken's Δ² extrapolation, see [`advance_adaptive`]). 0.1, the coefficient of
+/// CVODE's nonlinear convergence test: with the extrapolation the loose-settings guard holds
+/// up to 0.3 (docs/performance.md, "Session 9").
+const NEWTON_TOLERANCE_FRACTION: f64 = 0.1;
+/// A trial stops after its first correction (no contraction rate observed yet) only when that
+/// correction is below this fraction of the local error tolerance, and with a kept matrix
+/// only at a step of at least [`FIRST_CORRECTION_STEP_RATIO`] times the one it was built for
+/// (see `trapezoidal_step`; docs/performance.md, "Session 9").
+const FIRST_CORRECTION_FRACTION: f64 = 0.01;
+/// See [`FIRST_CORRECTION_FRACTION`]: a kept matrix built for a step h_m is too stiff by up
+/// to a factor (h_m/h)² for a shorter step h, which slows its corrections (ratio up to
+/// 1 − (h/h_m)², 0.19 at 0.9), so that a small first correction no longer means a small error.
+const FIRST_CORRECTION_STEP_RATIO: f64 = 0.9;
 /// Modified Newton refreshes the Jacobian and refactors when the observed contraction rate of
 /// the corrections exceeds this. 0.25 with the matrix kept between calls and the
 /// extrapolating predictor: the fewest instructions of 0.15, 0.2, 0.25 and 0.3 at 1e-4 and
@@ -248,9 +261,16 @@ fn thesis_steps<S: System>(
 /// state: modified Newton only needs it to be close) and rebuilt from a fresh Jacobian when
 /// the corrections contract slower than 0.25, after a Newton failure, and when there is none:
 /// here at the first trial of the call; [`advance_adaptive_in`] keeps it from call to call in
-/// the caller's [`SolverMemory`]. The iteration has converged when the predicted remaining
-/// displacement correction is below 1 % of the tolerance (weighted metric). The
-/// Zienkiewicz–Xie local
+/// the caller's [`SolverMemory`]. The iteration has converged when, with the contraction
+/// rate ρ of the last two corrections, the predicted remaining displacement error
+/// ρ/(1 − ρ) ‖Δq_k‖ is below 10 % of the tolerance (weighted metric); the iterate then gets
+/// the geometric tail of the corrections to come added, a_{n+1} = a_k + r/(1 − r) Δa_k with
+/// r = ±ρ, negative when the last two corrections point against each other (Aitken's Δ²
+/// extrapolation; a departure from plain modified Newton, README "Solver"). Before a rate is
+/// known it has converged only if the first correction is below 1 % of the tolerance, and
+/// with a kept matrix only at a step of at least 0.9 times the one the matrix was built for
+/// (a matrix built for a longer step is too stiff: its corrections shrink slowly, so a small
+/// one does not mean a small error). The Zienkiewicz–Xie local
 /// error estimate e = (β − ⅙) h² (a_{n+1} − a_n) (weighted max norm) accepts the step if
 /// ‖e‖ ≤ tol; the next step is h · clamp(0.9 (tol/‖e‖)^{1/3}, 0.2, 2) (no growth right after
 /// a rejection), capped at `max_step`. A trial is rejected and shortened on ‖e‖ > tol (same
@@ -316,11 +336,15 @@ pub struct SolverMemory {
     slope: Vector,
     /// That step's size h_n [s] (0: no step yet, the predictor is a_n).
     last_step: f64,
+    /// The step the kept matrix was built for [s] (0 when none is kept; see
+    /// [`FIRST_CORRECTION_STEP_RATIO`]).
+    matrix_step: f64,
 }
 
 impl SolverMemory {
-    /// Words of [`SolverMemory::to_words`]: the LU factors (N²), the slope (N), the step.
-    pub const FLOATS: usize = N * N + N + 1;
+    /// Words of [`SolverMemory::to_words`]: the LU factors (N²), the slope (N), the last
+    /// step, the matrix's step.
+    pub const FLOATS: usize = N * N + N + 2;
     /// Integer words: the matrix flag and the permutation.
     pub const INTS: usize = N + 1;
 
@@ -335,8 +359,8 @@ impl SolverMemory {
     }
 
     /// The memory as plain words: floats = the LU factors by column (`floats[N j + i]`, 0
-    /// when no matrix is kept), the slope, the last step; ints = `[kept (0 or 1),
-    /// permutation…]`.
+    /// when no matrix is kept), the slope, the last step, the step the matrix was built for;
+    /// ints = `[kept (0 or 1), permutation…]`.
     pub fn to_words(&self) -> ([f64; Self::FLOATS], [u64; Self::INTS]) {
         let mut floats = [0.0; Self::FLOATS];
         let mut ints = [0; Self::INTS];
@@ -351,13 +375,14 @@ impl SolverMemory {
         }
         floats[N * N..N * N + N].copy_from_slice(self.slope.as_slice());
         floats[N * N + N] = self.last_step;
+        floats[N * N + N + 1] = self.matrix_step;
         (floats, ints)
     }
 
     /// The inverse of [`SolverMemory::to_words`] (the same bits: 1/U_jj is recomputed as the
     /// factorisation computed it). Fails, naming the word and the rule, on a flag other than
     /// 0 or 1, a permutation that is not one of 0 … N − 1, non-finite factors or a zero pivot,
-    /// a non-finite slope, or a last step that is negative or not finite.
+    /// a non-finite slope, or a last step or matrix step that is negative or not finite.
     pub fn from_words(
         floats: &[f64; Self::FLOATS],
         ints: &[u64; Self::INTS],
@@ -375,6 +400,12 @@ impl SolverMemory {
                 "predictor last step = {last_step}: must be finite and at least 0"
             ));
         }
+        let matrix_step = floats[N * N + N + 1];
+        if !(matrix_step.is_finite() && matrix_step >= 0.0) {
+            return Err(format!(
+                "iteration matrix step = {matrix_step}: must be finite and at least 0"
+            ));
+        }
         let lu = match ints[0] {
             0 => None,
             1 => Some(Self::lu_from_words(floats, ints)?),
@@ -388,6 +419,7 @@ impl SolverMemory {
             lu,
             slope,
             last_step,
+            matrix_step,
         })
     }
 
@@ -932,6 +964,7 @@ fn trapezoidal_step<S: System>(
     let explicit_q = h * h * (0.5 - TRAPEZOIDAL_BETA);
     let explicit_v = h * (1.0 - GAMMA);
     let newton_tolerance = NEWTON_TOLERANCE_FRACTION * set.tolerance;
+    let first_correction_tolerance = FIRST_CORRECTION_FRACTION * set.tolerance;
     // The unknown is a_{n+1} (q and v follow from the Newmark relations): iterating on a
     // avoids recovering it as (q − q̃)/(β h²), which would cancel digits of large q.
     // q̃, ṽ and the predictor (below; held coordinates: q_n, v_n, and a = a_n unchanged).
@@ -982,11 +1015,13 @@ fn trapezoidal_step<S: System>(
     let factorization = &mut memory.lu;
     let mut refresh = factorization.is_none();
     let mut previous_norm = f64::INFINITY;
+    let mut previous_correction = Vector::zeros();
     for iteration in 0..set.max_newton {
         let fresh = refresh;
         evaluate(sys, t_new, q, v, fresh, eval, stats).map_err(TrialFailure::Rejected)?;
         if fresh {
             *factorization = DenseLu::factor(iteration_matrix(model, eval, beta_h2, gamma_h));
+            memory.matrix_step = h;
             stats.factorizations += 1;
             refresh = false;
         }
@@ -1061,13 +1096,54 @@ fn trapezoidal_step<S: System>(
         } else {
             0.0
         };
-        // Predicted remaining error of a linearly converging iteration (rate/(1 − rate)).
-        let remaining = if iteration > 0 && rate < 1.0 {
-            rate / (1.0 - rate) * norm
+        // Predicted remaining error of a linearly converging iteration (rate/(1 − rate)), once
+        // a rate has been observed, that is, the last two corrections came from the same
+        // matrix. Before that, the correction of a fresh matrix (Newton proper, quadratic)
+        // against the stricter first-correction tolerance, and so when the corrections do not
+        // shrink; the first correction of a kept matrix likewise, but only at a step at least
+        // 0.9 times the one the matrix was built for. With corrections shrinking by r the
+        // error left after one is r/(1 − r) times it, and a matrix built for a longer step is
+        // stiffer than the one the step needs: in the stiffness-dominated limit
+        // r = 1 − (h/h_m)², near 1 before a short landing step (there only the rounding floor
+        // ends the iteration at once); at h ≥ 0.9 h_m, r ≤ 0.19 from the step alone.
+        let contracting = iteration > 0 && !fresh && rate < 1.0;
+        let (remaining, limit) = if contracting {
+            (rate / (1.0 - rate) * norm, newton_tolerance)
+        } else if iteration > 0 || fresh || h >= FIRST_CORRECTION_STEP_RATIO * memory.matrix_step {
+            (norm, first_correction_tolerance)
         } else {
-            norm
+            (norm, 0.0)
         };
-        if remaining <= newton_tolerance.max(floor) {
+        if remaining <= limit.max(floor) {
+            if contracting {
+                // Aitken's Δ² extrapolation: the corrections of a linearly converging
+                // iteration are multiplied by r each (|r| = ρ; r < 0 when they alternate,
+                // as where the kept matrix is softer than the film has become), so the ones
+                // still to come sum to r/(1 − r) times the last; add them. The sign of r is
+                // that of the weighted dot product of the last two corrections (the
+                // dominant mode's). Left in, the error this removes fed the reverse wheel's
+                // spurious rattle at loose settings (tests/physics.rs, loose_settings_…).
+                let mut dot = 0.0;
+                for i in 0..N {
+                    let w = model.weights[i];
+                    dot += w * w * correction[i] * previous_correction[i];
+                }
+                let r = if dot < 0.0 { -rate } else { rate };
+                let tail = r / (1.0 - r);
+                for i in 0..N {
+                    let active = model.active[i];
+                    let a_new = a[i] + tail * correction[i];
+                    let mut q_new = q_tilde[i] + beta_h2 * a_new;
+                    let mut v_new = v_tilde[i] + gamma_h * a_new;
+                    if jumping {
+                        q_new += jump_q[i];
+                        v_new += jump_v[i];
+                    }
+                    a[i] = if active { a_new } else { a[i] };
+                    q[i] = if active { q_new } else { q[i] };
+                    v[i] = if active { v_new } else { v[i] };
+                }
+            }
             return Ok(());
         }
         if iteration > 0 && rate >= 1.0 && fresh {
@@ -1077,6 +1153,7 @@ fn trapezoidal_step<S: System>(
             refresh = true;
         }
         previous_norm = norm;
+        previous_correction = correction;
     }
     Err(TrialFailure::NewtonNotConverged)
 }
@@ -1440,6 +1517,143 @@ mod tests {
         }
     }
 
+    /// One driven linear spring-damper on coordinate 0 (the others held) whose Jacobian is
+    /// `jacobian_factor` times the true one. Modified Newton on it converges geometrically with
+    /// the constant ratio r = 1 − S/S_used of the true and the used iteration matrices (r > 0
+    /// for a factor above 1, r < 0 below), which is the case Aitken's extrapolation is exact
+    /// for.
+    struct LinearSpring {
+        mass: Vector,
+        active: [bool; N],
+        weights: Vector,
+        jacobian_factor: f64,
+        /// (t, q₀, v₀, a₀) of every accepted step.
+        accepted: Vec<(f64, f64, f64, f64)>,
+    }
+
+    const SPRING_MASS: f64 = 1e-3;
+    const SPRING_STIFFNESS: f64 = 1e7;
+    const SPRING_DAMPING: f64 = 10.0;
+
+    fn spring_drive(t: f64) -> f64 {
+        (2000.0 * t).sin()
+    }
+
+    impl System for LinearSpring {
+        fn mass(&self) -> &Vector {
+            &self.mass
+        }
+        fn active(&self) -> &[bool; N] {
+            &self.active
+        }
+        fn error_weights(&self) -> &Vector {
+            &self.weights
+        }
+        fn evaluate(
+            &mut self,
+            t: f64,
+            q: &Vector,
+            v: &Vector,
+            jacobian: bool,
+            out: &mut Evaluation,
+        ) -> Result<(), Rejection> {
+            out.force = Vector::zeros();
+            out.force[0] = -SPRING_STIFFNESS * q[0] - SPRING_DAMPING * v[0] + spring_drive(t);
+            if jacobian {
+                out.d_force_dq = Matrix::zeros();
+                out.d_force_dv = Matrix::zeros();
+                out.d_force_dq[(0, 0)] = -self.jacobian_factor * SPRING_STIFFNESS;
+                out.d_force_dv[(0, 0)] = -self.jacobian_factor * SPRING_DAMPING;
+            }
+            Ok(())
+        }
+        fn on_accept(&mut self, t: f64, _h: f64, q: &Vector, v: &Vector, a: &Vector) {
+            self.accepted.push((t, q[0], v[0], a[0]));
+        }
+    }
+
+    /// The Newton stopping test of production mode adds the geometric tail of the corrections
+    /// still to come (Aitken's Δ² extrapolation, signed by the last two corrections): on a
+    /// linear system whose iteration matrix is 30 % too stiff (corrections shrinking by
+    /// r ≈ +0.2) or 15 % too soft (alternating, r ≈ −0.15), a step that ends on the
+    /// extrapolation is then the exact trapezoidal solution from the step before, in closed
+    /// form a = (F(t+h) − k q̃ − c ṽ) / (M + β h² k + γ h c), to rounding. The exceptions are
+    /// the steps that end after the first correction of a fresh matrix (the first step, the
+    /// first after a refresh), which the stricter first-correction test bounds: at most 1 % of
+    /// the tolerance. Without the tail no step is exact (each is off by up to the stopping
+    /// test's 10 % of the tolerance; checked: the test then fails), and with an unsigned ρ the
+    /// alternating case fails.
+    #[test]
+    fn newton_stops_on_the_extrapolated_solution_of_a_linear_system() {
+        let set = oscillator_settings();
+        for jacobian_factor in [1.3, 0.85] {
+            let mut active = [false; N];
+            active[0] = true;
+            let mut sys = LinearSpring {
+                mass: Vector::from_fn(|i, _| if i == 0 { SPRING_MASS } else { 1.0 }),
+                active,
+                weights: Vector::repeat(1.0),
+                jacobian_factor,
+                accepted: Vec::new(),
+            };
+            let mut st = initial_state(&mut sys, 0.0, Vector::zeros(), Vector::zeros()).unwrap();
+            sys.accepted.push((st.t, st.q[0], st.v[0], st.a[0]));
+            let mut stats = StepStats::default();
+            let mut work = AdaptiveWorkspace::default();
+            let mut memory = SolverMemory::default();
+            for k in 0..20 {
+                let t_end = (k + 1) as f64 * 1e-4;
+                advance_adaptive_in(
+                    &mut sys,
+                    &mut st,
+                    t_end,
+                    &set,
+                    &mut stats,
+                    &mut work,
+                    &mut memory,
+                )
+                .unwrap();
+            }
+            let (beta, gamma) = (TRAPEZOIDAL_BETA, GAMMA);
+            // The Newton error of each accepted step as a displacement, in tolerances.
+            let errors: Vec<f64> = sys
+                .accepted
+                .windows(2)
+                .map(|pair| {
+                    let ((t0, q0, v0, a0), (t1, _, _, a1)) = (pair[0], pair[1]);
+                    let h = t1 - t0;
+                    let q_tilde = q0 + h * v0 + h * h * (0.5 - beta) * a0;
+                    let v_tilde = v0 + h * (1.0 - gamma) * a0;
+                    let exact =
+                        (spring_drive(t1) - SPRING_STIFFNESS * q_tilde - SPRING_DAMPING * v_tilde)
+                            / (SPRING_MASS
+                                + beta * h * h * SPRING_STIFFNESS
+                                + gamma * h * SPRING_DAMPING);
+                    beta * h * h * (a1 - exact).abs() / set.tolerance
+                })
+                .collect();
+            let exact = errors.iter().filter(|&&e| e <= 1e-6).count();
+            let worst = errors.iter().cloned().fold(0.0, f64::max);
+            let evaluations = stats.evaluations as f64 / stats.accepted as f64;
+            assert!(
+                evaluations > 2.5,
+                "factor {jacobian_factor}: {evaluations:.2} evaluations per step: the kept \
+                 matrix should need several corrections"
+            );
+            assert!(
+                exact as f64 >= 0.9 * errors.len() as f64,
+                "factor {jacobian_factor}: only {exact} of {} steps on the exact trapezoidal \
+                 solution (to 1e-6 of the tolerance)",
+                errors.len()
+            );
+            assert!(
+                worst <= 0.01,
+                "factor {jacobian_factor}: a step {worst:.2e} tolerances off the exact trapezoidal \
+                 solution"
+            );
+        }
+    }
+
     /// Production settings for the `Oscillators` cases (tight, with the jump correction).
     fn oscillator_settings() -> AdaptiveSettings {
         AdaptiveSettings {
@@ -1599,9 +1813,25 @@ mod tests {
         bad[N * N + N] = -1e-5;
         let e = SolverMemory::from_words(&bad, &ints).unwrap_err();
         assert!(e.contains("last step = -0.00001"), "{e}");
+        let mut bad = floats;
+        bad[N * N + N + 1] = f64::NAN;
+        let e = SolverMemory::from_words(&bad, &ints).unwrap_err();
+        assert!(e.contains("iteration matrix step = NaN"), "{e}");
+        // The matrix's step is read back and used: restored as 1 s (longer than any step, so
+        // that no first correction of the kept matrix may end a trial), the work differs.
+        let mut long_matrix_step = floats;
+        long_matrix_step[N * N + N + 1] = 1.0;
+        let (_, with_long_matrix_step) =
+            restore(SolverMemory::from_words(&long_matrix_step, &ints).unwrap());
+        assert_ne!(
+            with_long_matrix_step, continued,
+            "the matrix's step changes the work"
+        );
         // The slope is carried too: restored without it (matrix kept), the iterates differ.
         let mut no_slope = floats;
-        no_slope[N * N..].iter_mut().for_each(|x| *x = 0.0);
+        no_slope[N * N..N * N + N + 1]
+            .iter_mut()
+            .for_each(|x| *x = 0.0);
         let (without_slope, _) = restore(SolverMemory::from_words(&no_slope, &ints).unwrap());
         assert_ne!(
             state_bits(&without_slope),
