@@ -46,8 +46,10 @@ FMU="${TARGET_DIR}/fmu/IdleRattle.fmu"
 RUST_MINIMUM=1.89
 
 # Debian packages: libclang-dev for bindgen (fmi-sys), binutils for nm/objdump (export-table
-# checks). python3-venv only when this python3 cannot create a venv by itself.
-REQUIRED_DEBS=(libclang-dev binutils)
+# checks), gcc and libc6-dev for the C masters of scripts/memcheck.sh and
+# fmu-build/tests/panic_guard.rs. python3-venv only when this python3 cannot create a venv by
+# itself.
+REQUIRED_DEBS=(libclang-dev binutils gcc libc6-dev)
 
 phase() { printf '\n==> setup: %s\n' "$*"; }
 fail() {

@@ -1,6 +1,7 @@
 //! fmu-build: generates `modelDescription.xml` and `documentation/index.html` from the
 //! variable table of the library ([`idle_rattle::fmi2::variables`]), builds the cdylib,
-//! checks its export table and packages `IdleRattle.fmu`.
+//! checks its export table and packages `IdleRattle.fmu`. Tests build variants of the cdylib
+//! with extra cargo features the same way ([`BuildPlan::build_variant`]).
 //!
 //! The generators are plain functions of the table, so tests can call them.
 
@@ -124,9 +125,16 @@ impl GlibcChoice {
 /// the glibc 2.17 one. Code that wants the library that went into the FMU uses
 /// [`packaged_library_path`].
 pub fn built_library_path(glibc: GlibcTarget) -> PathBuf {
+    library_path_in(&target_dir(), glibc)
+}
+
+/// Where cargo writes the release cdylib of a build into the target directory `target`
+/// (`<target>/release/…` or `<target>/x86_64-unknown-linux-gnu/release/…`, as in
+/// [`built_library_path`]).
+pub fn library_path_in(target: &Path, glibc: GlibcTarget) -> PathBuf {
     let dir = match glibc {
-        GlibcTarget::Native => target_dir(),
-        GlibcTarget::Glibc217 => target_dir().join(ZIGBUILD_TARGET_TRIPLE),
+        GlibcTarget::Native => target.to_path_buf(),
+        GlibcTarget::Glibc217 => target.join(ZIGBUILD_TARGET_TRIPLE),
     };
     dir.join("release").join("libidle_rattle.so")
 }
@@ -830,30 +838,55 @@ impl BuildPlan {
         }
     }
 
-    /// The cargo arguments (after `cargo` or `cargo-zigbuild`).
-    pub fn cargo_args(&self) -> Vec<&'static str> {
-        match self.glibc() {
-            GlibcTarget::Native => vec!["build", "--release", "-p", "idle-rattle", "--lib"],
-            GlibcTarget::Glibc217 => vec![
-                "zigbuild",
-                "--release",
-                "-p",
-                "idle-rattle",
-                "--lib",
-                "--target",
-                ZIGBUILD_TARGET,
-            ],
+    /// The cargo arguments (after `cargo` or `cargo-zigbuild`) of a release build of the
+    /// cdylib with the cargo `features` of idle-rattle (none for the FMU) into the target
+    /// directory `target`.
+    pub fn cargo_args(&self, features: &[&str], target: &Path) -> Vec<std::ffi::OsString> {
+        let mut args: Vec<std::ffi::OsString> = match self.glibc() {
+            GlibcTarget::Native => vec!["build".into()],
+            GlibcTarget::Glibc217 => vec!["zigbuild".into()],
+        };
+        args.extend(["--release", "-p", "idle-rattle", "--lib"].map(Into::into));
+        if self.glibc() == GlibcTarget::Glibc217 {
+            args.extend(["--target", ZIGBUILD_TARGET].map(Into::into));
         }
+        if !features.is_empty() {
+            args.push("--features".into());
+            args.push(features.join(",").into());
+        }
+        args.push("--target-dir".into());
+        args.push(target.into());
+        args
     }
 
-    /// The command as a person would type it, for the build log.
-    pub fn command_line(&self) -> String {
-        format!("cargo {}", self.cargo_args().join(" "))
+    /// The command of [`BuildPlan::cargo_args`] as a person would type it, for the build log
+    /// and error messages.
+    pub fn command_line(&self, features: &[&str], target: &Path) -> String {
+        let args: Vec<String> = self
+            .cargo_args(features, target)
+            .iter()
+            .map(|a| a.to_string_lossy().into_owned())
+            .collect();
+        format!("cargo {}", args.join(" "))
     }
 
-    /// Build the cdylib in `root` with `cargo` (the native build; cargo-zigbuild finds cargo
-    /// itself) and return where it is ([`built_library_path`]).
+    /// Build the cdylib for the FMU (no features) in `root` into [`target_dir`] and return
+    /// where it is ([`built_library_path`]); see [`BuildPlan::build_variant`].
     pub fn build(&self, cargo: &Path, root: &Path) -> Result<PathBuf, String> {
+        self.build_variant(cargo, root, &[], &target_dir())
+    }
+
+    /// Build the cdylib in `root` with the cargo `features` of idle-rattle into the target
+    /// directory `target`, with this plan's glibc (cargo-zigbuild, which finds cargo itself,
+    /// or `cargo`), and return where it is ([`library_path_in`]). The error names the
+    /// command and what failed.
+    pub fn build_variant(
+        &self,
+        cargo: &Path,
+        root: &Path,
+        features: &[&str],
+        target: &Path,
+    ) -> Result<PathBuf, String> {
         let mut command = match &self.zigbuild {
             Some(z) => {
                 let mut c = Command::new(&z.cargo_zigbuild);
@@ -863,25 +896,62 @@ impl BuildPlan {
             None => Command::new(cargo),
         };
         let program = PathBuf::from(command.get_program());
+        let command_line = self.command_line(features, target);
         let status = command
-            .args(self.cargo_args())
+            .args(self.cargo_args(features, target))
             .current_dir(root)
             .status()
-            .map_err(|e| format!("running {}: {e}", program.display()))?;
+            .map_err(|e| format!("running {} (`{command_line}`): {e}", program.display()))?;
         if !status.success() {
-            return Err(format!("`{}` failed ({status})", self.command_line()));
+            return Err(format!("`{command_line}` failed ({status})"));
         }
-        let library = built_library_path(self.glibc());
+        let library = library_path_in(target, self.glibc());
         if library.is_file() {
             Ok(library)
         } else {
             Err(format!(
-                "`{}` succeeded but {} does not exist",
-                self.command_line(),
+                "`{command_line}` succeeded but {} does not exist",
                 library.display()
             ))
         }
     }
+}
+
+/// The shared libraries a library needs (its `NEEDED` entries, from `objdump -p`), in order.
+/// An error when objdump is missing or fails.
+pub fn needed_libraries(library: &Path) -> Result<Vec<String>, String> {
+    let output = match Command::new("objdump").arg("-p").arg(library).output() {
+        Ok(o) => o,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            return Err(
+                "objdump not found: the NEEDED entries cannot be read (install binutils)"
+                    .to_string(),
+            )
+        }
+        Err(e) => return Err(format!("running objdump: {e}")),
+    };
+    if !output.status.success() {
+        return Err(format!(
+            "objdump -p {} failed: {}",
+            library.display(),
+            String::from_utf8_lossy(&output.stderr).trim()
+        ));
+    }
+    Ok(needed_entries(&String::from_utf8_lossy(&output.stdout)))
+}
+
+/// The `NEEDED` entries of `objdump -p` output.
+pub fn needed_entries(objdump_output: &str) -> Vec<String> {
+    objdump_output
+        .lines()
+        .filter_map(|line| {
+            let mut words = line.split_whitespace();
+            (words.next() == Some("NEEDED"))
+                .then(|| words.next())
+                .flatten()
+                .map(str::to_string)
+        })
+        .collect()
 }
 
 /// The newest GLIBC symbol version the library needs (`objdump -T`); `Ok(None)` when it

@@ -9,8 +9,8 @@ use std::process::ExitCode;
 
 use fmu_build::{
     check_exports, check_glibc_at_most, committed_model_description_path, fmu_path, glibc_baseline,
-    model_description, packaged_library_path, workspace_root, BuildPlan, FmuContents, GlibcChoice,
-    GlibcTarget, GLIBC_ENV, PORTABLE_GLIBC, ZIGBUILD_TARGET,
+    model_description, packaged_library_path, target_dir, workspace_root, BuildPlan, FmuContents,
+    GlibcChoice, GlibcTarget, GLIBC_ENV, PORTABLE_GLIBC, ZIGBUILD_TARGET,
 };
 
 fn usage() -> String {
@@ -89,12 +89,12 @@ fn run() -> Result<(), String> {
     match &plan.zigbuild {
         Some(z) => println!(
             "fmu-build: building the cdylib for glibc 2.17: {} ({})",
-            plan.command_line(),
+            plan.command_line(&[], &target_dir()),
             z.describe()
         ),
         None => println!(
             "fmu-build: building the cdylib (native glibc): {}",
-            plan.command_line()
+            plan.command_line(&[], &target_dir())
         ),
     }
     let library = plan.build(&cargo, &root)?;

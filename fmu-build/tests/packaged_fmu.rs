@@ -1,7 +1,8 @@
 //! The binary in the packaged FMU (`target/fmu/IdleRattle.fmu`, as `cargo run --release -p
 //! fmu-build` writes it): it needs at most glibc 2.17, exports exactly the fmi2 functions, and
 //! the copy beside the FMU that other checks load (`fmu_build::packaged_library_path`) is it.
-//! Also the reading of glibc symbol versions and of `--glibc`.
+//! Also the reading of glibc symbol versions, NEEDED entries and `--glibc`, and the cargo
+//! command a build plan runs.
 //!
 //! Run: `cargo run --release -p fmu-build` first, then `cargo test -p fmu-build --test
 //! packaged_fmu`.
@@ -11,8 +12,9 @@ use std::io::Read;
 use std::path::{Path, PathBuf};
 
 use fmu_build::{
-    check_glibc_at_most, exported_symbols, fmu_path, newest_glibc_version, packaged_library_path,
-    GlibcChoice, GlibcTarget, GlibcVersion, BINARY_PATH_IN_FMU, PORTABLE_GLIBC,
+    check_glibc_at_most, exported_symbols, fmu_path, needed_entries, newest_glibc_version,
+    packaged_library_path, BuildPlan, GlibcChoice, GlibcTarget, GlibcVersion, Zig, ZigBuild,
+    BINARY_PATH_IN_FMU, PORTABLE_GLIBC,
 };
 
 /// The bytes of `binaries/linux64/IdleRattle.so` in the packaged FMU.
@@ -149,5 +151,59 @@ fn glibc_choice_parses_the_three_values_and_names_a_bad_one() {
     assert!(
         e.contains("IDLE_RATTLE_GLIBC") && e.contains("2.28") && e.contains("`native`"),
         "{e}"
+    );
+}
+
+#[test]
+fn needed_entries_are_read_from_objdump_output() {
+    let objdump = "\
+libx.so:     file format elf64-x86-64
+
+Dynamic Section:
+  NEEDED               libm.so.6
+  NEEDED               libgcc_s.so.1
+  NEEDED               libc.so.6
+  SONAME               libx.so
+  INIT                 0x0000000000001000
+";
+    assert_eq!(
+        needed_entries(objdump),
+        ["libm.so.6", "libgcc_s.so.1", "libc.so.6"]
+    );
+    assert!(needed_entries("no dynamic section").is_empty());
+}
+
+#[test]
+fn a_build_plan_passes_the_features_and_the_target_directory_to_cargo() {
+    let target = Path::new("/t/fault-injection");
+    let native = BuildPlan {
+        zigbuild: None,
+        fallback: None,
+    };
+    assert_eq!(
+        native.command_line(&["fault-injection"], target),
+        "cargo build --release -p idle-rattle --lib --features fault-injection --target-dir \
+         /t/fault-injection"
+    );
+    let zig = BuildPlan {
+        zigbuild: Some(ZigBuild {
+            cargo_zigbuild: PathBuf::from("/venv/bin/cargo-zigbuild"),
+            zig: Zig::Binary {
+                zig: PathBuf::from("/usr/bin/zig"),
+                version: "0".to_string(),
+            },
+        }),
+        fallback: None,
+    };
+    // The FMU's own build: no features.
+    assert_eq!(
+        zig.command_line(&[], Path::new("/t")),
+        "cargo zigbuild --release -p idle-rattle --lib --target x86_64-unknown-linux-gnu.2.17 \
+         --target-dir /t"
+    );
+    assert_eq!(
+        zig.command_line(&["a", "b"], target),
+        "cargo zigbuild --release -p idle-rattle --lib --target x86_64-unknown-linux-gnu.2.17 \
+         --features a,b --target-dir /t/fault-injection"
     );
 }

@@ -11,6 +11,9 @@
 //! are those the FMI 2.0 standard describes for that argument — `c` is NULL or a component
 //! returned by `fmi2Instantiate` and not yet freed; arrays hold the stated number of elements;
 //! strings are NUL-terminated; an `fmi2FMUstate` is NULL or was produced by this FMU.
+//!
+//! With the cargo feature `fault-injection` (for tests; the shipped FMU is built without it),
+//! the caught bodies start by panicking on request (`inject_fault`).
 #![allow(non_snake_case, clippy::missing_safety_doc)]
 
 use std::any::Any;
@@ -82,6 +85,23 @@ fn panic_text(payload: &(dyn Any + Send)) -> String {
     }
 }
 
+/// The environment variable of the `fault-injection` feature: the name of the exported
+/// function (`fmi2DoStep`, `fmi2Instantiate`, …) whose caught body is to panic.
+#[cfg(feature = "fault-injection")]
+pub const INJECT_PANIC_ENV: &str = "IDLE_RATTLE_INJECT_PANIC";
+
+/// Test hook of the `fault-injection` feature (never in the shipped FMU): panic with
+/// `injected fault in <function>` when [`INJECT_PANIC_ENV`] is `function`. Called first
+/// inside the `catch_unwind` of [`with_instance`] and [`instantiate_guarded`], so that
+/// `fmu-build/tests/panic_guard.rs` can show that the binary as linked for the FMU (zig's
+/// unwinder, no libgcc_s) catches a panic in an export.
+#[cfg(feature = "fault-injection")]
+fn inject_fault(function: &str) {
+    if std::env::var_os(INJECT_PANIC_ENV).is_some_and(|name| name == function) {
+        panic!("injected fault in {function}");
+    }
+}
+
 /// The live instance behind `c`, if any.
 unsafe fn instance<'a>(c: fmi2Component) -> Option<&'a mut Inst> {
     // SAFETY: per the module contract, `c` is NULL or one of our boxed instances.
@@ -99,7 +119,11 @@ unsafe fn with_instance(
     let Some(inst) = (unsafe { instance(c) }) else {
         return sys::fmi2Status_fmi2Error;
     };
-    match catch_unwind(AssertUnwindSafe(|| body(&mut *inst))) {
+    match catch_unwind(AssertUnwindSafe(|| {
+        #[cfg(feature = "fault-injection")]
+        inject_fault(function);
+        body(&mut *inst)
+    })) {
         Ok(status) => status.to_fmi(),
         Err(payload) => {
             let text = panic_text(payload.as_ref());
@@ -118,7 +142,11 @@ fn instantiate_guarded(
     instance_name: Option<&str>,
     body: impl FnOnce() -> fmi2Component,
 ) -> fmi2Component {
-    match catch_unwind(AssertUnwindSafe(body)) {
+    match catch_unwind(AssertUnwindSafe(|| {
+        #[cfg(feature = "fault-injection")]
+        inject_fault("fmi2Instantiate");
+        body()
+    })) {
         Ok(c) => c,
         Err(payload) => {
             let text = panic_text(payload.as_ref());
