@@ -329,6 +329,8 @@ pub fn advance_adaptive<S: System>(
 ///   none. The cap: with communication steps alternating between 5e-5 s and 2e-8 s, θ
 ///   uncapped took 2.51 evaluations per substep, capped 1.83 (docs/performance.md,
 ///   "Session 8").
+/// - The step the kept matrix was built for decides whether its first correction may end a
+///   trial ([`FIRST_CORRECTION_STEP_RATIO`]; docs/performance.md, "Session 9").
 #[derive(Debug, Clone, Default)]
 pub struct SolverMemory {
     lu: Option<DenseLu>,
