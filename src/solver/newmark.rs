@@ -330,7 +330,7 @@ pub fn advance_adaptive<S: System>(
 ///   uncapped took 2.51 evaluations per substep, capped 1.83 (docs/performance.md,
 ///   "Session 8").
 /// - The step the kept matrix was built for decides whether its first correction may end a
-///   trial ([`FIRST_CORRECTION_STEP_RATIO`]; docs/performance.md, "Session 9").
+///   trial (`FIRST_CORRECTION_STEP_RATIO`, 0.9; docs/performance.md, "Session 9").
 #[derive(Debug, Clone, Default)]
 pub struct SolverMemory {
     lu: Option<DenseLu>,
