@@ -395,6 +395,9 @@ impl System for Stepper<'_> {
     fn jump_forces(&mut self, q: &Vector, v: &Vector, jumps: &mut Jumps) {
         self.dynamics.jump_forces(q, v, jumps)
     }
+    fn check_step(&mut self, t0: f64, q0: &Vector, t1: f64, q1: &Vector) -> Result<(), Rejection> {
+        self.dynamics.check_step(t0, q0, t1, q1)
+    }
     fn on_accept(&mut self, t: f64, h: f64, q: &Vector, v: &Vector, _a: &Vector) {
         if self.tracker.energy.enabled {
             // Diagnostics exactly at the accepted state.

@@ -721,3 +721,32 @@ fn jacobians_match_finite_differences() {
         );
     }
 }
+
+/// Hot oil (105 °C, films of a few nanometres; README "Errors and robustness", "Hot oil"):
+/// one-second idle runs of the 11-DOF model at default settings from 40 starting speeds
+/// 810 + 0.37 j rpm must not end with a film driven shut. Before the step check of
+/// `Dynamics::check_step` (a step may not thin a film by more than `FILM_STEP_RATIO` = 1.5,
+/// nor end at the film floor), 5 of these 40 runs ended so ("the substep would fall below
+/// AdaptiveSettings.min_step"): the absolute 1 nm tolerance let steps carry a film from
+/// nanometres to the 0.1 nm floor at centimetres per second (docs/performance.md, "Session 9").
+#[test]
+fn hot_oil_runs_do_not_drive_a_film_shut() {
+    let mut failures = Vec::new();
+    for j in 0..40 {
+        let x = IdleExcitation::new(810.0 + 0.37 * j as f64, 105.0);
+        let mut sim = Simulation::new(Config::reference().unwrap()).unwrap();
+        sim.initialize(0.0, &x.at(0.0)).unwrap();
+        for k in 0..10_000 {
+            if let Err(e) = sim.advance((k + 1) as f64 * 1e-4, &x.at(k as f64 * 1e-4)) {
+                failures.push(format!("start {:.2} rpm: {e}", 810.0 + 0.37 * j as f64));
+                break;
+            }
+        }
+    }
+    assert!(
+        failures.is_empty(),
+        "{} of 40 runs failed:\n{}",
+        failures.len(),
+        failures.join("\n")
+    );
+}

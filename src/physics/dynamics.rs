@@ -45,6 +45,17 @@ pub const SHAFT0: usize = 7;
 /// Films thinner than this [m] are refused as collapsed (the integrator shortens its step).
 pub const FILM_FLOOR: f64 = 1e-10;
 
+/// A production-mode step may thin a film by at most this factor ([`Dynamics::check_step`]).
+/// This is a resolution rule of the integrator, not a thesis equation. The film force goes as
+/// h^(−3/2) (eq. 3.25), so a step that divides a film by 1.5 already changes its force by 1.8.
+/// - At 39.4 °C no step comes near the limit.
+/// - In hot oil (95–105 °C), steps that thinned a film from nanometres to the floor at
+///   centimetres per second were accepted with the absolute 1 nm tolerance. The runs then
+///   ended with the film driven shut.
+/// - Failures in 120 one-second runs: 7 with the floor check alone, 5 with a limit of 4, 1
+///   with 2, none with 1.5 (docs/performance.md, "Session 9").
+pub const FILM_STEP_RATIO: f64 = 1.5;
+
 /// Where a pair's pinion motion comes from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum PinionSource {
@@ -160,6 +171,25 @@ pub struct Dynamics {
     contact_memo: ContactMemo,
     /// The film-force jumps of the current trial step (see [`Dynamics::jump_times`]).
     jump_plan: jumps::JumpPlan,
+    /// The films of the last end state [`Dynamics::check_step`] checked: the start of the next
+    /// step when that trial is accepted.
+    step_films: StepFilms,
+}
+
+/// Drive and coast films of every pair at one state (t, q): a cache of
+/// [`Dynamics::check_step`], not state (it takes no part in equality).
+#[derive(Debug, Clone, Default)]
+struct StepFilms {
+    t: f64,
+    q: Vector,
+    valid: bool,
+    films: [(f64, f64); PAIRS],
+}
+
+impl PartialEq for StepFilms {
+    fn eq(&self, _other: &Self) -> bool {
+        true
+    }
 }
 
 /// The teeth in contact of every flank at the mesh angles of their pairs' last evaluation
@@ -311,7 +341,85 @@ impl Dynamics {
             diagnostics: Diagnostics::default(),
             contact_memo: ContactMemo::default(),
             jump_plan: jumps::JumpPlan::default(),
+            step_films: StepFilms::default(),
         }
+    }
+
+    /// The physics' check of a converged production-mode step from (t0, q0) to (t1, q1),
+    /// whose end state was not evaluated (Newton's last correction comes after the last
+    /// evaluation): every film of an active pair at the end must be above [`FILM_FLOOR`] and
+    /// at least 1/[`FILM_STEP_RATIO`] of its value at the start. The films are linear in q
+    /// (eq. 4.12–4.15 with the gap mapping), so this costs no evaluation; the start's films
+    /// are those of the last end state checked when that trial was accepted.
+    pub fn check_step(
+        &mut self,
+        t0: f64,
+        q0: &Vector,
+        t1: f64,
+        q1: &Vector,
+    ) -> Result<(), Rejection> {
+        let cache = &self.step_films;
+        let start = if cache.valid && cache.t == t0 && cache.q == *q0 {
+            cache.films
+        } else {
+            self.films_at(t0, q0)
+        };
+        let end = self.films_at(t1, q1);
+        self.step_films = StepFilms {
+            t: t1,
+            q: *q1,
+            valid: true,
+            films: end,
+        };
+        for i in 0..PAIRS {
+            if !self.pairs[i].active {
+                continue;
+            }
+            let ((drive0, coast0), (drive1, coast1)) = (start[i], end[i]);
+            let drive = drive1 <= FILM_FLOOR || drive1 * FILM_STEP_RATIO < drive0;
+            let coast = coast1 <= FILM_FLOOR || coast1 * FILM_STEP_RATIO < coast0;
+            if drive || coast {
+                return Err(Rejection {
+                    mesh: Some(i),
+                    cause: if drive {
+                        "drive film shut or thinned by more than 1.5 in one step"
+                    } else {
+                        "coast film shut or thinned by more than 1.5 in one step"
+                    },
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Drive and coast films of every pair at (t, q), as [`Dynamics::films`] gives them from
+    /// the displacement of [`Dynamics::raw_displacement`] (inactive pairs: whatever their
+    /// geometry gives; not read). Written out for the step check, which runs at every trial.
+    fn films_at(&self, t: f64, q: &Vector) -> [(f64, f64); PAIRS] {
+        let (input_angle, _, _) = self.pinion.at(t);
+        let full = self.variant == Variant::Full;
+        let two_flank = self.film.flank == FlankModel::TwoFlank;
+        std::array::from_fn(|i| {
+            let p = &self.pairs[i];
+            let g = &p.geometry;
+            let pinion_angle = match p.pinion {
+                PinionSource::Input => input_angle,
+                PinionSource::FirstWheel => q[0],
+            };
+            let mut s = g.wheel_pitch_radius * q[i] - g.pinion_pitch_radius * pinion_angle;
+            if full {
+                for k in 0..4 {
+                    s += p.ds_dshaft[k] * q[SHAFT0 + k];
+                }
+            }
+            let gap = p.gap_map * (s - p.s0);
+            if two_flank {
+                (0.5 * p.backlash + gap, 0.5 * p.backlash - gap)
+            } else {
+                let h = p.backlash - gap.abs();
+                (h, h)
+            }
+        })
     }
 
     /// Hold the output shafts: the 11-DOF model with its shaft coordinates not integrated (they

@@ -110,6 +110,20 @@ pub trait System {
     /// which [`System::jump_times`] returned `true`: write ΔQ_k of each of its jumps at that
     /// state to `jumps.force`.
     fn jump_forces(&mut self, _q: &Vector, _v: &Vector, _jumps: &mut Jumps) {}
+    /// Check a converged trial step from (t0, q0) to (t1, q1) before its error test
+    /// (production mode): a [`Rejection`] shortens the step as a refused evaluation does. The
+    /// end state itself was not evaluated (Newton's last correction is applied after the last
+    /// evaluation), so this is where the physics refuses an end state it would not admit, or a
+    /// step it cannot resolve. Default: every step is admitted.
+    fn check_step(
+        &mut self,
+        _t0: f64,
+        _q0: &Vector,
+        _t1: f64,
+        _q1: &Vector,
+    ) -> Result<(), Rejection> {
+        Ok(())
+    }
 }
 
 /// The integrator's state: time, displacement, velocity, acceleration, and the step the

@@ -274,7 +274,8 @@ fn thesis_steps<S: System>(
 /// error estimate e = (β − ⅙) h² (a_{n+1} − a_n) (weighted max norm) accepts the step if
 /// ‖e‖ ≤ tol; the next step is h · clamp(0.9 (tol/‖e‖)^{1/3}, 0.2, 2) (no growth right after
 /// a rejection), capped at `max_step`. A trial is rejected and shortened on ‖e‖ > tol (same
-/// formula), Newton failure (× ½) or a [`Rejection`] from the physics (× ¼). The step never
+/// formula), Newton failure (× ½) or a [`Rejection`] from the physics (× ¼: from an
+/// evaluation, or from [`System::check_step`] on the converged end state). The step never
 /// passes `t_end`, and a step that would leave less than 1 % of itself before `t_end` is
 /// stretched to land (so a landing step may exceed `max_step` by up to 1 %). When a
 /// rejection would take h below `min_step`, it fails with a [`SolverError`] carrying the last
@@ -585,6 +586,11 @@ fn adaptive_steps<S: System>(
         let outcome = trapezoidal_step(
             sys, &model, st, t_new, h, set, stats, eval, memory, trial, jumps,
         );
+        // The end state of a converged trial, checked by the physics (it was not evaluated).
+        let outcome = outcome.and_then(|()| {
+            sys.check_step(st.t, &st.q, t_new, &trial.q)
+                .map_err(TrialFailure::Rejected)
+        });
         let failure = match outcome {
             Ok(()) => {
                 // The estimate of the smooth part: a_{n+1} without the jumps' ΔQ (zero when
