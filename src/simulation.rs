@@ -775,6 +775,7 @@ impl Simulation {
             };
             self.dynamics.pairs[i].s0 = s0;
         }
+        self.dynamics.forget_step_films();
         let energy_enabled = self.tracker.energy.enabled;
         self.tracker = Tracker::default();
         self.tracker.energy.enabled = energy_enabled;
@@ -1140,6 +1141,7 @@ impl Simulation {
         for (p, s) in self.dynamics.pairs.iter_mut().zip(s0) {
             p.s0 = s;
         }
+        self.dynamics.forget_step_films();
         self.tracker = t;
         self.initialized = initialized;
         self.stats = stats;

@@ -392,6 +392,13 @@ impl Dynamics {
         Ok(())
     }
 
+    /// Drop the films [`Dynamics::check_step`] keeps of the last end state it checked. Call it
+    /// whenever the pairs' constants change (the offsets s0 at initialisation and
+    /// deserialisation): the cache is keyed on (t, q) only.
+    pub fn forget_step_films(&mut self) {
+        self.step_films.valid = false;
+    }
+
     /// Drive and coast films of every pair at (t, q), as [`Dynamics::films`] gives them from
     /// the displacement of [`Dynamics::raw_displacement`] (inactive pairs: whatever their
     /// geometry gives; not read). Written out for the step check, which runs at every trial.
