@@ -920,24 +920,30 @@ impl BuildPlan {
 /// The shared libraries a library needs (its `NEEDED` entries, from `objdump -p`), in order.
 /// An error when objdump is missing or fails.
 pub fn needed_libraries(library: &Path) -> Result<Vec<String>, String> {
-    let output = match Command::new("objdump").arg("-p").arg(library).output() {
+    let output = objdump("-p", library, "the NEEDED entries")?;
+    Ok(needed_entries(&output))
+}
+
+/// The standard output of `objdump FLAG library`; `what` names what it was run for, in the
+/// error when objdump is missing or fails.
+fn objdump(flag: &str, library: &Path, what: &str) -> Result<String, String> {
+    let output = match Command::new("objdump").arg(flag).arg(library).output() {
         Ok(o) => o,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-            return Err(
-                "objdump not found: the NEEDED entries cannot be read (install binutils)"
-                    .to_string(),
-            )
+            return Err(format!(
+                "objdump not found: {what} cannot be read (install binutils)"
+            ))
         }
         Err(e) => return Err(format!("running objdump: {e}")),
     };
     if !output.status.success() {
         return Err(format!(
-            "objdump -p {} failed: {}",
+            "objdump {flag} {} failed: {}",
             library.display(),
             String::from_utf8_lossy(&output.stderr).trim()
         ));
     }
-    Ok(needed_entries(&String::from_utf8_lossy(&output.stdout)))
+    Ok(String::from_utf8_lossy(&output.stdout).into_owned())
 }
 
 /// The `NEEDED` entries of `objdump -p` output.
@@ -957,26 +963,8 @@ pub fn needed_entries(objdump_output: &str) -> Vec<String> {
 /// The newest GLIBC symbol version the library needs (`objdump -T`); `Ok(None)` when it
 /// needs no versioned glibc symbol. An error when objdump is missing or fails.
 pub fn glibc_baseline(library: &Path) -> Result<Option<GlibcVersion>, String> {
-    let output = match Command::new("objdump").arg("-T").arg(library).output() {
-        Ok(o) => o,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-            return Err(
-                "objdump not found: the glibc baseline cannot be read (install binutils)"
-                    .to_string(),
-            )
-        }
-        Err(e) => return Err(format!("running objdump: {e}")),
-    };
-    if !output.status.success() {
-        return Err(format!(
-            "objdump -T {} failed: {}",
-            library.display(),
-            String::from_utf8_lossy(&output.stderr).trim()
-        ));
-    }
-    Ok(newest_glibc_version(&String::from_utf8_lossy(
-        &output.stdout,
-    )))
+    let output = objdump("-T", library, "the glibc baseline")?;
+    Ok(newest_glibc_version(&output))
 }
 
 /// The newest `GLIBC_x.y[.z]` in `objdump -T` output.

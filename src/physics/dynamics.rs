@@ -401,31 +401,14 @@ impl Dynamics {
 
     /// Drive and coast films of every pair at (t, q), as [`Dynamics::films`] gives them from
     /// the displacement of [`Dynamics::raw_displacement`] (inactive pairs: whatever their
-    /// geometry gives; not read). Written out for the step check, which runs at every trial.
+    /// geometry gives; not read).
     fn films_at(&self, t: f64, q: &Vector) -> [(f64, f64); PAIRS] {
         let (input_angle, _, _) = self.pinion.at(t);
-        let full = self.variant == Variant::Full;
-        let two_flank = self.film.flank == FlankModel::TwoFlank;
         std::array::from_fn(|i| {
-            let p = &self.pairs[i];
-            let g = &p.geometry;
-            let pinion_angle = match p.pinion {
-                PinionSource::Input => input_angle,
-                PinionSource::FirstWheel => q[0],
-            };
-            let mut s = g.wheel_pitch_radius * q[i] - g.pinion_pitch_radius * pinion_angle;
-            if full {
-                for k in 0..4 {
-                    s += p.ds_dshaft[k] * q[SHAFT0 + k];
-                }
-            }
-            let gap = p.gap_map * (s - p.s0);
-            if two_flank {
-                (0.5 * p.backlash + gap, 0.5 * p.backlash - gap)
-            } else {
-                let h = p.backlash - gap.abs();
-                (h, h)
-            }
+            // (The rates are not needed: q stands in for q̇.)
+            let (pinion_angle, _) = self.pinion_of(i, input_angle, 0.0, q, q);
+            let (s, _) = self.raw_displacement(i, pinion_angle, 0.0, q, q);
+            self.film_gaps(i, s - self.pairs[i].s0)
         })
     }
 
@@ -506,8 +489,7 @@ impl Dynamics {
         let m = p.gap_map;
         match self.film.flank {
             FlankModel::TwoFlank => {
-                let hd = 0.5 * p.backlash + m * s;
-                let hc = 0.5 * p.backlash - m * s;
+                let (hd, hc) = self.film_gaps(i, s);
                 let (rd, rc) = match self.film.squeeze {
                     SqueezeForm::Derivative => (m * sd, -m * sd),
                     SqueezeForm::PrintedNegativeAbs => (-(m * sd).abs(), -(m * sd).abs()),
@@ -515,12 +497,27 @@ impl Dynamics {
                 (hd, hc, rd, rc)
             }
             FlankModel::SingleFilm => {
-                let h = p.backlash - m * s.abs();
+                let (h, _) = self.film_gaps(i, s);
                 let r = match self.film.squeeze {
                     SqueezeForm::Derivative => -m * s.signum() * sd,
                     SqueezeForm::PrintedNegativeAbs => -(m * sd).abs(),
                 };
                 (h, h, r, r)
+            }
+        }
+    }
+
+    /// The drive and coast films of pair `i` for displacement s (s0 removed), the thickness
+    /// part of [`Dynamics::films`] (single-film model: both the one film).
+    #[inline(always)]
+    fn film_gaps(&self, i: usize, s: f64) -> (f64, f64) {
+        let p = &self.pairs[i];
+        let m = p.gap_map;
+        match self.film.flank {
+            FlankModel::TwoFlank => (0.5 * p.backlash + m * s, 0.5 * p.backlash - m * s),
+            FlankModel::SingleFilm => {
+                let h = p.backlash - m * s.abs();
+                (h, h)
             }
         }
     }

@@ -1043,6 +1043,16 @@ fn trapezoidal_step<S: System>(
             sys.jump_forces(q, v, jumps);
             jump_change = jump_shares(model, jumps, h, &mut jump_q, &mut jump_v, jump);
         }
+        // The Newmark relations with the jumps' shares: q and v of coordinate i at a_new.
+        let newmark = |i: usize, a_new: f64| {
+            let mut q_new = q_tilde[i] + beta_h2 * a_new;
+            let mut v_new = v_tilde[i] + gamma_h * a_new;
+            if jumping {
+                q_new += jump_q[i];
+                v_new += jump_v[i];
+            }
+            (q_new, v_new)
+        };
         // Newton correction (β h² S) Δa = −R, R = M a − Q(t+h, q, v); held rows: 0.
         // (Branch-free over the coordinates, held ones selected away, so that the loops
         // vectorise.)
@@ -1075,12 +1085,7 @@ fn trapezoidal_step<S: System>(
             };
             q_nan |= eq.is_nan();
             q_norm = larger(q_norm, eq);
-            let mut q_new = q_tilde[i] + beta_h2 * a_new;
-            let mut v_new = v_tilde[i] + gamma_h * a_new;
-            if jumping {
-                q_new += jump_q[i];
-                v_new += jump_v[i];
-            }
+            let (q_new, v_new) = newmark(i, a_new);
             a[i] = if active { a_new } else { a[i] };
             q[i] = if active { q_new } else { q[i] };
             v[i] = if active { v_new } else { v[i] };
@@ -1141,12 +1146,7 @@ fn trapezoidal_step<S: System>(
                 for i in 0..N {
                     let active = model.active[i];
                     let a_new = a[i] + tail * correction[i];
-                    let mut q_new = q_tilde[i] + beta_h2 * a_new;
-                    let mut v_new = v_tilde[i] + gamma_h * a_new;
-                    if jumping {
-                        q_new += jump_q[i];
-                        v_new += jump_v[i];
-                    }
+                    let (q_new, v_new) = newmark(i, a_new);
                     a[i] = if active { a_new } else { a[i] };
                     q[i] = if active { q_new } else { q[i] };
                     v[i] = if active { v_new } else { v[i] };
