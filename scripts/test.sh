@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Full check of IdleRattle, as CI runs it (.ci/run):
 #   set-up (scripts/setup.sh: system packages, .venv, the FMU), then
-#   cargo fmt --check, cargo clippy -D warnings, cargo test --release --workspace (all test
-#   binaries even when one fails: --no-fail-fast),
+#   cargo fmt --check, cargo clippy -D warnings, cargo doc --no-deps -D warnings (no broken
+#   intra-doc links; unit brackets in doc comments are written \[m\]),
+#   cargo test --release --workspace (all test binaries even when one fails: --no-fail-fast),
 #   the fmpy-driven pytest suite on target/fmu/IdleRattle.fmu,
 #   and valgrind memcheck of the shared library over 1000 instantiate / initialise / step /
 #   free cycles (scripts/memcheck.sh, ~90 s; valgrind is installed by the set-up).
@@ -52,6 +53,7 @@ if [[ "${SKIP_CLIPPY:-0}" == "1" ]]; then
 else
     run_check clippy cargo clippy --workspace --all-targets -- -D warnings
 fi
+run_check doc env RUSTDOCFLAGS="-D warnings" cargo doc --no-deps --workspace
 run_check cargo-test cargo test --release --workspace --no-fail-fast
 # shellcheck disable=SC2086  # PYTEST_ARGS is deliberately word-split
 eval "pytest_extra=(${PYTEST_ARGS:-})"

@@ -36,13 +36,13 @@ pub const COORDINATES: [&str; EIGEN_DOF] = [
 /// Linearisation of one pair at the operating point.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct PairLinearisation {
-    /// Mean steady drive film over a mesh cycle [m].
+    /// Mean steady drive film over a mesh cycle \[m\].
     pub mean_drive_film: f64,
     /// K0 of eq. 4.23: mean of |∂W_drive/∂h| + |∂W_coast/∂h| [N/m].
     pub film_stiffness: f64,
     /// Mean of |∂W_drive/∂h| − |∂W_coast/∂h| [N/m] (radial coupling).
     pub film_stiffness_difference: f64,
-    /// Single-wheel torsional frequency √(c m K0 r_w² / I_w) / 2π [Hz] (wheel on a fixed
+    /// Single-wheel torsional frequency √(c m K0 r_w² / I_w) / 2π \[Hz\] (wheel on a fixed
     /// pinion), for orientation.
     pub single_wheel_hz: f64,
 }
@@ -50,7 +50,7 @@ pub struct PairLinearisation {
 /// Result of the eigen-analysis.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Modes {
-    /// Natural frequencies [Hz], ascending (the first is the 0 Hz rigid-body rotation).
+    /// Natural frequencies \[Hz\], ascending (the first is the 0 Hz rigid-body rotation).
     pub frequencies_hz: [f64; EIGEN_DOF],
     /// Mode shapes, one per frequency, mass-weighted (√M φ, so that angles and displacements
     /// compare: the squares are each coordinate's share of the modal kinetic energy), scaled

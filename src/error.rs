@@ -5,7 +5,7 @@ use crate::transmission::DefinitionError;
 /// A substep that could not be completed: which mesh (if one is to blame), when, and why.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SolverError {
-    /// Simulation time of the last successful substep [s].
+    /// Simulation time of the last successful substep \[s\].
     pub time: f64,
     /// Mesh index (0..7, thesis order) when a mesh is the cause.
     pub mesh: Option<usize>,

@@ -13,7 +13,7 @@ pub struct EngineOrder {
     pub order: f64,
     /// Amplitude of the input-shaft angular acceleration [rad/s²].
     pub amplitude: f64,
-    /// Phase [rad].
+    /// Phase \[rad\].
     pub phase: f64,
 }
 

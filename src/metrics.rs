@@ -2,7 +2,7 @@
 //! computed with the film force in [`crate::physics::film`]), impact counting and the
 //! lubrication-regime flag.
 
-/// Film thickness [m] below which the isoviscous, rigid-surface hydrodynamic assumption of
+/// Film thickness \[m\] below which the isoviscous, rigid-surface hydrodynamic assumption of
 /// eq. 3.25 is flagged as doubtful. At idle loads (a few N over ~20 mm of contact line) and a
 /// film of 1 µm the hydrodynamic pressures reach the order of 10–100 MPa, where piezoviscosity
 /// and elastic flattening (EHL) start to matter, and composite roughness of ground gear

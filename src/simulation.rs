@@ -116,14 +116,14 @@ pub enum SolverMethod {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SolverSettings {
     pub method: SolverMethod,
-    /// Fixed step of thesis mode [s] (default 1e-6).
+    /// Fixed step of thesis mode \[s\] (default 1e-6).
     pub fixed_step: f64,
     /// Production mode: local error tolerance on displacements, in metres of normal-plane
     /// gap (wheels) and metres (shafts). Thesis mode: ξ of eq. 3.41 in the same metric.
     pub tolerance: f64,
-    /// Smallest substep production mode may take before it reports failure [s].
+    /// Smallest substep production mode may take before it reports failure \[s\].
     pub min_step: f64,
-    /// Largest substep production mode may take [s].
+    /// Largest substep production mode may take \[s\].
     pub max_step: f64,
     /// Production mode: integrate the film-force jumps of teeth entering and leaving contact
     /// on the input-driven pairs exactly (`Dynamics::jump_times`) instead of resolving them
@@ -152,7 +152,7 @@ pub struct InitialConditions {
     /// 0.5 = wheel centred in its backlash). `None` (default): start at the steady film of
     /// the initial speed and temperature.
     pub drive_film_fraction: Option<f64>,
-    /// Thesis single-film mode: φ_w0 offset [rad] (section 3.7 uses 1e-12).
+    /// Thesis single-film mode: φ_w0 offset \[rad\] (section 3.7 uses 1e-12).
     pub single_film_offset: f64,
 }
 
@@ -173,9 +173,9 @@ pub struct Config {
     pub film: FilmOptions,
     pub solver: SolverSettings,
     pub initial: InitialConditions,
-    /// Per-pair normal backlash override [m]; `None` keeps the definition's value.
+    /// Per-pair normal backlash override \[m\]; `None` keeps the definition's value.
     pub backlash: [Option<f64>; PAIRS],
-    /// Per-pair bore clearance override [m]; `None` keeps the definition's value.
+    /// Per-pair bore clearance override \[m\]; `None` keeps the definition's value.
     pub bore_clearance: [Option<f64>; PAIRS],
     /// Pairs taking part (default all): a pair left out has its wheel held and no films.
     pub pair_active: [bool; PAIRS],
@@ -210,7 +210,7 @@ impl Config {
 /// φ(τ) = φ0 + ω0 τ + ½ α0 τ² + ⅙ j τ³.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Inputs {
-    /// Input-shaft angle [rad].
+    /// Input-shaft angle \[rad\].
     pub angle: f64,
     /// Input-shaft speed [rad/s].
     pub speed: f64,
@@ -238,16 +238,16 @@ impl Default for Inputs {
 /// field says otherwise).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Outputs {
-    /// Time at the end of the last completed interval [s].
+    /// Time at the end of the last completed interval \[s\].
     pub time: f64,
     pub wheel_angle: [f64; PAIRS],
     pub wheel_speed: [f64; PAIRS],
     pub wheel_acceleration: [f64; PAIRS],
-    /// Drive-flank film thickness [m] at the end of the interval.
+    /// Drive-flank film thickness \[m\] at the end of the interval.
     pub drive_film: [f64; PAIRS],
-    /// Coast-flank film thickness [m] (single-film model: equals `drive_film`).
+    /// Coast-flank film thickness \[m\] (single-film model: equals `drive_film`).
     pub coast_film: [f64; PAIRS],
-    /// Minimum drive / coast film over the last interval [m].
+    /// Minimum drive / coast film over the last interval \[m\].
     pub min_drive_film: [f64; PAIRS],
     pub min_coast_film: [f64; PAIRS],
     /// Net normal film force, drive minus coast [N] (sum over teeth, normal plane).
@@ -337,13 +337,13 @@ struct Tracker {
 pub struct EnergyLedger {
     /// Whether the ledger is kept (it costs one extra force evaluation per substep).
     pub enabled: bool,
-    /// Work of the film forces on the wheels (and shafts) [J].
+    /// Work of the film forces on the wheels (and shafts) \[J\].
     pub film_work: f64,
-    /// Work of the Petrov drag (≤ 0) [J].
+    /// Work of the Petrov drag (≤ 0) \[J\].
     pub drag_work: f64,
-    /// Work of the flank friction on the wheels (≤ 0 for forward-turning wheels) [J].
+    /// Work of the flank friction on the wheels (≤ 0 for forward-turning wheels) \[J\].
     pub friction_work: f64,
-    /// Work of the bearing forces on the shafts [J].
+    /// Work of the bearing forces on the shafts \[J\].
     pub bearing_work: f64,
     last_power: [f64; 4],
 }
@@ -434,7 +434,7 @@ impl System for Stepper<'_> {
 /// Largest input-shaft speed magnitude accepted [rad/s] (≈ 19 100 rpm: beyond any engine).
 pub const MAX_INPUT_SPEED: f64 = 2000.0;
 
-/// Pitch-line displacement r_p |Δφ| [m] above which an input angle that jumps against the
+/// Pitch-line displacement r_p |Δφ| \[m\] above which an input angle that jumps against the
 /// extrapolated pinion motion (the integral of the speed and acceleration given at the previous
 /// communication point) is reported: 1 µm is of the order of the thinnest steady films.
 pub const INPUT_JUMP_WARNING: f64 = 1e-6;
@@ -442,9 +442,9 @@ pub const INPUT_JUMP_WARNING: f64 = 1e-6;
 /// What the last `advance` noticed about its inputs (fixed size; the FMI layer logs it).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct InputCheck {
-    /// Input angle minus the angle extrapolated from the previous interval's inputs [rad].
+    /// Input angle minus the angle extrapolated from the previous interval's inputs \[rad\].
     pub angle_jump: f64,
-    /// The largest pitch-line displacement r_p |Δφ| that jump causes over the pairs [m].
+    /// The largest pitch-line displacement r_p |Δφ| that jump causes over the pairs \[m\].
     pub pitch_line_jump: f64,
     /// Index of that pair.
     pub worst_pair: usize,
@@ -650,7 +650,7 @@ impl Simulation {
         &self.tracker.energy
     }
 
-    /// Kinetic energy ½ q̇ᵀ M q̇ of the integrated coordinates [J].
+    /// Kinetic energy ½ q̇ᵀ M q̇ of the integrated coordinates \[J\].
     pub fn kinetic_energy(&self) -> f64 {
         let m = self.dynamics.mass();
         (0..N)
@@ -967,7 +967,7 @@ impl Simulation {
         o.substeps = self.stats.accepted;
     }
 
-    /// Current simulation time [s].
+    /// Current simulation time \[s\].
     pub fn time(&self) -> f64 {
         self.state.t
     }
@@ -977,7 +977,7 @@ impl Simulation {
         &self.outputs
     }
 
-    /// Undamped natural frequencies [Hz] of the linearised 12-DOF model (section 4.5) at the
+    /// Undamped natural frequencies \[Hz\] of the linearised 12-DOF model (section 4.5) at the
     /// operating point given by `inputs` (speed and temperature), ascending.
     pub fn natural_frequencies(&self, inputs: &Inputs) -> Result<[f64; 12], Error> {
         let modes = crate::eigen::analyse(self, inputs)?;

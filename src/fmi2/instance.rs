@@ -25,7 +25,7 @@ use super::variables::{self, Causality, VarType, Variability, Variable};
 /// Relative tolerance on communication points.
 pub const TIME_TOLERANCE: f64 = 1e-9;
 
-/// Largest |time| [s] the FMU accepts for `startTime`, `stopTime` and the end of a
+/// Largest |time| \[s\] the FMU accepts for `startTime`, `stopTime` and the end of a
 /// communication step: 10⁶ s (11.6 days). At 10⁶ s one unit in the last place of an f64 is
 /// 1.16e-10 s, about the integrator's smallest substep (1e-10 s), so beyond it substeps
 /// would no longer advance the time; and a finite but absurd step (1e300 s) would otherwise

@@ -40,9 +40,9 @@ pub const EIGEN_COUNT: usize = 12;
 pub struct Parameters {
     /// `transmission_file`.
     pub transmission_file: String,
-    /// `mesh[i].backlash` [m]: 0 (the start value) = the transmission file's value.
+    /// `mesh[i].backlash` \[m\]: 0 (the start value) = the transmission file's value.
     pub backlash: [f64; PAIRS],
-    /// `mesh[i].bore_clearance` [m]: 0 (the start value) = the transmission file's value.
+    /// `mesh[i].bore_clearance` \[m\]: 0 (the start value) = the transmission file's value.
     pub bore_clearance: [f64; PAIRS],
     /// `model.dof`: 11, 7 or 1.
     pub dof: i32,
@@ -52,9 +52,9 @@ pub struct Parameters {
     pub flank_model: i32,
     /// `solver.method` (enumeration SolverMethod).
     pub solver_method: i32,
-    /// `solver.fixed_step` [s].
+    /// `solver.fixed_step` \[s\].
     pub fixed_step: f64,
-    /// `solver.tolerance` [m].
+    /// `solver.tolerance` \[m\].
     pub tolerance: f64,
     /// `initial.steady_film`.
     pub steady_film: bool,
@@ -455,7 +455,7 @@ impl IdleRattle {
         Ok(self.built.as_ref())
     }
 
-    /// Effective backlash / bore clearance [m] of pair `element`, as the built model uses
+    /// Effective backlash / bore clearance \[m\] of pair `element`, as the built model uses
     /// it: the override when not 0, else the loaded transmission file's value (building the
     /// model first when `may_initialize`; 0 while it is not built, as for the other
     /// calculated values).

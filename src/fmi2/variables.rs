@@ -26,11 +26,11 @@ pub const MODEL_DESCRIPTION: &str =
 transaxle: 11-DOF tribo-dynamic model (seven loose wheels with hydrodynamic flank films and Petrov \
 bore drag, lateral motion of both output shafts on tapered roller bearings), driven by the \
 input-shaft motion and the oil temperature";
-/// DefaultExperiment: start time [s].
+/// DefaultExperiment: start time \[s\].
 pub const DEFAULT_START_TIME: f64 = 0.0;
-/// DefaultExperiment: stop time [s].
+/// DefaultExperiment: stop time \[s\].
 pub const DEFAULT_STOP_TIME: f64 = 1.0;
-/// DefaultExperiment: preferred communication step [s].
+/// DefaultExperiment: preferred communication step \[s\].
 pub const DEFAULT_STEP_SIZE: f64 = 1e-4;
 
 /// Capability flags of the `<CoSimulation>` element (name, value), in the order written.

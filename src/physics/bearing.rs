@@ -11,9 +11,9 @@ pub const HERTZ_EXPONENT: f64 = 10.0 / 9.0;
 pub struct Bearing {
     /// K_k of eq. 4.18 in SI: N / m^(10/9).
     pub stiffness: f64,
-    /// Radial clearance Δ_k [m] (eq. 4.19).
+    /// Radial clearance Δ_k \[m\] (eq. 4.19).
     pub clearance: f64,
-    /// Preload deflection p [m]: both rows in contact at rest (0 = none).
+    /// Preload deflection p \[m\]: both rows in contact at rest (0 = none).
     pub preload: f64,
 }
 
@@ -175,8 +175,8 @@ fn forces<const L: usize, const R: usize>(bearings: [&Bearing; L], d: [f64; L]) 
 }
 
 /// Eq. 4.18 from roller data, converted from Harris's units. Harris's constant (eq. 4.16–4.17)
-/// is for newtons and millimetres: Λ[N] = (l[mm]^(8/9) m cos γ / 1.12e-4) · δ[mm]^(10/9).
-/// With δ[mm] = 1000 δ[m]: K_SI = K_mm · 1000^(10/9) (thesis errata 6).
+/// is for newtons and millimetres: Λ\[N\] = (l\[mm\]^(8/9) m cos γ / 1.12e-4) · δ\[mm\]^(10/9).
+/// With δ\[mm\] = 1000 δ\[m\]: K_SI = K_mm · 1000^(10/9) (thesis errata 6).
 pub fn harris_stiffness(roller_length: f64, rollers: u32, contact_angle: f64) -> f64 {
     let l_mm = roller_length * 1e3;
     let k_mm = l_mm.powf(8.0 / 9.0) * f64::from(rollers) * contact_angle.cos() / 1.12e-4;
@@ -252,7 +252,7 @@ impl Bearing {
         })
     }
 
-    /// Restoring force Λ(d) [N] and its derivative dΛ/dd [N/m] at shaft displacement d [m].
+    /// Restoring force Λ(d) \[N\] and its derivative dΛ/dd [N/m] at shaft displacement d \[m\].
     ///
     /// With clearance (eq. 4.19, 4.21): Λ = −sign(d) K (|d| − Δ)^(10/9) for |d| > Δ, else 0 —
     /// continuous at the edge of the clearance, with zero slope there.

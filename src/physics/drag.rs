@@ -38,7 +38,7 @@ pub fn petrov_coefficient(
 }
 
 /// Hydrodynamic flank friction of one tooth pair, eq. 3.40 (fully flooded, half-Sommerfeld):
-/// F_f = π η0 L |u_s| √r_eq / √(2h) [N]. `sliding_speed` is u_s of eq. 3.22.
+/// F_f = π η0 L |u_s| √r_eq / √(2h) \[N\]. `sliding_speed` is u_s of eq. 3.22.
 #[inline]
 pub fn flank_friction(
     viscosity: f64,

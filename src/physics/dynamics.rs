@@ -42,7 +42,7 @@ mod jumps;
 /// Index of the first shaft coordinate (x1) in q.
 pub const SHAFT0: usize = 7;
 
-/// Films thinner than this [m] are refused as collapsed (the integrator shortens its step).
+/// Films thinner than this \[m\] are refused as collapsed (the integrator shortens its step).
 pub const FILM_FLOOR: f64 = 1e-10;
 
 /// A production-mode step may thin a film by at most this factor ([`Dynamics::check_step`]).
@@ -70,7 +70,7 @@ pub enum PinionSource {
 pub struct PairModel {
     pub geometry: PairGeometry,
     pub pinion: PinionSource,
-    /// Normal backlash b [m].
+    /// Normal backlash b \[m\].
     pub backlash: f64,
     /// Wheel inertia [kg·m²].
     pub inertia: f64,
@@ -82,7 +82,7 @@ pub struct PairModel {
     pub radial_dir: [f64; 4],
     /// Gap mapping m (normal gap per unit of s).
     pub gap_map: f64,
-    /// Offset s0 fixed at initialisation [m].
+    /// Offset s0 fixed at initialisation \[m\].
     pub s0: f64,
     /// Whether this pair takes part (SDOF: only one does).
     pub active: bool,
@@ -252,7 +252,7 @@ fn pinion_coordinate(p: &PairModel) -> Option<usize> {
 }
 
 impl Dynamics {
-    /// Assemble from a definition, its derived geometry and the per-pair overrides [m].
+    /// Assemble from a definition, its derived geometry and the per-pair overrides \[m\].
     #[allow(clippy::too_many_arguments)]
     pub fn new(
         def: &TransmissionDef,

@@ -31,7 +31,7 @@ pub struct FlankSums {
     pub slide: f64,
     pub slide_d_wp: f64,
     pub slide_d_ww: f64,
-    /// Σ r_eq,j / count, for the squeeze-to-roll ratio's reporting (mean r_eq) [m].
+    /// Σ r_eq,j / count, for the squeeze-to-roll ratio's reporting (mean r_eq) \[m\].
     pub mean_req: f64,
 }
 
@@ -71,16 +71,16 @@ impl FlankSums {
 pub struct FlankTeeth {
     /// Teeth in contact (≤ [`MAX_TEETH`]); the arrays are valid up to here.
     count: usize,
-    /// ρ_p, ρ_w of each tooth [m] and √r_eq [m^{1/2}].
+    /// ρ_p, ρ_w of each tooth \[m\] and √r_eq [m^{1/2}].
     rho_pinion: [f64; MAX_TEETH],
     rho_wheel: [f64; MAX_TEETH],
     sqrt_req: [f64; MAX_TEETH],
-    /// Σ r_eq ρ_p, Σ r_eq ρ_w [m²].
+    /// Σ r_eq ρ_p, Σ r_eq ρ_w \[m²\].
     req_rho_p: f64,
     req_rho_w: f64,
     /// Σ r_eq^{3/2} [m^{3/2}].
     req_15: f64,
-    /// Σ r_eq [m].
+    /// Σ r_eq \[m\].
     req: f64,
 }
 
@@ -191,11 +191,11 @@ impl FlankTeeth {
 /// The film reaction of one flank and its partial derivatives.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct FilmForce {
-    /// Normal reaction W ≥ 0 [N], eq. 3.25 summed over the teeth.
+    /// Normal reaction W ≥ 0 \[N\], eq. 3.25 summed over the teeth.
     pub force: f64,
-    /// Rolling (entraining) part [N].
+    /// Rolling (entraining) part \[N\].
     pub rolling: f64,
-    /// Squeeze part [N] (0 unless the film closes).
+    /// Squeeze part \[N\] (0 unless the film closes).
     pub squeeze: f64,
     /// ∂W/∂h [N/m].
     pub d_h: f64,
@@ -219,8 +219,8 @@ impl FilmForce {
     }
 }
 
-/// Eq. 3.25 for one flank: film thickness `h` [m] (> 0), squeeze velocity `hdot` [m/s] (the
-/// squeeze term acts only while hdot < 0), viscosity η0 [Pa·s], contact-line length L [m].
+/// Eq. 3.25 for one flank: film thickness `h` \[m\] (> 0), squeeze velocity `hdot` [m/s] (the
+/// squeeze term acts only while hdot < 0), viscosity η0 [Pa·s], contact-line length L \[m\].
 #[inline]
 pub fn film_force(
     sums: &FlankSums,

@@ -321,7 +321,7 @@ pub struct LaneFilms {
     pub d_h: Lanes,
     pub d_hdot: Lanes,
     pub d_req_u: Lanes,
-    /// Friction F = π η0 L Σ |u_s| √r_eq / √(2h) of eq. 3.40 [N], ∂F/∂h = −F/(2h) and
+    /// Friction F = π η0 L Σ |u_s| √r_eq / √(2h) of eq. 3.40 \[N\], ∂F/∂h = −F/(2h) and
     /// ∂F/∂ω_p, ∂F/∂ω_w.
     pub friction: Lanes,
     pub friction_d_h: Lanes,

@@ -46,20 +46,20 @@ use std::f64::consts::PI;
 pub const MAX_TEETH: usize = 6;
 
 /// Tolerance on the centre distance implied by the profile shifts (involute function
-/// relation) against the one given [m].
+/// relation) against the one given \[m\].
 pub const CENTRE_DISTANCE_SHIFT_TOLERANCE: f64 = 0.05e-3;
-/// Tolerance within which all pairs on one output shaft must share one centre distance [m].
+/// Tolerance within which all pairs on one output shaft must share one centre distance \[m\].
 pub const SHARED_CENTRE_DISTANCE_TOLERANCE: f64 = 0.01e-3;
 
 /// One pair of teeth in contact.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct ToothContact {
     /// Transverse radius of curvature of the pinion flank at the contact point = distance
-    /// along the transverse line of action from the pinion's base-circle tangent point [m].
+    /// along the transverse line of action from the pinion's base-circle tangent point \[m\].
     pub rho_pinion: f64,
-    /// Same for the wheel [m]. rho_pinion + rho_wheel = centre_distance · sin(α_wt).
+    /// Same for the wheel \[m\]. rho_pinion + rho_wheel = centre_distance · sin(α_wt).
     pub rho_wheel: f64,
-    /// Equivalent radius of curvature in the normal plane, eq. 3.17 [m] (> 0).
+    /// Equivalent radius of curvature in the normal plane, eq. 3.17 \[m\] (> 0).
     pub r_eq: f64,
 }
 
@@ -81,58 +81,58 @@ pub struct PairGeometry {
     pub pinion_teeth: u32,
     /// Tooth number of the wheel z_w.
     pub wheel_teeth: u32,
-    /// Normal module m_n [m].
+    /// Normal module m_n \[m\].
     pub normal_module: f64,
-    /// Normal pressure angle α_n [rad].
+    /// Normal pressure angle α_n \[rad\].
     pub normal_pressure_angle: f64,
-    /// Helix angle at the reference circle β [rad].
+    /// Helix angle at the reference circle β \[rad\].
     pub helix_angle: f64,
-    /// Base helix angle β_b, tan β_b = tan β cos α_t [rad].
+    /// Base helix angle β_b, tan β_b = tan β cos α_t \[rad\].
     pub base_helix_angle: f64,
-    /// Transverse pressure angle at the reference circle α_t, tan α_t = tan α_n / cos β [rad].
+    /// Transverse pressure angle at the reference circle α_t, tan α_t = tan α_n / cos β \[rad\].
     pub transverse_pressure_angle: f64,
     /// Working transverse pressure angle α_wt at the operating centre distance,
-    /// cos α_wt = (r_bp + r_bw) / c_c [rad].
+    /// cos α_wt = (r_bp + r_bw) / c_c \[rad\].
     pub working_pressure_angle: f64,
-    /// Operating centre distance c_c [m].
+    /// Operating centre distance c_c \[m\].
     pub centre_distance: f64,
-    /// Operating pitch radius of the pinion r_p = r_bp / cos α_wt [m].
+    /// Operating pitch radius of the pinion r_p = r_bp / cos α_wt \[m\].
     pub pinion_pitch_radius: f64,
-    /// Operating pitch radius of the wheel r_w = r_bw / cos α_wt [m].
+    /// Operating pitch radius of the wheel r_w = r_bw / cos α_wt \[m\].
     pub wheel_pitch_radius: f64,
-    /// Base radius of the pinion r_bp = r cos α_t, r = z m_n / (2 cos β) [m].
+    /// Base radius of the pinion r_bp = r cos α_t, r = z m_n / (2 cos β) \[m\].
     pub pinion_base_radius: f64,
-    /// Base radius of the wheel r_bw [m].
+    /// Base radius of the wheel r_bw \[m\].
     pub wheel_base_radius: f64,
-    /// Tip radius of the pinion r_op [m].
+    /// Tip radius of the pinion r_op \[m\].
     pub pinion_tip_radius: f64,
-    /// Tip radius of the wheel r_ow [m].
+    /// Tip radius of the wheel r_ow \[m\].
     pub wheel_tip_radius: f64,
-    /// Face width F_w = b [m].
+    /// Face width F_w = b \[m\].
     pub face_width: f64,
-    /// Length of the transverse path of contact Z_act, eq. 3.4 [m].
+    /// Length of the transverse path of contact Z_act, eq. 3.4 \[m\].
     pub line_of_action_length: f64,
-    /// Mesh cycle angle of the pinion φ_mp = Z_act / r_bp, eq. 3.5 [rad].
+    /// Mesh cycle angle of the pinion φ_mp = Z_act / r_bp, eq. 3.5 \[rad\].
     pub pinion_mesh_angle: f64,
-    /// Mesh cycle angle of the wheel φ_mw = Z_act / r_bw, eq. 3.5 [rad].
+    /// Mesh cycle angle of the wheel φ_mw = Z_act / r_bw, eq. 3.5 \[rad\].
     pub wheel_mesh_angle: f64,
-    /// Diagonal of the contact plane L_act = √(Z_act² + F_w²), eq. 3.7 [m].
+    /// Diagonal of the contact plane L_act = √(Z_act² + F_w²), eq. 3.7 \[m\].
     pub diagonal_length: f64,
     /// Gradient of the diagonal against the face-width line γ = atan(Z_act / F_w), eq. 3.8
-    /// [rad].
+    /// \[rad\].
     pub diagonal_gradient: f64,
-    /// Transverse base pitch p_tb = 2π r_bp / z_p (= 2π r_bw / z_w) [m].
+    /// Transverse base pitch p_tb = 2π r_bp / z_p (= 2π r_bw / z_w) \[m\].
     pub transverse_base_pitch: f64,
-    /// Diagonal pitch L_pitch = p_tb cos β_b / sin(γ + β_b), eq. 3.9 [m].
+    /// Diagonal pitch L_pitch = p_tb cos β_b / sin(γ + β_b), eq. 3.9 \[m\].
     pub diagonal_pitch: f64,
     /// Contact-line length L of eq. 3.25 = F_w / cos β_b (the length of one tooth's contact
-    /// line across the face, the value the thesis's film uses per tooth) [m].
+    /// line across the face, the value the thesis's film uses per tooth) \[m\].
     pub contact_line_length: f64,
     /// Transverse contact ratio ε_α = Z_act / p_tb [-].
     pub transverse_contact_ratio: f64,
     /// Overlap ratio ε_β = F_w sin β / (π m_n) [-].
     pub overlap_ratio: f64,
-    /// Normal backlash [m].
+    /// Normal backlash \[m\].
     pub normal_backlash: f64,
     /// cos α_n cos β: maps transverse pitch-circle displacement to normal-plane gap and the
     /// normal force to the transverse plane (thesis errata 1, eq. 3.2, 3.26) [-].
@@ -171,10 +171,10 @@ impl DerivationId {
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct HotConstants {
     /// √(r_ow² − r_bw²): the wheel's transverse radius of curvature at the start of contact
-    /// (eq. 3.4, 3.15) [m].
+    /// (eq. 3.4, 3.15) \[m\].
     wheel_path: f64,
     /// c_c sin α_wt: the length of the line of action between the base-circle tangent points,
-    /// ρ_p + ρ_w (eq. 3.4, 3.15) [m].
+    /// ρ_p + ρ_w (eq. 3.4, 3.15) \[m\].
     action_length: f64,
     /// cos β_b (eq. 3.17, 3.19–3.22, 3.25).
     cos_base_helix: f64,
@@ -821,17 +821,17 @@ impl PairGeometry {
 
     /// l_j of eq. 3.20: signed distance of a contact point from the pitch point along the
     /// transverse line of action, l_j = r_w sin α_wt − ρ_w,j (positive towards the pinion's
-    /// tip, i.e. on the recess side) [m].
+    /// tip, i.e. on the recess side) \[m\].
     pub fn pitch_point_distance(&self, tooth: &ToothContact) -> f64 {
         self.wheel_pitch_radius * self.working_pressure_angle.sin() - tooth.rho_wheel
     }
 
-    /// f_mesh = z_p · ω_p / 2π [Hz].
+    /// f_mesh = z_p · ω_p / 2π \[Hz\].
     pub fn mesh_frequency_hz(&self, pinion_speed: f64) -> f64 {
         f64::from(self.pinion_teeth) * pinion_speed / (2.0 * PI)
     }
 
-    /// f_roll = f_mesh / ε_α [Hz] (thesis section 6.2).
+    /// f_roll = f_mesh / ε_α \[Hz\] (thesis section 6.2).
     pub fn rolling_frequency_hz(&self, pinion_speed: f64) -> f64 {
         self.mesh_frequency_hz(pinion_speed) / self.transverse_contact_ratio
     }
@@ -847,7 +847,7 @@ impl PairGeometry {
 pub struct TransmissionGeometry {
     /// The seven pairs, thesis order (1st..6th, reverse).
     pub pairs: [PairGeometry; 7],
-    /// ε1, ε2 of figure 4.2 [rad] (from the definition if given, else from the triangle of
+    /// ε1, ε2 of figure 4.2 \[rad\] (from the definition if given, else from the triangle of
     /// centre distances: input–shaft 1 (pairs 1–4), input–shaft 2 (pairs 5–6), shaft 1–shaft 2
     /// (reverse pair), by the law of cosines: ε1 is the angle at shaft 1 between the line to
     /// the input shaft and the line to shaft 2, ε2 likewise at shaft 2).

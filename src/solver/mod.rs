@@ -134,7 +134,7 @@ pub struct NewmarkState {
     pub q: Vector,
     pub v: Vector,
     pub a: Vector,
-    /// Production mode: proposed next substep [s] (0 = not yet chosen).
+    /// Production mode: proposed next substep \[s\] (0 = not yet chosen).
     pub h_next: f64,
 }
 

@@ -74,7 +74,7 @@ const THESIS_ROUNDING_FRACTION: f64 = 1e-6;
 /// Settings of thesis mode (section 3.7).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ThesisSettings {
-    /// Fixed step h [s] (the thesis uses 1 µs). The last step of an interval is shortened to
+    /// Fixed step h \[s\] (the thesis uses 1 µs). The last step of an interval is shortened to
     /// land on its end.
     pub step: f64,
     /// ξ of the convergence criterion eq. 3.41, in the weighted metric of
@@ -89,11 +89,11 @@ pub struct ThesisSettings {
 pub struct AdaptiveSettings {
     /// Local error tolerance, weighted max norm of the Zienkiewicz–Xie estimate (metres).
     pub tolerance: f64,
-    /// Smallest substep before the integrator gives up [s].
+    /// Smallest substep before the integrator gives up \[s\].
     pub min_step: f64,
-    /// Largest substep [s].
+    /// Largest substep \[s\].
     pub max_step: f64,
-    /// First substep when the state has no proposal yet (`h_next == 0`) [s].
+    /// First substep when the state has no proposal yet (`h_next == 0`) \[s\].
     pub initial_step: f64,
     /// Newton iterations per trial step before the step is rejected.
     pub max_newton: u32,
@@ -337,9 +337,9 @@ pub struct SolverMemory {
     lu: Option<DenseLu>,
     /// ã_n − a_{n−1} of the last accepted step (0 on held coordinates).
     slope: Vector,
-    /// That step's size h_n [s] (0: no step yet, the predictor is a_n).
+    /// That step's size h_n \[s\] (0: no step yet, the predictor is a_n).
     last_step: f64,
-    /// The step the kept matrix was built for [s] (0 when none is kept; see
+    /// The step the kept matrix was built for \[s\] (0 when none is kept; see
     /// [`FIRST_CORRECTION_STEP_RATIO`]).
     matrix_step: f64,
 }

@@ -52,22 +52,22 @@ pub struct GearPairDef {
     pub pinion_teeth: u32,
     /// Wheel tooth number.
     pub wheel_teeth: u32,
-    /// Normal module [mm].
+    /// Normal module \[mm\].
     pub normal_module_mm: f64,
-    /// Normal pressure angle α_n [deg].
+    /// Normal pressure angle α_n \[deg\].
     pub normal_pressure_angle_deg: f64,
-    /// Helix angle at the reference circle β [deg].
+    /// Helix angle at the reference circle β \[deg\].
     pub helix_angle_deg: f64,
-    /// Face width b [mm].
+    /// Face width b \[mm\].
     pub face_width_mm: f64,
-    /// Operating centre distance [mm].
+    /// Operating centre distance \[mm\].
     pub centre_distance_mm: f64,
     /// Profile-shift coefficients x (pinion, wheel) [-]. Default 0.
     #[serde(default)]
     pub pinion_profile_shift: f64,
     #[serde(default)]
     pub wheel_profile_shift: f64,
-    /// Tip radii [mm]. Either both tip radii or both addendum coefficients must be given.
+    /// Tip radii \[mm\]. Either both tip radii or both addendum coefficients must be given.
     #[serde(default)]
     pub pinion_tip_radius_mm: Option<f64>,
     #[serde(default)]
@@ -77,17 +77,17 @@ pub struct GearPairDef {
     pub pinion_addendum: Option<f64>,
     #[serde(default)]
     pub wheel_addendum: Option<f64>,
-    /// Normal backlash [µm].
+    /// Normal backlash \[µm\].
     pub backlash_um: f64,
     /// Which output shaft carries the wheel: 1 or 2.
     pub output_shaft: u8,
     /// Polar inertia of the loose wheel [kg·m²] (1st wheel: including the reverse pinion).
     pub wheel_inertia: f64,
-    /// Bore radius of the loose wheel r_os [mm] (Petrov journal, eq. 3.27).
+    /// Bore radius of the loose wheel r_os \[mm\] (Petrov journal, eq. 3.27).
     pub bore_radius_mm: f64,
-    /// Bore contact length l_1 [mm] (eq. 3.27).
+    /// Bore contact length l_1 \[mm\] (eq. 3.27).
     pub bore_length_mm: f64,
-    /// Bore radial clearance C [µm] (eq. 3.27).
+    /// Bore radial clearance C \[µm\] (eq. 3.27).
     pub bore_clearance_um: f64,
 }
 
@@ -95,9 +95,9 @@ pub struct GearPairDef {
 #[derive(Debug, Clone, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct ShaftDef {
-    /// Mass with its wheels [kg] (eq. 4.3–4.6, 4.35).
+    /// Mass with its wheels \[kg\] (eq. 4.3–4.6, 4.35).
     pub mass: f64,
-    /// Angle ε between the reverse pair's centre line and this shaft's x axis [deg] (fig. 4.2).
+    /// Angle ε between the reverse pair's centre line and this shaft's x axis \[deg\] (fig. 4.2).
     /// Optional: when absent it is derived from the centre-distance triangle.
     #[serde(default)]
     pub epsilon_deg: Option<f64>,
@@ -109,23 +109,23 @@ pub struct ShaftDef {
 pub struct BearingDef {
     /// "a", "b", "c" or "d".
     pub name: String,
-    /// Roller length l_k [mm] (eq. 4.18). Give this with `rollers` and `contact_angle_deg`,
+    /// Roller length l_k \[mm\] (eq. 4.18). Give this with `rollers` and `contact_angle_deg`,
     /// or give `stiffness` directly.
     #[serde(default)]
     pub roller_length_mm: Option<f64>,
     /// Rollers per row m_k.
     #[serde(default)]
     pub rollers: Option<u32>,
-    /// Contact angle γ_k [deg].
+    /// Contact angle γ_k \[deg\].
     #[serde(default)]
     pub contact_angle_deg: Option<f64>,
     /// Direct Hertz coefficient K_k [N/m^(10/9)] of eq. 4.18 (SI, metres).
     #[serde(default)]
     pub stiffness: Option<f64>,
-    /// Radial clearance Δ_k [µm] (eq. 4.19). Mutually exclusive with a preload > 0.
+    /// Radial clearance Δ_k \[µm\] (eq. 4.19). Mutually exclusive with a preload > 0.
     #[serde(default)]
     pub radial_clearance_um: f64,
-    /// Preload deflection [µm]: the rows are pressed together by this much at rest, so the
+    /// Preload deflection \[µm\]: the rows are pressed together by this much at rest, so the
     /// bearing has stiffness at zero displacement (thesis 4.3: "maintained in a preloaded
     /// condition"). 0 = none.
     #[serde(default)]
@@ -178,7 +178,7 @@ pub struct DragDef {
 /// An error in a transmission definition: which field, what value, which rule.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DefinitionError {
-    /// Where the definition came from (file path or "<string>").
+    /// Where the definition came from (file path or "\<string>").
     pub origin: String,
     /// Dotted field path, e.g. `pairs[2].backlash_um`.
     pub field: String,

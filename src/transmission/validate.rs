@@ -26,9 +26,9 @@ use crate::physics::mesh::TransmissionGeometry;
 
 /// Smallest tooth number accepted.
 pub const MIN_TEETH: u32 = 5;
-/// Open range of the normal pressure angle α_n [deg].
+/// Open range of the normal pressure angle α_n \[deg\].
 pub const NORMAL_PRESSURE_ANGLE_RANGE_DEG: (f64, f64) = (5.0, 35.0);
-/// Half-open range [min, max) of the helix angle β [deg].
+/// Half-open range [min, max) of the helix angle β \[deg\].
 pub const HELIX_ANGLE_RANGE_DEG: (f64, f64) = (0.0, 45.0);
 /// Bearing names in order.
 pub const BEARING_NAMES: [&str; 4] = ["a", "b", "c", "d"];
