@@ -5,7 +5,8 @@
 //! Case: reference transaxle, `IdleExcitation::thesis_case_1()` (810 rpm, default engine
 //! orders, 39.4 °C), communication step 1e-4 s with the inputs sampled at each step's start,
 //! statistics over a window after a settling transient (as `rms_and_min` of tests/physics.rs).
-//! Reference: production mode at a tolerance 100× tighter than the default (1e-11 m), as
+//! Reference: production mode at a tolerance 100× tighter than the default (1e-11 m) and a step
+//! cap of 2e-6 s, as
 //! scripts/bench_fmu.py uses; the full run also compares thesis mode at 0.25 µs with it (the
 //! two kinds of converged reference of issue 5 agree). Each run is timed from
 //! initialisation to the end of the window; the reported time is the median of `--repeats`
@@ -109,6 +110,10 @@ fn deviation(run: &RunStats, reference: &RunStats) -> (f64, f64) {
     d
 }
 
+/// The reference's step cap [s]: 25× below the default, where halving it again moves the
+/// statistics by under 0.13 % (tests/physics.rs, `above_idle_a_smaller_step_cap_…`).
+const REFERENCE_MAX_STEP: f64 = 2e-6;
+
 fn production(tolerance: f64, max_step: f64) -> Config {
     let mut cfg = Config::reference().expect("reference transaxle");
     cfg.solver.method = SolverMethod::Adaptive;
@@ -146,8 +151,10 @@ fn main() {
     }
 
     // The reference steps the film-force jumps with substeps (no jump correction), so that the
-    // correction is checked against a reference that does not use it.
-    let mut reference_cfg = production(defaults.tolerance / 100.0, defaults.max_step);
+    // correction is checked against a reference that does not use it, and with a step cap of
+    // REFERENCE_MAX_STEP: at the default cap most substeps sit at the cap, which then sets the
+    // accuracy whatever the tolerance (up to 0.6–1 % on the minimum films at 1500 rpm).
+    let mut reference_cfg = production(defaults.tolerance / 100.0, REFERENCE_MAX_STEP);
     reference_cfg.solver.jump_correction = false;
     let reference = run(&reference_cfg, settle, window);
 

@@ -15,7 +15,7 @@
 //! the loop (set/get, the timer) is "outside". Accuracy beside each timing: RMS wheel
 //! accelerations (at the communication points of the window) and minimum drive films (over
 //! the window) against a converged reference computed in the same run with the library
-//! (production mode at a tolerance 100× tighter, 1e-11 m, 1e-4 s steps), as the other
+//! (production mode at a tolerance 100× tighter, 1e-11 m, step cap 2e-6 s, 1e-4 s steps), as the other
 //! benches do. Median of `--repeats` runs (default 5).
 //!
 //! Run: `cargo run --release -p fmu-build && cargo bench --bench fmu_master`
@@ -90,13 +90,16 @@ impl Accumulator {
     }
 }
 
-/// The converged reference: the library in production mode at 1e-11 m, 1e-4 s steps, with
+/// The converged reference: the library in production mode at 1e-11 m with a 2e-6 s step cap
+/// (at the default cap most substeps sit at the cap, which then sets the accuracy), 1e-4 s
+/// steps, with
 /// the plain trapezoidal rule (no jump correction, which the FMU's default uses); statistics
 /// sampled every `stride` steps (to compare with a run at stride × 1e-4 s).
 fn reference(settle: f64, window: f64, strides: &[usize]) -> Vec<Statistics> {
     let x = IdleExcitation::thesis_case_1();
     let mut cfg = Config::reference().expect("reference transaxle");
     cfg.solver.tolerance = 1e-11;
+    cfg.solver.max_step = 2e-6;
     cfg.solver.jump_correction = false;
     let mut sim = Simulation::new(cfg).expect("simulation");
     sim.initialize(0.0, &x.at(0.0)).expect("initialize");
@@ -254,7 +257,7 @@ fn main() {
     let references = reference(settle, window, &strides);
     println!(
         "FMU through a compiled master (fmi importer crate), 11-DOF idle case, {settle} s settle + \
-         {window} s window, median of {repeats}; accuracy against production at 1e-11 m"
+         {window} s window, median of {repeats}; accuracy against production at 1e-11 m, max_step 2e-6 s"
     );
     println!(
         "{:<12} {:>14} {:>15} {:>23} {:>10} {:>9} {:>9}",

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="IdleRattle" guid="{a1115f95-1958-568d-91b9-758f08f3c920}" description="Lubricated idle gear rattle of a seven-speed front-wheel-drive manual transaxle: 11-DOF tribo-dynamic model (seven loose wheels with hydrodynamic flank films and Petrov bore drag, lateral motion of both output shafts on tapered roller bearings), driven by the input-shaft motion and the oil temperature" version="0.1.0" generationTool="IdleRattle fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="IdleRattle" guid="{679fb863-864d-d73e-3b2b-9582aa7f8c7e}" description="Lubricated idle gear rattle of a seven-speed front-wheel-drive manual transaxle: 11-DOF tribo-dynamic model (seven loose wheels with hydrodynamic flank films and Petrov bore drag, lateral motion of both output shafts on tapered roller bearings), driven by the input-shaft motion and the oil temperature" version="0.1.0" generationTool="IdleRattle fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="IdleRattle" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -752,6 +752,10 @@
     <!-- index 168 -->
     <ScalarVariable name="mesh[7].effective_bore_clearance" valueReference="167" description="Bore clearance the model uses (Petrov drag), in m (displayed in um): mesh[i].bore_clearance when not 0, else the transmission file&apos;s value. Readable in initialization mode (the read loads the transmission file and builds the model from the values set so far) and after (pair reverse)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="m" displayUnit="um"/>
+    </ScalarVariable>
+    <!-- index 169 -->
+    <ScalarVariable name="solver.max_step" valueReference="168" description="Adaptive solver: largest substep. It sets the accuracy at the default tolerance: at 810 rpm the minimum films are within 0.6 % of a converged run, at 1500 rpm 2 % off with 5e-5 s and within 0.5 % with 1.5e-5 s (README &quot;Choosing the production settings&quot;)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s" min="1e-8" max="0.01" start="5e-5"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

@@ -14,7 +14,8 @@ and 1e-3 s. Reports, as medians of ``--repeats`` runs:
   Python loop and the timer itself);
 - the accuracy: RMS wheel accelerations (sampled at the communication points of the window)
   and minimum drive films (over the window) against a converged reference computed in the
-  same run — production mode at a tolerance 100× tighter (1e-11 m), 1e-4 s steps.
+  same run — production mode at a tolerance 100× tighter (1e-11 m) and a 2e-6 s step cap,
+  1e-4 s steps.
 
 Use:  .venv/bin/python scripts/bench_fmu.py [--fmu PATH] [--settle 0.2] [--window 0.5]
       [--repeats 5] [--json OUT.json]
@@ -48,6 +49,9 @@ PAIRS = 7
 #: The default production tolerance [m] and the reference's, 100× tighter.
 DEFAULT_TOLERANCE = 1e-9
 REFERENCE_TOLERANCE = DEFAULT_TOLERANCE / 100.0
+#: The reference's step cap `solver.max_step` [s], 25× below the default 5e-5 s: at the default
+#: cap most substeps sit at the cap, which then sets the accuracy whatever the tolerance.
+REFERENCE_MAX_STEP = 2e-6
 
 
 def excitation(t):
@@ -137,18 +141,22 @@ class Fmu:
         return slave
 
     def run(self, step: float, settle: float, window: float, tolerance: float | None = None,
-            label: str = "", loop: str = "fmpy", jump_correction: bool | None = None) -> Run:
+            label: str = "", loop: str = "fmpy", jump_correction: bool | None = None,
+            max_step: float | None = None) -> Run:
         """One run. `loop` = "fmpy": FMU2Slave.setReal / doStep / getReal (fmpy builds the
         ctypes arrays at every call, and checks every status in Python); "raw": the same
         three FMI calls through the ctypes functions fmpy loaded, on arrays allocated once
         (what a master written for speed does). `jump_correction`: set
-        `solver.jump_correction` (None: the FMU's default, on)."""
+        `solver.jump_correction` (None: the FMU's default, on); `max_step`: set
+        `solver.max_step` (None: the FMU's default)."""
         slave = self.slave("bench")
         try:
             if tolerance is not None:
                 slave.setReal([self.vr["solver.tolerance"]], [tolerance])
             if jump_correction is not None:
                 slave.setBoolean([self.vr["solver.jump_correction"]], [jump_correction])
+            if max_step is not None:
+                slave.setReal([self.vr["solver.max_step"]], [max_step])
             inputs, outputs = self.inputs, self.outputs
             n = int(round((settle + window) / step))
             times = np.arange(n + 1) * step
@@ -310,11 +318,11 @@ def python_side_costs(fmu: Fmu, calls: int = 200_000) -> dict:
 
 
 def reference_run(fmu: "Fmu", settle: float, window: float) -> Run:
-    """The converged reference: production mode at REFERENCE_TOLERANCE, 1e-4 s steps, with
-    the plain trapezoidal rule (no jump correction), so that the default, which uses the
-    correction, is checked against a run that does not."""
+    """The converged reference: production mode at REFERENCE_TOLERANCE and REFERENCE_MAX_STEP,
+    1e-4 s steps, with the plain trapezoidal rule (no jump correction), so that the default,
+    which uses the correction, is checked against a run that does not."""
     return fmu.run(1e-4, settle, window, REFERENCE_TOLERANCE, "reference", "raw",
-                   jump_correction=False)
+                   jump_correction=False, max_step=REFERENCE_MAX_STEP)
 
 
 def accuracy(rms, min_film, reference: Run, step: float | None = None) -> tuple[float, float]:

@@ -223,7 +223,17 @@ fn energy_balance_over_a_transient() {
 }
 
 fn rms_and_min(cfg: Config, settle: f64, window: f64, dt: f64) -> ([f64; PAIRS], [f64; PAIRS]) {
-    let x = IdleExcitation::thesis_case_1();
+    rms_and_min_at(cfg, &IdleExcitation::thesis_case_1(), settle, window, dt)
+}
+
+/// [`rms_and_min`] at excitation `x`.
+fn rms_and_min_at(
+    cfg: Config,
+    x: &IdleExcitation,
+    settle: f64,
+    window: f64,
+    dt: f64,
+) -> ([f64; PAIRS], [f64; PAIRS]) {
     let mut sim = Simulation::new(cfg).unwrap();
     sim.initialize(0.0, &x.at(0.0)).unwrap();
     let n = ((settle + window) / dt).round() as usize;
@@ -242,6 +252,49 @@ fn rms_and_min(cfg: Config, settle: f64, window: f64, dt: f64) -> ([f64; PAIRS],
         }
     }
     (sq.map(|s| (s / (n - ns) as f64).sqrt()), minh)
+}
+
+/// Above idle the step cap, not the tolerance, sets the accuracy of the minimum films: at 1500
+/// rpm / 60 °C nearly every substep is at `max_step`, and the default 5e-5 s leaves the 6th
+/// gear's minimum film about 2 % thin (the trapezoidal rule's period error on the film's fast
+/// ripple, which grows as (ω h)²; README "Choosing the production settings"). With `max_step`
+/// 1.5e-5 s the RMS wheel accelerations and minimum films of a 1 s window (after 0.3 s) are
+/// within 1 % of a converged run (`max_step` 2e-6 s, tolerance 1e-11 m, the plain rule).
+#[test]
+fn above_idle_a_smaller_step_cap_keeps_the_films_within_one_percent() {
+    let x = IdleExcitation::new(1500.0, 60.0);
+    let mut reference = Config::reference().unwrap();
+    reference.solver.tolerance = 1e-11;
+    reference.solver.max_step = 2e-6;
+    reference.solver.jump_correction = false;
+    let converged = rms_and_min_at(reference, &x, 0.3, 1.0, 1e-4);
+    let worst = |cfg: Config| {
+        let (rms, min) = rms_and_min_at(cfg, &x, 0.3, 1.0, 1e-4);
+        let mut worst = (0.0_f64, 0.0_f64);
+        for i in 0..PAIRS {
+            worst.0 = worst.0.max((rms[i] / converged.0[i] - 1.0).abs());
+            worst.1 = worst.1.max((min[i] / converged.1[i] - 1.0).abs());
+        }
+        worst
+    };
+    let default = worst(Config::reference().unwrap());
+    let mut capped = Config::reference().unwrap();
+    capped.solver.max_step = 1.5e-5;
+    let capped = worst(capped);
+    println!(
+        "1500 rpm / 60 C, worst deviations from the converged run: default max_step: RMS \
+         {:.2} %, min film {:.2} %; max_step 1.5e-5 s: RMS {:.2} %, min film {:.2} %",
+        100.0 * default.0,
+        100.0 * default.1,
+        100.0 * capped.0,
+        100.0 * capped.1
+    );
+    assert!(
+        capped.0 < 0.01 && capped.1 < 0.01,
+        "max_step 1.5e-5 s: RMS {:.2} %, min film {:.2} % off",
+        100.0 * capped.0,
+        100.0 * capped.1
+    );
 }
 
 /// Production mode against thesis mode at 1 µs, 11-DOF idle case at 39.4 °C, 0.5 s after a

@@ -62,6 +62,8 @@ pub struct Parameters {
     pub drive_film_fraction: f64,
     /// `solver.jump_correction`.
     pub jump_correction: bool,
+    /// `solver.max_step` \[s\].
+    pub max_step: f64,
 }
 
 impl Default for Parameters {
@@ -80,6 +82,7 @@ impl Default for Parameters {
             steady_film: false,
             drive_film_fraction: 0.0,
             jump_correction: false,
+            max_step: 0.0,
         };
         for var in VARIABLES.iter() {
             let Slot::Parameter(field) = var.slot else {
@@ -142,6 +145,7 @@ impl Parameters {
             }
             ParameterField::FixedStep => self.fixed_step = value,
             ParameterField::Tolerance => self.tolerance = value,
+            ParameterField::MaxStep => self.max_step = value,
             ParameterField::DriveFilmFraction => self.drive_film_fraction = value,
             _ => {}
         }
@@ -218,6 +222,7 @@ impl Parameters {
         config.solver.method = self.solver_method()?;
         config.solver.fixed_step = self.fixed_step;
         config.solver.tolerance = self.tolerance;
+        config.solver.max_step = self.max_step;
         config.solver.jump_correction = self.jump_correction;
         config.initial.drive_film_fraction = self.drive_film_fraction();
         config.backlash = self.backlash.map(override_value);
@@ -722,6 +727,7 @@ impl FmuModel for IdleRattle {
                     .ok_or_else(missing),
                 ParameterField::FixedStep => Ok(self.parameters.fixed_step),
                 ParameterField::Tolerance => Ok(self.parameters.tolerance),
+                ParameterField::MaxStep => Ok(self.parameters.max_step),
                 ParameterField::DriveFilmFraction => Ok(self.parameters.drive_film_fraction),
                 _ => Err(missing()),
             },
@@ -983,6 +989,7 @@ impl FmuModel for IdleRattle {
         w.bool(p.steady_film);
         w.f64(p.drive_film_fraction);
         w.bool(p.jump_correction);
+        w.f64(p.max_step);
         let i = &self.inputs;
         for v in [i.angle, i.speed, i.acceleration, i.jerk, i.oil_temperature] {
             w.f64(v);
@@ -1021,6 +1028,7 @@ impl FmuModel for IdleRattle {
         p.steady_film = r.bool("initial.steady_film")?;
         p.drive_film_fraction = r.f64("initial.drive_film_fraction")?;
         p.jump_correction = r.bool("solver.jump_correction")?;
+        p.max_step = r.f64("solver.max_step")?;
         let inputs = Inputs {
             angle: r.f64("input_shaft.angle")?,
             speed: r.f64("input_shaft.speed")?,
@@ -1087,6 +1095,11 @@ mod tests {
         assert!(p.steady_film);
         assert_eq!(p.drive_film_fraction, 0.5);
         assert!(p.jump_correction);
+        // The step cap starts at the library's default (the accuracy of README's tables).
+        assert_eq!(
+            p.max_step,
+            crate::simulation::SolverSettings::default().max_step
+        );
     }
 
     #[test]
@@ -1110,6 +1123,8 @@ mod tests {
         assert_eq!(p.drive_film_fraction(), Some(0.25));
         let transmission = crate::transmission::TransmissionDef::reference()?;
         assert!(p.config(transmission.clone())?.solver.jump_correction);
+        p.max_step = 1.5e-5;
+        assert_eq!(p.config(transmission.clone())?.solver.max_step, 1.5e-5);
         p.jump_correction = false;
         assert!(!p.config(transmission.clone())?.solver.jump_correction);
         // The per-mesh overrides and the solver's step and tolerance reach the configuration

@@ -300,6 +300,7 @@ pub enum ParameterField {
     SteadyFilm,
     DriveFilmFraction,
     JumpCorrection,
+    MaxStep,
 }
 
 /// Calculated parameters.
@@ -805,6 +806,15 @@ pub const TEMPLATES: &[Variable] =
              from the values set so far) and after")
         .unit("m")
         .display("um"),
+        // Last, so that the value references of the variables above stay as they were.
+        Variable::parameter(scalar("solver.max_step"), Real, ParameterField::MaxStep,
+            Start::Real(5e-5),
+            "Adaptive solver: largest substep. It sets the accuracy at the default tolerance: \
+             at 810 rpm the minimum films are within 0.6 % of a converged run, at 1500 rpm \
+             2 % off with 5e-5 s and within 0.5 % with 1.5e-5 s (README \"Choosing the \
+             production settings\")")
+        .unit("s")
+        .range(1e-8, 1e-2),
     ]
     };
 
@@ -1260,17 +1270,18 @@ mod tests {
     fn expected_count_and_structured_names() {
         // 5 inputs; outputs 14 per pair (12 Real + impacts + regime_warning) x 7, 4 shaft
         // coordinates, 8 bearing forces, 3 scalars; parameters 1 + 2 x 7 + 8; 12 modes; the
-        // jump-correction switch; the effective clearances 2 x 7 (last).
+        // jump-correction switch; the effective clearances 2 x 7; the step cap (last).
         assert_eq!(
             VARIABLE_COUNT,
-            5 + 14 * 7 + 4 + 8 + 3 + 1 + 14 + 8 + 12 + 1 + 14
+            5 + 14 * 7 + 4 + 8 + 3 + 1 + 14 + 8 + 12 + 1 + 14 + 1
         );
         let jump = by_name("solver.jump_correction").map(|v| v.value_reference);
-        assert_eq!(jump, Some(VARIABLE_COUNT as u32 - 15));
+        assert_eq!(jump, Some(VARIABLE_COUNT as u32 - 16));
         assert_eq!(
-            VARIABLES[VARIABLE_COUNT - 1].full_name(),
+            VARIABLES[VARIABLE_COUNT - 2].full_name(),
             "mesh[7].effective_bore_clearance"
         );
+        assert_eq!(VARIABLES[VARIABLE_COUNT - 1].full_name(), "solver.max_step");
         assert_eq!(
             by_name("mesh[1].effective_backlash").map(|v| v.causality),
             Some(Causality::CalculatedParameter)

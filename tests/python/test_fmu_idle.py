@@ -147,26 +147,51 @@ def test_jump_correction_switch(fmu_path, model_description, idle_signal, idle_r
     wheel accelerations and minimum films of the second half to within 1 %."""
     names = [f"wheel[{i}].acceleration" for i in range(1, PAIRS + 1)]
     films = [f"mesh[{i}].min_film_thickness" for i in range(1, PAIRS + 1)]
-    plain = fmpy.simulate_fmu(
-        str(fmu_path),
-        start_time=0.0,
-        stop_time=STOP_TIME,
-        output_interval=OUTPUT_INTERVAL,
-        input=idle_signal,
-        start_values={"solver.jump_correction": False},
-        output=names + films + ["solver.substeps"],
-    )
+    plain = idle_run_with(fmu_path, idle_signal, {"solver.jump_correction": False},
+                          names + films + ["solver.substeps"])
     half = len(plain) // 2
     corrected_steps = np.asarray(idle_result["solver.substeps"], dtype=float)[half:].sum()
     plain_steps = np.asarray(plain["solver.substeps"], dtype=float)[half:].sum()
     assert corrected_steps < 0.9 * plain_steps, (corrected_steps, plain_steps)
-    for n in names:
-        rms = [np.sqrt(np.mean(np.asarray(r[n], dtype=float)[half:] ** 2))
-               for r in (idle_result, plain)]
-        assert abs(rms[0] / rms[1] - 1) < 0.01, (n, rms)
+    assert_second_halves_agree(idle_result, plain, names, films)
+
+
+def idle_run_with(fmu_path, idle_signal, start_values, output):
+    """The idle case of `idle_result` through fmpy with other start values."""
+    return fmpy.simulate_fmu(str(fmu_path), start_time=0.0, stop_time=STOP_TIME,
+                             output_interval=OUTPUT_INTERVAL, input=idle_signal,
+                             start_values=start_values, output=output)
+
+
+def assert_second_halves_agree(a, b, accelerations, films, tolerance=0.01):
+    """RMS of each acceleration and minimum of each film over the second half of two results
+    within `tolerance` (relative)."""
+    half = len(a) // 2
+    for n in accelerations:
+        rms = [np.sqrt(np.mean(np.asarray(r[n], dtype=float)[half:] ** 2)) for r in (a, b)]
+        assert abs(rms[0] / rms[1] - 1) < tolerance, (n, rms)
     for n in films:
-        low = [np.asarray(r[n], dtype=float)[half:].min() for r in (idle_result, plain)]
-        assert abs(low[0] / low[1] - 1) < 0.01, (n, low)
+        low = [np.asarray(r[n], dtype=float)[half:].min() for r in (a, b)]
+        assert abs(low[0] / low[1] - 1) < tolerance, (n, low)
+
+
+def test_max_step_parameter_reaches_the_solver(fmu_path, model_description, idle_signal, idle_result):
+    """`solver.max_step` (default 5e-5 s, the library's default) caps the substeps: at 1e-5 s
+    every 1e-4 s interval takes at least 10 substeps (the default run: about 2), and the
+    statistics of the second half stay within 1 % of the default run's (the idle case is
+    within 0.6 % of a converged run at the default cap)."""
+    md_start = {v.name: v.start for v in model_description.modelVariables}
+    assert float(md_start["solver.max_step"]) == 5e-5
+    names = [f"wheel[{i}].acceleration" for i in range(1, PAIRS + 1)]
+    films = [f"mesh[{i}].min_film_thickness" for i in range(1, PAIRS + 1)]
+    capped = idle_run_with(fmu_path, idle_signal, {"solver.max_step": 1e-5},
+                           names + films + ["solver.substeps"])
+    substeps = np.asarray(capped["solver.substeps"], dtype=float)[1:]
+    per_interval = round(OUTPUT_INTERVAL / 1e-5)
+    assert substeps.min() >= per_interval, (substeps.min(), per_interval)
+    default_steps = np.asarray(idle_result["solver.substeps"], dtype=float)[1:]
+    assert default_steps.mean() < 0.5 * substeps.mean(), (default_steps.mean(), substeps.mean())
+    assert_second_halves_agree(idle_result, capped, names, films)
 
 
 def test_default_experiment_runs_without_an_input_signal(fmu_path, model_description):
