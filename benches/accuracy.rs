@@ -213,7 +213,7 @@ fn main() {
          window {window} s after {settle} s; reference = production tol {:.3e} m, max_step {:e} s \
          ({:.0} substeps/s); median of {repeats} runs",
         defaults.tolerance / 100.0,
-        defaults.max_step,
+        REFERENCE_MAX_STEP,
         reference.substeps_per_simulated_second
     );
     println!(

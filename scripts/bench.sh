@@ -145,7 +145,7 @@ w = [max(a, len(b)) for a, b in zip(w, head)]
 print((out / "machine.txt").read_text().strip())
 print(f"FMU/fmpy: {fmu['settle_s']} s settle + {fmu['window_s']} s window, median of {fmu['repeats']}; "
       f"peer: {peer['settle_s']} s + {peer['window_s']} s. Accuracy = largest relative deviation over the "
-      "7 pairs from a converged reference (production mode, tolerance 1e-11 m).")
+      "7 pairs from a converged reference (production mode, tolerance 1e-11 m, max_step 2e-6 s).")
 print("| " + " | ".join(h.ljust(n) for h, n in zip(head, w)) + " |")
 print("|" + "|".join("-" * (n + 2) for n in w) + "|")
 for r in rows:
