@@ -459,11 +459,11 @@ impl SolverMemory {
             }
         }
         let inverse_diagonal = std::array::from_fn(|j| 1.0 / columns[j][j]);
-        Ok(DenseLu {
+        Ok(DenseLu::with_inverse(
             columns,
             inverse_diagonal,
             permutation,
-        })
+        ))
     }
 }
 
@@ -1260,6 +1260,16 @@ fn iteration_matrix(model: &Model, eval: &Evaluation, beta_h2: f64, gamma_h: f64
 /// with L unit lower triangular. Columns whose U entry in the pivot row is zero are skipped, which makes the
 /// factorisation cheap for the nearly block-diagonal iteration matrix of the gearbox (each
 /// wheel couples only to its output shaft, and the reverse wheel to the 1st).
+///
+/// The factorisation also forms S⁻¹, and Newton's solves multiply by it. A kept matrix is
+/// solved with about 55 times per factorisation (2.16 solves per substep, 0.04
+/// factorisations), and the forward and back substitutions are two chains of eleven dependent
+/// steps on the iteration's critical path, where the product is eleven independent columns:
+/// production mode −3.5 to −6 % wall time (session 10, alternated runs; work counts
+/// unchanged). The idle case's iteration matrices have condition numbers up to 2e4, so the
+/// product's extra rounding (about the condition number times ε) is far below what modified
+/// Newton resolves; `dense_lu_solves_to_round_off` checks it against the substitutions at a
+/// condition number of 6e4.
 #[derive(Debug, Clone)]
 struct DenseLu {
     /// The factors stored by column: `columns[j][i]` is L_ij below the diagonal (i > j; L's
@@ -1270,9 +1280,33 @@ struct DenseLu {
     /// chain, a third of the solve).
     inverse_diagonal: [f64; N],
     permutation: [usize; N],
+    /// S⁻¹ by column, formed from the factors by [`DenseLu::solve_by_substitution`] of the
+    /// unit vectors: [`DenseLu::solve`] multiplies by it.
+    inverse: [[f64; N]; N],
 }
 
 impl DenseLu {
+    /// The factors completed with S⁻¹ (see [`DenseLu::inverse`]).
+    fn with_inverse(
+        columns: [[f64; N]; N],
+        inverse_diagonal: [f64; N],
+        permutation: [usize; N],
+    ) -> Self {
+        let mut lu = Self {
+            columns,
+            inverse_diagonal,
+            permutation,
+            inverse: [[0.0; N]; N],
+        };
+        for j in 0..N {
+            let mut e = Vector::zeros();
+            e[j] = 1.0;
+            lu.solve_by_substitution(&mut e);
+            lu.inverse[j].copy_from_slice(e.as_slice());
+        }
+        lu
+    }
+
     /// Factorise S given by columns (`columns[j][i]` = S_ij); `None` when it is singular (a
     /// zero pivot column). Right-looking, column by column: the multipliers of column k, then
     /// each later column j updated by its U_kj (skipped where U_kj = 0), contiguous in the
@@ -1320,18 +1354,14 @@ impl DenseLu {
             }
         }
         let inverse_diagonal = std::array::from_fn(|j| 1.0 / columns[j][j]);
-        Some(Self {
-            columns,
-            inverse_diagonal,
-            permutation,
-        })
+        Some(Self::with_inverse(columns, inverse_diagonal, permutation))
     }
 
     /// Solve S x = b in place (b becomes x). Column by column (each solved unknown updates
     /// the rows below, then above, it), so the updates are independent of one another rather
     /// than one long chain of dependent additions.
     #[inline(always)]
-    fn solve(&self, b: &mut Vector) {
+    fn solve_by_substitution(&self, b: &mut Vector) {
         let mut x = [0.0; N];
         for (xi, &p) in x.iter_mut().zip(&self.permutation) {
             *xi = b[p];
@@ -1355,6 +1385,30 @@ impl DenseLu {
         }
         for (bi, xi) in b.iter_mut().zip(x) {
             *bi = xi;
+        }
+    }
+
+    /// Solve S x = b in place as x = S⁻¹ b: every product independent, summed in two
+    /// interleaved partial sums (the substitutions are two dependent chains of eleven steps
+    /// each, on the Newton iteration's critical path).
+    #[inline(always)]
+    fn solve(&self, b: &mut Vector) {
+        let mut even = [0.0; N];
+        let mut odd = [0.0; N];
+        for j in (0..N).step_by(2) {
+            let (c, bj) = (&self.inverse[j], b[j]);
+            for i in 0..N {
+                even[i] += c[i] * bj;
+            }
+        }
+        for j in (1..N).step_by(2) {
+            let (c, bj) = (&self.inverse[j], b[j]);
+            for i in 0..N {
+                odd[i] += c[i] * bj;
+            }
+        }
+        for i in 0..N {
+            b[i] = even[i] + odd[i];
         }
     }
 }
@@ -1949,17 +2003,38 @@ mod tests {
             row[(i + 1) % N] = 1.0 + i as f64;
             row[(i + 3) % N] = 0.5;
         }
-        for s in [arrow, permuted] {
+        // Graded as the iteration matrix is (wheel inertias ~1e-3 kg m², shaft masses of a few
+        // kg, film and bearing stiffness times β h²): condition number 6e4, above the
+        // idle case's worst, 2e4 (h = 5e-5 s, sampled over 0.3 s).
+        let mut graded = arrow;
+        for (i, row) in graded.iter_mut().enumerate() {
+            row[i] = if i < 7 {
+                1e-4 * (1.0 + i as f64)
+            } else {
+                5.0 + i as f64
+            };
+        }
+        for s in [arrow, permuted, graded] {
             let x_true = Vector::from_fn(|i, _| (i as f64 + 1.0).sin());
-            let mut b = multiply(&s, &x_true);
+            let b = multiply(&s, &x_true);
             let lu = DenseLu::factor(columns_of(&s)).expect("regular");
-            lu.solve(&mut b);
+            // By S⁻¹ (the Newton iteration's solve) and by the substitutions it is formed by.
+            let (mut by_inverse, mut by_substitution) = (b, b);
+            lu.solve(&mut by_inverse);
+            lu.solve_by_substitution(&mut by_substitution);
             for i in 0..N {
+                for x in [by_inverse[i], by_substitution[i]] {
+                    assert!(
+                        (x - x_true[i]).abs() < 1e-9,
+                        "x[{i}] = {x} vs {}",
+                        x_true[i]
+                    );
+                }
                 assert!(
-                    (b[i] - x_true[i]).abs() < 1e-9,
-                    "x[{i}] = {} vs {}",
-                    b[i],
-                    x_true[i]
+                    (by_inverse[i] - by_substitution[i]).abs() < 1e-11,
+                    "x[{i}]: {} by S⁻¹, {} by substitution",
+                    by_inverse[i],
+                    by_substitution[i]
                 );
             }
         }
