@@ -1261,12 +1261,11 @@ fn iteration_matrix(model: &Model, eval: &Evaluation, beta_h2: f64, gamma_h: f64
 /// factorisation cheap for the nearly block-diagonal iteration matrix of the gearbox (each
 /// wheel couples only to its output shaft, and the reverse wheel to the 1st).
 ///
-/// The factorisation also forms S⁻¹, and Newton's solves multiply by it. A kept matrix is
-/// solved with about 55 times per factorisation (2.16 solves per substep, 0.04
-/// factorisations), and the forward and back substitutions are two chains of eleven dependent
-/// steps on the iteration's critical path, where the product is eleven independent columns:
-/// production mode −3.5 to −6 % wall time (session 10, alternated runs; work counts
-/// unchanged). The idle case's iteration matrices have condition numbers up to 2e4, so the
+/// The factorisation also forms S⁻¹, and Newton's solves multiply by it. A kept matrix serves
+/// about 55 solves per factorisation (2.16 solves per substep, 0.04 factorisations), and the
+/// forward and back substitutions are two chains of eleven dependent steps on the iteration's
+/// critical path, where the product is eleven independent columns: production mode −4 to −5 %
+/// wall time (session 10, alternated runs; work counts unchanged). The idle case's iteration matrices have condition numbers up to 2e4, so the
 /// product's extra rounding (about the condition number times ε) is far below what modified
 /// Newton resolves; `dense_lu_solves_to_round_off` checks it against the substitutions at a
 /// condition number of 6e4.
