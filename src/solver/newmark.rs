@@ -458,12 +458,7 @@ impl SolverMemory {
                 ));
             }
         }
-        let inverse_diagonal = std::array::from_fn(|j| 1.0 / columns[j][j]);
-        Ok(DenseLu::with_inverse(
-            columns,
-            inverse_diagonal,
-            permutation,
-        ))
+        Ok(DenseLu::from_factors(columns, permutation))
     }
 }
 
@@ -1285,15 +1280,12 @@ struct DenseLu {
 }
 
 impl DenseLu {
-    /// The factors completed with S⁻¹ (see [`DenseLu::inverse`]).
-    fn with_inverse(
-        columns: [[f64; N]; N],
-        inverse_diagonal: [f64; N],
-        permutation: [usize; N],
-    ) -> Self {
+    /// From the factors and the permutation (non-zero pivots), completed with 1 / U_jj and
+    /// S⁻¹ (see [`DenseLu::inverse`]).
+    fn from_factors(columns: [[f64; N]; N], permutation: [usize; N]) -> Self {
         let mut lu = Self {
             columns,
-            inverse_diagonal,
+            inverse_diagonal: std::array::from_fn(|j| 1.0 / columns[j][j]),
             permutation,
             inverse: [[0.0; N]; N],
         };
@@ -1352,8 +1344,7 @@ impl DenseLu {
                 }
             }
         }
-        let inverse_diagonal = std::array::from_fn(|j| 1.0 / columns[j][j]);
-        Some(Self::with_inverse(columns, inverse_diagonal, permutation))
+        Some(Self::from_factors(columns, permutation))
     }
 
     /// Solve S x = b in place (b becomes x). Column by column (each solved unknown updates
