@@ -45,6 +45,14 @@ pub const SHAFT0: usize = 7;
 /// Films thinner than this \[m\] are refused as collapsed (the integrator shortens its step).
 pub const FILM_FLOOR: f64 = 1e-10;
 
+/// The literal of [`FILM_STEP_RATIO`], so that the rejection messages of
+/// [`Dynamics::check_step`] (`&'static str`, built with `concat!`) quote the same number.
+macro_rules! film_step_ratio {
+    () => {
+        1.5
+    };
+}
+
 /// A production-mode step may thin a film by at most this factor ([`Dynamics::check_step`]).
 /// This is a resolution rule of the integrator, not a thesis equation. The film force goes as
 /// h^(−3/2) (eq. 3.25), so a step that divides a film by 1.5 already changes its force by 1.8.
@@ -54,7 +62,7 @@ pub const FILM_FLOOR: f64 = 1e-10;
 ///   ended with the film driven shut.
 /// - Failures in 120 one-second runs: 7 with the floor check alone, 5 with a limit of 4, 1
 ///   with 2, none with 1.5 (docs/performance.md, "Session 9").
-pub const FILM_STEP_RATIO: f64 = 1.5;
+pub const FILM_STEP_RATIO: f64 = film_step_ratio!();
 
 /// Where a pair's pinion motion comes from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -382,9 +390,17 @@ impl Dynamics {
                 return Err(Rejection {
                     mesh: Some(i),
                     cause: if drive {
-                        "drive film shut or thinned by more than 1.5 in one step"
+                        concat!(
+                            "drive film shut or thinned by more than ",
+                            film_step_ratio!(),
+                            " in one step"
+                        )
                     } else {
-                        "coast film shut or thinned by more than 1.5 in one step"
+                        concat!(
+                            "coast film shut or thinned by more than ",
+                            film_step_ratio!(),
+                            " in one step"
+                        )
                     },
                 });
             }
