@@ -2,6 +2,7 @@
 through fmpy.simulate_fmu with a structured input array, compared with the library driven
 directly by `idle-rattle run`, plus what the physics must show in that run."""
 
+import json
 import subprocess
 
 import fmpy
@@ -215,3 +216,53 @@ def test_default_experiment_runs_without_an_input_signal(fmu_path, model_descrip
         assert np.all(np.isfinite(film)) and film.min() > 0.0, name
     held = [m for _, m in messages if "taken as not connected" in m]
     assert len(held) == 1, messages[:5]
+
+
+@pytest.mark.cli
+@pytest.mark.physics
+def test_films_ripple_at_harmonics_of_the_rolling_frequency(fmu_path, cli_path):
+    """The film of each of the 4th, 5th and 6th pairs ripples at a harmonic of that pair's
+    rolling frequency f_roll = f_mesh / ε_α (thesis section 6.2), not of its mesh frequency:
+    eq. 3.6 restarts the contact pattern every pinion mesh angle φ_mp = ε_α · 2π / z_p, not
+    every base pitch (`PairGeometry::contacts`). This ripple (3 f_roll ≈ 733, 779 and 789 Hz
+    at 810 rpm) is what the substep cap has to resolve (README, *Solver*, "Above idle").
+
+    f_roll comes from the geometry alone (`idle-rattle inspect --json`: z_p, ε_α); the peak
+    from the simulated film (0.3 s after 0.2 s, 2e-5 s samples, `solver.max_step` 1e-5 s so
+    that the trapezoidal period error, (ωh)²/12 ≈ 0.02 %, stays far below a frequency bin)."""
+    rpm = 810.0
+    inspect = subprocess.run(
+        [str(cli_path), "inspect", "reference", "--speed-rpm", str(rpm), "--json"],
+        capture_output=True, text=True, timeout=120,
+    )
+    assert inspect.returncode == 0, inspect.stderr[-4000:]
+    pairs = json.loads(inspect.stdout)["pairs"]
+    interval, settle, window = 2e-5, 0.2, 0.3
+    times = communication_times(settle + window, interval)
+    films = {i: f"mesh[{i}].film_thickness" for i in (4, 5, 6)}
+    result = fmpy.simulate_fmu(str(fmu_path), start_time=0.0, stop_time=settle + window,
+                               output_interval=interval, input=idle_inputs(times, rpm=rpm),
+                               start_values={"solver.max_step": 1e-5},
+                               output=list(films.values()))
+    t = np.asarray(result["time"], dtype=float)
+    keep = t >= settle - 1e-12
+    for i, name in films.items():
+        geometry = pairs[i - 1]
+        f_mesh = geometry["pinion_teeth"] * rpm / 60.0
+        f_roll = f_mesh / geometry["transverse_contact_ratio"]
+        assert abs(f_roll / geometry["rolling_frequency_hz"] - 1) < 1e-9, (i, f_roll)
+        film = np.asarray(result[name], dtype=float)[keep]
+        spectrum = np.abs(np.fft.rfft((film - film.mean()) * np.hanning(len(film))))
+        frequency = np.fft.rfftfreq(len(film), interval)
+        above = frequency > 100.0
+        peak = frequency[above][np.argmax(spectrum[above])]
+        bin_width = frequency[1]
+        k_roll = max(1, round(peak / f_roll))
+        k_mesh = max(1, round(peak / f_mesh))
+        assert abs(peak - k_roll * f_roll) <= 1.5 * bin_width, (
+            f"pair {i}: film peak {peak:.1f} Hz is not a harmonic of f_roll = {f_roll:.2f} Hz "
+            f"(nearest {k_roll} f_roll = {k_roll * f_roll:.1f} Hz; bin {bin_width:.2f} Hz)"
+        )
+        assert abs(peak - k_mesh * f_mesh) > 5 * bin_width, (
+            f"pair {i}: film peak {peak:.1f} Hz is also near {k_mesh} f_mesh = {k_mesh * f_mesh:.1f} Hz"
+        )
