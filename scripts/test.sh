@@ -6,7 +6,9 @@
 #   cargo test --release --workspace (all test binaries even when one fails: --no-fail-fast),
 #   the fmpy-driven pytest suite on target/fmu/IdleRattle.fmu,
 #   and valgrind memcheck of the shared library over 1000 instantiate / initialise / step /
-#   free cycles (scripts/memcheck.sh, ~90 s; valgrind is installed by the set-up).
+#   free cycles (scripts/memcheck.sh, ~90 s; valgrind is installed by the set-up),
+#   and callgrind's instruction count per substep of the idle case in both solver modes against
+#   its budget (tests/instruction_budget.rs, ~5 s; the work counts' budget is an ordinary test).
 # Long variants, by hand: scripts/fuzz.sh (randomised call sequences, 100 000 cases),
 #   IDLE_RATTLE_LONG_RUN_S=600 cargo test --release --test robustness_long -- --nocapture,
 #   scripts/memcheck.sh --asan (AddressSanitizer, nightly toolchain); see docs/errors.md.
@@ -16,6 +18,7 @@
 #   SKIP_CLIPPY=1   skip clippy (local speed)
 #   PYTEST_ARGS     extra pytest arguments, e.g. PYTEST_ARGS='-m "not physics"' or '-k rollback'
 #   MEMCHECK_CYCLES cycles of the valgrind check (default 1000); SKIP_MEMCHECK=1 skips it
+#                   and the instruction budget (both need valgrind)
 set -euo pipefail
 
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -59,9 +62,10 @@ run_check cargo-test cargo test --release --workspace --no-fail-fast
 eval "pytest_extra=(${PYTEST_ARGS:-})"
 run_check pytest "${ROOT}/.venv/bin/python" -m pytest tests/python -q "${pytest_extra[@]}"
 if [[ "${SKIP_MEMCHECK:-0}" == "1" ]]; then
-    results+=("memcheck=skipped")
+    results+=("memcheck=skipped" "instructions=skipped")
 else
     run_check memcheck bash scripts/memcheck.sh "${MEMCHECK_CYCLES:-1000}"
+    run_check instructions cargo test --release --test instruction_budget -- --ignored --nocapture
 fi
 
 printf '\n'
