@@ -8,9 +8,8 @@
 //! reference transaxle, 810 rpm with the default engine orders, 39.4 °C, 1e-4 s communication
 //! steps) over two spans from initialisation; the difference over the difference of the
 //! substeps (counted in this process: the runs are deterministic) is the marginal cost of one
-//! substep, free of the set-up. The budgets are the figures of README.md's "What bounds the
-//! missed targets" and docs/performance.md ("Session 10": 15 500 instructions per production
-//! substep, 5 500 per thesis-mode step) plus about 10 %.
+//! substep, free of the set-up. The budgets are the counts this test measured in session 11
+//! (README.md, "Performance"; docs/performance.md, "Session 11") plus about 10 %.
 //!
 //! Ignored by default (it needs valgrind, and a release build for counts that mean
 //! anything); `scripts/test.sh` runs it as the check `instructions`:
@@ -31,10 +30,12 @@ const STEP: f64 = 1e-4;
 /// do the same set-up work).
 const WORKLOAD_ENV: &str = "IDLE_RATTLE_CALLGRIND_WORKLOAD";
 
-/// Instructions per production-mode substep allowed (measured 15 080 in session 11, 15 500 in session 10 with the inputs generated inside the span).
-const PRODUCTION_BUDGET: f64 = 16_600.0;
-/// Instructions per thesis-mode step at 1 µs allowed (measured 5 490 in session 11, 5 500 in session 10).
-const THESIS_BUDGET: f64 = 6_050.0;
+/// Instructions per production-mode substep allowed: measured 14 190 in session 11 (15 080
+/// before the all-active copies of the step loops).
+const PRODUCTION_BUDGET: f64 = 15_600.0;
+/// Instructions per thesis-mode step at 1 µs allowed: measured 5 150 in session 11 (5 490
+/// before the all-active copies).
+const THESIS_BUDGET: f64 = 5_650.0;
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Mode {

@@ -228,6 +228,23 @@ fn thesis_steps<S: System>(
     stats: &mut StepStats,
 ) -> Result<(), SolverError> {
     let model = Model::of(sys);
+    if all_active(&model) {
+        thesis_steps_for::<S, true>(sys, &model, st, t_end, set, stats)
+    } else {
+        thesis_steps_for::<S, false>(sys, &model, st, t_end, set, stats)
+    }
+}
+
+/// [`thesis_steps`] for a model whose coordinates are all active (`ALL`) or not.
+#[inline(always)]
+fn thesis_steps_for<S: System, const ALL: bool>(
+    sys: &mut S,
+    model: &Model,
+    st: &mut NewmarkState,
+    t_end: f64,
+    set: &ThesisSettings,
+    stats: &mut StepStats,
+) -> Result<(), SolverError> {
     let mut eval = Evaluation::default();
     let t_start = st.t;
     let mut step_index: f64 = 0.0;
@@ -241,7 +258,7 @@ fn thesis_steps<S: System>(
         if h <= 0.0 {
             return Err(resolution_error(st.t, set.step));
         }
-        thesis_step(sys, &model, st, t_new, h, set, stats, &mut eval)?;
+        thesis_step::<S, ALL>(sys, model, st, t_new, h, set, stats, &mut eval)?;
         stats.accepted += 1;
         sys.on_accept(st.t, h, &st.q, &st.v, &st.a);
     }
@@ -560,6 +577,27 @@ fn adaptive_steps<S: System>(
         ));
     }
     let model = Model::of(sys);
+    if all_active(&model) {
+        adaptive_steps_for::<S, true>(sys, &model, st, t_end, set, stats, memory, work)
+    } else {
+        adaptive_steps_for::<S, false>(sys, &model, st, t_end, set, stats, memory, work)
+    }
+}
+
+/// The steps of [`adaptive_steps`] (settings checked) for a model whose coordinates are all
+/// active (`ALL`) or not.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn adaptive_steps_for<S: System, const ALL: bool>(
+    sys: &mut S,
+    model: &Model,
+    st: &mut NewmarkState,
+    t_end: f64,
+    set: &AdaptiveSettings,
+    stats: &mut StepStats,
+    memory: &mut SolverMemory,
+    work: &mut AdaptiveWorkspace,
+) -> Result<(), SolverError> {
     let AdaptiveWorkspace { eval, trial, jumps } = work;
     let mut h_proposed = if st.h_next > 0.0 && st.h_next.is_finite() {
         st.h_next
@@ -578,8 +616,8 @@ fn adaptive_steps<S: System>(
         if t_new <= st.t {
             return Err(resolution_error(st.t, h));
         }
-        let outcome = trapezoidal_step(
-            sys, &model, st, t_new, h, set, stats, eval, memory, trial, jumps,
+        let outcome = trapezoidal_step::<S, ALL>(
+            sys, model, st, t_new, h, set, stats, eval, memory, trial, jumps,
         );
         // The end state of a converged trial, checked by the physics (it was not evaluated).
         let outcome = outcome.and_then(|()| {
@@ -595,12 +633,12 @@ fn adaptive_steps<S: System>(
                 } else {
                     trial.a
                 };
-                let error = model.local_error(h, &smooth, &st.a);
+                let error = model.local_error::<ALL>(h, &smooth, &st.a);
                 if error <= set.tolerance {
                     // The predictor's slope: the smooth change of a over this step.
                     for i in 0..N {
                         let d = smooth[i] - st.a[i];
-                        memory.slope[i] = if model.active[i] { d } else { 0.0 };
+                        memory.slope[i] = if model.is_active::<ALL>(i) { d } else { 0.0 };
                     }
                     memory.last_step = h;
                     st.t = t_new;
@@ -673,11 +711,21 @@ impl Model {
         a
     }
 
+    /// Whether coordinate i is integrated. `ALL` says that every coordinate is (checked once
+    /// per call of the integrators, see [`all_active`]): the loops over the coordinates then
+    /// compile without the selects between active and held values. With all coordinates
+    /// active (the 11-DOF model) that took 6 % of the instructions off a production substep
+    /// and off a thesis step (tests/instruction_budget.rs; docs/performance.md, "Session 11").
+    #[inline(always)]
+    fn is_active<const ALL: bool>(&self, i: usize) -> bool {
+        ALL || self.active[i]
+    }
+
     /// w_i |x| for coordinate i when it is active, 0 when it is held: a term of the weighted
     /// max norm.
     #[inline(always)]
-    fn weighted(&self, i: usize, x: f64) -> f64 {
-        if self.active[i] {
+    fn weighted<const ALL: bool>(&self, i: usize, x: f64) -> f64 {
+        if self.is_active::<ALL>(i) {
             self.weights[i] * x.abs()
         } else {
             0.0
@@ -686,11 +734,12 @@ impl Model {
 
     /// max_i w_i |d_i| over active coordinates (the metric of eq. 3.41 and of the tolerance);
     /// NaN if any of them is NaN (so callers see a non-finite norm).
-    fn weighted_norm(&self, d: &Vector) -> f64 {
+    #[inline(always)]
+    fn weighted_norm<const ALL: bool>(&self, d: &Vector) -> f64 {
         let mut norm = 0.0_f64;
         let mut nan = false;
         for i in 0..N {
-            let e = self.weighted(i, d[i]);
+            let e = self.weighted::<ALL>(i, d[i]);
             nan |= e.is_nan();
             norm = larger(norm, e);
         }
@@ -703,10 +752,18 @@ impl Model {
 
     /// Zienkiewicz–Xie local displacement error estimate of the Newmark family,
     /// e = (β − ⅙) h² (a_{n+1} − a_n), weighted max norm.
-    fn local_error(&self, h: f64, a_new: &Vector, a_old: &Vector) -> f64 {
+    #[inline(always)]
+    fn local_error<const ALL: bool>(&self, h: f64, a_new: &Vector, a_old: &Vector) -> f64 {
         let scale = (TRAPEZOIDAL_BETA - 1.0 / 6.0) * h * h;
-        (self.weighted_norm(&(a_new - a_old)) * scale).abs()
+        (self.weighted_norm::<ALL>(&(a_new - a_old)) * scale).abs()
     }
+}
+
+/// Whether every coordinate of the model is integrated (the 11-DOF model; the 7-DOF and
+/// single-wheel variants hold some), which selects the integrators' copies without the
+/// active/held selects (see [`Model::is_active`]).
+fn all_active(model: &Model) -> bool {
+    model.active.iter().all(|&a| a)
 }
 
 /// One evaluation of Q, counted, with non-finite results turned into a rejection.
@@ -762,7 +819,7 @@ fn all_finite(values: &[f64]) -> bool {
 /// vectors in registers.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn thesis_step<S: System>(
+fn thesis_step<S: System, const ALL: bool>(
     sys: &mut S,
     model: &Model,
     st: &mut NewmarkState,
@@ -782,7 +839,7 @@ fn thesis_step<S: System>(
     let mut q = Vector::zeros();
     let mut v = Vector::zeros();
     for i in 0..N {
-        if model.active[i] {
+        if model.is_active::<ALL>(i) {
             q_tilde[i] = st.q[i] + h * st.v[i] + explicit_q * st.a[i];
             v_tilde[i] = st.v[i] + explicit_v * st.a[i];
             q[i] = q_tilde[i] + beta_h2 * st.a[i];
@@ -805,7 +862,7 @@ fn thesis_step<S: System>(
         let mut norm = 0.0_f64;
         let mut nan = false;
         for i in 0..N {
-            if model.active[i] {
+            if model.is_active::<ALL>(i) {
                 a[i] = eval.force[i] / model.mass[i];
                 let q_next = q_tilde[i] + beta_h2 * a[i];
                 v[i] = v_tilde[i] + gamma_h * a[i];
@@ -949,7 +1006,7 @@ struct Trial {
 /// per coordinate and fused with the Newton update and its norms in one loop.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn trapezoidal_step<S: System>(
+fn trapezoidal_step<S: System, const ALL: bool>(
     sys: &mut S,
     model: &Model,
     st: &NewmarkState,
@@ -998,10 +1055,14 @@ fn trapezoidal_step<S: System>(
     };
     for i in 0..N {
         let predicted = st.a[i] + theta * memory.slope[i];
-        a[i] = if model.active[i] { predicted } else { st.a[i] };
+        a[i] = if model.is_active::<ALL>(i) {
+            predicted
+        } else {
+            st.a[i]
+        };
     }
     for i in 0..N {
-        if model.active[i] {
+        if model.is_active::<ALL>(i) {
             q_tilde[i] = st.q[i] + h * st.v[i] + explicit_q * st.a[i];
             v_tilde[i] = st.v[i] + explicit_v * st.a[i];
             q[i] = q_tilde[i] + beta_h2 * a[i];
@@ -1036,7 +1097,7 @@ fn trapezoidal_step<S: System>(
         let mut jump_change = 0.0_f64;
         if jumping {
             sys.jump_forces(q, v, jumps);
-            jump_change = jump_shares(model, jumps, h, &mut jump_q, &mut jump_v, jump);
+            jump_change = jump_shares::<ALL>(model, jumps, h, &mut jump_q, &mut jump_v, jump);
         }
         // The Newmark relations with the jumps' shares: q and v of coordinate i at a_new.
         let newmark = |i: usize, a_new: f64| {
@@ -1054,7 +1115,7 @@ fn trapezoidal_step<S: System>(
         let mut correction = Vector::zeros();
         for i in 0..N {
             let r = eval.force[i] - model.mass[i] * a[i];
-            correction[i] = if model.active[i] { r } else { 0.0 };
+            correction[i] = if model.is_active::<ALL>(i) { r } else { 0.0 };
         }
         lu.solve(&mut correction);
         // a += Δa, the weighted max norms of Δa and of the evaluated q (NaN if any term is
@@ -1062,7 +1123,7 @@ fn trapezoidal_step<S: System>(
         let (mut correction_norm, mut q_norm) = (0.0_f64, 0.0_f64);
         let (mut correction_nan, mut q_nan) = (false, false);
         for i in 0..N {
-            let active = model.active[i];
+            let active = model.is_active::<ALL>(i);
             let a_new = a[i] + correction[i];
             // `Model::weighted` written out with the `active` already loaded: calling it here
             // compiled to 0.5 % more instructions in production mode.
@@ -1139,7 +1200,7 @@ fn trapezoidal_step<S: System>(
                 let r = if dot < 0.0 { -rate } else { rate };
                 let tail = r / (1.0 - r);
                 for i in 0..N {
-                    let active = model.active[i];
+                    let active = model.is_active::<ALL>(i);
                     let a_new = a[i] + tail * correction[i];
                     let (q_new, v_new) = newmark(i, a_new);
                     a[i] = if active { a_new } else { a[i] };
@@ -1168,7 +1229,7 @@ fn trapezoidal_step<S: System>(
 /// `jump` gets Σ_k c_k (for the error estimate). Returns the weighted max norm of the change
 /// of the share in q since the previous call (the shares start at 0; NaN propagates).
 #[inline(always)]
-fn jump_shares(
+fn jump_shares<const ALL: bool>(
     model: &Model,
     jumps: &Jumps,
     h: f64,
@@ -1196,10 +1257,10 @@ fn jump_shares(
     let mut change = 0.0_f64;
     let mut nan = false;
     for i in 0..N {
-        let active = model.active[i];
+        let active = model.is_active::<ALL>(i);
         let inverse_mass = model.inverse_mass[i];
         let q_share = h * h * in_q[i] * inverse_mass;
-        let d = model.weighted(i, q_share - jump_q[i]);
+        let d = model.weighted::<ALL>(i, q_share - jump_q[i]);
         nan |= d.is_nan();
         change = larger(change, d);
         jump_q[i] = if active { q_share } else { jump_q[i] };
@@ -1951,6 +2012,80 @@ mod tests {
                 assert!(ja > 20, "the case exercises the jump correction: {ja}");
             }
             assert!(sa.q[9] == 0.0 && sa.a[9] == 0.0, "held coordinate moved");
+        }
+    }
+
+    /// The copies of the step loops for a model whose coordinates are all active
+    /// (`Model::is_active::<true>`) give the bits of the general copies on such a model, in
+    /// both modes: they only drop selects that always pick the active value.
+    #[test]
+    fn all_active_copies_give_the_general_bits() {
+        let adaptive = oscillator_settings();
+        let thesis = ThesisSettings {
+            step: 1e-6,
+            xi: 1e-12,
+            max_iterations: 20,
+        };
+        let run = |all: bool, production: bool| {
+            let mut sys = Oscillators::new();
+            sys.active = [true; N];
+            let model = Model::of(&sys);
+            assert!(all_active(&model));
+            let q0 = Vector::from_fn(|i, _| 1e-5 * (i as f64 - 4.0));
+            let mut st = initial_state(&mut sys, 0.0, q0, Vector::zeros()).unwrap();
+            let mut stats = StepStats::default();
+            let mut memory = SolverMemory::default();
+            let mut work = AdaptiveWorkspace::default();
+            for k in 0..40 {
+                let t_end = (k + 1) as f64 * 1e-4;
+                let (s, t, c) = (&mut sys, &mut st, &mut stats);
+                match (production, all) {
+                    (true, true) => adaptive_steps_for::<_, true>(
+                        s,
+                        &model,
+                        t,
+                        t_end,
+                        &adaptive,
+                        c,
+                        &mut memory,
+                        &mut work,
+                    ),
+                    (true, false) => adaptive_steps_for::<_, false>(
+                        s,
+                        &model,
+                        t,
+                        t_end,
+                        &adaptive,
+                        c,
+                        &mut memory,
+                        &mut work,
+                    ),
+                    (false, true) => thesis_steps_for::<_, true>(s, &model, t, t_end, &thesis, c),
+                    (false, false) => thesis_steps_for::<_, false>(s, &model, t, t_end, &thesis, c),
+                }
+                .unwrap();
+            }
+            (st, stats, sys.accepted, sys.jump_evaluations)
+        };
+        for production in [true, false] {
+            let (sa, ca, aa, ja) = run(true, production);
+            let (sb, cb, ab, jb) = run(false, production);
+            assert_eq!(
+                state_bits(&sa),
+                state_bits(&sb),
+                "production = {production}"
+            );
+            assert_eq!(ca, cb, "production = {production}");
+            assert_eq!(aa, ab, "production = {production}");
+            assert_eq!(ja, jb, "production = {production}");
+            assert!(sa.q[9] != 0.0, "coordinate 9 is integrated here");
+            if production {
+                assert!(
+                    ca.rejected > 0,
+                    "the case exercises rejected trials: {ca:?}"
+                );
+                assert!(ja > 20, "the case exercises the jump correction: {ja}");
+            }
         }
     }
 
