@@ -564,15 +564,21 @@ impl Dynamics {
     /// [`Dynamics::pinion_of`] and ω_w = q̇_i), the contact sets memoised per pair (coast
     /// lanes of the single-film model: not meaningful, its coast sums are zero).
     #[inline(always)]
-    fn flank_sums(&mut self, phi_in: f64, w_in: f64, q: &Vector, v: &Vector) {
-        let two_flank = self.film.flank == FlankModel::TwoFlank;
+    fn flank_sums<const DEFAULT_MODEL: bool>(
+        &mut self,
+        phi_in: f64,
+        w_in: f64,
+        q: &Vector,
+        v: &Vector,
+    ) {
+        let two_flank = DEFAULT_MODEL || self.film.flank == FlankModel::TwoFlank;
         let mut angles = [0.0; PAIRS];
         let mut missed = [false; PAIRS];
         let mut missed_pairs = 0usize;
         let memo = &mut self.contact_memo;
         for i in 0..PAIRS {
             let p = &self.pairs[i];
-            if !p.active {
+            if !(DEFAULT_MODEL || p.active) {
                 // Its lanes are overwritten by the batched recomputation.
                 memo.valid[i] = false;
                 continue;
@@ -612,7 +618,7 @@ impl Dynamics {
             let mut phase = [0.0; LANES];
             for i in 0..PAIRS {
                 let p = &self.pairs[i];
-                if p.active {
+                if DEFAULT_MODEL || p.active {
                     (phase[2 * i], phase[2 * i + 1]) = phases(&p.geometry, angles[i]);
                     memo.valid[i] = true;
                     memo.angle_bits[i] = angles[i].to_bits();
@@ -857,9 +863,40 @@ impl Dynamics {
         self.evaluate_body(t, q, v, jacobian, out)
     }
 
-    /// The body of [`Dynamics::evaluate`].
+    /// The body of [`Dynamics::evaluate`]: the copy for the default model when
+    /// [`Dynamics::is_default_model`], else the general one.
     #[inline(always)]
     fn evaluate_body(
+        &mut self,
+        t: f64,
+        q: &Vector,
+        v: &Vector,
+        jacobian: bool,
+        out: &mut Evaluation,
+    ) -> Result<(), Rejection> {
+        if self.is_default_model() {
+            self.evaluate_for::<true>(t, q, v, jacobian, out)
+        } else {
+            self.evaluate_for::<false>(t, q, v, jacobian, out)
+        }
+    }
+
+    /// Whether this is the default model: the 11 DOF of [`Variant::Full`] with every pair
+    /// active and two flank films ([`FlankModel::TwoFlank`]). Its evaluations run a copy of
+    /// the evaluation compiled for it (`DEFAULT_MODEL`), in which the per-pair checks of
+    /// these three settings fold away: −3.0 % instructions per production substep and −4.4 %
+    /// per thesis step, the same bits (test `default_model_copy_gives_the_general_bits`;
+    /// docs/performance.md, "Session 11").
+    fn is_default_model(&self) -> bool {
+        self.variant == Variant::Full
+            && self.film.flank == FlankModel::TwoFlank
+            && self.pairs.iter().all(|p| p.active)
+    }
+
+    /// [`Dynamics::evaluate`] for the default model (`DEFAULT_MODEL`: see
+    /// [`Dynamics::is_default_model`]) or any model.
+    #[inline(always)]
+    fn evaluate_for<const DEFAULT_MODEL: bool>(
         &mut self,
         t: f64,
         q: &Vector,
@@ -878,9 +915,9 @@ impl Dynamics {
         // `self.diagnostics` at the end (the per-mesh entries in a loop of their own after the
         // force loop).
         let mut split = ForceSplit::default();
-        let two_flank = self.film.flank == FlankModel::TwoFlank;
-        let full = self.variant == Variant::Full;
-        self.flank_sums(phi_in, w_in, q, v);
+        let two_flank = DEFAULT_MODEL || self.film.flank == FlankModel::TwoFlank;
+        let full = DEFAULT_MODEL || self.variant == Variant::Full;
+        self.flank_sums::<DEFAULT_MODEL>(phi_in, w_in, q, v);
         // The films of every active pair first (eq. 3.23–3.24 with errata 1–3), so that the
         // 14 flanks' 1/√h (film force, eq. 3.25, and friction, eq. 3.40) are one lane batch.
         // Lanes 2i, 2i + 1: drive and coast film of pair i; (s, ṡ, ω_p) per pair.
@@ -889,7 +926,7 @@ impl Dynamics {
         let mut kinematics = [(0.0, 0.0, 0.0); PAIRS];
         for i in 0..PAIRS {
             let p = &self.pairs[i];
-            if !p.active {
+            if !(DEFAULT_MODEL || p.active) {
                 continue;
             }
             let (phi_p, w_p) = self.pinion_of(i, phi_in, w_in, q, v);
@@ -931,7 +968,7 @@ impl Dynamics {
         let mut mapped = [(0.0, 0.0, 0.0, 0.0); PAIRS];
         for i in 0..PAIRS {
             let p = &self.pairs[i];
-            if !p.active {
+            if !(DEFAULT_MODEL || p.active) {
                 continue;
             }
             let g = &p.geometry;
@@ -998,7 +1035,7 @@ impl Dynamics {
         }
         // The per-mesh diagnostics, in a loop of their own (as the Jacobian's).
         for i in 0..PAIRS {
-            if !self.pairs[i].active {
+            if !(DEFAULT_MODEL || self.pairs[i].active) {
                 self.diagnostics.mesh[i] = MeshState::default();
                 continue;
             }
@@ -1023,7 +1060,7 @@ impl Dynamics {
         // whose code the thesis mode's evaluations run).
         if jacobian {
             for i in 0..PAIRS {
-                if self.pairs[i].active {
+                if DEFAULT_MODEL || self.pairs[i].active {
                     let (s, sd, _) = kinematics[i];
                     self.mesh_jacobian(i, s, sd, v[i], out);
                 }
@@ -1211,6 +1248,73 @@ mod tests {
                                 format!("{:?}", portable.diagnostics)
                             );
                         }
+                    }
+                }
+            }
+        }
+    }
+
+    /// The evaluation's copy for the default model (`evaluate_for::<true>`) gives the general
+    /// copy's bits on the default model: force, Jacobians, diagnostics and rejections, along an
+    /// idle-case trajectory and at perturbed states (the other models run the general copy:
+    /// `is_default_model` is false for them).
+    #[test]
+    fn default_model_copy_gives_the_general_bits() {
+        use crate::simulation::{FlankModel, Variant};
+        let x = crate::excitation::IdleExcitation::thesis_case_1();
+        for (variant, flank, default) in [
+            (Variant::Full, FlankModel::TwoFlank, true),
+            (Variant::Torsional, FlankModel::TwoFlank, false),
+            (Variant::Full, FlankModel::SingleFilm, false),
+            (Variant::SinglePair(4), FlankModel::TwoFlank, false),
+        ] {
+            let mut cfg = Config::reference().unwrap();
+            cfg.variant = variant;
+            cfg.film.flank = flank;
+            let sim = Simulation::new(cfg).unwrap();
+            assert_eq!(
+                sim.dynamics().is_default_model(),
+                default,
+                "{variant:?}, {flank:?}"
+            );
+        }
+        let mut sim = Simulation::new(Config::reference().unwrap()).unwrap();
+        sim.initialize(0.0, &x.at(0.0)).unwrap();
+        let mut special = sim.dynamics().clone();
+        let mut general = sim.dynamics().clone();
+        for k in 0..40 {
+            sim.advance((k + 1) as f64 * 1e-4, &x.at(k as f64 * 1e-4))
+                .unwrap();
+            let st = *sim.state();
+            for d in [&mut special, &mut general] {
+                d.pinion = sim.dynamics().pinion;
+                d.viscosity = sim.dynamics().viscosity;
+            }
+            let mut q2 = st.q;
+            q2[0] += 2e-6;
+            q2[8] -= 1e-6;
+            let mut v2 = st.v;
+            v2[2] *= 1.05;
+            let states = [
+                (st.t, st.q, st.v),
+                (st.t, q2, st.v),
+                (st.t, st.q, v2),
+                (st.t + 7e-6, st.q + st.v * 7e-6, st.v),
+                (st.t, st.q + Vector::from_element(1e-3), st.v),
+            ];
+            for (t, q, v) in states {
+                for jacobian in [false, true] {
+                    let mut a = Evaluation::default();
+                    let mut b = Evaluation::default();
+                    let ra = special.evaluate_for::<true>(t, &q, &v, jacobian, &mut a);
+                    let rb = general.evaluate_for::<false>(t, &q, &v, jacobian, &mut b);
+                    assert_eq!(ra, rb, "t = {t}");
+                    if ra.is_ok() {
+                        assert!(same(&a, &b), "t = {t}, jacobian = {jacobian}");
+                        assert_eq!(
+                            format!("{:?}", special.diagnostics),
+                            format!("{:?}", general.diagnostics)
+                        );
                     }
                 }
             }
