@@ -1193,6 +1193,60 @@ mod tests {
             && bits(a.d_force_dv.as_slice()) == bits(b.d_force_dv.as_slice())
     }
 
+    /// An evaluation entry point of [`Dynamics`] (for the tests that two copies agree).
+    type Evaluate =
+        fn(&mut Dynamics, f64, &Vector, &Vector, bool, &mut Evaluation) -> Result<(), Rejection>;
+
+    /// Evaluates `first` and `second` on two copies of the model of `cfg` along 4 ms of the
+    /// idle case and at perturbed states (coordinates, speeds, time, and a film driven shut),
+    /// with and without the Jacobian, and checks that force, Jacobians, diagnostics and
+    /// rejections agree bit for bit.
+    fn assert_same_bits_along_idle_case(cfg: Config, first: Evaluate, second: Evaluate) {
+        let x = crate::excitation::IdleExcitation::thesis_case_1();
+        let mut sim = Simulation::new(cfg).unwrap();
+        sim.initialize(0.0, &x.at(0.0)).unwrap();
+        let mut a_model = sim.dynamics().clone();
+        let mut b_model = sim.dynamics().clone();
+        for k in 0..40 {
+            sim.advance((k + 1) as f64 * 1e-4, &x.at(k as f64 * 1e-4))
+                .unwrap();
+            let st = *sim.state();
+            for d in [&mut a_model, &mut b_model] {
+                d.pinion = sim.dynamics().pinion;
+                d.viscosity = sim.dynamics().viscosity;
+            }
+            let mut q2 = st.q;
+            q2[0] += 2e-6;
+            q2[8] -= 1e-6;
+            let mut v2 = st.v;
+            v2[2] *= 1.05;
+            let states = [
+                (st.t, st.q, st.v),
+                (st.t, q2, st.v),
+                (st.t, st.q, v2),
+                (st.t + 7e-6, st.q + st.v * 7e-6, st.v),
+                // A film driven shut: both must reject alike.
+                (st.t, st.q + Vector::from_element(1e-3), st.v),
+            ];
+            for (t, q, v) in states {
+                for jacobian in [false, true] {
+                    let mut a = Evaluation::default();
+                    let mut b = Evaluation::default();
+                    let ra = first(&mut a_model, t, &q, &v, jacobian, &mut a);
+                    let rb = second(&mut b_model, t, &q, &v, jacobian, &mut b);
+                    assert_eq!(ra, rb, "t = {t}");
+                    if ra.is_ok() {
+                        assert!(same(&a, &b), "t = {t}, jacobian = {jacobian}");
+                        assert_eq!(
+                            format!("{:?}", a_model.diagnostics),
+                            format!("{:?}", b_model.diagnostics)
+                        );
+                    }
+                }
+            }
+        }
+    }
+
     /// The AVX2 copy of the evaluation (selected at run time where the CPU has it) gives the
     /// portable path's bits: force, Jacobians, diagnostics and rejections, along an idle-case
     /// trajectory and at perturbed states, for the two-flank and single-film models and for
@@ -1200,7 +1254,6 @@ mod tests {
     #[test]
     fn avx2_path_gives_the_portable_bits() {
         use crate::simulation::{FlankModel, Variant};
-        let x = crate::excitation::IdleExcitation::thesis_case_1();
         let mut configs = vec![Config::reference().unwrap()];
         let mut single = Config::reference().unwrap();
         single.film.flank = FlankModel::SingleFilm;
@@ -1209,59 +1262,16 @@ mod tests {
         sdof.variant = Variant::SinglePair(4);
         configs.push(sdof);
         for cfg in configs {
-            let mut sim = Simulation::new(cfg).unwrap();
-            sim.initialize(0.0, &x.at(0.0)).unwrap();
-            let mut dispatched = sim.dynamics().clone();
-            let mut portable = sim.dynamics().clone();
-            for k in 0..40 {
-                sim.advance((k + 1) as f64 * 1e-4, &x.at(k as f64 * 1e-4))
-                    .unwrap();
-                let st = *sim.state();
-                dispatched.pinion = sim.dynamics().pinion;
-                dispatched.viscosity = sim.dynamics().viscosity;
-                portable.pinion = dispatched.pinion;
-                portable.viscosity = dispatched.viscosity;
-                let mut q2 = st.q;
-                q2[0] += 2e-6;
-                q2[8] -= 1e-6;
-                let mut v2 = st.v;
-                v2[2] *= 1.05;
-                let states = [
-                    (st.t, st.q, st.v),
-                    (st.t, q2, st.v),
-                    (st.t, st.q, v2),
-                    (st.t + 7e-6, st.q + st.v * 7e-6, st.v),
-                    // A film driven shut: both paths must reject alike.
-                    (st.t, st.q + Vector::from_element(1e-3), st.v),
-                ];
-                for (t, q, v) in states {
-                    for jacobian in [false, true] {
-                        let mut a = Evaluation::default();
-                        let mut b = Evaluation::default();
-                        let ra = dispatched.evaluate(t, &q, &v, jacobian, &mut a);
-                        let rb = portable.evaluate_portable(t, &q, &v, jacobian, &mut b);
-                        assert_eq!(ra, rb, "t = {t}");
-                        if ra.is_ok() {
-                            assert!(same(&a, &b), "t = {t}, jacobian = {jacobian}");
-                            assert_eq!(
-                                format!("{:?}", dispatched.diagnostics),
-                                format!("{:?}", portable.diagnostics)
-                            );
-                        }
-                    }
-                }
-            }
+            assert_same_bits_along_idle_case(cfg, Dynamics::evaluate, Dynamics::evaluate_portable);
         }
     }
 
     /// The evaluation's copy for the default model (`evaluate_for::<true>`) gives the general
-    /// copy's bits on the default model: force, Jacobians, diagnostics and rejections, along an
-    /// idle-case trajectory and at perturbed states (the other models run the general copy:
-    /// `is_default_model` is false for them).
+    /// copy's bits on the default model (as in `avx2_path_gives_the_portable_bits`); the other
+    /// models run the general copy (`is_default_model` is false for them).
     #[test]
     fn default_model_copy_gives_the_general_bits() {
         use crate::simulation::{FlankModel, Variant};
-        let x = crate::excitation::IdleExcitation::thesis_case_1();
         for (variant, flank, default) in [
             (Variant::Full, FlankModel::TwoFlank, true),
             (Variant::Torsional, FlankModel::TwoFlank, false),
@@ -1278,47 +1288,11 @@ mod tests {
                 "{variant:?}, {flank:?}"
             );
         }
-        let mut sim = Simulation::new(Config::reference().unwrap()).unwrap();
-        sim.initialize(0.0, &x.at(0.0)).unwrap();
-        let mut special = sim.dynamics().clone();
-        let mut general = sim.dynamics().clone();
-        for k in 0..40 {
-            sim.advance((k + 1) as f64 * 1e-4, &x.at(k as f64 * 1e-4))
-                .unwrap();
-            let st = *sim.state();
-            for d in [&mut special, &mut general] {
-                d.pinion = sim.dynamics().pinion;
-                d.viscosity = sim.dynamics().viscosity;
-            }
-            let mut q2 = st.q;
-            q2[0] += 2e-6;
-            q2[8] -= 1e-6;
-            let mut v2 = st.v;
-            v2[2] *= 1.05;
-            let states = [
-                (st.t, st.q, st.v),
-                (st.t, q2, st.v),
-                (st.t, st.q, v2),
-                (st.t + 7e-6, st.q + st.v * 7e-6, st.v),
-                (st.t, st.q + Vector::from_element(1e-3), st.v),
-            ];
-            for (t, q, v) in states {
-                for jacobian in [false, true] {
-                    let mut a = Evaluation::default();
-                    let mut b = Evaluation::default();
-                    let ra = special.evaluate_for::<true>(t, &q, &v, jacobian, &mut a);
-                    let rb = general.evaluate_for::<false>(t, &q, &v, jacobian, &mut b);
-                    assert_eq!(ra, rb, "t = {t}");
-                    if ra.is_ok() {
-                        assert!(same(&a, &b), "t = {t}, jacobian = {jacobian}");
-                        assert_eq!(
-                            format!("{:?}", special.diagnostics),
-                            format!("{:?}", general.diagnostics)
-                        );
-                    }
-                }
-            }
-        }
+        assert_same_bits_along_idle_case(
+            Config::reference().unwrap(),
+            Dynamics::evaluate_for::<true>,
+            Dynamics::evaluate_for::<false>,
+        );
     }
 
     /// The contact memo changes nothing: evaluations that hit it (same time, other

@@ -1959,59 +1959,22 @@ mod tests {
     #[test]
     fn avx2_solver_loops_give_the_portable_bits() {
         let adaptive = oscillator_settings();
-        let thesis = ThesisSettings {
-            step: 1e-6,
-            xi: 1e-12,
-            max_iterations: 20,
-        };
-        let run = |allow_avx2: bool, production: bool| {
-            let mut sys = Oscillators::new();
-            let mut q0 = Vector::from_fn(|i, _| 1e-5 * (i as f64 - 4.0));
-            q0[9] = 0.0;
-            let mut st = initial_state(&mut sys, 0.0, q0, Vector::zeros()).unwrap();
-            let mut stats = StepStats::default();
-            let mut memory = SolverMemory::default();
-            for k in 0..40 {
-                let t_end = (k + 1) as f64 * 1e-4;
-                if production {
-                    advance_adaptive_with(
-                        &mut sys,
-                        &mut st,
-                        t_end,
-                        &adaptive,
-                        &mut stats,
-                        allow_avx2,
-                        &mut AdaptiveWorkspace::default(),
-                        &mut memory,
-                    )
-                    .unwrap();
-                } else {
-                    thesis_steps_with(&mut sys, &mut st, t_end, &thesis, &mut stats, allow_avx2)
-                        .unwrap();
-                }
-            }
-            (st, stats, sys.accepted, sys.jump_evaluations)
-        };
+        let thesis = thesis_oscillator_settings();
         for production in [true, false] {
-            let (sa, ca, aa, ja) = run(true, production);
-            let (sb, cb, ab, jb) = run(false, production);
-            assert_eq!(
-                state_bits(&sa),
-                state_bits(&sb),
-                "production = {production}"
-            );
-            assert_eq!(ca, cb, "production = {production}");
-            assert_eq!(aa, ab, "production = {production}");
-            assert_eq!(ja, jb, "production = {production}");
-            if production {
-                assert!(
-                    ca.rejected > 0,
-                    "the case exercises rejected trials: {ca:?}"
-                );
-                // 4 ms over jumps every 0.17 ms: the correction's path is taken.
-                assert!(ja > 20, "the case exercises the jump correction: {ja}");
-            }
-            assert!(sa.q[9] == 0.0 && sa.a[9] == 0.0, "held coordinate moved");
+            let run = |allow_avx2: bool| {
+                oscillator_run(false, |sys, st, t_end, stats, memory, work| {
+                    if production {
+                        advance_adaptive_with(
+                            sys, st, t_end, &adaptive, stats, allow_avx2, work, memory,
+                        )
+                    } else {
+                        thesis_steps_with(sys, st, t_end, &thesis, stats, allow_avx2)
+                    }
+                })
+            };
+            let (a, b) = (run(true), run(false));
+            assert_same_runs(&a, &b, production);
+            assert!(a.0.q[9] == 0.0 && a.0.a[9] == 0.0, "held coordinate moved");
         }
     }
 
@@ -2021,71 +1984,97 @@ mod tests {
     #[test]
     fn all_active_copies_give_the_general_bits() {
         let adaptive = oscillator_settings();
-        let thesis = ThesisSettings {
+        let thesis = thesis_oscillator_settings();
+        for production in [true, false] {
+            let run = |all: bool| {
+                oscillator_run(true, |sys, st, t_end, stats, memory, work| {
+                    let model = Model::of(sys);
+                    assert!(all_active(&model));
+                    match (production, all) {
+                        (true, true) => adaptive_steps_for::<_, true>(
+                            sys, &model, st, t_end, &adaptive, stats, memory, work,
+                        ),
+                        (true, false) => adaptive_steps_for::<_, false>(
+                            sys, &model, st, t_end, &adaptive, stats, memory, work,
+                        ),
+                        (false, true) => {
+                            thesis_steps_for::<_, true>(sys, &model, st, t_end, &thesis, stats)
+                        }
+                        (false, false) => {
+                            thesis_steps_for::<_, false>(sys, &model, st, t_end, &thesis, stats)
+                        }
+                    }
+                })
+            };
+            let (a, b) = (run(true), run(false));
+            assert_same_runs(&a, &b, production);
+            assert!(a.0.q[9] != 0.0, "coordinate 9 is integrated here");
+        }
+    }
+
+    /// Thesis-mode settings for the oscillator runs.
+    fn thesis_oscillator_settings() -> ThesisSettings {
+        ThesisSettings {
             step: 1e-6,
             xi: 1e-12,
             max_iterations: 20,
-        };
-        let run = |all: bool, production: bool| {
-            let mut sys = Oscillators::new();
+        }
+    }
+
+    /// What an oscillator run ends with: state, counters, the accepted steps, the count of
+    /// jump-force calls.
+    type OscillatorRun = (NewmarkState, StepStats, Vec<(u64, u64, u64)>, u64);
+
+    /// 40 communication steps of 1e-4 s of the test oscillators (coordinate 9 held unless
+    /// `all_active`), each advanced by `advance`.
+    fn oscillator_run(
+        all_active: bool,
+        mut advance: impl FnMut(
+            &mut Oscillators,
+            &mut NewmarkState,
+            f64,
+            &mut StepStats,
+            &mut SolverMemory,
+            &mut AdaptiveWorkspace,
+        ) -> Result<(), SolverError>,
+    ) -> OscillatorRun {
+        let mut sys = Oscillators::new();
+        let mut q0 = Vector::from_fn(|i, _| 1e-5 * (i as f64 - 4.0));
+        if all_active {
             sys.active = [true; N];
-            let model = Model::of(&sys);
-            assert!(all_active(&model));
-            let q0 = Vector::from_fn(|i, _| 1e-5 * (i as f64 - 4.0));
-            let mut st = initial_state(&mut sys, 0.0, q0, Vector::zeros()).unwrap();
-            let mut stats = StepStats::default();
-            let mut memory = SolverMemory::default();
-            let mut work = AdaptiveWorkspace::default();
-            for k in 0..40 {
-                let t_end = (k + 1) as f64 * 1e-4;
-                let (s, t, c) = (&mut sys, &mut st, &mut stats);
-                match (production, all) {
-                    (true, true) => adaptive_steps_for::<_, true>(
-                        s,
-                        &model,
-                        t,
-                        t_end,
-                        &adaptive,
-                        c,
-                        &mut memory,
-                        &mut work,
-                    ),
-                    (true, false) => adaptive_steps_for::<_, false>(
-                        s,
-                        &model,
-                        t,
-                        t_end,
-                        &adaptive,
-                        c,
-                        &mut memory,
-                        &mut work,
-                    ),
-                    (false, true) => thesis_steps_for::<_, true>(s, &model, t, t_end, &thesis, c),
-                    (false, false) => thesis_steps_for::<_, false>(s, &model, t, t_end, &thesis, c),
-                }
-                .unwrap();
-            }
-            (st, stats, sys.accepted, sys.jump_evaluations)
-        };
-        for production in [true, false] {
-            let (sa, ca, aa, ja) = run(true, production);
-            let (sb, cb, ab, jb) = run(false, production);
-            assert_eq!(
-                state_bits(&sa),
-                state_bits(&sb),
-                "production = {production}"
+        } else {
+            q0[9] = 0.0;
+        }
+        let mut st = initial_state(&mut sys, 0.0, q0, Vector::zeros()).unwrap();
+        let mut stats = StepStats::default();
+        let mut memory = SolverMemory::default();
+        let mut work = AdaptiveWorkspace::default();
+        for k in 0..40 {
+            let t_end = (k + 1) as f64 * 1e-4;
+            advance(&mut sys, &mut st, t_end, &mut stats, &mut memory, &mut work).unwrap();
+        }
+        (st, stats, sys.accepted, sys.jump_evaluations)
+    }
+
+    /// Two oscillator runs agree bit for bit; a production run exercises rejected trials and
+    /// the jump correction.
+    fn assert_same_runs(a: &OscillatorRun, b: &OscillatorRun, production: bool) {
+        assert_eq!(
+            state_bits(&a.0),
+            state_bits(&b.0),
+            "production = {production}"
+        );
+        assert_eq!(a.1, b.1, "production = {production}");
+        assert_eq!(a.2, b.2, "production = {production}");
+        assert_eq!(a.3, b.3, "production = {production}");
+        if production {
+            assert!(
+                a.1.rejected > 0,
+                "the case exercises rejected trials: {:?}",
+                a.1
             );
-            assert_eq!(ca, cb, "production = {production}");
-            assert_eq!(aa, ab, "production = {production}");
-            assert_eq!(ja, jb, "production = {production}");
-            assert!(sa.q[9] != 0.0, "coordinate 9 is integrated here");
-            if production {
-                assert!(
-                    ca.rejected > 0,
-                    "the case exercises rejected trials: {ca:?}"
-                );
-                assert!(ja > 20, "the case exercises the jump correction: {ja}");
-            }
+            // 4 ms over jumps every 0.17 ms: the correction's path is taken.
+            assert!(a.3 > 20, "the case exercises the jump correction: {}", a.3);
         }
     }
 
