@@ -647,14 +647,8 @@ fn adaptive_steps_for<S: System, const ALL: bool>(
                     st.a = trial.a;
                     stats.accepted += 1;
                     sys.on_accept(st.t, h, &st.q, &st.v, &st.a);
-                    let mut ratio = error_ratio(set.tolerance, error);
-                    if rejected_since_accept {
-                        ratio = ratio.min(1.0);
-                    }
+                    h_proposed = next_step(h, h_wanted, error, rejected_since_accept, set);
                     rejected_since_accept = false;
-                    // A step shortened to land says nothing against the step wanted.
-                    h_proposed = (h * ratio).max(if h < h_wanted { h_wanted } else { 0.0 });
-                    h_proposed = h_proposed.clamp(set.min_step, set.max_step);
                     st.h_next = h_proposed;
                     continue;
                 }
@@ -976,6 +970,39 @@ impl TrialFailure {
             ),
         }
     }
+}
+
+/// The step proposed after an accepted step of size h (`h_wanted`: the step the controller
+/// wanted before it was shortened to land, `error`: its local error estimate, ≤ the
+/// tolerance): h · error_ratio, the ratio capped at 1 after a rejection since the last
+/// accepted step, at least `h_wanted` when h was shortened to land (a landing step says
+/// nothing against the step wanted), within [`AdaptiveSettings::min_step`,
+/// `AdaptiveSettings::max_step`].
+///
+/// Most substeps of the idle case sit at `max_step` (two per 1e-4 s communication step), and
+/// then the ratio only needs to be known to reach max_step / h: when the error is small enough
+/// for that, with a margin of 1e-12 relative that covers the roundings of both ways, the cube
+/// root is skipped and the result, `max_step`, is the one the full computation gives, bit for
+/// bit (−1.1 % instructions per production substep; docs/performance.md, "Session 11").
+#[inline(always)]
+fn next_step(h: f64, h_wanted: f64, error: f64, rejected: bool, set: &AdaptiveSettings) -> f64 {
+    // The ratio from which h · ratio reaches the cap, with the margin; not beyond the largest
+    // ratio the controller allows here.
+    let binding = set.max_step / h * (1.0 + 1e-12);
+    let largest = if rejected { 1.0 } else { STEP_MAX_RATIO };
+    if binding <= largest {
+        // 0.9 (tol/e)^(1/3) ≥ binding ⇔ e (binding/0.9)³ ≤ tol.
+        let t = binding / STEP_SAFETY;
+        if error * (t * t * t) * (1.0 + 1e-12) <= set.tolerance {
+            return set.max_step;
+        }
+    }
+    let mut ratio = error_ratio(set.tolerance, error);
+    if rejected {
+        ratio = ratio.min(1.0);
+    }
+    let h_new = (h * ratio).max(if h < h_wanted { h_wanted } else { 0.0 });
+    h_new.clamp(set.min_step, set.max_step)
 }
 
 /// h_new / h = clamp(0.9 (tol/‖e‖)^{1/3}, 0.2, 2) (local error of order h³).
@@ -2076,6 +2103,49 @@ mod tests {
             // 4 ms over jumps every 0.17 ms: the correction's path is taken.
             assert!(a.3 > 20, "the case exercises the jump correction: {}", a.3);
         }
+    }
+
+    /// `next_step`'s shortcut (no cube root when the step is sure to reach the cap) gives the
+    /// full computation's bits: errors swept across the threshold e = tol (0.9 max_step / h)³,
+    /// densely within 1e-9 relative of it, steps from a third of the cap to the 1 % landing
+    /// stretch beyond it, after a rejection and not, landing and not.
+    #[test]
+    fn next_step_shortcut_gives_the_full_computation() {
+        let set = oscillator_settings();
+        let full = |h: f64, h_wanted: f64, error: f64, rejected: bool| {
+            let mut ratio = error_ratio(set.tolerance, error);
+            if rejected {
+                ratio = ratio.min(1.0);
+            }
+            let h_new = (h * ratio).max(if h < h_wanted { h_wanted } else { 0.0 });
+            h_new.clamp(set.min_step, set.max_step)
+        };
+        let mut shortcuts = 0;
+        for k in 0..=200 {
+            let h = set.max_step * (0.33 + 0.68 * k as f64 / 200.0);
+            for rejected in [false, true] {
+                for h_wanted in [h, set.max_step] {
+                    let ratio = (set.max_step / h).min(if rejected { 1.0 } else { 2.0 });
+                    let threshold = set.tolerance * (STEP_SAFETY / ratio).powi(3);
+                    let mut errors = vec![0.0, set.tolerance, 1e-6 * set.tolerance];
+                    for j in -50..=50 {
+                        errors.push(threshold * (1.0 + j as f64 * 2e-11));
+                        errors.push(threshold * (1.0 + j as f64 * 0.02));
+                    }
+                    for error in errors.into_iter().filter(|e| *e <= set.tolerance) {
+                        let got = next_step(h, h_wanted, error, rejected, &set);
+                        let want = full(h, h_wanted, error, rejected);
+                        assert_eq!(
+                            got.to_bits(),
+                            want.to_bits(),
+                            "h = {h:e}, error = {error:e}, rejected = {rejected}: {got:e} != {want:e}"
+                        );
+                        shortcuts += usize::from(got == set.max_step);
+                    }
+                }
+            }
+        }
+        assert!(shortcuts > 1000, "the sweep reaches the cap: {shortcuts}");
     }
 
     /// The columns of a matrix given by rows.
