@@ -30,7 +30,7 @@
 
 use super::bearing::{forces4, Bearing};
 use super::drag::petrov_coefficient;
-use super::film::{film_force, FilmForce, FlankSums};
+use super::film::{film_force, FilmForce, FlankForce, FlankSums};
 use super::lanes::{self, LaneConstants, LaneFilms, LaneSums, LaneTeeth, LANES};
 use super::mesh::{ContactSet, PairGeometry, TransmissionGeometry};
 use crate::simulation::{FilmOptions, FlankModel, GapMapping, SqueezeForm, Variant, PAIRS};
@@ -127,8 +127,8 @@ pub struct MeshState {
     pub coast_film: f64,
     pub drive_film_rate: f64,
     pub coast_film_rate: f64,
-    pub drive: FilmForce,
-    pub coast: FilmForce,
+    pub drive: FlankForce,
+    pub coast: FlankForce,
     /// Net normal force W_drive − W_coast [N].
     pub net_force: f64,
     /// Flank friction, both flanks, normal plane magnitude [N] (eq. 3.40).
@@ -1039,7 +1039,13 @@ impl Dynamics {
                 self.diagnostics.mesh[i] = MeshState::default();
                 continue;
             }
-            let (fd, fc) = self.flank_film_forces(i);
+            let films = &self.contact_memo.films;
+            let fd = films.flank(2 * i);
+            let fc = if two_flank {
+                films.flank(2 * i + 1)
+            } else {
+                FlankForce::default()
+            };
             let (fr, film_torque, friction_torque, drag_torque) = mapped[i];
             self.diagnostics.mesh[i] = MeshState {
                 drive_film: film[2 * i],

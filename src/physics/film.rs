@@ -209,13 +209,39 @@ impl FilmForce {
     /// Squeeze-to-roll force ratio of eq. 6.1 (the squeeze term over the rolling term of
     /// eq. 3.25; 0 while the film opens).
     pub fn squeeze_to_roll(&self) -> f64 {
-        if self.rolling > 0.0 {
-            self.squeeze / self.rolling
-        } else if self.squeeze > 0.0 {
-            f64::INFINITY
-        } else {
-            0.0
-        }
+        squeeze_to_roll(self.squeeze, self.rolling)
+    }
+}
+
+/// The film reaction of one flank as the diagnostics keep it: W of eq. 3.25 and its rolling
+/// and squeeze parts, without the derivatives of [`FilmForce`] (which only the Jacobian
+/// needs; leaving them out of the per-evaluation diagnostics saves their copies).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct FlankForce {
+    /// Normal reaction W ≥ 0 \[N\], eq. 3.25 summed over the teeth.
+    pub force: f64,
+    /// Rolling (entraining) part \[N\].
+    pub rolling: f64,
+    /// Squeeze part \[N\] (0 unless the film closes).
+    pub squeeze: f64,
+}
+
+impl FlankForce {
+    /// Squeeze-to-roll force ratio of eq. 6.1, as [`FilmForce::squeeze_to_roll`].
+    pub fn squeeze_to_roll(&self) -> f64 {
+        squeeze_to_roll(self.squeeze, self.rolling)
+    }
+}
+
+/// Eq. 6.1: squeeze over rolling part (0 while the film opens; ∞ for a squeeze without
+/// rolling).
+fn squeeze_to_roll(squeeze: f64, rolling: f64) -> f64 {
+    if rolling > 0.0 {
+        squeeze / rolling
+    } else if squeeze > 0.0 {
+        f64::INFINITY
+    } else {
+        0.0
     }
 }
 

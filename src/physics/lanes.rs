@@ -15,7 +15,7 @@
 //!
 //! [`PairGeometry::for_each_contact`]: crate::physics::mesh::PairGeometry::for_each_contact
 
-use super::film::{FilmForce, FlankSums};
+use super::film::{FilmForce, FlankForce, FlankSums};
 use super::mesh::{ContactConstants, MAX_TEETH};
 
 /// Lanes: flank 2i is the drive flank of pair i, 2i + 1 its coast flank; 14 and 15 are padding.
@@ -330,6 +330,17 @@ pub struct LaneFilms {
 }
 
 impl LaneFilms {
+    /// W and its rolling and squeeze parts of lane `l` (the diagnostics' share of
+    /// [`LaneFilms::get`]).
+    #[inline]
+    pub fn flank(&self, l: usize) -> FlankForce {
+        FlankForce {
+            force: self.force[l],
+            rolling: self.rolling[l],
+            squeeze: self.squeeze[l],
+        }
+    }
+
     /// The film reaction of lane `l` (as `film_force_at` gives it).
     #[inline]
     pub fn get(&self, l: usize) -> FilmForce {
