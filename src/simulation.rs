@@ -400,8 +400,10 @@ impl System for Stepper<'_> {
     }
     fn on_accept(&mut self, t: f64, h: f64, q: &Vector, v: &Vector, _a: &Vector) {
         if self.tracker.energy.enabled {
-            // Diagnostics exactly at the accepted state.
-            let _ = self.dynamics.evaluate(t, q, v, false, self.scratch);
+            // Diagnostics exactly at the accepted state, with the force split.
+            let _ = self
+                .dynamics
+                .evaluate_with_force_split(t, q, v, false, self.scratch);
             let p = EnergyLedger::powers(&self.dynamics.diagnostics, v);
             let e = &mut self.tracker.energy;
             e.film_work += 0.5 * h * (p[0] + e.last_power[0]);
@@ -787,8 +789,21 @@ impl Simulation {
         };
         self.state = newmark::initial_state(&mut stepper, start_time, q, v)?;
         self.solver_memory.clear();
-        let p0 = EnergyLedger::powers(&self.dynamics.diagnostics, &self.state.v);
-        self.tracker.energy.last_power = p0;
+        // The ledger's powers at the initial state (the force split is only evaluated for it).
+        self.tracker.energy.last_power = if self.tracker.energy.enabled {
+            let st = self.state;
+            // The state was just evaluated by `initial_state`, so this cannot be refused.
+            let _ = self.dynamics.evaluate_with_force_split(
+                st.t,
+                &st.q,
+                &st.v,
+                false,
+                &mut self.workspace.scratch,
+            );
+            EnergyLedger::powers(&self.dynamics.diagnostics, &st.v)
+        } else {
+            [0.0; 4]
+        };
         self.initialized = true;
         // Films at the initial state first (outputs), then the interval's minima from them.
         self.update_outputs(true);

@@ -30,14 +30,15 @@ const STEP: f64 = 1e-4;
 /// do the same set-up work).
 const WORKLOAD_ENV: &str = "IDLE_RATTLE_CALLGRIND_WORKLOAD";
 
-/// Instructions per production-mode substep allowed: measured 13 350 in session 11 (15 080
+/// Instructions per production-mode substep allowed: measured 13 110 in session 11 (15 080
 /// at its start, 14 190 with the all-active copies of the step loops, 13 810 with the
 /// default model's copy of the evaluation as well, 13 660 with `next_step`'s shortcut,
-/// 13 350 with the slimmer per-flank diagnostics).
-const PRODUCTION_BUDGET: f64 = 14_700.0;
-/// Instructions per thesis-mode step at 1 µs allowed: measured 4 790 in session 11 (5 490,
-/// 5 150, 4 940, 4 940, 4 790 as above).
-const THESIS_BUDGET: f64 = 5_300.0;
+/// 13 350 with the slimmer per-flank diagnostics, 13 110 with the force split left to the
+/// energy ledger).
+const PRODUCTION_BUDGET: f64 = 14_400.0;
+/// Instructions per thesis-mode step at 1 µs allowed: measured 4 690 in session 11 (5 490,
+/// 5 150, 4 940, 4 940, 4 790, 4 690 as above).
+const THESIS_BUDGET: f64 = 5_150.0;
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Mode {

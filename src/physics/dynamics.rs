@@ -152,7 +152,8 @@ pub struct Diagnostics {
     /// Reaction torque of the meshes on the input shaft [N·m].
     pub input_reaction_torque: f64,
     /// Generalized forces split by origin (for energy bookkeeping): films, drag, friction,
-    /// bearings.
+    /// bearings. Filled only by [`Dynamics::evaluate_with_force_split`] (the energy ledger's
+    /// evaluations); the other evaluations leave them as they were.
     pub q_film: [f64; N],
     pub q_drag: [f64; N],
     pub q_friction: [f64; N],
@@ -830,9 +831,28 @@ impl Dynamics {
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU supports AVX2 (checked at run time just above); the function is
             // otherwise safe.
-            return unsafe { self.evaluate_avx2(t, q, v, jacobian, out) };
+            return unsafe { self.evaluate_avx2(t, q, v, jacobian, false, out) };
         }
-        self.evaluate_body(t, q, v, jacobian, out)
+        self.evaluate_body(t, q, v, jacobian, false, out)
+    }
+
+    /// [`Dynamics::evaluate`] that also fills the generalized forces split by origin
+    /// ([`Diagnostics::q_film`], `q_drag`, `q_friction`, `q_bearing`), for the energy ledger;
+    /// the same force, Jacobians and other diagnostics, bit for bit.
+    pub fn evaluate_with_force_split(
+        &mut self,
+        t: f64,
+        q: &Vector,
+        v: &Vector,
+        jacobian: bool,
+        out: &mut Evaluation,
+    ) -> Result<(), Rejection> {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: as in `evaluate`.
+            return unsafe { self.evaluate_avx2(t, q, v, jacobian, true, out) };
+        }
+        self.evaluate_body(t, q, v, jacobian, true, out)
     }
 
     /// [`Dynamics::evaluate`] always on the portable code path (for the test that the AVX2
@@ -846,7 +866,7 @@ impl Dynamics {
         jacobian: bool,
         out: &mut Evaluation,
     ) -> Result<(), Rejection> {
-        self.evaluate_body(t, q, v, jacobian, out)
+        self.evaluate_body(t, q, v, jacobian, false, out)
     }
 
     /// [`Dynamics::evaluate`] compiled with AVX2.
@@ -858,13 +878,16 @@ impl Dynamics {
         q: &Vector,
         v: &Vector,
         jacobian: bool,
+        split: bool,
         out: &mut Evaluation,
     ) -> Result<(), Rejection> {
-        self.evaluate_body(t, q, v, jacobian, out)
+        self.evaluate_body(t, q, v, jacobian, split, out)
     }
 
-    /// The body of [`Dynamics::evaluate`]: the copy for the default model when
-    /// [`Dynamics::is_default_model`], else the general one.
+    /// The body of [`Dynamics::evaluate`] (and, with `split`, of
+    /// [`Dynamics::evaluate_with_force_split`]): the copy for the default model when
+    /// [`Dynamics::is_default_model`], else the general one; the force split only in a copy
+    /// of the general one.
     #[inline(always)]
     fn evaluate_body(
         &mut self,
@@ -872,19 +895,22 @@ impl Dynamics {
         q: &Vector,
         v: &Vector,
         jacobian: bool,
+        split: bool,
         out: &mut Evaluation,
     ) -> Result<(), Rejection> {
-        if self.is_default_model() {
-            self.evaluate_for::<true>(t, q, v, jacobian, out)
+        if split {
+            self.evaluate_for::<false, true>(t, q, v, jacobian, out)
+        } else if self.is_default_model() {
+            self.evaluate_for::<true, false>(t, q, v, jacobian, out)
         } else {
-            self.evaluate_for::<false>(t, q, v, jacobian, out)
+            self.evaluate_for::<false, false>(t, q, v, jacobian, out)
         }
     }
 
     /// Whether this is the default model: the 11 DOF of [`Variant::Full`] with every pair
     /// active and two flank films ([`FlankModel::TwoFlank`]). Its evaluations run a copy of
     /// the evaluation compiled for it (`DEFAULT_MODEL`), in which the per-pair checks of
-    /// these three settings fold away: −3.0 % instructions per production substep and −4.4 %
+    /// these three settings fold away: −2.7 % instructions per production substep and −4.0 %
     /// per thesis step, the same bits (test `default_model_copy_gives_the_general_bits`;
     /// docs/performance.md, "Session 11").
     fn is_default_model(&self) -> bool {
@@ -894,9 +920,11 @@ impl Dynamics {
     }
 
     /// [`Dynamics::evaluate`] for the default model (`DEFAULT_MODEL`: see
-    /// [`Dynamics::is_default_model`]) or any model.
+    /// [`Dynamics::is_default_model`]) or any model; `SPLIT`: also the generalized forces split
+    /// by origin (the energy ledger's; leaving them out of the other evaluations took 2.1 % of
+    /// the instructions off a production substep and 2.8 % off a thesis step).
     #[inline(always)]
-    fn evaluate_for<const DEFAULT_MODEL: bool>(
+    fn evaluate_for<const DEFAULT_MODEL: bool, const SPLIT: bool>(
         &mut self,
         t: f64,
         q: &Vector,
@@ -984,10 +1012,14 @@ impl Dynamics {
             let pc = pinion_coordinate(p);
             let q_film_w = f_t * r_w;
             out.force[i] += q_film_w;
-            split.q_film[i] += q_film_w;
+            if SPLIT {
+                split.q_film[i] += q_film_w;
+            }
             if let Some(j) = pc {
                 out.force[j] -= f_t * r_p;
-                split.q_film[j] -= f_t * r_p;
+                if SPLIT {
+                    split.q_film[j] -= f_t * r_p;
+                }
             } else {
                 split.input_reaction_torque -= f_t * r_p;
             }
@@ -998,7 +1030,9 @@ impl Dynamics {
                 for k in 0..4 {
                     let qk = f_t * p.ds_dshaft[k] + w_r * p.radial_dir[k];
                     out.force[SHAFT0 + k] += qk;
-                    split.q_film[SHAFT0 + k] += qk;
+                    if SPLIT {
+                        split.q_film[SHAFT0 + k] += qk;
+                    }
                 }
             }
             // Flank friction, eq. 3.40 and 3.3 (transverse component F sin α_t), resisting the
@@ -1018,10 +1052,14 @@ impl Dynamics {
             };
             let fric_torque = -sign_w * fr * sin_at * r_w;
             out.force[i] += fric_torque;
-            split.q_friction[i] += fric_torque;
+            if SPLIT {
+                split.q_friction[i] += fric_torque;
+            }
             if let Some(j) = pc {
                 out.force[j] += sign_w * fr * sin_at * r_p;
-                split.q_friction[j] += sign_w * fr * sin_at * r_p;
+                if SPLIT {
+                    split.q_friction[j] += sign_w * fr * sin_at * r_p;
+                }
             } else {
                 split.input_reaction_torque += sign_w * fr * sin_at * r_p;
             }
@@ -1029,7 +1067,9 @@ impl Dynamics {
             let c_drag = p.drag_per_viscosity * eta;
             let drag = -c_drag * w_w;
             out.force[i] += drag;
-            split.q_drag[i] += drag;
+            if SPLIT {
+                split.q_drag[i] += drag;
+            }
 
             mapped[i] = (fr, q_film_w, fric_torque, drag);
         }
@@ -1095,7 +1135,9 @@ impl Dynamics {
                     for (bearing, &(f, df)) in results.iter().enumerate() {
                         let k = 2 * shaft + bearing;
                         out.force[coord] += f;
-                        split.q_bearing[coord] += f;
+                        if SPLIT {
+                            split.q_bearing[coord] += f;
+                        }
                         bearing_force[2 * k + dir] = f;
                         if jacobian {
                             out.d_force_dq[(coord, coord)] += df;
@@ -1107,10 +1149,12 @@ impl Dynamics {
         let diag = &mut self.diagnostics;
         diag.bearing_force = bearing_force;
         diag.input_reaction_torque = split.input_reaction_torque;
-        diag.q_film = split.q_film;
-        diag.q_drag = split.q_drag;
-        diag.q_friction = split.q_friction;
-        diag.q_bearing = split.q_bearing;
+        if SPLIT {
+            diag.q_film = split.q_film;
+            diag.q_drag = split.q_drag;
+            diag.q_friction = split.q_friction;
+            diag.q_bearing = split.q_bearing;
+        }
         Ok(())
     }
 
@@ -1272,7 +1316,7 @@ mod tests {
         }
     }
 
-    /// The evaluation's copy for the default model (`evaluate_for::<true>`) gives the general
+    /// The evaluation's copy for the default model (`evaluate_for::<true, false>`) gives the general
     /// copy's bits on the default model (as in `avx2_path_gives_the_portable_bits`); the other
     /// models run the general copy (`is_default_model` is false for them).
     #[test]
@@ -1296,8 +1340,45 @@ mod tests {
         }
         assert_same_bits_along_idle_case(
             Config::reference().unwrap(),
-            Dynamics::evaluate_for::<true>,
-            Dynamics::evaluate_for::<false>,
+            Dynamics::evaluate_for::<true, false>,
+            Dynamics::evaluate_for::<false, false>,
+        );
+    }
+
+    /// [`Dynamics::evaluate_with_force_split`] (the energy ledger's) gives the force, the
+    /// Jacobians and the other diagnostics of [`Dynamics::evaluate`] bit for bit, and its
+    /// split adds up to the force.
+    #[test]
+    fn force_split_changes_nothing_else_and_adds_up() {
+        fn split_then_forget(
+            d: &mut Dynamics,
+            t: f64,
+            q: &Vector,
+            v: &Vector,
+            jacobian: bool,
+            out: &mut Evaluation,
+        ) -> Result<(), Rejection> {
+            let result = d.evaluate_with_force_split(t, q, v, jacobian, out);
+            if result.is_ok() {
+                let g = &d.diagnostics;
+                for i in 0..N {
+                    let sum = g.q_film[i] + g.q_drag[i] + g.q_friction[i] + g.q_bearing[i];
+                    let scale = out.force[i].abs().max(1e-9);
+                    assert!(
+                        (sum - out.force[i]).abs() <= 1e-12 * scale,
+                        "coordinate {i}"
+                    );
+                }
+                assert!(g.q_film.iter().any(|&x| x != 0.0));
+            }
+            let g = &mut d.diagnostics;
+            (g.q_film, g.q_drag, g.q_friction, g.q_bearing) = Default::default();
+            result
+        }
+        assert_same_bits_along_idle_case(
+            Config::reference().unwrap(),
+            Dynamics::evaluate,
+            split_then_forget,
         );
     }
 
