@@ -815,10 +815,12 @@ impl Dynamics {
         out.d_force_dv[(i, i)] -= c_drag;
     }
 
-    /// Evaluate Q(t, q, q̇) and optionally its Jacobians; records [`Diagnostics`].
+    /// Evaluate Q(t, q, q̇) and optionally its Jacobians; records [`Diagnostics`] (not the force
+    /// split: see [`Dynamics::evaluate_with_force_split`]).
     ///
     /// Compiled twice: portable and with AVX2 (selected at run time, the detection is cached
-    /// by std), for the lane loops of [`super::lanes`]. No FMA: both give the same bits.
+    /// by std), for the lane loops of [`super::lanes`]. No FMA: both give the same bits. Each
+    /// has a copy for the default model ([`Dynamics::is_default_model`]).
     pub fn evaluate(
         &mut self,
         t: f64,
@@ -827,13 +829,7 @@ impl Dynamics {
         jacobian: bool,
         out: &mut Evaluation,
     ) -> Result<(), Rejection> {
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU supports AVX2 (checked at run time just above); the function is
-            // otherwise safe.
-            return unsafe { self.evaluate_avx2(t, q, v, jacobian, false, out) };
-        }
-        self.evaluate_body(t, q, v, jacobian, false, out)
+        self.evaluate_dispatched(t, q, v, jacobian, false, out)
     }
 
     /// [`Dynamics::evaluate`] that also fills the generalized forces split by origin
@@ -847,12 +843,28 @@ impl Dynamics {
         jacobian: bool,
         out: &mut Evaluation,
     ) -> Result<(), Rejection> {
+        self.evaluate_dispatched(t, q, v, jacobian, true, out)
+    }
+
+    /// The AVX2 copy of [`Dynamics::evaluate_body`] where the CPU has AVX2, else the portable
+    /// one.
+    #[inline(always)]
+    fn evaluate_dispatched(
+        &mut self,
+        t: f64,
+        q: &Vector,
+        v: &Vector,
+        jacobian: bool,
+        split: bool,
+        out: &mut Evaluation,
+    ) -> Result<(), Rejection> {
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: as in `evaluate`.
-            return unsafe { self.evaluate_avx2(t, q, v, jacobian, true, out) };
+            // SAFETY: the CPU supports AVX2 (checked at run time just above); the function is
+            // otherwise safe.
+            return unsafe { self.evaluate_avx2(t, q, v, jacobian, split, out) };
         }
-        self.evaluate_body(t, q, v, jacobian, true, out)
+        self.evaluate_body(t, q, v, jacobian, split, out)
     }
 
     /// [`Dynamics::evaluate`] always on the portable code path (for the test that the AVX2
