@@ -820,7 +820,7 @@ impl Dynamics {
     ///
     /// Compiled twice: portable and with AVX2 (selected at run time, the detection is cached
     /// by std), for the lane loops of [`super::lanes`]. No FMA: both give the same bits. Each
-    /// has a copy for the default model ([`Dynamics::is_default_model`]).
+    /// has a copy for the default model (11 DOF, every pair active, two flank films).
     pub fn evaluate(
         &mut self,
         t: f64,
