@@ -123,8 +123,11 @@ pub struct SolverSettings {
     pub tolerance: f64,
     /// Smallest substep production mode may take before it reports failure \[s\].
     pub min_step: f64,
-    /// Largest substep production mode may take \[s\].
+    /// Largest substep production mode may take \[s\] (default [`DEFAULT_MAX_STEP`]).
     pub max_step: f64,
+    /// Production mode: lower the substep cap above idle speed, where the film ripple outruns
+    /// it (default `true`; [`speed_scaled_max_step`]). `false`: `max_step` alone.
+    pub speed_scaled_max_step: bool,
     /// Production mode: integrate the film-force jumps of teeth entering and leaving contact
     /// on the input-driven pairs exactly (`Dynamics::jump_times`) instead of resolving them
     /// with substeps (default `true`; a departure from the thesis's Newmark scheme, see
@@ -139,10 +142,65 @@ impl Default for SolverSettings {
             fixed_step: 1e-6,
             tolerance: 1e-9,
             min_step: 1e-10,
-            max_step: 5e-5,
+            max_step: DEFAULT_MAX_STEP,
+            speed_scaled_max_step: true,
             jump_correction: true,
         }
     }
+}
+
+/// Default of [`SolverSettings::max_step`] \[s\]: at 810 rpm and 39.4 °C (the thesis's idle
+/// case) the minimum films are within 0.6 % of a converged run with it, and at 900 rpm within
+/// 0.53 % (README "Choosing the production settings").
+pub const DEFAULT_MAX_STEP: f64 = 5e-5;
+
+/// The film ripple [`DEFAULT_MAX_STEP`] is taken to resolve \[Hz\]: the reference transaxle's
+/// [`Dynamics::film_ripple_frequency_hz`] at 900 rpm, 3 · 29 · 15 Hz / 1.28005 (the 3rd pair's
+/// third harmonic of f_roll). The idle case's speed, 810 rpm ± 25 rpm with the default engine
+/// orders, stays below it, so [`speed_scaled_max_step`] leaves idle runs as they were.
+pub const DEFAULT_MAX_STEP_RIPPLE_HZ: f64 = 1019.49;
+
+/// Smallest cap [`speed_scaled_max_step`] sets \[s\]: the thesis's fixed step (section 3.7).
+/// The rule reaches it at about 6 400 rpm for the reference transaxle.
+pub const SPEED_SCALED_MAX_STEP_FLOOR: f64 = 1e-6;
+
+/// Production mode's substep cap over one communication interval of length `interval` with
+/// the fastest film ripple at `ripple_hz` ([`Dynamics::film_ripple_frequency_hz`] at the
+/// interval's input speed): `max_step`, or, where the ripple is faster than
+/// [`DEFAULT_MAX_STEP_RIPPLE_HZ`], at most
+///
+///   h = [`DEFAULT_MAX_STEP`] · (f_ref / f_ripple)²  (not below [`SPEED_SCALED_MAX_STEP_FLOOR`]),
+///
+/// shortened to the next whole fraction interval / n so that the substeps stay equal (and
+/// production mode's iteration matrix, kept for one step size, stays valid).
+///
+/// The exponent 2 is empirical, from runs of the reference transaxle (README "Above idle"):
+/// keeping ω h constant, the trapezoidal rule's period error, was not enough at 1500 rpm
+/// (2.7e-5 s: minimum films 1.13 % off). Measured against converged runs (session 12, README
+/// "Above idle"): with it the minimum films are within 0.6 % at 39.4 °C from 900 to 2000 rpm
+/// and at 1500 and 2000 rpm with 60 °C oil, where the fixed 5e-5 s cap was up to 3.7 % off;
+/// at 1200 rpm / 60 °C 1.58 % (smaller caps do not converge monotonically there), and in hot,
+/// chaotic runs no cap converges.
+#[allow(
+    clippy::neg_cmp_op_on_partial_ord,
+    reason = "`!(x > y)` is deliberate: a NaN ripple or interval leaves the cap as it is"
+)]
+pub fn speed_scaled_max_step(max_step: f64, ripple_hz: f64, interval: f64) -> f64 {
+    if !(ripple_hz > DEFAULT_MAX_STEP_RIPPLE_HZ) {
+        return max_step;
+    }
+    let h = (DEFAULT_MAX_STEP * (DEFAULT_MAX_STEP_RIPPLE_HZ / ripple_hz).powi(2))
+        .max(SPEED_SCALED_MAX_STEP_FLOOR);
+    if h >= max_step {
+        return max_step;
+    }
+    if !(interval > h) {
+        return h;
+    }
+    // The fewest equal substeps of at most h (a relative 1e-9 so that an interval of
+    // exactly n · h is not split into n + 1).
+    let n = (interval / h * (1.0 - 1e-9)).ceil();
+    interval / n
 }
 
 /// Initial conditions.
@@ -481,6 +539,9 @@ pub struct Simulation {
     /// matrix, the predictor's slope; state: serialized, so that a restored state continues
     /// bit for bit).
     solver_memory: newmark::SolverMemory,
+    /// [`Dynamics::film_ripple_frequency_hz`] per unit input speed \[Hz·s/rad\] (it is
+    /// proportional to |ω_in|), taken once the active pairs are known.
+    ripple_per_input_speed: f64,
     /// Work buffers of the integrator and the stepper, kept so that `advance` does not zero
     /// them at every call (scratch, not state: nothing in them outlives a call).
     workspace: Workspace,
@@ -602,9 +663,11 @@ impl Simulation {
                 dynamics.deactivate_pair(i);
             }
         }
+        let ripple_per_input_speed = dynamics.film_ripple_frequency_hz(1.0);
         Ok(Self {
             law,
             dynamics,
+            ripple_per_input_speed,
             state: NewmarkState {
                 t: 0.0,
                 q: Vector::zeros(),
@@ -887,6 +950,16 @@ impl Simulation {
         self.begin_interval();
         self.stats = StepStats::default();
         let settings = self.config.solver;
+        let max_step = if settings.speed_scaled_max_step {
+            // The faster of the interval's two ends, by the extrapolated input speed.
+            let dt = t_end - self.state.t;
+            let end_speed = inputs.speed + dt * (inputs.acceleration + 0.5 * dt * inputs.jerk);
+            let speed = inputs.speed.abs().max(end_speed.abs());
+            let ripple = self.ripple_per_input_speed * speed;
+            speed_scaled_max_step(settings.max_step, ripple, dt)
+        } else {
+            settings.max_step
+        };
         let mut stepper = Stepper {
             dynamics: &mut self.dynamics,
             tracker: &mut self.tracker,
@@ -911,8 +984,8 @@ impl Simulation {
                 &newmark::AdaptiveSettings {
                     tolerance: settings.tolerance,
                     min_step: settings.min_step,
-                    max_step: settings.max_step,
-                    initial_step: settings.max_step.min(1e-6),
+                    max_step,
+                    initial_step: max_step.min(1e-6),
                     max_newton: 8,
                     jump_correction: settings.jump_correction,
                 },

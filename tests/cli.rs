@@ -44,6 +44,19 @@ fn inspect_json_has_table_6_1() {
         .collect();
     assert_eq!(nf.len(), 12);
     assert!(nf.windows(2).all(|w| w[0] <= w[1]), "{nf:?}");
+    // The fastest film ripple is the 3rd pair's 3 f_roll (table 6.1 at 800 rpm), below the
+    // 1019 Hz of 900 rpm, so the default cap is 5e-5 s.
+    let ripple = v["film_ripple_hz"].as_f64().unwrap();
+    assert!((ripple / (3.0 * 302.09) - 1.0).abs() < 1e-3, "{ripple}");
+    assert_eq!(v["default_max_step_s"].as_f64(), Some(5e-5));
+    // At 1500 rpm: 5e-5 s × (900 / 1500)² = 1.8e-5 s, six substeps per 1e-4 s.
+    let out = bin()
+        .args(["inspect", "reference", "--json", "--speed-rpm", "1500"])
+        .output()
+        .unwrap();
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let cap = v["default_max_step_s"].as_f64().unwrap();
+    assert!((cap * 6.0 / 1e-4 - 1.0).abs() < 1e-12, "{cap}");
 }
 
 #[test]
@@ -62,6 +75,10 @@ fn inspect_text_and_options() {
     assert!(out.status.success());
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.contains("Natural frequencies"), "{text}");
+    assert!(
+        text.contains("default substep cap at 1e-4 s communication steps: 5.000e-5 s"),
+        "{text}"
+    );
     // Table 6.3: 1st-gear meshing frequency 133.6 Hz at 616.4 rpm.
     assert!(text.contains("133.5") || text.contains("133.6"), "{text}");
 }

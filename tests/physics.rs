@@ -255,13 +255,15 @@ fn rms_and_min_at(
 }
 
 /// Above idle the step cap, not the tolerance, sets the accuracy of the minimum films: at 1500
-/// rpm / 60 °C nearly every substep is at `max_step`, and the default 5e-5 s leaves the 6th
-/// gear's minimum film about 2 % thin (the trapezoidal rule's period error on the film's fast
-/// ripple, which grows as (ω h)²; README "Choosing the production settings"). With `max_step`
-/// 1.5e-5 s the RMS wheel accelerations and minimum films of a 1 s window (after 0.3 s) are
-/// within 1 % of a converged run (`max_step` 2e-6 s, tolerance 1e-11 m, the plain rule).
+/// rpm / 60 °C nearly every substep is at the cap, and a fixed 5e-5 s leaves the 6th gear's
+/// minimum film about 2 % thin (the trapezoidal rule's period error on the film's fast ripple;
+/// README "Choosing the production settings"). The default cap follows the speed
+/// ([`speed_scaled_max_step`]: 1.67e-5 s here), and with it the RMS wheel accelerations and
+/// minimum films of a 1 s window (after 0.3 s) are within 1 % of a converged run (`max_step`
+/// 2e-6 s, tolerance 1e-11 m, the plain rule). With the scaling switched off the same run is
+/// more than 1 % off: the switch is what makes the difference.
 #[test]
-fn above_idle_a_smaller_step_cap_keeps_the_films_within_one_percent() {
+fn above_idle_the_speed_scaled_cap_keeps_the_films_within_one_percent() {
     let x = IdleExcitation::new(1500.0, 60.0);
     let mut reference = Config::reference().unwrap();
     reference.solver.tolerance = 1e-11;
@@ -278,23 +280,130 @@ fn above_idle_a_smaller_step_cap_keeps_the_films_within_one_percent() {
         worst
     };
     let default = worst(Config::reference().unwrap());
-    let mut capped = Config::reference().unwrap();
-    capped.solver.max_step = 1.5e-5;
-    let capped = worst(capped);
+    let mut fixed = Config::reference().unwrap();
+    fixed.solver.speed_scaled_max_step = false;
+    let fixed = worst(fixed);
     println!(
-        "1500 rpm / 60 C, worst deviations from the converged run: default max_step: RMS \
-         {:.2} %, min film {:.2} %; max_step 1.5e-5 s: RMS {:.2} %, min film {:.2} %",
+        "1500 rpm / 60 C, worst deviations from the converged run: default (speed-scaled cap): \
+         RMS {:.2} %, min film {:.2} %; fixed 5e-5 s cap: RMS {:.2} %, min film {:.2} %",
         100.0 * default.0,
         100.0 * default.1,
-        100.0 * capped.0,
-        100.0 * capped.1
+        100.0 * fixed.0,
+        100.0 * fixed.1
     );
     assert!(
-        capped.0 < 0.01 && capped.1 < 0.01,
-        "max_step 1.5e-5 s: RMS {:.2} %, min film {:.2} % off",
-        100.0 * capped.0,
-        100.0 * capped.1
+        default.0 < 0.01 && default.1 < 0.01,
+        "default settings: RMS {:.2} %, min film {:.2} % off",
+        100.0 * default.0,
+        100.0 * default.1
     );
+    assert!(
+        fixed.1 > 0.01,
+        "a fixed 5e-5 s cap was expected more than 1 % off on the minimum films (measured \
+         2.0 %), got {:.2} %",
+        100.0 * fixed.1
+    );
+}
+
+/// The reference transaxle's fastest film ripple by the rolling frequencies of thesis table
+/// 6.1 (given there at 800 rpm: 302.09 Hz for the 3rd pair, the largest 3 f_roll; 259.83 Hz for
+/// the 6th, whose 3 f_roll at 810 rpm, 789 Hz, is the film peak converged runs show), and the
+/// constant the speed-scaled cap is calibrated on (the same at 900 rpm).
+#[test]
+fn film_ripple_frequency_of_the_reference_matches_table_6_1() {
+    let rpm = |n: f64| n * std::f64::consts::PI / 30.0;
+    let sim = Simulation::new(Config::reference().unwrap()).unwrap();
+    let d = sim.dynamics();
+    let at_800 = d.film_ripple_frequency_hz(rpm(800.0));
+    assert!((at_800 / (3.0 * 302.09) - 1.0).abs() < 2e-4, "{at_800} Hz");
+    // Proportional to |ω_in|.
+    assert!((d.film_ripple_frequency_hz(-rpm(1600.0)) / at_800 - 2.0).abs() < 1e-12);
+    let at_900 = d.film_ripple_frequency_hz(rpm(900.0));
+    assert!(
+        (at_900 / DEFAULT_MAX_STEP_RIPPLE_HZ - 1.0).abs() < 1e-5,
+        "{at_900} Hz"
+    );
+    let sixth = 3.0 * d.pairs[5].geometry.rolling_frequency_hz(rpm(810.0));
+    assert!(
+        (sixth / (3.0 * 259.83 * 810.0 / 800.0) - 1.0).abs() < 2e-4,
+        "{sixth} Hz"
+    );
+    assert!((sixth - 789.0).abs() < 1.0, "{sixth} Hz");
+    // The 1-DOF model of the 5th gear sees the 5th pair's ripple alone (3 · 256.41 Hz at 800
+    // rpm in table 6.1).
+    let mut single = Config::reference().unwrap();
+    single.variant = Variant::SinglePair(4);
+    let single = Simulation::new(single).unwrap();
+    let fifth = single.dynamics().film_ripple_frequency_hz(rpm(800.0));
+    assert!((fifth / (3.0 * 256.41) - 1.0).abs() < 2e-4, "{fifth} Hz");
+}
+
+/// [`speed_scaled_max_step`] by hand: h = 5e-5 s · (f_ref / f)², then the next whole fraction of
+/// the interval, never above the given cap, never below 1e-6 s.
+#[test]
+fn speed_scaled_max_step_by_hand() {
+    let f_ref = DEFAULT_MAX_STEP_RIPPLE_HZ;
+    // At or below the reference ripple (the idle case): the cap as given, bit for bit.
+    for f in [0.0, 500.0, f_ref, f64::NAN] {
+        assert_eq!(speed_scaled_max_step(5e-5, f, 1e-4), 5e-5);
+    }
+    // 1500 rpm on the reference: f = f_ref · 1500 / 900, h = 5e-5 · 0.36 = 1.8e-5 s, and six
+    // substeps of 1e-4 s / 6 fill a 1e-4 s interval (56 of 1e-3 s / 56 a 1e-3 s one).
+    let f = f_ref * 1500.0 / 900.0;
+    assert!((speed_scaled_max_step(5e-5, f, 1e-4) * 6.0 / 1e-4 - 1.0).abs() < 1e-14);
+    assert!((speed_scaled_max_step(5e-5, f, 1e-3) * 56.0 / 1e-3 - 1.0).abs() < 1e-14);
+    // h = 2.5e-5 s exactly divides 1e-4 s: four substeps, not five.
+    let h = speed_scaled_max_step(5e-5, f_ref * 2f64.sqrt(), 1e-4);
+    assert!((h / 2.5e-5 - 1.0).abs() < 1e-12, "{h}");
+    // A smaller cap of the user's stays (h = 1.8e-5 s is above it).
+    assert_eq!(speed_scaled_max_step(1e-5, f, 1e-4), 1e-5);
+    // An interval shorter than h: h itself (the solver lands on the interval's end).
+    assert!((speed_scaled_max_step(5e-5, f, 1e-5) / 1.8e-5 - 1.0).abs() < 1e-12);
+    // The floor: 1e-6 s however fast the ripple.
+    assert_eq!(speed_scaled_max_step(5e-5, 1e6, 1e-4), 1e-4 / 100.0);
+    assert_eq!(
+        speed_scaled_max_step(5e-5, 1e6, 5e-7),
+        SPEED_SCALED_MAX_STEP_FLOOR
+    );
+}
+
+/// The idle case (810 rpm ± 25 rpm) stays below the speed at which the cap starts to scale:
+/// the same bits with the scaling on and off.
+#[test]
+fn idle_runs_are_the_same_with_the_speed_scaled_cap() {
+    let x = IdleExcitation::thesis_case_1();
+    let run = |scaled: bool| {
+        let mut cfg = Config::reference().unwrap();
+        cfg.solver.speed_scaled_max_step = scaled;
+        let mut sim = Simulation::new(cfg).unwrap();
+        sim.initialize(0.0, &x.at(0.0)).unwrap();
+        for k in 0..1000 {
+            sim.advance((k + 1) as f64 * 1e-4, &x.at(k as f64 * 1e-4))
+                .unwrap();
+        }
+        sim.serialize_state()
+    };
+    assert!(run(true) == run(false));
+    // And at 1500 rpm it does change the run.
+    let fast = IdleExcitation::new(1500.0, 39.4);
+    let substeps = |scaled: bool| {
+        let mut cfg = Config::reference().unwrap();
+        cfg.solver.speed_scaled_max_step = scaled;
+        let mut sim = Simulation::new(cfg).unwrap();
+        sim.initialize(0.0, &fast.at(0.0)).unwrap();
+        let mut n = 0;
+        for k in 0..100 {
+            sim.advance((k + 1) as f64 * 1e-4, &fast.at(k as f64 * 1e-4))
+                .unwrap();
+            n += sim.stats().accepted;
+        }
+        n
+    };
+    // At least six substeps per 1e-4 s interval with the scaling (the cap 1e-4 s / 6), about
+    // two without (the fixed 5e-5 s).
+    let (scaled, fixed) = (substeps(true), substeps(false));
+    assert!((600..660).contains(&scaled), "{scaled}");
+    assert!(fixed < 300, "{fixed}");
 }
 
 /// Production mode against thesis mode at 1 µs, 11-DOF idle case at 39.4 °C, 0.5 s after a

@@ -196,6 +196,14 @@ fn inspect(args: &[String], modes_only: bool) -> Result<(), String> {
         .as_ref()
         .map(|m| m.frequencies_hz.to_vec())
         .unwrap_or_default();
+    // Production mode's substep cap at this speed with the defaults, at 1e-4 s communication
+    // steps (README "Choosing the production settings", "Above idle").
+    let ripple_hz = d.film_ripple_frequency_hz(inputs.speed);
+    let cap = idle_rattle::simulation::speed_scaled_max_step(
+        idle_rattle::simulation::DEFAULT_MAX_STEP,
+        ripple_hz,
+        1e-4,
+    );
     if a.json {
         println!(
             "{}",
@@ -203,6 +211,7 @@ fn inspect(args: &[String], modes_only: bool) -> Result<(), String> {
                 "file": a.file, "speed_rpm": a.speed_rpm, "oil_temperature_c": a.oil_temp,
                 "oil_viscosity_pa_s": eta, "epsilon_deg": [d.epsilon[0].to_degrees(), d.epsilon[1].to_degrees()],
                 "pairs": pairs, "natural_frequencies_hz": freqs, "warnings": warnings,
+                "film_ripple_hz": ripple_hz, "default_max_step_s": cap,
             })
         );
         return Ok(());
@@ -255,6 +264,10 @@ fn inspect(args: &[String], modes_only: bool) -> Result<(), String> {
             .map(|f| format!("{f:.1}"))
             .collect::<Vec<_>>()
             .join(", ")
+    );
+    println!(
+        "Fastest film ripple (3 f_roll): {ripple_hz:.0} Hz; production mode's default substep \
+         cap at 1e-4 s communication steps: {cap:.3e} s (solver.speed_scaled_max_step)"
     );
     for w in &warnings {
         println!("warning: {w}");

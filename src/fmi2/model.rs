@@ -64,6 +64,8 @@ pub struct Parameters {
     pub jump_correction: bool,
     /// `solver.max_step` \[s\].
     pub max_step: f64,
+    /// `solver.speed_scaled_max_step`.
+    pub speed_scaled_max_step: bool,
 }
 
 impl Default for Parameters {
@@ -83,6 +85,7 @@ impl Default for Parameters {
             drive_film_fraction: 0.0,
             jump_correction: false,
             max_step: 0.0,
+            speed_scaled_max_step: false,
         };
         for var in VARIABLES.iter() {
             let Slot::Parameter(field) = var.slot else {
@@ -165,6 +168,7 @@ impl Parameters {
         match field {
             ParameterField::SteadyFilm => self.steady_film = value,
             ParameterField::JumpCorrection => self.jump_correction = value,
+            ParameterField::SpeedScaledMaxStep => self.speed_scaled_max_step = value,
             _ => {}
         }
     }
@@ -223,6 +227,7 @@ impl Parameters {
         config.solver.fixed_step = self.fixed_step;
         config.solver.tolerance = self.tolerance;
         config.solver.max_step = self.max_step;
+        config.solver.speed_scaled_max_step = self.speed_scaled_max_step;
         config.solver.jump_correction = self.jump_correction;
         config.initial.drive_film_fraction = self.drive_film_fraction();
         config.backlash = self.backlash.map(override_value);
@@ -818,6 +823,9 @@ impl FmuModel for IdleRattle {
             }
             Slot::Parameter(ParameterField::SteadyFilm) => Ok(self.parameters.steady_film),
             Slot::Parameter(ParameterField::JumpCorrection) => Ok(self.parameters.jump_correction),
+            Slot::Parameter(ParameterField::SpeedScaledMaxStep) => {
+                Ok(self.parameters.speed_scaled_max_step)
+            }
             _ => Err(wrong_type(var, VarType::Boolean)),
         }
     }
@@ -990,6 +998,7 @@ impl FmuModel for IdleRattle {
         w.f64(p.drive_film_fraction);
         w.bool(p.jump_correction);
         w.f64(p.max_step);
+        w.bool(p.speed_scaled_max_step);
         let i = &self.inputs;
         for v in [i.angle, i.speed, i.acceleration, i.jerk, i.oil_temperature] {
             w.f64(v);
@@ -1029,6 +1038,7 @@ impl FmuModel for IdleRattle {
         p.drive_film_fraction = r.f64("initial.drive_film_fraction")?;
         p.jump_correction = r.bool("solver.jump_correction")?;
         p.max_step = r.f64("solver.max_step")?;
+        p.speed_scaled_max_step = r.bool("solver.speed_scaled_max_step")?;
         let inputs = Inputs {
             angle: r.f64("input_shaft.angle")?,
             speed: r.f64("input_shaft.speed")?,
@@ -1095,6 +1105,7 @@ mod tests {
         assert!(p.steady_film);
         assert_eq!(p.drive_film_fraction, 0.5);
         assert!(p.jump_correction);
+        assert!(p.speed_scaled_max_step);
         // The step cap starts at the library's default (the accuracy of README's tables).
         assert_eq!(
             p.max_step,
@@ -1127,6 +1138,9 @@ mod tests {
         assert_eq!(p.config(transmission.clone())?.solver.max_step, 1.5e-5);
         p.jump_correction = false;
         assert!(!p.config(transmission.clone())?.solver.jump_correction);
+        assert!(p.config(transmission.clone())?.solver.speed_scaled_max_step);
+        p.speed_scaled_max_step = false;
+        assert!(!p.config(transmission.clone())?.solver.speed_scaled_max_step);
         // The per-mesh overrides and the solver's step and tolerance reach the configuration
         // unchanged (overrides left at 0 become `None`, so the definition's values apply).
         p.backlash[2] = 97e-6;

@@ -21,8 +21,9 @@ pub const STATE_MAGIC: [u8; 8] = *b"IDLERATL";
 /// Version of the serialised layout (2: the outputs are part of the model values; 3: the
 /// jump-correction switch; 4: the clearance overrides as plain Reals, 0 = the file's value;
 /// 5: production mode's iteration matrix and predictor slope, kept from one step to the next;
-/// 6: the step that matrix was built for; 7: the `solver.max_step` parameter).
-pub const STATE_FORMAT_VERSION: u32 = 7;
+/// 6: the step that matrix was built for; 7: the `solver.max_step` parameter; 8: the
+/// `solver.speed_scaled_max_step` parameter).
+pub const STATE_FORMAT_VERSION: u32 = 8;
 /// Marks a live in-memory snapshot (best-effort check of pointers handed back by the master).
 pub const SNAPSHOT_MAGIC: u64 = 0x4944_4c45_5354_4154; // "IDLESTAT"
 

@@ -301,6 +301,7 @@ pub enum ParameterField {
     DriveFilmFraction,
     JumpCorrection,
     MaxStep,
+    SpeedScaledMaxStep,
 }
 
 /// Calculated parameters.
@@ -810,11 +811,19 @@ pub const TEMPLATES: &[Variable] =
         Variable::parameter(scalar("solver.max_step"), Real, ParameterField::MaxStep,
             Start::Real(5e-5),
             "Adaptive solver: largest substep. It sets the accuracy at the default tolerance: \
-             at 810 rpm the minimum films are within 0.6 % of a converged run, at 1500 rpm \
-             2 % off with 5e-5 s and within 0.5 % with 1.5e-5 s (README \"Choosing the \
-             production settings\")")
+             at 810 rpm the minimum films are within 0.6 % of a converged run with 5e-5 s. \
+             Above about 900 rpm solver.speed_scaled_max_step lowers it further (README \
+             \"Choosing the production settings\")")
         .unit("s")
         .range(1e-8, 1e-2),
+        // Last, so that the value references of the variables above stay as they were.
+        Variable::parameter(scalar("solver.speed_scaled_max_step"), Boolean,
+            ParameterField::SpeedScaledMaxStep, Start::Boolean(true),
+            "Adaptive solver: lower the substep cap where the films' fast ripple (3 f_roll of \
+             the fastest pair) is above 1019 Hz, the reference transaxle's at 900 rpm, as \
+             5e-5 s x (1019 Hz / f)^2 (not below 1e-6 s), in equal substeps per communication \
+             step; at 1500 rpm this keeps the minimum films within 0.6 % where a fixed 5e-5 s \
+             is 2 % off (false: solver.max_step alone)"),
     ]
     };
 
@@ -1270,18 +1279,23 @@ mod tests {
     fn expected_count_and_structured_names() {
         // 5 inputs; outputs 14 per pair (12 Real + impacts + regime_warning) x 7, 4 shaft
         // coordinates, 8 bearing forces, 3 scalars; parameters 1 + 2 x 7 + 8; 12 modes; the
-        // jump-correction switch; the effective clearances 2 x 7; the step cap (last).
+        // jump-correction switch; the effective clearances 2 x 7; the step cap; the switch of
+        // its speed scaling (last).
         assert_eq!(
             VARIABLE_COUNT,
-            5 + 14 * 7 + 4 + 8 + 3 + 1 + 14 + 8 + 12 + 1 + 14 + 1
+            5 + 14 * 7 + 4 + 8 + 3 + 1 + 14 + 8 + 12 + 1 + 14 + 1 + 1
         );
         let jump = by_name("solver.jump_correction").map(|v| v.value_reference);
-        assert_eq!(jump, Some(VARIABLE_COUNT as u32 - 16));
+        assert_eq!(jump, Some(VARIABLE_COUNT as u32 - 17));
         assert_eq!(
-            VARIABLES[VARIABLE_COUNT - 2].full_name(),
+            VARIABLES[VARIABLE_COUNT - 3].full_name(),
             "mesh[7].effective_bore_clearance"
         );
-        assert_eq!(VARIABLES[VARIABLE_COUNT - 1].full_name(), "solver.max_step");
+        assert_eq!(VARIABLES[VARIABLE_COUNT - 2].full_name(), "solver.max_step");
+        assert_eq!(
+            VARIABLES[VARIABLE_COUNT - 1].full_name(),
+            "solver.speed_scaled_max_step"
+        );
         assert_eq!(
             by_name("mesh[1].effective_backlash").map(|v| v.causality),
             Some(Causality::CalculatedParameter)

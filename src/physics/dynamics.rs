@@ -64,6 +64,14 @@ macro_rules! film_step_ratio {
 ///   with 2, none with 1.5 (docs/performance.md, "Session 9").
 pub const FILM_STEP_RATIO: f64 = film_step_ratio!();
 
+/// The harmonic of a pair's rolling frequency f_roll = f_mesh / ε_α taken as its film ripple
+/// by [`Dynamics::film_ripple_frequency_hz`]: converged runs of the reference transaxle put the
+/// strongest film peak of the 4th, 5th and 6th pairs at 3 f_roll and those of the other pairs
+/// at f_roll or 2 f_roll, at 810 and 1500 rpm (pytest
+/// `test_films_ripple_at_harmonics_of_the_rolling_frequency`). Why the third harmonic wins is
+/// not known; taking it for every pair is the conservative choice for these data.
+pub const FILM_RIPPLE_HARMONIC: f64 = 3.0;
+
 /// Where a pair's pinion motion comes from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum PinionSource {
@@ -457,6 +465,30 @@ impl Dynamics {
     /// Error weights.
     pub fn weights(&self) -> &Vector {
         &self.weights
+    }
+
+    /// The fastest film ripple the production mode's substep cap has to resolve at input speed
+    /// ω_in \[Hz\]: the largest [`FILM_RIPPLE_HARMONIC`] · f_roll over the active pairs, with
+    /// f_roll = f_mesh / ε_α the rolling frequency of section 6.2 (eq. 3.6 restarts the contact
+    /// pattern every φ_mp = ε_α · 2π / z_p). The reverse pinion turns with the 1st wheel, at
+    /// ω_in z_p1 / z_w1 (its nominal speed; the wheel's rattle is left out). For the reference
+    /// transaxle at 810 rpm this is the 3rd pair's 3 f_roll, 917.5 Hz (z_p = 29, ε_α = 1.28).
+    /// The strongest film peak of converged runs is lower: the 6th pair's 3 f_roll, 789 Hz
+    /// (the 3rd pair's own peak is at f_roll or 2 f_roll; README "Above idle"). So this is an
+    /// upper bound on what was measured, not the measured peak.
+    pub fn film_ripple_frequency_hz(&self, input_speed: f64) -> f64 {
+        let first_wheel_speed = input_speed.abs() * self.pairs[0].geometry.ratio();
+        self.pairs
+            .iter()
+            .filter(|p| p.active)
+            .map(|p| {
+                let pinion_speed = match p.pinion {
+                    PinionSource::Input => input_speed.abs(),
+                    PinionSource::FirstWheel => first_wheel_speed,
+                };
+                FILM_RIPPLE_HARMONIC * p.geometry.rolling_frequency_hz(pinion_speed)
+            })
+            .fold(0.0, f64::max)
     }
 
     /// The raw displacement r_w φ_w + δh − r_p φ_p of pair `i` (without s0) and its rate.

@@ -195,6 +195,26 @@ def test_max_step_parameter_reaches_the_solver(fmu_path, model_description, idle
     assert_second_halves_agree(idle_result, capped, names, films)
 
 
+def test_speed_scaled_max_step_parameter_reaches_the_solver(fmu_path, model_description):
+    """`solver.speed_scaled_max_step` (default true) lowers the cap above idle: at 1500 rpm
+    every 1e-4 s interval after the first takes at least six substeps (the cap 1.8e-5 s of
+    5e-5 s × (900 / 1500)², shortened to 1e-4 s / 6), and with the switch off fewer than four on
+    average (the fixed 5e-5 s: two, more where a rejected trial shortens one)."""
+    md_start = {v.name: v.start for v in model_description.modelVariables}
+    assert md_start["solver.speed_scaled_max_step"] in ("true", True)
+    times = np.arange(0.0, 0.02 + OUTPUT_INTERVAL / 2, OUTPUT_INTERVAL)
+    signal = idle_inputs(times, rpm=1500.0)
+    steps = {}
+    for scaled in (True, False):
+        result = fmpy.simulate_fmu(str(fmu_path), start_time=0.0, stop_time=0.02,
+                                   output_interval=OUTPUT_INTERVAL, input=signal,
+                                   start_values={"solver.speed_scaled_max_step": scaled},
+                                   output=["solver.substeps"])
+        steps[scaled] = np.asarray(result["solver.substeps"], dtype=float)[2:]
+    assert steps[True].min() >= 6, steps[True]
+    assert steps[False].mean() < 4, steps[False]
+
+
 def test_default_experiment_runs_without_an_input_signal(fmu_path, model_description):
     """`fmpy.simulate_fmu(fmu)` with nothing but the FMU: the master holds every input at its
     start value (angle 0 rad while the speed is 810 rpm), so the FMU integrates the angle and
