@@ -8,7 +8,9 @@
 //! Reference: production mode at a tolerance 100× tighter than the default (1e-11 m) and a step
 //! cap of 2e-6 s, as
 //! scripts/bench_fmu.py uses; the full run also compares thesis mode at 0.25 µs with it (the
-//! two kinds of converged reference of issue 5 agree). Each run is timed from
+//! two kinds of converged reference of issue 5 agree). Two more rows run above idle (1500 rpm,
+//! 60 °C: the default, whose substep cap follows the speed, and the fixed 5e-5 s cap it
+//! replaced), each against the same kind of reference at that point. Each run is timed from
 //! initialisation to the end of the window; the reported time is the median of `--repeats`
 //! runs.
 //!
@@ -45,7 +47,11 @@ struct RunStats {
 }
 
 fn run(cfg: &Config, settle: f64, window: f64) -> RunStats {
-    let x = IdleExcitation::thesis_case_1();
+    run_at(cfg, &IdleExcitation::thesis_case_1(), settle, window)
+}
+
+/// [`run`] at excitation `x`.
+fn run_at(cfg: &Config, x: &IdleExcitation, settle: f64, window: f64) -> RunStats {
     let start = Instant::now();
     let mut sim = Simulation::new(cfg.clone()).expect("simulation");
     sim.initialize(0.0, &x.at(0.0)).expect("initialize");
@@ -111,7 +117,7 @@ fn deviation(run: &RunStats, reference: &RunStats) -> (f64, f64) {
 }
 
 /// The reference's step cap [s]: 25× below the default, where halving it again moves the
-/// statistics by under 0.13 % (tests/physics.rs, `above_idle_a_smaller_step_cap_…`).
+/// statistics by under 0.13 % (session 10; README "Choosing the production settings").
 const REFERENCE_MAX_STEP: f64 = 2e-6;
 
 fn production(tolerance: f64, max_step: f64) -> Config {
@@ -179,6 +185,24 @@ fn main() {
             thesis(0.25e-6, 1e-12),
         ));
     }
+    // Above idle (1500 rpm, 60 °C), each against a reference of its own at that point: the
+    // default, whose substep cap follows the speed, and the fixed cap it replaced.
+    let above_idle = IdleExcitation::new(1500.0, 60.0);
+    let above_idle_reference = run_at(&reference_cfg, &above_idle, settle, window);
+    let above_idle_cases: Vec<(String, Config)> = vec![
+        (
+            "1500 rpm, 60 °C: production (default, speed-scaled cap)".to_string(),
+            Config::reference().expect("reference transaxle"),
+        ),
+        (
+            "1500 rpm, 60 °C: production, fixed 5e-5 s cap".to_string(),
+            {
+                let mut cfg = Config::reference().expect("reference transaxle");
+                cfg.solver.speed_scaled_max_step = false;
+                cfg
+            },
+        ),
+    ];
     if has("--caps") {
         // The step cap at the default tolerance, with and without the jump correction: 8, 4, 3
         // and 2 substeps per communication interval (with 3.34e-5 s the third substep lands,
@@ -211,7 +235,8 @@ fn main() {
     println!(
         "11-DOF idle case, reference transaxle, 810 rpm, 39.4 °C, comm. step 1e-4 s; \
          window {window} s after {settle} s; reference = production tol {:.3e} m, max_step {:e} s \
-         ({:.0} substeps/s); median of {repeats} runs",
+         ({:.0} substeps/s); median of {repeats} runs; the 1500 rpm rows against the same kind \
+         of reference at 1500 rpm, 60 °C",
         defaults.tolerance / 100.0,
         REFERENCE_MAX_STEP,
         reference.substeps_per_simulated_second
@@ -221,10 +246,21 @@ fn main() {
         "case", "ms/sim-second", "substeps/s", "eval/st", "LU/st", "max ΔRMS", "max Δmin h"
     );
     let mut json = Vec::new();
-    for (label, cfg) in &cases {
-        let runs: Vec<RunStats> = (0..repeats).map(|_| run(cfg, settle, window)).collect();
+    let idle = IdleExcitation::thesis_case_1();
+    let all = cases
+        .iter()
+        .map(|(label, cfg)| (label, cfg, &idle, &reference))
+        .chain(
+            above_idle_cases
+                .iter()
+                .map(|(label, cfg)| (label, cfg, &above_idle, &above_idle_reference)),
+        );
+    for (label, cfg, x, reference) in all {
+        let runs: Vec<RunStats> = (0..repeats)
+            .map(|_| run_at(cfg, x, settle, window))
+            .collect();
         let wall = median(runs.iter().map(|r| r.wall_per_simulated_second).collect());
-        let (d_rms, d_min) = deviation(&runs[0], &reference);
+        let (d_rms, d_min) = deviation(&runs[0], reference);
         println!(
             "{label:<58} {:>14.2} {:>12.0} {:>7.2} {:>7.2} {:>11.3}% {:>11.3}%",
             wall * 1e3,
@@ -235,7 +271,7 @@ fn main() {
             d_min * 100.0
         );
         if has("--per-pair") {
-            println!("{}", deviations_per_pair(&runs[0], &reference));
+            println!("{}", deviations_per_pair(&runs[0], reference));
         }
         json.push(format!(
             "{{\"case\": \"{label}\", \"ms_per_simulated_second\": {:.4}, \"substeps_per_simulated_second\": {:.0}, \"evaluations_per_substep\": {:.3}, \"factorizations_per_substep\": {:.3}, \"max_rel_dev_rms\": {:e}, \"max_rel_dev_min_film\": {:e}}}",
