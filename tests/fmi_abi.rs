@@ -1406,6 +1406,59 @@ fn serialize_deserialize_round_trip_continues_identically() {
     }
 }
 
+/// The solver parameters set before initialisation travel with a serialised state: a fresh
+/// instance that restores it reads them back as set (state format 8 added
+/// `solver.speed_scaled_max_step`).
+#[test]
+fn solver_parameters_travel_with_a_serialised_state() {
+    let f = Fmu::new("params");
+    let switches = ["solver.jump_correction", "solver.speed_scaled_max_step"];
+    for name in switches {
+        assert_eq!(
+            unsafe { fmi2SetBoolean(f.c, &vr(name), 1, &fmi2False) },
+            OK,
+            "{name}"
+        );
+    }
+    assert_eq!(f.set_real("solver.max_step", 2e-5), OK);
+    f.run(3, 1e-4);
+    let mut state: fmi2FMUstate = null_mut();
+    unsafe { assert_eq!(fmi2GetFMUstate(f.c, &mut state), OK) };
+    let bytes = serialize(&f, state);
+    let g = Fmu::new("params-restored");
+    let get_boolean = |name: &str| {
+        let mut x = fmi2True;
+        assert_eq!(
+            unsafe { fmi2GetBoolean(g.c, &vr(name), 1, &mut x) },
+            OK,
+            "{name}"
+        );
+        x
+    };
+    unsafe {
+        let mut restored: fmi2FMUstate = null_mut();
+        assert_eq!(
+            fmi2DeSerializeFMUstate(
+                g.c,
+                bytes.as_ptr() as *const fmi2Byte,
+                bytes.len(),
+                &mut restored
+            ),
+            OK,
+            "{:?}",
+            g.messages()
+        );
+        assert_eq!(fmi2SetFMUstate(g.c, restored), OK);
+        assert_eq!(fmi2FreeFMUstate(g.c, &mut restored), OK);
+        assert_eq!(fmi2FreeFMUstate(f.c, &mut state), OK);
+    }
+    // The restored instance has those of the saved one, not the declared starts (true).
+    for name in switches {
+        assert_eq!(get_boolean(name), fmi2False, "{name}");
+    }
+    assert_eq!(g.get_real("solver.max_step"), (OK, 2e-5));
+}
+
 #[test]
 fn corrupted_truncated_and_foreign_states_are_rejected() {
     let f = Fmu::new("corrupt");
