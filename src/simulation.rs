@@ -155,10 +155,11 @@ impl Default for SolverSettings {
 pub const DEFAULT_MAX_STEP: f64 = 5e-5;
 
 /// The film ripple [`DEFAULT_MAX_STEP`] is taken to resolve \[Hz\]: the reference transaxle's
-/// [`Dynamics::film_ripple_frequency_hz`] at 900 rpm, 3 · 29 · 15 Hz / 1.28005 (the 3rd pair's
-/// third harmonic of f_roll). The idle case's speed, 810 rpm ± 25 rpm with the default engine
-/// orders, stays below it, so [`speed_scaled_max_step`] leaves idle runs as they were.
-pub const DEFAULT_MAX_STEP_RIPPLE_HZ: f64 = 1019.49;
+/// [`Dynamics::film_ripple_frequency_hz`] at 900 rpm, 3 · 38 · 15 Hz / 1.95001 (the 6th pair's
+/// third harmonic of f_roll; thesis table 6.1: 3 · 259.83 Hz × 900 / 800 = 876.9 Hz). The idle
+/// case's speed, 810 rpm ± 25 rpm with the default engine orders, stays below it, so
+/// [`speed_scaled_max_step`] leaves idle runs as they were.
+pub const DEFAULT_MAX_STEP_RIPPLE_HZ: f64 = 876.92;
 
 /// Smallest cap [`speed_scaled_max_step`] sets \[s\]: the thesis's fixed step (section 3.7).
 /// The rule reaches it at about 6 400 rpm for the reference transaxle.

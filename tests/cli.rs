@@ -44,10 +44,22 @@ fn inspect_json_has_table_6_1() {
         .collect();
     assert_eq!(nf.len(), 12);
     assert!(nf.windows(2).all(|w| w[0] <= w[1]), "{nf:?}");
-    // The fastest film ripple is the 3rd pair's 3 f_roll (table 6.1 at 800 rpm), below the
-    // 1019 Hz of 900 rpm, so the default cap is 5e-5 s.
+    // The fastest film ripple is the 6th pair's 3 f_roll (table 6.1 at 800 rpm), below the
+    // 877 Hz of 900 rpm, so the default cap is 5e-5 s.
     let ripple = v["film_ripple_hz"].as_f64().unwrap();
-    assert!((ripple / (3.0 * 302.09) - 1.0).abs() < 1e-3, "{ripple}");
+    assert!((ripple / (3.0 * 259.83) - 1.0).abs() < 1e-3, "{ripple}");
+    // Each pair's forcing harmonics, the strongest at 3, 3, 2, 3, 3, 3, 2.
+    for (i, p) in pairs.iter().enumerate() {
+        let a: Vec<f64> = p["forcing_harmonics"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect();
+        assert_eq!(a.len(), 6);
+        let strongest = (0..6).fold(0, |b, n| if a[n] > a[b] { n } else { b }) + 1;
+        assert_eq!(strongest, [3, 3, 2, 3, 3, 3, 2][i], "{}: {a:?}", names[i]);
+    }
     assert_eq!(v["default_max_step_s"].as_f64(), Some(5e-5));
     // At 1500 rpm: 5e-5 s × (900 / 1500)² = 1.8e-5 s, six substeps per 1e-4 s.
     let out = bin()

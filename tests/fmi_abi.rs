@@ -1342,6 +1342,26 @@ fn serialize(f: &Fmu, state: fmi2FMUstate) -> Vec<u8> {
     }
 }
 
+/// Deserialises `bytes` in `g`, sets the state and frees it.
+fn restore(g: &Fmu, bytes: &[u8]) {
+    let mut restored: fmi2FMUstate = null_mut();
+    unsafe {
+        assert_eq!(
+            fmi2DeSerializeFMUstate(
+                g.c,
+                bytes.as_ptr() as *const fmi2Byte,
+                bytes.len(),
+                &mut restored
+            ),
+            OK,
+            "{:?}",
+            g.messages()
+        );
+        assert_eq!(fmi2SetFMUstate(g.c, restored), OK);
+        assert_eq!(fmi2FreeFMUstate(g.c, &mut restored), OK);
+    }
+}
+
 #[test]
 fn serialize_deserialize_round_trip_continues_identically() {
     let f = Fmu::new("ser");
@@ -1361,22 +1381,7 @@ fn serialize_deserialize_round_trip_continues_identically() {
 
     // A fresh instance (never initialised) restores the state and continues.
     let g = Fmu::new("deser");
-    let mut restored: fmi2FMUstate = null_mut();
-    unsafe {
-        assert_eq!(
-            fmi2DeSerializeFMUstate(
-                g.c,
-                bytes.as_ptr() as *const fmi2Byte,
-                bytes.len(),
-                &mut restored
-            ),
-            OK,
-            "{:?}",
-            g.messages()
-        );
-        assert_eq!(fmi2SetFMUstate(g.c, restored), OK);
-        assert_eq!(fmi2FreeFMUstate(g.c, &mut restored), OK);
-    }
+    restore(&g, &bytes);
     // Right after restoring (in another instance, from bytes), every output is as saved,
     // `solver.substeps` of the last interval included.
     assert_eq!(g.outputs(), saved_outputs, "outputs right after restoring");
@@ -1435,23 +1440,8 @@ fn solver_parameters_travel_with_a_serialised_state() {
         );
         x
     };
-    unsafe {
-        let mut restored: fmi2FMUstate = null_mut();
-        assert_eq!(
-            fmi2DeSerializeFMUstate(
-                g.c,
-                bytes.as_ptr() as *const fmi2Byte,
-                bytes.len(),
-                &mut restored
-            ),
-            OK,
-            "{:?}",
-            g.messages()
-        );
-        assert_eq!(fmi2SetFMUstate(g.c, restored), OK);
-        assert_eq!(fmi2FreeFMUstate(g.c, &mut restored), OK);
-        assert_eq!(fmi2FreeFMUstate(f.c, &mut state), OK);
-    }
+    restore(&g, &bytes);
+    unsafe { assert_eq!(fmi2FreeFMUstate(f.c, &mut state), OK) };
     // The restored instance has those of the saved one, not the declared starts (true).
     for name in switches {
         assert_eq!(get_boolean(name), fmi2False, "{name}");

@@ -354,3 +354,72 @@ fn derived_scalars_are_consistent() {
         assert!((geo.normal_backlash - pair.backlash_um * 1e-6).abs() < 1e-18);
     }
 }
+
+/// The harmonics of the contact count over one mesh cycle against their closed form. With
+/// x = φ / φ_mp uniform in [0, 1) the count is N(x) = 1 + ⌊ε x⌋ + ⌊ε (1 − x)⌋ (eq. 3.10–3.13,
+/// ε = ε_α + ε_β), a sum of unit steps at x = k/ε and x = 1 − k/ε (k = 1 … ⌊ε⌋), whose Fourier
+/// coefficients are c_n = −Σ_k sin(2π n k / ε) / (π n) for n ≥ 1, and c_0 = E[N] of
+/// `mean_contact_count_over_a_cycle_matches_the_diagonal_scheme`. So the count ripples at the
+/// harmonics of f_roll next to ε, and hardly at all where ε is close to a whole number.
+#[test]
+fn contact_count_harmonics_match_the_closed_form() {
+    let g = geometry();
+    for (index, geo) in g.pairs.iter().enumerate() {
+        let eps = geo.diagonal_length / geo.diagonal_pitch;
+        let steps = eps.floor() as usize;
+        let mean = 1.0 + 2.0 * (1..=steps).map(|k| 1.0 - k as f64 / eps).sum::<f64>();
+        let measured = geo.mesh_cycle_harmonics::<6>(20_000, |c| c.count as f64);
+        for (n, &a) in (1..=6).zip(&measured) {
+            let c_n: f64 = -(1..=steps)
+                .map(|k| (2.0 * PI * n as f64 * k as f64 / eps).sin())
+                .sum::<f64>()
+                / (PI * n as f64);
+            let expected = 2.0 * c_n.abs() / mean;
+            assert!(
+                (a - expected).abs() < 2e-3,
+                "pair {index}, harmonic {n}: {a} against the closed form {expected} (ε = {eps})"
+            );
+        }
+    }
+}
+
+/// The film's mesh forcing Σ r_eq u (`PairGeometry::rolling_forcing_harmonics`) is strongest
+/// at the harmonic of f_roll where converged runs put each pair's film peak: the 3rd for the
+/// 4th, 5th and 6th pairs and the 2nd for the reverse pair (docs/performance.md, "Session 11":
+/// film spectra at 810 and 1500 rpm, computed by integrating the model, not from this
+/// function). For every pair it is one of the two whole numbers next to ε = ε_α + ε_β.
+#[test]
+fn film_forcing_is_strongest_where_converged_films_peak() {
+    let g = geometry();
+    let strongest = |a: [f64; 6]| {
+        (1..=6).zip(a).fold(
+            (0, 0.0),
+            |best, (n, x)| if x > best.1 { (n, x) } else { best },
+        )
+    };
+    for (index, geo) in g.pairs.iter().enumerate() {
+        let eps = geo.diagonal_length / geo.diagonal_pitch;
+        let (n, a) = strongest(geo.rolling_forcing_harmonics::<6>(4096));
+        assert!(
+            n == eps.floor() as usize || n == eps.ceil() as usize,
+            "pair {index}: strongest harmonic {n} ({a}), ε = {eps}"
+        );
+        let expected = match index {
+            3..=5 => Some(3),
+            6 => Some(2),
+            _ => None,
+        };
+        if let Some(e) = expected {
+            assert_eq!(n, e, "pair {index}: strongest harmonic {n} ({a})");
+        }
+        // Sampling converges: 4096 and 16 384 positions agree.
+        let finer = geo.rolling_forcing_harmonics::<6>(16_384);
+        let coarse = geo.rolling_forcing_harmonics::<6>(4096);
+        for (x, y) in coarse.iter().zip(&finer) {
+            assert!(
+                (x - y).abs() < 2e-3,
+                "pair {index}: {coarse:?} against {finer:?}"
+            );
+        }
+    }
+}

@@ -306,16 +306,20 @@ fn above_idle_the_speed_scaled_cap_keeps_the_films_within_one_percent() {
 }
 
 /// The reference transaxle's fastest film ripple by the rolling frequencies of thesis table
-/// 6.1 (given there at 800 rpm: 302.09 Hz for the 3rd pair, the largest 3 f_roll; 259.83 Hz for
-/// the 6th, whose 3 f_roll at 810 rpm, 789 Hz, is the film peak converged runs show), and the
-/// constant the speed-scaled cap is calibrated on (the same at 900 rpm).
+/// 6.1 (given there at 800 rpm): each pair ripples at the strongest harmonic of its mesh
+/// forcing (3, 3, 2, 3, 3, 3, 2; `PairGeometry::rolling_forcing_harmonics`), and the fastest
+/// is the 6th pair's 3 f_roll (3 · 259.83 Hz at 800 rpm; 789 Hz at 810 rpm, the film peak of
+/// converged runs, README "Above idle"); the constant the speed-scaled cap is calibrated on is
+/// the same at 900 rpm.
 #[test]
 fn film_ripple_frequency_of_the_reference_matches_table_6_1() {
     let rpm = |n: f64| n * std::f64::consts::PI / 30.0;
     let sim = Simulation::new(Config::reference().unwrap()).unwrap();
     let d = sim.dynamics();
+    let harmonics: Vec<f64> = d.pairs.iter().map(|p| p.ripple_harmonic).collect();
+    assert_eq!(harmonics, [3.0, 3.0, 2.0, 3.0, 3.0, 3.0, 2.0]);
     let at_800 = d.film_ripple_frequency_hz(rpm(800.0));
-    assert!((at_800 / (3.0 * 302.09) - 1.0).abs() < 2e-4, "{at_800} Hz");
+    assert!((at_800 / (3.0 * 259.83) - 1.0).abs() < 2e-4, "{at_800} Hz");
     // Proportional to |ω_in|.
     assert!((d.film_ripple_frequency_hz(-rpm(1600.0)) / at_800 - 2.0).abs() < 1e-12);
     let at_900 = d.film_ripple_frequency_hz(rpm(900.0));
@@ -323,19 +327,15 @@ fn film_ripple_frequency_of_the_reference_matches_table_6_1() {
         (at_900 / DEFAULT_MAX_STEP_RIPPLE_HZ - 1.0).abs() < 1e-5,
         "{at_900} Hz"
     );
-    let sixth = 3.0 * d.pairs[5].geometry.rolling_frequency_hz(rpm(810.0));
-    assert!(
-        (sixth / (3.0 * 259.83 * 810.0 / 800.0) - 1.0).abs() < 2e-4,
-        "{sixth} Hz"
-    );
-    assert!((sixth - 789.0).abs() < 1.0, "{sixth} Hz");
-    // The 1-DOF model of the 5th gear sees the 5th pair's ripple alone (3 · 256.41 Hz at 800
-    // rpm in table 6.1).
+    let at_810 = d.film_ripple_frequency_hz(rpm(810.0));
+    assert!((at_810 - 789.0).abs() < 1.0, "{at_810} Hz");
+    // The 1-DOF model of the 3rd gear sees the 3rd pair's ripple alone, its 2nd harmonic
+    // (2 · 302.09 Hz at 800 rpm in table 6.1).
     let mut single = Config::reference().unwrap();
-    single.variant = Variant::SinglePair(4);
+    single.variant = Variant::SinglePair(2);
     let single = Simulation::new(single).unwrap();
-    let fifth = single.dynamics().film_ripple_frequency_hz(rpm(800.0));
-    assert!((fifth / (3.0 * 256.41) - 1.0).abs() < 2e-4, "{fifth} Hz");
+    let third = single.dynamics().film_ripple_frequency_hz(rpm(800.0));
+    assert!((third / (2.0 * 302.09) - 1.0).abs() < 2e-4, "{third} Hz");
 }
 
 /// [`speed_scaled_max_step`] by hand: h = 5e-5 s · (f_ref / f)², then the next whole fraction of

@@ -184,6 +184,7 @@ fn inspect(args: &[String], modes_only: bool) -> Result<(), String> {
             "overlap_ratio": g.overlap_ratio,
             "mesh_frequency_hz": g.mesh_frequency_hz(pinion_speed),
             "rolling_frequency_hz": g.rolling_frequency_hz(pinion_speed),
+            "forcing_harmonics": g.rolling_forcing_harmonics::<6>(2048),
             "backlash_um": p.backlash * 1e6,
             "wheel_speed_rpm": pinion_speed * g.ratio() * 30.0 / std::f64::consts::PI,
             "drag_torque_nm": p.drag_per_viscosity * eta * pinion_speed * g.ratio(),
@@ -226,7 +227,7 @@ fn inspect(args: &[String], modes_only: bool) -> Result<(), String> {
         d.epsilon[1].to_degrees()
     );
     println!(
-        "{:<8}{:>7}{:>9}{:>8}{:>8}{:>11}{:>11}{:>10}{:>10}{:>10}{:>9}",
+        "{:<8}{:>7}{:>9}{:>8}{:>8}{:>11}{:>11}{:>10}{:>10}{:>10}{:>9}{:>16}",
         "pair",
         "z_p/z_w",
         "c_c mm",
@@ -237,12 +238,23 @@ fn inspect(args: &[String], modes_only: bool) -> Result<(), String> {
         "b µm",
         "drag mNm",
         "h_ss µm",
-        "f_w Hz"
+        "f_w Hz",
+        "forcing n: a_n"
     );
     for p in &pairs {
         let f = |k: &str| p[k].as_f64().unwrap_or(f64::NAN);
+        // The strongest harmonic of the mesh forcing over one rolling period (n · f_roll).
+        let harmonics: Vec<f64> = p["forcing_harmonics"]
+            .as_array()
+            .map(|a| a.iter().filter_map(|x| x.as_f64()).collect())
+            .unwrap_or_default();
+        let strongest =
+            harmonics.iter().enumerate().fold(
+                (0, 0.0),
+                |best, (n, &a)| if a > best.1 { (n + 1, a) } else { best },
+            );
         println!(
-            "{:<8}{:>7}{:>9.2}{:>8.3}{:>8.3}{:>11.2}{:>11.2}{:>10.0}{:>10.2}{:>10.2}{:>9.0}",
+            "{:<8}{:>7}{:>9.2}{:>8.3}{:>8.3}{:>11.2}{:>11.2}{:>10.0}{:>10.2}{:>10.2}{:>9.0}{:>16}",
             p["name"].as_str().unwrap_or(""),
             format!("{}/{}", p["pinion_teeth"], p["wheel_teeth"]),
             f("centre_distance_mm"),
@@ -254,6 +266,7 @@ fn inspect(args: &[String], modes_only: bool) -> Result<(), String> {
             f("drag_torque_nm") * 1e3,
             f("steady_film_um"),
             f("single_wheel_mode_hz"),
+            format!("{}: {:.3}", strongest.0, strongest.1),
         );
     }
     println!("Natural frequencies of the linearised 12-DOF model [Hz]:");
@@ -266,8 +279,9 @@ fn inspect(args: &[String], modes_only: bool) -> Result<(), String> {
             .join(", ")
     );
     println!(
-        "Fastest film ripple (3 f_roll): {ripple_hz:.0} Hz; production mode's default substep \
-         cap at 1e-4 s communication steps: {cap:.3e} s (solver.speed_scaled_max_step)"
+        "Fastest film ripple (n f_roll, n the strongest forcing harmonic): {ripple_hz:.0} Hz; \
+         production mode's default substep cap at 1e-4 s communication steps: {cap:.3e} s \
+         (solver.speed_scaled_max_step)"
     );
     for w in &warnings {
         println!("warning: {w}");

@@ -819,11 +819,12 @@ pub const TEMPLATES: &[Variable] =
         // Last, so that the value references of the variables above stay as they were.
         Variable::parameter(scalar("solver.speed_scaled_max_step"), Boolean,
             ParameterField::SpeedScaledMaxStep, Start::Boolean(true),
-            "Adaptive solver: lower the substep cap where the films' fast ripple (3 f_roll of \
-             the fastest pair) is above 1019 Hz, the reference transaxle's at 900 rpm, as \
-             5e-5 s x (1019 Hz / f)^2 (not below 1e-6 s), in equal substeps per communication \
-             step; at 1500 rpm this keeps the minimum films within 0.6 % where a fixed 5e-5 s \
-             is 2 % off (false: solver.max_step alone)"),
+            "Adaptive solver: lower the substep cap where the films' fastest ripple (n f_roll, \
+             n the strongest harmonic of each pair's mesh forcing) is above 877 Hz, the \
+             reference transaxle's at 900 rpm, as 5e-5 s x (877 Hz / f)^2 (not below 1e-6 s), \
+             in equal substeps per communication step; at 1500 rpm this keeps the minimum \
+             films within 0.6 % where a fixed 5e-5 s is 2 % off (false: solver.max_step \
+             alone)"),
     ]
     };
 

@@ -64,13 +64,24 @@ macro_rules! film_step_ratio {
 ///   with 2, none with 1.5 (docs/performance.md, "Session 9").
 pub const FILM_STEP_RATIO: f64 = film_step_ratio!();
 
-/// The harmonic of a pair's rolling frequency f_roll = f_mesh / ε_α taken as its film ripple
-/// by [`Dynamics::film_ripple_frequency_hz`]: converged runs of the reference transaxle put the
-/// strongest film peak of the 4th, 5th and 6th pairs at 3 f_roll and those of the other pairs
-/// at f_roll or 2 f_roll, at 810 and 1500 rpm (pytest
-/// `test_films_ripple_at_harmonics_of_the_rolling_frequency`). Why the third harmonic wins is
-/// not known; taking it for every pair is the conservative choice for these data.
-pub const FILM_RIPPLE_HARMONIC: f64 = 3.0;
+/// Harmonics of f_roll searched for a pair's film ripple ([`PairModel::ripple_harmonic`]):
+/// n = 1 … 8, enough for a total contact ratio ε_α + ε_β up to about 7.
+pub const RIPPLE_HARMONICS: usize = 8;
+/// Mesh positions per φ_mp sampled for [`PairModel::ripple_harmonic`] (for the reference
+/// transaxle the strongest harmonic of every pair is the same at 256, 512, 1 024, 4 096 and
+/// 16 384 positions; the 512 add about 0.4 ms to building the model).
+pub const RIPPLE_SAMPLES: usize = 512;
+
+/// The harmonic n (1-based) of the largest of `amplitudes` (the first on a tie; 1 for none).
+fn strongest_harmonic(amplitudes: &[f64]) -> f64 {
+    let mut best = (1usize, f64::NEG_INFINITY);
+    for (n, &a) in amplitudes.iter().enumerate() {
+        if a > best.1 {
+            best = (n + 1, a);
+        }
+    }
+    best.0 as f64
+}
 
 /// Where a pair's pinion motion comes from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -102,6 +113,10 @@ pub struct PairModel {
     pub s0: f64,
     /// Whether this pair takes part (SDOF: only one does).
     pub active: bool,
+    /// The harmonic n of f_roll = f_mesh / ε_α at which the pair's film ripples: the strongest
+    /// of [`PairGeometry::rolling_forcing_harmonics`] (n ≤ [`RIPPLE_HARMONICS`]), found once
+    /// here. The reference transaxle's are 3, 3, 2, 3, 3, 3, 2 (thesis order).
+    pub ripple_harmonic: f64,
 }
 
 /// Pinion (input shaft) kinematics over one interval: φ(τ) = φ0 + ω0 τ + ½ α0 τ² + ⅙ j τ³.
@@ -325,6 +340,9 @@ impl Dynamics {
                 gap_map,
                 s0: 0.0,
                 active,
+                ripple_harmonic: strongest_harmonic(
+                    &g.rolling_forcing_harmonics::<RIPPLE_HARMONICS>(RIPPLE_SAMPLES),
+                ),
                 geometry: g,
             }
         });
@@ -468,14 +486,13 @@ impl Dynamics {
     }
 
     /// The fastest film ripple the production mode's substep cap has to resolve at input speed
-    /// ω_in \[Hz\]: the largest [`FILM_RIPPLE_HARMONIC`] · f_roll over the active pairs, with
-    /// f_roll = f_mesh / ε_α the rolling frequency of section 6.2 (eq. 3.6 restarts the contact
-    /// pattern every φ_mp = ε_α · 2π / z_p). The reverse pinion turns with the 1st wheel, at
+    /// ω_in \[Hz\]: the largest n · f_roll over the active pairs, with f_roll = f_mesh / ε_α the
+    /// rolling frequency of section 6.2 (eq. 3.6 restarts the contact pattern every φ_mp =
+    /// ε_α · 2π / z_p) and n the harmonic at which the pair's mesh forcing is strongest
+    /// ([`PairModel::ripple_harmonic`]). The reverse pinion turns with the 1st wheel, at
     /// ω_in z_p1 / z_w1 (its nominal speed; the wheel's rattle is left out). For the reference
-    /// transaxle at 810 rpm this is the 3rd pair's 3 f_roll, 917.5 Hz (z_p = 29, ε_α = 1.28).
-    /// The strongest film peak of converged runs is lower: the 6th pair's 3 f_roll, 789 Hz
-    /// (the 3rd pair's own peak is at f_roll or 2 f_roll; README "Above idle"). So this is an
-    /// upper bound on what was measured, not the measured peak.
+    /// transaxle this is the 6th pair's 3 f_roll: 789 Hz at 810 rpm, the strongest film peak of
+    /// converged runs (README "Above idle").
     pub fn film_ripple_frequency_hz(&self, input_speed: f64) -> f64 {
         let first_wheel_speed = input_speed.abs() * self.pairs[0].geometry.ratio();
         self.pairs
@@ -486,7 +503,7 @@ impl Dynamics {
                     PinionSource::Input => input_speed.abs(),
                     PinionSource::FirstWheel => first_wheel_speed,
                 };
-                FILM_RIPPLE_HARMONIC * p.geometry.rolling_frequency_hz(pinion_speed)
+                p.ripple_harmonic * p.geometry.rolling_frequency_hz(pinion_speed)
             })
             .fold(0.0, f64::max)
     }

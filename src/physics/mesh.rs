@@ -836,6 +836,70 @@ impl PairGeometry {
         self.mesh_frequency_hz(pinion_speed) / self.transverse_contact_ratio
     }
 
+    /// The harmonics of the film's mesh forcing at n · f_roll, n = 1 … H: the amplitude of the
+    /// n-th harmonic over the mean (see [`PairGeometry::mesh_cycle_harmonics`]) of Σ r_eq u
+    /// (eq. 3.19–3.21, the rolling sum of eq. 3.25's entraining term) at steady rolling
+    /// (ω_p = 1, ω_w = z_p / z_w). The contact pattern of eq. 3.6 repeats every φ_mp (see
+    /// [`PairGeometry::contacts`]), so this is the whole forcing spectrum of a pair turning
+    /// steadily.
+    ///
+    /// It tells which harmonic of f_roll a pair's film ripples at. The count of teeth in
+    /// contact steps ε = ε_α + ε_β times per φ_mp (at l = k L_p and L − k L_p), so the forcing
+    /// gathers at the harmonics next to ε, and where ε is close to a whole number the steps
+    /// nearly cancel (the count is then almost constant) and only the r_eq variation along the
+    /// path is left. For the reference transaxle the strongest harmonic is the 3rd for the
+    /// 4th, 5th and 6th pairs (ε = 3.27, 2.99, 3.04; the 5th's and 6th's are small, 0.02 and
+    /// 0.04 of the mean) and the 2nd for the 3rd and reverse pairs (ε = 2.35, 2.51), which is
+    /// where converged runs put the 4th–6th and reverse pairs' film peaks (README "Above
+    /// idle"; the 3rd pair's is at f_roll, the 1st and 2nd, where the 2nd and 3rd harmonics
+    /// are equal within 0.02, at 2 f_roll at 1500 rpm).
+    pub fn rolling_forcing_harmonics<const H: usize>(&self, samples: usize) -> [f64; H] {
+        let (w_p, w_w) = (1.0, self.ratio());
+        let half_cos = 0.5 * self.cos_base_helix();
+        self.mesh_cycle_harmonics(samples, |c| {
+            c.teeth[..c.count]
+                .iter()
+                .map(|t| t.r_eq * half_cos * (w_p * t.rho_pinion + w_w * t.rho_wheel))
+                .sum()
+        })
+    }
+
+    /// The harmonics n = 1 … H of a quantity of the contact set over one pinion mesh angle
+    /// φ_mp: 2 |c_n| / c_0, with c_n = (1/S) Σ_k x_k e^(−2πi n k / S) the discrete Fourier
+    /// coefficients of x_k = `quantity`(contacts at φ = k φ_mp / S), k = 0 … S − 1 (S =
+    /// `samples`). Zeros for fewer than two samples or a mean of zero.
+    pub fn mesh_cycle_harmonics<const H: usize>(
+        &self,
+        samples: usize,
+        quantity: impl Fn(&ContactSet) -> f64,
+    ) -> [f64; H] {
+        let mut out = [0.0; H];
+        if samples < 2 {
+            return out;
+        }
+        let values: Vec<f64> = (0..samples)
+            .map(|k| quantity(&self.contacts(self.pinion_mesh_angle * k as f64 / samples as f64)))
+            .collect();
+        let mean = values.iter().sum::<f64>() / samples as f64;
+        if mean == 0.0 {
+            return out;
+        }
+        // e^(−2πi j / S) for j = 0 … S − 1, indexed by n k mod S.
+        let twiddles: Vec<(f64, f64)> = (0..samples)
+            .map(|j| (2.0 * PI * j as f64 / samples as f64).sin_cos())
+            .collect();
+        for (n, slot) in out.iter_mut().enumerate() {
+            let (mut re, mut im) = (0.0, 0.0);
+            for (k, x) in values.iter().enumerate() {
+                let (sin, cos) = twiddles[(n + 1) * k % samples];
+                re += x * cos;
+                im += x * sin;
+            }
+            *slot = 2.0 * re.hypot(im) / samples as f64 / mean.abs();
+        }
+        out
+    }
+
     /// Speed ratio r_p / r_w = z_p / z_w.
     pub fn ratio(&self) -> f64 {
         f64::from(self.pinion_teeth) / f64::from(self.wheel_teeth)
