@@ -371,37 +371,26 @@ fn speed_scaled_max_step_by_hand() {
 /// the same bits with the scaling on and off.
 #[test]
 fn idle_runs_are_the_same_with_the_speed_scaled_cap() {
-    let x = IdleExcitation::thesis_case_1();
-    let run = |scaled: bool| {
+    // `steps` communication steps of 1e-4 s at `x`: the serialised end state and the substeps.
+    let run = |x: &IdleExcitation, scaled: bool, steps: usize| {
         let mut cfg = Config::reference().unwrap();
         cfg.solver.speed_scaled_max_step = scaled;
         let mut sim = Simulation::new(cfg).unwrap();
         sim.initialize(0.0, &x.at(0.0)).unwrap();
-        for k in 0..1000 {
+        let mut substeps = 0;
+        for k in 0..steps {
             sim.advance((k + 1) as f64 * 1e-4, &x.at(k as f64 * 1e-4))
                 .unwrap();
+            substeps += sim.stats().accepted;
         }
-        sim.serialize_state()
+        (sim.serialize_state(), substeps)
     };
-    assert!(run(true) == run(false));
-    // And at 1500 rpm it does change the run.
+    let idle = IdleExcitation::thesis_case_1();
+    assert!(run(&idle, true, 1000).0 == run(&idle, false, 1000).0);
+    // And at 1500 rpm it does change the run: at least six substeps per 1e-4 s interval with
+    // the scaling (the cap 1e-4 s / 6), about two without (the fixed 5e-5 s).
     let fast = IdleExcitation::new(1500.0, 39.4);
-    let substeps = |scaled: bool| {
-        let mut cfg = Config::reference().unwrap();
-        cfg.solver.speed_scaled_max_step = scaled;
-        let mut sim = Simulation::new(cfg).unwrap();
-        sim.initialize(0.0, &fast.at(0.0)).unwrap();
-        let mut n = 0;
-        for k in 0..100 {
-            sim.advance((k + 1) as f64 * 1e-4, &fast.at(k as f64 * 1e-4))
-                .unwrap();
-            n += sim.stats().accepted;
-        }
-        n
-    };
-    // At least six substeps per 1e-4 s interval with the scaling (the cap 1e-4 s / 6), about
-    // two without (the fixed 5e-5 s).
-    let (scaled, fixed) = (substeps(true), substeps(false));
+    let (scaled, fixed) = (run(&fast, true, 100).1, run(&fast, false, 100).1);
     assert!((600..660).contains(&scaled), "{scaled}");
     assert!(fixed < 300, "{fixed}");
 }

@@ -185,6 +185,7 @@ fn inspect(args: &[String], modes_only: bool) -> Result<(), String> {
             "mesh_frequency_hz": g.mesh_frequency_hz(pinion_speed),
             "rolling_frequency_hz": g.rolling_frequency_hz(pinion_speed),
             "forcing_harmonics": g.rolling_forcing_harmonics::<6>(2048),
+            "ripple_harmonic": p.ripple_harmonic,
             "backlash_um": p.backlash * 1e6,
             "wheel_speed_rpm": pinion_speed * g.ratio() * 30.0 / std::f64::consts::PI,
             "drag_torque_nm": p.drag_per_viscosity * eta * pinion_speed * g.ratio(),
@@ -243,16 +244,12 @@ fn inspect(args: &[String], modes_only: bool) -> Result<(), String> {
     );
     for p in &pairs {
         let f = |k: &str| p[k].as_f64().unwrap_or(f64::NAN);
-        // The strongest harmonic of the mesh forcing over one rolling period (n · f_roll).
-        let harmonics: Vec<f64> = p["forcing_harmonics"]
-            .as_array()
-            .map(|a| a.iter().filter_map(|x| x.as_f64()).collect())
-            .unwrap_or_default();
-        let strongest =
-            harmonics.iter().enumerate().fold(
-                (0, 0.0),
-                |best, (n, &a)| if a > best.1 { (n + 1, a) } else { best },
-            );
+        // The harmonic of f_roll the model takes as the pair's film ripple (the strongest of
+        // its mesh forcing, `PairModel::ripple_harmonic`) and its amplitude over the mean.
+        let n = f("ripple_harmonic");
+        let amplitude = p["forcing_harmonics"][(n as usize).saturating_sub(1)]
+            .as_f64()
+            .unwrap_or(f64::NAN);
         println!(
             "{:<8}{:>7}{:>9.2}{:>8.3}{:>8.3}{:>11.2}{:>11.2}{:>10.0}{:>10.2}{:>10.2}{:>9.0}{:>16}",
             p["name"].as_str().unwrap_or(""),
@@ -266,7 +263,7 @@ fn inspect(args: &[String], modes_only: bool) -> Result<(), String> {
             f("drag_torque_nm") * 1e3,
             f("steady_film_um"),
             f("single_wheel_mode_hz"),
-            format!("{}: {:.3}", strongest.0, strongest.1),
+            format!("{n}: {amplitude:.3}"),
         );
     }
     println!("Natural frequencies of the linearised 12-DOF model [Hz]:");
