@@ -354,22 +354,31 @@ fn cost_of_run(span: f64) -> (f64, i64) {
 
 /// For each span: the CPU time per simulated second (median of five runs for the short spans,
 /// so that they are as robust against a noisy machine as the long ones), and the largest RSS
-/// growth of any run.
+/// growth of any run. The runs are interleaved in five rounds: each short span once per round,
+/// each long one in the middle round, so that the short runs bracket the long ones in time and
+/// a host that changes speed during the measurement moves both alike (a fresh-clone CI run in
+/// session 12 measured the 10 s span 40 % slower than the 1 s spans three times in a row when
+/// the spans ran one after the other; the work of the two is the same).
 fn measure(spans: &[f64]) -> (Vec<f64>, i64) {
-    let mut per_second = Vec::new();
+    const ROUNDS: usize = 5;
+    let mut costs = vec![Vec::new(); spans.len()];
     let mut growth = 0i64;
-    for &span in spans {
-        let repeats = if span < 5.0 { 5 } else { 1 };
-        let mut costs: Vec<f64> = (0..repeats)
-            .map(|_| {
+    for round in 0..ROUNDS {
+        for (costs, &span) in costs.iter_mut().zip(spans) {
+            if span < 5.0 || round == ROUNDS / 2 {
                 let (cost, grew) = cost_of_run(span);
                 growth = growth.max(grew);
-                cost
-            })
-            .collect();
-        costs.sort_by(f64::total_cmp);
-        per_second.push(costs[costs.len() / 2]);
+                costs.push(cost);
+            }
+        }
     }
+    let per_second = costs
+        .into_iter()
+        .map(|mut c| {
+            c.sort_by(f64::total_cmp);
+            c[c.len() / 2]
+        })
+        .collect();
     (per_second, growth)
 }
 
