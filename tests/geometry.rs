@@ -383,11 +383,13 @@ fn contact_count_harmonics_match_the_closed_form() {
     }
 }
 
-/// The film's mesh forcing Σ r_eq u (`PairGeometry::rolling_forcing_harmonics`) is strongest
-/// at the harmonic of f_roll where converged runs put each pair's film peak: the 3rd for the
-/// 4th, 5th and 6th pairs and the 2nd for the reverse pair (docs/performance.md, "Session 11":
-/// film spectra at 810 and 1500 rpm, computed by integrating the model, not from this
-/// function). For every pair it is one of the two whole numbers next to ε = ε_α + ε_β.
+/// On the reference transaxle the film's mesh forcing Σ r_eq u
+/// (`PairGeometry::rolling_forcing_harmonics`) is strongest at the harmonic of f_roll where
+/// converged runs put each pair's film peak: the 3rd for the 4th, 5th and 6th pairs and the 2nd
+/// for the reverse pair (docs/performance.md, "Session 11": film spectra at 810 and 1500 rpm,
+/// computed by integrating the model, not from this function; on other gearboxes the film's
+/// response can pick another of the candidates, README "Which harmonic, and why"). For every
+/// pair it is one of the two whole numbers next to ε = ε_α + ε_β.
 #[test]
 fn film_forcing_is_strongest_where_converged_films_peak() {
     let g = geometry();

@@ -254,18 +254,13 @@ fn rms_and_min_at(
     (sq.map(|s| (s / (n - ns) as f64).sqrt()), minh)
 }
 
-/// Above idle the step cap, not the tolerance, sets the accuracy of the minimum films: at 1500
-/// rpm / 60 °C nearly every substep is at the cap, and a fixed 5e-5 s leaves the 6th gear's
-/// minimum film about 2 % thin (the trapezoidal rule's period error on the film's fast ripple;
-/// README "Choosing the production settings"). The default cap follows the speed
-/// ([`speed_scaled_max_step`]: 1.67e-5 s here), and with it the RMS wheel accelerations and
-/// minimum films of a 1 s window (after 0.3 s) are within 1 % of a converged run (`max_step`
-/// 2e-6 s, tolerance 1e-11 m, the plain rule). With the scaling switched off the same run is
-/// more than 1 % off: the switch is what makes the difference.
-#[test]
-fn above_idle_the_speed_scaled_cap_keeps_the_films_within_one_percent() {
-    let x = IdleExcitation::new(1500.0, 60.0);
-    let mut reference = Config::reference().unwrap();
+/// The worst deviations over the seven pairs, (RMS wheel acceleration, minimum drive film),
+/// of `base`'s gearbox at `rpm` / `oil` with the default speed-scaled cap and with the fixed
+/// 5e-5 s cap, from a converged run (`max_step` 2e-6 s, tolerance 1e-11 m, the plain rule),
+/// over a 1 s window after 0.3 s at 1e-4 s communication steps.
+fn scaled_and_fixed_cap_deviations(base: &Config, rpm: f64, oil: f64) -> ((f64, f64), (f64, f64)) {
+    let x = IdleExcitation::new(rpm, oil);
+    let mut reference = base.clone();
     reference.solver.tolerance = 1e-11;
     reference.solver.max_step = 2e-6;
     reference.solver.jump_correction = false;
@@ -279,23 +274,46 @@ fn above_idle_the_speed_scaled_cap_keeps_the_films_within_one_percent() {
         }
         worst
     };
-    let default = worst(Config::reference().unwrap());
-    let mut fixed = Config::reference().unwrap();
+    let default = worst(base.clone());
+    let mut fixed = base.clone();
     fixed.solver.speed_scaled_max_step = false;
-    let fixed = worst(fixed);
-    println!(
-        "1500 rpm / 60 C, worst deviations from the converged run: default (speed-scaled cap): \
-         RMS {:.2} %, min film {:.2} %; fixed 5e-5 s cap: RMS {:.2} %, min film {:.2} %",
-        100.0 * default.0,
-        100.0 * default.1,
-        100.0 * fixed.0,
-        100.0 * fixed.1
-    );
-    assert!(
-        default.0 < 0.01 && default.1 < 0.01,
-        "default settings: RMS {:.2} %, min film {:.2} % off",
-        100.0 * default.0,
-        100.0 * default.1
+    (default, worst(fixed))
+}
+
+/// The reference transaxle with every face width scaled by `factor` (rounded to 1 mm, as the
+/// data set's own widths are): the overlap ratio ε_β = b sin β / (π m_n) scales with it, so
+/// the total contact ratio ε = ε_α + ε_β, and with it the harmonics of f_roll at which the
+/// mesh forcing is strongest, move. A second and third gearbox for the speed-scaled cap.
+fn reference_with_face_widths_scaled(factor: f64) -> Config {
+    let text: String = idle_rattle::transmission::REFERENCE_TOML
+        .lines()
+        .map(|line| match line.strip_prefix("face_width_mm = ") {
+            Some(value) => {
+                let width: f64 = value.trim().parse().unwrap();
+                format!("face_width_mm = {:.1}\n", (width * factor).round())
+            }
+            None => format!("{line}\n"),
+        })
+        .collect();
+    let origin = format!("reference transaxle, face widths x {factor}");
+    Config::new(TransmissionDef::from_toml_str(&text, &origin).unwrap())
+}
+
+/// Above idle the step cap, not the tolerance, sets the accuracy of the minimum films: at 1500
+/// rpm / 60 °C nearly every substep is at the cap, and a fixed 5e-5 s leaves the 6th gear's
+/// minimum film about 2 % thin (the trapezoidal rule's period error on the film's fast ripple;
+/// README "Choosing the production settings"). The default cap follows the speed
+/// ([`speed_scaled_max_step`]: 1.67e-5 s here), and with it the RMS wheel accelerations and
+/// minimum films of a 1 s window (after 0.3 s) are within 1 % of a converged run (`max_step`
+/// 2e-6 s, tolerance 1e-11 m, the plain rule). With the scaling switched off the same run is
+/// more than 1 % off: the switch is what makes the difference.
+#[test]
+fn above_idle_the_speed_scaled_cap_keeps_the_films_within_one_percent() {
+    let fixed = default_cap_within_one_percent(
+        "reference transaxle",
+        &Config::reference().unwrap(),
+        1500.0,
+        60.0,
     );
     assert!(
         fixed.1 > 0.01,
@@ -305,9 +323,73 @@ fn above_idle_the_speed_scaled_cap_keeps_the_films_within_one_percent() {
     );
 }
 
+/// Asserts that `config`'s default settings at `rpm` / `oil` are within 1 % of the converged
+/// run ([`scaled_and_fixed_cap_deviations`]) and returns the fixed cap's deviations.
+fn default_cap_within_one_percent(name: &str, config: &Config, rpm: f64, oil: f64) -> (f64, f64) {
+    let (default, fixed) = scaled_and_fixed_cap_deviations(config, rpm, oil);
+    println!(
+        "{name}, {rpm} rpm / {oil} C, worst deviations from the converged run: speed-scaled \
+         cap RMS {:.2} %, min film {:.2} %; fixed 5e-5 s cap RMS {:.2} %, min film {:.2} %",
+        100.0 * default.0,
+        100.0 * default.1,
+        100.0 * fixed.0,
+        100.0 * fixed.1
+    );
+    assert!(
+        default.0 < 0.01 && default.1 < 0.01,
+        "{name}: default settings RMS {:.2} %, min film {:.2} % off",
+        100.0 * default.0,
+        100.0 * default.1
+    );
+    fixed
+}
+
+/// The harmonic of f_roll the speed-scaled cap takes for each pair of `config`'s gearbox.
+fn ripple_harmonics(config: &Config) -> Vec<f64> {
+    let sim = Simulation::new(config.clone()).unwrap();
+    sim.dynamics()
+        .pairs
+        .iter()
+        .map(|p| p.ripple_harmonic)
+        .collect()
+}
+
+/// The cap rule is calibrated on the reference transaxle alone (its constant is the 6th pair's
+/// 3 f_roll at 900 rpm). Two other gearboxes, the reference with its faces 35 % wider (ε_β
+/// 1.21–1.59, ε = 2.85–3.69: the 4th pair's forcing is now strongest at 4 f_roll, so the
+/// fastest ripple and the cap change) and 30 % narrower (ε_β 0.61–0.84: the 1st–3rd and
+/// reverse pairs' forcing moves to 2 f_roll, the 5th and 6th pairs' forcing is 2.5–5 times the
+/// reference's), each at the case where a fixed 5e-5 s cap was measured furthest off (session
+/// 13, worst pair: wide at 1500 rpm / 39.4 °C, RMS 2.25 %; narrow at 1500 rpm / 60 °C, minimum
+/// film 1.70 %). With the default, speed-scaled cap both are within 1 % of their converged
+/// runs (measured 0.20 / 0.11 % and 0.10 / 0.60 %); with the fixed cap more than 1 % off.
+#[test]
+fn the_speed_scaled_cap_carries_to_two_other_gearboxes() {
+    let wide = reference_with_face_widths_scaled(1.35);
+    assert_eq!(ripple_harmonics(&wide), [3.0, 3.0, 3.0, 4.0, 3.0, 3.0, 3.0]);
+    let narrow = reference_with_face_widths_scaled(0.7);
+    assert_eq!(
+        ripple_harmonics(&narrow),
+        [2.0, 2.0, 2.0, 3.0, 3.0, 3.0, 2.0]
+    );
+    for (name, config, rpm, oil) in [
+        ("35 % wider faces", wide, 1500.0, 39.4),
+        ("30 % narrower faces", narrow, 1500.0, 60.0),
+    ] {
+        let fixed = default_cap_within_one_percent(name, &config, rpm, oil);
+        assert!(
+            fixed.0.max(fixed.1) > 0.01,
+            "{name}: a fixed 5e-5 s cap was expected more than 1 % off, got RMS {:.2} %, min \
+             film {:.2} %",
+            100.0 * fixed.0,
+            100.0 * fixed.1
+        );
+    }
+}
+
 /// The reference transaxle's fastest film ripple by the rolling frequencies of thesis table
-/// 6.1 (given there at 800 rpm): each pair ripples at the strongest harmonic of its mesh
-/// forcing (3, 3, 2, 3, 3, 3, 2; `PairGeometry::rolling_forcing_harmonics`), and the fastest
+/// 6.1 (given there at 800 rpm): the cap takes each pair's ripple at the strongest harmonic of
+/// its mesh forcing (3, 3, 2, 3, 3, 3, 2; `PairGeometry::rolling_forcing_harmonics`), and the fastest
 /// is the 6th pair's 3 f_roll (3 · 259.83 Hz at 800 rpm; 789 Hz at 810 rpm, the film peak of
 /// converged runs, README "Above idle"); the constant the speed-scaled cap is calibrated on is
 /// the same at 900 rpm.

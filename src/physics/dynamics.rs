@@ -113,9 +113,12 @@ pub struct PairModel {
     pub s0: f64,
     /// Whether this pair takes part (SDOF: only one does).
     pub active: bool,
-    /// The harmonic n of f_roll = f_mesh / ε_α at which the pair's film ripples: the strongest
-    /// of [`PairGeometry::rolling_forcing_harmonics`] (n ≤ [`RIPPLE_HARMONICS`]), found once
-    /// here. The reference transaxle's are 3, 3, 2, 3, 3, 3, 2 (thesis order).
+    /// The harmonic n of f_roll = f_mesh / ε_α that the speed-scaled substep cap resolves for
+    /// this pair: the strongest of [`PairGeometry::rolling_forcing_harmonics`]
+    /// (n ≤ [`RIPPLE_HARMONICS`]), found once here. The reference transaxle's are 3, 3, 2, 3,
+    /// 3, 3, 2 (thesis order). The film does not always peak there: the forcing names the
+    /// candidates and the film's response, which changes with speed, picks among them (the
+    /// 4th–6th pairs of the reference do peak at their n; README "Above idle").
     pub ripple_harmonic: f64,
 }
 

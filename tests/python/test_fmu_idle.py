@@ -246,7 +246,8 @@ def test_films_ripple_at_harmonics_of_the_rolling_frequency(fmu_path, cli_path):
     eq. 3.6 restarts the contact pattern every pinion mesh angle φ_mp = ε_α · 2π / z_p, not
     every base pitch (`PairGeometry::contacts`). This ripple (3 f_roll ≈ 733, 779 and 789 Hz
     at 810 rpm) is what the substep cap has to resolve (README, *Solver*, "Above idle"), and
-    the harmonic is the one at which the pair's mesh forcing is strongest.
+    for these pairs of the reference transaxle the harmonic is the one at which the pair's
+    mesh forcing is strongest (not so on every gearbox: README "Which harmonic, and why").
 
     f_roll comes from the geometry alone (`idle-rattle inspect --json`: z_p, ε_α); the peak
     from the simulated film (0.3 s after 0.2 s, 2e-5 s samples, `solver.max_step` 1e-5 s so
@@ -287,7 +288,7 @@ def test_films_ripple_at_harmonics_of_the_rolling_frequency(fmu_path, cli_path):
         assert abs(peak - k_mesh * f_mesh) > 5 * bin_width, (
             f"pair {i}: film peak {peak:.1f} Hz is also near {k_mesh} f_mesh = {k_mesh * f_mesh:.1f} Hz"
         )
-        # The harmonic is the one at which the mesh forcing Σ r_eq u is strongest, computed from
+        # Here the harmonic is the one at which the mesh forcing Σ r_eq u is strongest, computed from
         # the geometry alone (`forcing_harmonics` of inspect; README "Which harmonic, and why").
         strongest = 1 + int(np.argmax(geometry["forcing_harmonics"]))
         assert k_roll == strongest, (
