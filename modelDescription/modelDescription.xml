@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="IdleRattle" guid="{aa47ff05-ccb1-0db7-0c2d-e41cd51043e9}" description="Lubricated idle gear rattle of a seven-speed front-wheel-drive manual transaxle: 11-DOF tribo-dynamic model (seven loose wheels with hydrodynamic flank films and Petrov bore drag, lateral motion of both output shafts on tapered roller bearings), driven by the input-shaft motion and the oil temperature" version="0.1.0" generationTool="IdleRattle fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="IdleRattle" guid="{e4c2f746-04ef-c555-0aec-f0935e17c30f}" description="Lubricated idle gear rattle of a seven-speed front-wheel-drive manual transaxle: 11-DOF tribo-dynamic model (seven loose wheels with hydrodynamic flank films and Petrov bore drag, lateral motion of both output shafts on tapered roller bearings), driven by the input-shaft motion and the oil temperature" version="0.1.0" generationTool="IdleRattle fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="IdleRattle" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -758,7 +758,7 @@
       <Real unit="s" min="1e-8" max="0.01" start="5e-5"/>
     </ScalarVariable>
     <!-- index 170 -->
-    <ScalarVariable name="solver.speed_scaled_max_step" valueReference="169" description="Adaptive solver: lower the substep cap where the films&apos; fastest ripple (n f_roll, n the strongest harmonic of each pair&apos;s mesh forcing) is above 877 Hz, the reference transaxle&apos;s at 900 rpm, as 5e-5 s x (877 Hz / f)^2 (not below 1e-6 s), in equal substeps per communication step; at 1500 rpm this keeps the minimum films within 0.6 % where a fixed 5e-5 s is 2 % off (false: solver.max_step alone)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="solver.speed_scaled_max_step" valueReference="169" description="Adaptive solver: lower the substep cap where the films&apos; fastest ripple (n f_roll, n the strongest harmonic of each pair&apos;s mesh forcing) is above 877 Hz, the reference transaxle&apos;s at 900 rpm, to max(5e-5 s x (877 Hz / f)^2, 0.175 / (2 pi f)) (not below 1e-6 s), in equal substeps per communication step; at 1500 rpm this keeps the minimum films within 0.6 % where a fixed 5e-5 s is 2 % off (false: solver.max_step alone)" causality="parameter" variability="fixed" initial="exact">
       <Boolean start="true"/>
     </ScalarVariable>
   </ModelVariables>

@@ -162,25 +162,41 @@ pub const DEFAULT_MAX_STEP: f64 = 5e-5;
 pub const DEFAULT_MAX_STEP_RIPPLE_HZ: f64 = 876.92;
 
 /// Smallest cap [`speed_scaled_max_step`] sets \[s\]: the thesis's fixed step (section 3.7).
-/// The rule reaches it at about 6 400 rpm for the reference transaxle.
+/// For the reference transaxle the rule stays above it up to the largest accepted input speed
+/// ([`MAX_INPUT_SPEED`]: 1.5e-6 s there); a gearbox with a faster ripple can reach it.
 pub const SPEED_SCALED_MAX_STEP_FLOOR: f64 = 1e-6;
+
+/// The phase ω h \[rad\] of the fastest film ripple per substep that [`speed_scaled_max_step`]
+/// always allows (36 substeps per ripple period): at ripples above about 1 380 Hz (1 420 rpm
+/// on the reference transaxle) this, not the speed² branch, sets the cap. Measured (session
+/// 13, README "Above idle"): on the reference transaxle at 2000–3000 rpm with 39.4 and 60 °C
+/// oil the largest caps that kept every pair within 1 % of a converged run were at ω h =
+/// 0.175–0.26 (2000 rpm, 39.4 °C: 0.204 gave 0.99 %, 0.175 gave 0.72 %); the speed² branch
+/// alone would take 1.4–2.2 times as many substeps there.
+pub const SPEED_SCALED_RIPPLE_PHASE_PER_STEP: f64 = 0.175;
 
 /// Production mode's substep cap over one communication interval of length `interval` with
 /// the fastest film ripple at `ripple_hz` ([`Dynamics::film_ripple_frequency_hz`] at the
 /// interval's input speed): `max_step`, or, where the ripple is faster than
-/// [`DEFAULT_MAX_STEP_RIPPLE_HZ`], at most
+/// [`DEFAULT_MAX_STEP_RIPPLE_HZ`] (f_ref), at most
 ///
-///   h = [`DEFAULT_MAX_STEP`] · (f_ref / f_ripple)²  (not below [`SPEED_SCALED_MAX_STEP_FLOOR`]),
+///   h = max([`DEFAULT_MAX_STEP`] · (f_ref / f)², φ / (2π f))  (φ =
+///   [`SPEED_SCALED_RIPPLE_PHASE_PER_STEP`]; not below [`SPEED_SCALED_MAX_STEP_FLOOR`]),
 ///
 /// shortened to the next whole fraction interval / n so that the substeps stay equal (and
 /// production mode's iteration matrix, kept for one step size, stays valid).
 ///
-/// The exponent 2 is empirical, from runs of the reference transaxle (README "Above idle"):
-/// keeping ω h constant, the trapezoidal rule's period error, was not enough at 1500 rpm
-/// (2.7e-5 s: minimum films 1.13 % off). Measured against converged runs (session 12, README
-/// "Above idle"): with it the minimum films are within 0.6 % at 39.4 °C from 900 to 2000 rpm
-/// and at 1500 and 2000 rpm with 60 °C oil, where the fixed 5e-5 s cap was up to 3.7 % off;
-/// at 1200 rpm / 60 °C 1.58 % (smaller caps do not converge monotonically there), and in hot,
+/// Both branches are empirical, from runs of the reference transaxle (README "Above idle").
+/// - The speed² branch (session 12): keeping ω h at its idle value (0.28 rad at 900 rpm) was
+///   not enough at 1500 rpm (2.7e-5 s: minimum films 1.13 % off).
+/// - Above about 1 400 rpm the phase branch takes over (session 13). Holding ω h at 0.175 rad
+///   was enough from 1500 to 3000 rpm, where the speed² branch took up to 2.2 times as many
+///   substeps as needed.
+///
+/// Measured against converged runs on the reference transaxle and on two others (faces 35 %
+/// wider and 30 % narrower), from 810 to 3000 rpm at 39.4 and 60 °C: the RMS accelerations
+/// and minimum films within 1 %, where the fixed 5e-5 s cap was up to 3.7 % off, except at
+/// 1200 rpm / 60 °C (up to 1.8 %; smaller caps do not converge monotonically there). In hot,
 /// chaotic runs no cap converges.
 #[allow(
     clippy::neg_cmp_op_on_partial_ord,
@@ -190,8 +206,9 @@ pub fn speed_scaled_max_step(max_step: f64, ripple_hz: f64, interval: f64) -> f6
     if !(ripple_hz > DEFAULT_MAX_STEP_RIPPLE_HZ) {
         return max_step;
     }
-    let h = (DEFAULT_MAX_STEP * (DEFAULT_MAX_STEP_RIPPLE_HZ / ripple_hz).powi(2))
-        .max(SPEED_SCALED_MAX_STEP_FLOOR);
+    let speed_squared = DEFAULT_MAX_STEP * (DEFAULT_MAX_STEP_RIPPLE_HZ / ripple_hz).powi(2);
+    let phase = SPEED_SCALED_RIPPLE_PHASE_PER_STEP / (std::f64::consts::TAU * ripple_hz);
+    let h = speed_squared.max(phase).max(SPEED_SCALED_MAX_STEP_FLOOR);
     if h >= max_step {
         return max_step;
     }

@@ -362,7 +362,8 @@ fn ripple_harmonics(config: &Config) -> Vec<f64> {
 /// reference's), each at the case where a fixed 5e-5 s cap was measured furthest off (session
 /// 13, worst pair: wide at 1500 rpm / 39.4 °C, RMS 2.25 %; narrow at 1500 rpm / 60 °C, minimum
 /// film 1.70 %). With the default, speed-scaled cap both are within 1 % of their converged
-/// runs (measured 0.20 / 0.11 % and 0.10 / 0.60 %); with the fixed cap more than 1 % off.
+/// runs (measured 0.33 / 0.08 % at 1e-4 s / 7 and 0.10 / 0.60 % at 1e-4 s / 6); with the fixed
+/// cap more than 1 % off.
 #[test]
 fn the_speed_scaled_cap_carries_to_two_other_gearboxes() {
     let wide = reference_with_face_widths_scaled(1.35);
@@ -420,27 +421,43 @@ fn film_ripple_frequency_of_the_reference_matches_table_6_1() {
     assert!((third / (2.0 * 302.09) - 1.0).abs() < 2e-4, "{third} Hz");
 }
 
-/// [`speed_scaled_max_step`] by hand: h = 5e-5 s · (f_ref / f)², then the next whole fraction of
-/// the interval, never above the given cap, never below 1e-6 s.
+/// [`speed_scaled_max_step`] by hand: h = max(5e-5 s · (f_ref / f)², 0.175 / (2π f)), then the
+/// next whole fraction of the interval, never above the given cap, never below 1e-6 s.
 #[test]
 fn speed_scaled_max_step_by_hand() {
     let f_ref = DEFAULT_MAX_STEP_RIPPLE_HZ;
+    let tau = std::f64::consts::TAU;
     // At or below the reference ripple (the idle case): the cap as given, bit for bit.
     for f in [0.0, 500.0, f_ref, f64::NAN] {
         assert_eq!(speed_scaled_max_step(5e-5, f, 1e-4), 5e-5);
     }
-    // 1500 rpm on the reference: f = f_ref · 1500 / 900, h = 5e-5 · 0.36 = 1.8e-5 s, and six
-    // substeps of 1e-4 s / 6 fill a 1e-4 s interval (56 of 1e-3 s / 56 a 1e-3 s one).
-    let f = f_ref * 1500.0 / 900.0;
-    assert!((speed_scaled_max_step(5e-5, f, 1e-4) * 6.0 / 1e-4 - 1.0).abs() < 1e-14);
-    assert!((speed_scaled_max_step(5e-5, f, 1e-3) * 56.0 / 1e-3 - 1.0).abs() < 1e-14);
-    // h = 2.5e-5 s exactly divides 1e-4 s: four substeps, not five.
+    // The speed² branch: f = f_ref · √2 (1273 rpm on the reference) gives 5e-5 / 2 = 2.5e-5 s
+    // (the phase branch, 0.175 / (2π f) = 2.25e-5 s, is smaller), which divides 1e-4 s
+    // exactly: four substeps, not five.
     let h = speed_scaled_max_step(5e-5, f_ref * 2f64.sqrt(), 1e-4);
     assert!((h / 2.5e-5 - 1.0).abs() < 1e-12, "{h}");
-    // A smaller cap of the user's stays (h = 1.8e-5 s is above it).
+    // The branches meet at f = 2π · 5e-5 s · f_ref² / 0.175 = 1380.5 Hz (1417 rpm).
+    let f_cross = tau * DEFAULT_MAX_STEP * f_ref * f_ref / SPEED_SCALED_RIPPLE_PHASE_PER_STEP;
+    assert!((f_cross / 1380.5 - 1.0).abs() < 1e-4, "{f_cross}");
+    let below = speed_scaled_max_step(5e-5, f_cross * (1.0 - 1e-9), 1.0);
+    let above = speed_scaled_max_step(5e-5, f_cross * (1.0 + 1e-9), 1.0);
+    assert!((below / above - 1.0).abs() < 1e-8, "{below} {above}");
+    // 1500 rpm on the reference: f = f_ref · 1500 / 900, the phase branch 0.175 / (2π f) =
+    // 1.906e-5 s (the speed² one 1.8e-5 s); six substeps of 1e-4 s / 6 fill a 1e-4 s interval
+    // (53 of 1e-3 s / 53 a 1e-3 s one).
+    let f = f_ref * 1500.0 / 900.0;
+    let phase_h = SPEED_SCALED_RIPPLE_PHASE_PER_STEP / (tau * f);
+    assert!((phase_h / 1.906e-5 - 1.0).abs() < 1e-3, "{phase_h}");
+    assert!((speed_scaled_max_step(5e-5, f, 1e-4) * 6.0 / 1e-4 - 1.0).abs() < 1e-14);
+    assert!((speed_scaled_max_step(5e-5, f, 1e-3) * 53.0 / 1e-3 - 1.0).abs() < 1e-14);
+    // 3000 rpm: 0.175 / (2π f) = 9.53e-6 s (the speed² branch alone: 4.5e-6 s), eleven
+    // substeps per 1e-4 s.
+    let fast = f_ref * 3000.0 / 900.0;
+    assert!((speed_scaled_max_step(5e-5, fast, 1e-4) * 11.0 / 1e-4 - 1.0).abs() < 1e-14);
+    // A smaller cap of the user's stays (h = 1.906e-5 s is above it).
     assert_eq!(speed_scaled_max_step(1e-5, f, 1e-4), 1e-5);
     // An interval shorter than h: h itself (the solver lands on the interval's end).
-    assert!((speed_scaled_max_step(5e-5, f, 1e-5) / 1.8e-5 - 1.0).abs() < 1e-12);
+    assert!((speed_scaled_max_step(5e-5, f, 1e-5) / phase_h - 1.0).abs() < 1e-12);
     // The floor: 1e-6 s however fast the ripple.
     assert_eq!(speed_scaled_max_step(5e-5, 1e6, 1e-4), 1e-4 / 100.0);
     assert_eq!(

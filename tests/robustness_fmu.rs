@@ -271,9 +271,12 @@ fn rig_case_regime_flag_and_event_follow_the_1um_rule() {
 // Numerical dead ends
 // ---------------------------------------------------------------------------------------
 
-/// An excitation far beyond idle (the 2nd engine order at 30 000 rad/s², 70 times the idle
-/// amplitude: the input shaft's speed swings by ±177 rad/s around 85 rad/s, so it reverses)
-/// with consistent inputs and 0.1 ms steps: the wheels crash through their films. fmi2Discard
+/// An excitation far beyond idle (the 2nd engine order at 60 000 rad/s², 140 times the idle
+/// amplitude: the input shaft's speed swings by ±354 rad/s around 85 rad/s, so it reverses)
+/// with consistent inputs and 0.1 ms steps: the wheels crash through their films at the first
+/// reversals, 0.02–0.03 s in (library and FMU, with the speed-scaled cap and without). At half
+/// that amplitude the crash time is chaotic: 0.026 s in the library, 0.28 s through the FMU,
+/// whose time accumulates t + h with other round-off. fmi2Discard
 /// with the failure time strictly inside the step in fmi2LastSuccessfulTime, Terminated true,
 /// a logStatusDiscard line naming the mesh and the cause; no further doStep; a saved state
 /// restores the instance (the outputs are those of the saved point again).
@@ -283,7 +286,7 @@ fn discard_inside_a_step_names_mesh_and_cause() {
         mean_speed: IDLE_SPEED,
         orders: vec![EngineOrder {
             order: 2.0,
-            amplitude: 30_000.0,
+            amplitude: 60_000.0,
             phase: 0.0,
         }],
         oil_temperature: 39.4,
@@ -310,7 +313,7 @@ fn discard_inside_a_step_names_mesh_and_cause() {
             other => panic!("status {other} at t = {t}: {:?}", f.messages()),
         }
     }
-    let t = failed.expect("no Discard within 0.1 s at 70 times the idle excitation");
+    let t = failed.expect("no Discard within 0.1 s at 140 times the idle excitation");
     let last = f.last_successful_time();
     assert!(
         t <= last && last < t + h,

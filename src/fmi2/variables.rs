@@ -821,10 +821,10 @@ pub const TEMPLATES: &[Variable] =
             ParameterField::SpeedScaledMaxStep, Start::Boolean(true),
             "Adaptive solver: lower the substep cap where the films' fastest ripple (n f_roll, \
              n the strongest harmonic of each pair's mesh forcing) is above 877 Hz, the \
-             reference transaxle's at 900 rpm, as 5e-5 s x (877 Hz / f)^2 (not below 1e-6 s), \
-             in equal substeps per communication step; at 1500 rpm this keeps the minimum \
-             films within 0.6 % where a fixed 5e-5 s is 2 % off (false: solver.max_step \
-             alone)"),
+             reference transaxle's at 900 rpm, to max(5e-5 s x (877 Hz / f)^2, 0.175 / (2 pi \
+             f)) (not below 1e-6 s), in equal substeps per communication step; at 1500 rpm \
+             this keeps the minimum films within 0.6 % where a fixed 5e-5 s is 2 % off \
+             (false: solver.max_step alone)"),
     ]
     };
 

@@ -197,8 +197,8 @@ def test_max_step_parameter_reaches_the_solver(fmu_path, model_description, idle
 
 def test_speed_scaled_max_step_parameter_reaches_the_solver(fmu_path, model_description):
     """`solver.speed_scaled_max_step` (default true) lowers the cap above idle: at 1500 rpm
-    every 1e-4 s interval after the first takes at least six substeps (the cap 1.8e-5 s of
-    5e-5 s × (900 / 1500)², shortened to 1e-4 s / 6), and with the switch off fewer than four on
+    every 1e-4 s interval after the first takes at least six substeps (the cap 1.91e-5 s of
+    0.175 rad / (2π · 3 f_roll of the 6th pair), shortened to 1e-4 s / 6), and with the switch off fewer than four on
     average (the fixed 5e-5 s: two, more where a rejected trial shortens one)."""
     md_start = {v.name: v.start for v in model_description.modelVariables}
     assert md_start["solver.speed_scaled_max_step"] in ("true", True)
