@@ -254,32 +254,6 @@ fn rms_and_min_at(
     (sq.map(|s| (s / (n - ns) as f64).sqrt()), minh)
 }
 
-/// The worst deviations over the seven pairs, (RMS wheel acceleration, minimum drive film),
-/// of `base`'s gearbox at `rpm` / `oil` with the default speed-scaled cap and with the fixed
-/// 5e-5 s cap, from a converged run (`max_step` 2e-6 s, tolerance 1e-11 m, the plain rule),
-/// over a 1 s window after 0.3 s at 1e-4 s communication steps.
-fn scaled_and_fixed_cap_deviations(base: &Config, rpm: f64, oil: f64) -> ((f64, f64), (f64, f64)) {
-    let x = IdleExcitation::new(rpm, oil);
-    let mut reference = base.clone();
-    reference.solver.tolerance = 1e-11;
-    reference.solver.max_step = 2e-6;
-    reference.solver.jump_correction = false;
-    let converged = rms_and_min_at(reference, &x, 0.3, 1.0, 1e-4);
-    let worst = |cfg: Config| {
-        let (rms, min) = rms_and_min_at(cfg, &x, 0.3, 1.0, 1e-4);
-        let mut worst = (0.0_f64, 0.0_f64);
-        for i in 0..PAIRS {
-            worst.0 = worst.0.max((rms[i] / converged.0[i] - 1.0).abs());
-            worst.1 = worst.1.max((min[i] / converged.1[i] - 1.0).abs());
-        }
-        worst
-    };
-    let default = worst(base.clone());
-    let mut fixed = base.clone();
-    fixed.solver.speed_scaled_max_step = false;
-    (default, worst(fixed))
-}
-
 /// The reference transaxle with every face width scaled by `factor` (rounded to 1 mm, as the
 /// data set's own widths are): the overlap ratio ε_β = b sin β / (π m_n) scales with it, so
 /// the total contact ratio ε = ε_α + ε_β, and with it the harmonics of f_roll at which the
@@ -323,10 +297,31 @@ fn above_idle_the_speed_scaled_cap_keeps_the_films_within_one_percent() {
     );
 }
 
-/// Asserts that `config`'s default settings at `rpm` / `oil` are within 1 % of the converged
-/// run ([`scaled_and_fixed_cap_deviations`]) and returns the fixed cap's deviations.
-fn default_cap_within_one_percent(name: &str, config: &Config, rpm: f64, oil: f64) -> (f64, f64) {
-    let (default, fixed) = scaled_and_fixed_cap_deviations(config, rpm, oil);
+/// The worst deviations over the seven pairs, (RMS wheel acceleration, minimum drive film),
+/// of `base`'s gearbox at `rpm` / `oil` from a converged run (`max_step` 2e-6 s, tolerance
+/// 1e-11 m, the plain rule), over a 1 s window after 0.3 s at 1e-4 s communication steps:
+/// asserts that the default settings (the speed-scaled cap) are within 1 % and returns the
+/// fixed 5e-5 s cap's.
+fn default_cap_within_one_percent(name: &str, base: &Config, rpm: f64, oil: f64) -> (f64, f64) {
+    let x = IdleExcitation::new(rpm, oil);
+    let mut reference = base.clone();
+    reference.solver.tolerance = 1e-11;
+    reference.solver.max_step = 2e-6;
+    reference.solver.jump_correction = false;
+    let converged = rms_and_min_at(reference, &x, 0.3, 1.0, 1e-4);
+    let worst = |cfg: Config| {
+        let (rms, min) = rms_and_min_at(cfg, &x, 0.3, 1.0, 1e-4);
+        let mut worst = (0.0_f64, 0.0_f64);
+        for i in 0..PAIRS {
+            worst.0 = worst.0.max((rms[i] / converged.0[i] - 1.0).abs());
+            worst.1 = worst.1.max((min[i] / converged.1[i] - 1.0).abs());
+        }
+        worst
+    };
+    let default = worst(base.clone());
+    let mut fixed = base.clone();
+    fixed.solver.speed_scaled_max_step = false;
+    let fixed = worst(fixed);
     println!(
         "{name}, {rpm} rpm / {oil} C, worst deviations from the converged run: speed-scaled \
          cap RMS {:.2} %, min film {:.2} %; fixed 5e-5 s cap RMS {:.2} %, min film {:.2} %",
@@ -399,8 +394,10 @@ fn film_ripple_frequency_of_the_reference_matches_table_6_1() {
     let rpm = |n: f64| n * std::f64::consts::PI / 30.0;
     let sim = Simulation::new(Config::reference().unwrap()).unwrap();
     let d = sim.dynamics();
-    let harmonics: Vec<f64> = d.pairs.iter().map(|p| p.ripple_harmonic).collect();
-    assert_eq!(harmonics, [3.0, 3.0, 2.0, 3.0, 3.0, 3.0, 2.0]);
+    assert_eq!(
+        ripple_harmonics(&Config::reference().unwrap()),
+        [3.0, 3.0, 2.0, 3.0, 3.0, 3.0, 2.0]
+    );
     let at_800 = d.film_ripple_frequency_hz(rpm(800.0));
     assert!((at_800 / (3.0 * 259.83) - 1.0).abs() < 2e-4, "{at_800} Hz");
     // Proportional to |ω_in|.
