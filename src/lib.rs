@@ -9,9 +9,11 @@
 //! - [`solver`]: Newmark substepping (3.7) in thesis and production modes;
 //! - [`eigen`]: the linearised 12-DOF eigen-analysis (4.5);
 //! - [`metrics`]: rattle ratio, squeeze-to-roll ratio, impacts;
+//! - [`convergence`]: one case of a study checked against a converged run of it;
 //! - [`simulation`]: the plain API that the FMI layer and the CLI use;
 //! - [`fmi2`]: the FMI 2.0 co-simulation layer (ABI, state machine, logging, variables).
 
+pub mod convergence;
 pub mod eigen;
 pub mod error;
 pub mod excitation;

@@ -56,9 +56,12 @@ fn inspect_json_has_table_6_1() {
             .iter()
             .map(|x| x.as_f64().unwrap())
             .collect();
-        assert_eq!(a.len(), 6);
-        let strongest = (0..6).fold(0, |b, n| if a[n] > a[b] { n } else { b }) + 1;
+        // All the harmonics the model chooses among, so that the strongest printed is the
+        // one the model takes (`ripple_harmonic`).
+        assert_eq!(a.len(), idle_rattle::physics::dynamics::RIPPLE_HARMONICS);
+        let strongest = (0..a.len()).fold(0, |b, n| if a[n] > a[b] { n } else { b }) + 1;
         assert_eq!(strongest, [3, 3, 2, 3, 3, 3, 2][i], "{}: {a:?}", names[i]);
+        assert_eq!(p["ripple_harmonic"].as_f64(), Some(strongest as f64));
     }
     assert_eq!(v["default_max_step_s"].as_f64(), Some(5e-5));
     // At 1500 rpm: 5e-5 s × (900 / 1500)² = 1.8e-5 s, six substeps per 1e-4 s.
@@ -133,4 +136,155 @@ fn modes_json() {
     for m in modes {
         assert_eq!(m["shape"].as_array().unwrap().len(), 12);
     }
+}
+
+/// `converge --json` at `args`: (exit code, parsed report).
+fn converge_json(args: &[&str]) -> (i32, serde_json::Value) {
+    let out = bin()
+        .arg("converge")
+        .args(args)
+        .arg("--json")
+        .output()
+        .unwrap();
+    let code = out.status.code().unwrap();
+    assert!(
+        code == 0 || code == 2,
+        "exit {code}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    (code, serde_json::from_slice(&out.stdout).unwrap())
+}
+
+/// `converge` on the idle case passes, and on 1200 rpm / 60 °C, the case the README names as
+/// the one the default settings miss (the 1st pair's minimum film 1.58 % off, measured in
+/// session 12 by a separate program against a converged run), it fails with exit status 2
+/// and names that pair. The substep counts are bounded by the caps: 1.3 s at most 5e-5 s
+/// and 2e-6 s per substep.
+#[test]
+fn converge_passes_idle_and_finds_the_documented_miss() {
+    let (code, v) = converge_json(&[]);
+    assert_eq!(code, 0, "{v}");
+    assert_eq!(v["within_limit"], true);
+    assert_eq!(v["window_intervals"], 10_000);
+    let worst = &v["worst"];
+    assert!(
+        worst["rms_wheel_acceleration"].as_f64().unwrap() < 0.01,
+        "{v}"
+    );
+    assert!(worst["min_drive_film"].as_f64().unwrap() < 0.01, "{v}");
+    assert!(v["run"]["substeps"].as_u64().unwrap() >= 26_000, "{v}");
+    assert!(
+        v["converged"]["substeps"].as_u64().unwrap() >= 650_000,
+        "{v}"
+    );
+    for key in ["rms_wheel_acceleration", "min_drive_film"] {
+        assert_eq!(v["deviation"][key].as_array().unwrap().len(), 7);
+    }
+
+    let (code, v) = converge_json(&["--speed-rpm", "1200", "--oil-temp", "60"]);
+    assert_eq!(code, 2, "{v}");
+    assert_eq!(v["within_limit"], false);
+    let film = v["worst"]["min_drive_film"].as_f64().unwrap();
+    assert!(film > 0.01 && film < 0.03, "{v}");
+    assert_eq!(v["worst"]["min_film_pair"], "1st");
+    // With a 2 % limit the same case passes.
+    let (code, _) = converge_json(&["--speed-rpm", "1200", "--oil-temp", "60", "--limit", "2"]);
+    assert_eq!(code, 0);
+}
+
+/// The converged run is the documented settings and nothing else: a run given them by
+/// `--set` deviates by exactly nothing. An input CSV is a case of its own; options that
+/// describe the built-in excitation are refused beside it.
+#[test]
+fn converge_reference_settings_and_input_files() {
+    let (code, v) = converge_json(&[
+        "--window",
+        "0.05",
+        "--settle",
+        "0.05",
+        "--set",
+        "solver.tolerance=1e-11",
+        "--set",
+        "solver.max_step=2e-6",
+        "--set",
+        "solver.jump_correction=false",
+    ]);
+    assert_eq!(code, 0, "{v}");
+    assert_eq!(v["window_intervals"], 500);
+    assert_eq!(v["worst"]["rms_wheel_acceleration"], 0.0, "{v}");
+    assert_eq!(v["worst"]["min_drive_film"], 0.0, "{v}");
+    assert_eq!(v["run"]["substeps"], v["converged"]["substeps"]);
+
+    let dir = std::env::temp_dir().join(format!("idle-rattle-converge-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let csv = dir.join("in.csv");
+    let x = idle_rattle::excitation::IdleExcitation::thesis_case_1();
+    let mut text = String::from(
+        "time,input_shaft.angle,input_shaft.speed,input_shaft.acceleration,oil_temperature\n",
+    );
+    for k in 0..=400 {
+        let t = k as f64 * 2.5e-4;
+        let u = x.at(t);
+        text.push_str(&format!(
+            "{t},{},{},{},{}\n",
+            u.angle, u.speed, u.acceleration, u.oil_temperature
+        ));
+    }
+    std::fs::write(&csv, text).unwrap();
+    let path = csv.to_str().unwrap();
+    let (code, v) = converge_json(&["--input", path, "--settle", "0.05"]);
+    assert_eq!(code, 0, "{v}");
+    // 0.1 s of 2.5e-4 s intervals, the window from 0.05 s: 200 intervals.
+    assert_eq!(v["window_intervals"], 200);
+    assert!(
+        v["converged"]["substeps"].as_u64().unwrap() >= 50_000,
+        "{v}"
+    );
+
+    let out = bin()
+        .args(["converge", "--input", path, "--speed-rpm", "900"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("--speed-rpm") && err.contains("--input"),
+        "{err}"
+    );
+    let out = bin()
+        .args(["converge", "--settle", "2", "--window", "-1"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("--window") && err.contains("> 0"), "{err}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// Cold oil above idle (README "Cold oil"): at 1000 rpm with 0 °C oil the default settings put
+/// the 5th wheel's RMS acceleration several per cent off (3.9 % measured in session 14 against
+/// a 1e-6 s run): its film mode (2.3 kHz, `inspect`'s `f_w`) sits near the 6th harmonic of its
+/// rolling frequency, where the error concentrates, and the speed-scaled cap follows the 3rd.
+/// The README's remedy, `solver.max_step` 5e-6 s, brings every pair within 1 %, and
+/// `converge` tells the two apart.
+#[test]
+fn converge_flags_cold_oil_and_the_remedy_passes() {
+    let (code, v) = converge_json(&["--speed-rpm", "1000", "--oil-temp", "0"]);
+    assert_eq!(code, 2, "{v}");
+    assert_eq!(v["worst"]["rms_pair"], "5th", "{v}");
+    assert!(
+        v["worst"]["rms_wheel_acceleration"].as_f64().unwrap() > 0.02,
+        "{v}"
+    );
+    let (code, v) = converge_json(&[
+        "--speed-rpm",
+        "1000",
+        "--oil-temp",
+        "0",
+        "--set",
+        "solver.max_step=5e-6",
+    ]);
+    assert_eq!(code, 0, "{v}");
+    // 1.3 s at most 5e-6 s per substep.
+    assert!(v["run"]["substeps"].as_u64().unwrap() >= 260_000, "{v}");
 }

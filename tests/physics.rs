@@ -226,7 +226,8 @@ fn rms_and_min(cfg: Config, settle: f64, window: f64, dt: f64) -> ([f64; PAIRS],
     rms_and_min_at(cfg, &IdleExcitation::thesis_case_1(), settle, window, dt)
 }
 
-/// [`rms_and_min`] at excitation `x`.
+/// [`rms_and_min`] at excitation `x`: `idle_rattle::convergence::summarise` over `settle`
+/// plus `window` seconds of `dt` intervals, inputs sampled at the start of each.
 fn rms_and_min_at(
     cfg: Config,
     x: &IdleExcitation,
@@ -234,24 +235,13 @@ fn rms_and_min_at(
     window: f64,
     dt: f64,
 ) -> ([f64; PAIRS], [f64; PAIRS]) {
-    let mut sim = Simulation::new(cfg).unwrap();
-    sim.initialize(0.0, &x.at(0.0)).unwrap();
     let n = ((settle + window) / dt).round() as usize;
-    let ns = (settle / dt).round() as usize;
-    let mut sq = [0.0; PAIRS];
-    let mut minh = [f64::INFINITY; PAIRS];
-    for k in 0..n {
-        sim.advance((k + 1) as f64 * dt, &x.at(k as f64 * dt))
-            .unwrap();
-        if k >= ns {
-            let o = sim.outputs();
-            for i in 0..PAIRS {
-                sq[i] += o.wheel_acceleration[i].powi(2);
-                minh[i] = minh[i].min(o.min_drive_film[i]);
-            }
-        }
-    }
-    (sq.map(|s| (s / (n - ns) as f64).sqrt()), minh)
+    let rows: Vec<_> = (0..=n)
+        .map(|k| (k as f64 * dt, x.at(k as f64 * dt)))
+        .collect();
+    let s = idle_rattle::convergence::summarise(cfg, &rows, settle).unwrap();
+    assert_eq!(s.window_intervals, n - (settle / dt).round() as usize);
+    (s.rms_wheel_acceleration, s.min_drive_film)
 }
 
 /// The reference transaxle with every face width scaled by `factor` (rounded to 1 mm, as the
@@ -304,10 +294,8 @@ fn above_idle_the_speed_scaled_cap_keeps_the_films_within_one_percent() {
 /// fixed 5e-5 s cap's.
 fn default_cap_within_one_percent(name: &str, base: &Config, rpm: f64, oil: f64) -> (f64, f64) {
     let x = IdleExcitation::new(rpm, oil);
-    let mut reference = base.clone();
-    reference.solver.tolerance = 1e-11;
-    reference.solver.max_step = 2e-6;
-    reference.solver.jump_correction = false;
+    // Tolerance 1e-11 m, `max_step` 2e-6 s, no jump correction.
+    let reference = idle_rattle::convergence::converged_settings(base);
     let converged = rms_and_min_at(reference, &x, 0.3, 1.0, 1e-4);
     let worst = |cfg: Config| {
         let (rms, min) = rms_and_min_at(cfg, &x, 0.3, 1.0, 1e-4);

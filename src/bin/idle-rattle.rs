@@ -4,11 +4,20 @@
 //! idle-rattle inspect FILE [--speed-rpm N] [--oil-temp C] [--json]
 //! idle-rattle modes FILE [--speed-rpm N] [--oil-temp C] [--json]
 //! idle-rattle run --input IN.csv --output OUT.csv [--set NAME=VALUE ...]
+//! idle-rattle converge [--input IN.csv | --speed-rpm N --oil-temp C --step DT --window W]
+//!                      [--settle S] [--set NAME=VALUE ...] [--reference-max-step S]
+//!                      [--reference-tolerance M] [--limit PCT] [--json]
 //! ```
 //! `FILE` may be `reference` for the shipped reference transaxle.
 
+use idle_rattle::convergence::{
+    converged_settings, summarise, CaseSummary, Deviations, CONVERGED_MAX_STEP, CONVERGED_TOLERANCE,
+};
 use idle_rattle::eigen::{analyse, Modes, COORDINATES};
-use idle_rattle::simulation::{Config, Inputs, Simulation};
+use idle_rattle::excitation::IdleExcitation;
+use idle_rattle::fmi2::model::Parameters;
+use idle_rattle::physics::dynamics::{RIPPLE_HARMONICS, RIPPLE_SAMPLES};
+use idle_rattle::simulation::{Config, Inputs, Simulation, SolverMethod};
 use idle_rattle::transmission::{TransmissionDef, PAIR_NAMES};
 use serde_json::json;
 use std::process::ExitCode;
@@ -24,6 +33,16 @@ const USAGE: &str = "usage:
       input_shaft.angle, input_shaft.speed, input_shaft.acceleration, oil_temperature
       [, input_shaft.jerk]; row k's inputs apply from t_k to t_(k+1); OUT.csv gets
       time and every FMU output, one row per communication point
+  idle-rattle converge [--input IN.csv | --speed-rpm N --oil-temp C --step DT --window W]
+                       [--settle S] [--set NAME=VALUE ...] [--reference-max-step S]
+                       [--reference-tolerance M] [--limit PCT] [--json]
+      run one case with the settings under test (--set, as for run) and again with
+      converged ones (tolerance 1e-11 m, max_step 2e-6 s, no jump correction), and print
+      per pair the deviation of the RMS wheel acceleration (at the communication points
+      after --settle, default 0.3 s) and of the minimum drive film (over every substep of
+      that window). The case is IN.csv's inputs, or the built-in idle excitation (default
+      engine orders) at N rpm (810) and C °C (39.4), DT s steps (1e-4), a W s window (1.0).
+      Exit status 0 if every deviation is within PCT % (1), 2 if not, 1 on an error
 FILE may be `reference` for the shipped reference transaxle.";
 
 fn main() -> ExitCode {
@@ -32,6 +51,11 @@ fn main() -> ExitCode {
         Some("inspect") => inspect(&args[1..], false),
         Some("modes") => inspect(&args[1..], true),
         Some("run") => run(&args[1..]),
+        Some("converge") => match converge(&args[1..]) {
+            Ok(true) => Ok(()),
+            Ok(false) => return ExitCode::from(2),
+            Err(e) => Err(e),
+        },
         Some("-h") | Some("--help") | None => {
             println!("{USAGE}");
             Ok(())
@@ -184,7 +208,9 @@ fn inspect(args: &[String], modes_only: bool) -> Result<(), String> {
             "overlap_ratio": g.overlap_ratio,
             "mesh_frequency_hz": g.mesh_frequency_hz(pinion_speed),
             "rolling_frequency_hz": g.rolling_frequency_hz(pinion_speed),
-            "forcing_harmonics": g.rolling_forcing_harmonics::<6>(2048),
+            // The harmonics the model chooses the ripple among (`PairModel::ripple_harmonic`),
+            // on a finer grid than the model's (which needs only the strongest of them).
+            "forcing_harmonics": g.rolling_forcing_harmonics::<RIPPLE_HARMONICS>(4 * RIPPLE_SAMPLES),
             "ripple_harmonic": p.ripple_harmonic,
             "backlash_um": p.backlash * 1e6,
             "wheel_speed_rpm": pinion_speed * g.ratio() * 30.0 / std::f64::consts::PI,
@@ -286,32 +312,33 @@ fn inspect(args: &[String], modes_only: bool) -> Result<(), String> {
     Ok(())
 }
 
-/// `run`: the library driven exactly as the FMU drives it (same parameter mapping, same
-/// `Simulation` calls), for comparisons with any importer.
-fn run(args: &[String]) -> Result<(), String> {
-    use idle_rattle::fmi2::model::{load_transmission, Parameters};
-    use idle_rattle::fmi2::variables::{by_name, Causality, Slot, VarType, VARIABLES};
-    let (mut input, mut output) = (None, None);
-    let mut params = Parameters::default();
-    let mut it = args.iter();
-    while let Some(a) = it.next() {
-        match a.as_str() {
-            "--input" => input = it.next().cloned(),
-            "--output" => output = it.next().cloned(),
-            "--set" => {
-                let kv = it.next().ok_or("--set needs NAME=VALUE")?;
-                let (k, v) = kv
-                    .split_once('=')
-                    .ok_or_else(|| format!("--set `{kv}`: expected NAME=VALUE"))?;
-                let var = by_name(k).ok_or_else(|| format!("--set: no variable named `{k}`"))?;
-                params.set_from_text(var, v)?;
-            }
-            other => return Err(format!("run: unknown argument `{other}`\n{USAGE}")),
-        }
-    }
-    let input = input.ok_or("run: --input IN.csv is required")?;
-    let output = output.ok_or("run: --output OUT.csv is required")?;
-    let text = std::fs::read_to_string(&input).map_err(|e| format!("{input}: {e}"))?;
+/// `--set NAME=VALUE`: set the FMU parameter NAME in `params`.
+fn set_parameter(params: &mut Parameters, kv: Option<&String>) -> Result<(), String> {
+    use idle_rattle::fmi2::variables::by_name;
+    let kv = kv.ok_or("--set needs NAME=VALUE")?;
+    let (k, v) = kv
+        .split_once('=')
+        .ok_or_else(|| format!("--set `{kv}`: expected NAME=VALUE"))?;
+    let var = by_name(k).ok_or_else(|| format!("--set: no variable named `{k}`"))?;
+    params.set_from_text(var, v)
+}
+
+/// The library configuration the FMU would build from `params` (`transmission_file` a path
+/// or a name the FMU resolves).
+fn config_from(params: &Parameters) -> Result<Config, String> {
+    use idle_rattle::fmi2::model::load_transmission;
+    let def = if std::path::Path::new(&params.transmission_file).is_file() {
+        TransmissionDef::load(std::path::Path::new(&params.transmission_file))
+            .map_err(|e| e.to_string())?
+    } else {
+        load_transmission(&params.transmission_file, None)?
+    };
+    params.config(def).map_err(|e| e.to_string())
+}
+
+/// The communication points of an input CSV (`run`'s format): (t_k, inputs from t_k).
+fn read_input_csv(input: &str) -> Result<Vec<(f64, Inputs)>, String> {
+    let text = std::fs::read_to_string(input).map_err(|e| format!("{input}: {e}"))?;
     let mut lines = text.lines().filter(|l| !l.trim().is_empty());
     let header: Vec<&str> = lines
         .next()
@@ -366,13 +393,28 @@ fn run(args: &[String]) -> Result<(), String> {
             "{input}: need at least two rows (communication points)"
         ));
     }
-    let def = if std::path::Path::new(&params.transmission_file).is_file() {
-        TransmissionDef::load(std::path::Path::new(&params.transmission_file))
-            .map_err(|e| e.to_string())?
-    } else {
-        load_transmission(&params.transmission_file, None)?
-    };
-    let config = params.config(def).map_err(|e| e.to_string())?;
+    Ok(rows)
+}
+
+/// `run`: the library driven exactly as the FMU drives it (same parameter mapping, same
+/// `Simulation` calls), for comparisons with any importer.
+fn run(args: &[String]) -> Result<(), String> {
+    use idle_rattle::fmi2::variables::{Causality, Slot, VarType, VARIABLES};
+    let (mut input, mut output) = (None, None);
+    let mut params = Parameters::default();
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        match a.as_str() {
+            "--input" => input = it.next().cloned(),
+            "--output" => output = it.next().cloned(),
+            "--set" => set_parameter(&mut params, it.next())?,
+            other => return Err(format!("run: unknown argument `{other}`\n{USAGE}")),
+        }
+    }
+    let input = input.ok_or("run: --input IN.csv is required")?;
+    let output = output.ok_or("run: --output OUT.csv is required")?;
+    let rows = read_input_csv(&input)?;
+    let config = config_from(&params)?;
     let mut sim = Simulation::new(config).map_err(|e| e.to_string())?;
     sim.initialize(rows[0].0, &rows[0].1)
         .map_err(|e| e.to_string())?;
@@ -411,4 +453,205 @@ fn run(args: &[String]) -> Result<(), String> {
     }
     std::fs::write(&output, csv).map_err(|e| format!("{output}: {e}"))?;
     Ok(())
+}
+
+/// A number option's value: finite, and positive where `positive`.
+fn number_option(name: &str, value: Option<&String>, positive: bool) -> Result<f64, String> {
+    let v = value.ok_or_else(|| format!("{name} needs a value"))?;
+    let x: f64 = v
+        .parse()
+        .map_err(|_| format!("{name}: `{v}` is not a number"))?;
+    if !x.is_finite() {
+        return Err(format!("{name}: `{v}` is not finite"));
+    }
+    if positive && x <= 0.0 {
+        return Err(format!("{name}: `{v}` must be > 0"));
+    }
+    Ok(x)
+}
+
+/// The solver settings of `c` in words.
+fn describe_solver(c: &Config) -> String {
+    let s = &c.solver;
+    match s.method {
+        SolverMethod::Adaptive => format!(
+            "production, tolerance {:e} m, max_step {:e} s{}, jump correction {}",
+            s.tolerance,
+            s.max_step,
+            if s.speed_scaled_max_step {
+                " (speed-scaled)"
+            } else {
+                ""
+            },
+            if s.jump_correction { "on" } else { "off" }
+        ),
+        SolverMethod::ThesisFixed => format!(
+            "thesis, fixed step {:e} s, xi {:e} m",
+            s.fixed_step, s.tolerance
+        ),
+    }
+}
+
+/// `converge`: one case run with the settings under test and with converged settings, the
+/// per-pair deviations of the RMS wheel accelerations and minimum drive films
+/// ([`idle_rattle::convergence`]). Returns whether every deviation is within the limit.
+fn converge(args: &[String]) -> Result<bool, String> {
+    let mut params = Parameters::default();
+    let mut input: Option<String> = None;
+    let (mut speed_rpm, mut oil_temp) = (None, None);
+    let (mut step, mut settle, mut window) = (1e-4, 0.3, None);
+    let (mut reference_max_step, mut reference_tolerance) =
+        (CONVERGED_MAX_STEP, CONVERGED_TOLERANCE);
+    let mut limit_percent = 1.0;
+    let mut json_out = false;
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        match a.as_str() {
+            "--input" => input = Some(it.next().ok_or("--input needs a file")?.clone()),
+            "--set" => set_parameter(&mut params, it.next())?,
+            "--speed-rpm" => speed_rpm = Some(number_option(a, it.next(), true)?),
+            "--oil-temp" => oil_temp = Some(number_option(a, it.next(), false)?),
+            "--step" => step = number_option(a, it.next(), true)?,
+            "--settle" => settle = number_option(a, it.next(), false)?.max(0.0),
+            "--window" => window = Some(number_option(a, it.next(), true)?),
+            "--reference-max-step" => reference_max_step = number_option(a, it.next(), true)?,
+            "--reference-tolerance" => reference_tolerance = number_option(a, it.next(), true)?,
+            "--limit" => limit_percent = number_option(a, it.next(), true)?,
+            "--json" => json_out = true,
+            other => return Err(format!("converge: unknown argument `{other}`\n{USAGE}")),
+        }
+    }
+    let (rows, case) = match &input {
+        Some(file) => {
+            for (given, name) in [
+                (speed_rpm.is_some(), "--speed-rpm"),
+                (oil_temp.is_some(), "--oil-temp"),
+                (window.is_some(), "--window"),
+            ] {
+                if given {
+                    return Err(format!(
+                        "converge: {name} describes the built-in idle excitation; with \
+                         --input the case is the file's"
+                    ));
+                }
+            }
+            (read_input_csv(file)?, format!("inputs of {file}"))
+        }
+        None => {
+            let (rpm, oil) = (speed_rpm.unwrap_or(810.0), oil_temp.unwrap_or(39.4));
+            let x = IdleExcitation::new(rpm, oil);
+            let n = ((settle + window.unwrap_or(1.0)) / step).round() as usize;
+            if n < 1 {
+                return Err(format!(
+                    "converge: --settle + --window shorter than one --step ({step} s)"
+                ));
+            }
+            let rows = (0..=n)
+                .map(|k| (k as f64 * step, x.at(k as f64 * step)))
+                .collect();
+            (
+                rows,
+                format!(
+                    "idle excitation at {rpm} rpm (default engine orders), {oil} °C oil, \
+                     {step} s communication steps"
+                ),
+            )
+        }
+    };
+    let config = config_from(&params)?;
+    let mut reference = converged_settings(&config);
+    reference.solver.max_step = reference_max_step;
+    reference.solver.tolerance = reference_tolerance;
+    let timed = |c: Config, what: &str| -> Result<(CaseSummary, f64), String> {
+        eprintln!("converge: running {what} ({})…", describe_solver(&c));
+        let start = std::time::Instant::now();
+        let s = summarise(c, &rows, settle).map_err(|e| format!("{what}: {e}"))?;
+        let seconds = start.elapsed().as_secs_f64();
+        eprintln!(
+            "converge: {what} took {seconds:.2} s ({} substeps)",
+            s.stats.accepted
+        );
+        Ok((s, seconds))
+    };
+    let (run_summary, run_seconds) = timed(config.clone(), "the settings under test")?;
+    let (reference_summary, reference_seconds) = timed(reference.clone(), "the converged run")?;
+    let d = Deviations::between(&run_summary, &reference_summary);
+    let (worst_rms, rms_pair) = d.worst_rms();
+    let (worst_film, film_pair) = d.worst_min_film();
+    let limit = limit_percent / 100.0;
+    let within = worst_rms <= limit && worst_film <= limit;
+    let span = rows[rows.len() - 1].0 - rows[0].0;
+    if json_out {
+        let summary = |s: &CaseSummary, c: &Config, seconds: f64| {
+            json!({
+                "settings": describe_solver(c),
+                "substeps": s.stats.accepted,
+                "rejected": s.stats.rejected,
+                "wall_time_s": seconds,
+                "rms_wheel_acceleration_rad_per_s2": s.rms_wheel_acceleration.to_vec(),
+                "min_drive_film_m": s.min_drive_film.to_vec(),
+            })
+        };
+        println!(
+            "{}",
+            json!({
+                "case": case, "simulated_s": span, "settle_s": settle,
+                "window_intervals": run_summary.window_intervals,
+                "run": summary(&run_summary, &config, run_seconds),
+                "converged": summary(&reference_summary, &reference, reference_seconds),
+                "deviation": {
+                    "rms_wheel_acceleration": d.rms_wheel_acceleration.to_vec(),
+                    "min_drive_film": d.min_drive_film.to_vec(),
+                },
+                "worst": {
+                    "rms_wheel_acceleration": worst_rms, "rms_pair": PAIR_NAMES[rms_pair],
+                    "min_drive_film": worst_film, "min_film_pair": PAIR_NAMES[film_pair],
+                },
+                "limit": limit, "within_limit": within,
+            })
+        );
+        return Ok(within);
+    }
+    println!(
+        "Case: {case}; {span} s simulated, window from {settle} s ({} intervals)",
+        run_summary.window_intervals
+    );
+    println!(
+        "Under test: {}: {} substeps, {:.2} s",
+        describe_solver(&config),
+        run_summary.stats.accepted,
+        run_seconds
+    );
+    println!(
+        "Converged:  {}: {} substeps, {:.2} s",
+        describe_solver(&reference),
+        reference_summary.stats.accepted,
+        reference_seconds
+    );
+    println!(
+        "{:<8}{:>14}{:>14}{:>9}{:>14}{:>14}{:>9}",
+        "pair", "RMS acc", "converged", "dev %", "min film µm", "converged", "dev %"
+    );
+    for (i, name) in PAIR_NAMES.iter().enumerate() {
+        println!(
+            "{:<8}{:>14.1}{:>14.1}{:>9.2}{:>14.4}{:>14.4}{:>9.2}",
+            name,
+            run_summary.rms_wheel_acceleration[i],
+            reference_summary.rms_wheel_acceleration[i],
+            100.0 * d.rms_wheel_acceleration[i],
+            run_summary.min_drive_film[i] * 1e6,
+            reference_summary.min_drive_film[i] * 1e6,
+            100.0 * d.min_drive_film[i]
+        );
+    }
+    println!(
+        "Worst: RMS wheel acceleration {:.2} % ({}), minimum drive film {:.2} % ({}): {} the \
+         {limit_percent} % limit",
+        100.0 * worst_rms,
+        PAIR_NAMES[rms_pair],
+        100.0 * worst_film,
+        PAIR_NAMES[film_pair],
+        if within { "within" } else { "OUTSIDE" }
+    );
+    Ok(within)
 }
