@@ -26,7 +26,7 @@ import numpy as np  # noqa: E402
 
 from idlerattle import report, signals  # noqa: E402
 from idlerattle.analysis import DEFAULT_SETTLE_S, RATTLE_THRESHOLD, settled_mask  # noqa: E402
-from idlerattle.cases import QUICK_SETTLE_S, model_options, pair_frequencies  # noqa: E402
+from idlerattle.cases import QUICK_SETTLE_S, add_solver_arguments, model_options, pair_frequencies  # noqa: E402
 from idlerattle.plots import WHEEL_SPECTRUM_MAX_HZ, PlotContext, mark_pair, spectrum_axes  # noqa: E402
 from idlerattle.run import DEFAULT_OUTPUT_INTERVAL_S, RunSpec  # noqa: E402
 from idlerattle.sweep import SweepPoint, add_sweep_arguments, run_sweep  # noqa: E402
@@ -128,6 +128,7 @@ def main(argv=None) -> int:
     parser.add_argument("--flank-model", choices=["two_flank", "thesis"], default=None,
                         help="model.flank_model (thesis = the single film of section 3.5)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_solver_arguments(parser)
     add_sweep_arguments(parser)
     args = parser.parse_args(argv)
     duration = args.duration or (QUICK_DURATION_S if args.quick else DEFAULT_DURATION_S)

@@ -28,7 +28,7 @@ import numpy as np  # noqa: E402
 
 from idlerattle import GEAR_NAMES, PAIRS, report, signals  # noqa: E402
 from idlerattle.analysis import DEFAULT_SETTLE_S  # noqa: E402
-from idlerattle.cases import QUICK_SETTLE_S, model_options  # noqa: E402
+from idlerattle.cases import QUICK_SETTLE_S, add_solver_arguments, model_options  # noqa: E402
 from idlerattle.run import DEFAULT_OUTPUT_INTERVAL_S, RunSpec  # noqa: E402
 from idlerattle.sweep import SweepPoint, add_sweep_arguments, metric_grid, run_sweep  # noqa: E402
 
@@ -138,6 +138,7 @@ def main(argv=None) -> int:
     parser.add_argument("--flank-model", choices=["two_flank", "thesis"], default=None,
                         help="model.flank_model")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_solver_arguments(parser)
     add_sweep_arguments(parser)
     args = parser.parse_args(argv)
 

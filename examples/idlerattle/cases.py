@@ -64,7 +64,10 @@ def rig_case() -> CaseStudy:
         title="Case 3 (test rig, 616.4 rpm + 10 Hz sinusoid, 11 DOF)",
         excitation=signals.rig_excitation(),
         oil_temperature_c=28.51,
-        parameters={"model.dof": 11},
+        # The solver check measured the default tolerance 1.11 % off on the 4th wheel's RMS
+        # acceleration here (session 14), 0.38 % at 5e-11 m (README "Checking a study's
+        # settings"), so the rig case runs at the tighter tolerance.
+        parameters={"model.dof": 11, "solver.tolerance": 5e-11},
     )
 
 
@@ -87,7 +90,20 @@ def add_common_arguments(parser: argparse.ArgumentParser, default_duration_s: fl
                         help="solver.method: adaptive (default) or thesis (fixed-step Newmark)")
     parser.add_argument("--flank-model", choices=sorted(FLANK_MODELS), default=None,
                         help="model.flank_model: two_flank (default) or thesis (single film)")
+    add_solver_arguments(parser)
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument("--no-solver-check", action="store_true",
+                        help="skip the second run with converged solver settings that checks "
+                             "the first (README \"Checking a study's settings\")")
+
+
+def add_solver_arguments(parser: argparse.ArgumentParser) -> None:
+    """--tolerance and --max-step (solver.tolerance, solver.max_step), for every script."""
+    parser.add_argument("--tolerance", type=float, default=None,
+                        help="solver.tolerance [m] (default 1e-9; cold oil: 5e-11, README \"Cold oil\")")
+    parser.add_argument("--max-step", type=float, default=None,
+                        help="solver.max_step [s] (default 5e-5, lowered above idle speed; "
+                             "cold oil: 5e-6)")
 
 
 def durations(args, default_duration_s: float = 1.0) -> tuple[float, float]:
@@ -102,12 +118,17 @@ def durations(args, default_duration_s: float = 1.0) -> tuple[float, float]:
 
 
 def model_options(args) -> dict:
-    """FMI parameters chosen on the command line (--solver, --flank-model)."""
+    """FMI parameters chosen on the command line (--solver, --flank-model, --tolerance,
+    --max-step)."""
     options = {}
     if getattr(args, "solver", None):
         options["solver.method"] = SOLVER_METHODS[args.solver]
     if getattr(args, "flank_model", None):
         options["model.flank_model"] = FLANK_MODELS[args.flank_model]
+    if getattr(args, "tolerance", None) is not None:
+        options["solver.tolerance"] = args.tolerance
+    if getattr(args, "max_step", None) is not None:
+        options["solver.max_step"] = args.max_step
     return options
 
 
@@ -122,6 +143,54 @@ def pair_frequencies(transmission, speed_rpm: float, oil_temperature_c: float):
         for i, p in enumerate(found.pairs[:PAIRS])
     }
     return marks, list(found.natural_frequencies_hz), []
+
+
+#: Converged solver settings of the solver check: those of `idle-rattle converge` and
+#: `idle_rattle::convergence::converged_settings` (production mode, tolerance 1e-11 m,
+#: max_step 2e-6 s, no jump correction).
+CONVERGED_PARAMETERS = {
+    "solver.method": SOLVER_METHODS["adaptive"],
+    "solver.tolerance": 1e-11,
+    "solver.max_step": 2e-6,
+    "solver.jump_correction": False,
+}
+
+#: Largest relative deviation the solver check accepts (1 %, the accuracy the README states).
+SOLVER_CHECK_LIMIT = 0.01
+
+
+def solver_check(rows: list[dict], converged_rows: list[dict]) -> dict:
+    """Per-gear relative deviations of the RMS wheel acceleration and the minimum drive film
+    of ``rows`` from ``converged_rows`` (both from :func:`analysis.gear_metrics`), the worst of
+    each with its gear, and whether both are within :data:`SOLVER_CHECK_LIMIT`."""
+    reference = {r["pair"]: r for r in converged_rows}
+    per_gear = []
+    for r in rows:
+        c = reference[r["pair"]]
+        per_gear.append({
+            "gear": r["gear"],
+            "rms_acceleration": r["rms_acceleration_rad_s2"] / c["rms_acceleration_rad_s2"] - 1.0,
+            "min_drive_film": r["min_drive_film_um"] / c["min_drive_film_um"] - 1.0,
+        })
+    worst = {}
+    for key in ("rms_acceleration", "min_drive_film"):
+        w = max(per_gear, key=lambda g: abs(g[key]))
+        worst[key] = (abs(w[key]), w["gear"])
+    within = all(v <= SOLVER_CHECK_LIMIT for v, _ in worst.values())
+    return {"per_gear": per_gear, "worst": worst, "within_limit": within}
+
+
+def describe_solver_check(check: dict, wall_time_s: float) -> str:
+    """One line for the console and the report."""
+    (rms_dev, rms_gear), (film_dev, film_gear) = (check["worst"]["rms_acceleration"],
+                                                  check["worst"]["min_drive_film"])
+    verdict = ("within 1 %" if check["within_limit"] else
+               "MORE THAN 1 % OFF: tighten the solver settings, e.g. --tolerance 5e-11 "
+               "--max-step 5e-6 (README \"Checking a study's settings\")")
+    return (f"solver check: against the same run with converged settings (tolerance 1e-11 m, "
+            f"max_step 2e-6 s, no jump correction; {wall_time_s:.1f} s wall time) the RMS "
+            f"wheel accelerations are within {100 * rms_dev:.2f} % ({rms_gear}) and the "
+            f"minimum drive films within {100 * film_dev:.2f} % ({film_gear}): {verdict}")
 
 
 def run_study(study: CaseStudy, args, extra_notes: list[str] | None = None) -> dict:
@@ -153,6 +222,26 @@ def run_study(study: CaseStudy, args, extra_notes: list[str] | None = None) -> d
         raise SystemExit(1) from None
     rows = [r for r in analysis.gear_metrics(result.outputs, result.time, settle)
             if r["pair"] in study.pairs]
+    check, check_line = None, None
+    if not getattr(args, "no_solver_check", False):
+        print("solver check: the same run with converged solver settings")
+        converged_spec = RunSpec(
+            excitation=spec.excitation,
+            oil_temperature_c=spec.oil_temperature_c,
+            duration_s=spec.duration_s,
+            output_interval_s=spec.output_interval_s,
+            parameters={**parameters, **CONVERGED_PARAMETERS},
+            label=f"{study.name} (solver check)",
+        )
+        try:
+            converged = simulate(converged_spec, fmu=args.fmu, progress=not args.no_progress)
+        except RunFailed as failure:
+            print(failure.result.failure_report(), file=sys.stderr)
+            raise SystemExit(1) from None
+        converged_rows = [r for r in analysis.gear_metrics(converged.outputs, converged.time, settle)
+                          if r["pair"] in study.pairs]
+        check = solver_check(rows, converged_rows)
+        check_line = describe_solver_check(check, converged.wall_time_s)
     natural = result.natural_frequencies()
     marks, cli_natural, problems = pair_frequencies(
         study.transmission, study.excitation.mean_speed_rpm, study.oil_temperature_c)
@@ -186,6 +275,8 @@ def run_study(study: CaseStudy, args, extra_notes: list[str] | None = None) -> d
         notes.append("meshing/rolling frequencies from `idle-rattle inspect` at "
                      f"{study.excitation.mean_speed_rpm:g} rpm")
     notes += [f"note: {p}" for p in problems]
+    if check_line:
+        notes.append(check_line)
     notes += extra_notes or []
     report.write_html(out / "report.html", f"IdleRattle — {study.title}, oil "
                       f"{study.oil_temperature_c:g} °C", rows, natural, figures, notes)
@@ -195,8 +286,11 @@ def run_study(study: CaseStudy, args, extra_notes: list[str] | None = None) -> d
     print(f"settling time discarded: {settle:g} s")
     for p in problems:
         print(f"note: {p}")
+    if check_line:
+        print(check_line)
     print(f"wrote {out / 'summary.csv'}, {out / 'report.html'} and {len(figures)} figures")
-    return {"rows": rows, "figures": figures, "result": result, "natural": natural}
+    return {"rows": rows, "figures": figures, "result": result, "natural": natural,
+            "solver_check": check}
 
 
 def main_for(study_factory, description: str, argv=None) -> dict:
@@ -208,5 +302,5 @@ def main_for(study_factory, description: str, argv=None) -> dict:
     return run_study(study, args)
 
 
-__all__ = ["CaseStudy", "GEAR_NAMES", "run_study", "main_for", "vehicle_case1",
+__all__ = ["CaseStudy", "GEAR_NAMES", "run_study", "main_for", "add_solver_arguments", "vehicle_case1",
            "vehicle_case2", "rig_case"]

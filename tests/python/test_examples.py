@@ -31,7 +31,7 @@ ROOT = Path(__file__).resolve().parents[2]
 EXAMPLES = ROOT / "examples"
 sys.path.insert(0, str(EXAMPLES))
 
-from idlerattle import GEAR_NAMES, analysis, paths, report, signals  # noqa: E402
+from idlerattle import GEAR_NAMES, analysis, cases, paths, report, signals  # noqa: E402
 from idlerattle.run import load_npz  # noqa: E402
 
 from conftest import THESIS_VISCOSITY  # noqa: E402  (thesis 3.8 / 6.3, dynamic viscosity [Pa·s])
@@ -302,9 +302,33 @@ def assert_case_outputs(out: Path, done: subprocess.CompletedProcess) -> list[di
     return rows
 
 
+def test_solver_check_by_hand():
+    """The solver check's deviations: (run − converged) / converged per gear, the worst by
+    magnitude with its gear, and the 1 % limit on both."""
+    def row(pair, rms, film):
+        return {"pair": pair, "gear": GEAR_NAMES[pair - 1], "rms_acceleration_rad_s2": rms,
+                "min_drive_film_um": film}
+    converged = [row(1, 100.0, 1.0), row(2, 200.0, 2.0)]
+    check = cases.solver_check([row(1, 100.5, 0.992), row(2, 198.2, 2.001)], converged)
+    assert check["worst"]["rms_acceleration"] == (pytest.approx(0.009), "2nd")
+    assert check["worst"]["min_drive_film"] == (pytest.approx(0.008), "1st")
+    assert check["per_gear"][0]["rms_acceleration"] == pytest.approx(0.005)
+    assert check["within_limit"]
+    check = cases.solver_check([row(1, 100.0, 1.0), row(2, 200.0, 2.03)], converged)
+    assert not check["within_limit"]
+    assert "MORE THAN 1 % OFF" in cases.describe_solver_check(check, 0.1)
+    assert cases.CONVERGED_PARAMETERS == {"solver.method": 1, "solver.tolerance": 1e-11,
+                                          "solver.max_step": 2e-6, "solver.jump_correction": False}
+
+
 def test_idle_case_writes_the_report(idle_case):
     out, done = idle_case
     assert_case_outputs(out, done)
+    # The solver check ran and, on the idle case at the defaults, passes (README: 0.17 % and
+    # 0.59 % against the same kind of converged run); the report carries it.
+    line = next(l for l in done.stdout.splitlines() if l.startswith("solver check: against"))
+    assert line.endswith("within 1 %"), line
+    assert "solver check: against" in (out / "report.html").read_text(encoding="utf-8")
     data = load_npz(out / "results.npz")
     t = data["time"]
     assert t[-1] == pytest.approx(0.4) and np.allclose(np.diff(t), 1e-4)
@@ -403,11 +427,15 @@ def test_own_gearbox_with_file_and_trace(tmp_path):
     gearbox.parent.mkdir()
     gearbox.write_bytes(paths.reference_transmission().read_bytes())
     out = tmp_path / "out"
+    # At −10 °C oil: the defaults are more than 1 % off there (README "Cold oil"), and the
+    # solver check says so and names the remedy.
     done = run_example("own_gearbox.py", "--transmission", str(gearbox), "--trace", str(paths.SAMPLE_TRACE),
-                       "--quick", "--no-progress", "--out", str(out))
+                       "--temperature", "-10", "--quick", "--no-progress", "--out", str(out))
     rows = assert_case_outputs(out, done)
     assert len(rows) == 7
     assert "gearbox.toml" in (out / "report.html").read_text(encoding="utf-8")
+    line = next(l for l in done.stdout.splitlines() if l.startswith("solver check: against"))
+    assert "MORE THAN 1 % OFF" in line and "--tolerance 5e-11" in line, line
 
 
 @pytest.fixture(scope="module")
