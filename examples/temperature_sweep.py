@@ -7,9 +7,14 @@ around 40–50 °C). Sweep 2: temperature × loose-wheel bore clearance (the sam
 every wheel) → maps of RMS acceleration and peak rattle ratio per gear. Runs as dask tasks:
 a LocalCluster with --workers workers, or an existing cluster with --scheduler ADDRESS.
 
-Writes to --out: temperature_sweep.csv (one row per run and gear), sweep_failures.csv (if
-any run failed), rms_vs_temperature.png, map_rms_acceleration.png, map_peak_rattle_ratio.png,
-report.html.
+Solver check: every temperature of sweep 1 also runs with converged solver settings (rows
+tagged ``temperature_converged``; the dashed line of rms_vs_temperature.png), and
+solver_check.csv gives, per temperature, the worst deviation of the RMS accelerations and
+minimum films from it (README "Warm and hot oil at idle"). --no-solver-check skips it.
+
+Writes to --out: temperature_sweep.csv (one row per run and gear), solver_check.csv,
+sweep_failures.csv (if any run failed), rms_vs_temperature.png, map_rms_acceleration.png,
+map_peak_rattle_ratio.png, report.html.
 
     python examples/temperature_sweep.py [--quick] [--scheduler tcp://HOST:PORT] [--out DIR]
 """
@@ -17,6 +22,7 @@ report.html.
 from __future__ import annotations
 
 import argparse
+import csv
 import sys
 from pathlib import Path
 
@@ -28,7 +34,14 @@ import numpy as np  # noqa: E402
 
 from idlerattle import GEAR_NAMES, PAIRS, report, signals  # noqa: E402
 from idlerattle.analysis import DEFAULT_SETTLE_S  # noqa: E402
-from idlerattle.cases import QUICK_SETTLE_S, add_solver_arguments, model_options  # noqa: E402
+from idlerattle.cases import (  # noqa: E402
+    CONVERGED_PARAMETERS,
+    QUICK_SETTLE_S,
+    add_solver_arguments,
+    model_options,
+    solver_check,
+    solver_check_verdict,
+)
 from idlerattle.run import DEFAULT_OUTPUT_INTERVAL_S, RunSpec  # noqa: E402
 from idlerattle.sweep import SweepPoint, add_sweep_arguments, metric_grid, run_sweep  # noqa: E402
 
@@ -42,7 +55,8 @@ DEFAULT_DURATION_S = 0.6
 QUICK_DURATION_S = 0.3
 
 
-def build_points(temperatures, map_temperatures, clearances_um, duration, interval, extra):
+def build_points(temperatures, map_temperatures, clearances_um, duration, interval, extra,
+                 check: bool = True):
     excitation = signals.engine_idle_excitation(810.0)
     points = []
     for temp in temperatures:
@@ -50,6 +64,13 @@ def build_points(temperatures, map_temperatures, clearances_um, duration, interv
                        label=f"T={temp:g}")
         points.append(SweepPoint(spec, {"sweep": "temperature", "temperature_c": temp,
                                         "bore_clearance_um": float("nan")}))
+        if check:
+            converged = RunSpec(excitation, temp, duration, interval,
+                                {"model.dof": 11, **extra, **CONVERGED_PARAMETERS},
+                                label=f"T={temp:g} converged")
+            points.append(SweepPoint(converged, {"sweep": "temperature_converged",
+                                                 "temperature_c": temp,
+                                                 "bore_clearance_um": float("nan")}))
     for temp in map_temperatures:
         for clearance in clearances_um:
             parameters = {"model.dof": 11, **extra}
@@ -62,11 +83,18 @@ def build_points(temperatures, map_temperatures, clearances_um, duration, interv
     return points
 
 
-def plot_rms_vs_temperature(rows, out: Path, settle: float) -> Path:
+def plot_rms_vs_temperature(rows, out: Path, settle: float, converged_rows=()) -> Path:
     fig, axes = plt.subplots(2, 4, figsize=(14, 6.5))
     for pair, ax in zip(range(1, PAIRS + 1), axes.ravel()):
         xs, _, grid = metric_grid(rows, "temperature_c", None, "rms_acceleration_rad_s2", pair)
-        ax.plot(xs, grid[0], "o-")
+        ax.plot(xs, grid[0], "o-", label="settings of the sweep")
+        if converged_rows:
+            cx, _, cgrid = metric_grid(list(converged_rows), "temperature_c", None,
+                                       "rms_acceleration_rad_s2", pair)
+            ax.plot(cx, cgrid[0], "s--", color="tab:red", markersize=4,
+                    label="converged settings (solver check)")
+            if pair == 1:
+                ax.legend(fontsize=7)
         ax.set_title(f"{GEAR_NAMES[pair - 1]} gear", fontsize=9)
         ax.set_xlabel("oil temperature [°C]")
         ax.set_ylabel("RMS wheel acceleration [rad/s²]")
@@ -111,6 +139,31 @@ def plot_map(rows, metric: str, label: str, out: Path, name: str, settle: float)
     return path
 
 
+def write_solver_checks(rows, converged_rows, path: Path) -> list:
+    """Per temperature that has both runs: (temperature, :func:`solver_check` result); the
+    worst deviations go to ``path`` as CSV (nothing is written without converged rows)."""
+    checks = []
+    for temp in sorted({r["temperature_c"] for r in converged_rows}):
+        ours = [r for r in rows if r["temperature_c"] == temp]
+        theirs = [r for r in converged_rows if r["temperature_c"] == temp]
+        if ours and len(theirs) == len(ours):
+            checks.append((temp, solver_check(ours, theirs)))
+    if not checks:
+        if path.exists():
+            path.unlink()
+        return checks
+    with path.open("w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(["temperature_c", "worst_rms_deviation", "rms_gear",
+                         "worst_min_film_deviation", "min_film_gear", "within_1_percent"])
+        for temp, check in checks:
+            (rms_dev, rms_gear), (film_dev, film_gear) = (check["worst"]["rms_acceleration"],
+                                                          check["worst"]["min_drive_film"])
+            writer.writerow([f"{temp:g}", f"{rms_dev:.5f}", rms_gear, f"{film_dev:.5f}",
+                             film_gear, int(check["within_limit"])])
+    return checks
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--quick", action="store_true",
@@ -139,6 +192,8 @@ def main(argv=None) -> int:
                         help="model.flank_model")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_solver_arguments(parser)
+    parser.add_argument("--no-solver-check", action="store_true",
+                        help="do not rerun each temperature of sweep 1 with converged settings")
     add_sweep_arguments(parser)
     args = parser.parse_args(argv)
 
@@ -149,7 +204,8 @@ def main(argv=None) -> int:
         args.map_temperatures or (QUICK_MAP_TEMPERATURES if args.quick else DEFAULT_MAP_TEMPERATURES))
     clearances = args.clearances or (QUICK_CLEARANCES_UM if args.quick else DEFAULT_CLEARANCES_UM)
     points = build_points(temperatures, map_temperatures, clearances, duration,
-                          args.output_interval, model_options(args))
+                          args.output_interval, model_options(args),
+                          check=not args.no_solver_check)
     out = args.out
     out.mkdir(parents=True, exist_ok=True)
     where = args.scheduler or f"a LocalCluster with {args.workers} workers"
@@ -162,9 +218,11 @@ def main(argv=None) -> int:
         print(result.report_failures(), file=sys.stderr)
     figures = []
     temp_rows = [r for r in result.rows if r["sweep"] == "temperature"]
+    converged_rows = [r for r in result.rows if r["sweep"] == "temperature_converged"]
     map_rows = [r for r in result.rows if r["sweep"] == "map"]
+    checks = write_solver_checks(temp_rows, converged_rows, out / "solver_check.csv")
     if temp_rows:
-        figures.append(plot_rms_vs_temperature(temp_rows, out, settle))
+        figures.append(plot_rms_vs_temperature(temp_rows, out, settle, converged_rows))
         print("\nRMS wheel acceleration [rad/s²] vs oil temperature:")
         header = "  T [°C]  " + "  ".join(f"{g:>8}" for g in GEAR_NAMES)
         print(header)
@@ -180,7 +238,22 @@ def main(argv=None) -> int:
         f"{len(points)} runs of {duration:g} s ({len(result.failures)} failed) on {where}",
         f"metrics after {settle:g} s settling; excitation {points[0].spec.excitation.describe()}",
     ]
+    if checks:
+        print("\nSolver check per temperature (the same run with converged settings):")
+        for temp, check in checks:
+            print(f"  {temp:6.1f} °C: {solver_check_verdict(check, advice=False)}")
+        passed = [t for t, c in checks if c["within_limit"]]
+        failed = [t for t, c in checks if not c["within_limit"]]
+        notes.append(
+            "solver check (each temperature rerun with converged settings: tolerance 1e-11 m, "
+            "max_step 2e-6 s, no jump correction; solver_check.csv, dashed line): within 1 % at "
+            f"{', '.join(f'{t:g}' for t in passed) or 'none'} °C; more than 1 % off at "
+            f"{', '.join(f'{t:g}' for t in failed) or 'none'} °C (README \"Warm and hot oil at "
+            "idle\": from about 48 °C the defaults are off, from about 58 °C the motion is "
+            "chaotic and a short window converges with no setting)")
     links = [("temperature_sweep.csv", table.name)]
+    if checks:
+        links.append(("solver_check.csv", "solver_check.csv"))
     if failures:
         links.append(("sweep_failures.csv", failures.name))
     report.write_figure_page(out / "report.html", "IdleRattle — oil temperature sweep", notes,

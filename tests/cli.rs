@@ -288,3 +288,22 @@ fn converge_flags_cold_oil_and_the_remedy_passes() {
     // 1.3 s at most 5e-6 s per substep.
     assert!(v["run"]["substeps"].as_u64().unwrap() >= 260_000, "{v}");
 }
+
+/// Warm oil at idle (README "Warm and hot oil at idle"): at 810 rpm with 50 °C oil the
+/// defaults were measured 1.9 % off on the 1st wheel's RMS acceleration and minimum film,
+/// while two converged runs (2e-6 s and 1e-6 s) agree to 0.07 %: the settings, not chaos.
+/// A tolerance of 5e-11 m with `max_step` 2.5e-6 s brings it within 1 % (0.12 / 0.22 %).
+#[test]
+fn converge_warm_oil_at_idle_needs_the_tighter_settings() {
+    let (code, v) = converge_json(&["--oil-temp", "50"]);
+    assert_eq!(code, 2, "{v}");
+    let (code, v) = converge_json(&[
+        "--oil-temp",
+        "50",
+        "--set",
+        "solver.tolerance=5e-11",
+        "--set",
+        "solver.max_step=2.5e-6",
+    ]);
+    assert_eq!(code, 0, "{v}");
+}

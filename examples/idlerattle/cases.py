@@ -180,17 +180,27 @@ def solver_check(rows: list[dict], converged_rows: list[dict]) -> dict:
     return {"per_gear": per_gear, "worst": worst, "within_limit": within}
 
 
-def describe_solver_check(check: dict, wall_time_s: float) -> str:
-    """One line for the console and the report."""
+def solver_check_verdict(check: dict, advice: bool = True) -> str:
+    """The worst deviations and the verdict, e.g. "the RMS wheel accelerations are within
+    0.17 % (4th) and the minimum drive films within 0.50 % (2nd): within 1 %"."""
     (rms_dev, rms_gear), (film_dev, film_gear) = (check["worst"]["rms_acceleration"],
                                                   check["worst"]["min_drive_film"])
-    verdict = ("within 1 %" if check["within_limit"] else
-               "MORE THAN 1 % OFF: tighten the solver settings, e.g. --tolerance 5e-11 "
-               "--max-step 5e-6 (README \"Checking a study's settings\")")
+    if check["within_limit"]:
+        verdict = "within 1 %"
+    elif advice:
+        verdict = ("MORE THAN 1 % OFF: tighten the solver settings, e.g. --tolerance 5e-11 "
+                   "--max-step 5e-6 (README \"Checking a study's settings\")")
+    else:
+        verdict = "MORE THAN 1 % OFF"
+    return (f"the RMS wheel accelerations are within {100 * rms_dev:.2f} % ({rms_gear}) and "
+            f"the minimum drive films within {100 * film_dev:.2f} % ({film_gear}): {verdict}")
+
+
+def describe_solver_check(check: dict, wall_time_s: float) -> str:
+    """One line for the console and the report."""
     return (f"solver check: against the same run with converged settings (tolerance 1e-11 m, "
-            f"max_step 2e-6 s, no jump correction; {wall_time_s:.1f} s wall time) the RMS "
-            f"wheel accelerations are within {100 * rms_dev:.2f} % ({rms_gear}) and the "
-            f"minimum drive films within {100 * film_dev:.2f} % ({film_gear}): {verdict}")
+            f"max_step 2e-6 s, no jump correction; {wall_time_s:.1f} s wall time) "
+            f"{solver_check_verdict(check)}")
 
 
 def run_study(study: CaseStudy, args, extra_notes: list[str] | None = None) -> dict:
@@ -302,5 +312,6 @@ def main_for(study_factory, description: str, argv=None) -> dict:
     return run_study(study, args)
 
 
-__all__ = ["CaseStudy", "GEAR_NAMES", "run_study", "main_for", "add_solver_arguments", "vehicle_case1",
+__all__ = ["CaseStudy", "GEAR_NAMES", "run_study", "main_for", "add_solver_arguments",
+           "solver_check", "solver_check_verdict", "describe_solver_check", "vehicle_case1",
            "vehicle_case2", "rig_case"]

@@ -556,8 +556,27 @@ def local_sweep(tmp_path_factory):
 def test_temperature_sweep_on_a_local_cluster(local_sweep):
     out, done = local_sweep
     assert "LocalCluster with 2 workers" in done.stdout
-    rows = _check_sweep_table(out, 3 + 2 * 2)
-    assert {float(r["temperature_c"]) for r in rows if r["sweep"] == "temperature"} == {20.0, 50.0, 80.0}
+    # 3 temperatures, each also with converged settings (the solver check), and a 2 × 2 map
+    rows = _check_sweep_table(out, 3 + 3 + 2 * 2)
+    for sweep in ("temperature", "temperature_converged"):
+        assert {float(r["temperature_c"]) for r in rows if r["sweep"] == sweep} == {20.0, 50.0, 80.0}
+    checks = {float(r["temperature_c"]): r for r in read_csv(out / "solver_check.csv")}
+    assert set(checks) == {20.0, 50.0, 80.0}
+    # The check compares the two runs of each temperature: recompute its worst RMS deviation.
+    for temp, check in checks.items():
+        ours = {r["gear"]: float(r["rms_acceleration_rad_s2"]) for r in rows
+                if r["sweep"] == "temperature" and float(r["temperature_c"]) == temp}
+        theirs = {r["gear"]: float(r["rms_acceleration_rad_s2"]) for r in rows
+                  if r["sweep"] == "temperature_converged" and float(r["temperature_c"]) == temp}
+        worst = max(abs(ours[g] / theirs[g] - 1.0) for g in GEAR_NAMES)
+        assert float(check["worst_rms_deviation"]) == pytest.approx(worst, abs=1e-5)
+    # Within 1 % at 20 °C (0.35 % measured by `idle-rattle converge`); off at 50 °C (1.9 %)
+    # and, chaotic, at 80 °C (README "Warm and hot oil at idle").
+    # 50 °C: the defaults are off there though converged runs agree (settings, not chaos).
+    assert checks[20.0]["within_1_percent"] == "1", checks[20.0]
+    assert checks[50.0]["within_1_percent"] == "0", checks[50.0]
+    assert checks[80.0]["within_1_percent"] == "0", checks[80.0]
+    assert "Solver check per temperature" in done.stdout
     for name in ("rms_vs_temperature.png", "map_rms_acceleration.png", "map_peak_rattle_ratio.png"):
         assert (out / name).is_file(), name
     assert_report_links_resolve(out / "report.html")
@@ -611,9 +630,10 @@ def test_temperature_sweep_through_a_scheduler_address(tmp_path, scheduler_addre
     fmu_or_fail()
     done = run_example("temperature_sweep.py", "--scheduler", scheduler_address, "--no-map",
                        "--temperatures", "30", "60", "--duration", "0.25", "--no-progress",
-                       "--out", str(tmp_path))
+                       "--no-solver-check", "--out", str(tmp_path))
     assert scheduler_address in done.stdout
     _check_sweep_table(tmp_path, 2)
+    assert not (tmp_path / "solver_check.csv").exists()
 
 
 def test_a_failed_run_is_reported_and_the_sweep_goes_on(scheduler_address):
