@@ -258,6 +258,25 @@ fn converge_reference_settings_and_input_files() {
     assert_eq!(out.status.code(), Some(1));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("--window") && err.contains("> 0"), "{err}");
+    // A reduced model: the pairs outside it are named as such, not given deviations of 0.
+    let out = bin()
+        .args([
+            "converge",
+            "--window",
+            "0.05",
+            "--settle",
+            "0.05",
+            "--set",
+            "model.dof=1",
+            "--set",
+            "model.single_pair=5",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(text.matches("not in the model").count(), 6, "{text}");
+    assert!(text.contains("(5th)"), "{text}");
     std::fs::remove_dir_all(&dir).ok();
 }
 

@@ -633,6 +633,12 @@ fn converge(args: &[String]) -> Result<bool, String> {
         "pair", "RMS acc", "converged", "dev %", "min film µm", "converged", "dev %"
     );
     for (i, name) in PAIR_NAMES.iter().enumerate() {
+        // A pair outside a reduced model (`model.dof` 1) has no motion and no film.
+        let film = reference_summary.min_drive_film[i];
+        if reference_summary.rms_wheel_acceleration[i] == 0.0 && (film.is_nan() || film <= 0.0) {
+            println!("{name:<8}{:>14}", "not in the model");
+            continue;
+        }
         println!(
             "{:<8}{:>14.1}{:>14.1}{:>9.2}{:>14.4}{:>14.4}{:>9.2}",
             name,
