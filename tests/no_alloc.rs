@@ -338,48 +338,59 @@ fn resident_bytes() -> u64 {
     pages * 4096
 }
 
-/// CPU seconds per simulated second over `span` simulated seconds, from a fresh simulation
-/// settled for 0.2 s (untimed), and the RSS growth over the run [bytes].
-fn cost_of_run(span: f64) -> (f64, i64) {
+/// Length of the pieces a long run is timed in, and of each short run beside it \[s\].
+const PIECE: f64 = 1.0;
+
+/// A fresh simulation settled for 0.2 s (untimed), at communication step `settle_steps`.
+fn settled_simulation() -> (Simulation, IdleExcitation, usize) {
     let settle_steps = (0.2 / DT).round() as usize;
     let (mut sim, x) = idle_simulation(SolverMethod::Adaptive);
     advance_steps(&mut sim, &x, 0, settle_steps);
-    let rss_before = resident_bytes() as i64;
-    let steps = (span / DT).round() as usize;
-    let start = thread_cpu_time();
-    advance_steps(&mut sim, &x, settle_steps, settle_steps + steps);
-    let per_second = (thread_cpu_time() - start) / span;
-    (per_second, resident_bytes() as i64 - rss_before)
+    (sim, x, settle_steps)
 }
 
-/// For each span: the CPU time per simulated second (median of five runs for the short spans,
-/// so that they are as robust against a noisy machine as the long ones), and the largest RSS
-/// growth of any run. The runs are interleaved in five rounds: each short span once per round,
-/// each long one in the middle round, so that the short runs bracket the long ones in time and
-/// a host that changes speed during the measurement moves both alike (a fresh-clone CI run in
-/// session 12 measured the 10 s span 40 % slower than the 1 s spans three times in a row when
-/// the spans ran one after the other; the work of the two is the same).
-fn measure(spans: &[f64]) -> (Vec<f64>, i64) {
-    const ROUNDS: usize = 5;
-    let mut costs = vec![Vec::new(); spans.len()];
-    let mut growth = 0i64;
-    for round in 0..ROUNDS {
-        for (costs, &span) in costs.iter_mut().zip(spans) {
-            if span < 5.0 || round == ROUNDS / 2 {
-                let (cost, grew) = cost_of_run(span);
-                growth = growth.max(grew);
-                costs.push(cost);
-            }
+/// Accepted substeps and evaluations of the last `advance`.
+fn work_of(sim: &Simulation) -> (u64, u64) {
+    (sim.stats().accepted, sim.stats().evaluations)
+}
+
+/// One run of `span` s, timed in pieces of [`PIECE`] s, each piece followed by a fresh,
+/// settled run of [`PIECE`] s timed the same way (a paired measurement: the long run and the
+/// short runs are timed at the same moments, so a host whose speed drifts over the minutes of
+/// the measurement moves both alike). Returns the long run's and the short runs' CPU seconds
+/// per simulated second, the long run's substeps and evaluations per simulated second, and
+/// its RSS growth \[bytes\].
+fn paired_cost(span: f64) -> (f64, f64, (f64, f64), i64) {
+    let (mut sim, x, mut step) = settled_simulation();
+    let rss_before = resident_bytes() as i64;
+    let piece_steps = (PIECE / DT).round() as usize;
+    let pieces = (span / PIECE).round() as usize;
+    let (mut long_cpu, mut short_cpu) = (0.0, 0.0);
+    let mut work = (0u64, 0u64);
+    for _ in 0..pieces {
+        let start = thread_cpu_time();
+        for k in step..step + piece_steps {
+            sim.advance((k + 1) as f64 * DT, &x.at(k as f64 * DT))
+                .unwrap();
+            let (accepted, evaluations) = work_of(&sim);
+            work.0 += accepted;
+            work.1 += evaluations;
         }
+        long_cpu += thread_cpu_time() - start;
+        step += piece_steps;
+        let (mut short, x_short, first) = settled_simulation();
+        let start = thread_cpu_time();
+        advance_steps(&mut short, &x_short, first, first + piece_steps);
+        short_cpu += thread_cpu_time() - start;
     }
-    let per_second = costs
-        .into_iter()
-        .map(|mut c| {
-            c.sort_by(f64::total_cmp);
-            c[c.len() / 2]
-        })
-        .collect();
-    (per_second, growth)
+    let simulated = pieces as f64 * PIECE;
+    let grew = resident_bytes() as i64 - rss_before;
+    (
+        long_cpu / simulated,
+        short_cpu / simulated,
+        (work.0 as f64 / simulated, work.1 as f64 / simulated),
+        grew,
+    )
 }
 
 /// Largest over smallest, minus 1.
@@ -389,36 +400,68 @@ fn spread(values: &[f64]) -> f64 {
     hi / lo - 1.0
 }
 
-/// The costs per simulated second of `spans` agree within 10 % and no run grows the RSS by
-/// 1 MiB. Another job on a shared machine can slow one run: a spread above 10 % is measured
-/// again, and only a third failure (which a cost growing with the simulated time always
-/// gives) fails the test. (Two attempts were not enough on this host: session 8 saw one run
-/// fail twice, with the host's speed moving from 30 to 50 ms/s between runs of one binary.)
+/// The cost per simulated second of a run of each of `spans` agrees within 10 % with that of
+/// the fresh 1 s runs timed beside it, the work (substeps and evaluations per simulated
+/// second) of every span and of the 1 s runs within 2 %, and no run grows the RSS by 1 MiB.
+///
+/// The timing is paired ([`paired_cost`]) because the host's speed drifts: session 14 saw
+/// the unpaired version (each span's runs timed at their own moments) measure the 60 s span
+/// 8–18 % cheaper than the 1 s span three times in a row, with the work per second of every
+/// 5 s window of the 60 s run equal to 0.5 %, while the host's speed moved from 39 to 64 ms
+/// per simulated second within the hour. A spread above 10 % is measured again, and only a
+/// third failure (which a cost growing with the simulated time always gives) fails the test.
 fn check_linear(spans: &[f64]) {
+    let reference_work = {
+        let (mut short, x, first) = settled_simulation();
+        let piece_steps = (PIECE / DT).round() as usize;
+        let mut work = (0u64, 0u64);
+        for k in first..first + piece_steps {
+            short
+                .advance((k + 1) as f64 * DT, &x.at(k as f64 * DT))
+                .unwrap();
+            let (accepted, evaluations) = work_of(&short);
+            work.0 += accepted;
+            work.1 += evaluations;
+        }
+        (work.0 as f64 / PIECE, work.1 as f64 / PIECE)
+    };
     let mut attempts = Vec::new();
     for _ in 0..3 {
-        let (per_second, growth) = measure(spans);
+        let mut ratios = Vec::new();
+        let mut substeps = vec![reference_work.0];
+        let mut evaluations = vec![reference_work.1];
+        let mut costs = Vec::new();
+        for &span in spans {
+            let (long, short, work, growth) = paired_cost(span);
+            assert!(
+                growth < 1 << 20,
+                "resident memory grew by {growth} bytes during a {span} s run"
+            );
+            ratios.push(long / short);
+            costs.push(((long * 1e5).round() / 1e2, (short * 1e5).round() / 1e2));
+            substeps.push(work.0);
+            evaluations.push(work.1);
+        }
         eprintln!(
-            "CPU time per simulated second for {spans:?} s: {:?} ms; largest RSS growth {} KiB",
-            per_second
-                .iter()
-                .map(|s| (s * 1e5).round() / 1e2)
-                .collect::<Vec<_>>(),
-            growth / 1024
+            "spans {spans:?} s: CPU time per simulated second (span, the 1 s runs beside it) \
+             {costs:?} ms, ratios {ratios:.3?}; substeps per s (1 s, spans) {substeps:?}, \
+             evaluations per s {evaluations:?}"
         );
+        // The work is deterministic: no retry.
         assert!(
-            growth < 1 << 20,
-            "resident memory grew by {growth} bytes during a run"
+            spread(&substeps) < 0.02 && spread(&evaluations) < 0.02,
+            "work per simulated second grows with the span: substeps {substeps:?}, \
+             evaluations {evaluations:?}"
         );
-        let ok = spread(&per_second) < 0.10;
-        attempts.push(per_second);
+        let ok = ratios.iter().all(|r| (r - 1.0).abs() < 0.10);
+        attempts.push(ratios);
         if ok {
             return;
         }
     }
     panic!(
-        "cost per simulated second [s/s] for spans {spans:?} s differs by more than 10 % in three \
-         measurements: {attempts:?}"
+        "cost per simulated second of runs of {spans:?} s over that of the 1 s runs timed \
+         beside them differs from 1 by more than 10 % in three measurements: {attempts:?}"
     );
 }
 
@@ -426,12 +469,12 @@ fn check_linear(spans: &[f64]) {
 #[cfg_attr(debug_assertions, ignore = "a timing check: run with --release")]
 fn linear_cost_and_flat_memory() {
     let _guard = serial();
-    check_linear(&[1.0, 10.0]);
+    check_linear(&[10.0]);
 }
 
 #[test]
-#[ignore = "slow (about 75 s simulated, 5 s of CPU): run by hand with --release -- --ignored"]
+#[ignore = "slow (about 160 s simulated, 8 s of CPU): run by hand with --release -- --ignored"]
 fn linear_cost_up_to_60_s() {
     let _guard = serial();
-    check_linear(&[1.0, 10.0, 60.0]);
+    check_linear(&[10.0, 60.0]);
 }
