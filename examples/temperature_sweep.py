@@ -35,6 +35,7 @@ import numpy as np  # noqa: E402
 from idlerattle import GEAR_NAMES, PAIRS, report, signals  # noqa: E402
 from idlerattle.analysis import DEFAULT_SETTLE_S  # noqa: E402
 from idlerattle.cases import (  # noqa: E402
+    CONVERGED_DESCRIPTION,
     CONVERGED_PARAMETERS,
     QUICK_SETTLE_S,
     add_solver_arguments,
@@ -245,8 +246,8 @@ def main(argv=None) -> int:
         passed = [t for t, c in checks if c["within_limit"]]
         failed = [t for t, c in checks if not c["within_limit"]]
         notes.append(
-            "solver check (each temperature rerun with converged settings: tolerance 1e-11 m, "
-            "max_step 2e-6 s, no jump correction; solver_check.csv, dashed line): within 1 % at "
+            f"solver check (each temperature rerun with converged settings: "
+            f"{CONVERGED_DESCRIPTION}; solver_check.csv, dashed line): within 1 % at "
             f"{', '.join(f'{t:g}' for t in passed) or 'none'} °C; more than 1 % off at "
             f"{', '.join(f'{t:g}' for t in failed) or 'none'} °C (README \"Warm and hot oil at "
             "idle\": from about 48 °C the defaults are off, from about 58 °C the motion is "

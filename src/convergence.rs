@@ -82,11 +82,7 @@ pub fn summarise(
     let mut stats = StepStats::default();
     for k in 0..rows.len() - 1 {
         sim.advance(rows[k + 1].0, &rows[k].1)?;
-        let last = sim.stats();
-        stats.accepted += last.accepted;
-        stats.rejected += last.rejected;
-        stats.evaluations += last.evaluations;
-        stats.factorizations += last.factorizations;
+        stats += *sim.stats();
         if rows[k].0 - t0 >= settle - 1e-9 {
             window_intervals += 1;
             let o = sim.outputs();
@@ -177,10 +173,7 @@ mod tests {
     use crate::transmission::TransmissionDef;
 
     fn rows(dt: f64, n: usize) -> Vec<(f64, Inputs)> {
-        let x = IdleExcitation::thesis_case_1();
-        (0..=n)
-            .map(|k| (k as f64 * dt, x.at(k as f64 * dt)))
-            .collect()
+        IdleExcitation::thesis_case_1().communication_points(dt, n)
     }
 
     /// The window is the intervals from `settle` on; a run compared with itself deviates by

@@ -65,6 +65,14 @@ impl IdleExcitation {
         self
     }
 
+    /// The communication points 0, `step`, …, `n` · `step` with the inputs at each (the rows
+    /// of [`crate::convergence::summarise`]: the inputs of point k apply from t_k to t_(k+1)).
+    pub fn communication_points(&self, step: f64, n: usize) -> Vec<(f64, Inputs)> {
+        (0..=n)
+            .map(|k| (k as f64 * step, self.at(k as f64 * step)))
+            .collect()
+    }
+
     /// Angle, speed, acceleration and jerk at time t (angle 0 at t = 0).
     pub fn at(&self, t: f64) -> Inputs {
         let mut angle = self.mean_speed * t;

@@ -116,10 +116,7 @@ fn idle_simulation(method: SolverMethod) -> (Simulation, IdleExcitation) {
 
 /// Advance over communication steps `first..last` (step k covers [k DT, (k + 1) DT]).
 fn advance_steps(sim: &mut Simulation, x: &IdleExcitation, first: usize, last: usize) {
-    for k in first..last {
-        sim.advance((k + 1) as f64 * DT, &x.at(k as f64 * DT))
-            .unwrap();
-    }
+    advance_counting(sim, x, first, last);
 }
 
 #[test]
@@ -349,46 +346,56 @@ fn settled_simulation() -> (Simulation, IdleExcitation, usize) {
     (sim, x, settle_steps)
 }
 
-/// Accepted substeps and evaluations of the last `advance`.
-fn work_of(sim: &Simulation) -> (u64, u64) {
-    (sim.stats().accepted, sim.stats().evaluations)
+/// [`advance_steps`], returning the accepted substeps and evaluations taken.
+fn advance_counting(
+    sim: &mut Simulation,
+    x: &IdleExcitation,
+    first: usize,
+    last: usize,
+) -> (u64, u64) {
+    let mut work = (0, 0);
+    for k in first..last {
+        sim.advance((k + 1) as f64 * DT, &x.at(k as f64 * DT))
+            .unwrap();
+        work.0 += sim.stats().accepted;
+        work.1 += sim.stats().evaluations;
+    }
+    work
 }
 
 /// One run of `span` s, timed in pieces of [`PIECE`] s, each piece followed by a fresh,
 /// settled run of [`PIECE`] s timed the same way (a paired measurement: the long run and the
 /// short runs are timed at the same moments, so a host whose speed drifts over the minutes of
 /// the measurement moves both alike). Returns the long run's and the short runs' CPU seconds
-/// per simulated second, the long run's substeps and evaluations per simulated second, and
-/// its RSS growth \[bytes\].
-fn paired_cost(span: f64) -> (f64, f64, (f64, f64), i64) {
+/// per simulated second, the long run's and one short run's substeps and evaluations per
+/// simulated second, and the long run's RSS growth \[bytes\].
+fn paired_cost(span: f64) -> (f64, f64, (f64, f64), (f64, f64), i64) {
     let (mut sim, x, mut step) = settled_simulation();
     let rss_before = resident_bytes() as i64;
     let piece_steps = (PIECE / DT).round() as usize;
     let pieces = (span / PIECE).round() as usize;
     let (mut long_cpu, mut short_cpu) = (0.0, 0.0);
-    let mut work = (0u64, 0u64);
+    let (mut work, mut short_work) = ((0, 0), (0, 0));
     for _ in 0..pieces {
         let start = thread_cpu_time();
-        for k in step..step + piece_steps {
-            sim.advance((k + 1) as f64 * DT, &x.at(k as f64 * DT))
-                .unwrap();
-            let (accepted, evaluations) = work_of(&sim);
-            work.0 += accepted;
-            work.1 += evaluations;
-        }
+        let piece = advance_counting(&mut sim, &x, step, step + piece_steps);
         long_cpu += thread_cpu_time() - start;
+        work = (work.0 + piece.0, work.1 + piece.1);
         step += piece_steps;
         let (mut short, x_short, first) = settled_simulation();
         let start = thread_cpu_time();
-        advance_steps(&mut short, &x_short, first, first + piece_steps);
+        // Every short run is the same deterministic run: its work is the 1 s reference.
+        short_work = advance_counting(&mut short, &x_short, first, first + piece_steps);
         short_cpu += thread_cpu_time() - start;
     }
     let simulated = pieces as f64 * PIECE;
     let grew = resident_bytes() as i64 - rss_before;
+    let per_second = |w: (u64, u64), s: f64| (w.0 as f64 / s, w.1 as f64 / s);
     (
         long_cpu / simulated,
         short_cpu / simulated,
-        (work.0 as f64 / simulated, work.1 as f64 / simulated),
+        per_second(work, simulated),
+        per_second(short_work, PIECE),
         grew,
     )
 }
@@ -411,28 +418,17 @@ fn spread(values: &[f64]) -> f64 {
 /// per simulated second within the hour. A spread above 10 % is measured again, and only a
 /// third failure (which a cost growing with the simulated time always gives) fails the test.
 fn check_linear(spans: &[f64]) {
-    let reference_work = {
-        let (mut short, x, first) = settled_simulation();
-        let piece_steps = (PIECE / DT).round() as usize;
-        let mut work = (0u64, 0u64);
-        for k in first..first + piece_steps {
-            short
-                .advance((k + 1) as f64 * DT, &x.at(k as f64 * DT))
-                .unwrap();
-            let (accepted, evaluations) = work_of(&short);
-            work.0 += accepted;
-            work.1 += evaluations;
-        }
-        (work.0 as f64 / PIECE, work.1 as f64 / PIECE)
-    };
     let mut attempts = Vec::new();
     for _ in 0..3 {
         let mut ratios = Vec::new();
-        let mut substeps = vec![reference_work.0];
-        let mut evaluations = vec![reference_work.1];
+        let (mut substeps, mut evaluations) = (Vec::new(), Vec::new());
         let mut costs = Vec::new();
         for &span in spans {
-            let (long, short, work, growth) = paired_cost(span);
+            let (long, short, work, short_work, growth) = paired_cost(span);
+            if substeps.is_empty() {
+                substeps.push(short_work.0);
+                evaluations.push(short_work.1);
+            }
             assert!(
                 growth < 1 << 20,
                 "resident memory grew by {growth} bytes during a {span} s run"

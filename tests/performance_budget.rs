@@ -38,11 +38,7 @@ fn counts(cfg: Config, settle: f64, window: f64) -> (StepStats, u64) {
         sim.advance((k + 1) as f64 * STEP, &x.at(k as f64 * STEP))
             .expect("advance");
         if k >= first {
-            let s = sim.stats();
-            total.accepted += s.accepted;
-            total.rejected += s.rejected;
-            total.evaluations += s.evaluations;
-            total.factorizations += s.factorizations;
+            total += *sim.stats();
         }
     }
     (total, (n - first) as u64)

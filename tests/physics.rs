@@ -236,9 +236,7 @@ fn rms_and_min_at(
     dt: f64,
 ) -> ([f64; PAIRS], [f64; PAIRS]) {
     let n = ((settle + window) / dt).round() as usize;
-    let rows: Vec<_> = (0..=n)
-        .map(|k| (k as f64 * dt, x.at(k as f64 * dt)))
-        .collect();
+    let rows = x.communication_points(dt, n);
     let s = idle_rattle::convergence::summarise(cfg, &rows, settle).unwrap();
     assert_eq!(s.window_intervals, n - (settle / dt).round() as usize);
     (s.rms_wheel_acceleration, s.min_drive_film)

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import argparse
 import sys
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from . import GEAR_NAMES, PAIRS, analysis, frequencies, plots, report, signals
@@ -155,6 +155,9 @@ CONVERGED_PARAMETERS = {
     "solver.jump_correction": False,
 }
 
+#: :data:`CONVERGED_PARAMETERS` in words, for the console and the reports.
+CONVERGED_DESCRIPTION = "tolerance 1e-11 m, max_step 2e-6 s, no jump correction"
+
 #: Largest relative deviation the solver check accepts (1 %, the accuracy the README states).
 SOLVER_CHECK_LIMIT = 0.01
 
@@ -198,8 +201,8 @@ def solver_check_verdict(check: dict, advice: bool = True) -> str:
 
 def describe_solver_check(check: dict, wall_time_s: float) -> str:
     """One line for the console and the report."""
-    return (f"solver check: against the same run with converged settings (tolerance 1e-11 m, "
-            f"max_step 2e-6 s, no jump correction; {wall_time_s:.1f} s wall time) "
+    return (f"solver check: against the same run with converged settings "
+            f"({CONVERGED_DESCRIPTION}; {wall_time_s:.1f} s wall time) "
             f"{solver_check_verdict(check)}")
 
 
@@ -235,14 +238,8 @@ def run_study(study: CaseStudy, args, extra_notes: list[str] | None = None) -> d
     check, check_line = None, None
     if not getattr(args, "no_solver_check", False):
         print("solver check: the same run with converged solver settings")
-        converged_spec = RunSpec(
-            excitation=spec.excitation,
-            oil_temperature_c=spec.oil_temperature_c,
-            duration_s=spec.duration_s,
-            output_interval_s=spec.output_interval_s,
-            parameters={**parameters, **CONVERGED_PARAMETERS},
-            label=f"{study.name} (solver check)",
-        )
+        converged_spec = replace(spec, parameters={**parameters, **CONVERGED_PARAMETERS},
+                                 label=f"{study.name} (solver check)")
         try:
             converged = simulate(converged_spec, fmu=args.fmu, progress=not args.no_progress)
         except RunFailed as failure:

@@ -546,11 +546,8 @@ fn converge(args: &[String]) -> Result<bool, String> {
                     "converge: --settle + --window shorter than one --step ({step} s)"
                 ));
             }
-            let rows = (0..=n)
-                .map(|k| (k as f64 * step, x.at(k as f64 * step)))
-                .collect();
             (
-                rows,
+                x.communication_points(step, n),
                 format!(
                     "idle excitation at {rpm} rpm (default engine orders), {oil} °C oil, \
                      {step} s communication steps"

@@ -150,3 +150,13 @@ pub struct StepStats {
     /// LU factorisations.
     pub factorizations: u64,
 }
+
+impl std::ops::AddAssign for StepStats {
+    /// Sum the counters of several `advance` calls.
+    fn add_assign(&mut self, other: Self) {
+        self.accepted += other.accepted;
+        self.rejected += other.rejected;
+        self.evaluations += other.evaluations;
+        self.factorizations += other.factorizations;
+    }
+}
