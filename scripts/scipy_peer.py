@@ -100,8 +100,11 @@ class Gearbox:
         self.action = action
         self.cos_bb = np.cos(beta_b)
         self.length = face / np.cos(beta_b)  # L of eq. 3.25
-        self.gap = np.cos(alpha_n) * np.cos(beta)  # errata 1: normal gap per transverse s
-        self.sin_an = np.sin(alpha_n)
+        # Errata 1 at the operating pitch circles: the normal gap per transverse s is
+        # cos α_wt cos β_b (the normal approach of involute flanks is r_b Δφ cos β_b), and
+        # the radial share of the normal force sin α_wt cos β_b (eq. 4.8).
+        self.gap = np.cos(alpha_wt) * np.cos(beta_b)
+        self.sin_an = np.sin(alpha_wt) * np.cos(beta_b)
         self.sin_at = np.sin(alpha_wt)
         self.backlash = f("backlash_um") * 1e-6
         self.ratio = z_p / z_w

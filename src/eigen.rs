@@ -8,7 +8,7 @@
 //!   flanks both films stiffen the pair: K0 = ⟨|∂W_drive/∂h| + |∂W_coast/∂h|⟩. Only the first
 //!   Fourier term K0 is kept, as in the thesis.
 //! - Stiffness matrix (figure 4.7): each pair contributes c·m·K0 g gᵀ through its transverse
-//!   force (g = ∂s/∂q, s the pitch-circle displacement of eq. 4.12–4.15; c = cos α_n cos β the
+//!   force (g = ∂s/∂q, s the pitch-circle displacement of eq. 4.12–4.15; c = cos α_wt cos β_b the
 //!   force mapping of eq. 3.26, m the gap mapping) and, through its radial force (eq. 4.8), the
 //!   non-symmetric shaft rows K_x·, K_y· of figure 4.7. Bearings add their tangent stiffness
 //!   at rest (eq. 4.24); drag and friction are dropped (damping, as in the thesis).
@@ -175,8 +175,9 @@ pub fn analyse_dynamics(
         }
         let kt = g.gap_factor * p.gap_map * lin.film_stiffness;
         k += kt * &gv * gv.transpose();
-        // Radial force −(W_d + W_c) sin α_n along radial_dir; ∂/∂s = sin α_n m (k_d − k_c).
-        let kr = g.normal_pressure_angle.sin() * p.gap_map * lin.film_stiffness_difference;
+        // Radial force −(W_d + W_c) sin α_wt cos β_b along radial_dir (eq. 4.8 at the
+        // operating pitch point, errata 4); ∂/∂s = sin α_wt cos β_b m (k_d − k_c).
+        let kr = g.radial_force_factor() * p.gap_map * lin.film_stiffness_difference;
         for s in 0..4 {
             let row = 1 + SHAFT0 + s;
             for col in 0..EIGEN_DOF {

@@ -26,3 +26,21 @@ pub mod transmission;
 
 pub use error::{Error, SolverError};
 pub use simulation::{Config, Inputs, Outputs, Simulation};
+
+/// Helpers shared by the unit tests.
+#[cfg(test)]
+pub(crate) mod test_support {
+    /// The AVX2 bit-for-bit tests compare the AVX2 copy of a loop with the portable one. On a
+    /// CPU without AVX2 both calls take the portable path and such a test compares it with
+    /// itself: say so, and fail under CI (`CI` set), whose machines have AVX2.
+    pub(crate) fn expect_avx2() {
+        #[cfg(target_arch = "x86_64")]
+        if !std::arch::is_x86_feature_detected!("avx2") {
+            assert!(
+                std::env::var_os("CI").is_none(),
+                "no AVX2 on this CPU: the AVX2 copy is not exercised"
+            );
+            eprintln!("note: no AVX2 on this CPU; the portable path is compared with itself");
+        }
+    }
+}

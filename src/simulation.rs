@@ -44,7 +44,8 @@ pub enum FlankModel {
 /// Mapping of the pitch-circle displacement into the normal-plane gap (errata 1).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum GapMapping {
-    /// Default: normal gap = transverse displacement × cos α_n cos β.
+    /// Default: normal gap = transverse displacement at the operating pitch circles
+    /// × cos α_wt cos β_b (the printed cos α_n cos β where x_p + x_w = 0).
     Multiply,
     /// As printed in eq. 3.23/4.12: divide by cos α_n cos β.
     PrintedDivide,
@@ -221,7 +222,10 @@ pub fn speed_scaled_max_step(max_step: f64, ripple_hz: f64, interval: f64) -> f6
     interval / n
 }
 
-/// Initial conditions.
+/// Initial conditions (section 3.7; thesis errata 7, README departure 12): the thesis starts
+/// at φ_w0 = 1e-12 rad, which puts its single film at the full backlash; with two flank films
+/// each wheel starts at its steady film (default) or at a chosen fraction of the backlash, and
+/// the examples discard the first 0.2 s as settling.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct InitialConditions {
     /// Initial drive-flank film of every pair, as a fraction of its backlash (two-flank model;

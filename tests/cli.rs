@@ -157,9 +157,10 @@ fn converge_json(args: &[&str]) -> (i32, serde_json::Value) {
 
 /// `converge` on the idle case passes, and on 1200 rpm / 60 °C, the case the README names as
 /// the one the default settings miss (the 1st pair's minimum film 1.58 % off, measured in
-/// session 12 by a separate program against a converged run), it fails with exit status 2
-/// and names that pair. The substep counts are bounded by the caps: 1.3 s at most 5e-5 s
-/// and 2e-6 s per substep.
+/// session 12 by a separate program against a converged run; 1.50 % with the reverse pair's
+/// 1.56 % the worst since session 15's working-pressure-angle fix), it fails with exit status
+/// 2 and names the pair whose deviation is the largest in its own table. The substep counts
+/// are bounded by the caps: 1.3 s at most 5e-5 s and 2e-6 s per substep.
 #[test]
 fn converge_passes_idle_and_finds_the_documented_miss() {
     let (code, v) = converge_json(&[]);
@@ -186,7 +187,16 @@ fn converge_passes_idle_and_finds_the_documented_miss() {
     assert_eq!(v["within_limit"], false);
     let film = v["worst"]["min_drive_film"].as_f64().unwrap();
     assert!(film > 0.01 && film < 0.03, "{v}");
-    assert_eq!(v["worst"]["min_film_pair"], "1st");
+    let names = ["1st", "2nd", "3rd", "4th", "5th", "6th", "reverse"];
+    let deviations: Vec<f64> = v["deviation"]["min_drive_film"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap().abs())
+        .collect();
+    let largest = (0..7).fold(0, |b, i| if deviations[i] > deviations[b] { i } else { b });
+    assert_eq!(v["worst"]["min_film_pair"], names[largest], "{v}");
+    assert_eq!(deviations[largest], film, "{v}");
     // With a 2 % limit the same case passes.
     let (code, _) = converge_json(&["--speed-rpm", "1200", "--oil-temp", "60", "--limit", "2"]);
     assert_eq!(code, 0);

@@ -345,14 +345,33 @@ fn derived_scalars_are_consistent() {
         );
         assert!((geo.pinion_pitch_radius / geo.wheel_pitch_radius - geo.ratio()).abs() < 1e-12);
         assert!((geo.pinion_mesh_angle * h.r_bp - geo.wheel_mesh_angle * h.r_bw).abs() < 1e-15);
+        // The gap per radian of the wheel is the normal approach of involute flanks,
+        // r_bw cos β_b (transverse r_bw Δφ along the line of action, into the normal plane by
+        // cos β_b), whatever the profile shift; s is taken at the operating pitch radius.
+        assert!(
+            (geo.gap_factor * geo.wheel_pitch_radius - h.r_bw * h.beta_b.cos()).abs() < 1e-15,
+            "{}: gap per wheel radian",
+            pair.name
+        );
+        assert!((geo.gap_factor - h.alpha_wt.cos() * h.beta_b.cos()).abs() < 1e-15);
+        // The radial share of the normal force at the operating pitch point.
+        assert!((geo.radial_force_factor() - h.alpha_wt.sin() * h.beta_b.cos()).abs() < 1e-15);
+        // The printed factor cos α_n cos β is cos α_t cos β_b; it is the same number at the
+        // standard centre distance (the reverse pair, no profile shift), and not on the
+        // profile-shifted 3rd pair (α_wt 22.7° against α_t 19.7°).
         let an = pair.normal_pressure_angle_deg.to_radians();
         let b = pair.helix_angle_deg.to_radians();
-        assert!((geo.gap_factor - an.cos() * b.cos()).abs() < 1e-15);
+        assert!((geo.printed_gap_factor - an.cos() * b.cos()).abs() < 1e-15);
+        let at = (an.tan() / b.cos()).atan();
+        assert!((geo.printed_gap_factor - at.cos() * h.beta_b.cos()).abs() < 1e-15);
         assert!(
             (geo.contact_line_length - pair.face_width_mm / 1000.0 / h.beta_b.cos()).abs() < 1e-15
         );
         assert!((geo.normal_backlash - pair.backlash_um * 1e-6).abs() < 1e-18);
     }
+    let (reverse, third) = (&g.pairs[6], &g.pairs[2]);
+    assert!((reverse.gap_factor / reverse.printed_gap_factor - 1.0).abs() < 1e-4);
+    assert!(third.gap_factor / third.printed_gap_factor < 0.99);
 }
 
 /// The harmonics of the contact count over one mesh cycle against their closed form. With

@@ -94,7 +94,8 @@ fn frozen_mesh_settles_at_closed_form_equilibrium() {
 /// equilibrium, for every pair in 1 DOF. Issue 2 asks for 5 %. With the thesis's film (eq.
 /// 3.25: squeeze term only while the film closes) the mean lies above the equilibrium by
 /// 1.4 % (5th) to 15.6 % (reverse) at 810 rpm (1st 14.7, 2nd 7.4, 3rd 12.8, 4th 9.7, 6th 4.4 %;
-/// measured at 333efcd); this test pins that down (above, and < 20 %). The cause is the
+/// measured at 333efcd, and again in session 16 after the working-angle fix of the gap factor:
+/// 1.36 % to 15.59 %, every pair within 0.05 % of before); this test pins that down (above, and < 20 %). The cause is the
 /// one-sided squeeze term: after every drop in the number of teeth in contact the film closes
 /// slowly (squeeze-damped), after every rise it opens freely, and that rectification lifts the
 /// mean. In the overdamped limit the relaxation scales with the mesh period (rolling term and
@@ -982,4 +983,66 @@ fn hot_oil_runs_do_not_drive_a_film_shut() {
         failures.len(),
         failures.join("\n")
     );
+}
+
+/// Flank friction (eq. 3.40 with |u_s| of eq. 3.22, both flanks, and its transverse torque
+/// of eq. 3.3 / 4.2) computed here tooth by tooth with the scalar `drag::flank_friction` from
+/// the contact sets and the film thicknesses the model reports, against the model's
+/// evaluation, which sums the same per flank in its lanes. Every input-driven pair, at three
+/// mesh positions, with the wheel a little slower than kinematic (so both the sliding and the
+/// films are what they are in a run).
+#[test]
+fn flank_friction_matches_eq_3_40_tooth_by_tooth() {
+    use idle_rattle::physics::drag::flank_friction;
+    use idle_rattle::physics::dynamics::Dynamics;
+    use idle_rattle::solver::{Evaluation, Vector};
+    for pair in 0..6 {
+        for angle in [0.0, 0.37, 1.9] {
+            let mut cfg = Config::reference().unwrap();
+            cfg.variant = Variant::SinglePair(pair);
+            let mut sim = Simulation::new(cfg).unwrap();
+            let ins = Inputs {
+                angle,
+                ..steady_inputs(39.4)
+            };
+            sim.initialize(0.0, &ins).unwrap();
+            let mut d: Dynamics = sim.dynamics().clone();
+            let st = sim.state();
+            let q: Vector = st.q;
+            let mut v: Vector = st.v;
+            v[pair] *= 0.97;
+            let mut out = Evaluation::default();
+            d.evaluate(st.t, &q, &v, false, &mut out).unwrap();
+            let m = d.diagnostics.mesh[pair];
+            let g = &d.pairs[pair].geometry;
+            let (wp, ww) = (ins.speed, v[pair]);
+            let cos_bb = g.base_helix_angle.cos();
+            let flank = |contacts: ContactSet, h: f64| -> f64 {
+                contacts.teeth[..contacts.count]
+                    .iter()
+                    .map(|t| {
+                        let u_s = cos_bb * (wp * t.rho_pinion - ww * t.rho_wheel);
+                        flank_friction(d.viscosity, g.contact_line_length, u_s, t.r_eq, h)
+                    })
+                    .sum()
+            };
+            let expected =
+                flank(g.contacts(angle), m.drive_film) + flank(g.contacts(-angle), m.coast_film);
+            assert!(expected > 0.0);
+            let rel = (m.friction_force / expected - 1.0).abs();
+            assert!(
+                rel < 1e-9,
+                "pair {pair} at {angle} rad: model {:e} N, tooth by tooth {expected:e} N",
+                m.friction_force
+            );
+            // Eq. 3.3 / 4.2: the transverse component at the working angle, on the pitch
+            // radius, against the wheel's rotation.
+            let torque = -expected * g.working_pressure_angle.sin() * g.wheel_pitch_radius;
+            assert!(
+                (m.friction_torque / torque - 1.0).abs() < 1e-9,
+                "pair {pair}: friction torque {:e} vs {torque:e}",
+                m.friction_torque
+            );
+        }
+    }
 }

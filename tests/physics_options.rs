@@ -68,9 +68,11 @@ fn single_film_pushes_an_overtaking_wheel_forward_two_flanks_catch_it() {
     );
 }
 
-/// Errata 1: the printed gap mapping (divide by cos α_n cos β) instead of multiply changes the
-/// film stiffness seen by the wheel by (cos α_n cos β)⁻²: the single-wheel mode frequency
-/// scales by exactly 1/(cos α_n cos β) while the steady film is unchanged.
+/// Errata 1: the printed gap mapping (divide by c_p = cos α_n cos β) instead of multiply (by
+/// c = cos α_wt cos β_b, the same number at the standard centre distance) changes the film
+/// stiffness seen by the wheel from c² k to (c / c_p) k (the force is always mapped by c): the
+/// single-wheel mode frequency scales by exactly 1/√(c c_p) while the steady film is
+/// unchanged.
 #[test]
 fn printed_gap_mapping_scales_film_stiffness() {
     let ins = Inputs::default();
@@ -85,12 +87,13 @@ fn printed_gap_mapping_scales_film_stiffness() {
     let a = analyse(&normal, &ins).unwrap();
     let b = analyse(&printed, &ins).unwrap();
     for i in 0..PAIRS {
-        let c = normal.dynamics().pairs[i].geometry.gap_factor;
+        let geometry = &normal.dynamics().pairs[i].geometry;
+        let (c, c_p) = (geometry.gap_factor, geometry.printed_gap_factor);
         let ratio = b.pairs[i].single_wheel_hz / a.pairs[i].single_wheel_hz;
         assert!(
-            (ratio * c - 1.0).abs() < 1e-9,
-            "pair {i}: ratio {ratio}, 1/c = {}",
-            1.0 / c
+            (ratio * (c * c_p).sqrt() - 1.0).abs() < 1e-9,
+            "pair {i}: ratio {ratio}, 1/√(c c_p) = {}",
+            1.0 / (c * c_p).sqrt()
         );
         assert!((b.pairs[i].mean_drive_film / a.pairs[i].mean_drive_film - 1.0).abs() < 1e-9);
         assert!(c > 0.75 && c < 0.9);

@@ -39,6 +39,11 @@ pub fn petrov_coefficient(
 
 /// Hydrodynamic flank friction of one tooth pair, eq. 3.40 (fully flooded, half-Sommerfeld):
 /// F_f = π η0 L |u_s| √r_eq / √(2h) \[N\]. `sliding_speed` is u_s of eq. 3.22.
+///
+/// The scalar form, one tooth at a time. The model sums the same per flank in its lanes
+/// (π η0 L Σ |u_s| √r_eq / √(2h), [`crate::physics::film::FlankSums::slide`]);
+/// `tests/physics.rs::flank_friction_matches_eq_3_40_tooth_by_tooth` checks the two against
+/// each other.
 #[inline]
 pub fn flank_friction(
     viscosity: f64,

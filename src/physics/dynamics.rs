@@ -16,12 +16,16 @@
 //! - thesis single film (eq. 3.23–3.24): h = b − m |s|, squeeze −m |ṡ| (or the true
 //!   derivative), the film always pushing the wheel forward.
 //!
-//! m is the gap mapping: cos α_n cos β (errata 1, default) or 1/(cos α_n cos β) as printed.
-//! The transverse film force is W_t = (W_drive − W_coast) cos α_n cos β (eq. 3.26); its
+//! m is the gap mapping: cos α_wt cos β_b (errata 1, default) or 1/(cos α_n cos β) as
+//! printed. s is taken at the operating pitch circles (r = r_b / cos α_wt, see
+//! `physics::mesh`), so the normal approach r_b Δφ cos β_b of the involute flanks is
+//! s cos α_wt cos β_b; the printed cos α_n cos β (= cos α_t cos β_b) is the same number only
+//! at the standard centre distance (x_p + x_w = 0). The transverse film force is
+//! W_t = (W_drive − W_coast) cos α_wt cos β_b (eq. 3.26 at the operating pitch circles); its
 //! generalized force is W_t ∂s/∂q, which reproduces eq. 3.1, 4.1, 4.2 and the transverse terms
-//! of 4.7, 4.9–4.11. The radial component is −(W_drive + W_coast) sin α_n (eq. 4.8 with both
-//! flanks, errata 4), along x1 (pairs 1–4), x2 (5–6), and for reverse along the reverse pair's
-//! centre line as in eq. 4.7, 4.9–4.11.
+//! of 4.7, 4.9–4.11. The radial component is −(W_drive + W_coast) sin α_wt cos β_b (eq. 4.8
+//! with both flanks, errata 4; printed sin α_n = sin α_t cos β_b), along x1 (pairs 1–4), x2
+//! (5–6), and for reverse along the reverse pair's centre line as in eq. 4.7, 4.9–4.11.
 //!
 //! ## Bearings
 //! Eq. 4.3–4.6 write M ẍ = F − Λ_a − Λ_b with Λ of eq. 4.21 already carrying −sign(d): taken
@@ -325,7 +329,7 @@ impl Dynamics {
             };
             let gap_map = match film.gap_mapping {
                 GapMapping::Multiply => g.gap_factor,
-                GapMapping::PrintedDivide => 1.0 / g.gap_factor,
+                GapMapping::PrintedDivide => 1.0 / g.printed_gap_factor,
             };
             PairModel {
                 pinion,
@@ -726,7 +730,7 @@ impl Dynamics {
         let r_w = g.wheel_pitch_radius;
         let r_p = g.pinion_pitch_radius;
         let pc = pinion_coordinate(p);
-        let sin_an = g.sin_normal_pressure();
+        let radial = g.radial_force_factor();
         let sin_at = g.sin_working_pressure();
         let sign_w = if w_w >= 0.0 { 1.0 } else { -1.0 };
         let c_drag = p.drag_per_viscosity * self.viscosity;
@@ -790,14 +794,14 @@ impl Dynamics {
         let wd_wp = fd.d_req_u * sums_d.req_u_d_wp;
         let wc_wp = fc.d_req_u * sums_c.req_u_d_wp;
         // The pair's Q_row = c (W_d − W_c) ∂s/∂q_row (eq. 3.26, 4.13–4.15) +
-        // (W_d + W_c) (−sin α_n radial_dir_row) (eq. 4.8) + F friction_row (eq. 3.40,
+        // (W_d + W_c) (−sin α_wt cos β_b radial_dir_row) (eq. 4.8) + F friction_row (eq. 3.40,
         // 3.3), non-zero on three kinds of row: the wheel's (∂s/∂q_i = r_w and the
         // friction torque), the pinion coordinate's (−r_p and the reaction) and the four
         // shafts' (∂s/∂(x1 … y2) and the radial direction). Each derivative of Q is a
         // column over these rows: the three patterns weighted by the derivatives of
         // c (W_d − W_c), W_d + W_c and F.
         let (shaft_ds, shaft_radial) = if full {
-            (p.ds_dshaft, p.radial_dir.map(|r| -sin_an * r))
+            (p.ds_dshaft, p.radial_dir.map(|r| -radial * r))
         } else {
             ([0.0; 4], [0.0; 4])
         };
@@ -1087,9 +1091,10 @@ impl Dynamics {
             } else {
                 split.input_reaction_torque -= f_t * r_p;
             }
-            // Radial component, eq. 4.8 with both flanks (errata 4).
-            let sin_an = g.sin_normal_pressure();
-            let w_r = -(fd.force + fc.force) * sin_an;
+            // Radial component, eq. 4.8 with both flanks (errata 4), at the operating pitch
+            // point: sin α_wt cos β_b where the thesis prints sin α_n.
+            let radial = g.radial_force_factor();
+            let w_r = -(fd.force + fc.force) * radial;
             if full {
                 for k in 0..4 {
                     let qk = f_t * p.ds_dshaft[k] + w_r * p.radial_dir[k];
@@ -1099,8 +1104,11 @@ impl Dynamics {
                     }
                 }
             }
-            // Flank friction, eq. 3.40 and 3.3 (transverse component F sin α_t), resisting the
-            // wheel's rotation; the reaction acts on the pinion.
+            // Flank friction, eq. 3.40 and 3.3 (transverse component F sin α_wt, the printed
+            // α_t at the working angle, README departure 9), resisting the wheel's rotation.
+            // The reaction acts on the pinion: on the input shaft's reaction torque, or, for
+            // reverse, on the 1st wheel, a term eq. 4.1 leaves out (Newton's third law;
+            // README departure 15).
             let sin_at = g.sin_working_pressure();
             let sign_w = if w_w >= 0.0 { 1.0 } else { -1.0 };
             let fr = if self.film.flank_friction {
@@ -1367,6 +1375,7 @@ mod tests {
     /// the SDOF variant. On a CPU without AVX2 both calls take the portable path.
     #[test]
     fn avx2_path_gives_the_portable_bits() {
+        crate::test_support::expect_avx2();
         use crate::simulation::{FlankModel, Variant};
         let mut configs = vec![Config::reference().unwrap()];
         let mut single = Config::reference().unwrap();

@@ -342,7 +342,7 @@ pub fn film_force_at(
 /// the wheel, with the coast film (gap backlash − h) pushing back:
 ///   g r_w (A/h − A_c/(b − h)) = T,  A = 2 L η0 Σ r_eq u (drive), A_c (coast).
 /// Solved as the root in (0, b) of T h (b − h) − g r_w (A (b − h) − A_c h) = 0. `g` is the
-/// transverse mapping cos α_n cos β of eq. 3.26.
+/// transverse mapping of eq. 3.26 (cos α_wt cos β_b, `PairGeometry::gap_factor`).
 pub fn equilibrium_film(a_drive: f64, a_coast: f64, backlash: f64, g_rw: f64, torque: f64) -> f64 {
     // T h² − (T b + g r_w (A + A_c)) h + g r_w A b = 0 (multiplying out), smaller positive root
     // is the one inside (0, b).

@@ -23,6 +23,19 @@
 //! operating pitch radii everywhere the thesis writes α_t and r_p, r_w in these equations
 //! (they coincide with the printed ones when x_p + x_w = 0).
 //!
+//! The same holds for the mapping between the transverse displacement s = r_w φ_w − r_p φ_p
+//! and the normal gap, and between the normal film force and its transverse and radial parts
+//! (eq. 3.2, 3.3, 3.23, 3.26, 4.8). The thesis prints cos α_n cos β and sin α_n, which are
+//! cos α_t cos β_b and sin α_t cos β_b: right at the reference pitch circles of a pair at its
+//! standard centre distance. At the operating pitch circles the normal approach of the flanks
+//! is r_b Δφ cos β_b = s cos α_wt cos β_b, so [`PairGeometry::gap_factor`] is
+//! cos α_wt cos β_b and the radial share is sin α_wt cos β_b
+//! ([`PairGeometry::radial_force_factor`]). (Until session 15 the code used the printed
+//! factors with the operating radii: on the reference transaxle that made the gap and the
+//! film's torque arm 1.5–2.1 % too large on the 3rd and 6th pairs and 1.4 % too small on the
+//! 5th, and their radial forces 13–17 % off; the 1st, 2nd, 4th and reverse pairs' gaps
+//! were within 0.2 %, and their radial forces within 0.3 %, the 2nd's 1.5 %.)
+//!
 //! # Kinematics (eq. 3.19–3.20) in terms of the radii of curvature
 //! With l_j = r_w sin α_wt − ρ_w,j (eq. 3.20, see [`PairGeometry::pitch_point_distance`]) and
 //! r_p sin α_wt = r_bp tan α_wt, the bracket of eq. 3.19 is (sin α_wt + l_j / r_p) r_p = ρ_p,j,
@@ -134,9 +147,17 @@ pub struct PairGeometry {
     pub overlap_ratio: f64,
     /// Normal backlash \[m\].
     pub normal_backlash: f64,
-    /// cos α_n cos β: maps transverse pitch-circle displacement to normal-plane gap and the
-    /// normal force to the transverse plane (thesis errata 1, eq. 3.2, 3.26) [-].
+    /// cos α_wt cos β_b: maps the transverse displacement at the operating pitch circles,
+    /// s = r_w φ_w − r_p φ_p, to the normal-plane gap, and the normal force to the tangential
+    /// force at those circles (thesis errata 1, eq. 3.2, 3.23, 3.26) [-]. The normal approach
+    /// of two involute flanks is r_b Δφ cos β_b and r = r_b / cos α_wt, so this is exact for
+    /// any profile shift. The thesis's cos α_n cos β (= cos α_t cos β_b) is the same number
+    /// only when x_p + x_w = 0 (α_wt = α_t); see the module's "Operating (working) pressure
+    /// angle" and [`PairGeometry::printed_gap_factor`].
     pub gap_factor: f64,
+    /// cos α_n cos β as printed in eq. 3.2, 3.23 and 3.26, for the printed gap mapping
+    /// (`GapMapping::PrintedDivide`, which divides by it) [-].
+    pub printed_gap_factor: f64,
     /// Constants of the per-substep functions, derived from the fields above by
     /// [`PairGeometry::from_def`] (like every derived field, not updated if a field is changed
     /// afterwards).
@@ -180,8 +201,9 @@ struct HotConstants {
     cos_base_helix: f64,
     /// sin γ = Z_act / L_act (eq. 3.8, 3.10, 3.14).
     sin_gamma: f64,
-    /// sin α_n (radial film force, eq. 4.8).
-    sin_normal_pressure: f64,
+    /// sin α_wt cos β_b: the radial share of the normal film force at the operating pitch
+    /// point (eq. 4.8, which prints sin α_n = sin α_t cos β_b for the standard centre distance).
+    radial_force_factor: f64,
     /// sin α_wt (transverse component of the flank friction, eq. 3.3, 3.40).
     sin_working_pressure: f64,
     /// 1 / (c_c sin α_wt cos β_b): eq. 3.17 as a product, with ρ_p + ρ_w = c_c sin α_wt.
@@ -528,7 +550,7 @@ impl PairGeometry {
             action_length: c_c * alpha_wt.sin(),
             cos_base_helix: beta_b.cos(),
             sin_gamma: z_act / diagonal_length,
-            sin_normal_pressure: alpha_n.sin(),
+            radial_force_factor: alpha_wt.sin() * beta_b.cos(),
             sin_working_pressure: alpha_wt.sin(),
             inverse_action_cos_base_helix: 1.0 / (c_c * alpha_wt.sin() * beta_b.cos()),
             inverse_cycle: 1.0 / cycle,
@@ -565,7 +587,8 @@ impl PairGeometry {
             transverse_contact_ratio: eps_alpha,
             overlap_ratio,
             normal_backlash: def.backlash_um * 1e-6,
-            gap_factor: alpha_n.cos() * beta.cos(),
+            gap_factor: alpha_wt.cos() * beta_b.cos(),
+            printed_gap_factor: alpha_n.cos() * beta.cos(),
             hot,
             derivation: DerivationId::next(),
         })
@@ -604,10 +627,12 @@ impl PairGeometry {
         self.hot.cos_base_helix
     }
 
-    /// sin α_n of the normal pressure angle (precomputed; radial film force, eq. 4.8).
+    /// sin α_wt cos β_b (precomputed): the radial share of the normal film force (eq. 4.8 at
+    /// the operating pitch point; the printed sin α_n is the same number only when
+    /// x_p + x_w = 0).
     #[inline]
-    pub fn sin_normal_pressure(&self) -> f64 {
-        self.hot.sin_normal_pressure
+    pub fn radial_force_factor(&self) -> f64 {
+        self.hot.radial_force_factor
     }
 
     /// sin α_wt of the working pressure angle (precomputed; flank friction, eq. 3.3, 3.40).

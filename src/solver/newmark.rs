@@ -1985,6 +1985,7 @@ mod tests {
     /// rejected trials and jumps integrated by the jump correction) and thesis mode.
     #[test]
     fn avx2_solver_loops_give_the_portable_bits() {
+        crate::test_support::expect_avx2();
         let adaptive = oscillator_settings();
         let thesis = thesis_oscillator_settings();
         for production in [true, false] {

@@ -71,13 +71,6 @@ enum Crossing {
     Several,
 }
 
-/// The changes of the teeth in contact of a flank between reduced phases `r0` and `r1` of
-/// eq. 3.6, the unwrapped phase moving by `du` (≠ 0 for a change to be found) from `r0`.
-///
-/// With l = l_l of eq. 3.10 the counts N_beh = ⌊l / L_p⌋ and N_front = ⌊(L − l) / L_p⌋ step
-/// at l = k L_p and l = L − k L_p, and eq. 3.6 wraps the phase at 0 and φ_mp. Moving forward
-/// from l0 the next boundaries are (N_beh + 1) L_p, L − N_front L_p and l(φ_mp); moving
-/// backward N_beh L_p, L − (N_front + 1) L_p and 0.
 /// The tooth counts (N_beh, N_front, N_total) of eq. 3.11–3.13 at a phase.
 type Counts = (f64, f64, usize);
 
@@ -128,6 +121,13 @@ fn nearest_changes(g: &PairGeometry, r: f64, counts: Counts) -> (f64, f64) {
     (nearest(true), nearest(false))
 }
 
+/// The changes of the teeth in contact of a flank between reduced phases `r0` and `r1` of
+/// eq. 3.6, the unwrapped phase moving by `du` (≠ 0 for a change to be found) from `r0`.
+///
+/// With l = l_l of eq. 3.10 the counts N_beh = ⌊l / L_p⌋ and N_front = ⌊(L − l) / L_p⌋ step
+/// at l = k L_p and l = L − k L_p, and eq. 3.6 wraps the phase at 0 and φ_mp. Moving forward
+/// from l0 the next boundaries are (N_beh + 1) L_p, L − N_front L_p and l(φ_mp); moving
+/// backward N_beh L_p, L − (N_front + 1) L_p and 0.
 fn crossing(
     g: &PairGeometry,
     (r0, counts0): (f64, Counts),
@@ -310,7 +310,7 @@ impl Dynamics {
             };
             // Eq. 3.26 (W_t = c (W_drive − W_coast)), eq. 4.8 (both flanks), eq. 3.3.
             let d_transverse = g.gap_factor * if flank == 0 { dw } else { -dw };
-            let d_radial = -dw * g.sin_normal_pressure();
+            let d_radial = -dw * g.radial_force_factor();
             let sign_w = if w_w >= 0.0 { 1.0 } else { -1.0 };
             let r_w = g.wheel_pitch_radius;
             let force = &mut jumps.force[k];
