@@ -1035,6 +1035,22 @@ fn debug_logging_categories_filter_messages() {
             .any(|m| m.category == "logAll" && m.text == "fmi2DoStep"),
         "{m:?}"
     );
+    assert!(m.iter().any(|m| m.category == "logSolver"), "{m:?}");
+    f.clear();
+
+    // One category switched off while the rest (logAll included) stay on: it stays off
+    // (logAll is not read as a second switch beside each category's own).
+    assert_eq!(
+        unsafe { fmi2SetDebugLogging(f.c, fmi2False, 1, &solver) },
+        OK
+    );
+    assert_eq!(f.step(3e-4, 1e-4), OK);
+    let m = f.messages();
+    assert!(m.iter().any(|m| m.category == "logAll"), "{m:?}");
+    assert!(
+        m.iter().all(|m| m.category != "logSolver"),
+        "logSolver switched off, yet: {m:?}"
+    );
     f.clear();
 
     // Switching off: not even the trace of the call itself.
@@ -1042,7 +1058,7 @@ fn debug_logging_categories_filter_messages() {
         unsafe { fmi2SetDebugLogging(f.c, fmi2False, 0, null()) },
         OK
     );
-    assert_eq!(f.step(3e-4, 1e-4), OK);
+    assert_eq!(f.step(4e-4, 1e-4), OK);
     assert!(f.messages().is_empty(), "{:?}", f.messages());
 
     // A list enables exactly the listed debug categories.
@@ -1053,7 +1069,7 @@ fn debug_logging_categories_filter_messages() {
         unsafe { fmi2SetDebugLogging(f.c, fmi2True, 1, &events) },
         OK
     );
-    assert_eq!(f.step(4e-4, 1e-4), OK);
+    assert_eq!(f.step(5e-4, 1e-4), OK);
     assert!(
         f.messages().iter().all(|m| m.category == "logEvents"),
         "{:?}",
@@ -1718,4 +1734,96 @@ fn an_angle_input_nobody_sets_is_integrated_and_reported_once() {
             );
         }
     }
+}
+
+/// A serialised state holds a fingerprint of the transmission definition it was saved with:
+/// restoring it after the file behind `transmission_file` changed (here the 3rd pair's
+/// backlash) is an error that names the parameter, not a silent run of the old state on the
+/// new gearbox. Restoring onto the unchanged file, or onto a copy that differs only in
+/// comments and layout, works.
+#[test]
+fn a_state_is_not_restored_onto_a_changed_transmission_file() {
+    let reference_text = include_str!("../resources/reference-transaxle.toml");
+    let dir = std::env::temp_dir().join(format!("idle-rattle-abi-{} changed", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("gearbox.toml");
+    std::fs::write(&path, reference_text).unwrap();
+    let file = path.to_str().unwrap();
+
+    let f = Fmu::new("saved");
+    assert_eq!(f.set_string("transmission_file", file), OK);
+    f.run(3, 1e-4);
+    let mut state: fmi2FMUstate = null_mut();
+    unsafe { assert_eq!(fmi2GetFMUstate(f.c, &mut state), OK) };
+    let bytes = serialize(&f, state);
+    unsafe { assert_eq!(fmi2FreeFMUstate(f.c, &mut state), OK) };
+
+    // Comments and layout only: the same definition, restored.
+    let reformatted = format!("# a comment added after saving\n\n{reference_text}\n\n# end\n");
+    std::fs::write(&path, reformatted).unwrap();
+    let same = Fmu::new("same definition");
+    assert_eq!(same.set_string("transmission_file", file), OK);
+    restore(&same, &bytes);
+    assert_eq!(same.outputs(), f.outputs());
+
+    // A value changed: refused, naming the parameter.
+    assert!(reference_text.contains("backlash_um = 110.0"));
+    let changed = reference_text.replacen("backlash_um = 110.0", "backlash_um = 111.0", 1);
+    std::fs::write(&path, changed).unwrap();
+    let g = Fmu::new("changed definition");
+    assert_eq!(g.set_string("transmission_file", file), OK);
+    let mut s: fmi2FMUstate = null_mut();
+    let status = unsafe {
+        fmi2DeSerializeFMUstate(g.c, bytes.as_ptr() as *const fmi2Byte, bytes.len(), &mut s)
+    };
+    assert_eq!(status, ERROR, "{:?}", g.messages());
+    assert!(s.is_null());
+    assert!(
+        g.logged("`transmission_file`") && g.logged("differs from the one this FMU state"),
+        "{:?}",
+        g.messages()
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The once-per-run warning that `input_shaft.angle` is taken as not driven is part of the
+/// FMU state: a run restored after the warning does not warn again (as the uninterrupted
+/// run does not), and one restored from before it warns at the same step.
+#[test]
+fn the_held_angle_warning_travels_with_a_restored_state() {
+    let steps = |f: &Fmu, from: usize, to: usize| -> Vec<fmi2Status> {
+        (from..to)
+            .map(|k| unsafe { fmi2DoStep(f.c, k as f64 * 1e-4, 1e-4, fmi2True) })
+            .collect()
+    };
+    let f = Fmu::new("held");
+    assert_eq!(f.init(0.0), OK, "{:?}", f.messages());
+    let mut before: fmi2FMUstate = null_mut();
+    let first = steps(&f, 0, 1);
+    unsafe { assert_eq!(fmi2GetFMUstate(f.c, &mut before), OK) };
+    let before_bytes = serialize(&f, before);
+    let uninterrupted = steps(&f, 1, 4);
+    assert_eq!(first, vec![OK]);
+    assert_eq!(uninterrupted, vec![WARNING, OK, OK], "{:?}", f.messages());
+    let mut after: fmi2FMUstate = null_mut();
+    unsafe { assert_eq!(fmi2GetFMUstate(f.c, &mut after), OK) };
+    let after_bytes = serialize(&f, after);
+    unsafe {
+        assert_eq!(fmi2FreeFMUstate(f.c, &mut before), OK);
+        assert_eq!(fmi2FreeFMUstate(f.c, &mut after), OK);
+    }
+
+    let restored_after = Fmu::new("restored after the warning");
+    restore(&restored_after, &after_bytes);
+    assert_eq!(steps(&restored_after, 4, 7), vec![OK, OK, OK]);
+    assert!(
+        !restored_after.logged("integrates the angle"),
+        "{:?}",
+        restored_after.messages()
+    );
+
+    let restored_before = Fmu::new("restored before the warning");
+    restore(&restored_before, &before_bytes);
+    assert_eq!(steps(&restored_before, 1, 4), uninterrupted);
+    assert!(restored_before.logged("integrates the angle"));
 }

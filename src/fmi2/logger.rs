@@ -10,7 +10,9 @@
 //!   doubled.
 //! - Categories ([`LOG_CATEGORIES`], also the `<LogCategories>` of the model description) are
 //!   switched by `fmi2SetDebugLogging`. A message of category `c` reaches the master when `c`
-//!   or `logAll` is enabled. At instantiation every category is enabled when `loggingOn` is
+//!   is enabled; naming `logAll` in `fmi2SetDebugLogging` switches every category (so a
+//!   category switched off afterwards stays off: `logAll` is not a second switch read beside
+//!   each category's own). At instantiation every category is enabled when `loggingOn` is
 //!   true; when it is false only the status categories are (`logStatusWarning`,
 //!   `logStatusDiscard`, `logStatusError`, `logStatusFatal`: the master always learns why a
 //!   call did not return fmi2OK, as with the Reference FMUs), and the master can switch those
@@ -240,8 +242,12 @@ impl Logger {
     /// Whether a message of `category` would reach the master (check this before formatting
     /// a message on a hot path).
     pub fn enabled(&self, category: LogCategory) -> bool {
-        self.callback.is_some()
-            && (self.enabled[category as usize] || self.enabled[LogCategory::All as usize])
+        self.callback.is_some() && self.category_on(category)
+    }
+
+    /// The category's own switch (whether or not the master gave a logger callback).
+    fn category_on(&self, category: LogCategory) -> bool {
+        self.enabled[category as usize]
     }
 
     /// `fmi2SetDebugLogging`. The debug categories (`logAll`, `logSolver`, `logEvents`):
@@ -250,7 +256,9 @@ impl Logger {
     /// list → all off; off with a list → the listed ones off. The status categories
     /// (`logStatus...`) are switched only when listed by name (or all on with on and no
     /// list), so that warnings and errors keep reaching the master unless it asks otherwise.
-    /// An unknown category name is an error (nothing is changed).
+    /// Listing `logAll` lists every category (status ones included): on with `logAll` → all
+    /// on, off with `logAll` → all off. A later call can then switch single categories off
+    /// again, and they stay off. An unknown category name is an error (nothing is changed).
     pub fn set_debug_logging(&mut self, on: bool, categories: &[&str]) -> Result<(), String> {
         let mut chosen = Vec::with_capacity(categories.len());
         for name in categories {
@@ -268,9 +276,10 @@ impl Logger {
                 }
             }
         }
+        let all_listed = chosen.contains(&LogCategory::All);
         for info in LOG_CATEGORIES.iter() {
             let c = info.category;
-            let listed = chosen.contains(&c);
+            let listed = all_listed || chosen.contains(&c);
             let slot = &mut self.enabled[c as usize];
             *slot = match (on, chosen.is_empty(), c.is_status()) {
                 (true, true, _) => true,
@@ -409,5 +418,29 @@ mod tests {
                 Solver
             ]
         );
+    }
+
+    /// `logAll` switches every category, and a category switched off after it stays off
+    /// (the switch is the category's own, not "own or logAll").
+    #[test]
+    fn log_all_then_one_off_stays_off() {
+        use LogCategory::*;
+        let mut l = Logger::new(None, "x", false);
+        assert_eq!(l.set_debug_logging(true, &["logAll"]), Ok(()));
+        assert!(LOG_CATEGORIES.iter().all(|c| l.category_on(c.category)));
+        assert_eq!(l.set_debug_logging(false, &["logSolver"]), Ok(()));
+        assert!(
+            !l.category_on(Solver),
+            "logSolver switched off under logAll"
+        );
+        assert!(l.category_on(All) && l.category_on(Events));
+        assert_eq!(l.set_debug_logging(false, &["logStatusWarning"]), Ok(()));
+        assert!(!l.category_on(StatusWarning));
+        assert!(l.category_on(StatusError));
+        assert_eq!(l.set_debug_logging(false, &["logAll"]), Ok(()));
+        assert!(LOG_CATEGORIES.iter().all(|c| !l.category_on(c.category)));
+        // With no callback nothing is ever sent, whatever the switches say.
+        assert_eq!(l.set_debug_logging(true, &[]), Ok(()));
+        assert!(!l.enabled(StatusError));
     }
 }

@@ -401,8 +401,19 @@ struct Built {
     simulation: Simulation,
     eigen_frequencies: [f64; EIGEN_COUNT],
     /// Whether the master has been told that `input_shaft.angle` is taken as not driven
-    /// (once per run).
+    /// (once per run; part of the FMU state, so that a restored run warns as the
+    /// uninterrupted one did).
     held_angle_reported: bool,
+    /// [`definition_fingerprint`] of the transmission definition the model was built from:
+    /// a serialised state restores only onto the same definition.
+    definition: u64,
+}
+
+/// A fingerprint of a parsed transmission definition (FNV-1a of its `Debug` form, which
+/// writes every value, floats to the last bit): the same for the same values, whatever the
+/// file's comments or layout.
+fn definition_fingerprint(def: &TransmissionDef) -> u64 {
+    crate::fmi2::state::fnv1a_64(format!("{def:?}").as_bytes())
 }
 
 /// The IdleRattle model behind the generic FMI instance.
@@ -435,6 +446,7 @@ impl IdleRattle {
                 &self.parameters.transmission_file,
                 self.resources.as_deref(),
             )?;
+            let definition = definition_fingerprint(&transmission);
             let config = self
                 .parameters
                 .config(transmission)
@@ -450,6 +462,7 @@ impl IdleRattle {
                 simulation,
                 eigen_frequencies,
                 held_angle_reported: false,
+                definition,
             });
         }
         self.built
@@ -1011,6 +1024,8 @@ impl FmuModel for IdleRattle {
                 for f in b.eigen_frequencies {
                     w.f64(f);
                 }
+                w.bool(b.held_angle_reported);
+                w.u64(b.definition);
                 w.bytes(&b.simulation.serialize_state());
             }
             None => w.bool(false),
@@ -1059,6 +1074,8 @@ impl FmuModel for IdleRattle {
             for f in eigen_frequencies.iter_mut() {
                 *f = r.f64("eigen.frequency")?;
             }
+            let held_angle_reported = r.bool("held-angle warning flag")?;
+            let saved_definition = r.u64("transmission definition fingerprint")?;
             let sim_bytes = r.bytes("simulation state")?;
             // Rebuild the simulation from the saved parameters (this reloads the transmission
             // file), then overwrite its dynamic state.
@@ -1066,6 +1083,15 @@ impl FmuModel for IdleRattle {
                 &model.parameters.transmission_file,
                 model.resources.as_deref(),
             )?;
+            let definition = definition_fingerprint(&transmission);
+            if definition != saved_definition {
+                return Err(format!(
+                    "`transmission_file` = \"{}\": the definition it holds now differs from the \
+                     one this FMU state was saved with (fingerprint {definition:016x}, saved \
+                     {saved_definition:016x}); a state restores only onto the same gearbox",
+                    model.parameters.transmission_file
+                ));
+            }
             let config = model
                 .parameters
                 .config(transmission)
@@ -1080,7 +1106,8 @@ impl FmuModel for IdleRattle {
             model.built = Some(Built {
                 simulation,
                 eigen_frequencies,
-                held_angle_reported: false,
+                held_angle_reported,
+                definition,
             });
         }
         Ok(model)

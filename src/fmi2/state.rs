@@ -22,8 +22,10 @@ pub const STATE_MAGIC: [u8; 8] = *b"IDLERATL";
 /// jump-correction switch; 4: the clearance overrides as plain Reals, 0 = the file's value;
 /// 5: production mode's iteration matrix and predictor slope, kept from one step to the next;
 /// 6: the step that matrix was built for; 7: the `solver.max_step` parameter; 8: the
-/// `solver.speed_scaled_max_step` parameter).
-pub const STATE_FORMAT_VERSION: u32 = 8;
+/// `solver.speed_scaled_max_step` parameter; 9: the held-angle warning flag and a fingerprint of
+/// the transmission definition, so that a state restores only onto the gearbox it was saved
+/// with).
+pub const STATE_FORMAT_VERSION: u32 = 9;
 /// Marks a live in-memory snapshot (best-effort check of pointers handed back by the master).
 pub const SNAPSHOT_MAGIC: u64 = 0x4944_4c45_5354_4154; // "IDLESTAT"
 
@@ -318,7 +320,8 @@ mod tests {
         wrong_magic[0] = b'X';
         assert!(err(&wrong_magic, "{g}").contains("magic"));
         let mut wrong_version = bytes.clone();
-        wrong_version[8] = 9;
-        assert!(err(&wrong_version, "{g}").contains("version 9"));
+        wrong_version[8] = (STATE_FORMAT_VERSION + 1) as u8;
+        let expected = format!("version {}", STATE_FORMAT_VERSION + 1);
+        assert!(err(&wrong_version, "{g}").contains(&expected));
     }
 }
