@@ -8,11 +8,13 @@
 #       bash scripts/demo.sh --quick        (0.4 s, for a smoke test)
 # Environment:
 #   OUT=DIR          output directory (default out/ in the repository; `--out DIR` among the
-#                    ARGS does the same)
+#                    ARGS does the same; a relative DIR is taken from the directory the
+#                    script was called from)
 #   DEMO_SKIP_SETUP=1  do not run scripts/setup.sh (the venv and the FMU exist already)
 set -euo pipefail
 
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+CALLER_DIR="${PWD}"
 cd "${ROOT}"
 OUT="${OUT:-${ROOT}/out}"
 # An --out among the arguments sets the output directory too (so that the check at the end
@@ -35,6 +37,7 @@ while [[ $# -gt 0 ]]; do
             ;;
     esac
 done
+[[ "${OUT}" == /* ]] || OUT="${CALLER_DIR}/${OUT}"
 started=${SECONDS}
 
 phase() { printf '\n==> demo: %s\n' "$*"; }

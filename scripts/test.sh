@@ -6,7 +6,8 @@
 #   cargo test --release --workspace (all test binaries even when one fails: --no-fail-fast),
 #   the fmpy-driven pytest suite on target/fmu/IdleRattle.fmu,
 #   and valgrind memcheck of the shared library over 1000 instantiate / initialise / step /
-#   free cycles (scripts/memcheck.sh, ~90 s; valgrind is installed by the set-up),
+#   free cycles (scripts/memcheck.sh, ~90 s; valgrind is installed by the set-up) with its
+#   self-test (an injected leak must fail it, ~30 s),
 #   and callgrind's instruction count per substep of the idle case in both solver modes against
 #   its budget (tests/instruction_budget.rs, ~5 s; the work counts' budget is an ordinary test).
 # Long variants, by hand: scripts/fuzz.sh (randomised call sequences, 100 000 cases),
@@ -50,6 +51,22 @@ run_check() {
     fi
 }
 
+# The memory check's self-test: with MEMCHECK_INJECT_LEAK=1 the driver leaks one FMU state,
+# and the check must then fail with valgrind's error status (42) and a definite leak
+# (about 30 s; a check that passed here would be one that cannot fail).
+memcheck_catches_a_leak() {
+    local log="${ROOT}/target/memcheck-selftest.log" status=0
+    mkdir -p "${ROOT}/target"
+    MEMCHECK_INJECT_LEAK=1 bash scripts/memcheck.sh 2 >"${log}" 2>&1 || status=$?
+    if [[ ${status} -eq 42 ]] && grep -q "definitely lost: [1-9]" "${log}"; then
+        echo "memcheck self-test: the injected leak was caught (exit 42, definitely lost)"
+    else
+        echo "memcheck self-test: an injected leak gave exit ${status}; log ${log}:" >&2
+        tail -20 "${log}" >&2
+        return 1
+    fi
+}
+
 run_check fmt cargo fmt --all -- --check
 if [[ "${SKIP_CLIPPY:-0}" == "1" ]]; then
     results+=("clippy=skipped")
@@ -62,14 +79,17 @@ run_check cargo-test cargo test --release --workspace --no-fail-fast
 eval "pytest_extra=(${PYTEST_ARGS:-})"
 run_check pytest "${ROOT}/.venv/bin/python" -m pytest tests/python -q "${pytest_extra[@]}"
 if [[ "${SKIP_MEMCHECK:-0}" == "1" ]]; then
-    results+=("memcheck=skipped" "instructions=skipped")
+    results+=("memcheck=skipped" "memcheck-selftest=skipped" "instructions=skipped")
 else
     run_check memcheck bash scripts/memcheck.sh "${MEMCHECK_CYCLES:-1000}"
+    run_check memcheck-selftest memcheck_catches_a_leak
     run_check instructions cargo test --release --test instruction_budget -- --ignored --nocapture
 fi
 
 printf '\n'
-if [[ ${failed} -eq 0 ]]; then
+if [[ ${failed} -eq 0 && "${results[*]}" == *skipped* ]]; then
+    echo "scripts/test.sh: PASSED WITH SKIPS (not a full check): ${results[*]}"
+elif [[ ${failed} -eq 0 ]]; then
     echo "scripts/test.sh: ALL CHECKS PASSED: ${results[*]}"
 else
     echo "scripts/test.sh: SOME CHECKS FAILED: ${results[*]}"

@@ -6,12 +6,14 @@
 //!   `idle_rattle::fmi2::ffi` called directly as Rust functions, with a logger that records
 //!   nothing).
 //! - Linear cost: the CPU time of this thread per simulated second of the 11-DOF idle case
-//!   over 1 s (median of five runs) and 10 s of simulated time (after a 0.2 s settling
-//!   transient, untimed) agree within 10 % (measured twice before failing, see
-//!   `check_linear`); `linear_cost_up_to_60_s` adds the 60 s case (`#[ignore]`, run by hand
-//!   with `cargo test --release --test no_alloc -- --ignored`). Memory stays flat: the
-//!   resident set size (/proc/self/statm) after each run is within 1 MiB of the one before
-//!   it.
+//!   over 10 s of simulated time (after a 0.2 s settling transient, untimed), timed in 1 s
+//!   pieces, agrees within 10 % with that of fresh 1 s runs timed beside each piece (paired,
+//!   so that a drifting host moves both alike; three measurements before failing, see
+//!   `check_linear`), and the work per simulated second (substeps, evaluations) of both
+//!   within 2 %, with no retry; `linear_cost_up_to_60_s` adds the 60 s case (`#[ignore]`,
+//!   run by hand with `cargo test --release --test no_alloc -- --ignored`). Memory stays
+//!   flat: the resident set size (/proc/self/statm) after each run is within 1 MiB of the
+//!   one before it.
 //!
 //! The tests take one lock each, so that the timing and the RSS are not disturbed by the
 //! other tests of this file. Run with `--release`: the timing test is skipped in debug builds

@@ -49,6 +49,7 @@ fn counts(cfg: Config, settle: f64, window: f64) -> (StepStats, u64) {
 /// the iteration matrix is rebuilt inside the steps; kept from step to step, it is rebuilt
 /// about every seventh step).
 fn check_budget(cfg: Config, substeps: f64, evaluations: f64, factorizations: f64, rejected: f64) {
+    let cfg_max_step = cfg.solver.max_step;
     let window = 0.1;
     let (s, steps) = counts(cfg, 0.05, window);
     let substeps_per_second = s.accepted as f64 / window;
@@ -62,6 +63,16 @@ fn check_budget(cfg: Config, substeps: f64, evaluations: f64, factorizations: f6
     );
     eprintln!("{summary}");
     assert!(substeps_per_second <= substeps, "{summary}");
+    // The floor: the default `max_step` of 5e-5 s allows no fewer than two substeps per
+    // 1e-4 s communication step.
+    assert_eq!(
+        cfg_max_step, 5e-5,
+        "the floor below assumes the default cap"
+    );
+    assert!(
+        s.accepted >= 2 * steps,
+        "{summary}: below the cap's floor of two per step"
+    );
     assert!(per_substep(s.evaluations) <= evaluations, "{summary}");
     assert!(per_substep(s.factorizations) <= factorizations, "{summary}");
     assert!(per_substep(s.rejected) <= rejected, "{summary}");

@@ -601,7 +601,9 @@ fn absurd_times_are_errors_not_hangs() {
     assert_eq!(g.init(0.0, &steady(0.0)), OK);
     let started = std::time::Instant::now();
     assert_eq!(unsafe { fmi2DoStep(g.c, 0.0, 1e300, fmi2False) }, ERROR);
-    assert!(started.elapsed().as_secs_f64() < 1.0);
+    // A hang, not a timing: the refusal is immediate, but the host is shared.
+    let waited = started.elapsed().as_secs_f64();
+    assert!(waited < 30.0, "the refusal took {waited:.1} s");
     let e = g.messages_with(ERROR, "logStatusError").join("\n");
     assert!(
         e.contains("communicationStepSize = 1e300") && e.contains("1e6"),

@@ -55,7 +55,8 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
-/// Resident set size [bytes] from /proc/self/statm (pages × 4096; Linux).
+/// Resident set size [bytes] from /proc/self/statm (pages × 4096; Linux). Panics where it
+/// cannot be read, rather than return 0 and pass the memory check on nothing.
 fn resident_bytes() -> u64 {
     std::fs::read_to_string("/proc/self/statm")
         .ok()
@@ -64,7 +65,8 @@ fn resident_bytes() -> u64 {
                 .nth(1)
                 .and_then(|p| p.parse::<u64>().ok())
         })
-        .map_or(0, |pages| pages * 4096)
+        .map(|pages| pages * 4096)
+        .expect("/proc/self/statm gives the resident set size (Linux); without it the memory check would be vacuous")
 }
 
 #[test]

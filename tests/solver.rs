@@ -1028,7 +1028,7 @@ fn jump_correction_integrates_known_force_jumps_exactly() {
     );
 
     // Order at a fixed step that does not land on the jumps (h = P/2 / 7.3): halving h cuts
-    // the corrected error by about 4 (second order), the plain one by about 2.
+    // the corrected error by about 4 (second order); the plain one's does not fall as h².
     let fixed_error = |h: f64, report: bool| {
         let mut sys = SquareWave::new(report);
         let mut st = state(&mut sys, 0.0, 0.0, 0.0);
@@ -1050,5 +1050,9 @@ fn jump_correction_integrates_known_force_jumps_exactly() {
         corrected_ratio > 3.0,
         "corrected ratio {corrected_ratio:.2}"
     );
+    // The plain rule is not second order across the jumps: its error (θ − ½) h ΔQ/m per jump
+    // depends on where each jump falls in its step, so halving h does not cut it by 4 (it
+    // was measured at 0.74, the error growing: the jumps fell less favourably).
+    assert!(plain_ratio < 3.0, "plain ratio {plain_ratio:.2}");
     assert!(fixed_error(h, true) < 0.2 * fixed_error(h, false));
 }

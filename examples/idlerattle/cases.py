@@ -98,7 +98,7 @@ def add_common_arguments(parser: argparse.ArgumentParser, default_duration_s: fl
 
 
 def add_solver_arguments(parser: argparse.ArgumentParser) -> None:
-    """--tolerance and --max-step (solver.tolerance, solver.max_step), for every script."""
+    """--tolerance and --max-step (solver.tolerance, solver.max_step), for every script that simulates."""
     parser.add_argument("--tolerance", type=float, default=None,
                         help="solver.tolerance [m] (default 1e-9; cold oil: 5e-11, README \"Cold oil\")")
     parser.add_argument("--max-step", type=float, default=None,

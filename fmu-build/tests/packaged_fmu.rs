@@ -81,8 +81,10 @@ fn packaged_binary_exports_exactly_the_fmi2_functions() {
     let found = exported_symbols(&library);
     remove(&library);
     let Some(found) = found.unwrap_or_else(|e| panic!("{e}")) else {
-        eprintln!("SKIPPED: `nm` is not installed, export table not checked");
-        return;
+        panic!(
+            "`nm` is not installed, so the export table cannot be checked: install binutils \
+             (`bash scripts/setup.sh` does)"
+        );
     };
     let expected: BTreeSet<String> = idle_rattle::fmi2::EXPORTED_FUNCTIONS
         .iter()

@@ -309,6 +309,14 @@ fn a_panic_in_an_export_of_the_fmu_linked_binary_is_caught() {
         (None, Some(missing)) => format!("NATIVE FALLBACK, not zig ({missing})"),
         (None, None) => "native".to_string(),
     };
+    // In CI the set-up has installed zig (requirements.txt): a native fallback there would
+    // test another unwinder than the shipped binary's, so it fails instead of passing.
+    if let (Some(missing), Some(_)) = (&plan.fallback, std::env::var_os("CI")) {
+        panic!(
+            "CI is set but the fault-injection build would fall back to the native toolchain \
+             ({missing}); the shipped FMU is built with zig for glibc 2.17"
+        );
+    }
     let start = Instant::now();
     let library = plan
         .build_variant(&cargo, &workspace_root(), &features, &target)
@@ -337,7 +345,9 @@ fn a_panic_in_an_export_of_the_fmu_linked_binary_is_caught() {
     }
     match check_exports(&library) {
         Ok(true) => {}
-        Ok(false) => println!("panic_guard: nm not found, export table not checked"),
+        Ok(false) => {
+            panic!("`nm` is not installed, so the export table cannot be checked: install binutils")
+        }
         Err(e) => panic!("{e}"),
     }
 

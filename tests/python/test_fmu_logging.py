@@ -75,17 +75,20 @@ def test_debug_logging_on_off_and_category_filter(model_description, unzipdir, s
         specific = sorted(c for c in declared if c not in STATUS_CATEGORIES and c != "logAll")
         assert specific, f"no category besides logAll and the status ones: {sorted(declared)}"
         seen_specific = [c for c in specific if c in seen]
-        chosen = seen_specific[0] if seen_specific else specific[0]
+        # Without one the filter below would be checked on silence, which proves nothing.
+        assert seen_specific, (
+            f"stepping with every category on logged only in {sorted(seen)}, none of {specific}"
+        )
+        chosen = seen_specific[0]
         LOG.clear(name)
         slave.fmu.setDebugLogging(True, [chosen])
         slave.run(signal, 10, 20)
         filtered = slave.messages()
         others = sorted({m.category for m in filtered} - {chosen})
         assert not others, f"filtered to `{chosen}`, yet got messages in {others}"
-        if seen_specific:
-            assert filtered, (
-                f"`{chosen}` alone produced nothing, although it did with every category on"
-            )
+        assert filtered, (
+            f"`{chosen}` alone produced nothing, although it did with every category on"
+        )
 
         LOG.clear(name)
         slave.fmu.setDebugLogging(False, [])
