@@ -1046,3 +1046,87 @@ fn flank_friction_matches_eq_3_40_tooth_by_tooth() {
         }
     }
 }
+
+/// Errata 1, virtual work: with the default gap mapping the films' generalized forces on all
+/// 11 coordinates are the flank forces times the derivatives of the film thicknesses the
+/// model reports, Q_k = Σ_pairs (W_drive ∂h_drive/∂q_k + W_coast ∂h_coast/∂q_k), plus on the
+/// shaft coordinates the radial share −(W_drive + W_coast) sin α_wt cos β_b along each pair's
+/// radial direction (eq. 4.8, which does not change a film; the direction is the model's own,
+/// so this part is not checked independently). The derivatives are central
+/// differences of the reported films, so this checks the assembly of eq. 3.26 / 4.1–4.15
+/// (the reverse pinion on φ1, the shafts' ∂s/∂x) against the gap mapping of eq. 3.23 / 4.12
+/// independently of both. With the printed mapping (dividing by cos α_n cos β) the wheel
+/// coordinates are off by the factor cos α_wt cos β_b · cos α_n cos β (0.69–0.75): the
+/// printed form is not the virtual work of its own force mapping.
+#[test]
+fn film_generalized_forces_are_the_virtual_work_of_the_flank_forces() {
+    use idle_rattle::physics::dynamics::{Dynamics, SHAFT0};
+    use idle_rattle::solver::{Evaluation, Vector};
+    for printed in [false, true] {
+        let mut cfg = Config::reference().unwrap();
+        if printed {
+            cfg.film.gap_mapping = GapMapping::PrintedDivide;
+        }
+        let mut sim = Simulation::new(cfg).unwrap();
+        let ins = Inputs {
+            angle: 0.41,
+            ..steady_inputs(39.4)
+        };
+        sim.initialize(0.0, &ins).unwrap();
+        let mut d: Dynamics = sim.dynamics().clone();
+        let st = sim.state();
+        // Off the steady state: wheels a little behind or ahead, shafts displaced.
+        let mut q: Vector = st.q;
+        for i in 0..PAIRS {
+            q[i] += [2e-6, -3e-6, 1e-6, -2e-6, 3e-6, -1e-6, 2e-6][i];
+        }
+        for k in 0..4 {
+            q[SHAFT0 + k] += [0.3e-6, -0.2e-6, 0.25e-6, 0.1e-6][k];
+        }
+        let v: Vector = st.v;
+        let mut out = Evaluation::default();
+        d.evaluate_with_force_split(st.t, &q, &v, false, &mut out)
+            .unwrap();
+        let base = d.diagnostics;
+        let films = |d: &mut Dynamics, q: &Vector| {
+            let mut out = Evaluation::default();
+            d.evaluate(st.t, q, &v, false, &mut out).unwrap();
+            d.diagnostics.mesh.map(|m| (m.drive_film, m.coast_film))
+        };
+        for k in 0..DOF {
+            let eps = if k < SHAFT0 { 1e-8 } else { 1e-9 };
+            let (mut qp, mut qm) = (q, q);
+            qp[k] += eps;
+            qm[k] -= eps;
+            let (hp, hm) = (films(&mut d, &qp), films(&mut d, &qm));
+            let mut expected = 0.0;
+            for i in 0..PAIRS {
+                let m = &base.mesh[i];
+                let dh_drive = (hp[i].0 - hm[i].0) / (2.0 * eps);
+                let dh_coast = (hp[i].1 - hm[i].1) / (2.0 * eps);
+                expected += m.drive.force * dh_drive + m.coast.force * dh_coast;
+                if k >= SHAFT0 {
+                    let p = &d.pairs[i];
+                    let radial =
+                        -(m.drive.force + m.coast.force) * p.geometry.radial_force_factor();
+                    expected += radial * p.radial_dir[k - SHAFT0];
+                }
+            }
+            let got = base.q_film[k];
+            let rel = (got - expected).abs() / expected.abs().max(1e-12);
+            if printed {
+                if k < SHAFT0 {
+                    assert!(
+                        rel > 0.2,
+                        "printed mapping, coordinate {k}: Q {got:e} against virtual work {expected:e}"
+                    );
+                }
+            } else {
+                assert!(
+                    rel < 1e-6,
+                    "coordinate {k}: Q {got:e} against virtual work {expected:e} ({rel:e})"
+                );
+            }
+        }
+    }
+}
