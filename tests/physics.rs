@@ -1130,3 +1130,68 @@ fn film_generalized_forces_are_the_virtual_work_of_the_flank_forces() {
         }
     }
 }
+
+/// The shaft couplings of the film forces against eq. 4.7 and 4.9–4.11 as printed (with the
+/// transverse part also against δh of eq. 4.13–4.15 by the virtual-work test above): pairs
+/// 1–4 push x1 radially and y1 transversely, 5–6 x2 and y2, and the reverse pair, which
+/// straddles the shafts, F_x1 ∋ −W_7t sin ε1 + W_7x cos ε1, F_y1 ∋ −W_7t cos ε1 − W_7x sin ε1,
+/// F_x2 ∋ W_7t sin ε2 + W_7x cos ε2, F_y2 ∋ −W_7t cos ε2 + W_7x sin ε2 (W_7x the radial
+/// component of eq. 4.8, ≤ 0). On each shaft the radial direction is a unit vector normal to
+/// the transverse one.
+#[test]
+fn shaft_couplings_follow_eq_4_7_to_4_15() {
+    let sim = Simulation::new(Config::reference().unwrap()).unwrap();
+    let d = sim.dynamics();
+    let [e1, e2] = d.epsilon;
+    for (i, p) in d.pairs.iter().enumerate() {
+        let (transverse, radial) = match i {
+            0..=3 => ([0.0, 1.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0]),
+            4 | 5 => ([0.0, 0.0, 0.0, 1.0], [0.0, 0.0, 1.0, 0.0]),
+            _ => (
+                [-e1.sin(), -e1.cos(), e2.sin(), -e2.cos()],
+                [e1.cos(), -e1.sin(), e2.cos(), e2.sin()],
+            ),
+        };
+        for k in 0..4 {
+            assert!(
+                (p.ds_dshaft[k] - transverse[k]).abs() < 1e-15,
+                "pair {i}, {k}"
+            );
+            assert!((p.radial_dir[k] - radial[k]).abs() < 1e-15, "pair {i}, {k}");
+        }
+        for shaft in [0, 2] {
+            let (t, r) = (
+                &p.ds_dshaft[shaft..shaft + 2],
+                &p.radial_dir[shaft..shaft + 2],
+            );
+            let (tn, rn) = (t[0].hypot(t[1]), r[0].hypot(r[1]));
+            if tn == 0.0 && rn == 0.0 {
+                continue;
+            }
+            assert!(
+                (tn - 1.0).abs() < 1e-15 && (rn - 1.0).abs() < 1e-15,
+                "pair {i}"
+            );
+            assert!(
+                (t[0] * r[0] + t[1] * r[1]).abs() < 1e-15,
+                "pair {i}, shaft {shaft}"
+            );
+        }
+    }
+    // ε1, ε2 (the TOML gives none) are the triangle's angles at the two output shafts, by
+    // the law of cosines from the centre distances: input–shaft 1 (1st pair), input–shaft 2
+    // (5th pair) and shaft 1–shaft 2 (reverse). By hand for 80.1, 74.6 and 72.823 mm:
+    // cos ε1 = 6154.04 / 11666.2 → 58.16°, cos ε2 = 4452.34 / 10865.2 → 65.81°.
+    let def = Config::reference().unwrap().transmission;
+    let (c1, c2, c7) = (
+        def.pairs[0].centre_distance_mm,
+        def.pairs[4].centre_distance_mm,
+        def.pairs[6].centre_distance_mm,
+    );
+    let angle = |a: f64, b: f64, opposite: f64| {
+        ((a * a + b * b - opposite * opposite) / (2.0 * a * b)).acos()
+    };
+    assert!((e1 - angle(c1, c7, c2)).abs() < 1e-9, "ε1 {e1}");
+    assert!((e2 - angle(c2, c7, c1)).abs() < 1e-9, "ε2 {e2}");
+    assert!((e1.to_degrees() - 58.16).abs() < 0.01 && (e2.to_degrees() - 65.81).abs() < 0.01);
+}
