@@ -51,6 +51,8 @@ pub struct CaseSummary {
     pub window_intervals: usize,
     /// Solver counts of the whole run (settling and window).
     pub stats: StepStats,
+    /// Whether each pair is in the model (false outside a 1-DOF model's pair).
+    pub active: [bool; PAIRS],
 }
 
 /// Run `config` through `rows` and summarise the window.
@@ -107,6 +109,7 @@ pub fn summarise(
         min_drive_film: min_film,
         window_intervals,
         stats,
+        active: sim.dynamics().pairs.each_ref().map(|p| p.active),
     })
 }
 

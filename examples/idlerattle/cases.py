@@ -155,8 +155,16 @@ CONVERGED_PARAMETERS = {
     "solver.jump_correction": False,
 }
 
+def _short(x: float) -> str:
+    """1e-11, 2e-6 (not 2e-06)."""
+    return f"{x:g}".replace("e-0", "e-")
+
+
 #: :data:`CONVERGED_PARAMETERS` in words, for the console and the reports.
-CONVERGED_DESCRIPTION = "tolerance 1e-11 m, max_step 2e-6 s, no jump correction"
+CONVERGED_DESCRIPTION = (
+    f"tolerance {_short(CONVERGED_PARAMETERS['solver.tolerance'])} m, "
+    f"max_step {_short(CONVERGED_PARAMETERS['solver.max_step'])} s, "
+    f"{'with' if CONVERGED_PARAMETERS['solver.jump_correction'] else 'no'} jump correction")
 
 #: Largest relative deviation the solver check accepts (1 %, the accuracy the README states).
 SOLVER_CHECK_LIMIT = 0.01

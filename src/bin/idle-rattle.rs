@@ -631,8 +631,7 @@ fn converge(args: &[String]) -> Result<bool, String> {
     );
     for (i, name) in PAIR_NAMES.iter().enumerate() {
         // A pair outside a reduced model (`model.dof` 1) has no motion and no film.
-        let film = reference_summary.min_drive_film[i];
-        if reference_summary.rms_wheel_acceleration[i] == 0.0 && (film.is_nan() || film <= 0.0) {
+        if !reference_summary.active[i] {
             println!("{name:<8}{:>14}", "not in the model");
             continue;
         }
