@@ -13,6 +13,18 @@
 //!
 //! The CLI's `idle-rattle converge` is this module with a command line; tests/physics.rs and
 //! the accuracy bench make the same comparison.
+//!
+//! **Whether a window's figures can be converged at all** ([`Spread`]). Where the motion is
+//! chaotic (hot oil, README "Warm and hot oil"), a window's RMS acceleration is not a smooth
+//! function of the inputs: the converged run itself moves by more than the 1 % limit when the
+//! oil temperature is changed by a thousandth of a kelvin (measured in session 17: the narrow
+//! gearbox at 810 rpm / 55 °C, 1st wheel, +12.5 % and −11.4 % at ±1e-3 K over a 1 s window,
+//! where at 45 °C the same offsets move every figure by less than 0.05 %, in proportion to the
+//! offset and with its sign). Then no solver setting can be checked against that figure: the
+//! difference between two settings is itself such a perturbation. The spread runs repeat the
+//! converged run with the oil temperature offset by ±δ, ±2δ, … ([`spread_offsets`]); a
+//! deviation outside the limit but within the spread is reported as not resolvable over the
+//! window ([`Verdict::Unresolved`]) rather than as a solver error.
 
 use crate::simulation::PAIRS;
 use crate::simulation::{Config, Inputs, Simulation, SolverMethod};
@@ -159,6 +171,129 @@ impl Deviations {
     }
 }
 
+/// Default oil-temperature step δ of the spread runs \[K\]: far below what a thermocouple
+/// resolves, and small enough that where the motion is regular it moves the figures by less
+/// than 0.05 % (the smooth dependence on the temperature: 0.01–0.05 % at ±1e-3 K on the
+/// reference and the narrow gearbox at 45 °C, session 17), so that a larger spread means the
+/// window's figure is not reproducible, not that the temperature matters.
+pub const SPREAD_OIL_OFFSET: f64 = 1e-3;
+
+/// The oil-temperature offsets \[K\] of `n` spread runs: +δ, −δ, +2δ, −2δ, …
+pub fn spread_offsets(delta: f64, n: usize) -> Vec<f64> {
+    (0..n)
+        .map(|j| {
+            let k = (j / 2 + 1) as f64;
+            if j % 2 == 0 {
+                k * delta
+            } else {
+                -k * delta
+            }
+        })
+        .collect()
+}
+
+/// `rows` with every oil temperature raised by `offset` \[K\] (the inputs of a spread run).
+pub fn with_oil_offset(rows: &[(f64, Inputs)], offset: f64) -> Vec<(f64, Inputs)> {
+    rows.iter()
+        .map(|(t, inputs)| {
+            let mut shifted = *inputs;
+            shifted.oil_temperature += offset;
+            (*t, shifted)
+        })
+        .collect()
+}
+
+/// How far the converged run's figures move when its oil temperature is offset slightly (the
+/// spread runs, [`spread_offsets`]): per pair the largest |x_j / x_0 − 1| over the runs j, with
+/// x_0 the converged run's figure. It bounds from below how reproducible the window's figures
+/// are; see the module documentation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Spread {
+    /// Of the RMS wheel acceleration.
+    pub rms_wheel_acceleration: [f64; PAIRS],
+    /// Of the minimum drive film.
+    pub min_drive_film: [f64; PAIRS],
+}
+
+impl Spread {
+    /// The spread of `perturbed` runs about `converged` (all zero without perturbed runs).
+    pub fn of(converged: &CaseSummary, perturbed: &[CaseSummary]) -> Self {
+        let mut out = Self {
+            rms_wheel_acceleration: [0.0; PAIRS],
+            min_drive_film: [0.0; PAIRS],
+        };
+        for run in perturbed {
+            let d = Deviations::between(run, converged);
+            for i in 0..PAIRS {
+                out.rms_wheel_acceleration[i] =
+                    out.rms_wheel_acceleration[i].max(d.rms_wheel_acceleration[i].abs());
+                out.min_drive_film[i] = out.min_drive_film[i].max(d.min_drive_film[i].abs());
+            }
+        }
+        out
+    }
+
+    /// The largest spread of the RMS accelerations and the pair it is at.
+    pub fn worst_rms(&self) -> (f64, usize) {
+        worst(&self.rms_wheel_acceleration)
+    }
+
+    /// The largest spread of the minimum films and the pair it is at.
+    pub fn worst_min_film(&self) -> (f64, usize) {
+        worst(&self.min_drive_film)
+    }
+}
+
+/// The outcome of a check.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Verdict {
+    /// Every deviation is within the limit.
+    Within,
+    /// Some deviation exceeds the limit and the spread of the converged runs: the settings
+    /// under test are off.
+    Outside,
+    /// Some deviations exceed the limit, but none exceeds the spread of the converged runs
+    /// (on the same pair and figure): the window's figures are not reproducible to the limit,
+    /// so the settings cannot be judged on them (lengthen the window, or compare statistics
+    /// over several runs).
+    Unresolved,
+}
+
+impl Verdict {
+    /// The verdict on `deviations` against `limit` (a fraction) and `spread` (all zero when no
+    /// spread runs were made, which makes every miss [`Verdict::Outside`]).
+    pub fn of(deviations: &Deviations, spread: &Spread, limit: f64) -> Self {
+        let mut verdict = Verdict::Within;
+        for i in 0..PAIRS {
+            for (d, s) in [
+                (
+                    deviations.rms_wheel_acceleration[i],
+                    spread.rms_wheel_acceleration[i],
+                ),
+                (deviations.min_drive_film[i], spread.min_drive_film[i]),
+            ] {
+                if d.abs() <= limit {
+                    continue;
+                }
+                if d.abs() > s {
+                    return Verdict::Outside;
+                }
+                verdict = Verdict::Unresolved;
+            }
+        }
+        verdict
+    }
+
+    /// Lower-case name, as in the JSON report.
+    pub fn name(self) -> &'static str {
+        match self {
+            Verdict::Within => "within",
+            Verdict::Outside => "outside",
+            Verdict::Unresolved => "unresolved",
+        }
+    }
+}
+
 fn worst(x: &[f64; PAIRS]) -> (f64, usize) {
     let mut out = (0.0, 0);
     for (i, d) in x.iter().enumerate() {
@@ -206,6 +341,80 @@ mod tests {
         assert_eq!(c.solver.max_step, 2e-6);
         assert!(!c.solver.jump_correction);
         assert_eq!(c.solver.method, SolverMethod::Adaptive);
+    }
+
+    /// The spread runs' offsets alternate in sign and grow by δ; the rows keep their times and
+    /// every other input; the spread is the largest |deviation| over the runs; the verdict
+    /// separates misses within the spread from misses beyond it, by hand-made figures.
+    #[test]
+    fn spread_offsets_rows_and_verdicts() {
+        assert_eq!(spread_offsets(1e-3, 0), Vec::<f64>::new());
+        assert_eq!(spread_offsets(0.5, 5), vec![0.5, -0.5, 1.0, -1.0, 1.5]);
+        let r = rows(1e-4, 3);
+        let shifted = with_oil_offset(&r, 0.25);
+        for ((t, a), (u, b)) in r.iter().zip(&shifted) {
+            assert_eq!(t, u);
+            assert_eq!(b.oil_temperature, a.oil_temperature + 0.25);
+            assert_eq!(
+                (b.angle, b.speed, b.acceleration),
+                (a.angle, a.speed, a.acceleration)
+            );
+        }
+
+        let base = CaseSummary {
+            rms_wheel_acceleration: [100.0; PAIRS],
+            min_drive_film: [1e-6; PAIRS],
+            window_intervals: 1,
+            stats: StepStats::default(),
+            active: [true; PAIRS],
+        };
+        let mut up = base.clone();
+        up.rms_wheel_acceleration[0] = 112.0; // +12 %
+        up.min_drive_film[3] = 1.001e-6; // +0.1 %
+        let mut down = base.clone();
+        down.rms_wheel_acceleration[0] = 85.0; // −15 %, the larger
+        let spread = Spread::of(&base, &[up, down]);
+        assert!((spread.rms_wheel_acceleration[0] - 0.15).abs() < 1e-12);
+        assert!((spread.min_drive_film[3] - 1e-3).abs() < 1e-12);
+        assert_eq!(spread.rms_wheel_acceleration[1], 0.0);
+        assert_eq!(spread.worst_rms().1, 0);
+        assert_eq!(Spread::of(&base, &[]).worst_rms(), (0.0, 0));
+
+        let deviation = |pair: usize, rms: f64, film: f64| {
+            let mut d = Deviations {
+                rms_wheel_acceleration: [0.0; PAIRS],
+                min_drive_film: [0.0; PAIRS],
+            };
+            d.rms_wheel_acceleration[pair] = rms;
+            d.min_drive_film[pair] = film;
+            d
+        };
+        let limit = 0.01;
+        assert_eq!(
+            Verdict::of(&deviation(0, 0.009, -0.01), &spread, limit),
+            Verdict::Within
+        );
+        // 10 % on the 1st wheel's RMS: a miss, but within its 15 % spread.
+        assert_eq!(
+            Verdict::of(&deviation(0, -0.10, 0.0), &spread, limit),
+            Verdict::Unresolved
+        );
+        // The same miss on the 2nd wheel, whose spread is 0, is the settings' error.
+        assert_eq!(
+            Verdict::of(&deviation(1, -0.10, 0.0), &spread, limit),
+            Verdict::Outside
+        );
+        // One unresolvable and one resolvable miss: outside.
+        let mut both = deviation(0, 0.10, 0.0);
+        both.min_drive_film[3] = 0.02;
+        assert_eq!(Verdict::of(&both, &spread, limit), Verdict::Outside);
+        // No spread runs: every miss is outside.
+        let none = Spread::of(&base, &[]);
+        assert_eq!(
+            Verdict::of(&deviation(0, 0.10, 0.0), &none, limit),
+            Verdict::Outside
+        );
+        assert_eq!(Verdict::Unresolved.name(), "unresolved");
     }
 
     #[test]

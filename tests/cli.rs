@@ -148,7 +148,7 @@ fn converge_json(args: &[&str]) -> (i32, serde_json::Value) {
         .unwrap();
     let code = out.status.code().unwrap();
     assert!(
-        code == 0 || code == 2,
+        (0..=3).contains(&code) && code != 1,
         "exit {code}: {}",
         String::from_utf8_lossy(&out.stderr)
     );
@@ -200,6 +200,101 @@ fn converge_passes_idle_and_finds_the_documented_miss() {
     // With a 2 % limit the same case passes.
     let (code, _) = converge_json(&["--speed-rpm", "1200", "--oil-temp", "60", "--limit", "2"]);
     assert_eq!(code, 0);
+}
+
+/// The reference transaxle with the face widths `widths_mm` (thesis order), written to a file of
+/// its own.
+fn gearbox_with_face_widths(widths_mm: [f64; 7], name: &str) -> std::path::PathBuf {
+    let mut widths = widths_mm.iter();
+    let text: String = include_str!("../resources/reference-transaxle.toml")
+        .lines()
+        .map(|line| match line.strip_prefix("face_width_mm = ") {
+            Some(_) => format!("face_width_mm = {:.1}\n", widths.next().unwrap()),
+            None => format!("{line}\n"),
+        })
+        .collect();
+    assert!(widths.next().is_none(), "seven face widths");
+    let dir = std::env::temp_dir().join(format!("idle-rattle-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join(name);
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// The "narrow" gearbox of the README's tables: the reference transaxle's faces (19, 17, 15,
+/// 14, 14, 13, 13 mm) × 0.7, rounded to 1 mm with halves to even (the 3rd pair's 10.5 mm to
+/// 10 mm), as the scripts that made the tables did.
+const NARROW_FACE_WIDTHS_MM: [f64; 7] = [13.0, 12.0, 10.0, 10.0, 10.0, 9.0, 9.0];
+
+/// The spread runs tell a solver error from a window whose figures are not reproducible.
+/// On the narrow gearbox at 810 rpm / 55 °C (the README's "edge of chaos" case) the converged
+/// run's 1st-wheel RMS acceleration moves by more than 5 % when the oil is 0.001 °C warmer or
+/// colder (measured 12.5 % in session 17), so the README's remedy, about 11 % off, is
+/// `unresolved` (exit status 3), not a failure. At 45 °C on the same gearbox the motion is
+/// regular: the same offsets move every figure by less than 0.1 % (measured ≤ 0.05 %), and the
+/// defaults pass. Without `--spread` the same remedy run is an ordinary miss (exit 2).
+#[test]
+fn converge_spread_separates_chaos_from_solver_error() {
+    let narrow = gearbox_with_face_widths(NARROW_FACE_WIDTHS_MM, "narrow.toml");
+    let file = format!("transmission_file={}", narrow.display());
+    let remedy = [
+        "--oil-temp",
+        "55",
+        "--set",
+        &file,
+        "--set",
+        "solver.tolerance=5e-11",
+        "--set",
+        "solver.max_step=2.5e-6",
+    ];
+    let (code, v) = converge_json(&[&remedy[..], &["--spread", "2"]].concat());
+    assert_eq!(code, 3, "{v}");
+    assert_eq!(v["verdict"], "unresolved", "{v}");
+    assert_eq!(v["within_limit"], false, "{v}");
+    let offsets: Vec<f64> = v["spread"]["oil_offsets_k"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    assert_eq!(offsets, vec![1e-3, -1e-3]);
+    let spread_1st = v["spread"]["rms_wheel_acceleration"][0].as_f64().unwrap();
+    assert!(spread_1st > 0.05, "{v}");
+    // Every miss lies within its own pair's spread (what `unresolved` means).
+    for key in ["rms_wheel_acceleration", "min_drive_film"] {
+        for i in 0..7 {
+            let d = v["deviation"][key][i].as_f64().unwrap().abs();
+            let s = v["spread"][key][i].as_f64().unwrap();
+            assert!(d <= 0.01 || d <= s, "{key} pair {i}: {d} against {s}: {v}");
+        }
+    }
+    let (code, v) = converge_json(&remedy);
+    assert_eq!((code, v["verdict"].as_str()), (2, Some("outside")), "{v}");
+
+    let (code, v) = converge_json(&["--oil-temp", "45", "--set", &file, "--spread", "2"]);
+    assert_eq!((code, v["verdict"].as_str()), (0, Some("within")), "{v}");
+    for key in ["rms_wheel_acceleration", "min_drive_film"] {
+        for i in 0..7 {
+            let s = v["spread"][key][i].as_f64().unwrap();
+            assert!(s < 1e-3, "{key} pair {i}: spread {s}: {v}");
+        }
+    }
+    let _ = std::fs::remove_dir_all(narrow.parent().unwrap());
+}
+
+/// `--spread` takes a whole number of runs.
+#[test]
+fn converge_spread_rejects_a_fractional_count() {
+    let out = bin()
+        .args(["converge", "--spread", "1.5"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("--spread = 1.5") && err.contains("whole number"),
+        "{err}"
+    );
 }
 
 /// The converged run is the documented settings and nothing else: a run given them by

@@ -1766,6 +1766,22 @@ fn a_state_is_not_restored_onto_a_changed_transmission_file() {
     restore(&same, &bytes);
     assert_eq!(same.outputs(), f.outputs());
 
+    // The free-text description changed: no value did, restored.
+    let description = reference_text
+        .lines()
+        .find(|l| l.starts_with("description = "))
+        .expect("the reference TOML has a description line");
+    let redescribed = reference_text.replacen(
+        description,
+        "description = \"the same gearbox, described differently\"",
+        1,
+    );
+    std::fs::write(&path, redescribed).unwrap();
+    let same_values = Fmu::new("same values, new description");
+    assert_eq!(same_values.set_string("transmission_file", file), OK);
+    restore(&same_values, &bytes);
+    assert_eq!(same_values.outputs(), f.outputs());
+
     // A value changed: refused, naming the parameter.
     assert!(reference_text.contains("backlash_um = 110.0"));
     let changed = reference_text.replacen("backlash_um = 110.0", "backlash_um = 111.0", 1);

@@ -6,12 +6,14 @@
 //! idle-rattle run --input IN.csv --output OUT.csv [--set NAME=VALUE ...]
 //! idle-rattle converge [--input IN.csv | --speed-rpm N --oil-temp C --step DT --window W]
 //!                      [--settle S] [--set NAME=VALUE ...] [--reference-max-step S]
-//!                      [--reference-tolerance M] [--limit PCT] [--json]
+//!                      [--reference-tolerance M] [--limit PCT] [--spread N]
+//!                      [--spread-oil-offset K] [--json]
 //! ```
 //! `FILE` may be `reference` for the shipped reference transaxle.
 
 use idle_rattle::convergence::{
-    converged_settings, summarise, CaseSummary, Deviations, CONVERGED_MAX_STEP, CONVERGED_TOLERANCE,
+    converged_settings, spread_offsets, summarise, with_oil_offset, CaseSummary, Deviations,
+    Spread, Verdict, CONVERGED_MAX_STEP, CONVERGED_TOLERANCE, SPREAD_OIL_OFFSET,
 };
 use idle_rattle::eigen::{analyse, Modes, COORDINATES};
 use idle_rattle::excitation::IdleExcitation;
@@ -35,14 +37,20 @@ const USAGE: &str = "usage:
       time and every FMU output, one row per communication point
   idle-rattle converge [--input IN.csv | --speed-rpm N --oil-temp C --step DT --window W]
                        [--settle S] [--set NAME=VALUE ...] [--reference-max-step S]
-                       [--reference-tolerance M] [--limit PCT] [--json]
+                       [--reference-tolerance M] [--limit PCT] [--spread N]
+                       [--spread-oil-offset K] [--json]
       run one case with the settings under test (--set, as for run) and again with
       converged ones (tolerance 1e-11 m, max_step 2e-6 s, no jump correction), and print
       per pair the deviation of the RMS wheel acceleration (at the communication points
       after --settle, default 0.3 s) and of the minimum drive film (over every substep of
       that window). The case is IN.csv's inputs, or the built-in idle excitation (default
       engine orders) at N rpm (810) and C °C (39.4), DT s steps (1e-4), a W s window (1.0).
-      Exit status 0 if every deviation is within PCT % (1), 2 if not, 1 on an error
+      With --spread N the converged run is repeated N times with the oil temperature
+      offset by +K, -K, +2K, ... (K = 0.001 °C): each pair's spread, the largest change of
+      its figures, shows whether the window's figures are reproducible at all (where the
+      motion is chaotic they are not, and a miss within the spread is no solver error).
+      Exit status 0 if every deviation is within PCT % (1), 2 if not, 3 if some are not
+      but every such deviation is within the spread, 1 on an error
 FILE may be `reference` for the shipped reference transaxle.";
 
 fn main() -> ExitCode {
@@ -52,8 +60,9 @@ fn main() -> ExitCode {
         Some("modes") => inspect(&args[1..], true),
         Some("run") => run(&args[1..]),
         Some("converge") => match converge(&args[1..]) {
-            Ok(true) => Ok(()),
-            Ok(false) => return ExitCode::from(2),
+            Ok(Verdict::Within) => Ok(()),
+            Ok(Verdict::Outside) => return ExitCode::from(2),
+            Ok(Verdict::Unresolved) => return ExitCode::from(3),
             Err(e) => Err(e),
         },
         Some("-h") | Some("--help") | None => {
@@ -494,8 +503,9 @@ fn describe_solver(c: &Config) -> String {
 
 /// `converge`: one case run with the settings under test and with converged settings, the
 /// per-pair deviations of the RMS wheel accelerations and minimum drive films
-/// ([`idle_rattle::convergence`]). Returns whether every deviation is within the limit.
-fn converge(args: &[String]) -> Result<bool, String> {
+/// ([`idle_rattle::convergence`]), and with `--spread` the converged run repeated at slightly
+/// offset oil temperatures. Returns the verdict.
+fn converge(args: &[String]) -> Result<Verdict, String> {
     let mut params = Parameters::default();
     let mut input: Option<String> = None;
     let (mut speed_rpm, mut oil_temp) = (None, None);
@@ -503,6 +513,7 @@ fn converge(args: &[String]) -> Result<bool, String> {
     let (mut reference_max_step, mut reference_tolerance) =
         (CONVERGED_MAX_STEP, CONVERGED_TOLERANCE);
     let mut limit_percent = 1.0;
+    let (mut spread_runs, mut spread_offset) = (0usize, SPREAD_OIL_OFFSET);
     let mut json_out = false;
     let mut it = args.iter();
     while let Some(a) = it.next() {
@@ -517,6 +528,16 @@ fn converge(args: &[String]) -> Result<bool, String> {
             "--reference-max-step" => reference_max_step = number_option(a, it.next(), true)?,
             "--reference-tolerance" => reference_tolerance = number_option(a, it.next(), true)?,
             "--limit" => limit_percent = number_option(a, it.next(), true)?,
+            "--spread" => {
+                let n = number_option(a, it.next(), false)?;
+                if !((0.0..=100.0).contains(&n) && n.fract() == 0.0) {
+                    return Err(format!(
+                        "converge: --spread = {n}: must be a whole number of runs from 0 to 100"
+                    ));
+                }
+                spread_runs = n as usize;
+            }
+            "--spread-oil-offset" => spread_offset = number_option(a, it.next(), true)?,
             "--json" => json_out = true,
             other => return Err(format!("converge: unknown argument `{other}`\n{USAGE}")),
         }
@@ -572,11 +593,32 @@ fn converge(args: &[String]) -> Result<bool, String> {
     };
     let (run_summary, run_seconds) = timed(config.clone(), "the settings under test")?;
     let (reference_summary, reference_seconds) = timed(reference.clone(), "the converged run")?;
+    let offsets = spread_offsets(spread_offset, spread_runs);
+    let mut perturbed = Vec::with_capacity(offsets.len());
+    for (j, offset) in offsets.iter().enumerate() {
+        let what = format!(
+            "spread run {} of {} (oil {offset:+} °C)",
+            j + 1,
+            offsets.len()
+        );
+        eprintln!("converge: running {what}…");
+        let start = std::time::Instant::now();
+        let shifted = with_oil_offset(&rows, *offset);
+        let s =
+            summarise(reference.clone(), &shifted, settle).map_err(|e| format!("{what}: {e}"))?;
+        eprintln!(
+            "converge: {what} took {:.2} s",
+            start.elapsed().as_secs_f64()
+        );
+        perturbed.push(s);
+    }
+    let spread = Spread::of(&reference_summary, &perturbed);
     let d = Deviations::between(&run_summary, &reference_summary);
     let (worst_rms, rms_pair) = d.worst_rms();
     let (worst_film, film_pair) = d.worst_min_film();
     let limit = limit_percent / 100.0;
     let within = worst_rms <= limit && worst_film <= limit;
+    let verdict = Verdict::of(&d, &spread, limit);
     let span = rows[rows.len() - 1].0 - rows[0].0;
     if json_out {
         let summary = |s: &CaseSummary, c: &Config, seconds: f64| {
@@ -605,9 +647,15 @@ fn converge(args: &[String]) -> Result<bool, String> {
                     "min_drive_film": worst_film, "min_film_pair": PAIR_NAMES[film_pair],
                 },
                 "limit": limit, "within_limit": within,
+                "spread": {
+                    "oil_offsets_k": offsets,
+                    "rms_wheel_acceleration": spread.rms_wheel_acceleration.to_vec(),
+                    "min_drive_film": spread.min_drive_film.to_vec(),
+                },
+                "verdict": verdict.name(),
             })
         );
-        return Ok(within);
+        return Ok(verdict);
     }
     println!(
         "Case: {case}; {span} s simulated, window from {settle} s ({} intervals)",
@@ -625,8 +673,32 @@ fn converge(args: &[String]) -> Result<bool, String> {
         reference_summary.stats.accepted,
         reference_seconds
     );
+    let with_spread = !offsets.is_empty();
+    if with_spread {
+        println!(
+            "Spread:     the converged run at oil {} °C: {} runs",
+            offsets
+                .iter()
+                .map(|o| format!("{o:+}"))
+                .collect::<Vec<_>>()
+                .join(", "),
+            offsets.len()
+        );
+    }
+    let spread_cell = |x: f64| {
+        if with_spread {
+            format!("{:>9.2}", 100.0 * x)
+        } else {
+            String::new()
+        }
+    };
+    let spread_head = if with_spread {
+        format!("{:>9}", "spread")
+    } else {
+        String::new()
+    };
     println!(
-        "{:<8}{:>14}{:>14}{:>9}{:>14}{:>14}{:>9}",
+        "{:<8}{:>14}{:>14}{:>9}{spread_head}{:>14}{:>14}{:>9}{spread_head}",
         "pair", "RMS acc", "converged", "dev %", "min film µm", "converged", "dev %"
     );
     for (i, name) in PAIR_NAMES.iter().enumerate() {
@@ -636,14 +708,16 @@ fn converge(args: &[String]) -> Result<bool, String> {
             continue;
         }
         println!(
-            "{:<8}{:>14.1}{:>14.1}{:>9.2}{:>14.4}{:>14.4}{:>9.2}",
+            "{:<8}{:>14.1}{:>14.1}{:>9.2}{}{:>14.4}{:>14.4}{:>9.2}{}",
             name,
             run_summary.rms_wheel_acceleration[i],
             reference_summary.rms_wheel_acceleration[i],
             100.0 * d.rms_wheel_acceleration[i],
+            spread_cell(spread.rms_wheel_acceleration[i]),
             run_summary.min_drive_film[i] * 1e6,
             reference_summary.min_drive_film[i] * 1e6,
-            100.0 * d.min_drive_film[i]
+            100.0 * d.min_drive_film[i],
+            spread_cell(spread.min_drive_film[i])
         );
     }
     println!(
@@ -655,5 +729,28 @@ fn converge(args: &[String]) -> Result<bool, String> {
         PAIR_NAMES[film_pair],
         if within { "within" } else { "OUTSIDE" }
     );
-    Ok(within)
+    if with_spread {
+        let (spread_rms, spread_rms_pair) = spread.worst_rms();
+        let (spread_film, spread_film_pair) = spread.worst_min_film();
+        println!(
+            "Spread of the converged run: RMS wheel acceleration {:.2} % ({}), minimum drive \
+             film {:.2} % ({})",
+            100.0 * spread_rms,
+            PAIR_NAMES[spread_rms_pair],
+            100.0 * spread_film,
+            PAIR_NAMES[spread_film_pair]
+        );
+        match verdict {
+            Verdict::Within => {}
+            Verdict::Outside => {
+                println!("Verdict: outside, and beyond the spread: the settings under test are off")
+            }
+            Verdict::Unresolved => println!(
+                "Verdict: unresolved: every deviation outside the limit is within the spread of \
+                 the converged run, so the window's figures are not reproducible to \
+                 {limit_percent} % (chaotic motion?); lengthen --window or compare several runs"
+            ),
+        }
+    }
+    Ok(verdict)
 }

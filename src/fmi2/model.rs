@@ -411,9 +411,15 @@ struct Built {
 
 /// A fingerprint of a parsed transmission definition (FNV-1a of its `Debug` form, which
 /// writes every value, floats to the last bit): the same for the same values, whatever the
-/// file's comments or layout.
+/// file's comments or layout. The free-text `description` is left out (it changes no
+/// result); every other field counts, the pairs' and bearings' `name`s included (labels, but
+/// the error messages of a restored run use them: a conservative choice).
 fn definition_fingerprint(def: &TransmissionDef) -> u64 {
-    crate::fmi2::state::fnv1a_64(format!("{def:?}").as_bytes())
+    let values = TransmissionDef {
+        description: String::new(),
+        ..def.clone()
+    };
+    crate::fmi2::state::fnv1a_64(format!("{values:?}").as_bytes())
 }
 
 /// The IdleRattle model behind the generic FMI instance.
