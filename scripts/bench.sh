@@ -14,7 +14,7 @@
 # Every timing is a median of several runs; the machine (nproc, lscpu) and its load are
 # printed with the table. Results also go to target/bench/*.json.
 #
-# Use: bash scripts/bench.sh            (about 2–3 minutes on 2 cores)
+# Use: bash scripts/bench.sh            (about 5–8 minutes on 2 cores, with the builds)
 #      BENCH_QUICK=1 bash scripts/bench.sh   (shorter windows, fewer repeats: a smoke run)
 set -euo pipefail
 
