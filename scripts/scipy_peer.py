@@ -23,7 +23,7 @@ equal or better accuracy.
 The peer is slow, so the default span is short (0.05 s settle + 0.05 s window).
 
 Use:  .venv/bin/python scripts/scipy_peer.py [--settle 0.05] [--window 0.05]
-      [--method LSODA|Radau] [--tolerances 1e-8,1e-9,1e-10] [--json OUT.json]
+      [--method LSODA|Radau] [--tolerances 1e-8,1e-9,1e-10] [--json OUT.json] [--cli PATH]
 """
 
 from __future__ import annotations
@@ -316,10 +316,12 @@ def run_peer(g: Gearbox, settle: float, window: float, method: str, tolerance: f
     y0 = initial_state(g)
     atol_q = np.concatenate([tolerance / (g.r_w * g.gap), np.full(4, tolerance)])
     atol = np.concatenate([atol_q, atol_q * 1e4])
-    end = settle + window
-    n = int(round(end / step))
+    n = int(round((settle + window) / step))
     ns = int(round(settle / step))
     t_eval = np.arange(1, n + 1) * step
+    # The span ends at the last communication point itself: settle + window can round below
+    # n · step (0.01 + 0.02 < 300 · 1e-4), and solve_ivp rejects a t_eval beyond its span.
+    end = t_eval[-1]
     evaluations = [0]
 
     def f(t, y):
@@ -355,10 +357,13 @@ def main(argv=None) -> int:
                    help="peer absolute tolerances [m of gap], comma-separated")
     p.add_argument("--repeats", type=int, default=5, help="FMU runs (median)")
     p.add_argument("--json", type=Path)
+    p.add_argument("--cli", type=Path, default=CLI,
+                   help="the idle-rattle binary whose `inspect` the peer's geometry is checked "
+                        "against (default target/release/idle-rattle)")
     args = p.parse_args(argv)
 
     g = Gearbox()
-    g.check_against_cli()
+    g.check_against_cli(args.cli)
     fmu = bench_fmu.Fmu(args.fmu)
     reference = bench_fmu.reference_run(fmu, args.settle, args.window)
     fmu_run, _ = bench_fmu.median_run(fmu, 1e-4, args.settle, args.window, args.repeats,

@@ -1,0 +1,128 @@
+"""The benchmark scripts of issue 5 stay runnable, and the SciPy peer agrees with the FMU.
+
+`scripts/scipy_peer.py` is the same 11-DOF model written a second time, from the thesis and
+the shared errata rather than from the Rust code (its geometry derived from the TOML, its
+initial films by root finding, its right-hand side in NumPy, integrated by LSODA). Two
+implementations that solve the same equations converge to the same motion: here the peer
+at an absolute tolerance of 1e-9 m must come within 1 % (the accuracy criterion of issue 5)
+of the FMU's converged reference (production mode, 1e-11 m, `max_step` 2e-6 s) in every
+pair's RMS wheel acceleration and minimum drive film. On the benchmark's 0.05 s window it is
+0.17 % and 0.47 % (docs/performance.md); on the short window here 0.21 % and 0.33 %. That
+the comparison can fail is checked in the same test: the same peer with the film's
+viscosity 3 % high (the Petrov drag keeps its own) puts the minimum films 3.6 % off.
+
+The scripts themselves (`bench_fmu.py`, `scipy_peer.py`: what `bash scripts/bench.sh` runs)
+are run end to end on a tiny span, so that a change of the FMU's variables or of fmpy that
+breaks them shows here and not only when someone benchmarks.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import pytest
+
+from conftest import physics_check
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "scripts"))
+import bench_fmu  # noqa: E402
+import scipy_peer  # noqa: E402
+
+SETTLE = 0.01
+"""Transient before the statistics window [s] (short: the peer takes ~1 s per 0.03 s)."""
+WINDOW = 0.02
+"""Statistics window [s]; 0.01 + 0.02 also exercises the span that once ended below the
+last communication point (0.01 + 0.02 < 300 · 1e-4 in floating point)."""
+PEER_TOLERANCE = 1e-9
+"""The peer's absolute tolerance [m of gap], the benchmark's middle one."""
+LIMIT = 0.01
+"""Largest relative deviation allowed: issue 5's 1 % accuracy criterion."""
+
+
+@pytest.fixture(scope="module")
+def fmu(fmu_path):
+    return bench_fmu.Fmu(fmu_path)
+
+
+@pytest.fixture(scope="module")
+def reference(fmu):
+    return bench_fmu.reference_run(fmu, SETTLE, WINDOW)
+
+
+@pytest.mark.physics
+def test_scipy_peer_agrees_with_the_fmu_and_a_wrong_viscosity_does_not(fmu, reference, cli_path):
+    peer = scipy_peer.Gearbox()
+    # The peer's own geometry against `idle-rattle inspect`; raises SystemExit on a mismatch.
+    peer.check_against_cli(cli_path)
+    _, rms, min_film, evaluations = scipy_peer.run_peer(
+        peer, SETTLE, WINDOW, "LSODA", PEER_TOLERANCE
+    )
+    assert evaluations > 0
+    d_rms, d_min = bench_fmu.accuracy(rms, min_film, reference)
+    physics_check(
+        d_rms < LIMIT and d_min < LIMIT,
+        f"the SciPy peer (LSODA, atol {PEER_TOLERANCE:g} m) differs from the FMU's converged "
+        f"reference by {100 * d_rms:.3f} % (RMS wheel acceleration) and {100 * d_min:.3f} % "
+        f"(minimum drive film); both must be below {100 * LIMIT:g} %",
+    )
+
+    peer.eta *= 1.03
+    _, rms_wrong, min_film_wrong, _ = scipy_peer.run_peer(
+        peer, SETTLE, WINDOW, "LSODA", PEER_TOLERANCE
+    )
+    _, d_min_wrong = bench_fmu.accuracy(rms_wrong, min_film_wrong, reference)
+    physics_check(
+        d_min_wrong > LIMIT,
+        f"with the film viscosity 3 % high the peer's minimum films are only "
+        f"{100 * d_min_wrong:.3f} % off: the comparison above could not tell a wrong model",
+    )
+
+
+def test_bench_fmu_script_runs_end_to_end(fmu_path, tmp_path, capsys):
+    out = tmp_path / "fmu.json"
+    status = bench_fmu.main(
+        ["--fmu", str(fmu_path), "--settle", str(SETTLE), "--window", str(WINDOW),
+         "--repeats", "1", "--json", str(out)]
+    )
+    assert status == 0
+    result = json.loads(out.read_text())
+    printed = capsys.readouterr().out
+    assert "under 10 % outside would need a doStep" in printed, printed
+    rows = result["results"]
+    # Both loops (fmpy API, preallocated ctypes) at both communication steps.
+    assert {(r["loop"], r["communication_step_s"]) for r in rows} == {
+        ("fmpy", 1e-4), ("raw", 1e-4), ("fmpy", 1e-3), ("raw", 1e-3)
+    }, rows
+    for r in rows:
+        assert r["ms_per_simulated_second"] > 0, r
+        assert 0 < r["outside_do_step_share"] < 1, r
+        # The defaults against the converged reference: the 1 % of issue 5 at 1e-4 s. At
+        # 1e-3 s the inputs are held ten times longer, a different excitation from the
+        # reference's, and the RMS is sampled at ten times fewer points (1.26 % off on the
+        # benchmark's window, 3.2 % on this one), so there only a bound that catches a
+        # broken run (a wrong variable read, NaN).
+        bound = LIMIT if r["communication_step_s"] == 1e-4 else 0.10
+        assert r["max_rel_dev_rms"] < bound and r["max_rel_dev_min_film"] < bound, r
+    costs = result["python_side_costs"]
+    assert costs["raw_step_overhead_us"] > 0 and costs["raw_set_real_us"] > 0, costs
+
+
+def test_scipy_peer_script_runs_end_to_end(fmu_path, cli_path, tmp_path, capsys):
+    out = tmp_path / "peer.json"
+    status = scipy_peer.main(
+        ["--fmu", str(fmu_path), "--cli", str(cli_path), "--settle", str(SETTLE),
+         "--window", str(WINDOW), "--tolerances", "1e-8", "--repeats", "1", "--json", str(out)]
+    )
+    assert status == 0
+    result = json.loads(out.read_text())
+    printed = capsys.readouterr().out
+    assert "FMU / peer speed ratio" in printed, printed
+    assert "not built: geometry not cross-checked" not in printed, printed
+    assert [r["case"] for r in result["rows"]] == [
+        "FMU production (defaults), 1e-4 s, raw loop",
+        "SciPy peer LSODA, atol 1e-08 m",
+    ]
+    assert result["ratio"] > 0 and result["ratio_case"] == "SciPy peer LSODA, atol 1e-08 m"
