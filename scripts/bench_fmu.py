@@ -142,13 +142,14 @@ class Fmu:
 
     def run(self, step: float, settle: float, window: float, tolerance: float | None = None,
             label: str = "", loop: str = "fmpy", jump_correction: bool | None = None,
-            max_step: float | None = None) -> Run:
+            max_step: float | None = None, oil_temperature: float = OIL_TEMPERATURE) -> Run:
         """One run. `loop` = "fmpy": FMU2Slave.setReal / doStep / getReal (fmpy builds the
         ctypes arrays at every call, and checks every status in Python); "raw": the same
         three FMI calls through the ctypes functions fmpy loaded, on arrays allocated once
         (what a master written for speed does). `jump_correction`: set
         `solver.jump_correction` (None: the FMU's default, on); `max_step`: set
-        `solver.max_step` (None: the FMU's default)."""
+        `solver.max_step` (None: the FMU's default); `oil_temperature` [°C]: the input held
+        over the run (default the benchmark case's 39.4 °C)."""
         slave = self.slave("bench")
         try:
             if tolerance is not None:
@@ -161,7 +162,7 @@ class Fmu:
             n = int(round((settle + window) / step))
             times = np.arange(n + 1) * step
             a, w, al, j = excitation(times)
-            rows = [[float(a[k]), float(w[k]), float(al[k]), float(j[k]), OIL_TEMPERATURE]
+            rows = [[float(a[k]), float(w[k]), float(al[k]), float(j[k]), oil_temperature]
                     for k in range(n + 1)]
             slave.setReal(inputs, rows[0])
             slave.exitInitializationMode()
@@ -317,12 +318,14 @@ def python_side_costs(fmu: Fmu, calls: int = 200_000) -> dict:
             slave.freeInstance()
 
 
-def reference_run(fmu: "Fmu", settle: float, window: float) -> Run:
+def reference_run(fmu: "Fmu", settle: float, window: float,
+                  oil_temperature: float = OIL_TEMPERATURE) -> Run:
     """The converged reference: production mode at REFERENCE_TOLERANCE and REFERENCE_MAX_STEP,
     1e-4 s steps, with the plain trapezoidal rule (no jump correction), so that the default,
     which uses the correction, is checked against a run that does not."""
     return fmu.run(1e-4, settle, window, REFERENCE_TOLERANCE, "reference", "raw",
-                   jump_correction=False, max_step=REFERENCE_MAX_STEP)
+                   jump_correction=False, max_step=REFERENCE_MAX_STEP,
+                   oil_temperature=oil_temperature)
 
 
 def accuracy(rms, min_film, reference: Run, step: float | None = None) -> tuple[float, float]:

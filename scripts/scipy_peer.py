@@ -116,6 +116,7 @@ class Gearbox:
         lub = d["lubricant"]
         if lub.get("law") != "vogel":
             raise SystemExit("this peer implements the Vogel viscosity law only")
+        self.temperature = temperature  # oil temperature [°C]
         self.eta = lub["a"] * math.exp(lub["b"] / (temperature + lub["c"]))
         if d["drag"]["petrov"] != "textbook":
             raise SystemExit("this peer implements the textbook Petrov form only")
@@ -156,7 +157,7 @@ class Gearbox:
             print(f"# ({cli} not built: geometry not cross-checked)")
             return
         out = subprocess.run([str(cli), "inspect", "reference", "--json", "--speed-rpm", "810",
-                              "--oil-temp", str(bench_fmu.OIL_TEMPERATURE)],
+                              "--oil-temp", repr(self.temperature)],
                              check=True, capture_output=True, text=True).stdout
         ref = json.loads(out)
         checks = [("oil viscosity", self.eta, ref["oil_viscosity_pa_s"])]

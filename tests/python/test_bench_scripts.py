@@ -6,10 +6,10 @@ initial films by root finding, its right-hand side in NumPy, integrated by LSODA
 implementations that solve the same equations converge to the same motion: here the peer
 at an absolute tolerance of 1e-9 m must come within 1 % (the accuracy criterion of issue 5)
 of the FMU's converged reference (production mode, 1e-11 m, `max_step` 2e-6 s) in every
-pair's RMS wheel acceleration and minimum drive film. On the benchmark's 0.05 s window it is
-0.17 % and 0.47 % (docs/performance.md); on the short window here 0.21 % and 0.33 %. That
-the comparison can fail is checked in the same test: the same peer with the film's
-viscosity 3 % high (the Petrov drag keeps its own) puts the minimum films 3.6 % off.
+pair's RMS wheel acceleration and minimum drive film, at three oil temperatures. On the
+benchmark's 0.05 s window at 39.4 °C it is 0.17 % and 0.47 % (docs/performance.md); on the
+short window here 0.21 % and 0.33 %. That the comparison can fail is checked beside it: the
+same peer with the film's viscosity 3 % high puts the minimum films 3.6 % off.
 
 The scripts themselves (`bench_fmu.py`, `scipy_peer.py`: what `bash scripts/bench.sh` runs)
 are run end to end on a tiny span, so that a change of the FMU's variables or of fmpy that
@@ -52,32 +52,46 @@ def reference(fmu):
     return bench_fmu.reference_run(fmu, SETTLE, WINDOW)
 
 
-@pytest.mark.physics
-def test_scipy_peer_agrees_with_the_fmu_and_a_wrong_viscosity_does_not(fmu, reference, cli_path):
-    peer = scipy_peer.Gearbox()
-    # The peer's own geometry against `idle-rattle inspect`; raises SystemExit on a mismatch.
-    peer.check_against_cli(cli_path)
+def peer_deviation(temperature: float, reference, viscosity_factor: float = 1.0):
+    """(RMS, minimum film) deviation of the SciPy peer at `temperature` [°C] from `reference`;
+    `viscosity_factor` scales the film's viscosity (1: the model as specified)."""
+    peer = scipy_peer.Gearbox(temperature=temperature)
+    peer.eta *= viscosity_factor
     _, rms, min_film, evaluations = scipy_peer.run_peer(
         peer, SETTLE, WINDOW, "LSODA", PEER_TOLERANCE
     )
     assert evaluations > 0
-    d_rms, d_min = bench_fmu.accuracy(rms, min_film, reference)
+    return bench_fmu.accuracy(rms, min_film, reference)
+
+
+@pytest.mark.physics
+@pytest.mark.parametrize("temperature", [24.2, 39.4, 50.0])
+def test_scipy_peer_agrees_with_the_fmu(fmu, reference, cli_path, temperature):
+    """At the thesis's vehicle case 2 (24.2 °C), the benchmark case (39.4 °C) and warmer oil
+    (50 °C): measured 0.51 / 0.32 %, 0.21 / 0.33 % and 0.15 / 0.54 % (RMS / minimum film)."""
+    # The peer's own geometry against `idle-rattle inspect`; raises SystemExit on a mismatch.
+    scipy_peer.Gearbox(temperature=temperature).check_against_cli(cli_path)
+    if temperature != bench_fmu.OIL_TEMPERATURE:
+        reference = bench_fmu.reference_run(fmu, SETTLE, WINDOW, oil_temperature=temperature)
+    d_rms, d_min = peer_deviation(temperature, reference)
     physics_check(
         d_rms < LIMIT and d_min < LIMIT,
-        f"the SciPy peer (LSODA, atol {PEER_TOLERANCE:g} m) differs from the FMU's converged "
-        f"reference by {100 * d_rms:.3f} % (RMS wheel acceleration) and {100 * d_min:.3f} % "
-        f"(minimum drive film); both must be below {100 * LIMIT:g} %",
+        f"{temperature} °C: the SciPy peer (LSODA, atol {PEER_TOLERANCE:g} m) differs from the "
+        f"FMU's converged reference by {100 * d_rms:.3f} % (RMS wheel acceleration) and "
+        f"{100 * d_min:.3f} % (minimum drive film); both must be below {100 * LIMIT:g} %",
     )
 
-    peer.eta *= 1.03
-    _, rms_wrong, min_film_wrong, _ = scipy_peer.run_peer(
-        peer, SETTLE, WINDOW, "LSODA", PEER_TOLERANCE
-    )
-    _, d_min_wrong = bench_fmu.accuracy(rms_wrong, min_film_wrong, reference)
+
+@pytest.mark.physics
+def test_the_peer_comparison_rejects_a_wrong_viscosity(reference):
+    """The control of the test above: the film's viscosity 3 % high (the Petrov drag keeps
+    its own) puts the peer's minimum films 3.6 % off (RMS 0.19 %: over so short a window the
+    RMS hardly moves)."""
+    _, d_min = peer_deviation(bench_fmu.OIL_TEMPERATURE, reference, viscosity_factor=1.03)
     physics_check(
-        d_min_wrong > LIMIT,
+        d_min > LIMIT,
         f"with the film viscosity 3 % high the peer's minimum films are only "
-        f"{100 * d_min_wrong:.3f} % off: the comparison above could not tell a wrong model",
+        f"{100 * d_min:.3f} % off: the comparison could not tell a wrong model",
     )
 
 
