@@ -9,7 +9,9 @@ of the FMU's converged reference (production mode, 1e-11 m, `max_step` 2e-6 s) i
 pair's RMS wheel acceleration and minimum drive film, at three oil temperatures. On the
 benchmark's 0.05 s window at 39.4 °C it is 0.17 % and 0.47 % (docs/performance.md); on the
 short window here 0.21 % and 0.33 %. That the comparison can fail is checked beside it: the
-same peer with the film's viscosity 3 % high puts the minimum films 3.6 % off.
+same peer with the film's viscosity 3 % high puts the minimum films 3.6 % off. The peer is
+independent in code, not in the modelling choices: it carries the same departures from the
+printed thesis (README), so this checks the implementation of the model, not the model.
 
 The scripts themselves (`bench_fmu.py`, `scipy_peer.py`: what `bash scripts/bench.sh` runs)
 are run end to end on a tiny span, so that a change of the FMU's variables or of fmpy that
