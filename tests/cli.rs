@@ -155,6 +155,14 @@ fn converge_json(args: &[&str]) -> (i32, serde_json::Value) {
     (code, serde_json::from_slice(&out.stdout).unwrap())
 }
 
+/// `idle-rattle converge ARGS` that must fail as a usage error: asserts exit status 1 and
+/// returns its stderr.
+fn converge_error(args: &[&str]) -> String {
+    let out = bin().arg("converge").args(args).output().unwrap();
+    assert_eq!(out.status.code(), Some(1), "converge {args:?}");
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
 /// `converge` on the idle case passes, and on 1200 rpm / 60 °C, the case the README names as
 /// the one the default settings miss (the 1st pair's minimum film 1.58 % off, measured in
 /// session 12 by a separate program against a converged run; 1.50 % with the reverse pair's
@@ -285,12 +293,7 @@ fn converge_spread_separates_chaos_from_solver_error() {
 /// `--spread` takes a whole number of runs.
 #[test]
 fn converge_spread_rejects_a_fractional_count() {
-    let out = bin()
-        .args(["converge", "--spread", "1.5"])
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(1));
-    let err = String::from_utf8_lossy(&out.stderr);
+    let err = converge_error(&["--spread", "1.5"]);
     assert!(
         err.contains("--spread = 1.5") && err.contains("whole number"),
         "{err}"
@@ -346,22 +349,12 @@ fn converge_reference_settings_and_input_files() {
         "{v}"
     );
 
-    let out = bin()
-        .args(["converge", "--input", path, "--speed-rpm", "900"])
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(1));
-    let err = String::from_utf8_lossy(&out.stderr);
+    let err = converge_error(&["--input", path, "--speed-rpm", "900"]);
     assert!(
         err.contains("--speed-rpm") && err.contains("--input"),
         "{err}"
     );
-    let out = bin()
-        .args(["converge", "--settle", "2", "--window", "-1"])
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(1));
-    let err = String::from_utf8_lossy(&out.stderr);
+    let err = converge_error(&["--settle", "2", "--window", "-1"]);
     assert!(err.contains("--window") && err.contains("> 0"), "{err}");
     // A reduced model: the pairs outside it are named as such, not given deviations of 0.
     let out = bin()

@@ -580,19 +580,21 @@ fn converge(args: &[String]) -> Result<Verdict, String> {
     let mut reference = converged_settings(&config);
     reference.solver.max_step = reference_max_step;
     reference.solver.tolerance = reference_tolerance;
-    let timed = |c: Config, what: &str| -> Result<(CaseSummary, f64), String> {
-        eprintln!("converge: running {what} ({})…", describe_solver(&c));
-        let start = std::time::Instant::now();
-        let s = summarise(c, &rows, settle).map_err(|e| format!("{what}: {e}"))?;
-        let seconds = start.elapsed().as_secs_f64();
-        eprintln!(
-            "converge: {what} took {seconds:.2} s ({} substeps)",
-            s.stats.accepted
-        );
-        Ok((s, seconds))
-    };
-    let (run_summary, run_seconds) = timed(config.clone(), "the settings under test")?;
-    let (reference_summary, reference_seconds) = timed(reference.clone(), "the converged run")?;
+    let timed =
+        |c: Config, rows: &[(f64, Inputs)], what: &str| -> Result<(CaseSummary, f64), String> {
+            eprintln!("converge: running {what} ({})…", describe_solver(&c));
+            let start = std::time::Instant::now();
+            let s = summarise(c, rows, settle).map_err(|e| format!("{what}: {e}"))?;
+            let seconds = start.elapsed().as_secs_f64();
+            eprintln!(
+                "converge: {what} took {seconds:.2} s ({} substeps)",
+                s.stats.accepted
+            );
+            Ok((s, seconds))
+        };
+    let (run_summary, run_seconds) = timed(config.clone(), &rows, "the settings under test")?;
+    let (reference_summary, reference_seconds) =
+        timed(reference.clone(), &rows, "the converged run")?;
     let offsets = spread_offsets(spread_offset, spread_runs);
     let mut perturbed = Vec::with_capacity(offsets.len());
     for (j, offset) in offsets.iter().enumerate() {
@@ -601,15 +603,7 @@ fn converge(args: &[String]) -> Result<Verdict, String> {
             j + 1,
             offsets.len()
         );
-        eprintln!("converge: running {what}…");
-        let start = std::time::Instant::now();
-        let shifted = with_oil_offset(&rows, *offset);
-        let s =
-            summarise(reference.clone(), &shifted, settle).map_err(|e| format!("{what}: {e}"))?;
-        eprintln!(
-            "converge: {what} took {:.2} s",
-            start.elapsed().as_secs_f64()
-        );
+        let (s, _) = timed(reference.clone(), &with_oil_offset(&rows, *offset), &what)?;
         perturbed.push(s);
     }
     let spread = Spread::of(&reference_summary, &perturbed);
@@ -617,8 +611,8 @@ fn converge(args: &[String]) -> Result<Verdict, String> {
     let (worst_rms, rms_pair) = d.worst_rms();
     let (worst_film, film_pair) = d.worst_min_film();
     let limit = limit_percent / 100.0;
-    let within = worst_rms <= limit && worst_film <= limit;
     let verdict = Verdict::of(&d, &spread, limit);
+    let within = verdict == Verdict::Within;
     let span = rows[rows.len() - 1].0 - rows[0].0;
     if json_out {
         let summary = |s: &CaseSummary, c: &Config, seconds: f64| {
