@@ -126,8 +126,10 @@ pub fn summarise(
 }
 
 /// Relative deviations of a run from the converged run, per pair: (run − converged) /
-/// converged. A pair whose converged figure is 0 (an inactive pair of a reduced model) or not
-/// finite gets 0.
+/// converged. Equal figures deviate by 0 (so does a pair that is inactive in both runs, whose
+/// figures are 0 and +∞); a pair where only one of the two is finite, or whose converged
+/// figure is 0 while the run's is not, deviates by +∞, so that it reads as outside every limit
+/// rather than as within it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Deviations {
     /// Of the RMS wheel acceleration.
@@ -140,10 +142,12 @@ impl Deviations {
     /// The deviations of `run` from `converged`.
     pub fn between(run: &CaseSummary, converged: &CaseSummary) -> Self {
         let relative = |a: f64, b: f64| {
-            if b != 0.0 && b.is_finite() && a.is_finite() {
+            if a == b {
+                0.0
+            } else if b != 0.0 && b.is_finite() && a.is_finite() {
                 a / b - 1.0
             } else {
-                0.0
+                f64::INFINITY
             }
         };
         let mut out = Self {
@@ -336,6 +340,29 @@ mod tests {
         assert!((d.worst_min_film().0 - 0.02).abs() < 1e-12);
         assert_eq!(d.worst_rms().1, 2);
         assert!((d.rms_wheel_acceleration[2] + 0.01).abs() < 1e-12);
+        // A figure that is not finite, or a converged 0 against a run's non-zero figure, is
+        // outside every limit (it used to read as a deviation of 0, "within").
+        for (bad, good) in [
+            (f64::NAN, 1.0),
+            (f64::INFINITY, 1.0),
+            (1.0, f64::NAN),
+            (1.0, 0.0),
+        ] {
+            let mut run = s.clone();
+            let mut converged = s.clone();
+            run.rms_wheel_acceleration[4] = bad;
+            converged.rms_wheel_acceleration[4] = good;
+            let d = Deviations::between(&run, &converged);
+            assert_eq!(d.worst_rms(), (f64::INFINITY, 4), "{bad} against {good}");
+            let verdict = Verdict::of(&d, &Spread::of(&converged, &[]), 0.01);
+            assert_eq!(verdict, Verdict::Outside, "{bad} against {good}");
+        }
+        // Equal figures, also 0 and +∞ (a pair inactive in both runs), deviate by nothing.
+        let mut inactive = s.clone();
+        inactive.rms_wheel_acceleration[6] = 0.0;
+        inactive.min_drive_film[6] = f64::INFINITY;
+        let d = Deviations::between(&inactive, &inactive);
+        assert_eq!((d.worst_rms(), d.worst_min_film()), ((0.0, 0), (0.0, 0)));
         let c = converged_settings(&config);
         assert_eq!(c.solver.tolerance, 1e-11);
         assert_eq!(c.solver.max_step, 2e-6);
