@@ -4,8 +4,10 @@
 #   2. the Python virtual environment .venv with the pinned requirements.txt, their
 #      dependencies pinned by constraints.txt (pip runs only when either file or the Python
 #      version changed); among them zig and cargo-zigbuild, which fmu-build finds in .venv/bin,
-#   3. the FMU: `cargo run --release -p fmu-build` -> target/fmu/IdleRattle.fmu, its binary
-#      linked against glibc 2.17 (cargo zigbuild).
+#   3. the Rust standard library for x86_64-pc-windows-gnu (rustup target add), so that the
+#      FMU carries a Windows binary too (linked with MinGW-w64, a Debian package of step 1),
+#   4. the FMU: `cargo run --release -p fmu-build` -> target/fmu/IdleRattle.fmu, its Linux
+#      binary linked against glibc 2.17 (cargo zigbuild), and binaries/win64/IdleRattle.dll.
 # Idempotent, and quick when everything is in place.
 #
 # Use:  bash scripts/setup.sh         (prints where the venv python and the FMU are)
@@ -15,6 +17,12 @@
 #   SETUP_VALGRIND=1   also install valgrind (optional; for memory checks of the cdylib)
 #   SETUP_SKIP_APT=1   do not touch system packages (e.g. a machine without apt)
 #   SETUP_SKIP_FMU=1   do not build the FMU
+#   SETUP_WIN64=0      no Windows binary: neither MinGW-w64 nor the Rust target are installed
+#                      and the FMU is built with `--win64 no`
+#   SETUP_WINE=1       also install Wine (wine64), which tests/python/test_fmu_win64.py runs
+#                      the Windows binary under
+#   SETUP_REQUIRE_WIN64=1  fail when the Windows target cannot be installed
+#                      instead of building the FMU without the Windows binary, with a warning
 
 # --- sourced: run the set-up in a child bash (so `set -e` applies fully and the caller's
 # shell options stay untouched), then export the paths.
@@ -50,6 +58,13 @@ RUST_MINIMUM=1.89
 # fmu-build/tests/panic_guard.rs. python3-venv only when this python3 cannot create a venv by
 # itself.
 REQUIRED_DEBS=(libclang-dev binutils gcc libc6-dev)
+# The Windows binary of the FMU: MinGW-w64's linker (and C compiler, for the Windows C master
+# of tests/python/test_fmu_win64.py); Wine to run that master, only with SETUP_WINE=1.
+WIN64=${SETUP_WIN64:-1}
+WIN64_TARGET=x86_64-pc-windows-gnu
+if [[ "${WIN64}" == "1" ]]; then
+    REQUIRED_DEBS+=(gcc-mingw-w64-x86-64)
+fi
 
 phase() { printf '\n==> setup: %s\n' "$*"; }
 fail() {
@@ -78,6 +93,9 @@ phase "system packages"
 debs=("${REQUIRED_DEBS[@]}")
 if [[ "${SETUP_VALGRIND:-0}" == "1" ]]; then
     debs+=(valgrind)
+fi
+if [[ "${SETUP_WINE:-0}" == "1" ]]; then
+    debs+=(wine64)
 fi
 if ! python3 -c 'import ensurepip, venv' >/dev/null 2>&1; then
     debs+=(python3-venv)
@@ -134,11 +152,29 @@ else
 fi
 
 # ---------------------------------------------------------------------------------------------
+win64_flag=(--win64 no)
+if [[ "${WIN64}" != "1" ]]; then
+    phase "Windows target: skipped (SETUP_WIN64=0)"
+else
+    phase "Windows target (${WIN64_TARGET}) for the FMU's Windows binary"
+    if rustc --print target-libdir --target "${WIN64_TARGET}" 2>/dev/null | xargs -r ls 2>/dev/null | grep -q '^libstd-'; then
+        echo "already installed: the Rust standard library for ${WIN64_TARGET}"
+        win64_flag=(--win64 yes)
+    elif command -v rustup >/dev/null 2>&1 && rustup target add "${WIN64_TARGET}"; then
+        win64_flag=(--win64 yes)
+    elif [[ "${SETUP_REQUIRE_WIN64:-0}" == "1" ]]; then
+        fail "could not install the Rust target ${WIN64_TARGET} (\`rustup target add ${WIN64_TARGET}\`; SETUP_REQUIRE_WIN64=1)"
+    else
+        echo "setup: WARNING: could not install the Rust target ${WIN64_TARGET} (rustup target add ${WIN64_TARGET}): the FMU is built without its Windows binary" >&2
+    fi
+fi
+
+# ---------------------------------------------------------------------------------------------
 if [[ "${SETUP_SKIP_FMU:-0}" == "1" ]]; then
     phase "FMU: skipped (SETUP_SKIP_FMU=1)"
 else
-    phase "FMU (cargo run --release -p fmu-build)"
-    cargo run --release -p fmu-build
+    phase "FMU (cargo run --release -p fmu-build -- ${win64_flag[*]})"
+    cargo run --release -p fmu-build -- "${win64_flag[@]}"
     [[ -f "${FMU}" ]] || fail "fmu-build finished but ${FMU} does not exist"
 fi
 

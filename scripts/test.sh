@@ -4,7 +4,8 @@
 #   cargo fmt --check, cargo clippy -D warnings, cargo doc --no-deps -D warnings (no broken
 #   intra-doc links; unit brackets in doc comments are written \[m\]),
 #   cargo test --release --workspace (all test binaries even when one fails: --no-fail-fast),
-#   the fmpy-driven pytest suite on target/fmu/IdleRattle.fmu,
+#   the fmpy-driven pytest suite on target/fmu/IdleRattle.fmu (with its Windows binary run
+#   under Wine by a C master, tests/python/test_fmu_win64.py),
 #   and valgrind memcheck of the shared library over 1000 instantiate / initialise / step /
 #   free cycles (scripts/memcheck.sh, ~90 s; valgrind is installed by the set-up) with its
 #   self-test (an injected leak must fail it, ~30 s),
@@ -20,6 +21,8 @@
 #   PYTEST_ARGS     extra pytest arguments, e.g. PYTEST_ARGS='-m "not physics"' or '-k rollback'
 #   MEMCHECK_CYCLES cycles of the valgrind check (default 1000); SKIP_MEMCHECK=1 skips it
 #                   and the instruction budget (both need valgrind)
+#   SKIP_WIN64=1    build the FMU without its Windows binary and skip the Windows checks
+#                   (tests/python/test_fmu_win64.py under Wine, fmu-build/tests/win64.rs)
 set -euo pipefail
 
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -29,11 +32,31 @@ phase() { printf '\n==> test: %s\n' "$*"; }
 
 # Set-up failing means nothing else can run meaningfully: stop here.
 phase "set-up (scripts/setup.sh)"
-# valgrind for the memory check (a fresh CI machine has none).
+# valgrind for the memory check (a fresh CI machine has none); Wine, MinGW-w64 and the Rust
+# Windows target for the Windows binary and its check (tests/python/test_fmu_win64.py).
+# SKIP_WIN64=1 leaves the Windows binary out.
+if [[ "${SKIP_WIN64:-0}" == "1" ]]; then
+    export SETUP_WIN64=0 IDLE_RATTLE_WIN64=no
+else
+    export SETUP_WINE=1
+fi
 if [[ "${SKIP_MEMCHECK:-0}" == "1" ]]; then
     bash scripts/setup.sh
 else
     SETUP_VALGRIND=1 bash scripts/setup.sh
+fi
+# The Windows checks must run, not skip, whenever the set-up built the FMU with its Windows
+# binary (fmu-build then also rebuilds it in scripts/memcheck.sh); when the set-up could not
+# install the Rust target (it warned), they are reported as skipped below, not passed.
+win64_skipped=""
+if [[ "${SKIP_WIN64:-0}" == "1" ]]; then
+    win64_skipped="win64=skipped(SKIP_WIN64=1)"
+elif "${ROOT}/.venv/bin/python" -c 'import sys, zipfile; sys.exit(0 if "binaries/win64/IdleRattle.dll" in zipfile.ZipFile(sys.argv[1]).namelist() else 1)' \
+    "${CARGO_TARGET_DIR:-${ROOT}/target}/fmu/IdleRattle.fmu"; then
+    export IDLE_RATTLE_REQUIRE_WIN64=1 IDLE_RATTLE_WIN64=yes
+else
+    win64_skipped="win64=skipped(the set-up could not install the Windows target; see its warning)"
+    export IDLE_RATTLE_WIN64=no
 fi
 
 results=()
@@ -84,6 +107,10 @@ else
     run_check memcheck bash scripts/memcheck.sh "${MEMCHECK_CYCLES:-1000}"
     run_check memcheck-selftest memcheck_catches_a_leak
     run_check instructions cargo test --release --test instruction_budget -- --ignored --nocapture
+fi
+
+if [[ -n "${win64_skipped}" ]]; then
+    results+=("${win64_skipped}")
 fi
 
 printf '\n'

@@ -780,18 +780,28 @@ pub fn check_exports(library: &Path) -> Result<bool, String> {
     let Some(found) = exported_symbols(library)? else {
         return Ok(false);
     };
+    check_export_set(library, &found)?;
+    Ok(true)
+}
+
+/// The export set `found` of `library` is exactly the FMI 2.0 common and co-simulation
+/// functions; else an error naming what is missing and (the first few of) what is extra.
+fn check_export_set(library: &Path, found: &BTreeSet<String>) -> Result<(), String> {
     let expected: BTreeSet<String> = idle_rattle::fmi2::EXPORTED_FUNCTIONS
         .iter()
         .map(|s| s.to_string())
         .collect();
-    let missing: Vec<&String> = expected.difference(&found).collect();
+    let missing: Vec<&String> = expected.difference(found).collect();
     let extra: Vec<&String> = found.difference(&expected).collect();
     if missing.is_empty() && extra.is_empty() {
-        Ok(true)
+        Ok(())
     } else {
         Err(format!(
-            "export table of {}: missing {missing:?}, unexpected {extra:?}",
-            library.display()
+            "export table of {}: missing {missing:?}, {} unexpected {:?}{}",
+            library.display(),
+            extra.len(),
+            extra.iter().take(8).collect::<Vec<_>>(),
+            if extra.len() > 8 { " …" } else { "" }
         ))
     }
 }
@@ -897,23 +907,14 @@ impl BuildPlan {
         };
         let program = PathBuf::from(command.get_program());
         let command_line = self.command_line(features, target);
-        let status = command
-            .args(self.cargo_args(features, target))
-            .current_dir(root)
-            .status()
-            .map_err(|e| format!("running {} (`{command_line}`): {e}", program.display()))?;
-        if !status.success() {
-            return Err(format!("`{command_line}` failed ({status})"));
-        }
-        let library = library_path_in(target, self.glibc());
-        if library.is_file() {
-            Ok(library)
-        } else {
-            Err(format!(
-                "`{command_line}` succeeded but {} does not exist",
-                library.display()
-            ))
-        }
+        command.args(self.cargo_args(features, target));
+        run_build(
+            &mut command,
+            root,
+            &format!("{} (`{command_line}`)", program.display()),
+            &command_line,
+            library_path_in(target, self.glibc()),
+        )
     }
 }
 
@@ -1079,6 +1080,283 @@ impl FmuContents {
         }
         zip.finish()
             .map_err(|e| format!("zip {}: {e}", path.display()))?;
+        Ok(())
+    }
+}
+
+/// Path of the Windows binary inside the FMU (`fmu-build --win64`).
+pub const WIN64_BINARY_PATH_IN_FMU: &str = "binaries/win64/IdleRattle.dll";
+
+/// The Rust target of the Windows build (MinGW-w64 runtime, no MSVC needed to build it).
+pub const WIN64_TARGET: &str = "x86_64-pc-windows-gnu";
+
+/// Environment variable with the same meaning as `--win64`.
+pub const WIN64_ENV: &str = "IDLE_RATTLE_WIN64";
+
+/// What `--win64` (or `IDLE_RATTLE_WIN64`) asks for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Win64Choice {
+    /// The default: the Windows binary when [`win64_missing`] finds everything, else none
+    /// (with a note naming what is missing).
+    Auto,
+    /// The Windows binary, or an error naming what is missing.
+    Yes,
+    /// No Windows binary.
+    No,
+}
+
+impl Win64Choice {
+    /// Parse `auto`, `yes` or `no`; `source` names where the value came from.
+    pub fn parse(value: &str, source: &str) -> Result<Self, String> {
+        match value {
+            "auto" => Ok(Win64Choice::Auto),
+            "yes" => Ok(Win64Choice::Yes),
+            "no" => Ok(Win64Choice::No),
+            other => Err(format!(
+                "{source} is `{other}`: it must be `auto`, `yes` or `no`"
+            )),
+        }
+    }
+}
+
+/// The MinGW-w64 linker the Windows build uses (Debian package `gcc-mingw-w64-x86-64`).
+pub const WIN64_LINKER: &str = "x86_64-w64-mingw32-gcc";
+
+/// The system DLLs the Windows binary may import: part of every Windows 10/11 (and of Wine).
+/// Anything else, such as MinGW's `libgcc_s_seh-1.dll` or `libwinpthread-1.dll`, would be
+/// missing on the machine that loads the FMU.
+pub const WIN64_SYSTEM_DLLS: [&str; 8] = [
+    "kernel32.dll",
+    "ntdll.dll",
+    "msvcrt.dll",
+    "userenv.dll",
+    "ws2_32.dll",
+    "bcrypt.dll",
+    "bcryptprimitives.dll",
+    "advapi32.dll",
+];
+
+/// The rustc flags of the Windows build (unless `CARGO_TARGET_X86_64_PC_WINDOWS_GNU_RUSTFLAGS`
+/// is set): strip the symbol table, as zig's linker does for the Linux binary.
+pub const WIN64_RUSTFLAGS: &str = "-C strip=symbols";
+
+/// Where cargo writes the Windows cdylib of a build into the target directory `target`.
+pub fn win64_library_path_in(target: &Path) -> PathBuf {
+    target
+        .join(WIN64_TARGET)
+        .join("release")
+        .join("idle_rattle.dll")
+}
+
+/// The copy of the FMU's Windows binary beside [`fmu_path`] (written by `fmu-build --win64`).
+pub fn packaged_win64_library_path() -> PathBuf {
+    target_dir()
+        .join("fmu")
+        .join(format!("{MODEL_IDENTIFIER}.dll"))
+}
+
+/// The cargo arguments of the Windows release build of the cdylib into `target`.
+pub fn win64_cargo_args(target: &Path) -> Vec<std::ffi::OsString> {
+    let mut args: Vec<std::ffi::OsString> = [
+        "build",
+        "--release",
+        "-p",
+        "idle-rattle",
+        "--lib",
+        "--target",
+        WIN64_TARGET,
+    ]
+    .map(Into::into)
+    .to_vec();
+    args.push("--target-dir".into());
+    args.push(target.into());
+    args
+}
+
+/// [`win64_cargo_args`] as a person would type it, for the build log and error messages.
+pub fn win64_command_line(target: &Path) -> String {
+    let args: Vec<String> = win64_cargo_args(target)
+        .iter()
+        .map(|a| a.to_string_lossy().into_owned())
+        .collect();
+    format!("cargo {}", args.join(" "))
+}
+
+/// Whether the Rust standard library for [`WIN64_TARGET`] is installed (`rustc --print
+/// target-libdir --target …` names a directory that exists).
+fn win64_std_installed() -> Result<bool, String> {
+    let rustc = std::env::var_os("RUSTC").unwrap_or_else(|| "rustc".into());
+    let output = Command::new(&rustc)
+        .args(["--print", "target-libdir", "--target", WIN64_TARGET])
+        .output()
+        .map_err(|e| format!("running rustc --print target-libdir: {e}"))?;
+    if !output.status.success() {
+        return Ok(false);
+    }
+    let dir = PathBuf::from(String::from_utf8_lossy(&output.stdout).trim());
+    Ok(dir.is_dir()
+        && std::fs::read_dir(&dir)
+            .map(|entries| {
+                entries
+                    .filter_map(Result::ok)
+                    .any(|e| e.file_name().to_string_lossy().starts_with("libstd-"))
+            })
+            .unwrap_or(false))
+}
+
+/// What the Windows build needs and does not find (empty: everything is there).
+pub fn win64_missing() -> Result<Vec<String>, String> {
+    let mut missing = Vec::new();
+    if !win64_std_installed()? {
+        missing.push(format!(
+            "the Rust standard library for {WIN64_TARGET} (`rustup target add {WIN64_TARGET}`)"
+        ));
+    }
+    let linker_overridden = std::env::var_os("CARGO_TARGET_X86_64_PC_WINDOWS_GNU_LINKER")
+        .is_some_and(|v| !v.is_empty());
+    if !linker_overridden && find_executable(WIN64_LINKER).is_none() {
+        missing.push(format!(
+            "the MinGW-w64 linker {WIN64_LINKER} (Debian package gcc-mingw-w64-x86-64)"
+        ));
+    }
+    Ok(missing)
+}
+
+/// Build the Windows cdylib into `target` with cargo (the MinGW-w64 linker, unless
+/// `CARGO_TARGET_X86_64_PC_WINDOWS_GNU_LINKER` names another) and return where it is. The
+/// error names what is missing or the command that failed.
+pub fn build_win64(cargo: &Path, root: &Path, target: &Path) -> Result<PathBuf, String> {
+    let missing = win64_missing()?;
+    if !missing.is_empty() {
+        return Err(format!(
+            "the Windows binary needs {}; `bash scripts/setup.sh` installs them",
+            missing.join(" and ")
+        ));
+    }
+    let command_line = win64_command_line(target);
+    let mut command = Command::new(cargo);
+    if std::env::var_os("CARGO_TARGET_X86_64_PC_WINDOWS_GNU_LINKER").is_none() {
+        command.env("CARGO_TARGET_X86_64_PC_WINDOWS_GNU_LINKER", WIN64_LINKER);
+    }
+    // Without the symbol table (3.2 → 2.5 MB); the export and unwind tables stay.
+    if std::env::var_os("CARGO_TARGET_X86_64_PC_WINDOWS_GNU_RUSTFLAGS").is_none() {
+        command.env(
+            "CARGO_TARGET_X86_64_PC_WINDOWS_GNU_RUSTFLAGS",
+            WIN64_RUSTFLAGS,
+        );
+    }
+    command.args(win64_cargo_args(target));
+    run_build(
+        &mut command,
+        root,
+        &format!("`{command_line}`"),
+        &command_line,
+        win64_library_path_in(target),
+    )
+}
+
+/// Run a cargo build `command` (described as `running` and `command_line` in errors) in
+/// `root` and return `library`, which it must have written.
+fn run_build(
+    command: &mut Command,
+    root: &Path,
+    running: &str,
+    command_line: &str,
+    library: PathBuf,
+) -> Result<PathBuf, String> {
+    let status = command
+        .current_dir(root)
+        .status()
+        .map_err(|e| format!("running {running}: {e}"))?;
+    if !status.success() {
+        return Err(format!("`{command_line}` failed ({status})"));
+    }
+    if library.is_file() {
+        Ok(library)
+    } else {
+        Err(format!(
+            "`{command_line}` succeeded but {} does not exist",
+            library.display()
+        ))
+    }
+}
+
+/// The names in the export table of `objdump -p` output of a PE file (its
+/// `[Ordinal/Name Pointer] Table`).
+pub fn pe_exports(objdump_output: &str) -> BTreeSet<String> {
+    let mut names = BTreeSet::new();
+    let mut in_table = false;
+    for line in objdump_output.lines() {
+        if line.starts_with("[Ordinal/Name Pointer] Table") {
+            in_table = true;
+            continue;
+        }
+        if in_table {
+            let Some(rest) = line.trim().strip_prefix('[') else {
+                break;
+            };
+            match rest.split_once(']') {
+                Some((ordinal, name))
+                    if ordinal.trim().parse::<u32>().is_ok() && !name.trim().is_empty() =>
+                {
+                    names.insert(name.trim().to_string());
+                }
+                _ => break,
+            }
+        }
+    }
+    names
+}
+
+/// The DLLs a PE file imports (`DLL Name:` lines of `objdump -p` output), in order.
+pub fn pe_imports(objdump_output: &str) -> Vec<String> {
+    objdump_output
+        .lines()
+        .filter_map(|line| line.trim().strip_prefix("DLL Name:"))
+        .map(|name| name.trim().to_string())
+        .collect()
+}
+
+/// Whether a DLL name is one of [`WIN64_SYSTEM_DLLS`] or an API set (`api-ms-win-*`), which
+/// Windows resolves to its own libraries.
+pub fn is_windows_system_dll(name: &str) -> bool {
+    let lower = name.to_ascii_lowercase();
+    lower.starts_with("api-ms-win-") || WIN64_SYSTEM_DLLS.contains(&lower.as_str())
+}
+
+/// Check a Windows binary (`objdump -p`, binutils reads PE files): it exports exactly the
+/// FMI 2.0 common and co-simulation functions and imports only Windows system DLLs. Returns
+/// the imported DLLs.
+pub fn check_win64_library(library: &Path) -> Result<Vec<String>, String> {
+    let output = objdump("-p", library, "the export and import tables")?;
+    check_export_set(library, &pe_exports(&output))?;
+    let imports = pe_imports(&output);
+    let foreign: Vec<&String> = imports
+        .iter()
+        .filter(|d| !is_windows_system_dll(d))
+        .collect();
+    if !foreign.is_empty() {
+        return Err(format!(
+            "{} imports {foreign:?}, which are not part of Windows: the FMU would not load \
+             on a machine without them",
+            library.display()
+        ));
+    }
+    Ok(imports)
+}
+
+impl FmuContents {
+    /// Add a further binary (`binaries/win64/IdleRattle.dll`, say) after the ones there.
+    pub fn add_binary(&mut self, path_in_fmu: &str, library: &Path) -> Result<(), String> {
+        let bytes =
+            std::fs::read(library).map_err(|e| format!("reading {}: {e}", library.display()))?;
+        let at = self
+            .entries
+            .iter()
+            .rposition(|(name, _, _)| name.starts_with("binaries/"))
+            .map_or(self.entries.len(), |i| i + 1);
+        self.entries
+            .insert(at, (path_in_fmu.to_string(), bytes, true));
         Ok(())
     }
 }

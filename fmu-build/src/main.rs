@@ -1,16 +1,21 @@
-//! `cargo run --release -p fmu-build [-- --glibc auto|native|2.17] [--write-committed]`: build
-//! the cdylib in release mode (for glibc 2.17 with cargo-zigbuild when it is installed), check
-//! its export table and glibc baseline, and write `target/fmu/IdleRattle.fmu` (and a copy of
-//! its binary, `target/fmu/IdleRattle.so`); with `--write-committed` also write
+//! `cargo run --release -p fmu-build [-- --glibc auto|native|2.17] [--win64 auto|yes|no]
+//! [--write-committed]`: build the cdylib in release mode (for glibc 2.17 with cargo-zigbuild
+//! when it is installed), check its export table and glibc baseline, and write
+//! `target/fmu/IdleRattle.fmu` (and a copy of its binary, `target/fmu/IdleRattle.so`); when
+//! the Windows target and MinGW-w64 are installed (or with `--win64 yes`) also build the
+//! Windows binary, check its export and import tables and add it as
+//! `binaries/win64/IdleRattle.dll`; with `--write-committed` also write
 //! `modelDescription/modelDescription.xml`.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use fmu_build::{
-    check_exports, check_glibc_at_most, committed_model_description_path, fmu_path, glibc_baseline,
-    model_description, packaged_library_path, target_dir, workspace_root, BuildPlan, FmuContents,
-    GlibcChoice, GlibcTarget, GLIBC_ENV, PORTABLE_GLIBC, ZIGBUILD_TARGET,
+    build_win64, check_exports, check_glibc_at_most, check_win64_library,
+    committed_model_description_path, fmu_path, glibc_baseline, model_description,
+    packaged_library_path, packaged_win64_library_path, target_dir, win64_command_line,
+    win64_missing, workspace_root, BuildPlan, FmuContents, GlibcChoice, GlibcTarget, Win64Choice,
+    GLIBC_ENV, PORTABLE_GLIBC, WIN64_BINARY_PATH_IN_FMU, WIN64_ENV, WIN64_LINKER, ZIGBUILD_TARGET,
 };
 
 fn usage() -> String {
@@ -34,6 +39,16 @@ fn usage() -> String {
          \x20                                a newer glibc\n\
          \x20                        native  cargo build: the binary needs the glibc of this\n\
          \x20                                machine (2.34 when built on Debian 12)\n\
+         \x20 --win64 VALUE          the Windows binary {win_path}\n\
+         \x20                        ({win_env}=VALUE does the same; the flag wins):\n\
+         \x20                        auto    the default: built when the Rust target and\n\
+         \x20                                MinGW-w64 are installed, else left out with a note\n\
+         \x20                        yes     built, or an error naming what is missing\n\
+         \x20                        no      left out\n\
+         \x20                        The build: {win_command}\n\
+         \x20                        with the MinGW-w64 linker {linker}; checked to export\n\
+         \x20                        exactly the fmi2 functions and to import only Windows\n\
+         \x20                        system DLLs (`bash scripts/setup.sh` installs both)\n\
          \x20 --write-committed      also write {md}\n\
          \x20 --print-library-path   print the path of the copy of the packaged binary, and exit\n\
          \x20 -h, --help             this text",
@@ -42,6 +57,10 @@ fn usage() -> String {
         env = GLIBC_ENV,
         zt = ZIGBUILD_TARGET,
         md = committed_model_description_path().display(),
+        win_env = WIN64_ENV,
+        win_command = win64_command_line(std::path::Path::new("target")),
+        linker = WIN64_LINKER,
+        win_path = WIN64_BINARY_PATH_IN_FMU,
     )
 }
 
@@ -52,9 +71,19 @@ fn run() -> Result<(), String> {
         Ok(value) if !value.is_empty() => GlibcChoice::parse(&value, GLIBC_ENV)?,
         _ => GlibcChoice::Auto,
     };
+    let mut win64 = match std::env::var(WIN64_ENV) {
+        Ok(value) if !value.is_empty() => Win64Choice::parse(&value, WIN64_ENV)?,
+        _ => Win64Choice::Auto,
+    };
     while let Some(a) = args.next() {
         match a.as_str() {
             "--write-committed" => write_committed = true,
+            "--win64" => {
+                let value = args
+                    .next()
+                    .ok_or("--win64 needs a value: auto, yes or no")?;
+                win64 = Win64Choice::parse(&value, "--win64")?;
+            }
             "--glibc" => {
                 let value = args
                     .next()
@@ -69,10 +98,15 @@ fn run() -> Result<(), String> {
                 println!("{}", usage());
                 return Ok(());
             }
-            other => match other.strip_prefix("--glibc=") {
-                Some(value) => choice = GlibcChoice::parse(value, "--glibc")?,
-                None => return Err(format!("unknown argument `{other}` (try --help)")),
-            },
+            other => {
+                if let Some(value) = other.strip_prefix("--glibc=") {
+                    choice = GlibcChoice::parse(value, "--glibc")?;
+                } else if let Some(value) = other.strip_prefix("--win64=") {
+                    win64 = Win64Choice::parse(value, "--win64")?;
+                } else {
+                    return Err(format!("unknown argument `{other}` (try --help)"));
+                }
+            }
         }
     }
     let root = workspace_root();
@@ -138,7 +172,40 @@ fn run() -> Result<(), String> {
             .map_err(|e| format!("writing {}: {e}", path.display()))?;
         println!("fmu-build: wrote {}", path.display());
     }
-    let contents = FmuContents::assemble(&library, &root.join("resources"))?;
+    let mut contents = FmuContents::assemble(&library, &root.join("resources"))?;
+    let mut windows_library = None;
+    let build_windows = match win64 {
+        Win64Choice::Yes => true,
+        Win64Choice::No => false,
+        Win64Choice::Auto => {
+            let missing = win64_missing()?;
+            if !missing.is_empty() {
+                println!(
+                    "fmu-build: note: no Windows binary in this FMU: it needs {} (`bash \
+                     scripts/setup.sh` installs them; `--win64 no` leaves it out without this \
+                     note)",
+                    missing.join(" and ")
+                );
+            }
+            missing.is_empty()
+        }
+    };
+    if build_windows {
+        println!(
+            "fmu-build: building the Windows binary: {}",
+            win64_command_line(&target_dir())
+        );
+        let dll = build_win64(&cargo, &root, &target_dir())?;
+        let imports = check_win64_library(&dll)?;
+        println!(
+            "fmu-build: Windows binary checked (objdump -p): exactly the {} fmi2 functions \
+             exported; imports only Windows system DLLs ({})",
+            idle_rattle::fmi2::EXPORTED_FUNCTIONS.len(),
+            imports.join(", ")
+        );
+        contents.add_binary(WIN64_BINARY_PATH_IN_FMU, &dll)?;
+        windows_library = Some(dll);
+    }
     let fmu = fmu_path();
     contents.write_zip(&fmu)?;
     println!("fmu-build: wrote {} with:", fmu.display());
@@ -152,6 +219,31 @@ fn run() -> Result<(), String> {
         copy.display(),
         library.display()
     );
+    let windows_copy = packaged_win64_library_path();
+    match &windows_library {
+        Some(dll) => {
+            std::fs::copy(dll, &windows_copy).map_err(|e| {
+                format!(
+                    "copying {} to {}: {e}",
+                    dll.display(),
+                    windows_copy.display()
+                )
+            })?;
+            println!(
+                "fmu-build: wrote {} (the FMU's Windows binary)",
+                windows_copy.display()
+            );
+        }
+        // A copy left by an earlier build with the Windows binary would not be in this FMU.
+        None => match std::fs::remove_file(&windows_copy) {
+            Ok(()) => println!(
+                "fmu-build: removed {} (this FMU has no Windows binary)",
+                windows_copy.display()
+            ),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+            Err(e) => return Err(format!("removing {}: {e}", windows_copy.display())),
+        },
+    }
     println!("fmu-build: GUID {}", idle_rattle::fmi2::guid());
     if let Some(missing) = &plan.fallback {
         let needs = newest_glibc.map_or_else(
