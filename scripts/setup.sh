@@ -107,7 +107,9 @@ elif ! command -v dpkg >/dev/null 2>&1; then
 else
     missing=()
     for deb in "${debs[@]}"; do
-        if ! dpkg -s "${deb}" 2>/dev/null | grep -q '^Status: install ok installed'; then
+        # The status alone (`dpkg -s | grep -q` would end the pipe early on a long entry,
+        # and with pipefail dpkg's SIGPIPE made an installed package read as missing).
+        if [[ "$(dpkg-query -W -f='${Status}' "${deb}" 2>/dev/null)" != "install ok installed" ]]; then
             missing+=("${deb}")
         fi
     done
