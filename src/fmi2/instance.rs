@@ -289,21 +289,39 @@ pub type FmuState<M> = Snapshot<FmiLayer, M>;
 
 /// Parse `fmuResourceLocation` into a directory: `file:/p`, `file:///p` and
 /// `file://localhost/p` are accepted and percent-decoded; a plain absolute path is accepted as
-/// is. Anything else is an error naming the value.
+/// is. On Windows also `file:///C:/dir` (→ `C:/dir`), `file://host/share/dir` (→ the UNC path
+/// `//host/share/dir`, as `Path.as_uri()` writes a network share) and a plain `C:\dir`.
+/// Anything else is an error naming the value. The rule is [`resource_location_bytes`].
 pub fn parse_resource_location(uri: &str) -> Result<PathBuf, String> {
+    resource_location_bytes(uri, cfg!(windows)).map(bytes_to_path)
+}
+
+/// The directory of `fmuResourceLocation` as bytes, by the rule of the platform (`windows`:
+/// Windows' drive letters and UNC hosts; else POSIX paths, and a host other than localhost is
+/// an error). A plain function of its arguments, so that both platforms' rules are tested
+/// wherever the tests run.
+pub fn resource_location_bytes(uri: &str, windows: bool) -> Result<Vec<u8>, String> {
+    let drive_path = |p: &[u8]| {
+        matches!(p, [letter, b':', ..] if letter.is_ascii_alphabetic())
+            && matches!(p.get(2), None | Some(b'/') | Some(b'\\'))
+    };
     let path_part = if let Some(rest) = uri.strip_prefix("file://localhost/") {
         format!("/{rest}")
     } else if let Some(rest) = uri.strip_prefix("file:///") {
         format!("/{rest}")
     } else if let Some(rest) = uri.strip_prefix("file://") {
+        if windows && !rest.is_empty() && !rest.starts_with('/') {
+            // file://host/share/dir: the network share //host/share/dir.
+            return Ok(percent_decode(&format!("//{rest}")));
+        }
         return Err(format!(
             "fmuResourceLocation \"{uri}\": host \"{}\" is not local (use file:///path)",
             rest.split('/').next().unwrap_or("")
         ));
     } else if let Some(rest) = uri.strip_prefix("file:/") {
         format!("/{rest}")
-    } else if uri.starts_with('/') {
-        return Ok(PathBuf::from(uri));
+    } else if uri.starts_with('/') || (windows && drive_path(uri.as_bytes())) {
+        return Ok(uri.as_bytes().to_vec());
     } else {
         return Err(format!(
             "fmuResourceLocation \"{uri}\": not a file: URI (expected file:///path)"
@@ -311,12 +329,10 @@ pub fn parse_resource_location(uri: &str) -> Result<PathBuf, String> {
     };
     let decoded = percent_decode(&path_part);
     // Windows drive letters: file:///C:/dir → C:/dir.
-    #[cfg(windows)]
-    let decoded = match decoded.get(1..3) {
-        Some([_, b':']) => decoded[1..].to_vec(),
-        _ => decoded,
-    };
-    Ok(bytes_to_path(decoded))
+    if windows && drive_path(&decoded[1..]) {
+        return Ok(decoded[1..].to_vec());
+    }
+    Ok(decoded)
 }
 
 /// Decode `%XX` escapes; a `%` not followed by two hex digits is kept literally.
@@ -1118,5 +1134,40 @@ mod tests {
         assert_eq!(p("/plain/path").as_deref(), Ok("/plain/path"));
         assert!(p("file://server/share").is_err_and(|e| e.contains("server")));
         assert!(p("http://x/y").is_err_and(|e| e.contains("http://x/y")));
+    }
+
+    /// Both platforms' rules, wherever the tests run (the DLL's `file:///Z:/…` is also run
+    /// under Wine by tests/python/test_fmu_win64.py).
+    #[test]
+    fn resource_locations_by_platform() {
+        let at = |s: &str, windows: bool| {
+            resource_location_bytes(s, windows).map(|b| String::from_utf8(b).unwrap())
+        };
+        let windows = |s: &str| at(s, true);
+        let posix = |s: &str| at(s, false);
+        assert_eq!(
+            windows("file:///C:/Users/a%20b/res").as_deref(),
+            Ok("C:/Users/a b/res")
+        );
+        assert_eq!(windows("file:/D:/x").as_deref(), Ok("D:/x"));
+        assert_eq!(windows("file://localhost/C:/x").as_deref(), Ok("C:/x"));
+        assert_eq!(windows("file:///C:").as_deref(), Ok("C:"));
+        assert_eq!(
+            windows("file://fileserver/share/fmu%20s/res").as_deref(),
+            Ok("//fileserver/share/fmu s/res")
+        );
+        assert_eq!(windows("C:\\plain\\dir").as_deref(), Ok("C:\\plain\\dir"));
+        assert_eq!(windows("file:///tmp/x").as_deref(), Ok("/tmp/x"));
+        // A colon later in a POSIX path, or after more than one letter, is no drive.
+        assert_eq!(windows("file:///ab:/x").as_deref(), Ok("/ab:/x"));
+        assert!(windows("C:relative").is_err_and(|e| e.contains("C:relative")));
+        assert!(windows("file://").is_err());
+        // The same URIs by the POSIX rule.
+        assert_eq!(
+            posix("file:///C:/Users/res").as_deref(),
+            Ok("/C:/Users/res")
+        );
+        assert!(posix("file://fileserver/share").is_err_and(|e| e.contains("fileserver")));
+        assert!(posix("C:\\plain").is_err_and(|e| e.contains("not a file: URI")));
     }
 }
