@@ -4,6 +4,7 @@
 #   cargo fmt --check, cargo clippy -D warnings, cargo doc --no-deps -D warnings (no broken
 #   intra-doc links; unit brackets in doc comments are written \[m\]),
 #   cargo test --release --workspace (all test binaries even when one fails: --no-fail-fast),
+#   the library's unit tests built for Windows and run under Wine (tests/win64/wine-runner.sh),
 #   the fmpy-driven pytest suite on target/fmu/IdleRattle.fmu (with its Windows binary run
 #   under Wine by a C master, tests/python/test_fmu_win64.py),
 #   and valgrind memcheck of the shared library over 1000 instantiate / initialise / step /
@@ -90,6 +91,24 @@ memcheck_catches_a_leak() {
     fi
 }
 
+# The library's unit tests as a Windows program under Wine (68 tests: the physics kernels'
+# bit-for-bit checks, the solver, the FMI layer's state handling and Windows' resource paths),
+# built with MinGW-w64 into their own target directory (first build about 1-2 min).
+# fmi-sys's bindgen needs the include directory of MinGW's gcc (mm_malloc.h) for that target.
+win64_unit_tests() {
+    local include
+    include="$(ls -d /usr/lib/gcc/x86_64-w64-mingw32/*/include 2>/dev/null | head -1)"
+    if [[ -z "${include}" ]]; then
+        echo "win64-unit: no /usr/lib/gcc/x86_64-w64-mingw32/*/include (gcc-mingw-w64-x86-64)" >&2
+        return 1
+    fi
+    BINDGEN_EXTRA_CLANG_ARGS_x86_64_pc_windows_gnu="-I${include}" \
+        CARGO_TARGET_X86_64_PC_WINDOWS_GNU_LINKER=x86_64-w64-mingw32-gcc \
+        CARGO_TARGET_X86_64_PC_WINDOWS_GNU_RUNNER="${ROOT}/tests/win64/wine-runner.sh" \
+        cargo test --release --lib --target x86_64-pc-windows-gnu \
+        --target-dir "${CARGO_TARGET_DIR:-${ROOT}/target}/win64-unit"
+}
+
 run_check fmt cargo fmt --all -- --check
 if [[ "${SKIP_CLIPPY:-0}" == "1" ]]; then
     results+=("clippy=skipped")
@@ -98,6 +117,9 @@ else
 fi
 run_check doc env RUSTDOCFLAGS="-D warnings" cargo doc --no-deps --workspace
 run_check cargo-test cargo test --release --workspace --no-fail-fast
+if [[ -z "${win64_skipped}" ]]; then
+    run_check win64-unit win64_unit_tests
+fi
 # shellcheck disable=SC2086  # PYTEST_ARGS is deliberately word-split
 eval "pytest_extra=(${PYTEST_ARGS:-})"
 run_check pytest "${ROOT}/.venv/bin/python" -m pytest tests/python -q "${pytest_extra[@]}"

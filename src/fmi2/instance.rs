@@ -1132,8 +1132,14 @@ mod tests {
         );
         assert_eq!(p("file:///a/100%/b").as_deref(), Ok("/a/100%/b"));
         assert_eq!(p("/plain/path").as_deref(), Ok("/plain/path"));
-        assert!(p("file://server/share").is_err_and(|e| e.contains("server")));
         assert!(p("http://x/y").is_err_and(|e| e.contains("http://x/y")));
+        // A host: a network share on Windows, an error elsewhere (both rules: below).
+        assert_eq!(
+            p("file://server/share").is_err(),
+            !cfg!(windows),
+            "{:?}",
+            p("file://server/share")
+        );
     }
 
     /// Both platforms' rules, wherever the tests run (the DLL's `file:///Z:/…` is also run
