@@ -1035,6 +1035,20 @@ impl FmuContents {
         Ok(Self { entries })
     }
 
+    /// Add a further binary (`binaries/win64/IdleRattle.dll`, say) after the ones there.
+    pub fn add_binary(&mut self, path_in_fmu: &str, library: &Path) -> Result<(), String> {
+        let bytes =
+            std::fs::read(library).map_err(|e| format!("reading {}: {e}", library.display()))?;
+        let at = self
+            .entries
+            .iter()
+            .rposition(|(name, _, _)| name.starts_with("binaries/"))
+            .map_or(self.entries.len(), |i| i + 1);
+        self.entries
+            .insert(at, (path_in_fmu.to_string(), bytes, true));
+        Ok(())
+    }
+
     /// The binary's bytes (the [`BINARY_PATH_IN_FMU`] entry).
     pub fn binary(&self) -> Result<&[u8], String> {
         self.entries
@@ -1343,20 +1357,4 @@ pub fn check_win64_library(library: &Path) -> Result<Vec<String>, String> {
         ));
     }
     Ok(imports)
-}
-
-impl FmuContents {
-    /// Add a further binary (`binaries/win64/IdleRattle.dll`, say) after the ones there.
-    pub fn add_binary(&mut self, path_in_fmu: &str, library: &Path) -> Result<(), String> {
-        let bytes =
-            std::fs::read(library).map_err(|e| format!("reading {}: {e}", library.display()))?;
-        let at = self
-            .entries
-            .iter()
-            .rposition(|(name, _, _)| name.starts_with("binaries/"))
-            .map_or(self.entries.len(), |i| i + 1);
-        self.entries
-            .insert(at, (path_in_fmu.to_string(), bytes, true));
-        Ok(())
-    }
 }

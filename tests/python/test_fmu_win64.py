@@ -22,8 +22,8 @@ through the same call sequence as conftest.Slave.
   unwinds through other tables than Linux, and an uncaught panic would take the host down.
 
 Wine 8 (Debian 12) lacks bcryptprimitives.dll, which Windows 10 and 11 have and the Rust
-standard library imports (ProcessPrng); tests/win64/bcryptprimitives_shim.c stands in for it
-beside the test's executable only.
+standard library imports (ProcessPrng); tests/win64/wine-runner.sh, which runs the Windows
+executables here, puts a stand-in for it (tests/win64/bcryptprimitives_shim.c) beside them.
 
 Needs Wine (`wine64`), MinGW-w64 (`x86_64-w64-mingw32-gcc`) and a C compiler; scripts/setup.sh
 installs them, and scripts/test.sh builds the FMU with --win64 and sets
@@ -48,7 +48,7 @@ import conftest as c
 WIN64_DLL = "binaries/win64/IdleRattle.dll"
 LINUX_SO = "binaries/linux64/IdleRattle.so"
 HARNESS = c.ROOT / "tests" / "win64" / "fmu_smoke.c"
-SHIM = c.ROOT / "tests" / "win64" / "bcryptprimitives_shim.c"
+WINE_RUNNER = c.ROOT / "tests" / "win64" / "wine-runner.sh"
 MINGW = "x86_64-w64-mingw32-gcc"
 REQUIRED = os.environ.get("IDLE_RATTLE_REQUIRE_WIN64") == "1"
 # Largest difference between the Windows and the Linux run, per output, as a fraction of the
@@ -92,7 +92,6 @@ class Harness:
         self.root = root
         self.md = model_description
         self.unzipdir = unzipdir
-        self.wine = wine
         variables = {v.name: v for v in model_description.modelVariables}
         self.outputs = [v for v in model_description.modelVariables
                         if v.causality == "output" and v.type == "Real"]
@@ -106,12 +105,11 @@ class Harness:
         for command in (
             [cc, *flags, "-o", str(self.native), str(HARNESS), "-ldl"],
             [MINGW, *flags, "-o", str(self.exe), str(HARNESS)],
-            [MINGW, *flags, "-shared", "-o", str(root / "bcryptprimitives.dll"), str(SHIM),
-             "-ladvapi32"],
         ):
             built = subprocess.run(command, capture_output=True, text=True)
             assert built.returncode == 0, f"{' '.join(command)}:\n{built.stderr}"
-        self.env = dict(os.environ, WINEPREFIX=str(root / "wine-prefix"), WINEDEBUG="-all")
+        # The runner finds Wine by IDLE_RATTLE_WINE too: the one found here.
+        self.env = dict(os.environ, WINEPREFIX=str(root / "wine-prefix"), IDLE_RATTLE_WINE=wine)
 
     def write_inputs(self, signal: np.ndarray, name: str) -> Path:
         path = self.root / name
@@ -125,7 +123,7 @@ class Harness:
 
     def run(self, inputs: Path, windows: bool) -> tuple[np.ndarray, str]:
         if windows:
-            command = [self.wine, str(self.exe), windows_path(self.unzipdir / WIN64_DLL),
+            command = [str(WINE_RUNNER), str(self.exe), windows_path(self.unzipdir / WIN64_DLL),
                        "file:///Z:" + quote((self.unzipdir / "resources").resolve().as_posix()),
                        self.md.guid, windows_path(inputs)]
         else:
@@ -269,7 +267,7 @@ def test_a_panic_in_the_windows_binary_comes_back_as_fatal(harness, fault_inject
                                                             idle_signal):
     inputs = harness.write_inputs(idle_signal[:3], "panic.txt")
     uri = "file:///Z:" + quote((harness.unzipdir / "resources").resolve().as_posix())
-    command = [harness.wine, str(harness.exe), windows_path(fault_injection_dll), uri,
+    command = [str(WINE_RUNNER), str(harness.exe), windows_path(fault_injection_dll), uri,
                harness.md.guid, windows_path(inputs), "panic"]
     caught = subprocess.run(command, capture_output=True, text=True, timeout=300,
                             env=dict(harness.env, IDLE_RATTLE_INJECT_PANIC="fmi2DoStep"))

@@ -78,6 +78,7 @@ typedef fmi2Status (*SetRealFn)(fmi2Component, const fmi2ValueReference *, size_
 typedef fmi2Status (*DoStep)(fmi2Component, fmi2Real, fmi2Real, fmi2Boolean);
 typedef fmi2Status (*GetState)(fmi2Component, fmi2FMUstate *);
 typedef fmi2Status (*FreeState)(fmi2Component, fmi2FMUstate *);
+typedef fmi2Status (*SetState)(fmi2Component, fmi2FMUstate);
 typedef fmi2Status (*StateSize)(fmi2Component, fmi2FMUstate, size_t *);
 typedef fmi2Status (*Serialize)(fmi2Component, fmi2FMUstate, fmi2Byte *, size_t);
 typedef fmi2Status (*Deserialize)(fmi2Component, const fmi2Byte *, size_t, fmi2FMUstate *);
@@ -91,6 +92,7 @@ static struct {
     RealIo get_real;
     DoStep do_step;
     GetState get_state;
+    SetState set_state;
     FreeState free_state;
     StateSize state_size;
     Serialize serialize;
@@ -147,6 +149,7 @@ static int resolve(void *lib) {
     RESOLVE(get_real, "fmi2GetReal");
     RESOLVE(do_step, "fmi2DoStep");
     RESOLVE(get_state, "fmi2GetFMUstate");
+    RESOLVE(set_state, "fmi2SetFMUstate");
     RESOLVE(free_state, "fmi2FreeFMUstate");
     RESOLVE(state_size, "fmi2SerializedFMUstateSize");
     RESOLVE(serialize, "fmi2SerializeFMUstate");
@@ -283,15 +286,7 @@ int main(int argc, char **argv) {
 
     /* Back to the middle from the bytes, the second half again: the same bits. */
     CALL(fmi.deserialize(c, bytes, size, &restored));
-    {
-        fmi2Status (*set_state)(fmi2Component, fmi2FMUstate) =
-            (fmi2Status(*)(fmi2Component, fmi2FMUstate))symbol(lib, "fmi2SetFMUstate");
-        if (!set_state) {
-            fprintf(stderr, "fmu_smoke: the library does not export fmi2SetFMUstate\n");
-            return 3;
-        }
-        CALL(set_state(c, restored));
-    }
+    CALL(fmi.set_state(c, restored));
     CALL(fmi.free_state(c, &restored));
     if ((rc = steps(c, &in, half, again)) != 0) return rc;
     for (k = half + 1; k < in.n_rows; k++)
