@@ -6,7 +6,8 @@
 #   cargo test --release --workspace (all test binaries even when one fails: --no-fail-fast),
 #   the library's unit tests built for Windows and run under Wine (tests/win64/wine-runner.sh),
 #   the fmpy-driven pytest suite on target/fmu/IdleRattle.fmu (with its Windows binary run
-#   under Wine by a C master, tests/python/test_fmu_win64.py),
+#   under Wine by a C master, tests/python/test_fmu_win64.py, and libcosim as a second master,
+#   tests/python/test_fmu_libcosim.py),
 #   and valgrind memcheck of the shared library over 1000 instantiate / initialise / step /
 #   free cycles (scripts/memcheck.sh, ~90 s; valgrind is installed by the set-up) with its
 #   self-test (an injected leak must fail it, ~30 s),

@@ -492,6 +492,15 @@ fn illegal_call_sequences_return_error_and_log() {
         // After an error only reset/free/get are possible: enterInitializationMode is now
         // illegal too, and reset brings back a usable instance.
         assert_illegal(&f, fmi2EnterInitializationMode(f.c), "enterInit in Error");
+        // A master that cleans up after an error with fmi2Terminate (libcosim does) is told
+        // the error came earlier and what it may still call.
+        assert_eq!(fmi2Terminate(f.c), ERROR);
+        let expected =
+            "fmi2Terminate: illegal call sequence (not allowed in state Error, which an \
+                        earlier fmi2Error left: only fmi2Reset, fmi2FreeInstance, fmi2SetFMUstate \
+                        and the fmi2Get functions are allowed)";
+        assert!(f.logged(expected), "{:?}", f.messages());
+        f.clear();
         assert_eq!(fmi2Reset(f.c), OK);
         assert_eq!(fmi2EnterInitializationMode(f.c), OK);
 
@@ -1263,11 +1272,17 @@ fn discard_when_the_model_cannot_continue() {
     assert_eq!(g.init(0.0), OK);
     assert_eq!(g.set_real("input_shaft.angle", 0.05), OK);
     assert_eq!(unsafe { fmi2DoStep(g.c, 0.0, 1e-4, 1) }, DISCARD);
-    assert_illegal(
-        &g,
-        unsafe { fmi2DoStep(g.c, 1e-4, 1e-4, 1) },
-        "doStep after discard",
+    let status = unsafe { fmi2DoStep(g.c, 1e-4, 1e-4, 1) };
+    assert!(
+        g.logged(
+            "fmi2DoStep: illegal call sequence (not allowed in state StepFailed, which a \
+             discarded step left: fmi2GetRealStatus(fmi2LastSuccessfulTime) says where it \
+             stopped; then fmi2Terminate, fmi2Reset or fmi2SetFMUstate)"
+        ),
+        "{:?}",
+        g.messages()
     );
+    assert_illegal(&g, status, "doStep after discard");
 }
 
 // ---------------------------------------------------------------------------------------

@@ -114,6 +114,27 @@ impl ModelState {
         1 << self as u16
     }
 
+    /// What a master may still call in the states it reaches only by an earlier outcome,
+    /// appended to "illegal call sequence": masters that clean up after an error with
+    /// fmi2Terminate (libcosim does) otherwise show a second error that reads like a new fault.
+    pub const fn what_is_allowed(self) -> &'static str {
+        match self {
+            ModelState::Error => {
+                ", which an earlier fmi2Error left: only fmi2Reset, fmi2FreeInstance, \
+                 fmi2SetFMUstate and the fmi2Get functions are allowed"
+            }
+            ModelState::Fatal => {
+                ", which an earlier fmi2Fatal left: only fmi2FreeInstance is allowed"
+            }
+            ModelState::StepFailed => {
+                ", which a discarded step left: fmi2GetRealStatus(fmi2LastSuccessfulTime) says \
+                 where it stopped; then fmi2Terminate, fmi2Reset or fmi2SetFMUstate"
+            }
+            ModelState::Terminated => ": fmi2Reset starts a new run",
+            _ => "",
+        }
+    }
+
     fn from_index(i: u8) -> Option<Self> {
         ALL_STATES.get(usize::from(i)).copied()
     }
@@ -491,8 +512,9 @@ impl<M: FmuModel> Instance<M> {
         }
         let status = if self.layer.state.bit() & allowed == 0 {
             self.logger.error(&format!(
-                "{function}: illegal call sequence (not allowed in state {:?})",
-                self.layer.state
+                "{function}: illegal call sequence (not allowed in state {:?}{})",
+                self.layer.state,
+                self.layer.state.what_is_allowed()
             ));
             Status::Error
         } else {
