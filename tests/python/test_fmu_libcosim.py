@@ -8,7 +8,9 @@ fixed-step algorithm, on an integer nanosecond clock. What these tests show:
 
 - fmilib reads every variable with fmpy's value reference, type, causality and variability;
   the only ones it leaves out are the two enumerations (libcosim does not support FMI 2
-  enumerations and says so in its log), which keep their start values.
+  enumerations and says so in its log), which keep their start values. Besides that it logs
+  no warning or error about the modelDescription (a copy with one required start value
+  removed draws its errors, so it would).
 - The idle case driven through libcosim (inputs set by its override manipulator before each
   step, outputs recorded by its time-series observer) equals fmpy's run bit for bit, every
   Real output at every communication point.
@@ -23,6 +25,7 @@ fixed-step algorithm, on an integer nanosecond clock. What these tests show:
 
 from __future__ import annotations
 
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -165,10 +168,24 @@ def fmpy_idle(model_description, unzipdir, idle_signal) -> np.ndarray:
     return fmpy_run(model_description, unzipdir, idle_signal)
 
 
-def test_libcosim_reads_every_variable_as_fmpy_does(fmu_path, model_description):
-    execution = Execution(fmu_path, model_description)
+def load_complaints(execution: Execution, fmu_path: Path, capfd) -> tuple[int, list[str]]:
+    """Add the FMU to the execution; the warnings and errors libcosim logs meanwhile."""
+    capfd.readouterr()
     index = execution.execution.add_local_slave(
         local_slave=CosimLocalSlave(fmu_path=str(fmu_path), instance_name="rattle"))
+    captured = capfd.readouterr()
+    complaints = [line for line in (captured.out + captured.err).splitlines()
+                  if "[warning]" in line or "[error]" in line or "[fatal]" in line]
+    return index, complaints
+
+
+def test_libcosim_reads_every_variable_as_fmpy_does(fmu_path, model_description, capfd):
+    execution = Execution(fmu_path, model_description)
+    index, complaints = load_complaints(execution, fmu_path, capfd)
+    # The FMI Library's parser has nothing to say about the modelDescription but that
+    # libcosim ignores enumerations.
+    assert len(complaints) == 2 and all(
+        "Enumeration variable type not supported" in line for line in complaints), complaints
     listed = {v.name.decode(): v for v in execution.execution.slave_variables(index)}
     declared = {v.name: v for v in model_description.modelVariables}
     left_out = sorted(set(declared) - set(listed))
@@ -188,6 +205,24 @@ def test_libcosim_reads_every_variable_as_fmpy_does(fmu_path, model_description)
             mismatches.append(f"{name}: libcosim {seen}, modelDescription {wanted}")
     assert not mismatches, "\n".join(mismatches[:10])
     assert len(listed) == len(declared) - 2
+
+
+def test_the_fmi_library_would_complain_about_a_broken_description(fmu_path, model_description,
+                                                                  tmp_path, capfd):
+    """Control for the test above: the same FMU with the start value of `solver.tolerance`
+    (a fixed parameter, which must have one) removed draws the FMI Library's errors."""
+    with zipfile.ZipFile(fmu_path) as source:
+        text = source.read("modelDescription.xml").decode()
+        members = {n: source.read(n) for n in source.namelist()}
+    broken = text.replace('min="1e-15" max="1e-6" start="1e-9"/>', 'min="1e-15" max="1e-6"/>')
+    assert broken.count("start=") == text.count("start=") - 1
+    members["modelDescription.xml"] = broken.encode()
+    tampered = tmp_path / "IdleRattle.fmu"
+    with zipfile.ZipFile(tampered, "w") as target:
+        for name, data in members.items():
+            target.writestr(name, data)
+    _, complaints = load_complaints(Execution(fmu_path, model_description), tampered, capfd)
+    assert any("Start attribute is required" in line for line in complaints), complaints
 
 
 def test_the_idle_case_in_libcosim_is_fmpys_bit_for_bit(fmu_path, model_description,
