@@ -116,13 +116,18 @@ fn angle_jumps_against_the_speed_integral_are_flagged() {
     sim.advance(t + 1e-4, &jumped).unwrap();
     let c = *sim.input_check();
     assert!(c.warn && (c.angle_jump + 2e-4).abs() < 1e-9, "{c:?}");
-    // The largest pinion is the 4th/6th input gear (r ≈ 41.7 mm): r_p · 0.2 mrad ≈ 8.3 µm.
-    let r = sim.dynamics().pairs[c.worst_pair]
-        .geometry
-        .pinion_pitch_radius;
+    // The largest operating pitch radius of an input pinion, by hand: r_p = c z_p / (z_p + z_w)
+    // (operating pitch radii share the centre distance in the ratio of the teeth). Of the
+    // reference file's input pairs, the 6th: 74.6 mm · 38 / 67 = 42.310 mm (the 4th, with the
+    // same 38-tooth gear on shaft 1's 80.1 mm, is 41.696 mm); 0.2 mrad there is 8.462 µm.
+    let r_6th = 74.6e-3 * 38.0 / 67.0;
+    assert_eq!(c.worst_pair, 5, "{c:?}");
     assert!(
-        (c.pitch_line_jump / (r * c.angle_jump.abs()) - 1.0).abs() < 1e-12 && r > 0.04,
-        "{c:?} r = {r}"
+        // 1e-5: the angle jump itself is 2e-4 rad to within 1e-9 rad (asserted above); the
+        // 4th pinion would be 1.5 % off.
+        (c.pitch_line_jump / (r_6th * 2e-4) - 1.0).abs() < 1e-5,
+        "{c:?}: expected {:.6e} m",
+        r_6th * 2e-4
     );
 }
 

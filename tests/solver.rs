@@ -168,6 +168,8 @@ struct FilmSystem {
     squeeze: f64,
     load: f64,
     min_gap: f64,
+    /// Evaluations refused because the film was closed (g ≤ 0).
+    refusals: u64,
 }
 
 /// Equilibrium gap 10 µm, stiffness F/g* = 1e5 N/m on 1 g (ω = 1e4 rad/s), damping ratio
@@ -190,6 +192,7 @@ impl FilmSystem {
             squeeze: damping * FILM_GAP.powf(1.5),
             load,
             min_gap: f64::INFINITY,
+            refusals: 0,
         }
     }
 }
@@ -215,6 +218,7 @@ impl System for FilmSystem {
         let g = q[0];
         let g_dot = v[0];
         if g <= 0.0 {
+            self.refusals += 1;
             return Err(Rejection {
                 mesh: Some(0),
                 cause: "test film closed",
@@ -620,7 +624,10 @@ fn adaptive_recovers_from_a_closed_film() {
     let result = advance_adaptive(&mut sys, &mut st, 2e-3, &set, &mut stats);
     assert!(result.is_ok(), "{result:?}");
     assert_eq!(st.t, 2e-3);
-    assert!(stats.rejected > 0);
+    // The closed film itself was met (not only the error test's rejections) and recovered
+    // from.
+    assert!(sys.refusals > 0, "no trial closed the film");
+    assert!(stats.rejected >= sys.refusals);
     assert!(sys.min_gap > 0.0 && sys.min_gap < FILM_GAP);
 }
 
@@ -791,7 +798,8 @@ fn no_heap_allocation_while_stepping() {
         ok &= advance_adaptive(&mut film, &mut st, 1e-3, &set, &mut stats).is_ok();
     });
     assert!(ok);
-    assert!(stats.rejected > 0 && stats.factorizations > 0);
+    // The refused-state path (a closed film) ran too.
+    assert!(film.refusals > 0 && stats.rejected > 0 && stats.factorizations > 0);
     assert_eq!(n, 0, "advance_adaptive allocated {n} times");
     let n = allocations_during(|| {
         ok &= advance_thesis(&mut film, &mut st, 1.5e-3, &thesis(1e-7), &mut stats).is_ok();
@@ -821,21 +829,36 @@ fn invalid_settings_are_reported() {
     let Err(e) = advance_adaptive(&mut sys, &mut st, 1.0, &bad, &mut stats) else {
         panic!("negative tolerance accepted");
     };
-    assert!(e.cause.contains("AdaptiveSettings.tolerance") && e.cause.contains("-1"));
+    assert_eq!(
+        e.cause,
+        "`AdaptiveSettings.tolerance` = -1: must be finite and > 0"
+    );
     let bad = AdaptiveSettings {
         min_step: 1.0,
         max_step: 0.1,
         ..adaptive(1e-9)
     };
-    assert!(advance_adaptive(&mut sys, &mut st, 1.0, &bad, &mut stats).is_err());
+    let Err(e) = advance_adaptive(&mut sys, &mut st, 1.0, &bad, &mut stats) else {
+        panic!("max_step below min_step accepted");
+    };
+    assert_eq!(
+        e.cause,
+        "`AdaptiveSettings.max_step` = 0.1: must be at least AdaptiveSettings.min_step"
+    );
     let Err(e) = advance_thesis(&mut sys, &mut st, -1.0, &thesis(1e-3), &mut stats) else {
         panic!("t_end before t accepted");
     };
-    assert!(e.cause.contains("t_end"));
+    assert_eq!(
+        e.cause,
+        "`t_end` = -1: must be finite and not before the current time"
+    );
     let Err(e) = advance_thesis(&mut sys, &mut st, 1.0, &thesis(f64::NAN), &mut stats) else {
         panic!("NaN step accepted");
     };
-    assert!(e.cause.contains("ThesisSettings.step"));
+    assert_eq!(
+        e.cause,
+        "`ThesisSettings.step` = NaN: must be finite and > 0"
+    );
     assert_eq!(st.t, 0.0);
     // t_end == t is a no-op.
     assert!(advance_adaptive(&mut sys, &mut st, 0.0, &adaptive(1e-9), &mut stats).is_ok());
@@ -960,8 +983,9 @@ impl System for SquareWave {
 
 /// The jump correction integrates a force that jumps at known times exactly: against the
 /// closed-form solution of the square-wave-forced oscillator, production mode with the jumps
-/// reported is as accurate as without (within the same tolerance-sized error) with far fewer
-/// substeps and no rejected trial at the jumps; and at a fixed step the corrected trapezoidal
+/// reported is more accurate than without (and within its tolerances' sum) with fewer
+/// substeps and under a quarter of the rejected trials (13 against 72 when written; the test
+/// does not tell where in the run a rejection fell); and at a fixed step the corrected trapezoidal
 /// rule keeps its second order across the jumps (the plain rule drops to first order).
 #[test]
 fn jump_correction_integrates_known_force_jumps_exactly() {

@@ -190,6 +190,10 @@ fn rejects_too_few_teeth() {
     def.pairs[0].pinion_teeth = 4;
     let e = rejected(&def, "pairs[0] (1st).pinion_teeth", "4");
     rule_contains(&e, "at least 5");
+    let mut def = reference();
+    def.pairs[4].wheel_teeth = 3;
+    let e = rejected(&def, "pairs[4] (5th).wheel_teeth", "3");
+    rule_contains(&e, "at least 5");
 }
 
 #[test]
@@ -452,6 +456,9 @@ fn rejects_bad_bearings() {
     rejected(&def, "bearings[1].contact_angle_deg", "95");
     def.bearings[1].contact_angle_deg = Some(15.0);
     validate(&def, "test").expect("complete roller geometry is accepted");
+    def.bearings[1].rollers = Some(0);
+    let e = rejected(&def, "bearings[1].rollers", "0");
+    rule_contains(&e, "at least 1 roller");
     let mut def = reference();
     def.bearings[3].preload_um = -1.0;
     rejected(&def, "bearings[3].preload_um", "-1");
@@ -482,6 +489,11 @@ fn rejects_bad_lubricant() {
     rule_contains(&e, "t_min_c < t_max_c");
     def.lubricant = vogel(9.486e-5, 1067.45, 130.27, -140.0, 150.0);
     rejected(&def, "lubricant.t_min_c", "-140");
+    def.lubricant = vogel(9.486e-5, 0.0, 130.27, -20.0, 150.0);
+    let e = rejected(&def, "lubricant.b", "0");
+    rule_contains(&e, "viscosity falls with temperature");
+    def.lubricant = vogel(9.486e-5, 1067.45, f64::NAN, -20.0, 150.0);
+    rejected(&def, "lubricant.c", "NaN");
     def.lubricant = LubricantDef::Walther {
         nu40_mm2s: 12.0,
         nu100_mm2s: 59.5,
@@ -491,6 +503,17 @@ fn rejects_bad_lubricant() {
     };
     let e = rejected(&def, "lubricant.nu40_mm2s", "12");
     rule_contains(&e, "nu40 > nu100 > 0");
+    let walther = |nu40_mm2s: f64, nu100_mm2s: f64, density_kg_m3: f64| LubricantDef::Walther {
+        nu40_mm2s,
+        nu100_mm2s,
+        density_kg_m3,
+        t_min_c: -20.0,
+        t_max_c: 150.0,
+    };
+    def.lubricant = walther(59.5, 0.0, 860.0);
+    rejected(&def, "lubricant.nu100_mm2s", "0");
+    def.lubricant = walther(59.5, 12.0, 0.0);
+    rejected(&def, "lubricant.density_kg_m3", "0");
     def.lubricant = LubricantDef::Walther {
         nu40_mm2s: 59.5,
         nu100_mm2s: 12.0,

@@ -56,4 +56,6 @@ def test_log_categories_declared(model_description):
     names = {c.name for c in model_description.logCategories}
     for required in ("logStatusWarning", "logStatusError", "logAll"):
         assert required in names, f"log category `{required}` not declared (have {sorted(names)})"
-    assert len(names) >= 4, f"expected a solver category besides {sorted(names)}"
+    # The two categories a master switches on for diagnosis, besides the status ones.
+    for diagnostic in ("logSolver", "logEvents"):
+        assert diagnostic in names, f"log category `{diagnostic}` not declared ({sorted(names)})"

@@ -218,20 +218,20 @@ def test_speed_scaled_max_step_parameter_reaches_the_solver(fmu_path, model_desc
 def test_default_experiment_runs_without_an_input_signal(fmu_path, model_description):
     """`fmpy.simulate_fmu(fmu)` with nothing but the FMU: the master holds every input at its
     start value (angle 0 rad while the speed is 810 rpm), so the FMU integrates the angle and
-    says so once; the DefaultExperiment (0 … 1 s) reaches its stop time with positive films. Followed as given, the held angle closed a film on the second step."""
+    says so once; the DefaultExperiment (0 … 1 s) reaches its stop time with every pair's drive
+    and coast films positive. Followed as given, the held angle closed a film on the second step."""
     experiment = model_description.defaultExperiment
     messages = []
 
     def logger(_component, _instance, status, _category, message):
         messages.append((status, message.decode("utf-8", "replace")))
 
-    result = fmpy.simulate_fmu(
-        str(fmu_path), output=["mesh[1].film_thickness", "mesh[1].coast_film_thickness"],
-        logger=logger,
-    )
+    films = [f"mesh[{i}].{kind}" for i in range(1, 8)
+             for kind in ("film_thickness", "coast_film_thickness")]
+    result = fmpy.simulate_fmu(str(fmu_path), output=films, logger=logger)
     assert result["time"][-1] == pytest.approx(float(experiment.stopTime), abs=1e-9)
     assert len(result) > 100  # fmpy's own output interval (stop time / 500 here, rounded)
-    for name in ("mesh[1].film_thickness", "mesh[1].coast_film_thickness"):
+    for name in films:
         film = np.asarray(result[name], dtype=float)
         assert np.all(np.isfinite(film)) and film.min() > 0.0, name
     held = [m for _, m in messages if "taken as not connected" in m]

@@ -260,9 +260,15 @@ def test_parameters_set_as_libcosim_initial_values_reach_the_model(
     steps = len(idle_signal) - 1
     execution.run(steps)
     recorded = execution.recorded(index, steps)
-    np.testing.assert_array_equal(
-        recorded, fmpy_run(model_description, unzipdir, idle_signal, parameters))
-    # Control: the parameters change the results, so equality above is not the default run's.
+    expected = fmpy_run(model_description, unzipdir, idle_signal, parameters)
+    np.testing.assert_array_equal(recorded, expected)
+    # Control: each of the three changes the results by itself, so the equality above needs
+    # every one of them to have reached the model.
+    for left_out in parameters:
+        others = {k: v for k, v in parameters.items() if k != left_out}
+        without = fmpy_run(model_description, unzipdir, idle_signal, others)
+        assert not np.array_equal(without, expected), (
+            f"[needs physics] {left_out} = {parameters[left_out]!r} changes no output")
     third_film = [j for j, v in enumerate(execution.outputs)
                   if v.name == "mesh[3].film_thickness"]
     assert np.abs(recorded[:, third_film] - fmpy_idle[:, third_film]).max() > 1e-7, (

@@ -3,6 +3,8 @@ with fmi2SetDebugLogging, messages containing '%', and the error for an unknown 
 file (which must name the file)."""
 
 import json
+import os
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -161,6 +163,11 @@ def test_unknown_transmission_file_is_an_error_naming_the_file(
         naming = [m for m in errors if file_name in m.message]
         assert naming, f"no error message names {file_name!r}: {[m.message for m in errors]}"
         assert all(m.category == "logStatusError" for m in naming), [m.category for m in naming]
+        if not os.path.isabs(file_name):
+            # Looked up in the resources directory, which the message names.
+            resources = str(Path(unzipdir) / "resources")
+            assert any("resources directory" in m.message and resources in m.message
+                       for m in naming), [m.message for m in naming]
 
         slave.fmu.reset()
         slave.initialize(signal)

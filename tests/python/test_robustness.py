@@ -198,7 +198,7 @@ def test_rig_case_flags_the_regime_below_1um(fmu_path, model_description):
         flag = np.asarray(result[f"mesh[{i}].regime_warning"], dtype=bool)
         # Row 0 is the initial state; rows 1.. are the intervals.
         np.testing.assert_array_equal(flag[1:], thinnest[1:] < 1e-6, err_msg=f"mesh[{i}]")
-        flagged += int(flag.any())
+        flagged += int(flag[1:].any() and (thinnest[1:] < 1e-6).any())
     assert flagged > 0, "no film fell below 1 um in the rig case at 2000 rad/s²"
 
 
