@@ -129,7 +129,7 @@ if [[ "${SKIP_MEMCHECK:-0}" == "1" ]]; then
 else
     run_check memcheck bash scripts/memcheck.sh "${MEMCHECK_CYCLES:-1000}"
     run_check memcheck-selftest memcheck_catches_a_leak
-    run_check instructions cargo test --release --test instruction_budget -- --ignored --nocapture
+    run_check instructions cargo test --release --test instruction_budget -- --ignored --nocapture --exact instructions_per_substep_stay_within_budget
 fi
 
 if [[ -n "${win64_skipped}" ]]; then

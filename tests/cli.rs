@@ -48,7 +48,13 @@ fn inspect_json_has_table_6_1() {
     // 877 Hz of 900 rpm, so the default cap is 5e-5 s.
     let ripple = v["film_ripple_hz"].as_f64().unwrap();
     assert!((ripple / (3.0 * 259.83) - 1.0).abs() < 1e-3, "{ripple}");
-    // Each pair's forcing harmonics, the strongest at 3, 3, 2, 3, 3, 3, 2.
+    // Each pair's forcing harmonics. The strongest is one of the two whole numbers next to
+    // ε = ε_α + ε_β, and where a source says which: the 3rd for the 2nd and 6th pairs (thesis
+    // section 6.2: 576 and 774 Hz in figure 6.1), the 3rd for the 4th–6th and the 2nd for the
+    // reverse in converged runs' film spectra (docs/performance.md, "Session 11"; the reverse
+    // also in thesis figure 6.13, 132 Hz). The 1st pair (figure 6.13 shows its 2nd and 3rd
+    // harmonics both) and the 3rd have no source beyond ε. (3, 3, 2, 3, 3, 3, 2 when written.)
+    let sourced = [None, Some(3), None, Some(3), Some(3), Some(3), Some(2)];
     for (i, p) in pairs.iter().enumerate() {
         let a: Vec<f64> = p["forcing_harmonics"]
             .as_array()
@@ -60,18 +66,36 @@ fn inspect_json_has_table_6_1() {
         // one the model takes (`ripple_harmonic`).
         assert_eq!(a.len(), idle_rattle::physics::dynamics::RIPPLE_HARMONICS);
         let strongest = (0..a.len()).fold(0, |b, n| if a[n] > a[b] { n } else { b }) + 1;
-        assert_eq!(strongest, [3, 3, 2, 3, 3, 3, 2][i], "{}: {a:?}", names[i]);
+        let eps =
+            p["transverse_contact_ratio"].as_f64().unwrap() + p["overlap_ratio"].as_f64().unwrap();
+        assert!(
+            strongest == eps.floor() as usize || strongest == eps.ceil() as usize,
+            "{}: strongest {strongest} with ε = {eps}",
+            names[i]
+        );
+        if let Some(n) = sourced[i] {
+            assert_eq!(strongest, n, "{}: {a:?}", names[i]);
+        }
         assert_eq!(p["ripple_harmonic"].as_f64(), Some(strongest as f64));
     }
     assert_eq!(v["default_max_step_s"].as_f64(), Some(5e-5));
-    // At 1500 rpm: 5e-5 s × (900 / 1500)² = 1.8e-5 s, six substeps per 1e-4 s.
-    let out = bin()
-        .args(["inspect", "reference", "--json", "--speed-rpm", "1500"])
-        .output()
-        .unwrap();
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    let cap = v["default_max_step_s"].as_f64().unwrap();
-    assert!((cap * 6.0 / 1e-4 - 1.0).abs() < 1e-12, "{cap}");
+    // The cap by hand (README, *Solver*, "Above idle"): h = max(5e-5 s · (900 rpm / n)²,
+    // 0.175 / (2π f)), f the fastest ripple, 3 · 259.83 Hz · n / 800 rpm, then the next whole
+    // fraction of 1e-4 s. At 1500 rpm: max(1.800e-5, 1.906e-5) → 6 substeps. At 2000 rpm
+    // the branches part: max(1.013e-5, 1.429e-5) → 7 substeps (the speed² branch alone would
+    // give 10).
+    for (rpm, substeps) in [("1500", 6.0), ("2000", 7.0)] {
+        let out = bin()
+            .args(["inspect", "reference", "--json", "--speed-rpm", rpm])
+            .output()
+            .unwrap();
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        let cap = v["default_max_step_s"].as_f64().unwrap();
+        assert!(
+            (cap * substeps / 1e-4 - 1.0).abs() < 1e-12,
+            "{rpm} rpm: {cap}"
+        );
+    }
 }
 
 #[test]
@@ -94,8 +118,21 @@ fn inspect_text_and_options() {
         text.contains("default substep cap at 1e-4 s communication steps: 5.000e-5 s"),
         "{text}"
     );
-    // Table 6.3: 1st-gear meshing frequency 133.6 Hz at 616.4 rpm.
-    assert!(text.contains("133.5") || text.contains("133.6"), "{text}");
+    // The header: the options, and the viscosity of the file's Vogel law by hand,
+    // 9.486e-5 Pa·s · exp(1067.45 / (28.51 + 130.27)) = 0.078844 Pa·s.
+    assert!(
+        text.lines()
+            .any(|l| l == "Transmission: reference  (616.4 rpm, 28.51 °C, η0 = 0.07884 Pa·s)"),
+        "{text}"
+    );
+    // Table 6.3: 1st-gear meshing frequency 133.6 Hz at 616.4 rpm, in the 1st pair's row
+    // (columns: pair, z_p/z_w, c_c, ε_α, ε_β, f_mesh, ...).
+    let first = text
+        .lines()
+        .find(|l| l.starts_with("1st "))
+        .unwrap_or_else(|| panic!("no 1st-pair row: {text}"));
+    let f_mesh: f64 = first.split_whitespace().nth(5).unwrap().parse().unwrap();
+    assert!((f_mesh - 133.6).abs() < 0.06, "{first}");
 }
 
 #[test]
@@ -133,8 +170,24 @@ fn modes_json() {
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let modes = v["modes"].as_array().unwrap();
     assert_eq!(modes.len(), 12);
-    for m in modes {
-        assert_eq!(m["shape"].as_array().unwrap().len(), 12);
+    // The same linearisation as `inspect` at the same point (a wiring check: the frequencies
+    // against the thesis are tests/physics.rs's), with shapes that are not zero.
+    let out = bin()
+        .args(["inspect", "reference", "--json"])
+        .output()
+        .unwrap();
+    let inspect: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["speed_rpm"], inspect["speed_rpm"]);
+    let natural = inspect["natural_frequencies_hz"].as_array().unwrap();
+    for (m, f) in modes.iter().zip(natural) {
+        assert_eq!(m["frequency_hz"].as_f64(), f.as_f64());
+        let shape = m["shape"].as_array().unwrap();
+        assert_eq!(shape.len(), 12);
+        let largest = shape
+            .iter()
+            .map(|x| x.as_f64().unwrap().abs())
+            .fold(0.0, f64::max);
+        assert!(largest > 1e-3, "{m}");
     }
 }
 
@@ -407,13 +460,26 @@ fn converge_flags_cold_oil_and_the_remedy_passes() {
 }
 
 /// Warm oil at idle (README "Warm and hot oil at idle"): at 810 rpm with 50 °C oil the
-/// defaults were measured 1.9 % off on the 1st wheel's RMS acceleration and minimum film,
-/// while two converged runs (2e-6 s and 1e-6 s) agree to 0.07 %: the settings, not chaos.
-/// A tolerance of 5e-11 m with `max_step` 2.5e-6 s brings it within 1 % (0.12 / 0.22 %).
+/// defaults are more than 1 % off on the 1st wheel's RMS acceleration and minimum film (2.65 %
+/// and 2.11 % when written; the README's table, over its window, 2.72 / 2.16 %), while the
+/// converged run repeated with the oil 0.001 °C warmer changes every figure by less than
+/// 0.1 % (0.075 % when written): the settings, not chaos (verdict "outside", not
+/// "unresolved"). A tolerance of 5e-11 m with `max_step` 2.5e-6 s brings it within 1 %
+/// (0.12 / 0.22 %).
 #[test]
 fn converge_warm_oil_at_idle_needs_the_tighter_settings() {
-    let (code, v) = converge_json(&["--oil-temp", "50"]);
+    let (code, v) = converge_json(&["--oil-temp", "50", "--spread", "1"]);
     assert_eq!(code, 2, "{v}");
+    assert_eq!(v["verdict"], "outside", "{v}");
+    for figure in ["rms_wheel_acceleration", "min_drive_film"] {
+        let spread = v["spread"][figure].as_array().unwrap();
+        assert_eq!(spread.len(), 7);
+        assert!(
+            spread.iter().all(|x| x.as_f64().unwrap() < 1e-3),
+            "{figure}: {spread:?}"
+        );
+        assert!(v["worst"][figure].as_f64().unwrap() > 1e-2, "{v}");
+    }
     let (code, v) = converge_json(&[
         "--oil-temp",
         "50",

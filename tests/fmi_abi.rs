@@ -452,7 +452,12 @@ fn instantiate_checks_guid_type_and_name() {
     // The instance name is copied: messages carry it after the caller's string is gone.
     let fmu = Fmu::new("copied name");
     assert_eq!(fmu.set_real("wheel[1].speed", 1.0), ERROR);
-    assert!(fmu.messages().iter().all(|m| m.instance == "copied name"));
+    let messages = fmu.messages();
+    assert!(
+        messages.iter().any(|m| m.status == ERROR)
+            && messages.iter().all(|m| m.instance == "copied name"),
+        "{messages:?}"
+    );
 }
 
 #[test]
@@ -669,8 +674,11 @@ fn unsupported_functions_log_why_and_fail() {
 // ---------------------------------------------------------------------------------------
 
 /// Every input and parameter reads back, in initialization mode, its declared start value
-/// from the variable table (the modelDescription's source): the model's initial values and
-/// the declared ones cannot disagree.
+/// from the variable table (the modelDescription's source): the getters return the table's
+/// starts. The starts themselves are checked against sources of their own: the idle point of
+/// the brief, and the library's reference configuration (`Config::reference`, whose defaults
+/// are written in the library, not in the table), which the parameters' starts must give
+/// field for field.
 #[test]
 fn every_input_and_parameter_reads_back_its_declared_start() {
     let f = Fmu::new("starts");
@@ -718,6 +726,14 @@ fn every_input_and_parameter_reads_back_its_declared_start() {
         (OK, 810.0 * std::f64::consts::PI / 30.0)
     );
     assert_eq!(f.get_real("oil_temperature"), (OK, 39.4));
+    // `Config` has no PartialEq; its Debug form writes every field, floats to the last bit.
+    let from_table = idle_rattle::fmi2::model::Parameters::default()
+        .config(TransmissionDef::reference().unwrap())
+        .unwrap();
+    assert_eq!(
+        format!("{from_table:?}"),
+        format!("{:?}", Config::reference().unwrap())
+    );
 }
 
 /// The clearance overrides read back what the master set (0 = the file's value, the start);
@@ -956,7 +972,14 @@ fn invalid_values_are_rejected_with_name_value_and_range_and_change_nothing() {
     );
     let f = Fmu::new("invalid3");
     assert_eq!(f.set_integer("model.flank_model", 3), ERROR);
-    assert!(f.logged("thesis_single_film"), "{:?}", f.messages());
+    assert!(
+        f.logged(
+            "fmi2SetInteger: `model.flank_model` = 3: must be one of 1 = two_flank, \
+             2 = thesis_single_film"
+        ),
+        "{:?}",
+        f.messages()
+    );
 
     // Inputs: NaN/inf rejected, the whole call is atomic, the previous value stays.
     let f = Fmu::new("invalid4");

@@ -82,11 +82,33 @@ fn r_eq_at_the_pitch_point_matches_hand_calculation() {
         // Eq. 3.20: l_j = 0 at the pitch point.
         assert!(g.pitch_point_distance(tooth).abs() < 1e-9);
     }
-    // The number itself for the 1st pair (r_b tan α_wt with α_wt = 19.429°, see the TOML
-    // comments): ρ_p = 5.675 mm, ρ_w = 20.955 mm, cos β_b = 0.90493 → r_eq ≈ 4.93 mm.
+    // The numbers themselves for the 1st pair, worked out on paper from the TOML's data
+    // (13/48 teeth, m_n 2.35 mm, β 26.5°, α_n 17.5°, 80.1 mm): r_bp = 16.0984 mm,
+    // r_bw = 59.4402 mm, α_wt = 19.4291° (the TOML comments' 19.429°), ρ = r_b tan α_wt:
+    // ρ_p = 5.6783 mm, ρ_w = 20.9661 mm, cos β_b = 0.90494 → r_eq = 4.9376 mm.
     let h = hand(&def.pairs[0]);
-    let rho_p = h.r_bp * h.alpha_wt.tan();
-    assert!((rho_p * 1e3 - 5.675).abs() < 0.01, "{}", rho_p * 1e3);
+    for (what, value, paper) in [
+        ("r_bp", h.r_bp, 16.0984),
+        ("r_bw", h.r_bw, 59.4402),
+        ("ρ_p", h.r_bp * h.alpha_wt.tan(), 5.6783),
+        ("ρ_w", h.r_bw * h.alpha_wt.tan(), 20.9661),
+    ] {
+        assert!(
+            (value * 1e3 - paper).abs() < 2e-4,
+            "{what}: {} mm against {paper} mm",
+            value * 1e3
+        );
+    }
+    assert!((h.alpha_wt.to_degrees() - 19.4291).abs() < 1e-4);
+    assert!((h.beta_b.cos() - 0.90494).abs() < 1e-5);
+    // The loop above holds the model's tooth to this r_eq within 1e-9 m.
+    let (rho_p, rho_w) = (h.r_bp * h.alpha_wt.tan(), h.r_bw * h.alpha_wt.tan());
+    let r_eq = rho_p * rho_w / ((rho_p + rho_w) * h.beta_b.cos());
+    assert!(
+        (r_eq * 1e3 - 4.9376).abs() < 2e-4,
+        "r_eq {} mm against 4.9376 mm",
+        r_eq * 1e3
+    );
 }
 
 /// At φ_p = 0 the considered tooth is at the start of contact (thesis point A, the wheel's

@@ -13,7 +13,9 @@
 //!
 //! Ignored by default (it needs valgrind, and a release build for counts that mean
 //! anything); `scripts/test.sh` runs it as the check `instructions`:
-//! `cargo test --release --test instruction_budget -- --ignored --nocapture`.
+//! `cargo test --release --test instruction_budget -- --ignored --nocapture --exact
+//! instructions_per_substep_stay_within_budget` (by name: the workload below is an ignored
+//! test too, and run without its environment variable it would only report a vacuous pass).
 //! The counts are of the AVX2 copies of the evaluation and the solver loops (valgrind does
 //! not run AVX-512, and our code does not use it); a CPU without AVX2 takes the portable
 //! copies, and the test then says so rather than comparing them with these budgets.

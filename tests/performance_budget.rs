@@ -2,10 +2,13 @@
 //! ±10 % and more, but the work the integrator does on the idle case is deterministic. These
 //! budgets fail when a change makes the solver take more substeps, more evaluations or more
 //! factorisations than the performance table of README.md / docs/performance.md was measured
-//! with, with about 7–10 % of margin: with the jump correction (the default) 21 000 substeps per
-//! simulated second, 2.17 evaluations and 0.05 factorisations per substep, 0.01 rejected
-//! trials per accepted one; without it 25 700 substeps, 2.50 evaluations, 0.03
-//! factorisations, 0.19 rejections; one evaluation per thesis-mode step. (Session 5's refresh
+//! with. Measured (session 20, printed by each test): with the jump correction (the default)
+//! 21 020 substeps per simulated second, 2.164 evaluations, 0.0490 factorisations and 0.0119
+//! rejected trials per substep; without it 25 640 substeps, 2.473 evaluations, no
+//! factorisation in the window (the kept matrix serves it all) and 0.184 rejections; one
+//! evaluation per thesis-mode step. The budgets: substeps +9 % / +11 %, evaluations +6 % /
+//! +7 %, factorisations 0.055 (+12 %) / 0.01, rejections 0.015 / 0.21 (+26 % / +14 %: they
+//! are few, 25 and 470 in the window, so a margin of a few counts is a wider fraction). (Session 5's refresh
 //! threshold took the evaluations from 2.27 and 2.55 to 2.24 and 2.50. Session 8 keeps the
 //! iteration matrix from one communication step to the next and extrapolates the predictor:
 //! 0.50 → 0.07 and 0.41 → 0.05 factorisations for 2.24 → 2.48 and 2.50 → 2.83 evaluations,
@@ -45,9 +48,9 @@ fn counts(cfg: Config, settle: f64, window: f64) -> (StepStats, u64) {
 }
 
 /// Checks one production-mode configuration against its budget (per simulated second and
-/// per substep), and that there are at most 1.2 factorisations per communication step (more:
-/// the iteration matrix is rebuilt inside the steps; kept from step to step, it is rebuilt
-/// about every seventh step).
+/// per substep), and that there are at most 0.2 factorisations per communication step (the
+/// iteration matrix is kept from step to step and rebuilt about every tenth step with the jump
+/// correction: 0.10 per step measured).
 fn check_budget(cfg: Config, substeps: f64, evaluations: f64, factorizations: f64, rejected: f64) {
     let cfg_max_step = cfg.solver.max_step;
     let window = 0.1;
@@ -55,7 +58,7 @@ fn check_budget(cfg: Config, substeps: f64, evaluations: f64, factorizations: f6
     let substeps_per_second = s.accepted as f64 / window;
     let per_substep = |x: u64| x as f64 / s.accepted as f64;
     let summary = format!(
-        "{substeps_per_second:.0} substeps/s, {:.2} evaluations, {:.2} factorisations and {:.3} \
+        "{substeps_per_second:.0} substeps/s, {:.3} evaluations, {:.4} factorisations and {:.4} \
          rejections per substep",
         per_substep(s.evaluations),
         per_substep(s.factorizations),
@@ -76,19 +79,19 @@ fn check_budget(cfg: Config, substeps: f64, evaluations: f64, factorizations: f6
     assert!(per_substep(s.evaluations) <= evaluations, "{summary}");
     assert!(per_substep(s.factorizations) <= factorizations, "{summary}");
     assert!(per_substep(s.rejected) <= rejected, "{summary}");
-    assert!(s.factorizations <= steps + steps / 5, "{summary}");
+    assert!(s.factorizations <= steps / 5, "{summary}");
 }
 
 #[test]
 fn production_mode_stays_within_its_work_budget() {
-    check_budget(Config::reference().unwrap(), 23_000.0, 2.3, 0.07, 0.03);
+    check_budget(Config::reference().unwrap(), 23_000.0, 2.3, 0.055, 0.015);
 }
 
 #[test]
 fn production_mode_without_the_jump_correction_stays_within_its_work_budget() {
     let mut cfg = Config::reference().unwrap();
     cfg.solver.jump_correction = false;
-    check_budget(cfg, 28_500.0, 2.65, 0.06, 0.25);
+    check_budget(cfg, 28_500.0, 2.65, 0.01, 0.21);
 }
 
 #[test]
@@ -105,7 +108,7 @@ fn thesis_mode_takes_one_evaluation_per_step() {
     // chosen for that); allow a few steps with a second one.
     let per_step = s.evaluations as f64 / s.accepted as f64;
     assert!(
-        per_step <= 1.05,
+        (1.0..=1.05).contains(&per_step),
         "{per_step:.3} evaluations per thesis-mode step"
     );
 }

@@ -95,7 +95,8 @@ fn frozen_mesh_settles_at_closed_form_equilibrium() {
 /// 3.25: squeeze term only while the film closes) the mean lies above the equilibrium by
 /// 1.4 % (5th) to 15.6 % (reverse) at 810 rpm (1st 14.7, 2nd 7.4, 3rd 12.8, 4th 9.7, 6th 4.4 %;
 /// measured at 333efcd, and again in session 16 after the working-angle fix of the gap factor:
-/// 1.36 % to 15.59 %, every pair within 0.05 % of before); this test pins that down (above, and < 20 %). The cause is the
+/// 1.36 % to 15.59 %, every pair within 0.05 % of before); this test checks the sign and a
+/// bound (above the equilibrium, by less than 20 %), not those numbers. The cause is the
 /// one-sided squeeze term: after every drop in the number of teeth in contact the film closes
 /// slowly (squeeze-damped), after every rise it opens freely, and that rectification lifts the
 /// mean. In the overdamped limit the relaxation scales with the mesh period (rolling term and
@@ -336,6 +337,24 @@ fn ripple_harmonics(config: &Config) -> Vec<f64> {
         .collect()
 }
 
+/// Every pair's ripple harmonic is one of the two whole numbers next to its total contact
+/// ratio ε = ε_α + ε_β (the contact count, and with it the forcing, repeats ε times per
+/// rolling period; tests/geometry.rs, `film_forcing_is_strongest_where_converged_films_peak`);
+/// returns the harmonics.
+fn ripple_harmonics_next_to_the_contact_ratio(name: &str, config: &Config) -> Vec<f64> {
+    let sim = Simulation::new(config.clone()).unwrap();
+    let harmonics = ripple_harmonics(config);
+    for (i, p) in sim.dynamics().pairs.iter().enumerate() {
+        let eps = p.geometry.diagonal_length / p.geometry.diagonal_pitch;
+        assert!(
+            harmonics[i] == eps.floor() || harmonics[i] == eps.ceil(),
+            "{name}, pair {i}: ripple harmonic {} with ε = {eps}",
+            harmonics[i]
+        );
+    }
+    harmonics
+}
+
 /// The cap rule is calibrated on the reference transaxle alone (its constant is the 6th pair's
 /// 3 f_roll at 900 rpm). Two other gearboxes, the reference with its faces 35 % wider (ε_β
 /// 1.21–1.59, ε = 2.85–3.69: the 4th pair's forcing is now strongest at 4 f_roll, so the
@@ -348,13 +367,12 @@ fn ripple_harmonics(config: &Config) -> Vec<f64> {
 /// cap more than 1 % off.
 #[test]
 fn the_speed_scaled_cap_carries_to_two_other_gearboxes() {
+    // Which of the two candidates the forcing picks is the model's computation (the
+    // comment above says what it picked when written); that it is one of them is checked.
     let wide = reference_with_face_widths_scaled(1.35);
-    assert_eq!(ripple_harmonics(&wide), [3.0, 3.0, 3.0, 4.0, 3.0, 3.0, 3.0]);
+    ripple_harmonics_next_to_the_contact_ratio("wide", &wide);
     let narrow = reference_with_face_widths_scaled(0.7);
-    assert_eq!(
-        ripple_harmonics(&narrow),
-        [2.0, 2.0, 2.0, 3.0, 3.0, 3.0, 2.0]
-    );
+    ripple_harmonics_next_to_the_contact_ratio("narrow", &narrow);
     for (name, config, rpm, oil) in [
         ("35 % wider faces", wide, 1500.0, 39.4),
         ("30 % narrower faces", narrow, 1500.0, 60.0),
@@ -372,7 +390,7 @@ fn the_speed_scaled_cap_carries_to_two_other_gearboxes() {
 
 /// The reference transaxle's fastest film ripple by the rolling frequencies of thesis table
 /// 6.1 (given there at 800 rpm): the cap takes each pair's ripple at the strongest harmonic of
-/// its mesh forcing (3, 3, 2, 3, 3, 3, 2; `PairGeometry::rolling_forcing_harmonics`), and the fastest
+/// its mesh forcing (3, 3, 2, 3, 3, 3, 2 when written; `PairGeometry::rolling_forcing_harmonics`), and the fastest
 /// is the 6th pair's 3 f_roll (3 · 259.83 Hz at 800 rpm; 789 Hz at 810 rpm, the film peak of
 /// converged runs, README "Above idle"); the constant the speed-scaled cap is calibrated on is
 /// the same at 900 rpm.
@@ -381,10 +399,16 @@ fn film_ripple_frequency_of_the_reference_matches_table_6_1() {
     let rpm = |n: f64| n * std::f64::consts::PI / 30.0;
     let sim = Simulation::new(Config::reference().unwrap()).unwrap();
     let d = sim.dynamics();
-    assert_eq!(
-        ripple_harmonics(&Config::reference().unwrap()),
-        [3.0, 3.0, 2.0, 3.0, 3.0, 3.0, 2.0]
-    );
+    // Independent sources for five of the seven: the 2nd and 6th pairs' film peaks at the 3rd
+    // harmonic of their rolling frequencies in thesis section 6.2 (576 and 774 Hz; 3 · 192.98
+    // and 3 · 259.83 Hz at 800 rpm), the 4th–6th at the 3rd and the reverse at the 2nd in
+    // converged runs' film spectra (docs/performance.md, "Session 11"). The 1st and 3rd pairs
+    // are checked only to be next to ε.
+    let harmonics =
+        ripple_harmonics_next_to_the_contact_ratio("reference", &Config::reference().unwrap());
+    for (pair, expected) in [(1, 3.0), (3, 3.0), (4, 3.0), (5, 3.0), (6, 2.0)] {
+        assert_eq!(harmonics[pair], expected, "pair {pair}: {harmonics:?}");
+    }
     let at_800 = d.film_ripple_frequency_hz(rpm(800.0));
     assert!((at_800 / (3.0 * 259.83) - 1.0).abs() < 2e-4, "{at_800} Hz");
     // Proportional to |ω_in|.
@@ -396,13 +420,16 @@ fn film_ripple_frequency_of_the_reference_matches_table_6_1() {
     );
     let at_810 = d.film_ripple_frequency_hz(rpm(810.0));
     assert!((at_810 - 789.0).abs() < 1.0, "{at_810} Hz");
-    // The 1-DOF model of the 3rd gear sees the 3rd pair's ripple alone, its 2nd harmonic
-    // (2 · 302.09 Hz at 800 rpm in table 6.1).
+    // The 1-DOF model of the 3rd gear sees the 3rd pair's ripple alone: its harmonic of the
+    // 3rd pair's rolling frequency (302.09 Hz at 800 rpm in table 6.1), not the 6th pair's.
     let mut single = Config::reference().unwrap();
     single.variant = Variant::SinglePair(2);
     let single = Simulation::new(single).unwrap();
     let third = single.dynamics().film_ripple_frequency_hz(rpm(800.0));
-    assert!((third / (2.0 * 302.09) - 1.0).abs() < 2e-4, "{third} Hz");
+    assert!(
+        (third / (harmonics[2] * 302.09) - 1.0).abs() < 2e-4,
+        "{third} Hz"
+    );
 }
 
 /// [`speed_scaled_max_step`] by hand: h = max(5e-5 s · (f_ref / f)², 0.175 / (2π f)), then the
@@ -719,7 +746,20 @@ fn sdof_fifth_gear_temperature_trend() {
         r20.1 < r39.1 && r39.1 < r80.1,
         "film p-p {r20:?} {r39:?} {r80:?}"
     );
-    // Thesis: crossing the threshold at 80 °C, not at 20 °C.
+    // The rattle ratio is inertia torque over drag torque, and the drag is proportional to the
+    // viscosity at (nearly) the same wheel speed, so the peaks scale as 1/η: the thesis's
+    // viscosities (0.1154, 0.05122, 0.0152 Pa·s) give 2.2530 and 7.5921 (measured 2.2529 and
+    // 7.591 when written).
+    assert!(
+        (r39.0 / r20.0 / (0.1154 / 0.05122) - 1.0).abs() < 2e-3
+            && (r80.0 / r20.0 / (0.1154 / 0.0152) - 1.0).abs() < 2e-3,
+        "{r20:?} {r39:?} {r80:?}"
+    );
+    // Thesis: the rattle ratio "crosses the threshold, RR = 1, at 80 °C". Here it is below 1
+    // at 20 °C and above at 80 °C, but already above at 39.4 °C (1.74 when written): with the
+    // default excitation, calibrated on the 11-DOF first vehicle case, this 1-DOF 5th gear is
+    // driven harder relative to its drag than the thesis's (README, "Known differences from
+    // the thesis's pictures").
     assert!(r20.0 < 1.0 && r80.0 > 1.0, "{r20:?} {r80:?}");
 }
 
@@ -757,6 +797,10 @@ fn first_vehicle_case_picture() {
     for i in [0, 3, 5] {
         assert!(srr[i] < 1.0, "squeeze-to-roll of pair {i}: {srr:?}");
     }
+    // The thesis's films lie within 1.5–15 µm; this model's go lower and higher (README, "Known
+    // differences from the thesis's pictures": the 1st and 5th pairs' minima 0.81 and
+    // 0.90 µm, the 2nd pair's peak 17.9 µm when written), so the bounds are 0.5 and 20 µm:
+    // the micrometre range, not the thesis's band.
     for i in 0..PAIRS {
         assert!(
             hmin[i] > 0.5e-6 && hmax[i] < 20e-6,
@@ -1056,7 +1100,7 @@ fn flank_friction_matches_eq_3_40_tooth_by_tooth() {
 /// differences of the reported films, so this checks the assembly of eq. 3.26 / 4.1–4.15
 /// (the reverse pinion on φ1, the shafts' ∂s/∂x) against the gap mapping of eq. 3.23 / 4.12
 /// independently of both. With the printed mapping (dividing by cos α_n cos β) the wheel
-/// coordinates are off by the factor cos α_wt cos β_b · cos α_n cos β (0.69–0.75): the
+/// coordinates are off by the factor cos α_wt cos β_b · cos α_n cos β (0.689–0.747): the
 /// printed form is not the virtual work of its own force mapping.
 #[test]
 fn film_generalized_forces_are_the_virtual_work_of_the_flank_forces() {
@@ -1115,7 +1159,21 @@ fn film_generalized_forces_are_the_virtual_work_of_the_flank_forces() {
             let got = base.q_film[k];
             let rel = (got - expected).abs() / expected.abs().max(1e-12);
             if printed {
-                if k < SHAFT0 {
+                if (1..PAIRS).contains(&k) {
+                    // Wheels 2nd..reverse, each in one pair only: the force maps with
+                    // cos α_wt cos β_b, the reported film with 1 / (cos α_n cos β), so their
+                    // ratio is exactly the product of the two.
+                    let g = &d.pairs[k].geometry;
+                    let factor = g.gap_factor * g.printed_gap_factor;
+                    assert!(
+                        (got / expected / factor - 1.0).abs() < 1e-6
+                            && (0.68..0.75).contains(&factor),
+                        "printed mapping, coordinate {k}: Q {got:e} against virtual work \
+                         {expected:e}, ratio {} (expected {factor})",
+                        got / expected
+                    );
+                } else if k == 0 {
+                    // The 1st wheel carries the reverse pinion: a mix of two pairs' factors.
                     assert!(
                         rel > 0.2,
                         "printed mapping, coordinate {k}: Q {got:e} against virtual work {expected:e}"

@@ -147,12 +147,17 @@ fn bad_values_are_errors_and_a_saved_state_recovers() {
         (
             "input_shaft.acceleration",
             f64::NEG_INFINITY,
-            &["`input_shaft.acceleration` = -inf"],
+            &["`input_shaft.acceleration` = -inf", "finite"],
         ),
     ];
     for (name, bad, words) in cases {
         let saved = f.get_state();
         let before = f.outputs();
+        let prior = {
+            let mut v = f64::NAN;
+            assert_eq!(unsafe { fmi2GetReal(f.c, &vr(name), 1, &mut v) }, OK);
+            v
+        };
         f.clear();
         assert_eq!(f.set_real(name, bad), ERROR, "{name} = {bad}");
         let log = f.messages_with(ERROR, "logStatusError").join("\n");
@@ -166,7 +171,11 @@ fn bad_values_are_errors_and_a_saved_state_recovers() {
             (s, v)
         };
         assert_eq!(status, OK);
-        assert_ne!(value.to_bits(), bad.to_bits(), "{name} took the bad value");
+        assert_eq!(
+            value.to_bits(),
+            prior.to_bits(),
+            "{name}: {value} after the refused {bad}, {prior} before"
+        );
         assert_eq!(unsafe { fmi2DoStep(f.c, h, h, fmi2False) }, ERROR);
         f.set_state(saved);
         f.free_state(saved);
@@ -277,7 +286,8 @@ fn rig_case_regime_flag_and_event_follow_the_1um_rule() {
 /// reversals, 0.02–0.03 s in (library and FMU, with the speed-scaled cap and without). At half
 /// that amplitude the crash time is chaotic: 0.026 s in the library, 0.28 s through the FMU,
 /// whose time accumulates t + h with other round-off. fmi2Discard
-/// with the failure time strictly inside the step in fmi2LastSuccessfulTime, Terminated true,
+/// with the time of the last good substep in fmi2LastSuccessfulTime (in [t, t + h): the
+/// start of the step when its first substep already fails), Terminated true,
 /// a logStatusDiscard line naming the mesh and the cause; no further doStep; a saved state
 /// restores the instance (the outputs are those of the saved point again).
 #[test]

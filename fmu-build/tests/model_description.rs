@@ -448,10 +448,40 @@ fn documentation_lists_every_variable_and_the_usage() {
             v.full_name()
         );
     }
-    assert_eq!(USAGE_SNIPPET.lines().count(), 5);
-    assert!(html.contains("simulate_fmu"));
+    // The usage example, whole, as the page's code block (tests/python/test_readme_snippets.py
+    // runs it against the packaged FMU).
+    let escaped = USAGE_SNIPPET
+        .replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;");
+    assert!(
+        html.contains(&format!(
+            "<h2>Usage with fmpy</h2>\n<pre><code>{escaped}</code></pre>"
+        )),
+        "the usage snippet is not the page's code block"
+    );
     assert!(html.contains("Petrov"));
-    assert!(html.contains("um") && html.contains("rpm") && html.contains("degC"));
+    // Units and display units in their cells: the row of each variable, from its name to
+    // its display unit.
+    for (name, cells) in [
+        (
+            "mesh[1].backlash",
+            "<td>parameter</td><td>fixed</td><td>Real</td><td>m</td><td>um</td>",
+        ),
+        (
+            "input_shaft.speed",
+            "<td>input</td><td>continuous</td><td>Real</td><td>rad/s</td><td>rpm</td>",
+        ),
+        (
+            "oil_temperature",
+            "<td>input</td><td>continuous</td><td>Real</td><td>degC</td><td></td>",
+        ),
+    ] {
+        let vr = variables::by_name(name).unwrap().value_reference;
+        let row = format!("<tr><td><code>{name}</code></td><td>{vr}</td>{cells}");
+        assert!(html.contains(&row), "{row}");
+    }
 }
 
 #[test]

@@ -349,11 +349,15 @@ def test_idle_case_physics_is_sane(idle_case):
         physics_check(float(r["min_coast_film_um"]) > 0, f"{r['gear']}: min coast film {r['min_coast_film_um']} µm")
         physics_check(float(r["rms_acceleration_rad_s2"]) > 0, f"{r['gear']}: RMS acceleration 0")
     nat = [float(r["frequency_hz"]) for r in read_csv(out / "natural_frequencies.csv")]
-    # one rigid-body mode (the free input/wheel rotation, ≈ 0 Hz) at most; the four
-    # output-shaft modes of thesis 6.3 (1775, 1800, 2016, 2139 Hz) within 1.5–2.5 kHz
+    # one rigid-body mode (the free input/wheel rotation, ≈ 0 Hz) at most; the four highest
+    # are the output-shaft modes of thesis 6.3 (1775, 1800, 2016, 2139 Hz), each within 3 %
+    # (the model's: 1778, 1798, 2061, 2095 Hz, README "Calibration")
     physics_check(sum(f > 1.0 for f in nat) >= 11, f"natural frequencies {nat}")
-    physics_check(sum(1500.0 < f < 2500.0 for f in nat) >= 4,
-                  f"natural frequencies {nat}: fewer than 4 shaft modes in 1.5–2.5 kHz")
+    shaft = sorted(nat)[-4:]
+    physics_check(all(abs(f / thesis - 1.0) < 0.03
+                      for f, thesis in zip(shaft, (1775.0, 1800.0, 2016.0, 2139.0))),
+                  f"the four highest natural frequencies {shaft} Hz against the thesis's "
+                  "shaft modes 1775, 1800, 2016, 2139 Hz (3 %)")
     data = load_npz(out / "results.npz")
     t = data["time"]
     mask = analysis.settled_mask(t, 0.1)
@@ -509,7 +513,10 @@ EIGEN_ATOL_HZ = 1e-6  # for the 0 Hz rigid-body mode
 def test_eigen_modes(tmp_path, cli_path, monkeypatch):
     """The example needs the CLI (`inspect`, `modes`): the `cli_path` fixture builds it (or
     takes IDLE_RATTLE_CLI) and the example is pointed at it; a missing CLI or subcommand makes
-    the example skip columns or mode shapes, and this test fail."""
+    the example skip columns or mode shapes, and this test fail. The FMU's and the CLI's
+    frequencies come from the same eigen-analysis (`eigen::analyse`), so their agreement
+    checks the wiring; the frequencies against the thesis are checked by
+    tests/physics.rs (`eigen_analysis_matches_thesis`) and test_idle_case_physics_is_sane."""
     fmu_or_fail()
     monkeypatch.setenv("IDLE_RATTLE_CLI", str(cli_path))
     done = run_example("eigen_modes.py", "--quick", "--out", str(tmp_path))

@@ -1,4 +1,5 @@
-"""The README's two examples of driving the FMU, fmpy's and libcosim's, run as written.
+"""The README's two examples of driving the FMU, fmpy's and libcosim's, and the usage example
+in the FMU's own documentation/index.html, run as written.
 
 Each Python block under the README's sections "Using the FMU from Python (fmpy)" and "Using the
 FMU from libcosim" runs in a fresh interpreter, with only the FMU's path replaced by the one
@@ -9,7 +10,9 @@ would read it.
 
 from __future__ import annotations
 
+import html
 import re
+import zipfile
 
 import pytest
 
@@ -57,3 +60,18 @@ def test_the_libcosim_example_runs_and_agrees_with_fmpys(fmu_path, fmpy_minimum)
     found = re.search(r"smallest 1st-pair drive film over 0\.5 s: (\S+) um", out)
     assert found, out[-2000:]
     assert found.group(1) == f"{fmpy_minimum * 1e6:.2f}", (found.group(1), fmpy_minimum)
+
+
+def test_the_fmus_documentation_example_runs(fmu_path):
+    """documentation/index.html's "Usage with fmpy" block (fmu-build's USAGE_SNIPPET) prints
+    the smallest 2nd-pair drive film of a short run: positive and below the pair's 130 µm
+    backlash."""
+    with zipfile.ZipFile(fmu_path) as z:
+        page = z.read("documentation/index.html").decode()
+    block = re.search(r"<h2>Usage with fmpy</h2>\n<pre><code>(.*?)</code></pre>", page, flags=re.S)
+    assert block, "no usage block in documentation/index.html"
+    code = html.unescape(block.group(1))
+    assert "'IdleRattle.fmu'" in code
+    out = run(code.replace("'IdleRattle.fmu'", repr(str(fmu_path))))
+    film = float(out.split()[-1])
+    c.physics_check(0.0 < film < 130e-6, f"documentation example printed {film}")
