@@ -14,7 +14,7 @@
 #                                that nightly) reports no error and LeakSanitizer no leak.
 #
 # Usage:  scripts/memcheck.sh [--asan] [CYCLES]     (default CYCLES 1000)
-#   valgrind, 1000 cycles: ~2 min on the 2-core CI machine (scripts/test.sh runs this);
+#   valgrind, 1000 cycles: ~100 s on the 2-core CI machine (104 s in session 19's CI) (scripts/test.sh runs this);
 #   --asan needs the nightly toolchain (rustup toolchain list); it builds the library into
 #   target/asan (a few minutes the first time) and is run by hand.
 # Environment: MEMCHECK_VERBOSE=1 prints every message the FMU logs; MEMCHECK_INJECT_LEAK=1

@@ -9,7 +9,7 @@
 #   under Wine by a C master, tests/python/test_fmu_win64.py, and libcosim as a second master,
 #   tests/python/test_fmu_libcosim.py),
 #   and valgrind memcheck of the shared library over 1000 instantiate / initialise / step /
-#   free cycles (scripts/memcheck.sh, ~90 s; valgrind is installed by the set-up) with its
+#   free cycles (scripts/memcheck.sh, ~100 s; valgrind is installed by the set-up) with its
 #   self-test (an injected leak must fail it, ~30 s),
 #   and callgrind's instruction count per substep of the idle case in both solver modes against
 #   its budget (tests/instruction_budget.rs, ~5 s; the work counts' budget is an ordinary test).

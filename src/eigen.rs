@@ -12,6 +12,10 @@
 //!   force mapping of eq. 3.26, m the gap mapping) and, through its radial force (eq. 4.8), the
 //!   non-symmetric shaft rows K_x·, K_y· of figure 4.7. Bearings add their tangent stiffness
 //!   at rest (eq. 4.24); drag and friction are dropped (damping, as in the thesis).
+//!   Eq. 4.25–4.29 and figure 4.7 print K0 alone: c·m is 1 with the thesis's own mappings
+//!   (the printed divide by cos α_n cos β against the force mapping cos α_n cos β of eq.
+//!   3.26, without profile shift), and (cos α_wt cos β_b)², 0.6–0.7 on the reference
+//!   transaxle, with the corrected gap mapping (README departures 1 and 18).
 //! - Inertia matrix eq. 4.35; eigenproblem eq. 4.34/4.36 solved as the eigenvalues of
 //!   M^{-1/2} K M^{-1/2} (general real matrix: the radial coupling makes K non-symmetric),
 //!   mode shapes by inverse iteration.
@@ -67,7 +71,9 @@ pub struct Modes {
 /// Samples per mesh cycle for the mean of eq. 4.23.
 const CYCLE_SAMPLES: usize = 96;
 
-/// Linearise pair `i` at pinion speed `pinion_speed` (the dynamics' current viscosity).
+/// Linearise pair `i` at pinion speed `pinion_speed` (the dynamics' current viscosity): the film
+/// stiffness K_i = Σ |∂W/∂h| of eq. 4.22 over one mesh cycle, and its mean K0, the first term
+/// of eq. 4.23.
 pub fn linearise_pair(
     dynamics: &Dynamics,
     i: usize,

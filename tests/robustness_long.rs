@@ -14,10 +14,10 @@
 //!   first second (counted by this test's global allocator), the live heap is the same at the
 //!   end as after the first tenth of the run, and the resident set grows by less than 1 MiB.
 //!
-//! Length: `IDLE_RATTLE_LONG_RUN_S` simulated seconds; default 25 s in release (about 5 s of
+//! Length: `IDLE_RATTLE_LONG_RUN_S` simulated seconds; default 25 s in release (under 1 s of
 //! wall time; 2 s in a debug build). The full run by hand:
 //! `IDLE_RATTLE_LONG_RUN_S=600 cargo test --release --test robustness_long -- --nocapture`
-//! (about 2 minutes; it prints the numbers).
+//! (about 20 s: 18.9 s in session 20; it prints the numbers).
 
 mod robustness_support;
 

@@ -873,10 +873,11 @@ mod tests {
         std::panic::set_hook(hook);
         assert_eq!(status, sys::fmi2Status_fmi2Fatal);
         assert_eq!(FATAL_LINES.load(Ordering::SeqCst), before + 1);
-        // The instance is Fatal now: a step is refused, freeing works.
+        // The instance is Fatal now: a call that its earlier state (Instantiated) allowed is
+        // refused, freeing works.
         // SAFETY: `c` is still a valid pointer (Fatal instances are freed by the master).
-        let step = unsafe { fmi2DoStep(c, 0.0, 1e-4, 1) };
-        assert_ne!(step, sys::fmi2Status_fmi2OK);
+        let setup = unsafe { fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0) };
+        assert_eq!(setup, sys::fmi2Status_fmi2Error);
         unsafe { fmi2FreeInstance(c) };
     }
 

@@ -263,8 +263,9 @@ impl Bearing {
         forces::<1, 2>([self], [d])[0]
     }
 
-    /// The deflections of the two rows at displacement d (eq. 4.16, 4.19): (p + d)₊ and
-    /// (p − d)₊ with preload, (|d| − Δ)₊ and 0 with clearance.
+    /// The deflections of the two rows at displacement d: with clearance (|d| − Δ)₊ and 0, the
+    /// dead zone of eq. 4.19; with preload (p + d)₊ and (p − d)₊, which is not a thesis
+    /// equation (README departure 11), each row then following eq. 4.18.
     #[inline(always)]
     fn row_deflections(&self, d: f64) -> [f64; 2] {
         if self.preload > 0.0 {
@@ -302,9 +303,6 @@ impl Bearing {
 mod tests {
     use super::*;
 
-    /// Hand calculation of eq. 4.18: l = 15 mm, m = 20, γ = 15°:
-    /// 15^(8/9) = 11.102, × 20 × cos 15° (0.96593) / 1.12e-4 = 1.9149e6 N/mm^(10/9);
-    /// × 1000^(10/9) = 2154.43 → 4.1256e9 N/m^(10/9).
     /// Relative error of [`ninth_root`] over every binade from the smallest subnormal to the
     /// largest finite number against cbrt(cbrt(x)) (two roots each within an ulp), and densely
     /// over the range of bearing penetrations (1e-12 … 1e-3 m) against `powf(1/9)`. (`powf`
@@ -381,10 +379,13 @@ mod tests {
         }
     }
 
+    /// Hand calculation of eq. 4.18: l = 15 mm, m = 20, γ = 15°:
+    /// 15^(8/9) = 11.1023, × 20 × cos 15° (0.96593) / 1.12e-4 = 1.91501e6 N/mm^(10/9);
+    /// × 1000^(10/9) = 2154.43 → 4.12576e9 N/m^(10/9).
     #[test]
     fn harris_units() {
         let k = harris_stiffness(0.015, 20, 15f64.to_radians());
-        assert!((k / 4.1256e9 - 1.0).abs() < 1e-3, "{k}");
+        assert!((k / 4.12576e9 - 1.0).abs() < 1e-5, "{k}");
     }
 
     #[test]
@@ -400,9 +401,10 @@ mod tests {
         // Continuous at the edge: just outside, the force is tiny.
         let (f, _) = b.force(10e-6 + 1e-12);
         assert!(f < 0.0 && f.abs() < 1.2e9 * 1e-12f64.powf(HERTZ_EXPONENT) * 1.0001);
-        // Hand value: 5 µm past the clearance: 1.2e9 · (5e-6)^(10/9) = 1.2e9 · 1.2879e-6 = 1545.5 N.
+        // Hand value: 5 µm past the clearance: 1.2e9 · (5e-6)^(10/9) = 1.2e9 · 1.28815e-6
+        // = 1545.78 N.
         let (f, df) = b.force(15e-6);
-        assert!((f + 1545.5).abs() < 1.0, "{f}");
+        assert!((f + 1545.78).abs() < 0.01, "{f}");
         // Derivative against a central difference.
         let e = 1e-10;
         let num = (b.force(15e-6 + e).0 - b.force(15e-6 - e).0) / (2.0 * e);
@@ -418,8 +420,8 @@ mod tests {
             clearance: 0.0,
             preload: 5e-6,
         };
-        // 2 · (10/9) · 5.7e8 · (5e-6)^(1/9) = 2 · 1.1111 · 5.7e8 · 0.25765 = 3.2636e8 N/m.
-        assert!((b.stiffness_at_rest() / 3.2636e8 - 1.0).abs() < 1e-3);
+        // 2 · (10/9) · 5.7e8 · (5e-6)^(1/9) = 2 · 1.1111 · 5.7e8 · 0.257630 = 3.26332e8 N/m.
+        assert!((b.stiffness_at_rest() / 3.26332e8 - 1.0).abs() < 1e-5);
         assert_eq!(b.force(0.0).0, 0.0);
         // Beyond the preload only one row carries load: eq. 4.18 with δ = p + d.
         let (f, _) = b.force(8e-6);

@@ -14,6 +14,10 @@ use crate::transmission::PetrovForm;
 ///   T = F_p r_os = (π/2) η0 (r_os + C) l1 r_os² φ̇_w / C (output shaft at rest at idle).
 /// - Textbook concentric journal (Petrov): T = 2π η0 r_os³ l1 φ̇_w / C, about 4× the printed
 ///   form (thesis errata 5).
+///
+/// The default form (`PetrovForm`'s default, a transmission file without `[drag]`) is the
+/// printed one; the reference transaxle declares `petrov = "textbook"` and was calibrated with
+/// it (README departure 5 and *Calibration*).
 pub fn petrov_coefficient(
     form: PetrovForm,
     viscosity: f64,

@@ -515,7 +515,9 @@ impl Dynamics {
             .fold(0.0, f64::max)
     }
 
-    /// The raw displacement r_w φ_w + δh − r_p φ_p of pair `i` (without s0) and its rate.
+    /// The raw displacement r_w φ_w + δh − r_p φ_p of pair `i` (without s0) and its rate: the
+    /// numerator of eq. 4.12, with δh of eq. 4.13–4.15 linear in the shaft coordinates
+    /// (`ds_dshaft`), at the operating pitch radii (mesh.rs; README departure 9).
     #[inline]
     pub fn raw_displacement(
         &self,
@@ -556,6 +558,14 @@ impl Dynamics {
 
     /// Film thicknesses and their rates (drive, coast) of pair `i` for displacement s (with
     /// s0 removed) and rate ṡ. Single-film model: coast = drive.
+    ///
+    /// Eq. 3.23/3.24 (4.12 with the shafts), departing from the print (README departures 1–3):
+    /// the gap is *multiplied* by m = `gap_map` (printed: divided by cos α_n cos β,
+    /// `GapMapping::PrintedDivide`); two films share the backlash, h_drive = b/2 + m s and
+    /// h_coast = b/2 − m s (printed: one film b − m|s|, `FlankModel::SingleFilm`); the squeeze
+    /// rate is the true derivative, sign included, ±m ṡ (printed: −|m ṡ|,
+    /// `SqueezeForm::PrintedNegativeAbs`; with the single film and `Derivative` the true
+    /// derivative of b − m|s|, −m sign(s) ṡ).
     #[inline]
     pub fn films(&self, i: usize, s: f64, sd: f64) -> (f64, f64, f64, f64) {
         let p = &self.pairs[i];
@@ -581,7 +591,8 @@ impl Dynamics {
     }
 
     /// The drive and coast films of pair `i` for displacement s (s0 removed), the thickness
-    /// part of [`Dynamics::films`] (single-film model: both the one film).
+    /// part of [`Dynamics::films`] (eq. 3.23 with the departures stated there; single-film
+    /// model: both the one film).
     #[inline(always)]
     fn film_gaps(&self, i: usize, s: f64) -> (f64, f64) {
         let p = &self.pairs[i];
@@ -1232,8 +1243,11 @@ impl Dynamics {
 
     /// The steady drive film of pair `i` at mesh position `mesh_angle`, pinion speed ω_p and the
     /// current viscosity: the film at which the film torque balances drag and friction with the
-    /// wheel turning at ω_p r_p / r_w and the film not moving (∂h/∂t = 0). Found by bisection
-    /// on (0, b) — the two-flank balance is monotone in h.
+    /// wheel turning at ω_p r_p / r_w and the film not moving (∂h/∂t = 0). That is eq. 3.1 with
+    /// φ̈_w = 0: W_t r_w (eq. 3.25's rolling term mapped by 3.26, drive minus coast film) =
+    /// Petrov drag (3.27–3.28) + flank friction F_ft r_w (3.40, 3.3); the coast film is
+    /// b − h (two films, README departure 3). Found by bisection on (0, b) — the two-flank
+    /// balance is monotone in h.
     #[allow(
         clippy::neg_cmp_op_on_partial_ord,
         reason = "`!(x > 0.0)` is deliberate: it also rejects NaN"
@@ -1342,21 +1356,31 @@ mod tests {
             q2[8] -= 1e-6;
             let mut v2 = st.v;
             v2[2] *= 1.05;
+            // A film driven shut: every active input-driven pair's wheel turned back by 1.1
+            // backlashes of normal gap (h_drive = b/2 + m s falls by m r_w Δφ), so its drive
+            // film closes; both must reject alike, and they must reject.
+            let mut shut = st.q;
+            for (i, p) in a_model.pairs.iter().enumerate() {
+                if p.active && p.pinion == PinionSource::Input {
+                    shut[i] -= 1.1 * p.backlash / (p.gap_map * p.geometry.wheel_pitch_radius);
+                }
+            }
             let states = [
-                (st.t, st.q, st.v),
-                (st.t, q2, st.v),
-                (st.t, st.q, v2),
-                (st.t + 7e-6, st.q + st.v * 7e-6, st.v),
-                // A film driven shut: both must reject alike.
-                (st.t, st.q + Vector::from_element(1e-3), st.v),
+                (st.t, st.q, st.v, false),
+                (st.t, q2, st.v, false),
+                (st.t, st.q, v2, false),
+                (st.t + 7e-6, st.q + st.v * 7e-6, st.v, false),
+                (st.t, shut, st.v, true),
+                (st.t, st.q + Vector::from_element(1e-3), st.v, false),
             ];
-            for (t, q, v) in states {
+            for (t, q, v, must_reject) in states {
                 for jacobian in [false, true] {
                     let mut a = Evaluation::default();
                     let mut b = Evaluation::default();
                     let ra = first(&mut a_model, t, &q, &v, jacobian, &mut a);
                     let rb = second(&mut b_model, t, &q, &v, jacobian, &mut b);
                     assert_eq!(ra, rb, "t = {t}");
+                    assert!(!must_reject || ra.is_err(), "a shut film was accepted");
                     if ra.is_ok() {
                         assert!(same(&a, &b), "t = {t}, jacobian = {jacobian}");
                         assert_eq!(
@@ -1470,6 +1494,13 @@ mod tests {
         }
         let fresh = sim.dynamics().clone();
         let mut memo = fresh.clone();
+        // The baseline recomputes everything: the copy's memo (the sim's last evaluation,
+        // at st.t) is emptied, else it would serve the states at st.t as the memo does.
+        let recomputing = || {
+            let mut d = fresh.clone();
+            d.contact_memo = ContactMemo::default();
+            d
+        };
         let st = *sim.state();
         let mut q2 = st.q;
         q2[0] += 1e-6; // moves the reverse pinion: a miss for that pair only
@@ -1489,7 +1520,7 @@ mod tests {
                 let mut a = Evaluation::default();
                 let mut b = Evaluation::default();
                 memo.evaluate(t, &q, &v, jacobian, &mut a).unwrap();
-                fresh.clone().evaluate(t, &q, &v, jacobian, &mut b).unwrap();
+                recomputing().evaluate(t, &q, &v, jacobian, &mut b).unwrap();
                 assert!(same(&a, &b), "t = {t}, jacobian = {jacobian}");
             }
         }

@@ -339,7 +339,8 @@ pub fn film_force_at(
 
 /// Closed-form equilibrium of a frozen mesh, rolling term only (∂h/∂t = 0, no friction): the
 /// drive film h that makes the transverse film torque balance a resisting torque `torque` on
-/// the wheel, with the coast film (gap backlash − h) pushing back:
+/// the wheel (eq. 3.1 with φ̈_w = 0 and eq. 3.25's rolling term), with the coast film (gap
+/// backlash − h) pushing back:
 ///   g r_w (A/h − A_c/(b − h)) = T,  A = 2 L η0 Σ r_eq u (drive), A_c (coast).
 /// Solved as the root in (0, b) of T h (b − h) − g r_w (A (b − h) − A_c h) = 0. `g` is the
 /// transverse mapping of eq. 3.26 (cos α_wt cos β_b, `PairGeometry::gap_factor`).

@@ -198,7 +198,8 @@ mod tests {
         .unwrap()
     }
 
-    /// The four thesis operating points (sections 3.8, 6.3) within 1 %.
+    /// The four thesis operating points (sections 3.8, 6.3) within 0.03 %, the fit's stated
+    /// accuracy (measured −0.021 to −0.008 %).
     #[test]
     fn vogel_reproduces_thesis_points() {
         let law = thesis_vogel();
@@ -210,7 +211,7 @@ mod tests {
         ] {
             let got = law.viscosity(t).unwrap();
             assert!(
-                (got / eta - 1.0).abs() < 0.01,
+                (got / eta - 1.0).abs() < 3e-4,
                 "at {t} °C: {got} vs thesis {eta}"
             );
         }
@@ -229,8 +230,8 @@ mod tests {
     }
 
     /// Walther with the ν40/ν100 quoted in the shared reference notes (59.5, 12 mm²/s, 860
-    /// kg/m³) reproduces its own two defining points exactly and the thesis points within a
-    /// few per cent (it is a different law; the notes quote the fit quality).
+    /// kg/m³) reproduces its own two defining points exactly and the thesis points within 1 %
+    /// (a different law through the same oil: −0.3 to +0.5 % when written).
     #[test]
     fn walther_hits_its_defining_points() {
         let law = ViscosityLaw::from_def(
@@ -252,7 +253,7 @@ mod tests {
         assert!((e100 / (12.0e-6 * rho100) - 1.0).abs() < 1e-9);
         for (t, eta) in [(20.0, 0.1154), (39.4, 0.05122), (80.0, 0.0152)] {
             let got = law.viscosity(t).unwrap();
-            assert!((got / eta - 1.0).abs() < 0.08, "at {t} °C: {got} vs {eta}");
+            assert!((got / eta - 1.0).abs() < 0.01, "at {t} °C: {got} vs {eta}");
         }
     }
 

@@ -25,9 +25,10 @@
 //!
 //! The same holds for the mapping between the transverse displacement s = r_w φ_w − r_p φ_p
 //! and the normal gap, and between the normal film force and its transverse and radial parts
-//! (eq. 3.2, 3.3, 3.23, 3.26, 4.8). The thesis prints cos α_n cos β and sin α_n, which are
+//! (eq. 3.2, 3.23, 3.26, 4.8). The thesis prints cos α_n cos β and sin α_n, which are
 //! cos α_t cos β_b and sin α_t cos β_b: right at the reference pitch circles of a pair at its
-//! standard centre distance. At the operating pitch circles the normal approach of the flanks
+//! standard centre distance. (The flank friction's transverse part, eq. 3.3, prints sin α_t;
+//! this module uses sin α_wt there too.) At the operating pitch circles the normal approach of the flanks
 //! is r_b Δφ cos β_b = s cos α_wt cos β_b, so [`PairGeometry::gap_factor`] is
 //! cos α_wt cos β_b and the radial share is sin α_wt cos β_b
 //! ([`PairGeometry::radial_force_factor`]). (Until session 15 the code used the printed
@@ -138,8 +139,10 @@ pub struct PairGeometry {
     pub transverse_base_pitch: f64,
     /// Diagonal pitch L_pitch = p_tb cos β_b / sin(γ + β_b), eq. 3.9 \[m\].
     pub diagonal_pitch: f64,
-    /// Contact-line length L of eq. 3.25 = F_w / cos β_b (the length of one tooth's contact
-    /// line across the face, the value the thesis's film uses per tooth) \[m\].
+    /// Contact-line length L of eq. 3.25 = F_w / cos β_b \[m\]: the full-face length of one
+    /// tooth's helical contact line. The thesis defines L only as the "length of contact line
+    /// on the contacting gear tooth surfaces" and gives no formula for it; taking the full
+    /// face for every tooth in contact is our modelling choice (README departure 17).
     pub contact_line_length: f64,
     /// Transverse contact ratio ε_α = Z_act / p_tb [-].
     pub transverse_contact_ratio: f64,

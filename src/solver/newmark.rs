@@ -12,7 +12,10 @@
 //!   β = ⅙ (section 3.7: γ = ½ for no numerical damping, β = ⅙ for accuracy, conditionally
 //!   stable), fixed step, each step iterated by substitution a^{k+1} = M⁻¹ Q(t+h, q^k, v^k)
 //!   until the displacement change satisfies the convergence criterion eq. 3.41,
-//!   max_i w_i |q^{k+1}_i − q^k_i| ≤ ξ.
+//!   max_i w_i |q^{k+1}_i − q^k_i| ≤ ξ. The print tests the angle change itself,
+//!   |φ^{k+1} − φ^k| ≤ ξ in radians; here each coordinate is weighted to metres of normal gap
+//!   ([`System::error_weights`]: r_w m for a wheel, 1 for a shaft translation), so that one ξ
+//!   serves angles and translations alike (README departure 16).
 //! - **Production mode** ([`advance_adaptive`]): the implicit *trapezoidal rule* (Newmark's
 //!   average acceleration method, γ = ½, β = ¼: unconditionally stable, no numerical damping),
 //!   solved by modified Newton on the analytic Jacobian, with the Zienkiewicz–Xie local error
