@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="IdleRattle" guid="{dbf7617a-710f-4553-5766-7fcda06d7b8e}" description="Lubricated idle gear rattle of a seven-speed front-wheel-drive manual transaxle: 11-DOF tribo-dynamic model (seven loose wheels with hydrodynamic flank films and Petrov bore drag, lateral motion of both output shafts on tapered roller bearings), driven by the input-shaft motion and the oil temperature" version="0.1.0" generationTool="IdleRattle fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="IdleRattle" guid="{b5d8c4b5-a334-7d51-464b-ed64283b60ec}" description="Lubricated idle gear rattle of a seven-speed front-wheel-drive manual transaxle: 11-DOF tribo-dynamic model (seven loose wheels with hydrodynamic flank films and Petrov bore drag, lateral motion of both output shafts on tapered roller bearings), driven by the input-shaft motion and the oil temperature" version="0.1.0" generationTool="IdleRattle fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="IdleRattle" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -760,6 +760,62 @@
     <!-- index 170 -->
     <ScalarVariable name="solver.speed_scaled_max_step" valueReference="169" description="Adaptive solver: lower the substep cap where the films&apos; fastest ripple (n f_roll, n the strongest harmonic of each pair&apos;s mesh forcing) is above 877 Hz, the reference transaxle&apos;s at 900 rpm, to max(5e-5 s x (877 Hz / f)^2, 0.175 / (2 pi f)) (not below 1e-6 s), in equal substeps per communication step; at 1500 rpm this keeps the minimum films within 0.6 % where a fixed 5e-5 s is 2 % off (false: solver.max_step alone)" causality="parameter" variability="fixed" initial="exact">
       <Boolean start="true"/>
+    </ScalarVariable>
+    <!-- index 171 -->
+    <ScalarVariable name="excitation.enabled" valueReference="170" description="Drive the input shaft with the built-in idle excitation instead of the input_shaft.* inputs: mean speed plus engine orders, alpha(t) = sum A_k cos(n_k Omega t + theta_k), with angle, speed and jerk integrated analytically (angle 0 at t = 0; thesis section 3.8, figure 3.10). The inputs input_shaft.angle, .speed, .acceleration and .jerk are then ignored; oil_temperature stays an input. For masters without a signal source (libcosim, OMSimulator, SSP parameter sets)" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <!-- index 172 -->
+    <ScalarVariable name="excitation.mean_speed" valueReference="171" description="Built-in excitation: mean input-shaft speed Omega (displayed in rpm; 810 rpm, the thesis&apos;s idle)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad/s" displayUnit="rpm" min="1" max="2000" start="84.82300164692441"/>
+    </ScalarVariable>
+    <!-- index 173 -->
+    <ScalarVariable name="excitation.order[1].number" valueReference="172" description="Built-in excitation: engine order n_k, the multiple of the crank (input-shaft) rotational frequency (defaults 1, 2, 4, 6: the 13 Hz modulation and the 2nd, 4th and 6th orders of a four-cylinder engine) (engine order 1)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0.1" max="100" start="1"/>
+    </ScalarVariable>
+    <!-- index 174 -->
+    <ScalarVariable name="excitation.order[2].number" valueReference="173" description="Built-in excitation: engine order n_k, the multiple of the crank (input-shaft) rotational frequency (defaults 1, 2, 4, 6: the 13 Hz modulation and the 2nd, 4th and 6th orders of a four-cylinder engine) (engine order 2)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0.1" max="100" start="2"/>
+    </ScalarVariable>
+    <!-- index 175 -->
+    <ScalarVariable name="excitation.order[3].number" valueReference="174" description="Built-in excitation: engine order n_k, the multiple of the crank (input-shaft) rotational frequency (defaults 1, 2, 4, 6: the 13 Hz modulation and the 2nd, 4th and 6th orders of a four-cylinder engine) (engine order 3)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0.1" max="100" start="4"/>
+    </ScalarVariable>
+    <!-- index 176 -->
+    <ScalarVariable name="excitation.order[4].number" valueReference="175" description="Built-in excitation: engine order n_k, the multiple of the crank (input-shaft) rotational frequency (defaults 1, 2, 4, 6: the 13 Hz modulation and the 2nd, 4th and 6th orders of a four-cylinder engine) (engine order 4)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0.1" max="100" start="6"/>
+    </ScalarVariable>
+    <!-- index 177 -->
+    <ScalarVariable name="excitation.order[1].amplitude" valueReference="176" description="Built-in excitation: amplitude A_k of the input-shaft angular acceleration of order k (defaults 25, 420, 60, 20 rad/s2: calibrated on the thesis&apos;s first vehicle case, README &quot;Calibration&quot;; 0 switches the order off) (engine order 1)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad/s2" min="0" max="1000000" start="25"/>
+    </ScalarVariable>
+    <!-- index 178 -->
+    <ScalarVariable name="excitation.order[2].amplitude" valueReference="177" description="Built-in excitation: amplitude A_k of the input-shaft angular acceleration of order k (defaults 25, 420, 60, 20 rad/s2: calibrated on the thesis&apos;s first vehicle case, README &quot;Calibration&quot;; 0 switches the order off) (engine order 2)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad/s2" min="0" max="1000000" start="420"/>
+    </ScalarVariable>
+    <!-- index 179 -->
+    <ScalarVariable name="excitation.order[3].amplitude" valueReference="178" description="Built-in excitation: amplitude A_k of the input-shaft angular acceleration of order k (defaults 25, 420, 60, 20 rad/s2: calibrated on the thesis&apos;s first vehicle case, README &quot;Calibration&quot;; 0 switches the order off) (engine order 3)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad/s2" min="0" max="1000000" start="60"/>
+    </ScalarVariable>
+    <!-- index 180 -->
+    <ScalarVariable name="excitation.order[4].amplitude" valueReference="179" description="Built-in excitation: amplitude A_k of the input-shaft angular acceleration of order k (defaults 25, 420, 60, 20 rad/s2: calibrated on the thesis&apos;s first vehicle case, README &quot;Calibration&quot;; 0 switches the order off) (engine order 4)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad/s2" min="0" max="1000000" start="20"/>
+    </ScalarVariable>
+    <!-- index 181 -->
+    <ScalarVariable name="excitation.order[1].phase" valueReference="180" description="Built-in excitation: phase theta_k of order k (engine order 1)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad" start="0"/>
+    </ScalarVariable>
+    <!-- index 182 -->
+    <ScalarVariable name="excitation.order[2].phase" valueReference="181" description="Built-in excitation: phase theta_k of order k (engine order 2)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad" start="0"/>
+    </ScalarVariable>
+    <!-- index 183 -->
+    <ScalarVariable name="excitation.order[3].phase" valueReference="182" description="Built-in excitation: phase theta_k of order k (engine order 3)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad" start="0"/>
+    </ScalarVariable>
+    <!-- index 184 -->
+    <ScalarVariable name="excitation.order[4].phase" valueReference="183" description="Built-in excitation: phase theta_k of order k (engine order 4)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad" start="0"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

@@ -490,3 +490,66 @@ fn converge_warm_oil_at_idle_needs_the_tighter_settings() {
     ]);
     assert_eq!(code, 0, "{v}");
 }
+
+/// `run --set excitation.enabled=true` follows the FMU's built-in excitation, as the FMU
+/// does: with IN.csv giving only times and the oil temperature (the input-shaft columns
+/// zero) it writes, byte for byte, the OUT.csv of a run whose IN.csv carries that excitation's
+/// angle, speed, acceleration and jerk; `converge` refuses the setting (it builds its case
+/// itself) and says why.
+#[test]
+fn run_follows_the_builtin_excitation() {
+    use idle_rattle::excitation::IdleExcitation;
+    let dir =
+        std::env::temp_dir().join(format!("idle-rattle-cli-excitation-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let x = IdleExcitation::thesis_case_1();
+    let header = "time,input_shaft.angle,input_shaft.speed,input_shaft.acceleration,oil_temperature,input_shaft.jerk\n";
+    let (mut zeros, mut given) = (String::from(header), String::from(header));
+    for k in 0..=200 {
+        let t = k as f64 * 1e-4;
+        let i = x.at(t);
+        zeros.push_str(&format!("{t:?},0.0,0.0,0.0,39.4,0.0\n"));
+        given.push_str(&format!(
+            "{t:?},{:?},{:?},{:?},39.4,{:?}\n",
+            i.angle, i.speed, i.acceleration, i.jerk
+        ));
+    }
+    let run = |input: &str, name: &str, extra: &[&str]| {
+        let (inp, out) = (
+            dir.join(format!("{name}.in.csv")),
+            dir.join(format!("{name}.out.csv")),
+        );
+        std::fs::write(&inp, input).unwrap();
+        let done = bin()
+            .args([
+                "run",
+                "--input",
+                inp.to_str().unwrap(),
+                "--output",
+                out.to_str().unwrap(),
+            ])
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(
+            done.status.success(),
+            "{}",
+            String::from_utf8_lossy(&done.stderr)
+        );
+        std::fs::read_to_string(out).unwrap()
+    };
+    let builtin = run(&zeros, "builtin", &["--set", "excitation.enabled=true"]);
+    let driven = run(&given, "driven", &[]);
+    assert_eq!(builtin.lines().count(), 202);
+    assert!(
+        builtin == driven,
+        "the built-in excitation's run differs from the driven one"
+    );
+    // Without the setting the zero columns are a standing shaft: another run.
+    assert_ne!(run(&zeros, "standing", &[]), driven);
+    let err = converge_error(&["--set", "excitation.enabled=true"]);
+    assert!(
+        err.contains("`excitation.enabled` = true") && err.contains("--speed-rpm"),
+        "{err}"
+    );
+}

@@ -719,7 +719,11 @@ fn every_input_and_parameter_reads_back_its_declared_start() {
         }
         checked += 1;
     }
-    assert_eq!(checked, 5 + 1 + 2 * 7 + 11, "5 inputs and 26 parameters");
+    assert_eq!(
+        checked,
+        5 + 1 + 2 * 7 + 11 + 2 + 3 * 4,
+        "5 inputs and 40 parameters"
+    );
     // The idle point of the brief, independently of the table.
     assert_eq!(
         f.get_real("input_shaft.speed"),
@@ -861,7 +865,7 @@ fn writing_every_declared_start_value_changes_nothing() {
         assert_eq!(status, OK, "{}: {:?}", v.full_name(), all.messages());
         written += 1;
     }
-    assert_eq!(written, 5 + 26);
+    assert_eq!(written, 5 + 40);
     let all_run = all.run(40, 1e-4);
     assert_eq!(all_run.len(), plain_run.len());
     let first_difference =

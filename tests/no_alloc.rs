@@ -28,11 +28,12 @@ use std::sync::Mutex;
 use idle_rattle::excitation::IdleExcitation;
 use idle_rattle::fmi2::ffi::{
     fmi2DoStep, fmi2EnterInitializationMode, fmi2ExitInitializationMode, fmi2FreeInstance,
-    fmi2GetReal, fmi2Instantiate, fmi2SetReal, fmi2SetupExperiment,
+    fmi2GetReal, fmi2Instantiate, fmi2SetBoolean, fmi2SetReal, fmi2SetupExperiment,
 };
 use idle_rattle::fmi2::types::{
-    fmi2CallbackFunctions, fmi2CallbackLogger, fmi2ComponentEnvironment, fmi2False, fmi2Status,
-    fmi2Status_fmi2OK, fmi2String, fmi2True, fmi2Type_fmi2CoSimulation, fmi2ValueReference,
+    fmi2Boolean, fmi2CallbackFunctions, fmi2CallbackLogger, fmi2ComponentEnvironment, fmi2False,
+    fmi2Status, fmi2Status_fmi2OK, fmi2String, fmi2True, fmi2Type_fmi2CoSimulation,
+    fmi2ValueReference,
 };
 use idle_rattle::fmi2::variables;
 use idle_rattle::simulation::{Config, SolverMethod};
@@ -236,66 +237,73 @@ fn do_step_allocates_nothing() {
         .collect();
     let mut values = vec![0.0; outputs.len()];
     let x = IdleExcitation::thesis_case_1();
-    // SAFETY: every pointer is valid for the call (FMI 2.0 contract); the component is freed
-    // at the end.
-    unsafe {
-        let c = fmi2Instantiate(
-            name.as_ptr(),
-            fmi2Type_fmi2CoSimulation,
-            guid.as_ptr(),
-            location.as_ptr(),
-            &functions,
-            fmi2False,
-            fmi2False,
-        );
-        assert!(!c.is_null(), "fmi2Instantiate failed");
-        assert_eq!(
-            fmi2SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0),
-            ok
-        );
-        assert_eq!(fmi2EnterInitializationMode(c), ok);
-        let i0 = x.at(0.0);
-        let start = [
-            i0.angle,
-            i0.speed,
-            i0.acceleration,
-            i0.jerk,
-            i0.oil_temperature,
-        ];
-        assert_eq!(
-            fmi2SetReal(c, inputs.as_ptr(), inputs.len(), start.as_ptr()),
-            ok
-        );
-        assert_eq!(fmi2ExitInitializationMode(c), ok);
-        // One master step: set inputs, do the step, get outputs.
-        let step = |k: usize, values: &mut [f64]| {
-            let t = k as f64 * DT;
-            let i = x.at(t);
-            let u = [i.angle, i.speed, i.acceleration, i.jerk, i.oil_temperature];
+    let builtin_excitation = vr("excitation.enabled");
+    // Driven by the master's inputs, and by the FMU's built-in excitation (the inputs are then
+    // ignored, the same calls made).
+    for builtin in [false, true] {
+        // SAFETY: every pointer is valid for the call (FMI 2.0 contract); the component is freed
+        // at the end.
+        unsafe {
+            let c = fmi2Instantiate(
+                name.as_ptr(),
+                fmi2Type_fmi2CoSimulation,
+                guid.as_ptr(),
+                location.as_ptr(),
+                &functions,
+                fmi2False,
+                fmi2False,
+            );
+            assert!(!c.is_null(), "fmi2Instantiate failed");
+            let on = fmi2Boolean::from(builtin);
+            assert_eq!(fmi2SetBoolean(c, &builtin_excitation, 1, &on), ok);
             assert_eq!(
-                fmi2SetReal(c, inputs.as_ptr(), inputs.len(), u.as_ptr()),
+                fmi2SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0),
                 ok
             );
-            let mut status = ok;
-            let in_do_step = allocations_during(|| status = fmi2DoStep(c, t, DT, fmi2True));
-            assert_eq!(status, ok);
+            assert_eq!(fmi2EnterInitializationMode(c), ok);
+            let i0 = x.at(0.0);
+            let start = [
+                i0.angle,
+                i0.speed,
+                i0.acceleration,
+                i0.jerk,
+                i0.oil_temperature,
+            ];
             assert_eq!(
-                fmi2GetReal(c, outputs.as_ptr(), outputs.len(), values.as_mut_ptr()),
+                fmi2SetReal(c, inputs.as_ptr(), inputs.len(), start.as_ptr()),
                 ok
             );
-            in_do_step
-        };
-        step(0, &mut values);
-        let mut total = 0;
-        for k in 1..300 {
-            total += step(k, &mut values);
-        }
-        assert!(values.iter().all(|v| v.is_finite()));
-        assert_eq!(
+            assert_eq!(fmi2ExitInitializationMode(c), ok);
+            // One master step: set inputs, do the step, get outputs.
+            let step = |k: usize, values: &mut [f64]| {
+                let t = k as f64 * DT;
+                let i = x.at(t);
+                let u = [i.angle, i.speed, i.acceleration, i.jerk, i.oil_temperature];
+                assert_eq!(
+                    fmi2SetReal(c, inputs.as_ptr(), inputs.len(), u.as_ptr()),
+                    ok
+                );
+                let mut status = ok;
+                let in_do_step = allocations_during(|| status = fmi2DoStep(c, t, DT, fmi2True));
+                assert_eq!(status, ok);
+                assert_eq!(
+                    fmi2GetReal(c, outputs.as_ptr(), outputs.len(), values.as_mut_ptr()),
+                    ok
+                );
+                in_do_step
+            };
+            step(0, &mut values);
+            let mut total = 0;
+            for k in 1..300 {
+                total += step(k, &mut values);
+            }
+            assert!(values.iter().all(|v| v.is_finite()));
+            assert_eq!(
             total, 0,
-            "{total} heap allocations in 299 calls of fmi2DoStep"
+            "{total} heap allocations in 299 calls of fmi2DoStep (built-in excitation: {builtin})"
         );
-        fmi2FreeInstance(c);
+            fmi2FreeInstance(c);
+        }
     }
 }
 

@@ -34,7 +34,9 @@ const USAGE: &str = "usage:
       drive the library exactly as the FMU does: IN.csv has columns time,
       input_shaft.angle, input_shaft.speed, input_shaft.acceleration, oil_temperature
       [, input_shaft.jerk]; row k's inputs apply from t_k to t_(k+1); OUT.csv gets
-      time and every FMU output, one row per communication point
+      time and every FMU output, one row per communication point. With
+      --set excitation.enabled=true the input shaft follows the FMU's built-in
+      excitation, as in the FMU, and IN.csv gives only the times and the oil temperature
   idle-rattle converge [--input IN.csv | --speed-rpm N --oil-temp C --step DT --window W]
                        [--settle S] [--set NAME=VALUE ...] [--reference-max-step S]
                        [--reference-tolerance M] [--limit PCT] [--spread N]
@@ -422,7 +424,14 @@ fn run(args: &[String]) -> Result<(), String> {
     }
     let input = input.ok_or("run: --input IN.csv is required")?;
     let output = output.ok_or("run: --output OUT.csv is required")?;
-    let rows = read_input_csv(&input)?;
+    let mut rows = read_input_csv(&input)?;
+    // With `excitation.enabled` the input shaft follows the built-in excitation, as in the
+    // FMU; IN.csv then gives the times and the oil temperature.
+    if let Some(x) = params.excitation() {
+        for (t, inputs) in rows.iter_mut() {
+            *inputs = idle_rattle::fmi2::model::drive_inputs(Some(&x), *t, inputs);
+        }
+    }
     let config = config_from(&params)?;
     let mut sim = Simulation::new(config).map_err(|e| e.to_string())?;
     sim.initialize(rows[0].0, &rows[0].1)
@@ -541,6 +550,14 @@ fn converge(args: &[String]) -> Result<Verdict, String> {
             "--json" => json_out = true,
             other => return Err(format!("converge: unknown argument `{other}`\n{USAGE}")),
         }
+    }
+    if params.excitation_enabled {
+        return Err(
+            "converge: `excitation.enabled` = true: converge builds its case itself, from \
+             --input IN.csv or from the idle excitation at --speed-rpm and --oil-temp (the \
+             default engine orders); leave the FMU's built-in excitation out of --set"
+                .to_string(),
+        );
     }
     let (rows, case) = match &input {
         Some(file) => {

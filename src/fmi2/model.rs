@@ -18,10 +18,11 @@ use super::logger::{LogCategory, Logger, Status};
 use super::state::{ByteReader, ByteWriter};
 use super::variables::{
     self, CalculatedField, InputField, ParameterField, Slot, Start, VarType, Variable,
-    FLANK_THESIS_SINGLE_FILM, FLANK_TWO_FLANK, SOLVER_ADAPTIVE, SOLVER_THESIS_FIXED_STEP,
-    VARIABLES,
+    EXCITATION_ORDERS, FLANK_THESIS_SINGLE_FILM, FLANK_TWO_FLANK, SOLVER_ADAPTIVE,
+    SOLVER_THESIS_FIXED_STEP, VARIABLES,
 };
 use crate::error::Error;
+use crate::excitation::{EngineOrder, IdleExcitation};
 use crate::metrics::REGIME_FILM_THRESHOLD;
 use crate::simulation::{
     Config, FilmOptions, InputCheck, Inputs, Outputs, Simulation, SolverMethod, Variant,
@@ -66,6 +67,12 @@ pub struct Parameters {
     pub max_step: f64,
     /// `solver.speed_scaled_max_step`.
     pub speed_scaled_max_step: bool,
+    /// `excitation.enabled`: the input shaft follows the built-in idle excitation.
+    pub excitation_enabled: bool,
+    /// `excitation.mean_speed` \[rad/s\].
+    pub excitation_mean_speed: f64,
+    /// `excitation.order[k].number`, `.amplitude` \[rad/s²\] and `.phase` \[rad\].
+    pub excitation_orders: [EngineOrder; EXCITATION_ORDERS],
 }
 
 impl Default for Parameters {
@@ -86,6 +93,13 @@ impl Default for Parameters {
             jump_correction: false,
             max_step: 0.0,
             speed_scaled_max_step: false,
+            excitation_enabled: false,
+            excitation_mean_speed: 0.0,
+            excitation_orders: [EngineOrder {
+                order: 0.0,
+                amplitude: 0.0,
+                phase: 0.0,
+            }; EXCITATION_ORDERS],
         };
         for var in VARIABLES.iter() {
             let Slot::Parameter(field) = var.slot else {
@@ -150,7 +164,41 @@ impl Parameters {
             ParameterField::Tolerance => self.tolerance = value,
             ParameterField::MaxStep => self.max_step = value,
             ParameterField::DriveFilmFraction => self.drive_film_fraction = value,
+            ParameterField::ExcitationMeanSpeed => self.excitation_mean_speed = value,
+            ParameterField::ExcitationOrderNumber => {
+                if let Some(o) = self.excitation_orders.get_mut(element) {
+                    o.order = value;
+                }
+            }
+            ParameterField::ExcitationOrderAmplitude => {
+                if let Some(o) = self.excitation_orders.get_mut(element) {
+                    o.amplitude = value;
+                }
+            }
+            ParameterField::ExcitationOrderPhase => {
+                if let Some(o) = self.excitation_orders.get_mut(element) {
+                    o.phase = value;
+                }
+            }
             _ => {}
+        }
+    }
+
+    /// The Real parameter `field` of element `element` (`None` for a field that is not Real).
+    fn real(&self, field: ParameterField, element: usize) -> Option<f64> {
+        let order = self.excitation_orders.get(element);
+        match field {
+            ParameterField::Backlash => self.backlash.get(element).copied(),
+            ParameterField::BoreClearance => self.bore_clearance.get(element).copied(),
+            ParameterField::FixedStep => Some(self.fixed_step),
+            ParameterField::Tolerance => Some(self.tolerance),
+            ParameterField::MaxStep => Some(self.max_step),
+            ParameterField::DriveFilmFraction => Some(self.drive_film_fraction),
+            ParameterField::ExcitationMeanSpeed => Some(self.excitation_mean_speed),
+            ParameterField::ExcitationOrderNumber => order.map(|o| o.order),
+            ParameterField::ExcitationOrderAmplitude => order.map(|o| o.amplitude),
+            ParameterField::ExcitationOrderPhase => order.map(|o| o.phase),
+            _ => None,
         }
     }
 
@@ -169,6 +217,7 @@ impl Parameters {
             ParameterField::SteadyFilm => self.steady_film = value,
             ParameterField::JumpCorrection => self.jump_correction = value,
             ParameterField::SpeedScaledMaxStep => self.speed_scaled_max_step = value,
+            ParameterField::ExcitationEnabled => self.excitation_enabled = value,
             _ => {}
         }
     }
@@ -211,6 +260,16 @@ impl Parameters {
                 "must be 1 (adaptive) or 2 (thesis_fixed_step)",
             )),
         }
+    }
+
+    /// The built-in idle excitation when `excitation.enabled` (the oil temperature stays an
+    /// input: the returned excitation's is NaN, and [`drive_inputs`] takes the input's).
+    pub fn excitation(&self) -> Option<IdleExcitation> {
+        self.excitation_enabled.then(|| IdleExcitation {
+            mean_speed: self.excitation_mean_speed,
+            orders: self.excitation_orders.to_vec(),
+            oil_temperature: f64::NAN,
+        })
     }
 
     /// The initial drive-film fraction (`initial.steady_film`, `initial.drive_film_fraction`).
@@ -258,6 +317,19 @@ pub fn start_inputs() -> Inputs {
         }
     }
     inputs
+}
+
+/// The inputs that drive the model at time `t`: the master's `given` inputs, or, with the
+/// built-in excitation, its input-shaft kinematics at `t` (angle, speed, acceleration and jerk
+/// of [`IdleExcitation::at`]) with the master's oil temperature.
+pub fn drive_inputs(excitation: Option<&IdleExcitation>, t: f64, given: &Inputs) -> Inputs {
+    match excitation {
+        Some(x) => Inputs {
+            oil_temperature: given.oil_temperature,
+            ..x.at(t)
+        },
+        None => *given,
+    }
 }
 
 /// Load the transmission definition named by `transmission_file`: an absolute path is used as
@@ -407,6 +479,9 @@ struct Built {
     /// [`definition_fingerprint`] of the transmission definition the model was built from:
     /// a serialised state restores only onto the same definition.
     definition: u64,
+    /// The built-in excitation, when `excitation.enabled` (made once here, so that a step
+    /// allocates nothing).
+    excitation: Option<IdleExcitation>,
 }
 
 /// A fingerprint of a parsed transmission definition (FNV-1a of its `Debug` form, which
@@ -458,17 +533,20 @@ impl IdleRattle {
                 .config(transmission)
                 .map_err(|e| e.to_string())?;
             let mut simulation = Simulation::new(config).map_err(|e| e.to_string())?;
+            let excitation = self.parameters.excitation();
+            let inputs = drive_inputs(excitation.as_ref(), self.start_time, &self.inputs);
             simulation
-                .initialize(self.start_time, &self.inputs)
+                .initialize(self.start_time, &inputs)
                 .map_err(|e| format!("initialisation: {e}"))?;
             let eigen_frequencies = simulation
-                .natural_frequencies(&self.inputs)
+                .natural_frequencies(&inputs)
                 .map_err(|e| format!("eigen-analysis: {e}"))?;
             self.built = Some(Built {
                 simulation,
                 eigen_frequencies,
                 held_angle_reported: false,
                 definition,
+                excitation,
             });
         }
         self.built
@@ -736,25 +814,7 @@ impl FmuModel for IdleRattle {
                     None => Ok(0.0),
                 }
             }
-            Slot::Parameter(field) => match field {
-                ParameterField::Backlash => self
-                    .parameters
-                    .backlash
-                    .get(var.element)
-                    .copied()
-                    .ok_or_else(missing),
-                ParameterField::BoreClearance => self
-                    .parameters
-                    .bore_clearance
-                    .get(var.element)
-                    .copied()
-                    .ok_or_else(missing),
-                ParameterField::FixedStep => Ok(self.parameters.fixed_step),
-                ParameterField::Tolerance => Ok(self.parameters.tolerance),
-                ParameterField::MaxStep => Ok(self.parameters.max_step),
-                ParameterField::DriveFilmFraction => Ok(self.parameters.drive_film_fraction),
-                _ => Err(missing()),
-            },
+            Slot::Parameter(field) => self.parameters.real(field, var.element).ok_or_else(missing),
         }
     }
 
@@ -845,6 +905,9 @@ impl FmuModel for IdleRattle {
             Slot::Parameter(ParameterField::SpeedScaledMaxStep) => {
                 Ok(self.parameters.speed_scaled_max_step)
             }
+            Slot::Parameter(ParameterField::ExcitationEnabled) => {
+                Ok(self.parameters.excitation_enabled)
+            }
             _ => Err(wrong_type(var, VarType::Boolean)),
         }
     }
@@ -886,6 +949,30 @@ impl FmuModel for IdleRattle {
             logger.log(Status::Warning, LogCategory::StatusWarning, w);
         }
         if logger.enabled(LogCategory::Events) {
+            if let Some(x) = &built.excitation {
+                let orders: Vec<String> = x
+                    .orders
+                    .iter()
+                    .map(|o| {
+                        format!(
+                            "{} x {} rad/s2 (phase {} rad)",
+                            o.order, o.amplitude, o.phase
+                        )
+                    })
+                    .collect();
+                logger.log(
+                    Status::Ok,
+                    LogCategory::Events,
+                    &format!(
+                        "excitation.enabled: the input shaft follows the built-in idle \
+                         excitation, mean speed {} rad/s ({:.1} rpm), orders {}; \
+                         input_shaft.angle, .speed, .acceleration and .jerk are ignored",
+                        x.mean_speed,
+                        x.mean_speed * 30.0 / std::f64::consts::PI,
+                        orders.join(", ")
+                    ),
+                );
+            }
             let outputs = built.simulation.outputs();
             let t = built.simulation.time();
             log_events(logger, &Outputs::default(), outputs, t, t);
@@ -900,12 +987,13 @@ impl FmuModel for IdleRattle {
     }
 
     fn advance(&mut self, t_end: f64, logger: &Logger) -> Result<Status, StepFailure> {
-        let inputs = self.inputs;
+        let given = self.inputs;
         let built = self
             .built
             .as_mut()
             .filter(|_| self.initialized)
             .ok_or_else(|| StepFailure::Error("internal: doStep before initialisation".into()))?;
+        let inputs = drive_inputs(built.excitation.as_ref(), built.simulation.time(), &given);
         let sim = &mut built.simulation;
         let before = *sim.outputs();
         let t_start = sim.time();
@@ -1018,6 +1106,13 @@ impl FmuModel for IdleRattle {
         w.bool(p.jump_correction);
         w.f64(p.max_step);
         w.bool(p.speed_scaled_max_step);
+        w.bool(p.excitation_enabled);
+        w.f64(p.excitation_mean_speed);
+        for o in &p.excitation_orders {
+            for v in [o.order, o.amplitude, o.phase] {
+                w.f64(v);
+            }
+        }
         let i = &self.inputs;
         for v in [i.angle, i.speed, i.acceleration, i.jerk, i.oil_temperature] {
             w.f64(v);
@@ -1060,6 +1155,13 @@ impl FmuModel for IdleRattle {
         p.jump_correction = r.bool("solver.jump_correction")?;
         p.max_step = r.f64("solver.max_step")?;
         p.speed_scaled_max_step = r.bool("solver.speed_scaled_max_step")?;
+        p.excitation_enabled = r.bool("excitation.enabled")?;
+        p.excitation_mean_speed = r.f64("excitation.mean_speed")?;
+        for o in p.excitation_orders.iter_mut() {
+            o.order = r.f64("excitation.order.number")?;
+            o.amplitude = r.f64("excitation.order.amplitude")?;
+            o.phase = r.f64("excitation.order.phase")?;
+        }
         let inputs = Inputs {
             angle: r.f64("input_shaft.angle")?,
             speed: r.f64("input_shaft.speed")?,
@@ -1103,8 +1205,12 @@ impl FmuModel for IdleRattle {
                 .config(transmission)
                 .map_err(|e| e.to_string())?;
             let mut simulation = Simulation::new(config).map_err(|e| e.to_string())?;
+            let excitation = model.parameters.excitation();
             simulation
-                .initialize(model.start_time, &model.inputs)
+                .initialize(
+                    model.start_time,
+                    &drive_inputs(excitation.as_ref(), model.start_time, &model.inputs),
+                )
                 .map_err(|e| e.to_string())?;
             simulation
                 .deserialize_state(sim_bytes)
@@ -1114,6 +1220,7 @@ impl FmuModel for IdleRattle {
                 eigen_frequencies,
                 held_angle_reported,
                 definition,
+                excitation,
             });
         }
         Ok(model)

@@ -25,7 +25,7 @@ pub const STATE_MAGIC: [u8; 8] = *b"IDLERATL";
 /// `solver.speed_scaled_max_step` parameter; 9: the held-angle warning flag and a fingerprint of
 /// the transmission definition, so that a state restores only onto the gearbox it was saved
 /// with; 10: that fingerprint leaves out the free-text `description`).
-pub const STATE_FORMAT_VERSION: u32 = 10;
+pub const STATE_FORMAT_VERSION: u32 = 11;
 /// Marks a live in-memory snapshot (best-effort check of pointers handed back by the master).
 pub const SNAPSHOT_MAGIC: u64 = 0x4944_4c45_5354_4154; // "IDLESTAT"
 

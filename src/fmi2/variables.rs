@@ -155,6 +155,8 @@ pub enum Family {
     Bearing,
     /// Mode k = 1..12 of the linearised model.
     Mode,
+    /// Engine order k = 1..4 of the built-in idle excitation.
+    Order,
 }
 
 /// Names of the bearings in index order.
@@ -172,6 +174,7 @@ impl Family {
                 BEARING_NAMES.get(element).copied().unwrap_or("?")
             ),
             Family::Mode => format!("mode {}", element + 1),
+            Family::Order => format!("engine order {}", element + 1),
         }
     }
 }
@@ -302,6 +305,11 @@ pub enum ParameterField {
     JumpCorrection,
     MaxStep,
     SpeedScaledMaxStep,
+    ExcitationEnabled,
+    ExcitationMeanSpeed,
+    ExcitationOrderNumber,
+    ExcitationOrderAmplitude,
+    ExcitationOrderPhase,
 }
 
 /// Calculated parameters.
@@ -379,6 +387,9 @@ pub struct Variable {
     /// Enumerations: the name of the type in `<TypeDefinitions>`.
     pub declared_type: Option<&'static str>,
     pub slot: Slot,
+    /// Real start values per element (templates whose elements start differently); the
+    /// expansion writes element k's into `start`.
+    pub element_starts: Option<&'static [f64]>,
 }
 
 /// Name pattern and multiplicity of a template: `base[index].member` for `count` elements.
@@ -440,6 +451,39 @@ const fn per_mode(base: &'static str) -> Shape {
     }
 }
 
+/// Number of engine orders of the built-in excitation (`excitation.order[1..4]`).
+pub const EXCITATION_ORDERS: usize = crate::excitation::DEFAULT_ORDERS.len();
+
+/// `base[k].member`, k = 1..4 (engine orders of the built-in excitation).
+const fn per_order(base: &'static str, member: &'static str) -> Shape {
+    Shape {
+        base,
+        member,
+        count: EXCITATION_ORDERS,
+        family: Family::Order,
+    }
+}
+
+/// The default engine orders' numbers and amplitudes as per-element start values.
+const DEFAULT_ORDER_NUMBERS: [f64; EXCITATION_ORDERS] = {
+    let mut out = [0.0; EXCITATION_ORDERS];
+    let mut k = 0;
+    while k < EXCITATION_ORDERS {
+        out[k] = crate::excitation::DEFAULT_ORDERS[k].0;
+        k += 1;
+    }
+    out
+};
+const DEFAULT_ORDER_AMPLITUDES: [f64; EXCITATION_ORDERS] = {
+    let mut out = [0.0; EXCITATION_ORDERS];
+    let mut k = 0;
+    while k < EXCITATION_ORDERS {
+        out[k] = crate::excitation::DEFAULT_ORDERS[k].1;
+        k += 1;
+    }
+    out
+};
+
 impl Variable {
     const fn new(
         shape: Shape,
@@ -483,6 +527,7 @@ impl Variable {
             description,
             declared_type: None,
             slot,
+            element_starts: None,
         }
     }
 
@@ -562,6 +607,12 @@ impl Variable {
         self.min = Some(0.0);
         self.max = Some(max);
         self.min_nonzero = Some(lowest);
+        self
+    }
+
+    /// Element k starts at `starts[k]` (one per element).
+    const fn starts(mut self, starts: &'static [f64]) -> Self {
+        self.element_starts = Some(starts);
         self
     }
 
@@ -825,6 +876,42 @@ pub const TEMPLATES: &[Variable] =
              f)) (not below 1e-6 s), in equal substeps per communication step; at 1500 rpm \
              this keeps the minimum films within 0.6 % where a fixed 5e-5 s is 2 % off \
              (false: solver.max_step alone)"),
+        // ---- the built-in idle excitation (last, for the same reason) ----------------------
+        Variable::parameter(scalar("excitation.enabled"), Boolean,
+            ParameterField::ExcitationEnabled, Start::Boolean(false),
+            "Drive the input shaft with the built-in idle excitation instead of the \
+             input_shaft.* inputs: mean speed plus engine orders, alpha(t) = sum A_k cos(n_k \
+             Omega t + theta_k), with angle, speed and jerk integrated analytically (angle 0 at \
+             t = 0; thesis section 3.8, figure 3.10). The inputs input_shaft.angle, .speed, \
+             .acceleration and .jerk are then ignored; oil_temperature stays an input. For \
+             masters without a signal source (libcosim, OMSimulator, SSP parameter sets)"),
+        Variable::parameter(scalar("excitation.mean_speed"), Real,
+            ParameterField::ExcitationMeanSpeed, Start::Real(IDLE_SPEED_RAD_S),
+            "Built-in excitation: mean input-shaft speed Omega (displayed in rpm; 810 rpm, the \
+             thesis's idle)")
+        .unit("rad/s")
+        .display("rpm")
+        .range(1.0, 2000.0),
+        Variable::parameter(per_order("excitation.order", "number"), Real,
+            ParameterField::ExcitationOrderNumber, Start::None,
+            "Built-in excitation: engine order n_k, the multiple of the crank (input-shaft) \
+             rotational frequency (defaults 1, 2, 4, 6: the 13 Hz modulation and the 2nd, 4th \
+             and 6th orders of a four-cylinder engine)")
+        .starts(&DEFAULT_ORDER_NUMBERS)
+        .unit("1")
+        .range(0.1, 100.0),
+        Variable::parameter(per_order("excitation.order", "amplitude"), Real,
+            ParameterField::ExcitationOrderAmplitude, Start::None,
+            "Built-in excitation: amplitude A_k of the input-shaft angular acceleration of \
+             order k (defaults 25, 420, 60, 20 rad/s2: calibrated on the thesis's first vehicle \
+             case, README \"Calibration\"; 0 switches the order off)")
+        .starts(&DEFAULT_ORDER_AMPLITUDES)
+        .unit("rad/s2")
+        .range(0.0, 1e6),
+        Variable::parameter(per_order("excitation.order", "phase"), Real,
+            ParameterField::ExcitationOrderPhase, Start::Real(0.0),
+            "Built-in excitation: phase theta_k of order k")
+        .unit("rad"),
     ]
     };
 
@@ -866,6 +953,9 @@ const fn expand(templates: &[Variable]) -> [Variable; VARIABLE_COUNT] {
             let mut v = template;
             v.value_reference = n as u32;
             v.element = k;
+            if let Some(starts) = template.element_starts {
+                v.start = Start::Real(starts[k]);
+            }
             if !matches!(template.family, Family::Scalar) {
                 v.name.index = Some((k + 1) as u16);
             }
@@ -1281,22 +1371,43 @@ mod tests {
         // 5 inputs; outputs 14 per pair (12 Real + impacts + regime_warning) x 7, 4 shaft
         // coordinates, 8 bearing forces, 3 scalars; parameters 1 + 2 x 7 + 8; 12 modes; the
         // jump-correction switch; the effective clearances 2 x 7; the step cap; the switch of
-        // its speed scaling (last).
+        // its speed scaling; the built-in excitation: switch, mean speed, 3 x 4 orders (last).
         assert_eq!(
             VARIABLE_COUNT,
-            5 + 14 * 7 + 4 + 8 + 3 + 1 + 14 + 8 + 12 + 1 + 14 + 1 + 1
+            5 + 14 * 7 + 4 + 8 + 3 + 1 + 14 + 8 + 12 + 1 + 14 + 1 + 1 + 2 + 3 * 4
         );
         let jump = by_name("solver.jump_correction").map(|v| v.value_reference);
-        assert_eq!(jump, Some(VARIABLE_COUNT as u32 - 17));
+        assert_eq!(jump, Some(VARIABLE_COUNT as u32 - 31));
         assert_eq!(
-            VARIABLES[VARIABLE_COUNT - 3].full_name(),
+            VARIABLES[VARIABLE_COUNT - 17].full_name(),
             "mesh[7].effective_bore_clearance"
         );
-        assert_eq!(VARIABLES[VARIABLE_COUNT - 2].full_name(), "solver.max_step");
         assert_eq!(
-            VARIABLES[VARIABLE_COUNT - 1].full_name(),
+            VARIABLES[VARIABLE_COUNT - 16].full_name(),
+            "solver.max_step"
+        );
+        assert_eq!(
+            VARIABLES[VARIABLE_COUNT - 15].full_name(),
             "solver.speed_scaled_max_step"
         );
+        assert_eq!(
+            VARIABLES[VARIABLE_COUNT - 14].full_name(),
+            "excitation.enabled"
+        );
+        assert_eq!(
+            VARIABLES[VARIABLE_COUNT - 1].full_name(),
+            "excitation.order[4].phase"
+        );
+        // Per-element starts: the default orders of the library's excitation.
+        for (k, (order, amplitude)) in crate::excitation::DEFAULT_ORDERS.iter().enumerate() {
+            let n = by_name(&format!("excitation.order[{}].number", k + 1)).unwrap();
+            let a = by_name(&format!("excitation.order[{}].amplitude", k + 1)).unwrap();
+            assert_eq!(
+                (n.start, a.start),
+                (Start::Real(*order), Start::Real(*amplitude))
+            );
+            assert_eq!((n.family, n.element), (Family::Order, k));
+        }
         assert_eq!(
             by_name("mesh[1].effective_backlash").map(|v| v.causality),
             Some(Causality::CalculatedParameter)

@@ -17,7 +17,8 @@ fixed-step algorithm, on an integer nanosecond clock. What these tests show:
 - Parameters set as libcosim initial values (Real, Boolean and the String `transmission_file`)
   reach the model: bit for bit fmpy's run with the same start values, and not the default run.
 - Two instances in one execution, which libcosim steps concurrently on its worker threads,
-  each equal their own fmpy run.
+  each equal their own fmpy run; so do two instances that libcosim only parameterises, with
+  the FMU's built-in excitation driving their input shafts (no input set at all).
 - An error inside the FMU (an input outside its range) stops libcosim's execution, and
   libcosim's error message carries the FMU's own message naming the variable, the value and
   the rule.
@@ -287,6 +288,48 @@ def test_two_instances_stepped_concurrently_each_equal_their_own_run(
     warm_fmpy = fmpy_run(model_description, unzipdir, warm)
     np.testing.assert_array_equal(execution.recorded(warm_index, steps), warm_fmpy)
     assert not np.array_equal(warm_fmpy, fmpy_idle)
+
+
+def test_a_parameter_study_in_libcosim_with_the_builtin_excitation(fmu_path, model_description,
+                                                                   unzipdir, idle_signal):
+    """No input is driven at all: the FMU's built-in excitation moves the input shaft, and
+    libcosim only sets parameters (two instances, two oil temperatures and speeds) and steps.
+    Each instance equals fmpy's run with the same start values, bit for bit."""
+    steps = len(idle_signal) - 1
+    cases = {
+        "case1": {"excitation.enabled": True, "oil_temperature": 39.4},
+        "warm": {"excitation.enabled": True, "oil_temperature": 50.0,
+                 "excitation.mean_speed": 900.0 * np.pi / 30.0},
+    }
+    execution = Execution(fmu_path, model_description)
+    indices = {}
+    for name, values in cases.items():
+        index = execution.execution.add_local_slave(
+            local_slave=CosimLocalSlave(fmu_path=str(fmu_path), instance_name=name))
+        for variable_name, value in values.items():
+            variable = execution.variables[variable_name]
+            setter = (execution.execution.boolean_initial_value if variable.type == "Boolean"
+                      else execution.execution.real_initial_value)
+            assert setter(index, variable.valueReference, value), get_last_error_message()
+        for output in execution.outputs:
+            assert execution.observer.start_time_series(index, output.valueReference,
+                                                        CosimVariableType.REAL)
+        indices[name] = index
+    assert execution.execution.step(steps), get_last_error_message()
+    results = {}
+    for name, values in cases.items():
+        signal = idle_signal.copy()
+        signal[c.INPUT_TEMPERATURE] = values["oil_temperature"]  # the FMU's only input here
+        parameters = {k: v for k, v in values.items() if k != "oil_temperature"}
+        expected = fmpy_run(model_description, unzipdir, signal, parameters)
+        recorded = execution.recorded(indices[name], steps)
+        np.testing.assert_array_equal(recorded, expected, err_msg=name)
+        results[name] = recorded
+    speed = [j for j, v in enumerate(execution.outputs) if v.name == "wheel[1].speed"][0]
+    assert not np.array_equal(results["case1"], results["warm"])
+    # The shaft turns: the 1st wheel at 810 rpm · 13/48 on average, about 23 rad/s.
+    mean_speed = results["case1"][:, speed].mean()
+    assert 0.9 < mean_speed / (810.0 * np.pi / 30.0 * 13.0 / 48.0) < 1.1, mean_speed
 
 
 def test_an_fmu_error_stops_libcosim_with_the_fmus_message(fmu_path, model_description,

@@ -142,7 +142,7 @@ def test_writing_every_declared_start_value_changes_nothing(
     text = modified_reference_text((unzipdir / "resources" / REFERENCE).read_text(encoding="utf-8"))
     (unzipdir / "resources" / MODIFIED_FILE).write_text(text, encoding="utf-8")
     parameters = [v for v in model_description.modelVariables if v.causality == "parameter"]
-    assert len(parameters) == 1 + 2 * 7 + 11
+    assert len(parameters) == 1 + 2 * 7 + 11 + 2 + 3 * 4  # ... the built-in excitation
     starts = {v.name: declared_start(v) for v in parameters}
     starts[TRANSMISSION_FILE] = MODIFIED_FILE  # the one value this master's user chose
     only_file = full_run(
