@@ -464,25 +464,20 @@ const fn per_order(base: &'static str, member: &'static str) -> Shape {
     }
 }
 
-/// The default engine orders' numbers and amplitudes as per-element start values.
-const DEFAULT_ORDER_NUMBERS: [f64; EXCITATION_ORDERS] = {
+/// One column of the library's default engine orders (`amplitudes`: the amplitudes, else the
+/// order numbers), as per-element start values.
+const fn default_orders(amplitudes: bool) -> [f64; EXCITATION_ORDERS] {
     let mut out = [0.0; EXCITATION_ORDERS];
     let mut k = 0;
     while k < EXCITATION_ORDERS {
-        out[k] = crate::excitation::DEFAULT_ORDERS[k].0;
+        let (order, amplitude) = crate::excitation::DEFAULT_ORDERS[k];
+        out[k] = if amplitudes { amplitude } else { order };
         k += 1;
     }
     out
-};
-const DEFAULT_ORDER_AMPLITUDES: [f64; EXCITATION_ORDERS] = {
-    let mut out = [0.0; EXCITATION_ORDERS];
-    let mut k = 0;
-    while k < EXCITATION_ORDERS {
-        out[k] = crate::excitation::DEFAULT_ORDERS[k].1;
-        k += 1;
-    }
-    out
-};
+}
+const DEFAULT_ORDER_NUMBERS: [f64; EXCITATION_ORDERS] = default_orders(false);
+const DEFAULT_ORDER_AMPLITUDES: [f64; EXCITATION_ORDERS] = default_orders(true);
 
 impl Variable {
     const fn new(
