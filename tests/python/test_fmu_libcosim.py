@@ -18,7 +18,8 @@ fixed-step algorithm, on an integer nanosecond clock. What these tests show:
   reach the model: bit for bit fmpy's run with the same start values, and not the default run.
 - Two instances in one execution, which libcosim steps concurrently on its worker threads,
   each equal their own fmpy run; so do two instances that libcosim only parameterises, with
-  the FMU's built-in excitation driving their input shafts (no input set at all).
+  the FMU's built-in excitation driving their input shafts (no input set at all), and the two
+  cases of examples/libcosim/OspSystemStructure.xml loaded by libcosim's OSP parser.
 - An error inside the FMU (an input outside its range) stops libcosim's execution, and
   libcosim's error message carries the FMU's own message naming the variable, the value and
   the rule.
@@ -330,6 +331,46 @@ def test_a_parameter_study_in_libcosim_with_the_builtin_excitation(fmu_path, mod
     # The shaft turns: the 1st wheel at 810 rpm · 13/48 on average, about 23 rad/s.
     mean_speed = results["case1"][:, speed].mean()
     assert 0.9 < mean_speed / (810.0 * np.pi / 30.0 * 13.0 / 48.0) < 1.1, mean_speed
+
+
+OSP_EXAMPLE = c.ROOT / "examples" / "libcosim" / "OspSystemStructure.xml"
+
+
+def test_the_osp_system_structure_example_runs_and_equals_fmpy(model_description, unzipdir,
+                                                              idle_signal):
+    """examples/libcosim/OspSystemStructure.xml, loaded by libcosim's OSP parser as a user
+    loads it (it names the FMU under target/fmu by a relative path), runs its two cases;
+    each equals fmpy's run with the initial values the file gives, bit for bit."""
+    if c.FMU_PATH.resolve() != (OSP_EXAMPLE.parent / "../../target/fmu/IdleRattle.fmu").resolve():
+        pytest.skip("IDLE_RATTLE_FMU or CARGO_TARGET_DIR points away from the example's FMU")
+    execution = CosimExecution.from_osp_config_file(str(OSP_EXAMPLE))
+    observer = CosimObserver.create_time_series()
+    execution.add_observer(observer=observer)
+    outputs = real_outputs(model_description)
+    cases = {
+        "case1": {"excitation.enabled": True},
+        "warm": {"excitation.enabled": True, "excitation.mean_speed": 900.0 * np.pi / 30.0,
+                 "mesh[3].backlash": 150e-6},
+    }
+    oil = {"case1": 39.4, "warm": 50.0}
+    indices = {name: execution.slave_index_from_instance_name(name) for name in cases}
+    for index in indices.values():
+        for output in outputs:
+            assert observer.start_time_series(index, output.valueReference,
+                                              CosimVariableType.REAL)
+    steps = len(idle_signal) - 1
+    assert execution.step(steps), get_last_error_message()
+    for name, parameters in cases.items():
+        rows = np.empty((steps, len(outputs)))
+        for j, output in enumerate(outputs):
+            _, numbers, values = observer.time_series_real_samples(
+                indices[name], output.valueReference, from_step=1, sample_count=steps)
+            assert list(numbers) == list(range(1, steps + 1))
+            rows[:, j] = values
+        signal = idle_signal.copy()
+        signal[c.INPUT_TEMPERATURE] = oil[name]
+        np.testing.assert_array_equal(
+            rows, fmpy_run(model_description, unzipdir, signal, parameters), err_msg=name)
 
 
 def test_an_fmu_error_stops_libcosim_with_the_fmus_message(fmu_path, model_description,
