@@ -492,10 +492,11 @@ fn converge_warm_oil_at_idle_needs_the_tighter_settings() {
 }
 
 /// `run --set excitation.enabled=true` follows the FMU's built-in excitation, as the FMU
-/// does: with IN.csv giving only times and the oil temperature (the input-shaft columns
-/// zero) it writes, byte for byte, the OUT.csv of a run whose IN.csv carries that excitation's
-/// angle, speed, acceleration and jerk; `converge` refuses the setting (it builds its case
-/// itself) and says why.
+/// does: with IN.csv giving only times and the oil temperature it writes, byte for byte, the
+/// OUT.csv of a run whose IN.csv carries that excitation's angle, speed, acceleration and
+/// jerk; input-shaft columns of zeros change nothing; an excitation parameter outside its
+/// declared range is refused at `--set` as fmi2SetReal refuses it; `converge` refuses the
+/// setting (it builds its case itself) and says why.
 #[test]
 fn run_follows_the_builtin_excitation() {
     use idle_rattle::excitation::IdleExcitation;
@@ -505,9 +506,11 @@ fn run_follows_the_builtin_excitation() {
     let x = IdleExcitation::thesis_case_1();
     let header = "time,input_shaft.angle,input_shaft.speed,input_shaft.acceleration,oil_temperature,input_shaft.jerk\n";
     let (mut zeros, mut given) = (String::from(header), String::from(header));
+    let mut oil_only = String::from("time,oil_temperature\n");
     for k in 0..=200 {
         let t = k as f64 * 1e-4;
         let i = x.at(t);
+        oil_only.push_str(&format!("{t:?},39.4\n"));
         zeros.push_str(&format!("{t:?},0.0,0.0,0.0,39.4,0.0\n"));
         given.push_str(&format!(
             "{t:?},{:?},{:?},{:?},39.4,{:?}\n",
@@ -538,9 +541,26 @@ fn run_follows_the_builtin_excitation() {
         );
         std::fs::read_to_string(out).unwrap()
     };
-    let builtin = run(&zeros, "builtin", &["--set", "excitation.enabled=true"]);
+    let builtin = run(&oil_only, "builtin", &["--set", "excitation.enabled=true"]);
+    let with_zeros = run(&zeros, "zeros", &["--set", "excitation.enabled=true"]);
+    let refused = bin()
+        .args(["run", "--input", "unused.csv", "--output", "unused.out.csv"])
+        .args(["--set", "excitation.order[2].amplitude=-5"])
+        .output()
+        .unwrap();
+    let refusal = String::from_utf8_lossy(&refused.stderr);
+    assert!(!refused.status.success());
+    assert!(
+        refusal.contains("`excitation.order[2].amplitude` = -5")
+            && refusal.contains("[0, 1000000]"),
+        "{refusal}"
+    );
     let driven = run(&given, "driven", &[]);
     assert_eq!(builtin.lines().count(), 202);
+    assert!(
+        with_zeros == driven,
+        "input-shaft columns changed the built-in excitation's run"
+    );
     assert!(
         builtin == driven,
         "the built-in excitation's run differs from the driven one"

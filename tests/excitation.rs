@@ -172,6 +172,50 @@ fn excitation_parameters_read_back_and_are_checked() {
     );
 }
 
+/// Each parameter within its range, together beyond the input speeds the model accepts: at
+/// 1990 rad/s the default orders swing the shaft to 1990 + Σ A_k / (n_k Ω) = 1990.127 rad/s,
+/// still inside ±2000; with the 2nd order at 40 000 rad/s², 2000.072: refused at
+/// initialisation, naming the excitation's parameters (not the ignored input speed).
+#[test]
+fn an_excitation_beyond_the_input_speed_limit_is_refused_at_initialisation() {
+    let x = IdleExcitation::thesis_case_1();
+    let peak = |amplitude2: f64| {
+        let omega = 1990.0;
+        omega
+            + DEFAULT_ORDERS
+                .iter()
+                .enumerate()
+                .map(|(k, &(n, a))| if k == 1 { amplitude2 } else { a } / (n * omega))
+                .sum::<f64>()
+    };
+    assert!(peak(420.0) < 2000.0 && peak(40_000.0) > 2000.0);
+    for (amplitude2, expected) in [(420.0, OK), (40_000.0, ERROR)] {
+        let f = Fmu::new("fast", false);
+        assert_eq!(set_boolean(&f, "excitation.enabled", true), OK);
+        assert_eq!(f.set_real("excitation.mean_speed", 1990.0), OK);
+        assert_eq!(f.set_real("excitation.order[2].amplitude", amplitude2), OK);
+        assert_eq!(f.init(0.0, &oil_only(&x)), expected, "{:?}", f.messages());
+        if expected == ERROR {
+            let log = f.messages_with(ERROR, "logStatusError").join("\n");
+            assert!(
+                log.contains("`excitation.mean_speed` = 1990 rad/s")
+                    && log.contains("2000.072")
+                    && log.contains("beyond the 2000 rad/s"),
+                "{log}"
+            );
+        } else {
+            for k in 0..50 {
+                assert_eq!(
+                    f.step(k as f64 * H, H, &oil_only(&x)),
+                    OK,
+                    "{:?}",
+                    f.messages()
+                );
+            }
+        }
+    }
+}
+
 #[test]
 fn the_excitation_travels_with_a_serialised_state() {
     let x = custom();

@@ -502,8 +502,9 @@ fn illegal_call_sequences_return_error_and_log() {
         assert_eq!(fmi2Terminate(f.c), ERROR);
         let expected =
             "fmi2Terminate: illegal call sequence (not allowed in state Error, which an \
-                        earlier fmi2Error left: only fmi2Reset, fmi2FreeInstance, fmi2SetFMUstate \
-                        and the fmi2Get functions are allowed)";
+                        earlier fmi2Error left: only fmi2Reset, fmi2FreeInstance, \
+                        fmi2SetDebugLogging, the fmi2Get functions and the FMU-state functions \
+                        (fmi2SetFMUstate to roll back) are allowed)";
         assert!(f.logged(expected), "{:?}", f.messages());
         f.clear();
         assert_eq!(fmi2Reset(f.c), OK);

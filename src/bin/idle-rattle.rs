@@ -347,8 +347,10 @@ fn config_from(params: &Parameters) -> Result<Config, String> {
     params.config(def).map_err(|e| e.to_string())
 }
 
-/// The communication points of an input CSV (`run`'s format): (t_k, inputs from t_k).
-fn read_input_csv(input: &str) -> Result<Vec<(f64, Inputs)>, String> {
+/// The communication points of an input CSV (`run`'s format): (t_k, inputs from t_k). With
+/// `shaft_optional` (the built-in excitation drives the shaft) only `time` and
+/// `oil_temperature` are required; missing input-shaft columns read as 0.
+fn read_input_csv(input: &str, shaft_optional: bool) -> Result<Vec<(f64, Inputs)>, String> {
     let text = std::fs::read_to_string(input).map_err(|e| format!("{input}: {e}"))?;
     let mut lines = text.lines().filter(|l| !l.trim().is_empty());
     let header: Vec<&str> = lines
@@ -358,18 +360,21 @@ fn read_input_csv(input: &str) -> Result<Vec<(f64, Inputs)>, String> {
         .map(str::trim)
         .collect();
     let col = |name: &str| header.iter().position(|h| *h == name);
-    let required = [
-        "time",
-        "input_shaft.angle",
-        "input_shaft.speed",
-        "input_shaft.acceleration",
-        "oil_temperature",
+    let columns = [
+        ("time", true),
+        ("input_shaft.angle", !shaft_optional),
+        ("input_shaft.speed", !shaft_optional),
+        ("input_shaft.acceleration", !shaft_optional),
+        ("oil_temperature", true),
+        ("input_shaft.jerk", false),
     ];
-    let mut idx = [0usize; 5];
-    for (k, name) in required.iter().enumerate() {
-        idx[k] = col(name).ok_or_else(|| format!("{input}: missing column `{name}`"))?;
+    let mut idx = [None; 6];
+    for (k, (name, required)) in columns.iter().enumerate() {
+        idx[k] = col(name);
+        if *required && idx[k].is_none() {
+            return Err(format!("{input}: missing column `{name}`"));
+        }
     }
-    let jerk_col = col("input_shaft.jerk");
     let mut rows: Vec<(f64, Inputs)> = Vec::new();
     for (n, line) in lines.enumerate() {
         let cells: Vec<&str> = line.split(',').map(str::trim).collect();
@@ -385,17 +390,16 @@ fn read_input_csv(input: &str) -> Result<Vec<(f64, Inputs)>, String> {
                     )
                 })
         };
+        // A column that may be missing and is reads as 0.
+        let cell = |k: usize| idx[k].map_or(Ok(0.0), num);
         rows.push((
-            num(idx[0])?,
+            cell(0)?,
             Inputs {
-                angle: num(idx[1])?,
-                speed: num(idx[2])?,
-                acceleration: num(idx[3])?,
-                oil_temperature: num(idx[4])?,
-                jerk: match jerk_col {
-                    Some(c) => num(c)?,
-                    None => 0.0,
-                },
+                angle: cell(1)?,
+                speed: cell(2)?,
+                acceleration: cell(3)?,
+                oil_temperature: cell(4)?,
+                jerk: cell(5)?,
             },
         ));
     }
@@ -424,10 +428,10 @@ fn run(args: &[String]) -> Result<(), String> {
     }
     let input = input.ok_or("run: --input IN.csv is required")?;
     let output = output.ok_or("run: --output OUT.csv is required")?;
-    let mut rows = read_input_csv(&input)?;
+    let mut rows = read_input_csv(&input, params.excitation_enabled)?;
     // With `excitation.enabled` the input shaft follows the built-in excitation, as in the
     // FMU; IN.csv then gives the times and the oil temperature.
-    if let Some(x) = params.excitation() {
+    if let Some(x) = params.excitation()? {
         for (t, inputs) in rows.iter_mut() {
             *inputs = idle_rattle::fmi2::model::drive_inputs(Some(&x), *t, inputs);
         }
@@ -573,7 +577,7 @@ fn converge(args: &[String]) -> Result<Verdict, String> {
                     ));
                 }
             }
-            (read_input_csv(file)?, format!("inputs of {file}"))
+            (read_input_csv(file, false)?, format!("inputs of {file}"))
         }
         None => {
             let (rpm, oil) = (speed_rpm.unwrap_or(810.0), oil_temp.unwrap_or(39.4));

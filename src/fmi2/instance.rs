@@ -121,7 +121,8 @@ impl ModelState {
         match self {
             ModelState::Error => {
                 ", which an earlier fmi2Error left: only fmi2Reset, fmi2FreeInstance, \
-                 fmi2SetFMUstate and the fmi2Get functions are allowed"
+                 fmi2SetDebugLogging, the fmi2Get functions and the FMU-state functions \
+                 (fmi2SetFMUstate to roll back) are allowed"
             }
             ModelState::Fatal => {
                 ", which an earlier fmi2Fatal left: only fmi2FreeInstance is allowed"

@@ -26,7 +26,7 @@ use crate::excitation::{EngineOrder, IdleExcitation};
 use crate::metrics::REGIME_FILM_THRESHOLD;
 use crate::simulation::{
     Config, FilmOptions, InputCheck, Inputs, Outputs, Simulation, SolverMethod, Variant,
-    INPUT_JUMP_WARNING, PAIRS,
+    INPUT_JUMP_WARNING, MAX_INPUT_SPEED, PAIRS,
 };
 use crate::transmission::TransmissionDef;
 
@@ -119,8 +119,10 @@ impl Default for Parameters {
 
 impl Parameters {
     /// Set the parameter `var` from text (the CLI's `--set NAME=VALUE`): Real and Integer
-    /// values as numbers, Booleans as true/false/1/0, Strings verbatim. Range rules are
-    /// checked later, by [`Parameters::config`] and [`Simulation::new`].
+    /// values as numbers, Booleans as true/false/1/0, Strings verbatim. A Real is checked
+    /// against the table's declared rules as fmi2SetReal checks it
+    /// ([`check_declared_range`]); the rules that combine values are checked later, by
+    /// [`Parameters::config`], [`Parameters::excitation`] and [`Simulation::new`].
     pub fn set_from_text(&mut self, var: &Variable, text: &str) -> Result<(), String> {
         let Slot::Parameter(field) = var.slot else {
             return Err(format!("`{}` is not a parameter", var.name));
@@ -129,6 +131,7 @@ impl Parameters {
         match var.var_type {
             VarType::Real => {
                 let x: f64 = text.trim().parse().map_err(|_| bad("a number"))?;
+                check_declared_range(var, x)?;
                 self.set_real(field, var.element, x);
             }
             VarType::Integer | VarType::Enumeration => {
@@ -264,12 +267,33 @@ impl Parameters {
 
     /// The built-in idle excitation when `excitation.enabled` (the oil temperature stays an
     /// input: the returned excitation's is NaN, and [`drive_inputs`] takes the input's).
-    pub fn excitation(&self) -> Option<IdleExcitation> {
-        self.excitation_enabled.then(|| IdleExcitation {
-            mean_speed: self.excitation_mean_speed,
+    /// Each parameter is within its declared range by the time it is set; together they must
+    /// also keep the input shaft within the speeds an input may have: the peak speed
+    /// Ω + Σ |A_k| / (n_k Ω) at most [`MAX_INPUT_SPEED`].
+    pub fn excitation(&self) -> Result<Option<IdleExcitation>, String> {
+        if !self.excitation_enabled {
+            return Ok(None);
+        }
+        let omega = self.excitation_mean_speed;
+        let peak = omega
+            + self
+                .excitation_orders
+                .iter()
+                .map(|o| o.amplitude.abs() / (o.order * omega))
+                .sum::<f64>();
+        if peak.is_nan() || peak > MAX_INPUT_SPEED {
+            return Err(format!(
+                "`excitation.mean_speed` = {omega} rad/s with the orders of \
+                 `excitation.order[k]`: the input shaft would reach {peak} rad/s \
+                 (mean speed + sum of A_k / (n_k mean speed)), beyond the {MAX_INPUT_SPEED} rad/s \
+                 an input speed may have; lower the mean speed or the amplitudes"
+            ));
+        }
+        Ok(Some(IdleExcitation {
+            mean_speed: omega,
             orders: self.excitation_orders.to_vec(),
             oil_temperature: f64::NAN,
-        })
+        }))
     }
 
     /// The initial drive-film fraction (`initial.steady_film`, `initial.drive_film_fraction`).
@@ -533,7 +557,7 @@ impl IdleRattle {
                 .config(transmission)
                 .map_err(|e| e.to_string())?;
             let mut simulation = Simulation::new(config).map_err(|e| e.to_string())?;
-            let excitation = self.parameters.excitation();
+            let excitation = self.parameters.excitation()?;
             let inputs = drive_inputs(excitation.as_ref(), self.start_time, &self.inputs);
             simulation
                 .initialize(self.start_time, &inputs)
@@ -717,6 +741,26 @@ fn wrong_type(var: &Variable, used: VarType) -> String {
     )
 }
 
+/// The rules the variable table declares for a Real value: finite, and within `min`..`max`
+/// (overrides: 0, or within `min_nonzero`..`max`). The FMU checks them at fmi2SetReal, the
+/// command-line tool at `--set`.
+pub fn check_declared_range(var: &Variable, value: f64) -> Result<(), String> {
+    if !value.is_finite() {
+        return Err(value_error(var, value, range_text(var)));
+    }
+    let lowest = match var.min_nonzero {
+        Some(_) if value == 0.0 => None,
+        Some(lo) => Some(lo),
+        None => var.min,
+    };
+    let below = lowest.is_some_and(|lo| value < lo);
+    let above = var.max.is_some_and(|hi| value > hi);
+    if below || above {
+        return Err(value_error(var, value, range_text(var)));
+    }
+    Ok(())
+}
+
 fn range_text(var: &Variable) -> String {
     let unit = var.unit.map(|u| format!(" {u}")).unwrap_or_default();
     if let (Some(lo), Some(hi)) = (var.min_nonzero, var.max) {
@@ -753,19 +797,7 @@ impl FmuModel for IdleRattle {
         if var.var_type != VarType::Real {
             return Err(wrong_type(var, VarType::Real));
         }
-        if !value.is_finite() {
-            return Err(value_error(var, value, range_text(var)));
-        }
-        let lowest = match var.min_nonzero {
-            Some(_) if value == 0.0 => None,
-            Some(lo) => Some(lo),
-            None => var.min,
-        };
-        let below = lowest.is_some_and(|lo| value < lo);
-        let above = var.max.is_some_and(|hi| value > hi);
-        if below || above {
-            return Err(value_error(var, value, range_text(var)));
-        }
+        check_declared_range(var, value)?;
         // Once a transmission is loaded, its viscosity law's validity range applies (before,
         // the range is checked at initialisation).
         if var.slot == Slot::Input(InputField::OilTemperature) {
@@ -1205,7 +1237,7 @@ impl FmuModel for IdleRattle {
                 .config(transmission)
                 .map_err(|e| e.to_string())?;
             let mut simulation = Simulation::new(config).map_err(|e| e.to_string())?;
-            let excitation = model.parameters.excitation();
+            let excitation = model.parameters.excitation()?;
             simulation
                 .initialize(
                     model.start_time,

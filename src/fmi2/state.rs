@@ -24,7 +24,9 @@ pub const STATE_MAGIC: [u8; 8] = *b"IDLERATL";
 /// 6: the step that matrix was built for; 7: the `solver.max_step` parameter; 8: the
 /// `solver.speed_scaled_max_step` parameter; 9: the held-angle warning flag and a fingerprint of
 /// the transmission definition, so that a state restores only onto the gearbox it was saved
-/// with; 10: that fingerprint leaves out the free-text `description`).
+/// with; 10: that fingerprint leaves out the free-text `description`; 11: the built-in
+/// excitation's parameters, `excitation.enabled`, the mean speed and the four orders' number,
+/// amplitude and phase).
 pub const STATE_FORMAT_VERSION: u32 = 11;
 /// Marks a live in-memory snapshot (best-effort check of pointers handed back by the master).
 pub const SNAPSHOT_MAGIC: u64 = 0x4944_4c45_5354_4154; // "IDLESTAT"
