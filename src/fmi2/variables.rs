@@ -1373,26 +1373,15 @@ mod tests {
         );
         let jump = by_name("solver.jump_correction").map(|v| v.value_reference);
         assert_eq!(jump, Some(VARIABLE_COUNT as u32 - 31));
-        assert_eq!(
-            VARIABLES[VARIABLE_COUNT - 17].full_name(),
-            "mesh[7].effective_bore_clearance"
-        );
-        assert_eq!(
-            VARIABLES[VARIABLE_COUNT - 16].full_name(),
-            "solver.max_step"
-        );
-        assert_eq!(
-            VARIABLES[VARIABLE_COUNT - 15].full_name(),
-            "solver.speed_scaled_max_step"
-        );
-        assert_eq!(
-            VARIABLES[VARIABLE_COUNT - 14].full_name(),
-            "excitation.enabled"
-        );
-        assert_eq!(
-            VARIABLES[VARIABLE_COUNT - 1].full_name(),
-            "excitation.order[4].phase"
-        );
+        for (from_end, name) in [
+            (17, "mesh[7].effective_bore_clearance"),
+            (16, "solver.max_step"),
+            (15, "solver.speed_scaled_max_step"),
+            (14, "excitation.enabled"),
+            (1, "excitation.order[4].phase"),
+        ] {
+            assert_eq!(VARIABLES[VARIABLE_COUNT - from_end].full_name(), name);
+        }
         // Per-element starts: the default orders of the library's excitation.
         for (k, (order, amplitude)) in crate::excitation::DEFAULT_ORDERS.iter().enumerate() {
             let n = by_name(&format!("excitation.order[{}].number", k + 1)).unwrap();
