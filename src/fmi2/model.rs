@@ -168,19 +168,15 @@ impl Parameters {
             ParameterField::MaxStep => self.max_step = value,
             ParameterField::DriveFilmFraction => self.drive_film_fraction = value,
             ParameterField::ExcitationMeanSpeed => self.excitation_mean_speed = value,
-            ParameterField::ExcitationOrderNumber => {
+            ParameterField::ExcitationOrderNumber
+            | ParameterField::ExcitationOrderAmplitude
+            | ParameterField::ExcitationOrderPhase => {
                 if let Some(o) = self.excitation_orders.get_mut(element) {
-                    o.order = value;
-                }
-            }
-            ParameterField::ExcitationOrderAmplitude => {
-                if let Some(o) = self.excitation_orders.get_mut(element) {
-                    o.amplitude = value;
-                }
-            }
-            ParameterField::ExcitationOrderPhase => {
-                if let Some(o) = self.excitation_orders.get_mut(element) {
-                    o.phase = value;
+                    match field {
+                        ParameterField::ExcitationOrderNumber => o.order = value,
+                        ParameterField::ExcitationOrderAmplitude => o.amplitude = value,
+                        _ => o.phase = value,
+                    }
                 }
             }
             _ => {}
