@@ -22,7 +22,6 @@ map_peak_rattle_ratio.png, report.html.
 from __future__ import annotations
 
 import argparse
-import csv
 import sys
 from pathlib import Path
 
@@ -30,9 +29,8 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
 
-from idlerattle import GEAR_NAMES, PAIRS, report, signals  # noqa: E402
+from idlerattle import GEAR_NAMES, PAIRS, plots, report, signals  # noqa: E402
 from idlerattle.analysis import DEFAULT_SETTLE_S  # noqa: E402
 from idlerattle.cases import (  # noqa: E402
     CONVERGED_DESCRIPTION,
@@ -42,6 +40,7 @@ from idlerattle.cases import (  # noqa: E402
     model_options,
     solver_check,
     solver_check_verdict,
+    write_solver_check_csv,
 )
 from idlerattle.run import DEFAULT_OUTPUT_INTERVAL_S, RunSpec  # noqa: E402
 from idlerattle.sweep import SweepPoint, add_sweep_arguments, metric_grid, run_sweep  # noqa: E402
@@ -114,22 +113,8 @@ def plot_map(rows, metric: str, label: str, out: Path, name: str, settle: float)
     fig, axes = plt.subplots(2, 4, figsize=(15, 7))
     for pair, ax in zip(range(1, PAIRS + 1), axes.ravel()):
         xs, ys, grid = metric_grid(rows, "temperature_c", "bore_clearance_um", metric, pair)
-        # one cell per sweep value (categorical axes: the values need not be evenly spaced)
-        mesh = ax.pcolormesh(np.arange(len(xs) + 1) - 0.5, np.arange(len(ys) + 1) - 0.5, grid,
-                             shading="flat", cmap="viridis")
-        fig.colorbar(mesh, ax=ax, label=label)
-        finite = grid[np.isfinite(grid)]
-        middle = 0.5 * (finite.min() + finite.max()) if finite.size else 0.0
-        for i in range(len(ys)):
-            for j in range(len(xs)):
-                if np.isfinite(grid[i, j]):
-                    ax.text(j, i, f"{grid[i, j]:.3g}", ha="center", va="center", fontsize=7,
-                            color="black" if grid[i, j] > middle else "white")
-        ax.set_xticks(range(len(xs)), [f"{x:g}" for x in xs])
-        ax.set_yticks(range(len(ys)), [f"{y:g}" for y in ys])
+        plots.value_map(fig, ax, xs, ys, grid, label, "oil temperature [°C]", "bore clearance [µm]")
         ax.set_title(f"{GEAR_NAMES[pair - 1]} gear", fontsize=9)
-        ax.set_xlabel("oil temperature [°C]")
-        ax.set_ylabel("bore clearance [µm]")
     axes.ravel()[-1].axis("off")
     fig.suptitle(f"Case-1 excitation (810 rpm idle, 11 DOF) — {label}: oil temperature × "
                  f"bore clearance (after {settle:g} s settling)", fontsize=10)
@@ -153,15 +138,7 @@ def write_solver_checks(rows, converged_rows, path: Path) -> list:
         if path.exists():
             path.unlink()
         return checks
-    with path.open("w", newline="") as handle:
-        writer = csv.writer(handle)
-        writer.writerow(["temperature_c", "worst_rms_deviation", "rms_gear",
-                         "worst_min_film_deviation", "min_film_gear", "within_1_percent"])
-        for temp, check in checks:
-            (rms_dev, rms_gear), (film_dev, film_gear) = (check["worst"]["rms_acceleration"],
-                                                          check["worst"]["min_drive_film"])
-            writer.writerow([f"{temp:g}", f"{rms_dev:.5f}", rms_gear, f"{film_dev:.5f}",
-                             film_gear, int(check["within_limit"])])
+    write_solver_check_csv([((temp,), check) for temp, check in checks], ["temperature_c"], path)
     return checks
 
 

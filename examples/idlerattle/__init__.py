@@ -9,7 +9,9 @@ Modules:
 - :mod:`idlerattle.plots`: the thesis-style figures (matplotlib, Agg);
 - :mod:`idlerattle.report`: summary table (CSV, printed) and the HTML report;
 - :mod:`idlerattle.cases`: the case studies and the command line shared by the scripts;
-- :mod:`idlerattle.sweep`: parameter sweeps as dask.distributed tasks.
+- :mod:`idlerattle.sweep`: parameter sweeps as dask.distributed tasks;
+- :mod:`idlerattle.study`: study axes by FMU variable name, in the FMU's units
+  (``parameter_study.py``).
 
 Nothing here calls into the Rust library directly: every run goes through the FMU.
 """

@@ -5,6 +5,7 @@ natural_frequencies.csv, results.npz and report.html in the output directory."""
 from __future__ import annotations
 
 import argparse
+import csv
 import sys
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -189,6 +190,23 @@ def solver_check(rows: list[dict], converged_rows: list[dict]) -> dict:
         worst[key] = (abs(w[key]), w["gear"])
     within = all(v <= SOLVER_CHECK_LIMIT for v, _ in worst.values())
     return {"per_gear": per_gear, "worst": worst, "within_limit": within}
+
+
+def write_solver_check_csv(checks: list, keys: list[str], path: Path) -> Path:
+    """One row per checked point: its coordinates (``keys``, e.g. the sweep's temperature),
+    the worst deviations of :func:`solver_check` with their gears, and the verdict."""
+    with path.open("w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(list(keys) + ["worst_rms_deviation", "rms_gear",
+                                      "worst_min_film_deviation", "min_film_gear",
+                                      "within_1_percent"])
+        for coordinates, check in checks:
+            (rms_dev, rms_gear), (film_dev, film_gear) = (check["worst"]["rms_acceleration"],
+                                                          check["worst"]["min_drive_film"])
+            writer.writerow([f"{v:g}" if isinstance(v, float) else v for v in coordinates]
+                            + [f"{rms_dev:.5f}", rms_gear, f"{film_dev:.5f}", film_gear,
+                               int(check["within_limit"])])
+    return path
 
 
 def solver_check_verdict(check: dict, advice: bool = True) -> str:

@@ -308,3 +308,22 @@ def all_figures(time, outputs, inputs, pairs, rows, ctx: PlotContext) -> list[Pa
         if extra is not None:
             figures.append(extra)
     return figures
+
+
+def value_map(fig, ax, xs, ys, grid, label: str, x_label: str, y_label: str) -> None:
+    """One gear's map of a sweep metric: one cell per value pair, categorical axes (the values
+    need not be evenly spaced), each cell labelled with its value (NaN cells left blank)."""
+    cells = ax.pcolormesh(np.arange(len(xs) + 1) - 0.5, np.arange(len(ys) + 1) - 0.5, grid,
+                          shading="flat", cmap="viridis")
+    fig.colorbar(cells, ax=ax, label=label)
+    finite = grid[np.isfinite(grid)]
+    middle = 0.5 * (finite.min() + finite.max()) if finite.size else 0.0
+    for i in range(len(ys)):
+        for j in range(len(xs)):
+            if np.isfinite(grid[i, j]):
+                ax.text(j, i, f"{grid[i, j]:.3g}", ha="center", va="center", fontsize=7,
+                        color="black" if grid[i, j] > middle else "white")
+    ax.set_xticks(range(len(xs)), [f"{v:g}" if isinstance(v, float) else str(v) for v in xs])
+    ax.set_yticks(range(len(ys)), [f"{v:g}" if isinstance(v, float) else str(v) for v in ys])
+    ax.set_xlabel(x_label)
+    ax.set_ylabel(y_label)

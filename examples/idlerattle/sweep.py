@@ -8,10 +8,11 @@ one task that instantiates the FMU once and resets it between its runs (fmpy's
 so a remote worker needs no shared file system; for a remote scheduler this package is
 uploaded to the workers too (``Client.upload_file``).
 
-Each run returns the per-gear metrics of :func:`idlerattle.analysis.gear_metrics` (and, if
-asked, a few output time series). A failed run is reported with its parameters and the FMU's
-log, and the sweep goes on; a task that dies (e.g. a worker crash) fails only its own points.
-A tqdm bar counts completed tasks.
+Each run returns the per-gear metrics of :func:`idlerattle.analysis.gear_metrics` with the
+backlash and bore clearance the model used (``effective_backlash_um``,
+``effective_bore_clearance_um``) and, if asked, a few output time series. A failed run is
+reported with its parameters and the FMU's log, and the sweep goes on; a task that dies (e.g.
+a worker crash) fails only its own points. A tqdm bar counts completed tasks.
 """
 
 from __future__ import annotations
@@ -124,6 +125,11 @@ def run_partition(fmu_bytes: bytes, digest: str, indexed_points: list, settle_s:
                 if not result.ok:
                     raise RuntimeError(result.error)
                 rows = analysis.gear_metrics(result.outputs, result.time, settle_s)
+                for row in rows:  # the clearances the model used (file value or override)
+                    for key in ("effective_backlash", "effective_bore_clearance"):
+                        value = result.calculated.get(f"mesh[{row['pair']}].{key}")
+                        if value is not None:
+                            row[f"{key}_um"] = float(value) * 1e6
                 record.update(ok=True, rows=rows, log=result.log[-40:])
                 if keep:
                     series = {"time": result.time}

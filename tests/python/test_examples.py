@@ -660,3 +660,162 @@ def test_a_failed_run_is_reported_and_the_sweep_goes_on(scheduler_address):
     assert failure["error"]
     # the FMU's own log names the variable it rejected
     assert any("backlash" in line for line in failure["log"]), failure["log"]
+
+
+# =====================================================================================
+# parameter_study.py: any parameter as an axis
+# =====================================================================================
+
+@pytest.fixture(scope="module")
+def model_description():
+    from fmpy import read_model_description
+
+    return read_model_description(str(fmu_or_fail()))
+
+
+def test_study_axes_convert_the_fmus_units_by_hand(model_description):
+    from idlerattle.study import resolve_axis
+
+    a = resolve_axis("mesh[3].backlash=100,150,200um", model_description)
+    assert a.kind == "parameter" and a.targets == ("mesh[3].backlash",)
+    assert a.values == pytest.approx((1e-4, 1.5e-4, 2e-4), rel=1e-12)
+    assert a.shown == pytest.approx((100, 150, 200), rel=1e-12) and a.unit == "um"
+    assert a.label == "mesh[3].backlash [um]"
+    # a unit per number, mm, and µ for u
+    assert resolve_axis("mesh[3].backlash=0.1mm,150µm", model_description).values == \
+        pytest.approx((1e-4, 1.5e-4), rel=1e-12)
+    # [*]: every pair, in index order; a range with its ends
+    c = resolve_axis("mesh[*].bore_clearance=10:60:6um", model_description)
+    assert c.targets == tuple(f"mesh[{i}].bore_clearance" for i in range(1, 8))
+    assert c.values == pytest.approx([1e-5 * k for k in range(1, 7)], rel=1e-12)
+    assert c.assignments(5) == {f"mesh[{i}].bore_clearance": c.values[5] for i in range(1, 8)}
+    # without a unit: the variable's own (SI)
+    assert resolve_axis("mesh[3].backlash=1e-4", model_description).values == (1e-4,)
+    # the study's own axes
+    t = resolve_axis("oil_temperature=30,50", model_description)
+    assert (t.kind, t.targets, t.values, t.unit) == ("oil_temperature", (), (30.0, 50.0), "degC")
+    s = resolve_axis("speed=80,90rad/s", model_description)
+    assert s.values == pytest.approx((80 * 30 / math.pi, 90 * 30 / math.pi), rel=1e-12)
+    assert s.unit == "rpm"
+    # other types: enumeration by item name or number, Boolean, Integer
+    assert resolve_axis("model.flank_model=two_flank,2", model_description).values == (1, 2)
+    assert resolve_axis("solver.jump_correction=true,0", model_description).values == (True, False)
+    assert resolve_axis("model.dof=1,7,11", model_description).values == (1, 7, 11)
+
+
+@pytest.mark.parametrize("text, words", [
+    ("mesh[3].backlash=2mm", ["mesh[3].backlash", "2 mm", "0.002 m", "[0, 0.001] m"]),
+    ("mesh[3].backlsh=100um", ["no variable 'mesh[3].backlsh'", "mesh[3].backlash"]),
+    ("mesh[3].backlash=100furlong", ["'furlong'", "um", "mm"]),
+    ("wheel[1].acceleration=1,2", ["wheel[1].acceleration", "'output'", "only parameters"]),
+    ("input_shaft.speed=80,90", ["'input'", "vary speed or excitation_scale"]),
+    ("mesh[3].backlash=1:2", ["START:STOP:COUNT"]),
+    ("mesh[3].backlash=100:200:1um", ["COUNT", "≥ 2"]),
+    ("model.flank_model=single", ["'single'", "two_flank (1)", "thesis_single_film (2)"]),
+    ("speed=-5", ["mean speed must be > 0"]),
+    ("mesh[3].backlash", ["NAME=VALUES"]),
+])
+def test_study_axis_errors_name_the_axis_the_value_and_the_rule(model_description, text, words):
+    from idlerattle.study import StudyError, resolve_axis
+
+    with pytest.raises(StudyError) as err:
+        resolve_axis(text, model_description)
+    for word in words:
+        assert word in str(err.value), f"{text}: {err.value!s} lacks {word!r}"
+
+
+def test_parameter_study_refuses_a_bad_axis_before_running(tmp_path):
+    fmu_or_fail()
+    done = subprocess.run(
+        [sys.executable, str(EXAMPLES / "parameter_study.py"), "--vary", "mesh[3].backlash=5mm",
+         "--out", str(tmp_path / "never")],
+        cwd=str(ROOT), capture_output=True, text=True, timeout=60)
+    assert done.returncode == 2, done.stderr
+    assert "mesh[3].backlash must be within [0, 0.001] m" in done.stderr, done.stderr
+    assert not (tmp_path / "never").exists()
+
+
+@pytest.fixture(scope="module")
+def backlash_study(tmp_path_factory):
+    fmu_or_fail()
+    out = tmp_path_factory.mktemp("backlash_study")
+    done = run_example("parameter_study.py", "--vary", "mesh[3].backlash=100,200um", "--quick",
+                       "--no-progress", "--out", str(out))
+    return out, done
+
+
+def test_parameter_study_backlash_moves_the_coast_film_by_the_backlash(backlash_study):
+    """h_drive + h_coast = backlash (README departure 3): widening the 3rd pair's backlash by
+    100 µm, with the drive film set by the drag and the film (not the backlash), raises the
+    3rd pair's smallest coast film by 100 µm (within 1 µm) and leaves the other pairs' films
+    where they were (within 0.5 µm). The model reads the value back in SI, so this also checks
+    the µm conversion."""
+    out, _ = backlash_study
+    rows = [r for r in read_csv(out / "study.csv") if r["run"] == "study"]
+    assert len(rows) == 2 * 7, len(rows)
+    by = {(float(r["mesh[3].backlash [um]"]), int(r["pair"])): r for r in rows}
+    for b in (100.0, 200.0):
+        assert float(by[(b, 3)]["effective_backlash_um"]) == pytest.approx(b, rel=1e-9)
+        for pair in (1, 2, 4, 5, 6, 7):
+            assert float(by[(b, pair)]["effective_backlash_um"]) == pytest.approx(
+                float(by[(100.0, pair)]["effective_backlash_um"]), rel=1e-12)
+    shift = float(by[(200.0, 3)]["min_coast_film_um"]) - float(by[(100.0, 3)]["min_coast_film_um"])
+    physics_check(shift == pytest.approx(100.0, abs=1.0),
+                  f"3rd pair's smallest coast film moved by {shift:.3f} µm, expected 100 ± 1")
+    for pair in (1, 2, 4, 5, 6, 7):
+        for film in ("min_coast_film_um", "min_drive_film_um"):
+            moved = float(by[(200.0, pair)][film]) - float(by[(100.0, pair)][film])
+            physics_check(abs(moved) < 0.5, f"pair {pair} {film} moved by {moved:.3f} µm")
+
+
+def test_parameter_study_writes_its_solver_check_figures_and_report(backlash_study):
+    out, done = backlash_study
+    checks = read_csv(out / "solver_check.csv")
+    assert [float(r["mesh[3].backlash [um]"]) for r in checks] == [100.0, 200.0]
+    for r in checks:  # the idle case at defaults: within 1 % (README "Solver")
+        assert r["within_1_percent"] == "1", r
+        assert 0 <= float(r["worst_rms_deviation"]) < 0.01
+    assert len([r for r in read_csv(out / "study.csv") if r["run"] == "converged"]) == 14
+    for name in ("rms_acceleration_rad_s2", "peak_rattle_ratio", "min_drive_film_um",
+                 "min_coast_film_um"):
+        assert (out / f"{name}.png").is_file(), name
+    assert "2 of 2 points within 1 %" in (out / "report.html").read_text(encoding="utf-8")
+    assert_report_links_resolve(out / "report.html")
+    assert "mesh[3].backlash = 200 um" in done.stdout, done.stdout
+
+
+def test_parameter_study_two_axes_rattle_ratio_follows_the_bore_clearance(tmp_path):
+    """Every bore at 10 and 60 µm × two idle speeds, 20 °C: peak rattle ratio of the Petrov
+    pairs (1st–6th) 60 µm / 10 µm = 6 at both speeds (Petrov drag ∝ 1/C, eq. 3.27–3.28, and
+    R = inertia torque / drag torque; as the temperature sweep's map checks at 810 rpm)."""
+    fmu_or_fail()
+    run_example("parameter_study.py", "--vary", "mesh[*].bore_clearance=10,60um",
+                "--vary", "speed=750,850", "--oil-temp", "20", "--quick", "--no-solver-check",
+                "--no-progress", "--out", str(tmp_path))
+    rows = read_csv(tmp_path / "study.csv")
+    assert len(rows) == 4 * 7 and not (tmp_path / "solver_check.csv").exists()
+    key = "mesh[*].bore_clearance [um]"
+    grid = {(float(r[key]), float(r["speed [rpm]"]), int(r["pair"])): r for r in rows}
+    for (clearance, _, _), r in grid.items():
+        assert float(r["effective_bore_clearance_um"]) == pytest.approx(clearance, rel=1e-9)
+    for speed in (750.0, 850.0):
+        for pair in PETROV_PAIRS:
+            low = float(grid[(10.0, speed, pair)]["peak_rattle_ratio"])
+            high = float(grid[(60.0, speed, pair)]["peak_rattle_ratio"])
+            physics_check(low > 0 and high / low == pytest.approx(6.0, rel=SCALING_RTOL),
+                          f"{GEAR_NAMES[pair - 1]} at {speed:g} rpm: peak RR 60 µm / 10 µm = "
+                          f"{high} / {low}, expected 6 ± {SCALING_RTOL:.0%}")
+    for name in ("rms_acceleration_rad_s2", "peak_rattle_ratio", "min_drive_film_um"):
+        assert (tmp_path / f"map_{name}.png").is_file(), name
+    assert_report_links_resolve(tmp_path / "report.html")
+
+
+@pytest.mark.parametrize("script", sorted(p.name for p in EXAMPLES.glob("*.py")))
+def test_every_study_script_takes_help_quick_and_out(script):
+    """README "The studies": every script takes --help, --quick and --out DIR."""
+    done = subprocess.run([sys.executable, str(EXAMPLES / script), "--help"], cwd=str(ROOT),
+                          capture_output=True, text=True, timeout=60,
+                          env={**os.environ, "MPLBACKEND": "Agg"})
+    assert done.returncode == 0, done.stderr
+    for option in ("--quick", "--out"):
+        assert option in done.stdout, f"{script} --help lacks {option}"

@@ -1,0 +1,352 @@
+#!/usr/bin/env python3
+"""A study over any FMU parameter: backlash, bore clearance, oil temperature, speed, …
+
+One or two axes, each ``--vary NAME=VALUES`` (see :mod:`idlerattle.study` for the syntax):
+every combination of their values runs the case-1 idle excitation (810 rpm, 39.4 °C, 11 DOF,
+unless --speed, --oil-temp, --set or another axis says otherwise) as dask tasks, and the
+per-gear metrics are plotted against the axis (one axis) or as maps (two axes). Examples:
+
+    python examples/parameter_study.py --vary 'mesh[3].backlash=50,100,150,200um'
+    python examples/parameter_study.py --vary 'mesh[*].bore_clearance=10:60:6um' \\
+        --vary oil_temperature=30,40,50
+    python examples/parameter_study.py --vary speed=700:1000:4 --set model.dof=7
+
+Solver check: every point also runs with converged solver settings (rows tagged
+``converged``, dashed lines), and solver_check.csv gives each point's worst deviation of the
+RMS accelerations and minimum films from it; --no-solver-check skips it (half the runs).
+
+Writes to --out: study.csv (one row per run and gear: the axes in their units, the metrics
+of idlerattle.analysis.gear_metrics and the clearances the model used), solver_check.csv,
+sweep_failures.csv (if any run failed), one figure per metric, report.html.
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import sys
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from idlerattle import GEAR_NAMES, PAIRS, paths, plots, report, signals  # noqa: E402
+from idlerattle.analysis import DEFAULT_SETTLE_S  # noqa: E402
+from idlerattle.cases import (  # noqa: E402
+    CONVERGED_DESCRIPTION,
+    CONVERGED_PARAMETERS,
+    QUICK_SETTLE_S,
+    add_solver_arguments,
+    model_options,
+    solver_check,
+    solver_check_verdict,
+    write_solver_check_csv,
+)
+from idlerattle.run import DEFAULT_OUTPUT_INTERVAL_S, RunSpec  # noqa: E402
+from idlerattle.study import Axis, StudyError, resolve_axis, resolve_setting  # noqa: E402
+from idlerattle.sweep import SweepPoint, add_sweep_arguments, metric_grid, run_sweep  # noqa: E402
+
+DEFAULT_DURATION_S = 0.6
+QUICK_DURATION_S = 0.3
+#: The metrics plotted: (column of gear_metrics, label).
+METRICS = (
+    ("rms_acceleration_rad_s2", "RMS wheel acceleration [rad/s²]"),
+    ("peak_rattle_ratio", "peak rattle ratio [–]"),
+    ("min_drive_film_um", "minimum drive film [µm]"),
+    ("min_coast_film_um", "minimum coast film [µm]"),
+)
+#: Largest number of runs without --yes (each point twice with the solver check).
+MAX_RUNS_UNASKED = 400
+
+
+def active_pairs(parameters: dict) -> tuple[int, ...]:
+    """The pairs the model integrates: model.single_pair (default 5) in the 1-DOF model, all
+    seven otherwise (the FMU reports zeros for the others)."""
+    if int(parameters.get("model.dof", 11)) == 1:
+        return (int(parameters.get("model.single_pair", 5)),)
+    return tuple(range(1, PAIRS + 1))
+
+
+def build_points(axes: list[Axis], base: dict, duration: float, interval: float, speed_rpm: float,
+                 oil_c: float, scale: float, check: bool) -> list[SweepPoint]:
+    """One point per combination of the axes' values (and its converged twin with ``check``)."""
+    points = []
+    for combo in itertools.product(*(range(len(a.values)) for a in axes)):
+        speed, oil, amp = speed_rpm, oil_c, scale
+        parameters = dict(base)
+        tags = {}
+        for axis, k in zip(axes, combo):
+            tags[axis.label] = axis.shown[k]
+            if axis.kind == "speed":
+                speed = axis.values[k]
+            elif axis.kind == "oil_temperature":
+                oil = axis.values[k]
+            elif axis.kind == "excitation_scale":
+                amp = axis.values[k]
+            else:
+                parameters.update(axis.assignments(k))
+        excitation = signals.engine_idle_excitation(speed, scale=amp)
+        label = " ".join(f"{a.name}={a.shown[k]:g}" if isinstance(a.shown[k], float)
+                         else f"{a.name}={a.shown[k]}" for a, k in zip(axes, combo))
+        points.append(SweepPoint(RunSpec(excitation, oil, duration, interval, parameters,
+                                         label=label), {"run": "study", **tags}))
+        if check:
+            points.append(SweepPoint(
+                RunSpec(excitation, oil, duration, interval, {**parameters, **CONVERGED_PARAMETERS},
+                        label=f"{label} converged"),
+                {"run": "converged", **tags}))
+    return points
+
+
+def _numeric(values) -> bool:
+    return all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values)
+
+
+def _at_least_five_percent(ax, values) -> None:
+    """A y range of at least 5 % of the values' magnitude, without an offset, so that a change
+    of a few parts in 10⁴ looks as flat as it is instead of filling the panel."""
+    finite = np.asarray(values, dtype=float)
+    finite = finite[np.isfinite(finite)]
+    ax.ticklabel_format(axis="y", useOffset=False)
+    if finite.size:
+        low, high = ax.get_ylim()
+        middle, half = 0.5 * (low + high), 0.025 * float(np.max(np.abs(finite)))
+        if high - low < 2.0 * half:
+            ax.set_ylim(middle - half, middle + half)
+
+
+def _panels(pairs, size):
+    """One panel per gear: 2 × 4 for several (the last one off), one for a single gear."""
+    if len(pairs) == 1:
+        fig, ax = plt.subplots(1, 1, figsize=(6, 4.5))
+        return fig, [ax]
+    fig, panels = plt.subplots(2, 4, figsize=size)
+    for ax in panels.ravel()[len(pairs):]:
+        ax.axis("off")
+    return fig, panels.ravel()
+
+
+def plot_lines(rows, converged_rows, axis: Axis, metric: str, label: str, out: Path,
+               title: str, pairs) -> Path:
+    fig, panels = _panels(pairs, (14, 6.5))
+    numeric = _numeric(axis.shown)
+    for pair, ax in zip(pairs, panels):
+        xs, _, grid = metric_grid(rows, axis.label, None, metric, pair)
+        pos = xs if numeric else list(range(len(xs)))
+        ax.plot(pos, grid[0], "o-", label="settings of the study")
+        if converged_rows:
+            cx, _, cgrid = metric_grid(converged_rows, axis.label, None, metric, pair)
+            cpos = cx if numeric else [xs.index(x) for x in cx]
+            ax.plot(cpos, cgrid[0], "s--", color="tab:red", markersize=4,
+                    label="converged settings (solver check)")
+            if pair == 1:
+                ax.legend(fontsize=7)
+        if not numeric:
+            ax.set_xticks(pos, [str(x) for x in xs], fontsize=7)
+        _at_least_five_percent(ax, grid[0])
+        ax.set_title(f"{GEAR_NAMES[pair - 1]} gear", fontsize=9)
+        ax.set_xlabel(axis.label)
+        ax.set_ylabel(label)
+        ax.grid(True, alpha=0.3)
+    fig.suptitle(f"{title} — {label} against {axis.label}", fontsize=10)
+    fig.tight_layout()
+    path = out / f"{metric}.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_maps(rows, x: Axis, y: Axis, metric: str, label: str, out: Path, title: str,
+              pairs) -> Path:
+    fig, panels = _panels(pairs, (15, 7))
+    for pair, ax in zip(pairs, panels):
+        xs, ys, grid = metric_grid(rows, x.label, y.label, metric, pair)
+        plots.value_map(fig, ax, xs, ys, grid, label, x.label, y.label)
+        ax.set_title(f"{GEAR_NAMES[pair - 1]} gear", fontsize=9)
+    fig.suptitle(f"{title} — {label}: {x.label} × {y.label}", fontsize=10)
+    fig.tight_layout()
+    path = out / f"map_{metric}.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def write_solver_checks(rows, converged_rows, axes: list[Axis], path: Path) -> list:
+    """Per point that has both runs: (its axis values, :func:`solver_check` result); written to
+    ``path`` as CSV (removed when there is none)."""
+    keys = [a.label for a in axes]
+    checks = []
+    for combo in dict.fromkeys(tuple(r[k] for k in keys) for r in converged_rows):
+        ours = [r for r in rows if tuple(r[k] for k in keys) == combo]
+        theirs = [r for r in converged_rows if tuple(r[k] for k in keys) == combo]
+        if ours and len(theirs) == len(ours):
+            checks.append((combo, solver_check(ours, theirs)))
+    if not checks:
+        if path.exists():
+            path.unlink()
+        return checks
+    write_solver_check_csv(checks, keys, path)
+    return checks
+
+
+def _describe(combo, axes) -> str:
+    return ", ".join(f"{a.name} = {v:g} {a.unit}".rstrip() if isinstance(v, float)
+                     else f"{a.name} = {v}" for a, v in zip(axes, combo))
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(
+        description=__doc__.split("\n\n")[0],
+        epilog="Axis syntax: NAME=V1,V2,...[UNIT] or NAME=START:STOP:COUNT[UNIT]; NAME an FMU "
+               "parameter (mesh[3].backlash, mesh[*].bore_clearance for all pairs, "
+               "initial.drive_film_fraction, model.flank_model, …) or oil_temperature [degC], "
+               "speed [rpm] or excitation_scale. The units are the FMU's (m, um, mm, rad/s, "
+               "rpm, …).")
+    parser.add_argument("--vary", action="append", default=[], metavar="NAME=VALUES",
+                        help="a study axis (once or twice)")
+    parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                        help="a fixed FMU parameter for every run (e.g. model.dof=7, "
+                             "transmission_file=my.toml, mesh[5].backlash=79um)")
+    parser.add_argument("--speed", type=float, default=810.0,
+                        help="mean input speed of the idle excitation [rpm] (default 810)")
+    parser.add_argument("--oil-temp", type=float, default=39.4,
+                        help="oil temperature [°C] (default 39.4)")
+    parser.add_argument("--excitation-scale", type=float, default=1.0,
+                        help="factor on every engine-order amplitude (default 1)")
+    parser.add_argument("--quick", action="store_true",
+                        help=f"short runs ({QUICK_DURATION_S:g} s, settling {QUICK_SETTLE_S:g} s)")
+    parser.add_argument("--duration", type=float, default=None,
+                        help=f"simulated time per run [s] (default {DEFAULT_DURATION_S:g})")
+    parser.add_argument("--settle", type=float, default=None,
+                        help=f"settling time discarded [s] (default {DEFAULT_SETTLE_S:g}; "
+                             f"--quick {QUICK_SETTLE_S:g})")
+    parser.add_argument("--output-interval", type=float, default=DEFAULT_OUTPUT_INTERVAL_S,
+                        help=f"output interval [s] (default {DEFAULT_OUTPUT_INTERVAL_S:g})")
+    parser.add_argument("--out", type=Path, default=Path("out/parameter_study"),
+                        help="output directory (default out/parameter_study)")
+    parser.add_argument("--fmu", type=Path, default=None, help="the FMU (default target/fmu/IdleRattle.fmu)")
+    parser.add_argument("--solver", choices=["adaptive", "thesis"], default=None, help="solver.method")
+    parser.add_argument("--flank-model", choices=["two_flank", "thesis"], default=None,
+                        help="model.flank_model")
+    add_solver_arguments(parser)
+    parser.add_argument("--no-solver-check", action="store_true",
+                        help="do not rerun each point with converged solver settings")
+    parser.add_argument("--yes", action="store_true",
+                        help=f"run even when the study has more than {MAX_RUNS_UNASKED} runs")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_sweep_arguments(parser)
+    args = parser.parse_args(argv)
+
+    from fmpy import read_model_description
+
+    if not 1 <= len(args.vary) <= 2:
+        parser.error("give one or two --vary NAME=VALUES axes (a third: run the study once per "
+                     "value of it)")
+    duration = args.duration or (QUICK_DURATION_S if args.quick else DEFAULT_DURATION_S)
+    settle = args.settle if args.settle is not None else (QUICK_SETTLE_S if args.quick else DEFAULT_SETTLE_S)
+    if not duration > settle >= 0.0:
+        parser.error(f"--duration {duration:g} must exceed --settle {settle:g} (≥ 0)")
+    fmu = paths.require_fmu(args.fmu)
+    description = read_model_description(str(fmu))
+    try:
+        axes = [resolve_axis(text, description) for text in args.vary]
+        base = {"model.dof": 11}
+        for text in args.set:
+            base.update(resolve_setting(text, description))
+    except StudyError as err:
+        parser.error(str(err))
+    if len(axes) == 2 and set(axes[0].targets) & set(axes[1].targets) or (
+            len(axes) == 2 and axes[0].kind == axes[1].kind != "parameter"):
+        parser.error(f"--vary {axes[0].name} and --vary {axes[1].name} set the same thing")
+    base.update(model_options(args))
+    varied = {n for a in axes for n in a.targets}
+    check = not args.no_solver_check
+    notes_check = ""
+    if check and any(n.startswith("solver.") for n in varied):
+        check = False
+        notes_check = ("solver check skipped: an axis varies a solver setting, which the "
+                       "converged settings would override")
+        print(notes_check)
+    points = build_points(axes, base, duration, args.output_interval, args.speed, args.oil_temp,
+                          args.excitation_scale, check)
+    if len(points) > MAX_RUNS_UNASKED and not args.yes:
+        parser.error(f"{len(points)} runs (more than {MAX_RUNS_UNASKED}): fewer values, "
+                     "--no-solver-check, or --yes to run them")
+    out = args.out
+    out.mkdir(parents=True, exist_ok=True)
+    where = args.scheduler or f"a LocalCluster with {args.workers} workers"
+    print(f"parameter study: {' × '.join(f'{a.label} ({len(a.values)})' for a in axes)}: "
+          f"{len(points)} runs of {duration:g} s on {where}")
+    result = run_sweep(points, fmu=fmu, scheduler=args.scheduler, n_workers=args.workers,
+                       settle_s=settle, progress=not args.no_progress)
+    pairs = active_pairs(base)
+    result.rows = [r for r in result.rows if r["pair"] in pairs]
+    table = result.write_csv(out / "study.csv")
+    failures = result.write_failures(out / "sweep_failures.csv")
+    if result.failures:
+        print(result.report_failures(), file=sys.stderr)
+    rows = [r for r in result.rows if r["run"] == "study"]
+    converged_rows = [r for r in result.rows if r["run"] == "converged"]
+    checks = write_solver_checks(rows, converged_rows, axes, out / "solver_check.csv")
+    kinds = {a.kind for a in axes}
+    title = ", ".join(part for kind, part in (
+        ("speed", f"idle excitation at {args.speed:g} rpm"),
+        ("excitation_scale", f"amplitudes × {args.excitation_scale:g}"),
+        ("oil_temperature", f"{args.oil_temp:g} °C"),
+    ) if kind not in kinds) + f", {base.get('model.dof', 11)} DOF"
+    figures = []
+    if rows:
+        for metric, label in METRICS:
+            if len(axes) == 1:
+                figures.append(plot_lines(rows, converged_rows, axes[0], metric, label, out, title,
+                                          pairs))
+            else:
+                figures.append(plot_maps(rows, axes[0], axes[1], metric, label, out, title, pairs))
+        print("\nRMS wheel acceleration [rad/s²]:")
+        keys = [a.label for a in axes]
+        print("  " + "  ".join(f"{k:>22}" for k in keys) + "  "
+              + "  ".join(f"{GEAR_NAMES[p - 1]:>8}" for p in pairs))
+        for combo in dict.fromkeys(tuple(r[k] for k in keys) for r in rows):
+            values = {r["pair"]: r["rms_acceleration_rad_s2"] for r in rows
+                      if tuple(r[k] for k in keys) == combo}
+            print("  " + "  ".join(f"{v:>22g}" if isinstance(v, float) else f"{v!s:>22}"
+                                   for v in combo) + "  "
+                  + "  ".join(f"{values.get(p, float('nan')):8.1f}" for p in pairs))
+    notes = [
+        f"axes: {'; '.join(f'{a.label}: {list(a.shown)}' for a in axes)}"
+        + "".join(f"; {a.name} sets {', '.join(a.targets)}" for a in axes if len(a.targets) > 1),
+        f"{len(points)} runs of {duration:g} s ({len(result.failures)} failed) on {where}; "
+        f"metrics after {settle:g} s settling",
+        f"fixed: {title}; parameters {base}",
+    ]
+    if notes_check:
+        notes.append(notes_check)
+    if checks:
+        print("\nSolver check per point (the same run with converged settings):")
+        for combo, c in checks:
+            print(f"  {_describe(combo, axes)}: {solver_check_verdict(c, advice=False)}")
+        failed = [combo for combo, c in checks if not c["within_limit"]]
+        notes.append(
+            f"solver check (each point rerun with converged settings: {CONVERGED_DESCRIPTION}; "
+            f"solver_check.csv, dashed lines): {len(checks) - len(failed)} of {len(checks)} "
+            "points within 1 %"
+            + (f"; more than 1 % off at {'; '.join(_describe(c, axes) for c in failed)} "
+               "(tighten --tolerance / --max-step, README \"Checking a study's settings\")"
+               if failed else ""))
+    links = [("study.csv", table.name)]
+    if checks:
+        links.append(("solver_check.csv", "solver_check.csv"))
+    if failures:
+        links.append(("sweep_failures.csv", failures.name))
+    report.write_figure_page(out / "report.html", "IdleRattle — parameter study", notes,
+                             figures, links)
+    print(f"wrote {table}, {len(figures)} figures and {out / 'report.html'}"
+          + (f"; {len(result.failures)} runs failed (see {failures})" if failures else ""))
+    return 0 if rows else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
