@@ -132,8 +132,14 @@ for r in master["results"]:
                  f"outside doStep {pct(r['outside_do_step_share'])} (setReal+getReal {r['set_get_us']:.2f} µs/step); ΔRMS {pct(r['max_rel_dev_rms'])}, Δmin h {pct(r['max_rel_dev_min_film'])}",
                  "cargo bench --bench fmu_master"))
 for r in peer["rows"]:
+    spread = ""
+    if r.get("wall_s_all"):  # the FMU, run before the first and after every peer run
+        spread = (f"; {len(r['wall_s_all'])} runs between the peer's, "
+                  f"{min(r['wall_s_all']):.4f}–{max(r['wall_s_all']):.4f} s")
+    elif "ratio" in r:
+        spread = f"; {r['ratio']:.0f}× the FMU runs beside it ({r['fmu_wall_s_beside']:.4f} s)"
     rows.append((f"Peer comparison: {r['case']}", f"{r['wall_s']:.3f} s ({r['ms_per_simulated_second']:.0f} ms/s)",
-                 f"ΔRMS {pct(r['max_rel_dev_rms'])}, Δmin h {pct(r['max_rel_dev_min_film'])}",
+                 f"ΔRMS {pct(r['max_rel_dev_rms'])}, Δmin h {pct(r['max_rel_dev_min_film'])}{spread}",
                  "scripts/scipy_peer.py"))
 rows.append(("FMU / SciPy peer speed ratio", f"{peer['ratio']:.0f}×",
              ("at equal or better accuracy" if peer["equal_or_better_accuracy"] else "peer NOT as accurate") + f" ({peer['ratio_case']})",

@@ -18,7 +18,11 @@ tolerance 100× tighter) and the FMU at its default settings are run by
 ``scripts/bench_fmu.py``'s code over the same span, and the accuracy of each — RMS wheel
 accelerations at the communication points of the window, minimum drive films over the
 window — is measured against that reference. The headline is the ratio of wall times at
-equal or better accuracy.
+equal or better accuracy. The FMU runs ``--repeats`` times before the first peer run and
+again after every peer run, and each peer run is set against the median of the FMU runs
+just before and after it: on the shared host the same FMU run has taken 0.008 s and 0.016 s
+a minute apart (session 21), so FMU runs made only at the start would carry the host's
+drift into the ratio.
 
 The peer is slow, so the default span is short (0.05 s settle + 0.05 s window).
 
@@ -32,6 +36,7 @@ import argparse
 import json
 import math
 import subprocess
+import statistics
 import sys
 import time
 import tomllib
@@ -367,21 +372,36 @@ def main(argv=None) -> int:
     g.check_against_cli(args.cli)
     fmu = bench_fmu.Fmu(args.fmu)
     reference = bench_fmu.reference_run(fmu, args.settle, args.window)
-    fmu_run, _ = bench_fmu.median_run(fmu, 1e-4, args.settle, args.window, args.repeats,
-                                      label="FMU production (defaults), 1e-4 s, raw loop",
-                                      loop="raw")
+    label = "FMU production (defaults), 1e-4 s, raw loop"
+
+    def fmu_bracket() -> list:
+        """`repeats` FMU runs, taken before the first peer run and after every peer run, so
+        that each peer run is compared with FMU runs made just before and just after it: the
+        shared host's speed drifts by up to 2× within minutes (docs/performance.md, session
+        21), and a ratio of runs minutes apart measures that drift as much as the code."""
+        return bench_fmu.median_run(fmu, 1e-4, args.settle, args.window, args.repeats,
+                                    label=label, loop="raw")[1]
+
+    brackets = [fmu_bracket()]
+    peer_rows = []
+    for tol in (float(x) for x in args.tolerances.split(",")):
+        wall, rms, min_film, evals = run_peer(g, args.settle, args.window, args.method, tol)
+        brackets.append(fmu_bracket())
+        beside = statistics.median(r.wall for r in brackets[-2] + brackets[-1])
+        d_rms, d_min = bench_fmu.accuracy(rms, min_film, reference)
+        peer_rows.append({"case": f"SciPy peer {args.method}, atol {tol:g} m", "wall_s": wall,
+                          "ms_per_simulated_second": wall / (args.settle + args.window) * 1e3,
+                          "evaluations": evals, "max_rel_dev_rms": d_rms,
+                          "max_rel_dev_min_film": d_min, "fmu_wall_s_beside": beside,
+                          "ratio": wall / beside})
+    fmu_runs = sorted((r for b in brackets for r in b), key=lambda r: r.wall)
+    fmu_run = fmu_runs[len(fmu_runs) // 2]
     fmu_rms, fmu_min = fmu_run.window()
     fmu_acc = bench_fmu.accuracy(fmu_rms, fmu_min, reference)
     rows = [{"case": fmu_run.label, "wall_s": fmu_run.wall,
              "ms_per_simulated_second": fmu_run.ms_per_simulated_second,
-             "max_rel_dev_rms": fmu_acc[0], "max_rel_dev_min_film": fmu_acc[1]}]
-    for tol in (float(x) for x in args.tolerances.split(",")):
-        wall, rms, min_film, evals = run_peer(g, args.settle, args.window, args.method, tol)
-        d_rms, d_min = bench_fmu.accuracy(rms, min_film, reference)
-        rows.append({"case": f"SciPy peer {args.method}, atol {tol:g} m", "wall_s": wall,
-                     "ms_per_simulated_second": wall / (args.settle + args.window) * 1e3,
-                     "evaluations": evals, "max_rel_dev_rms": d_rms,
-                     "max_rel_dev_min_film": d_min})
+             "wall_s_all": [r.wall for r in fmu_runs],
+             "max_rel_dev_rms": fmu_acc[0], "max_rel_dev_min_film": fmu_acc[1]}] + peer_rows
     # Ratio at equal or better accuracy: the fastest peer run at least as accurate as the
     # FMU in both metrics (else the most accurate peer run, and the ratio says so).
     fmu_worst = max(fmu_acc)
@@ -389,17 +409,21 @@ def main(argv=None) -> int:
     good = [r for r in peers if max(r["max_rel_dev_rms"], r["max_rel_dev_min_film"]) <= fmu_worst]
     chosen = (min(good, key=lambda r: r["wall_s"]) if good else
               min(peers, key=lambda r: max(r["max_rel_dev_rms"], r["max_rel_dev_min_film"])))
-    ratio = chosen["wall_s"] / fmu_run.wall
+    ratio = chosen["ratio"]
     print(f"# machine: {bench_fmu.machine()}")
     print(f"# case: 11-DOF idle, reference transaxle, 810 rpm, 39.4 °C; {args.settle} s settle"
-          f" + {args.window} s window, one run each (FMU: median of {args.repeats}); reference ="
-          f" FMU production tol {bench_fmu.REFERENCE_TOLERANCE:g} m")
+          f" + {args.window} s window, one run each; the FMU {args.repeats} times before the"
+          f" first and after every peer run ({len(fmu_runs)} runs: median"
+          f" {fmu_run.wall:.4f} s, range {fmu_runs[0].wall:.4f}–{fmu_runs[-1].wall:.4f} s);"
+          f" reference = FMU production tol {bench_fmu.REFERENCE_TOLERANCE:g} m")
     print(f"{'case':<48} {'wall s':>8} {'ms/sim-s':>10} {'max dRMS':>9} {'max dmin h':>10}")
     for r in rows:
         print(f"{r['case']:<48} {r['wall_s']:>8.3f} {r['ms_per_simulated_second']:>10.1f} "
               f"{100 * r['max_rel_dev_rms']:>8.3f}% {100 * r['max_rel_dev_min_film']:>9.3f}%")
     qualifier = "at equal or better accuracy" if good else "(NO peer run reached the FMU's accuracy)"
-    print(f"FMU / peer speed ratio {qualifier}: {ratio:.0f}x (peer: {chosen['case']})")
+    print(f"FMU / peer speed ratio {qualifier}: {ratio:.0f}x (peer: {chosen['case']}; FMU:"
+          f" median {chosen['fmu_wall_s_beside']:.4f} s of the {2 * args.repeats} runs just"
+          f" before and after it)")
     if args.json:
         args.json.write_text(json.dumps({"machine": bench_fmu.machine(), "settle_s": args.settle,
                                          "window_s": args.window, "rows": rows,

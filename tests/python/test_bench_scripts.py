@@ -142,3 +142,9 @@ def test_scipy_peer_script_runs_end_to_end(fmu_path, cli_path, tmp_path, capsys)
         "SciPy peer LSODA, atol 1e-08 m",
     ]
     assert result["ratio"] > 0 and result["ratio_case"] == "SciPy peer LSODA, atol 1e-08 m"
+    # the FMU ran once before and once after the one peer run, and the ratio sets the peer
+    # against those two runs' median
+    fmu_row, peer_row = result["rows"]
+    assert len(fmu_row["wall_s_all"]) == 2 and fmu_row["wall_s"] in fmu_row["wall_s_all"]
+    assert peer_row["fmu_wall_s_beside"] == pytest.approx(sum(fmu_row["wall_s_all"]) / 2)
+    assert result["ratio"] == pytest.approx(peer_row["wall_s"] / peer_row["fmu_wall_s_beside"])
