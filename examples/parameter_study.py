@@ -262,6 +262,13 @@ def main(argv=None) -> int:
             len(axes) == 2 and axes[0].kind == axes[1].kind != "parameter"):
         parser.error(f"--vary {axes[0].name} and --vary {axes[1].name} set the same thing")
     base.update(model_options(args))
+    builtin = base.get("excitation.enabled") is True or any(
+        "excitation.enabled" in a.targets for a in axes)
+    driven = [a.name for a in axes if a.kind in ("speed", "excitation_scale")]
+    if builtin and driven:
+        parser.error(f"--vary {driven[0]}: with the FMU's built-in excitation "
+                     "(excitation.enabled) the input shaft ignores the script's excitation; "
+                     "vary excitation.mean_speed or excitation.order[k].amplitude instead")
     varied = {n for a in axes for n in a.targets}
     check = not args.no_solver_check
     notes_check = ""

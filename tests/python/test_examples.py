@@ -724,14 +724,21 @@ def test_study_axis_errors_name_the_axis_the_value_and_the_rule(model_descriptio
         assert word in str(err.value), f"{text}: {err.value!s} lacks {word!r}"
 
 
-def test_parameter_study_refuses_a_bad_axis_before_running(tmp_path):
+@pytest.mark.parametrize("args, message", [
+    (["--vary", "mesh[3].backlash=5mm"], "mesh[3].backlash must be within [0, 0.001] m"),
+    (["--vary", "speed=700,900", "--set", "excitation.enabled=true"],
+     "vary excitation.mean_speed"),
+    (["--vary", "oil_temperature=30,40", "--vary", "oil_temperature=50"], "set the same thing"),
+    (["--set", "mesh[3].backlash=100um"], "one or two --vary"),
+])
+def test_parameter_study_refuses_a_bad_study_before_running(tmp_path, args, message):
     fmu_or_fail()
     done = subprocess.run(
-        [sys.executable, str(EXAMPLES / "parameter_study.py"), "--vary", "mesh[3].backlash=5mm",
+        [sys.executable, str(EXAMPLES / "parameter_study.py"), *args,
          "--out", str(tmp_path / "never")],
         cwd=str(ROOT), capture_output=True, text=True, timeout=60)
     assert done.returncode == 2, done.stderr
-    assert "mesh[3].backlash must be within [0, 0.001] m" in done.stderr, done.stderr
+    assert message in done.stderr, done.stderr
     assert not (tmp_path / "never").exists()
 
 
