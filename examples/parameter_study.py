@@ -142,7 +142,7 @@ def plot_lines(rows, converged_rows, axis: Axis, metric: str, label: str, out: P
             cpos = cx if numeric else [xs.index(x) for x in cx]
             ax.plot(cpos, cgrid[0], "s--", color="tab:red", markersize=4,
                     label="converged settings (solver check)")
-            if pair == 1:
+            if pair == pairs[0]:
                 ax.legend(fontsize=7)
         if not numeric:
             ax.set_xticks(pos, [str(x) for x in xs], fontsize=7)
@@ -151,7 +151,7 @@ def plot_lines(rows, converged_rows, axis: Axis, metric: str, label: str, out: P
         ax.set_xlabel(axis.label)
         ax.set_ylabel(label)
         ax.grid(True, alpha=0.3)
-    fig.suptitle(f"{title} — {label} against {axis.label}", fontsize=10)
+    fig.suptitle(f"{title} — {label} against {axis.label}", fontsize=10, wrap=True)
     fig.tight_layout()
     path = out / f"{metric}.png"
     fig.savefig(path, dpi=110)
@@ -166,7 +166,7 @@ def plot_maps(rows, x: Axis, y: Axis, metric: str, label: str, out: Path, title:
         xs, ys, grid = metric_grid(rows, x.label, y.label, metric, pair)
         plots.value_map(fig, ax, xs, ys, grid, label, x.label, y.label)
         ax.set_title(f"{GEAR_NAMES[pair - 1]} gear", fontsize=9)
-    fig.suptitle(f"{title} — {label}: {x.label} × {y.label}", fontsize=10)
+    fig.suptitle(f"{title} — {label}: {x.label} × {y.label}", fontsize=10, wrap=True)
     fig.tight_layout()
     path = out / f"map_{metric}.png"
     fig.savefig(path, dpi=110)
@@ -190,6 +190,29 @@ def write_solver_checks(rows, converged_rows, axes: list[Axis], path: Path) -> l
         return checks
     write_solver_check_csv(checks, keys, path)
     return checks
+
+
+def study_title(axes: list[Axis], base: dict, args, builtin: bool) -> str:
+    """What the runs share, for titles and the report: the excitation, the oil temperature and
+    the model, each left out where an axis varies it."""
+    kinds = {a.kind for a in axes}
+    varied = {n for a in axes for n in a.targets}
+    parts = []
+    if builtin:
+        parts.append("the FMU's built-in excitation (excitation.* parameters)")
+    else:
+        if "speed" not in kinds:
+            parts.append(f"idle excitation at {args.speed:g} rpm")
+        if "excitation_scale" not in kinds:
+            parts.append(f"amplitudes × {args.excitation_scale:g}")
+    if "oil_temperature" not in kinds:
+        parts.append(f"{args.oil_temp:g} °C")
+    if "model.dof" not in varied:
+        dof = int(base.get("model.dof", 11))
+        parts.append(f"{dof} DOF" + (f" ({GEAR_NAMES[int(base.get('model.single_pair', 5)) - 1]}"
+                                     " pair)" if dof == 1 and "model.single_pair" not in varied
+                                     else ""))
+    return ", ".join(parts)
 
 
 def _describe(combo, axes) -> str:
@@ -253,23 +276,38 @@ def main(argv=None) -> int:
     description = read_model_description(str(fmu))
     try:
         axes = [resolve_axis(text, description) for text in args.vary]
-        base = {"model.dof": 11}
+        base = {}
         for text in args.set:
             base.update(resolve_setting(text, description))
+        # the fixed operating point, checked as the axes are
+        resolve_axis(f"speed={args.speed!r}", description, what="--speed")
+        resolve_axis(f"oil_temperature={args.oil_temp!r}", description, what="--oil-temp")
+        resolve_axis(f"excitation_scale={args.excitation_scale!r}", description,
+                     what="--excitation-scale")
     except StudyError as err:
         parser.error(str(err))
     if len(axes) == 2 and set(axes[0].targets) & set(axes[1].targets) or (
             len(axes) == 2 and axes[0].kind == axes[1].kind != "parameter"):
         parser.error(f"--vary {axes[0].name} and --vary {axes[1].name} set the same thing")
     base.update(model_options(args))
-    builtin = base.get("excitation.enabled") is True or any(
-        "excitation.enabled" in a.targets for a in axes)
+    varied = {n for a in axes for n in a.targets}
+    both = sorted(varied & set(base))
+    if both:
+        parser.error(f"{both[0]} is both an axis and a fixed setting (--set or an option): "
+                     "give it in one place")
+    if "model.dof" not in varied:
+        base.setdefault("model.dof", 11)
+    builtin = base.get("excitation.enabled") is True or "excitation.enabled" in varied
     driven = [a.name for a in axes if a.kind in ("speed", "excitation_scale")]
     if builtin and driven:
         parser.error(f"--vary {driven[0]}: with the FMU's built-in excitation "
                      "(excitation.enabled) the input shaft ignores the script's excitation; "
                      "vary excitation.mean_speed or excitation.order[k].amplitude instead")
-    varied = {n for a in axes for n in a.targets}
+    unused = [n for n in sorted(varied) if n.startswith("excitation.") and n != "excitation.enabled"]
+    if unused and not builtin:
+        parser.error(f"--vary {unused[0]}: the FMU's excitation.* parameters act only with its "
+                     "built-in excitation (--set excitation.enabled=true); the script's own "
+                     "excitation is varied with --vary speed=… or excitation_scale=…")
     check = not args.no_solver_check
     notes_check = ""
     if check and any(n.startswith("solver.") for n in varied):
@@ -289,21 +327,18 @@ def main(argv=None) -> int:
           f"{len(points)} runs of {duration:g} s on {where}")
     result = run_sweep(points, fmu=fmu, scheduler=args.scheduler, n_workers=args.workers,
                        settle_s=settle, progress=not args.no_progress)
-    pairs = active_pairs(base)
-    result.rows = [r for r in result.rows if r["pair"] in pairs]
-    table = result.write_csv(out / "study.csv")
+    # each run's rows of the pairs its model integrates (the FMU reports zeros for the rest)
+    result.rows = [r for r in result.rows
+                   if r["pair"] in active_pairs(result.points[r["point"]].spec.parameters)]
+    pairs = sorted({r["pair"] for r in result.rows}) or list(active_pairs(base))
+    table = result.write_csv(out / "study.csv") if result.rows else None
     failures = result.write_failures(out / "sweep_failures.csv")
     if result.failures:
         print(result.report_failures(), file=sys.stderr)
     rows = [r for r in result.rows if r["run"] == "study"]
     converged_rows = [r for r in result.rows if r["run"] == "converged"]
     checks = write_solver_checks(rows, converged_rows, axes, out / "solver_check.csv")
-    kinds = {a.kind for a in axes}
-    title = ", ".join(part for kind, part in (
-        ("speed", f"idle excitation at {args.speed:g} rpm"),
-        ("excitation_scale", f"amplitudes × {args.excitation_scale:g}"),
-        ("oil_temperature", f"{args.oil_temp:g} °C"),
-    ) if kind not in kinds) + f", {base.get('model.dof', 11)} DOF"
+    title = study_title(axes, base, args, builtin)
     figures = []
     if rows:
         for metric, label in METRICS:
@@ -343,14 +378,15 @@ def main(argv=None) -> int:
             + (f"; more than 1 % off at {'; '.join(_describe(c, axes) for c in failed)} "
                "(tighten --tolerance / --max-step, README \"Checking a study's settings\")"
                if failed else ""))
-    links = [("study.csv", table.name)]
+    links = [("study.csv", table.name)] if table else []
     if checks:
         links.append(("solver_check.csv", "solver_check.csv"))
     if failures:
         links.append(("sweep_failures.csv", failures.name))
     report.write_figure_page(out / "report.html", "IdleRattle — parameter study", notes,
                              figures, links)
-    print(f"wrote {table}, {len(figures)} figures and {out / 'report.html'}"
+    print(f"wrote {table or 'no table (no run succeeded)'}, {len(figures)} figures and "
+          f"{out / 'report.html'}"
           + (f"; {len(result.failures)} runs failed (see {failures})" if failures else ""))
     return 0 if rows else 1
 

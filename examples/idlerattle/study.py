@@ -9,8 +9,8 @@ An axis is written ``NAME=VALUES``:
   speed of the idle excitation, rpm) and ``excitation_scale`` (a factor on every engine-order
   amplitude; 1 is the calibrated excitation).
 - ``VALUES`` is a comma-separated list (``100,150,200um``) or ``START:STOP:COUNT``, evenly
-  spaced ends included (``20:80:7``). A unit written after a number applies to that number;
-  a unit after the last number only applies to every number of the list that has none. The
+  spaced ends included (``20:80:7``). A unit written after a number applies to that number,
+  and the unit after the last number also to every number of the list written without one. The
   units are those of the FMU's ``UnitDefinitions`` for the variable (``m``, ``um``, ``mm``;
   ``rad/s``, ``rpm``; …, ``µm`` is read as ``um``); without a unit a value is in the
   variable's own unit (SI: metres for a backlash). Booleans take ``true``/``false``/``1``/``0``,
@@ -32,6 +32,13 @@ import numpy as np
 #: The study's own axes: name → (unit shown, {unit: factor to the value the run takes}).
 SPEED_UNITS = {"rpm": 1.0, "rad/s": 60.0 / (2.0 * math.pi)}
 SPECIAL_AXES = ("oil_temperature", "speed", "excitation_scale")
+#: Clearance overrides whose 0 means "the transmission file's value" (which an axis could not
+#: place), and the smallest value the FMU takes otherwise [m] (src/fmi2/model.rs).
+OVERRIDE_FLOORS = {"backlash": 1e-6, "bore_clearance": 1e-7}
+#: The largest input-shaft speed the FMU takes [rad/s] (input_shaft.speed's declared range).
+MAX_INPUT_SPEED_RAD_S = 2000.0
+#: Integer parameters that take only some values of their declared range.
+ALLOWED_VALUES = {"model.dof": (1, 7, 11)}
 #: Inputs the excitation drives (not available as axes).
 DRIVEN_INPUTS = ("input_shaft.angle", "input_shaft.speed", "input_shaft.acceleration",
                  "input_shaft.jerk")
@@ -77,6 +84,11 @@ def split_assignment(text: str, what: str = "--vary") -> tuple[str, str]:
     return name.strip(), values.strip()
 
 
+def _unit(text: str) -> str:
+    """A unit as the FMU spells it: the micro sign (U+00B5) and the Greek mu (U+03BC) as u."""
+    return text.replace("\u00b5", "u").replace("\u03bc", "u")
+
+
 def _number_and_unit(item: str, axis: str) -> tuple[float, str]:
     m = _NUMBER.match(item)
     if not m:
@@ -84,7 +96,7 @@ def _number_and_unit(item: str, axis: str) -> tuple[float, str]:
     value = float(m.group(1))
     if not math.isfinite(value):
         raise StudyError(f"{axis}: {item!r} is not finite")
-    return value, m.group(2).replace("µ", "u")
+    return value, _unit(m.group(2))
 
 
 def parse_numbers(text: str, axis: str) -> list[tuple[float, str]]:
@@ -101,7 +113,7 @@ def parse_numbers(text: str, axis: str) -> list[tuple[float, str]]:
             raise StudyError(f"{axis}: {text!r}: COUNT {count_text!r} must be a whole number") from None
         if count < 2 or float(count_text) != count:
             raise StudyError(f"{axis}: {text!r}: COUNT must be a whole number ≥ 2, got {count_text}")
-        unit = unit.replace("µ", "u")
+        unit = _unit(unit)
         units = {u for u in (u1, u2, unit) if u}
         if len(units) > 1:
             raise StudyError(f"{axis}: {text!r}: one unit for the whole range, got {sorted(units)}")
@@ -112,8 +124,8 @@ def parse_numbers(text: str, axis: str) -> list[tuple[float, str]]:
         raise StudyError(f"{axis}: no values in {text!r}")
     parsed = [_number_and_unit(s, axis) for s in items]
     last_unit = parsed[-1][1]
-    if last_unit and not any(u for _, u in parsed[:-1]):
-        parsed = [(v, last_unit) for v, _ in parsed]
+    if last_unit:
+        parsed = [(v, u or last_unit) for v, u in parsed]
     return parsed
 
 
@@ -153,6 +165,19 @@ def _range_rule(v) -> str:
     return f"[{lo}, {hi}] {v.unit or ''}".rstrip()
 
 
+def _checked(axis: Axis) -> Axis:
+    """Refuse a value given twice (two points the tables and plots could not tell apart)."""
+    seen = set()
+    for value, shown in zip(axis.values, axis.shown):
+        key = float(f"{value:.12g}") if isinstance(value, float) else value
+        if key in seen:
+            written = f"{shown:g}" if isinstance(shown, float) else str(shown)
+            raise StudyError(f"--vary {axis.name}: {written} {axis.unit}".rstrip()
+                             + " is given twice; give each value once")
+        seen.add(key)
+    return axis
+
+
 def resolve_axis(text: str, model_description, what: str = "--vary") -> Axis:
     """Parse ``NAME=VALUES`` and check it against the FMU's model description."""
     name, values_text = split_assignment(text, what)
@@ -164,11 +189,14 @@ def resolve_axis(text: str, model_description, what: str = "--vary") -> Axis:
             if unit not in SPEED_UNITS:
                 raise StudyError(f"{axis}: unit {unit!r}: the mean speed is in rpm or rad/s")
             rpm = value * SPEED_UNITS[unit]
-            if not rpm > 0.0:
-                raise StudyError(f"{axis}: {value:g} {unit}: the mean speed must be > 0")
+            limit = MAX_INPUT_SPEED_RAD_S * SPEED_UNITS["rad/s"]
+            if not 0.0 < rpm <= limit:
+                raise StudyError(f"{axis}: {value:g} {unit}: the mean speed must be > 0 and at "
+                                 f"most {limit:.0f} rpm ({MAX_INPUT_SPEED_RAD_S:g} rad/s, the "
+                                 "input shaft's declared range)")
             values.append(rpm)
             shown.append(rpm)
-        return Axis(name, "speed", (), tuple(values), tuple(shown), "rpm")
+        return _checked(Axis(name, "speed", (), tuple(values), tuple(shown), "rpm"))
     if name == "excitation_scale":
         values = []
         for value, unit in parse_numbers(values_text, axis):
@@ -177,7 +205,7 @@ def resolve_axis(text: str, model_description, what: str = "--vary") -> Axis:
             if value < 0.0:
                 raise StudyError(f"{axis}: {value:g}: the scale must be ≥ 0")
             values.append(value)
-        return Axis(name, "excitation_scale", (), tuple(values), tuple(values), "1")
+        return _checked(Axis(name, "excitation_scale", (), tuple(values), tuple(values), "1"))
 
     variables = {v.name: v for v in model_description.modelVariables}
     lookup = "oil_temperature" if name == "oil_temperature" else name
@@ -209,17 +237,26 @@ def resolve_axis(text: str, model_description, what: str = "--vary") -> Axis:
         values = [_in_declared_unit(v, u, units, axis, first.unit) for v, u in parsed]
         for n in targets:
             var = variables[n]
+            floor = OVERRIDE_FLOORS.get(n.rsplit(".", 1)[-1]) if n.startswith("mesh[") else None
             for (given, unit), value in zip(parsed, values):
+                written = f"{given:g} {unit}" if unit and unit != var.unit else f"{given:g}"
+                both = f"{written} = {value:g} {var.unit or ''}".rstrip()
                 if (var.min is not None and value < float(var.min)) or (
                         var.max is not None and value > float(var.max)):
-                    raise StudyError(f"{axis}: {given:g} {unit or var.unit or ''}".rstrip()
-                                     + f" = {value:g} {var.unit or ''}".rstrip()
-                                     + f": {n} must be within {_range_rule(var)}")
+                    raise StudyError(f"{axis}: {both}: {n} must be within {_range_rule(var)}")
+                if floor is not None and value == 0.0:
+                    raise StudyError(
+                        f"{axis}: {both}: 0 selects the transmission file's value, which the "
+                        "study cannot place on the axis; give the value itself (the file's is "
+                        f"the calculated parameter {n.replace('.', '.effective_', 1)})")
+                if floor is not None and value < floor:
+                    raise StudyError(f"{axis}: {both}: {n} must be 0 (the file's value) or "
+                                     f"within [{floor:g}, {float(var.max):g}] {var.unit}")
         shown_unit = parsed[-1][1] or first.displayUnit or first.unit or ""
         factor, offset = units.get(shown_unit, (1.0, 0.0))
         shown = [factor * v + offset for v in values]
-        return Axis(name, kind, tuple(targets) if kind == "parameter" else (), tuple(values),
-                    tuple(shown), shown_unit)
+        return _checked(Axis(name, kind, tuple(targets) if kind == "parameter" else (), tuple(values),
+                    tuple(shown), shown_unit))
     items = [s.strip() for s in values_text.split(",") if s.strip()]
     if not items:
         raise StudyError(f"{axis}: no values in {values_text!r}")
@@ -229,7 +266,7 @@ def resolve_axis(text: str, model_description, what: str = "--vary") -> Axis:
             values = [table[s.lower()] for s in items]
         except KeyError as err:
             raise StudyError(f"{axis}: {err.args[0]!r} is not a Boolean (true/false/1/0)") from None
-        return Axis(name, kind, tuple(targets), tuple(values), tuple(int(v) for v in values), "")
+        return _checked(Axis(name, kind, tuple(targets), tuple(values), tuple(int(v) for v in values), ""))
     if first.type == "Enumeration":
         by_name = {item.name: int(item.value) for item in first.declaredType.items}
         allowed = set(by_name.values())
@@ -245,22 +282,33 @@ def resolve_axis(text: str, model_description, what: str = "--vary") -> Axis:
                 raise StudyError(f"{axis}: {s!r} is not one of "
                                  + ", ".join(f"{k} ({v})" for k, v in by_name.items()))
             values.append(value)
-        return Axis(name, kind, tuple(targets), tuple(values), tuple(values), "")
+        return _checked(Axis(name, kind, tuple(targets), tuple(values), tuple(values), ""))
     if first.type == "Integer":
+        if ":" in values_text:
+            numbers = [v for v, _ in parse_numbers(values_text, axis)]
+            if any(v != round(v) for v in numbers):
+                raise StudyError(f"{axis}: {values_text!r} does not give whole numbers "
+                                 f"({', '.join(f'{v:g}' for v in numbers)})")
+            items = [str(int(round(v))) for v in numbers]
         values = []
         for s in items:
             try:
                 value = int(s)
             except ValueError:
                 raise StudyError(f"{axis}: {s!r} is not a whole number") from None
-            if (first.min is not None and value < int(first.min)) or (
-                    first.max is not None and value > int(first.max)):
-                raise StudyError(f"{axis}: {value}: {first.name} must be within {_range_rule(first)}")
+            for n in targets:
+                var = variables[n]
+                if (var.min is not None and value < int(var.min)) or (
+                        var.max is not None and value > int(var.max)):
+                    raise StudyError(f"{axis}: {value}: {n} must be within {_range_rule(var)}")
+                if n in ALLOWED_VALUES and value not in ALLOWED_VALUES[n]:
+                    raise StudyError(f"{axis}: {value}: {n} must be one of "
+                                     + ", ".join(map(str, ALLOWED_VALUES[n])))
             values.append(value)
-        return Axis(name, kind, tuple(targets), tuple(values), tuple(values), "")
+        return _checked(Axis(name, kind, tuple(targets), tuple(values), tuple(values), ""))
     if first.type == "String":
         values = [str(Path(s).resolve()) if name == "transmission_file" else s for s in items]
-        return Axis(name, kind, tuple(targets), tuple(values), tuple(items), "")
+        return _checked(Axis(name, kind, tuple(targets), tuple(values), tuple(items), ""))
     raise StudyError(f"{axis}: type {first.type} is not supported")
 
 

@@ -703,6 +703,31 @@ def test_study_axes_convert_the_fmus_units_by_hand(model_description):
     assert resolve_axis("model.dof=1,7,11", model_description).values == (1, 7, 11)
 
 
+def test_study_axes_units_offsets_and_lists_by_hand(model_description):
+    """The conversion display = factor · value + offset of FMI 2.0 §2.2.2 on a unit with an
+    offset (IdleRattle's own units have none: a stand-in model description), the unit after the
+    last number for the numbers without one, and both micro signs."""
+    from types import SimpleNamespace as NS
+
+    from idlerattle.study import resolve_axis
+
+    fake = NS(modelVariables=[NS(name="x", type="Real", unit="degC", displayUnit="degF",
+                                 min=-50.0, max=200.0, causality="parameter")],
+              unitDefinitions=[NS(name="degC", displayUnits=[NS(name="degF", factor=1.8,
+                                                                offset=32.0)])])
+    a = resolve_axis("x=212degF,32degF,-40degF,20", fake)
+    assert a.values == pytest.approx((100.0, 0.0, -40.0, 20.0), abs=1e-12)
+    assert a.shown == pytest.approx((212.0, 32.0, -40.0, 68.0), abs=1e-12) and a.unit == "degF"
+    assert resolve_axis("x=30:50:3", fake).values == pytest.approx((30.0, 40.0, 50.0))
+    mixed = resolve_axis("excitation.mean_speed=80rad/s,900,1000rpm", model_description)
+    assert mixed.values == pytest.approx((80.0, 900 * math.pi / 30, 1000 * math.pi / 30))
+    for micro in ("\u00b5m", "\u03bcm"):
+        assert resolve_axis(f"mesh[3].backlash=100{micro}", model_description).values == \
+            pytest.approx((1e-4,))
+    assert resolve_axis("model.dof=1,7,11", model_description).values == (1, 7, 11)
+    assert resolve_axis("model.single_pair=1:7:4", model_description).values == (1, 3, 5, 7)
+
+
 @pytest.mark.parametrize("text, words", [
     ("mesh[3].backlash=2mm", ["mesh[3].backlash", "2 mm", "0.002 m", "[0, 0.001] m"]),
     ("mesh[3].backlsh=100um", ["no variable 'mesh[3].backlsh'", "mesh[3].backlash"]),
@@ -713,6 +738,13 @@ def test_study_axes_convert_the_fmus_units_by_hand(model_description):
     ("mesh[3].backlash=100:200:1um", ["COUNT", "≥ 2"]),
     ("model.flank_model=single", ["'single'", "two_flank (1)", "thesis_single_film (2)"]),
     ("speed=-5", ["mean speed must be > 0"]),
+    ("speed=25000", ["25000 rpm", "19099 rpm", "2000 rad/s"]),
+    ("mesh[3].backlash=0.1mm,100um", ["100 um is given twice"]),
+    ("mesh[3].backlash=0,100um", ["0 selects the transmission file's value",
+                                  "mesh[3].effective_backlash"]),
+    ("mesh[*].bore_clearance=0.05,10um", ["0.05 um = 5e-08 m", "[1e-07, 0.001] m"]),
+    ("model.dof=3", ["model.dof must be one of 1, 7, 11"]),
+    ("model.single_pair=0,5", ["model.single_pair must be within [1, 7]"]),
     ("mesh[3].backlash", ["NAME=VALUES"]),
 ])
 def test_study_axis_errors_name_the_axis_the_value_and_the_rule(model_description, text, words):
@@ -730,6 +762,10 @@ def test_study_axis_errors_name_the_axis_the_value_and_the_rule(model_descriptio
      "vary excitation.mean_speed"),
     (["--vary", "oil_temperature=30,40", "--vary", "oil_temperature=50"], "set the same thing"),
     (["--set", "mesh[3].backlash=100um"], "one or two --vary"),
+    (["--vary", "mesh[3].backlash=100um", "--set", "mesh[3].backlash=50um"],
+     "both an axis and a fixed setting"),
+    (["--vary", "excitation.mean_speed=600,1000rpm"], "--set excitation.enabled=true"),
+    (["--vary", "oil_temperature=40", "--speed", "30000"], "--speed speed: 30000 rpm"),
 ])
 def test_parameter_study_refuses_a_bad_study_before_running(tmp_path, args, message):
     fmu_or_fail()
@@ -818,11 +854,26 @@ def test_parameter_study_two_axes_rattle_ratio_follows_the_bore_clearance(tmp_pa
 
 
 @pytest.mark.parametrize("script", sorted(p.name for p in EXAMPLES.glob("*.py")))
-def test_every_study_script_takes_help_quick_and_out(script):
-    """README "The studies": every script takes --help, --quick and --out DIR."""
+def test_every_study_script_lists_quick_and_out_in_its_help(script):
+    """README "The studies": every script takes --help, and its help offers --quick and
+    --out DIR (the scripts' --quick runs are the other tests of this file)."""
     done = subprocess.run([sys.executable, str(EXAMPLES / script), "--help"], cwd=str(ROOT),
                           capture_output=True, text=True, timeout=60,
                           env={**os.environ, "MPLBACKEND": "Agg"})
     assert done.returncode == 0, done.stderr
     for option in ("--quick", "--out"):
         assert option in done.stdout, f"{script} --help lacks {option}"
+
+
+def test_parameter_study_over_the_single_pair_keeps_each_runs_own_pair(tmp_path):
+    """1-DOF model with the pair as the axis: each run's rows are its own pair's (the FMU
+    reports zeros for the others), with a wheel that moves, and the figures one panel per
+    pair that ran."""
+    fmu_or_fail()
+    run_example("parameter_study.py", "--set", "model.dof=1", "--vary", "model.single_pair=1,3",
+                "--quick", "--no-solver-check", "--no-progress", "--out", str(tmp_path))
+    rows = read_csv(tmp_path / "study.csv")
+    assert [(int(r["model.single_pair"]), int(r["pair"])) for r in rows] == [(1, 1), (3, 3)]
+    for r in rows:
+        assert float(r["rms_acceleration_rad_s2"]) > 1.0 and float(r["min_drive_film_um"]) > 0, r
+    assert_report_links_resolve(tmp_path / "report.html")
