@@ -422,7 +422,11 @@ class FmuSession:
             slave.terminate()
         except Exception as err:  # an FMI call failed: report, keep the partial data
             error = f"{type(err).__name__}: {err}"
-            last_ok = self._last_successful_time()
+            # fmi2LastSuccessfulTime exists after fmi2Discard (state StepFailed); after an
+            # fmi2Error the FMU refuses the query (FMI 2.0: only reads, reset, free and the
+            # FMU-state functions), and asking would only add an "illegal call" line to the log
+            if getattr(err, "status", None) == 2:
+                last_ok = self._last_successful_time()
         finally:
             if bar is not None:
                 bar.close()

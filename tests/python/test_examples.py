@@ -877,3 +877,36 @@ def test_parameter_study_over_the_single_pair_keeps_each_runs_own_pair(tmp_path)
     for r in rows:
         assert float(r["rms_acceleration_rad_s2"]) > 1.0 and float(r["min_drive_film_um"]) > 0, r
     assert_report_links_resolve(tmp_path / "report.html")
+
+
+def test_a_failed_run_reports_the_last_successful_time_only_after_a_discard():
+    """FmuSession.run after fmi2Discard (a 50 mrad jump of the input angle closes the films):
+    the FMU's last successful time, the communication point before the jump. After fmi2Error
+    (a parameter refused at initialisation): no time, and no query the FMU must refuse in
+    state Error (so no "illegal call sequence" line in the run's log)."""
+    from dataclasses import replace as dc_replace
+
+    from idlerattle.run import FmuSession, RunSpec
+
+    fmu_or_fail()
+    idle = signals.engine_idle_excitation()
+
+    class Jump:
+        """The idle excitation with the angle 50 mrad ahead from t = 3e-4 s."""
+
+        duration_s = math.inf
+
+        def kinematics(self, time):
+            k = idle.kinematics(time)
+            return dc_replace(k, angle=k.angle + np.where(np.asarray(time) >= 3e-4 - 1e-12,
+                                                          0.05, 0.0))
+
+    with FmuSession(instance_name="last-successful") as session:
+        jumped = session.run(RunSpec(Jump(), 39.4, 1e-3, 1e-4))
+        assert not jumped.ok and "status 2" in jumped.error, jumped.error
+        assert 2e-4 <= jumped.last_successful_time <= 3e-4 + 1e-12, jumped.last_successful_time
+        refused = session.run(RunSpec(idle, 39.4, 1e-3, 1e-4, {"mesh[5].backlash": 5e-3}))
+        assert not refused.ok and "status 3" in refused.error, refused.error
+        assert math.isnan(refused.last_successful_time)
+        assert not any("illegal call sequence" in line for line in refused.log), refused.log
+        assert any("mesh[5].backlash" in line for line in refused.log), refused.log
