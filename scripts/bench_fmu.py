@@ -6,7 +6,10 @@ master does — per communication step: ``setReal`` (input-shaft angle, speed, a
 jerk, oil temperature), ``doStep``, ``getReal`` (the 7 wheel accelerations and the 7 minimum
 drive films) — on the 11-DOF idle case (reference transaxle, 810 rpm with the default engine
 orders, 39.4 °C; the excitation of ``src/excitation.rs``), at communication steps of 1e-4 s
-and 1e-3 s. Reports, as medians of ``--repeats`` runs:
+and 1e-3 s, in three loops: fmpy's ``FMU2Slave`` methods, the same three FMI calls through
+ctypes on arrays allocated once (a master written for speed), and ``fmpy.simulate_fmu`` with
+the inputs as its input table and the 14 outputs recorded (what most fmpy users call).
+Reports, as medians of ``--repeats`` runs:
 
 - wall time per simulated second of the whole loop;
 - the share of it spent outside ``fmi2DoStep`` (every doStep call is timed with
@@ -150,6 +153,9 @@ class Fmu:
         `solver.jump_correction` (None: the FMU's default, on); `max_step`: set
         `solver.max_step` (None: the FMU's default); `oil_temperature` [°C]: the input held
         over the run (default the benchmark case's 39.4 °C)."""
+        if loop == "simulate_fmu":
+            return self._run_simulate_fmu(step, settle, window, tolerance, label,
+                                          jump_correction, max_step, oil_temperature)
         slave = self.slave("bench")
         try:
             if tolerance is not None:
@@ -174,13 +180,78 @@ class Fmu:
                 wall, in_do_step = self._loop_raw(slave, inputs, outputs, rows, times, step,
                                                   values)
             else:
-                raise ValueError(f"loop = {loop!r}: must be 'fmpy' or 'raw'")
+                raise ValueError(f"loop = {loop!r}: must be 'fmpy', 'raw' or 'simulate_fmu'")
         finally:
             try:
                 slave.terminate()
             finally:
                 slave.freeInstance()
         return Run(label=label, step=step, wall=wall, in_do_step=in_do_step,
+                   simulated=settle + window, settle=settle,
+                   acceleration=values[:, :PAIRS], min_film=values[:, PAIRS:])
+
+    def _run_simulate_fmu(self, step, settle, window, tolerance, label, jump_correction,
+                          max_step, oil_temperature) -> Run:
+        """The run of :meth:`run` through ``fmpy.simulate_fmu`` (what most fmpy users call):
+        the inputs as fmpy's input table on the communication grid (fmpy interpolates it at
+        the start of each step, which at the grid's own times gives the table's values, the
+        same inputs as the other loops), the 14 outputs recorded at every step, parameters as
+        its `start_values`. The doStep calls are timed by a subclass of fmpy's FMU2Slave
+        passed as `fmu_instance` (the timer and the subclass's call count as outside doStep)."""
+        from fmpy import simulate_fmu
+        from fmpy.fmi2 import FMU2Slave
+
+        # (fmpy picks the FMI version's functions by the class name's prefix.)
+        class FMU2TimedSlave(FMU2Slave):
+            in_do_step = 0.0
+
+            def doStep(self, *args, **kwargs):
+                t0 = time.perf_counter()
+                try:
+                    return super().doStep(*args, **kwargs)
+                finally:
+                    self.in_do_step += time.perf_counter() - t0
+
+        start_values = {}
+        if tolerance is not None:
+            start_values["solver.tolerance"] = tolerance
+        if jump_correction is not None:
+            start_values["solver.jump_correction"] = jump_correction
+        if max_step is not None:
+            start_values["solver.max_step"] = max_step
+        n = int(round((settle + window) / step))
+        times = np.arange(n + 1) * step
+        a, w, al, j = excitation(times)
+        names = ("input_shaft.angle", "input_shaft.speed", "input_shaft.acceleration",
+                 "input_shaft.jerk", "oil_temperature")
+        signals = np.zeros(n + 1, dtype=[("time", np.float64)]
+                           + [(name, np.float64) for name in names])
+        signals["time"] = times
+        for name, column in zip(names, (a, w, al, j, np.full(n + 1, oil_temperature))):
+            signals[name] = column
+        by_vr = {v.valueReference: v.name for v in self.md.modelVariables}
+        output_names = [by_vr[vr] for vr in self.outputs]
+        slave = FMU2TimedSlave(guid=self.md.guid, unzipDirectory=self.unzipdir,
+                           modelIdentifier=self.md.coSimulation.modelIdentifier,
+                           instanceName="bench")
+        slave.instantiate(loggingOn=False)
+        try:
+            start = time.perf_counter()
+            result = simulate_fmu(str(self.path), model_description=self.md,
+                                  fmu_instance=slave, fmi_type="CoSimulation",
+                                  start_time=0.0, stop_time=float(times[-1]),
+                                  output_interval=step, input=signals, output=output_names,
+                                  start_values=start_values, terminate=True)
+            wall = time.perf_counter() - start
+        finally:
+            slave.freeInstance()
+        # Row 0 is the initial state; row k the state at k * step, as in the other loops.
+        if len(result) != n + 1 or not np.allclose(result["time"][1:], times[1:],
+                                                   rtol=0.0, atol=1e-9 * step):
+            raise RuntimeError(f"simulate_fmu recorded {len(result)} rows, expected {n + 1} "
+                               f"at every {step:g} s")
+        values = np.column_stack([result[name][1:] for name in output_names])
+        return Run(label=label, step=step, wall=wall, in_do_step=slave.in_do_step,
                    simulated=settle + window, settle=settle,
                    acceleration=values[:, :PAIRS], min_film=values[:, PAIRS:])
 
@@ -359,7 +430,8 @@ def median_run(fmu: Fmu, step: float, settle: float, window: float, repeats: int
 
 
 def benchmark(fmu: Fmu, settle: float, window: float, repeats: int,
-              steps=(1e-4, 1e-3), loops=("fmpy", "raw")) -> tuple[Run, list[dict]]:
+              steps=(1e-4, 1e-3),
+              loops=("fmpy", "raw", "simulate_fmu")) -> tuple[Run, list[dict]]:
     """The reference and every (step, loop) case; a list of result rows."""
     reference = reference_run(fmu, settle, window)
     results = []

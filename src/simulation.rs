@@ -407,7 +407,6 @@ struct Tracker {
     min_drive: [f64; PAIRS],
     min_coast: [f64; PAIRS],
     impacts: [[ImpactCounter; 2]; PAIRS],
-    regime: [bool; PAIRS],
     energy: EnergyLedger,
 }
 
@@ -496,19 +495,26 @@ impl System for Stepper<'_> {
         // they differ from the accepted state by the last Newton correction (see
         // `update_outputs`).
         let d = &self.dynamics.diagnostics;
+        let tr = &mut *self.tracker;
         for i in 0..PAIRS {
             if !self.dynamics.pairs[i].active {
                 continue;
             }
             let m = &d.mesh[i];
-            let tr = &mut *self.tracker;
-            tr.min_drive[i] = tr.min_drive[i].min(m.drive_film);
-            tr.min_coast[i] = tr.min_coast[i].min(m.coast_film);
+            // Plain comparisons rather than `f64::min`, whose NaN handling cost 7 instructions
+            // a call here: the films of an accepted state are finite (a non-finite force
+            // rejects the trial) and so are the running minima, where both give the same.
+            let (drive, coast) = (m.drive_film, m.coast_film);
+            if drive < tr.min_drive[i] {
+                tr.min_drive[i] = drive;
+            }
+            if coast < tr.min_coast[i] {
+                tr.min_coast[i] = coast;
+            }
             tr.impacts[i][0].update(m.drive.squeeze_to_roll());
             tr.impacts[i][1].update(m.coast.squeeze_to_roll());
-            if m.drive_film.min(m.coast_film) < REGIME_FILM_THRESHOLD {
-                tr.regime[i] = true;
-            }
+            // (The regime flag needs nothing here: a film below the threshold at any substep
+            // leaves the interval's minimum below it, which `update_outputs` tests.)
         }
     }
 }
@@ -903,7 +909,6 @@ impl Simulation {
         for i in 0..PAIRS {
             self.tracker.min_drive[i] = o.drive_film[i];
             self.tracker.min_coast[i] = o.coast_film[i];
-            self.tracker.regime[i] = false;
         }
     }
 
@@ -1030,7 +1035,7 @@ impl Simulation {
     /// most 1.4e-9 m, 0.11 % of the film (mean 0.0014 %; docs/performance.md, "Session 9").
     /// This saves one evaluation per communication step (about a fifth of the cost at 1e-4 s).
     fn update_outputs(&mut self, evaluate: bool) {
-        let st = self.state;
+        let st = &self.state;
         if evaluate {
             let scratch = &mut self.workspace.scratch;
             let _ = self.dynamics.evaluate(st.t, &st.q, &st.v, false, scratch);
@@ -1047,8 +1052,12 @@ impl Simulation {
             o.wheel_acceleration[i] = st.a[i];
             o.drive_film[i] = m.drive_film;
             o.coast_film[i] = m.coast_film;
-            o.min_drive_film[i] = self.tracker.min_drive[i].min(m.drive_film);
-            o.min_coast_film[i] = self.tracker.min_coast[i].min(m.coast_film);
+            // The minima with plain comparisons, as in `on_accept` (finite films; `f64::min`'s
+            // NaN handling cost 7 instructions a call).
+            let (drive, coast) = (m.drive_film, m.coast_film);
+            let (min_drive, min_coast) = (self.tracker.min_drive[i], self.tracker.min_coast[i]);
+            o.min_drive_film[i] = if drive < min_drive { drive } else { min_drive };
+            o.min_coast_film[i] = if coast < min_coast { coast } else { min_coast };
             o.film_force[i] = m.net_force;
             o.friction_force[i] = m.friction_force;
             o.drag_torque[i] = m.drag_torque;
@@ -1061,10 +1070,17 @@ impl Simulation {
             } else {
                 0.0
             };
-            o.squeeze_to_roll[i] = m.drive.squeeze_to_roll().max(m.coast.squeeze_to_roll());
+            let (drive_ratio, coast_ratio) = (m.drive.squeeze_to_roll(), m.coast.squeeze_to_roll());
+            o.squeeze_to_roll[i] = if coast_ratio > drive_ratio {
+                coast_ratio
+            } else {
+                drive_ratio
+            };
             o.impacts[i] = self.tracker.impacts[i][0].count + self.tracker.impacts[i][1].count;
-            o.regime_warning[i] = self.tracker.regime[i]
-                || o.min_drive_film[i].min(o.min_coast_film[i]) < REGIME_FILM_THRESHOLD;
+            // Some film of the interval (its start, an accepted substep or now) below the
+            // threshold: its minimum is.
+            o.regime_warning[i] = o.min_drive_film[i] < REGIME_FILM_THRESHOLD
+                || o.min_coast_film[i] < REGIME_FILM_THRESHOLD;
         }
         for k in 0..4 {
             o.shaft_displacement[k] = st.q[SHAFT0 + k];
@@ -1132,7 +1148,8 @@ impl Simulation {
         for i in 0..PAIRS {
             w.f(t.min_drive[i]);
             w.f(t.min_coast[i]);
-            w.u(u64::from(t.regime[i]));
+            // Reserved (was a per-substep regime flag, which the minima above carry).
+            w.u(0);
             for c in &t.impacts[i] {
                 let (armed, count) = c.to_raw();
                 w.u(u64::from(armed));
@@ -1210,7 +1227,7 @@ impl Simulation {
         for i in 0..PAIRS {
             t.min_drive[i] = r.f();
             t.min_coast[i] = r.f();
-            t.regime[i] = r.u() != 0;
+            let _reserved = r.u();
             for c in &mut t.impacts[i] {
                 let armed = r.u() != 0;
                 let count = r.u();

@@ -108,9 +108,9 @@ def test_bench_fmu_script_runs_end_to_end(fmu_path, tmp_path, capsys):
     printed = capsys.readouterr().out
     assert "under 10 % outside would need a doStep" in printed, printed
     rows = result["results"]
-    # Both loops (fmpy API, preallocated ctypes) at both communication steps.
+    # The three loops (fmpy API, preallocated ctypes, fmpy.simulate_fmu) at both steps.
     assert {(r["loop"], r["communication_step_s"]) for r in rows} == {
-        ("fmpy", 1e-4), ("raw", 1e-4), ("fmpy", 1e-3), ("raw", 1e-3)
+        (loop, step) for loop in ("fmpy", "raw", "simulate_fmu") for step in (1e-4, 1e-3)
     }, rows
     for r in rows:
         assert r["ms_per_simulated_second"] > 0, r
@@ -124,6 +124,24 @@ def test_bench_fmu_script_runs_end_to_end(fmu_path, tmp_path, capsys):
         assert r["max_rel_dev_rms"] < bound and r["max_rel_dev_min_film"] < bound, r
     costs = result["python_side_costs"]
     assert costs["raw_step_overhead_us"] > 0 and costs["raw_set_real_us"] > 0, costs
+
+
+def test_the_simulate_fmu_loop_drives_the_fmu_as_the_others_do(fmu):
+    """fmpy.simulate_fmu with the benchmark's input table and start values gives the raw
+    loop's outputs bit for bit (the same inputs at the same times, the same parameters), and
+    a parameter given as a start value does reach the FMU (a tighter tolerance changes them)."""
+    import numpy as np
+
+    runs = {(loop, tol): fmu.run(1e-4, SETTLE, WINDOW, tolerance=tol, loop=loop)
+            for loop in ("raw", "simulate_fmu") for tol in (None, 1e-10)}
+    for tol in (None, 1e-10):
+        raw, sim = runs[("raw", tol)], runs[("simulate_fmu", tol)]
+        assert sim.acceleration.shape == raw.acceleration.shape == (300, 7)
+        assert np.array_equal(sim.acceleration, raw.acceleration), tol
+        assert np.array_equal(sim.min_film, raw.min_film), tol
+        assert 0 < sim.in_do_step < sim.wall
+    assert not np.array_equal(runs[("simulate_fmu", None)].acceleration,
+                              runs[("simulate_fmu", 1e-10)].acceleration)
 
 
 def test_scipy_peer_script_runs_end_to_end(fmu_path, cli_path, tmp_path, capsys):
