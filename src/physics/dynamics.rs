@@ -37,6 +37,7 @@ use super::drag::petrov_coefficient;
 use super::film::{film_force, FilmForce, FlankForce, FlankSums};
 use super::lanes::{self, LaneConstants, LaneFilms, LaneSums, LaneTeeth, LANES};
 use super::mesh::{ContactSet, PairGeometry, TransmissionGeometry};
+use crate::isa::Isa;
 use crate::simulation::{FilmOptions, FlankModel, GapMapping, SqueezeForm, Variant, PAIRS};
 use crate::solver::{Evaluation, Matrix, Rejection, Vector, N};
 use crate::transmission::{PetrovForm, TransmissionDef, REVERSE};
@@ -213,6 +214,9 @@ pub struct Dynamics {
     /// The films of the last end state [`Dynamics::check_step`] checked: the start of the next
     /// step when that trial is accepted.
     step_films: StepFilms,
+    /// The copy of the evaluation that runs ([`Isa::best`], found once here: asking the CPU at
+    /// every evaluation cost about 60 instructions per production substep).
+    isa: Isa,
 }
 
 /// Drive and coast films of every pair at one state (t, q): a cache of
@@ -384,6 +388,7 @@ impl Dynamics {
             contact_memo: ContactMemo::default(),
             jump_plan: jumps::JumpPlan::default(),
             step_films: StepFilms::default(),
+            isa: Isa::best(),
         }
     }
 
@@ -913,8 +918,7 @@ impl Dynamics {
         self.evaluate_dispatched(t, q, v, jacobian, true, out)
     }
 
-    /// The AVX2 copy of [`Dynamics::evaluate_body`] where the CPU has AVX2, else the portable
-    /// one.
+    /// The widest copy of [`Dynamics::evaluate_body`] the CPU runs ([`Isa::best`], kept).
     #[inline(always)]
     fn evaluate_dispatched(
         &mut self,
@@ -925,17 +929,69 @@ impl Dynamics {
         split: bool,
         out: &mut Evaluation,
     ) -> Result<(), Rejection> {
+        self.evaluate_on_checked(self.isa, t, q, v, jacobian, split, out)
+    }
+
+    /// The copy `isa` of [`Dynamics::evaluate_body`], which must be one the CPU has (as
+    /// `self.isa` is: [`Isa::best`]).
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn evaluate_on_checked(
+        &mut self,
+        isa: Isa,
+        t: f64,
+        q: &Vector,
+        v: &Vector,
+        jacobian: bool,
+        split: bool,
+        out: &mut Evaluation,
+    ) -> Result<(), Rejection> {
+        debug_assert!(isa.available());
         #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU supports AVX2 (checked at run time just above); the function is
-            // otherwise safe.
-            return unsafe { self.evaluate_avx2(t, q, v, jacobian, split, out) };
+        match isa {
+            // SAFETY: the CPU has the copy's instruction set (the caller's contract: `isa`
+            // was checked at run time); the functions are otherwise safe.
+            Isa::Avx512 => return unsafe { self.evaluate_avx512(t, q, v, jacobian, split, out) },
+            Isa::Avx2 => return unsafe { self.evaluate_avx2(t, q, v, jacobian, split, out) },
+            Isa::Portable => {}
         }
         self.evaluate_body(t, q, v, jacobian, split, out)
     }
 
-    /// [`Dynamics::evaluate`] always on the portable code path (for the test that the AVX2
-    /// path gives the same bits).
+    /// The copy `isa` of [`Dynamics::evaluate_body`] (falling back to a narrower one where
+    /// the CPU lacks it, [`Isa::usable`]).
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn evaluate_on(
+        &mut self,
+        isa: Isa,
+        t: f64,
+        q: &Vector,
+        v: &Vector,
+        jacobian: bool,
+        split: bool,
+        out: &mut Evaluation,
+    ) -> Result<(), Rejection> {
+        // `usable` checks `isa` against the CPU at run time.
+        self.evaluate_on_checked(isa.usable(), t, q, v, jacobian, split, out)
+    }
+
+    /// [`Dynamics::evaluate`] on the copy `isa` (for the tests that every copy gives the same
+    /// bits; [`Isa::Portable`]: the portable path).
+    #[doc(hidden)]
+    pub fn evaluate_on_isa(
+        &mut self,
+        isa: Isa,
+        t: f64,
+        q: &Vector,
+        v: &Vector,
+        jacobian: bool,
+        out: &mut Evaluation,
+    ) -> Result<(), Rejection> {
+        self.evaluate_on(isa, t, q, v, jacobian, false, out)
+    }
+
+    /// [`Dynamics::evaluate`] always on the portable code path.
     #[doc(hidden)]
     pub fn evaluate_portable(
         &mut self,
@@ -952,6 +1008,21 @@ impl Dynamics {
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     unsafe fn evaluate_avx2(
+        &mut self,
+        t: f64,
+        q: &Vector,
+        v: &Vector,
+        jacobian: bool,
+        split: bool,
+        out: &mut Evaluation,
+    ) -> Result<(), Rejection> {
+        self.evaluate_body(t, q, v, jacobian, split, out)
+    }
+
+    /// [`Dynamics::evaluate`] compiled with AVX-512 (F, DQ, VL; no FMA: the same bits).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,avx512f,avx512dq,avx512vl")]
+    unsafe fn evaluate_avx512(
         &mut self,
         t: f64,
         q: &Vector,
@@ -1393,13 +1464,13 @@ mod tests {
         }
     }
 
-    /// The AVX2 copy of the evaluation (selected at run time where the CPU has it) gives the
-    /// portable path's bits: force, Jacobians, diagnostics and rejections, along an idle-case
-    /// trajectory and at perturbed states, for the two-flank and single-film models and for
-    /// the SDOF variant. On a CPU without AVX2 both calls take the portable path.
+    /// The AVX2 and AVX-512 copies of the evaluation (the widest the CPU has is selected at
+    /// run time) give the portable path's bits: force, Jacobians, diagnostics and
+    /// rejections, along an idle-case trajectory and at perturbed states, for the two-flank
+    /// and single-film models and for the SDOF variant. A copy the CPU lacks is skipped, with
+    /// a note (AVX2 is required under CI).
     #[test]
-    fn avx2_path_gives_the_portable_bits() {
-        crate::test_support::expect_avx2();
+    fn simd_paths_give_the_portable_bits() {
         use crate::simulation::{FlankModel, Variant};
         let mut configs = vec![Config::reference().unwrap()];
         let mut single = Config::reference().unwrap();
@@ -1408,9 +1479,22 @@ mod tests {
         let mut sdof = Config::reference().unwrap();
         sdof.variant = Variant::SinglePair(4);
         configs.push(sdof);
-        for cfg in configs {
-            assert_same_bits_along_idle_case(cfg, Dynamics::evaluate, Dynamics::evaluate_portable);
+        let avx2: Evaluate = |d, t, q, v, j, out| d.evaluate_on_isa(Isa::Avx2, t, q, v, j, out);
+        let avx512: Evaluate = |d, t, q, v, j, out| d.evaluate_on_isa(Isa::Avx512, t, q, v, j, out);
+        for (isa, copy) in [(Isa::Avx2, avx2), (Isa::Avx512, avx512)] {
+            if !crate::test_support::expect_isa(isa) {
+                continue;
+            }
+            for cfg in &configs {
+                assert_same_bits_along_idle_case(cfg.clone(), copy, Dynamics::evaluate_portable);
+            }
         }
+        // And `evaluate` itself takes the widest copy, whose bits these are.
+        assert_same_bits_along_idle_case(
+            configs[0].clone(),
+            Dynamics::evaluate,
+            Dynamics::evaluate_portable,
+        );
     }
 
     /// The evaluation's copy for the default model (`evaluate_for::<true, false>`) gives the general

@@ -29,6 +29,7 @@
 
 use super::{Evaluation, Jumps, NewmarkState, Rejection, StepStats, System, Vector, N};
 use crate::error::SolverError;
+use crate::isa::Isa;
 
 /// γ of both schemes (section 3.7: γ = ½ minimises numerical damping).
 pub const GAMMA: f64 = 0.5;
@@ -184,27 +185,28 @@ pub fn advance_thesis<S: System>(
             "must be at least 1",
         ));
     }
-    thesis_steps_with(sys, st, t_end, set, stats, true)
+    thesis_steps_with(sys, st, t_end, set, stats, Isa::best())
 }
 
-/// The steps of [`advance_thesis`] (settings checked), on the AVX2 copy of the loop when
-/// `allow_avx2` and the CPU has it (`false`: the portable copy, for the test that both give
-/// the same bits).
+/// The steps of [`advance_thesis`] (settings checked), on the copy `isa` of the loop (or the
+/// next narrower one the CPU has; [`Isa::Portable`] for the test that all give the same bits).
 fn thesis_steps_with<S: System>(
     sys: &mut S,
     st: &mut NewmarkState,
     t_end: f64,
     set: &ThesisSettings,
     stats: &mut StepStats,
-    allow_avx2: bool,
+    isa: Isa,
 ) -> Result<(), SolverError> {
     #[cfg(target_arch = "x86_64")]
-    if allow_avx2 && std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU supports AVX2 (checked at run time just above).
-        return unsafe { thesis_steps_avx2(sys, st, t_end, set, stats) };
+    match isa.usable() {
+        // SAFETY: the CPU has the copy's instruction set (`usable` checked it at run time).
+        Isa::Avx512 => return unsafe { thesis_steps_avx512(sys, st, t_end, set, stats) },
+        Isa::Avx2 => return unsafe { thesis_steps_avx2(sys, st, t_end, set, stats) },
+        Isa::Portable => {}
     }
     #[cfg(not(target_arch = "x86_64"))]
-    let _ = allow_avx2;
+    let _ = isa;
     thesis_steps(sys, st, t_end, set, stats)
 }
 
@@ -212,6 +214,19 @@ fn thesis_steps_with<S: System>(
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 unsafe fn thesis_steps_avx2<S: System>(
+    sys: &mut S,
+    st: &mut NewmarkState,
+    t_end: f64,
+    set: &ThesisSettings,
+    stats: &mut StepStats,
+) -> Result<(), SolverError> {
+    thesis_steps(sys, st, t_end, set, stats)
+}
+
+/// [`thesis_steps`] compiled with AVX-512 (F, DQ, VL; no FMA: the same bits).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,avx512f,avx512dq,avx512vl")]
+unsafe fn thesis_steps_avx512<S: System>(
     sys: &mut S,
     st: &mut NewmarkState,
     t_end: f64,
@@ -505,11 +520,11 @@ pub fn advance_adaptive_in<S: System>(
     work: &mut AdaptiveWorkspace,
     memory: &mut SolverMemory,
 ) -> Result<(), SolverError> {
-    advance_adaptive_with(sys, st, t_end, set, stats, true, work, memory)
+    advance_adaptive_with(sys, st, t_end, set, stats, Isa::best(), work, memory)
 }
 
-/// [`advance_adaptive_in`], on the AVX2 copy of the substep loop when `allow_avx2` and the
-/// CPU has it (`false`: the portable copy, for the test that both give the same bits).
+/// [`advance_adaptive_in`], on the copy `isa` of the substep loop (or the next narrower one
+/// the CPU has; [`Isa::Portable`] for the test that all give the same bits).
 #[allow(clippy::too_many_arguments)]
 fn advance_adaptive_with<S: System>(
     sys: &mut S,
@@ -517,17 +532,23 @@ fn advance_adaptive_with<S: System>(
     t_end: f64,
     set: &AdaptiveSettings,
     stats: &mut StepStats,
-    allow_avx2: bool,
+    isa: Isa,
     work: &mut AdaptiveWorkspace,
     memory: &mut SolverMemory,
 ) -> Result<(), SolverError> {
     #[cfg(target_arch = "x86_64")]
-    if allow_avx2 && std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU supports AVX2 (checked at run time just above).
-        return unsafe { adaptive_steps_avx2(sys, st, t_end, set, stats, memory, work) };
+    match isa.usable() {
+        // SAFETY: the CPU has the copy's instruction set (`usable` checked it at run time).
+        Isa::Avx512 => {
+            return unsafe { adaptive_steps_avx512(sys, st, t_end, set, stats, memory, work) }
+        }
+        Isa::Avx2 => {
+            return unsafe { adaptive_steps_avx2(sys, st, t_end, set, stats, memory, work) }
+        }
+        Isa::Portable => {}
     }
     #[cfg(not(target_arch = "x86_64"))]
-    let _ = allow_avx2;
+    let _ = isa;
     adaptive_steps(sys, st, t_end, set, stats, memory, work)
 }
 
@@ -535,6 +556,21 @@ fn advance_adaptive_with<S: System>(
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 unsafe fn adaptive_steps_avx2<S: System>(
+    sys: &mut S,
+    st: &mut NewmarkState,
+    t_end: f64,
+    set: &AdaptiveSettings,
+    stats: &mut StepStats,
+    memory: &mut SolverMemory,
+    work: &mut AdaptiveWorkspace,
+) -> Result<(), SolverError> {
+    adaptive_steps(sys, st, t_end, set, stats, memory, work)
+}
+
+/// [`adaptive_steps`] compiled with AVX-512 (F, DQ, VL; no FMA: the same bits).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,avx512f,avx512dq,avx512vl")]
+unsafe fn adaptive_steps_avx512<S: System>(
     sys: &mut S,
     st: &mut NewmarkState,
     t_end: f64,
@@ -1983,29 +2019,34 @@ mod tests {
         );
     }
 
-    /// The AVX2 copies of the substep loops (selected at run time) give the bits of the
-    /// portable copies: states, counters and every accepted step, in production mode (with
-    /// rejected trials and jumps integrated by the jump correction) and thesis mode.
+    /// The AVX2 and AVX-512 copies of the substep loops (the widest the CPU has is selected
+    /// at run time) give the bits of the portable copies: states, counters and every accepted
+    /// step, in production mode (with rejected trials and jumps integrated by the jump
+    /// correction) and thesis mode. A copy the CPU lacks is skipped, with a note.
     #[test]
-    fn avx2_solver_loops_give_the_portable_bits() {
-        crate::test_support::expect_avx2();
+    fn simd_solver_loops_give_the_portable_bits() {
         let adaptive = oscillator_settings();
         let thesis = thesis_oscillator_settings();
-        for production in [true, false] {
-            let run = |allow_avx2: bool| {
-                oscillator_run(false, |sys, st, t_end, stats, memory, work| {
-                    if production {
-                        advance_adaptive_with(
-                            sys, st, t_end, &adaptive, stats, allow_avx2, work, memory,
-                        )
-                    } else {
-                        thesis_steps_with(sys, st, t_end, &thesis, stats, allow_avx2)
-                    }
-                })
-            };
-            let (a, b) = (run(true), run(false));
-            assert_same_runs(&a, &b, production);
-            assert!(a.0.q[9] == 0.0 && a.0.a[9] == 0.0, "held coordinate moved");
+        for isa in [Isa::Avx2, Isa::Avx512] {
+            if !crate::test_support::expect_isa(isa) {
+                continue;
+            }
+            for production in [true, false] {
+                let run = |isa: Isa| {
+                    oscillator_run(false, |sys, st, t_end, stats, memory, work| {
+                        if production {
+                            advance_adaptive_with(
+                                sys, st, t_end, &adaptive, stats, isa, work, memory,
+                            )
+                        } else {
+                            thesis_steps_with(sys, st, t_end, &thesis, stats, isa)
+                        }
+                    })
+                };
+                let (a, b) = (run(isa), run(Isa::Portable));
+                assert_same_runs(&a, &b, production);
+                assert!(a.0.q[9] == 0.0 && a.0.a[9] == 0.0, "held coordinate moved");
+            }
         }
     }
 
