@@ -251,6 +251,7 @@ fn inspect(args: &[String], modes_only: bool) -> Result<(), String> {
                 "oil_viscosity_pa_s": eta, "epsilon_deg": [d.epsilon[0].to_degrees(), d.epsilon[1].to_degrees()],
                 "pairs": pairs, "natural_frequencies_hz": freqs, "warnings": warnings,
                 "film_ripple_hz": ripple_hz, "default_max_step_s": cap,
+                "compiled_copy": idle_rattle::isa::Isa::best().name(),
             })
         );
         return Ok(());
@@ -316,6 +317,12 @@ fn inspect(args: &[String], modes_only: bool) -> Result<(), String> {
         "Fastest film ripple (n f_roll, n the strongest forcing harmonic): {ripple_hz:.0} Hz; \
          production mode's default substep cap at 1e-4 s communication steps: {cap:.3e} s \
          (solver.speed_scaled_max_step)"
+    );
+    println!(
+        "Compiled copy of the hot loops on this CPU: {} (environment variable {} overrides: \
+         portable, avx2, avx512)",
+        idle_rattle::isa::Isa::best().name(),
+        idle_rattle::isa::ISA_ENV
     );
     for w in &warnings {
         println!("warning: {w}");
