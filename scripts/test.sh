@@ -92,7 +92,7 @@ memcheck_catches_a_leak() {
     fi
 }
 
-# The library's unit tests as a Windows program under Wine (68 tests: the physics kernels'
+# The library's unit tests as a Windows program under Wine (70 tests: the physics kernels'
 # bit-for-bit checks, the solver, the FMI layer's state handling and Windows' resource paths),
 # built with MinGW-w64 into their own target directory (first build about 1-2 min).
 # fmi-sys's bindgen needs the include directory of MinGW's gcc (mm_malloc.h) for that target.
