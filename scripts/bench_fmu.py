@@ -474,10 +474,10 @@ def main(argv=None) -> int:
           f"settle + {args.window} s window; median of {args.repeats} runs; reference = "
           f"production tol {REFERENCE_TOLERANCE:g} m at 1e-4 s steps "
           f"({reference.ms_per_simulated_second:.0f} ms per simulated second)")
-    print(f"{'case':<30} {'ms/sim-s':>9} {'in doStep':>10} {'outside':>8} "
+    print(f"{'case':<38} {'ms/sim-s':>9} {'in doStep':>10} {'outside':>8} "
           f"{'max dRMS':>9} {'max dmin h':>10}")
     for r in results:
-        print(f"{r['case']:<30} {r['ms_per_simulated_second']:>9.1f} "
+        print(f"{r['case']:<38} {r['ms_per_simulated_second']:>9.1f} "
               f"{r['ms_in_do_step_per_simulated_second']:>10.1f} "
               f"{100 * r['outside_do_step_share']:>7.1f}% "
               f"{100 * r['max_rel_dev_rms']:>8.3f}% {100 * r['max_rel_dev_min_film']:>9.3f}%")

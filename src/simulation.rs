@@ -756,6 +756,12 @@ impl Simulation {
         self.law.viscosity(temperature)
     }
 
+    /// The error [`Simulation::viscosity_at`] gives for `temperature` [°C] (outside the
+    /// viscosity law's validity range, not finite), without computing the viscosity.
+    pub fn check_oil_temperature(&self, temperature: f64) -> Result<(), Error> {
+        self.law.check_temperature(temperature)
+    }
+
     /// The input-consistency check of the last `advance`: an input angle that jumps against
     /// the integral of the previous speed and acceleration moves every film at once; above
     /// [`INPUT_JUMP_WARNING`] of pitch-line displacement it is flagged (a jump that would close

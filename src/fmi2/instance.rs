@@ -649,56 +649,79 @@ impl<M: FmuModel> Instance<M> {
         })
     }
 
+    #[inline]
     fn variable(
         &self,
         function: &str,
         vr: u32,
         expected: &[VarType],
     ) -> Result<&'static Variable, String> {
-        let var = variables::by_value_reference(vr).ok_or_else(|| {
-            format!(
+        match variables::by_value_reference(vr) {
+            Some(var) if expected.contains(&var.var_type) => Ok(var),
+            // (The message apart, so that the lookup of every get and set stays small.)
+            _ => Err(Self::variable_error(function, vr)),
+        }
+    }
+
+    /// Why [`Instance::variable`] refused `vr`.
+    #[cold]
+    #[inline(never)]
+    fn variable_error(function: &str, vr: u32) -> String {
+        match variables::by_value_reference(vr) {
+            None => format!(
                 "{function}: unknown value reference {vr} (valid: 0..{})",
                 variables::VARIABLE_COUNT.saturating_sub(1)
-            )
-        })?;
-        if !expected.contains(&var.var_type) {
-            return Err(format!(
+            ),
+            Some(var) => format!(
                 "{function}: value reference {vr} is `{}` of type {}",
                 var.full_name(),
                 var.var_type.xml_name()
-            ));
+            ),
         }
-        Ok(var)
     }
 
     /// Whether `var` may be set in the current state.
+    #[inline]
     fn settable(&self, function: &str, var: &Variable) -> Result<(), String> {
-        let state = self.layer.state;
         let before_init = matches!(
-            state,
+            self.layer.state,
             ModelState::Instantiated | ModelState::InitializationMode
         );
         let ok = match (var.causality, var.variability) {
             (Causality::Input, _) => true,
             (Causality::Parameter, Variability::Tunable) => true,
             (Causality::Parameter, _) => before_init,
-            (Causality::Output | Causality::CalculatedParameter, _) => {
-                return Err(format!(
-                    "{function}: `{}` has causality {} and cannot be set",
-                    var.full_name(),
-                    var.causality.xml_name()
-                ))
-            }
+            (Causality::Output | Causality::CalculatedParameter, _) => false,
         };
         if ok {
             Ok(())
         } else {
-            Err(format!(
-                "{function}: `{}` is a {} parameter: it can be set only before \
-                 fmi2ExitInitializationMode (state is {state:?})",
+            // (The message apart, so that the check of every set stays small.)
+            Err(self.unsettable(function, var))
+        }
+    }
+
+    /// Why [`Instance::settable`] refused `var`.
+    #[cold]
+    #[inline(never)]
+    fn unsettable(&self, function: &str, var: &Variable) -> String {
+        if matches!(
+            var.causality,
+            Causality::Output | Causality::CalculatedParameter
+        ) {
+            format!(
+                "{function}: `{}` has causality {} and cannot be set",
                 var.full_name(),
-                var.variability.xml_name()
-            ))
+                var.causality.xml_name()
+            )
+        } else {
+            format!(
+                "{function}: `{}` is a {} parameter: it can be set only before \
+                 fmi2ExitInitializationMode (state is {:?})",
+                var.full_name(),
+                var.variability.xml_name(),
+                self.layer.state
+            )
         }
     }
 

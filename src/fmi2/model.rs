@@ -530,6 +530,40 @@ pub struct IdleRattle {
 }
 
 impl IdleRattle {
+    /// [`FmuModel::get_real`] for every variable (its fast path aside).
+    #[cold]
+    #[inline(never)]
+    fn get_real_general(&mut self, var: &Variable, may_initialize: bool) -> Result<f64, String> {
+        if var.var_type != VarType::Real {
+            return Err(wrong_type(var, VarType::Real));
+        }
+        let missing = || format!("internal: no Real value for `{}`", var.full_name());
+        match var.slot {
+            Slot::Input(field) => Ok(field.get(&self.inputs)),
+            Slot::Output(field) => match self.built(may_initialize)? {
+                Some(b) => field
+                    .real(b.simulation.outputs(), var.element)
+                    .ok_or_else(missing),
+                None => Ok(0.0),
+            },
+            Slot::Calculated(
+                what @ (CalculatedField::EffectiveBacklash
+                | CalculatedField::EffectiveBoreClearance),
+            ) => self.effective_clearance(what, var.element, may_initialize),
+            Slot::Calculated(CalculatedField::EigenFrequency) => {
+                match self.built(may_initialize)? {
+                    Some(b) => b
+                        .eigen_frequencies
+                        .get(var.element)
+                        .copied()
+                        .ok_or_else(missing),
+                    None => Ok(0.0),
+                }
+            }
+            Slot::Parameter(field) => self.parameters.real(field, var.element).ok_or_else(missing),
+        }
+    }
+
     /// The parameters.
     pub fn parameters(&self) -> &Parameters {
         &self.parameters
@@ -740,10 +774,8 @@ fn wrong_type(var: &Variable, used: VarType) -> String {
 /// The rules the variable table declares for a Real value: finite, and within `min`..`max`
 /// (overrides: 0, or within `min_nonzero`..`max`). The FMU checks them at fmi2SetReal, the
 /// command-line tool at `--set`.
+#[inline]
 pub fn check_declared_range(var: &Variable, value: f64) -> Result<(), String> {
-    if !value.is_finite() {
-        return Err(value_error(var, value, range_text(var)));
-    }
     let lowest = match var.min_nonzero {
         Some(_) if value == 0.0 => None,
         Some(lo) => Some(lo),
@@ -751,10 +783,17 @@ pub fn check_declared_range(var: &Variable, value: f64) -> Result<(), String> {
     };
     let below = lowest.is_some_and(|lo| value < lo);
     let above = var.max.is_some_and(|hi| value > hi);
-    if below || above {
-        return Err(value_error(var, value, range_text(var)));
+    if value.is_finite() && !below && !above {
+        return Ok(());
     }
-    Ok(())
+    Err(out_of_declared_range(var, value))
+}
+
+/// The error of [`check_declared_range`] (apart, so that the check of every set stays small).
+#[cold]
+#[inline(never)]
+fn out_of_declared_range(var: &Variable, value: f64) -> String {
+    value_error(var, value, range_text(var))
 }
 
 fn range_text(var: &Variable) -> String {
@@ -789,6 +828,7 @@ impl FmuModel for IdleRattle {
         self.invalidate();
     }
 
+    #[inline]
     fn check_real(&self, var: &Variable, value: f64) -> Result<(), String> {
         if var.var_type != VarType::Real {
             return Err(wrong_type(var, VarType::Real));
@@ -799,7 +839,7 @@ impl FmuModel for IdleRattle {
         if var.slot == Slot::Input(InputField::OilTemperature) {
             if let Some(b) = &self.built {
                 b.simulation
-                    .viscosity_at(value)
+                    .check_oil_temperature(value)
                     .map_err(|e| e.to_string())?;
             }
         }
@@ -815,35 +855,25 @@ impl FmuModel for IdleRattle {
         self.invalidate();
     }
 
+    /// (The inputs and the outputs of a built model, which a master reads at every step,
+    /// inline; everything else, and every error, in [`IdleRattle::get_real_general`].)
+    #[inline]
     fn get_real(&mut self, var: &Variable, may_initialize: bool) -> Result<f64, String> {
-        if var.var_type != VarType::Real {
-            return Err(wrong_type(var, VarType::Real));
-        }
-        let missing = || format!("internal: no Real value for `{}`", var.full_name());
-        match var.slot {
-            Slot::Input(field) => Ok(field.get(&self.inputs)),
-            Slot::Output(field) => match self.built(may_initialize)? {
-                Some(b) => field
-                    .real(b.simulation.outputs(), var.element)
-                    .ok_or_else(missing),
-                None => Ok(0.0),
-            },
-            Slot::Calculated(
-                what @ (CalculatedField::EffectiveBacklash
-                | CalculatedField::EffectiveBoreClearance),
-            ) => self.effective_clearance(what, var.element, may_initialize),
-            Slot::Calculated(CalculatedField::EigenFrequency) => {
-                match self.built(may_initialize)? {
-                    Some(b) => b
-                        .eigen_frequencies
-                        .get(var.element)
-                        .copied()
-                        .ok_or_else(missing),
-                    None => Ok(0.0),
-                }
+        if var.var_type == VarType::Real {
+            match var.slot {
+                Slot::Input(field) => return Ok(field.get(&self.inputs)),
+                Slot::Output(field) if !may_initialize => match &self.built {
+                    Some(b) => {
+                        if let Some(x) = field.real(b.simulation.outputs(), var.element) {
+                            return Ok(x);
+                        }
+                    }
+                    None => return Ok(0.0),
+                },
+                _ => {}
             }
-            Slot::Parameter(field) => self.parameters.real(field, var.element).ok_or_else(missing),
         }
+        self.get_real_general(var, may_initialize)
     }
 
     fn check_integer(&self, var: &Variable, value: i32) -> Result<(), String> {

@@ -152,17 +152,25 @@ impl ViscosityLaw {
         }
     }
 
+    /// The error [`ViscosityLaw::viscosity`] gives for `temperature_c` [°C], without
+    /// computing the viscosity: outside the validity range or not finite.
+    #[inline]
+    pub fn check_temperature(&self, temperature_c: f64) -> Result<(), Error> {
+        let (lo, hi) = self.valid_range();
+        if temperature_c.is_finite() && temperature_c >= lo && temperature_c <= hi {
+            return Ok(());
+        }
+        Err(Error::value(
+            "oil_temperature",
+            format!("{temperature_c} °C"),
+            format!("outside the viscosity law's validity range [{lo}, {hi}] °C"),
+        ))
+    }
+
     /// Dynamic viscosity η0 [Pa·s] at `temperature_c` [°C]; an error outside the validity
     /// range or for a non-finite temperature.
     pub fn viscosity(&self, temperature_c: f64) -> Result<f64, Error> {
-        let (lo, hi) = self.valid_range();
-        if !temperature_c.is_finite() || temperature_c < lo || temperature_c > hi {
-            return Err(Error::value(
-                "oil_temperature",
-                format!("{temperature_c} °C"),
-                format!("outside the viscosity law's validity range [{lo}, {hi}] °C"),
-            ));
-        }
+        self.check_temperature(temperature_c)?;
         Ok(match *self {
             ViscosityLaw::Vogel { a, b, c, .. } => a * (b / (temperature_c + c)).exp(),
             ViscosityLaw::Walther {
