@@ -16,11 +16,16 @@
 //! `cargo test --release --test instruction_budget -- --ignored --nocapture --exact
 //! instructions_per_substep_stay_within_budget` (by name: the workload below is an ignored
 //! test too, and run without its environment variable it would only report a vacuous pass).
+//! A third budget bounds what a master adds to every communication step: an `fmi2SetReal` of
+//! the 5 inputs and an `fmi2GetReal` of 14 outputs through the C ABI.
 //! The counts are of the AVX2 copies of the evaluation and the solver loops (valgrind does
 //! not run AVX-512, and our code does not use it); a CPU without AVX2 takes the portable
 //! copies, and the test then says so rather than comparing them with these budgets.
 
+mod robustness_support;
+
 use idle_rattle::excitation::IdleExcitation;
+use idle_rattle::fmi2::ffi::{fmi2GetReal, fmi2SetReal};
 use idle_rattle::simulation::{Config, Inputs, SolverMethod};
 use idle_rattle::Simulation;
 use std::process::Command;
@@ -44,10 +49,19 @@ const PRODUCTION_BUDGET: f64 = 14_400.0;
 /// 5 150, 4 940, 4 940, 4 790, 4 690 as above); 4 553 and 4 525 in session 22, as above.
 const THESIS_BUDGET: f64 = 5_150.0;
 
+/// Instructions allowed per pair of an `fmi2SetReal` of the 5 inputs and an `fmi2GetReal` of
+/// the benchmarks' 14 outputs (the 7 wheel accelerations and minimum drive films) on an
+/// initialised instance, what a master adds to every communication step: measured 1 167 in
+/// session 22 through the packaged FMU (2 669 before its lookups and checks went inline with
+/// their messages apart), about 1 180 here; budget about +10 %.
+const SET_GET_BUDGET: f64 = 1_300.0;
+
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Mode {
     Production,
     Thesis,
+    /// `fmi2SetReal` + `fmi2GetReal` pairs (SPAN is their number, not a time).
+    SetGet,
 }
 
 impl Mode {
@@ -55,6 +69,7 @@ impl Mode {
         match self {
             Mode::Production => "production",
             Mode::Thesis => "thesis",
+            Mode::SetGet => "setget",
         }
     }
 
@@ -68,9 +83,43 @@ impl Mode {
     }
 }
 
+/// `pairs` calls of `fmi2SetReal` (the 5 inputs) and `fmi2GetReal` (14 outputs) on an instance
+/// initialised and stepped once, through the C ABI as a master makes them; returns `pairs`.
+fn set_get_workload(pairs: u64) -> u64 {
+    use robustness_support::{input_vrs, vr, Fmu, OK};
+    let x = IdleExcitation::thesis_case_1();
+    let fmu = Fmu::new("set_get", false);
+    assert_eq!(fmu.init(0.0, &x.at(0.0)), OK);
+    assert_eq!(fmu.step(0.0, STEP, &x.at(0.0)), OK);
+    let inputs = input_vrs();
+    let outputs: Vec<u32> = (1..=7)
+        .map(|i| vr(&format!("wheel[{i}].acceleration")))
+        .chain((1..=7).map(|i| vr(&format!("mesh[{i}].min_film_thickness"))))
+        .collect();
+    let i = x.at(STEP);
+    let values = [i.angle, i.speed, i.acceleration, i.jerk, i.oil_temperature];
+    let mut out = [0.0; 14];
+    for _ in 0..pairs {
+        // SAFETY: valid component and arrays of the given lengths (FMI 2.0 contract).
+        unsafe {
+            assert_eq!(fmi2SetReal(fmu.c, inputs.as_ptr(), 5, values.as_ptr()), OK);
+            assert_eq!(
+                fmi2GetReal(fmu.c, outputs.as_ptr(), 14, out.as_mut_ptr()),
+                OK
+            );
+        }
+    }
+    assert!(out.iter().all(|v| v.is_finite()));
+    pairs
+}
+
 /// Runs the idle case in `mode` for `span` seconds from initialisation, the inputs of
-/// `longest` seconds generated first; returns the accepted substeps.
+/// `longest` seconds generated first; returns the accepted substeps (for [`Mode::SetGet`]:
+/// `span` set/get pairs, their number).
 fn workload(mode: Mode, span: f64, longest: f64) -> u64 {
+    if mode == Mode::SetGet {
+        return set_get_workload(span as u64);
+    }
     let x = IdleExcitation::thesis_case_1();
     let inputs: Vec<Inputs> = (0..=(longest / STEP).round() as usize)
         .map(|k| x.at(k as f64 * STEP))
@@ -101,7 +150,8 @@ fn callgrind_workload() {
     let mode = match mode {
         "production" => Mode::Production,
         "thesis" => Mode::Thesis,
-        other => panic!("{WORKLOAD_ENV}: mode {other:?} must be production or thesis"),
+        "setget" => Mode::SetGet,
+        other => panic!("{WORKLOAD_ENV}: mode {other:?} must be production, thesis or setget"),
     };
     let span: f64 = span.parse().expect("SPAN in seconds");
     let longest: f64 = longest.parse().expect("LONGEST in seconds");
@@ -164,13 +214,21 @@ fn instructions_per_substep_stay_within_budget() {
     for (mode, short, long, budget) in [
         (Mode::Production, 0.05, 0.15, PRODUCTION_BUDGET),
         (Mode::Thesis, 0.002, 0.006, THESIS_BUDGET),
+        (Mode::SetGet, 1_000.0, 11_000.0, SET_GET_BUDGET),
     ] {
         let (per_substep, substeps) = marginal(mode, short, long);
-        let line = format!(
-            "{}: {per_substep:.0} instructions per substep (marginal over {substeps} substeps \
-             from {short} to {long} s), budget {budget:.0}",
-            mode.name()
-        );
+        let line = if mode == Mode::SetGet {
+            format!(
+                "setget: {per_substep:.0} instructions per fmi2SetReal (5 inputs) + fmi2GetReal \
+                 (14 outputs) (marginal over {substeps} pairs), budget {budget:.0}"
+            )
+        } else {
+            format!(
+                "{}: {per_substep:.0} instructions per substep (marginal over {substeps} \
+                 substeps from {short} to {long} s), budget {budget:.0}",
+                mode.name()
+            )
+        };
         eprintln!("{line}");
         if !(per_substep > 0.0 && per_substep <= budget) {
             failures.push(line);
