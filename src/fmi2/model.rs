@@ -856,7 +856,7 @@ impl FmuModel for IdleRattle {
     }
 
     /// (The inputs and the outputs of a built model, which a master reads at every step,
-    /// inline; everything else, and every error, in [`IdleRattle::get_real_general`].)
+    /// inline; everything else, and every error, in `IdleRattle::get_real_general`.)
     #[inline]
     fn get_real(&mut self, var: &Variable, may_initialize: bool) -> Result<f64, String> {
         if var.var_type == VarType::Real {
