@@ -129,6 +129,15 @@ def _panels(pairs, size):
     return fig, panels.ravel()
 
 
+def _finish(fig, suptitle: str, path: Path) -> Path:
+    """Title the figure, write it to `path` and close it."""
+    fig.suptitle(suptitle, fontsize=10, wrap=True)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def plot_lines(rows, converged_rows, axis: Axis, metric: str, label: str, out: Path,
                title: str, pairs) -> Path:
     fig, panels = _panels(pairs, (14, 6.5))
@@ -151,12 +160,7 @@ def plot_lines(rows, converged_rows, axis: Axis, metric: str, label: str, out: P
         ax.set_xlabel(axis.label)
         ax.set_ylabel(label)
         ax.grid(True, alpha=0.3)
-    fig.suptitle(f"{title} — {label} against {axis.label}", fontsize=10, wrap=True)
-    fig.tight_layout()
-    path = out / f"{metric}.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _finish(fig, f"{title} — {label} against {axis.label}", out / f"{metric}.png")
 
 
 def plot_maps(rows, x: Axis, y: Axis, metric: str, label: str, out: Path, title: str,
@@ -166,12 +170,7 @@ def plot_maps(rows, x: Axis, y: Axis, metric: str, label: str, out: Path, title:
         xs, ys, grid = metric_grid(rows, x.label, y.label, metric, pair)
         plots.value_map(fig, ax, xs, ys, grid, label, x.label, y.label)
         ax.set_title(f"{GEAR_NAMES[pair - 1]} gear", fontsize=9)
-    fig.suptitle(f"{title} — {label}: {x.label} × {y.label}", fontsize=10, wrap=True)
-    fig.tight_layout()
-    path = out / f"map_{metric}.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _finish(fig, f"{title} — {label}: {x.label} × {y.label}", out / f"map_{metric}.png")
 
 
 def write_solver_checks(rows, converged_rows, axes: list[Axis], path: Path) -> list:

@@ -214,8 +214,9 @@ pub struct Dynamics {
     /// The films of the last end state [`Dynamics::check_step`] checked: the start of the next
     /// step when that trial is accepted.
     step_films: StepFilms,
-    /// The copy of the evaluation that runs ([`Isa::best`], found once here: asking the CPU at
-    /// every evaluation cost about 60 instructions per production substep).
+    /// The copy of the evaluation that runs, [`Isa::best`] copied here: reading it through its
+    /// `OnceLock` at every evaluation cost 43 instructions per production substep, asking the
+    /// CPU about 60.
     isa: Isa,
 }
 
@@ -918,7 +919,7 @@ impl Dynamics {
         self.evaluate_dispatched(t, q, v, jacobian, true, out)
     }
 
-    /// The widest copy of [`Dynamics::evaluate_body`] the CPU runs ([`Isa::best`], kept).
+    /// The copy of [`Dynamics::evaluate_body`] that runs ([`Isa::best`], kept in `self.isa`).
     #[inline(always)]
     fn evaluate_dispatched(
         &mut self,
@@ -933,7 +934,7 @@ impl Dynamics {
     }
 
     /// The copy `isa` of [`Dynamics::evaluate_body`], which must be one the CPU has (as
-    /// `self.isa` is: [`Isa::best`]).
+    /// `self.isa` and [`Isa::usable`] are).
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     fn evaluate_on_checked(
@@ -958,24 +959,6 @@ impl Dynamics {
         self.evaluate_body(t, q, v, jacobian, split, out)
     }
 
-    /// The copy `isa` of [`Dynamics::evaluate_body`] (falling back to a narrower one where
-    /// the CPU lacks it, [`Isa::usable`]).
-    #[inline(always)]
-    #[allow(clippy::too_many_arguments)]
-    fn evaluate_on(
-        &mut self,
-        isa: Isa,
-        t: f64,
-        q: &Vector,
-        v: &Vector,
-        jacobian: bool,
-        split: bool,
-        out: &mut Evaluation,
-    ) -> Result<(), Rejection> {
-        // `usable` checks `isa` against the CPU at run time.
-        self.evaluate_on_checked(isa.usable(), t, q, v, jacobian, split, out)
-    }
-
     /// [`Dynamics::evaluate`] on the copy `isa` (for the tests that every copy gives the same
     /// bits; [`Isa::Portable`]: the portable path).
     #[doc(hidden)]
@@ -988,7 +971,8 @@ impl Dynamics {
         jacobian: bool,
         out: &mut Evaluation,
     ) -> Result<(), Rejection> {
-        self.evaluate_on(isa, t, q, v, jacobian, false, out)
+        // `usable` checks `isa` against the CPU at run time.
+        self.evaluate_on_checked(isa.usable(), t, q, v, jacobian, false, out)
     }
 
     /// [`Dynamics::evaluate`] always on the portable code path.
