@@ -45,15 +45,26 @@ pub fn ninth_root(x: f64) -> f64 {
 ///
 /// Method: x = 2^(9k + r) m with m ∈ [1, 2), r ∈ 0 … 8, so x^(1/9) = 2^k z^(1/9) with
 /// z = 2^r m ∈ [1, 512). The inverse root y ≈ z^(−1/9) starts from a degree-4 polynomial in m
-/// (Chebyshev fit of m^(−1/9) on [1, 2], relative error below 1e-5) times 2^(−r/9), and takes
-/// two Newton steps y ← y + y (1 − z y⁹)/9, which need no division and square the relative
-/// error (times 5): 1e-5 → 5e-10 → below rounding. Then z^(1/9) = z y⁸, refined once with
-/// the same residual t = z y⁹: z^(1/9) = z y⁸ t^(−8/9) ≈ z y⁸ (1 − (8/9)(t − 1)).
+/// (Chebyshev fit of m^(−1/9) on [1, 2], relative error e₀ below 1e-5) times 2^(−r/9), and
+/// takes one Newton step y ← y + y (1 − z y⁹)/9, which needs no division and leaves the
+/// relative error at −5 e₀² (below 5e-10). Then z^(1/9) = z y⁸, refined with the same
+/// residual t = z y⁹: z^(1/9) = z y⁸ t^(−8/9) ≈ z y⁸ (1 − (8/9)(t − 1)), which leaves
+/// −68 e₁² (below 2e-17, a sixth of an ulp) before the rounding of these few operations.
 /// Subnormal x is scaled by 2^54 first (54 = 6 · 9).
+///
+/// The latency matters more than the operation count here: every evaluation waits for these
+/// roots (about 60 dependent operations until session 22 cost 30 ns of a 240 ns thesis step
+/// on a Zen 5 host, measured by leaving them out). So the work is arranged as a short chain:
+/// the exponent's 2^(−r/9) is picked by a tree of selections rather than a row of them, the
+/// polynomial is evaluated by Estrin's scheme rather than Horner's, the products that do not
+/// depend on the Newton step (z y, y/9, z 2^k) are formed beside it, and the second Newton
+/// step of the session-22 kernel is gone (the refinement above already brings one step's
+/// error below rounding): about 25 dependent operations (docs/performance.md, "Session 23").
 #[inline(always)]
 pub fn ninth_roots<const L: usize>(x: [f64; L]) -> [f64; L] {
     const TWO52: f64 = 4_503_599_627_370_496.0;
     const MANTISSA: u64 = (1u64 << 52) - 1;
+    const SEED: [f64; 9] = INVERSE_NINTH_ROOT_OF_POWERS_OF_TWO;
     let mut z = [1.0; L];
     let mut m = [1.0; L];
     let mut seed = [1.0; L];
@@ -72,11 +83,11 @@ pub fn ninth_roots<const L: usize>(x: [f64; L]) -> [f64; L] {
             xi
         };
         let bits = xs.to_bits();
-        // The biased exponent field e + 1023 ∈ [1, 2046] as f64 (2^52 + n has n in its low
-        // bits), then e = 9k + r with r ∈ 0 … 8 (e/9 is never within rounding of a whole
-        // number unless it is one).
-        let field = f64::from_bits(((bits >> 52) & 0x7ff) | TWO52.to_bits()) - TWO52;
-        let exponent = field - 1023.0;
+        // The exponent e: the biased field e + 1023 ∈ [1, 2046] as the low bits of 2^52 + n,
+        // minus 2^52 + 1023 (both whole numbers below 2^53: exact). Then e = 9k + r with
+        // r ∈ 0 … 8 (e/9 is never within rounding of a whole number unless it is one).
+        let field = f64::from_bits(((bits >> 52) & 0x7ff) | TWO52.to_bits());
+        let exponent = field - (TWO52 + 1023.0);
         // Exact for every e in [−1082, 1023]: 9n · fl(1/9) rounds back to n (the root test
         // over every binade covers each exponent).
         let k = (exponent * (1.0 / 9.0)).floor();
@@ -88,17 +99,37 @@ pub fn ninth_roots<const L: usize>(x: [f64; L]) -> [f64; L] {
         m[i] = f64::from_bits(mantissa_bits | (1023u64 << 52));
         // z = 2^r m, exactly.
         z[i] = m[i] * power_of_two(r);
-        // 2^(−r/9) from the table, selected without an indexed load (the same value as the
-        // table lookup, so the same bits as before).
-        let mut s = INVERSE_NINTH_ROOT_OF_POWERS_OF_TWO[0];
-        for (j, &value) in INVERSE_NINTH_ROOT_OF_POWERS_OF_TWO
-            .iter()
-            .enumerate()
-            .skip(1)
-        {
-            s = if r == j as f64 { value } else { s };
-        }
-        seed[i] = s;
+        // 2^(−r/9) from the table by a tree of selections (three levels, from comparisons
+        // made side by side).
+        let low = if r >= 2.0 {
+            if r >= 3.0 {
+                SEED[3]
+            } else {
+                SEED[2]
+            }
+        } else if r >= 1.0 {
+            SEED[1]
+        } else {
+            SEED[0]
+        };
+        let high = if r >= 6.0 {
+            if r >= 7.0 {
+                SEED[7]
+            } else {
+                SEED[6]
+            }
+        } else if r >= 5.0 {
+            SEED[5]
+        } else {
+            SEED[4]
+        };
+        seed[i] = if r >= 8.0 {
+            SEED[8]
+        } else if r >= 4.0 {
+            high
+        } else {
+            low
+        };
         // 2^k (k ∈ [−114, 113], the scale ≥ 2^−120 after the 2^−6 of a scaled subnormal: a
         // normal power of two).
         let rescale = if subnormal { 1.0 / 64.0 } else { 1.0 };
@@ -109,32 +140,30 @@ pub fn ninth_roots<const L: usize>(x: [f64; L]) -> [f64; L] {
         };
     }
     // Floating-point work, the same for every lane.
-    let mut y = [0.0; L];
-    for i in 0..L {
-        let mi = m[i];
-        // m^(−1/9) on [1, 2]: Chebyshev fit (monomial form), |relative error| < 1e-5.
-        let poly = 1.202_930_759_148_142
-            + mi * (-0.337_601_549_848_901_1
-                + mi * (0.184_199_376_732_866_74
-                    + mi * (-0.056_745_353_556_015_066 + mi * 0.007_207_456_774_297_788)));
-        y[i] = poly * seed[i];
-    }
-    for _ in 0..2 {
-        for i in 0..L {
-            let y2 = y[i] * y[i];
-            let y4 = y2 * y2;
-            let t = z[i] * (y4 * y4 * y[i]);
-            y[i] += y[i] * (1.0 - t) * (1.0 / 9.0);
-        }
-    }
     let mut root = [0.0; L];
     for i in 0..L {
-        let y2 = y[i] * y[i];
+        let mi = m[i];
+        let zi = z[i];
+        // m^(−1/9) on [1, 2]: Chebyshev fit (monomial form), |relative error| < 1e-5, by
+        // Estrin's scheme: (c0 + c1 m) + m² ((c2 + c3 m) + c4 m²).
+        let m2 = mi * mi;
+        let poly = (1.202_930_759_148_142 + (-0.337_601_549_848_901_1) * mi)
+            + m2 * ((0.184_199_376_732_866_74 + (-0.056_745_353_556_015_066) * mi)
+                + 0.007_207_456_774_297_788 * m2);
+        let y = poly * seed[i];
+        // The Newton step: t = (z y) y⁸, y + (1 − t) (y / 9).
+        let y2 = y * y;
+        let y4 = y2 * y2;
+        let t = (zi * y) * (y4 * y4);
+        let y = y + (1.0 - t) * (y * (1.0 / 9.0));
+        // The refinement, with z y⁸ 2^k formed beside t = (z y) y⁸ (the scaling by a power of
+        // two is exact).
+        let y2 = y * y;
         let y4 = y2 * y2;
         let y8 = y4 * y4;
-        let t = z[i] * (y8 * y[i]);
-        let w = z[i] * y8;
-        root[i] = (w - w * (8.0 / 9.0) * (t - 1.0)) * scale[i];
+        let t = (zi * y) * y8;
+        let w = (zi * scale[i]) * y8;
+        root[i] = w - (w * (8.0 / 9.0)) * (t - 1.0);
     }
     root
 }

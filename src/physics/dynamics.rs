@@ -800,16 +800,16 @@ impl Dynamics {
         let wc_sd = fc.d_hdot * drc_dsd;
         // Speed dependence through Σ r_eq u (wheel speed, and pinion speed if it is a
         // coordinate).
-        let sums_d = self.contact_memo.sums.get(drive);
-        let sums_c = if two_flank {
-            self.contact_memo.sums.get(coast)
+        let sums = &self.contact_memo.sums;
+        let (coast_d_ww, coast_d_wp) = if two_flank {
+            (sums.req_u_d_ww[coast], sums.req_u_d_wp[coast])
         } else {
-            FlankSums::default()
+            (0.0, 0.0)
         };
-        let wd_ww = fd.d_req_u * sums_d.req_u_d_ww;
-        let wc_ww = fc.d_req_u * sums_c.req_u_d_ww;
-        let wd_wp = fd.d_req_u * sums_d.req_u_d_wp;
-        let wc_wp = fc.d_req_u * sums_c.req_u_d_wp;
+        let wd_ww = fd.d_req_u * sums.req_u_d_ww[drive];
+        let wc_ww = fc.d_req_u * coast_d_ww;
+        let wd_wp = fd.d_req_u * sums.req_u_d_wp[drive];
+        let wc_wp = fc.d_req_u * coast_d_wp;
         // The pair's Q_row = c (W_d − W_c) ∂s/∂q_row (eq. 3.26, 4.13–4.15) +
         // (W_d + W_c) (−sin α_wt cos β_b radial_dir_row) (eq. 4.8) + F friction_row (eq. 3.40,
         // 3.3), non-zero on three kinds of row: the wheel's (∂s/∂q_i = r_w and the
@@ -1069,6 +1069,11 @@ impl Dynamics {
         let (phi_in, w_in, _) = self.pinion.at(t);
         let eta = self.viscosity;
         out.force = Vector::zeros();
+        // The generalized forces are summed here and stored at the end: each element receives
+        // its terms in the same order as before (so the same bits), but in registers rather
+        // than through `out` in memory, where every `+=` waited for the store before it
+        // (seven pairs' terms on each shaft coordinate: a chain of store–load round trips).
+        let mut force = [0.0; N];
         if jacobian {
             out.d_force_dq = Matrix::zeros();
             out.d_force_dv = Matrix::zeros();
@@ -1117,15 +1122,29 @@ impl Dynamics {
         }
         // Film forces (eq. 3.25) and friction (eq. 3.40) of the 14 flanks as lanes (single-film
         // model: the coast lanes are not used).
-        lanes::films_body(
-            &self.contact_memo.constants,
-            &self.contact_memo.sums,
-            eta,
-            &inverse_sqrt_film,
-            &film_rate,
-            self.film.squeeze_closing_only,
-            &mut self.contact_memo.films,
-        );
+        // (The derivatives only where the Jacobian reads them: `mesh_jacobian` below.)
+        let memo = &mut self.contact_memo;
+        if jacobian {
+            lanes::films_body::<true>(
+                &memo.constants,
+                &memo.sums,
+                eta,
+                &inverse_sqrt_film,
+                &film_rate,
+                self.film.squeeze_closing_only,
+                &mut memo.films,
+            );
+        } else {
+            lanes::films_body::<false>(
+                &memo.constants,
+                &memo.sums,
+                eta,
+                &inverse_sqrt_film,
+                &film_rate,
+                self.film.squeeze_closing_only,
+                &mut memo.films,
+            );
+        }
         // Per pair: friction F, film, friction and drag torques on the wheel (diagnostics).
         let mut mapped = [(0.0, 0.0, 0.0, 0.0); PAIRS];
         for i in 0..PAIRS {
@@ -1145,12 +1164,12 @@ impl Dynamics {
             let r_p = g.pinion_pitch_radius;
             let pc = pinion_coordinate(p);
             let q_film_w = f_t * r_w;
-            out.force[i] += q_film_w;
+            force[i] += q_film_w;
             if SPLIT {
                 split.q_film[i] += q_film_w;
             }
             if let Some(j) = pc {
-                out.force[j] -= f_t * r_p;
+                force[j] -= f_t * r_p;
                 if SPLIT {
                     split.q_film[j] -= f_t * r_p;
                 }
@@ -1164,7 +1183,7 @@ impl Dynamics {
             if full {
                 for k in 0..4 {
                     let qk = f_t * p.ds_dshaft[k] + w_r * p.radial_dir[k];
-                    out.force[SHAFT0 + k] += qk;
+                    force[SHAFT0 + k] += qk;
                     if SPLIT {
                         split.q_film[SHAFT0 + k] += qk;
                     }
@@ -1189,12 +1208,12 @@ impl Dynamics {
                 0.0
             };
             let fric_torque = -sign_w * fr * sin_at * r_w;
-            out.force[i] += fric_torque;
+            force[i] += fric_torque;
             if SPLIT {
                 split.q_friction[i] += fric_torque;
             }
             if let Some(j) = pc {
-                out.force[j] += sign_w * fr * sin_at * r_p;
+                force[j] += sign_w * fr * sin_at * r_p;
                 if SPLIT {
                     split.q_friction[j] += sign_w * fr * sin_at * r_p;
                 }
@@ -1204,7 +1223,7 @@ impl Dynamics {
             // Petrov drag, eq. 3.27–3.28 (output shafts at rest at idle).
             let c_drag = p.drag_per_viscosity * eta;
             let drag = -c_drag * w_w;
-            out.force[i] += drag;
+            force[i] += drag;
             if SPLIT {
                 split.q_drag[i] += drag;
             }
@@ -1272,7 +1291,7 @@ impl Dynamics {
                     let results = [first[c], if same { first[c] } else { second[c] }];
                     for (bearing, &(f, df)) in results.iter().enumerate() {
                         let k = 2 * shaft + bearing;
-                        out.force[coord] += f;
+                        force[coord] += f;
                         if SPLIT {
                             split.q_bearing[coord] += f;
                         }
@@ -1284,6 +1303,7 @@ impl Dynamics {
                 }
             }
         }
+        out.force = Vector::from(force);
         let diag = &mut self.diagnostics;
         diag.bearing_force = bearing_force;
         diag.input_reaction_torque = split.input_reaction_torque;

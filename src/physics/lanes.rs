@@ -15,7 +15,9 @@
 //!
 //! [`PairGeometry::for_each_contact`]: crate::physics::mesh::PairGeometry::for_each_contact
 
-use super::film::{FilmForce, FlankForce, FlankSums};
+#[cfg(test)]
+use super::film::FlankSums;
+use super::film::{FilmForce, FlankForce};
 use super::mesh::{ContactConstants, MAX_TEETH};
 
 /// Lanes: flank 2i is the drive flank of pair i, 2i + 1 its coast flank; 14 and 15 are padding.
@@ -89,13 +91,16 @@ pub struct LaneSums {
     pub slide: Lanes,
     pub slide_d_wp: Lanes,
     pub slide_d_ww: Lanes,
-    pub mean_req: Lanes,
 }
 
 impl LaneSums {
-    /// The sums of lane `l`.
-    #[inline]
-    pub fn get(&self, l: usize) -> FlankSums {
+    /// The sums of lane `l`, with the mean r_eq of [`FlankSums`] from the teeth `t` the sums
+    /// were formed from (the evaluation never reads it, so the lanes do not form it; the
+    /// tests compare every field with the scalar sums).
+    #[cfg(test)]
+    pub fn get(&self, l: usize, t: &LaneTeeth) -> FlankSums {
+        let n = t.count[l];
+        let mean = t.req[l] / n;
         FlankSums {
             req_u: self.req_u[l],
             req_u_d_wp: self.req_u_d_wp[l],
@@ -104,7 +109,7 @@ impl LaneSums {
             slide: self.slide[l],
             slide_d_wp: self.slide_d_wp[l],
             slide_d_ww: self.slide_d_ww[l],
-            mean_req: self.mean_req[l],
+            mean_req: if n > 0.0 { mean } else { 0.0 },
         }
     }
 }
@@ -269,9 +274,6 @@ pub fn sums_body(c: &LaneConstants, t: &LaneTeeth, w_in: f64, v: &[f64; 8], s: &
         s.slide[l] = (wp[l] * slide_d_wp + ww[l] * slide_d_ww).max(0.0);
         s.slide_d_wp[l] = slide_d_wp;
         s.slide_d_ww[l] = slide_d_ww;
-        let n = t.count[l];
-        let mean = t.req[l] / n;
-        s.mean_req[l] = if n > 0.0 { mean } else { 0.0 };
     }
 }
 
@@ -361,9 +363,12 @@ const SQUEEZE_FACTOR: f64 = 3.0 * std::f64::consts::PI / std::f64::consts::SQRT_
 /// Eq. 3.25 and 3.40 for every lane: contact-line lengths L from `c`, viscosity η0,
 /// `inverse_sqrt_h` = 1/√h, `hdot` = ∂h/∂t, `closing_only` as in `film_force_at`. The film
 /// part performs exactly the operations of `film_force_at` (its branches as selections), so
-/// each lane equals it bit for bit.
+/// each lane equals it bit for bit. `DERIVATIVES`: also the partial derivatives (`d_h`,
+/// `d_hdot`, `d_req_u`, `friction_d_*`), which only an evaluation with the Jacobian reads;
+/// without, those fields keep what they held (the force, its parts and the friction are the
+/// same bits either way).
 #[inline(always)]
-pub fn films_body(
+pub fn films_body<const DERIVATIVES: bool>(
     c: &LaneConstants,
     s: &LaneSums,
     viscosity: f64,
@@ -402,22 +407,26 @@ pub fn films_body(
         out.force[l] = if carried { total } else { 0.0 };
         out.rolling[l] = if carried { rolling } else { rolling.max(0.0) };
         out.squeeze[l] = squeeze;
-        out.d_h[l] = if carried {
-            d_rolling_d_h + d_sq_d_h
-        } else {
-            0.0
-        };
-        out.d_hdot[l] = if carried { d_sq_d_hdot } else { 0.0 };
-        out.d_req_u[l] = if carried { d_rolling_d_requ } else { 0.0 };
+        if DERIVATIVES {
+            out.d_h[l] = if carried {
+                d_rolling_d_h + d_sq_d_h
+            } else {
+                0.0
+            };
+            out.d_hdot[l] = if carried { d_sq_d_hdot } else { 0.0 };
+            out.d_req_u[l] = if carried { d_rolling_d_requ } else { 0.0 };
+        }
         // Friction, eq. 3.40, F = π η0 L Σ|u_s|√r_eq / √(2h), with 1/√(2h) = (1/√h)/√2;
         // ∂F/∂h = −F/(2h).
         let kf = friction_per_length * length;
         let inverse_sqrt_2h = ish * std::f64::consts::FRAC_1_SQRT_2;
         let friction = kf * s.slide[l] * inverse_sqrt_2h;
         out.friction[l] = friction;
-        out.friction_d_h[l] = -friction * inverse_sqrt_2h * inverse_sqrt_2h;
-        out.friction_d_wp[l] = kf * s.slide_d_wp[l] * inverse_sqrt_2h;
-        out.friction_d_ww[l] = kf * s.slide_d_ww[l] * inverse_sqrt_2h;
+        if DERIVATIVES {
+            out.friction_d_h[l] = -friction * inverse_sqrt_2h * inverse_sqrt_2h;
+            out.friction_d_wp[l] = kf * s.slide_d_wp[l] * inverse_sqrt_2h;
+            out.friction_d_ww[l] = kf * s.slide_d_ww[l] * inverse_sqrt_2h;
+        }
     }
 }
 
@@ -496,13 +505,13 @@ mod tests {
                             FlankTeeth::at_phase(g, phase[l]).sums(g.cos_base_helix(), w_in, v[i]);
                         let expected = sums_bits(&scalar);
                         assert_eq!(
-                            sums_bits(&from_batch.get(l)),
+                            sums_bits(&from_batch.get(l, &batched)),
                             expected,
                             "pair {i} lane {l} phase {}",
                             phase[l]
                         );
                         assert_eq!(
-                            sums_bits(&from_one.get(l)),
+                            sums_bits(&from_one.get(l, &one)),
                             expected,
                             "pair {i} lane {l} (one lane)"
                         );
@@ -564,7 +573,7 @@ mod tests {
                 };
                 let kf = [std::f64::consts::PI * eta * length; LANES];
                 let mut films = LaneFilms::default();
-                films_body(
+                films_body::<true>(
                     &constants,
                     &sums,
                     eta,
@@ -573,9 +582,28 @@ mod tests {
                     closing_only,
                     &mut films,
                 );
+                // Without the derivatives: the same forces, parts and friction, bit for bit.
+                let mut forces_only = LaneFilms::default();
+                films_body::<false>(
+                    &constants,
+                    &sums,
+                    eta,
+                    &inverse_sqrt_h,
+                    &hdot,
+                    closing_only,
+                    &mut forces_only,
+                );
+                for (a, b) in [
+                    (films.force, forces_only.force),
+                    (films.rolling, forces_only.rolling),
+                    (films.squeeze, forces_only.squeeze),
+                    (films.friction, forces_only.friction),
+                ] {
+                    assert_eq!(a.map(f64::to_bits), b.map(f64::to_bits));
+                }
                 for l in 0..LANES {
                     let f = film_force_at(
-                        &sums.get(l),
+                        &sums.get(l, &LaneTeeth::default()),
                         eta,
                         length,
                         inverse_sqrt_h[l],

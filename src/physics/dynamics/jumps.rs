@@ -296,7 +296,7 @@ impl Dynamics {
                 (mesh.coast_film, mesh.coast_film_rate, mesh.coast.force)
             };
             let w_w = v[i];
-            let now = self.contact_memo.sums.get(lane);
+            let now_slide = self.contact_memo.sums.slide[lane];
             let before = plan.carried[k].sums(g.cos_base_helix(), plan.input_speed, w_w);
             let length = g.contact_line_length;
             let w_before = film_force_with(&before, eta, length, h, hdot, closing_only).force;
@@ -304,7 +304,7 @@ impl Dynamics {
             let d_friction = if self.film.flank_friction {
                 // 1/√(2h) as the evaluation forms it (see `lanes::films_body`).
                 let inverse_sqrt_2h = 1.0 / h.sqrt() * std::f64::consts::FRAC_1_SQRT_2;
-                std::f64::consts::PI * eta * length * (now.slide - before.slide) * inverse_sqrt_2h
+                std::f64::consts::PI * eta * length * (now_slide - before.slide) * inverse_sqrt_2h
             } else {
                 0.0
             };
