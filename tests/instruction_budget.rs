@@ -43,10 +43,12 @@ const WORKLOAD_ENV: &str = "IDLE_RATTLE_CALLGRIND_WORKLOAD";
 /// 13 350 with the slimmer per-flank diagnostics, 13 110 with the force split left to the
 /// energy ledger); 13 063 from session 15, 12 806 in session 22 (the substep's bookkeeping
 /// and the outputs without `f64::min`'s NaN handling, no per-substep regime flag), 12 780
-/// with the copy of the loops chosen once (`src/isa.rs`).
+/// with the copy of the loops chosen once (`src/isa.rs`); 12 668 in session 23 (the film
+/// derivatives only for the Jacobian, the bearings' shorter root kernel).
 const PRODUCTION_BUDGET: f64 = 14_400.0;
 /// Instructions per thesis-mode step at 1 µs allowed: measured 4 690 in session 11 (5 490,
-/// 5 150, 4 940, 4 940, 4 790, 4 690 as above); 4 553 and 4 525 in session 22, as above.
+/// 5 150, 4 940, 4 940, 4 790, 4 690 as above); 4 553 and 4 525 in session 22, as above;
+/// 4 471 in session 23.
 const THESIS_BUDGET: f64 = 5_150.0;
 
 /// Instructions allowed per pair of an `fmi2SetReal` of the 5 inputs and an `fmi2GetReal` of

@@ -81,7 +81,7 @@ pub struct LaneTeeth {
     pub req: Lanes,
 }
 
-/// [`FlankSums`] per lane.
+/// [`FlankSums`](super::film::FlankSums) per lane (without its mean r_eq).
 #[derive(Debug, Clone, Copy, Default)]
 pub struct LaneSums {
     pub req_u: Lanes,
