@@ -1124,27 +1124,16 @@ impl Dynamics {
         // model: the coast lanes are not used).
         // (The derivatives only where the Jacobian reads them: `mesh_jacobian` below.)
         let memo = &mut self.contact_memo;
-        if jacobian {
-            lanes::films_body::<true>(
-                &memo.constants,
-                &memo.sums,
-                eta,
-                &inverse_sqrt_film,
-                &film_rate,
-                self.film.squeeze_closing_only,
-                &mut memo.films,
-            );
-        } else {
-            lanes::films_body::<false>(
-                &memo.constants,
-                &memo.sums,
-                eta,
-                &inverse_sqrt_film,
-                &film_rate,
-                self.film.squeeze_closing_only,
-                &mut memo.films,
-            );
-        }
+        lanes::films_with(
+            jacobian,
+            &memo.constants,
+            &memo.sums,
+            eta,
+            &inverse_sqrt_film,
+            &film_rate,
+            self.film.squeeze_closing_only,
+            &mut memo.films,
+        );
         // Per pair: friction F, film, friction and drag torques on the wheel (diagnostics).
         let mut mapped = [(0.0, 0.0, 0.0, 0.0); PAIRS];
         for i in 0..PAIRS {

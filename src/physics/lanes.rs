@@ -430,6 +430,27 @@ pub fn films_body<const DERIVATIVES: bool>(
     }
 }
 
+/// [`films_body`] with its partial derivatives if `derivatives` (an evaluation with the
+/// Jacobian), else without.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub fn films_with(
+    derivatives: bool,
+    c: &LaneConstants,
+    s: &LaneSums,
+    viscosity: f64,
+    inverse_sqrt_h: &Lanes,
+    hdot: &Lanes,
+    closing_only: bool,
+    out: &mut LaneFilms,
+) {
+    if derivatives {
+        films_body::<true>(c, s, viscosity, inverse_sqrt_h, hdot, closing_only, out);
+    } else {
+        films_body::<false>(c, s, viscosity, inverse_sqrt_h, hdot, closing_only, out);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -572,27 +593,21 @@ mod tests {
                     ..LaneConstants::default()
                 };
                 let kf = [std::f64::consts::PI * eta * length; LANES];
-                let mut films = LaneFilms::default();
-                films_body::<true>(
-                    &constants,
-                    &sums,
-                    eta,
-                    &inverse_sqrt_h,
-                    &hdot,
-                    closing_only,
-                    &mut films,
-                );
-                // Without the derivatives: the same forces, parts and friction, bit for bit.
-                let mut forces_only = LaneFilms::default();
-                films_body::<false>(
-                    &constants,
-                    &sums,
-                    eta,
-                    &inverse_sqrt_h,
-                    &hdot,
-                    closing_only,
-                    &mut forces_only,
-                );
+                let [mut films, mut forces_only] = [LaneFilms::default(); 2];
+                // With the derivatives, and without: the same forces, parts and friction, bit
+                // for bit.
+                for (derivatives, out) in [(true, &mut films), (false, &mut forces_only)] {
+                    films_with(
+                        derivatives,
+                        &constants,
+                        &sums,
+                        eta,
+                        &inverse_sqrt_h,
+                        &hdot,
+                        closing_only,
+                        out,
+                    );
+                }
                 for (a, b) in [
                     (films.force, forces_only.force),
                     (films.rolling, forces_only.rolling),
