@@ -100,7 +100,9 @@ pub fn ninth_roots<const L: usize>(x: [f64; L]) -> [f64; L] {
         // z = 2^r m, exactly.
         z[i] = m[i] * power_of_two(r);
         // 2^(−r/9) from the table by a tree of selections (three levels, from comparisons
-        // made side by side).
+        // made side by side). Spelled out on purpose: the two halves written as one closure
+        // gave the same bits but +845 instructions per production substep in the AVX2 copy
+        // (session 23's review).
         let low = if r >= 2.0 {
             if r >= 3.0 {
                 SEED[3]
