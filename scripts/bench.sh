@@ -50,6 +50,14 @@ phase "machine"
 phase "criterion (cargo bench --bench hot_path)"
 cargo bench --bench hot_path >&2
 
+phase "short samples (cargo bench --bench substep_timing)"
+# The substep again as the low percentiles of many short samples (robust to bursts of load
+# from elsewhere), and the core's clock under load (a chain of dependent additions).
+: > "${OUT}/substep_timing.txt"
+for mode in production thesis; do
+    cargo bench --bench substep_timing -- "${mode}" | tee -a "${OUT}/substep_timing.txt" >&2
+done
+
 phase "accuracy (cargo bench --bench accuracy)"
 cargo bench --bench accuracy -- "${ACC_ARGS[@]}" --json "${OUT}/accuracy.json" >&2
 
@@ -109,6 +117,18 @@ rows.append(("One force evaluation, 11 DOF", f"{crit('evaluate/force_only_11dof'
 rows.append(("One force evaluation at the same time (Newton iterate)", f"{crit('evaluate/force_only_11dof_same_time'):.0f} ns", "", "cargo bench --bench hot_path"))
 rows.append(("One substep, production mode", f"{crit('substep/production'):.0f} ns", production_accuracy, "cargo bench --bench hot_path"))
 rows.append(("One substep, thesis mode (1 µs)", f"{crit('substep/thesis_1us'):.0f} ns", "target ≤ 200 ns; " + thesis_accuracy, "cargo bench --bench hot_path"))
+timing = {}
+for line in (out / "substep_timing.txt").read_text().splitlines():
+    fields = dict(f.split("=", 1) for f in line.split() if "=" in f)
+    timing[fields["mode"]] = fields
+for mode, label, acc in (("production", "production mode", production_accuracy),
+                         ("thesis", "thesis mode (1 µs)", thesis_accuracy)):
+    t = timing.get(mode)
+    if t:
+        rows.append((f"One substep, {label}, {t['samples']} short samples: min / 10th percentile / median",
+                     f"{float(t['min']):.0f} / {float(t['p10']):.0f} / {float(t['median']):.0f} ns",
+                     f"core clock under load {t['clock']} GHz; " + acc,
+                     "cargo bench --bench substep_timing"))
 rows.append(("Production mode, per simulated second", f"{crit('per_simulated_second/production') / 1e6:.1f} ms", "target ≤ 20 ms; " + production_accuracy, "cargo bench --bench hot_path"))
 rows.append(("Thesis mode 1 µs, per simulated second", f"{crit('per_simulated_second/thesis_1us') / 1e6:.0f} ms", thesis_accuracy, "cargo bench --bench hot_path"))
 for r in accuracy_rows:
