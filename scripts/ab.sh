@@ -58,12 +58,18 @@ build() {
     rm -rf "$src"
     mkdir -p "$src"
     if [[ $rev == WORKTREE ]]; then
-        git ls-files -z --cached --others --exclude-standard | xargs -0 tar -cf - | tar -xf - -C "$src"
+        # Tracked and untracked files as they are now (one deleted but still tracked: left out).
+        git ls-files -z --cached --others --exclude-standard \
+            | while IFS= read -r -d '' f; do if [[ -e $f ]]; then printf '%s\0' "$f"; fi; done \
+            | tar --null -T - -cf - | tar -xf - -C "$src"
     else
         git rev-parse --verify --quiet "$rev^{commit}" > /dev/null \
             || { echo "ab.sh: '$rev' is not a revision of this repository" >&2; exit 2; }
         git archive "$rev" | tar -xf - -C "$src"
     fi
+    # New times on every file: cargo decides what to rebuild by them, and the copy keeps the
+    # revision's (older than the last build made in this directory).
+    find "$src" -type f -exec touch {} +
     mkdir -p "$src/examples"
     cp "$timing" "$src/examples/ab_substep_timing.rs"
     echo "building $label ($rev) ..." >&2
