@@ -433,6 +433,7 @@ fn check_linear(spans: &[f64]) {
         let mut ratios = Vec::new();
         let (mut substeps, mut evaluations) = (Vec::new(), Vec::new());
         let mut costs = Vec::new();
+        let mut growths_kib = Vec::new();
         for &span in spans {
             let (long, short, work, short_work, growth) = paired_cost(span);
             if substeps.is_empty() {
@@ -443,6 +444,7 @@ fn check_linear(spans: &[f64]) {
                 growth < 1 << 20,
                 "resident memory grew by {growth} bytes during a {span} s run"
             );
+            growths_kib.push(growth / 1024);
             ratios.push(long / short);
             costs.push(((long * 1e5).round() / 1e2, (short * 1e5).round() / 1e2));
             substeps.push(work.0);
@@ -451,7 +453,7 @@ fn check_linear(spans: &[f64]) {
         eprintln!(
             "spans {spans:?} s: CPU time per simulated second (span, the 1 s runs beside it) \
              {costs:?} ms, ratios {ratios:.3?}; substeps per s (1 s, spans) {substeps:?}, \
-             evaluations per s {evaluations:?}"
+             evaluations per s {evaluations:?}; resident memory growth {growths_kib:?} KiB"
         );
         // The work is deterministic: no retry.
         assert!(
