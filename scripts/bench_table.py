@@ -4,7 +4,7 @@ Use: `bench_table.py OUT CRITERION_DIR`, where OUT is bench.sh's result director
 (`target/bench`: machine.txt, substep_timing.txt, accuracy.json, fmu.json, fmu_master.json,
 peer.json, no_alloc.txt) and CRITERION_DIR criterion's (`target/criterion`).
 
-The verdicts ([`judge_targets`]) read only this run's figures, so a run on a slow or busy host
+The verdicts (`judge_targets`) read only this run's figures, so a run on a slow or busy host
 says "MISSED" where an earlier run said "met": the README's Performance section keeps every
 session's runs side by side.
 """
@@ -54,9 +54,9 @@ def verdict(ok: bool) -> str:
 
 
 def worst_deviation(row: dict) -> float:
-    """The larger of a row's RMS and minimum-film deviations (NaN counts as a miss)."""
-    worst = max(row["max_rel_dev_rms"], row["max_rel_dev_min_film"])
-    return worst if not math.isnan(row["max_rel_dev_rms"] + row["max_rel_dev_min_film"]) else math.inf
+    """The larger of a row's RMS and minimum-film deviations (∞ if either is NaN: a miss)."""
+    rms, film = row["max_rel_dev_rms"], row["max_rel_dev_min_film"]
+    return math.inf if math.isnan(rms) or math.isnan(film) else max(rms, film)
 
 
 def parse_timing(text: str) -> dict[str, dict[str, str]]:
@@ -147,8 +147,11 @@ def judge_targets(
     linear = parse_linear_cost(no_alloc)
     if linear:
         ratios, growth_kib = linear
-        ok = all(abs(r - 1) < LINEAR_COST for r in ratios) and all(g < FLAT_MEMORY_KIB for g in growth_kib)
-        ok = ok and len(growth_kib) == len(ratios)
+        ok = (
+            len(growth_kib) == len(ratios)
+            and all(abs(r - 1) < LINEAR_COST for r in ratios)
+            and all(g < FLAT_MEMORY_KIB for g in growth_kib)
+        )
         figures = "ratios " + ", ".join(f"{r:.3f}" for r in ratios)
         figures += "; resident memory growth " + (", ".join(str(g) for g in growth_kib) or "?") + " KiB"
     else:
