@@ -123,6 +123,15 @@ def judge_targets(
             f"; short samples min / median {float(t['min']):.0f} / {float(t['median']):.0f} ns"
             f" at {t['clock']} GHz"
         )
+        # The same in core cycles (the clock is `substep_timing`'s chain of dependent
+        # additions, one a cycle), which compares hosts and runs at different clocks; the
+        # verdict stays on the nanoseconds the issue states.
+        clock = float(t["clock"])
+        if math.isfinite(clock) and clock > 0.0:
+            figures += (
+                f" (min {float(t['min']) * clock:.0f} cycles; 200 ns is"
+                f" {THESIS_NS_PER_SUBSTEP * clock:.0f} cycles at this clock)"
+            )
     ok = all(m <= THESIS_NS_PER_SUBSTEP for m in medians)  # NaN: a miss
     targets.append(("thesis mode at 1 µs ≤ 200 ns per substep", figures, verdict(ok)))
 

@@ -164,3 +164,21 @@ def test_the_linear_cost_line_is_read_after_the_test_name():
     assert ratios == [0.984, 0.981]
     assert growth == [0, 12]
     assert bench_table.parse_linear_cost("test result: ok.") is None
+
+
+def test_the_thesis_row_gives_the_step_in_cycles_at_the_measured_clock():
+    # By hand, with a clock that gives whole numbers: 190 ns × 4.0 GHz = 760 cycles, and the
+    # 200 ns target is 800 cycles at 4.0 GHz.
+    run = passing_run()
+    run["timing"] = bench_table.parse_timing(
+        "mode=thesis samples=2000 steps=2 min=190.0 p10=192.0 median=200.0 ns/substep "
+        "state=1bd7766e726b039a clock=4.00"
+    )
+    rows = bench_table.judge_targets(**run)
+    thesis = next(r for r in rows if r[0].startswith("thesis"))
+    assert "min 760 cycles; 200 ns is 800 cycles at this clock" in thesis[1], thesis[1]
+    assert thesis[2] == "met"
+    # Without a usable clock the cycles are left out, and the verdict is unchanged.
+    run["timing"]["thesis"]["clock"] = "nan"
+    thesis = next(r for r in bench_table.judge_targets(**run) if r[0].startswith("thesis"))
+    assert "cycles" not in thesis[1] and thesis[2] == "met"
