@@ -19,7 +19,9 @@
 #   target/asan (a few minutes the first time) and is run by hand.
 # Environment: MEMCHECK_VERBOSE=1 prints every message the FMU logs; MEMCHECK_INJECT_LEAK=1
 # makes the driver leak one FMU state (a self-test: the check must then fail);
-# MEMCHECK_KEEP_LOADED=1 skips the final dlclose, so that leak reports can name functions.
+# MEMCHECK_KEEP_LOADED=1 skips the final dlclose, so that leak reports can name functions;
+# MEMCHECK_SKIP_BUILD=1 checks the FMU's binary as packaged (target/fmu/IdleRattle.so) instead
+# of building and packaging it first (scripts/test.sh, which runs this beside pytest).
 # Without valgrind on PATH (and without --asan) it fails, saying how to install it
 # (SETUP_VALGRIND=1 bash scripts/setup.sh, which scripts/test.sh does).
 set -euo pipefail
@@ -281,12 +283,24 @@ if [[ "${mode}" == "valgrind" ]]; then
         echo "memcheck.sh: valgrind not found: install it with SETUP_VALGRIND=1 bash scripts/setup.sh" >&2
         exit 1
     fi
-    # The binary that ships: fmu-build builds and packages it (for glibc 2.17 when
-    # cargo-zigbuild is installed; IDLE_RATTLE_GLIBC chooses) and says where its copy is.
-    echo "memcheck.sh: building and packaging the FMU (cargo run --release -p fmu-build)"
-    cargo run --release -p fmu-build
-    lib="$(cargo run -q --release -p fmu-build -- --print-library-path)"
-    [[ -f "${lib}" ]] || { echo "memcheck.sh: fmu-build wrote no ${lib}" >&2; exit 1; }
+    if [[ "${MEMCHECK_SKIP_BUILD:-0}" == "1" ]]; then
+        # The binary of the FMU as packaged already (scripts/test.sh: by its set-up, while
+        # pytest tests that same FMU beside this check, which must not re-package it under
+        # pytest's feet): fmu-build's copy of it, target/fmu/<modelIdentifier>.so.
+        model_identifier="$(grep -o 'modelIdentifier="[^"]*"' modelDescription/modelDescription.xml | head -1 | cut -d'"' -f2)"
+        lib="${TARGET_DIR}/fmu/${model_identifier}.so"
+        [[ -f "${lib}" ]] || {
+            echo "memcheck.sh: MEMCHECK_SKIP_BUILD=1 but no packaged binary ${lib} (build it: cargo run --release -p fmu-build)" >&2
+            exit 1
+        }
+    else
+        # The binary that ships: fmu-build builds and packages it (for glibc 2.17 when
+        # cargo-zigbuild is installed; IDLE_RATTLE_GLIBC chooses) and says where its copy is.
+        echo "memcheck.sh: building and packaging the FMU (cargo run --release -p fmu-build)"
+        cargo run --release -p fmu-build
+        lib="$(cargo run -q --release -p fmu-build -- --print-library-path)"
+        [[ -f "${lib}" ]] || { echo "memcheck.sh: fmu-build wrote no ${lib}" >&2; exit 1; }
+    fi
     echo "memcheck.sh: checking ${lib} (the FMU's binary)"
     gcc -std=c11 -D_GNU_SOURCE -O1 -g -Wall -Wextra -o "${WORK}/driver" "${WORK}/driver.c" -ldl -lm
     echo "memcheck.sh: valgrind memcheck over ${cycles} cycles"

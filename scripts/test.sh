@@ -8,11 +8,12 @@
 #   the fmpy-driven pytest suite on target/fmu/IdleRattle.fmu (with its Windows binary run
 #   under Wine by a C master, tests/python/test_fmu_win64.py, and libcosim as a second master,
 #   tests/python/test_fmu_libcosim.py),
-#   and valgrind memcheck of the shared library over 1000 instantiate / initialise / step /
-#   free cycles (scripts/memcheck.sh, ~100 s; valgrind is installed by the set-up) with its
-#   self-test (an injected leak must fail it, ~30 s),
-#   and callgrind's instruction count per substep of the idle case in both solver modes against
-#   its budget (tests/instruction_budget.rs, ~5 s; the work counts' budget is an ordinary test).
+#   and, beside pytest (each keeps one of the 2 cores busy), valgrind memcheck of the FMU's
+#   shared library over 1000 instantiate / initialise / step / free cycles
+#   (scripts/memcheck.sh, ~100 s; valgrind is installed by the set-up) with its self-test (an
+#   injected leak must fail it), and callgrind's instruction count per substep of the idle case
+#   in both solver modes against its budget (tests/instruction_budget.rs, ~20 s; the work
+#   counts' budget is an ordinary test).
 # Long variants, by hand: scripts/fuzz.sh (randomised call sequences, 100 000 cases),
 #   IDLE_RATTLE_LONG_RUN_S=600 cargo test --release --test robustness_long -- --nocapture,
 #   scripts/memcheck.sh --asan (AddressSanitizer, nightly toolchain); see docs/errors.md.
@@ -121,15 +122,58 @@ run_check cargo-test cargo test --release --workspace --no-fail-fast
 if [[ -z "${win64_skipped}" ]]; then
     run_check win64-unit win64_unit_tests
 fi
-# shellcheck disable=SC2086  # PYTEST_ARGS is deliberately word-split
-eval "pytest_extra=(${PYTEST_ARGS:-})"
-run_check pytest "${ROOT}/.venv/bin/python" -m pytest tests/python -q "${pytest_extra[@]}"
+# The valgrind checks (memcheck, its self-test, callgrind's instruction budget) each keep one
+# core busy and build nothing, and so does pytest: on 2 cores they run side by side, the
+# valgrind checks in the background with their output in a log that is printed after pytest's,
+# and their results joined to the others'. They check the FMU's binary as the set-up packaged
+# it (MEMCHECK_SKIP_BUILD=1: re-packaging the FMU while pytest loads it would race), and the
+# instruction budget's test is selected with --workspace, as cargo-test built it, so that cargo
+# finds it fresh (another selection resolves the dependencies' features differently and
+# rebuilds the library).
+valgrind_checks() {
+    results=()
+    failed=0
+    run_check memcheck bash scripts/memcheck.sh "${MEMCHECK_CYCLES:-1000}"
+    run_check memcheck-selftest memcheck_catches_a_leak
+    run_check instructions cargo test --release --workspace --test instruction_budget -- --ignored --nocapture --exact instructions_per_substep_stay_within_budget
+    printf '%s\n' "${results[@]}" >"$1"
+    return "${failed}"
+}
+background_dir="${CARGO_TARGET_DIR:-${ROOT}/target}/test-sh"
+background_pid=""
 if [[ "${SKIP_MEMCHECK:-0}" == "1" ]]; then
     results+=("memcheck=skipped" "memcheck-selftest=skipped" "instructions=skipped")
 else
-    run_check memcheck bash scripts/memcheck.sh "${MEMCHECK_CYCLES:-1000}"
-    run_check memcheck-selftest memcheck_catches_a_leak
-    run_check instructions cargo test --release --test instruction_budget -- --ignored --nocapture --exact instructions_per_substep_stay_within_budget
+    mkdir -p "${background_dir}"
+    rm -f "${background_dir}/valgrind-checks.results"
+    phase "memcheck, memcheck-selftest, instructions: started beside pytest (their output follows pytest's)"
+    (
+        export MEMCHECK_SKIP_BUILD=1
+        valgrind_checks "${background_dir}/valgrind-checks.results"
+    ) >"${background_dir}/valgrind-checks.log" 2>&1 &
+    background_pid=$!
+fi
+# pytest runs the CLI that cargo-test built from this tree (its fixture would otherwise
+# `cargo build --bin idle-rattle`, a selection that rebuilds the library, as above).
+export IDLE_RATTLE_CLI="${IDLE_RATTLE_CLI:-${CARGO_TARGET_DIR:-${ROOT}/target}/release/idle-rattle}"
+# shellcheck disable=SC2086  # PYTEST_ARGS is deliberately word-split
+eval "pytest_extra=(${PYTEST_ARGS:-})"
+run_check pytest "${ROOT}/.venv/bin/python" -m pytest tests/python -q "${pytest_extra[@]}"
+if [[ -n "${background_pid}" ]]; then
+    background_status=0
+    wait "${background_pid}" || background_status=$?
+    phase "memcheck, memcheck-selftest, instructions (ran beside pytest): ${background_dir}/valgrind-checks.log"
+    cat "${background_dir}/valgrind-checks.log"
+    if [[ -s "${background_dir}/valgrind-checks.results" ]]; then
+        mapfile -t background_results <"${background_dir}/valgrind-checks.results"
+        results+=("${background_results[@]}")
+    else
+        results+=("valgrind-checks=FAILED(no results; see the log above)")
+        failed=1
+    fi
+    if [[ ${background_status} -ne 0 ]]; then
+        failed=1
+    fi
 fi
 
 if [[ -n "${win64_skipped}" ]]; then
