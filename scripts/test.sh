@@ -2,7 +2,11 @@
 # Full check of IdleRattle, as CI runs it (.ci/run):
 #   set-up (scripts/setup.sh: system packages, .venv, the FMU), then
 #   cargo fmt --check, cargo clippy -D warnings, cargo doc --no-deps -D warnings (no broken
-#   intra-doc links; unit brackets in doc comments are written \[m\]),
+#   intra-doc links; unit brackets in doc comments are written \[m\]), both with --release:
+#   the same lints (nothing is compiled only under debug_assertions), but the build scripts and
+#   proc macros they compile are release's (opt-level 0 for those, against the dev profile's 2
+#   for every dependency) and are then reused by cargo-test (in session 26, from an empty target
+#   directory: clippy 42 s, doc 6 s, the tests' build 84 s, against 97, 14 and 99 s),
 #   cargo test --release --workspace (all test binaries even when one fails: --no-fail-fast),
 #   the library's unit tests built for Windows and run under Wine (tests/win64/wine-runner.sh),
 #   the fmpy-driven pytest suite on target/fmu/IdleRattle.fmu (with its Windows binary run
@@ -115,9 +119,9 @@ run_check fmt cargo fmt --all -- --check
 if [[ "${SKIP_CLIPPY:-0}" == "1" ]]; then
     results+=("clippy=skipped")
 else
-    run_check clippy cargo clippy --workspace --all-targets -- -D warnings
+    run_check clippy cargo clippy --release --workspace --all-targets -- -D warnings
 fi
-run_check doc env RUSTDOCFLAGS="-D warnings" cargo doc --no-deps --workspace
+run_check doc env RUSTDOCFLAGS="-D warnings" cargo doc --release --no-deps --workspace
 run_check cargo-test cargo test --release --workspace --no-fail-fast
 if [[ -z "${win64_skipped}" ]]; then
     run_check win64-unit win64_unit_tests
