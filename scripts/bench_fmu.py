@@ -6,9 +6,12 @@ master does — per communication step: ``setReal`` (input-shaft angle, speed, a
 jerk, oil temperature), ``doStep``, ``getReal`` (the 7 wheel accelerations and the 7 minimum
 drive films) — on the 11-DOF idle case (reference transaxle, 810 rpm with the default engine
 orders, 39.4 °C; the excitation of ``src/excitation.rs``), at communication steps of 1e-4 s
-and 1e-3 s, in three loops: fmpy's ``FMU2Slave`` methods, the same three FMI calls through
-ctypes on arrays allocated once (a master written for speed), and ``fmpy.simulate_fmu`` with
-the inputs as its input table and the 14 outputs recorded (what most fmpy users call).
+and 1e-3 s, in four loops: fmpy's ``FMU2Slave`` methods, the same three FMI calls through
+ctypes on arrays allocated once (a master written for speed), ``fmpy.simulate_fmu`` with
+the inputs as its input table and the 14 outputs recorded (what most fmpy users call), and
+fmpy's methods with the FMU's built-in excitation (``excitation.enabled``: the same input-shaft
+motion computed inside the FMU, so per step only ``doStep`` and ``getReal``; the lightest loop
+an fmpy user can write for this case).
 Reports, as medians of ``--repeats`` runs:
 
 - wall time per simulated second of the whole loop;
@@ -55,6 +58,10 @@ REFERENCE_TOLERANCE = DEFAULT_TOLERANCE / 100.0
 #: The reference's step cap `solver.max_step` [s], 25× below the default 5e-5 s: at the default
 #: cap most substeps sit at the cap, which then sets the accuracy whatever the tolerance.
 REFERENCE_MAX_STEP = 2e-6
+
+
+#: How the loops are named in the tables (the JSON keeps the short `loop` keys).
+LOOP_NAMES = {"fmpy_builtin": "fmpy loop, built-in excitation"}
 
 
 def excitation(t):
@@ -145,14 +152,21 @@ class Fmu:
 
     def run(self, step: float, settle: float, window: float, tolerance: float | None = None,
             label: str = "", loop: str = "fmpy", jump_correction: bool | None = None,
-            max_step: float | None = None, oil_temperature: float = OIL_TEMPERATURE) -> Run:
+            max_step: float | None = None, oil_temperature: float = OIL_TEMPERATURE,
+            builtin_excitation: bool | None = None) -> Run:
         """One run. `loop` = "fmpy": FMU2Slave.setReal / doStep / getReal (fmpy builds the
         ctypes arrays at every call, and checks every status in Python); "raw": the same
         three FMI calls through the ctypes functions fmpy loaded, on arrays allocated once
-        (what a master written for speed does). `jump_correction`: set
+        (what a master written for speed does); "fmpy_builtin": FMU2Slave.doStep / getReal
+        with `excitation.enabled` set, the oil temperature set once and no setReal per step
+        (the built-in excitation is the one `excitation` computes: the same run bit for bit,
+        tests/python/test_fmu_excitation.py). `jump_correction`: set
         `solver.jump_correction` (None: the FMU's default, on); `max_step`: set
         `solver.max_step` (None: the FMU's default); `oil_temperature` [°C]: the input held
-        over the run (default the benchmark case's 39.4 °C)."""
+        over the run (default the benchmark case's 39.4 °C); `builtin_excitation`: set
+        `excitation.enabled` (None: on for "fmpy_builtin" and left at the FMU's default, off,
+        for the others; off with "fmpy_builtin" is the control of a test: the inputs of
+        t = 0 held, from which the FMU integrates the angle)."""
         if loop == "simulate_fmu":
             return self._run_simulate_fmu(step, settle, window, tolerance, label,
                                           jump_correction, max_step, oil_temperature)
@@ -164,6 +178,10 @@ class Fmu:
                 slave.setBoolean([self.vr["solver.jump_correction"]], [jump_correction])
             if max_step is not None:
                 slave.setReal([self.vr["solver.max_step"]], [max_step])
+            if builtin_excitation is None and loop == "fmpy_builtin":
+                builtin_excitation = True
+            if builtin_excitation is not None:
+                slave.setBoolean([self.vr["excitation.enabled"]], [builtin_excitation])
             inputs, outputs = self.inputs, self.outputs
             n = int(round((settle + window) / step))
             times = np.arange(n + 1) * step
@@ -179,8 +197,11 @@ class Fmu:
             elif loop == "raw":
                 wall, in_do_step = self._loop_raw(slave, inputs, outputs, rows, times, step,
                                                   values)
+            elif loop == "fmpy_builtin":
+                wall, in_do_step = self._loop_fmpy_builtin(slave, outputs, times, step, values)
             else:
-                raise ValueError(f"loop = {loop!r}: must be 'fmpy', 'raw' or 'simulate_fmu'")
+                raise ValueError(f"loop = {loop!r}: must be 'fmpy', 'raw', 'simulate_fmu' or "
+                                 "'fmpy_builtin'")
         finally:
             try:
                 slave.terminate()
@@ -263,6 +284,19 @@ class Fmu:
         start = clock()
         for k in range(len(values)):
             set_real(inputs, rows[k])
+            t0 = clock()
+            do_step(currentCommunicationPoint=times[k], communicationStepSize=step)
+            in_do_step += clock() - t0
+            values[k] = get_real(outputs)
+        return clock() - start, in_do_step
+
+    @staticmethod
+    def _loop_fmpy_builtin(slave, outputs, times, step, values):
+        do_step, get_real = slave.doStep, slave.getReal
+        clock = time.perf_counter
+        in_do_step = 0.0
+        start = clock()
+        for k in range(len(values)):
             t0 = clock()
             do_step(currentCommunicationPoint=times[k], communicationStepSize=step)
             in_do_step += clock() - t0
@@ -431,13 +465,13 @@ def median_run(fmu: Fmu, step: float, settle: float, window: float, repeats: int
 
 def benchmark(fmu: Fmu, settle: float, window: float, repeats: int,
               steps=(1e-4, 1e-3),
-              loops=("fmpy", "raw", "simulate_fmu")) -> tuple[Run, list[dict]]:
+              loops=("fmpy", "raw", "simulate_fmu", "fmpy_builtin")) -> tuple[Run, list[dict]]:
     """The reference and every (step, loop) case; a list of result rows."""
     reference = reference_run(fmu, settle, window)
     results = []
     for step in steps:
         for loop in loops:
-            label = f"FMU, step {step:g} s, {loop} loop"
+            label = f"FMU, step {step:g} s, {LOOP_NAMES.get(loop, loop + ' loop')}"
             run, runs = median_run(fmu, step, settle, window, repeats, label=label, loop=loop)
             rms, min_film = run.window()
             d_rms, d_min = accuracy(rms, min_film, reference, step)
@@ -474,10 +508,11 @@ def main(argv=None) -> int:
           f"settle + {args.window} s window; median of {args.repeats} runs; reference = "
           f"production tol {REFERENCE_TOLERANCE:g} m at 1e-4 s steps "
           f"({reference.ms_per_simulated_second:.0f} ms per simulated second)")
-    print(f"{'case':<38} {'ms/sim-s':>9} {'in doStep':>10} {'outside':>8} "
+    width = max([38] + [len(r["case"]) for r in results])
+    print(f"{'case':<{width}} {'ms/sim-s':>9} {'in doStep':>10} {'outside':>8} "
           f"{'max dRMS':>9} {'max dmin h':>10}")
     for r in results:
-        print(f"{r['case']:<38} {r['ms_per_simulated_second']:>9.1f} "
+        print(f"{r['case']:<{width}} {r['ms_per_simulated_second']:>9.1f} "
               f"{r['ms_in_do_step_per_simulated_second']:>10.1f} "
               f"{100 * r['outside_do_step_share']:>7.1f}% "
               f"{100 * r['max_rel_dev_rms']:>8.3f}% {100 * r['max_rel_dev_min_film']:>9.3f}%")

@@ -137,7 +137,10 @@ def judge_targets(
 
     fine = [r for r in fmu["results"] if abs(r["communication_step_s"] - 1e-4) < 1e-12]
     by_loop = {r["loop"]: r["outside_do_step_share"] for r in fine}
-    figures = ", ".join(f"{loop} loop {pct(share)}" for loop, share in by_loop.items()) or "not measured"
+    names = {"fmpy_builtin": "fmpy loop with the built-in excitation"}
+    figures = ", ".join(
+        f"{names.get(loop, loop + ' loop')} {pct(share)}" for loop, share in by_loop.items()
+    ) or "not measured"
     fine_master = [r for r in master["results"] if abs(r["step"] - 1e-4) < 1e-12]
     if fine_master:
         figures += f" (compiled master: {pct(fine_master[0]['outside_do_step_share'])})"

@@ -108,9 +108,12 @@ def test_bench_fmu_script_runs_end_to_end(fmu_path, tmp_path, capsys):
     printed = capsys.readouterr().out
     assert "under 10 % outside would need a doStep" in printed, printed
     rows = result["results"]
-    # The three loops (fmpy API, preallocated ctypes, fmpy.simulate_fmu) at both steps.
+    # The four loops (fmpy API, preallocated ctypes, fmpy.simulate_fmu, fmpy API with the
+    # built-in excitation) at both steps.
     assert {(r["loop"], r["communication_step_s"]) for r in rows} == {
-        (loop, step) for loop in ("fmpy", "raw", "simulate_fmu") for step in (1e-4, 1e-3)
+        (loop, step)
+        for loop in ("fmpy", "raw", "simulate_fmu", "fmpy_builtin")
+        for step in (1e-4, 1e-3)
     }, rows
     for r in rows:
         assert r["ms_per_simulated_second"] > 0, r
@@ -142,6 +145,26 @@ def test_the_simulate_fmu_loop_drives_the_fmu_as_the_others_do(fmu):
         assert 0 < sim.in_do_step < sim.wall
     assert not np.array_equal(runs[("simulate_fmu", None)].acceleration,
                               runs[("simulate_fmu", 1e-10)].acceleration)
+
+
+def test_the_builtin_excitation_loop_runs_what_the_input_loops_run(fmu):
+    """The loop with the FMU's built-in excitation (no setReal per step) gives the fmpy loop's
+    outputs bit for bit at 1e-4 s (the excitation inside the FMU is the one the benchmark
+    gives as inputs), while the parameter does reach the FMU: with `excitation.enabled` and
+    the parameter off the same loop runs on the inputs of t = 0 held (the control)."""
+    import numpy as np
+
+    fmpy_run = fmu.run(1e-4, SETTLE, WINDOW, loop="fmpy")
+    builtin = fmu.run(1e-4, SETTLE, WINDOW, loop="fmpy_builtin")
+    assert builtin.acceleration.shape == fmpy_run.acceleration.shape == (300, 7)
+    assert np.array_equal(builtin.acceleration, fmpy_run.acceleration)
+    assert np.array_equal(builtin.min_film, fmpy_run.min_film)
+    assert 0 < builtin.in_do_step < builtin.wall
+    # Control: the same loop with the parameter off never sets the inputs after
+    # initialisation, so the FMU takes the angle as unconnected and integrates it from the
+    # speed, acceleration and jerk of t = 0 held (its warning says so): another motion.
+    held = fmu.run(1e-4, SETTLE, WINDOW, loop="fmpy_builtin", builtin_excitation=False)
+    assert not np.allclose(held.acceleration, fmpy_run.acceleration)
 
 
 def test_scipy_peer_script_runs_end_to_end(fmu_path, cli_path, tmp_path, capsys):
