@@ -61,7 +61,12 @@ REFERENCE_MAX_STEP = 2e-6
 
 
 #: How the loops are named in the tables (the JSON keeps the short `loop` keys).
-LOOP_NAMES = {"fmpy_builtin": "fmpy loop, built-in excitation"}
+LOOP_NAMES = {"fmpy_builtin": "fmpy loop with the built-in excitation"}
+
+
+def loop_name(loop: str) -> str:
+    """The name of `loop` in the tables (also scripts/bench_table.py's)."""
+    return LOOP_NAMES.get(loop, loop + " loop")
 
 
 def excitation(t):
@@ -471,7 +476,7 @@ def benchmark(fmu: Fmu, settle: float, window: float, repeats: int,
     results = []
     for step in steps:
         for loop in loops:
-            label = f"FMU, step {step:g} s, {LOOP_NAMES.get(loop, loop + ' loop')}"
+            label = f"FMU, step {step:g} s, {loop_name(loop)}"
             run, runs = median_run(fmu, step, settle, window, repeats, label=label, loop=loop)
             rms, min_film = run.window()
             d_rms, d_min = accuracy(rms, min_film, reference, step)

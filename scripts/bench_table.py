@@ -17,6 +17,8 @@ import re
 import sys
 from pathlib import Path
 
+from bench_fmu import loop_name
+
 PRODUCTION_MS_PER_SIMULATED_SECOND = 20.0
 """Issue 5: production mode at most 20 ms of wall time per simulated second …"""
 ACCURACY = 0.01
@@ -137,10 +139,7 @@ def judge_targets(
 
     fine = [r for r in fmu["results"] if abs(r["communication_step_s"] - 1e-4) < 1e-12]
     by_loop = {r["loop"]: r["outside_do_step_share"] for r in fine}
-    names = {"fmpy_builtin": "fmpy loop with the built-in excitation"}
-    figures = ", ".join(
-        f"{names.get(loop, loop + ' loop')} {pct(share)}" for loop, share in by_loop.items()
-    ) or "not measured"
+    figures = ", ".join(f"{loop_name(loop)} {pct(share)}" for loop, share in by_loop.items()) or "not measured"
     fine_master = [r for r in master["results"] if abs(r["step"] - 1e-4) < 1e-12]
     if fine_master:
         figures += f" (compiled master: {pct(fine_master[0]['outside_do_step_share'])})"

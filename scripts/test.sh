@@ -16,7 +16,7 @@
 #   shared library over 1000 instantiate / initialise / step / free cycles
 #   (scripts/memcheck.sh, ~100 s; valgrind is installed by the set-up) with its self-test (an
 #   injected leak must fail it), and callgrind's instruction count per substep of the idle case
-#   in both solver modes against its budget (tests/instruction_budget.rs, ~20 s; the work
+#   in both solver modes against its budget (tests/instruction_budget.rs, ~5 s; the work
 #   counts' budget is an ordinary test).
 # Long variants, by hand: scripts/fuzz.sh (randomised call sequences, 100 000 cases),
 #   IDLE_RATTLE_LONG_RUN_S=600 cargo test --release --test robustness_long -- --nocapture,
