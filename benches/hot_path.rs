@@ -9,7 +9,11 @@
 //!   substeps divided by the number of accepted substeps, rejected trials included).
 //! - `per_simulated_second/*`: wall time per simulated second, measured over 20 ms of
 //!   simulated time through `Simulation::advance` and scaled by 50 (the cost is linear in the
-//!   simulated time, see tests/no_alloc.rs).
+//!   simulated time, see tests/no_alloc.rs). Successive iterations take successive 20 ms
+//!   windows of 50–550 ms in turn (the settled states at their starts are kept), so the
+//!   figure is that of the case's half second rather than of one window: windows differ in
+//!   their substeps and their cost per substep (the one at 50–70 ms, repeated, measured 10–12 %
+//!   below the median of 13 other windows per simulated second in session 27).
 //!
 //! Run: `cargo bench --bench hot_path` (about a minute).
 
@@ -28,6 +32,8 @@ const COMMUNICATION_STEP: f64 = 1e-4;
 const SETTLE: f64 = 0.05;
 /// Simulated time per measured iteration of the per-simulated-second benches [s].
 const WINDOW: f64 = 0.02;
+/// Windows of [`WINDOW`] after [`SETTLE`] that the per-simulated-second benches take in turn.
+const WINDOWS: usize = 25;
 
 fn config(method: SolverMethod) -> Config {
     let mut cfg = Config::reference().expect("reference transaxle");
@@ -155,12 +161,19 @@ fn per_simulated_second(c: &mut Criterion) {
         ("production", SolverMethod::Adaptive),
         ("thesis_1us", SolverMethod::ThesisFixed),
     ] {
-        let (base, x) = settled(method);
+        let (mut sim, x) = settled(method);
+        let mut bases = Vec::with_capacity(WINDOWS);
+        for _ in 0..WINDOWS {
+            bases.push(sim.clone());
+            advance_by(&mut sim, &x, WINDOW);
+        }
+        let mut next = 0usize;
         group.bench_function(name, |b| {
             b.iter_custom(|iters| {
                 let mut total = Duration::ZERO;
                 for _ in 0..iters {
-                    let mut sim = base.clone();
+                    let mut sim = bases[next].clone();
+                    next = (next + 1) % WINDOWS;
                     let start = Instant::now();
                     black_box(advance_by(&mut sim, &x, WINDOW));
                     total += start.elapsed();

@@ -89,6 +89,7 @@ def judge_targets(
     *,
     production_settled_ms: float,
     accuracy_rows: list[dict],
+    production_substep_ns: float = math.nan,
     thesis_criterion_ns: float,
     timing: dict[str, dict[str, str]],
     fmu: dict,
@@ -109,6 +110,18 @@ def judge_targets(
             f"{production_settled_ms:.1f} ms settled, {from_init:.1f} ms from initialisation; "
             + deviations(production)
         )
+        # The substep in core cycles at the clock `substep_timing` measured, beside what the
+        # 20 ms allow per substep at this run's substeps per simulated second: whether a host
+        # meets the target is then a matter of its clock, which the figures show.
+        clock = float(timing.get("production", {}).get("clock", "nan"))
+        substeps = float(production.get("substeps_per_simulated_second", math.nan))
+        if math.isfinite(clock) and clock > 0.0 and math.isfinite(production_substep_ns) and substeps > 0.0:
+            allowed_ns = PRODUCTION_MS_PER_SIMULATED_SECOND * 1e6 / substeps
+            figures += (
+                f" (criterion substep {production_substep_ns:.0f} ns, {production_substep_ns * clock:.0f}"
+                f" cycles at {clock:.2f} GHz; 20 ms over {substeps:.0f} substeps is {allowed_ns:.0f} ns,"
+                f" {allowed_ns * clock:.0f} cycles at this clock)"
+            )
     else:
         ok, figures = False, "not measured (no production row in accuracy.json)"
     targets.append(
@@ -278,6 +291,7 @@ def main(out: Path, criterion: Path) -> None:
     targets = judge_targets(
         production_settled_ms=crit("per_simulated_second/production") / 1e6,
         accuracy_rows=accuracy_rows,
+        production_substep_ns=crit("substep/production"),
         thesis_criterion_ns=crit("substep/thesis_1us"),
         timing=timing,
         fmu=fmu,

@@ -182,3 +182,27 @@ def test_the_thesis_row_gives_the_step_in_cycles_at_the_measured_clock():
     run["timing"]["thesis"]["clock"] = "nan"
     thesis = next(r for r in bench_table.judge_targets(**run) if r[0].startswith("thesis"))
     assert "cycles" not in thesis[1] and thesis[2] == "met"
+
+
+def test_the_production_row_gives_the_substep_in_cycles_and_what_20_ms_allow():
+    # By hand: 1 000 ns × 4.0 GHz = 4 000 cycles; 20 ms over 20 000 substeps is 1 000 ns a
+    # substep, 4 000 cycles at 4.0 GHz. The verdict stays on the milliseconds.
+    run = passing_run()
+    run["production_substep_ns"] = 1000.0
+    run["accuracy_rows"][0]["substeps_per_simulated_second"] = 20000
+    run["timing"].update(
+        bench_table.parse_timing(
+            "mode=production samples=2000 steps=2 min=800.0 p10=810.0 median=820.0 ns/substep "
+            "state=85619be0406794e7 clock=4.00"
+        )
+    )
+    production = next(r for r in bench_table.judge_targets(**run) if r[0].startswith("production"))
+    assert (
+        "criterion substep 1000 ns, 4000 cycles at 4.00 GHz; 20 ms over 20000 substeps is 1000 ns,"
+        " 4000 cycles at this clock" in production[1]
+    ), production[1]
+    assert production[2] == "met"
+    # Without the clock, or without the substep count, the cycles are left out.
+    run["timing"]["production"]["clock"] = "nan"
+    production = next(r for r in bench_table.judge_targets(**run) if r[0].startswith("production"))
+    assert "cycles" not in production[1] and production[2] == "met"
