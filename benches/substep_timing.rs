@@ -13,7 +13,14 @@
 //! cores we ran on), so the core's clock under load, in GHz: on a shared host it moves from
 //! session to session, and every wall time with it.
 //!
-//! `cargo bench --bench substep_timing -- [thesis|production] [--samples N] [--steps K]`
+//! With `--windows W` the samples take W windows that follow one another from the settled
+//! state in turn, instead of the same window every time: a window repeated back to back trains
+//! the branch predictors on its branches (session 27: the later runs of a repeated 20 ms
+//! window 2–5 % faster than its first), which hides what a change to a data-dependent branch
+//! does. The state hash is that of the first window's sample, as with one window.
+//!
+//! `cargo bench --bench substep_timing -- [thesis|production] [--samples N] [--steps K]
+//! [--windows W]`
 
 use std::hash::{DefaultHasher, Hash, Hasher};
 use std::time::Instant;
@@ -28,7 +35,7 @@ const SETTLE_STEPS: usize = 500;
 
 fn usage(problem: &str) -> ! {
     eprintln!(
-        "substep_timing: {problem}\nusage: substep_timing [thesis|production] [--samples N] [--steps K]"
+        "substep_timing: {problem}\nusage: substep_timing [thesis|production] [--samples N] [--steps K] [--windows W]"
     );
     std::process::exit(2)
 }
@@ -76,12 +83,14 @@ fn main() {
     let mut mode = String::from("thesis");
     let mut samples = 2000usize;
     let mut steps = 2usize;
+    let mut windows = 1usize;
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         match a.as_str() {
             "thesis" | "production" => mode = a,
             "--samples" => samples = parse_count("--samples", args.next()),
             "--steps" => steps = parse_count("--steps", args.next()),
+            "--windows" => windows = parse_count("--windows", args.next()),
             // `cargo bench` passes `--bench` to every bench binary.
             "--bench" => {}
             other => usage(&format!("unknown argument {other:?}")),
@@ -100,12 +109,24 @@ fn main() {
         sim.advance(t + COMMUNICATION_STEP, &x.at(t))
             .expect("settling");
     }
-    let settled = sim.clone();
-    let t0 = settled.time();
+    // The settled states at the starts of `windows` successive windows of `steps` steps.
+    let mut settled = Vec::with_capacity(windows);
+    for w in 0..windows {
+        settled.push(sim.clone());
+        if w + 1 < windows {
+            let t0 = sim.time();
+            for k in 0..steps {
+                let t = t0 + k as f64 * COMMUNICATION_STEP;
+                sim.advance(t0 + (k + 1) as f64 * COMMUNICATION_STEP, &x.at(t))
+                    .expect("advance to the next window");
+            }
+        }
+    }
     let mut per_substep = Vec::with_capacity(samples);
     let mut hasher = DefaultHasher::new();
     for sample in 0..samples {
-        let mut s = settled.clone();
+        let mut s = settled[sample % windows].clone();
+        let t0 = s.time();
         let mut substeps = 0u64;
         let start = Instant::now();
         for k in 0..steps {
@@ -126,8 +147,13 @@ fn main() {
     per_substep.sort_by(f64::total_cmp);
     let at = |p: f64| per_substep[((samples - 1) as f64 * p).round() as usize];
     println!(
-        "mode={mode} samples={samples} steps={steps} min={:.1} p10={:.1} median={:.1} ns/substep \
-         state={:016x} clock={clock:.2}",
+        "mode={mode} samples={samples} steps={steps}{} min={:.1} p10={:.1} median={:.1} \
+         ns/substep state={:016x} clock={clock:.2}",
+        if windows > 1 {
+            format!(" windows={windows}")
+        } else {
+            String::new()
+        },
         per_substep[0],
         at(0.1),
         at(0.5),

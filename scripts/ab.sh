@@ -2,7 +2,7 @@
 # Compare the substep time of two builds in one run, alternating them (docs/performance.md,
 # "Comparing two builds").
 #
-#   bash scripts/ab.sh [-r ROUNDS] [-m thesis|production] [-s SAMPLES] REV_A [REV_B]
+#   bash scripts/ab.sh [-r ROUNDS] [-m thesis|production] [-s SAMPLES] [-w WINDOWS] REV_A [REV_B]
 #
 # REV_A and REV_B are git revisions; REV_B defaults to the working tree (uncommitted changes
 # included). Each is built in release mode from a copy under target/ab/ with the program of
@@ -11,7 +11,12 @@
 # samples (default 2000) of the settled idle case and prints their minimum, 10th percentile
 # and median per substep, and the core's clock under load. The summary gives, per build, the
 # median over the rounds of each figure and the ratios B/A, and whether both builds end in the
-# same state bits (a change meant to be bit for bit must say "same").
+# same state bits (a change meant to be bit for bit must say "same"). With -w WINDOWS the
+# samples take that many successive windows of the settled case in turn (substep_timing's
+# --windows) instead of one window again and again, which the branch predictors learn: use it
+# for a change to data-dependent branches, and for production figures nearer the case's
+# average (one window's median is about 6 % below that of 250 windows, session 27); the
+# samples then differ in their work, so compare the medians, not the minima.
 #
 # On a shared machine compare the minima and the 10th percentiles: bursts of load from
 # elsewhere move the medians by tens of percent within minutes, the low figures by a few. And
@@ -22,13 +27,15 @@ set -euo pipefail
 rounds=5
 mode=thesis
 samples=2000
-while getopts "r:m:s:h" opt; do
+windows=1
+while getopts "r:m:s:w:h" opt; do
     case $opt in
         r) rounds=$OPTARG ;;
         m) mode=$OPTARG ;;
         s) samples=$OPTARG ;;
+        w) windows=$OPTARG ;;
         h | *)
-            sed -n '2,19p' "$0" | sed 's/^# \{0,1\}//'
+            sed -n '2,24p' "$0" | sed 's/^# \{0,1\}//'
             exit 2
             ;;
     esac
@@ -45,6 +52,7 @@ case $mode in thesis | production) ;; *)
 esac
 [[ $rounds =~ ^[1-9][0-9]*$ ]] || { echo "ab.sh: -r must be a whole number above 0, not '$rounds'" >&2; exit 2; }
 [[ $samples =~ ^[1-9][0-9]*$ ]] || { echo "ab.sh: -s must be a whole number above 0, not '$samples'" >&2; exit 2; }
+[[ $windows =~ ^[1-9][0-9]*$ ]] || { echo "ab.sh: -w must be a whole number above 0, not '$windows'" >&2; exit 2; }
 
 root=$(git -C "$(dirname "$0")/.." rev-parse --show-toplevel)
 cd "$root"
@@ -85,10 +93,10 @@ build "$rev_b" B
 
 log=$ab/last-run.txt
 : > "$log"
-echo "A = $rev_a, B = $rev_b; $mode mode, $rounds rounds of $samples samples, alternating" >&2
+echo "A = $rev_a, B = $rev_b; $mode mode, $rounds rounds of $samples samples over $windows window(s), alternating" >&2
 for ((r = 1; r <= rounds; r++)); do
     for label in A B; do
-        line=$("$ab/bin/$label" "$mode" --samples "$samples")
+        line=$("$ab/bin/$label" "$mode" --samples "$samples" --windows "$windows")
         echo "round $r $label $line" | tee -a "$log"
     done
 done
