@@ -8,16 +8,15 @@
 #   for every dependency) and are then reused by cargo-test (in session 26, from an empty target
 #   directory: clippy 42 s, doc 6 s, the tests' build 84 s, against 97, 14 and 99 s),
 #   cargo test --release --workspace (all test binaries even when one fails: --no-fail-fast),
-#   the library's unit tests built for Windows and run under Wine (tests/win64/wine-runner.sh),
 #   the fmpy-driven pytest suite on target/fmu/IdleRattle.fmu (with its Windows binary run
 #   under Wine by a C master, tests/python/test_fmu_win64.py, and libcosim as a second master,
 #   tests/python/test_fmu_libcosim.py),
-#   and, beside pytest (each keeps one of the 2 cores busy), valgrind memcheck of the FMU's
-#   shared library over 1000 instantiate / initialise / step / free cycles
-#   (scripts/memcheck.sh, ~100 s; valgrind is installed by the set-up) with its self-test (an
-#   injected leak must fail it), and callgrind's instruction count per substep of the idle case
-#   in both solver modes against its budget (tests/instruction_budget.rs, ~5 s; the work
-#   counts' budget is an ordinary test).
+#   and, beside pytest, one after another: valgrind memcheck of the FMU's shared library over
+#   1000 instantiate / initialise / step / free cycles (scripts/memcheck.sh, ~100 s; valgrind
+#   is installed by the set-up) with its self-test (an injected leak must fail it), callgrind's
+#   instruction count per substep of the idle case in both solver modes against its budget
+#   (tests/instruction_budget.rs, ~5 s; the work counts' budget is an ordinary test), and the
+#   library's unit tests built for Windows and run under Wine (tests/win64/wine-runner.sh).
 # Long variants, by hand: scripts/fuzz.sh (randomised call sequences, 100 000 cases),
 #   IDLE_RATTLE_LONG_RUN_S=600 cargo test --release --test robustness_long -- --nocapture,
 #   scripts/memcheck.sh --asan (AddressSanitizer, nightly toolchain); see docs/errors.md.
@@ -123,38 +122,52 @@ else
 fi
 run_check doc env RUSTDOCFLAGS="-D warnings" cargo doc --release --no-deps --workspace
 run_check cargo-test cargo test --release --workspace --no-fail-fast
-if [[ -z "${win64_skipped}" ]]; then
-    run_check win64-unit win64_unit_tests
-fi
-# The valgrind checks (memcheck, its self-test, callgrind's instruction budget) each keep one
-# core busy and build nothing, and so does pytest: on 2 cores they run side by side, the
-# valgrind checks in the background with their output in a log that is printed after pytest's,
-# and their results joined to the others'. They check the FMU's binary as the set-up packaged
-# it (MEMCHECK_SKIP_BUILD=1: re-packaging the FMU while pytest loads it would race), and the
-# instruction budget's test is selected with --workspace, as cargo-test built it, so that cargo
-# finds it fresh (another selection resolves the dependencies' features differently and
-# rebuilds the library).
-valgrind_checks() {
+# pytest keeps one core busy, and so does each valgrind check (memcheck, its self-test,
+# callgrind's instruction budget), which builds nothing: on 2 cores they run side by side, the
+# valgrind checks in the background, followed there by the Windows unit tests (a build of
+# 1.5–3 min that then takes the core the valgrind checks leave, and both cores once pytest is
+# done; session 27: about a minute less than running it before pytest). The background's
+# output goes to a log printed after pytest's, and its results are joined to the others'. The
+# valgrind checks check the FMU's binary as the set-up packaged it (MEMCHECK_SKIP_BUILD=1:
+# re-packaging the FMU while pytest loads it would race), the Windows unit tests build into a
+# target directory of their own (nothing pytest reads), and the instruction budget's test is
+# selected with --workspace, as cargo-test built it, so that cargo finds it fresh (another
+# selection resolves the dependencies' features differently and rebuilds the library).
+background_checks() {
     results=()
     failed=0
-    run_check memcheck bash scripts/memcheck.sh "${MEMCHECK_CYCLES:-1000}"
-    run_check memcheck-selftest memcheck_catches_a_leak
-    run_check instructions cargo test --release --workspace --test instruction_budget -- --ignored --nocapture --exact instructions_per_substep_stay_within_budget
+    if [[ "${SKIP_MEMCHECK:-0}" != "1" ]]; then
+        run_check memcheck bash scripts/memcheck.sh "${MEMCHECK_CYCLES:-1000}"
+        run_check memcheck-selftest memcheck_catches_a_leak
+        run_check instructions cargo test --release --workspace --test instruction_budget -- --ignored --nocapture --exact instructions_per_substep_stay_within_budget
+    fi
+    if [[ -z "${win64_skipped}" ]]; then
+        run_check win64-unit win64_unit_tests
+    fi
     printf '%s\n' "${results[@]}" >"$1"
     return "${failed}"
 }
 background_dir="${CARGO_TARGET_DIR:-${ROOT}/target}/test-sh"
 background_pid=""
+background_names=()
 if [[ "${SKIP_MEMCHECK:-0}" == "1" ]]; then
     results+=("memcheck=skipped" "memcheck-selftest=skipped" "instructions=skipped")
 else
+    background_names+=(memcheck memcheck-selftest instructions)
+fi
+if [[ -z "${win64_skipped}" ]]; then
+    background_names+=(win64-unit)
+fi
+if [[ ${#background_names[@]} -gt 0 ]]; then
     mkdir -p "${background_dir}"
-    rm -f "${background_dir}/valgrind-checks.results"
-    phase "memcheck, memcheck-selftest, instructions: started beside pytest (their output follows pytest's)"
+    rm -f "${background_dir}/background-checks.results"
+    background_list="$(IFS=,; echo "${background_names[*]}")"
+    background_list="${background_list//,/, }"
+    phase "${background_list}: started beside pytest, one after another (their output follows pytest's)"
     (
         export MEMCHECK_SKIP_BUILD=1
-        valgrind_checks "${background_dir}/valgrind-checks.results"
-    ) >"${background_dir}/valgrind-checks.log" 2>&1 &
+        background_checks "${background_dir}/background-checks.results"
+    ) >"${background_dir}/background-checks.log" 2>&1 &
     background_pid=$!
 fi
 # pytest runs the CLI that cargo-test built from this tree (its fixture would otherwise
@@ -166,13 +179,13 @@ run_check pytest "${ROOT}/.venv/bin/python" -m pytest tests/python -q "${pytest_
 if [[ -n "${background_pid}" ]]; then
     background_status=0
     wait "${background_pid}" || background_status=$?
-    phase "memcheck, memcheck-selftest, instructions (ran beside pytest): ${background_dir}/valgrind-checks.log"
-    cat "${background_dir}/valgrind-checks.log"
-    if [[ -s "${background_dir}/valgrind-checks.results" ]]; then
-        mapfile -t background_results <"${background_dir}/valgrind-checks.results"
+    phase "${background_list} (ran beside pytest): ${background_dir}/background-checks.log"
+    cat "${background_dir}/background-checks.log"
+    if [[ -s "${background_dir}/background-checks.results" ]]; then
+        mapfile -t background_results <"${background_dir}/background-checks.results"
         results+=("${background_results[@]}")
     else
-        results+=("valgrind-checks=FAILED(no results; see the log above)")
+        results+=("background-checks=FAILED(no results; see the log above)")
         failed=1
     fi
     if [[ ${background_status} -ne 0 ]]; then
