@@ -79,6 +79,20 @@ fn clock_ghz() -> f64 {
     }
 }
 
+/// Advance `sim` by `steps` communication steps from its time, inputs sampled at each step's
+/// start; the substeps accepted.
+fn advance_steps(sim: &mut Simulation, x: &IdleExcitation, steps: usize) -> u64 {
+    let t0 = sim.time();
+    let mut substeps = 0u64;
+    for k in 0..steps {
+        let t = t0 + k as f64 * COMMUNICATION_STEP;
+        sim.advance(t0 + (k + 1) as f64 * COMMUNICATION_STEP, &x.at(t))
+            .expect("advance");
+        substeps += sim.stats().accepted;
+    }
+    substeps
+}
+
 fn main() {
     let mut mode = String::from("thesis");
     let mut samples = 2000usize;
@@ -114,27 +128,15 @@ fn main() {
     for w in 0..windows {
         settled.push(sim.clone());
         if w + 1 < windows {
-            let t0 = sim.time();
-            for k in 0..steps {
-                let t = t0 + k as f64 * COMMUNICATION_STEP;
-                sim.advance(t0 + (k + 1) as f64 * COMMUNICATION_STEP, &x.at(t))
-                    .expect("advance to the next window");
-            }
+            advance_steps(&mut sim, &x, steps);
         }
     }
     let mut per_substep = Vec::with_capacity(samples);
     let mut hasher = DefaultHasher::new();
     for sample in 0..samples {
         let mut s = settled[sample % windows].clone();
-        let t0 = s.time();
-        let mut substeps = 0u64;
         let start = Instant::now();
-        for k in 0..steps {
-            let t = t0 + k as f64 * COMMUNICATION_STEP;
-            s.advance(t0 + (k + 1) as f64 * COMMUNICATION_STEP, &x.at(t))
-                .expect("advance");
-            substeps += s.stats().accepted;
-        }
+        let substeps = advance_steps(&mut s, &x, steps);
         per_substep.push(start.elapsed().as_secs_f64() * 1e9 / substeps as f64);
         if sample == 0 {
             let st = s.state();

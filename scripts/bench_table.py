@@ -85,6 +85,13 @@ def parse_linear_cost(no_alloc: str) -> tuple[list[float], list[int]] | None:
     return ratios, growth_kib
 
 
+def measured_clock(timing: dict[str, dict[str, str]], mode: str) -> float | None:
+    """The core clock [GHz] `substep_timing` measured in `mode`, or None where it gave none
+    that can be used (missing, NaN, not positive)."""
+    clock = float(timing.get(mode, {}).get("clock", "nan"))
+    return clock if math.isfinite(clock) and clock > 0.0 else None
+
+
 def judge_targets(
     *,
     production_settled_ms: float,
@@ -113,9 +120,9 @@ def judge_targets(
         # The substep in core cycles at the clock `substep_timing` measured, beside what the
         # 20 ms allow per substep at this run's substeps per simulated second: whether a host
         # meets the target is then a matter of its clock, which the figures show.
-        clock = float(timing.get("production", {}).get("clock", "nan"))
+        clock = measured_clock(timing, "production")
         substeps = float(production.get("substeps_per_simulated_second", math.nan))
-        if math.isfinite(clock) and clock > 0.0 and math.isfinite(production_substep_ns) and substeps > 0.0:
+        if clock and math.isfinite(production_substep_ns) and substeps > 0.0:
             allowed_ns = PRODUCTION_MS_PER_SIMULATED_SECOND * 1e6 / substeps
             figures += (
                 f" (criterion substep {production_substep_ns:.0f} ns, {production_substep_ns * clock:.0f}"
@@ -141,8 +148,8 @@ def judge_targets(
         # The same in core cycles (the clock is `substep_timing`'s chain of dependent
         # additions, one a cycle), which compares hosts and runs at different clocks; the
         # verdict stays on the nanoseconds the issue states.
-        clock = float(t["clock"])
-        if math.isfinite(clock) and clock > 0.0:
+        clock = measured_clock(timing, "thesis")
+        if clock:
             figures += (
                 f" (min {float(t['min']) * clock:.0f} cycles; 200 ns is"
                 f" {THESIS_NS_PER_SUBSTEP * clock:.0f} cycles at this clock)"

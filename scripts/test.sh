@@ -161,8 +161,8 @@ fi
 if [[ ${#background_names[@]} -gt 0 ]]; then
     mkdir -p "${background_dir}"
     rm -f "${background_dir}/background-checks.results"
-    background_list="$(IFS=,; echo "${background_names[*]}")"
-    background_list="${background_list//,/, }"
+    printf -v background_list '%s, ' "${background_names[@]}"
+    background_list="${background_list%, }"
     phase "${background_list}: started beside pytest, one after another (their output follows pytest's)"
     (
         export MEMCHECK_SKIP_BUILD=1
