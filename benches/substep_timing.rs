@@ -80,7 +80,9 @@ fn clock_ghz() -> f64 {
 }
 
 /// Advance `sim` by `steps` communication steps from its time, inputs sampled at each step's
-/// start; the substeps accepted.
+/// start; the substeps accepted. (`benches/hot_path.rs`'s `advance_by` by a step count: this
+/// program stays one file, with nothing from `benches/support`, because `scripts/ab.sh` builds
+/// it as an example inside copies of other revisions.)
 fn advance_steps(sim: &mut Simulation, x: &IdleExcitation, steps: usize) -> u64 {
     let t0 = sim.time();
     let mut substeps = 0u64;
