@@ -16,7 +16,8 @@
 #   is installed by the set-up) with its self-test (an injected leak must fail it), callgrind's
 #   instruction count per substep of the idle case in both solver modes against its budget
 #   (tests/instruction_budget.rs, ~5 s; the work counts' budget is an ordinary test), and the
-#   library's unit tests built for Windows and run under Wine (tests/win64/wine-runner.sh).
+#   library's unit tests built for Windows, without the dev-dependencies they do not use
+#   (tests/win64/unit_manifest.py), and run under Wine (tests/win64/wine-runner.sh).
 # Long variants, by hand: scripts/fuzz.sh (randomised call sequences, 100 000 cases),
 #   IDLE_RATTLE_LONG_RUN_S=600 cargo test --release --test robustness_long -- --nocapture,
 #   scripts/memcheck.sh --asan (AddressSanitizer, nightly toolchain); see docs/errors.md.
@@ -98,20 +99,23 @@ memcheck_catches_a_leak() {
 
 # The library's unit tests as a Windows program under Wine (70 tests: the physics kernels'
 # bit-for-bit checks, the solver, the FMI layer's state handling and Windows' resource paths),
-# built with MinGW-w64 into their own target directory (first build about 1-2 min).
-# fmi-sys's bindgen needs the include directory of MinGW's gcc (mm_malloc.h) for that target.
+# built with MinGW-w64 into their own target directory. They use none of the dev-dependencies,
+# which `cargo test --lib` would build all the same (about 150 crates for Windows: 3.5 min of
+# a 2-core build in session 27), so they are built from a manifest of the library alone that
+# tests/win64/unit_manifest.py writes from the root Cargo.toml (the same name, version,
+# features, dependencies, release profile and src/lib.rs, and the root's Cargo.lock): about
+# 35 crates, under a minute.
 win64_unit_tests() {
-    local include
-    include="$(ls -d /usr/lib/gcc/x86_64-w64-mingw32/*/include 2>/dev/null | head -1)"
-    if [[ -z "${include}" ]]; then
-        echo "win64-unit: no /usr/lib/gcc/x86_64-w64-mingw32/*/include (gcc-mingw-w64-x86-64)" >&2
+    local dir="${CARGO_TARGET_DIR:-${ROOT}/target}/win64-unit"
+    command -v x86_64-w64-mingw32-gcc >/dev/null 2>&1 || {
+        echo "win64-unit: no x86_64-w64-mingw32-gcc (Debian package gcc-mingw-w64-x86-64)" >&2
         return 1
-    fi
-    BINDGEN_EXTRA_CLANG_ARGS_x86_64_pc_windows_gnu="-I${include}" \
-        CARGO_TARGET_X86_64_PC_WINDOWS_GNU_LINKER=x86_64-w64-mingw32-gcc \
+    }
+    "${ROOT}/.venv/bin/python" "${ROOT}/tests/win64/unit_manifest.py" "${ROOT}/Cargo.toml" "${dir}/crate" || return 1
+    CARGO_TARGET_X86_64_PC_WINDOWS_GNU_LINKER=x86_64-w64-mingw32-gcc \
         CARGO_TARGET_X86_64_PC_WINDOWS_GNU_RUNNER="${ROOT}/tests/win64/wine-runner.sh" \
-        cargo test --release --lib --target x86_64-pc-windows-gnu \
-        --target-dir "${CARGO_TARGET_DIR:-${ROOT}/target}/win64-unit"
+        cargo test --release --lib --manifest-path "${dir}/crate/Cargo.toml" \
+        --target x86_64-pc-windows-gnu --target-dir "${dir}"
 }
 
 run_check fmt cargo fmt --all -- --check
@@ -125,8 +129,7 @@ run_check cargo-test cargo test --release --workspace --no-fail-fast
 # pytest keeps one core busy, and so does each valgrind check (memcheck, its self-test,
 # callgrind's instruction budget), which builds nothing: on 2 cores they run side by side, the
 # valgrind checks in the background, followed there by the Windows unit tests (a build of
-# 1.5–3 min that then takes the core the valgrind checks leave, and both cores once pytest is
-# done; session 27: about a minute less than running it before pytest). The background's
+# under a minute on the core the valgrind checks leave). The background's
 # output goes to a log printed after pytest's, and its results are joined to the others'. The
 # valgrind checks check the FMU's binary as the set-up packaged it (MEMCHECK_SKIP_BUILD=1:
 # re-packaging the FMU while pytest loads it would race), the Windows unit tests build into a
