@@ -100,11 +100,10 @@ memcheck_catches_a_leak() {
 # The library's unit tests as a Windows program under Wine (70 tests: the physics kernels'
 # bit-for-bit checks, the solver, the FMI layer's state handling and Windows' resource paths),
 # built with MinGW-w64 into their own target directory. They use none of the dev-dependencies,
-# which `cargo test --lib` would build all the same (about 150 crates for Windows: 3.5 min of
-# a 2-core build in session 27), so they are built from a manifest of the library alone that
-# tests/win64/unit_manifest.py writes from the root Cargo.toml (the same name, version,
-# features, dependencies, release profile and src/lib.rs, and the root's Cargo.lock): about
-# 35 crates, under a minute.
+# which `cargo test --lib` would build all the same, so they are built from a manifest of the
+# library alone that tests/win64/unit_manifest.py writes from the root Cargo.toml (the same
+# name, version, features, dependencies, profiles and src/lib.rs, and the root's Cargo.lock):
+# 36 crates instead of 183, 40–43 s alone instead of 125 s (session 28).
 win64_unit_tests() {
     local dir="${CARGO_TARGET_DIR:-${ROOT}/target}/win64-unit"
     command -v x86_64-w64-mingw32-gcc >/dev/null 2>&1 || {
@@ -129,7 +128,7 @@ run_check cargo-test cargo test --release --workspace --no-fail-fast
 # pytest keeps one core busy, and so does each valgrind check (memcheck, its self-test,
 # callgrind's instruction budget), which builds nothing: on 2 cores they run side by side, the
 # valgrind checks in the background, followed there by the Windows unit tests (a build of
-# under a minute on the core the valgrind checks leave). The background's
+# about a minute beside pytest, on the core the valgrind checks leave). The background's
 # output goes to a log printed after pytest's, and its results are joined to the others'. The
 # valgrind checks check the FMU's binary as the set-up packaged it (MEMCHECK_SKIP_BUILD=1:
 # re-packaging the FMU while pytest loads it would race), the Windows unit tests build into a

@@ -1,11 +1,12 @@
 """Write the manifest of the library alone, for its unit tests built for Windows.
 
 `cargo test --lib` builds every dev-dependency, although the library's unit tests use none of
-them: for the Windows target that was some 150 crates (the `fmi` importer with zip, zstd,
-bzip2 and AES, bindgen and libclang for fmi-sys, criterion, proptest), about 3.5 of the 3.6
-minutes of scripts/test.sh's check `win64-unit`. This script writes a package with the same
-name, version, edition, library, features, dependencies and release profile as the root
-Cargo.toml, and nothing else: no dev-dependencies, binaries or benches, its own empty
+them: for the Windows target that was 183 crates instead of 36 (the `fmi` importer with zip,
+zstd, bzip2 and AES, bindgen and libclang for fmi-sys, criterion, proptest), a 125 s build
+on 2 cores instead of 40-43 s (session 28, from empty target directories). This script
+writes a package with the same name, version, edition, library, features, dependencies and
+profiles as the root Cargo.toml, and nothing else: no dev-dependencies, binaries or benches,
+its own empty
 workspace, and the root's Cargo.lock beside it (so the dependencies resolve to the same
 versions). Its library is the root's `src/lib.rs`, so the tests built are the same ones.
 
