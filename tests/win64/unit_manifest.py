@@ -71,18 +71,10 @@ def unit_manifest(root_manifest: dict, lib_path: Path) -> str:
         "[workspace]",
         "",
     ]
-    for section in ("features", "dependencies"):
+    # Nested tables ([profile.release], [profile.dev.package."*"]) are written inline.
+    for section in CARRIED:
         if section in root_manifest:
             lines += table(section, root_manifest[section], section)
-    for profile, settings in root_manifest.get("profile", {}).items():
-        plain = {k: v for k, v in settings.items() if not isinstance(v, dict)}
-        nested = {k: v for k, v in settings.items() if isinstance(v, dict)}
-        lines += table(f"profile.{profile}", plain, f"profile.{profile}")
-        for key, value in nested.items():
-            # e.g. [profile.dev.package."*"]
-            for package_name, package_settings in value.items():
-                lines += table(f'profile.{profile}.{key}."{package_name}"', package_settings,
-                               f"profile.{profile}.{key}.{package_name}")
     return "\n".join(lines)
 
 
