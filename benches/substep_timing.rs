@@ -20,7 +20,9 @@
 //! does. The state hash is that of the first window's sample, as with one window.
 //!
 //! `cargo bench --bench substep_timing -- [thesis|production] [--samples N] [--steps K]
-//! [--windows W]`
+//! [--windows W]`; `cargo bench --bench substep_timing -- clock` measures and prints the clock
+//! alone (`mode=clock clock=…`, about 0.1 s), which `scripts/bench.sh` does between its parts,
+//! so that each part's figures can be read in cycles at the clock of their own minutes.
 
 use std::hash::{DefaultHasher, Hash, Hasher};
 use std::time::Instant;
@@ -35,7 +37,7 @@ const SETTLE_STEPS: usize = 500;
 
 fn usage(problem: &str) -> ! {
     eprintln!(
-        "substep_timing: {problem}\nusage: substep_timing [thesis|production] [--samples N] [--steps K] [--windows W]"
+        "substep_timing: {problem}\nusage: substep_timing [thesis|production] [--samples N] [--steps K] [--windows W]\n       substep_timing clock"
     );
     std::process::exit(2)
 }
@@ -103,7 +105,7 @@ fn main() {
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         match a.as_str() {
-            "thesis" | "production" => mode = a,
+            "thesis" | "production" | "clock" => mode = a,
             "--samples" => samples = parse_count("--samples", args.next()),
             "--steps" => steps = parse_count("--steps", args.next()),
             "--windows" => windows = parse_count("--windows", args.next()),
@@ -111,6 +113,10 @@ fn main() {
             "--bench" => {}
             other => usage(&format!("unknown argument {other:?}")),
         }
+    }
+    if mode == "clock" {
+        println!("mode=clock clock={:.2}", clock_ghz());
+        return;
     }
     let mut cfg = Config::reference().expect("the shipped reference transaxle loads");
     if mode == "thesis" {

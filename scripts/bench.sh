@@ -14,8 +14,9 @@
 #   5. linear cost and allocations    (cargo test --release --test no_alloc -- --include-ignored:
 #                                      1, 10, 60 s simulated, resident memory, the counting
 #                                      allocator's tests of advance and fmi2DoStep)
-# Every timing is a median of several runs; the machine (nproc, lscpu) and its load are
-# printed with the table (scripts/bench_table.py), and after it the targets of issue 5, each
+# Every timing is a median of several runs; the machine (nproc, lscpu), its load and the
+# core's clock at the start and after each part (clocks.txt) are printed with the table
+# (scripts/bench_table.py), and after it the targets of issue 5, each
 # judged "met" or "MISSED" on this run's figures alone. Results also go to target/bench/.
 #
 # Use: bash scripts/bench.sh            (about 5–8 minutes on 2 cores, with the builds)
@@ -42,6 +43,15 @@ fi
 
 phase() { printf '\n==> bench: %s\n' "$*" >&2; }
 
+# The core's clock under load (substep_timing's chain of dependent additions, about 0.1 s) at
+# a boundary between two parts, appended to clocks.txt as `at=LABEL mode=clock clock=GHz`: on
+# a shared host the clock moves within a run, so each part is read at the clocks around it.
+probe_clock() {
+    local line
+    line=$(cargo bench --quiet --bench substep_timing -- clock 2> /dev/null) || line="mode=clock clock=nan"
+    echo "at=$1 ${line}" | tee -a "${OUT}/clocks.txt" >&2
+}
+
 phase "machine"
 {
     echo "nproc: $(nproc)"
@@ -51,8 +61,12 @@ phase "machine"
     echo "git: $(git rev-parse --short HEAD 2>/dev/null || echo '?')$(git diff --quiet 2>/dev/null || echo ' (with uncommitted changes)')"
 } | tee "${OUT}/machine.txt" >&2
 
+: > "${OUT}/clocks.txt"
+probe_clock start
+
 phase "criterion (cargo bench --bench hot_path)"
 cargo bench --bench hot_path >&2
+probe_clock after-criterion
 
 phase "short samples (cargo bench --bench substep_timing)"
 # The substep again as the low percentiles of many short samples (robust to bursts of load
@@ -64,6 +78,7 @@ done
 
 phase "accuracy (cargo bench --bench accuracy)"
 cargo bench --bench accuracy -- "${ACC_ARGS[@]}" --json "${OUT}/accuracy.json" >&2
+probe_clock after-accuracy
 
 phase "FMU (cargo run --release -p fmu-build)"
 cargo run --release -p fmu-build >&2
@@ -71,12 +86,15 @@ FMU="${IDLE_RATTLE_FMU:-${TARGET_DIR}/fmu/IdleRattle.fmu}"
 
 phase "FMU through a compiled master (cargo bench --bench fmu_master)"
 IDLE_RATTLE_FMU="${FMU}" cargo bench --bench fmu_master -- "${MASTER_ARGS[@]}" --json "${OUT}/fmu_master.json" >&2
+probe_clock after-fmu-master
 
 phase "FMU through fmpy (scripts/bench_fmu.py)"
 "${PYTHON}" scripts/bench_fmu.py --fmu "${FMU}" "${FMU_ARGS[@]}" --json "${OUT}/fmu.json" >&2
+probe_clock after-fmpy
 
 phase "SciPy peer (scripts/scipy_peer.py)"
 "${PYTHON}" scripts/scipy_peer.py --fmu "${FMU}" "${PEER_ARGS[@]}" --json "${OUT}/peer.json" >&2
+probe_clock after-peer
 
 phase "linear cost, flat memory, no allocation (cargo test --release --test no_alloc -- --include-ignored)"
 # 1, 10 and 60 s simulated (thread CPU time, each span beside fresh 1 s runs), the resident
@@ -89,6 +107,7 @@ else
     echo "no_alloc status: FAILED" >> "${OUT}/no_alloc.txt"
 fi
 grep -E "^test |spans |test result|no_alloc status" "${OUT}/no_alloc.txt" >&2 || true
+probe_clock after-linear-cost
 
 echo "load average after: $(cut -d' ' -f1-3 /proc/loadavg)" >> "${OUT}/machine.txt"
 

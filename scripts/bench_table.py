@@ -1,8 +1,8 @@
 """The table of `bash scripts/bench.sh`, and the targets of issue 5 judged on that one run.
 
 Use: `bench_table.py OUT CRITERION_DIR`, where OUT is bench.sh's result directory
-(`target/bench`: machine.txt, substep_timing.txt, accuracy.json, fmu.json, fmu_master.json,
-peer.json, no_alloc.txt) and CRITERION_DIR criterion's (`target/criterion`).
+(`target/bench`: machine.txt, clocks.txt, substep_timing.txt, accuracy.json, fmu.json,
+fmu_master.json, peer.json, no_alloc.txt) and CRITERION_DIR criterion's (`target/criterion`).
 
 The verdicts (`judge_targets`) read only this run's figures, so a run on a slow or busy host
 says "MISSED" where an earlier run said "met": the README's Performance section keeps every
@@ -92,6 +92,30 @@ def measured_clock(timing: dict[str, dict[str, str]], mode: str) -> float | None
     return clock if math.isfinite(clock) and clock > 0.0 else None
 
 
+def parse_clocks(text: str) -> dict[str, float]:
+    """clocks.txt: the core clock [GHz] bench.sh measured at each boundary between its parts,
+    one `at=LABEL mode=clock clock=GHz` line each, by label in the order measured; a clock that
+    is missing, NaN or not positive is left out."""
+    clocks = {}
+    for line in text.splitlines():
+        fields = dict(f.split("=", 1) for f in line.split() if "=" in f)
+        try:
+            clock = float(fields.get("clock", "nan"))
+        except ValueError:
+            continue
+        if "at" in fields and math.isfinite(clock) and clock > 0.0:
+            clocks[fields["at"]] = clock
+    return clocks
+
+
+def criterion_clock(clocks: dict[str, float]) -> float | None:
+    """The clock criterion ran at: the mean of those measured just before and just after it
+    (None without both)."""
+    if "start" in clocks and "after-criterion" in clocks:
+        return 0.5 * (clocks["start"] + clocks["after-criterion"])
+    return None
+
+
 def judge_targets(
     *,
     production_settled_ms: float,
@@ -103,8 +127,11 @@ def judge_targets(
     master: dict,
     peer: dict,
     no_alloc: str,
+    clocks: dict[str, float] | None = None,
 ) -> list[tuple[str, str, str]]:
-    """(target, this run's figures, "met" / "MISSED") for each target of issue 5."""
+    """(target, this run's figures, "met" / "MISSED") for each target of issue 5. `clocks`
+    (clocks.txt, `parse_clocks`): the clocks around the parts, for the cycles beside
+    criterion's production substep; without them, the short samples' clock."""
     targets = []
     production = next((r for r in accuracy_rows if r["case"].startswith("production (default")), None)
     if production:
@@ -117,16 +144,19 @@ def judge_targets(
             f"{production_settled_ms:.1f} ms settled, {from_init:.1f} ms from initialisation; "
             + deviations(production)
         )
-        # The substep in core cycles at the clock `substep_timing` measured, beside what the
-        # 20 ms allow per substep at this run's substeps per simulated second: whether a host
-        # meets the target is then a matter of its clock, which the figures show.
-        clock = measured_clock(timing, "production")
+        # The substep in core cycles at the clock measured around criterion (else at the short
+        # samples'), beside what the 20 ms allow per substep at this run's substeps per
+        # simulated second: whether a host meets the target is then a matter of its clock,
+        # which the figures show.
+        around = criterion_clock(clocks or {})
+        clock = around or measured_clock(timing, "production")
         substeps = float(production.get("substeps_per_simulated_second", math.nan))
         if clock and math.isfinite(production_substep_ns) and substeps > 0.0:
             allowed_ns = PRODUCTION_MS_PER_SIMULATED_SECOND * 1e6 / substeps
+            where = " around criterion" if around else ""
             figures += (
                 f" (criterion substep {production_substep_ns:.0f} ns, {production_substep_ns * clock:.0f}"
-                f" cycles at {clock:.2f} GHz; 20 ms over {substeps:.0f} substeps is {allowed_ns:.0f} ns,"
+                f" cycles at {clock:.2f} GHz{where}; 20 ms over {substeps:.0f} substeps is {allowed_ns:.0f} ns,"
                 f" {allowed_ns * clock:.0f} cycles at this clock)"
             )
     else:
@@ -227,6 +257,8 @@ def main(out: Path, criterion: Path) -> None:
     timing = parse_timing(timing_file.read_text()) if timing_file.exists() else {}
     no_alloc_file = out / "no_alloc.txt"
     no_alloc = no_alloc_file.read_text() if no_alloc_file.exists() else ""
+    clocks_file = out / "clocks.txt"
+    clocks = parse_clocks(clocks_file.read_text()) if clocks_file.exists() else {}
 
     def mode_accuracy(prefix):
         """The accuracy bench's deviations of the same configuration (criterion times it
@@ -240,6 +272,11 @@ def main(out: Path, criterion: Path) -> None:
     production_accuracy = mode_accuracy("production (default")
     thesis_accuracy = mode_accuracy("thesis mode, h = 1 µs")
     rows = []
+    if clocks:
+        rows.append(("Core clock under load at the start and after each part",
+                     ", ".join(f"{label} {clock:.2f}" for label, clock in clocks.items()) + " GHz",
+                     "a chain of dependent additions, one a cycle",
+                     "cargo bench --bench substep_timing -- clock"))
     rows.append(("One force + Jacobian evaluation, 11 DOF", f"{crit('evaluate/force_and_jacobian_11dof'):.0f} ns", "", "cargo bench --bench hot_path"))
     rows.append(("One force evaluation, 11 DOF", f"{crit('evaluate/force_only_11dof'):.0f} ns", "", "cargo bench --bench hot_path"))
     rows.append(("One force evaluation at the same time (Newton iterate)", f"{crit('evaluate/force_only_11dof_same_time'):.0f} ns", "", "cargo bench --bench hot_path"))
@@ -305,6 +342,7 @@ def main(out: Path, criterion: Path) -> None:
         master=master,
         peer=peer,
         no_alloc=no_alloc,
+        clocks=clocks,
     )
     print()
     print("Targets of issue 5, judged on this run alone (the README keeps every session's runs):")

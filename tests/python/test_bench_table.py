@@ -206,3 +206,47 @@ def test_the_production_row_gives_the_substep_in_cycles_and_what_20_ms_allow():
     run["timing"]["production"]["clock"] = "nan"
     production = next(r for r in bench_table.judge_targets(**run) if r[0].startswith("production"))
     assert "cycles" not in production[1] and production[2] == "met"
+
+
+def test_the_clocks_between_the_parts_are_read_by_label():
+    clocks = bench_table.parse_clocks(
+        "at=start mode=clock clock=2.94\n"
+        "at=after-criterion mode=clock clock=3.06\n"
+        "at=after-accuracy mode=clock clock=nan\n"
+        "at=after-fmpy mode=clock clock=-1\n"
+        "at=after-peer mode=clock clock=x\n"
+        "mode=clock clock=4.0\n"
+        "garbage\n"
+    )
+    # NaN, negative, unparsable and unlabelled clocks are left out.
+    assert clocks == {"start": 2.94, "after-criterion": 3.06}
+    assert bench_table.criterion_clock(clocks) == pytest.approx(3.0)
+    assert bench_table.criterion_clock({"start": 2.94}) is None
+
+
+def test_the_production_cycles_use_the_clock_around_criterion():
+    # By hand: the clocks before and after criterion average 2.5 GHz, so 1 000 ns are 2 500
+    # cycles, and the 1 000 ns that 20 ms allow over 20 000 substeps are 2 500 cycles; the
+    # short samples' 4.0 GHz is not used then.
+    run = passing_run()
+    run["production_substep_ns"] = 1000.0
+    run["accuracy_rows"][0]["substeps_per_simulated_second"] = 20000
+    run["timing"].update(
+        bench_table.parse_timing(
+            "mode=production samples=2000 steps=2 min=800.0 p10=810.0 median=820.0 ns/substep "
+            "state=85619be0406794e7 clock=4.00"
+        )
+    )
+    run["clocks"] = bench_table.parse_clocks(
+        "at=start mode=clock clock=2.40\nat=after-criterion mode=clock clock=2.60\n"
+    )
+    production = next(r for r in bench_table.judge_targets(**run) if r[0].startswith("production"))
+    assert (
+        "criterion substep 1000 ns, 2500 cycles at 2.50 GHz around criterion; 20 ms over 20000"
+        " substeps is 1000 ns, 2500 cycles at this clock" in production[1]
+    ), production[1]
+    assert production[2] == "met"
+    # With only one of the two clocks, the short samples' clock as before.
+    run["clocks"] = {"start": 2.4}
+    production = next(r for r in bench_table.judge_targets(**run) if r[0].startswith("production"))
+    assert "4000 cycles at 4.00 GHz;" in production[1], production[1]
