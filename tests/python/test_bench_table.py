@@ -184,9 +184,9 @@ def test_the_thesis_row_gives_the_step_in_cycles_at_the_measured_clock():
     assert "cycles" not in thesis[1] and thesis[2] == "met"
 
 
-def test_the_production_row_gives_the_substep_in_cycles_and_what_20_ms_allow():
-    # By hand: 1 000 ns × 4.0 GHz = 4 000 cycles; 20 ms over 20 000 substeps is 1 000 ns a
-    # substep, 4 000 cycles at 4.0 GHz. The verdict stays on the milliseconds.
+def production_run() -> dict:
+    """A passing run with criterion's production substep at 1 000 ns, 20 000 substeps per
+    simulated second and the short samples' clock at 4.00 GHz."""
     run = passing_run()
     run["production_substep_ns"] = 1000.0
     run["accuracy_rows"][0]["substeps_per_simulated_second"] = 20000
@@ -196,16 +196,29 @@ def test_the_production_row_gives_the_substep_in_cycles_and_what_20_ms_allow():
             "state=85619be0406794e7 clock=4.00"
         )
     )
-    production = next(r for r in bench_table.judge_targets(**run) if r[0].startswith("production"))
+    return run
+
+
+def production_figures(run: dict) -> tuple[str, str]:
+    """The production target's figures and verdict."""
+    row = next(r for r in bench_table.judge_targets(**run) if r[0].startswith("production"))
+    return row[1], row[2]
+
+
+def test_the_production_row_gives_the_substep_in_cycles_and_what_20_ms_allow():
+    # By hand: 1 000 ns × 4.0 GHz = 4 000 cycles; 20 ms over 20 000 substeps is 1 000 ns a
+    # substep, 4 000 cycles at 4.0 GHz. The verdict stays on the milliseconds.
+    run = production_run()
+    figures, verdict = production_figures(run)
     assert (
         "criterion substep 1000 ns, 4000 cycles at 4.00 GHz; 20 ms over 20000 substeps is 1000 ns,"
-        " 4000 cycles at this clock" in production[1]
-    ), production[1]
-    assert production[2] == "met"
+        " 4000 cycles at this clock" in figures
+    ), figures
+    assert verdict == "met"
     # Without the clock, or without the substep count, the cycles are left out.
     run["timing"]["production"]["clock"] = "nan"
-    production = next(r for r in bench_table.judge_targets(**run) if r[0].startswith("production"))
-    assert "cycles" not in production[1] and production[2] == "met"
+    figures, verdict = production_figures(run)
+    assert "cycles" not in figures and verdict == "met"
 
 
 def test_the_clocks_between_the_parts_are_read_by_label():
@@ -228,25 +241,17 @@ def test_the_production_cycles_use_the_clock_around_criterion():
     # By hand: the clocks before and after criterion average 2.5 GHz, so 1 000 ns are 2 500
     # cycles, and the 1 000 ns that 20 ms allow over 20 000 substeps are 2 500 cycles; the
     # short samples' 4.0 GHz is not used then.
-    run = passing_run()
-    run["production_substep_ns"] = 1000.0
-    run["accuracy_rows"][0]["substeps_per_simulated_second"] = 20000
-    run["timing"].update(
-        bench_table.parse_timing(
-            "mode=production samples=2000 steps=2 min=800.0 p10=810.0 median=820.0 ns/substep "
-            "state=85619be0406794e7 clock=4.00"
-        )
-    )
+    run = production_run()
     run["clocks"] = bench_table.parse_clocks(
         "at=start mode=clock clock=2.40\nat=after-criterion mode=clock clock=2.60\n"
     )
-    production = next(r for r in bench_table.judge_targets(**run) if r[0].startswith("production"))
+    figures, verdict = production_figures(run)
     assert (
         "criterion substep 1000 ns, 2500 cycles at 2.50 GHz around criterion; 20 ms over 20000"
-        " substeps is 1000 ns, 2500 cycles at this clock" in production[1]
-    ), production[1]
-    assert production[2] == "met"
+        " substeps is 1000 ns, 2500 cycles at this clock" in figures
+    ), figures
+    assert verdict == "met"
     # With only one of the two clocks, the short samples' clock as before.
     run["clocks"] = {"start": 2.4}
-    production = next(r for r in bench_table.judge_targets(**run) if r[0].startswith("production"))
-    assert "4000 cycles at 4.00 GHz;" in production[1], production[1]
+    figures, _ = production_figures(run)
+    assert "4000 cycles at 4.00 GHz;" in figures, figures
