@@ -61,11 +61,26 @@ def worst_deviation(row: dict) -> float:
     return math.inf if math.isnan(rms) or math.isnan(film) else max(rms, film)
 
 
+def key_values(line: str) -> dict[str, str]:
+    """The `key=value` words of a line of substep_timing.txt or clocks.txt."""
+    return dict(f.split("=", 1) for f in line.split() if "=" in f)
+
+
+def usable_clock(value: str) -> float | None:
+    """A clock [GHz] as written, or None where it cannot be used (unparsable, NaN, not
+    positive)."""
+    try:
+        clock = float(value)
+    except ValueError:
+        return None
+    return clock if math.isfinite(clock) and clock > 0.0 else None
+
+
 def parse_timing(text: str) -> dict[str, dict[str, str]]:
     """substep_timing.txt: one `key=value …` line per mode."""
     timing = {}
     for line in text.splitlines():
-        fields = dict(f.split("=", 1) for f in line.split() if "=" in f)
+        fields = key_values(line)
         if "mode" in fields:
             timing[fields["mode"]] = fields
     return timing
@@ -88,8 +103,7 @@ def parse_linear_cost(no_alloc: str) -> tuple[list[float], list[int]] | None:
 def measured_clock(timing: dict[str, dict[str, str]], mode: str) -> float | None:
     """The core clock [GHz] `substep_timing` measured in `mode`, or None where it gave none
     that can be used (missing, NaN, not positive)."""
-    clock = float(timing.get(mode, {}).get("clock", "nan"))
-    return clock if math.isfinite(clock) and clock > 0.0 else None
+    return usable_clock(timing.get(mode, {}).get("clock", "nan"))
 
 
 def parse_clocks(text: str) -> dict[str, float]:
@@ -98,12 +112,9 @@ def parse_clocks(text: str) -> dict[str, float]:
     is missing, NaN or not positive is left out."""
     clocks = {}
     for line in text.splitlines():
-        fields = dict(f.split("=", 1) for f in line.split() if "=" in f)
-        try:
-            clock = float(fields.get("clock", "nan"))
-        except ValueError:
-            continue
-        if "at" in fields and math.isfinite(clock) and clock > 0.0:
+        fields = key_values(line)
+        clock = usable_clock(fields.get("clock", "nan"))
+        if "at" in fields and clock:
             clocks[fields["at"]] = clock
     return clocks
 

@@ -6,9 +6,8 @@ zstd, bzip2 and AES, bindgen and libclang for fmi-sys, criterion, proptest), a 1
 on 2 cores instead of 40-43 s (session 28, from empty target directories). This script
 writes a package with the same name, version, edition, library, features, dependencies and
 profiles as the root Cargo.toml, and nothing else: no dev-dependencies, binaries or benches,
-its own empty
-workspace, and the root's Cargo.lock beside it (so the dependencies resolve to the same
-versions). Its library is the root's `src/lib.rs`, so the tests built are the same ones.
+its own empty workspace, and the root's Cargo.lock beside it (so the dependencies resolve to
+the same versions). Its library is the root's `src/lib.rs`, so the tests built are the same ones.
 
 Use: python tests/win64/unit_manifest.py ROOT_MANIFEST OUT_DIR
 Prints OUT_DIR/Cargo.toml. Exits 2 with a message when the root manifest lacks a section the
