@@ -5,8 +5,17 @@ runs :class:`RunSpec` s on it, calling ``fmi2Reset`` between runs (fmpy's
 parameter_variation pattern). Each run is the plain FMI 2.0 master loop: set the parameters,
 initialise with the inputs at t = 0, then per communication interval set the input-shaft
 angle/speed/acceleration/jerk and oil temperature at the interval's start, ``fmi2DoStep``,
-and read every output. A tqdm bar shows progress on long runs. Inputs and outputs move
-through preallocated ctypes buffers (no per-step allocation in the loop).
+and read every output. A tqdm bar shows progress on long runs.
+
+The loop calls the FMU's ``fmi2SetReal``, ``fmi2DoStep`` and ``fmi2GetReal/Integer/Boolean``
+itself (the functions fmpy loaded, through prototypes that take plain addresses), with the
+addresses of the rows of the run's NumPy arrays: the FMU reads each interval's inputs from
+the feed array and writes the outputs straight into the result arrays, with no per-step
+wrapper, buffer or copy. Each status is checked as fmpy's own wrappers do (above
+``fmi2Warning`` raises ``fmpy``'s ``FMICallException``). That takes the Python side of an
+interval from about 12 to about 5 µs (session 30: 12.3 against 5.5 µs a step, the same
+output bits); ``FmuSession(direct_calls=False)`` uses fmpy's wrappers instead, and so does a
+version of fmpy that does not expose its loaded functions.
 
 A run that fails (an FMI call returns error/discard) does not raise by default: its
 :class:`RunResult` has ``ok = False``, the error, the last successful time and the FMU's log.
@@ -18,6 +27,7 @@ from __future__ import annotations
 
 import collections
 import ctypes
+import itertools
 import math
 import shutil
 import time as wallclock
@@ -51,6 +61,54 @@ STATUS_LOG_CATEGORIES = (
 )
 
 _STATUS_LABELS = ("OK", "WARNING", "DISCARD", "ERROR", "FATAL", "PENDING")
+
+
+# --- the FMU's log messages ----------------------------------------------------------------
+# fmpy's native logger proxy (fmpy.logging.addLoggerProxy) formats the FMU's variadic message
+# and hands it to ONE process-wide function, the last one registered. fmpy's default
+# callbacks (fmpy.simulate_fmu, FMU2Slave.instantiate without callbacks) go through the same
+# proxy. Until session 30 each FmuSession registered a function of its own, which was freed
+# with the session: the next message of any other instance in the process then called freed
+# memory (a segmentation fault, e.g. fmpy.simulate_fmu with debug logging after a closed
+# session), and while several sessions were open every message went to the last one's log.
+# So the module registers one dispatcher that lives as long as the process. Each session
+# passes its own number as fmi2CallbackFunctions.componentEnvironment, which the FMU hands
+# back with every message, and the dispatcher appends the message to that session's log; a
+# message of any other instance is printed by fmpy's default logger, as without this module.
+
+#: componentEnvironment → the open session's log.
+_SESSION_LOGS: dict[int, collections.deque] = {}
+_SESSION_NUMBERS = itertools.count(1)
+
+
+def _dispatch_log_message(environment, instance_name, status, category, message) -> None:
+    # Never raise into the FMU.
+    try:
+        log = _SESSION_LOGS.get(environment or 0)
+        if log is None:
+            from fmpy.fmi1 import printLogMessage
+
+            printLogMessage(environment, instance_name, status, category, message)
+            return
+        label = _STATUS_LABELS[status] if 0 <= status < len(_STATUS_LABELS) else str(status)
+        text = message.decode("utf-8", "replace") if message else ""
+        cat = category.decode("utf-8", "replace") if category else ""
+        log.append(f"[{label}] [{cat}] {text}")
+    except Exception:  # pragma: no cover - diagnostic path only
+        pass
+
+
+_LOG_DISPATCHER = None
+
+
+def _log_dispatcher():
+    """The dispatcher as an fmi2CallbackLogger (made once, never freed)."""
+    global _LOG_DISPATCHER
+    if _LOG_DISPATCHER is None:
+        from fmpy.fmi2 import fmi2CallbackLoggerTYPE
+
+        _LOG_DISPATCHER = fmi2CallbackLoggerTYPE(_dispatch_log_message)
+    return _LOG_DISPATCHER
 
 
 class RunFailed(RuntimeError):
@@ -181,7 +239,8 @@ class FmuSession:
 
     ``fmu`` defaults to :func:`paths.fmu_path`; ``unzip_dir`` is an already extracted FMU
     (used by sweep workers); otherwise the FMU is extracted into a temporary directory that
-    :meth:`close` removes.
+    :meth:`close` removes. ``direct_calls=False`` steps through fmpy's wrappers instead of
+    calling the FMU's functions directly (see the module doc; the same results).
     """
 
     def __init__(
@@ -191,6 +250,7 @@ class FmuSession:
         instance_name: str = "idle_rattle",
         debug_logging: bool = False,
         log_capacity: int = 400,
+        direct_calls: bool = True,
     ):
         import fmpy
         from fmpy.fmi2 import FMU2Slave
@@ -208,6 +268,7 @@ class FmuSession:
         self._debug_logging = debug_logging
         self._instance_name = instance_name
         self._slave_class = FMU2Slave
+        self._direct_calls = direct_calls
         self._callbacks = self._make_callbacks()
         self.slave = None
         self._fresh = True
@@ -221,27 +282,24 @@ class FmuSession:
             fmi2CallbackAllocateMemoryTYPE,
             fmi2CallbackFreeMemoryTYPE,
             fmi2CallbackFunctions,
-            fmi2CallbackLoggerTYPE,
         )
         from fmpy import calloc, free
 
-        def logger(_env, instance_name, status, category, message):
-            label = _STATUS_LABELS[status] if 0 <= status < len(_STATUS_LABELS) else str(status)
-            text = message.decode("utf-8", "replace") if message else ""
-            cat = category.decode("utf-8", "replace") if category else ""
-            self.log.append(f"[{label}] [{cat}] {text}")
-
+        # This session's messages reach self.log through the process-wide dispatcher (see
+        # `_dispatch_log_message`), keyed by the componentEnvironment given here.
+        self._environment = next(_SESSION_NUMBERS)
+        _SESSION_LOGS[self._environment] = self.log
         callbacks = fmi2CallbackFunctions()
-        callbacks.logger = fmi2CallbackLoggerTYPE(logger)
+        callbacks.logger = _log_dispatcher()
         callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        callbacks.componentEnvironment = self._environment
         try:  # formats the variadic message in C (fmpy's own logger proxy)
             from fmpy.logging import addLoggerProxy
 
             addLoggerProxy(ctypes.byref(callbacks))
         except Exception as err:  # pragma: no cover - depends on the fmpy build
             self.log.append(f"[host] logger proxy unavailable: {err}")
-        self._logger_ref = logger  # keep the Python callable alive
         return callbacks
 
     def _instantiate(self) -> None:
@@ -378,9 +436,12 @@ class FmuSession:
         feed = np.column_stack(
             [kin.angle, kin.speed, kin.acceleration, kin.jerk, np.full(time.size, float(spec.oil_temperature_c))]
         )
+        # C-ordered rows of the C types the FMU writes (fmi2Integer and fmi2Boolean are int):
+        # the direct calls pass each row's address.
+        feed = np.ascontiguousarray(feed, dtype=np.float64)
         real = np.full((steps + 1, self._out_real.count), np.nan)
-        integer = np.zeros((steps + 1, self._out_int.count), dtype=np.int64)
-        boolean = np.zeros((steps + 1, self._out_bool.count), dtype=bool)
+        integer = np.zeros((steps + 1, self._out_int.count), dtype=np.int32)
+        boolean = np.zeros((steps + 1, self._out_bool.count), dtype=np.int32)
         calculated: dict[str, float] = {}
         parameters: dict[str, Any] = {}
         slave = self.slave
@@ -410,17 +471,22 @@ class FmuSession:
 
                 bar = tqdm(total=steps, unit="step", desc=spec.label or "simulating", leave=True)
             chunk = max(1, steps // 200)
-            for k in range(steps):
-                self._set_inputs(feed[k])
-                slave.doStep(float(time[k]), h)
-                self._read_outputs(real, integer, boolean, k + 1)
-                rows_done = k + 2
-                if bar is not None and (k + 1) % chunk == 0:
-                    bar.update(chunk)
+            direct = self._bind_direct_calls() if self._direct_calls else None
+            if direct is not None:
+                rows_done = direct.run(feed, time, h, real, integer, boolean, bar, chunk)
+            else:
+                for k in range(steps):
+                    self._set_inputs(feed[k])
+                    slave.doStep(float(time[k]), h)
+                    self._read_outputs(real, integer, boolean, k + 1)
+                    rows_done = k + 2
+                    if bar is not None and (k + 1) % chunk == 0:
+                        bar.update(chunk)
             if bar is not None:
                 bar.update(steps - bar.n)
             slave.terminate()
         except Exception as err:  # an FMI call failed: report, keep the partial data
+            rows_done = getattr(err, "rows_done", rows_done)
             error = f"{type(err).__name__}: {err}"
             # fmi2LastSuccessfulTime exists after fmi2Discard (state StepFailed); after an
             # fmi2Error the FMU refuses the query (FMI 2.0: only reads, reset, free and the
@@ -434,9 +500,9 @@ class FmuSession:
         for j, name in enumerate(self._out_real.names):
             outputs[name] = real[:rows_done, j].copy()
         for j, name in enumerate(self._out_int.names):
-            outputs[name] = integer[:rows_done, j].copy()
+            outputs[name] = integer[:rows_done, j].astype(np.int64)
         for j, name in enumerate(self._out_bool.names):
-            outputs[name] = boolean[:rows_done, j].astype(float)
+            outputs[name] = (boolean[:rows_done, j] != 0).astype(float)
         inputs = {name: feed[:rows_done, j].copy() for j, name in enumerate(INPUT_NAMES)}
         result = RunResult(
             spec=spec,
@@ -474,7 +540,17 @@ class FmuSession:
         g = self._out_bool
         if g.count:
             slave.fmi2GetBoolean(c, g.vr, g.count, g.buffer)
-            boolean[row, :] = np.frombuffer(g.buffer, dtype=np.int32, count=g.count) != 0
+            boolean[row, :] = np.frombuffer(g.buffer, dtype=np.int32, count=g.count)
+
+    def _bind_direct_calls(self) -> "_DirectCalls | None":
+        """The per-step functions of this instance for direct calls (see the module doc), or
+        None when fmpy does not expose the functions it loaded (then fmpy's wrappers run)."""
+        functions = getattr(self.slave, "_functions", None)
+        names = ("fmi2SetReal", "fmi2DoStep", "fmi2GetReal", "fmi2GetInteger", "fmi2GetBoolean")
+        if not isinstance(functions, dict) or not all(n in functions for n in names):
+            return None
+        return _DirectCalls(functions, self.slave.component, self._inputs, self._out_real,
+                            self._out_int, self._out_bool)
 
     def close(self) -> None:
         """Free the instance and unload the library; remove our extraction directory."""
@@ -484,6 +560,8 @@ class FmuSession:
             except Exception:
                 pass
             self.slave = None
+        # The FMU is gone and sends no more messages: stop routing to this log.
+        _SESSION_LOGS.pop(getattr(self, "_environment", None), None)
         if self._own_dir is not None:
             shutil.rmtree(self._own_dir, ignore_errors=True)
             self._own_dir = None
@@ -493,6 +571,85 @@ class FmuSession:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+class _DirectCalls:
+    """``fmi2SetReal``, ``fmi2DoStep`` and ``fmi2GetReal/Integer/Boolean`` of one instance,
+    the arrays' arguments as plain addresses (see the module doc)."""
+
+    #: fmi2SetReal/GetReal/GetInteger/GetBoolean(fmi2Component, const fmi2ValueReference[],
+    #: size_t, values[]) -> fmi2Status, every pointer as an address.
+    _PROTOTYPE = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_void_p,
+                                  ctypes.c_size_t, ctypes.c_void_p)
+
+    def __init__(self, functions, component, inputs: _Group, real: _Group, integer: _Group,
+                 boolean: _Group):
+        def by_address(name):
+            return self._PROTOTYPE(ctypes.cast(functions[name], ctypes.c_void_p).value)
+
+        self.set_real = by_address("fmi2SetReal")
+        self.get_real = by_address("fmi2GetReal")
+        self.get_integer = by_address("fmi2GetInteger")
+        self.get_boolean = by_address("fmi2GetBoolean")
+        self.do_step = functions["fmi2DoStep"]  # fmpy's prototype: (component, t, h, fmi2Boolean)
+        self.component = component
+        self.groups = (inputs, real, integer, boolean)  # keeps the value references alive
+
+    def run(self, feed, time, h, real, integer, boolean, bar, chunk) -> int:
+        """Steps 0 … len(time) − 2: interval k's inputs from feed[k], fmi2DoStep, the outputs
+        into row k + 1. Returns the rows filled; a status above fmi2Warning raises fmpy's
+        FMICallException with the rows filled so far as ``rows_done``."""
+        from fmpy.fmi1 import FMICallException
+
+        c = self.component
+        set_real, do_step = self.set_real, self.do_step
+        get_real, get_integer, get_boolean = self.get_real, self.get_integer, self.get_boolean
+        vr_in, vr_real, vr_int, vr_bool = (ctypes.addressof(g.vr) for g in self.groups)
+        n_in, n_real, n_int, n_bool = (g.count for g in self.groups)
+        # The arrays as `FmuSession.run` makes them: C-ordered float64 rows of the feed and
+        # the real outputs, int32 rows of the integer and Boolean outputs.
+        for what, array, dtype, count in (("feed", feed, np.float64, n_in),
+                                          ("real outputs", real, np.float64, n_real),
+                                          ("integer outputs", integer, np.int32, n_int),
+                                          ("Boolean outputs", boolean, np.int32, n_bool)):
+            if not (array.flags.c_contiguous and array.dtype == dtype and array.ndim == 2
+                    and array.shape == (len(time), count)):
+                raise ValueError(f"{what}: a C-ordered {dtype.__name__} array of shape "
+                                 f"{(len(time), count)} is needed, not {array.dtype} "
+                                 f"{array.shape}")
+        feed_at, real_at = feed.ctypes.data, real.ctypes.data
+        int_at, bool_at = integer.ctypes.data, boolean.ctypes.data
+        # Row strides in bytes.
+        in_stride, real_stride = 8 * n_in, 8 * n_real
+        int_stride, bool_stride = 4 * n_int, 4 * n_bool
+        fmi2_true = 1
+        steps = len(time) - 1
+        rows_done = 1
+        for k in range(steps):
+            status = set_real(c, vr_in, n_in, feed_at + k * in_stride)
+            if status <= 1:
+                status = do_step(c, float(time[k]), h, fmi2_true)
+                function = "fmi2DoStep"
+            else:
+                function = "fmi2SetReal"
+            if status <= 1 and n_real:
+                status = get_real(c, vr_real, n_real, real_at + (k + 1) * real_stride)
+                function = "fmi2GetReal"
+            if status <= 1 and n_int:
+                status = get_integer(c, vr_int, n_int, int_at + (k + 1) * int_stride)
+                function = "fmi2GetInteger"
+            if status <= 1 and n_bool:
+                status = get_boolean(c, vr_bool, n_bool, bool_at + (k + 1) * bool_stride)
+                function = "fmi2GetBoolean"
+            if status > 1:
+                error = FMICallException(function=function, status=status)
+                # fmi2DoStep failed: row k + 1 was not read; a getter failed: not all of it
+                error.rows_done = rows_done
+                raise error
+            rows_done = k + 2
+            if bar is not None and (k + 1) % chunk == 0:
+                bar.update(chunk)
+        return rows_done
 
 
 def simulate(

@@ -879,30 +879,34 @@ def test_parameter_study_over_the_single_pair_keeps_each_runs_own_pair(tmp_path)
     assert_report_links_resolve(tmp_path / "report.html")
 
 
+class _AngleJump:
+    """The idle excitation with the input angle 50 mrad ahead from t = 3e-4 s: the films close
+    and fmi2DoStep returns fmi2Discard for the interval that starts there."""
+
+    duration_s = math.inf
+
+    def __init__(self):
+        self.idle = signals.engine_idle_excitation()
+
+    def kinematics(self, time):
+        from dataclasses import replace as dc_replace
+
+        k = self.idle.kinematics(time)
+        return dc_replace(k, angle=k.angle + np.where(np.asarray(time) >= 3e-4 - 1e-12,
+                                                      0.05, 0.0))
+
+
 def test_a_failed_run_reports_the_last_successful_time_only_after_a_discard():
     """FmuSession.run after fmi2Discard (a 50 mrad jump of the input angle closes the films):
     the FMU's last successful time, the communication point before the jump. After fmi2Error
     (a parameter refused at initialisation): no time, and no query the FMU must refuse in
     state Error (so no "illegal call sequence" line in the run's log)."""
-    from dataclasses import replace as dc_replace
-
     from idlerattle.run import FmuSession, RunSpec
 
     fmu_or_fail()
     idle = signals.engine_idle_excitation()
-
-    class Jump:
-        """The idle excitation with the angle 50 mrad ahead from t = 3e-4 s."""
-
-        duration_s = math.inf
-
-        def kinematics(self, time):
-            k = idle.kinematics(time)
-            return dc_replace(k, angle=k.angle + np.where(np.asarray(time) >= 3e-4 - 1e-12,
-                                                          0.05, 0.0))
-
     with FmuSession(instance_name="last-successful") as session:
-        jumped = session.run(RunSpec(Jump(), 39.4, 1e-3, 1e-4))
+        jumped = session.run(RunSpec(_AngleJump(), 39.4, 1e-3, 1e-4))
         assert not jumped.ok and "status 2" in jumped.error, jumped.error
         assert 2e-4 <= jumped.last_successful_time <= 3e-4 + 1e-12, jumped.last_successful_time
         refused = session.run(RunSpec(idle, 39.4, 1e-3, 1e-4, {"mesh[5].backlash": 5e-3}))
@@ -910,3 +914,94 @@ def test_a_failed_run_reports_the_last_successful_time_only_after_a_discard():
         assert math.isnan(refused.last_successful_time)
         assert not any("illegal call sequence" in line for line in refused.log), refused.log
         assert any("mesh[5].backlash" in line for line in refused.log), refused.log
+
+
+def test_the_direct_calls_give_fmpys_results_bit_for_bit(monkeypatch):
+    """FmuSession's loop calls the FMU's per-step functions itself, with the addresses of the
+    rows of its arrays (idlerattle/run.py, module doc). Against fmpy's wrappers
+    (direct_calls=False): every output, input and time to the bit and in the same dtype, on
+    0.05 s of the idle case; and on a run that ends in fmi2Discard, the same error, rows and
+    last successful time. The direct path must also be the one that ran (a test that compared
+    the wrappers with themselves could not fail)."""
+    from idlerattle import run as run_module
+    from idlerattle.run import FmuSession, RunSpec
+
+    fmu_or_fail()
+    loops = []
+    direct_run = run_module._DirectCalls.run
+
+    def counted(self, *args):
+        loops.append(self)
+        return direct_run(self, *args)
+
+    monkeypatch.setattr(run_module._DirectCalls, "run", counted)
+    specs = [RunSpec(signals.engine_idle_excitation(), 39.4, 0.05, 1e-4),
+             RunSpec(_AngleJump(), 39.4, 1e-3, 1e-4)]
+    results = {}
+    for direct in (True, False):
+        with FmuSession(instance_name=f"direct-{direct}", direct_calls=direct) as session:
+            results[direct] = [session.run(spec) for spec in specs]
+        assert len(loops) == 2, (direct, len(loops))  # both runs direct, none through fmpy
+    for via_fmpy, direct in zip(results[False], results[True]):
+        assert direct.ok == via_fmpy.ok and direct.error == via_fmpy.error, (direct.error,
+                                                                             via_fmpy.error)
+        assert np.array_equal(direct.time, via_fmpy.time)
+        assert direct.outputs.keys() == via_fmpy.outputs.keys()
+        for name, values in via_fmpy.outputs.items():
+            assert direct.outputs[name].dtype == values.dtype, name
+            assert np.array_equal(direct.outputs[name], values, equal_nan=True), name
+        for name, values in via_fmpy.inputs.items():
+            assert np.array_equal(direct.inputs[name], values), name
+        times = (direct.last_successful_time, via_fmpy.last_successful_time)
+        assert times[0] == times[1] or all(math.isnan(t) for t in times), times
+    settled, jumped = results[True]
+    assert settled.ok and len(settled.time) == 501
+    assert not jumped.ok and "fmi2DoStep failed with status 2" in jumped.error, jumped.error
+    assert len(jumped.time) == 4, jumped.time  # t = 0, 1e-4, 2e-4, 3e-4: the 4th step failed
+
+
+_LOG_ROUTING_SCRIPT = """
+import gc, sys
+import fmpy
+from idlerattle.run import FmuSession, RunSpec
+from idlerattle.signals import engine_idle_excitation
+
+fmu = sys.argv[1]
+idle = engine_idle_excitation()
+# Two sessions open at once: each refusal reaches its own session's log only.
+with FmuSession(fmu, instance_name="first") as first, FmuSession(fmu, instance_name="second") as second:
+    refused = second.run(RunSpec(idle, 39.4, 1e-3, 1e-4, {"mesh[5].backlash": 5e-3}))
+    assert not refused.ok, refused
+    assert any("mesh[5].backlash" in line for line in second.log), list(second.log)
+    assert not any("backlash" in line for line in first.log), list(first.log)
+    # fmpy's own instances, while a session is open, log through fmpy's default logger
+    # (printed), not into the session's log.
+    fmpy.simulate_fmu(fmu, stop_time=2e-4, output_interval=1e-4, debug_logging=True)
+    assert not any("fmi2Terminate" in line for line in first.log + second.log)
+del first, second
+gc.collect()
+# ... and after every session is gone (their functions freed): this crashed the process.
+fmpy.simulate_fmu(fmu, stop_time=2e-4, output_interval=1e-4, debug_logging=True)
+print("LOG ROUTING OK")
+"""
+
+
+def test_sessions_route_the_fmu_log_and_leave_fmpys_own_instances_alone(tmp_path):
+    """fmpy's native logger proxy forwards every proxied message to the one function
+    registered last (idlerattle/run.py, "the FMU's log messages"). FmuSession registers one
+    process-wide dispatcher and tells its sessions apart by componentEnvironment: a refusal
+    logged by one of two open sessions is in that session's log and not the other's, fmpy's
+    default instances print their messages (fmpy's default logger) instead of filling a
+    session's log, and after the sessions are gone fmpy.simulate_fmu with debug logging
+    still runs. Before session 30 that last call was a segmentation fault, so the check runs
+    in a child process and requires its clean exit."""
+    fmu = fmu_or_fail()
+    script = tmp_path / "log_routing.py"
+    script.write_text(_LOG_ROUTING_SCRIPT)
+    env = dict(os.environ, PYTHONPATH=str(EXAMPLES), PYTHONFAULTHANDLER="1")
+    done = subprocess.run([sys.executable, str(script), str(fmu)], capture_output=True,
+                          text=True, env=env, timeout=300)
+    assert done.returncode == 0, (done.returncode, done.stdout[-3000:], done.stderr[-3000:])
+    assert "LOG ROUTING OK" in done.stdout
+    # fmpy's default logger printed the instances' call log ("[OK] fmi2Terminate" …)
+    assert done.stdout.count("fmi2Terminate") >= 2, done.stdout[-3000:]
