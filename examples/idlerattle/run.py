@@ -12,10 +12,10 @@ itself (the functions fmpy loaded, through prototypes that take plain addresses)
 addresses of the rows of the run's NumPy arrays: the FMU reads each interval's inputs from
 the feed array and writes the outputs straight into the result arrays, with no per-step
 wrapper, buffer or copy. Each status is checked as fmpy's own wrappers do (above
-``fmi2Warning`` raises ``fmpy``'s ``FMICallException``). That takes the Python side of an
-interval from about 12 to about 5 µs (session 30: 12.3 against 5.5 µs a step, the same
-output bits); ``FmuSession(direct_calls=False)`` uses fmpy's wrappers instead, and so does a
-version of fmpy that does not expose its loaded functions.
+``fmi2Warning`` raises ``fmpy``'s ``FMICallException``). That halves a run's cost per
+interval (session 30, 0.6 s of the idle case: 13.0–16.1 against 7.2–7.4 µs, the same output
+bits); ``FmuSession(direct_calls=False)`` uses fmpy's wrappers instead, and so does a version
+of fmpy that does not expose its loaded functions.
 
 A run that fails (an FMI call returns error/discard) does not raise by default: its
 :class:`RunResult` has ``ok = False``, the error, the last successful time and the FMU's log.
