@@ -600,6 +600,7 @@ class _DirectCalls:
         into row k + 1. Returns the rows filled; a status above fmi2Warning raises fmpy's
         FMICallException with the rows filled so far as ``rows_done``."""
         from fmpy.fmi1 import FMICallException
+        from fmpy.fmi2 import fmi2True, fmi2Warning
 
         c = self.component
         set_real, do_step = self.set_real, self.do_step
@@ -622,30 +623,30 @@ class _DirectCalls:
         # Row strides in bytes.
         in_stride, real_stride = 8 * n_in, 8 * n_real
         int_stride, bool_stride = 4 * n_int, 4 * n_bool
-        fmi2_true = 1
         steps = len(time) - 1
         rows_done = 1
+
+        def failed(function: str, status: int) -> FMICallException:
+            error = FMICallException(function=function, status=status)
+            # fmi2DoStep failed: row k + 1 was not read; a getter failed: not all of it
+            error.rows_done = rows_done
+            return error
+
         for k in range(steps):
-            status = set_real(c, vr_in, n_in, feed_at + k * in_stride)
-            if status <= 1:
-                status = do_step(c, float(time[k]), h, fmi2_true)
-                function = "fmi2DoStep"
-            else:
-                function = "fmi2SetReal"
-            if status <= 1 and n_real:
-                status = get_real(c, vr_real, n_real, real_at + (k + 1) * real_stride)
-                function = "fmi2GetReal"
-            if status <= 1 and n_int:
-                status = get_integer(c, vr_int, n_int, int_at + (k + 1) * int_stride)
-                function = "fmi2GetInteger"
-            if status <= 1 and n_bool:
-                status = get_boolean(c, vr_bool, n_bool, bool_at + (k + 1) * bool_stride)
-                function = "fmi2GetBoolean"
-            if status > 1:
-                error = FMICallException(function=function, status=status)
-                # fmi2DoStep failed: row k + 1 was not read; a getter failed: not all of it
-                error.rows_done = rows_done
-                raise error
+            if (status := set_real(c, vr_in, n_in, feed_at + k * in_stride)) > fmi2Warning:
+                raise failed("fmi2SetReal", status)
+            if (status := do_step(c, float(time[k]), h, fmi2True)) > fmi2Warning:
+                raise failed("fmi2DoStep", status)
+            row = k + 1
+            if n_real and (status := get_real(c, vr_real, n_real,
+                                              real_at + row * real_stride)) > fmi2Warning:
+                raise failed("fmi2GetReal", status)
+            if n_int and (status := get_integer(c, vr_int, n_int,
+                                                int_at + row * int_stride)) > fmi2Warning:
+                raise failed("fmi2GetInteger", status)
+            if n_bool and (status := get_boolean(c, vr_bool, n_bool,
+                                                 bool_at + row * bool_stride)) > fmi2Warning:
+                raise failed("fmi2GetBoolean", status)
             rows_done = k + 2
             if bar is not None and (k + 1) % chunk == 0:
                 bar.update(chunk)
