@@ -262,18 +262,24 @@ class FmuSession:
         else:
             self._own_dir = None
             self.unzip_dir = Path(unzip_dir)
-        self.model_description = fmpy.read_model_description(str(self.unzip_dir))
-        self.variables = {v.name: v for v in self.model_description.modelVariables}
         self.log: collections.deque[str] = collections.deque(maxlen=log_capacity)
-        self._debug_logging = debug_logging
-        self._instance_name = instance_name
-        self._slave_class = FMU2Slave
-        self._direct_calls = direct_calls
-        self._callbacks = self._make_callbacks()
         self.slave = None
-        self._fresh = True
-        self._instantiate()
-        self._build_groups()
+        try:
+            self.model_description = fmpy.read_model_description(str(self.unzip_dir))
+            self.variables = {v.name: v for v in self.model_description.modelVariables}
+            self._debug_logging = debug_logging
+            self._instance_name = instance_name
+            self._slave_class = FMU2Slave
+            self._direct_calls = direct_calls
+            self._callbacks = self._make_callbacks()
+            self._fresh = True
+            self._instantiate()
+            self._build_groups()
+        except BaseException:
+            # A session that never came up leaves nothing behind: no instance or loaded
+            # library, no entry in the log dispatcher's table, no extraction directory.
+            self.close()
+            raise
 
     # -- set-up -----------------------------------------------------------------------------
 
@@ -315,6 +321,12 @@ class FmuSession:
         try:
             self.slave.instantiate(callbacks=self._callbacks, loggingOn=True)
         except Exception as err:
+            # No instance to free; unload the library this slave loaded.
+            slave, self.slave = self.slave, None
+            try:
+                slave.freeLibrary()
+            except Exception:
+                pass
             log = "\n".join(f"    {line}" for line in self.log) or "    (the FMU logged nothing)"
             raise RuntimeError(
                 f"{self.fmu_path}: fmi2Instantiate failed ({err}); FMU log:\n{log}"
@@ -407,10 +419,11 @@ class FmuSession:
             self.slave.reset()
         except Exception as err:
             self.log.append(f"[host] fmi2Reset failed ({err}): instantiating anew")
-            try:
-                self.slave.fmi2FreeInstance(self.slave.component)
+            try:  # the old instance and the library its slave loaded
+                self.slave.freeInstance()
             except Exception:
                 pass
+            self.slave = None
             self._instantiate()
             self._fresh = False
 
@@ -427,8 +440,9 @@ class FmuSession:
     def run(self, spec: RunSpec, progress: bool = False, raise_on_failure: bool = False) -> RunResult:
         """Simulate ``spec`` on this instance (see the module doc)."""
         spec.validate()
-        self._prepare()
+        # Cleared first, so that a failed reset's note (see _prepare) is in this run's log.
         self.log.clear()
+        self._prepare()
         steps = spec.steps
         h = spec.output_interval_s
         time = np.arange(steps + 1, dtype=float) * h

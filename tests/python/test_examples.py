@@ -916,6 +916,86 @@ def test_a_failed_run_reports_the_last_successful_time_only_after_a_discard():
         assert any("mesh[5].backlash" in line for line in refused.log), refused.log
 
 
+def test_a_session_that_fails_to_instantiate_leaves_nothing_behind(tmp_path, monkeypatch):
+    """FmuSession on an FMU whose modelDescription carries another GUID: fmi2Instantiate
+    refuses it (FMI 2.0 section 2.1.5), and the RuntimeError quotes the FMU's own log, which
+    names the GUID. The session it never became leaves nothing behind: its extraction
+    directory is removed, its entry in the log dispatcher's table is gone, and no mapping of
+    the shared library it loaded from that directory is left in the process (before session
+    31 all three stayed until the process ended)."""
+    import zipfile
+
+    import fmpy
+    from idlerattle import run as run_module
+
+    fmu = fmu_or_fail()
+    wrong = "{00000000-0000-0000-0000-000000000000}"
+    changed = tmp_path / "other_guid.fmu"
+    with zipfile.ZipFile(fmu) as source, zipfile.ZipFile(changed, "w", zipfile.ZIP_DEFLATED) as out:
+        for item in source.infolist():
+            data = source.read(item.filename)
+            if item.filename == "modelDescription.xml":
+                text = data.decode("utf-8")
+                guid = re.search(r'guid="([^"]+)"', text).group(1)
+                data = text.replace(f'guid="{guid}"', f'guid="{wrong}"').encode("utf-8")
+            out.writestr(item, data)
+    extracted: list[Path] = []
+    real_extract = fmpy.extract
+
+    def recording_extract(*args, **kwargs):
+        extracted.append(Path(real_extract(*args, **kwargs)))
+        return str(extracted[-1])
+
+    monkeypatch.setattr(fmpy, "extract", recording_extract)
+    logs_before = dict(run_module._SESSION_LOGS)
+    with pytest.raises(RuntimeError, match="fmi2Instantiate failed") as failure:
+        run_module.FmuSession(fmu=changed, instance_name="other-guid")
+    assert wrong in str(failure.value), str(failure.value)
+    assert len(extracted) == 1 and not extracted[0].exists(), extracted
+    assert run_module._SESSION_LOGS == logs_before
+    maps = Path("/proc/self/maps")
+    if maps.exists():
+        assert str(extracted[0]) not in maps.read_text(), "the FMU's library is still mapped"
+    # The unchanged FMU still comes up in the same process.
+    with run_module.FmuSession(instance_name="after-other-guid") as session:
+        assert session.slave is not None
+
+
+def test_a_session_whose_reset_fails_instantiates_anew_and_unloads_the_old_library():
+    """FmuSession._prepare: when fmi2Reset fails between two runs, the session frees the old
+    instance and the library its slave loaded (fmpy's freeInstance), instantiates anew, notes
+    it in the log, and the next run gives the first run's outputs to the bit (a fresh
+    instance from the same inputs). Before session 31 only fmi2FreeInstance was called, so
+    every such recovery left one more reference to the shared library."""
+    from idlerattle.run import FmuSession, RunSpec
+
+    fmu_or_fail()
+    spec = RunSpec(signals.engine_idle_excitation(), 39.4, 5e-3, 1e-4)
+    with FmuSession(instance_name="reset-fails") as session:
+        first = session.run(spec)
+        old = session.slave
+        unloaded = []
+        real_free_library = old.freeLibrary
+
+        def refused_reset():
+            raise RuntimeError("fmi2Reset refused (injected by the test)")
+
+        def counted_free_library():
+            unloaded.append(old)
+            real_free_library()
+
+        old.reset = refused_reset
+        old.freeLibrary = counted_free_library
+        second = session.run(spec)
+        assert session.slave is not old and unloaded == [old]
+        assert any("fmi2Reset failed" in line and "instantiating anew" in line
+                   for line in session.log), list(session.log)
+    assert first.ok and second.ok, (first.error, second.error)
+    assert first.outputs.keys() == second.outputs.keys()
+    for name, values in first.outputs.items():
+        assert np.array_equal(second.outputs[name], values, equal_nan=True), name
+
+
 def test_the_direct_calls_give_fmpys_results_bit_for_bit(monkeypatch):
     """FmuSession's loop calls the FMU's per-step functions itself, with the addresses of the
     rows of its arrays (idlerattle/run.py, module doc). Against fmpy's wrappers
