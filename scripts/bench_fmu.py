@@ -31,12 +31,15 @@ The other scripts import :func:`run_fmu` and :func:`accuracy` from here.
 from __future__ import annotations
 
 import argparse
+import atexit
 import json
 import math
 import os
 import platform
+import shutil
 import statistics
 import sys
+import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -129,7 +132,10 @@ class Fmu:
             raise SystemExit(f"{path}: no FMU (build it: cargo run --release -p fmu-build)")
         self.path = Path(path)
         self.md = read_model_description(str(path))
-        self.unzipdir = extract(str(path))
+        # Extracted into a directory of our own, removed when the process ends (fmpy's
+        # extract(path) alone leaves one 4 MB directory in the temporary directory per run).
+        self.unzipdir = extract(str(path), tempfile.mkdtemp(prefix="idlerattle-bench-"))
+        atexit.register(shutil.rmtree, self.unzipdir, True)
         self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
         #: Value references of the inputs a master sets and the outputs it reads per step.
         self.inputs = [self.vr[n] for n in ("input_shaft.angle", "input_shaft.speed",

@@ -148,8 +148,14 @@ if [[ -f "${STAMP}" && "$(cat "${STAMP}")" == "${wanted_hash}" ]]; then
 else
     echo "installing requirements.txt (constraints.txt pins their dependencies)"
     rm -f "${STAMP}"
-    "${VENV_PYTHON}" -m pip install --disable-pip-version-check --no-input -q \
-        -r "${REQUIREMENTS}" -c "${CONSTRAINTS}"
+    # pip in a temporary directory of its own, removed afterwards: pip 23.2 leaves one
+    # pip-unpack-* directory per downloaded wheel in TMPDIR (56 here, 230 MB per set-up).
+    pip_tmp="$(mktemp -d "${TMPDIR:-/tmp}/idlerattle-pip.XXXXXX")"
+    status=0
+    TMPDIR="${pip_tmp}" "${VENV_PYTHON}" -m pip install --disable-pip-version-check --no-input -q \
+        -r "${REQUIREMENTS}" -c "${CONSTRAINTS}" || status=$?
+    rm -rf "${pip_tmp}"
+    (( status == 0 )) || { echo "setup: pip install failed (exit ${status})" >&2; exit "${status}"; }
     printf '%s\n' "${wanted_hash}" >"${STAMP}"
 fi
 

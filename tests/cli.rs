@@ -572,4 +572,5 @@ fn run_follows_the_builtin_excitation() {
         err.contains("`excitation.enabled` = true") && err.contains("--speed-rpm"),
         "{err}"
     );
+    std::fs::remove_dir_all(&dir).ok();
 }

@@ -21,6 +21,8 @@ breaks them shows here and not only when someone benchmarks.
 from __future__ import annotations
 
 import json
+import os
+import subprocess
 import sys
 from pathlib import Path
 
@@ -127,6 +129,37 @@ def test_bench_fmu_script_runs_end_to_end(fmu_path, tmp_path, capsys):
         assert r["max_rel_dev_rms"] < bound and r["max_rel_dev_min_film"] < bound, r
     costs = result["python_side_costs"]
     assert costs["raw_step_overhead_us"] > 0 and costs["raw_set_real_us"] > 0, costs
+
+
+def test_the_benchmarks_extraction_directory_is_gone_when_the_process_ends(fmu_path, tmp_path):
+    """bench_fmu.Fmu extracts the FMU once per process (scipy_peer.py and bench_fmu.py each
+    make one); the directory is removed when the process ends. Before session 31 each run
+    left a 4 MB directory in the temporary directory, and so did every importer test's fmpy
+    half (tests/python/test_robustness.py --drive, checked below)."""
+    script = ("import sys; sys.path.insert(0, sys.argv[1]); import bench_fmu; "
+              "fmu = bench_fmu.Fmu(sys.argv[2]); fmu.run(1e-4, 0.0, 1e-3, label='leak'); "
+              "print(fmu.unzipdir)")
+    done = subprocess.run([sys.executable, "-c", script, str(ROOT / "scripts"), str(fmu_path)],
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-3000:]
+    unzipdir = Path(done.stdout.strip().splitlines()[-1])
+    assert unzipdir.name.startswith("idlerattle-bench-"), unzipdir
+    assert not unzipdir.exists(), f"{unzipdir} left behind"
+
+    # The robustness tests' fmpy driver, one row of inputs and one step, in its own temporary
+    # directory so that what it leaves there can be listed.
+    inputs = tmp_path / "in.csv"
+    inputs.write_text("time,input_shaft.angle,input_shaft.speed,input_shaft.acceleration,"
+                      "oil_temperature\n0.0,0.0,84.823,0.0,39.4\n1e-4,0.0084823,84.823,0.0,39.4\n")
+    own_tmp = tmp_path / "tmp"
+    own_tmp.mkdir()
+    env = dict(os.environ, TMPDIR=str(own_tmp))
+    done = subprocess.run([sys.executable, str(ROOT / "tests" / "python" / "test_robustness.py"),
+                           "--drive", str(fmu_path), str(inputs), str(tmp_path / "out.csv")],
+                          capture_output=True, text=True, timeout=300, env=env)
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert len((tmp_path / "out.csv").read_text().splitlines()) == 3
+    assert list(own_tmp.iterdir()) == [], list(own_tmp.iterdir())
 
 
 def test_the_simulate_fmu_loop_drives_the_fmu_as_the_others_do(fmu):

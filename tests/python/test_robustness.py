@@ -18,6 +18,7 @@ import argparse
 import csv
 import math
 import sys
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -211,7 +212,12 @@ def drive(fmu: Path, in_csv: Path, out_csv: Path) -> None:
         rows = list(csv.reader(f))
     header, data = rows[0], [[float(x) for x in r] for r in rows[1:] if r]
     md = fmpy.read_model_description(str(fmu))
-    unzipdir = fmpy.extract(str(fmu))
+    with tempfile.TemporaryDirectory(prefix="idlerattle-drive-") as unzipdir:
+        _drive_extracted(md, fmpy.extract(str(fmu), unzipdir), data, header, out_csv)
+
+
+def _drive_extracted(md, unzipdir: str, data: list, header: list, out_csv: Path) -> None:
+    """`drive` on the FMU extracted into `unzipdir` (which `drive` removes afterwards)."""
     variables = {v.name: v for v in md.modelVariables}
     inputs = [variables[n].valueReference for n in header[1:]]
     outputs = output_names(md)
