@@ -34,11 +34,11 @@ PYTHON="${IDLE_RATTLE_PYTHON:-${ROOT}/.venv/bin/python}"
 if [[ "${BENCH_QUICK:-0}" == 1 ]]; then
     ACC_ARGS=(--quick --repeats 1); FMU_ARGS=(--settle 0.05 --window 0.1 --repeats 1)
     MASTER_ARGS=(--quick --repeats 1)
-    PEER_ARGS=(--settle 0.01 --window 0.01 --tolerances 1e-9 --repeats 1)
+    PEER_ARGS=(--settle 0.01 --window 0.01 --tolerances 1e-9 --repeats 1 --peer-repeats 1)
 else
     ACC_ARGS=(--repeats 3); FMU_ARGS=(--settle 0.2 --window 0.5 --repeats 5)
     MASTER_ARGS=(--repeats 5)
-    PEER_ARGS=(--settle 0.05 --window 0.05 --tolerances 1e-8,1e-9,1e-10 --repeats 5)
+    PEER_ARGS=(--settle 0.05 --window 0.05 --tolerances 1e-8,1e-9,1e-10 --repeats 5 --peer-repeats 3)
 fi
 
 phase() { printf '\n==> bench: %s\n' "$*" >&2; }

@@ -328,6 +328,10 @@ def main(out: Path, criterion: Path) -> None:
         if r.get("wall_s_all"):  # the FMU, run before the first and after every peer run
             spread = (f"; {len(r['wall_s_all'])} runs between the peer's, "
                       f"{min(r['wall_s_all']):.4f}–{max(r['wall_s_all']):.4f} s")
+        elif "ratios" in r:  # the median of the peer runs' ratios (session 31 on)
+            spread = (f"; {r['ratio']:.0f}× the FMU runs beside it ({r['fmu_wall_s_beside']:.4f} s;"
+                      f" median of {len(r['ratios'])} runs' ratios "
+                      f"{', '.join(f'{x:.0f}' for x in r['ratios'])})")
         elif "ratio" in r:
             spread = f"; {r['ratio']:.0f}× the FMU runs beside it ({r['fmu_wall_s_beside']:.4f} s)"
         rows.append((f"Peer comparison: {r['case']}", f"{r['wall_s']:.3f} s ({r['ms_per_simulated_second']:.0f} ms/s)",

@@ -22,7 +22,10 @@ equal or better accuracy. The FMU runs ``--repeats`` times before the first peer
 again after every peer run, and each peer run is set against the median of the FMU runs
 just before and after it: on the shared host the same FMU run has taken 0.008 s and 0.016 s
 a minute apart (session 21), so FMU runs made only at the start would carry the host's
-drift into the ratio.
+drift into the ratio. The peer runs ``--peer-repeats`` times at each tolerance (default 3),
+each run between two sets of FMU runs, and the tolerance's ratio is the median of its runs'
+ratios (session 31: one burst of load around a single peer run had put the figure at 91×
+where the runs before and after gave 122–136×).
 
 The peer is slow, so the default span is short (0.05 s settle + 0.05 s window).
 
@@ -361,12 +364,19 @@ def main(argv=None) -> int:
     p.add_argument("--method", default="LSODA", choices=["LSODA", "Radau", "BDF"])
     p.add_argument("--tolerances", default="1e-8,1e-9,1e-10",
                    help="peer absolute tolerances [m of gap], comma-separated")
-    p.add_argument("--repeats", type=int, default=5, help="FMU runs (median)")
+    p.add_argument("--repeats", type=int, default=5,
+                   help="FMU runs before the first and after every peer run (median)")
+    p.add_argument("--peer-repeats", type=int, default=3,
+                   help="runs of the peer at each tolerance, each between two sets of FMU "
+                        "runs; the ratio is the median of the runs' ratios")
     p.add_argument("--json", type=Path)
     p.add_argument("--cli", type=Path, default=CLI,
                    help="the idle-rattle binary whose `inspect` the peer's geometry is checked "
                         "against (default target/release/idle-rattle)")
     args = p.parse_args(argv)
+    if args.repeats < 1 or args.peer_repeats < 1:
+        p.error(f"--repeats {args.repeats} and --peer-repeats {args.peer_repeats}: each must be "
+                "at least 1")
 
     g = Gearbox()
     g.check_against_cli(args.cli)
@@ -385,15 +395,31 @@ def main(argv=None) -> int:
     brackets = [fmu_bracket()]
     peer_rows = []
     for tol in (float(x) for x in args.tolerances.split(",")):
-        wall, rms, min_film, evals = run_peer(g, args.settle, args.window, args.method, tol)
-        brackets.append(fmu_bracket())
-        beside = statistics.median(r.wall for r in brackets[-2] + brackets[-1])
-        d_rms, d_min = bench_fmu.accuracy(rms, min_film, reference)
+        # Each peer run against the FMU runs just before and just after it; the row's ratio
+        # is the median of those ratios, so one burst of load on the shared host during one
+        # run (session 31: the FMU runs around one peer run at 1.6 times their usual time)
+        # moves one ratio, not the figure.
+        walls, besides, ratios, deviations_seen = [], [], [], []
+        for _ in range(args.peer_repeats):
+            wall, rms, min_film, evals = run_peer(g, args.settle, args.window, args.method, tol)
+            brackets.append(fmu_bracket())
+            beside = statistics.median(r.wall for r in brackets[-2] + brackets[-1])
+            walls.append(wall)
+            besides.append(beside)
+            ratios.append(wall / beside)
+            deviations_seen.append(bench_fmu.accuracy(rms, min_film, reference))
+        # LSODA is deterministic, so the runs agree; the worst of them is the one reported.
+        d_rms = max(d[0] for d in deviations_seen)
+        d_min = max(d[1] for d in deviations_seen)
+        wall = statistics.median(walls)
         peer_rows.append({"case": f"SciPy peer {args.method}, atol {tol:g} m", "wall_s": wall,
+                          "wall_s_runs": walls,
                           "ms_per_simulated_second": wall / (args.settle + args.window) * 1e3,
                           "evaluations": evals, "max_rel_dev_rms": d_rms,
-                          "max_rel_dev_min_film": d_min, "fmu_wall_s_beside": beside,
-                          "ratio": wall / beside})
+                          "max_rel_dev_min_film": d_min,
+                          "fmu_wall_s_beside": statistics.median(besides),
+                          "fmu_wall_s_beside_runs": besides, "ratios": ratios,
+                          "ratio": statistics.median(ratios)})
     fmu_runs = sorted((r for b in brackets for r in b), key=lambda r: r.wall)
     fmu_run = fmu_runs[len(fmu_runs) // 2]
     fmu_rms, fmu_min = fmu_run.window()
@@ -412,7 +438,8 @@ def main(argv=None) -> int:
     ratio = chosen["ratio"]
     print(f"# machine: {bench_fmu.machine()}")
     print(f"# case: 11-DOF idle, reference transaxle, 810 rpm, 39.4 °C; {args.settle} s settle"
-          f" + {args.window} s window, one run each; the FMU {args.repeats} times before the"
+          f" + {args.window} s window; the peer {args.peer_repeats} times at each tolerance,"
+          f" the FMU {args.repeats} times before the"
           f" first and after every peer run ({len(fmu_runs)} runs: median"
           f" {fmu_run.wall:.4f} s, range {fmu_runs[0].wall:.4f}–{fmu_runs[-1].wall:.4f} s);"
           f" reference = FMU production tol {bench_fmu.REFERENCE_TOLERANCE:g} m")
@@ -421,9 +448,10 @@ def main(argv=None) -> int:
         print(f"{r['case']:<48} {r['wall_s']:>8.3f} {r['ms_per_simulated_second']:>10.1f} "
               f"{100 * r['max_rel_dev_rms']:>8.3f}% {100 * r['max_rel_dev_min_film']:>9.3f}%")
     qualifier = "at equal or better accuracy" if good else "(NO peer run reached the FMU's accuracy)"
-    print(f"FMU / peer speed ratio {qualifier}: {ratio:.0f}x (peer: {chosen['case']}; FMU:"
-          f" median {chosen['fmu_wall_s_beside']:.4f} s of the {2 * args.repeats} runs just"
-          f" before and after it)")
+    print(f"FMU / peer speed ratio {qualifier}: {ratio:.0f}x (peer: {chosen['case']}, median"
+          f" of {len(chosen['ratios'])} runs' ratios"
+          f" {', '.join(f'{r:.0f}' for r in chosen['ratios'])}, each against the median of"
+          f" the {2 * args.repeats} FMU runs just before and after it)")
     if args.json:
         args.json.write_text(json.dumps({"machine": bench_fmu.machine(), "settle_s": args.settle,
                                          "window_s": args.window, "rows": rows,

@@ -204,7 +204,8 @@ def test_scipy_peer_script_runs_end_to_end(fmu_path, cli_path, tmp_path, capsys)
     out = tmp_path / "peer.json"
     status = scipy_peer.main(
         ["--fmu", str(fmu_path), "--cli", str(cli_path), "--settle", str(SETTLE),
-         "--window", str(WINDOW), "--tolerances", "1e-8", "--repeats", "1", "--json", str(out)]
+         "--window", str(WINDOW), "--tolerances", "1e-8", "--repeats", "1", "--peer-repeats",
+         "2", "--json", str(out)]
     )
     assert status == 0
     result = json.loads(out.read_text())
@@ -216,9 +217,16 @@ def test_scipy_peer_script_runs_end_to_end(fmu_path, cli_path, tmp_path, capsys)
         "SciPy peer LSODA, atol 1e-08 m",
     ]
     assert result["ratio"] > 0 and result["ratio_case"] == "SciPy peer LSODA, atol 1e-08 m"
-    # the FMU ran once before and once after the one peer run, and the ratio sets the peer
-    # against those two runs' median
+    # The FMU ran once before the first peer run and once after each of the two; each peer
+    # run is set against the two FMU runs around it, and the ratio is the median (here the
+    # mean) of the two runs' ratios, the peer's wall time the median of its two runs.
     fmu_row, peer_row = result["rows"]
-    assert len(fmu_row["wall_s_all"]) == 2 and fmu_row["wall_s"] in fmu_row["wall_s_all"]
-    assert peer_row["fmu_wall_s_beside"] == pytest.approx(sum(fmu_row["wall_s_all"]) / 2)
-    assert result["ratio"] == pytest.approx(peer_row["wall_s"] / peer_row["fmu_wall_s_beside"])
+    assert len(fmu_row["wall_s_all"]) == 3 and fmu_row["wall_s"] in fmu_row["wall_s_all"]
+    assert sorted(fmu_row["wall_s_all"]) == fmu_row["wall_s_all"]  # sorted: order is lost
+    walls, besides = peer_row["wall_s_runs"], peer_row["fmu_wall_s_beside_runs"]
+    assert len(walls) == len(besides) == len(peer_row["ratios"]) == 2
+    assert all(b in {(x + y) / 2 for x in fmu_row["wall_s_all"] for y in fmu_row["wall_s_all"]}
+               for b in besides), (besides, fmu_row["wall_s_all"])
+    assert peer_row["ratios"] == pytest.approx([w / b for w, b in zip(walls, besides)])
+    assert result["ratio"] == pytest.approx(sum(peer_row["ratios"]) / 2)
+    assert peer_row["wall_s"] == pytest.approx(sum(walls) / 2)
