@@ -321,12 +321,8 @@ class FmuSession:
         try:
             self.slave.instantiate(callbacks=self._callbacks, loggingOn=True)
         except Exception as err:
-            # No instance to free; unload the library this slave loaded.
-            slave, self.slave = self.slave, None
-            try:
-                slave.freeLibrary()
-            except Exception:
-                pass
+            # The slave stays, without an instance: close() unloads its library (fmpy's
+            # freeInstance, whose fmi2FreeInstance(NULL) the FMU ignores as FMI 2.0 asks).
             log = "\n".join(f"    {line}" for line in self.log) or "    (the FMU logged nothing)"
             raise RuntimeError(
                 f"{self.fmu_path}: fmi2Instantiate failed ({err}); FMU log:\n{log}"
