@@ -51,7 +51,9 @@ fn single_film_pushes_an_overtaking_wheel_forward_two_flanks_catch_it() {
 
     let mut one = sim_with(FilmOptions::thesis(), Variant::SinglePair(4));
     one.initialize(0.0, &ins).unwrap();
-    // Single film: h = b − |s|/c_map; a wheel ahead by the same amount is pushed forward.
+    // Single film: its thickness b − c_map |s| falls with |s| whichever way the wheel moves, so
+    // a wheel ahead (here by half the backlash at this model's own gap mapping, the printed
+    // one of errata 1, so not the two-flank case's displacement) is pushed forward.
     let c1 = one.dynamics().pairs[4].gap_map;
     let film_torque_one = wheel_force(&one, 4, 0.5 * b / c1);
     assert!(

@@ -617,6 +617,25 @@ struct Master {
 /// interesting states, not only bounce off errors).
 static COUNTS: std::sync::Mutex<Vec<(&'static str, [u64; 4])>> = std::sync::Mutex::new(Vec::new());
 
+/// Every logger call recorded used the "%s" format and a `log…` category, and none was at
+/// fmi2Fatal: the FMU logs at that level only for a panic caught at the C boundary (a bug),
+/// which a NULL from `fmi2Instantiate` would otherwise hide, since it has no status.
+fn check_messages(recorder: &Recorder) -> Result<(), TestCaseError> {
+    let messages = recorder.messages.lock().map_err(|_| {
+        TestCaseError::fail("logger mutex poisoned (the logger was called re-entrantly?)")
+    })?;
+    for m in messages.iter() {
+        prop_assert_eq!(&m.format, "%s");
+        prop_assert!(
+            m.status <= fmi2Status_fmi2Error,
+            "a logStatusFatal line (a caught panic: a bug): {:?}",
+            m
+        );
+        prop_assert!(m.category.starts_with("log"), "{:?}", m);
+    }
+    Ok(())
+}
+
 fn check_status(what: &'static str, status: fmi2Status) -> Result<(), TestCaseError> {
     prop_assert!(
         status <= fmi2Status_fmi2Error,
@@ -722,7 +741,11 @@ impl Master {
                         fmi2False,
                         fmi2Boolean::from(*logging_on),
                     );
-                    if !c.is_null() {
+                    if c.is_null() {
+                        // No instance, so no status to check: a panic caught inside
+                        // fmi2Instantiate shows only as its logStatusFatal line.
+                        check_messages(&recorder)?;
+                    } else {
                         // A returned instance must work (this call changes nothing: the same
                         // debug setting as at instantiation).
                         let s = fmi2SetDebugLogging(c, fmi2Boolean::from(*logging_on), 0, null());
@@ -743,6 +766,10 @@ impl Master {
                     // A master frees its states before the instance.
                     self.free_states_of(c)?;
                     fmi2FreeInstance(c);
+                    // What it logged up to and during its release, before its recorder goes.
+                    if let Some(live) = self.instances.iter().find(|l| l.c == c) {
+                        check_messages(&live.recorder)?;
+                    }
                     self.instances.retain(|l| l.c != c);
                 }
                 Op::DebugLogging { c, on, categories } => {
@@ -1302,17 +1329,10 @@ impl Master {
         }
     }
 
-    /// Every logger call of every instance used "%s" and a valid category.
+    /// Every logger call of every live instance passes [`check_messages`].
     fn check_logs(&self) -> Result<(), TestCaseError> {
         for live in &self.instances {
-            let messages = live.recorder.messages.lock().map_err(|_| {
-                TestCaseError::fail("logger mutex poisoned (the logger was called re-entrantly?)")
-            })?;
-            for m in messages.iter() {
-                prop_assert_eq!(&m.format, "%s");
-                prop_assert!(m.status <= fmi2Status_fmi2Fatal, "{:?}", m);
-                prop_assert!(m.category.starts_with("log"), "{:?}", m);
-            }
+            check_messages(&live.recorder)?;
         }
         Ok(())
     }
@@ -1340,6 +1360,33 @@ impl Master {
         }
         Ok(())
     }
+}
+
+/// The log check refuses a logStatusFatal line, what a panic caught in `fmi2Instantiate`
+/// leaves as its only trace, and passes the levels up to fmi2Error.
+#[test]
+fn the_log_check_refuses_a_fatal_line() {
+    let line = |status, category: &str| robustness_support::Message {
+        instance: "fuzz".into(),
+        status,
+        category: category.into(),
+        format: "%s".into(),
+        text: "fmi2Instantiate: internal error (panic: injected)".into(),
+    };
+    let recorder = Recorder::default();
+    recorder
+        .messages
+        .lock()
+        .unwrap()
+        .push(line(fmi2Status_fmi2Error, "logStatusError"));
+    assert!(check_messages(&recorder).is_ok());
+    recorder
+        .messages
+        .lock()
+        .unwrap()
+        .push(line(fmi2Status_fmi2Fatal, "logStatusFatal"));
+    let refused = check_messages(&recorder).expect_err("a fatal line must fail the case");
+    assert!(refused.to_string().contains("logStatusFatal"), "{refused}");
 }
 
 #[test]

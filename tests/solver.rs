@@ -541,9 +541,29 @@ fn lands_exactly_on_interval_ends() {
                 assert_eq!(st.t, t_end);
             }
         }
-        // Still accurate after all the interval boundaries (error estimate: far below 1e-3).
-        let (q, _) = damped_closed_form(OMEGA, ZETA, st.t - 0.3);
-        assert!((st.q[0] - q).abs() < 1e-3, "{} vs {q}", st.q[0]);
+        // Still accurate after all the interval boundaries, within what the scheme's own error
+        // allows (shortened or stretched steps at the boundaries must not add to it).
+        let span = st.t - 0.3;
+        let (q, _) = damped_closed_form(OMEGA, ZETA, span);
+        let error = (st.q[0] - q).abs();
+        let bound = match scheme {
+            // The trapezoidal rule lengthens the period by (ωh)²/12, a phase lag of
+            // ω T (ωh)²/12 after T on a unit amplitude: 1.7e-7 here (measured: 4.9e-8); steps shortened at the
+            // boundaries only make it smaller. Three times that, and no other error.
+            Scheme::Thesis(settings) => 3.0 * OMEGA * span * (OMEGA * settings.step).powi(2) / 12.0,
+            // The local error control's rule, as in
+            // `forced_oscillator_follows_the_particular_solution`.
+            Scheme::Adaptive(settings) => 10.0 * settings.tolerance * stats.accepted as f64,
+        };
+        eprintln!(
+            "interval ends: error {error:.3e} against {bound:.3e} after {span:.3} s, {} steps",
+            stats.accepted
+        );
+        assert!(
+            error < bound,
+            "{} vs {q}: error {error:e}, bound {bound:e}",
+            st.q[0]
+        );
     }
 }
 

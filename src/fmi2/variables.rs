@@ -1433,10 +1433,73 @@ mod tests {
         }
     }
 
+    /// The GUID is well formed, and what it hashes tells every variable's attributes apart:
+    /// each variable's canonical text is unique and changes with any one of its attributes,
+    /// and the field separator keeps ("ab", "c") apart from ("a", "bc"). (That the shipped
+    /// modelDescription carries this GUID is fmu-build's test.)
     #[test]
-    fn guid_is_deterministic_and_well_formed() {
+    fn guid_is_well_formed_and_sees_every_attribute() {
+        let texts: std::collections::HashSet<String> =
+            VARIABLES.iter().map(canonical_variable).collect();
+        assert_eq!(texts.len(), VARIABLES.len(), "two variables hash alike");
+        let v = VARIABLES
+            .iter()
+            .find(|v| v.min.is_some() && v.unit.is_some())
+            .copied()
+            .expect("a variable with a unit and a minimum");
+        let base = canonical_variable(&v);
+        let changed = [
+            Variable {
+                value_reference: v.value_reference + 1,
+                ..v
+            },
+            Variable {
+                start: Start::Real(1.25),
+                ..v
+            },
+            Variable {
+                min: v.min.map(|m| m - 1.0),
+                ..v
+            },
+            Variable {
+                max: Some(v.max.unwrap_or(0.0) + 1.0),
+                ..v
+            },
+            Variable {
+                unit: Some("GUID-test-unit"),
+                ..v
+            },
+            Variable {
+                description: "another description",
+                ..v
+            },
+            Variable {
+                causality: if v.causality == Causality::Parameter {
+                    Causality::Input
+                } else {
+                    Causality::Parameter
+                },
+                ..v
+            },
+        ];
+        for (k, w) in changed.iter().enumerate() {
+            assert_ne!(
+                canonical_variable(w),
+                base,
+                "change {k} of {}",
+                v.full_name()
+            );
+        }
+        let hash = |fields: &[&str]| {
+            let mut h = Fnv1a128::new();
+            for f in fields {
+                h.field(f);
+            }
+            h.finish()
+        };
+        assert_ne!(hash(&["ab", "c"]), hash(&["a", "bc"]));
+
         let g = guid();
-        assert_eq!(g, guid());
         assert_eq!(g.len(), 38);
         let parts: Vec<&str> = g
             .trim_matches(|c| c == '{' || c == '}')
