@@ -177,7 +177,19 @@ fi
 export IDLE_RATTLE_CLI="${IDLE_RATTLE_CLI:-${CARGO_TARGET_DIR:-${ROOT}/target}/release/idle-rattle}"
 # shellcheck disable=SC2086  # PYTEST_ARGS is deliberately word-split
 eval "pytest_extra=(${PYTEST_ARGS:-})"
-run_check pytest "${ROOT}/.venv/bin/python" -m pytest tests/python -q "${pytest_extra[@]}"
+pytest_xml="${CARGO_TARGET_DIR:-${ROOT}/target}/pytest-results.xml"
+rm -f "${pytest_xml}"
+run_check pytest "${ROOT}/.venv/bin/python" -m pytest tests/python -q --junitxml="${pytest_xml}" "${pytest_extra[@]}"
+# A test pytest skipped is not a check that passed: it makes the verdict "PASSED WITH SKIPS".
+if [[ -s "${pytest_xml}" ]]; then
+    pytest_skips=$("${ROOT}/.venv/bin/python" -c '
+import sys, xml.etree.ElementTree as ET
+root = ET.parse(sys.argv[1]).getroot()
+print(sum(int(s.get("skipped", "0")) for s in root.iter("testsuite")))' "${pytest_xml}") || pytest_skips="?"
+    if [[ "${pytest_skips}" != "0" ]]; then
+        results+=("pytest-tests=skipped(${pytest_skips}; pytest's summary above names them)")
+    fi
+fi
 if [[ -n "${background_pid}" ]]; then
     background_status=0
     wait "${background_pid}" || background_status=$?

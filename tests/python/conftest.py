@@ -471,7 +471,12 @@ def cli_path() -> Path:
     """target/release/idle-rattle, (re)built so that it matches the library in the tree (a
     stale binary would compare an old library with the new FMU); a no-op when up to date."""
     if CLI_OVERRIDE:
-        return Path(CLI_OVERRIDE)
+        # scripts/test.sh points this at the CLI its cargo test built; a missing one would
+        # quietly drop the checks that use it (scipy_peer's geometry cross-check).
+        override = Path(CLI_OVERRIDE)
+        if not (override.is_file() and os.access(override, os.X_OK)):
+            pytest.fail(f"IDLE_RATTLE_CLI={CLI_OVERRIDE}: not an executable file")
+        return override
     build = subprocess.run(
         ["cargo", "build", "--release", "--bin", "idle-rattle"],
         cwd=str(ROOT),

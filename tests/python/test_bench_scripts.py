@@ -20,6 +20,7 @@ breaks them shows here and not only when someone benchmarks.
 
 from __future__ import annotations
 
+import itertools
 import json
 import os
 import subprocess
@@ -225,8 +226,13 @@ def test_scipy_peer_script_runs_end_to_end(fmu_path, cli_path, tmp_path, capsys)
     assert sorted(fmu_row["wall_s_all"]) == fmu_row["wall_s_all"]  # sorted: order is lost
     walls, besides = peer_row["wall_s_runs"], peer_row["fmu_wall_s_beside_runs"]
     assert len(walls) == len(besides) == len(peer_row["ratios"]) == 2
-    assert all(b in {(x + y) / 2 for x in fmu_row["wall_s_all"] for y in fmu_row["wall_s_all"]}
-               for b in besides), (besides, fmu_row["wall_s_all"])
+    # Each the mean of two different FMU runs, the two pairs sharing one run (the one between
+    # the peer runs): three distinct runs in all.
+    means = {pair: (fmu_row["wall_s_all"][pair[0]] + fmu_row["wall_s_all"][pair[1]]) / 2
+             for pair in itertools.combinations(range(3), 2)}
+    found = [[pair for pair, mean in means.items() if mean == b] for b in besides]
+    assert any(len(set(p) | set(q)) == 3 for p in found[0] for q in found[1]), (
+        besides, fmu_row["wall_s_all"])
     assert peer_row["ratios"] == pytest.approx([w / b for w, b in zip(walls, besides)])
     assert result["ratio"] == pytest.approx(sum(peer_row["ratios"]) / 2)
     assert peer_row["wall_s"] == pytest.approx(sum(walls) / 2)

@@ -426,18 +426,43 @@ def test_rig_case_wheels_follow_the_10_hz_input(rig):
 
 
 def test_own_gearbox_with_file_and_trace(tmp_path):
+    """The file and the trace given reach the FMU: a gearbox whose 3rd pair has 130 µm of
+    backlash instead of the reference's 110, and a trace at 700 rpm instead of the sample's
+    810. The two flank films share the backlash, h_drive + h_coast = b at every instant
+    (eq. 3.23 as two films, README departure 3), so the recorded films of the 3rd pair must
+    add up to 130 µm and those of the 1st to its unchanged 150 µm; the input speed the FMU
+    received must average 700 rpm."""
     fmu_or_fail()
     gearbox = tmp_path / "my box" / "gearbox.toml"
     gearbox.parent.mkdir()
-    gearbox.write_bytes(paths.reference_transmission().read_bytes())
+    reference = paths.reference_transmission().read_text(encoding="utf-8")
+    blocks = reference.split("[[pairs]]")
+    assert len(blocks) == 8 and 'name = "3rd"' in blocks[3], "the 3rd [[pairs]] table moved"
+    blocks[3], count = re.subn(r"^backlash_um = 110\.0$", "backlash_um = 130.0", blocks[3], flags=re.M)
+    assert count == 1, "the 3rd pair's backlash is no longer 110 µm in the reference file"
+    gearbox.write_text("[[pairs]]".join(blocks), encoding="utf-8")
+    # 700 rpm with a ±8 rpm 2nd-order (23.3 Hz) ripple, 0.5 s at 2 kHz (the sample trace's rate).
+    trace = tmp_path / "trace 700 rpm.csv"
+    t = np.arange(0.0, 0.5 + 1e-9, 5e-4)
+    speed_rpm = 700.0 + 8.0 * np.sin(2 * np.pi * (2 * 700.0 / 60.0) * t)
+    trace.write_text("time_s,speed_rpm\n" + "".join(f"{a:.6f},{b:.6f}\n" for a, b in zip(t, speed_rpm)),
+                     encoding="utf-8")
     out = tmp_path / "out"
     # At −10 °C oil: the defaults are more than 1 % off there (README "Cold oil"), and the
     # solver check says so and names the remedy.
-    done = run_example("own_gearbox.py", "--transmission", str(gearbox), "--trace", str(paths.SAMPLE_TRACE),
+    done = run_example("own_gearbox.py", "--transmission", str(gearbox), "--trace", str(trace),
                        "--temperature", "-10", "--quick", "--no-progress", "--out", str(out))
     rows = assert_case_outputs(out, done)
     assert len(rows) == 7
-    assert "gearbox.toml" in (out / "report.html").read_text(encoding="utf-8")
+    report = (out / "report.html").read_text(encoding="utf-8")
+    assert "gearbox.toml" in report and "trace 700 rpm.csv" in report
+    data = np.load(out / "results.npz")
+    assert data["calc:mesh[3].effective_backlash"] == pytest.approx(130e-6, rel=1e-12)
+    for pair, backlash in ((3, 130e-6), (1, 150e-6)):
+        films = data[f"out:mesh[{pair}].film_thickness"] + data[f"out:mesh[{pair}].coast_film_thickness"]
+        assert np.max(np.abs(films - backlash)) < 1e-12, (pair, films.min(), films.max())
+    mean_rpm = np.mean(data["in:input_shaft.speed"]) * 30.0 / np.pi
+    assert mean_rpm == pytest.approx(700.0, abs=0.5), mean_rpm
     line = next(l for l in done.stdout.splitlines() if l.startswith("solver check: against"))
     assert "MORE THAN 1 % OFF" in line and "--tolerance 5e-11" in line, line
 
@@ -633,12 +658,28 @@ def scheduler_address():
         cluster.close()
 
 
+def _partitions_computed(address: str) -> int:
+    """How many `run_partition` tasks (idlerattle/sweep.py) the scheduler at `address` has
+    seen finish so far (distributed's cumulative count per task prefix)."""
+    from distributed import Client
+
+    def computed(dask_scheduler=None):
+        prefix = dask_scheduler.task_prefixes.get("run_partition")
+        return 0 if prefix is None else int(prefix.state_counts["memory"])
+
+    with Client(address, timeout=30) as client:
+        return client.run_on_scheduler(computed)
+
+
 def test_temperature_sweep_through_a_scheduler_address(tmp_path, scheduler_address):
+    """--scheduler sends the sweep's runs to that cluster: its scheduler sees them finish."""
     fmu_or_fail()
+    before = _partitions_computed(scheduler_address)
     done = run_example("temperature_sweep.py", "--scheduler", scheduler_address, "--no-map",
                        "--temperatures", "30", "60", "--duration", "0.25", "--no-progress",
                        "--no-solver-check", "--out", str(tmp_path))
     assert scheduler_address in done.stdout
+    assert _partitions_computed(scheduler_address) > before, "no run reached the cluster"
     _check_sweep_table(tmp_path, 2)
     assert not (tmp_path / "solver_check.csv").exists()
 
@@ -867,15 +908,22 @@ def test_every_study_script_lists_quick_and_out_in_its_help(script):
 
 def test_parameter_study_over_the_single_pair_keeps_each_runs_own_pair(tmp_path):
     """1-DOF model with the pair as the axis: each run's rows are its own pair's (the FMU
-    reports zeros for the others), with a wheel that moves, and the figures one panel per
-    pair that ran."""
+    reports zeros for the others), with a wheel that moves; the pairs the study draws a
+    figure panel and prints a table column for (one list, `pairs` in parameter_study.py) are
+    the two that ran, each run with a value only in its own pair's column."""
     fmu_or_fail()
-    run_example("parameter_study.py", "--set", "model.dof=1", "--vary", "model.single_pair=1,3",
-                "--quick", "--no-solver-check", "--no-progress", "--out", str(tmp_path))
+    done = run_example("parameter_study.py", "--set", "model.dof=1", "--vary", "model.single_pair=1,3",
+                       "--quick", "--no-solver-check", "--no-progress", "--out", str(tmp_path))
     rows = read_csv(tmp_path / "study.csv")
     assert [(int(r["model.single_pair"]), int(r["pair"])) for r in rows] == [(1, 1), (3, 3)]
     for r in rows:
         assert float(r["rms_acceleration_rad_s2"]) > 1.0 and float(r["min_drive_film_um"]) > 0, r
+    lines = done.stdout.splitlines()
+    at = lines.index("RMS wheel acceleration [rad/s²]:")
+    header, first, second = (lines[at + k].split() for k in (1, 2, 3))
+    assert header == ["model.single_pair", "1st", "3rd"], header
+    assert first[0] == "1" and first[2] == "nan" and float(first[1]) > 1.0, first
+    assert second[0] == "3" and second[1] == "nan" and float(second[2]) > 1.0, second
     assert_report_links_resolve(tmp_path / "report.html")
 
 
@@ -898,7 +946,9 @@ class _AngleJump:
 
 def test_a_failed_run_reports_the_last_successful_time_only_after_a_discard():
     """FmuSession.run after fmi2Discard (a 50 mrad jump of the input angle closes the films):
-    the FMU's last successful time, the communication point before the jump. After fmi2Error
+    the FMU's last successful time, where the model stopped inside the interval [3e-4, 4e-4) s
+    that the jumped input starts (every interval before it succeeded; an off-by-one interval,
+    2e-4 s, fails it). After fmi2Error
     (a parameter refused at initialisation): no time, and no query the FMU must refuse in
     state Error (so no "illegal call sequence" line in the run's log)."""
     from idlerattle.run import FmuSession, RunSpec
@@ -908,7 +958,7 @@ def test_a_failed_run_reports_the_last_successful_time_only_after_a_discard():
     with FmuSession(instance_name="last-successful") as session:
         jumped = session.run(RunSpec(_AngleJump(), 39.4, 1e-3, 1e-4))
         assert not jumped.ok and "status 2" in jumped.error, jumped.error
-        assert 2e-4 <= jumped.last_successful_time <= 3e-4 + 1e-12, jumped.last_successful_time
+        assert 3e-4 - 1e-12 <= jumped.last_successful_time < 4e-4, jumped.last_successful_time
         refused = session.run(RunSpec(idle, 39.4, 1e-3, 1e-4, {"mesh[5].backlash": 5e-3}))
         assert not refused.ok and "status 3" in refused.error, refused.error
         assert math.isnan(refused.last_successful_time)
@@ -999,12 +1049,14 @@ def test_a_session_whose_reset_fails_instantiates_anew_and_unloads_the_old_libra
 def test_the_direct_calls_give_fmpys_results_bit_for_bit(monkeypatch):
     """FmuSession's loop calls the FMU's per-step functions itself, with the addresses of the
     rows of its arrays (idlerattle/run.py, module doc). Against fmpy's wrappers
-    (direct_calls=False): every output, input and time to the bit and in the same dtype, on
-    0.05 s of the idle case; and on a run that ends in fmi2Discard, the same error, rows and
-    last successful time. The direct path must also be the one that ran (a test that compared
-    the wrappers with themselves could not fail)."""
+    (direct_calls=False): every output and time to the bit and in the same dtype, on 0.05 s
+    of the idle case; and on a run that ends in fmi2Discard, the same error, rows and last
+    successful time. The inputs the FMU holds at the end of each run, read back from it, are
+    the row of the last interval stepped, in both paths (the run's `inputs` are its own table,
+    the same in both by construction). The direct path must also be the one that ran (a test
+    that compared the wrappers with themselves could not fail)."""
     from idlerattle import run as run_module
-    from idlerattle.run import FmuSession, RunSpec
+    from idlerattle.run import INPUT_NAMES, FmuSession, RunSpec
 
     fmu_or_fail()
     loops = []
@@ -1017,11 +1069,22 @@ def test_the_direct_calls_give_fmpys_results_bit_for_bit(monkeypatch):
     monkeypatch.setattr(run_module._DirectCalls, "run", counted)
     specs = [RunSpec(signals.engine_idle_excitation(), 39.4, 0.05, 1e-4),
              RunSpec(_AngleJump(), 39.4, 1e-3, 1e-4)]
-    results = {}
+    results, held = {}, {}
     for direct in (True, False):
         with FmuSession(instance_name=f"direct-{direct}", direct_calls=direct) as session:
-            results[direct] = [session.run(spec) for spec in specs]
+            vrs = [session.variables[n].valueReference for n in INPUT_NAMES]
+            results[direct], held[direct] = [], []
+            for spec in specs:
+                results[direct].append(session.run(spec))
+                held[direct].append(list(session.slave.getReal(vrs)))
         assert len(loops) == 2, (direct, len(loops))  # both runs direct, none through fmpy
+    for direct in (True, False):
+        # The settled run stepped rows 0 … n − 2 (row n − 1 is the end point's); the failed
+        # run's last row is the interval whose doStep failed.
+        last_rows = [len(results[direct][0].time) - 2, len(results[direct][1].time) - 1]
+        for run, values, row in zip(results[direct], held[direct], last_rows):
+            assert values == [float(run.inputs[n][row]) for n in INPUT_NAMES], (direct, values)
+    assert held[True] == held[False]
     for via_fmpy, direct in zip(results[False], results[True]):
         assert direct.ok == via_fmpy.ok and direct.error == via_fmpy.error, (direct.error,
                                                                              via_fmpy.error)

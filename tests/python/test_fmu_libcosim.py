@@ -337,13 +337,21 @@ OSP_EXAMPLE = c.ROOT / "examples" / "libcosim" / "OspSystemStructure.xml"
 
 
 def test_the_osp_system_structure_example_runs_and_equals_fmpy(model_description, unzipdir,
-                                                              idle_signal):
+                                                              idle_signal, tmp_path):
     """examples/libcosim/OspSystemStructure.xml, loaded by libcosim's OSP parser as a user
     loads it (it names the FMU under target/fmu by a relative path), runs its two cases;
-    each equals fmpy's run with the initial values the file gives, bit for bit."""
-    if c.FMU_PATH.resolve() != (OSP_EXAMPLE.parent / "../../target/fmu/IdleRattle.fmu").resolve():
-        pytest.skip("IDLE_RATTLE_FMU or CARGO_TARGET_DIR points away from the example's FMU")
-    execution = CosimExecution.from_osp_config_file(str(OSP_EXAMPLE))
+    each equals fmpy's run with the initial values the file gives, bit for bit. Where
+    IDLE_RATTLE_FMU or CARGO_TARGET_DIR put the FMU under test elsewhere, the same file with
+    only its `source` attributes pointed at that FMU is loaded instead (never a skip)."""
+    relative = "../../target/fmu/IdleRattle.fmu"
+    config = OSP_EXAMPLE
+    if c.FMU_PATH.resolve() != (OSP_EXAMPLE.parent / relative).resolve():
+        text = OSP_EXAMPLE.read_text(encoding="utf-8")
+        assert text.count(f'source="{relative}"') == 2, "the example's two Simulator sources moved"
+        config = tmp_path / OSP_EXAMPLE.name
+        config.write_text(text.replace(f'source="{relative}"', f'source="{c.FMU_PATH.resolve()}"'),
+                          encoding="utf-8")
+    execution = CosimExecution.from_osp_config_file(str(config))
     observer = CosimObserver.create_time_series()
     execution.add_observer(observer=observer)
     outputs = real_outputs(model_description)
