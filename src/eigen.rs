@@ -203,6 +203,9 @@ pub fn analyse_dynamics(
     solve(k, inertia, pairs)
 }
 
+/// Iteration limit of the Schur decomposition in [`solve`].
+const SCHUR_MAX_ITERATIONS: usize = 10_000;
+
 fn solve(
     k: DMatrix<f64>,
     inertia: [f64; EIGEN_DOF],
@@ -215,8 +218,32 @@ fn solve(
             a[(r, c)] *= inv_sqrt[r] * inv_sqrt[c];
         }
     }
-    let eig = a.clone().complex_eigenvalues();
-    let mut lambdas: Vec<f64> = eig.iter().map(|z| z.re.max(0.0)).collect();
+    // A definition with extreme but finite values (an inertia of 1e-320 kg·m², say) can give
+    // a matrix with infinite entries, on which the Schur iteration would not end: refuse it,
+    // and bound the iteration (a 12 × 12 matrix converges in well under a hundred sweeps).
+    if let Some(bad) = a.iter().find(|x| !x.is_finite()) {
+        return Err(Error::value(
+            "eigen",
+            bad,
+            "the mass-normalised stiffness matrix must be finite (check the inertias, masses \
+             and stiffnesses of the transmission definition)",
+        ));
+    }
+    let schur = nalgebra::Schur::try_new(a.clone(), f64::EPSILON, SCHUR_MAX_ITERATIONS)
+        .ok_or_else(|| {
+            Error::value(
+                "eigen",
+                SCHUR_MAX_ITERATIONS,
+                "the Schur iteration did not converge within this many iterations",
+            )
+        })?;
+    // Negative real parts (rounding around the rigid-body mode) are taken as 0; NaN stays NaN
+    // and is refused below (`f64::max` would have turned it into 0).
+    let mut lambdas: Vec<f64> = schur
+        .complex_eigenvalues()
+        .iter()
+        .map(|z| if z.re < 0.0 { 0.0 } else { z.re })
+        .collect();
     lambdas.sort_by(|x, y| x.total_cmp(y));
     if lambdas.len() != EIGEN_DOF || lambdas.iter().any(|l| !l.is_finite()) {
         return Err(Error::value(
@@ -278,6 +305,23 @@ fn solve(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// An inertia so small that the mass-normalised stiffness overflows (a value a
+    /// definition may hold: finite and positive) gives an error naming the rule, not NaN
+    /// frequencies or an endless Schur iteration.
+    #[test]
+    fn an_overflowing_matrix_is_refused() {
+        let mut k = DMatrix::<f64>::zeros(EIGEN_DOF, EIGEN_DOF);
+        let mut inertia = [1.0; EIGEN_DOF];
+        for i in 0..EIGEN_DOF {
+            k[(i, i)] = 1e6 * (i as f64 + 1.0);
+        }
+        inertia[0] = 5e-324;
+        let error = solve(k, inertia, [PairLinearisation::default(); PAIRS])
+            .err()
+            .expect("an infinite matrix entry must be refused");
+        assert!(error.to_string().contains("must be finite"), "{error}");
+    }
 
     /// Two masses on a spring: the solver returns 0 and √(k (m1 + m2)/(m1 m2)) / 2π.
     #[test]

@@ -57,7 +57,8 @@ impl ImpactCounter {
     pub fn update(&mut self, squeeze_to_roll: f64) -> bool {
         if self.armed && squeeze_to_roll > IMPACT_SQUEEZE_TO_ROLL {
             self.armed = false;
-            self.count += 1;
+            // Saturating: a restored FMU state may carry any count.
+            self.count = self.count.saturating_add(1);
             true
         } else {
             if squeeze_to_roll < IMPACT_REARM {

@@ -1082,7 +1082,9 @@ impl Simulation {
             } else {
                 drive_ratio
             };
-            o.impacts[i] = self.tracker.impacts[i][0].count + self.tracker.impacts[i][1].count;
+            o.impacts[i] = self.tracker.impacts[i][0]
+                .count
+                .saturating_add(self.tracker.impacts[i][1].count);
             // Some film of the interval (its start, an accepted substep or now) below the
             // threshold: its minimum is.
             o.regime_warning[i] = o.min_drive_film[i] < REGIME_FILM_THRESHOLD

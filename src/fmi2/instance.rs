@@ -214,11 +214,9 @@ impl Clock {
     /// The clock after one more step of size `h`: the same step (to within
     /// [`TIME_TOLERANCE`]) continues the count, another one re-bases at the current time.
     pub fn after(&self, h: f64) -> Self {
-        if self.count > 0 && (h - self.step).abs() <= TIME_TOLERANCE * self.step {
-            Self {
-                count: self.count + 1,
-                ..*self
-            }
+        let same_step = self.count > 0 && (h - self.step).abs() <= TIME_TOLERANCE * self.step;
+        if let (true, Some(count)) = (same_step, self.count.checked_add(1)) {
+            Self { count, ..*self }
         } else {
             Self {
                 origin: self.now(),
@@ -280,6 +278,19 @@ impl FmiLayer {
             step: r.f64("clock step")?,
             count: r.u64("clock count")?,
         };
+        // A clock no run could have made: the time it gives must be finite, from a finite
+        // origin and a step that is positive once it has counted.
+        if !(clock.origin.is_finite()
+            && clock.step.is_finite()
+            && clock.step >= 0.0
+            && (clock.count == 0 || clock.step > 0.0)
+            && clock.now().is_finite())
+        {
+            return Err(format!(
+                "invalid clock (origin {} s, step {} s, count {})",
+                clock.origin, clock.step, clock.count
+            ));
+        }
         let last_successful_time = r.f64("last successful time")?;
         let terminated = r.bool("terminated flag")?;
         let status_index = r.u8("doStep status")?;
@@ -1164,6 +1175,59 @@ mod tests {
         let c2 = c.after(0.5);
         assert_eq!((c2.origin, c2.step, c2.count), (c.now(), 0.5, 1));
         assert!((c2.now() - 1.5).abs() < 1e-15);
+    }
+
+    /// A clock at the end of its count (only a restored state can hold one) re-bases instead
+    /// of overflowing; the reader refuses clocks no run could have made.
+    #[test]
+    fn clock_at_the_end_of_its_count_and_impossible_clocks() {
+        let full = Clock {
+            origin: 1.0,
+            step: 1e-4,
+            count: u64::MAX,
+        };
+        let next = full.after(1e-4);
+        assert_eq!((next.origin, next.step, next.count), (full.now(), 1e-4, 1));
+        let read = |clock: Clock| {
+            let layer = FmiLayer {
+                clock,
+                ..FmiLayer::new()
+            };
+            let mut w = ByteWriter::new();
+            layer.write(&mut w);
+            let bytes = w.into_bytes();
+            FmiLayer::read(&mut ByteReader::new(&bytes)).map(|l| l.clock.count)
+        };
+        assert_eq!(read(Clock::new(0.5)), Ok(0));
+        let counted = Clock {
+            origin: 0.0,
+            step: 1e-4,
+            count: 7,
+        };
+        assert_eq!(read(counted), Ok(7));
+        for bad in [
+            Clock::new(f64::NAN),
+            Clock {
+                step: f64::INFINITY,
+                ..counted
+            },
+            Clock {
+                step: 0.0,
+                ..counted
+            },
+            Clock {
+                step: -1e-4,
+                ..counted
+            },
+            Clock {
+                origin: 0.0,
+                step: 1e300,
+                count: u64::MAX,
+            },
+        ] {
+            let error = read(bad).expect_err("an impossible clock must be refused");
+            assert!(error.contains("invalid clock"), "{error}");
+        }
     }
 
     #[test]

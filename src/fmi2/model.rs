@@ -201,6 +201,17 @@ impl Parameters {
         }
     }
 
+    /// The Integer (or Enumeration) parameter `field` (`None` for a field that is not one).
+    fn integer(&self, field: ParameterField) -> Option<i32> {
+        match field {
+            ParameterField::ModelDof => Some(self.dof),
+            ParameterField::SinglePair => Some(self.single_pair),
+            ParameterField::FlankModel => Some(self.flank_model),
+            ParameterField::SolverMethod => Some(self.solver_method),
+            _ => None,
+        }
+    }
+
     fn set_integer(&mut self, field: ParameterField, value: i32) {
         match field {
             ParameterField::ModelDof => self.dof = value,
@@ -226,8 +237,10 @@ impl Parameters {
         match self.dof {
             11 => Ok(Variant::Full),
             7 => Ok(Variant::Torsional),
-            1 => usize::try_from(self.single_pair - 1)
-                .ok()
+            1 => self
+                .single_pair
+                .checked_sub(1)
+                .and_then(|p| usize::try_from(p).ok())
                 .filter(|&p| p < PAIRS)
                 .map(Variant::SinglePair)
                 .ok_or_else(|| Error::value("model.single_pair", self.single_pair, "must be 1..7")),
@@ -1235,6 +1248,23 @@ impl FmuModel for IdleRattle {
             initialized: r.bool("initialized flag")?,
             built: None,
         };
+        // The values a setter would have refused are refused here too: a state is bytes a
+        // master hands back, and nothing downstream checks them again.
+        for var in VARIABLES.iter() {
+            let checked = match var.slot {
+                Slot::Input(field) => model.check_real(var, field.get(&model.inputs)),
+                Slot::Parameter(field) => match (
+                    model.parameters.real(field, var.element),
+                    model.parameters.integer(field),
+                ) {
+                    (Some(x), _) => model.check_real(var, x),
+                    (None, Some(i)) => model.check_integer(var, i),
+                    (None, None) => Ok(()),
+                },
+                Slot::Output(_) | Slot::Calculated(_) => Ok(()),
+            };
+            checked.map_err(|e| format!("restored FMU state: {e}"))?;
+        }
         if r.bool("built flag")? {
             let mut eigen_frequencies = [0.0; EIGEN_COUNT];
             for f in eigen_frequencies.iter_mut() {
@@ -1386,6 +1416,56 @@ mod tests {
             assert_eq!(vars[0].start, Start::Real(field.get(&inputs)), "{field:?}");
         }
         assert_eq!(IdleRattle::new(None).inputs(), &inputs);
+    }
+
+    /// A restored FMU state is checked as the setters check: a `model.single_pair` no
+    /// setter would take (here i32::MIN, whose `- 1` used to overflow in `variant`) or an
+    /// input out of its range is refused with the variable's name; the state as written
+    /// restores.
+    #[test]
+    fn a_restored_state_holds_only_values_a_setter_would_take() {
+        let model = IdleRattle::new(None);
+        let restore = |m: &IdleRattle| {
+            let mut w = ByteWriter::new();
+            m.write_state(&mut w);
+            let bytes = w.into_bytes();
+            model.read_state(&mut ByteReader::new(&bytes)).map(|_| ())
+        };
+        assert_eq!(restore(&model), Ok(()));
+        let mut bad_pair = IdleRattle::new(None);
+        bad_pair.parameters.dof = 1;
+        bad_pair.parameters.single_pair = i32::MIN;
+        assert!(bad_pair.parameters.variant().is_err());
+        let error = restore(&bad_pair).expect_err("single_pair i32::MIN must be refused");
+        assert!(
+            error.contains("restored FMU state") && error.contains("model.single_pair"),
+            "{error}"
+        );
+        let mut bad_speed = IdleRattle::new(None);
+        bad_speed.inputs.speed = f64::NAN;
+        let error = restore(&bad_speed).expect_err("a NaN input speed must be refused");
+        assert!(error.contains("input_shaft.speed"), "{error}");
+    }
+
+    /// A transmission file that is not a regular file (here /dev/zero, which would be read
+    /// forever) or larger than the limit is refused before it is read, naming the rule.
+    #[test]
+    fn a_transmission_path_to_a_device_or_a_huge_file_is_refused() {
+        #[cfg(unix)]
+        {
+            let error = load_transmission("/dev/zero", None).expect_err("/dev/zero");
+            assert!(error.contains("not a regular file"), "{error}");
+        }
+        let dir = std::env::temp_dir().join(format!("idle-rattle-huge-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("temporary directory");
+        let huge = dir.join("huge.toml");
+        let file = std::fs::File::create(&huge).expect("create");
+        file.set_len(crate::transmission::MAX_DEFINITION_BYTES + 1)
+            .expect("a sparse file");
+        let error = load_transmission(huge.to_str().expect("UTF-8 path"), None);
+        let _ = std::fs::remove_dir_all(&dir);
+        let error = error.expect_err("a file above the limit");
+        assert!(error.contains("larger than 16777216 bytes"), "{error}");
     }
 
     /// The overrides accept 0 (the file's value) and [min_nonzero, max]; the refusal names

@@ -247,15 +247,38 @@ impl TransmissionDef {
         Ok(def)
     }
 
-    /// Load, parse and validate a definition file.
+    /// Load, parse and validate a definition file: a regular file of at most
+    /// [`MAX_DEFINITION_BYTES`] (a device such as /dev/zero, a FIFO or a directory is refused
+    /// before anything is read, so a wrong path can neither exhaust memory nor block).
     pub fn load(path: &std::path::Path) -> Result<Self, DefinitionError> {
+        use std::io::Read;
         let origin = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| DefinitionError {
+        let fail = |rule: String| DefinitionError {
             origin: origin.clone(),
             field: String::new(),
             value: String::new(),
-            rule: format!("cannot read file: {e}"),
-        })?;
+            rule,
+        };
+        let metadata =
+            std::fs::metadata(path).map_err(|e| fail(format!("cannot read file: {e}")))?;
+        if !metadata.is_file() {
+            return Err(fail(
+                "not a regular file (a transmission definition is a TOML file)".into(),
+            ));
+        }
+        let file = std::fs::File::open(path).map_err(|e| fail(format!("cannot read file: {e}")))?;
+        let mut bytes = Vec::new();
+        file.take(MAX_DEFINITION_BYTES + 1)
+            .read_to_end(&mut bytes)
+            .map_err(|e| fail(format!("cannot read file: {e}")))?;
+        if bytes.len() as u64 > MAX_DEFINITION_BYTES {
+            return Err(fail(format!(
+                "larger than {MAX_DEFINITION_BYTES} bytes (the reference definition has {})",
+                REFERENCE_TOML.len()
+            )));
+        }
+        let text = String::from_utf8(bytes)
+            .map_err(|e| fail(format!("cannot read file: not UTF-8 text ({e})")))?;
         Self::from_toml_str(&text, &origin)
     }
 
@@ -317,3 +340,7 @@ fn toml_location(text: &str, offset: usize) -> (String, String) {
 
 /// Text of the shipped reference transaxle (compiled in, so the library works without files).
 pub const REFERENCE_TOML: &str = include_str!("../../resources/reference-transaxle.toml");
+
+/// Largest transmission definition file read [bytes]: 16 MiB, about a thousand times the
+/// reference transaxle's 14 kB.
+pub const MAX_DEFINITION_BYTES: u64 = 16 << 20;
