@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="IdleRattle" guid="{b5d8c4b5-a334-7d51-464b-ed64283b60ec}" description="Lubricated idle gear rattle of a seven-speed front-wheel-drive manual transaxle: 11-DOF tribo-dynamic model (seven loose wheels with hydrodynamic flank films and Petrov bore drag, lateral motion of both output shafts on tapered roller bearings), driven by the input-shaft motion and the oil temperature" version="0.1.0" generationTool="IdleRattle fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="IdleRattle" guid="{1e0c1a0f-96fc-775e-5905-94c69de352e1}" description="Lubricated idle gear rattle of a seven-speed front-wheel-drive manual transaxle: 11-DOF tribo-dynamic model (seven loose wheels with hydrodynamic flank films and Petrov bore drag, lateral motion of both output shafts on tapered roller bearings), driven by the input-shaft motion and the oil temperature" version="0.1.0" generationTool="IdleRattle fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="IdleRattle" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -382,439 +382,467 @@
       <Real unit="N.m"/>
     </ScalarVariable>
     <!-- index 76 -->
-    <ScalarVariable name="mesh[1].rattle_ratio" valueReference="75" description="Rattle ratio: inertia torque over drag torque (rattle when above 1) (pair 1st)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="mesh[1].rattle_ratio" valueReference="75" description="Rattle ratio: inertia torque of the acceleration the pinion imposes on the wheel over the drag torque (the wheel separates when above 1) (pair 1st)" causality="output" variability="continuous" initial="calculated">
       <Real unit="1"/>
     </ScalarVariable>
     <!-- index 77 -->
-    <ScalarVariable name="mesh[2].rattle_ratio" valueReference="76" description="Rattle ratio: inertia torque over drag torque (rattle when above 1) (pair 2nd)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="mesh[2].rattle_ratio" valueReference="76" description="Rattle ratio: inertia torque of the acceleration the pinion imposes on the wheel over the drag torque (the wheel separates when above 1) (pair 2nd)" causality="output" variability="continuous" initial="calculated">
       <Real unit="1"/>
     </ScalarVariable>
     <!-- index 78 -->
-    <ScalarVariable name="mesh[3].rattle_ratio" valueReference="77" description="Rattle ratio: inertia torque over drag torque (rattle when above 1) (pair 3rd)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="mesh[3].rattle_ratio" valueReference="77" description="Rattle ratio: inertia torque of the acceleration the pinion imposes on the wheel over the drag torque (the wheel separates when above 1) (pair 3rd)" causality="output" variability="continuous" initial="calculated">
       <Real unit="1"/>
     </ScalarVariable>
     <!-- index 79 -->
-    <ScalarVariable name="mesh[4].rattle_ratio" valueReference="78" description="Rattle ratio: inertia torque over drag torque (rattle when above 1) (pair 4th)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="mesh[4].rattle_ratio" valueReference="78" description="Rattle ratio: inertia torque of the acceleration the pinion imposes on the wheel over the drag torque (the wheel separates when above 1) (pair 4th)" causality="output" variability="continuous" initial="calculated">
       <Real unit="1"/>
     </ScalarVariable>
     <!-- index 80 -->
-    <ScalarVariable name="mesh[5].rattle_ratio" valueReference="79" description="Rattle ratio: inertia torque over drag torque (rattle when above 1) (pair 5th)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="mesh[5].rattle_ratio" valueReference="79" description="Rattle ratio: inertia torque of the acceleration the pinion imposes on the wheel over the drag torque (the wheel separates when above 1) (pair 5th)" causality="output" variability="continuous" initial="calculated">
       <Real unit="1"/>
     </ScalarVariable>
     <!-- index 81 -->
-    <ScalarVariable name="mesh[6].rattle_ratio" valueReference="80" description="Rattle ratio: inertia torque over drag torque (rattle when above 1) (pair 6th)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="mesh[6].rattle_ratio" valueReference="80" description="Rattle ratio: inertia torque of the acceleration the pinion imposes on the wheel over the drag torque (the wheel separates when above 1) (pair 6th)" causality="output" variability="continuous" initial="calculated">
       <Real unit="1"/>
     </ScalarVariable>
     <!-- index 82 -->
-    <ScalarVariable name="mesh[7].rattle_ratio" valueReference="81" description="Rattle ratio: inertia torque over drag torque (rattle when above 1) (pair reverse)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="mesh[7].rattle_ratio" valueReference="81" description="Rattle ratio: inertia torque of the acceleration the pinion imposes on the wheel over the drag torque (the wheel separates when above 1) (pair reverse)" causality="output" variability="continuous" initial="calculated">
       <Real unit="1"/>
     </ScalarVariable>
     <!-- index 83 -->
-    <ScalarVariable name="mesh[1].squeeze_to_roll" valueReference="82" description="Squeeze-to-roll ratio of the film (eq. 6.1), the larger of the two flanks (pair 1st)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="mesh[1].wheel_rattle_ratio" valueReference="82" description="Rattle ratio with the wheel&apos;s own acceleration: I_w |wheel acceleration| over the drag torque (thesis section 2.6 as printed) (pair 1st)" causality="output" variability="continuous" initial="calculated">
       <Real unit="1"/>
     </ScalarVariable>
     <!-- index 84 -->
-    <ScalarVariable name="mesh[2].squeeze_to_roll" valueReference="83" description="Squeeze-to-roll ratio of the film (eq. 6.1), the larger of the two flanks (pair 2nd)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="mesh[2].wheel_rattle_ratio" valueReference="83" description="Rattle ratio with the wheel&apos;s own acceleration: I_w |wheel acceleration| over the drag torque (thesis section 2.6 as printed) (pair 2nd)" causality="output" variability="continuous" initial="calculated">
       <Real unit="1"/>
     </ScalarVariable>
     <!-- index 85 -->
-    <ScalarVariable name="mesh[3].squeeze_to_roll" valueReference="84" description="Squeeze-to-roll ratio of the film (eq. 6.1), the larger of the two flanks (pair 3rd)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="mesh[3].wheel_rattle_ratio" valueReference="84" description="Rattle ratio with the wheel&apos;s own acceleration: I_w |wheel acceleration| over the drag torque (thesis section 2.6 as printed) (pair 3rd)" causality="output" variability="continuous" initial="calculated">
       <Real unit="1"/>
     </ScalarVariable>
     <!-- index 86 -->
-    <ScalarVariable name="mesh[4].squeeze_to_roll" valueReference="85" description="Squeeze-to-roll ratio of the film (eq. 6.1), the larger of the two flanks (pair 4th)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="mesh[4].wheel_rattle_ratio" valueReference="85" description="Rattle ratio with the wheel&apos;s own acceleration: I_w |wheel acceleration| over the drag torque (thesis section 2.6 as printed) (pair 4th)" causality="output" variability="continuous" initial="calculated">
       <Real unit="1"/>
     </ScalarVariable>
     <!-- index 87 -->
-    <ScalarVariable name="mesh[5].squeeze_to_roll" valueReference="86" description="Squeeze-to-roll ratio of the film (eq. 6.1), the larger of the two flanks (pair 5th)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="mesh[5].wheel_rattle_ratio" valueReference="86" description="Rattle ratio with the wheel&apos;s own acceleration: I_w |wheel acceleration| over the drag torque (thesis section 2.6 as printed) (pair 5th)" causality="output" variability="continuous" initial="calculated">
       <Real unit="1"/>
     </ScalarVariable>
     <!-- index 88 -->
-    <ScalarVariable name="mesh[6].squeeze_to_roll" valueReference="87" description="Squeeze-to-roll ratio of the film (eq. 6.1), the larger of the two flanks (pair 6th)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="mesh[6].wheel_rattle_ratio" valueReference="87" description="Rattle ratio with the wheel&apos;s own acceleration: I_w |wheel acceleration| over the drag torque (thesis section 2.6 as printed) (pair 6th)" causality="output" variability="continuous" initial="calculated">
       <Real unit="1"/>
     </ScalarVariable>
     <!-- index 89 -->
-    <ScalarVariable name="mesh[7].squeeze_to_roll" valueReference="88" description="Squeeze-to-roll ratio of the film (eq. 6.1), the larger of the two flanks (pair reverse)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="mesh[7].wheel_rattle_ratio" valueReference="88" description="Rattle ratio with the wheel&apos;s own acceleration: I_w |wheel acceleration| over the drag torque (thesis section 2.6 as printed) (pair reverse)" causality="output" variability="continuous" initial="calculated">
       <Real unit="1"/>
     </ScalarVariable>
     <!-- index 90 -->
-    <ScalarVariable name="mesh[1].impacts" valueReference="89" description="Number of impacts since initialisation (squeeze-dominated film closures) (pair 1st)" causality="output" variability="discrete" initial="calculated">
-      <Integer/>
+    <ScalarVariable name="mesh[1].squeeze_to_roll" valueReference="89" description="Squeeze-to-roll ratio of the film (eq. 6.1), the larger of the two flanks (pair 1st)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="1"/>
     </ScalarVariable>
     <!-- index 91 -->
-    <ScalarVariable name="mesh[2].impacts" valueReference="90" description="Number of impacts since initialisation (squeeze-dominated film closures) (pair 2nd)" causality="output" variability="discrete" initial="calculated">
-      <Integer/>
+    <ScalarVariable name="mesh[2].squeeze_to_roll" valueReference="90" description="Squeeze-to-roll ratio of the film (eq. 6.1), the larger of the two flanks (pair 2nd)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="1"/>
     </ScalarVariable>
     <!-- index 92 -->
-    <ScalarVariable name="mesh[3].impacts" valueReference="91" description="Number of impacts since initialisation (squeeze-dominated film closures) (pair 3rd)" causality="output" variability="discrete" initial="calculated">
-      <Integer/>
+    <ScalarVariable name="mesh[3].squeeze_to_roll" valueReference="91" description="Squeeze-to-roll ratio of the film (eq. 6.1), the larger of the two flanks (pair 3rd)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="1"/>
     </ScalarVariable>
     <!-- index 93 -->
-    <ScalarVariable name="mesh[4].impacts" valueReference="92" description="Number of impacts since initialisation (squeeze-dominated film closures) (pair 4th)" causality="output" variability="discrete" initial="calculated">
-      <Integer/>
+    <ScalarVariable name="mesh[4].squeeze_to_roll" valueReference="92" description="Squeeze-to-roll ratio of the film (eq. 6.1), the larger of the two flanks (pair 4th)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="1"/>
     </ScalarVariable>
     <!-- index 94 -->
-    <ScalarVariable name="mesh[5].impacts" valueReference="93" description="Number of impacts since initialisation (squeeze-dominated film closures) (pair 5th)" causality="output" variability="discrete" initial="calculated">
-      <Integer/>
+    <ScalarVariable name="mesh[5].squeeze_to_roll" valueReference="93" description="Squeeze-to-roll ratio of the film (eq. 6.1), the larger of the two flanks (pair 5th)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="1"/>
     </ScalarVariable>
     <!-- index 95 -->
-    <ScalarVariable name="mesh[6].impacts" valueReference="94" description="Number of impacts since initialisation (squeeze-dominated film closures) (pair 6th)" causality="output" variability="discrete" initial="calculated">
-      <Integer/>
+    <ScalarVariable name="mesh[6].squeeze_to_roll" valueReference="94" description="Squeeze-to-roll ratio of the film (eq. 6.1), the larger of the two flanks (pair 6th)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="1"/>
     </ScalarVariable>
     <!-- index 96 -->
-    <ScalarVariable name="mesh[7].impacts" valueReference="95" description="Number of impacts since initialisation (squeeze-dominated film closures) (pair reverse)" causality="output" variability="discrete" initial="calculated">
-      <Integer/>
+    <ScalarVariable name="mesh[7].squeeze_to_roll" valueReference="95" description="Squeeze-to-roll ratio of the film (eq. 6.1), the larger of the two flanks (pair reverse)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="1"/>
     </ScalarVariable>
     <!-- index 97 -->
-    <ScalarVariable name="mesh[1].regime_warning" valueReference="96" description="True when the film fell below the isoviscous-hydrodynamic validity threshold (1 um) during the last interval (pair 1st)" causality="output" variability="discrete" initial="calculated">
-      <Boolean/>
+    <ScalarVariable name="mesh[1].impacts" valueReference="96" description="Number of impacts since initialisation (squeeze-dominated film closures) (pair 1st)" causality="output" variability="discrete" initial="calculated">
+      <Integer/>
     </ScalarVariable>
     <!-- index 98 -->
-    <ScalarVariable name="mesh[2].regime_warning" valueReference="97" description="True when the film fell below the isoviscous-hydrodynamic validity threshold (1 um) during the last interval (pair 2nd)" causality="output" variability="discrete" initial="calculated">
-      <Boolean/>
+    <ScalarVariable name="mesh[2].impacts" valueReference="97" description="Number of impacts since initialisation (squeeze-dominated film closures) (pair 2nd)" causality="output" variability="discrete" initial="calculated">
+      <Integer/>
     </ScalarVariable>
     <!-- index 99 -->
-    <ScalarVariable name="mesh[3].regime_warning" valueReference="98" description="True when the film fell below the isoviscous-hydrodynamic validity threshold (1 um) during the last interval (pair 3rd)" causality="output" variability="discrete" initial="calculated">
-      <Boolean/>
+    <ScalarVariable name="mesh[3].impacts" valueReference="98" description="Number of impacts since initialisation (squeeze-dominated film closures) (pair 3rd)" causality="output" variability="discrete" initial="calculated">
+      <Integer/>
     </ScalarVariable>
     <!-- index 100 -->
-    <ScalarVariable name="mesh[4].regime_warning" valueReference="99" description="True when the film fell below the isoviscous-hydrodynamic validity threshold (1 um) during the last interval (pair 4th)" causality="output" variability="discrete" initial="calculated">
-      <Boolean/>
+    <ScalarVariable name="mesh[4].impacts" valueReference="99" description="Number of impacts since initialisation (squeeze-dominated film closures) (pair 4th)" causality="output" variability="discrete" initial="calculated">
+      <Integer/>
     </ScalarVariable>
     <!-- index 101 -->
-    <ScalarVariable name="mesh[5].regime_warning" valueReference="100" description="True when the film fell below the isoviscous-hydrodynamic validity threshold (1 um) during the last interval (pair 5th)" causality="output" variability="discrete" initial="calculated">
-      <Boolean/>
+    <ScalarVariable name="mesh[5].impacts" valueReference="100" description="Number of impacts since initialisation (squeeze-dominated film closures) (pair 5th)" causality="output" variability="discrete" initial="calculated">
+      <Integer/>
     </ScalarVariable>
     <!-- index 102 -->
-    <ScalarVariable name="mesh[6].regime_warning" valueReference="101" description="True when the film fell below the isoviscous-hydrodynamic validity threshold (1 um) during the last interval (pair 6th)" causality="output" variability="discrete" initial="calculated">
-      <Boolean/>
+    <ScalarVariable name="mesh[6].impacts" valueReference="101" description="Number of impacts since initialisation (squeeze-dominated film closures) (pair 6th)" causality="output" variability="discrete" initial="calculated">
+      <Integer/>
     </ScalarVariable>
     <!-- index 103 -->
-    <ScalarVariable name="mesh[7].regime_warning" valueReference="102" description="True when the film fell below the isoviscous-hydrodynamic validity threshold (1 um) during the last interval (pair reverse)" causality="output" variability="discrete" initial="calculated">
-      <Boolean/>
+    <ScalarVariable name="mesh[7].impacts" valueReference="102" description="Number of impacts since initialisation (squeeze-dominated film closures) (pair reverse)" causality="output" variability="discrete" initial="calculated">
+      <Integer/>
     </ScalarVariable>
     <!-- index 104 -->
-    <ScalarVariable name="shaft[1].x" valueReference="103" description="Lateral displacement of the output shaft, x direction (output shaft 1)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m" displayUnit="um"/>
+    <ScalarVariable name="mesh[1].regime_warning" valueReference="103" description="True when the film fell below the isoviscous-hydrodynamic validity threshold (1 um) during the last interval (pair 1st)" causality="output" variability="discrete" initial="calculated">
+      <Boolean/>
     </ScalarVariable>
     <!-- index 105 -->
-    <ScalarVariable name="shaft[2].x" valueReference="104" description="Lateral displacement of the output shaft, x direction (output shaft 2)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m" displayUnit="um"/>
+    <ScalarVariable name="mesh[2].regime_warning" valueReference="104" description="True when the film fell below the isoviscous-hydrodynamic validity threshold (1 um) during the last interval (pair 2nd)" causality="output" variability="discrete" initial="calculated">
+      <Boolean/>
     </ScalarVariable>
     <!-- index 106 -->
-    <ScalarVariable name="shaft[1].y" valueReference="105" description="Lateral displacement of the output shaft, y direction (output shaft 1)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m" displayUnit="um"/>
+    <ScalarVariable name="mesh[3].regime_warning" valueReference="105" description="True when the film fell below the isoviscous-hydrodynamic validity threshold (1 um) during the last interval (pair 3rd)" causality="output" variability="discrete" initial="calculated">
+      <Boolean/>
     </ScalarVariable>
     <!-- index 107 -->
-    <ScalarVariable name="shaft[2].y" valueReference="106" description="Lateral displacement of the output shaft, y direction (output shaft 2)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m" displayUnit="um"/>
+    <ScalarVariable name="mesh[4].regime_warning" valueReference="106" description="True when the film fell below the isoviscous-hydrodynamic validity threshold (1 um) during the last interval (pair 4th)" causality="output" variability="discrete" initial="calculated">
+      <Boolean/>
     </ScalarVariable>
     <!-- index 108 -->
-    <ScalarVariable name="bearing[1].force_x" valueReference="107" description="Tapered roller bearing force, x component (eq. 4.21) (bearing a)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="N"/>
+    <ScalarVariable name="mesh[5].regime_warning" valueReference="107" description="True when the film fell below the isoviscous-hydrodynamic validity threshold (1 um) during the last interval (pair 5th)" causality="output" variability="discrete" initial="calculated">
+      <Boolean/>
     </ScalarVariable>
     <!-- index 109 -->
-    <ScalarVariable name="bearing[2].force_x" valueReference="108" description="Tapered roller bearing force, x component (eq. 4.21) (bearing b)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="N"/>
+    <ScalarVariable name="mesh[6].regime_warning" valueReference="108" description="True when the film fell below the isoviscous-hydrodynamic validity threshold (1 um) during the last interval (pair 6th)" causality="output" variability="discrete" initial="calculated">
+      <Boolean/>
     </ScalarVariable>
     <!-- index 110 -->
-    <ScalarVariable name="bearing[3].force_x" valueReference="109" description="Tapered roller bearing force, x component (eq. 4.21) (bearing c)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="N"/>
+    <ScalarVariable name="mesh[7].regime_warning" valueReference="109" description="True when the film fell below the isoviscous-hydrodynamic validity threshold (1 um) during the last interval (pair reverse)" causality="output" variability="discrete" initial="calculated">
+      <Boolean/>
     </ScalarVariable>
     <!-- index 111 -->
-    <ScalarVariable name="bearing[4].force_x" valueReference="110" description="Tapered roller bearing force, x component (eq. 4.21) (bearing d)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="N"/>
+    <ScalarVariable name="shaft[1].x" valueReference="110" description="Lateral displacement of the output shaft, x direction (output shaft 1)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m" displayUnit="um"/>
     </ScalarVariable>
     <!-- index 112 -->
-    <ScalarVariable name="bearing[1].force_y" valueReference="111" description="Tapered roller bearing force, y component (eq. 4.21) (bearing a)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="N"/>
+    <ScalarVariable name="shaft[2].x" valueReference="111" description="Lateral displacement of the output shaft, x direction (output shaft 2)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m" displayUnit="um"/>
     </ScalarVariable>
     <!-- index 113 -->
-    <ScalarVariable name="bearing[2].force_y" valueReference="112" description="Tapered roller bearing force, y component (eq. 4.21) (bearing b)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="N"/>
+    <ScalarVariable name="shaft[1].y" valueReference="112" description="Lateral displacement of the output shaft, y direction (output shaft 1)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m" displayUnit="um"/>
     </ScalarVariable>
     <!-- index 114 -->
-    <ScalarVariable name="bearing[3].force_y" valueReference="113" description="Tapered roller bearing force, y component (eq. 4.21) (bearing c)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="N"/>
+    <ScalarVariable name="shaft[2].y" valueReference="113" description="Lateral displacement of the output shaft, y direction (output shaft 2)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m" displayUnit="um"/>
     </ScalarVariable>
     <!-- index 115 -->
-    <ScalarVariable name="bearing[4].force_y" valueReference="114" description="Tapered roller bearing force, y component (eq. 4.21) (bearing d)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="bearing[1].force_x" valueReference="114" description="Tapered roller bearing force, x component (eq. 4.21) (bearing a)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
     <!-- index 116 -->
-    <ScalarVariable name="input_shaft.reaction_torque" valueReference="115" description="Reaction torque of all meshes on the input shaft" causality="output" variability="continuous" initial="calculated">
-      <Real unit="N.m"/>
+    <ScalarVariable name="bearing[2].force_x" valueReference="115" description="Tapered roller bearing force, x component (eq. 4.21) (bearing b)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N"/>
     </ScalarVariable>
     <!-- index 117 -->
-    <ScalarVariable name="oil_viscosity" valueReference="116" description="Dynamic viscosity of the oil at the input temperature" causality="output" variability="continuous" initial="calculated">
-      <Real unit="Pa.s" displayUnit="mPa.s"/>
+    <ScalarVariable name="bearing[3].force_x" valueReference="116" description="Tapered roller bearing force, x component (eq. 4.21) (bearing c)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N"/>
     </ScalarVariable>
     <!-- index 118 -->
-    <ScalarVariable name="solver.substeps" valueReference="117" description="Integrator substeps taken in the last communication interval (diagnostic)" causality="output" variability="discrete" initial="calculated">
-      <Integer/>
+    <ScalarVariable name="bearing[4].force_x" valueReference="117" description="Tapered roller bearing force, x component (eq. 4.21) (bearing d)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N"/>
     </ScalarVariable>
     <!-- index 119 -->
-    <ScalarVariable name="transmission_file" valueReference="118" description="Transmission definition (TOML): a bare file name is looked up in the FMU&apos;s resources directory, an absolute path is used as is" causality="parameter" variability="fixed" initial="exact">
-      <String start="reference-transaxle.toml"/>
+    <ScalarVariable name="bearing[1].force_y" valueReference="118" description="Tapered roller bearing force, y component (eq. 4.21) (bearing a)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N"/>
     </ScalarVariable>
     <!-- index 120 -->
-    <ScalarVariable name="mesh[1].backlash" valueReference="119" description="Normal backlash override, in m (displayed in um): 0, the start value, uses the transmission file&apos;s backlash; any other value, 1e-6 to 1e-3 m (1 um to 1 mm), replaces it. The value used is mesh[i].effective_backlash (pair 1st)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" displayUnit="um" min="0" max="0.001" start="0"/>
+    <ScalarVariable name="bearing[2].force_y" valueReference="119" description="Tapered roller bearing force, y component (eq. 4.21) (bearing b)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N"/>
     </ScalarVariable>
     <!-- index 121 -->
-    <ScalarVariable name="mesh[2].backlash" valueReference="120" description="Normal backlash override, in m (displayed in um): 0, the start value, uses the transmission file&apos;s backlash; any other value, 1e-6 to 1e-3 m (1 um to 1 mm), replaces it. The value used is mesh[i].effective_backlash (pair 2nd)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" displayUnit="um" min="0" max="0.001" start="0"/>
+    <ScalarVariable name="bearing[3].force_y" valueReference="120" description="Tapered roller bearing force, y component (eq. 4.21) (bearing c)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N"/>
     </ScalarVariable>
     <!-- index 122 -->
-    <ScalarVariable name="mesh[3].backlash" valueReference="121" description="Normal backlash override, in m (displayed in um): 0, the start value, uses the transmission file&apos;s backlash; any other value, 1e-6 to 1e-3 m (1 um to 1 mm), replaces it. The value used is mesh[i].effective_backlash (pair 3rd)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" displayUnit="um" min="0" max="0.001" start="0"/>
+    <ScalarVariable name="bearing[4].force_y" valueReference="121" description="Tapered roller bearing force, y component (eq. 4.21) (bearing d)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N"/>
     </ScalarVariable>
     <!-- index 123 -->
-    <ScalarVariable name="mesh[4].backlash" valueReference="122" description="Normal backlash override, in m (displayed in um): 0, the start value, uses the transmission file&apos;s backlash; any other value, 1e-6 to 1e-3 m (1 um to 1 mm), replaces it. The value used is mesh[i].effective_backlash (pair 4th)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" displayUnit="um" min="0" max="0.001" start="0"/>
+    <ScalarVariable name="input_shaft.reaction_torque" valueReference="122" description="Reaction torque of all meshes on the input shaft" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N.m"/>
     </ScalarVariable>
     <!-- index 124 -->
-    <ScalarVariable name="mesh[5].backlash" valueReference="123" description="Normal backlash override, in m (displayed in um): 0, the start value, uses the transmission file&apos;s backlash; any other value, 1e-6 to 1e-3 m (1 um to 1 mm), replaces it. The value used is mesh[i].effective_backlash (pair 5th)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" displayUnit="um" min="0" max="0.001" start="0"/>
+    <ScalarVariable name="oil_viscosity" valueReference="123" description="Dynamic viscosity of the oil at the input temperature" causality="output" variability="continuous" initial="calculated">
+      <Real unit="Pa.s" displayUnit="mPa.s"/>
     </ScalarVariable>
     <!-- index 125 -->
-    <ScalarVariable name="mesh[6].backlash" valueReference="124" description="Normal backlash override, in m (displayed in um): 0, the start value, uses the transmission file&apos;s backlash; any other value, 1e-6 to 1e-3 m (1 um to 1 mm), replaces it. The value used is mesh[i].effective_backlash (pair 6th)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" displayUnit="um" min="0" max="0.001" start="0"/>
+    <ScalarVariable name="solver.substeps" valueReference="124" description="Integrator substeps taken in the last communication interval (diagnostic)" causality="output" variability="discrete" initial="calculated">
+      <Integer/>
     </ScalarVariable>
     <!-- index 126 -->
-    <ScalarVariable name="mesh[7].backlash" valueReference="125" description="Normal backlash override, in m (displayed in um): 0, the start value, uses the transmission file&apos;s backlash; any other value, 1e-6 to 1e-3 m (1 um to 1 mm), replaces it. The value used is mesh[i].effective_backlash (pair reverse)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" displayUnit="um" min="0" max="0.001" start="0"/>
+    <ScalarVariable name="transmission_file" valueReference="125" description="Transmission definition (TOML): a bare file name is looked up in the FMU&apos;s resources directory, an absolute path is used as is" causality="parameter" variability="fixed" initial="exact">
+      <String start="reference-transaxle.toml"/>
     </ScalarVariable>
     <!-- index 127 -->
-    <ScalarVariable name="mesh[1].bore_clearance" valueReference="126" description="Radial clearance override of the loose wheel&apos;s bore (Petrov drag), in m (displayed in um): 0, the start value, uses the transmission file&apos;s clearance; any other value, 1e-7 to 1e-3 m (0.1 um to 1 mm), replaces it. The value used is mesh[i].effective_bore_clearance (pair 1st)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="mesh[1].backlash" valueReference="126" description="Normal backlash override, in m (displayed in um): 0, the start value, uses the transmission file&apos;s backlash; any other value, 1e-6 to 1e-3 m (1 um to 1 mm), replaces it. The value used is mesh[i].effective_backlash (pair 1st)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" displayUnit="um" min="0" max="0.001" start="0"/>
     </ScalarVariable>
     <!-- index 128 -->
-    <ScalarVariable name="mesh[2].bore_clearance" valueReference="127" description="Radial clearance override of the loose wheel&apos;s bore (Petrov drag), in m (displayed in um): 0, the start value, uses the transmission file&apos;s clearance; any other value, 1e-7 to 1e-3 m (0.1 um to 1 mm), replaces it. The value used is mesh[i].effective_bore_clearance (pair 2nd)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="mesh[2].backlash" valueReference="127" description="Normal backlash override, in m (displayed in um): 0, the start value, uses the transmission file&apos;s backlash; any other value, 1e-6 to 1e-3 m (1 um to 1 mm), replaces it. The value used is mesh[i].effective_backlash (pair 2nd)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" displayUnit="um" min="0" max="0.001" start="0"/>
     </ScalarVariable>
     <!-- index 129 -->
-    <ScalarVariable name="mesh[3].bore_clearance" valueReference="128" description="Radial clearance override of the loose wheel&apos;s bore (Petrov drag), in m (displayed in um): 0, the start value, uses the transmission file&apos;s clearance; any other value, 1e-7 to 1e-3 m (0.1 um to 1 mm), replaces it. The value used is mesh[i].effective_bore_clearance (pair 3rd)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="mesh[3].backlash" valueReference="128" description="Normal backlash override, in m (displayed in um): 0, the start value, uses the transmission file&apos;s backlash; any other value, 1e-6 to 1e-3 m (1 um to 1 mm), replaces it. The value used is mesh[i].effective_backlash (pair 3rd)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" displayUnit="um" min="0" max="0.001" start="0"/>
     </ScalarVariable>
     <!-- index 130 -->
-    <ScalarVariable name="mesh[4].bore_clearance" valueReference="129" description="Radial clearance override of the loose wheel&apos;s bore (Petrov drag), in m (displayed in um): 0, the start value, uses the transmission file&apos;s clearance; any other value, 1e-7 to 1e-3 m (0.1 um to 1 mm), replaces it. The value used is mesh[i].effective_bore_clearance (pair 4th)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="mesh[4].backlash" valueReference="129" description="Normal backlash override, in m (displayed in um): 0, the start value, uses the transmission file&apos;s backlash; any other value, 1e-6 to 1e-3 m (1 um to 1 mm), replaces it. The value used is mesh[i].effective_backlash (pair 4th)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" displayUnit="um" min="0" max="0.001" start="0"/>
     </ScalarVariable>
     <!-- index 131 -->
-    <ScalarVariable name="mesh[5].bore_clearance" valueReference="130" description="Radial clearance override of the loose wheel&apos;s bore (Petrov drag), in m (displayed in um): 0, the start value, uses the transmission file&apos;s clearance; any other value, 1e-7 to 1e-3 m (0.1 um to 1 mm), replaces it. The value used is mesh[i].effective_bore_clearance (pair 5th)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="mesh[5].backlash" valueReference="130" description="Normal backlash override, in m (displayed in um): 0, the start value, uses the transmission file&apos;s backlash; any other value, 1e-6 to 1e-3 m (1 um to 1 mm), replaces it. The value used is mesh[i].effective_backlash (pair 5th)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" displayUnit="um" min="0" max="0.001" start="0"/>
     </ScalarVariable>
     <!-- index 132 -->
-    <ScalarVariable name="mesh[6].bore_clearance" valueReference="131" description="Radial clearance override of the loose wheel&apos;s bore (Petrov drag), in m (displayed in um): 0, the start value, uses the transmission file&apos;s clearance; any other value, 1e-7 to 1e-3 m (0.1 um to 1 mm), replaces it. The value used is mesh[i].effective_bore_clearance (pair 6th)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="mesh[6].backlash" valueReference="131" description="Normal backlash override, in m (displayed in um): 0, the start value, uses the transmission file&apos;s backlash; any other value, 1e-6 to 1e-3 m (1 um to 1 mm), replaces it. The value used is mesh[i].effective_backlash (pair 6th)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" displayUnit="um" min="0" max="0.001" start="0"/>
     </ScalarVariable>
     <!-- index 133 -->
-    <ScalarVariable name="mesh[7].bore_clearance" valueReference="132" description="Radial clearance override of the loose wheel&apos;s bore (Petrov drag), in m (displayed in um): 0, the start value, uses the transmission file&apos;s clearance; any other value, 1e-7 to 1e-3 m (0.1 um to 1 mm), replaces it. The value used is mesh[i].effective_bore_clearance (pair reverse)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="mesh[7].backlash" valueReference="132" description="Normal backlash override, in m (displayed in um): 0, the start value, uses the transmission file&apos;s backlash; any other value, 1e-6 to 1e-3 m (1 um to 1 mm), replaces it. The value used is mesh[i].effective_backlash (pair reverse)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" displayUnit="um" min="0" max="0.001" start="0"/>
     </ScalarVariable>
     <!-- index 134 -->
-    <ScalarVariable name="model.dof" valueReference="133" description="Model variant: 11 (seven wheels and both output shafts, section 4.3), 7 (wheels only, shafts held, section 4.2) or 1 (one pair, section 3.2)" causality="parameter" variability="fixed" initial="exact">
-      <Integer min="1" max="11" start="11"/>
+    <ScalarVariable name="mesh[1].bore_clearance" valueReference="133" description="Radial clearance override of the loose wheel&apos;s bore (Petrov drag), in m (displayed in um): 0, the start value, uses the transmission file&apos;s clearance; any other value, 1e-7 to 1e-3 m (0.1 um to 1 mm), replaces it. The value used is mesh[i].effective_bore_clearance (pair 1st)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" displayUnit="um" min="0" max="0.001" start="0"/>
     </ScalarVariable>
     <!-- index 135 -->
-    <ScalarVariable name="model.single_pair" valueReference="134" description="Pair integrated by the 1-DOF variant: 1..7 = 1st..6th, reverse" causality="parameter" variability="fixed" initial="exact">
-      <Integer min="1" max="7" start="5"/>
+    <ScalarVariable name="mesh[2].bore_clearance" valueReference="134" description="Radial clearance override of the loose wheel&apos;s bore (Petrov drag), in m (displayed in um): 0, the start value, uses the transmission file&apos;s clearance; any other value, 1e-7 to 1e-3 m (0.1 um to 1 mm), replaces it. The value used is mesh[i].effective_bore_clearance (pair 2nd)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" displayUnit="um" min="0" max="0.001" start="0"/>
     </ScalarVariable>
     <!-- index 136 -->
-    <ScalarVariable name="model.flank_model" valueReference="135" description="Film model: two_flank (drive and coast films sharing the backlash) or thesis_single_film (the printed eq. 3.23/3.24)" causality="parameter" variability="fixed" initial="exact">
-      <Enumeration declaredType="FlankModel" start="1"/>
+    <ScalarVariable name="mesh[3].bore_clearance" valueReference="135" description="Radial clearance override of the loose wheel&apos;s bore (Petrov drag), in m (displayed in um): 0, the start value, uses the transmission file&apos;s clearance; any other value, 1e-7 to 1e-3 m (0.1 um to 1 mm), replaces it. The value used is mesh[i].effective_bore_clearance (pair 3rd)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" displayUnit="um" min="0" max="0.001" start="0"/>
     </ScalarVariable>
     <!-- index 137 -->
-    <ScalarVariable name="solver.method" valueReference="136" description="Integrator: adaptive (implicit Newmark with error control) or thesis_fixed_step (Newmark linear acceleration, fixed step, section 3.7)" causality="parameter" variability="fixed" initial="exact">
-      <Enumeration declaredType="SolverMethod" start="1"/>
+    <ScalarVariable name="mesh[4].bore_clearance" valueReference="136" description="Radial clearance override of the loose wheel&apos;s bore (Petrov drag), in m (displayed in um): 0, the start value, uses the transmission file&apos;s clearance; any other value, 1e-7 to 1e-3 m (0.1 um to 1 mm), replaces it. The value used is mesh[i].effective_bore_clearance (pair 4th)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" displayUnit="um" min="0" max="0.001" start="0"/>
     </ScalarVariable>
     <!-- index 138 -->
-    <ScalarVariable name="solver.fixed_step" valueReference="137" description="Substep of the thesis fixed-step scheme" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="s" min="1e-9" max="0.0001" start="1e-6"/>
+    <ScalarVariable name="mesh[5].bore_clearance" valueReference="137" description="Radial clearance override of the loose wheel&apos;s bore (Petrov drag), in m (displayed in um): 0, the start value, uses the transmission file&apos;s clearance; any other value, 1e-7 to 1e-3 m (0.1 um to 1 mm), replaces it. The value used is mesh[i].effective_bore_clearance (pair 5th)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" displayUnit="um" min="0" max="0.001" start="0"/>
     </ScalarVariable>
     <!-- index 139 -->
-    <ScalarVariable name="solver.tolerance" valueReference="138" description="Local error tolerance on displacements (normal-plane gap for wheels, metres for shafts); thesis mode: the convergence criterion of eq. 3.41" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" min="1e-15" max="1e-6" start="1e-9"/>
+    <ScalarVariable name="mesh[6].bore_clearance" valueReference="138" description="Radial clearance override of the loose wheel&apos;s bore (Petrov drag), in m (displayed in um): 0, the start value, uses the transmission file&apos;s clearance; any other value, 1e-7 to 1e-3 m (0.1 um to 1 mm), replaces it. The value used is mesh[i].effective_bore_clearance (pair 6th)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" displayUnit="um" min="0" max="0.001" start="0"/>
     </ScalarVariable>
     <!-- index 140 -->
-    <ScalarVariable name="initial.steady_film" valueReference="139" description="Start every pair at the steady film of the initial speed and temperature (false: use initial.drive_film_fraction)" causality="parameter" variability="fixed" initial="exact">
-      <Boolean start="true"/>
+    <ScalarVariable name="mesh[7].bore_clearance" valueReference="139" description="Radial clearance override of the loose wheel&apos;s bore (Petrov drag), in m (displayed in um): 0, the start value, uses the transmission file&apos;s clearance; any other value, 1e-7 to 1e-3 m (0.1 um to 1 mm), replaces it. The value used is mesh[i].effective_bore_clearance (pair reverse)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" displayUnit="um" min="0" max="0.001" start="0"/>
     </ScalarVariable>
     <!-- index 141 -->
-    <ScalarVariable name="initial.drive_film_fraction" valueReference="140" description="Initial drive-flank film as a fraction of the backlash (0.5 = wheel centred), used when initial.steady_film = false" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="1" min="0.01" max="0.99" start="0.5"/>
+    <ScalarVariable name="model.dof" valueReference="140" description="Model variant: 11 (seven wheels and both output shafts, section 4.3), 7 (wheels only, shafts held, section 4.2) or 1 (one pair, section 3.2)" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="1" max="11" start="11"/>
     </ScalarVariable>
     <!-- index 142 -->
-    <ScalarVariable name="eigen.frequency[1]" valueReference="141" description="Undamped natural frequency of the linearised 12-DOF model at the initial operating point, ascending (section 4.5) (mode 1)" causality="calculatedParameter" variability="fixed" initial="calculated">
-      <Real unit="Hz"/>
+    <ScalarVariable name="model.single_pair" valueReference="141" description="Pair integrated by the 1-DOF variant: 1..7 = 1st..6th, reverse" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="1" max="7" start="5"/>
     </ScalarVariable>
     <!-- index 143 -->
-    <ScalarVariable name="eigen.frequency[2]" valueReference="142" description="Undamped natural frequency of the linearised 12-DOF model at the initial operating point, ascending (section 4.5) (mode 2)" causality="calculatedParameter" variability="fixed" initial="calculated">
-      <Real unit="Hz"/>
+    <ScalarVariable name="model.flank_model" valueReference="142" description="Film model: two_flank (drive and coast films sharing the backlash) or thesis_single_film (the printed eq. 3.23/3.24)" causality="parameter" variability="fixed" initial="exact">
+      <Enumeration declaredType="FlankModel" start="1"/>
     </ScalarVariable>
     <!-- index 144 -->
-    <ScalarVariable name="eigen.frequency[3]" valueReference="143" description="Undamped natural frequency of the linearised 12-DOF model at the initial operating point, ascending (section 4.5) (mode 3)" causality="calculatedParameter" variability="fixed" initial="calculated">
-      <Real unit="Hz"/>
+    <ScalarVariable name="solver.method" valueReference="143" description="Integrator: adaptive (implicit Newmark with error control) or thesis_fixed_step (Newmark linear acceleration, fixed step, section 3.7)" causality="parameter" variability="fixed" initial="exact">
+      <Enumeration declaredType="SolverMethod" start="1"/>
     </ScalarVariable>
     <!-- index 145 -->
-    <ScalarVariable name="eigen.frequency[4]" valueReference="144" description="Undamped natural frequency of the linearised 12-DOF model at the initial operating point, ascending (section 4.5) (mode 4)" causality="calculatedParameter" variability="fixed" initial="calculated">
-      <Real unit="Hz"/>
+    <ScalarVariable name="solver.fixed_step" valueReference="144" description="Substep of the thesis fixed-step scheme" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s" min="1e-9" max="0.0001" start="1e-6"/>
     </ScalarVariable>
     <!-- index 146 -->
-    <ScalarVariable name="eigen.frequency[5]" valueReference="145" description="Undamped natural frequency of the linearised 12-DOF model at the initial operating point, ascending (section 4.5) (mode 5)" causality="calculatedParameter" variability="fixed" initial="calculated">
-      <Real unit="Hz"/>
+    <ScalarVariable name="solver.tolerance" valueReference="145" description="Local error tolerance on displacements (normal-plane gap for wheels, metres for shafts); thesis mode: the convergence criterion of eq. 3.41" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" min="1e-15" max="1e-6" start="1e-9"/>
     </ScalarVariable>
     <!-- index 147 -->
-    <ScalarVariable name="eigen.frequency[6]" valueReference="146" description="Undamped natural frequency of the linearised 12-DOF model at the initial operating point, ascending (section 4.5) (mode 6)" causality="calculatedParameter" variability="fixed" initial="calculated">
-      <Real unit="Hz"/>
+    <ScalarVariable name="initial.steady_film" valueReference="146" description="Start every pair at the steady film of the initial speed and temperature (false: use initial.drive_film_fraction)" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="true"/>
     </ScalarVariable>
     <!-- index 148 -->
-    <ScalarVariable name="eigen.frequency[7]" valueReference="147" description="Undamped natural frequency of the linearised 12-DOF model at the initial operating point, ascending (section 4.5) (mode 7)" causality="calculatedParameter" variability="fixed" initial="calculated">
-      <Real unit="Hz"/>
+    <ScalarVariable name="initial.drive_film_fraction" valueReference="147" description="Initial drive-flank film as a fraction of the backlash (0.5 = wheel centred), used when initial.steady_film = false" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0.01" max="0.99" start="0.5"/>
     </ScalarVariable>
     <!-- index 149 -->
-    <ScalarVariable name="eigen.frequency[8]" valueReference="148" description="Undamped natural frequency of the linearised 12-DOF model at the initial operating point, ascending (section 4.5) (mode 8)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="eigen.frequency[1]" valueReference="148" description="Undamped natural frequency of the linearised 12-DOF model at the initial operating point, ascending (section 4.5) (mode 1)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="Hz"/>
     </ScalarVariable>
     <!-- index 150 -->
-    <ScalarVariable name="eigen.frequency[9]" valueReference="149" description="Undamped natural frequency of the linearised 12-DOF model at the initial operating point, ascending (section 4.5) (mode 9)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="eigen.frequency[2]" valueReference="149" description="Undamped natural frequency of the linearised 12-DOF model at the initial operating point, ascending (section 4.5) (mode 2)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="Hz"/>
     </ScalarVariable>
     <!-- index 151 -->
-    <ScalarVariable name="eigen.frequency[10]" valueReference="150" description="Undamped natural frequency of the linearised 12-DOF model at the initial operating point, ascending (section 4.5) (mode 10)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="eigen.frequency[3]" valueReference="150" description="Undamped natural frequency of the linearised 12-DOF model at the initial operating point, ascending (section 4.5) (mode 3)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="Hz"/>
     </ScalarVariable>
     <!-- index 152 -->
-    <ScalarVariable name="eigen.frequency[11]" valueReference="151" description="Undamped natural frequency of the linearised 12-DOF model at the initial operating point, ascending (section 4.5) (mode 11)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="eigen.frequency[4]" valueReference="151" description="Undamped natural frequency of the linearised 12-DOF model at the initial operating point, ascending (section 4.5) (mode 4)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="Hz"/>
     </ScalarVariable>
     <!-- index 153 -->
-    <ScalarVariable name="eigen.frequency[12]" valueReference="152" description="Undamped natural frequency of the linearised 12-DOF model at the initial operating point, ascending (section 4.5) (mode 12)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="eigen.frequency[5]" valueReference="152" description="Undamped natural frequency of the linearised 12-DOF model at the initial operating point, ascending (section 4.5) (mode 5)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="Hz"/>
     </ScalarVariable>
     <!-- index 154 -->
-    <ScalarVariable name="solver.jump_correction" valueReference="153" description="Adaptive solver: integrate the film-force jumps of teeth entering and leaving contact on the input-driven pairs exactly instead of resolving them with substeps (false: the plain trapezoidal rule; README &quot;Jump correction&quot;)" causality="parameter" variability="fixed" initial="exact">
-      <Boolean start="true"/>
+    <ScalarVariable name="eigen.frequency[6]" valueReference="153" description="Undamped natural frequency of the linearised 12-DOF model at the initial operating point, ascending (section 4.5) (mode 6)" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real unit="Hz"/>
     </ScalarVariable>
     <!-- index 155 -->
-    <ScalarVariable name="mesh[1].effective_backlash" valueReference="154" description="Normal backlash the model uses, in m (displayed in um): mesh[i].backlash when not 0, else the transmission file&apos;s value. Readable in initialization mode (the read loads the transmission file and builds the model from the values set so far) and after (pair 1st)" causality="calculatedParameter" variability="fixed" initial="calculated">
-      <Real unit="m" displayUnit="um"/>
+    <ScalarVariable name="eigen.frequency[7]" valueReference="154" description="Undamped natural frequency of the linearised 12-DOF model at the initial operating point, ascending (section 4.5) (mode 7)" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real unit="Hz"/>
     </ScalarVariable>
     <!-- index 156 -->
-    <ScalarVariable name="mesh[2].effective_backlash" valueReference="155" description="Normal backlash the model uses, in m (displayed in um): mesh[i].backlash when not 0, else the transmission file&apos;s value. Readable in initialization mode (the read loads the transmission file and builds the model from the values set so far) and after (pair 2nd)" causality="calculatedParameter" variability="fixed" initial="calculated">
-      <Real unit="m" displayUnit="um"/>
+    <ScalarVariable name="eigen.frequency[8]" valueReference="155" description="Undamped natural frequency of the linearised 12-DOF model at the initial operating point, ascending (section 4.5) (mode 8)" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real unit="Hz"/>
     </ScalarVariable>
     <!-- index 157 -->
-    <ScalarVariable name="mesh[3].effective_backlash" valueReference="156" description="Normal backlash the model uses, in m (displayed in um): mesh[i].backlash when not 0, else the transmission file&apos;s value. Readable in initialization mode (the read loads the transmission file and builds the model from the values set so far) and after (pair 3rd)" causality="calculatedParameter" variability="fixed" initial="calculated">
-      <Real unit="m" displayUnit="um"/>
+    <ScalarVariable name="eigen.frequency[9]" valueReference="156" description="Undamped natural frequency of the linearised 12-DOF model at the initial operating point, ascending (section 4.5) (mode 9)" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real unit="Hz"/>
     </ScalarVariable>
     <!-- index 158 -->
-    <ScalarVariable name="mesh[4].effective_backlash" valueReference="157" description="Normal backlash the model uses, in m (displayed in um): mesh[i].backlash when not 0, else the transmission file&apos;s value. Readable in initialization mode (the read loads the transmission file and builds the model from the values set so far) and after (pair 4th)" causality="calculatedParameter" variability="fixed" initial="calculated">
-      <Real unit="m" displayUnit="um"/>
+    <ScalarVariable name="eigen.frequency[10]" valueReference="157" description="Undamped natural frequency of the linearised 12-DOF model at the initial operating point, ascending (section 4.5) (mode 10)" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real unit="Hz"/>
     </ScalarVariable>
     <!-- index 159 -->
-    <ScalarVariable name="mesh[5].effective_backlash" valueReference="158" description="Normal backlash the model uses, in m (displayed in um): mesh[i].backlash when not 0, else the transmission file&apos;s value. Readable in initialization mode (the read loads the transmission file and builds the model from the values set so far) and after (pair 5th)" causality="calculatedParameter" variability="fixed" initial="calculated">
-      <Real unit="m" displayUnit="um"/>
+    <ScalarVariable name="eigen.frequency[11]" valueReference="158" description="Undamped natural frequency of the linearised 12-DOF model at the initial operating point, ascending (section 4.5) (mode 11)" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real unit="Hz"/>
     </ScalarVariable>
     <!-- index 160 -->
-    <ScalarVariable name="mesh[6].effective_backlash" valueReference="159" description="Normal backlash the model uses, in m (displayed in um): mesh[i].backlash when not 0, else the transmission file&apos;s value. Readable in initialization mode (the read loads the transmission file and builds the model from the values set so far) and after (pair 6th)" causality="calculatedParameter" variability="fixed" initial="calculated">
-      <Real unit="m" displayUnit="um"/>
+    <ScalarVariable name="eigen.frequency[12]" valueReference="159" description="Undamped natural frequency of the linearised 12-DOF model at the initial operating point, ascending (section 4.5) (mode 12)" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real unit="Hz"/>
     </ScalarVariable>
     <!-- index 161 -->
-    <ScalarVariable name="mesh[7].effective_backlash" valueReference="160" description="Normal backlash the model uses, in m (displayed in um): mesh[i].backlash when not 0, else the transmission file&apos;s value. Readable in initialization mode (the read loads the transmission file and builds the model from the values set so far) and after (pair reverse)" causality="calculatedParameter" variability="fixed" initial="calculated">
-      <Real unit="m" displayUnit="um"/>
+    <ScalarVariable name="solver.jump_correction" valueReference="160" description="Adaptive solver: integrate the film-force jumps of teeth entering and leaving contact on the input-driven pairs exactly instead of resolving them with substeps (false: the plain trapezoidal rule; README &quot;Jump correction&quot;)" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="true"/>
     </ScalarVariable>
     <!-- index 162 -->
-    <ScalarVariable name="mesh[1].effective_bore_clearance" valueReference="161" description="Bore clearance the model uses (Petrov drag), in m (displayed in um): mesh[i].bore_clearance when not 0, else the transmission file&apos;s value. Readable in initialization mode (the read loads the transmission file and builds the model from the values set so far) and after (pair 1st)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="mesh[1].effective_backlash" valueReference="161" description="Normal backlash the model uses, in m (displayed in um): mesh[i].backlash when not 0, else the transmission file&apos;s value. Readable in initialization mode (the read loads the transmission file and builds the model from the values set so far) and after (pair 1st)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="m" displayUnit="um"/>
     </ScalarVariable>
     <!-- index 163 -->
-    <ScalarVariable name="mesh[2].effective_bore_clearance" valueReference="162" description="Bore clearance the model uses (Petrov drag), in m (displayed in um): mesh[i].bore_clearance when not 0, else the transmission file&apos;s value. Readable in initialization mode (the read loads the transmission file and builds the model from the values set so far) and after (pair 2nd)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="mesh[2].effective_backlash" valueReference="162" description="Normal backlash the model uses, in m (displayed in um): mesh[i].backlash when not 0, else the transmission file&apos;s value. Readable in initialization mode (the read loads the transmission file and builds the model from the values set so far) and after (pair 2nd)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="m" displayUnit="um"/>
     </ScalarVariable>
     <!-- index 164 -->
-    <ScalarVariable name="mesh[3].effective_bore_clearance" valueReference="163" description="Bore clearance the model uses (Petrov drag), in m (displayed in um): mesh[i].bore_clearance when not 0, else the transmission file&apos;s value. Readable in initialization mode (the read loads the transmission file and builds the model from the values set so far) and after (pair 3rd)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="mesh[3].effective_backlash" valueReference="163" description="Normal backlash the model uses, in m (displayed in um): mesh[i].backlash when not 0, else the transmission file&apos;s value. Readable in initialization mode (the read loads the transmission file and builds the model from the values set so far) and after (pair 3rd)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="m" displayUnit="um"/>
     </ScalarVariable>
     <!-- index 165 -->
-    <ScalarVariable name="mesh[4].effective_bore_clearance" valueReference="164" description="Bore clearance the model uses (Petrov drag), in m (displayed in um): mesh[i].bore_clearance when not 0, else the transmission file&apos;s value. Readable in initialization mode (the read loads the transmission file and builds the model from the values set so far) and after (pair 4th)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="mesh[4].effective_backlash" valueReference="164" description="Normal backlash the model uses, in m (displayed in um): mesh[i].backlash when not 0, else the transmission file&apos;s value. Readable in initialization mode (the read loads the transmission file and builds the model from the values set so far) and after (pair 4th)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="m" displayUnit="um"/>
     </ScalarVariable>
     <!-- index 166 -->
-    <ScalarVariable name="mesh[5].effective_bore_clearance" valueReference="165" description="Bore clearance the model uses (Petrov drag), in m (displayed in um): mesh[i].bore_clearance when not 0, else the transmission file&apos;s value. Readable in initialization mode (the read loads the transmission file and builds the model from the values set so far) and after (pair 5th)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="mesh[5].effective_backlash" valueReference="165" description="Normal backlash the model uses, in m (displayed in um): mesh[i].backlash when not 0, else the transmission file&apos;s value. Readable in initialization mode (the read loads the transmission file and builds the model from the values set so far) and after (pair 5th)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="m" displayUnit="um"/>
     </ScalarVariable>
     <!-- index 167 -->
-    <ScalarVariable name="mesh[6].effective_bore_clearance" valueReference="166" description="Bore clearance the model uses (Petrov drag), in m (displayed in um): mesh[i].bore_clearance when not 0, else the transmission file&apos;s value. Readable in initialization mode (the read loads the transmission file and builds the model from the values set so far) and after (pair 6th)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="mesh[6].effective_backlash" valueReference="166" description="Normal backlash the model uses, in m (displayed in um): mesh[i].backlash when not 0, else the transmission file&apos;s value. Readable in initialization mode (the read loads the transmission file and builds the model from the values set so far) and after (pair 6th)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="m" displayUnit="um"/>
     </ScalarVariable>
     <!-- index 168 -->
-    <ScalarVariable name="mesh[7].effective_bore_clearance" valueReference="167" description="Bore clearance the model uses (Petrov drag), in m (displayed in um): mesh[i].bore_clearance when not 0, else the transmission file&apos;s value. Readable in initialization mode (the read loads the transmission file and builds the model from the values set so far) and after (pair reverse)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="mesh[7].effective_backlash" valueReference="167" description="Normal backlash the model uses, in m (displayed in um): mesh[i].backlash when not 0, else the transmission file&apos;s value. Readable in initialization mode (the read loads the transmission file and builds the model from the values set so far) and after (pair reverse)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="m" displayUnit="um"/>
     </ScalarVariable>
     <!-- index 169 -->
-    <ScalarVariable name="solver.max_step" valueReference="168" description="Adaptive solver: largest substep. It sets the accuracy at the default tolerance: at 810 rpm the minimum films are within 0.6 % of a converged run with 5e-5 s. Above about 900 rpm solver.speed_scaled_max_step lowers it further (README &quot;Choosing the production settings&quot;)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="s" min="1e-8" max="0.01" start="5e-5"/>
+    <ScalarVariable name="mesh[1].effective_bore_clearance" valueReference="168" description="Bore clearance the model uses (Petrov drag), in m (displayed in um): mesh[i].bore_clearance when not 0, else the transmission file&apos;s value. Readable in initialization mode (the read loads the transmission file and builds the model from the values set so far) and after (pair 1st)" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real unit="m" displayUnit="um"/>
     </ScalarVariable>
     <!-- index 170 -->
-    <ScalarVariable name="solver.speed_scaled_max_step" valueReference="169" description="Adaptive solver: lower the substep cap where the films&apos; fastest ripple (n f_roll, n the strongest harmonic of each pair&apos;s mesh forcing) is above 877 Hz, the reference transaxle&apos;s at 900 rpm, to max(5e-5 s x (877 Hz / f)^2, 0.175 / (2 pi f)) (not below 1e-6 s), in equal substeps per communication step; at 1500 rpm this keeps the minimum films within 0.6 % where a fixed 5e-5 s is 2 % off (false: solver.max_step alone)" causality="parameter" variability="fixed" initial="exact">
-      <Boolean start="true"/>
+    <ScalarVariable name="mesh[2].effective_bore_clearance" valueReference="169" description="Bore clearance the model uses (Petrov drag), in m (displayed in um): mesh[i].bore_clearance when not 0, else the transmission file&apos;s value. Readable in initialization mode (the read loads the transmission file and builds the model from the values set so far) and after (pair 2nd)" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real unit="m" displayUnit="um"/>
     </ScalarVariable>
     <!-- index 171 -->
-    <ScalarVariable name="excitation.enabled" valueReference="170" description="Drive the input shaft with the built-in idle excitation instead of the input_shaft.* inputs: mean speed plus engine orders, alpha(t) = sum A_k cos(n_k Omega t + theta_k), with angle, speed and jerk integrated analytically (angle 0 at t = 0; thesis section 3.8, figure 3.10). The inputs input_shaft.angle, .speed, .acceleration and .jerk are then ignored; oil_temperature stays an input. For masters without a signal source (libcosim, OMSimulator, SSP parameter sets)" causality="parameter" variability="fixed" initial="exact">
-      <Boolean start="false"/>
+    <ScalarVariable name="mesh[3].effective_bore_clearance" valueReference="170" description="Bore clearance the model uses (Petrov drag), in m (displayed in um): mesh[i].bore_clearance when not 0, else the transmission file&apos;s value. Readable in initialization mode (the read loads the transmission file and builds the model from the values set so far) and after (pair 3rd)" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real unit="m" displayUnit="um"/>
     </ScalarVariable>
     <!-- index 172 -->
-    <ScalarVariable name="excitation.mean_speed" valueReference="171" description="Built-in excitation: mean input-shaft speed Omega (displayed in rpm; 810 rpm, the thesis&apos;s idle)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rad/s" displayUnit="rpm" min="1" max="2000" start="84.82300164692441"/>
+    <ScalarVariable name="mesh[4].effective_bore_clearance" valueReference="171" description="Bore clearance the model uses (Petrov drag), in m (displayed in um): mesh[i].bore_clearance when not 0, else the transmission file&apos;s value. Readable in initialization mode (the read loads the transmission file and builds the model from the values set so far) and after (pair 4th)" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real unit="m" displayUnit="um"/>
     </ScalarVariable>
     <!-- index 173 -->
-    <ScalarVariable name="excitation.order[1].number" valueReference="172" description="Built-in excitation: engine order n_k, the multiple of the crank (input-shaft) rotational frequency (defaults 1, 2, 4, 6: the 13 Hz modulation and the 2nd, 4th and 6th orders of a four-cylinder engine) (engine order 1)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="1" min="0.1" max="100" start="1"/>
+    <ScalarVariable name="mesh[5].effective_bore_clearance" valueReference="172" description="Bore clearance the model uses (Petrov drag), in m (displayed in um): mesh[i].bore_clearance when not 0, else the transmission file&apos;s value. Readable in initialization mode (the read loads the transmission file and builds the model from the values set so far) and after (pair 5th)" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real unit="m" displayUnit="um"/>
     </ScalarVariable>
     <!-- index 174 -->
-    <ScalarVariable name="excitation.order[2].number" valueReference="173" description="Built-in excitation: engine order n_k, the multiple of the crank (input-shaft) rotational frequency (defaults 1, 2, 4, 6: the 13 Hz modulation and the 2nd, 4th and 6th orders of a four-cylinder engine) (engine order 2)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="1" min="0.1" max="100" start="2"/>
+    <ScalarVariable name="mesh[6].effective_bore_clearance" valueReference="173" description="Bore clearance the model uses (Petrov drag), in m (displayed in um): mesh[i].bore_clearance when not 0, else the transmission file&apos;s value. Readable in initialization mode (the read loads the transmission file and builds the model from the values set so far) and after (pair 6th)" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real unit="m" displayUnit="um"/>
     </ScalarVariable>
     <!-- index 175 -->
-    <ScalarVariable name="excitation.order[3].number" valueReference="174" description="Built-in excitation: engine order n_k, the multiple of the crank (input-shaft) rotational frequency (defaults 1, 2, 4, 6: the 13 Hz modulation and the 2nd, 4th and 6th orders of a four-cylinder engine) (engine order 3)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="1" min="0.1" max="100" start="4"/>
+    <ScalarVariable name="mesh[7].effective_bore_clearance" valueReference="174" description="Bore clearance the model uses (Petrov drag), in m (displayed in um): mesh[i].bore_clearance when not 0, else the transmission file&apos;s value. Readable in initialization mode (the read loads the transmission file and builds the model from the values set so far) and after (pair reverse)" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real unit="m" displayUnit="um"/>
     </ScalarVariable>
     <!-- index 176 -->
-    <ScalarVariable name="excitation.order[4].number" valueReference="175" description="Built-in excitation: engine order n_k, the multiple of the crank (input-shaft) rotational frequency (defaults 1, 2, 4, 6: the 13 Hz modulation and the 2nd, 4th and 6th orders of a four-cylinder engine) (engine order 4)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="1" min="0.1" max="100" start="6"/>
+    <ScalarVariable name="solver.max_step" valueReference="175" description="Adaptive solver: largest substep. It sets the accuracy at the default tolerance: at 810 rpm the minimum films are within 0.6 % of a converged run with 5e-5 s. Above about 900 rpm solver.speed_scaled_max_step lowers it further (README &quot;Choosing the production settings&quot;)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s" min="1e-8" max="0.01" start="5e-5"/>
     </ScalarVariable>
     <!-- index 177 -->
-    <ScalarVariable name="excitation.order[1].amplitude" valueReference="176" description="Built-in excitation: amplitude A_k of the input-shaft angular acceleration of order k (defaults 25, 420, 60, 20 rad/s2: calibrated on the thesis&apos;s first vehicle case, README &quot;Calibration&quot;; 0 switches the order off) (engine order 1)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rad/s2" min="0" max="1000000" start="25"/>
+    <ScalarVariable name="solver.speed_scaled_max_step" valueReference="176" description="Adaptive solver: lower the substep cap where the films&apos; fastest ripple (n f_roll, n the strongest harmonic of each pair&apos;s mesh forcing) is above 877 Hz, the reference transaxle&apos;s at 900 rpm, to max(5e-5 s x (877 Hz / f)^2, 0.175 / (2 pi f)) (not below 1e-6 s), in equal substeps per communication step; at 1500 rpm this keeps the minimum films within 0.6 % where a fixed 5e-5 s is 2 % off (false: solver.max_step alone)" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="true"/>
     </ScalarVariable>
     <!-- index 178 -->
-    <ScalarVariable name="excitation.order[2].amplitude" valueReference="177" description="Built-in excitation: amplitude A_k of the input-shaft angular acceleration of order k (defaults 25, 420, 60, 20 rad/s2: calibrated on the thesis&apos;s first vehicle case, README &quot;Calibration&quot;; 0 switches the order off) (engine order 2)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rad/s2" min="0" max="1000000" start="420"/>
+    <ScalarVariable name="excitation.enabled" valueReference="177" description="Drive the input shaft with the built-in idle excitation instead of the input_shaft.* inputs: mean speed plus engine orders, alpha(t) = sum A_k cos(n_k Omega t + theta_k), with angle, speed and jerk integrated analytically (angle 0 at t = 0; thesis section 3.8, figure 3.10). The inputs input_shaft.angle, .speed, .acceleration and .jerk are then ignored; oil_temperature stays an input. For masters without a signal source (libcosim, OMSimulator, SSP parameter sets)" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="false"/>
     </ScalarVariable>
     <!-- index 179 -->
-    <ScalarVariable name="excitation.order[3].amplitude" valueReference="178" description="Built-in excitation: amplitude A_k of the input-shaft angular acceleration of order k (defaults 25, 420, 60, 20 rad/s2: calibrated on the thesis&apos;s first vehicle case, README &quot;Calibration&quot;; 0 switches the order off) (engine order 3)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rad/s2" min="0" max="1000000" start="60"/>
+    <ScalarVariable name="excitation.mean_speed" valueReference="178" description="Built-in excitation: mean input-shaft speed Omega (displayed in rpm; 810 rpm, the thesis&apos;s idle)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad/s" displayUnit="rpm" min="1" max="2000" start="84.82300164692441"/>
     </ScalarVariable>
     <!-- index 180 -->
-    <ScalarVariable name="excitation.order[4].amplitude" valueReference="179" description="Built-in excitation: amplitude A_k of the input-shaft angular acceleration of order k (defaults 25, 420, 60, 20 rad/s2: calibrated on the thesis&apos;s first vehicle case, README &quot;Calibration&quot;; 0 switches the order off) (engine order 4)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rad/s2" min="0" max="1000000" start="20"/>
+    <ScalarVariable name="excitation.order[1].number" valueReference="179" description="Built-in excitation: engine order n_k, the multiple of the crank (input-shaft) rotational frequency (defaults 1, 2, 4, 6: the 13 Hz modulation and the 2nd, 4th and 6th orders of a four-cylinder engine) (engine order 1)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0.1" max="100" start="1"/>
     </ScalarVariable>
     <!-- index 181 -->
-    <ScalarVariable name="excitation.order[1].phase" valueReference="180" description="Built-in excitation: phase theta_k of order k (engine order 1)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rad" start="0"/>
+    <ScalarVariable name="excitation.order[2].number" valueReference="180" description="Built-in excitation: engine order n_k, the multiple of the crank (input-shaft) rotational frequency (defaults 1, 2, 4, 6: the 13 Hz modulation and the 2nd, 4th and 6th orders of a four-cylinder engine) (engine order 2)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0.1" max="100" start="2"/>
     </ScalarVariable>
     <!-- index 182 -->
-    <ScalarVariable name="excitation.order[2].phase" valueReference="181" description="Built-in excitation: phase theta_k of order k (engine order 2)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rad" start="0"/>
+    <ScalarVariable name="excitation.order[3].number" valueReference="181" description="Built-in excitation: engine order n_k, the multiple of the crank (input-shaft) rotational frequency (defaults 1, 2, 4, 6: the 13 Hz modulation and the 2nd, 4th and 6th orders of a four-cylinder engine) (engine order 3)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0.1" max="100" start="4"/>
     </ScalarVariable>
     <!-- index 183 -->
-    <ScalarVariable name="excitation.order[3].phase" valueReference="182" description="Built-in excitation: phase theta_k of order k (engine order 3)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rad" start="0"/>
+    <ScalarVariable name="excitation.order[4].number" valueReference="182" description="Built-in excitation: engine order n_k, the multiple of the crank (input-shaft) rotational frequency (defaults 1, 2, 4, 6: the 13 Hz modulation and the 2nd, 4th and 6th orders of a four-cylinder engine) (engine order 4)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0.1" max="100" start="6"/>
     </ScalarVariable>
     <!-- index 184 -->
-    <ScalarVariable name="excitation.order[4].phase" valueReference="183" description="Built-in excitation: phase theta_k of order k (engine order 4)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="excitation.order[1].amplitude" valueReference="183" description="Built-in excitation: amplitude A_k of the input-shaft angular acceleration of order k (defaults 25, 420, 60, 20 rad/s2: calibrated on the thesis&apos;s first vehicle case, README &quot;Calibration&quot;; 0 switches the order off) (engine order 1)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad/s2" min="0" max="1000000" start="25"/>
+    </ScalarVariable>
+    <!-- index 185 -->
+    <ScalarVariable name="excitation.order[2].amplitude" valueReference="184" description="Built-in excitation: amplitude A_k of the input-shaft angular acceleration of order k (defaults 25, 420, 60, 20 rad/s2: calibrated on the thesis&apos;s first vehicle case, README &quot;Calibration&quot;; 0 switches the order off) (engine order 2)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad/s2" min="0" max="1000000" start="420"/>
+    </ScalarVariable>
+    <!-- index 186 -->
+    <ScalarVariable name="excitation.order[3].amplitude" valueReference="185" description="Built-in excitation: amplitude A_k of the input-shaft angular acceleration of order k (defaults 25, 420, 60, 20 rad/s2: calibrated on the thesis&apos;s first vehicle case, README &quot;Calibration&quot;; 0 switches the order off) (engine order 3)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad/s2" min="0" max="1000000" start="60"/>
+    </ScalarVariable>
+    <!-- index 187 -->
+    <ScalarVariable name="excitation.order[4].amplitude" valueReference="186" description="Built-in excitation: amplitude A_k of the input-shaft angular acceleration of order k (defaults 25, 420, 60, 20 rad/s2: calibrated on the thesis&apos;s first vehicle case, README &quot;Calibration&quot;; 0 switches the order off) (engine order 4)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad/s2" min="0" max="1000000" start="20"/>
+    </ScalarVariable>
+    <!-- index 188 -->
+    <ScalarVariable name="excitation.order[1].phase" valueReference="187" description="Built-in excitation: phase theta_k of order k (engine order 1)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad" start="0"/>
+    </ScalarVariable>
+    <!-- index 189 -->
+    <ScalarVariable name="excitation.order[2].phase" valueReference="188" description="Built-in excitation: phase theta_k of order k (engine order 2)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad" start="0"/>
+    </ScalarVariable>
+    <!-- index 190 -->
+    <ScalarVariable name="excitation.order[3].phase" valueReference="189" description="Built-in excitation: phase theta_k of order k (engine order 3)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad" start="0"/>
+    </ScalarVariable>
+    <!-- index 191 -->
+    <ScalarVariable name="excitation.order[4].phase" valueReference="190" description="Built-in excitation: phase theta_k of order k (engine order 4)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="rad" start="0"/>
     </ScalarVariable>
   </ModelVariables>
@@ -933,6 +961,13 @@
       <Unknown index="116" dependencies=""/>
       <Unknown index="117" dependencies=""/>
       <Unknown index="118" dependencies=""/>
+      <Unknown index="119" dependencies=""/>
+      <Unknown index="120" dependencies=""/>
+      <Unknown index="121" dependencies=""/>
+      <Unknown index="122" dependencies=""/>
+      <Unknown index="123" dependencies=""/>
+      <Unknown index="124" dependencies=""/>
+      <Unknown index="125" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="6"/>
@@ -1048,25 +1083,25 @@
       <Unknown index="116"/>
       <Unknown index="117"/>
       <Unknown index="118"/>
-      <Unknown index="142"/>
-      <Unknown index="143"/>
-      <Unknown index="144"/>
-      <Unknown index="145"/>
-      <Unknown index="146"/>
-      <Unknown index="147"/>
-      <Unknown index="148"/>
+      <Unknown index="119"/>
+      <Unknown index="120"/>
+      <Unknown index="121"/>
+      <Unknown index="122"/>
+      <Unknown index="123"/>
+      <Unknown index="124"/>
+      <Unknown index="125"/>
       <Unknown index="149"/>
       <Unknown index="150"/>
       <Unknown index="151"/>
       <Unknown index="152"/>
       <Unknown index="153"/>
+      <Unknown index="154"/>
       <Unknown index="155"/>
       <Unknown index="156"/>
       <Unknown index="157"/>
       <Unknown index="158"/>
       <Unknown index="159"/>
       <Unknown index="160"/>
-      <Unknown index="161"/>
       <Unknown index="162"/>
       <Unknown index="163"/>
       <Unknown index="164"/>
@@ -1074,6 +1109,13 @@
       <Unknown index="166"/>
       <Unknown index="167"/>
       <Unknown index="168"/>
+      <Unknown index="169"/>
+      <Unknown index="170"/>
+      <Unknown index="171"/>
+      <Unknown index="172"/>
+      <Unknown index="173"/>
+      <Unknown index="174"/>
+      <Unknown index="175"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

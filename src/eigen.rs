@@ -14,7 +14,7 @@
 //!   at rest (eq. 4.24); drag and friction are dropped (damping, as in the thesis).
 //!   Eq. 4.25–4.29 and figure 4.7 print K0 alone: c·m is 1 with the thesis's own mappings
 //!   (the printed divide by cos α_n cos β against the force mapping cos α_n cos β of eq.
-//!   3.26, without profile shift), and (cos α_wt cos β_b)², 0.6–0.7 on the reference
+//!   3.26, without profile shift), and (cos α_wt cos β_b)², 0.68–0.75 on the reference
 //!   transaxle, with the corrected gap mapping (README departures 1 and 18).
 //! - Inertia matrix eq. 4.35; eigenproblem eq. 4.34/4.36 solved as the eigenvalues of
 //!   M^{-1/2} K M^{-1/2} (general real matrix: the radial coupling makes K non-symmetric),

@@ -18,10 +18,12 @@ pub const IMPACT_SQUEEZE_TO_ROLL: f64 = 1.0;
 /// (hysteresis, so one approach is one impact).
 pub const IMPACT_REARM: f64 = 0.5;
 
-/// Rattle ratio (section 2, Sakai et al.; thesis section 3.8.2): inertia torque over drag
-/// torque, R = I_w |φ̈_imposed| / |T_drag|, with the acceleration the pinion imposes on the
-/// wheel, φ̈_imposed = φ̈_p r_p / r_w. R > 1 means the drag cannot make the wheel follow its
-/// pinion's deceleration: the wheel separates (rattle threshold R = 1).
+/// Rattle ratio (thesis section 2.6, Sakai et al.; section 3.8.2): inertia torque over drag
+/// torque, R = I_w |φ̈| / |T_drag|. The thesis prints it with the wheel's own acceleration φ̈_w
+/// (`Outputs::wheel_rattle_ratio`); the FMU's `rattle_ratio` passes the acceleration the pinion
+/// imposes on the wheel, φ̈_p r_p / r_w, Seaman et al.'s threshold (thesis 2.6): R > 1 means
+/// the drag cannot make the wheel follow its pinion's deceleration, so the wheel separates.
+/// That choice is README departure 19.
 #[inline]
 pub fn rattle_ratio(wheel_inertia: f64, imposed_acceleration: f64, drag_torque: f64) -> f64 {
     let drag = drag_torque.abs();

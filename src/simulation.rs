@@ -336,8 +336,12 @@ pub struct Outputs {
     pub friction_force: [f64; PAIRS],
     /// Petrov drag torque on the wheel [N·m] (eq. 3.27).
     pub drag_torque: [f64; PAIRS],
-    /// Rattle ratio (inertia torque / drag torque).
+    /// Rattle ratio with the acceleration the pinion imposes on the wheel (the rattle
+    /// threshold of Seaman et al., thesis section 2.6; README departure 19).
     pub rattle_ratio: [f64; PAIRS],
+    /// Rattle ratio with the wheel's own acceleration, R = I_w |φ̈_w| / |T_drag| (thesis
+    /// section 2.6, the printed definition).
+    pub wheel_rattle_ratio: [f64; PAIRS],
     /// Squeeze-to-roll ratio (eq. 6.1), the larger of the two flanks.
     pub squeeze_to_roll: [f64; PAIRS],
     /// Running impact count since initialisation.
@@ -381,6 +385,7 @@ impl Outputs {
             &mut self.friction_force,
             &mut self.drag_torque,
             &mut self.rattle_ratio,
+            &mut self.wheel_rattle_ratio,
             &mut self.squeeze_to_roll,
         ] {
             values.iter_mut().for_each(&mut float);
@@ -1071,10 +1076,13 @@ impl Simulation {
                 PinionSource::Input => alpha_in,
                 PinionSource::FirstWheel => st.a[0],
             };
-            o.rattle_ratio[i] = if p.active {
-                rattle_ratio(p.inertia, alpha_p * p.geometry.ratio(), m.drag_torque)
+            (o.rattle_ratio[i], o.wheel_rattle_ratio[i]) = if p.active {
+                (
+                    rattle_ratio(p.inertia, alpha_p * p.geometry.ratio(), m.drag_torque),
+                    rattle_ratio(p.inertia, st.a[i], m.drag_torque),
+                )
             } else {
-                0.0
+                (0.0, 0.0)
             };
             let (drive_ratio, coast_ratio) = (m.drive.squeeze_to_roll(), m.coast.squeeze_to_roll());
             o.squeeze_to_roll[i] = if coast_ratio > drive_ratio {

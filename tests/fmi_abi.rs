@@ -1660,6 +1660,10 @@ fn outputs_equal_the_library_driven_directly() {
                 o.rattle_ratio[i].to_bits()
             );
             assert_eq!(
+                p(&format!("mesh[{n}].wheel_rattle_ratio")),
+                o.wheel_rattle_ratio[i].to_bits()
+            );
+            assert_eq!(
                 p(&format!("mesh[{n}].squeeze_to_roll")),
                 o.squeeze_to_roll[i].to_bits()
             );

@@ -774,6 +774,7 @@ fn first_vehicle_case_picture() {
     sim.initialize(0.0, &x.at(0.0)).unwrap();
     let dt = 1e-4;
     let mut rr = [0.0f64; PAIRS];
+    let mut wheel_rr = [0.0f64; PAIRS];
     let mut srr = [0.0f64; PAIRS];
     let mut hmin = [f64::INFINITY; PAIRS];
     let mut hmax = [0.0f64; PAIRS];
@@ -784,6 +785,7 @@ fn first_vehicle_case_picture() {
             let o = sim.outputs();
             for i in 0..PAIRS {
                 rr[i] = rr[i].max(o.rattle_ratio[i]);
+                wheel_rr[i] = wheel_rr[i].max(o.wheel_rattle_ratio[i]);
                 srr[i] = srr[i].max(o.squeeze_to_roll[i]);
                 hmin[i] = hmin[i].min(o.min_drive_film[i]);
                 hmax[i] = hmax[i].max(o.drive_film[i]);
@@ -794,6 +796,11 @@ fn first_vehicle_case_picture() {
     // So does the 2nd, as in the thesis's 7-DOF run (section 6.2; README "Calibration").
     assert!(rr[1] > 1.0, "2nd gear must cross: {rr:?}");
     assert!(rr[3] < 1.0 && rr[5] < 1.0, "4th and 6th must not: {rr:?}");
+    // With the wheel's own acceleration (the thesis's printed definition) the 1st crosses and
+    // the 6th does not either; the 4th comes close (0.97 on the demo's 0.8 s window; README,
+    // "What the outputs mean"), so it is not asserted.
+    eprintln!("peak rattle ratios: imposed {rr:.3?}, wheel's own {wheel_rr:.3?}");
+    assert!(wheel_rr[0] > 1.0 && wheel_rr[5] < 1.0, "{wheel_rr:?}");
     for i in [0, 3, 5] {
         assert!(srr[i] < 1.0, "squeeze-to-roll of pair {i}: {srr:?}");
     }
@@ -809,6 +816,38 @@ fn first_vehicle_case_picture() {
             hmax[i] * 1e6
         );
     }
+}
+
+/// The rattle ratio with the wheel's own acceleration is I_w |φ̈_w| / |T_drag| of the same
+/// communication point, with I_w the wheel inertias of resources/reference-transaxle.toml
+/// (2.70e-3 … 4.25e-4 kg·m²), and differs from the imposed one where the wheel does not
+/// follow its pinion exactly (the film's compliance and ripple).
+#[test]
+fn wheel_rattle_ratio_is_the_wheels_inertia_torque_over_its_drag() {
+    const INERTIA: [f64; PAIRS] = [
+        2.70e-3, 1.34e-3, 6.50e-4, 4.42e-4, 3.84e-4, 2.82e-4, 4.25e-4,
+    ];
+    let x = IdleExcitation::thesis_case_1();
+    let mut sim = Simulation::new(Config::reference().unwrap()).unwrap();
+    sim.initialize(0.0, &x.at(0.0)).unwrap();
+    let mut differ = [0usize; PAIRS];
+    for k in 0..3000 {
+        sim.advance((k + 1) as f64 * 1e-4, &x.at(k as f64 * 1e-4))
+            .unwrap();
+        let o = sim.outputs();
+        for i in 0..PAIRS {
+            let expected = INERTIA[i] * o.wheel_acceleration[i].abs() / o.drag_torque[i].abs();
+            assert!(
+                (o.wheel_rattle_ratio[i] - expected).abs() <= 1e-12 * expected.max(1.0),
+                "pair {i} at step {k}: {} against {expected}",
+                o.wheel_rattle_ratio[i]
+            );
+            if (o.wheel_rattle_ratio[i] - o.rattle_ratio[i]).abs() > 1e-3 * o.rattle_ratio[i] {
+                differ[i] += 1;
+            }
+        }
+    }
+    assert!(differ.iter().all(|&n| n > 1000), "{differ:?}");
 }
 
 /// Exact reductions of the one code path (issue 2): the 11-DOF model with its shafts held is

@@ -114,6 +114,7 @@ def gear_metrics(outputs: dict[str, np.ndarray], time: np.ndarray, settle_s: flo
         drive_min = series("min_film_thickness")
         coast_min = series("min_coast_film_thickness")
         rattle = series("rattle_ratio")
+        wheel_rattle = series("wheel_rattle_ratio")
         squeeze = series("squeeze_to_roll")
         impacts = series("impacts")
         warnings = series("regime_warning", 0.0)
@@ -126,6 +127,9 @@ def gear_metrics(outputs: dict[str, np.ndarray], time: np.ndarray, settle_s: flo
                 "min_coast_film_um": float(np.min(coast_min)) * 1e6,
                 "peak_rattle_ratio": float(np.max(rattle)),
                 "time_fraction_rattle_above_1": float(np.mean(rattle > RATTLE_THRESHOLD)),
+                # The thesis's printed definition, with the wheel's own acceleration (README
+                # "What the outputs mean"); NaN from an FMU without that output.
+                "peak_wheel_rattle_ratio": float(np.max(wheel_rattle)),
                 "peak_squeeze_to_roll": float(np.max(squeeze)),
                 "impacts_per_s": float(impacts[-1] - impacts[0]) / span if span > 0 else math.nan,
                 "regime_warning_fraction": float(np.mean(warnings > 0.5)),

@@ -17,6 +17,7 @@ SUMMARY_COLUMNS = (
     ("min_coast_film_um", "min coast film [µm]", "{:.2f}"),
     ("peak_rattle_ratio", "peak RR", "{:.3f}"),
     ("time_fraction_rattle_above_1", "time RR>1", "{:.1%}"),
+    ("peak_wheel_rattle_ratio", "peak RR (wheel acc.)", "{:.3f}"),
     ("peak_squeeze_to_roll", "peak squeeze/roll", "{:.3f}"),
     ("impacts_per_s", "impacts/s", "{:.1f}"),
     ("regime_warning_fraction", "regime warn.", "{:.1%}"),

@@ -310,6 +310,11 @@ fn brief_variables_exist_with_their_units() {
             Causality::Output,
         );
         expect(
+            &format!("mesh[{i}].wheel_rattle_ratio"),
+            Some("1"),
+            Causality::Output,
+        );
+        expect(
             &format!("mesh[{i}].squeeze_to_roll"),
             Some("1"),
             Causality::Output,

@@ -227,6 +227,7 @@ pub enum OutputField {
     FrictionForce,
     DragTorque,
     RattleRatio,
+    WheelRattleRatio,
     SqueezeToRoll,
     Impacts,
     RegimeWarning,
@@ -256,6 +257,7 @@ impl OutputField {
             OutputField::FrictionForce => o.friction_force.get(element).copied(),
             OutputField::DragTorque => o.drag_torque.get(element).copied(),
             OutputField::RattleRatio => o.rattle_ratio.get(element).copied(),
+            OutputField::WheelRattleRatio => o.wheel_rattle_ratio.get(element).copied(),
             OutputField::SqueezeToRoll => o.squeeze_to_roll.get(element).copied(),
             // shaft_displacement = [x1, y1, x2, y2]
             OutputField::ShaftX => o.shaft_displacement.get(2 * element).copied(),
@@ -726,7 +728,13 @@ pub const TEMPLATES: &[Variable] =
             "Petrov bore drag torque on the loose wheel (eq. 3.27)")
         .unit("N.m"),
         Variable::output(per_pair("mesh", "rattle_ratio"), Real, OutputField::RattleRatio,
-            "Rattle ratio: inertia torque over drag torque (rattle when above 1)")
+            "Rattle ratio: inertia torque of the acceleration the pinion imposes on the wheel \
+             over the drag torque (the wheel separates when above 1)")
+        .unit("1"),
+        Variable::output(per_pair("mesh", "wheel_rattle_ratio"), Real,
+            OutputField::WheelRattleRatio,
+            "Rattle ratio with the wheel's own acceleration: I_w |wheel acceleration| over the \
+             drag torque (thesis section 2.6 as printed)")
         .unit("1"),
         Variable::output(per_pair("mesh", "squeeze_to_roll"), Real, OutputField::SqueezeToRoll,
             "Squeeze-to-roll ratio of the film (eq. 6.1), the larger of the two flanks")
@@ -1363,13 +1371,13 @@ mod tests {
 
     #[test]
     fn expected_count_and_structured_names() {
-        // 5 inputs; outputs 14 per pair (12 Real + impacts + regime_warning) x 7, 4 shaft
+        // 5 inputs; outputs 15 per pair (13 Real + impacts + regime_warning) x 7, 4 shaft
         // coordinates, 8 bearing forces, 3 scalars; parameters 1 + 2 x 7 + 8; 12 modes; the
         // jump-correction switch; the effective clearances 2 x 7; the step cap; the switch of
         // its speed scaling; the built-in excitation: switch, mean speed, 3 x 4 orders (last).
         assert_eq!(
             VARIABLE_COUNT,
-            5 + 14 * 7 + 4 + 8 + 3 + 1 + 14 + 8 + 12 + 1 + 14 + 1 + 1 + 2 + 3 * 4
+            5 + 15 * 7 + 4 + 8 + 3 + 1 + 14 + 8 + 12 + 1 + 14 + 1 + 1 + 2 + 3 * 4
         );
         let jump = by_name("solver.jump_correction").map(|v| v.value_reference);
         assert_eq!(jump, Some(VARIABLE_COUNT as u32 - 31));

@@ -170,7 +170,7 @@ pub struct MeshState {
     pub friction_torque: f64,
     /// Petrov drag torque on the wheel [N·m].
     pub drag_torque: f64,
-    /// Pinion acceleration used for the rattle ratio [rad/s²] (input or 1st wheel).
+    /// Pinion speed [rad/s] (the input shaft's, or the 1st wheel's for the reverse pair).
     pub pinion_speed: f64,
 }
 

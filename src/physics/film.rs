@@ -11,8 +11,10 @@
 //! of eq. 3.22: u_s,j = cos β_b (ω_p ρ_p,j − ω_w ρ_w,j).
 //!
 //! Departure from the printed equations: a film cannot carry tension (half-Sommerfeld
-//! cavitation, the same boundary condition the thesis uses for friction in 3.6.2), so W is
-//! clamped at zero if the entraining velocity turns negative.
+//! cavitation, the same boundary condition the thesis uses for friction in 3.6.2), so W, the
+//! rolling plus the squeeze part, is clamped at zero where it would be negative: with the
+//! entraining velocity reversed the rolling part is negative, and the film carries a force
+//! only while a closing film's squeeze part outweighs it.
 
 use super::mesh::{ContactSet, PairGeometry, ToothContact, MAX_TEETH};
 

@@ -734,8 +734,9 @@ impl PairGeometry {
     /// The normal-plane equivalent radius of a helical involute pair is
     /// ρ_p ρ_w / ((ρ_p + ρ_w) cos β_b) with ρ the transverse radii (distances along the line of
     /// action), which is eq. 3.17 applied to the transverse radii. Applying 3.15's 1/cos β as
-    /// well would count the helix twice (r_eq too large by 1/cos β ≈ 1.12–1.15), so the
-    /// `rho_*` returned here are transverse and 3.15's 1/cos β is not applied.
+    /// well would count the helix twice (r_eq too large by 1/cos β, 1.10–1.16 on the
+    /// reference transaxle), so the `rho_*` returned here are transverse and 3.15's 1/cos β
+    /// is not applied.
     ///
     /// What the scheme implies (see tests/geometry.rs): L_act / L_pitch = ε_α + ε_β exactly, so
     /// `count` is ⌊ε_α + ε_β⌋ or ⌊ε_α + ε_β⌋ + 1. Because eq. 3.6 restarts the considered tooth

@@ -226,6 +226,7 @@ def test_gear_metrics_against_hand_calculation():
         "mesh[1].min_film_thickness": np.linspace(10e-6, 2e-6, 11),  # min 2 µm at the end
         "mesh[1].min_coast_film_thickness": 5e-6 * ones,
         "mesh[1].rattle_ratio": np.array([9, 9, 0.5, 1.5, 0.5, 1.5, 0.5, 0.5, 0.5, 2.0, 0.5]),
+        "mesh[1].wheel_rattle_ratio": np.array([7, 7, 0.4, 2.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5]),
         "mesh[1].squeeze_to_roll": np.array([5, 5, 0.1, 0.3, 0.2, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1]),
         "mesh[1].impacts": np.array([0, 3, 4, 4, 6, 6, 8, 8, 10, 10, 12]),
         "mesh[1].regime_warning": np.array([1, 1, 0, 0, 0, 1, 0, 0, 0, 0, 0]),
@@ -237,6 +238,7 @@ def test_gear_metrics_against_hand_calculation():
     assert row["min_coast_film_um"] == pytest.approx(5.0)
     assert row["peak_rattle_ratio"] == pytest.approx(2.0)  # the 9s are in the settling
     assert row["time_fraction_rattle_above_1"] == pytest.approx(3 / 9)
+    assert row["peak_wheel_rattle_ratio"] == pytest.approx(2.5)
     assert row["peak_squeeze_to_roll"] == pytest.approx(0.3)
     assert row["impacts_per_s"] == pytest.approx((12 - 4) / 0.8)
     assert row["regime_warning_fraction"] == pytest.approx(1 / 9)
