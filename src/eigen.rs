@@ -317,9 +317,9 @@ mod tests {
             k[(i, i)] = 1e6 * (i as f64 + 1.0);
         }
         inertia[0] = 5e-324;
-        let error = solve(k, inertia, [PairLinearisation::default(); PAIRS])
-            .err()
-            .expect("an infinite matrix entry must be refused");
+        let Err(error) = solve(k, inertia, [PairLinearisation::default(); PAIRS]) else {
+            panic!("an infinite matrix entry must be refused");
+        };
         assert!(error.to_string().contains("must be finite"), "{error}");
     }
 

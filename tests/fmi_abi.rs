@@ -1317,6 +1317,141 @@ fn discard_when_the_model_cannot_continue() {
 // Reset, FMU state, instances
 // ---------------------------------------------------------------------------------------
 
+/// fmi2Reset is allowed from every state a master can reach without a panic (Instantiated,
+/// InitializationMode, StepComplete, StepFailed after a Discard, Terminated, Error) and gives
+/// an instance that initialises and steps; the status queries answer in StepComplete,
+/// StepFailed and Terminated and are illegal calls before initialisation (FMI 2.0, section
+/// 4.2.3 and the state machine of figure 10); nvr = 0 with NULL arrays is OK for every
+/// getter and setter.
+#[test]
+fn reset_from_every_state_status_queries_by_state_and_empty_calls() {
+    type Reach = fn(&Fmu);
+    let states: [(&str, Reach); 6] = [
+        ("Instantiated", |_| {}),
+        ("InitializationMode", |f| unsafe {
+            assert_eq!(
+                fmi2SetupExperiment(f.c, fmi2False, 0.0, 0.0, fmi2False, 0.0),
+                OK
+            );
+            assert_eq!(fmi2EnterInitializationMode(f.c), OK);
+        }),
+        ("StepComplete", |f| {
+            assert_eq!(f.init(0.0), OK);
+            assert_eq!(f.step(0.0, 1e-4), OK);
+        }),
+        ("StepFailed", |f| {
+            assert_eq!(f.init(0.0), OK);
+            assert_eq!(f.set_real("input_shaft.angle", 0.05), OK);
+            assert_eq!(unsafe { fmi2DoStep(f.c, 0.0, 1e-4, fmi2True) }, DISCARD);
+        }),
+        ("Terminated", |f| {
+            assert_eq!(f.init(0.0), OK);
+            assert_eq!(f.step(0.0, 1e-4), OK);
+            assert_eq!(unsafe { fmi2Terminate(f.c) }, OK);
+        }),
+        ("Error", |f| {
+            assert_eq!(f.init(0.0), OK);
+            assert_eq!(unsafe { fmi2DoStep(f.c, 0.0, -1.0, fmi2True) }, ERROR);
+        }),
+    ];
+    for (name, reach) in states {
+        let f = Fmu::new(name);
+        reach(&f);
+        unsafe {
+            let mut t = f64::NAN;
+            let query = fmi2GetRealStatus(f.c, fmi2StatusKind_fmi2LastSuccessfulTime, &mut t);
+            match name {
+                "StepComplete" | "Terminated" => {
+                    assert_eq!((query, t), (OK, 1e-4), "{name}");
+                }
+                "StepFailed" => assert_eq!(query, OK, "{name}"),
+                _ => {
+                    assert_eq!(query, ERROR, "{name}: {:?}", f.messages());
+                    assert!(
+                        f.logged("illegal call sequence"),
+                        "{name}: {:?}",
+                        f.messages()
+                    );
+                }
+            }
+            if name == "Terminated" {
+                let mut term = 7;
+                assert_eq!(
+                    fmi2GetBooleanStatus(f.c, fmi2StatusKind_fmi2Terminated, &mut term),
+                    OK
+                );
+                let mut st = 99;
+                assert_eq!(
+                    fmi2GetStatus(f.c, fmi2StatusKind_fmi2DoStepStatus, &mut st),
+                    OK
+                );
+                assert_eq!(st, OK);
+                assert_eq!(
+                    fmi2GetStatus(f.c, fmi2StatusKind_fmi2PendingStatus, &mut st),
+                    DISCARD
+                );
+            }
+            assert_eq!(fmi2Reset(f.c), OK, "reset from {name}: {:?}", f.messages());
+        }
+        assert_eq!(
+            f.init(0.0),
+            OK,
+            "after reset from {name}: {:?}",
+            f.messages()
+        );
+        assert_eq!(f.step(0.0, 1e-4), OK, "after reset from {name}");
+        unsafe {
+            assert_eq!(fmi2SetReal(f.c, null(), 0, null()), OK);
+            assert_eq!(fmi2SetInteger(f.c, null(), 0, null()), OK);
+            assert_eq!(fmi2SetBoolean(f.c, null(), 0, null()), OK);
+            assert_eq!(fmi2SetString(f.c, null(), 0, null()), OK);
+            assert_eq!(fmi2GetReal(f.c, null(), 0, null_mut()), OK);
+            assert_eq!(fmi2GetInteger(f.c, null(), 0, null_mut()), OK);
+            assert_eq!(fmi2GetBoolean(f.c, null(), 0, null_mut()), OK);
+            assert_eq!(fmi2GetString(f.c, null(), 0, null_mut()), OK);
+        }
+    }
+}
+
+/// A master's experiment tolerance (fmpy's `simulate_fmu(relative_tolerance=…)`) changes
+/// nothing, and a master that turned logging on is told so under logSolver.
+#[test]
+fn the_experiment_tolerance_is_ignored_and_says_so() {
+    let run = |tolerance: Option<f64>, logging: bool| {
+        let uri = file_uri(&repo_resources());
+        let f = Fmu::with("tolerance", &variables::guid(), Some(&uri), logging)
+            .0
+            .expect("instantiate");
+        unsafe {
+            let (defined, value) = tolerance.map_or((fmi2False, 0.0), |t| (fmi2True, t));
+            assert_eq!(
+                fmi2SetupExperiment(f.c, defined, value, 0.0, fmi2False, 0.0),
+                OK
+            );
+            assert_eq!(fmi2EnterInitializationMode(f.c), OK);
+            assert_eq!(fmi2ExitInitializationMode(f.c), OK);
+        }
+        let outputs: Vec<_> = (0..5)
+            .map(|k| {
+                assert_eq!(f.step(k as f64 * 1e-4, 1e-4), OK);
+                f.outputs()
+            })
+            .collect();
+        let noted = f
+            .messages()
+            .iter()
+            .any(|m| m.category == "logSolver" && m.text.contains("tolerance 0.001 ignored"));
+        (outputs, noted)
+    };
+    let (plain, plain_noted) = run(None, true);
+    let (with_tolerance, noted) = run(Some(1e-3), true);
+    assert_eq!(plain, with_tolerance);
+    assert!(noted && !plain_noted);
+    let (quiet, quiet_noted) = run(Some(1e-3), false);
+    assert_eq!(quiet, plain);
+    assert!(!quiet_noted);
+}
+
 #[test]
 fn reset_gives_a_run_identical_to_a_fresh_instance() {
     let f = Fmu::new("reset");

@@ -343,6 +343,10 @@ pub fn resource_location_bytes(uri: &str, windows: bool) -> Result<Vec<u8>, Stri
     } else if let Some(rest) = uri.strip_prefix("file:///") {
         format!("/{rest}")
     } else if let Some(rest) = uri.strip_prefix("file://") {
+        if windows && drive_path(rest.as_bytes()) {
+            // file://C:/dir, the FMI 1.0 standard's own example form: the drive, not a host.
+            return Ok(percent_decode(rest));
+        }
         if windows && !rest.is_empty() && !rest.starts_with('/') {
             // file://host/share/dir: the network share //host/share/dir.
             return Ok(percent_decode(&format!("//{rest}")));
@@ -599,11 +603,19 @@ impl<M: FmuModel> Instance<M> {
                 }
             }
             if let Some(tol) = tolerance {
-                if inst.logger.enabled(LogCategory::All) {
-                    inst.logger.trace(&format!(
-                        "fmi2SetupExperiment: tolerance {tol} ignored; the integrator uses the \
-                         parameter solver.tolerance (metres of gap)"
-                    ));
+                // A master's relative tolerance (fmpy's `simulate_fmu(relative_tolerance=…)`,
+                // Dymola's experiment tolerance) has no meaning for an integrator whose
+                // tolerance is metres of gap: say so under logSolver, which a master that
+                // turns logging on sees without logAll's trace of every call.
+                if inst.logger.enabled(LogCategory::Solver) {
+                    inst.logger.log(
+                        Status::Ok,
+                        LogCategory::Solver,
+                        &format!(
+                            "fmi2SetupExperiment: tolerance {tol} ignored; the integrator uses \
+                             the parameter solver.tolerance (metres of gap, default 1e-9 m)"
+                        ),
+                    );
                 }
             }
             inst.layer.start_time = start_time;
@@ -1267,6 +1279,8 @@ mod tests {
         );
         assert_eq!(windows("file:/D:/x").as_deref(), Ok("D:/x"));
         assert_eq!(windows("file://localhost/C:/x").as_deref(), Ok("C:/x"));
+        // The FMI 1.0 standard's example form: a drive where the host would be.
+        assert_eq!(windows("file://C:/a%20b/x").as_deref(), Ok("C:/a b/x"));
         assert_eq!(windows("file:///C:").as_deref(), Ok("C:"));
         assert_eq!(
             windows("file://fileserver/share/fmu%20s/res").as_deref(),

@@ -1760,8 +1760,9 @@ mod tests {
     /// the steps that end after the first correction of a fresh matrix (the first step, the
     /// first after a refresh), which the stricter first-correction test bounds: at most 1 % of
     /// the tolerance. Without the tail no step is exact (each is off by up to the stopping
-    /// test's 10 % of the tolerance; checked: the test then fails), and with an unsigned ρ the
-    /// alternating case fails.
+    /// test's 10 % of the tolerance; checked: the test then fails), with an unsigned ρ the
+    /// alternating case fails, and so does the test without the first-correction test's step
+    /// condition, h ≥ `FIRST_CORRECTION_STEP_RATIO` h_m (checked in session 32).
     #[test]
     fn newton_stops_on_the_extrapolated_solution_of_a_linear_system() {
         let set = oscillator_settings();

@@ -341,6 +341,6 @@ fn toml_location(text: &str, offset: usize) -> (String, String) {
 /// Text of the shipped reference transaxle (compiled in, so the library works without files).
 pub const REFERENCE_TOML: &str = include_str!("../../resources/reference-transaxle.toml");
 
-/// Largest transmission definition file read [bytes]: 16 MiB, about a thousand times the
+/// Largest transmission definition file read \[bytes\]: 16 MiB, about a thousand times the
 /// reference transaxle's 14 kB.
 pub const MAX_DEFINITION_BYTES: u64 = 16 << 20;
