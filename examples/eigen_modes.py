@@ -28,7 +28,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from idlerattle import frequencies, report, signals  # noqa: E402
-from idlerattle.run import FmuSession, RunSpec  # noqa: E402
+from idlerattle.cases import output_dir  # noqa: E402
+from idlerattle.run import FmuSession, RunFailed, RunSpec  # noqa: E402
 
 #: Thesis values to compare with (section 6.3, figures 6.11 and 6.15).
 THESIS_MODES_HZ = [(250.0, "1st gear ≈ 250 Hz"), (1775.0, "shaft 1 x ≈ 1775 Hz"),
@@ -107,13 +108,24 @@ def main(argv=None) -> int:
     parser.add_argument("--out", type=Path, default=Path("out/eigen"), help="output directory (default out/eigen)")
     parser.add_argument("--fmu", type=Path, default=None, help="the FMU")
     args = parser.parse_args(argv)
-    out = args.out
-    out.mkdir(parents=True, exist_ok=True)
+    if args.transmission is not None and not args.transmission.is_file():
+        parser.error(f"--transmission {args.transmission}: no such file")
+    if not args.speed_rpm > 0:
+        parser.error(f"--speed-rpm {args.speed_rpm:g}: must be positive")
+    out = output_dir(args.out)
     title = (f"Reference transaxle, linearised model, {args.speed_rpm:g} rpm, oil {args.temperature:g} °C"
              if args.transmission is None else
              f"{args.transmission.name}, {args.speed_rpm:g} rpm, oil {args.temperature:g} °C")
     notes = []
-    fmu_freqs = fmu_natural_frequencies(args.fmu, args.speed_rpm, args.temperature, args.transmission)
+    try:
+        fmu_freqs = fmu_natural_frequencies(args.fmu, args.speed_rpm, args.temperature,
+                                            args.transmission)
+    except RunFailed as failure:
+        print(failure.result.failure_report(), file=sys.stderr)
+        raise SystemExit(1) from None
+    except (FileNotFoundError, RuntimeError, ValueError) as err:
+        print(f"eigen_modes: {err}", file=sys.stderr)
+        raise SystemExit(1) from None
     frequencies.LAST_PROBLEM.clear()
     inspection = frequencies.inspect(args.transmission, args.speed_rpm, args.temperature)
     cli_freqs = list(inspection.natural_frequencies_hz) if inspection else []

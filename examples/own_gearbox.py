@@ -14,6 +14,7 @@ examples/data/sample_trace.csv.
 """
 
 import argparse
+import math
 from pathlib import Path
 
 from idlerattle import paths, signals
@@ -38,9 +39,15 @@ def main(argv=None):
     transmission = (args.transmission or paths.reference_transmission()).resolve()
     if not transmission.is_file():
         raise SystemExit(f"--transmission {transmission}: no such file")
-    excitation = signals.read_trace(args.trace, cutoff_hz=args.cutoff)
-    if args.duration is None and not args.quick:
-        args.duration = min(1.0, excitation.duration_s)
+    try:
+        excitation = signals.read_trace(args.trace, cutoff_hz=args.cutoff)
+    except (OSError, UnicodeDecodeError, ValueError) as err:
+        raise SystemExit(f"--trace {args.trace}: {err} (--cutoff {args.cutoff:g} Hz)") from None
+    if args.duration is None and not args.quick and args.output_interval > 0:
+        # Whole output intervals inside the trace: its last sample may fall short of a whole
+        # number of them (a 0.5 s trace at 25.6 kHz ends at 0.49996 s).
+        steps = math.floor(min(1.0, excitation.duration_s) / args.output_interval + 1e-9)
+        args.duration = steps * args.output_interval
     study = CaseStudy(
         name="own_gearbox",
         title=f"Own gearbox ({transmission.name}, trace {Path(args.trace).name}, {args.dof} DOF)",

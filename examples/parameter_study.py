@@ -40,7 +40,9 @@ from idlerattle.cases import (  # noqa: E402
     CONVERGED_PARAMETERS,
     QUICK_SETTLE_S,
     add_solver_arguments,
+    check_durations,
     model_options,
+    output_dir,
     solver_check,
     solver_check_verdict,
     write_solver_check_csv,
@@ -267,10 +269,10 @@ def main(argv=None) -> int:
     if not 1 <= len(args.vary) <= 2:
         parser.error("give one or two --vary NAME=VALUES axes (a third: run the study once per "
                      "value of it)")
-    duration = args.duration or (QUICK_DURATION_S if args.quick else DEFAULT_DURATION_S)
+    duration = args.duration if args.duration is not None else (
+        QUICK_DURATION_S if args.quick else DEFAULT_DURATION_S)
     settle = args.settle if args.settle is not None else (QUICK_SETTLE_S if args.quick else DEFAULT_SETTLE_S)
-    if not duration > settle >= 0.0:
-        parser.error(f"--duration {duration:g} must exceed --settle {settle:g} (≥ 0)")
+    check_durations(duration, settle, args.output_interval)
     fmu = paths.require_fmu(args.fmu)
     description = read_model_description(str(fmu))
     try:
@@ -319,8 +321,7 @@ def main(argv=None) -> int:
     if len(points) > MAX_RUNS_UNASKED and not args.yes:
         parser.error(f"{len(points)} runs (more than {MAX_RUNS_UNASKED}): fewer values, "
                      "--no-solver-check, or --yes to run them")
-    out = args.out
-    out.mkdir(parents=True, exist_ok=True)
+    out = output_dir(args.out)
     where = args.scheduler or f"a LocalCluster with {args.workers} workers"
     print(f"parameter study: {' × '.join(f'{a.label} ({len(a.values)})' for a in axes)}: "
           f"{len(points)} runs of {duration:g} s on {where}")

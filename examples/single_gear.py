@@ -26,7 +26,14 @@ import numpy as np  # noqa: E402
 
 from idlerattle import report, signals  # noqa: E402
 from idlerattle.analysis import DEFAULT_SETTLE_S, RATTLE_THRESHOLD, settled_mask  # noqa: E402
-from idlerattle.cases import QUICK_SETTLE_S, add_solver_arguments, model_options, pair_frequencies  # noqa: E402
+from idlerattle.cases import (  # noqa: E402
+    QUICK_SETTLE_S,
+    add_solver_arguments,
+    check_durations,
+    model_options,
+    output_dir,
+    pair_frequencies,
+)
 from idlerattle.plots import WHEEL_SPECTRUM_MAX_HZ, PlotContext, mark_pair, spectrum_axes  # noqa: E402
 from idlerattle.run import DEFAULT_OUTPUT_INTERVAL_S, RunSpec  # noqa: E402
 from idlerattle.sweep import SweepPoint, add_sweep_arguments, run_sweep  # noqa: E402
@@ -131,8 +138,10 @@ def main(argv=None) -> int:
     add_solver_arguments(parser)
     add_sweep_arguments(parser)
     args = parser.parse_args(argv)
-    duration = args.duration or (QUICK_DURATION_S if args.quick else DEFAULT_DURATION_S)
+    duration = args.duration if args.duration is not None else (
+        QUICK_DURATION_S if args.quick else DEFAULT_DURATION_S)
     settle = args.settle if args.settle is not None else (QUICK_SETTLE_S if args.quick else DEFAULT_SETTLE_S)
+    check_durations(duration, settle, args.output_interval)
     temperatures = QUICK_TEMPERATURES if args.quick else TEMPERATURES
     backlashes = QUICK_BACKLASHES_UM if args.quick else BACKLASHES_UM
     clearances = QUICK_CLEARANCES_UM if args.quick else CLEARANCES_UM
@@ -149,8 +158,7 @@ def main(argv=None) -> int:
                                label=f"T={temp:g} b={backlash:g} c={clearance:g}")
                 points.append(SweepPoint(spec, {"temperature_c": temp, "backlash_um": backlash,
                                                 "bore_clearance_um": clearance}))
-    out = args.out
-    out.mkdir(parents=True, exist_ok=True)
+    out = output_dir(args.out)
     where = args.scheduler or f"a LocalCluster with {args.workers} workers"
     print(f"single-gear study: {len(points)} runs of {duration:g} s on {where}")
     result = run_sweep(points, fmu=args.fmu, scheduler=args.scheduler, n_workers=args.workers,

@@ -37,7 +37,9 @@ from idlerattle.cases import (  # noqa: E402
     CONVERGED_PARAMETERS,
     QUICK_SETTLE_S,
     add_solver_arguments,
+    check_durations,
     model_options,
+    output_dir,
     solver_check,
     solver_check_verdict,
     write_solver_check_csv,
@@ -175,17 +177,24 @@ def main(argv=None) -> int:
     add_sweep_arguments(parser)
     args = parser.parse_args(argv)
 
-    duration = args.duration or (QUICK_DURATION_S if args.quick else DEFAULT_DURATION_S)
+    duration = args.duration if args.duration is not None else (
+        QUICK_DURATION_S if args.quick else DEFAULT_DURATION_S)
     settle = args.settle if args.settle is not None else (QUICK_SETTLE_S if args.quick else DEFAULT_SETTLE_S)
+    check_durations(duration, settle, args.output_interval)
     temperatures = args.temperatures or (QUICK_TEMPERATURES if args.quick else DEFAULT_TEMPERATURES)
     map_temperatures = [] if args.no_map else (
         args.map_temperatures or (QUICK_MAP_TEMPERATURES if args.quick else DEFAULT_MAP_TEMPERATURES))
     clearances = args.clearances or (QUICK_CLEARANCES_UM if args.quick else DEFAULT_CLEARANCES_UM)
+    for clearance in clearances:
+        # The FMU takes 0 as "the transmission file's value", which the map would label 0 µm.
+        if not 0.1 <= clearance <= 1000.0:
+            parser.error(f"--clearances {clearance:g}: each bore clearance must lie within "
+                         "[0.1, 1000] µm (mesh[i].bore_clearance; 0, the file's value, would "
+                         "be plotted as 0 µm)")
     points = build_points(temperatures, map_temperatures, clearances, duration,
                           args.output_interval, model_options(args),
                           check=not args.no_solver_check)
-    out = args.out
-    out.mkdir(parents=True, exist_ok=True)
+    out = output_dir(args.out)
     where = args.scheduler or f"a LocalCluster with {args.workers} workers"
     print(f"temperature sweep: {len(points)} runs of {duration:g} s on {where}")
     result = run_sweep(points, fmu=args.fmu, scheduler=args.scheduler, n_workers=args.workers,

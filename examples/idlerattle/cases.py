@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import math
 import sys
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -107,15 +108,39 @@ def add_solver_arguments(parser: argparse.ArgumentParser) -> None:
                              "cold oil: 5e-6)")
 
 
+def check_durations(duration: float, settle: float, output_interval: float) -> None:
+    """Refuse, before anything runs, a --duration/--settle/--output-interval choice that would
+    only fail after the simulation: the settled window must hold at least two output rows."""
+    if not (math.isfinite(output_interval) and output_interval > 0.0):
+        raise SystemExit(f"--output-interval {output_interval:g}: must be a positive number of seconds")
+    if not (math.isfinite(duration) and duration > settle >= 0.0):
+        raise SystemExit(f"--duration {duration:g} must exceed --settle {settle:g} (≥ 0)")
+    if duration - settle < 2.0 * output_interval:
+        raise SystemExit(f"--duration {duration:g} s minus --settle {settle:g} s leaves fewer than two "
+                         f"output rows at --output-interval {output_interval:g} s")
+
+
 def durations(args, default_duration_s: float = 1.0) -> tuple[float, float]:
     """(duration, settle) [s] from --duration/--settle/--quick."""
     duration = args.duration if args.duration is not None else (
         QUICK_DURATION_S if args.quick else default_duration_s)
     settle = args.settle if args.settle is not None else (
         QUICK_SETTLE_S if args.quick else analysis.DEFAULT_SETTLE_S)
-    if not duration > settle >= 0.0:
-        raise SystemExit(f"--duration {duration:g} must exceed --settle {settle:g} (≥ 0)")
+    check_durations(duration, settle, getattr(args, "output_interval", DEFAULT_OUTPUT_INTERVAL_S))
     return duration, settle
+
+
+def output_dir(path, option: str = "--out") -> Path:
+    """The output directory `path`, created if needed; a clear exit, not a traceback, when it is
+    an existing file or cannot be created."""
+    out = Path(path)
+    if out.exists() and not out.is_dir():
+        raise SystemExit(f"{option} {out}: exists and is not a directory")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise SystemExit(f"{option} {out}: cannot create the directory ({err.strerror or err})") from None
+    return out
 
 
 def model_options(args) -> dict:
@@ -235,8 +260,7 @@ def describe_solver_check(check: dict, wall_time_s: float) -> str:
 def run_study(study: CaseStudy, args, extra_notes: list[str] | None = None) -> dict:
     """Simulate one case through the FMU and write the full report to ``args.out``."""
     duration, settle = durations(args, study.default_duration_s)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = output_dir(args.out)
     parameters = dict(study.parameters)
     parameters.update(model_options(args))
     if study.transmission is not None:

@@ -375,7 +375,8 @@ def read_trace(
     the median sample interval. Errors name the file, the column and the rule.
     """
     path = Path(path)
-    with path.open(newline="") as handle:
+    # utf-8-sig: a CSV exported from Excel starts with a byte-order mark.
+    with path.open(newline="", encoding="utf-8-sig") as handle:
         reader = csv.reader(row for row in handle if row.strip() and not row.startswith("#"))
         try:
             header = next(reader)

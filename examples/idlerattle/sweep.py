@@ -17,6 +17,7 @@ a worker crash) fails only its own points. A tqdm bar counts completed tasks.
 
 from __future__ import annotations
 
+import argparse
 import atexit
 import csv
 import hashlib
@@ -186,6 +187,9 @@ def run_sweep(
 
     if not points:
         raise ValueError("run_sweep: no sweep points given")
+    if scheduler is None and n_workers < 1:
+        raise ValueError(f"run_sweep: n_workers = {n_workers}: a LocalCluster needs at least 1 "
+                         "worker (with none, no task would ever run)")
     fmu_file = paths.require_fmu(fmu)
     fmu_bytes = fmu_file.read_bytes()
     digest = hashlib.sha256(fmu_bytes).hexdigest()
@@ -254,8 +258,19 @@ def add_sweep_arguments(parser) -> None:
     parser.add_argument("--scheduler", default=None,
                         help="address of an existing dask scheduler (e.g. tcp://host:8786); "
                              "default: a LocalCluster with --workers workers")
-    parser.add_argument("--workers", type=int, default=2,
+    parser.add_argument("--workers", type=_at_least_one, default=2,
                         help="LocalCluster workers (default 2, one thread each)")
+
+
+def _at_least_one(text: str) -> int:
+    """--workers: a whole number ≥ 1 (a LocalCluster of 0 workers would never run a task)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{value}: at least 1 worker is needed")
+    return value
 
 
 def metric_grid(rows: list[dict], x_key: str, y_key: str | None, metric: str, pair: int):

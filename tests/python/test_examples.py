@@ -821,6 +821,70 @@ def test_parameter_study_refuses_a_bad_study_before_running(tmp_path, args, mess
     assert not (tmp_path / "never").exists()
 
 
+def _refused(script: str, *args: str) -> subprocess.CompletedProcess:
+    """Run examples/<script>, which must refuse its options: a non-zero exit, a message and no
+    traceback, within seconds (before any FMU run)."""
+    done = subprocess.run([sys.executable, str(EXAMPLES / script), *args], cwd=str(ROOT),
+                          capture_output=True, text=True, timeout=60)
+    assert done.returncode != 0, (script, args, done.stdout[-2000:])
+    assert "Traceback" not in done.stderr, done.stderr
+    return done
+
+
+@pytest.mark.parametrize("script, args, message", [
+    ("temperature_sweep.py", ["--workers", "0"], "argument --workers: 0: at least 1 worker is needed"),
+    ("single_gear.py", ["--workers", "-1"], "at least 1 worker is needed"),
+    ("temperature_sweep.py", ["--clearances", "0", "35"], "--clearances 0: each bore clearance"),
+    ("temperature_sweep.py", ["--quick", "--settle", "0.3"], "--duration 0.3 must exceed --settle 0.3"),
+    ("single_gear.py", ["--duration", "0"], "--duration 0 must exceed --settle"),
+    ("parameter_study.py", ["--vary", "oil_temperature=30,40", "--duration", "0.2", "--settle", "0.19995"],
+     "leaves fewer than two output rows"),
+    ("own_gearbox.py", ["--output-interval", "0"], "--output-interval 0: must be a positive"),
+    ("eigen_modes.py", ["--transmission", "no-such-box.toml"], "--transmission no-such-box.toml: no such file"),
+    ("eigen_modes.py", ["--speed-rpm", "0"], "--speed-rpm 0: must be positive"),
+])
+def test_the_scripts_refuse_bad_options_before_running(tmp_path, script, args, message):
+    """Options that used to fail only after every run (or hang: a LocalCluster of no workers),
+    refused up front with the option, the value and the rule."""
+    done = _refused(script, *args, "--out", str(tmp_path / "never"))
+    assert message in done.stderr, done.stderr
+    assert not (tmp_path / "never").exists()
+
+
+def test_an_output_path_that_is_a_file_and_a_broken_trace_are_refused_clearly(tmp_path):
+    """--out naming an existing file, and a trace whose times run backwards, end in one line
+    naming the option, not in a traceback."""
+    existing = tmp_path / "a file"
+    existing.write_text("not a directory", encoding="utf-8")
+    for script in ("idle_case.py", "eigen_modes.py", "temperature_sweep.py"):
+        done = _refused(script, "--quick", "--out", str(existing))
+        assert f"--out {existing}: exists and is not a directory" in done.stderr, (script, done.stderr)
+    trace = tmp_path / "backwards.csv"
+    rows = [(k * 5e-4, 810.0) for k in range(40)]
+    rows[20], rows[21] = rows[21], rows[20]
+    trace.write_text("time_s,speed_rpm\n" + "".join(f"{t:.6f},{v}\n" for t, v in rows), encoding="utf-8")
+    done = _refused("own_gearbox.py", "--trace", str(trace), "--out", str(tmp_path / "never"))
+    assert f"--trace {trace}:" in done.stderr and "increasing" in done.stderr, done.stderr
+
+
+def test_a_trace_with_a_byte_order_mark_and_a_length_off_the_output_grid_runs(tmp_path):
+    """A CSV as Excel writes it (UTF-8 with a byte-order mark) is read; and a trace whose last
+    sample is not on the 1e-4 s output grid (0.3 s at 25.6 kHz ends at 0.29996 s) runs to the
+    last whole interval inside it, 0.2999 s, instead of asking for times past its end."""
+    fmu_or_fail()
+    t = np.arange(7680) / 25600.0
+    speed = 810.0 + 10.0 * np.sin(2 * np.pi * 27.0 * t)
+    trace = tmp_path / "excel.csv"
+    trace.write_bytes(b"\xef\xbb\xbf" + ("time_s,speed_rpm\n" + "".join(
+        f"{a:.8f},{b:.6f}\n" for a, b in zip(t, speed))).encode("utf-8"))
+    assert 0.2999 < signals.read_trace(trace).duration_s < 0.3  # short of the grid's 0.3 s
+    out = tmp_path / "out"
+    run_example("own_gearbox.py", "--trace", str(trace), "--no-solver-check", "--no-progress",
+                "--out", str(out))
+    data = np.load(out / "results.npz")
+    assert data["time"][-1] == pytest.approx(0.2999, abs=1e-12)
+
+
 @pytest.fixture(scope="module")
 def backlash_study(tmp_path_factory):
     fmu_or_fail()
