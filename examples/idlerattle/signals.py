@@ -299,6 +299,12 @@ def _normalise(name: str) -> str:
     return re.sub(r"\s+", "", name.strip().lower())
 
 
+#: Speed column names without a unit (read as rad/s).
+UNITLESS_SPEED_COLUMNS = ("omega", "speed", "w")
+#: Mean above which a unitless speed column is refused as probably rpm [rad/s] (≈ 4 800 rpm).
+UNITLESS_SPEED_LIMIT_RAD_S = 500.0
+
+
 def _classify_column(name: str) -> str | None:
     """'time', 'speed_rpm', 'speed_rad_s', 'angle_rad', 'angle_deg' or None."""
     n = _normalise(name)
@@ -306,7 +312,7 @@ def _classify_column(name: str) -> str | None:
         return "time"
     if "rpm" in n or "1/min" in n:
         return "speed_rpm"
-    if "rad/s" in n or "rad_s" in n or "rads" in n or n in ("omega", "speed", "w"):
+    if "rad/s" in n or "rad_s" in n or "rads" in n or n in UNITLESS_SPEED_COLUMNS:
         if "rad/s2" in n or "rad/s^2" in n or "rad_s2" in n or "acc" in n:
             return None
         return "speed_rad_s"
@@ -419,6 +425,17 @@ def read_trace(
         time = uniform
         notes.append(f"resampled onto a uniform {dt:g} s grid")
     time = time - time[0]
+    column = header[kinds[signal_kind]]
+    if signal_kind == "speed_rad_s" and _normalise(column) in UNITLESS_SPEED_COLUMNS:
+        mean = float(np.mean(np.abs(values)))
+        if mean > UNITLESS_SPEED_LIMIT_RAD_S:
+            # A column named only "speed" is read as rad/s; an idle trace in rpm (≈ 800) would
+            # then run at 7 600 rpm without a word.
+            raise ValueError(
+                f"trace {path}: column '{column}' has no unit and is read as rad/s, but its "
+                f"mean {mean:g} would be {mean / RPM:.0f} rpm; name it 'speed_rpm' if it is in "
+                "rpm, or 'speed_rad_s' to keep rad/s"
+            )
     if signal_kind == "speed_rpm":
         samples = kinematics_from_speed(time, values * RPM, cutoff_hz)
     elif signal_kind == "speed_rad_s":
@@ -427,7 +444,7 @@ def read_trace(
         samples = kinematics_from_angle(time, np.deg2rad(values), cutoff_hz)
     else:
         samples = kinematics_from_angle(time, values, cutoff_hz)
-    notes.append(f"column '{header[kinds[signal_kind]]}' read as {signal_kind}")
+    notes.append(f"column '{column}' read as {signal_kind}")
     return TraceExcitation(
         samples=samples,
         name=name or f"trace {path.name}",

@@ -867,6 +867,26 @@ def test_an_output_path_that_is_a_file_and_a_broken_trace_are_refused_clearly(tm
     assert f"--trace {trace}:" in done.stderr and "increasing" in done.stderr, done.stderr
 
 
+def test_a_unitless_speed_column_holding_rpm_is_refused(tmp_path):
+    """A column named only "speed" is read as rad/s; an idle trace in rpm (810) would run at
+    7 735 rpm. Above 500 rad/s (4 800 rpm) it is refused with both names to choose from; the
+    same trace in rad/s (84.8) is read, and a "speed_rpm" column of 810 is read as 810 rpm."""
+    t = np.arange(400) * 5e-4
+    def trace(name, values):
+        path = tmp_path / f"{name}.csv"
+        path.write_text(f"time_s,{name}\n" + "".join(f"{a:.6f},{b:.6f}\n" for a, b in zip(t, values)),
+                        encoding="utf-8")
+        return path
+    rpm = 810.0 + 5.0 * np.sin(2 * np.pi * 27.0 * t)
+    with pytest.raises(ValueError, match=r"column 'speed' has no unit .* 773[0-9] rpm; name it 'speed_rpm'"):
+        signals.read_trace(trace("speed", rpm))
+    in_rad_s = signals.read_trace(trace("speed", rpm * math.pi / 30.0))
+    as_rpm = signals.read_trace(trace("speed_rpm", rpm))
+    for excitation in (in_rad_s, as_rpm):
+        mean = np.mean(excitation.kinematics(np.linspace(0.05, 0.15, 101)).speed)
+        assert mean * 30.0 / math.pi == pytest.approx(810.0, rel=2e-3)
+
+
 def test_a_trace_with_a_byte_order_mark_and_a_length_off_the_output_grid_runs(tmp_path):
     """A CSV as Excel writes it (UTF-8 with a byte-order mark) is read; and a trace whose last
     sample is not on the 1e-4 s output grid (0.3 s at 25.6 kHz ends at 0.29996 s) runs to the
