@@ -193,17 +193,19 @@ def run_sweep(
     fmu_file = paths.require_fmu(fmu)
     fmu_bytes = fmu_file.read_bytes()
     digest = hashlib.sha256(fmu_bytes).hexdigest()
-    cluster = None
+    cluster = client = bar = None
     package_zip = None
-    if scheduler:
-        client = Client(scheduler)
-        package_zip = _package_zip()
-        client.upload_file(str(package_zip))
-    else:
-        cluster = LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
-                               dashboard_address=None, silence_logs=logging.ERROR)
-        client = Client(cluster)
+    # Everything made here is released in the `finally` below, also when a step of the set-up
+    # fails (an upload the scheduler refuses, a client that cannot start).
     try:
+        if scheduler:
+            client = Client(scheduler)
+            package_zip = _package_zip()
+            client.upload_file(str(package_zip))
+        else:
+            cluster = LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
+                                   dashboard_address=None, silence_logs=logging.ERROR)
+            client = Client(cluster)
         workers = max(1, len(client.scheduler_info().get("workers", {})))
         chunks = _partitions(points, partitions or 2 * workers)
         fmu_future = client.scatter(fmu_bytes, broadcast=True)
@@ -213,7 +215,6 @@ def run_sweep(
             for chunk in chunks
         }
         records: list[dict] = []
-        bar = None
         if progress:
             from tqdm import tqdm
 
@@ -231,10 +232,11 @@ def run_sweep(
                                     "log": []})
             if bar is not None:
                 bar.update(1)
+    finally:
         if bar is not None:
             bar.close()
-    finally:
-        client.close()
+        if client is not None:
+            client.close()
         if cluster is not None:
             cluster.close()
         if package_zip is not None:

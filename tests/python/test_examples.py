@@ -705,6 +705,39 @@ def test_a_failed_run_is_reported_and_the_sweep_goes_on(scheduler_address):
     assert any("backlash" in line for line in failure["log"]), failure["log"]
 
 
+def test_a_sweep_whose_set_up_fails_releases_what_it_made(scheduler_address, monkeypatch):
+    """An upload the scheduler refuses (after the client and the package zip exist): the error
+    propagates, the client is closed and the zip's temporary directory is gone (before, both
+    were made outside the sweep's try and stayed)."""
+    import tempfile
+
+    import distributed
+    from idlerattle.run import RunSpec
+    from idlerattle.sweep import SweepPoint, run_sweep
+
+    fmu_or_fail()
+    closed = []
+    real_close = distributed.Client.close
+
+    def refuse(self, *args, **kwargs):
+        raise RuntimeError("upload refused")
+
+    def close(self, *args, **kwargs):
+        closed.append(self)
+        return real_close(self, *args, **kwargs)
+
+    monkeypatch.setattr(distributed.Client, "upload_file", refuse)
+    monkeypatch.setattr(distributed.Client, "close", close)
+    temp = Path(tempfile.gettempdir())
+    before = set(temp.glob("idlerattle-pkg-*"))
+    point = SweepPoint(RunSpec(signals.engine_idle_excitation(), 39.4, 0.05, 1e-4, {"model.dof": 1}),
+                       {"case": "any"})
+    with pytest.raises(RuntimeError, match="upload refused"):
+        run_sweep([point], scheduler=scheduler_address, settle_s=0.01, progress=False)
+    assert len(closed) == 1
+    assert set(temp.glob("idlerattle-pkg-*")) == before
+
+
 # =====================================================================================
 # parameter_study.py: any parameter as an axis
 # =====================================================================================
