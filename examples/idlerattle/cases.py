@@ -158,6 +158,26 @@ def model_options(args) -> dict:
     return options
 
 
+def aliasing_warning(output_interval_s: float, marks: dict, natural_hz) -> str | None:
+    """A warning when the outputs, sampled every ``output_interval_s``, cannot show what the
+    spectra mark: a meshing frequency (or a natural frequency below the shaft spectra's upper
+    limit) above the Nyquist frequency folds below it, and the spectra stop there. None when
+    everything marked lies below it."""
+    nyquist = 0.5 / output_interval_s
+    meshing = max((mesh for mesh, _ in marks.values()), default=0.0)
+    modes = [f for f in natural_hz if nyquist < f <= plots.SHAFT_SPECTRUM_MAX_HZ]
+    if meshing <= nyquist and not modes:
+        return None
+    above = []
+    if meshing > nyquist:
+        above.append(f"meshing frequencies up to {meshing:.0f} Hz")
+    if modes:
+        above.append(f"natural frequencies {min(modes):.0f}–{max(modes):.0f} Hz")
+    return (f"warning: at an output interval of {output_interval_s:g} s the spectra end at the "
+            f"Nyquist frequency {nyquist:.0f} Hz; {' and '.join(above)} lie above it and fold "
+            "below it (aliasing): use --output-interval 1e-4 for the full spectra")
+
+
 def pair_frequencies(transmission, speed_rpm: float, oil_temperature_c: float):
     """({pair: (mesh Hz, rolling Hz)}, natural frequencies [Hz], problems) from the CLI."""
     frequencies.LAST_PROBLEM.clear()
@@ -332,6 +352,9 @@ def run_study(study: CaseStudy, args, extra_notes: list[str] | None = None) -> d
         notes.append("meshing/rolling frequencies from `idle-rattle inspect` at "
                      f"{study.excitation.mean_speed_rpm:g} rpm")
     notes += [f"note: {p}" for p in problems]
+    aliasing = aliasing_warning(args.output_interval, marks, natural)
+    if aliasing:
+        notes.append(aliasing)
     if check_line:
         notes.append(check_line)
     notes += extra_notes or []
@@ -343,6 +366,8 @@ def run_study(study: CaseStudy, args, extra_notes: list[str] | None = None) -> d
     print(f"settling time discarded: {settle:g} s")
     for p in problems:
         print(f"note: {p}")
+    if aliasing:
+        print(aliasing)
     if check_line:
         print(check_line)
     print(f"wrote {out / 'summary.csv'}, {out / 'report.html'} and {len(figures)} figures")

@@ -71,6 +71,7 @@ def _mark(ax, freq: float, label: str, style: dict, f_max: float, level: float) 
 def spectrum_axes(ax, time, values, f_max, unit, scale=1.0, label=None, color="tab:blue"):
     """Amplitude spectrum (log scale, 5 decades) of ``values`` sampled at ``time``."""
     dt = float(time[1] - time[0])
+    f_max = min(f_max, 0.5 / dt)  # nothing beyond the Nyquist frequency (cases.aliasing_warning)
     freqs, amp = amplitude_spectrum(np.asarray(values) * scale, dt)
     band = (freqs > 0) & (freqs <= f_max)
     ax.semilogy(freqs[band], np.maximum(amp[band], 1e-300), color=color, linewidth=0.7,

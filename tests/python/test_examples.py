@@ -246,6 +246,19 @@ def test_gear_metrics_against_hand_calculation():
         analysis.gear_metrics(outputs, time, 0.95)
 
 
+def test_the_aliasing_warning_names_what_lies_above_the_nyquist_frequency():
+    """Outputs every 1e-4 s (Nyquist 5 kHz) show every marked frequency of the reference
+    transaxle; every 1e-3 s (500 Hz) the 6th pair's 510 Hz meshing and the modes up to 3 kHz
+    lie above it, and the warning names both."""
+    marks = {1: (243.0, 90.0), 6: (510.0, 170.0)}
+    modes = [0.0, 233.8, 823.0, 1777.7, 2094.5]
+    assert cases.aliasing_warning(1e-4, marks, modes) is None
+    warning = cases.aliasing_warning(1e-3, marks, modes)
+    assert "Nyquist frequency 500 Hz" in warning, warning
+    assert "meshing frequencies up to 510 Hz" in warning and "natural frequencies 823–2094 Hz" in warning
+    assert cases.aliasing_warning(5e-4, {1: (243.0, 90.0)}, [233.8]) is None
+
+
 def test_report_writes_table_and_relative_links(tmp_path):
     fig = tmp_path / "fig.png"
     fig.write_bytes(b"\x89PNG")
