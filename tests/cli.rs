@@ -160,6 +160,89 @@ fn bad_file_and_bad_options_are_reported() {
     assert!(!out.status.success());
 }
 
+/// Session 32's probe of the CLI: a speed of 0 or below is refused as `converge` refuses it
+/// (it gave NaN films and negative frequencies); a directory is named as such without an
+/// empty `field `` =`; output that cannot be written ends in one line, not a panic (exit 101);
+/// and a `run` input with a UTF-8 byte-order mark gives the same output as without it.
+#[test]
+fn speeds_directories_unwritable_output_and_a_byte_order_mark() {
+    for speed in ["0", "-800"] {
+        let out = bin()
+            .args(["inspect", "reference", "--speed-rpm", speed])
+            .output()
+            .unwrap();
+        assert!(!out.status.success());
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            err.contains("--speed-rpm") && err.contains("must be > 0"),
+            "{err}"
+        );
+    }
+    let dir = std::env::temp_dir().join(format!("idle-rattle-cli-probe-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = bin()
+        .args(["inspect", dir.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && err.contains("not a regular file") && !err.contains("field ``"),
+        "{err}"
+    );
+    if std::path::Path::new("/dev/full").exists() {
+        let full = std::fs::OpenOptions::new()
+            .write(true)
+            .open("/dev/full")
+            .unwrap();
+        let out = bin()
+            .args(["modes", "reference"])
+            .stdout(full)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{err}");
+        assert!(
+            err.contains("cannot write the output") && !err.contains("panicked"),
+            "{err}"
+        );
+    }
+    let mut csv = String::from(
+        "time,input_shaft.angle,input_shaft.speed,input_shaft.acceleration,oil_temperature\n",
+    );
+    for k in 0..=20 {
+        let t = k as f64 * 1e-4;
+        csv.push_str(&format!("{t:?},{:?},84.823,0.0,39.4\n", 84.823 * t));
+    }
+    let run = |text: &str, name: &str| {
+        let (input, output) = (
+            dir.join(format!("{name}.csv")),
+            dir.join(format!("{name}.out.csv")),
+        );
+        std::fs::write(&input, text).unwrap();
+        let done = bin()
+            .args([
+                "run",
+                "--input",
+                input.to_str().unwrap(),
+                "--output",
+                output.to_str().unwrap(),
+            ])
+            .output()
+            .unwrap();
+        assert!(
+            done.status.success(),
+            "{}",
+            String::from_utf8_lossy(&done.stderr)
+        );
+        std::fs::read_to_string(output).unwrap()
+    };
+    let plain = run(&csv, "plain");
+    let marked = run(&format!("\u{feff}{csv}"), "bom");
+    let _ = std::fs::remove_dir_all(&dir);
+    assert_eq!(plain, marked);
+    assert_eq!(plain.lines().count(), 22);
+}
+
 #[test]
 fn modes_json() {
     let out = bin()

@@ -249,6 +249,117 @@ fn rejects_non_positive_or_non_finite_sizes() {
     }
 }
 
+/// Values that pass "finite and positive" but no gearbox has (session 32, found by probing
+/// `idle-rattle inspect`): a backlash beyond the tooth space (π m_n / 2 = 3 142 µm for the
+/// 2nd pair's m_n = 2 mm) or outside the override's [1, 1000] µm, a bore clearance beyond the
+/// override's range or 5 % of the bore radius (22 mm: 1 100 µm), a lubricant range beyond
+/// [−100, 300] °C or a law whose viscosity leaves [1e-4, 1e3] Pa·s inside its range, a
+/// Walther law below 2 mm²/s at 100 °C. Each names the field, the value and the rule.
+#[test]
+fn rejects_values_no_gearbox_has() {
+    type Setter = fn(&mut TransmissionDef);
+    let cases: [(Setter, &str, &str, &str); 9] = [
+        (
+            |d| d.pairs[1].backlash_um = 0.5,
+            "pairs[1] (2nd).backlash_um",
+            "0.5",
+            "[1, 1000] µm",
+        ),
+        (
+            |d| d.pairs[1].backlash_um = 5000.0,
+            "pairs[1] (2nd).backlash_um",
+            "5000",
+            "[1, 1000] µm",
+        ),
+        (
+            |d| d.pairs[6].bore_clearance_um = 0.01,
+            "pairs[6] (reverse).bore_clearance_um",
+            "0.01",
+            "[0.1, 1000] µm",
+        ),
+        (
+            |d| d.pairs[6].bore_clearance_um = 1e6,
+            "pairs[6] (reverse).bore_clearance_um",
+            "1000000",
+            "of the bore radius",
+        ),
+        (
+            |d| {
+                if let LubricantDef::Vogel { t_max_c, .. } = &mut d.lubricant {
+                    *t_max_c = 1e6;
+                }
+            },
+            "lubricant.t_max_c",
+            "1000000",
+            "within [-100, 300] °C",
+        ),
+        (
+            |d| {
+                if let LubricantDef::Vogel { b, .. } = &mut d.lubricant {
+                    *b = 1e5;
+                }
+            },
+            "lubricant.t_min_c",
+            "-20",
+            "outside [1e-4, 1e3] Pa·s",
+        ),
+        (
+            |d| {
+                d.lubricant = LubricantDef::Walther {
+                    nu40_mm2s: 60.0,
+                    nu100_mm2s: 0.1,
+                    density_kg_m3: 860.0,
+                    t_min_c: -20.0,
+                    t_max_c: 150.0,
+                }
+            },
+            "lubricant.nu100_mm2s",
+            "0.1",
+            "≥ 2 mm²/s",
+        ),
+        (
+            |d| {
+                d.lubricant = LubricantDef::Walther {
+                    nu40_mm2s: 60.0,
+                    nu100_mm2s: 10.0,
+                    density_kg_m3: 1e-9,
+                    t_min_c: -20.0,
+                    t_max_c: 150.0,
+                }
+            },
+            "lubricant.t_min_c",
+            "-20",
+            "outside [1e-4, 1e3] Pa·s",
+        ),
+        (
+            |d| {
+                d.lubricant = LubricantDef::Walther {
+                    nu40_mm2s: 60.0,
+                    nu100_mm2s: 10.0,
+                    density_kg_m3: 860.0,
+                    t_min_c: -20.0,
+                    t_max_c: 2000.0,
+                }
+            },
+            "lubricant.t_max_c",
+            "2000",
+            "within [-100, 300] °C",
+        ),
+    ];
+    for (set, field, value, words) in cases {
+        let mut def = reference();
+        set(&mut def);
+        let e = rejected(&def, field, value);
+        rule_contains(&e, words);
+    }
+    // The space width rule: a 0.5 mm module has π/2 · 500 = 785 µm of space.
+    let mut def = reference();
+    def.pairs[1].normal_module_mm = 0.5;
+    def.pairs[1].backlash_um = 900.0;
+    let e = rejected(&def, "pairs[1] (2nd).backlash_um", "900");
+    rule_contains(&e, "space width π m_n / 2 = 785 µm");
+}
+
 /// 6th wheel base radius by hand: 29 · 1.9 / (2 cos 30°) · cos α_t, tan α_t = tan 15° / cos 30°
 /// → 31.812 mm · 0.95533 = 30.391 mm; a 31 mm bore does not fit.
 #[test]

@@ -56,6 +56,7 @@ const USAGE: &str = "usage:
 FILE may be `reference` for the shipped reference transaxle.";
 
 fn main() -> ExitCode {
+    quiet_on_closed_output();
     let args: Vec<String> = std::env::args().skip(1).collect();
     let result = match args.first().map(String::as_str) {
         Some("inspect") => inspect(&args[1..], false),
@@ -82,6 +83,29 @@ fn main() -> ExitCode {
     }
 }
 
+/// `println!` panics when stdout cannot be written (`| head` closing the pipe, a full disk):
+/// end such a run with a line on stderr, or quietly for a closed pipe, instead of a panic
+/// message and exit code 101. Any other panic keeps the default report.
+fn quiet_on_closed_output() {
+    let default = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        let message = info
+            .payload()
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| info.payload().downcast_ref::<&str>().copied())
+            .unwrap_or("");
+        if message.starts_with("failed printing to stdout") {
+            if message.contains("Broken pipe") {
+                std::process::exit(141);
+            }
+            eprintln!("idle-rattle: cannot write the output: {message}");
+            std::process::exit(1);
+        }
+        default(info);
+    }));
+}
+
 struct InspectArgs {
     file: String,
     speed_rpm: f64,
@@ -100,20 +124,22 @@ fn parse_inspect(args: &[String]) -> Result<InspectArgs, String> {
     while let Some(a) = it.next() {
         match a.as_str() {
             "--json" => out.json = true,
-            "--speed-rpm" | "--oil-temp" => {
-                let v = it.next().ok_or_else(|| format!("{a} needs a value"))?;
-                let x: f64 = v
-                    .parse()
-                    .map_err(|_| format!("{a}: `{v}` is not a number"))?;
-                if !x.is_finite() {
-                    return Err(format!("{a}: `{v}` is not finite"));
+            // The same rules as `converge`'s: a speed must be positive (the steady film, the
+            // drag and the frequencies are those of a turning shaft) and within the FMU's
+            // input range.
+            "--speed-rpm" => {
+                let x = number_option(a, it.next(), true)?;
+                let limit_rpm =
+                    idle_rattle::simulation::MAX_INPUT_SPEED * 30.0 / std::f64::consts::PI;
+                if x > limit_rpm {
+                    return Err(format!(
+                        "{a}: `{x}` rpm is beyond the {limit_rpm:.0} rpm (2000 rad/s) an input \
+                         speed may have"
+                    ));
                 }
-                if a == "--speed-rpm" {
-                    out.speed_rpm = x;
-                } else {
-                    out.oil_temp = x;
-                }
+                out.speed_rpm = x;
             }
+            "--oil-temp" => out.oil_temp = number_option(a, it.next(), false)?,
             s if s.starts_with("--") => return Err(format!("unknown option `{s}`\n{USAGE}")),
             s => {
                 if !out.file.is_empty() {
@@ -359,6 +385,8 @@ fn config_from(params: &Parameters) -> Result<Config, String> {
 /// `oil_temperature` are required; missing input-shaft columns read as 0.
 fn read_input_csv(input: &str, shaft_optional: bool) -> Result<Vec<(f64, Inputs)>, String> {
     let text = std::fs::read_to_string(input).map_err(|e| format!("{input}: {e}"))?;
+    // A byte-order mark (a CSV saved by Excel as UTF-8) is not part of the first column's name.
+    let text = text.strip_prefix('\u{feff}').unwrap_or(&text);
     let mut lines = text.lines().filter(|l| !l.trim().is_empty());
     let header: Vec<&str> = lines
         .next()

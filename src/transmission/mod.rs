@@ -190,6 +190,10 @@ pub struct DefinitionError {
 
 impl std::fmt::Display for DefinitionError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if self.field.is_empty() {
+            // A rule about the file itself (cannot be read, not a regular file, too large).
+            return write!(f, "{}: {}", self.origin, self.rule);
+        }
         write!(
             f,
             "{}: field `{}` = {}: {}",

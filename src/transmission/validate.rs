@@ -321,6 +321,25 @@ pub(crate) fn check_pair_fields(
              allowed (the films share it)",
         ));
     }
+    // The films share the backlash, and a tooth needs thickness: the backlash must stay below
+    // the normal space width π m_n / 2 of the reference circle, and within the range the FMU's
+    // `mesh[i].backlash` override accepts.
+    let space_width_um = 0.5 * std::f64::consts::PI * pair.normal_module_mm * 1e3;
+    if !(BACKLASH_RANGE_UM.0..=BACKLASH_RANGE_UM.1).contains(&pair.backlash_um)
+        || pair.backlash_um >= space_width_um
+    {
+        return Err(err(
+            origin,
+            f("backlash_um"),
+            pair.backlash_um,
+            format!(
+                "the normal backlash must lie within [{}, {}] µm (the range of the \
+                 mesh[i].backlash override) and below the normal space width π m_n / 2 = \
+                 {space_width_um:.0} µm",
+                BACKLASH_RANGE_UM.0, BACKLASH_RANGE_UM.1
+            ),
+        ));
+    }
     if !(pair.output_shaft == 1 || pair.output_shaft == 2) {
         return Err(err(
             origin,
@@ -353,8 +372,42 @@ pub(crate) fn check_pair_fields(
         pair.bore_clearance_um,
         "the bore radial clearance",
     )?;
+    // Petrov's law (eq. 3.27) is that of a thin film, C ≪ R.
+    let bore_limit_um = BORE_CLEARANCE_MAX_FRACTION * pair.bore_radius_mm * 1e3;
+    if !(BORE_CLEARANCE_RANGE_UM.0..=BORE_CLEARANCE_RANGE_UM.1).contains(&pair.bore_clearance_um)
+        || pair.bore_clearance_um > bore_limit_um
+    {
+        return Err(err(
+            origin,
+            f("bore_clearance_um"),
+            pair.bore_clearance_um,
+            format!(
+                "the bore clearance must lie within [{}, {}] µm (the range of the \
+                 mesh[i].bore_clearance override) and below {} of the bore radius, {:.1} µm \
+                 (Petrov's law is that of a thin film)",
+                BORE_CLEARANCE_RANGE_UM.0,
+                BORE_CLEARANCE_RANGE_UM.1,
+                BORE_CLEARANCE_MAX_FRACTION,
+                bore_limit_um
+            ),
+        ));
+    }
     Ok(())
 }
+
+/// The normal backlash a definition may give [µm]: the range of the FMU's `mesh[i].backlash`
+/// override (1 µm to 1 mm).
+pub const BACKLASH_RANGE_UM: (f64, f64) = (1.0, 1000.0);
+/// The bore clearance a definition may give [µm]: the range of the `mesh[i].bore_clearance`
+/// override (0.1 µm to 1 mm).
+pub const BORE_CLEARANCE_RANGE_UM: (f64, f64) = (0.1, 1000.0);
+/// Largest bore clearance as a fraction of the bore radius.
+pub const BORE_CLEARANCE_MAX_FRACTION: f64 = 0.05;
+/// The temperatures a lubricant's validity range may span [°C].
+pub const LUBRICANT_TEMPERATURE_RANGE_C: (f64, f64) = (-100.0, 300.0);
+/// The dynamic viscosities a lubricant law may give over its validity range [Pa·s]: from
+/// about a tenth of water's to well beyond a gear oil's at −40 °C.
+pub const LUBRICANT_VISCOSITY_RANGE_PA_S: (f64, f64) = (1e-4, 1e3);
 
 fn check_shaft(shaft: &ShaftDef, prefix: &str, origin: &str) -> Result<(), DefinitionError> {
     positive(
@@ -502,12 +555,15 @@ fn check_lubricant(lubricant: &LubricantDef, origin: &str) -> Result<(), Definit
             t_min_c,
             t_max_c,
         } => {
-            positive(
-                origin,
-                "lubricant.nu100_mm2s",
-                nu100_mm2s,
-                "the kinematic viscosity at 100 °C",
-            )?;
+            if !(nu100_mm2s.is_finite() && nu100_mm2s >= 2.0) {
+                return Err(err(
+                    origin,
+                    "lubricant.nu100_mm2s",
+                    nu100_mm2s,
+                    "the kinematic viscosity at 100 °C must be finite and ≥ 2 mm²/s (the \
+                     simple form of ASTM D341 that the Walther law uses)",
+                ));
+            }
             if !(nu40_mm2s.is_finite() && nu40_mm2s > nu100_mm2s) {
                 return Err(err(
                     origin,
@@ -543,6 +599,34 @@ fn check_lubricant(lubricant: &LubricantDef, origin: &str) -> Result<(), Definit
             t_max,
             format!("the validity range needs t_min_c < t_max_c (t_min_c = {t_min})"),
         ));
+    }
+    let (lowest, highest) = LUBRICANT_TEMPERATURE_RANGE_C;
+    for (field, t) in [("lubricant.t_min_c", t_min), ("lubricant.t_max_c", t_max)] {
+        if !(lowest..=highest).contains(&t) {
+            return Err(err(
+                origin,
+                field,
+                t,
+                format!("the validity range must lie within [{lowest}, {highest}] °C"),
+            ));
+        }
+    }
+    // Both laws fall monotonically with temperature over a valid range, so the ends bound it.
+    let law = crate::physics::lubricant::ViscosityLaw::from_def(lubricant, origin)?;
+    let (low, high) = LUBRICANT_VISCOSITY_RANGE_PA_S;
+    for (field, t) in [("lubricant.t_min_c", t_min), ("lubricant.t_max_c", t_max)] {
+        let eta = law.viscosity(t).unwrap_or(f64::NAN);
+        if !(low..=high).contains(&eta) {
+            return Err(err(
+                origin,
+                field,
+                t,
+                format!(
+                    "the law gives η = {eta:e} Pa·s there, outside [{low:e}, {high:e}] Pa·s: \
+                     check its constants"
+                ),
+            ));
+        }
     }
     Ok(())
 }
