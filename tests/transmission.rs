@@ -352,6 +352,16 @@ fn rejects_values_no_gearbox_has() {
         let e = rejected(&def, field, value);
         rule_contains(&e, words);
     }
+    // A "rigid" bearing given as a huge stiffness (1e30: modes at 1e13 Hz beside 300 Hz and a
+    // spurious rigid-body mode in the eigen-analysis).
+    let mut def = reference();
+    def.bearings[2].stiffness = Some(1e30);
+    let e = rejected(
+        &def,
+        "bearings[2].stiffness",
+        "1000000000000000000000000000000",
+    );
+    rule_contains(&e, "within [1e6, 1e16] N/m^(10/9)");
     // The space width rule: a 0.5 mm module has π/2 · 500 = 785 µm of space.
     let mut def = reference();
     def.pairs[1].normal_module_mm = 0.5;
@@ -569,7 +579,13 @@ fn rejects_bad_bearings() {
     validate(&def, "test").expect("complete roller geometry is accepted");
     def.bearings[1].rollers = Some(0);
     let e = rejected(&def, "bearings[1].rollers", "0");
-    rule_contains(&e, "at least 1 roller");
+    rule_contains(&e, "1 to 500 rollers");
+    def.bearings[1].rollers = Some(4_000_000_000);
+    rejected(&def, "bearings[1].rollers", "4000000000");
+    def.bearings[1].rollers = Some(18);
+    def.bearings[1].roller_length_mm = Some(1e9);
+    let e = rejected(&def, "bearings[1].roller_length_mm", "1000000000");
+    rule_contains(&e, "at most 500 mm");
     let mut def = reference();
     def.bearings[3].preload_um = -1.0;
     rejected(&def, "bearings[3].preload_um", "-1");

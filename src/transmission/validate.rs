@@ -395,6 +395,13 @@ pub(crate) fn check_pair_fields(
     Ok(())
 }
 
+/// The bearing stiffness a definition may give [N/m^(10/9)] (eq. 4.18–4.21).
+pub const BEARING_STIFFNESS_RANGE: (f64, f64) = (1e6, 1e16);
+/// Longest roller a definition may give [mm].
+pub const MAX_ROLLER_LENGTH_MM: f64 = 500.0;
+/// Most rollers a bearing may have.
+pub const MAX_ROLLERS: u32 = 500;
+
 /// The normal backlash a definition may give [µm]: the range of the FMU's `mesh[i].backlash`
 /// override (1 µm to 1 mm).
 pub const BACKLASH_RANGE_UM: (f64, f64) = (1.0, 1000.0);
@@ -441,7 +448,24 @@ fn check_bearing(bearing: &BearingDef, prefix: &str, origin: &str) -> Result<(),
     ];
     let geometry_given = geometry.iter().filter(|g| **g).count();
     match (bearing.stiffness, geometry_given) {
-        (Some(k), 0) => positive(origin, &f("stiffness"), k, "the bearing stiffness")?,
+        (Some(k), 0) => {
+            positive(origin, &f("stiffness"), k, "the bearing stiffness")?;
+            // A stiffness far beyond a bearing's, meant as "rigid", leaves the eigen-analysis
+            // ill-conditioned (modes at 1e13 Hz beside 300 Hz, a spurious rigid-body mode).
+            let (lo, hi) = BEARING_STIFFNESS_RANGE;
+            if !(lo..=hi).contains(&k) {
+                return Err(err(
+                    origin,
+                    f("stiffness"),
+                    k,
+                    format!(
+                        "the bearing stiffness must lie within [{lo:e}, {hi:e}] N/m^(10/9) \
+                         (the reference's are 5.1e8–5.4e8; for a stiff bearing give its real \
+                         stiffness, not a huge one)"
+                    ),
+                ));
+            }
+        }
         (Some(k), _) => {
             return Err(err(
                 origin,
@@ -453,14 +477,22 @@ fn check_bearing(bearing: &BearingDef, prefix: &str, origin: &str) -> Result<(),
         (None, 3) => {
             if let Some(l) = bearing.roller_length_mm {
                 positive(origin, &f("roller_length_mm"), l, "the roller length")?;
+                if l > MAX_ROLLER_LENGTH_MM {
+                    return Err(err(
+                        origin,
+                        f("roller_length_mm"),
+                        l,
+                        format!("the roller length must be at most {MAX_ROLLER_LENGTH_MM} mm"),
+                    ));
+                }
             }
             if let Some(m) = bearing.rollers {
-                if m == 0 {
+                if m == 0 || m > MAX_ROLLERS {
                     return Err(err(
                         origin,
                         f("rollers"),
                         m,
-                        "a bearing needs at least 1 roller",
+                        format!("a bearing needs 1 to {MAX_ROLLERS} rollers"),
                     ));
                 }
             }
