@@ -40,7 +40,7 @@ from idlerattle.cases import (  # noqa: E402
     CONVERGED_PARAMETERS,
     QUICK_SETTLE_S,
     add_solver_arguments,
-    check_durations,
+    durations,
     model_options,
     output_dir,
     solver_check,
@@ -269,10 +269,7 @@ def main(argv=None) -> int:
     if not 1 <= len(args.vary) <= 2:
         parser.error("give one or two --vary NAME=VALUES axes (a third: run the study once per "
                      "value of it)")
-    duration = args.duration if args.duration is not None else (
-        QUICK_DURATION_S if args.quick else DEFAULT_DURATION_S)
-    settle = args.settle if args.settle is not None else (QUICK_SETTLE_S if args.quick else DEFAULT_SETTLE_S)
-    check_durations(duration, settle, args.output_interval)
+    duration, settle = durations(args, DEFAULT_DURATION_S, QUICK_DURATION_S)
     fmu = paths.require_fmu(args.fmu)
     description = read_model_description(str(fmu))
     try:

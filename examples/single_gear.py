@@ -29,7 +29,7 @@ from idlerattle.analysis import DEFAULT_SETTLE_S, RATTLE_THRESHOLD, settled_mask
 from idlerattle.cases import (  # noqa: E402
     QUICK_SETTLE_S,
     add_solver_arguments,
-    check_durations,
+    durations,
     model_options,
     output_dir,
     pair_frequencies,
@@ -138,10 +138,7 @@ def main(argv=None) -> int:
     add_solver_arguments(parser)
     add_sweep_arguments(parser)
     args = parser.parse_args(argv)
-    duration = args.duration if args.duration is not None else (
-        QUICK_DURATION_S if args.quick else DEFAULT_DURATION_S)
-    settle = args.settle if args.settle is not None else (QUICK_SETTLE_S if args.quick else DEFAULT_SETTLE_S)
-    check_durations(duration, settle, args.output_interval)
+    duration, settle = durations(args, DEFAULT_DURATION_S, QUICK_DURATION_S)
     temperatures = QUICK_TEMPERATURES if args.quick else TEMPERATURES
     backlashes = QUICK_BACKLASHES_UM if args.quick else BACKLASHES_UM
     clearances = QUICK_CLEARANCES_UM if args.quick else CLEARANCES_UM

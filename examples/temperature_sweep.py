@@ -37,7 +37,7 @@ from idlerattle.cases import (  # noqa: E402
     CONVERGED_PARAMETERS,
     QUICK_SETTLE_S,
     add_solver_arguments,
-    check_durations,
+    durations,
     model_options,
     output_dir,
     solver_check,
@@ -177,10 +177,7 @@ def main(argv=None) -> int:
     add_sweep_arguments(parser)
     args = parser.parse_args(argv)
 
-    duration = args.duration if args.duration is not None else (
-        QUICK_DURATION_S if args.quick else DEFAULT_DURATION_S)
-    settle = args.settle if args.settle is not None else (QUICK_SETTLE_S if args.quick else DEFAULT_SETTLE_S)
-    check_durations(duration, settle, args.output_interval)
+    duration, settle = durations(args, DEFAULT_DURATION_S, QUICK_DURATION_S)
     temperatures = args.temperatures or (QUICK_TEMPERATURES if args.quick else DEFAULT_TEMPERATURES)
     map_temperatures = [] if args.no_map else (
         args.map_temperatures or (QUICK_MAP_TEMPERATURES if args.quick else DEFAULT_MAP_TEMPERATURES))

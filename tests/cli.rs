@@ -6,6 +6,33 @@ fn bin() -> Command {
     Command::new(env!("CARGO_BIN_EXE_idle-rattle"))
 }
 
+/// `idle-rattle run` on `input` written to `dir/name.in.csv`, with `extra` arguments; it must
+/// succeed, and the output CSV is returned.
+fn run_csv(dir: &std::path::Path, name: &str, input: &str, extra: &[&str]) -> String {
+    let (inp, out) = (
+        dir.join(format!("{name}.in.csv")),
+        dir.join(format!("{name}.out.csv")),
+    );
+    std::fs::write(&inp, input).unwrap();
+    let done = bin()
+        .args([
+            "run",
+            "--input",
+            inp.to_str().unwrap(),
+            "--output",
+            out.to_str().unwrap(),
+        ])
+        .args(extra)
+        .output()
+        .unwrap();
+    assert!(
+        done.status.success(),
+        "{}",
+        String::from_utf8_lossy(&done.stderr)
+    );
+    std::fs::read_to_string(out).unwrap()
+}
+
 /// `inspect --json` prints `pairs` (thesis order, with name, meshing and rolling frequency and
 /// transverse contact ratio) and ascending `natural_frequencies_hz`; at 800 rpm the meshing
 /// frequencies are those of thesis Table 6.1.
@@ -213,31 +240,8 @@ fn speeds_directories_unwritable_output_and_a_byte_order_mark() {
         let t = k as f64 * 1e-4;
         csv.push_str(&format!("{t:?},{:?},84.823,0.0,39.4\n", 84.823 * t));
     }
-    let run = |text: &str, name: &str| {
-        let (input, output) = (
-            dir.join(format!("{name}.csv")),
-            dir.join(format!("{name}.out.csv")),
-        );
-        std::fs::write(&input, text).unwrap();
-        let done = bin()
-            .args([
-                "run",
-                "--input",
-                input.to_str().unwrap(),
-                "--output",
-                output.to_str().unwrap(),
-            ])
-            .output()
-            .unwrap();
-        assert!(
-            done.status.success(),
-            "{}",
-            String::from_utf8_lossy(&done.stderr)
-        );
-        std::fs::read_to_string(output).unwrap()
-    };
-    let plain = run(&csv, "plain");
-    let marked = run(&format!("\u{feff}{csv}"), "bom");
+    let plain = run_csv(&dir, "plain", &csv, &[]);
+    let marked = run_csv(&dir, "bom", &format!("\u{feff}{csv}"), &[]);
     let _ = std::fs::remove_dir_all(&dir);
     assert_eq!(plain, marked);
     assert_eq!(plain.lines().count(), 22);
@@ -600,30 +604,7 @@ fn run_follows_the_builtin_excitation() {
             i.angle, i.speed, i.acceleration, i.jerk
         ));
     }
-    let run = |input: &str, name: &str, extra: &[&str]| {
-        let (inp, out) = (
-            dir.join(format!("{name}.in.csv")),
-            dir.join(format!("{name}.out.csv")),
-        );
-        std::fs::write(&inp, input).unwrap();
-        let done = bin()
-            .args([
-                "run",
-                "--input",
-                inp.to_str().unwrap(),
-                "--output",
-                out.to_str().unwrap(),
-            ])
-            .args(extra)
-            .output()
-            .unwrap();
-        assert!(
-            done.status.success(),
-            "{}",
-            String::from_utf8_lossy(&done.stderr)
-        );
-        std::fs::read_to_string(out).unwrap()
-    };
+    let run = |input: &str, name: &str, extra: &[&str]| run_csv(&dir, name, input, extra);
     let builtin = run(&oil_only, "builtin", &["--set", "excitation.enabled=true"]);
     let with_zeros = run(&zeros, "zeros", &["--set", "excitation.enabled=true"]);
     let refused = bin()

@@ -258,7 +258,7 @@ fn rejects_non_positive_or_non_finite_sizes() {
 #[test]
 fn rejects_values_no_gearbox_has() {
     type Setter = fn(&mut TransmissionDef);
-    let cases: [(Setter, &str, &str, &str); 9] = [
+    let cases: [(Setter, &str, &str, &str); 11] = [
         (
             |d| d.pairs[1].backlash_um = 0.5,
             "pairs[1] (2nd).backlash_um",
@@ -345,6 +345,24 @@ fn rejects_values_no_gearbox_has() {
             "2000",
             "within [-100, 300] °C",
         ),
+        // A "rigid" bearing given as a huge stiffness (1e30: modes at 1e13 Hz beside 300 Hz
+        // and a spurious rigid-body mode in the eigen-analysis).
+        (
+            |d| d.bearings[2].stiffness = Some(1e30),
+            "bearings[2].stiffness",
+            "1000000000000000000000000000000",
+            "within [1e6, 1e16] N/m^(10/9)",
+        ),
+        // The space width rule: a 0.5 mm module has π/2 · 500 = 785 µm of space.
+        (
+            |d| {
+                d.pairs[1].normal_module_mm = 0.5;
+                d.pairs[1].backlash_um = 900.0;
+            },
+            "pairs[1] (2nd).backlash_um",
+            "900",
+            "space width π m_n / 2 = 785 µm",
+        ),
     ];
     for (set, field, value, words) in cases {
         let mut def = reference();
@@ -352,22 +370,6 @@ fn rejects_values_no_gearbox_has() {
         let e = rejected(&def, field, value);
         rule_contains(&e, words);
     }
-    // A "rigid" bearing given as a huge stiffness (1e30: modes at 1e13 Hz beside 300 Hz and a
-    // spurious rigid-body mode in the eigen-analysis).
-    let mut def = reference();
-    def.bearings[2].stiffness = Some(1e30);
-    let e = rejected(
-        &def,
-        "bearings[2].stiffness",
-        "1000000000000000000000000000000",
-    );
-    rule_contains(&e, "within [1e6, 1e16] N/m^(10/9)");
-    // The space width rule: a 0.5 mm module has π/2 · 500 = 785 µm of space.
-    let mut def = reference();
-    def.pairs[1].normal_module_mm = 0.5;
-    def.pairs[1].backlash_um = 900.0;
-    let e = rejected(&def, "pairs[1] (2nd).backlash_um", "900");
-    rule_contains(&e, "space width π m_n / 2 = 785 µm");
 }
 
 /// 6th wheel base radius by hand: 29 · 1.9 / (2 cos 30°) · cos α_t, tan α_t = tan 15° / cos 30°

@@ -120,10 +120,11 @@ def check_durations(duration: float, settle: float, output_interval: float) -> N
                          f"output rows at --output-interval {output_interval:g} s")
 
 
-def durations(args, default_duration_s: float = 1.0) -> tuple[float, float]:
-    """(duration, settle) [s] from --duration/--settle/--quick."""
+def durations(args, default_duration_s: float = 1.0,
+              quick_duration_s: float = QUICK_DURATION_S) -> tuple[float, float]:
+    """(duration, settle) [s] from --duration/--settle/--quick, checked (`check_durations`)."""
     duration = args.duration if args.duration is not None else (
-        QUICK_DURATION_S if args.quick else default_duration_s)
+        quick_duration_s if args.quick else default_duration_s)
     settle = args.settle if args.settle is not None else (
         QUICK_SETTLE_S if args.quick else analysis.DEFAULT_SETTLE_S)
     check_durations(duration, settle, getattr(args, "output_interval", DEFAULT_OUTPUT_INTERVAL_S))

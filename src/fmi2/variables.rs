@@ -13,6 +13,7 @@
 
 use crate::simulation::{Inputs, Outputs};
 use crate::transmission::PAIR_NAMES;
+use crate::transmission::{BACKLASH_RANGE_UM, BORE_CLEARANCE_RANGE_UM};
 
 /// The `modelIdentifier` of the co-simulation interface (and the binary's file stem).
 pub const MODEL_IDENTIFIER: &str = "IdleRattle";
@@ -782,7 +783,7 @@ pub const TEMPLATES: &[Variable] =
              replaces it. The value used is mesh[i].effective_backlash")
         .unit("m")
         .display("um")
-        .zero_or_range(1e-6, 1e-3),
+        .zero_or_range(BACKLASH_RANGE_UM.0 * 1e-6, BACKLASH_RANGE_UM.1 * 1e-6),
         Variable::parameter(per_pair("mesh", "bore_clearance"), Real,
             ParameterField::BoreClearance, Start::Real(0.0),
             "Radial clearance override of the loose wheel's bore (Petrov drag), in m \
@@ -791,7 +792,10 @@ pub const TEMPLATES: &[Variable] =
              mesh[i].effective_bore_clearance")
         .unit("m")
         .display("um")
-        .zero_or_range(1e-7, 1e-3),
+        .zero_or_range(
+            BORE_CLEARANCE_RANGE_UM.0 * 1e-6,
+            BORE_CLEARANCE_RANGE_UM.1 * 1e-6,
+        ),
         Variable::parameter(scalar("model.dof"), Integer, ParameterField::ModelDof,
             Start::Integer(11),
             "Model variant: 11 (seven wheels and both output shafts, section 4.3), 7 (wheels \

@@ -11,7 +11,9 @@ use serde::Deserialize;
 mod validate;
 
 pub use validate::validate;
-pub(crate) use validate::{check_definition_fields, check_pair_fields};
+pub(crate) use validate::{
+    check_definition_fields, check_pair_fields, BACKLASH_RANGE_UM, BORE_CLEARANCE_RANGE_UM,
+};
 
 /// Names of the seven pairs in thesis order (1st..6th, reverse).
 pub const PAIR_NAMES: [&str; 7] = ["1st", "2nd", "3rd", "4th", "5th", "6th", "reverse"];

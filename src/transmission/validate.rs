@@ -325,21 +325,14 @@ pub(crate) fn check_pair_fields(
     // the normal space width π m_n / 2 of the reference circle, and within the range the FMU's
     // `mesh[i].backlash` override accepts.
     let space_width_um = 0.5 * std::f64::consts::PI * pair.normal_module_mm * 1e3;
-    if !(BACKLASH_RANGE_UM.0..=BACKLASH_RANGE_UM.1).contains(&pair.backlash_um)
-        || pair.backlash_um >= space_width_um
-    {
-        return Err(err(
-            origin,
-            f("backlash_um"),
-            pair.backlash_um,
-            format!(
-                "the normal backlash must lie within [{}, {}] µm (the range of the \
-                 mesh[i].backlash override) and below the normal space width π m_n / 2 = \
-                 {space_width_um:.0} µm",
-                BACKLASH_RANGE_UM.0, BACKLASH_RANGE_UM.1
-            ),
-        ));
-    }
+    within_override_range(
+        origin,
+        f("backlash_um"),
+        pair.backlash_um,
+        ("the normal backlash", "mesh[i].backlash", BACKLASH_RANGE_UM),
+        pair.backlash_um >= space_width_um,
+        format!("the normal space width π m_n / 2 = {space_width_um:.0} µm"),
+    )?;
     if !(pair.output_shaft == 1 || pair.output_shaft == 2) {
         return Err(err(
             origin,
@@ -374,25 +367,46 @@ pub(crate) fn check_pair_fields(
     )?;
     // Petrov's law (eq. 3.27) is that of a thin film, C ≪ R.
     let bore_limit_um = BORE_CLEARANCE_MAX_FRACTION * pair.bore_radius_mm * 1e3;
-    if !(BORE_CLEARANCE_RANGE_UM.0..=BORE_CLEARANCE_RANGE_UM.1).contains(&pair.bore_clearance_um)
-        || pair.bore_clearance_um > bore_limit_um
-    {
-        return Err(err(
-            origin,
-            f("bore_clearance_um"),
-            pair.bore_clearance_um,
-            format!(
-                "the bore clearance must lie within [{}, {}] µm (the range of the \
-                 mesh[i].bore_clearance override) and below {} of the bore radius, {:.1} µm \
-                 (Petrov's law is that of a thin film)",
-                BORE_CLEARANCE_RANGE_UM.0,
-                BORE_CLEARANCE_RANGE_UM.1,
-                BORE_CLEARANCE_MAX_FRACTION,
-                bore_limit_um
-            ),
-        ));
+    within_override_range(
+        origin,
+        f("bore_clearance_um"),
+        pair.bore_clearance_um,
+        (
+            "the bore clearance",
+            "mesh[i].bore_clearance",
+            BORE_CLEARANCE_RANGE_UM,
+        ),
+        pair.bore_clearance_um > bore_limit_um,
+        format!(
+            "{BORE_CLEARANCE_MAX_FRACTION} of the bore radius, {bore_limit_um:.1} µm (Petrov's \
+             law is that of a thin film)"
+        ),
+    )
+}
+
+/// A clearance of a definition [µm] within the range of its FMU override (`what`: the
+/// quantity, the override's name, the range) and not `beyond_limit`, the limit that
+/// `limit` describes.
+fn within_override_range(
+    origin: &str,
+    field: String,
+    value_um: f64,
+    (what, override_name, (lo, hi)): (&str, &str, (f64, f64)),
+    beyond_limit: bool,
+    limit: String,
+) -> Result<(), DefinitionError> {
+    if (lo..=hi).contains(&value_um) && !beyond_limit {
+        return Ok(());
     }
-    Ok(())
+    Err(err(
+        origin,
+        field,
+        value_um,
+        format!(
+            "{what} must lie within [{lo}, {hi}] µm (the range of the {override_name} \
+             override) and below {limit}"
+        ),
+    ))
 }
 
 /// The bearing stiffness a definition may give [N/m^(10/9)] (eq. 4.18–4.21).
@@ -402,11 +416,11 @@ pub const MAX_ROLLER_LENGTH_MM: f64 = 500.0;
 /// Most rollers a bearing may have.
 pub const MAX_ROLLERS: u32 = 500;
 
-/// The normal backlash a definition may give [µm]: the range of the FMU's `mesh[i].backlash`
-/// override (1 µm to 1 mm).
+/// The normal backlash a definition may give [µm], and the range of the FMU's
+/// `mesh[i].backlash` override (1 µm to 1 mm; `fmi2::variables` derives it from this).
 pub const BACKLASH_RANGE_UM: (f64, f64) = (1.0, 1000.0);
-/// The bore clearance a definition may give [µm]: the range of the `mesh[i].bore_clearance`
-/// override (0.1 µm to 1 mm).
+/// The bore clearance a definition may give [µm], and the range of the
+/// `mesh[i].bore_clearance` override (0.1 µm to 1 mm; derived from this likewise).
 pub const BORE_CLEARANCE_RANGE_UM: (f64, f64) = (0.1, 1000.0);
 /// Largest bore clearance as a fraction of the bore radius.
 pub const BORE_CLEARANCE_MAX_FRACTION: f64 = 0.05;
