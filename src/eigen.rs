@@ -203,6 +203,25 @@ pub fn analyse_dynamics(
     solve(k, inertia, pairs)
 }
 
+/// Largest relative residual ‖A x − λ x‖ / ‖A‖ a mode may have in [`solve`].
+const MAX_MODE_RESIDUAL: f64 = 1e-6;
+
+/// The rounding level of the eigenvalues in [`solve`] is this many unit roundoffs times ‖A‖
+/// (Frobenius): a generous bound on the constant of the Schur decomposition's backward error
+/// for a 12 × 12 matrix.
+const ROUNDING_MARGIN: f64 = 64.0;
+
+/// Largest relative rounding error the softest non-zero eigenvalue may carry in [`solve`]:
+/// 1 % of the eigenvalue is 0.5 % of the frequency. The bound is pessimistic (the actual
+/// error is usually far smaller), so this refuses only systems whose softest mode rounding
+/// could really move: the validator's stiffest bearing, 1e16 N/m^(10/9), gives 3.8e-5 on the
+/// reference transaxle, a bearing of 1e20 gives 0.4.
+const MAX_RELATIVE_ROUNDING: f64 = 1e-2;
+
+/// Largest imaginary part of an eigenvalue, relative to its modulus, taken as rounding in
+/// [`solve`].
+const MAX_RELATIVE_IMAGINARY: f64 = 1e-6;
+
 /// Iteration limit of the Schur decomposition in [`solve`].
 const SCHUR_MAX_ITERATIONS: usize = 10_000;
 
@@ -237,12 +256,32 @@ fn solve(
                 "the Schur iteration did not converge within this many iterations",
             )
         })?;
-    // Negative real parts (rounding around the rigid-body mode) are taken as 0; NaN stays NaN
-    // and is refused below (`f64::max` would have turned it into 0).
-    let mut lambdas: Vec<f64> = schur
-        .complex_eigenvalues()
+    // What rounding alone can move an eigenvalue by: a backward-stable Schur decomposition
+    // computes the eigenvalues of A + E with ‖E‖ of order ε ‖A‖ (ε the unit roundoff), which
+    // moves a well-conditioned eigenvalue by about as much (Golub and Van Loan, §7.2). An
+    // eigenvalue within that of 0, of either sign, is the rigid-body rotation (or another
+    // mode without stiffness) and is reported at 0 Hz.
+    let a_norm = a.norm();
+    let rounding = ROUNDING_MARGIN * f64::EPSILON * a_norm;
+    let eigenvalues = schur.complex_eigenvalues();
+    // The radial coupling makes K non-symmetric, so a complex pair is possible in principle:
+    // it is not a natural frequency (the real part alone would be a made-up one). NaN is
+    // caught by the finiteness test below.
+    if let Some(z) = eigenvalues
         .iter()
-        .map(|z| if z.re < 0.0 { 0.0 } else { z.re })
+        .find(|z| z.im.abs() > MAX_RELATIVE_IMAGINARY * z.norm() + rounding)
+    {
+        return Err(Error::value(
+            "eigen",
+            format!("{:.6e} {:+.6e} i (1/s²)", z.re, z.im),
+            "the linearised system has a complex pair of eigenvalues at this operating point \
+             (the films' radial coupling makes it non-conservative), which is no natural \
+             frequency",
+        ));
+    }
+    let mut lambdas: Vec<f64> = eigenvalues
+        .iter()
+        .map(|z| if z.re <= rounding { 0.0 } else { z.re })
         .collect();
     lambdas.sort_by(|x, y| x.total_cmp(y));
     if lambdas.len() != EIGEN_DOF || lambdas.iter().any(|l| !l.is_finite()) {
@@ -252,9 +291,51 @@ fn solve(
             "eigenvalue computation failed",
         ));
     }
+    // The system has one mode without stiffness, the rigid-body rotation (every film has
+    // stiffness at a turning shaft): more eigenvalues within rounding of 0 are soft modes that
+    // rounding has swallowed.
+    let zero_modes = lambdas.iter().filter(|&&l| l == 0.0).count();
+    if zero_modes > 1 {
+        return Err(Error::value(
+            "eigen",
+            format!("{zero_modes} modes at 0 Hz"),
+            format!(
+                "only the rigid-body rotation may be within rounding ({rounding:.3e} 1/s²) of \
+                 0: the linearised system is too ill-conditioned for its modes to be computed: \
+                 its stiffnesses over inertias span too many decades (a very stiff bearing or a \
+                 very light part in the transmission definition, or films with almost no \
+                 stiffness at a shaft close to standstill)"
+            ),
+        ));
+    }
+    // The softest mode that is not 0 carries the largest relative rounding error: refuse the
+    // analysis when that error could reach the digits reported. Stiffnesses that span too
+    // many decades (a bearing of 1e20 N/m^(10/9) beside the films' 1e6-1e7 N/m) do this.
+    if let Some(&softest) = lambdas.iter().find(|&&l| l > 0.0) {
+        if rounding > MAX_RELATIVE_ROUNDING * softest {
+            return Err(Error::value(
+                "eigen",
+                format!(
+                    "{:.3} Hz beside a largest eigenvalue of {:.3e} 1/s²",
+                    softest.sqrt() / (2.0 * std::f64::consts::PI),
+                    lambdas[EIGEN_DOF - 1]
+                ),
+                format!(
+                    "rounding could move the softest mode by a relative {:.1e} of its \
+                     eigenvalue, more than the {MAX_RELATIVE_ROUNDING:e} allowed: the \
+                     linearised system is too ill-conditioned for its modes to be computed: \
+                     its stiffnesses over inertias span too many decades (a very stiff bearing \
+                     or a very light part in the transmission definition, or films with almost \
+                     no stiffness at a shaft close to standstill)",
+                    rounding / softest
+                ),
+            ));
+        }
+    }
     let mut frequencies_hz = [0.0; EIGEN_DOF];
     let mut shapes = Vec::with_capacity(EIGEN_DOF);
     let scale = lambdas.last().copied().unwrap_or(1.0).max(1.0);
+    let a_norm = a_norm.max(f64::MIN_POSITIVE);
     for (n, &lambda) in lambdas.iter().enumerate() {
         frequencies_hz[n] = lambda.sqrt() / (2.0 * std::f64::consts::PI);
         // Inverse iteration with a small shift.
@@ -272,6 +353,29 @@ fn solve(
                 break;
             }
             x = y / norm;
+        }
+        // The shape must solve the eigenproblem it belongs to: ‖A x − λ x‖ / ‖A‖ (x of unit
+        // norm) is the backward error of the pair (λ, x). Inverse iteration converges to
+        // rounding (1e-12 or less on the reference transaxle); a matrix whose entries span
+        // too many decades (a near-rigid bearing beside a soft film, or a complex pair of
+        // eigenvalues from the radial coupling) leaves it far larger, and its frequencies and
+        // shapes are not to be trusted.
+        let residual = (&a * &x - lambda * &x).norm() / a_norm;
+        if residual.is_nan() || residual > MAX_MODE_RESIDUAL {
+            return Err(Error::value(
+                "eigen",
+                format!(
+                    "mode {} ({:.6e} Hz): relative residual {residual:.3e}",
+                    n + 1,
+                    lambda.sqrt() / (2.0 * std::f64::consts::PI)
+                ),
+                format!(
+                    "each mode must satisfy the eigenproblem to a relative residual of at most \
+                     {MAX_MODE_RESIDUAL:e}; the linearised system is too ill-conditioned for \
+                     its modes to be computed (check the stiffnesses, inertias and masses of \
+                     the transmission definition: values that span many decades)"
+                ),
+            ));
         }
         // Mass-weighted shape √M φ (= x): comparable across angles and displacements, its
         // squares are the coordinates' shares of the modal kinetic energy.
@@ -356,5 +460,79 @@ mod tests {
         );
         let f3 = (3e6f64).sqrt() / (2.0 * std::f64::consts::PI);
         assert!((m.frequencies_hz[2] / f3 - 1.0).abs() < 1e-9);
+    }
+
+    /// Bearing stiffnesses the validator refuses (1e20-1e30 N/m^(10/9), meant as rigid) set on
+    /// the reference transaxle's assembled dynamics: the mass-normalised matrix's norm is
+    /// 1e19-1e29 against a softest mode of about 2e6 1/s², so rounding alone (ε ‖A‖) moves
+    /// that mode by 1e-3 or more of itself; at 1e20 the rigid-body rotation came out at
+    /// 1.47 Hz. The analysis refuses them. The reference (control) passes, with its rigid-body
+    /// rotation exactly 0 Hz (no stiffness to ground: its eigenvalue, 7e-9 1/s², is within
+    /// rounding of 0), and so does the validator's largest bearing stiffness, 1e16.
+    #[test]
+    fn an_ill_conditioned_system_is_refused() {
+        let config = crate::simulation::Config::reference().unwrap();
+        let sim = Simulation::new(config).unwrap();
+        let inputs = Inputs {
+            angle: 0.0,
+            speed: 800.0 * std::f64::consts::PI / 30.0,
+            acceleration: 0.0,
+            oil_temperature: 39.4,
+            jerk: 0.0,
+        };
+        let mut dynamics = sim.dynamics().clone();
+        dynamics.viscosity = sim.viscosity_at(inputs.oil_temperature).unwrap();
+        let inertia = sim.config().transmission.input_shaft_inertia;
+        let control = analyse_dynamics(&dynamics, inputs.speed, inertia).unwrap();
+        assert_eq!(
+            control.frequencies_hz[0], 0.0,
+            "{:?}",
+            control.frequencies_hz
+        );
+        assert!(
+            control.frequencies_hz[1] > 100.0,
+            "{:?}",
+            control.frequencies_hz
+        );
+        let with_bearings = |stiffness: f64| {
+            let mut changed = dynamics.clone();
+            for b in &mut changed.bearings {
+                b.stiffness = stiffness;
+            }
+            analyse_dynamics(&changed, inputs.speed, inertia)
+        };
+        let stiffest = crate::transmission::BEARING_STIFFNESS_RANGE.1;
+        let modes = with_bearings(stiffest).unwrap();
+        assert_eq!(modes.frequencies_hz[0], 0.0, "{:?}", modes.frequencies_hz);
+        for stiffness in [1e20, 1e25, 1e30] {
+            match with_bearings(stiffness) {
+                Err(e) => assert!(
+                    e.to_string().contains("too ill-conditioned") && e.to_string().contains("Hz"),
+                    "{e}"
+                ),
+                Ok(m) => panic!("{stiffness:e}: accepted: {:?}", m.frequencies_hz),
+            }
+        }
+    }
+
+    /// A stiffness matrix with a complex pair of eigenvalues (2e6 ± 1e6 i 1/s², a coupling
+    /// that feeds energy in) is refused: its real part is no natural frequency.
+    #[test]
+    fn a_complex_pair_is_refused() {
+        let mut k = DMatrix::<f64>::zeros(EIGEN_DOF, EIGEN_DOF);
+        for i in 0..EIGEN_DOF {
+            k[(i, i)] = 1e6 * (i as f64 + 2.0);
+        }
+        k[(0, 1)] = -1e6;
+        k[(1, 0)] = 1e6;
+        k[(1, 1)] = 2e6;
+        let Err(error) = solve(k, [1.0; EIGEN_DOF], [PairLinearisation::default(); PAIRS]) else {
+            panic!("a complex pair must be refused");
+        };
+        let text = error.to_string();
+        assert!(
+            text.contains("complex pair") && text.contains("+1.000000e6 i"),
+            "{text}"
+        );
     }
 }

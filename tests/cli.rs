@@ -638,3 +638,63 @@ fn run_follows_the_builtin_excitation() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// `run`'s input rows: a bad number, a NaN or infinite value and a time that does not increase
+/// are each refused before anything runs, naming the file's line (blank lines counted, as an
+/// editor numbers them), the column and the value.
+#[test]
+fn run_input_errors_name_the_line() {
+    let dir = std::env::temp_dir().join(format!("idle-rattle-cli-rows-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let header =
+        "time,input_shaft.angle,input_shaft.speed,input_shaft.acceleration,oil_temperature\n";
+    let good = "0.0,0.0,84.823,0.0,39.4\n";
+    // Line 1 header, line 2 good, line 3 blank, line 4 the row under test.
+    let cases = [
+        (
+            "1e-4,0.0084823,84.823,x,39.4\n",
+            "row 4: bad number in column `input_shaft.acceleration`",
+        ),
+        (
+            "1e-4,0.0084823,NaN,0.0,39.4\n",
+            "row 4: column `input_shaft.speed` is NaN; every value must be finite",
+        ),
+        (
+            "1e-4,0.0084823,84.823,0.0,inf\n",
+            "row 4: column `oil_temperature` is inf; every value must be finite",
+        ),
+        (
+            "0.0,0.0084823,84.823,0.0,39.4\n",
+            "row 4: time 0 s is not greater than the previous row's 0 s",
+        ),
+        (
+            "-1e-4,0.0084823,84.823,0.0,39.4\n",
+            "row 4: time -0.0001 s is not greater than the previous row's 0 s",
+        ),
+    ];
+    for (k, (row, expected)) in cases.iter().enumerate() {
+        let (inp, out) = (
+            dir.join(format!("case{k}.in.csv")),
+            dir.join(format!("case{k}.out.csv")),
+        );
+        std::fs::write(&inp, format!("{header}{good}\n{row}")).unwrap();
+        let done = bin()
+            .args(["run", "--input", inp.to_str().unwrap()])
+            .args(["--output", out.to_str().unwrap()])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&done.stderr);
+        assert_eq!(done.status.code(), Some(1), "{row}: {err}");
+        assert!(err.contains(expected), "{row}: {err}");
+        assert!(!out.exists(), "{row}: an output was written");
+    }
+    // Control: the same file with a good fourth line runs.
+    let csv = run_csv(
+        &dir,
+        "control",
+        &format!("{header}{good}\n1e-4,0.0084823,84.823,0.0,39.4\n"),
+        &[],
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+    assert_eq!(csv.lines().count(), 3);
+}

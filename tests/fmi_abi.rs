@@ -2025,3 +2025,105 @@ fn the_held_angle_warning_travels_with_a_restored_state() {
     assert_eq!(steps(&restored_before, 1, 4), uninterrupted);
     assert!(restored_before.logged("integrates the angle"));
 }
+
+/// A run that starts from rest (input speed 0, say a driveline model that cranks the
+/// engine): the eigen-analysis has no steady film to linearise about there, which once failed
+/// `fmi2ExitInitializationMode`. It now initialises with a warning that says why (beside the
+/// seven that say each wheel starts centred in its backlash),
+/// `eigen.frequency[k]` read NaN, and the run goes on: at rest the wheels stay at rest (no
+/// film force, no drag, no imposed motion), and the shaft then runs up at 200 rad/s² for
+/// 0.2 s (to 40 rad/s, 382 rpm) with every step OK and the wheels following it (the 1st
+/// wheel's mean speed within 5 % of the pinion's over the last 0.05 s). The control: the same
+/// instance type started at the idle speed initialises OK with finite frequencies.
+#[test]
+fn a_run_from_rest_initialises_with_a_warning_and_runs_up() {
+    let control = Fmu::new("from-idle");
+    assert_eq!(control.init(0.0), OK, "{:?}", control.messages());
+    let (s, f2) = control.get_real("eigen.frequency[2]");
+    assert!(s == OK && f2.is_finite() && f2 > 100.0, "{f2}");
+
+    let f = Fmu::new("from-rest");
+    assert_eq!(f.set_real("input_shaft.speed", 0.0), OK);
+    assert_eq!(f.init(0.0), WARNING, "{:?}", f.messages());
+    let warnings: Vec<_> = f
+        .messages()
+        .into_iter()
+        .filter(|m| m.status == WARNING)
+        .collect();
+    // Seven from the initial film (none at rest: each wheel starts centred in its backlash),
+    // then the eigen-analysis's.
+    assert_eq!(warnings.len(), 8, "{warnings:?}");
+    for w in &warnings[..7] {
+        assert!(
+            w.text.contains("no steady film at the initial speed"),
+            "{w:?}"
+        );
+    }
+    assert!(
+        warnings[7]
+            .text
+            .contains("eigen-analysis at the initial operating point")
+            && warnings[7].text.contains("read NaN"),
+        "{warnings:?}"
+    );
+    for k in 1..=12 {
+        let (s, value) = f.get_real(&format!("eigen.frequency[{k}]"));
+        assert!(s == OK && value.is_nan(), "eigen.frequency[{k}] = {value}");
+    }
+    let h = 1e-4;
+    let names = [
+        "input_shaft.angle",
+        "input_shaft.speed",
+        "input_shaft.acceleration",
+    ];
+    // The shaft's angle, speed and acceleration `tau` after a run-up at `alpha` began.
+    let drive = |tau: f64, alpha: f64| {
+        let values = [0.5 * alpha * tau * tau, alpha * tau, alpha];
+        for (name, value) in names.iter().zip(values) {
+            assert_eq!(f.set_real(name, value), OK);
+        }
+    };
+    for k in 0..100 {
+        let t = k as f64 * h;
+        drive(t, 0.0);
+        assert_eq!(
+            unsafe { fmi2DoStep(f.c, t, h, fmi2True) },
+            OK,
+            "{:?}",
+            f.messages()
+        );
+    }
+    for wheel in 1..=7 {
+        let (_, a) = f.get_real(&format!("wheel[{wheel}].acceleration"));
+        assert!(
+            a.abs() < 1e-9,
+            "wheel[{wheel}] at rest accelerates at {a} rad/s²"
+        );
+    }
+    let t0 = 100.0 * h;
+    let alpha = 200.0;
+    // The reference transaxle's 1st pair: 13 pinion teeth, 48 wheel teeth.
+    let ratio_1st = 13.0 / 48.0;
+    let (mut wheel_sum, mut pinion_sum, mut n) = (0.0, 0.0, 0);
+    for k in 0..2000 {
+        let t = t0 + k as f64 * h;
+        let tau = t - t0;
+        drive(tau, alpha);
+        assert_eq!(
+            unsafe { fmi2DoStep(f.c, t, h, fmi2True) },
+            OK,
+            "t = {t}: {:?}",
+            f.messages()
+        );
+        if k >= 1500 {
+            wheel_sum += f.get_real("wheel[1].speed").1;
+            pinion_sum += alpha * (tau + h) * ratio_1st;
+            n += 1;
+        }
+    }
+    let (wheel_mean, pinion_mean) = (wheel_sum / n as f64, pinion_sum / n as f64);
+    assert!(
+        (wheel_mean / pinion_mean - 1.0).abs() < 0.05,
+        "1st wheel {wheel_mean} rad/s against its pinion's {pinion_mean} rad/s"
+    );
+}

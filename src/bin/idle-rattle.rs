@@ -387,10 +387,17 @@ fn read_input_csv(input: &str, shaft_optional: bool) -> Result<Vec<(f64, Inputs)
     let text = std::fs::read_to_string(input).map_err(|e| format!("{input}: {e}"))?;
     // A byte-order mark (a CSV saved by Excel as UTF-8) is not part of the first column's name.
     let text = text.strip_prefix('\u{feff}').unwrap_or(&text);
-    let mut lines = text.lines().filter(|l| !l.trim().is_empty());
+    // Numbered as an editor numbers them (1-based, blank lines counted) so an error's row
+    // number is the line to look at.
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .map(|(k, l)| (k + 1, l))
+        .filter(|(_, l)| !l.trim().is_empty());
     let header: Vec<&str> = lines
         .next()
         .ok_or_else(|| format!("{input}: empty file"))?
+        .1
         .split(',')
         .map(str::trim)
         .collect();
@@ -411,24 +418,41 @@ fn read_input_csv(input: &str, shaft_optional: bool) -> Result<Vec<(f64, Inputs)
         }
     }
     let mut rows: Vec<(f64, Inputs)> = Vec::new();
-    for (n, line) in lines.enumerate() {
+    for (line_number, line) in lines {
         let cells: Vec<&str> = line.split(',').map(str::trim).collect();
         let num = |c: usize| -> Result<f64, String> {
-            cells
+            let value = cells
                 .get(c)
                 .and_then(|v| v.parse::<f64>().ok())
                 .ok_or_else(|| {
                     format!(
-                        "{input}: row {}: bad number in column `{}`",
-                        n + 2,
+                        "{input}: row {line_number}: bad number in column `{}`",
                         header[c]
                     )
-                })
+                })?;
+            if value.is_finite() {
+                Ok(value)
+            } else {
+                Err(format!(
+                    "{input}: row {line_number}: column `{}` is {value}; every value must be \
+                     finite",
+                    header[c]
+                ))
+            }
         };
         // A column that may be missing and is reads as 0.
         let cell = |k: usize| idx[k].map_or(Ok(0.0), num);
+        let time = cell(0)?;
+        if let Some((previous, _)) = rows.last() {
+            if time <= *previous {
+                return Err(format!(
+                    "{input}: row {line_number}: time {time} s is not greater than the \
+                     previous row's {previous} s; the times must increase strictly"
+                ));
+            }
+        }
         rows.push((
-            cell(0)?,
+            time,
             Inputs {
                 angle: cell(1)?,
                 speed: cell(2)?,

@@ -504,7 +504,14 @@ pub fn field_line(text: &str, field: &str) -> Option<usize> {
 #[derive(Debug, Clone)]
 struct Built {
     simulation: Simulation,
+    /// `eigen.frequency[1..12]`; NaN when the eigen-analysis has no answer at the initial
+    /// operating point (see `eigen_warning`).
     eigen_frequencies: [f64; EIGEN_COUNT],
+    /// Why the eigen-analysis has no answer at the initial operating point (a shaft at
+    /// standstill has no steady film to linearise about), said once at
+    /// `fmi2ExitInitializationMode` as a warning: the frequencies are a calculated extra, and
+    /// a run that starts from rest must still start.
+    eigen_warning: Option<String>,
     /// Whether the master has been told that `input_shaft.angle` is taken as not driven
     /// (once per run; part of the FMU state, so that a restored run warns as the
     /// uninterrupted one did).
@@ -605,12 +612,21 @@ impl IdleRattle {
             simulation
                 .initialize(self.start_time, &inputs)
                 .map_err(|e| format!("initialisation: {e}"))?;
-            let eigen_frequencies = simulation
-                .natural_frequencies(&inputs)
-                .map_err(|e| format!("eigen-analysis: {e}"))?;
+            let (eigen_frequencies, eigen_warning) = match simulation.natural_frequencies(&inputs) {
+                Ok(frequencies) => (frequencies, None),
+                Err(e) => (
+                    [f64::NAN; EIGEN_COUNT],
+                    Some(format!(
+                        "eigen-analysis at the initial operating point: {e}; \
+                         eigen.frequency[1..{EIGEN_COUNT}] read NaN (the run itself is not \
+                         affected)"
+                    )),
+                ),
+            };
             self.built = Some(Built {
                 simulation,
                 eigen_frequencies,
+                eigen_warning,
                 held_angle_reported: false,
                 definition,
                 excitation,
@@ -1016,7 +1032,7 @@ impl FmuModel for IdleRattle {
     fn initialize(&mut self, logger: &Logger) -> Result<Status, String> {
         let built = self.ensure_built()?;
         let warnings = built.simulation.warnings();
-        for w in warnings {
+        for w in warnings.iter().chain(&built.eigen_warning) {
             logger.log(Status::Warning, LogCategory::StatusWarning, w);
         }
         if logger.enabled(LogCategory::Events) {
@@ -1048,7 +1064,7 @@ impl FmuModel for IdleRattle {
             let t = built.simulation.time();
             log_events(logger, &Outputs::default(), outputs, t, t);
         }
-        let status = if warnings.is_empty() {
+        let status = if warnings.is_empty() && built.eigen_warning.is_none() {
             Status::Ok
         } else {
             Status::Warning
@@ -1306,6 +1322,8 @@ impl FmuModel for IdleRattle {
             model.built = Some(Built {
                 simulation,
                 eigen_frequencies,
+                // Said at the initialisation of the run the state was saved from.
+                eigen_warning: None,
                 held_angle_reported,
                 definition,
                 excitation,

@@ -11,6 +11,8 @@ use serde::Deserialize;
 mod validate;
 
 pub use validate::validate;
+#[cfg(test)]
+pub(crate) use validate::BEARING_STIFFNESS_RANGE;
 pub(crate) use validate::{
     check_definition_fields, check_pair_fields, BACKLASH_RANGE_UM, BORE_CLEARANCE_RANGE_UM,
 };
