@@ -1292,3 +1292,123 @@ fn shaft_couplings_follow_eq_4_7_to_4_15() {
     assert!((e2 - angle(c2, c7, c1)).abs() < 1e-9, "ε2 {e2}");
     assert!((e1.to_degrees() - 58.16).abs() < 0.01 && (e2.to_degrees() - 65.81).abs() < 0.01);
 }
+
+/// The idle case run backwards: every input-shaft quantity negated (engine kickback, a
+/// stall that turns the crank back, a gearbox that drives the other way). Mirroring the
+/// gearbox through a plane that holds the shafts maps rotation one way onto rotation the
+/// other way and swaps each pair's drive and coast flanks, which have the same involutes;
+/// Petrov drag and flank friction turn with the wheel, and reversed entrainment carries a
+/// film as forward entrainment does (Reynolds' equation is unchanged by x → −x with u → −u:
+/// the inlet moves to the other side). So the torsional model must be mirror-symmetric:
+/// - at initialisation each wheel's steady film sits on the other flank with the same
+///   thickness, to rounding (the same bisection, to 1e-15 of the backlash, on the mirrored
+///   balance; the other flank's film is the backlash minus it);
+/// - the natural frequencies match those of forward rotation: the torsional modes within
+///   0.1 % and the shaft modes within 0.2 % (the model puts both flanks' forces on the drive
+///   flank's line of action, eq. 4.8, so its lateral coupling is not quite mirror-symmetric);
+/// - over 0.3 s after 0.2 s settling, the RMS wheel accelerations within 5 % (the two flanks'
+///   contact sets enter the mesh at different phases, so the runs are not bit-mirrors) and
+///   each pair's minimum loaded-flank film within 1 % of the forward run's, on the other
+///   flank.
+///
+/// Before the film took |Σ r_eq u|, a reversed run's films carried only squeeze and the
+/// 4th pair's drive film shut at t = 0.011 s.
+#[test]
+fn the_idle_case_run_backwards_mirrors_the_forward_run() {
+    let x = IdleExcitation::thesis_case_1();
+    let dt = 1e-4;
+    let (settle, window): (f64, f64) = (0.2, 0.3);
+    let n = ((settle + window) / dt).round() as usize;
+    let forward = x.communication_points(dt, n);
+    let backward: Vec<(f64, Inputs)> = forward
+        .iter()
+        .map(|(t, i)| {
+            (
+                *t,
+                Inputs {
+                    angle: -i.angle,
+                    speed: -i.speed,
+                    acceleration: -i.acceleration,
+                    jerk: -i.jerk,
+                    oil_temperature: i.oil_temperature,
+                },
+            )
+        })
+        .collect();
+    let start = |rows: &[(f64, Inputs)]| {
+        let mut sim = Simulation::new(Config::reference().unwrap()).unwrap();
+        sim.initialize(rows[0].0, &rows[0].1).unwrap();
+        sim
+    };
+    let (f0, b0) = (start(&forward), start(&backward));
+    let (fo, bo) = (f0.outputs(), b0.outputs());
+    for i in 0..PAIRS {
+        for (a, b) in [
+            (fo.drive_film[i], bo.coast_film[i]),
+            (fo.coast_film[i], bo.drive_film[i]),
+        ] {
+            assert!(
+                (a / b - 1.0).abs() < 1e-12,
+                "pair {i}: {a} forwards, {b} backwards"
+            );
+        }
+        assert!(
+            fo.drive_film[i] < 0.1 * fo.coast_film[i],
+            "pair {i}: {fo:?}"
+        );
+    }
+    let (ff, fb) = (
+        f0.natural_frequencies(&forward[0].1).unwrap(),
+        b0.natural_frequencies(&backward[0].1).unwrap(),
+    );
+    assert_eq!((ff[0], fb[0]), (0.0, 0.0));
+    for k in 1..12 {
+        let limit = if k < 8 { 1e-3 } else { 2e-3 };
+        assert!(
+            (fb[k] / ff[k] - 1.0).abs() < limit,
+            "mode {}: {} Hz backwards, {} Hz forwards",
+            k + 1,
+            fb[k],
+            ff[k]
+        );
+    }
+    let run = |rows: &[(f64, Inputs)]| {
+        let mut sim = start(rows);
+        let settled = (settle / dt).round() as usize;
+        let mut sum_sq = [0.0; PAIRS];
+        let (mut min_drive, mut min_coast) = ([f64::INFINITY; PAIRS], [f64::INFINITY; PAIRS]);
+        for k in 0..rows.len() - 1 {
+            sim.advance(rows[k + 1].0, &rows[k].1).unwrap();
+            if k >= settled {
+                let o = sim.outputs();
+                for i in 0..PAIRS {
+                    sum_sq[i] += o.wheel_acceleration[i].powi(2);
+                    min_drive[i] = min_drive[i].min(o.min_drive_film[i]);
+                    min_coast[i] = min_coast[i].min(o.min_coast_film[i]);
+                }
+            }
+        }
+        let count = (rows.len() - 1 - settled) as f64;
+        (sum_sq.map(|s| (s / count).sqrt()), min_drive, min_coast)
+    };
+    let (rms_f, drive_f, coast_f) = run(&forward);
+    let (rms_b, drive_b, coast_b) = run(&backward);
+    for i in 0..PAIRS {
+        assert!(
+            (rms_b[i] / rms_f[i] - 1.0).abs() < 0.05,
+            "pair {i}: RMS {} backwards, {} forwards",
+            rms_b[i],
+            rms_f[i]
+        );
+        assert!(
+            (coast_b[i] / drive_f[i] - 1.0).abs() < 0.01,
+            "pair {i}: loaded film {} backwards (coast), {} forwards (drive)",
+            coast_b[i],
+            drive_f[i]
+        );
+        assert!(
+            drive_f[i] < 0.2 * coast_f[i] && coast_b[i] < 0.2 * drive_b[i],
+            "pair {i}"
+        );
+    }
+}

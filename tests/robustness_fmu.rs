@@ -280,29 +280,23 @@ fn rig_case_regime_flag_and_event_follow_the_1um_rule() {
 // Numerical dead ends
 // ---------------------------------------------------------------------------------------
 
-/// An excitation far beyond idle (the 2nd engine order at 60 000 rad/s², 140 times the idle
-/// amplitude: the input shaft's speed swings by ±354 rad/s around 85 rad/s, so it reverses)
-/// with consistent inputs and 0.1 ms steps: the wheels crash through their films at the first
-/// reversals, 0.02–0.03 s in (library and FMU, with the speed-scaled cap and without). At half
-/// that amplitude the crash time is chaotic: 0.026 s in the library, 0.28 s through the FMU,
-/// whose time accumulates t + h with other round-off. fmi2Discard
+/// A driveline shock far beyond anything at idle: a deceleration pulse of 1e6 rad/s² for 1 ms
+/// from t = 10 ms (the input shaft from 85 rad/s to −915 rad/s in a millisecond), with
+/// consistent inputs and 0.1 ms steps. The wheels cannot follow through their films: one
+/// crashes through its coast film within the pulse's first step (the library: the 4th pair
+/// at 10.075 ms; at 1 ms steps the 6th at 10.071 ms). Until session 33 an excitation whose
+/// speed merely reversed (the 2nd order at 60 000 rad/s²) was enough, because reversed
+/// entrainment carried no film (README departure 10); the model now rides through 300 000
+/// rad/s² of it. fmi2Discard
 /// with the time of the last good substep in fmi2LastSuccessfulTime (in [t, t + h): the
 /// start of the step when its first substep already fails), Terminated true,
 /// a logStatusDiscard line naming the mesh and the cause; no further doStep; a saved state
 /// restores the instance (the outputs are those of the saved point again).
 #[test]
 fn discard_inside_a_step_names_mesh_and_cause() {
-    let excitation = IdleExcitation {
-        mean_speed: IDLE_SPEED,
-        orders: vec![EngineOrder {
-            order: 2.0,
-            amplitude: 60_000.0,
-            phase: 0.0,
-        }],
-        oil_temperature: 39.4,
-    };
+    let inputs = |t: f64| pulse_inputs(t, 0.010, 1e-3, -1e6);
     let f = Fmu::new("dead-end", false);
-    assert_eq!(f.init(0.0, &excitation.at(0.0)), OK);
+    assert_eq!(f.init(0.0, &inputs(0.0)), OK);
     let h = 1e-4;
     let mut failed = None;
     let mut saved: fmi2FMUstate = std::ptr::null_mut();
@@ -314,7 +308,7 @@ fn discard_inside_a_step_names_mesh_and_cause() {
         }
         saved = f.get_state();
         saved_outputs = f.outputs();
-        match f.step(t, h, &excitation.at(t)) {
+        match f.step(t, h, &inputs(t)) {
             OK | WARNING => {}
             DISCARD => {
                 failed = Some(t);
@@ -323,7 +317,11 @@ fn discard_inside_a_step_names_mesh_and_cause() {
             other => panic!("status {other} at t = {t}: {:?}", f.messages()),
         }
     }
-    let t = failed.expect("no Discard within 0.1 s at 140 times the idle excitation");
+    let t = failed.expect("no Discard within 0.1 s of a 1e6 rad/s² deceleration pulse");
+    assert!(
+        (0.010..0.011).contains(&t),
+        "Discard at {t} s, not within the pulse"
+    );
     let last = f.last_successful_time();
     assert!(
         t <= last && last < t + h,
@@ -341,7 +339,9 @@ fn discard_inside_a_step_names_mesh_and_cause() {
     });
     assert!(names_mesh, "no mesh named in: {line}");
     assert!(
-        line.contains("film closed to zero") || line.contains("thinnest film"),
+        line.contains("film closed to zero")
+            || line.contains("film shut or thinned")
+            || line.contains("thinnest film"),
         "no cause in: {line}"
     );
     assert!(line.contains("fmi2LastSuccessfulTime"), "{line}");
@@ -360,7 +360,12 @@ fn discard_inside_a_step_names_mesh_and_cause() {
 /// before t₀: φ = Ω t, ω = Ω; in the pulse (s = t − t₀): φ = Ω t + ½ A s², ω = Ω + A s;
 /// after it (s = t − t₀ − τ): φ = Ω t + ½ A τ² + A τ s, ω = Ω + A τ.
 fn shock_inputs(t: f64) -> Inputs {
-    let (t0, tau, a) = (0.010, 2e-4, 30_000.0);
+    pulse_inputs(t, 0.010, 2e-4, 30_000.0)
+}
+
+/// [`shock_inputs`] for a rectangular acceleration pulse of `a` [rad/s²] lasting `tau` [s]
+/// from `t0` [s].
+fn pulse_inputs(t: f64, t0: f64, tau: f64, a: f64) -> Inputs {
     // The master's grid points are origin + n·h and land on t₀ and t₀ + τ only to
     // round-off: a margin of 1e-12 s assigns them to the interval that starts there.
     let margin = 1e-12;

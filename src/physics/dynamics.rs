@@ -1339,6 +1339,8 @@ impl Dynamics {
         let sin_at = g.sin_working_pressure();
         let drag = p.drag_per_viscosity * eta * w_w;
         let kf = std::f64::consts::PI * eta * lcl;
+        // Friction resists the wheel's rotation, as in the equations of motion (eq. 3.40).
+        let sign_w = if w_w >= 0.0 { 1.0 } else { -1.0 };
         let balance = |h: f64| {
             let hc = if two_flank { b - h } else { f64::INFINITY };
             let wd = film_force(&sd, eta, lcl, h, 0.0).force;
@@ -1357,7 +1359,7 @@ impl Dynamics {
             } else {
                 0.0
             };
-            c * r_w * (wd - wc) - drag - fric * sin_at * r_w
+            c * r_w * (wd - wc) - drag - sign_w * fric * sin_at * r_w
         };
         let (mut lo, mut hi) = (
             1e-3 * FILM_FLOOR.max(b * 1e-6),

@@ -10,11 +10,21 @@
 //! ρ, which is what eq. 3.19 writes as v_pitch (sin α_t ± l_j / r)), and the sliding velocity
 //! of eq. 3.22: u_s,j = cos β_b (ω_p ρ_p,j − ω_w ρ_w,j).
 //!
-//! Departure from the printed equations: a film cannot carry tension (half-Sommerfeld
-//! cavitation, the same boundary condition the thesis uses for friction in 3.6.2), so W, the
-//! rolling plus the squeeze part, is clamped at zero where it would be negative: with the
-//! entraining velocity reversed the rolling part is negative, and the film carries a force
-//! only while a closing film's squeeze part outweighs it.
+//! Departures from the printed equations:
+//! - Reversed entrainment (both members turning backwards: engine kickback, a stall, a
+//!   gearbox driven the other way) carries the film as forward entrainment does: the rolling
+//!   term takes |Σ_j r_eq,j u_j|. Eq. 3.25 is written for u > 0; the rigid isoviscous line
+//!   contact it comes from (Reynolds' equation with the inlet at −∞ and the film cavitating
+//!   at the exit) is unchanged by x → −x with u → −u, which only moves the inlet to the other
+//!   side, so its load depends on |u|. Taken literally, u < 0 would make the rolling part
+//!   negative, and a film turning backwards would carry nothing but squeeze. Forward runs
+//!   are unchanged, bit for bit. (The sum's absolute value equals Σ r_eq |u_j| whenever the
+//!   pinion and the wheel turn the same way, which is every case but a wheel that has not
+//!   yet followed its pinion through zero speed.)
+//! - A film cannot carry tension (half-Sommerfeld cavitation, the same boundary condition
+//!   the thesis uses for friction in 3.6.2), so W, the rolling plus the squeeze part, is
+//!   clamped at zero where it would be negative: that is possible only for an opening film
+//!   with the diagnostic that keeps the squeeze term there ([`film_force_with`]).
 
 use super::mesh::{ContactSet, PairGeometry, ToothContact, MAX_TEETH};
 
@@ -170,16 +180,19 @@ impl FlankTeeth {
             signed_rho_p += rho_p * signed_sr;
             signed_rho_w += rho_w * signed_sr;
         }
-        // eq. 3.19–3.21: u = ½ cos β_b (ω_p ρ_p + ω_w ρ_w).
+        // eq. 3.19–3.21: u = ½ cos β_b (ω_p ρ_p + ω_w ρ_w); reversed entrainment as |Σ r_eq u|
+        // (module doc), its derivatives times the sign.
         let req_u_d_wp = 0.5 * cos_base_helix * self.req_rho_p;
         let req_u_d_ww = 0.5 * cos_base_helix * self.req_rho_w;
+        let req_u = omega_p * req_u_d_wp + omega_w * req_u_d_ww;
+        let sign = if req_u < 0.0 { -1.0 } else { 1.0 };
         // eq. 3.22.
         let slide_d_wp = cos_base_helix * signed_rho_p;
         let slide_d_ww = -cos_base_helix * signed_rho_w;
         FlankSums {
-            req_u: omega_p * req_u_d_wp + omega_w * req_u_d_ww,
-            req_u_d_wp,
-            req_u_d_ww,
+            req_u: sign * req_u,
+            req_u_d_wp: sign * req_u_d_wp,
+            req_u_d_ww: sign * req_u_d_ww,
             req_15: self.req_15,
             // Each term is ≥ 0; the sum is clamped against rounding.
             slide: (omega_p * slide_d_wp + omega_w * slide_d_ww).max(0.0),
@@ -455,15 +468,22 @@ mod tests {
         for (wp, ww) in [(85.0, 80.0), (85.0, 23.0), (-40.0, -35.0), (0.0, 12.0)] {
             let s = FlankSums::new(&set, cos_bb, wp, ww);
             let (mut req_u, mut slide, mut slide_d_wp, mut req_15) = (0.0, 0.0, 0.0, 0.0);
+            let (mut req_rho_p, mut req_rho_w) = (0.0, 0.0);
             for &(r, rp, rw) in &teeth {
                 req_u += r * 0.5 * cos_bb * (wp * rp + ww * rw);
+                req_rho_p += r * rp;
+                req_rho_w += r * rw;
                 let us: f64 = cos_bb * (wp * rp - ww * rw);
                 slide += us.abs() * r.sqrt();
                 slide_d_wp += us.signum() * cos_bb * rp * r.sqrt();
                 req_15 += r.powf(1.5);
             }
             let close = |a: f64, b: f64| (a - b).abs() <= 1e-14 * b.abs().max(1e-6);
-            assert!(close(s.req_u, req_u), "{} vs {req_u}", s.req_u);
+            // Reversed entrainment (wp, ww < 0): |Σ r_eq u|, its derivatives negated.
+            let sign = if req_u < 0.0 { -1.0 } else { 1.0 };
+            assert!(close(s.req_u, req_u.abs()), "{} vs {req_u}", s.req_u);
+            assert!(close(s.req_u_d_wp, sign * 0.5 * cos_bb * req_rho_p));
+            assert!(close(s.req_u_d_ww, sign * 0.5 * cos_bb * req_rho_w));
             assert!(close(s.slide, slide), "{} vs {slide}", s.slide);
             assert!(
                 close(s.slide_d_wp, slide_d_wp),
@@ -481,12 +501,44 @@ mod tests {
         }
     }
 
+    /// Reversed entrainment carries the film as forward entrainment does (module doc): the
+    /// same rolling force, the same stiffness ∂W/∂h, and ∂W/∂ω of the opposite sign (a faster
+    /// backward turn is a larger |u|). Before, the rolling part came out negative and the
+    /// film carried nothing: 0 N here against 3.24 N forwards.
+    #[test]
+    fn reversed_entrainment_carries_the_film() {
+        let c = one_tooth(0.004, 0.015, 0.025);
+        let forward = FlankSums::new(&c, 1.0, 80.0, 60.0);
+        let backward = FlankSums::new(&c, 1.0, -80.0, -60.0);
+        // Eq. 3.25's rolling term by hand: 2 L η r_eq u / h, u = ½ (80 · 0.015 + 60 · 0.025).
+        let by_hand = 2.0 * 0.018 * 0.05 * 0.004 * 0.5 * (80.0 * 0.015 + 60.0 * 0.025) / 3e-6;
+        let (f, b) = (
+            film_force(&forward, 0.05, 0.018, 3e-6, 0.0),
+            film_force(&backward, 0.05, 0.018, 3e-6, 0.0),
+        );
+        assert!(
+            (f.force / by_hand - 1.0).abs() < 1e-12,
+            "{f:?} against {by_hand}"
+        );
+        assert_eq!(b.force, f.force);
+        assert_eq!(b.d_h, f.d_h);
+        assert_eq!(backward.req_u_d_wp, -forward.req_u_d_wp);
+        assert_eq!(backward.req_u_d_ww, -forward.req_u_d_ww);
+    }
+
+    /// A film cannot carry tension: where the squeeze term also acts on an opening film
+    /// (`closing_only = false`, the diagnostic that keeps it there) and outweighs the rolling
+    /// term, the force is 0, not negative.
     #[test]
     fn no_tension() {
         let c = one_tooth(0.004, 0.015, 0.025);
-        let sums = FlankSums::new(&c, 1.0, -80.0, -60.0);
-        let f = film_force(&sums, 0.05, 0.018, 3e-6, 0.0);
-        assert_eq!(f.force, 0.0);
+        let sums = FlankSums::new(&c, 1.0, 80.0, 60.0);
+        let opening = film_force_with(&sums, 0.05, 0.018, 3e-6, 1.0, false);
+        assert!(
+            opening.rolling > 0.0 && opening.squeeze < -opening.rolling,
+            "{opening:?}"
+        );
+        assert_eq!(opening.force, 0.0);
     }
 
     #[test]

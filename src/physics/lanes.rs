@@ -267,9 +267,14 @@ pub fn sums_body(c: &LaneConstants, t: &LaneTeeth, w_in: f64, v: &[f64; 8], s: &
         let req_u_d_ww = 0.5 * cb * t.req_rho_w[l];
         let slide_d_wp = cb * sp[l];
         let slide_d_ww = -cb * sw[l];
-        s.req_u[l] = wp[l] * req_u_d_wp + ww[l] * req_u_d_ww;
-        s.req_u_d_wp[l] = req_u_d_wp;
-        s.req_u_d_ww[l] = req_u_d_ww;
+        // Reversed entrainment carries the film as forward entrainment does (README
+        // departure 10): |Σ r_eq u| and its derivatives times the sign (1 forward, so the
+        // forward bits are unchanged).
+        let req_u = wp[l] * req_u_d_wp + ww[l] * req_u_d_ww;
+        let sign = if req_u < 0.0 { -1.0 } else { 1.0 };
+        s.req_u[l] = sign * req_u;
+        s.req_u_d_wp[l] = sign * req_u_d_wp;
+        s.req_u_d_ww[l] = sign * req_u_d_ww;
         s.req_15[l] = t.req_15[l];
         s.slide[l] = (wp[l] * slide_d_wp + ww[l] * slide_d_ww).max(0.0);
         s.slide_d_wp[l] = slide_d_wp;
