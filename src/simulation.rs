@@ -5,7 +5,9 @@
 use crate::error::Error;
 use crate::metrics::{rattle_ratio, ImpactCounter, REGIME_FILM_THRESHOLD};
 use crate::physics::bearing::Bearing;
-use crate::physics::dynamics::{Diagnostics, Dynamics, PinionMotion, PinionSource, SHAFT0};
+use crate::physics::dynamics::{
+    Diagnostics, Dynamics, PinionMotion, PinionSource, FILM_FLOOR, SHAFT0,
+};
 use crate::physics::lubricant::ViscosityLaw;
 use crate::physics::mesh::TransmissionGeometry;
 use crate::solver::{
@@ -863,6 +865,24 @@ impl Simulation {
                     let h0 = match self.config.initial.drive_film_fraction {
                         Some(f) => f * b,
                         None => match self.dynamics.steady_drive_film(i, phi_p, w_p) {
+                            Some(h) if h < FILM_FLOOR => {
+                                return Err(Error::value(
+                                    format!(
+                                        "mesh[{}] ({})",
+                                        i + 1,
+                                        crate::transmission::PAIR_NAMES[i]
+                                    ),
+                                    format!("a steady film of {h:.3e} m"),
+                                    format!(
+                                        "the steady film at the initial speed and temperature \
+                                         must be at least the {FILM_FLOOR:e} m the model \
+                                         integrates: this film cannot carry the wheel's drag \
+                                         (check face_width_mm, the bore clearance and the \
+                                         wheel's bore; `idle-rattle inspect` prints each \
+                                         pair's steady film as h_ss)"
+                                    ),
+                                ))
+                            }
                             Some(h) => h,
                             None => {
                                 self.warnings.push(format!(

@@ -698,3 +698,70 @@ fn run_input_errors_name_the_line() {
     let _ = std::fs::remove_dir_all(&dir);
     assert_eq!(csv.lines().count(), 3);
 }
+
+/// A 1st pair with a face 1 µm wide (a unit slip: 0.001 where 1 mm, or 19, was meant): its
+/// film cannot carry the wheel's drag, the steady film comes out at about 8e-11 m, below the
+/// 1e-10 m film floor. `inspect` warns about that pair alone and names the likely fields;
+/// `run` refuses to start with the pair, the film and what to check, instead of the
+/// integrator's "the initial state was rejected". Control: the reference itself gives no such
+/// warning (all seven steady films are 1.3-3.3 µm).
+#[test]
+fn a_film_too_thin_to_start_is_named_before_the_run() {
+    let text = include_str!("../resources/reference-transaxle.toml").replacen(
+        "face_width_mm = 19.0",
+        "face_width_mm = 0.001",
+        1,
+    );
+    let dir = std::env::temp_dir().join(format!("idle-rattle-cli-thin-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let gearbox = dir.join("thin.toml");
+    std::fs::write(&gearbox, text).unwrap();
+    let inspect = |file: &str| {
+        let out = bin().args(["inspect", file]).output().unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        // The text report prints its warnings after the tables, on stdout.
+        String::from_utf8_lossy(&out.stdout).to_string()
+    };
+    let warned = inspect(gearbox.to_str().unwrap());
+    assert!(
+        warned.contains("mesh[1] (1st): the steady film is")
+            && warned.contains("thinner than the 1e-10 m")
+            && warned.contains("face_width_mm"),
+        "{warned}"
+    );
+    for pair in ["2nd", "3rd", "4th", "5th", "6th", "reverse"] {
+        assert!(
+            !warned.contains(&format!("({pair}): the steady film")),
+            "{warned}"
+        );
+    }
+    assert!(!inspect("reference").contains("the steady film"));
+    let input = dir.join("in.csv");
+    let mut csv = String::from(
+        "time,input_shaft.angle,input_shaft.speed,input_shaft.acceleration,oil_temperature\n",
+    );
+    for k in 0..=10 {
+        let t = k as f64 * 1e-4;
+        csv.push_str(&format!("{t:?},{:?},84.823,0.0,39.4\n", 84.823 * t));
+    }
+    std::fs::write(&input, csv).unwrap();
+    let out = bin()
+        .args(["run", "--input", input.to_str().unwrap()])
+        .args(["--output", dir.join("out.csv").to_str().unwrap()])
+        .args(["--set", &format!("transmission_file={}", gearbox.display())])
+        .output()
+        .unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("`mesh[1] (1st)` = a steady film of")
+            && err.contains("must be at least the 1e-10 m")
+            && !err.contains("initial state was rejected"),
+        "{err}"
+    );
+}

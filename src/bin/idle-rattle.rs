@@ -220,6 +220,36 @@ fn inspect(args: &[String], modes_only: bool) -> Result<(), String> {
         }
         return Ok(());
     }
+    // A steady film below the isoviscous model's validity threshold (the rig case's regime)
+    // or below the film the integrator accepts (a run then stops at its start).
+    if let Some(m) = &modes {
+        for (i, lin) in m.pairs.iter().enumerate() {
+            let h = lin.mean_drive_film;
+            let threshold = idle_rattle::metrics::REGIME_FILM_THRESHOLD;
+            if h < idle_rattle::physics::dynamics::FILM_FLOOR {
+                warnings.push(format!(
+                    "mesh[{}] ({}): the steady film is {h:.3e} m, thinner than the {:e} m the \
+                     model integrates: the film cannot carry the wheel's drag at this \
+                     operating point, and a run stops at its start (check face_width_mm, the \
+                     bore clearance and the wheel's bore)",
+                    i + 1,
+                    PAIR_NAMES[i],
+                    idle_rattle::physics::dynamics::FILM_FLOOR
+                ));
+            } else if h < threshold {
+                warnings.push(format!(
+                    "mesh[{}] ({}): the steady film is {:.3} um, below the {} um validity \
+                     threshold of the isoviscous rigid film (eq. 3.25): runs will raise \
+                     mesh[{}].regime_warning",
+                    i + 1,
+                    PAIR_NAMES[i],
+                    h * 1e6,
+                    threshold * 1e6,
+                    i + 1
+                ));
+            }
+        }
+    }
     let mut pairs = Vec::new();
     for (i, p) in d.pairs.iter().enumerate() {
         let g = &p.geometry;
