@@ -22,6 +22,11 @@
 //!
 //! The torsional system has no stiffness to ground (drag is dropped), so one eigenvalue is a
 //! rigid-body rotation at 0 Hz, reported as such.
+//!
+//! Not in the thesis: the analysis checks its own answer (`solve`) and refuses, naming the
+//! reason, a system whose modes rounding could move (eigenvalues within 64 ε ‖A‖ of 0 beside
+//! the rigid-body rotation, or a softest mode whose rounding bound exceeds 1 % of it), a
+//! complex pair of eigenvalues, and a mode shape that does not solve the eigenproblem.
 
 use crate::error::Error;
 use crate::physics::dynamics::{Dynamics, PinionSource, SHAFT0};
