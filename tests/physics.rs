@@ -911,14 +911,27 @@ fn exact_reductions_of_the_one_code_path() {
 fn jacobian_deviations(
     cfg: Config,
     frozen_mesh: bool,
+    backwards: bool,
     samples: usize,
     tolerance: f64,
     tolerance_q0: f64,
 ) -> (usize, usize, f64, f64) {
     use idle_rattle::solver::{Evaluation, N};
-    let x = IdleExcitation::thesis_case_1();
+    let excitation = IdleExcitation::thesis_case_1();
+    // Backwards: every input-shaft quantity negated (reversed entrainment).
+    let direction = if backwards { -1.0 } else { 1.0 };
+    let x = |t: f64| {
+        let i = excitation.at(t);
+        Inputs {
+            angle: direction * i.angle,
+            speed: direction * i.speed,
+            acceleration: direction * i.acceleration,
+            jerk: direction * i.jerk,
+            oil_temperature: i.oil_temperature,
+        }
+    };
     let mut sim = Simulation::new(cfg).unwrap();
-    sim.initialize(0.0, &x.at(0.0)).unwrap();
+    sim.initialize(0.0, &x(0.0)).unwrap();
     let dt = 1e-4;
     let (mut compared, mut skipped) = (0usize, 0usize);
     let (mut worst, mut worst_q0) = (0.0_f64, 0.0_f64);
@@ -926,7 +939,7 @@ fn jacobian_deviations(
         let until = 0.05 + sample as f64 * 3.7e-4;
         while sim.time() < until - 1e-12 {
             let t = sim.time();
-            sim.advance(t + dt, &x.at(t)).unwrap();
+            sim.advance(t + dt, &x(t)).unwrap();
         }
         let st = *sim.state();
         let mut d = sim.dynamics().clone();
@@ -1008,7 +1021,8 @@ fn jacobian_deviations(
 /// the q₀ column is held to 1e-3 (measured: 1.1e-4, the size of that term), and checked to
 /// 2e-5 again with the teeth held in place (`frozen_mesh_angle`), where that term is zero.
 /// Also for the single-film model and the printed squeeze form (their own Jacobian
-/// branches). A difference step that crosses a switch of the force law (the squeeze term
+/// branches), and for the idle case run backwards (reversed entrainment: |Σ r_eq u| and its
+/// derivatives times the sign, README departure 10). A difference step that crosses a switch of the force law (the squeeze term
 /// starting as a film begins to close, the friction's sign with the wheel speed) gives a
 /// difference quotient that no Jacobian matches; such entries are not counted, and the test
 /// requires that nearly all entries were compared.
@@ -1019,15 +1033,16 @@ fn jacobians_match_finite_differences() {
     single.film.flank = FlankModel::SingleFilm;
     let mut printed = reference();
     printed.film.squeeze = SqueezeForm::PrintedNegativeAbs;
-    for (name, cfg, frozen, samples) in [
-        ("reference", reference(), false, 12),
-        ("reference, teeth held", reference(), true, 4),
-        ("single film", single, false, 4),
-        ("printed squeeze", printed, false, 4),
+    for (name, cfg, frozen, backwards, samples) in [
+        ("reference", reference(), false, false, 12),
+        ("reference, teeth held", reference(), true, false, 4),
+        ("reference, turning backwards", reference(), false, true, 4),
+        ("single film", single, false, false, 4),
+        ("printed squeeze", printed, false, false, 4),
     ] {
         let tolerance_q0 = if frozen { 2e-5 } else { 1e-3 };
         let (compared, skipped, worst, worst_q0) =
-            jacobian_deviations(cfg, frozen, samples, 2e-5, tolerance_q0);
+            jacobian_deviations(cfg, frozen, backwards, samples, 2e-5, tolerance_q0);
         eprintln!(
             "{name}: compared {compared}, skipped {skipped}, worst relative error {worst:e} \
              (column q0: {worst_q0:e})"
