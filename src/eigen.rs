@@ -71,6 +71,8 @@ pub struct Modes {
     pub stiffness: DMatrix<f64>,
     /// The diagonal of the inertia matrix (eq. 4.35).
     pub inertia: [f64; EIGEN_DOF],
+    /// What the caller should hear about the answer (a complex pair of eigenvalues).
+    pub warnings: Vec<String>,
 }
 
 /// Samples per mesh cycle for the mean of eq. 4.23.
@@ -198,14 +200,21 @@ pub fn analyse_dynamics(
     }
     let shaft_mass = [0usize, 0, 1, 1];
     let masses = [dynamics.mass()[SHAFT0], dynamics.mass()[SHAFT0 + 2]];
+    // The rigid-body rotation, plus each shaft coordinate whose bearings have no stiffness at
+    // rest (a radial clearance: eq. 4.19 gives no force until it is taken up).
+    let mut free_modes = 1;
     for s in 0..4 {
         let row = 1 + SHAFT0 + s;
         inertia[row] = masses[shaft_mass[s]];
         let shaft = s / 2;
-        k[(row, row)] += dynamics.bearings[2 * shaft].stiffness_at_rest()
+        let bearing_stiffness = dynamics.bearings[2 * shaft].stiffness_at_rest()
             + dynamics.bearings[2 * shaft + 1].stiffness_at_rest();
+        if bearing_stiffness == 0.0 {
+            free_modes += 1;
+        }
+        k[(row, row)] += bearing_stiffness;
     }
-    solve(k, inertia, pairs)
+    solve(k, inertia, pairs, free_modes)
 }
 
 /// Largest relative residual ‖A x − λ x‖ / ‖A‖ a mode may have in [`solve`].
@@ -234,6 +243,7 @@ fn solve(
     k: DMatrix<f64>,
     inertia: [f64; EIGEN_DOF],
     pairs: [PairLinearisation; PAIRS],
+    free_modes: usize,
 ) -> Result<Modes, Error> {
     let inv_sqrt: Vec<f64> = inertia.iter().map(|m| 1.0 / m.sqrt()).collect();
     let mut a = k.clone();
@@ -269,26 +279,23 @@ fn solve(
     let a_norm = a.norm();
     let rounding = ROUNDING_MARGIN * f64::EPSILON * a_norm;
     let eigenvalues = schur.complex_eigenvalues();
-    // The radial coupling makes K non-symmetric, so a complex pair is possible in principle:
-    // it is not a natural frequency (the real part alone would be a made-up one). NaN is
-    // caught by the finiteness test below.
-    if let Some(z) = eigenvalues
+    // The radial coupling makes K non-symmetric, so two modes that come close (a wheel's and
+    // a shaft's as the oil temperature moves their frequencies, say) can merge into a complex
+    // pair λ = a ± ib: the undamped linearised system is then not conservative there. Their
+    // frequency is Re √λ / 2π (the oscillating part of e^{i √λ t}); the analysis says so in a
+    // warning. An imaginary part within rounding of the modulus is rounding. NaN is caught by
+    // the finiteness test below.
+    let is_complex =
+        |z: &nalgebra::Complex<f64>| z.im.abs() > MAX_RELATIVE_IMAGINARY * z.norm() + rounding;
+    let mut modes: Vec<(f64, nalgebra::Complex<f64>)> = eigenvalues
         .iter()
-        .find(|z| z.im.abs() > MAX_RELATIVE_IMAGINARY * z.norm() + rounding)
-    {
-        return Err(Error::value(
-            "eigen",
-            format!("{:.6e} {:+.6e} i (1/s²)", z.re, z.im),
-            "the linearised system has a complex pair of eigenvalues at this operating point \
-             (the films' radial coupling makes it non-conservative), which is no natural \
-             frequency",
-        ));
-    }
-    let mut lambdas: Vec<f64> = eigenvalues
-        .iter()
-        .map(|z| if z.re <= rounding { 0.0 } else { z.re })
+        .map(|z| {
+            let re = if z.re <= rounding { 0.0 } else { z.re };
+            (re, *z)
+        })
         .collect();
-    lambdas.sort_by(|x, y| x.total_cmp(y));
+    modes.sort_by(|x, y| x.0.total_cmp(&y.0));
+    let mut lambdas: Vec<f64> = modes.iter().map(|m| m.0).collect();
     if lambdas.len() != EIGEN_DOF || lambdas.iter().any(|l| !l.is_finite()) {
         return Err(Error::value(
             "eigen",
@@ -296,27 +303,73 @@ fn solve(
             "eigenvalue computation failed",
         ));
     }
-    // The system has one mode without stiffness, the rigid-body rotation (every film has
-    // stiffness at a turning shaft): more eigenvalues within rounding of 0 are soft modes that
-    // rounding has swallowed.
-    let zero_modes = lambdas.iter().filter(|&&l| l == 0.0).count();
-    if zero_modes > 1 {
+    let mut warnings = Vec::new();
+    let mut complex = [false; EIGEN_DOF];
+    for (n, (_, z)) in modes.iter().enumerate() {
+        if is_complex(z) {
+            complex[n] = true;
+            if z.im > 0.0 {
+                warnings.push(format!(
+                    "eigen-analysis: two modes near {:.1} Hz form a complex pair of eigenvalues \
+                     ({:.6e} ± {:.6e} i 1/s²): the films' radial coupling makes the linearised \
+                     system non-conservative there; both are reported at Re √λ / 2π, and their \
+                     mode shapes are approximate",
+                    z.sqrt().re / (2.0 * std::f64::consts::PI),
+                    z.re,
+                    z.im
+                ));
+            }
+        }
+    }
+    // The modes without stiffness: the rigid-body rotation, and a shaft translation wherever
+    // the bearings have no stiffness at rest (a radial clearance, or neither clearance nor
+    // preload). Each is an exact null vector of K (the wheels turn to follow), computed
+    // within rounding of 0; an eigenvalue that rounding could not tell from 0 beyond them is a
+    // soft mode that rounding has swallowed.
+    if free_modes > EIGEN_DOF {
         return Err(Error::value(
             "eigen",
-            format!("{zero_modes} modes at 0 Hz"),
+            free_modes,
+            "more free modes than coordinates",
+        ));
+    }
+    if let Some(&l) = lambdas[..free_modes]
+        .iter()
+        .find(|&&l| l > rounding / MAX_RELATIVE_ROUNDING)
+    {
+        return Err(Error::value(
+            "eigen",
+            format!("{:.3} Hz", l.sqrt() / (2.0 * std::f64::consts::PI)),
             format!(
-                "only the rigid-body rotation may be within rounding ({rounding:.3e} 1/s²) of \
-                 0: the linearised system is too ill-conditioned for its modes to be computed: \
-                 its stiffnesses over inertias span too many decades (a very stiff bearing or a \
-                 very light part in the transmission definition, or films with almost no \
-                 stiffness at a shaft close to standstill)"
+                "the system has {free_modes} modes without stiffness (the rigid-body rotation \
+                 and the shaft translations without bearing stiffness at rest), but only \
+                 fewer came out at 0 Hz: the eigen-analysis is not to be trusted here"
+            ),
+        ));
+    }
+    for l in &mut lambdas[..free_modes] {
+        *l = 0.0;
+    }
+    let swallowed = lambdas[free_modes..].iter().filter(|&&l| l == 0.0).count();
+    if swallowed > 0 {
+        return Err(Error::value(
+            "eigen",
+            format!("{} modes at 0 Hz", free_modes + swallowed),
+            format!(
+                "only the {free_modes} modes without stiffness (the rigid-body rotation and \
+                 any shaft translation without bearing stiffness at rest) may be within \
+                 rounding ({rounding:.3e} 1/s²) of 0: the linearised system is too \
+                 ill-conditioned for its modes to be computed: its stiffnesses over inertias \
+                 span too many decades (a very stiff bearing or a very light part in the \
+                 transmission definition, or films with almost no stiffness at a shaft close \
+                 to standstill)"
             ),
         ));
     }
     // The softest mode that is not 0 carries the largest relative rounding error: refuse the
     // analysis when that error could reach the digits reported. Stiffnesses that span too
     // many decades (a bearing of 1e20 N/m^(10/9) beside the films' 1e6-1e7 N/m) do this.
-    if let Some(&softest) = lambdas.iter().find(|&&l| l > 0.0) {
+    if let Some(&softest) = lambdas.get(free_modes) {
         if rounding > MAX_RELATIVE_ROUNDING * softest {
             return Err(Error::value(
                 "eigen",
@@ -342,7 +395,11 @@ fn solve(
     let scale = lambdas.last().copied().unwrap_or(1.0).max(1.0);
     let a_norm = a_norm.max(f64::MIN_POSITIVE);
     for (n, &lambda) in lambdas.iter().enumerate() {
-        frequencies_hz[n] = lambda.sqrt() / (2.0 * std::f64::consts::PI);
+        frequencies_hz[n] = if complex[n] {
+            modes[n].1.sqrt().re
+        } else {
+            lambda.sqrt()
+        } / (2.0 * std::f64::consts::PI);
         // Inverse iteration with a small shift.
         let shift = lambda + 1e-9 * scale * (1.0 + n as f64);
         let mut shifted = a.clone();
@@ -366,7 +423,7 @@ fn solve(
         // eigenvalues from the radial coupling) leaves it far larger, and its frequencies and
         // shapes are not to be trusted.
         let residual = (&a * &x - lambda * &x).norm() / a_norm;
-        if residual.is_nan() || residual > MAX_MODE_RESIDUAL {
+        if !complex[n] && (residual.is_nan() || residual > MAX_MODE_RESIDUAL) {
             return Err(Error::value(
                 "eigen",
                 format!(
@@ -408,6 +465,7 @@ fn solve(
         pairs,
         stiffness: k,
         inertia,
+        warnings,
     })
 }
 
@@ -426,7 +484,7 @@ mod tests {
             k[(i, i)] = 1e6 * (i as f64 + 1.0);
         }
         inertia[0] = 5e-324;
-        let Err(error) = solve(k, inertia, [PairLinearisation::default(); PAIRS]) else {
+        let Err(error) = solve(k, inertia, [PairLinearisation::default(); PAIRS], 1) else {
             panic!("an infinite matrix entry must be refused");
         };
         assert!(error.to_string().contains("must be finite"), "{error}");
@@ -448,7 +506,7 @@ mod tests {
         for i in 2..EIGEN_DOF {
             k[(i, i)] = 1e6 * (i as f64 + 1.0);
         }
-        let m = solve(k, inertia, [PairLinearisation::default(); PAIRS]).unwrap();
+        let m = solve(k, inertia, [PairLinearisation::default(); PAIRS], 1).unwrap();
         assert!(m.frequencies_hz[0].abs() < 1e-3);
         let f = (1e4f64 * 5.0 / 6.0).sqrt() / (2.0 * std::f64::consts::PI);
         assert!(
@@ -520,10 +578,12 @@ mod tests {
         }
     }
 
-    /// A stiffness matrix with a complex pair of eigenvalues (2e6 ± 1e6 i 1/s², a coupling
-    /// that feeds energy in) is refused: its real part is no natural frequency.
+    /// A stiffness matrix with a complex pair of eigenvalues λ = 2e6 ± 1e6 i 1/s² (a coupling
+    /// that is not symmetric): both modes are reported at Re √λ / 2π, by the closed form
+    /// Re √(a + ib) = √((|λ| + a) / 2), with one warning that names the pair; the real modes
+    /// around it keep their √λ / 2π.
     #[test]
-    fn a_complex_pair_is_refused() {
+    fn a_complex_pair_is_reported_with_a_warning() {
         let mut k = DMatrix::<f64>::zeros(EIGEN_DOF, EIGEN_DOF);
         for i in 0..EIGEN_DOF {
             k[(i, i)] = 1e6 * (i as f64 + 2.0);
@@ -531,13 +591,64 @@ mod tests {
         k[(0, 1)] = -1e6;
         k[(1, 0)] = 1e6;
         k[(1, 1)] = 2e6;
-        let Err(error) = solve(k, [1.0; EIGEN_DOF], [PairLinearisation::default(); PAIRS]) else {
-            panic!("a complex pair must be refused");
-        };
-        let text = error.to_string();
+        let m = solve(
+            k,
+            [1.0; EIGEN_DOF],
+            [PairLinearisation::default(); PAIRS],
+            0,
+        )
+        .unwrap();
+        let two_pi = 2.0 * std::f64::consts::PI;
+        let modulus = (2e6f64 * 2e6 + 1e6 * 1e6).sqrt();
+        let expected = ((modulus + 2e6) / 2.0).sqrt() / two_pi;
+        for f in &m.frequencies_hz[..2] {
+            assert!((f / expected - 1.0).abs() < 1e-9, "{:?}", m.frequencies_hz);
+        }
+        for (n, f) in m.frequencies_hz[2..].iter().enumerate() {
+            let real = (1e6 * (n as f64 + 4.0)).sqrt() / two_pi;
+            assert!((f / real - 1.0).abs() < 1e-9, "{:?}", m.frequencies_hz);
+        }
+        assert_eq!(m.warnings.len(), 1, "{:?}", m.warnings);
         assert!(
-            text.contains("complex pair") && text.contains("+1.000000e6 i"),
-            "{text}"
+            m.warnings[0].contains("complex pair") && m.warnings[0].contains("± 1.000000e6 i"),
+            "{:?}",
+            m.warnings
         );
+    }
+
+    /// Bearings with a radial clearance (or neither clearance nor preload) have no stiffness
+    /// at rest (eq. 4.19), so each shaft translation is a mode without stiffness beside the
+    /// rigid-body rotation: five modes at 0 Hz, which the analysis must accept (it refused
+    /// them as swallowed soft modes when it expected the rotation alone). The torsional modes
+    /// stay: the 1st gear's within 15 % of the thesis's 250 Hz, as with preloaded bearings.
+    #[test]
+    fn bearings_with_clearance_leave_the_shafts_free() {
+        let config = crate::simulation::Config::reference().unwrap();
+        let sim = Simulation::new(config).unwrap();
+        let speed = 800.0 * std::f64::consts::PI / 30.0;
+        let mut dynamics = sim.dynamics().clone();
+        dynamics.viscosity = sim.viscosity_at(39.4).unwrap();
+        for b in &mut dynamics.bearings {
+            b.preload = 0.0;
+            b.clearance = 20e-6;
+        }
+        let inertia = sim.config().transmission.input_shaft_inertia;
+        let m = analyse_dynamics(&dynamics, speed, inertia).unwrap();
+        assert_eq!(m.frequencies_hz[..5], [0.0; 5], "{:?}", m.frequencies_hz);
+        assert!(m.frequencies_hz[5] > 100.0, "{:?}", m.frequencies_hz);
+        let first_gear = m
+            .frequencies_hz
+            .iter()
+            .zip(&m.shapes)
+            .skip(5)
+            .max_by(|a, b| a.1[1].abs().total_cmp(&b.1[1].abs()))
+            .map(|(f, _)| *f)
+            .unwrap();
+        assert!(
+            (first_gear / 250.0 - 1.0).abs() < 0.15,
+            "{:?}",
+            m.frequencies_hz
+        );
+        assert!(m.warnings.is_empty(), "{:?}", m.warnings);
     }
 }

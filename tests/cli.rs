@@ -765,3 +765,80 @@ fn a_film_too_thin_to_start_is_named_before_the_run() {
         "{err}"
     );
 }
+
+/// Two operating points where the eigen-analysis of the whole system once gave no answer and
+/// took each pair's own figures with it:
+/// - bearings with a radial clearance (20 µm, no preload) have no stiffness at rest, so the
+///   four shaft translations are modes without stiffness beside the rigid-body rotation:
+///   `inspect --json` lists five 0 Hz modes and twelve in all, and every pair's steady film
+///   and single-wheel mode are numbers (the same films as with the reference's preloaded
+///   bearings: the steady film does not involve the bearings);
+/// - the reference at −6 °C (inside its oil's [−20, 150] °C): two modes near 1789 Hz merge
+///   into a complex pair; both are reported, with a warning that says so.
+#[test]
+fn inspect_keeps_the_pairs_and_the_modes_where_the_system_is_unusual() {
+    let json = |args: &[&str]| -> serde_json::Value {
+        let out = bin()
+            .arg("inspect")
+            .args(args)
+            .arg("--json")
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        serde_json::from_slice(&out.stdout).unwrap()
+    };
+    let text = include_str!("../resources/reference-transaxle.toml")
+        .replace("radial_clearance_um = 0.0", "radial_clearance_um = 20.0")
+        .replace("preload_um = 5.0", "preload_um = 0.0");
+    let dir = std::env::temp_dir().join(format!("idle-rattle-cli-free-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let gearbox = dir.join("clearance.toml");
+    std::fs::write(&gearbox, text).unwrap();
+    let free = json(&[gearbox.to_str().unwrap()]);
+    let _ = std::fs::remove_dir_all(&dir);
+    let reference = json(&["reference"]);
+    let frequencies: Vec<f64> = free["natural_frequencies_hz"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| f.as_f64().unwrap())
+        .collect();
+    assert_eq!(frequencies.len(), 12, "{free}");
+    assert_eq!(frequencies[..5], [0.0; 5], "{frequencies:?}");
+    assert!(frequencies[5] > 100.0, "{frequencies:?}");
+    for (with_clearance, preloaded) in free["pairs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .zip(reference["pairs"].as_array().unwrap())
+    {
+        let film = with_clearance["steady_film_um"].as_f64().unwrap();
+        assert_eq!(film, preloaded["steady_film_um"].as_f64().unwrap());
+        assert!(with_clearance["single_wheel_mode_hz"].as_f64().unwrap() > 100.0);
+    }
+    assert!(free["warnings"].as_array().unwrap().is_empty(), "{free}");
+    let cold = json(&["reference", "--oil-temp", "-6"]);
+    let frequencies: Vec<f64> = cold["natural_frequencies_hz"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| f.as_f64().unwrap())
+        .collect();
+    assert_eq!(frequencies.len(), 12, "{cold}");
+    let warnings = cold["warnings"].as_array().unwrap();
+    assert_eq!(warnings.len(), 1, "{cold}");
+    let warning = warnings[0].as_str().unwrap();
+    assert!(
+        warning.contains("complex pair") && warning.contains("1789."),
+        "{warning}"
+    );
+    let pair: Vec<&f64> = frequencies
+        .iter()
+        .filter(|f| (**f - 1789.3).abs() < 0.1)
+        .collect();
+    assert_eq!(pair.len(), 2, "{frequencies:?}");
+}

@@ -177,7 +177,10 @@ fn inspect(args: &[String], modes_only: bool) -> Result<(), String> {
     };
     let mut warnings: Vec<String> = Vec::new();
     let modes: Option<Modes> = match analyse(&sim, &inputs) {
-        Ok(m) => Some(m),
+        Ok(m) => {
+            warnings.extend(m.warnings.iter().cloned());
+            Some(m)
+        }
         Err(e) => {
             warnings.push(format!("eigen-analysis: {e}"));
             None
@@ -198,7 +201,7 @@ fn inspect(args: &[String], modes_only: bool) -> Result<(), String> {
             println!(
                 "{}",
                 json!({"coordinates": COORDINATES.to_vec(), "speed_rpm": a.speed_rpm,
-                       "oil_temperature_c": a.oil_temp, "modes": list})
+                       "oil_temperature_c": a.oil_temp, "modes": list, "warnings": warnings})
             );
         } else {
             println!(
@@ -217,13 +220,33 @@ fn inspect(args: &[String], modes_only: bool) -> Result<(), String> {
                 }
                 println!();
             }
+            for w in &warnings {
+                println!("warning: {w}");
+            }
         }
         return Ok(());
     }
+    // Each pair's steady film and film stiffness, also where the eigen-analysis of the whole
+    // system has no answer (they are the pair's own).
+    let linearisations: Vec<Option<idle_rattle::eigen::PairLinearisation>> = {
+        let mut dynamics = d.clone();
+        dynamics.viscosity = eta;
+        (0..d.pairs.len())
+            .map(|i| {
+                let pinion_speed = if i == idle_rattle::transmission::REVERSE {
+                    first_wheel_speed
+                } else {
+                    inputs.speed
+                };
+                idle_rattle::eigen::linearise_pair(&dynamics, i, pinion_speed).ok()
+            })
+            .collect()
+    };
     // A steady film below the isoviscous model's validity threshold (the rig case's regime)
     // or below the film the integrator accepts (a run then stops at its start).
-    if let Some(m) = &modes {
-        for (i, lin) in m.pairs.iter().enumerate() {
+    {
+        for (i, lin) in linearisations.iter().enumerate() {
+            let Some(lin) = lin else { continue };
             let h = lin.mean_drive_film;
             let threshold = idle_rattle::metrics::REGIME_FILM_THRESHOLD;
             if h < idle_rattle::physics::dynamics::FILM_FLOOR {
@@ -258,7 +281,7 @@ fn inspect(args: &[String], modes_only: bool) -> Result<(), String> {
         } else {
             inputs.speed
         };
-        let lin = modes.as_ref().map(|m| m.pairs[i]);
+        let lin = linearisations[i];
         pairs.push(json!({
             "name": PAIR_NAMES[i],
             "pinion_teeth": g.pinion_teeth,

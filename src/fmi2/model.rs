@@ -508,9 +508,10 @@ struct Built {
     /// operating point (see `eigen_warning`).
     eigen_frequencies: [f64; EIGEN_COUNT],
     /// Why the eigen-analysis has no answer at the initial operating point (a shaft at
-    /// standstill has no steady film to linearise about), said once at
-    /// `fmi2ExitInitializationMode` as a warning: the frequencies are a calculated extra, and
-    /// a run that starts from rest must still start.
+    /// standstill has no steady film to linearise about), or what to know about its answer (a
+    /// complex pair of eigenvalues), said once at `fmi2ExitInitializationMode` as a warning:
+    /// the frequencies are a calculated extra, and a run that starts from rest must still
+    /// start.
     eigen_warning: Option<String>,
     /// Whether the master has been told that `input_shaft.angle` is taken as not driven
     /// (once per run; part of the FMU state, so that a restored run warns as the
@@ -612,17 +613,22 @@ impl IdleRattle {
             simulation
                 .initialize(self.start_time, &inputs)
                 .map_err(|e| format!("initialisation: {e}"))?;
-            let (eigen_frequencies, eigen_warning) = match simulation.natural_frequencies(&inputs) {
-                Ok(frequencies) => (frequencies, None),
-                Err(e) => (
-                    [f64::NAN; EIGEN_COUNT],
-                    Some(format!(
-                        "eigen-analysis at the initial operating point: {e}; \
+            let (eigen_frequencies, eigen_warning) =
+                match crate::eigen::analyse(&simulation, &inputs) {
+                    // A complex pair of eigenvalues is reported, with a warning.
+                    Ok(modes) => (
+                        modes.frequencies_hz,
+                        (!modes.warnings.is_empty()).then(|| modes.warnings.join("; ")),
+                    ),
+                    Err(e) => (
+                        [f64::NAN; EIGEN_COUNT],
+                        Some(format!(
+                            "eigen-analysis at the initial operating point: {e}; \
                          eigen.frequency[1..{EIGEN_COUNT}] read NaN (the run itself is not \
                          affected)"
-                    )),
-                ),
-            };
+                        )),
+                    ),
+                };
             self.built = Some(Built {
                 simulation,
                 eigen_frequencies,
