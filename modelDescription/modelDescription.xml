@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="IdleRattle" guid="{1e0c1a0f-96fc-775e-5905-94c69de352e1}" description="Lubricated idle gear rattle of a seven-speed front-wheel-drive manual transaxle: 11-DOF tribo-dynamic model (seven loose wheels with hydrodynamic flank films and Petrov bore drag, lateral motion of both output shafts on tapered roller bearings), driven by the input-shaft motion and the oil temperature" version="0.1.0" generationTool="IdleRattle fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="IdleRattle" guid="{c4bbd6b1-9953-2da6-1384-dec3cacb6d14}" description="Lubricated idle gear rattle of a seven-speed front-wheel-drive manual transaxle: 11-DOF tribo-dynamic model (seven loose wheels with hydrodynamic flank films and Petrov bore drag, lateral motion of both output shafts on tapered roller bearings), driven by the input-shaft motion and the oil temperature" version="0.1.0" generationTool="IdleRattle fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="IdleRattle" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -650,7 +650,7 @@
       <Integer min="1" max="7" start="5"/>
     </ScalarVariable>
     <!-- index 143 -->
-    <ScalarVariable name="model.flank_model" valueReference="142" description="Film model: two_flank (drive and coast films sharing the backlash) or thesis_single_film (the printed eq. 3.23/3.24)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="model.flank_model" valueReference="142" description="Film model: two_flank (drive and coast films sharing the backlash) or thesis_single_film (the printed eq. 3.23/3.24, for comparison only: its printed squeeze sign shuts a film within about 10 ms at idle)" causality="parameter" variability="fixed" initial="exact">
       <Enumeration declaredType="FlankModel" start="1"/>
     </ScalarVariable>
     <!-- index 144 -->

@@ -619,33 +619,48 @@ impl Simulation {
         let mut clearance = [0.0; PAIRS];
         for i in 0..PAIRS {
             let name = crate::transmission::PAIR_NAMES[i];
+            // An override obeys the rules a transmission file's value does (the ranges of
+            // `transmission::validate`, the space width, the thin-film limit of the bore).
+            let pair = &def.pairs[i];
             backlash[i] = match config.backlash[i] {
                 Some(b) => {
-                    if !(b.is_finite() && b > 0.0 && b < 2e-3) {
+                    let (lo, hi) = crate::transmission::BACKLASH_RANGE_UM;
+                    let space_width_um = 0.5 * std::f64::consts::PI * pair.normal_module_mm * 1e3;
+                    // In metres, as the FMU's declared range is (`lo * 1e-6`).
+                    if !((lo * 1e-6..=hi * 1e-6).contains(&b) && b < space_width_um * 1e-6) {
                         return Err(Error::value(
                             format!("mesh[{}].backlash", i + 1),
                             format!("{b} m"),
-                            format!("backlash of the {name} pair must be finite, > 0 and < 2 mm"),
+                            format!(
+                                "the backlash of the {name} pair must be within [{lo}, {hi}] µm \
+                                 and below its normal space width π m_n / 2 = \
+                                 {space_width_um:.0} µm"
+                            ),
                         ));
                     }
                     b
                 }
-                None => def.pairs[i].backlash_um * 1e-6,
+                None => pair.backlash_um * 1e-6,
             };
             clearance[i] = match config.bore_clearance[i] {
                 Some(c) => {
-                    if !(c.is_finite() && c > 0.0 && c < 1e-3) {
+                    let (lo, hi) = crate::transmission::BORE_CLEARANCE_RANGE_UM;
+                    let fraction = crate::transmission::BORE_CLEARANCE_MAX_FRACTION;
+                    let limit_um = fraction * pair.bore_radius_mm * 1e3;
+                    if !((lo * 1e-6..=hi * 1e-6).contains(&c) && c <= limit_um * 1e-6) {
                         return Err(Error::value(
                             format!("mesh[{}].bore_clearance", i + 1),
                             format!("{c} m"),
                             format!(
-                                "bore clearance of the {name} wheel must be finite, > 0 and < 1 mm"
+                                "the bore clearance of the {name} wheel must be within [{lo}, \
+                                 {hi}] µm and at most {fraction} of its bore radius, \
+                                 {limit_um:.1} µm (Petrov's law is that of a thin film)"
                             ),
                         ));
                     }
                     c
                 }
-                None => def.pairs[i].bore_clearance_um * 1e-6,
+                None => pair.bore_clearance_um * 1e-6,
             };
         }
         if let Variant::SinglePair(k) = config.variant {

@@ -2127,3 +2127,70 @@ fn a_run_from_rest_initialises_with_a_warning_and_runs_up() {
         "1st wheel {wheel_mean} rad/s against its pinion's {pinion_mean} rad/s"
     );
 }
+
+/// The clearance overrides at the ends of their declared ranges ([1 µm, 1 mm] of backlash,
+/// [0.1 µm, 1 mm] of bore clearance: `min_nonzero` and `max` of the modelDescription)
+/// initialise on every pair of the reference transaxle, and the model takes them (a bore
+/// clearance of exactly 1 mm was once refused at `fmi2ExitInitializationMode`, "must be < 1
+/// mm"). An override is held to the transmission file's own rules: on a gearbox whose 1st
+/// wheel has a 10 mm bore, 1 mm of bore clearance is beyond the thin-film limit of 5 % of the
+/// bore radius (500 µm) and is refused at initialisation with that rule, as the same value
+/// in the file would be; 0.5 mm passes.
+#[test]
+fn clearance_overrides_at_their_declared_ends() {
+    let declared = |name: &str| {
+        let v = variables::VARIABLES
+            .iter()
+            .find(|v| v.full_name() == name)
+            .unwrap_or_else(|| panic!("{name}"));
+        (v.min_nonzero.unwrap(), v.max.unwrap())
+    };
+    for m in 1..=7 {
+        for what in ["backlash", "bore_clearance"] {
+            let name = format!("mesh[{m}].{what}");
+            let (lo, hi) = declared(&name);
+            for value in [lo, hi] {
+                let f = Fmu::new("ends");
+                assert_eq!(f.set_real(&name, value), OK, "{name} = {value}");
+                let status = f.init(0.0);
+                assert!(
+                    status == OK || status == WARNING,
+                    "{name} = {value}: {:?}",
+                    f.messages()
+                );
+                let effective = format!("mesh[{m}].effective_{what}");
+                assert_eq!(f.get_real(&effective), (OK, value));
+            }
+        }
+    }
+    let text = include_str!("../resources/reference-transaxle.toml").replacen(
+        "bore_radius_mm = 24.0",
+        "bore_radius_mm = 10.0",
+        1,
+    );
+    let dir = std::env::temp_dir().join(format!("idle-rattle-abi-bore-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let gearbox = dir.join("small-bore.toml");
+    std::fs::write(&gearbox, text).unwrap();
+    for (value, refused) in [(1e-3, true), (0.5e-3, false)] {
+        let f = Fmu::new("small-bore");
+        assert_eq!(
+            f.set_string("transmission_file", gearbox.to_str().unwrap()),
+            OK
+        );
+        assert_eq!(f.set_real("mesh[1].bore_clearance", value), OK);
+        let status = f.init(0.0);
+        if refused {
+            assert_eq!(status, ERROR, "{:?}", f.messages());
+            assert!(
+                f.logged("`mesh[1].bore_clearance` = 0.001 m")
+                    && f.logged("at most 0.05 of its bore radius, 500.0 µm"),
+                "{:?}",
+                f.messages()
+            );
+        } else {
+            assert!(status == OK || status == WARNING, "{:?}", f.messages());
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -153,3 +153,57 @@ fn petrov_forms_and_reference_choice() {
     // The code default when the file says nothing is the printed form.
     assert_eq!(PetrovForm::default(), PetrovForm::Printed);
 }
+
+/// What the three printed forms do together (`FilmOptions::thesis()`, the FMU's
+/// `model.flank_model = 2`) on the README's idle case: the printed squeeze −|ṡ| (errata 2)
+/// is never positive, so the squeeze term also acts while a film opens and pushes a
+/// rebounding wheel on in the direction it moves; with one film (errata 3) the wheel then
+/// crosses its backlash and the film, pushing it forward again, shuts. The run stops within
+/// 20 ms (measured: the reverse pair at 10.5 ms at a constant 810 rpm). The single film with
+/// the true squeeze derivative (the printed gap mapping or not) runs the same 0.3 s, and so
+/// do the defaults: the printed squeeze is what fails, which is why the README says the
+/// printed forms cannot reproduce the thesis's figures.
+#[test]
+fn the_printed_squeeze_shuts_the_single_film_at_idle() {
+    let x = IdleExcitation::new(810.0, 39.4);
+    let steady = |t: f64| Inputs {
+        angle: x.mean_speed * t,
+        speed: x.mean_speed,
+        ..x.at(0.0)
+    };
+    let run = |film: FilmOptions, until: f64| -> Result<(), (f64, String)> {
+        let mut sim = sim_with(film, Variant::Full);
+        sim.initialize(0.0, &steady(0.0)).unwrap();
+        let h = 1e-4;
+        for k in 0..(until / h).round() as usize {
+            let t = k as f64 * h;
+            sim.advance(t + h, &steady(t))
+                .map_err(|e| (t, e.to_string()))?;
+        }
+        Ok(())
+    };
+    let Err((t, cause)) = run(FilmOptions::thesis(), 0.3) else {
+        panic!("the three printed forms ran the idle case for 0.3 s");
+    };
+    assert!(t < 0.02, "stopped only at {t} s: {cause}");
+    assert!(cause.contains("film"), "{cause}");
+    for (name, film) in [
+        (
+            "single film, true squeeze",
+            FilmOptions {
+                flank: FlankModel::SingleFilm,
+                ..FilmOptions::default()
+            },
+        ),
+        (
+            "single film, printed gap mapping, true squeeze",
+            FilmOptions {
+                squeeze: SqueezeForm::Derivative,
+                ..FilmOptions::thesis()
+            },
+        ),
+        ("defaults", FilmOptions::default()),
+    ] {
+        run(film, 0.3).unwrap_or_else(|(t, e)| panic!("{name}: stopped at {t} s: {e}"));
+    }
+}

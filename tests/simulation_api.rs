@@ -85,7 +85,8 @@ fn bad_overrides_name_the_variable_and_range() {
         cfg.backlash[i] = Some(b);
         let e = Simulation::new(cfg).unwrap_err().to_string();
         assert!(
-            e.contains(&format!("mesh[{}].backlash", i + 1)) && e.contains("> 0"),
+            e.contains(&format!("mesh[{}].backlash", i + 1))
+                && e.contains("must be within [1, 1000] µm"),
             "{e}"
         );
     }

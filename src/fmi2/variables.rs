@@ -808,7 +808,8 @@ pub const TEMPLATES: &[Variable] =
         Variable::parameter(scalar("model.flank_model"), VarType::Enumeration,
             ParameterField::FlankModel, Start::Integer(1),
             "Film model: two_flank (drive and coast films sharing the backlash) or \
-             thesis_single_film (the printed eq. 3.23/3.24)")
+             thesis_single_film (the printed eq. 3.23/3.24, for comparison only: its \
+             printed squeeze sign shuts a film within about 10 ms at idle)")
         .declared(FLANK_MODEL_TYPE),
         Variable::parameter(scalar("solver.method"), VarType::Enumeration,
             ParameterField::SolverMethod, Start::Integer(1),
