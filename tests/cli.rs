@@ -699,19 +699,19 @@ fn run_input_errors_name_the_line() {
     assert_eq!(csv.lines().count(), 3);
 }
 
-/// A 1st pair with a face 1 µm wide (a unit slip: 0.001 where 1 mm, or 19, was meant): its
-/// film cannot carry the wheel's drag, the steady film comes out at about 8e-11 m, below the
+/// A 1st pair whose film cannot carry its wheel's drag: a face as narrow as the validator
+/// allows (its module, 2.35 mm), the tightest bore clearance (0.1 µm) and a bore 1 m long
+/// (Petrov drag ∝ L / C, eq. 3.27): the steady film comes out at about 7e-11 m, below the
 /// 1e-10 m film floor. `inspect` warns about that pair alone and names the likely fields;
 /// `run` refuses to start with the pair, the film and what to check, instead of the
 /// integrator's "the initial state was rejected". Control: the reference itself gives no such
 /// warning (all seven steady films are 1.3-3.3 µm).
 #[test]
 fn a_film_too_thin_to_start_is_named_before_the_run() {
-    let text = include_str!("../resources/reference-transaxle.toml").replacen(
-        "face_width_mm = 19.0",
-        "face_width_mm = 0.001",
-        1,
-    );
+    let text = include_str!("../resources/reference-transaxle.toml")
+        .replacen("face_width_mm = 19.0", "face_width_mm = 2.35", 1)
+        .replacen("bore_clearance_um = 10.0", "bore_clearance_um = 0.1", 1)
+        .replacen("bore_length_mm = 32.0", "bore_length_mm = 1000.0", 1);
     let dir = std::env::temp_dir().join(format!("idle-rattle-cli-thin-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let gearbox = dir.join("thin.toml");

@@ -258,7 +258,7 @@ fn rejects_non_positive_or_non_finite_sizes() {
 #[test]
 fn rejects_values_no_gearbox_has() {
     type Setter = fn(&mut TransmissionDef);
-    let cases: [(Setter, &str, &str, &str); 11] = [
+    let cases: [(Setter, &str, &str, &str); 14] = [
         (
             |d| d.pairs[1].backlash_um = 0.5,
             "pairs[1] (2nd).backlash_um",
@@ -362,6 +362,34 @@ fn rejects_values_no_gearbox_has() {
             "pairs[1] (2nd).backlash_um",
             "900",
             "space width π m_n / 2 = 785 µm",
+        ),
+        // Units typed in metres where millimetres are meant: the module (which would
+        // otherwise be reported against the backlash it makes impossible) and the face width
+        // (films of nanometres that shut in the run).
+        (
+            |d| d.pairs[0].normal_module_mm = 0.00235,
+            "pairs[0] (1st).normal_module_mm",
+            "0.00235",
+            "within [0.1, 50] mm",
+        ),
+        (
+            |d| d.pairs[0].face_width_mm = 0.019,
+            "pairs[0] (1st).face_width_mm",
+            "0.019",
+            "at least the normal module, 2.35 mm",
+        ),
+        // A bearing given by its rollers obeys the stiffness range too (0.1 µm rollers give
+        // about 5e3 N/m^(10/9)).
+        (
+            |d| {
+                d.bearings[1].stiffness = None;
+                d.bearings[1].roller_length_mm = Some(1e-4);
+                d.bearings[1].rollers = Some(20);
+                d.bearings[1].contact_angle_deg = Some(15.0);
+            },
+            "bearings[1].roller_length_mm",
+            "0.0001",
+            "outside [1e6, 1e16]",
         ),
     ];
     for (set, field, value, words) in cases {

@@ -30,6 +30,10 @@ pub const MIN_TEETH: u32 = 5;
 pub const NORMAL_PRESSURE_ANGLE_RANGE_DEG: (f64, f64) = (5.0, 35.0);
 /// Half-open range [min, max) of the helix angle β \[deg\].
 pub const HELIX_ANGLE_RANGE_DEG: (f64, f64) = (0.0, 45.0);
+
+/// The normal module a definition may give \[mm\]: from instrument gears to heavy industrial
+/// ones (a passenger-car gearbox has 1.5-4 mm).
+pub const NORMAL_MODULE_RANGE_MM: (f64, f64) = (0.1, 50.0);
 /// Bearing names in order.
 pub const BEARING_NAMES: [&str; 4] = ["a", "b", "c", "d"];
 /// Lowest temperature of a viscosity law's validity range [°C] (absolute zero).
@@ -214,6 +218,17 @@ pub(crate) fn check_pair_fields(
         pair.normal_module_mm,
         "the normal module",
     )?;
+    // A module typed in metres (0.00235 for 2.35 mm) would otherwise be reported later
+    // against the backlash or the bore, which it makes impossible.
+    let (lo, hi) = NORMAL_MODULE_RANGE_MM;
+    if !(lo..=hi).contains(&pair.normal_module_mm) {
+        return Err(err(
+            origin,
+            f("normal_module_mm"),
+            pair.normal_module_mm,
+            format!("the normal module must be within [{lo}, {hi}] mm"),
+        ));
+    }
     let (lo, hi) = NORMAL_PRESSURE_ANGLE_RANGE_DEG;
     let alpha_n = pair.normal_pressure_angle_deg;
     if !(alpha_n > lo && alpha_n < hi) {
@@ -240,6 +255,19 @@ pub(crate) fn check_pair_fields(
         pair.face_width_mm,
         "the face width",
     )?;
+    // No gear is narrower than its module (b / m_n is 3-15 in gearboxes); a face typed in
+    // metres (0.019 for 19 mm) gives films of nanometres that the run cannot carry.
+    if pair.face_width_mm < pair.normal_module_mm {
+        return Err(err(
+            origin,
+            f("face_width_mm"),
+            pair.face_width_mm,
+            format!(
+                "the face width must be at least the normal module, {} mm (is it in mm?)",
+                pair.normal_module_mm
+            ),
+        ));
+    }
     positive(
         origin,
         &f("centre_distance_mm"),
@@ -517,6 +545,28 @@ fn check_bearing(bearing: &BearingDef, prefix: &str, origin: &str) -> Result<(),
                         f("contact_angle_deg"),
                         a,
                         "the contact angle must be in (0°, 90°)",
+                    ));
+                }
+            }
+            // The stiffness the geometry gives (eq. 4.18) within the range a stiffness given
+            // directly must lie in (a roller length typed in metres gives 1e3-1e4).
+            if let (Some(l), Some(m), Some(a)) = (
+                bearing.roller_length_mm,
+                bearing.rollers,
+                bearing.contact_angle_deg,
+            ) {
+                let k = crate::physics::bearing::harris_stiffness(l * 1e-3, m, a.to_radians());
+                let (lo, hi) = BEARING_STIFFNESS_RANGE;
+                if !(lo..=hi).contains(&k) {
+                    return Err(err(
+                        origin,
+                        f("roller_length_mm"),
+                        l,
+                        format!(
+                            "the roller geometry gives a bearing stiffness of {k:.3e} \
+                             N/m^(10/9) (eq. 4.18), outside [{lo:e}, {hi:e}], the range a \
+                             stiffness given directly must lie in (is the roller length in mm?)"
+                        ),
                     ));
                 }
             }
