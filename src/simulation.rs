@@ -1129,9 +1129,11 @@ impl Simulation {
                 .count
                 .saturating_add(self.tracker.impacts[i][1].count);
             // Some film of the interval (its start, an accepted substep or now) below the
-            // threshold: its minimum is.
-            o.regime_warning[i] = o.min_drive_film[i] < REGIME_FILM_THRESHOLD
-                || o.min_coast_film[i] < REGIME_FILM_THRESHOLD;
+            // threshold: its minimum is. A pair the variant does not integrate (the 1-DOF
+            // model's other six) has no film: its outputs read 0 and it raises no flag.
+            o.regime_warning[i] = p.active
+                && (o.min_drive_film[i] < REGIME_FILM_THRESHOLD
+                    || o.min_coast_film[i] < REGIME_FILM_THRESHOLD);
         }
         for k in 0..4 {
             o.shaft_displacement[k] = st.q[SHAFT0 + k];

@@ -258,3 +258,40 @@ fn the_excitation_travels_with_a_serialised_state() {
         assert_eq!(bits(&g), bits(&f), "after step {k}");
     }
 }
+
+/// With the built-in excitation the master sets no input, so an input-angle jump (the
+/// excitation's angle at a step's start against the motion extrapolated over a step too long
+/// for its orders: 5 ms against the 2nd order's 37 ms period at 810 rpm) is advice about the
+/// step, not about inputs: the warning says the excitation drives the shaft and asks for a
+/// shorter step, not for "mutually consistent" inputs. At 1 ms the same run gives no warning.
+#[test]
+fn a_jump_under_the_builtin_excitation_asks_for_a_shorter_step() {
+    let x = IdleExcitation::new(810.0, 39.4);
+    for (h, warned) in [(5e-3, true), (1e-3, false)] {
+        let f = Fmu::new("long-steps", false);
+        set_excitation(&f, &x);
+        assert_eq!(f.init(0.0, &oil_only(&x)), OK);
+        let mut jump_lines = Vec::new();
+        for k in 0..20 {
+            let s = f.step(k as f64 * h, h, &oil_only(&x));
+            if s != OK {
+                assert!(warned, "status {s} at {h} s steps: {:?}", f.messages());
+                jump_lines = f.messages_with(WARNING, "logStatusWarning");
+                break;
+            }
+        }
+        if warned {
+            let line = jump_lines
+                .first()
+                .unwrap_or_else(|| panic!("no warning at {h} s"));
+            assert!(
+                line.contains("jumps by")
+                    && line.contains("The built-in excitation drives the shaft")
+                    && !line.contains("mutually consistent"),
+                "{line}"
+            );
+        } else {
+            assert!(jump_lines.is_empty(), "{jump_lines:?}");
+        }
+    }
+}

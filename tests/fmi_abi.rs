@@ -2194,3 +2194,36 @@ fn clearance_overrides_at_their_declared_ends() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The 1-DOF model (`model.dof` = 1) integrates one pair: the other six have no film, read 0
+/// and raise no `regime_warning` (they once read `true`, and `logEvents` reported each as
+/// "minimum film 0.0000 um … piezoviscous (EHL) or mixed lubrication is likely"). The
+/// integrated pair (the 5th) has its film and no flag at idle.
+#[test]
+fn pairs_the_one_dof_model_does_not_integrate_raise_no_flag() {
+    let f = Fmu::new("one-dof");
+    assert_eq!(f.set_integer("model.dof", 1), OK);
+    assert_eq!(f.set_integer("model.single_pair", 5), OK);
+    assert_eq!(unsafe { fmi2SetDebugLogging(f.c, fmi2True, 0, null()) }, OK);
+    assert_eq!(f.init(0.0), OK, "{:?}", f.messages());
+    for k in 0..20 {
+        assert_eq!(f.step(k as f64 * 1e-4, 1e-4), OK, "{:?}", f.messages());
+    }
+    let flag = |m: usize| {
+        let mut v = 0;
+        let s =
+            unsafe { fmi2GetBoolean(f.c, &vr(&format!("mesh[{m}].regime_warning")), 1, &mut v) };
+        assert_eq!(s, OK);
+        v
+    };
+    for m in 1..=7 {
+        let (_, film) = f.get_real(&format!("mesh[{m}].film_thickness"));
+        if m == 5 {
+            assert!(film > 1e-6, "mesh[5] film {film}");
+        } else {
+            assert_eq!(film, 0.0, "mesh[{m}]");
+        }
+        assert_eq!(flag(m), fmi2False, "mesh[{m}].regime_warning");
+    }
+    assert!(!f.logged("regime_warning on"), "{:?}", f.messages());
+}

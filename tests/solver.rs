@@ -622,7 +622,10 @@ fn adaptive_fails_at_a_refusing_wall_with_mesh_and_time() {
         error.time
     );
     assert!((st.q[0] - st.t).abs() < 1e-12);
-    assert!(error.cause.contains("min_step") && error.cause.contains("test wall passed"));
+    assert!(
+        error.cause.contains("below the solver's smallest substep")
+            && error.cause.contains("test wall passed")
+    );
     assert!(stats.rejected > 0);
 }
 

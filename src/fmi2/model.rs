@@ -700,14 +700,22 @@ fn mesh_label(index: usize) -> String {
     format!("mesh[{}] ({name})", index + 1)
 }
 
-/// The warning text of an input-angle jump (see [`crate::simulation::InputCheck`]).
-fn input_jump_text(check: &InputCheck, angle: f64) -> String {
+/// The warning text of an input-angle jump (see [`crate::simulation::InputCheck`]);
+/// `excitation`: the built-in excitation drives the shaft (the master sets no input).
+fn input_jump_text(check: &InputCheck, angle: f64, excitation: bool) -> String {
+    let advice = if excitation {
+        "The built-in excitation drives the shaft (excitation.enabled), so no input is at \
+         fault: the communication step is too long for its orders; take a shorter one"
+    } else {
+        "Give mutually consistent angle, speed and acceleration (and jerk) at every step (inputs \
+         a master holds over several steps count as inconsistent: the FMU extrapolates the held \
+         speed and acceleration), or a smaller communication step"
+    };
     format!(
         "input_shaft.angle = {angle} rad jumps by {:+.3e} rad against the angle extrapolated \
          from the previous inputs (angle + speed h + acceleration h^2/2 + jerk h^3/6): \
          {:.3} um at the pitch line of {}, above the {} um threshold; the pinions move by \
-         that much at once. Give mutually consistent angle, speed and acceleration (and jerk), \
-         or a smaller communication step",
+         that much at once. {advice}",
         check.angle_jump,
         check.pitch_line_jump * 1e6,
         mesh_label(check.worst_pair),
@@ -1109,7 +1117,8 @@ impl FmuModel for IdleRattle {
                      of the previous step although input_shaft.speed = {} rad/s turns the shaft: \
                      taken as not connected, so the FMU integrates the angle from the speed, \
                      acceleration and jerk (said once per run; set input_shaft.angle at every \
-                     step to drive it)",
+                     step to drive it: a master that holds every input between slower updates \
+                     will see the next angle it sends jump against this motion)",
                     inputs.angle, inputs.speed
                 ),
             );
@@ -1121,7 +1130,7 @@ impl FmuModel for IdleRattle {
                 LogCategory::StatusWarning,
                 &format!(
                     "fmi2DoStep [{t_start}, {t_end}] s: {}",
-                    input_jump_text(&check, inputs.angle)
+                    input_jump_text(&check, inputs.angle, built.excitation.is_some())
                 ),
             );
             status = Status::Warning;
@@ -1163,8 +1172,9 @@ impl FmuModel for IdleRattle {
                         "; at the start of this step the input angle jumped by {:+.3e} rad \
                          ({:.3} um at the pitch line of {}) against the motion extrapolated \
                          over the previous interval: if that interval was too long for the \
-                         inputs' variation, roll back to a state before it and repeat it with a \
-                         smaller communication step",
+                         inputs' variation, roll back to a state before it (or one interval \
+                         earlier, if the film was already thin when this step began) and repeat \
+                         it with a smaller communication step",
                         check.angle_jump,
                         check.pitch_line_jump * 1e6,
                         mesh_label(check.worst_pair)

@@ -945,7 +945,7 @@ fn thesis_no_convergence(t: f64, t_new: f64, change: f64, set: &ThesisSettings) 
         cause: format!(
             "thesis mode: the iteration of eq. 3.41 did not converge at t = {t_new:.9} s: \
              displacement change {change:.3e} > xi = {:.3e} after {} iterations \
-             (reduce ThesisSettings.step = {:.3e} s)",
+             (reduce the fixed step, {:.3e} s: solver.fixed_step in the FMU)",
             set.xi, set.max_iterations, set.step
         ),
     }
@@ -1003,8 +1003,8 @@ impl TrialFailure {
             time,
             mesh,
             cause: format!(
-                "{reason}; the substep would fall to {h:.3e} s, below AdaptiveSettings.min_step = \
-                 {:.3e} s",
+                "{reason}; the substep would fall to {h:.3e} s, below the solver's smallest \
+                 substep, {:.3e} s",
                 set.min_step
             ),
         }
