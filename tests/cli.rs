@@ -842,3 +842,66 @@ fn inspect_keeps_the_pairs_and_the_modes_where_the_system_is_unusual() {
         .collect();
     assert_eq!(pair.len(), 2, "{frequencies:?}");
 }
+
+/// `transmission_file` on the command line: a relative path is taken from the working
+/// directory (a missing one is reported as such, naming that directory, not as a missing
+/// fmuResourceLocation), `reference` is the reference transaxle as for `inspect`, and a rule
+/// broken in a file names its line; a field missing at the top level names no line (it once
+/// showed the file's first comment line as the value).
+#[test]
+fn transmission_file_names_on_the_command_line() {
+    let dir = std::env::temp_dir().join(format!("idle-rattle-cli-names-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut csv = String::from(
+        "time,input_shaft.angle,input_shaft.speed,input_shaft.acceleration,oil_temperature\n",
+    );
+    for k in 0..=5 {
+        let t = k as f64 * 1e-4;
+        csv.push_str(&format!("{t:?},{:?},84.823,0.0,39.4\n", 84.823 * t));
+    }
+    std::fs::write(dir.join("in.csv"), csv).unwrap();
+    let reference = include_str!("../resources/reference-transaxle.toml");
+    std::fs::write(dir.join("mine.toml"), reference).unwrap();
+    let bad = reference.replacen("backlash_um = 150.0", "backlash_um = 5000.0", 1);
+    std::fs::write(dir.join("bad.toml"), bad).unwrap();
+    // The [lubricant] table cut out, up to the next table.
+    let lubricant_at = reference.find("\n[lubricant]").unwrap() + 1;
+    let next_table = lubricant_at + reference[lubricant_at..].find("\n[").unwrap() + 1;
+    let no_oil = format!("{}{}", &reference[..lubricant_at], &reference[next_table..]);
+    std::fs::write(dir.join("no-oil.toml"), no_oil).unwrap();
+    let run = |file: &str| {
+        bin()
+            .current_dir(&dir)
+            .args(["run", "--input", "in.csv", "--output", "out.csv"])
+            .args(["--set", &format!("transmission_file={file}")])
+            .output()
+            .unwrap()
+    };
+    for ok in ["mine.toml", "reference"] {
+        let out = run(ok);
+        assert!(
+            out.status.success(),
+            "{ok}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    let missing = String::from_utf8_lossy(&run("nosuch.toml").stderr).to_string();
+    assert!(
+        missing.contains("\"nosuch.toml\": no such file")
+            && missing.contains(&dir.display().to_string())
+            && !missing.contains("fmuResourceLocation"),
+        "{missing}"
+    );
+    let broken = String::from_utf8_lossy(&run("bad.toml").stderr).to_string();
+    assert!(
+        broken.contains("`pairs[0] (1st).backlash_um` (line 126) = 5000"),
+        "{broken}"
+    );
+    let no_oil = String::from_utf8_lossy(&run("no-oil.toml").stderr).to_string();
+    let _ = std::fs::remove_dir_all(&dir);
+    assert!(
+        no_oil.contains("missing field `lubricant` (at the top level of the file)")
+            && !no_oil.contains("line 1"),
+        "{no_oil}"
+    );
+}

@@ -158,11 +158,25 @@ fn parse_inspect(args: &[String]) -> Result<InspectArgs, String> {
     Ok(out)
 }
 
+/// A transmission definition named on the command line: `reference` (or the FMU's own name for
+/// it, `reference-transaxle.toml`, when no such file is in the working directory) or a path,
+/// relative to the working directory. Errors in a file name the field's line, as the FMU's do.
 fn load(file: &str) -> Result<TransmissionDef, String> {
-    if file == "reference" {
+    use idle_rattle::fmi2::model::{load_definition_file, REFERENCE_FILE_NAME};
+    let path = std::path::Path::new(file);
+    if file == "reference" || (file == REFERENCE_FILE_NAME && !path.exists()) {
         TransmissionDef::reference().map_err(|e| e.to_string())
+    } else if path.exists() {
+        load_definition_file(file, path)
     } else {
-        TransmissionDef::load(std::path::Path::new(file)).map_err(|e| e.to_string())
+        let here = std::env::current_dir()
+            .map(|d| d.display().to_string())
+            .unwrap_or_else(|_| "?".into());
+        Err(format!(
+            "`transmission_file` = \"{file}\": no such file (a relative path is taken from the \
+             working directory, {here}); give a path to a transmission definition, or \
+             `reference` for the reference transaxle"
+        ))
     }
 }
 
@@ -423,13 +437,7 @@ fn set_parameter(params: &mut Parameters, kv: Option<&String>) -> Result<(), Str
 /// The library configuration the FMU would build from `params` (`transmission_file` a path
 /// or a name the FMU resolves).
 fn config_from(params: &Parameters) -> Result<Config, String> {
-    use idle_rattle::fmi2::model::load_transmission;
-    let def = if std::path::Path::new(&params.transmission_file).is_file() {
-        TransmissionDef::load(std::path::Path::new(&params.transmission_file))
-            .map_err(|e| e.to_string())?
-    } else {
-        load_transmission(&params.transmission_file, None)?
-    };
+    let def = load(&params.transmission_file)?;
     params.config(def).map_err(|e| e.to_string())
 }
 

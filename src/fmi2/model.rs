@@ -408,7 +408,7 @@ pub fn load_transmission(name: &str, resources: Option<&Path>) -> Result<Transmi
 /// Load the definition file at `path` (named `name` by the master). A rule broken by a value
 /// is reported by the library with its field path; this adds the line of that field in the
 /// file (parse errors, which the library locates itself, already carry one).
-fn load_definition_file(name: &str, path: &Path) -> Result<TransmissionDef, String> {
+pub fn load_definition_file(name: &str, path: &Path) -> Result<TransmissionDef, String> {
     TransmissionDef::load(path).map_err(|e| {
         let location = if e.field.is_empty() || e.field.starts_with("line ") {
             String::new()

@@ -241,15 +241,24 @@ impl TransmissionDef {
         let def: TransmissionDef = toml::from_str(text).map_err(|e| {
             // toml's message names the key (unknown / missing field, wrong type); the span
             // gives the line, and the line's text and enclosing table are added here.
+            let message = e.message().trim().replace('\n', "; ");
+            // A field missing from the top level spans the whole document: its first line
+            // (often a comment) is no value to show.
+            let top_level_missing =
+                message.starts_with("missing field") && e.span().is_some_and(|s| s.start == 0);
             let (field, value) = match e.span() {
-                Some(span) => toml_location(text, span.start),
-                None => (String::new(), String::new()),
+                Some(span) if !top_level_missing => toml_location(text, span.start),
+                _ => (String::new(), String::new()),
             };
             DefinitionError {
                 origin: origin.to_string(),
                 field,
                 value,
-                rule: format!("TOML: {}", e.message().trim().replace('\n', "; ")),
+                rule: if top_level_missing {
+                    format!("TOML: {message} (at the top level of the file)")
+                } else {
+                    format!("TOML: {message}")
+                },
             }
         })?;
         validate(&def, origin)?;
