@@ -171,7 +171,7 @@ fn bad_file_and_bad_options_are_reported() {
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
-        err.contains("/nonexistent/box.toml") && err.contains("cannot read"),
+        err.contains("\"/nonexistent/box.toml\": no such file;"),
         "{err}"
     );
     let out = bin()

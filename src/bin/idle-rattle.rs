@@ -169,13 +169,17 @@ fn load(file: &str) -> Result<TransmissionDef, String> {
     } else if path.exists() {
         load_definition_file(file, path)
     } else {
-        let here = std::env::current_dir()
-            .map(|d| d.display().to_string())
-            .unwrap_or_else(|_| "?".into());
+        let here = if path.is_absolute() {
+            String::new()
+        } else {
+            let dir = std::env::current_dir()
+                .map(|d| d.display().to_string())
+                .unwrap_or_else(|_| "?".into());
+            format!(" (a relative path is taken from the working directory, {dir})")
+        };
         Err(format!(
-            "`transmission_file` = \"{file}\": no such file (a relative path is taken from the \
-             working directory, {here}); give a path to a transmission definition, or \
-             `reference` for the reference transaxle"
+            "`transmission_file` = \"{file}\": no such file{here}; give a path to a \
+             transmission definition, or `reference` for the reference transaxle"
         ))
     }
 }
