@@ -905,3 +905,44 @@ fn transmission_file_names_on_the_command_line() {
         "{no_oil}"
     );
 }
+
+/// Values the validator accepts but the definition's own geometry contradicts, most likely a
+/// unit slip: `inspect` warns about each and goes on. A wheel inertia typed in kg·mm² (2 700
+/// for 2.7e-3 kg·m²: 6.7e5 times a solid steel disc of the 1st wheel's tip radius and face
+/// width; by hand r_a = z m_n / (2 cos β) + m_n (h_a + x) = 48 · 2.35 / (2 cos 26.5°) + 2.35
+/// (1.0821 − 0.4978) = 64.39 mm and ½ ρ π b r_a⁴ = ½ · 7850 · π · 0.019 · 0.06439⁴ = 4.028e-3
+/// kg·m²), a bore length in
+/// metres (0.032 for 32 mm, 0.0017 of the face, printed to 3 decimals) and an `epsilon_deg` in radians (1.015 against
+/// the 58.16° of the centre-distance triangle). The reference gives none of these warnings.
+#[test]
+fn inspect_warns_about_values_the_geometry_contradicts() {
+    let stdout = |file: &str| {
+        let out = bin().args(["inspect", file]).output().unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        String::from_utf8_lossy(&out.stdout).to_string()
+    };
+    assert!(!stdout("reference").contains("warning:"));
+    let text = include_str!("../resources/reference-transaxle.toml")
+        .replacen("wheel_inertia = 2.70e-3", "wheel_inertia = 2700.0", 1)
+        .replacen("bore_length_mm = 32.0", "bore_length_mm = 0.032", 1)
+        .replacen("mass = 5.0", "mass = 5.0\nepsilon_deg = 1.015", 1);
+    let dir = std::env::temp_dir().join(format!("idle-rattle-cli-units-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let gearbox = dir.join("units.toml");
+    std::fs::write(&gearbox, text).unwrap();
+    let report = stdout(gearbox.to_str().unwrap());
+    let _ = std::fs::remove_dir_all(&dir);
+    for expected in [
+        "pairs[0] (1st).wheel_inertia = 2700 kg·m² is 6.70",
+        "(4.028e-3 kg·m²)",
+        "pairs[0] (1st).bore_length_mm = 0.032 is 0.002 times the face width (19 mm)",
+        "shafts[0].epsilon_deg = 1.015 is 57.1° from the 58.16°",
+    ] {
+        assert!(report.contains(expected), "{expected}: {report}");
+    }
+    assert_eq!(report.matches("warning:").count(), 3, "{report}");
+}

@@ -187,7 +187,7 @@ fn load(file: &str) -> Result<TransmissionDef, String> {
 fn inspect(args: &[String], modes_only: bool) -> Result<(), String> {
     let a = parse_inspect(args)?;
     let def = load(&a.file)?;
-    let sim = Simulation::new(Config::new(def)).map_err(|e| e.to_string())?;
+    let sim = Simulation::new(Config::new(def.clone())).map_err(|e| e.to_string())?;
     let inputs = Inputs {
         speed: a.speed_rpm * std::f64::consts::PI / 30.0,
         oil_temperature: a.oil_temp,
@@ -291,6 +291,7 @@ fn inspect(args: &[String], modes_only: bool) -> Result<(), String> {
             }
         }
     }
+    warnings.extend(plausibility_warnings(&def, &a.file)?);
     let mut pairs = Vec::new();
     for (i, p) in d.pairs.iter().enumerate() {
         let g = &p.geometry;
@@ -533,6 +534,57 @@ fn read_input_csv(input: &str, shaft_optional: bool) -> Result<Vec<(f64, Inputs)
         ));
     }
     Ok(rows)
+}
+
+/// Values a definition may hold (the validator accepts them) that are far from what its own
+/// geometry implies, most likely a unit slip: `inspect` warns and goes on.
+/// - A wheel inertia beyond 5 times, or below 1 % of, a solid steel disc (7850 kg/m³) of the
+///   wheel's tip radius and face width, ½ ρ π b r_a⁴ (the reference's are 0.3-0.9 of it).
+/// - A bore shorter than a quarter of the face width or longer than 5 times it (Petrov drag
+///   ∝ the bore length, eq. 3.27; the reference's 1st wheel, one body with the reverse
+///   pinion, has 32 mm for a 19 mm face).
+/// - An `epsilon_deg` more than 5° from the angle the centre-distance triangle gives (an angle
+///   given in radians, say).
+fn plausibility_warnings(def: &TransmissionDef, origin: &str) -> Result<Vec<String>, String> {
+    use idle_rattle::physics::mesh::TransmissionGeometry;
+    const STEEL_DENSITY: f64 = 7850.0;
+    let geometry = TransmissionGeometry::from_def(def, origin).map_err(|e| e.to_string())?;
+    let mut warnings = Vec::new();
+    for (i, (pair, g)) in def.pairs.iter().zip(&geometry.pairs).enumerate() {
+        let label = format!("pairs[{i}] ({})", PAIR_NAMES[i]);
+        let disc =
+            0.5 * STEEL_DENSITY * std::f64::consts::PI * g.face_width * g.wheel_tip_radius.powi(4);
+        let ratio = pair.wheel_inertia / disc;
+        if !(0.01..=5.0).contains(&ratio) {
+            warnings.push(format!(
+                "{label}.wheel_inertia = {} kg·m² is {ratio:.3e} times a solid steel disc of the \
+                 wheel's tip radius and face width ({disc:.3e} kg·m²): check its value and unit \
+                 (kg·m²)",
+                pair.wheel_inertia
+            ));
+        }
+        let length_ratio = pair.bore_length_mm / pair.face_width_mm;
+        if !(0.25..=5.0).contains(&length_ratio) {
+            warnings.push(format!(
+                "{label}.bore_length_mm = {} is {length_ratio:.3} times the face width ({} mm): \
+                 is it in mm? (the Petrov drag grows with the bore length)",
+                pair.bore_length_mm, pair.face_width_mm
+            ));
+        }
+    }
+    for (k, shaft) in def.shafts.iter().enumerate() {
+        if let Some(given) = shaft.epsilon_deg {
+            let triangle = geometry.epsilon_from_centres[k].to_degrees();
+            if (given - triangle).abs() > 5.0 {
+                warnings.push(format!(
+                    "shafts[{k}].epsilon_deg = {given} is {:.1}° from the {triangle:.2}° the \
+                     centre distances give: is it in degrees?",
+                    (given - triangle).abs()
+                ));
+            }
+        }
+    }
+    Ok(warnings)
 }
 
 /// `run`: the library driven exactly as the FMU drives it (same parameter mapping, same

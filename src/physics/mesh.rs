@@ -945,6 +945,9 @@ pub struct TransmissionGeometry {
     /// (reverse pair), by the law of cosines: ε1 is the angle at shaft 1 between the line to
     /// the input shaft and the line to shaft 2, ε2 likewise at shaft 2).
     pub epsilon: [f64; 2],
+    /// The angles ε1, ε2 the centre-distance triangle gives \[rad\] (what `epsilon` is when the
+    /// definition gives no `epsilon_deg`).
+    pub epsilon_from_centres: [f64; 2],
 }
 
 impl TransmissionGeometry {
@@ -1041,7 +1044,11 @@ impl TransmissionGeometry {
                 *eps = deg.to_radians();
             }
         }
-        Ok(Self { pairs, epsilon })
+        Ok(Self {
+            pairs,
+            epsilon,
+            epsilon_from_centres: triangle,
+        })
     }
 }
 
