@@ -37,6 +37,12 @@ class CaseStudy:
     default_duration_s: float = 1.0
 
 
+
+def seconds_text(seconds: float) -> str:
+    """A wall time for a report: 0.1 s resolution from a second up, three significant digits
+    below (a quick run of a few milliseconds is not "0.0 s")."""
+    return f"{seconds:.1f}" if seconds >= 1.0 else f"{seconds:.3g}"
+
 def vehicle_case1() -> CaseStudy:
     """Thesis section 6.3, first case: reference transaxle, 810 rpm idle, 39.4 °C, 11 DOF."""
     return CaseStudy(
@@ -274,7 +280,7 @@ def solver_check_verdict(check: dict, advice: bool = True) -> str:
 def describe_solver_check(check: dict, wall_time_s: float) -> str:
     """One line for the console and the report."""
     return (f"solver check: against the same run with converged settings "
-            f"({CONVERGED_DESCRIPTION}; {wall_time_s:.1f} s wall time) "
+            f"({CONVERGED_DESCRIPTION}; {seconds_text(wall_time_s)} s wall time) "
             f"{solver_check_verdict(check)}")
 
 
@@ -344,7 +350,7 @@ def run_study(study: CaseStudy, args, extra_notes: list[str] | None = None) -> d
         f"{study.title}; oil temperature {study.oil_temperature_c:g} °C",
         study.excitation.describe(),
         f"simulated {duration:g} s through the FMU (fmpy FMU2Slave, output interval "
-        f"{args.output_interval:g} s) in {result.wall_time_s:.1f} s wall time",
+        f"{args.output_interval:g} s) in {seconds_text(result.wall_time_s)} s wall time",
         f"metrics and spectra after an initial settling time of {settle:g} s",
         f"FMI parameters: {parameters or 'defaults'}",
         f"natural frequencies from {source}",

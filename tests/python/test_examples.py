@@ -1280,3 +1280,11 @@ def test_sessions_route_the_fmu_log_and_leave_fmpys_own_instances_alone(tmp_path
     assert "LOG ROUTING OK" in done.stdout
     # fmpy's default logger printed the instances' call log ("[OK] fmi2Terminate" …)
     assert done.stdout.count("fmi2Terminate") >= 2, done.stdout[-3000:]
+
+
+def test_report_wall_times_are_never_rounded_to_zero():
+    """A quick run of a few milliseconds once read "in 0.0 s wall time"."""
+    assert cases.seconds_text(0.0123) == "0.0123"
+    assert cases.seconds_text(0.0004) == "0.0004"
+    assert cases.seconds_text(12.34) == "12.3"
+    assert cases.seconds_text(1234.56) == "1234.6"
