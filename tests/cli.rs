@@ -33,6 +33,26 @@ fn run_csv(dir: &std::path::Path, name: &str, input: &str, extra: &[&str]) -> St
     std::fs::read_to_string(out).unwrap()
 }
 
+/// `inspect FILE` as text: it must succeed; its stdout (the tables, then the warnings).
+fn inspect_report(file: &str) -> String {
+    let out = bin().args(["inspect", file]).output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).to_string()
+}
+
+/// `text` written as `name` in a directory of its own for the test `tag`: (directory, file).
+fn gearbox_file(tag: &str, name: &str, text: &str) -> (std::path::PathBuf, std::path::PathBuf) {
+    let dir = std::env::temp_dir().join(format!("idle-rattle-cli-{tag}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join(name);
+    std::fs::write(&file, text).unwrap();
+    (dir, file)
+}
+
 /// `inspect --json` prints `pairs` (thesis order, with name, meshing and rolling frequency and
 /// transverse contact ratio) and ascending `natural_frequencies_hz`; at 800 rpm the meshing
 /// frequencies are those of thesis Table 6.1.
@@ -712,21 +732,8 @@ fn a_film_too_thin_to_start_is_named_before_the_run() {
         .replacen("face_width_mm = 19.0", "face_width_mm = 2.35", 1)
         .replacen("bore_clearance_um = 10.0", "bore_clearance_um = 0.1", 1)
         .replacen("bore_length_mm = 32.0", "bore_length_mm = 1000.0", 1);
-    let dir = std::env::temp_dir().join(format!("idle-rattle-cli-thin-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let gearbox = dir.join("thin.toml");
-    std::fs::write(&gearbox, text).unwrap();
-    let inspect = |file: &str| {
-        let out = bin().args(["inspect", file]).output().unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        // The text report prints its warnings after the tables, on stdout.
-        String::from_utf8_lossy(&out.stdout).to_string()
-    };
-    let warned = inspect(gearbox.to_str().unwrap());
+    let (dir, gearbox) = gearbox_file("thin", "thin.toml", &text);
+    let warned = inspect_report(gearbox.to_str().unwrap());
     assert!(
         warned.contains("mesh[1] (1st): the steady film is")
             && warned.contains("thinner than the 1e-10 m")
@@ -739,7 +746,7 @@ fn a_film_too_thin_to_start_is_named_before_the_run() {
             "{warned}"
         );
     }
-    assert!(!inspect("reference").contains("the steady film"));
+    assert!(!inspect_report("reference").contains("the steady film"));
     let input = dir.join("in.csv");
     let mut csv = String::from(
         "time,input_shaft.angle,input_shaft.speed,input_shaft.acceleration,oil_temperature\n",
@@ -794,10 +801,7 @@ fn inspect_keeps_the_pairs_and_the_modes_where_the_system_is_unusual() {
     let text = include_str!("../resources/reference-transaxle.toml")
         .replace("radial_clearance_um = 0.0", "radial_clearance_um = 20.0")
         .replace("preload_um = 5.0", "preload_um = 0.0");
-    let dir = std::env::temp_dir().join(format!("idle-rattle-cli-free-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let gearbox = dir.join("clearance.toml");
-    std::fs::write(&gearbox, text).unwrap();
+    let (dir, gearbox) = gearbox_file("free", "clearance.toml", &text);
     let free = json(&[gearbox.to_str().unwrap()]);
     let _ = std::fs::remove_dir_all(&dir);
     let reference = json(&["reference"]);
@@ -916,25 +920,13 @@ fn transmission_file_names_on_the_command_line() {
 /// the 58.16° of the centre-distance triangle). The reference gives none of these warnings.
 #[test]
 fn inspect_warns_about_values_the_geometry_contradicts() {
-    let stdout = |file: &str| {
-        let out = bin().args(["inspect", file]).output().unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        String::from_utf8_lossy(&out.stdout).to_string()
-    };
-    assert!(!stdout("reference").contains("warning:"));
+    assert!(!inspect_report("reference").contains("warning:"));
     let text = include_str!("../resources/reference-transaxle.toml")
         .replacen("wheel_inertia = 2.70e-3", "wheel_inertia = 2700.0", 1)
         .replacen("bore_length_mm = 32.0", "bore_length_mm = 0.032", 1)
         .replacen("mass = 5.0", "mass = 5.0\nepsilon_deg = 1.015", 1);
-    let dir = std::env::temp_dir().join(format!("idle-rattle-cli-units-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let gearbox = dir.join("units.toml");
-    std::fs::write(&gearbox, text).unwrap();
-    let report = stdout(gearbox.to_str().unwrap());
+    let (dir, gearbox) = gearbox_file("units", "units.toml", &text);
+    let report = inspect_report(gearbox.to_str().unwrap());
     let _ = std::fs::remove_dir_all(&dir);
     for expected in [
         "pairs[0] (1st).wheel_inertia = 2700 kg·m² is 6.70",
