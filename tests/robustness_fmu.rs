@@ -630,3 +630,67 @@ fn absurd_times_are_errors_not_hangs() {
     assert_eq!(g.init(0.0, &steady(0.0)), OK);
     assert_eq!(g.step(0.0, 1e-4, &steady(0.0)), OK);
 }
+
+/// A shock into a film already thinner than a micrometre: at 850 rpm a raised-cosine
+/// acceleration pulse of 1e5 rad/s² peak lasting 1 ms from 50 ms (angle, speed, acceleration
+/// and jerk its exact integrals and derivative), at 0.1 ms steps. The FMU's cubic
+/// extrapolation misses the pulse's angle by 6e-6 rad (0.25 µm at the 6th pinion's pitch
+/// line), below the 1 µm warning threshold, but the 4th pair's film is about 0.16 µm then and
+/// shuts: fmi2Discard in the pulse. The Discard line still names the jump (it is more than a
+/// tenth of the thinnest film the step began with), where it once said nothing of it, and no
+/// jump warning came before it.
+#[test]
+fn a_shock_into_a_thin_film_names_the_jump_in_the_discard() {
+    let w = 850.0 * std::f64::consts::PI / 30.0;
+    let (peak, t0, duration) = (1e5, 0.05, 1e-3);
+    let k = 2.0 * std::f64::consts::PI / duration;
+    let inputs = |t: f64| {
+        let tau = (t - t0).clamp(0.0, duration);
+        let inside = (t0..=t0 + duration).contains(&t);
+        let after = (t - t0 - duration).max(0.0);
+        let half = peak / 2.0;
+        Inputs {
+            angle: w * t
+                + half * (tau * tau / 2.0 + ((k * tau).cos() - 1.0) / (k * k))
+                + peak * duration / 2.0 * after,
+            speed: w + half * (tau - (k * tau).sin() / k),
+            acceleration: if inside {
+                half * (1.0 - (k * tau).cos())
+            } else {
+                0.0
+            },
+            jerk: if inside {
+                half * k * (k * tau).sin()
+            } else {
+                0.0
+            },
+            oil_temperature: 39.4,
+        }
+    };
+    let f = Fmu::new("thin-shock", false);
+    assert_eq!(f.init(0.0, &inputs(0.0)), OK);
+    let h = 1e-4;
+    let mut discarded = None;
+    for n in 0..600 {
+        let t = n as f64 * h;
+        match f.step(t, h, &inputs(t)) {
+            OK => {}
+            DISCARD => {
+                discarded = Some(t);
+                break;
+            }
+            other => panic!("status {other} at t = {t}: {:?}", f.messages()),
+        }
+    }
+    let t = discarded.expect("no Discard: the pulse no longer shuts the film");
+    assert!((t0..t0 + duration).contains(&t), "Discard at {t} s");
+    let discards = f.messages_with(DISCARD, "logStatusDiscard");
+    assert_eq!(discards.len(), 1, "{:?}", f.messages());
+    assert!(
+        discards[0].contains("at the start of this step the input angle jumped by")
+            && discards[0].contains("um at the pitch line of"),
+        "{}",
+        discards[0]
+    );
+    assert!(f.messages_with(WARNING, "logStatusWarning").is_empty());
+}

@@ -1167,7 +1167,19 @@ impl FmuModel for IdleRattle {
                         thinnest_film_text(outputs)
                     ),
                 };
-                if let Some(check) = check.filter(|c| c.warn) {
+                // The jump is named where it is above the warning threshold, or, below it, at
+                // least a tenth of the thinnest film the step began with (a shock into a film
+                // already thinner than a micrometre).
+                let thinnest_at_start = (0..PAIRS)
+                    .filter_map(|i| {
+                        let (d, c) = (before.drive_film.get(i)?, before.coast_film.get(i)?);
+                        Some(d.min(*c))
+                    })
+                    .filter(|h| *h > 0.0)
+                    .fold(f64::INFINITY, f64::min);
+                if let Some(check) = check.filter(|c| {
+                    c.warn || (c.pitch_line_jump > 0.1 * thinnest_at_start && c.angle_jump != 0.0)
+                }) {
                     message.push_str(&format!(
                         "; at the start of this step the input angle jumped by {:+.3e} rad \
                          ({:.3} um at the pitch line of {}) against the motion extrapolated \
