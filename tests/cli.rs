@@ -917,14 +917,23 @@ fn transmission_file_names_on_the_command_line() {
 /// (1.0821 − 0.4978) = 64.39 mm and ½ ρ π b r_a⁴ = ½ · 7850 · π · 0.019 · 0.06439⁴ = 4.028e-3
 /// kg·m²), a bore length in
 /// metres (0.032 for 32 mm, 0.0017 of the face, printed to 3 decimals) and an `epsilon_deg` in radians (1.015 against
-/// the 58.16° of the centre-distance triangle). The reference gives none of these warnings.
+/// the 58.16° of the centre-distance triangle), the 2nd shaft's mass in grams (3 500 for
+/// 3.5 kg, 2 400 times what its wheels would weigh as solid discs) and an input-shaft inertia
+/// in kg·mm². The
+/// reference gives none of these warnings.
 #[test]
 fn inspect_warns_about_values_the_geometry_contradicts() {
     assert!(!inspect_report("reference").contains("warning:"));
     let text = include_str!("../resources/reference-transaxle.toml")
         .replacen("wheel_inertia = 2.70e-3", "wheel_inertia = 2700.0", 1)
         .replacen("bore_length_mm = 32.0", "bore_length_mm = 0.032", 1)
-        .replacen("mass = 5.0", "mass = 5.0\nepsilon_deg = 1.015", 1);
+        .replacen("mass = 5.0", "mass = 5.0\nepsilon_deg = 1.015", 1)
+        .replacen("mass = 3.5", "mass = 3500.0", 1)
+        .replacen(
+            "input_shaft_inertia = 2.0e-3",
+            "input_shaft_inertia = 2000.0",
+            1,
+        );
     let (dir, gearbox) = gearbox_file("units", "units.toml", &text);
     let report = inspect_report(gearbox.to_str().unwrap());
     let _ = std::fs::remove_dir_all(&dir);
@@ -933,8 +942,10 @@ fn inspect_warns_about_values_the_geometry_contradicts() {
         "(4.028e-3 kg·m²)",
         "pairs[0] (1st).bore_length_mm = 0.032 is 0.002 times the face width (19 mm)",
         "shafts[0].epsilon_deg = 1.015 is 57.1° from the 58.16°",
+        "shafts[1].mass = 3500 kg is",
+        "input_shaft_inertia = 2000 kg·m² is more than an engine's flywheel",
     ] {
         assert!(report.contains(expected), "{expected}: {report}");
     }
-    assert_eq!(report.matches("warning:").count(), 3, "{report}");
+    assert_eq!(report.matches("warning:").count(), 5, "{report}");
 }

@@ -545,6 +545,10 @@ fn read_input_csv(input: &str, shaft_optional: bool) -> Result<Vec<(f64, Inputs)
 ///   pinion, has 32 mm for a 19 mm face).
 /// - An `epsilon_deg` more than 5° from the angle the centre-distance triangle gives (an angle
 ///   given in radians, say).
+/// - A shaft mass (with its wheels) beyond 50 times the mass of its wheels taken as solid
+///   discs of the same inertia and tip radius, 2 I / r_a² (the reference's: 5.0 and 3.5 kg
+///   against 3.3 and 1.5 kg), and an input-shaft inertia above 1 kg·m², more than an engine's
+///   flywheel (the reference's: 2e-3 kg·m²).
 fn plausibility_warnings(def: &TransmissionDef, origin: &str) -> Result<Vec<String>, String> {
     use idle_rattle::physics::mesh::TransmissionGeometry;
     const STEEL_DENSITY: f64 = 7850.0;
@@ -573,6 +577,22 @@ fn plausibility_warnings(def: &TransmissionDef, origin: &str) -> Result<Vec<Stri
         }
     }
     for (k, shaft) in def.shafts.iter().enumerate() {
+        let wheels: f64 = def
+            .pairs
+            .iter()
+            .zip(&geometry.pairs)
+            .filter(|(pair, _)| usize::from(pair.output_shaft) == k + 1)
+            .map(|(pair, g)| 2.0 * pair.wheel_inertia / g.wheel_tip_radius.powi(2))
+            .sum();
+        if shaft.mass > 50.0 * wheels {
+            warnings.push(format!(
+                "shafts[{k}].mass = {} kg is {:.3e} times the {wheels:.3} kg its wheels would \
+                 weigh as solid discs of their inertia and tip radius: check its value and unit \
+                 (kg)",
+                shaft.mass,
+                shaft.mass / wheels
+            ));
+        }
         if let Some(given) = shaft.epsilon_deg {
             let triangle = geometry.epsilon_from_centres[k].to_degrees();
             if (given - triangle).abs() > 5.0 {
@@ -583,6 +603,13 @@ fn plausibility_warnings(def: &TransmissionDef, origin: &str) -> Result<Vec<Stri
                 ));
             }
         }
+    }
+    if def.input_shaft_inertia > 1.0 {
+        warnings.push(format!(
+            "input_shaft_inertia = {} kg·m² is more than an engine's flywheel (1 kg·m²): check \
+             its value and unit (kg·m²)",
+            def.input_shaft_inertia
+        ));
     }
     Ok(warnings)
 }
