@@ -254,7 +254,8 @@ def main(argv=None) -> int:
     parser.add_argument("--fmu", type=Path, default=None, help="the FMU (default target/fmu/IdleRattle.fmu)")
     parser.add_argument("--solver", choices=["adaptive", "thesis"], default=None, help="solver.method")
     parser.add_argument("--flank-model", choices=["two_flank", "thesis"], default=None,
-                        help="model.flank_model")
+                        help="model.flank_model (thesis: the printed single film and squeeze "
+                             "sign, for comparison only: at idle it shuts a film within about 10 ms)")
     add_solver_arguments(parser)
     parser.add_argument("--no-solver-check", action="store_true",
                         help="do not rerun each point with converged solver settings")

@@ -133,7 +133,9 @@ def main(argv=None) -> int:
     parser.add_argument("--fmu", type=Path, default=None, help="the FMU")
     parser.add_argument("--solver", choices=["adaptive", "thesis"], default=None, help="solver.method")
     parser.add_argument("--flank-model", choices=["two_flank", "thesis"], default=None,
-                        help="model.flank_model (thesis = the single film of section 3.5)")
+                        help="model.flank_model (thesis = the printed single film and squeeze "
+                             "sign of section 3.5, for comparison only: at idle it shuts a film "
+                             "within about 10 ms)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_solver_arguments(parser)
     add_sweep_arguments(parser)

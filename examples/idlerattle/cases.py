@@ -97,7 +97,9 @@ def add_common_arguments(parser: argparse.ArgumentParser, default_duration_s: fl
     parser.add_argument("--solver", choices=sorted(SOLVER_METHODS), default=None,
                         help="solver.method: adaptive (default) or thesis (fixed-step Newmark)")
     parser.add_argument("--flank-model", choices=sorted(FLANK_MODELS), default=None,
-                        help="model.flank_model: two_flank (default) or thesis (single film)")
+                        help="model.flank_model: two_flank (default) or thesis (the printed single "
+                             "film and squeeze sign, for comparison only: at idle it shuts a film "
+                             "within about 10 ms; README, 'Where the model departs')")
     add_solver_arguments(parser)
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument("--no-solver-check", action="store_true",
