@@ -278,7 +278,9 @@ fn solve(
     // mode without stiffness) and is reported at 0 Hz.
     let a_norm = a.norm();
     let rounding = ROUNDING_MARGIN * f64::EPSILON * a_norm;
-    let eigenvalues = schur.complex_eigenvalues();
+    let mut eigenvalues: Vec<nalgebra::Complex<f64>> =
+        schur.complex_eigenvalues().iter().copied().collect();
+    eigenvalues.sort_by(|x, y| x.re.total_cmp(&y.re));
     // The radial coupling makes K non-symmetric, so two modes that come close (a wheel's and
     // a shaft's as the oil temperature moves their frequencies, say) can merge into a complex
     // pair λ = a ± ib: the undamped linearised system is then not conservative there. Their
@@ -287,15 +289,10 @@ fn solve(
     // the finiteness test below.
     let is_complex =
         |z: &nalgebra::Complex<f64>| z.im.abs() > MAX_RELATIVE_IMAGINARY * z.norm() + rounding;
-    let mut modes: Vec<(f64, nalgebra::Complex<f64>)> = eigenvalues
+    let mut lambdas: Vec<f64> = eigenvalues
         .iter()
-        .map(|z| {
-            let re = if z.re <= rounding { 0.0 } else { z.re };
-            (re, *z)
-        })
+        .map(|z| if z.re <= rounding { 0.0 } else { z.re })
         .collect();
-    modes.sort_by(|x, y| x.0.total_cmp(&y.0));
-    let mut lambdas: Vec<f64> = modes.iter().map(|m| m.0).collect();
     if lambdas.len() != EIGEN_DOF || lambdas.iter().any(|l| !l.is_finite()) {
         return Err(Error::value(
             "eigen",
@@ -305,7 +302,7 @@ fn solve(
     }
     let mut warnings = Vec::new();
     let mut complex = [false; EIGEN_DOF];
-    for (n, (_, z)) in modes.iter().enumerate() {
+    for (n, z) in eigenvalues.iter().enumerate() {
         if is_complex(z) {
             complex[n] = true;
             if z.im > 0.0 {
@@ -396,7 +393,7 @@ fn solve(
     let a_norm = a_norm.max(f64::MIN_POSITIVE);
     for (n, &lambda) in lambdas.iter().enumerate() {
         frequencies_hz[n] = if complex[n] {
-            modes[n].1.sqrt().re
+            eigenvalues[n].sqrt().re
         } else {
             lambda.sqrt()
         } / (2.0 * std::f64::consts::PI);

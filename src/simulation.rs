@@ -625,7 +625,7 @@ impl Simulation {
             backlash[i] = match config.backlash[i] {
                 Some(b) => {
                     let (lo, hi) = crate::transmission::BACKLASH_RANGE_UM;
-                    let space_width_um = 0.5 * std::f64::consts::PI * pair.normal_module_mm * 1e3;
+                    let space_width_um = crate::transmission::space_width_um(pair);
                     // In metres, as the FMU's declared range is (`lo * 1e-6`).
                     if !((lo * 1e-6..=hi * 1e-6).contains(&b) && b < space_width_um * 1e-6) {
                         return Err(Error::value(
@@ -646,7 +646,7 @@ impl Simulation {
                 Some(c) => {
                     let (lo, hi) = crate::transmission::BORE_CLEARANCE_RANGE_UM;
                     let fraction = crate::transmission::BORE_CLEARANCE_MAX_FRACTION;
-                    let limit_um = fraction * pair.bore_radius_mm * 1e3;
+                    let limit_um = crate::transmission::bore_clearance_limit_um(pair);
                     if !((lo * 1e-6..=hi * 1e-6).contains(&c) && c <= limit_um * 1e-6) {
                         return Err(Error::value(
                             format!("mesh[{}].bore_clearance", i + 1),

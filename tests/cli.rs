@@ -33,6 +33,29 @@ fn run_csv(dir: &std::path::Path, name: &str, input: &str, extra: &[&str]) -> St
     std::fs::read_to_string(out).unwrap()
 }
 
+/// A `run` input: `intervals` communication steps of 1e-4 s at a constant 84.823 rad/s
+/// (810 rpm; angle = speed · t) and 39.4 °C.
+fn steady_idle_csv(intervals: usize) -> String {
+    let mut csv = String::from(
+        "time,input_shaft.angle,input_shaft.speed,input_shaft.acceleration,oil_temperature\n",
+    );
+    for k in 0..=intervals {
+        let t = k as f64 * 1e-4;
+        csv.push_str(&format!("{t:?},{:?},84.823,0.0,39.4\n", 84.823 * t));
+    }
+    csv
+}
+
+/// The numbers of a JSON array.
+fn json_numbers(array: &serde_json::Value) -> Vec<f64> {
+    array
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| f.as_f64().unwrap())
+        .collect()
+}
+
 /// `inspect FILE` as text: it must succeed; its stdout (the tables, then the warnings).
 fn inspect_report(file: &str) -> String {
     let out = bin().args(["inspect", file]).output().unwrap();
@@ -253,13 +276,7 @@ fn speeds_directories_unwritable_output_and_a_byte_order_mark() {
             "{err}"
         );
     }
-    let mut csv = String::from(
-        "time,input_shaft.angle,input_shaft.speed,input_shaft.acceleration,oil_temperature\n",
-    );
-    for k in 0..=20 {
-        let t = k as f64 * 1e-4;
-        csv.push_str(&format!("{t:?},{:?},84.823,0.0,39.4\n", 84.823 * t));
-    }
+    let csv = steady_idle_csv(20);
     let plain = run_csv(&dir, "plain", &csv, &[]);
     let marked = run_csv(&dir, "bom", &format!("\u{feff}{csv}"), &[]);
     let _ = std::fs::remove_dir_all(&dir);
@@ -748,13 +765,7 @@ fn a_film_too_thin_to_start_is_named_before_the_run() {
     }
     assert!(!inspect_report("reference").contains("the steady film"));
     let input = dir.join("in.csv");
-    let mut csv = String::from(
-        "time,input_shaft.angle,input_shaft.speed,input_shaft.acceleration,oil_temperature\n",
-    );
-    for k in 0..=10 {
-        let t = k as f64 * 1e-4;
-        csv.push_str(&format!("{t:?},{:?},84.823,0.0,39.4\n", 84.823 * t));
-    }
+    let csv = steady_idle_csv(10);
     std::fs::write(&input, csv).unwrap();
     let out = bin()
         .args(["run", "--input", input.to_str().unwrap()])
@@ -805,12 +816,7 @@ fn inspect_keeps_the_pairs_and_the_modes_where_the_system_is_unusual() {
     let free = json(&[gearbox.to_str().unwrap()]);
     let _ = std::fs::remove_dir_all(&dir);
     let reference = json(&["reference"]);
-    let frequencies: Vec<f64> = free["natural_frequencies_hz"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|f| f.as_f64().unwrap())
-        .collect();
+    let frequencies = json_numbers(&free["natural_frequencies_hz"]);
     assert_eq!(frequencies.len(), 12, "{free}");
     assert_eq!(frequencies[..5], [0.0; 5], "{frequencies:?}");
     assert!(frequencies[5] > 100.0, "{frequencies:?}");
@@ -826,12 +832,7 @@ fn inspect_keeps_the_pairs_and_the_modes_where_the_system_is_unusual() {
     }
     assert!(free["warnings"].as_array().unwrap().is_empty(), "{free}");
     let cold = json(&["reference", "--oil-temp", "-6"]);
-    let frequencies: Vec<f64> = cold["natural_frequencies_hz"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|f| f.as_f64().unwrap())
-        .collect();
+    let frequencies = json_numbers(&cold["natural_frequencies_hz"]);
     assert_eq!(frequencies.len(), 12, "{cold}");
     let warnings = cold["warnings"].as_array().unwrap();
     assert_eq!(warnings.len(), 1, "{cold}");
@@ -856,13 +857,7 @@ fn inspect_keeps_the_pairs_and_the_modes_where_the_system_is_unusual() {
 fn transmission_file_names_on_the_command_line() {
     let dir = std::env::temp_dir().join(format!("idle-rattle-cli-names-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let mut csv = String::from(
-        "time,input_shaft.angle,input_shaft.speed,input_shaft.acceleration,oil_temperature\n",
-    );
-    for k in 0..=5 {
-        let t = k as f64 * 1e-4;
-        csv.push_str(&format!("{t:?},{:?},84.823,0.0,39.4\n", 84.823 * t));
-    }
+    let csv = steady_idle_csv(5);
     std::fs::write(dir.join("in.csv"), csv).unwrap();
     let reference = include_str!("../resources/reference-transaxle.toml");
     std::fs::write(dir.join("mine.toml"), reference).unwrap();

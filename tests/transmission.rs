@@ -249,6 +249,18 @@ fn rejects_non_positive_or_non_finite_sizes() {
     }
 }
 
+/// A Walther lubricant of ν40 = 60 mm²/s from −20 °C with the given ν100, density and upper
+/// temperature.
+fn walther(nu100_mm2s: f64, density_kg_m3: f64, t_max_c: f64) -> LubricantDef {
+    LubricantDef::Walther {
+        nu40_mm2s: 60.0,
+        nu100_mm2s,
+        density_kg_m3,
+        t_min_c: -20.0,
+        t_max_c,
+    }
+}
+
 /// Values that pass "finite and positive" but no gearbox has (session 32, found by probing
 /// `idle-rattle inspect`): a backlash beyond the tooth space (π m_n / 2 = 3 142 µm for the
 /// 2nd pair's m_n = 2 mm) or outside the override's [1, 1000] µm, a bore clearance beyond the
@@ -304,43 +316,19 @@ fn rejects_values_no_gearbox_has() {
             "outside [1e-4, 1e3] Pa·s",
         ),
         (
-            |d| {
-                d.lubricant = LubricantDef::Walther {
-                    nu40_mm2s: 60.0,
-                    nu100_mm2s: 0.1,
-                    density_kg_m3: 860.0,
-                    t_min_c: -20.0,
-                    t_max_c: 150.0,
-                }
-            },
+            |d| d.lubricant = walther(0.1, 860.0, 150.0),
             "lubricant.nu100_mm2s",
             "0.1",
             "≥ 2 mm²/s",
         ),
         (
-            |d| {
-                d.lubricant = LubricantDef::Walther {
-                    nu40_mm2s: 60.0,
-                    nu100_mm2s: 10.0,
-                    density_kg_m3: 1e-9,
-                    t_min_c: -20.0,
-                    t_max_c: 150.0,
-                }
-            },
+            |d| d.lubricant = walther(10.0, 1e-9, 150.0),
             "lubricant.t_min_c",
             "-20",
             "outside [1e-4, 1e3] Pa·s",
         ),
         (
-            |d| {
-                d.lubricant = LubricantDef::Walther {
-                    nu40_mm2s: 60.0,
-                    nu100_mm2s: 10.0,
-                    density_kg_m3: 860.0,
-                    t_min_c: -20.0,
-                    t_max_c: 2000.0,
-                }
-            },
+            |d| d.lubricant = walther(10.0, 860.0, 2000.0),
             "lubricant.t_max_c",
             "2000",
             "within [-100, 300] °C",

@@ -244,21 +244,24 @@ fn inspect(args: &[String], modes_only: bool) -> Result<(), String> {
         }
         return Ok(());
     }
-    // Each pair's steady film and film stiffness, also where the eigen-analysis of the whole
-    // system has no answer (they are the pair's own).
-    let linearisations: Vec<Option<idle_rattle::eigen::PairLinearisation>> = {
-        let mut dynamics = d.clone();
-        dynamics.viscosity = eta;
-        (0..d.pairs.len())
-            .map(|i| {
-                let pinion_speed = if i == idle_rattle::transmission::REVERSE {
-                    first_wheel_speed
-                } else {
-                    inputs.speed
-                };
-                idle_rattle::eigen::linearise_pair(&dynamics, i, pinion_speed).ok()
-            })
-            .collect()
+    // Each pair's steady film and film stiffness: the eigen-analysis's, or, where the analysis
+    // of the whole system has no answer, each pair's own (they do not depend on the rest).
+    let linearisations: Vec<Option<idle_rattle::eigen::PairLinearisation>> = match &modes {
+        Some(m) => m.pairs.iter().copied().map(Some).collect(),
+        None => {
+            let mut dynamics = d.clone();
+            dynamics.viscosity = eta;
+            (0..d.pairs.len())
+                .map(|i| {
+                    let pinion_speed = if i == idle_rattle::transmission::REVERSE {
+                        first_wheel_speed
+                    } else {
+                        inputs.speed
+                    };
+                    idle_rattle::eigen::linearise_pair(&dynamics, i, pinion_speed).ok()
+                })
+                .collect()
+        }
     };
     // A steady film below the isoviscous model's validity threshold (the rig case's regime)
     // or below the film the integrator accepts (a run then stops at its start).

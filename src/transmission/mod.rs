@@ -14,8 +14,8 @@ pub use validate::validate;
 #[cfg(test)]
 pub(crate) use validate::BEARING_STIFFNESS_RANGE;
 pub(crate) use validate::{
-    check_definition_fields, check_pair_fields, BACKLASH_RANGE_UM, BORE_CLEARANCE_MAX_FRACTION,
-    BORE_CLEARANCE_RANGE_UM,
+    bore_clearance_limit_um, check_definition_fields, check_pair_fields, space_width_um,
+    BACKLASH_RANGE_UM, BORE_CLEARANCE_MAX_FRACTION, BORE_CLEARANCE_RANGE_UM,
 };
 
 /// Names of the seven pairs in thesis order (1st..6th, reverse).

@@ -352,7 +352,7 @@ pub(crate) fn check_pair_fields(
     // The films share the backlash, and a tooth needs thickness: the backlash must stay below
     // the normal space width π m_n / 2 of the reference circle, and within the range the FMU's
     // `mesh[i].backlash` override accepts.
-    let space_width_um = 0.5 * std::f64::consts::PI * pair.normal_module_mm * 1e3;
+    let space_width_um = space_width_um(pair);
     within_override_range(
         origin,
         f("backlash_um"),
@@ -394,7 +394,7 @@ pub(crate) fn check_pair_fields(
         "the bore radial clearance",
     )?;
     // Petrov's law (eq. 3.27) is that of a thin film, C ≪ R.
-    let bore_limit_um = BORE_CLEARANCE_MAX_FRACTION * pair.bore_radius_mm * 1e3;
+    let bore_limit_um = bore_clearance_limit_um(pair);
     within_override_range(
         origin,
         f("bore_clearance_um"),
@@ -410,6 +410,18 @@ pub(crate) fn check_pair_fields(
              law is that of a thin film)"
         ),
     )
+}
+
+/// The normal space width π m_n / 2 of a pair's reference circle \[µm\]: its backlash must stay
+/// below it (the films share the backlash, and a tooth needs thickness).
+pub(crate) fn space_width_um(pair: &GearPairDef) -> f64 {
+    0.5 * std::f64::consts::PI * pair.normal_module_mm * 1e3
+}
+
+/// The largest bore clearance of a wheel \[µm\]: [`BORE_CLEARANCE_MAX_FRACTION`] of its bore
+/// radius (Petrov's law, eq. 3.27, is that of a thin film, C ≪ R).
+pub(crate) fn bore_clearance_limit_um(pair: &GearPairDef) -> f64 {
+    BORE_CLEARANCE_MAX_FRACTION * pair.bore_radius_mm * 1e3
 }
 
 /// A clearance of a definition [µm] within the range of its FMU override (`what`: the
