@@ -37,6 +37,34 @@ THESIS_MODES_HZ = [(250.0, "1st gear ≈ 250 Hz"), (1775.0, "shaft 1 x ≈ 1775 
                    (2139.0, "shaft 2 ≈ 2139 Hz")]
 
 
+#: Largest relative difference accepted between the FMU's and the CLI's natural frequencies
+#: (0.1 %; both come from the same library, eigen::analyse, and agree to their printed digits
+#: when the FMU and the CLI are one build). A floor of 0.01 Hz covers the 0 Hz rigid-body mode.
+AGREEMENT_RTOL = 1e-3
+AGREEMENT_ATOL_HZ = 0.01
+
+
+def disagreements(fmu_freqs, cli_freqs, source: str = "idle-rattle inspect") -> list[str]:
+    """One line per mode whose FMU and CLI frequencies differ by more than
+    :data:`AGREEMENT_RTOL` (and per count that differs); empty when they agree."""
+    found = []
+    if len(fmu_freqs) != len(cli_freqs):
+        found.append(f"the FMU reports {len(fmu_freqs)} natural frequencies, `{source}` "
+                     f"{len(cli_freqs)}")
+    for k, (f, c) in enumerate(zip(fmu_freqs, cli_freqs), start=1):
+        if abs(f - c) > max(AGREEMENT_RTOL * max(abs(f), abs(c)), AGREEMENT_ATOL_HZ):
+            found.append(f"mode {k}: FMU eigen.frequency[{k}] = {f:.6g} Hz, `{source}` "
+                         f"{c:.6g} Hz ({100.0 * (f / c - 1.0) if c else float('inf'):+.3f} %)")
+    return found
+
+
+def disagreement_warning(found: list[str]) -> str:
+    return ("WARNING: the FMU and the idle-rattle CLI disagree on the natural frequencies by "
+            f"more than {100 * AGREEMENT_RTOL:g} %: " + "; ".join(found) + ". They come from "
+            "the same library and must agree: the FMU and the CLI are from different builds "
+            "(rebuild both: bash scripts/setup.sh, cargo build --release --bin idle-rattle)")
+
+
 def fmu_natural_frequencies(fmu, speed_rpm, temperature, transmission) -> list[float]:
     """Initialise the FMU at the operating point and read eigen.frequency[k] (one interval)."""
     parameters = {"transmission_file": str(Path(transmission).resolve())} if transmission else {}
@@ -139,6 +167,10 @@ def main(argv=None) -> int:
     print(report.format_natural_frequencies(fmu_freqs) + "  (FMU eigen.frequency)")
     if cli_freqs:
         print(report.format_natural_frequencies(cli_freqs) + "  (idle-rattle inspect)")
+    warnings = []
+    found_here = disagreements(fmu_freqs, cli_freqs) if cli_freqs else []
+    if found_here:
+        warnings.append(disagreement_warning(found_here))
     figures = [plot_frequencies(fmu_freqs, cli_freqs, "Natural frequencies — " + title, out)]
     links = [("natural_frequencies.csv", "natural_frequencies.csv")]
     frequencies.LAST_PROBLEM.clear()
@@ -155,11 +187,17 @@ def main(argv=None) -> int:
             writer.writerow(["mode", "frequency_hz", *labels])
             for k, mode in enumerate(modes, start=1):
                 writer.writerow([k, f"{mode.frequency_hz:.6g}", *(f"{x:.6g}" for x in mode.shape)])
+        found_modes = disagreements(fmu_freqs, [m.frequency_hz for m in modes], "idle-rattle modes")
+        if found_modes:
+            warnings.append(disagreement_warning(found_modes))
         figures.append(plot_shapes(modes, labels, "Mode shapes — " + title, out))
         links.append(("mode_shapes.csv", "mode_shapes.csv"))
         print(f"{len(modes)} mode shapes plotted")
-    report.write_figure_page(out / "report.html", "IdleRattle — eigen-analysis", [title, *notes],
-                             figures, links)
+    for warning in warnings:
+        print(warning)
+        print(warning, file=sys.stderr)
+    report.write_figure_page(out / "report.html", "IdleRattle — eigen-analysis",
+                             [*warnings, title, *notes], figures, links)
     print(f"wrote {out / 'natural_frequencies.csv'}, {len(figures)} figures and {out / 'report.html'}")
     return 0
 

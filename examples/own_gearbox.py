@@ -10,7 +10,8 @@ jerk. Defaults: the reference transaxle and the shipped synthetic sample trace
 examples/data/sample_trace.csv.
 
     python examples/own_gearbox.py [--transmission FILE.toml] [--trace FILE.csv]
-                                   [--temperature C] [--duration S] [--quick] [--out DIR]
+                                   [--temperature C] [--duration S] [--quick]
+                                   [--out DIR (default out/own_gearbox)]
 """
 
 import argparse
@@ -34,7 +35,7 @@ def main(argv=None):
     parser.add_argument("--dof", type=int, choices=[1, 7, 11], default=11, help="model.dof (default 11)")
     parser.add_argument("--single-pair", type=int, choices=range(1, 8), default=5,
                         help="model.single_pair for --dof 1 (1..7 = 1st..reverse, default 5)")
-    add_common_arguments(parser, default_duration_s=1.0)
+    add_common_arguments(parser, default_duration_s=1.0, default_out="out/own_gearbox")
     args = parser.parse_args(argv)
     transmission = (args.transmission or paths.reference_transmission()).resolve()
     if not transmission.is_file():

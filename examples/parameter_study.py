@@ -17,7 +17,11 @@ RMS accelerations and minimum films from it; --no-solver-check skips it (half th
 
 Writes to --out: study.csv (one row per run and gear: the axes in their units, the metrics
 of idlerattle.analysis.gear_metrics and the clearances the model used), solver_check.csv,
-sweep_failures.csv (if any run failed), one figure per metric, report.html.
+sweep_failures.csv (if any run failed), one figure per metric, report.html (removed from --out
+before a run, so none is left from an earlier one). The oil temperatures are checked by the
+FMU itself before the cluster starts (one initialisation each, with the study's parameters:
+the transmission file's viscosity law). A failed run is reported and the study goes on; it
+then ends with a summary line and exit status 1.
 """
 
 from __future__ import annotations
@@ -49,7 +53,16 @@ from idlerattle.cases import (  # noqa: E402
 )
 from idlerattle.run import DEFAULT_OUTPUT_INTERVAL_S, RunSpec  # noqa: E402
 from idlerattle.study import Axis, StudyError, resolve_axis, resolve_setting  # noqa: E402
-from idlerattle.sweep import SweepPoint, add_sweep_arguments, metric_grid, run_sweep  # noqa: E402
+from idlerattle.sweep import (  # noqa: E402
+    SweepPoint,
+    add_sweep_arguments,
+    check_oil_temperatures,
+    check_scheduler_argument,
+    failure_summary,
+    metric_grid,
+    remove_stale,
+    run_sweep_or_exit,
+)
 
 DEFAULT_DURATION_S = 0.6
 QUICK_DURATION_S = 0.3
@@ -319,12 +332,21 @@ def main(argv=None) -> int:
     if len(points) > MAX_RUNS_UNASKED and not args.yes:
         parser.error(f"{len(points)} runs (more than {MAX_RUNS_UNASKED}): fewer values, "
                      "--no-solver-check, or --yes to run them")
+    check_scheduler_argument(parser, args)
+    # the viscosity law's range, asked of the FMU itself (before the cluster starts)
+    temperature_axes = [a for a in axes if a.kind == "oil_temperature"]
+    check_oil_temperatures(parser, points, fmu,
+                           f"--vary {temperature_axes[0].name}" if temperature_axes else "--oil-temp")
     out = output_dir(args.out)
+    remove_stale(out, ("study.csv", "solver_check.csv", "sweep_failures.csv", "report.html")
+                 + tuple(f"{prefix}{metric}.png" for metric, _ in METRICS
+                         for prefix in ("", "map_")))
     where = args.scheduler or f"a LocalCluster with {args.workers} workers"
     print(f"parameter study: {' × '.join(f'{a.label} ({len(a.values)})' for a in axes)}: "
           f"{len(points)} runs of {duration:g} s on {where}")
-    result = run_sweep(points, fmu=fmu, scheduler=args.scheduler, n_workers=args.workers,
-                       settle_s=settle, progress=not args.no_progress)
+    result = run_sweep_or_exit(points, fmu=fmu, scheduler=args.scheduler,
+                               n_workers=args.workers, settle_s=settle,
+                               progress=not args.no_progress)
     # each run's rows of the pairs its model integrates (the FMU reports zeros for the rest)
     result.rows = [r for r in result.rows
                    if r["pair"] in active_pairs(result.points[r["point"]].spec.parameters)]
@@ -384,9 +406,11 @@ def main(argv=None) -> int:
     report.write_figure_page(out / "report.html", "IdleRattle — parameter study", notes,
                              figures, links)
     print(f"wrote {table or 'no table (no run succeeded)'}, {len(figures)} figures and "
-          f"{out / 'report.html'}"
-          + (f"; {len(result.failures)} runs failed (see {failures})" if failures else ""))
-    return 0 if rows else 1
+          f"{out / 'report.html'}")
+    summary = failure_summary(result, failures)
+    if summary:
+        print(summary, file=sys.stderr)
+    return 0 if rows and not result.failures else 1
 
 
 if __name__ == "__main__":

@@ -9,6 +9,14 @@ ratio with the threshold 1, and the drive/coast films. Plus an overview grid of 
 (clearance × temperature), single_gear.csv with the metrics of every run and
 single_gear_series.npz with the kept time series (keys "<run index>:<output name>").
 
+Solver check: every point also runs with converged solver settings, as in
+temperature_sweep.py and parameter_study.py; solver_check.csv gives each point's deviation of
+the 5th wheel's RMS acceleration and minimum drive film from it, single_gear.csv carries the
+same (``rms_deviation_percent``, ``min_film_deviation_percent``, ``within_1_percent``), and
+the printed table and the report mark the points more than 1 % off (hot oil with a wide bore
+clearance: at 80 °C and 60 µm the defaults are about 30 % off). --no-solver-check skips it
+(half the runs).
+
     python examples/single_gear.py [--quick] [--scheduler tcp://HOST:PORT] [--out DIR]
 """
 
@@ -27,16 +35,29 @@ import numpy as np  # noqa: E402
 from idlerattle import report, signals  # noqa: E402
 from idlerattle.analysis import DEFAULT_SETTLE_S, RATTLE_THRESHOLD, settled_mask  # noqa: E402
 from idlerattle.cases import (  # noqa: E402
+    CONVERGED_DESCRIPTION,
+    CONVERGED_PARAMETERS,
     QUICK_SETTLE_S,
+    SOLVER_CHECK_LIMIT,
     add_solver_arguments,
     durations,
     model_options,
     output_dir,
     pair_frequencies,
+    solver_check,
+    solver_check_verdict,
+    write_solver_check_csv,
 )
 from idlerattle.plots import WHEEL_SPECTRUM_MAX_HZ, PlotContext, mark_pair, spectrum_axes  # noqa: E402
 from idlerattle.run import DEFAULT_OUTPUT_INTERVAL_S, RunSpec  # noqa: E402
-from idlerattle.sweep import SweepPoint, add_sweep_arguments, run_sweep  # noqa: E402
+from idlerattle.sweep import (  # noqa: E402
+    SweepPoint,
+    add_sweep_arguments,
+    check_scheduler_argument,
+    failure_summary,
+    remove_stale,
+    run_sweep_or_exit,
+)
 
 PAIR = 5  # the 5th gear (thesis 3.8)
 TEMPERATURES = [20.0, 39.4, 80.0]
@@ -51,6 +72,41 @@ SPEED_RPM = 810.0
 KEEP = (f"wheel[{PAIR}].acceleration", f"mesh[{PAIR}].film_thickness",
         f"mesh[{PAIR}].coast_film_thickness", f"mesh[{PAIR}].rattle_ratio",
         "input_shaft.acceleration")
+#: The coordinates of a point (tag columns of single_gear.csv and solver_check.csv).
+COORDINATES = ("temperature_c", "backlash_um", "bore_clearance_um")
+#: The files this script writes to --out, and the patterns of its per-point figures (removed
+#: before a run, so that none is left from an earlier one).
+OUTPUT_FILES = ("single_gear.csv", "solver_check.csv", "sweep_failures.csv",
+                "single_gear_series.npz", "single_gear_overview.png", "report.html")
+OUTPUT_PATTERNS = ("single_T*_b*_c*.png",)
+
+
+def solver_checks(rows, converged_rows) -> list:
+    """Per point that has both runs: (its coordinates, :func:`solver_check` of the 5th pair)."""
+    theirs = {tuple(r[k] for k in COORDINATES): r for r in converged_rows}
+    checks = []
+    for r in rows:
+        key = tuple(r[k] for k in COORDINATES)
+        if key in theirs:
+            checks.append((key, solver_check([r], [theirs[key]])))
+    return checks
+
+
+def mark_solver_checks(rows, checks) -> None:
+    """Put each point's solver check into its row of single_gear.csv and the printed table:
+    the deviations in percent, within_1_percent (1/0) and a "solver check" cell."""
+    by_point = dict(checks)
+    for r in rows:
+        check = by_point.get(tuple(r[k] for k in COORDINATES))
+        if check is None:
+            continue
+        (rms_dev, _), (film_dev, _) = (check["worst"]["rms_acceleration"],
+                                       check["worst"]["min_drive_film"])
+        r["rms_deviation_percent"] = 100.0 * rms_dev
+        r["min_film_deviation_percent"] = 100.0 * film_dev
+        r["within_1_percent"] = int(check["within_limit"])
+        r["solver_check"] = ("within 1 %" if check["within_limit"] else
+                             f"OFF {100.0 * max(rms_dev, film_dev):.1f} %")
 
 
 def point_figure(series, tags, ctx: PlotContext, out: Path) -> Path:
@@ -138,8 +194,12 @@ def main(argv=None) -> int:
                              "within about 10 ms)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_solver_arguments(parser)
+    parser.add_argument("--no-solver-check", action="store_true",
+                        help="do not rerun each point with converged solver settings "
+                             f"({CONVERGED_DESCRIPTION})")
     add_sweep_arguments(parser)
     args = parser.parse_args(argv)
+    check_scheduler_argument(parser, args)
     duration, settle = durations(args, DEFAULT_DURATION_S, QUICK_DURATION_S)
     temperatures = QUICK_TEMPERATURES if args.quick else TEMPERATURES
     backlashes = QUICK_BACKLASHES_UM if args.quick else BACKLASHES_UM
@@ -157,20 +217,42 @@ def main(argv=None) -> int:
                                label=f"T={temp:g} b={backlash:g} c={clearance:g}")
                 points.append(SweepPoint(spec, {"temperature_c": temp, "backlash_um": backlash,
                                                 "bore_clearance_um": clearance}))
+    check = not args.no_solver_check
+    study_points = len(points)
+    if check:
+        # after the study's points, so that those keep their indices 0 … n − 1 (the series)
+        points += [SweepPoint(RunSpec(p.spec.excitation, p.spec.oil_temperature_c, duration,
+                                      args.output_interval,
+                                      {**p.spec.parameters, **CONVERGED_PARAMETERS},
+                                      label=f"{p.spec.label} converged"),
+                              {**p.tags, "converged": True})
+                   for p in list(points)]
     out = output_dir(args.out)
+    remove_stale(out, OUTPUT_FILES, OUTPUT_PATTERNS)
     where = args.scheduler or f"a LocalCluster with {args.workers} workers"
-    print(f"single-gear study: {len(points)} runs of {duration:g} s on {where}")
-    result = run_sweep(points, fmu=args.fmu, scheduler=args.scheduler, n_workers=args.workers,
-                       settle_s=settle, keep=KEEP, progress=not args.no_progress)
-    result.rows = [r for r in result.rows if r["pair"] == PAIR]
-    table = result.write_csv(out / "single_gear.csv")
+    print(f"single-gear study: {study_points} points"
+          + (" (each also with converged solver settings: the solver check)" if check else "")
+          + f", {len(points)} runs of {duration:g} s on {where}")
+    result = run_sweep_or_exit(points, fmu=args.fmu, scheduler=args.scheduler,
+                               n_workers=args.workers, settle_s=settle, keep=KEEP,
+                               progress=not args.no_progress)
+    all_rows = [r for r in result.rows if r["pair"] == PAIR]
+    converged_rows = [r for r in all_rows if r.pop("converged", False)]
+    result.rows = [r for r in all_rows if r["point"] < study_points]
+    result.series = {k: v for k, v in result.series.items() if k < study_points}
+    checks = solver_checks(result.rows, converged_rows)
+    mark_solver_checks(result.rows, checks)
+    if checks:
+        write_solver_check_csv(checks, list(COORDINATES), out / "solver_check.csv")
+    table = result.write_csv(out / "single_gear.csv") if result.rows else None
     failures = result.write_failures(out / "sweep_failures.csv")
     if result.failures:
         print(result.report_failures(), file=sys.stderr)
     series_file = out / "single_gear_series.npz"
-    np.savez_compressed(series_file, **{f"{index}:{name}": values
-                                        for index, series in result.series.items()
-                                        for name, values in series.items()})
+    if result.series:
+        np.savez_compressed(series_file, **{f"{index}:{name}": values
+                                            for index, series in result.series.items()
+                                            for name, values in series.items()})
     marks, _, problems = pair_frequencies(None, SPEED_RPM, temperatures[0])
     figures = []
     for index, point in enumerate(points):
@@ -181,17 +263,51 @@ def main(argv=None) -> int:
     if result.series:
         ctx = PlotContext("Single gear", temperatures[0], settle, out, excitation.marked_frequencies(), marks)
         figures.insert(0, overview_figure(result, ctx, temperatures, clearances, out))
-    print(report.format_table(result.rows, (("temperature_c", "T [°C]", "{:g}"),
-                                            ("backlash_um", "backlash [µm]", "{:g}"),
-                                            ("bore_clearance_um", "clearance [µm]", "{:g}"))))
+    leading = (("temperature_c", "T [°C]", "{:g}"), ("backlash_um", "backlash [µm]", "{:g}"),
+               ("bore_clearance_um", "clearance [µm]", "{:g}"))
+    if checks:
+        leading += (("solver_check", "solver check", "{}"),)
+    print(report.format_table(result.rows, leading))
     notes = [f"5th pair alone (model.dof = 1), {excitation.describe()}",
              f"{len(points)} runs of {duration:g} s ({len(result.failures)} failed) on {where}; "
              f"metrics after {settle:g} s settling"] + [f"note: {p}" for p in problems]
-    links = [("single_gear.csv", table.name)] + ([("sweep_failures.csv", failures.name)] if failures else [])
+    if checks:
+        def describe_point(key):
+            return f"{key[0]:g} °C, backlash {key[1]:g} µm, clearance {key[2]:g} µm"
+        print("\nSolver check per point (the same run with converged settings):")
+        for key, c in checks:
+            print(f"  {describe_point(key)}: {solver_check_verdict(c, advice=False)}")
+        off = [(key, c) for key, c in checks if not c["within_limit"]]
+        notes.append(
+            f"solver check (each point rerun with converged settings: {CONVERGED_DESCRIPTION}; "
+            f"solver_check.csv, the columns rms_deviation_percent, min_film_deviation_percent "
+            f"and within_1_percent of single_gear.csv): {len(checks) - len(off)} of "
+            f"{len(checks)} points within {100 * SOLVER_CHECK_LIMIT:g} %"
+            + (f"; MORE THAN 1 % OFF at {'; '.join(describe_point(k) for k, _ in off)}: their numbers "
+               "are not converged (tighten --tolerance / --max-step, README \"Checking a "
+               "study's settings\")" if off else ""))
+        if off:
+            print(f"warning: {len(off)} of {len(checks)} points are MORE THAN 1 % OFF the "
+                  "converged run (marked OFF in the table, within_1_percent = 0 in "
+                  "single_gear.csv): tighten --tolerance / --max-step, e.g. --tolerance 1e-11 "
+                  "--max-step 2e-6")
+    elif not check:
+        notes.append("solver check skipped (--no-solver-check)")
+    links = [("single_gear.csv", table.name)] if table else []
+    if checks:
+        links.append(("solver_check.csv", "solver_check.csv"))
+    if failures:
+        links.append(("sweep_failures.csv", failures.name))
+    if result.series:
+        links.append(("single_gear_series.npz", series_file.name))
     report.write_figure_page(out / "report.html", "IdleRattle — single-gear study (thesis 3.8)",
                              notes, figures, links)
-    print(f"wrote {table}, {len(figures)} figures and {out / 'report.html'}")
-    return 0 if result.rows else 1
+    print(f"wrote {table or 'no table (no run succeeded)'}, {len(figures)} figures and "
+          f"{out / 'report.html'}")
+    summary = failure_summary(result, failures)
+    if summary:
+        print(summary, file=sys.stderr)
+    return 0 if result.rows and not result.failures else 1
 
 
 if __name__ == "__main__":

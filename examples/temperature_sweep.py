@@ -14,7 +14,12 @@ minimum films from it (README "Warm and hot oil at idle"). --no-solver-check ski
 
 Writes to --out: temperature_sweep.csv (one row per run and gear), solver_check.csv,
 sweep_failures.csv (if any run failed), rms_vs_temperature.png, map_rms_acceleration.png,
-map_peak_rattle_ratio.png, report.html.
+map_peak_rattle_ratio.png, report.html; these files are removed from --out before a run, so
+none is left from an earlier one. Every temperature is checked by the FMU itself (one
+initialisation each: the transmission's viscosity law, [-20, 150] °C for the reference
+transaxle) before the cluster starts, and a value given twice is refused. A failed run is
+reported and the sweep goes on; the script then ends with a summary line and exit status 1
+(no table at all when no run succeeded).
 
     python examples/temperature_sweep.py [--quick] [--scheduler tcp://HOST:PORT] [--out DIR]
 """
@@ -45,7 +50,16 @@ from idlerattle.cases import (  # noqa: E402
     write_solver_check_csv,
 )
 from idlerattle.run import DEFAULT_OUTPUT_INTERVAL_S, RunSpec  # noqa: E402
-from idlerattle.sweep import SweepPoint, add_sweep_arguments, metric_grid, run_sweep  # noqa: E402
+from idlerattle.sweep import (  # noqa: E402
+    SweepPoint,
+    add_sweep_arguments,
+    check_oil_temperatures,
+    check_scheduler_argument,
+    failure_summary,
+    metric_grid,
+    remove_stale,
+    run_sweep_or_exit,
+)
 
 DEFAULT_TEMPERATURES = [20.0, 25.0, 30.0, 35.0, 40.0, 45.0, 50.0, 55.0, 60.0, 65.0, 70.0, 75.0, 80.0]
 DEFAULT_MAP_TEMPERATURES = [20.0, 30.0, 40.0, 50.0, 60.0, 70.0, 80.0]
@@ -55,6 +69,11 @@ QUICK_MAP_TEMPERATURES = [20.0, 80.0]
 QUICK_CLEARANCES_UM = [10.0, 60.0]
 DEFAULT_DURATION_S = 0.6
 QUICK_DURATION_S = 0.3
+#: The files this script writes to --out (removed before a run, so that none is left from an
+#: earlier one).
+OUTPUT_FILES = ("temperature_sweep.csv", "solver_check.csv", "sweep_failures.csv",
+                "rms_vs_temperature.png", "map_rms_acceleration.png",
+                "map_peak_rattle_ratio.png", "report.html")
 
 
 def build_points(temperatures, map_temperatures, clearances_um, duration, interval, extra,
@@ -189,15 +208,28 @@ def main(argv=None) -> int:
             parser.error(f"--clearances {clearance:g}: each bore clearance must lie within "
                          "[0.1, 1000] µm (mesh[i].bore_clearance; 0, the file's value, would "
                          "be plotted as 0 µm)")
+    for option, values in (("--temperatures", temperatures),
+                           ("--map-temperatures", map_temperatures),
+                           ("--clearances", clearances)):
+        twice = sorted({v for v in values if values.count(v) > 1})
+        if twice:
+            parser.error(f"{option} {twice[0]:g} is given twice: each value once (a repeated "
+                         "run would only repeat the same numbers)")
+    check_scheduler_argument(parser, args)
     points = build_points(temperatures, map_temperatures, clearances, duration,
                           args.output_interval, model_options(args),
                           check=not args.no_solver_check)
+    # the viscosity law's range, asked of the FMU itself (before the cluster starts)
+    check_oil_temperatures(parser, points, args.fmu,
+                           lambda t: "--temperatures" if t in temperatures else "--map-temperatures")
     out = output_dir(args.out)
+    remove_stale(out, OUTPUT_FILES)
     where = args.scheduler or f"a LocalCluster with {args.workers} workers"
     print(f"temperature sweep: {len(points)} runs of {duration:g} s on {where}")
-    result = run_sweep(points, fmu=args.fmu, scheduler=args.scheduler, n_workers=args.workers,
-                       settle_s=settle, progress=not args.no_progress)
-    table = result.write_csv(out / "temperature_sweep.csv")
+    result = run_sweep_or_exit(points, fmu=args.fmu, scheduler=args.scheduler,
+                               n_workers=args.workers, settle_s=settle,
+                               progress=not args.no_progress)
+    table = result.write_csv(out / "temperature_sweep.csv") if result.rows else None
     failures = result.write_failures(out / "sweep_failures.csv")
     if result.failures:
         print(result.report_failures(), file=sys.stderr)
@@ -236,16 +268,19 @@ def main(argv=None) -> int:
             f"{', '.join(f'{t:g}' for t in failed) or 'none'} °C (README \"Warm and hot oil at "
             "idle\": from about 48 °C the defaults are off, from about 58 °C the motion is "
             "chaotic and a short window converges with no setting)")
-    links = [("temperature_sweep.csv", table.name)]
+    links = [("temperature_sweep.csv", table.name)] if table else []
     if checks:
         links.append(("solver_check.csv", "solver_check.csv"))
     if failures:
         links.append(("sweep_failures.csv", failures.name))
     report.write_figure_page(out / "report.html", "IdleRattle — oil temperature sweep", notes,
                              figures, links)
-    print(f"wrote {table}, {len(figures)} figures and {out / 'report.html'}"
-          + (f"; {len(result.failures)} runs failed (see {failures})" if failures else ""))
-    return 0 if temp_rows or map_rows else 1
+    print(f"wrote {table or 'no table (no run succeeded)'}, {len(figures)} figures and "
+          f"{out / 'report.html'}")
+    summary = failure_summary(result, failures)
+    if summary:
+        print(summary, file=sys.stderr)
+    return 0 if (temp_rows or map_rows) and not result.failures else 1
 
 
 if __name__ == "__main__":

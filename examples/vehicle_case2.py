@@ -5,10 +5,10 @@ Reference transaxle, 810 rpm idle, 11 DOF; the colder, stiffer oil (η = 0.09512
 shifts the response to higher frequencies (thesis figures 6.19–6.32). Same outputs as
 idle_case.py.
 
-    python examples/vehicle_case2.py [--duration S] [--quick] [--out DIR]
+    python examples/vehicle_case2.py [--duration S] [--quick] [--out DIR (default out/vehicle_case2)]
 """
 
 from idlerattle.cases import main_for, vehicle_case2
 
 if __name__ == "__main__":
-    main_for(vehicle_case2, __doc__.split("\n\n")[0])
+    main_for(vehicle_case2, __doc__.split("\n\n")[0], default_out="out/vehicle_case2")

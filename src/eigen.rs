@@ -80,7 +80,9 @@ const CYCLE_SAMPLES: usize = 96;
 
 /// Linearise pair `i` at pinion speed `pinion_speed` (the dynamics' current viscosity): the film
 /// stiffness K_i = Σ |∂W/∂h| of eq. 4.22 over one mesh cycle, and its mean K0, the first term
-/// of eq. 4.23.
+/// of eq. 4.23, at the steady film of each mesh position. In the 12-DOF model the 1st pair's
+/// steady film also carries the reverse wheel's drag (its pinion is the 1st wheel, eq. 4.1:
+/// [`Dynamics::reverse_drag_on_first_wheel`]), whatever the variant simulated.
 pub fn linearise_pair(
     dynamics: &Dynamics,
     i: usize,
@@ -92,10 +94,19 @@ pub fn linearise_pair(
     let w_w = pinion_speed * g.ratio();
     let cos_bb = g.base_helix_angle.cos();
     let two_flank = dynamics.film.flank == FlankModel::TwoFlank;
+    // The 1st wheel also drives the reverse wheel (eq. 4.1; in the 12-DOF model of section 4.5
+    // whatever the variant simulated): its steady film carries that wheel's drag too.
+    let load = if i == 0 {
+        dynamics.reverse_drag_on_first_wheel(w_w)
+    } else {
+        0.0
+    };
     let (mut sum_k, mut sum_d, mut sum_h) = (0.0, 0.0, 0.0);
     for k in 0..CYCLE_SAMPLES {
         let angle = g.pinion_mesh_angle * (k as f64 + 0.5) / CYCLE_SAMPLES as f64;
-        let h = dynamics.steady_drive_film(i, angle, pinion_speed).ok_or_else(|| {
+        let h = dynamics
+            .steady_drive_film_loaded(i, angle, pinion_speed, load)
+            .ok_or_else(|| {
             Error::value(
                 format!("mesh[{}]", i + 1),
                 format!("{pinion_speed} rad/s"),
@@ -617,7 +628,8 @@ mod tests {
     /// at rest (eq. 4.19), so each shaft translation is a mode without stiffness beside the
     /// rigid-body rotation: five modes at 0 Hz, which the analysis must accept (it refused
     /// them as swallowed soft modes when it expected the rotation alone). The torsional modes
-    /// stay: the 1st gear's within 15 % of the thesis's 250 Hz, as with preloaded bearings.
+    /// stay: the seven above 0 Hz lie within 10 % of the preloaded bearings' seven lowest
+    /// after the rigid rotation (freeing the shafts moves them up by 0.2–6 % at 800 rpm).
     #[test]
     fn bearings_with_clearance_leave_the_shafts_free() {
         let config = crate::simulation::Config::reference().unwrap();
@@ -625,27 +637,26 @@ mod tests {
         let speed = 800.0 * std::f64::consts::PI / 30.0;
         let mut dynamics = sim.dynamics().clone();
         dynamics.viscosity = sim.viscosity_at(39.4).unwrap();
+        let inertia = sim.config().transmission.input_shaft_inertia;
+        let preloaded = analyse_dynamics(&dynamics, speed, inertia).unwrap();
         for b in &mut dynamics.bearings {
             b.preload = 0.0;
             b.clearance = 20e-6;
         }
-        let inertia = sim.config().transmission.input_shaft_inertia;
         let m = analyse_dynamics(&dynamics, speed, inertia).unwrap();
         assert_eq!(m.frequencies_hz[..5], [0.0; 5], "{:?}", m.frequencies_hz);
         assert!(m.frequencies_hz[5] > 100.0, "{:?}", m.frequencies_hz);
-        let first_gear = m
-            .frequencies_hz
+        for (free, held) in m.frequencies_hz[5..]
             .iter()
-            .zip(&m.shapes)
-            .skip(5)
-            .max_by(|a, b| a.1[1].abs().total_cmp(&b.1[1].abs()))
-            .map(|(f, _)| *f)
-            .unwrap();
-        assert!(
-            (first_gear / 250.0 - 1.0).abs() < 0.15,
-            "{:?}",
-            m.frequencies_hz
-        );
+            .zip(&preloaded.frequencies_hz[1..8])
+        {
+            assert!(
+                (free / held - 1.0).abs() < 0.10,
+                "{:?} against {:?}",
+                m.frequencies_hz,
+                preloaded.frequencies_hz
+            );
+        }
         assert!(m.warnings.is_empty(), "{:?}", m.warnings);
     }
 }

@@ -791,8 +791,11 @@ fn a_film_too_thin_to_start_is_named_before_the_run() {
 ///   `inspect --json` lists five 0 Hz modes and twelve in all, and every pair's steady film
 ///   and single-wheel mode are numbers (the same films as with the reference's preloaded
 ///   bearings: the steady film does not involve the bearings);
-/// - the reference at −6 °C (inside its oil's [−20, 150] °C): two modes near 1789 Hz merge
-///   into a complex pair; both are reported, with a warning that says so.
+/// - the reference with shaft 2's bearings stiffened to 8e8 N/m^(10/9) (from 5.12e8), at −6 °C
+///   (inside its oil's [−20, 150] °C): two modes near 2586 Hz merge into a complex pair (the
+///   films' radial coupling makes K non-symmetric); both are reported, with a warning that
+///   says so. (Until session 34 the reference itself gave one at −6 °C, near 1789 Hz, with
+///   the 1st pair linearised off its steady film.)
 #[test]
 fn inspect_keeps_the_pairs_and_the_modes_where_the_system_is_unusual() {
     let json = |args: &[&str]| -> serde_json::Value {
@@ -831,19 +834,23 @@ fn inspect_keeps_the_pairs_and_the_modes_where_the_system_is_unusual() {
         assert!(with_clearance["single_wheel_mode_hz"].as_f64().unwrap() > 100.0);
     }
     assert!(free["warnings"].as_array().unwrap().is_empty(), "{free}");
-    let cold = json(&["reference", "--oil-temp", "-6"]);
+    let stiff = include_str!("../resources/reference-transaxle.toml")
+        .replace("stiffness = 5.12e8", "stiffness = 8.0e8");
+    let (dir, stiff_gearbox) = gearbox_file("stiff", "stiff.toml", &stiff);
+    let cold = json(&[stiff_gearbox.to_str().unwrap(), "--oil-temp", "-6"]);
+    let _ = std::fs::remove_dir_all(&dir);
     let frequencies = json_numbers(&cold["natural_frequencies_hz"]);
     assert_eq!(frequencies.len(), 12, "{cold}");
     let warnings = cold["warnings"].as_array().unwrap();
     assert_eq!(warnings.len(), 1, "{cold}");
     let warning = warnings[0].as_str().unwrap();
     assert!(
-        warning.contains("complex pair") && warning.contains("1789."),
+        warning.contains("complex pair") && warning.contains("2585.6"),
         "{warning}"
     );
     let pair: Vec<&f64> = frequencies
         .iter()
-        .filter(|f| (**f - 1789.3).abs() < 0.1)
+        .filter(|f| (**f - 2585.6).abs() < 0.1)
         .collect();
     assert_eq!(pair.len(), 2, "{frequencies:?}");
 }
@@ -943,4 +950,24 @@ fn inspect_warns_about_values_the_geometry_contradicts() {
         assert!(report.contains(expected), "{expected}: {report}");
     }
     assert_eq!(report.matches("warning:").count(), 5, "{report}");
+}
+
+/// `--help` or `-h` after a command prints the usage and succeeds, as it does alone.
+#[test]
+fn help_after_a_command_prints_the_usage() {
+    for args in [
+        &["--help"][..],
+        &["inspect", "--help"],
+        &["modes", "-h"],
+        &["run", "--help"],
+        &["converge", "--speed-rpm", "900", "--help"],
+    ] {
+        let done = bin().args(args).output().unwrap();
+        let out = String::from_utf8_lossy(&done.stdout);
+        assert!(done.status.success(), "{args:?}: {done:?}");
+        assert!(
+            out.starts_with("usage:") && out.contains("idle-rattle inspect FILE"),
+            "{args:?}: {out}"
+        );
+    }
 }

@@ -485,6 +485,44 @@ fn resource_location_forms_and_percent_decoding() {
     std::fs::remove_dir_all(&base).ok();
 }
 
+/// A resources directory that is not there, or has no reference-transaxle.toml, is said so:
+/// at fmi2Instantiate (a directory that does not exist) and at fmi2ExitInitializationMode
+/// (Warning: the compiled-in copy of the reference transaxle runs, so an edited copy in the
+/// extracted FMU would not be read). The shipped resources directory gives neither.
+#[test]
+fn a_resources_directory_without_the_reference_file_is_said_so() {
+    let empty = std::env::temp_dir().join(format!("idle rattle empty {}", std::process::id()));
+    std::fs::create_dir_all(&empty).unwrap();
+    let missing = empty.join("no such dir");
+    for (dir, exists) in [(&missing, false), (&empty, true)] {
+        let uri = file_uri(dir);
+        let (fmu, rec) = Fmu::with("fallback", &variables::guid(), Some(&uri), false);
+        let fmu = fmu.unwrap_or_else(|| panic!("{uri}: {:?}", rec.messages.lock().unwrap()));
+        assert_eq!(
+            fmu.logged("which does not exist or is not a directory"),
+            !exists,
+            "{uri}: {:?}",
+            fmu.messages()
+        );
+        assert_eq!(fmu.init(0.0), WARNING, "{uri}: {:?}", fmu.messages());
+        let why = if exists {
+            "has no such file"
+        } else {
+            "does not exist"
+        };
+        assert!(
+            fmu.logged(&format!("{} {why}, so the compiled-in copy", dir.display())),
+            "{uri}: {:?}",
+            fmu.messages()
+        );
+        assert_eq!(fmu.get_real("mesh[1].effective_backlash"), (OK, 150e-6));
+    }
+    let shipped = Fmu::new("shipped");
+    assert_eq!(shipped.init(0.0), OK, "{:?}", shipped.messages());
+    assert!(!shipped.logged("compiled-in"), "{:?}", shipped.messages());
+    std::fs::remove_dir_all(&empty).ok();
+}
+
 // ---------------------------------------------------------------------------------------
 // State machine
 // ---------------------------------------------------------------------------------------
@@ -951,12 +989,24 @@ fn invalid_values_are_rejected_with_name_value_and_range_and_change_nothing() {
     assert_eq!(f.set_real("mesh[2].backlash", f64::NAN), ERROR);
     let m = f.messages();
     assert!(
-        m.iter().any(|m| m.text.contains("`mesh[2].backlash` = NaN")
-            && m.text
-                .contains("must be 0 (use the transmission file's value) or within")
+        m.iter().any(|m| m.text.contains("`mesh[2].backlash` = NaN: must be finite, and 0 (use the transmission file's value) or within")
             && m.text.contains("[0.000001, 0.001] m")),
         "{m:?}"
     );
+    // NaN and ±inf are said to be so first also where the variable has a plain range
+    // (docs/errors.md, "Values").
+    for (name, value) in [
+        ("input_shaft.speed", f64::NAN),
+        ("oil_temperature", f64::NEG_INFINITY),
+    ] {
+        let f = Fmu::new("invalid-nan");
+        assert_eq!(f.set_real(name, value), ERROR);
+        assert!(
+            f.logged(&format!("`{name}` = {value}: must be finite, and within [")),
+            "{:?}",
+            f.messages()
+        );
+    }
     let f = Fmu::new("invalid1");
     assert_eq!(f.set_real("mesh[2].bore_clearance", -1e-5), ERROR);
     assert!(
@@ -1016,6 +1066,19 @@ fn unknown_transmission_file_fails_initialisation_naming_the_file() {
     );
     assert_eq!(f.init(0.0), ERROR);
     assert!(f.logged("no-such-gearbox.toml"), "{:?}", f.messages());
+    // Reads stay allowed in the Error state; what was never computed reads NaN, not 0, and
+    // inputs and parameters read as set.
+    for name in [
+        "wheel[1].speed",
+        "oil_viscosity",
+        "eigen.frequency[2]",
+        "mesh[1].effective_backlash",
+    ] {
+        let mut value = 7.0; // not NaN: the FMU must write it
+        let status = unsafe { fmi2GetReal(f.c, &vr(name), 1, &mut value) };
+        assert!(status == OK && value.is_nan(), "{name}: {status} {value}");
+    }
+    assert_eq!(f.get_real("oil_temperature"), (OK, 39.4));
 }
 
 // ---------------------------------------------------------------------------------------

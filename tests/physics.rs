@@ -2,7 +2,7 @@
 //! model reductions, production against thesis mode, eigen-analysis against the thesis, and
 //! the thesis's trends. Heavy cases run in release mode (scripts/test.sh uses --release).
 
-use idle_rattle::eigen::analyse;
+use idle_rattle::eigen::{analyse, linearise_pair};
 use idle_rattle::excitation::IdleExcitation;
 use idle_rattle::physics::film::equilibrium_film;
 use idle_rattle::physics::mesh::ContactSet;
@@ -33,6 +33,13 @@ fn sum_req_u(c: &ContactSet, cos_bb: f64, wp: f64, ww: f64) -> f64 {
 /// The closed-form equilibrium drive film of pair `i` at mesh position θ (rolling term, no
 /// friction): g r_w (A/h − A_c/(b − h)) = c_d ω_w with A = 2 L η Σ r_eq u.
 fn closed_form_film(sim: &Simulation, i: usize, theta: f64, wp: f64) -> f64 {
+    closed_form_loaded_film(sim, i, theta, wp, 0.0)
+}
+
+/// [`closed_form_film`] with a further torque `extra` \[N·m\] resisting the wheel beside its
+/// own drag (the 1st wheel's: what the reverse wheel, driven by the reverse pinion on it,
+/// takes from it).
+fn closed_form_loaded_film(sim: &Simulation, i: usize, theta: f64, wp: f64, extra: f64) -> f64 {
     let d = sim.dynamics();
     let p = &d.pairs[i];
     let g = &p.geometry;
@@ -41,7 +48,7 @@ fn closed_form_film(sim: &Simulation, i: usize, theta: f64, wp: f64) -> f64 {
     let cos_bb = g.base_helix_angle.cos();
     let a = 2.0 * g.contact_line_length * eta * sum_req_u(&g.contacts(theta), cos_bb, wp, ww);
     let ac = 2.0 * g.contact_line_length * eta * sum_req_u(&g.contacts(-theta), cos_bb, wp, ww);
-    let torque = p.drag_per_viscosity * eta * ww;
+    let torque = p.drag_per_viscosity * eta * ww + extra;
     equilibrium_film(
         a,
         ac,
@@ -88,6 +95,84 @@ fn frozen_mesh_settles_at_closed_form_equilibrium() {
         let b = sim.dynamics().pairs[pair].backlash;
         assert!(expected < 0.2 * b);
     }
+}
+
+/// Frozen mesh, constant input speed, no flank friction, the 7- and 11-DOF models: every wheel,
+/// started centred in its backlash, settles at the closed-form equilibrium film within 0.5 %,
+/// and so at the steady film the initial state, `inspect` and the eigen-analysis use
+/// (`Dynamics::steady_drive_film`). The 1st wheel carries the reverse pinion (section 4.2, eq.
+/// 4.1's −W_7t r_p7), so its film must also carry the reverse wheel's drag, reflected by
+/// z_p7 / z_w7: c_d7 η ω_w7 · z_p7 / z_w7 with ω_w7 = ω_w1 z_p7 / z_w7, about 22 % of its own
+/// drag on the reference transaxle (at the reverse pair's steady state the film and friction
+/// torques on the reverse wheel balance its drag, and they act on the pinion at r_p7 instead of
+/// r_w7). Without that term the 1st pair's steady film is 2.62 µm against the 2.16 µm it
+/// settles at (session 34). The reverse pinion turns at the 1st wheel's speed.
+#[test]
+fn coupled_wheels_settle_at_their_steady_films() {
+    for variant in [Variant::Torsional, Variant::Full] {
+        let mut cfg = Config::reference().unwrap();
+        cfg.variant = variant;
+        cfg.film.flank_friction = false;
+        cfg.film.frozen_mesh_angle = Some(0.013);
+        cfg.initial.drive_film_fraction = Some(0.5);
+        let mut sim = Simulation::new(cfg).unwrap();
+        let ins = steady_inputs(39.4);
+        sim.initialize(0.0, &ins).unwrap();
+        run_constant(&mut sim, &ins, 0.4, 1e-3);
+        let d = sim.dynamics();
+        let first_ratio = d.pairs[0].geometry.ratio();
+        let reverse = &d.pairs[6];
+        let reverse_ratio = reverse.geometry.ratio();
+        let reflected =
+            reverse.drag_per_viscosity * d.viscosity * RPM810 * first_ratio * reverse_ratio.powi(2);
+        for pair in 0..7 {
+            let wp = if pair == 6 {
+                RPM810 * first_ratio
+            } else {
+                RPM810
+            };
+            let extra = if pair == 0 { reflected } else { 0.0 };
+            let expected = closed_form_loaded_film(&sim, pair, 0.013, wp, extra);
+            let h = sim.outputs().drive_film[pair];
+            assert!(
+                (h / expected - 1.0).abs() < 0.005,
+                "{variant:?}, pair {pair}: settled film {h:e} m vs closed form {expected:e} m"
+            );
+            let steady = d.steady_drive_film(pair, 0.013, wp).unwrap();
+            assert!(
+                (steady / expected - 1.0).abs() < 1e-6,
+                "{variant:?}, pair {pair}: steady_drive_film {steady:e} m vs closed form {expected:e} m"
+            );
+        }
+        // The reverse load matters: without it the 1st pair's equilibrium is > 10 % thicker.
+        let unloaded = closed_form_film(&sim, 0, 0.013, RPM810);
+        assert!(unloaded > 1.1 * sim.outputs().drive_film[0]);
+        // The eigen-analysis linearises about the same film.
+        let lin = linearise_pair(d, 0, RPM810).unwrap();
+        let expected = closed_form_loaded_film(&sim, 0, 0.013, RPM810, reflected);
+        assert!((lin.mean_drive_film / expected - 1.0).abs() < 1e-6);
+    }
+    // The 1-DOF model of the 1st pair has no reverse wheel on it and settles at the unloaded
+    // film, but the eigen-analysis's 12-DOF model (section 4.5) always has the reverse pinion
+    // on the 1st wheel, so its 1st-pair film is still the loaded one.
+    let mut cfg = Config::reference().unwrap();
+    cfg.variant = Variant::SinglePair(0);
+    cfg.film.flank_friction = false;
+    cfg.film.frozen_mesh_angle = Some(0.013);
+    cfg.initial.drive_film_fraction = Some(0.5);
+    let mut sim = Simulation::new(cfg).unwrap();
+    let ins = steady_inputs(39.4);
+    sim.initialize(0.0, &ins).unwrap();
+    run_constant(&mut sim, &ins, 0.4, 1e-3);
+    let d = sim.dynamics();
+    let unloaded = closed_form_film(&sim, 0, 0.013, RPM810);
+    assert!((sim.outputs().drive_film[0] / unloaded - 1.0).abs() < 0.005);
+    let wheel_speed = RPM810 * d.pairs[0].geometry.ratio();
+    let reflected = d.reverse_drag_on_first_wheel(wheel_speed);
+    let loaded = closed_form_loaded_film(&sim, 0, 0.013, RPM810, reflected);
+    let lin = linearise_pair(d, 0, RPM810).unwrap();
+    assert!((lin.mean_drive_film / loaded - 1.0).abs() < 1e-6);
+    assert!(unloaded > 1.1 * loaded);
 }
 
 /// Moving mesh: the time-mean drive film against the mesh-cycle average of the closed-form
@@ -684,26 +769,43 @@ fn eigen_analysis_matches_thesis() {
             "shaft modes {shaft_freq:?}"
         );
     }
-    // 1st-gear mode: the mode in which the 1st wheel (coordinate 1) has its largest
-    // participation.
-    let (f1, _) =
-        modes
-            .frequencies_hz
-            .iter()
-            .zip(&modes.shapes)
-            .skip(1)
-            .fold((0.0, 0.0f64), |b, (f, s)| {
-                if s[1].abs() > b.1 {
-                    (*f, s[1].abs())
-                } else {
-                    b
-                }
-            });
+    // 1st-gear modes. The shapes are mass-weighted, so a coordinate's squared entry over the
+    // sum of squares is its share of the modal kinetic energy. The 1st wheel carries the
+    // reverse pinion (section 4.2), and its single-wheel frequency (314 Hz at 810 rpm) lies
+    // close to the reverse wheel's (298 Hz), so it takes part in two modes: the lowest, with
+    // the reverse wheel in phase, and one that it leads (the largest share), against the
+    // reverse wheel. The thesis's 250 Hz is compared with the lowest: 263 Hz here (+5 %; 30 %
+    // of the energy in the 1st wheel, 68 % in reverse). The one it leads is at 362 Hz (66 %),
+    // 45 % above the thesis: README "Known differences from the thesis's pictures". Before
+    // session 34 the linearisation left the reverse wheel's drag off the 1st film
+    // (`coupled_wheels_settle_at_their_steady_films`) and put one mode, led by the 1st wheel,
+    // at 234 Hz. 7 %: the calibration's claim (README "Calibration of the reference
+    // transaxle"), for a data set the thesis prints only in part.
+    let share = |s: &[f64; 12], c: usize| s[c].powi(2) / s.iter().map(|x| x * x).sum::<f64>();
+    let (f1, shape) = modes
+        .frequencies_hz
+        .iter()
+        .zip(&modes.shapes)
+        .skip(1)
+        .find(|(_, s)| share(s, 1) >= 0.25)
+        .expect("a mode of the 1st wheel");
     assert!(
-        (f1 / 250.0 - 1.0).abs() < 0.15,
-        "1st-gear mode {f1} Hz; all {:?}",
+        (f1 / 250.0 - 1.0).abs() < 0.07,
+        "lowest 1st-gear mode {f1} Hz; all {:?}",
         modes.frequencies_hz
     );
+    assert!(
+        shape[1] * shape[7] > 0.0,
+        "1st and reverse in phase: {shape:?}"
+    );
+    let (f_led, led) = modes
+        .frequencies_hz
+        .iter()
+        .zip(&modes.shapes)
+        .skip(1)
+        .find(|(_, s)| s.iter().all(|x| x.abs() <= s[1].abs()))
+        .expect("a mode the 1st wheel leads");
+    assert!(*f_led > *f1 && led[7] < 0.0, "{f_led} Hz: {led:?}");
     assert!(modes.frequencies_hz[0] < 1.0, "rigid-body rotation");
 }
 
@@ -747,7 +849,9 @@ fn sdof_fifth_gear_temperature_trend() {
         "film p-p {r20:?} {r39:?} {r80:?}"
     );
     // The rattle ratio is inertia torque over drag torque, and the drag is proportional to the
-    // viscosity at (nearly) the same wheel speed, so the peaks scale as 1/η: the thesis's
+    // viscosity at (nearly) the same wheel speed, so the peaks scale as 1/η (a property of
+    // the kinematic definition, README departure 19, not of the dynamics; the film's
+    // peak-to-peak above is the dynamics' part of the trend): the thesis's
     // viscosities (0.1154, 0.05122, 0.0152 Pa·s) give 2.2530 and 7.5921 (measured 2.2529 and
     // 7.591 when written).
     assert!(
@@ -766,7 +870,11 @@ fn sdof_fifth_gear_temperature_trend() {
 /// The thesis's first vehicle case (section 6.3, figures 6.16–6.18, and 6.2): with the default
 /// excitation and the reference data, the 1st gear crosses the rattle threshold, the 4th and
 /// 6th do not, their squeeze-to-roll ratios stay below 1 (rolling dominates: mild rattle), and
-/// the films stay in the micrometre range.
+/// the films stay in the micrometre range. `rattle_ratio` is kinematic (the acceleration the
+/// pinion imposes, over the wheel's drag: README departure 19), so its crossings are decided by
+/// the excitation and the drag alone, a check of the calibration; the test also checks its
+/// peaks against that definition computed here from the inputs and the data, and the dynamics
+/// through the wheel's own ratio, the squeeze-to-roll ratios and the films.
 #[test]
 fn first_vehicle_case_picture() {
     let x = IdleExcitation::thesis_case_1();
@@ -778,10 +886,21 @@ fn first_vehicle_case_picture() {
     let mut srr = [0.0f64; PAIRS];
     let mut hmin = [f64::INFINITY; PAIRS];
     let mut hmax = [0.0f64; PAIRS];
+    // I_w |φ̈_in| (z_p / z_w) / (c_d η |φ̇_in| z_p / z_w) at each communication point, from the
+    // excitation's own kinematics (not the simulation's).
+    let mut hand = [0.0f64; PAIRS];
+    let eta = sim.viscosity_at(39.4).unwrap();
     for k in 0..7000 {
         sim.advance((k + 1) as f64 * dt, &x.at(k as f64 * dt))
             .unwrap();
         if k >= 2000 {
+            let input = x.at((k + 1) as f64 * dt);
+            for (i, p) in sim.dynamics().pairs.iter().enumerate().take(6) {
+                let ratio = p.geometry.ratio();
+                let inertia_torque = p.inertia * (input.acceleration * ratio).abs();
+                let drag = p.drag_per_viscosity * eta * (input.speed * ratio).abs();
+                hand[i] = hand[i].max(inertia_torque / drag);
+            }
             let o = sim.outputs();
             for i in 0..PAIRS {
                 rr[i] = rr[i].max(o.rattle_ratio[i]);
@@ -791,6 +910,14 @@ fn first_vehicle_case_picture() {
                 hmax[i] = hmax[i].max(o.drive_film[i]);
             }
         }
+    }
+    for i in 0..6 {
+        assert!(
+            (rr[i] / hand[i] - 1.0).abs() < 0.01,
+            "pair {i}: peak rattle ratio {} vs {} by hand",
+            rr[i],
+            hand[i]
+        );
     }
     assert!(rr[0] > 1.0, "1st gear must cross: {rr:?}");
     // So does the 2nd, as in the thesis's 7-DOF run (section 6.2; README "Calibration").

@@ -72,30 +72,61 @@ fn single_film_pushes_an_overtaking_wheel_forward_two_flanks_catch_it() {
 
 /// Errata 1: the printed gap mapping (divide by c_p = cos α_n cos β) instead of multiply (by
 /// c = cos α_wt cos β_b, the same number at the standard centre distance) changes the film
-/// stiffness seen by the wheel from c² k to (c / c_p) k (the force is always mapped by c): the
-/// single-wheel mode frequency scales by exactly 1/√(c c_p) while the steady film is
-/// unchanged.
+/// stiffness seen by the wheel from c² k to (c / c_p) k (the force is always mapped by c), at
+/// the same steady film. Shown on the equations of motion themselves: the film's generalized
+/// torque on each wheel, differenced over a small turn of the wheel at the initial state with
+/// the teeth held (central differences, δh = 1e-3 h), stiffens by 1 / (c c_p) under the printed
+/// mapping (1.34–1.45); the
+/// eigen-analysis's single-wheel frequencies follow the same ratio squared (so eq. 4.22's
+/// linearisation is that of the integrated model), and the steady film is the same.
 #[test]
 fn printed_gap_mapping_scales_film_stiffness() {
     let ins = Inputs::default();
-    let normal = sim_with(FilmOptions::default(), Variant::Full);
-    let printed = sim_with(
+    let mut normal = sim_with(FilmOptions::default(), Variant::Full);
+    let mut printed = sim_with(
         FilmOptions {
             gap_mapping: GapMapping::PrintedDivide,
             ..FilmOptions::default()
         },
         Variant::Full,
     );
+    normal.initialize(0.0, &ins).unwrap();
+    printed.initialize(0.0, &ins).unwrap();
     let a = analyse(&normal, &ins).unwrap();
     let b = analyse(&printed, &ins).unwrap();
     for i in 0..PAIRS {
         let geometry = &normal.dynamics().pairs[i].geometry;
         let (c, c_p) = (geometry.gap_factor, geometry.printed_gap_factor);
-        let ratio = b.pairs[i].single_wheel_hz / a.pairs[i].single_wheel_hz;
+        let h0 = normal.outputs().drive_film[i];
+        assert!((printed.outputs().drive_film[i] / h0 - 1.0).abs() < 1e-9);
+        let ds = 1e-3 * h0 / c;
+        let stiffness = |sim: &Simulation| {
+            let film_torque = |s: f64| {
+                // The teeth held where they are (no film-rate term from the mesh's motion).
+                let mut d: Dynamics = sim.dynamics().clone();
+                let st = sim.state();
+                d.film.frozen_mesh_angle = Some(d.pinion.at(st.t).0);
+                let mut q: Vector = st.q;
+                q[i] += s / d.pairs[i].geometry.wheel_pitch_radius;
+                let mut out = Evaluation::default();
+                d.evaluate(st.t, &q, &st.v, false, &mut out).unwrap();
+                d.diagnostics.mesh[i].film_torque
+            };
+            (film_torque(-ds) - film_torque(ds)) / (2.0 * ds)
+        };
+        let (k_normal, k_printed) = (stiffness(&normal), stiffness(&printed));
+        assert!(k_normal > 0.0, "pair {i}: {k_normal}");
+        let ratio = k_printed / k_normal;
         assert!(
-            (ratio * (c * c_p).sqrt() - 1.0).abs() < 1e-9,
-            "pair {i}: ratio {ratio}, 1/√(c c_p) = {}",
-            1.0 / (c * c_p).sqrt()
+            (ratio * c * c_p - 1.0).abs() < 1e-4,
+            "pair {i}: stiffness ratio {ratio}, 1/(c c_p) = {}",
+            1.0 / (c * c_p)
+        );
+        let hz = b.pairs[i].single_wheel_hz / a.pairs[i].single_wheel_hz;
+        assert!(
+            (hz * hz / ratio - 1.0).abs() < 1e-4,
+            "pair {i}: frequency ratio² {} vs stiffness ratio {ratio}",
+            hz * hz
         );
         assert!((b.pairs[i].mean_drive_film / a.pairs[i].mean_drive_film - 1.0).abs() < 1e-9);
         assert!(c > 0.75 && c < 0.9);

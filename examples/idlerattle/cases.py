@@ -79,7 +79,11 @@ def rig_case() -> CaseStudy:
     )
 
 
-def add_common_arguments(parser: argparse.ArgumentParser, default_duration_s: float = 1.0) -> None:
+def add_common_arguments(parser: argparse.ArgumentParser, default_duration_s: float = 1.0,
+                         default_out: str = "out") -> None:
+    """The options of a single-case script; ``default_out`` is its --out default (``out`` for
+    idle_case.py, the demo's folder; ``out/<name>`` for the others, so that none overwrites
+    another's report)."""
     parser.add_argument("--duration", type=float, default=None,
                         help=f"simulated time [s] (default {default_duration_s:g}; "
                              f"--quick: {QUICK_DURATION_S:g})")
@@ -89,7 +93,8 @@ def add_common_arguments(parser: argparse.ArgumentParser, default_duration_s: fl
     parser.add_argument("--settle", type=float, default=None,
                         help=f"initial settling time discarded before metrics/spectra [s] "
                              f"(default {analysis.DEFAULT_SETTLE_S:g}; --quick: {QUICK_SETTLE_S:g})")
-    parser.add_argument("--out", type=Path, default=Path("out"), help="output directory (default out/)")
+    parser.add_argument("--out", type=Path, default=Path(default_out),
+                        help=f"output directory (default {default_out.rstrip('/')}/)")
     parser.add_argument("--output-interval", type=float, default=DEFAULT_OUTPUT_INTERVAL_S,
                         help=f"communication/output interval [s] (default {DEFAULT_OUTPUT_INTERVAL_S:g})")
     parser.add_argument("--fmu", type=Path, default=None,
@@ -248,17 +253,19 @@ def solver_check(rows: list[dict], converged_rows: list[dict]) -> dict:
 
 def write_solver_check_csv(checks: list, keys: list[str], path: Path) -> Path:
     """One row per checked point: its coordinates (``keys``, e.g. the sweep's temperature),
-    the worst deviations of :func:`solver_check` with their gears, and the verdict."""
+    the worst deviations of :func:`solver_check` in percent (as the console prints them) with
+    their gears, and the verdict."""
     with path.open("w", newline="") as handle:
         writer = csv.writer(handle)
-        writer.writerow(list(keys) + ["worst_rms_deviation", "rms_gear",
-                                      "worst_min_film_deviation", "min_film_gear",
+        writer.writerow(list(keys) + ["worst_rms_deviation_percent", "rms_gear",
+                                      "worst_min_film_deviation_percent", "min_film_gear",
                                       "within_1_percent"])
         for coordinates, check in checks:
             (rms_dev, rms_gear), (film_dev, film_gear) = (check["worst"]["rms_acceleration"],
                                                           check["worst"]["min_drive_film"])
             writer.writerow([f"{v:g}" if isinstance(v, float) else v for v in coordinates]
-                            + [f"{rms_dev:.5f}", rms_gear, f"{film_dev:.5f}", film_gear,
+                            + [f"{100.0 * rms_dev:.3f}", rms_gear, f"{100.0 * film_dev:.3f}",
+                               film_gear,
                                int(check["within_limit"])])
     return path
 
@@ -344,6 +351,9 @@ def run_study(study: CaseStudy, args, extra_notes: list[str] | None = None) -> d
         natural_frequencies_hz=list(natural),
         marks_label=getattr(study.excitation, "marks_label", "engine orders"),
     )
+    # matplotlib takes about half a second a figure (most of a --quick run's time)
+    print(f"writing {plots.figure_count(result.outputs, study.pairs, rows)} figures to {out} ...",
+          flush=True)
     figures = plots.all_figures(result.time, result.outputs, result.inputs, study.pairs, rows, ctx)
     report.write_summary_csv(rows, out / "summary.csv")
     report.write_natural_frequencies_csv(natural, out / "natural_frequencies.csv")
@@ -384,11 +394,11 @@ def run_study(study: CaseStudy, args, extra_notes: list[str] | None = None) -> d
             "solver_check": check}
 
 
-def main_for(study_factory, description: str, argv=None) -> dict:
-    """Command line of a single-case script."""
+def main_for(study_factory, description: str, argv=None, default_out: str = "out") -> dict:
+    """Command line of a single-case script (--out defaults to ``default_out``)."""
     study = study_factory()
     parser = argparse.ArgumentParser(description=description)
-    add_common_arguments(parser, study.default_duration_s)
+    add_common_arguments(parser, study.default_duration_s, default_out)
     args = parser.parse_args(argv)
     return run_study(study, args)
 

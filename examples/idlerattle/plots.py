@@ -243,10 +243,19 @@ def input_spectrum(time, inputs, ctx: PlotContext) -> Path:
     return _save(fig, ctx, "input_excitation.png")
 
 
+_SHAFT_OUTPUTS = [f"shaft[{j}].{axis}" for j in (1, 2) for axis in ("x", "y")]
+_BEARING_OUTPUTS = [f"bearing[{k}].force_{axis}" for k in (1, 2, 3, 4) for axis in ("x", "y")]
+
+
+def _moving(outputs, names) -> bool:
+    """Every one of ``names`` is an output and one of them is not zero throughout."""
+    return all(n in outputs for n in names) and any(np.any(outputs[n]) for n in names)
+
+
 def shaft_spectra(time, outputs, ctx: PlotContext) -> Path | None:
     """Figures 6.6/6.7: output-shaft displacement spectra (x, y; shafts 1 and 2) [µm]."""
-    names = [f"shaft[{j}].{axis}" for j in (1, 2) for axis in ("x", "y")]
-    if not all(n in outputs for n in names) or not any(np.any(outputs[n]) for n in names):
+    names = _SHAFT_OUTPUTS
+    if not _moving(outputs, names):
         return None  # not an output, or held shafts (7 and 1 DOF)
     mask = settled_mask(time, ctx.settle_s)
     t = np.asarray(time)[mask]
@@ -263,8 +272,8 @@ def shaft_spectra(time, outputs, ctx: PlotContext) -> Path | None:
 
 def bearing_spectra(time, outputs, ctx: PlotContext) -> Path | None:
     """Bearing force spectra, bearings a..d, x and y [N]."""
-    names = [f"bearing[{k}].force_{axis}" for k in (1, 2, 3, 4) for axis in ("x", "y")]
-    if not all(n in outputs for n in names) or not any(np.any(outputs[n]) for n in names):
+    names = _BEARING_OUTPUTS
+    if not _moving(outputs, names):
         return None  # not an output, or no bearing forces (held shafts)
     mask = settled_mask(time, ctx.settle_s)
     t = np.asarray(time)[mask]
@@ -294,6 +303,12 @@ def rattle_overview(rows: list[dict], ctx: PlotContext) -> Path:
     fig.suptitle(ctx.title(f"per-gear overview (after {ctx.settle_s:g} s settling)"), fontsize=10)
     fig.tight_layout()
     return _save(fig, ctx, "overview.png")
+
+
+def figure_count(outputs, pairs, rows) -> int:
+    """How many figures :func:`all_figures` writes for this run (for the progress line)."""
+    return (1 + bool(rows) + 3 * len(pairs) + _moving(outputs, _SHAFT_OUTPUTS)
+            + _moving(outputs, _BEARING_OUTPUTS))
 
 
 def all_figures(time, outputs, inputs, pairs, rows, ctx: PlotContext) -> list[Path]:

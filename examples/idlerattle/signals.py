@@ -23,8 +23,9 @@ Amplitudes of the input-shaft acceleration [rad/s²]: 2nd order 420, 4th 60, 6th
 Rust tests use those). Why: measured idle input-shaft accelerations of 4-cylinder diesels are
 typically 100–500 rad/s² in the 2nd order. With the reference transaxle's drag (textbook
 Petrov, 10 µm bore clearance, the 1st wheel's bore spanning the compound reverse pinion) the
-wheels separate at input accelerations of about 447 (1st), 479 (2nd), 760 (3rd), 1050 (4th,
-5th), 1330 (6th) and 880 rad/s² (reverse, through the 1st wheel); the firing peak of these
+wheels separate at input accelerations of about 491 (1st, with the reverse wheel it drives;
+447 on its own drag), 479 (2nd), 760 (3rd), 1050 (4th, 5th), 1330 (6th) and 880 rad/s²
+(reverse, through the 1st wheel); the firing peak of these
 orders is 525 rad/s², so the 1st and 2nd gears cross the rattle ratio 1 while the 4th and 6th
 do not and squeeze-to-roll ratios stay below 1 — the thesis's case-1 picture (sections 6.2,
 6.3; checked by ``tests/physics.rs::first_vehicle_case_picture``). The 4th and 6th orders at

@@ -37,6 +37,16 @@ from .run import RunSpec
 #: Worker-side cache: FMU digest → extraction directory (one per worker process).
 _EXTRACTED: dict[str, Path] = {}
 
+#: How long a sweep waits for the scheduler of ``--scheduler`` to answer [s] (distributed's own
+#: default is 30 s).
+SCHEDULER_TIMEOUT_S = 10.0
+#: Address schemes whose address is HOST:PORT.
+_HOST_PORT_SCHEMES = ("tcp", "tls", "ws", "wss", "ucx")
+
+
+class SchedulerUnavailable(RuntimeError):
+    """The scheduler of ``--scheduler`` could not be reached; the message says which and why."""
+
 
 @dataclass(frozen=True)
 class SweepPoint:
@@ -199,7 +209,14 @@ def run_sweep(
     # fails (an upload the scheduler refuses, a client that cannot start).
     try:
         if scheduler:
-            client = Client(scheduler)
+            scheduler_address_problem(scheduler, raise_it=True)
+            try:
+                client = Client(scheduler, timeout=f"{SCHEDULER_TIMEOUT_S:g}s")
+            except (OSError, TimeoutError, ValueError) as err:
+                raise SchedulerUnavailable(
+                    f"--scheduler {scheduler}: could not connect to a dask scheduler there "
+                    f"within {SCHEDULER_TIMEOUT_S:g} s ({type(err).__name__}: "
+                    f"{str(err).splitlines()[0] if str(err) else 'no answer'})") from None
             package_zip = _package_zip()
             client.upload_file(str(package_zip))
         else:
@@ -256,9 +273,124 @@ def run_sweep(
     return SweepResult(rows=rows, failures=failures, series=series, points=points)
 
 
+def scheduler_address_problem(address: str, raise_it: bool = False) -> str | None:
+    """Why ``address`` (``--scheduler``) is no dask scheduler address, or None when it is one
+    (e.g. ``tcp://host:8786``, ``host:8786``); with ``raise_it``, :class:`SchedulerUnavailable`
+    instead of the text."""
+    from distributed.comm import parse_address
+    from distributed.comm.addressing import parse_host_port
+
+    problem = None
+    try:
+        scheme, location = parse_address(address)
+        if scheme in _HOST_PORT_SCHEMES:
+            _, port = parse_host_port(location)
+            if not 0 < int(port) < 65536:
+                problem = f"port {port} is outside 1–65535"
+    except (ValueError, TypeError) as err:
+        problem = str(err)
+    if problem is None:
+        return None
+    text = (f"--scheduler {address}: not a dask scheduler address ({problem}); give "
+            "tcp://HOST:PORT, e.g. tcp://127.0.0.1:8786")
+    if raise_it:
+        raise SchedulerUnavailable(text)
+    return text
+
+
+def check_scheduler_argument(parser, args) -> None:
+    """Refuse a --scheduler that is no address before anything runs (exit status 2)."""
+    if getattr(args, "scheduler", None):
+        problem = scheduler_address_problem(args.scheduler)
+        if problem:
+            parser.error(problem)
+
+
+def run_sweep_or_exit(points, **kwargs) -> "SweepResult":
+    """:func:`run_sweep`, but a scheduler that cannot be reached ends the script with one line
+    naming --scheduler, the address and what went wrong (exit status 2), not a traceback."""
+    import sys
+
+    try:
+        return run_sweep(points, **kwargs)
+    except SchedulerUnavailable as err:
+        print(f"{Path(sys.argv[0]).name}: error: {err}", file=sys.stderr)
+        raise SystemExit(2) from None
+
+
+def refused_oil_temperatures(points: list[SweepPoint], fmu=None) -> list[tuple[float, str]]:
+    """Initialise the FMU once at every distinct oil temperature of ``points`` (with the
+    parameters of the first point at that temperature: the same model, transmission file and
+    options) and return (temperature, the FMU's message) for each one it refuses. The message
+    names the validity range of the transmission file's viscosity law ([-20, 150] °C for the
+    reference transaxle; the FMU's declared range of oil_temperature is wider). Each check is
+    one initialisation and one output interval on one instance, reset in between."""
+    from . import signals
+    from .run import FmuSession
+
+    first: dict[float, SweepPoint] = {}
+    for point in points:
+        first.setdefault(float(point.spec.oil_temperature_c), point)
+    refused = []
+    excitation = signals.engine_idle_excitation(810.0, amplitudes={})
+    with FmuSession(fmu) as session:
+        for temperature, point in first.items():
+            interval = point.spec.output_interval_s
+            spec = RunSpec(excitation, temperature, interval, interval,
+                           dict(point.spec.parameters), label=f"oil {temperature:g} °C check")
+            result = session.run(spec)
+            if result.ok or len(result.time) > 0:  # initialised: a step failure is the run's
+                continue
+            errors = [line for line in result.log if "[ERROR]" in line or "[FATAL]" in line]
+            why = errors[-1].split("] ", 2)[-1] if errors else result.error
+            refused.append((temperature, why))
+    return refused
+
+
+def check_oil_temperatures(parser, points: list[SweepPoint], fmu=None, option="--oil-temp") -> None:
+    """Refuse, before the cluster starts, the oil temperatures the FMU refuses (see
+    :func:`refused_oil_temperatures`): ``parser.error`` (exit status 2) naming ``option`` (a
+    string, or a function of the temperature that gives it), the value and the FMU's rule. An
+    FMU that cannot be instantiated at all ends the script with its message (exit status 1)."""
+    import sys
+
+    try:
+        refused = refused_oil_temperatures(points, fmu)
+    except (FileNotFoundError, RuntimeError, ValueError) as err:
+        print(f"{Path(sys.argv[0]).name}: error: {err}", file=sys.stderr)
+        raise SystemExit(1) from None
+    if refused:
+        parser.error("; ".join(
+            f"{option(t) if callable(option) else option} {t:g}: the FMU refuses to initialise "
+            f"at an oil temperature of {t:g} °C ({why})" for t, why in refused)
+            + " (checked before any run)")
+
+
+def remove_stale(out: Path, names, patterns=()) -> None:
+    """Remove a script's own output files (``names``, and files matching the glob
+    ``patterns``) from ``out`` before a run, so that none from an earlier run is left beside
+    this run's as if it were one of them."""
+    for name in names:
+        (out / name).unlink(missing_ok=True)
+    for pattern in patterns:
+        for path in out.glob(pattern):
+            if path.is_file():
+                path.unlink()
+
+
+def failure_summary(result: "SweepResult", failures_file) -> str | None:
+    """One line when some runs of the sweep failed (None when none did)."""
+    if not result.failures:
+        return None
+    total = len(result.points)
+    return (f"{len(result.failures)} of {total} runs failed (see {failures_file} and the "
+            "messages above): exit status 1")
+
+
 def add_sweep_arguments(parser) -> None:
     parser.add_argument("--scheduler", default=None,
-                        help="address of an existing dask scheduler (e.g. tcp://host:8786); "
+                        help="address of an existing dask scheduler (e.g. tcp://host:8786; "
+                             f"the sweep waits {SCHEDULER_TIMEOUT_S:g} s for it to answer); "
                              "default: a LocalCluster with --workers workers")
     parser.add_argument("--workers", type=_at_least_one, default=2,
                         help="LocalCluster workers (default 2, one thread each)")

@@ -595,50 +595,107 @@ pub fn html_escape(text: &str) -> String {
         .replace('"', "&quot;")
 }
 
-/// Where the product departs from the thesis's printed equations (the selectable thesis forms
-/// are listed with each), for the documentation.
-pub const THESIS_DEVIATIONS: [(&str, &str); 7] = [
-    (
-        "Film thickness from shaft angles (eq. 3.23 / 4.12)",
-        "The printed form divides the pitch-circle displacement by cos αn cos β; the normal-plane \
-         gap is that displacement multiplied by cos αn cos β, the only form consistent with the \
-         force mapping of eq. 3.26. Default: multiply; the printed division is part of \
-         model.flank_model = thesis_single_film.",
-    ),
-    (
-        "Squeeze velocity (eq. 3.24)",
-        "The printed −|ṡ| is never positive, so every motion counts as a closing film. Default: \
-         the time derivative of each film, sign included (shaft velocities included); the \
-         printed form is part of thesis_single_film.",
-    ),
-    (
-        "One film for both flanks (eq. 3.23)",
-        "The absolute value pushes a wheel that overtakes its pinion forward as if still driven. \
-         Default: a drive-flank and a coast-flank film sharing the backlash (two_flank); the \
-         single film is model.flank_model = thesis_single_film.",
-    ),
-    (
-        "Radial force with two flanks (eq. 4.8)",
-        "Both films push the gears apart radially: radial force −(W_drive + W_coast) sin αn, \
-         transverse (W_drive − W_coast) cos αn cos β.",
-    ),
-    (
-        "Petrov drag (eq. 3.27–3.28)",
-        "The printed form is a quarter of the textbook concentric-journal result. The printed \
-         form is the default (fidelity); the textbook form is selectable in the transmission \
-         file ([drag] petrov = \"textbook\").",
-    ),
-    (
-        "Harris's bearing constants (eq. 4.16–4.18)",
-        "They are for millimetres and newtons and are converted before use in SI units.",
-    ),
-    (
-        "Initial condition (section 3.7)",
-        "φw0 = 1e-12 rad puts the single film at the full backlash. With two films each wheel \
-         starts at its steady film (initial.steady_film = true) or at a given fraction of the \
-         backlash; let the run settle before taking metrics.",
-    ),
-];
+/// The README, whose section [`DEPARTURES_HEADING`] goes into the FMU's documentation: one
+/// text for both, so that the page an integrator gets with the FMU never lists fewer
+/// departures than the README (it listed 7 of 19 until session 34).
+const README: &str = include_str!("../../README.md");
+
+/// The README's heading of the departures from the printed thesis.
+pub const DEPARTURES_HEADING: &str = "### Where the model departs from the printed thesis, and why";
+
+/// The README section under [`DEPARTURES_HEADING`], split into its introduction (the
+/// paragraphs before the numbered list) and its numbered items (each with its number removed
+/// and its continuation lines joined), in Markdown. An error names what is missing.
+pub fn thesis_departures(readme: &str) -> Result<(Vec<String>, Vec<String>), String> {
+    let mut lines = readme
+        .lines()
+        .skip_while(|l| l.trim_end() != DEPARTURES_HEADING);
+    if lines.next().is_none() {
+        return Err(format!("README.md: no heading {DEPARTURES_HEADING:?}"));
+    }
+    let (mut intro, mut items) = (Vec::new(), Vec::<String>::new());
+    let mut paragraph = String::new();
+    for line in lines.take_while(|l| !l.starts_with('#')) {
+        let numbered = line
+            .split_once(". ")
+            .filter(|(n, _)| !n.is_empty() && n.bytes().all(|b| b.is_ascii_digit()));
+        if let Some((_, text)) = numbered {
+            if !paragraph.is_empty() {
+                intro.push(std::mem::take(&mut paragraph));
+            }
+            items.push(text.trim().to_string());
+        } else if line.trim().is_empty() {
+            if !paragraph.is_empty() {
+                intro.push(std::mem::take(&mut paragraph));
+            }
+        } else if line.starts_with(' ') && !items.is_empty() && paragraph.is_empty() {
+            let item = items.last_mut().expect("not empty");
+            item.push(' ');
+            item.push_str(line.trim());
+        } else {
+            if !paragraph.is_empty() {
+                paragraph.push(' ');
+            }
+            paragraph.push_str(line.trim());
+        }
+    }
+    if !paragraph.is_empty() {
+        intro.push(paragraph);
+    }
+    if items.is_empty() {
+        return Err(format!(
+            "README.md: no numbered items under {DEPARTURES_HEADING:?}"
+        ));
+    }
+    Ok((intro, items))
+}
+
+/// Markdown's inline marks as HTML, escaped: `code`, **bold** and *emphasis* (enough for the
+/// README's departures).
+pub fn inline_markdown(text: &str) -> String {
+    let mut out = String::new();
+    for (k, part) in text.split('`').enumerate() {
+        if k % 2 == 1 {
+            out.push_str(&format!("<code>{}</code>", html_escape(part)));
+            continue;
+        }
+        let escaped = html_escape(part);
+        let mut bold = escaped.split("**").enumerate().map(|(j, piece)| {
+            if j % 2 == 1 {
+                format!("<b>{piece}</b>")
+            } else {
+                emphasis(piece)
+            }
+        });
+        out.extend(&mut bold);
+    }
+    out
+}
+
+/// `*x*` (no space inside either mark) as `<i>x</i>`.
+fn emphasis(text: &str) -> String {
+    let mut out = String::new();
+    let mut rest = text;
+    while let Some(open) = rest.find('*') {
+        let after = &rest[open + 1..];
+        let close = after
+            .find('*')
+            .filter(|&c| c > 0 && !after.starts_with(' ') && !after[..c].ends_with(' '));
+        match close {
+            Some(c) => {
+                out.push_str(&rest[..open]);
+                out.push_str(&format!("<i>{}</i>", &after[..c]));
+                rest = &after[c + 1..];
+            }
+            None => {
+                out.push_str(&rest[..=open]);
+                rest = after;
+            }
+        }
+    }
+    out.push_str(rest);
+    out
+}
 
 /// `documentation/index.html`: what the model is, the variables with units and ranges, the
 /// thesis deviations and a usage snippet.
@@ -715,15 +772,26 @@ pub fn documentation_html() -> String {
         h.push_str(&items.join("; "));
         h.push_str("</li>\n");
     }
-    h.push_str("</ul>\n<h2>Where the model departs from the thesis</h2>\n<ol>\n");
-    for (title, text) in THESIS_DEVIATIONS {
-        h.push_str(&format!(
-            "<li><b>{}</b>: {}</li>\n",
-            html_escape(title),
-            html_escape(text)
-        ));
+    h.push_str("</ul>\n<h2>Where the model departs from the printed thesis, and why</h2>\n");
+    match thesis_departures(README) {
+        Ok((intro, items)) => {
+            for p in intro {
+                h.push_str(&format!("<p>{}</p>\n", inline_markdown(&p)));
+            }
+            h.push_str("<ol>\n");
+            for item in items {
+                h.push_str(&format!("<li>{}</li>\n", inline_markdown(&item)));
+            }
+            h.push_str("</ol>\n");
+        }
+        // Not reachable with the README this crate is built with (a test reads it); the page
+        // still says where to look.
+        Err(e) => h.push_str(&format!(
+            "<p>See the README's section of this name ({}).</p>\n",
+            html_escape(&e)
+        )),
     }
-    h.push_str("</ol>\n<h2>Usage with fmpy</h2>\n<pre><code>");
+    h.push_str("<h2>Usage with fmpy</h2>\n<pre><code>");
     h.push_str(&html_escape(USAGE_SNIPPET));
     h.push_str("</code></pre>\n<h2>Logging</h2>\n<p>Log categories:</p>\n<ul>\n");
     for c in LOG_CATEGORIES.iter() {

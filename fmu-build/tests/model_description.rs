@@ -521,3 +521,47 @@ fn fmu_archive_has_the_standard_layout() {
     assert_eq!(std::fs::read(&fmu).unwrap(), std::fs::read(&again).unwrap());
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// The documentation's departures from the printed thesis are the README's, all of them: the
+/// numbered items of that section, in order, each with its title in bold and no Markdown left
+/// over. (Until session 34 the page carried its own list of 7 of the README's 19.)
+#[test]
+fn documentation_carries_every_departure_of_the_readme() {
+    let readme = include_str!("../../README.md");
+    let section: Vec<&str> = readme
+        .lines()
+        .skip_while(|l| *l != fmu_build::DEPARTURES_HEADING)
+        .skip(1)
+        .take_while(|l| !l.starts_with('#'))
+        .collect();
+    let numbers: Vec<usize> = section
+        .iter()
+        .filter_map(|l| l.split_once(". ").and_then(|(n, _)| n.parse().ok()))
+        .collect();
+    assert!(numbers.len() >= 19, "{numbers:?}");
+    assert_eq!(numbers, (1..=numbers.len()).collect::<Vec<_>>());
+    let (intro, items) = fmu_build::thesis_departures(readme).unwrap();
+    assert_eq!(items.len(), numbers.len());
+    assert!(!intro.is_empty());
+    let html = documentation_html();
+    let part = html
+        .split("<h2>Where the model departs from the printed thesis, and why</h2>")
+        .nth(1)
+        .and_then(|rest| rest.split("<h2>").next())
+        .expect("the departures on the page");
+    assert_eq!(part.matches("<li>").count(), numbers.len());
+    for title in [
+        "Gap mapping (eq. 3.23/4.12).",
+        "Reversed entrainment, and no tension in the film.",
+        "Rattle ratio (section 2.6, 3.8.2).",
+    ] {
+        assert!(part.contains(&format!("<li><b>{title}</b>")), "{title}");
+    }
+    assert!(part.contains("<code>GapMapping::PrintedDivide</code>"));
+    assert!(part.contains("<i>divides</i>"));
+    assert!(!part.contains("**") && !part.contains('`'), "{part}");
+    assert_eq!(
+        fmu_build::inline_markdown("a `x<y` **b** *c* 2 * 3"),
+        "a <code>x&lt;y</code> <b>b</b> <i>c</i> 2 * 3"
+    );
+}

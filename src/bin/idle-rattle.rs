@@ -58,6 +58,11 @@ FILE may be `reference` for the shipped reference transaxle.";
 fn main() -> ExitCode {
     quiet_on_closed_output();
     let args: Vec<String> = std::env::args().skip(1).collect();
+    // `idle-rattle COMMAND --help` (or -h anywhere) is the usage, not an unknown option.
+    if args.iter().any(|a| a == "--help" || a == "-h") {
+        println!("{USAGE}");
+        return ExitCode::SUCCESS;
+    }
     let result = match args.first().map(String::as_str) {
         Some("inspect") => inspect(&args[1..], false),
         Some("modes") => inspect(&args[1..], true),

@@ -463,7 +463,22 @@ impl<M: FmuModel> Instance<M> {
                 None
             }
             Some(uri) => match parse_resource_location(uri) {
-                Ok(p) => Some(p),
+                Ok(p) => {
+                    if !p.is_dir() {
+                        logger.log(
+                            Status::Warning,
+                            LogCategory::StatusWarning,
+                            &format!(
+                                "fmi2Instantiate: fmuResourceLocation \"{uri}\" names the \
+                                 directory {}, which does not exist or is not a directory: \
+                                 the model cannot read its resources from there (pass the URI \
+                                 of the extracted FMU's resources directory, percent-encoded)",
+                                p.display()
+                            ),
+                        );
+                    }
+                    Some(p)
+                }
                 Err(e) => {
                     logger.log(Status::Warning, LogCategory::StatusWarning, &e);
                     None

@@ -365,6 +365,29 @@ pub fn drive_inputs(excitation: Option<&IdleExcitation>, t: f64, given: &Inputs)
     }
 }
 
+/// Why the reference transaxle comes from the compiled-in copy although the master gave a
+/// resources directory (it is not there, or has no `reference-transaxle.toml`): an edited
+/// copy in the extracted FMU is then not what runs, and the master should know. `None` where
+/// the file is read from the directory, or no directory was given (`fmi2Instantiate` warned
+/// then).
+pub fn reference_fallback_note(name: &str, resources: Option<&Path>) -> Option<String> {
+    let dir = resources?;
+    if name != REFERENCE_FILE_NAME || dir.join(name).is_file() {
+        return None;
+    }
+    let why = if dir.is_dir() {
+        "has no such file"
+    } else {
+        "does not exist"
+    };
+    Some(format!(
+        "`transmission_file` = \"{name}\": the resources directory {} {why}, so the \
+         compiled-in copy of the reference transaxle runs (the file this FMU ships); an edited \
+         copy would not be read (check fmuResourceLocation)",
+        dir.display()
+    ))
+}
+
 /// Load the transmission definition named by `transmission_file`: an absolute path is used as
 /// is; a relative one (normally a bare file name) is looked up in the FMU's resources
 /// directory. Without a resources directory, the reference name gives the compiled-in
@@ -513,6 +536,10 @@ struct Built {
     /// the frequencies are a calculated extra, and a run that starts from rest must still
     /// start.
     eigen_warning: Option<String>,
+    /// That the reference transaxle came from the compiled-in copy although a resources
+    /// directory was given ([`reference_fallback_note`]), said once at
+    /// `fmi2ExitInitializationMode` as a warning.
+    resource_warning: Option<String>,
     /// Whether the master has been told that `input_shaft.angle` is taken as not driven
     /// (once per run; part of the FMU state, so that a restored run warns as the
     /// uninterrupted one did).
@@ -561,11 +588,13 @@ impl IdleRattle {
         let missing = || format!("internal: no Real value for `{}`", var.full_name());
         match var.slot {
             Slot::Input(field) => Ok(field.get(&self.inputs)),
+            // Not built (only after a failed initialisation, in the Error state): NaN, a value
+            // never computed, not a plausible 0.
             Slot::Output(field) => match self.built(may_initialize)? {
                 Some(b) => field
                     .real(b.simulation.outputs(), var.element)
                     .ok_or_else(missing),
-                None => Ok(0.0),
+                None => Ok(f64::NAN),
             },
             Slot::Calculated(
                 what @ (CalculatedField::EffectiveBacklash
@@ -578,7 +607,7 @@ impl IdleRattle {
                         .get(var.element)
                         .copied()
                         .ok_or_else(missing),
-                    None => Ok(0.0),
+                    None => Ok(f64::NAN),
                 }
             }
             Slot::Parameter(field) => self.parameters.real(field, var.element).ok_or_else(missing),
@@ -602,6 +631,10 @@ impl IdleRattle {
                 &self.parameters.transmission_file,
                 self.resources.as_deref(),
             )?;
+            let resource_warning = reference_fallback_note(
+                &self.parameters.transmission_file,
+                self.resources.as_deref(),
+            );
             let definition = definition_fingerprint(&transmission);
             let config = self
                 .parameters
@@ -633,6 +666,7 @@ impl IdleRattle {
                 simulation,
                 eigen_frequencies,
                 eigen_warning,
+                resource_warning,
                 held_angle_reported: false,
                 definition,
                 excitation,
@@ -653,8 +687,8 @@ impl IdleRattle {
 
     /// Effective backlash / bore clearance \[m\] of pair `element`, as the built model uses
     /// it: the override when not 0, else the loaded transmission file's value (building the
-    /// model first when `may_initialize`; 0 while it is not built, as for the other
-    /// calculated values).
+    /// model first when `may_initialize`; NaN while it is not built, as for the other
+    /// calculated values and the outputs).
     fn effective_clearance(
         &mut self,
         what: CalculatedField,
@@ -662,7 +696,7 @@ impl IdleRattle {
         may_initialize: bool,
     ) -> Result<f64, String> {
         let Some(built) = self.built(may_initialize)? else {
-            return Ok(0.0);
+            return Ok(f64::NAN);
         };
         let config = built.simulation.config();
         let pair = config.transmission.pairs.get(element);
@@ -836,7 +870,17 @@ pub fn check_declared_range(var: &Variable, value: f64) -> Result<(), String> {
 #[cold]
 #[inline(never)]
 fn out_of_declared_range(var: &Variable, value: f64) -> String {
-    value_error(var, value, range_text(var))
+    if value.is_finite() {
+        value_error(var, value, range_text(var))
+    } else {
+        // NaN or ±inf: say so first (docs/errors.md, "Values"), with the range beside it.
+        let range = range_text(var);
+        let rule = match range.strip_prefix("must be ") {
+            Some(rest) if rest != "finite" => format!("must be finite, and {rest}"),
+            _ => "must be finite".to_string(),
+        };
+        value_error(var, value, rule)
+    }
 }
 
 fn range_text(var: &Variable) -> String {
@@ -911,7 +955,7 @@ impl FmuModel for IdleRattle {
                             return Ok(x);
                         }
                     }
-                    None => return Ok(0.0),
+                    None => return Ok(f64::NAN),
                 },
                 _ => {}
             }
@@ -1046,7 +1090,11 @@ impl FmuModel for IdleRattle {
     fn initialize(&mut self, logger: &Logger) -> Result<Status, String> {
         let built = self.ensure_built()?;
         let warnings = built.simulation.warnings();
-        for w in warnings.iter().chain(&built.eigen_warning) {
+        for w in warnings
+            .iter()
+            .chain(&built.resource_warning)
+            .chain(&built.eigen_warning)
+        {
             logger.log(Status::Warning, LogCategory::StatusWarning, w);
         }
         if logger.enabled(LogCategory::Events) {
@@ -1078,7 +1126,10 @@ impl FmuModel for IdleRattle {
             let t = built.simulation.time();
             log_events(logger, &Outputs::default(), outputs, t, t);
         }
-        let status = if warnings.is_empty() && built.eigen_warning.is_none() {
+        let status = if warnings.is_empty()
+            && built.eigen_warning.is_none()
+            && built.resource_warning.is_none()
+        {
             Status::Ok
         } else {
             Status::Warning
@@ -1350,8 +1401,10 @@ impl FmuModel for IdleRattle {
             model.built = Some(Built {
                 simulation,
                 eigen_frequencies,
-                // Said at the initialisation of the run the state was saved from.
+                // Said at the initialisation of the run the state was saved from (and a
+                // missing resources directory at fmi2Instantiate).
                 eigen_warning: None,
+                resource_warning: None,
                 held_angle_reported,
                 definition,
                 excitation,
@@ -1534,7 +1587,8 @@ mod tests {
                 let e = model.check_real(var, bad).err().unwrap_or_default();
                 assert!(
                     e.contains(&format!("`{}` = {bad}", var.name))
-                        && e.contains("must be 0 (use the transmission file's value) or within")
+                        && e.contains("0 (use the transmission file's value) or within")
+                        && e.contains("must be finite") != bad.is_finite()
                         && e.contains(&format!("[{lo}, 0.001] m")),
                     "{e}"
                 );

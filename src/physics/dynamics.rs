@@ -1309,14 +1309,30 @@ impl Dynamics {
     /// current viscosity: the film at which the film torque balances drag and friction with the
     /// wheel turning at ω_p r_p / r_w and the film not moving (∂h/∂t = 0). That is eq. 3.1 with
     /// φ̈_w = 0: W_t r_w (eq. 3.25's rolling term mapped by 3.26, drive minus coast film) =
-    /// Petrov drag (3.27–3.28) + flank friction F_ft r_w (3.40, 3.3); the coast film is
-    /// b − h (two films, README departure 3). Found by bisection on (0, b) — the two-flank
-    /// balance is monotone in h.
+    /// Petrov drag (3.27–3.28) + flank friction F_ft r_w (3.40, 3.3) + the torque of the pairs
+    /// whose pinion is this wheel ([`Dynamics::reflected_drag`]: the reverse pair's on the 1st
+    /// wheel, eq. 4.1); the coast film is b − h (two films, README departure 3). Found by
+    /// bisection on (0, b) — the two-flank balance is monotone in h.
+    pub fn steady_drive_film(&self, i: usize, mesh_angle: f64, pinion_speed: f64) -> Option<f64> {
+        let w_w = pinion_speed * self.pairs[i].geometry.ratio();
+        self.steady_drive_film_loaded(i, mesh_angle, pinion_speed, self.reflected_drag(i, w_w))
+    }
+
+    /// [`Dynamics::steady_drive_film`] with `load` \[N·m\] in place of
+    /// [`Dynamics::reflected_drag`]: the torque, beside the wheel's own drag and friction, that
+    /// the film must carry (the eigen-analysis's 12-DOF model, section 4.5, has the reverse
+    /// pinion on the 1st wheel whatever the variant simulated).
     #[allow(
         clippy::neg_cmp_op_on_partial_ord,
         reason = "`!(x > 0.0)` is deliberate: it also rejects NaN"
     )]
-    pub fn steady_drive_film(&self, i: usize, mesh_angle: f64, pinion_speed: f64) -> Option<f64> {
+    pub fn steady_drive_film_loaded(
+        &self,
+        i: usize,
+        mesh_angle: f64,
+        pinion_speed: f64,
+        load: f64,
+    ) -> Option<f64> {
         let p = &self.pairs[i];
         let g = &p.geometry;
         let b = p.backlash;
@@ -1337,7 +1353,7 @@ impl Dynamics {
         let c = g.gap_factor;
         let r_w = g.wheel_pitch_radius;
         let sin_at = g.sin_working_pressure();
-        let drag = p.drag_per_viscosity * eta * w_w;
+        let drag = p.drag_per_viscosity * eta * w_w + load;
         let kf = std::f64::consts::PI * eta * lcl;
         // Friction resists the wheel's rotation, as in the equations of motion (eq. 3.40).
         let sign_w = if w_w >= 0.0 { 1.0 } else { -1.0 };
@@ -1380,6 +1396,33 @@ impl Dynamics {
             }
         }
         Some(0.5 * (lo + hi))
+    }
+
+    /// The steady torque \[N·m\] that the pairs driven by pair `i`'s wheel take from it, with
+    /// that wheel turning at `wheel_speed` and every wheel at its steady film: in the 7- and
+    /// 11-DOF models the reverse pinion is one body with the 1st wheel (section 4.2), and eq.
+    /// 4.1 puts −W_7t r_p7 (with the friction reaction, README departure 15) on it. At the
+    /// reverse pair's steady state its film and friction torques on the reverse wheel balance
+    /// that wheel's Petrov drag (eq. 3.27–3.28), and they act on the pinion at r_p7 instead of
+    /// r_w7, so the 1st wheel carries c_d7 η ω_w7 · z_p7 / z_w7 with ω_w7 = ω_w1 z_p7 / z_w7,
+    /// whatever the reverse film is. Zero for every other pair and in the 1-DOF model (where
+    /// the input drives every pinion).
+    pub fn reflected_drag(&self, i: usize, wheel_speed: f64) -> f64 {
+        let reverse = &self.pairs[REVERSE];
+        if i == 0 && reverse.active && reverse.pinion == PinionSource::FirstWheel {
+            self.reverse_drag_on_first_wheel(wheel_speed)
+        } else {
+            0.0
+        }
+    }
+
+    /// The reverse wheel's Petrov drag (eq. 3.27–3.28) as a torque on the 1st wheel \[N·m\],
+    /// with the 1st wheel turning at `first_wheel_speed`: c_d7 η ω_w7 · z_p7 / z_w7 with
+    /// ω_w7 = ω_w1 z_p7 / z_w7 (see [`Dynamics::reflected_drag`]).
+    pub fn reverse_drag_on_first_wheel(&self, first_wheel_speed: f64) -> f64 {
+        let reverse = &self.pairs[REVERSE];
+        let ratio = reverse.geometry.ratio();
+        reverse.drag_per_viscosity * self.viscosity * first_wheel_speed * ratio * ratio
     }
 }
 

@@ -21,6 +21,7 @@ import os
 import re
 import subprocess
 import sys
+import time
 import tomllib
 from pathlib import Path
 
@@ -336,6 +337,21 @@ def test_solver_check_by_hand():
                                           "solver.max_step": 2e-6, "solver.jump_correction": False}
 
 
+def test_solver_check_csv_gives_the_deviations_in_percent(tmp_path):
+    """solver_check.csv: the unit in the column name and percent in the cells, as printed."""
+    def row(pair, rms, film):
+        return {"pair": pair, "gear": GEAR_NAMES[pair - 1], "rms_acceleration_rad_s2": rms,
+                "min_drive_film_um": film}
+    check = cases.solver_check([row(1, 103.0, 0.995)], [row(1, 100.0, 1.0)])
+    path = cases.write_solver_check_csv([((40.0,), check)], ["temperature_c"],
+                                        tmp_path / "solver_check.csv")
+    (line,) = read_csv(path)
+    assert line == {"temperature_c": "40", "worst_rms_deviation_percent": "3.000",
+                    "rms_gear": "1st", "worst_min_film_deviation_percent": "0.500",
+                    "min_film_gear": "1st", "within_1_percent": "0"}
+    assert "within 3.00 % (1st)" in cases.solver_check_verdict(check)
+
+
 def test_idle_case_writes_the_report(idle_case):
     out, done = idle_case
     assert_case_outputs(out, done)
@@ -344,6 +360,10 @@ def test_idle_case_writes_the_report(idle_case):
     line = next(l for l in done.stdout.splitlines() if l.startswith("solver check: against"))
     assert line.endswith("within 1 %"), line
     assert "solver check: against" in (out / "report.html").read_text(encoding="utf-8")
+    # matplotlib takes most of the run's time: a line says so before the figures are written
+    lines = done.stdout.splitlines()
+    at = lines.index(f"writing 25 figures to {out} ...")
+    assert at < next(k for k, l in enumerate(lines) if l.startswith("wrote ")), done.stdout
     data = load_npz(out / "results.npz")
     t = data["time"]
     assert t[-1] == pytest.approx(0.4) and np.allclose(np.diff(t), 1e-4)
@@ -486,6 +506,9 @@ def test_own_gearbox_with_file_and_trace(tmp_path):
 def single_gear(tmp_path_factory):
     fmu_or_fail()
     out = tmp_path_factory.mktemp("single")
+    # a figure of an earlier run at a point this one does not run: it must not be left beside
+    # this run's figures as if it were one of them
+    (out / "single_T99_b1_c1.png").write_bytes(b"stale")
     return out, run_example("single_gear.py", "--quick", "--no-progress", "--out", str(out))
 
 
@@ -501,8 +524,40 @@ def test_single_gear_quick(single_gear):
         for key in SUMMARY_NUMBERS:
             assert math.isfinite(float(r[key])), f"{key} = {r[key]}"
     assert len(list(out.glob("single_T*.png"))) == 4
+    assert not (out / "single_T99_b1_c1.png").exists(), "a stale figure of an earlier run is left"
     assert (out / "single_gear_overview.png").is_file()
     assert_report_links_resolve(out / "report.html")
+
+
+def test_single_gear_checks_every_point_against_converged_settings(single_gear):
+    """Each point also runs with converged settings (as the sweeps do). Hot oil with a wide
+    bore clearance is far off at the defaults (80 °C, 60 µm: about 30 % on the RMS
+    acceleration), the cold points within 1 %; the off points are marked in solver_check.csv,
+    single_gear.csv, the printed table and the report."""
+    out, done = single_gear
+    checks = {(float(r["temperature_c"]), float(r["bore_clearance_um"])): r
+              for r in read_csv(out / "solver_check.csv")}
+    assert set(checks) == {(20.0, 10.0), (20.0, 60.0), (80.0, 10.0), (80.0, 60.0)}
+    for clearance in (10.0, 60.0):
+        assert checks[(20.0, clearance)]["within_1_percent"] == "1", checks[(20.0, clearance)]
+    hot = checks[(80.0, 60.0)]
+    assert hot["within_1_percent"] == "0" and float(hot["worst_rms_deviation_percent"]) > 10.0, hot
+    rows = {(float(r["temperature_c"]), float(r["bore_clearance_um"])): r
+            for r in read_csv(out / "single_gear.csv")}
+    for key, check in checks.items():
+        assert rows[key]["within_1_percent"] == check["within_1_percent"], key
+        assert float(rows[key]["rms_deviation_percent"]) == pytest.approx(
+            float(check["worst_rms_deviation_percent"]), abs=1e-3)
+    off_lines = [l for l in done.stdout.splitlines() if "OFF" in l and "158" in l]
+    assert any(l.split()[:3] == ["80", "158", "60"] for l in off_lines), done.stdout
+    assert "MORE THAN 1 % OFF" in done.stdout
+    page = (out / "report.html").read_text(encoding="utf-8")
+    off_note = page.split("MORE THAN 1 % OFF at ", 1)[-1].split("</li>", 1)[0]
+    assert "80 °C, backlash 158 µm, clearance 60 µm" in off_note, off_note
+    assert "20 °C" not in off_note, off_note
+    # the study's own runs only: the converged reruns are not in the table or the series
+    with np.load(out / "single_gear_series.npz") as data:
+        assert sorted({key.split(":")[0] for key in data.files}) == ["0", "1", "2", "3"]
 
 
 @pytest.mark.physics
@@ -561,6 +616,7 @@ def test_eigen_modes(tmp_path, cli_path, monkeypatch):
     monkeypatch.setenv("IDLE_RATTLE_CLI", str(cli_path))
     done = run_example("eigen_modes.py", "--quick", "--out", str(tmp_path))
     assert "mode shapes skipped" not in done.stdout, done.stdout
+    assert "WARNING" not in done.stdout + done.stderr, done.stdout  # one build: they agree
     rows = read_csv(tmp_path / "natural_frequencies.csv")
     assert len(rows) == 12
     fmu = [float(r["fmu_frequency_hz"]) for r in rows if r["fmu_frequency_hz"]]
@@ -581,6 +637,39 @@ def test_eigen_modes(tmp_path, cli_path, monkeypatch):
         values = [float(v) for key, v in row.items() if key not in ("mode", "frequency_hz")]
         assert len(values) == 12 and all(map(math.isfinite, values)) and any(values), row
     assert_report_links_resolve(tmp_path / "report.html")
+
+
+def test_eigen_modes_says_loudly_when_the_fmu_and_the_cli_disagree(tmp_path, cli_path, monkeypatch):
+    """A CLI of another build, stood in for by a wrapper that moves the 3rd natural frequency
+    of `inspect` and `modes` by +1 %: the example names the mode, both values and the likely
+    cause on stdout, stderr and in the report. The real pair agrees (test_eigen_modes)."""
+    fmu_or_fail()
+    wrapper = tmp_path / "idle-rattle-other-build"
+    wrapper.write_text(f"""#!{sys.executable}
+import json, subprocess, sys
+done = subprocess.run([{str(cli_path)!r}, *sys.argv[1:]], capture_output=True, text=True)
+if done.returncode or "--json" not in sys.argv:
+    sys.stdout.write(done.stdout); sys.stderr.write(done.stderr); sys.exit(done.returncode)
+data = json.loads(done.stdout)
+if "natural_frequencies_hz" in data:
+    data["natural_frequencies_hz"][2] *= 1.01
+if "modes" in data:
+    data["modes"][2]["frequency_hz"] *= 1.01
+print(json.dumps(data))
+""", encoding="utf-8")
+    wrapper.chmod(0o755)
+    monkeypatch.setenv("IDLE_RATTLE_CLI", str(wrapper))
+    out = tmp_path / "out"
+    done = run_example("eigen_modes.py", "--quick", "--out", str(out))
+    for source in ("inspect", "modes"):
+        warning = next((l for l in done.stdout.splitlines() if l.startswith("WARNING")
+                        and f"`idle-rattle {source}`" in l), None)
+        assert warning is not None, done.stdout
+        assert "mode 3: FMU eigen.frequency[3]" in warning and "-0.990 %" in warning, warning
+        assert "different builds" in warning and "mode 4" not in warning, warning
+        assert warning in done.stderr
+    assert "the FMU and the CLI are from different builds" in (out / "report.html").read_text(
+        encoding="utf-8")
 
 
 def _check_sweep_table(out: Path, expected_runs: int) -> list[dict]:
@@ -616,7 +705,7 @@ def test_temperature_sweep_on_a_local_cluster(local_sweep):
         theirs = {r["gear"]: float(r["rms_acceleration_rad_s2"]) for r in rows
                   if r["sweep"] == "temperature_converged" and float(r["temperature_c"]) == temp}
         worst = max(abs(ours[g] / theirs[g] - 1.0) for g in GEAR_NAMES)
-        assert float(check["worst_rms_deviation"]) == pytest.approx(worst, abs=1e-5)
+        assert float(check["worst_rms_deviation_percent"]) == pytest.approx(100 * worst, abs=1e-3)
     # Within 1 % at 20 °C (0.35 % measured by `idle-rattle converge`); off at 50 °C (1.9 %)
     # and, chaotic, at 80 °C (README "Warm and hot oil at idle").
     # 50 °C: the defaults are off there though converged runs agree (settings, not chaos).
@@ -749,6 +838,142 @@ def test_a_sweep_whose_set_up_fails_releases_what_it_made(scheduler_address, mon
         run_sweep([point], scheduler=scheduler_address, settle_s=0.01, progress=False)
     assert len(closed) == 1
     assert set(temp.glob("idlerattle-pkg-*")) == before
+
+
+@pytest.mark.parametrize("script, args", [
+    ("temperature_sweep.py", ["--no-map", "--temperatures", "40"]),
+    ("single_gear.py", []),
+    ("parameter_study.py", ["--vary", "oil_temperature=30,40"]),
+])
+def test_a_scheduler_that_is_no_address_is_refused_in_one_line(tmp_path, script, args):
+    done = _refused(script, "--quick", "--no-progress", "--scheduler", "foo", *args,
+                    "--out", str(tmp_path / "never"))
+    assert done.returncode == 2, done.stderr
+    assert "--scheduler foo: not a dask scheduler address" in done.stderr, done.stderr
+    assert "tcp://HOST:PORT" in done.stderr, done.stderr
+    assert not (tmp_path / "never").exists()
+
+
+def test_a_scheduler_that_does_not_answer_ends_in_one_line_within_the_timeout(tmp_path):
+    """Nothing listens on port 1: one line naming --scheduler, the address and the timeout,
+    exit status 2, after the 10 s connect timeout (distributed's default is 30 s)."""
+    from idlerattle.sweep import SCHEDULER_TIMEOUT_S
+
+    fmu_or_fail()
+    started = time.perf_counter()
+    done = _refused("parameter_study.py", "--quick", "--no-solver-check", "--no-progress",
+                    "--vary", "oil_temperature=30,40", "--scheduler", "tcp://127.0.0.1:1",
+                    "--out", str(tmp_path))
+    elapsed = time.perf_counter() - started
+    assert done.returncode == 2, done.stderr
+    assert (f"--scheduler tcp://127.0.0.1:1: could not connect to a dask scheduler there "
+            f"within {SCHEDULER_TIMEOUT_S:g} s") in done.stderr, done.stderr
+    assert elapsed < SCHEDULER_TIMEOUT_S + 15.0, elapsed
+
+
+@pytest.mark.parametrize("script, args, message", [
+    ("parameter_study.py", ["--vary", "oil_temperature=-30,40"],
+     "--vary oil_temperature -30: the FMU refuses to initialise at an oil temperature of -30 °C"),
+    ("parameter_study.py", ["--vary", "mesh[3].backlash=100,200um", "--oil-temp", "160"],
+     "--oil-temp 160: the FMU refuses"),
+    ("temperature_sweep.py", ["--no-map", "--temperatures", "500"], "--temperatures 500: the FMU"),
+    ("temperature_sweep.py", ["--temperatures", "40", "--map-temperatures", "-25"],
+     "--map-temperatures -25: the FMU"),
+])
+def test_oil_temperatures_outside_the_viscosity_law_are_refused_before_any_run(
+        tmp_path, script, args, message):
+    """The FMU declares oil_temperature over [-50, 200] °C, but the reference transaxle's
+    viscosity law holds over [-20, 150] °C only: the scripts ask the FMU (one initialisation
+    per temperature) before the cluster starts, exit 2 and name the option, the value and the
+    FMU's rule."""
+    fmu_or_fail()
+    done = _refused(script, "--quick", "--no-solver-check", "--no-progress", *args,
+                    "--out", str(tmp_path / "never"))
+    assert done.returncode == 2, done.stderr
+    assert message in done.stderr, done.stderr
+    if "500" not in message:
+        assert "validity range [-20, 150] °C" in done.stderr, done.stderr
+    assert "LocalCluster" not in done.stdout, done.stdout
+    assert not (tmp_path / "never").exists()
+
+
+def test_the_temperature_check_asks_the_fmu_about_the_users_own_transmission(tmp_path):
+    """A transmission file whose oil law holds up to 100 °C only: 120 °C, inside the reference
+    transaxle's range, is refused with that file's range (the check is the FMU's, not a copy
+    of the reference's numbers)."""
+    fmu_or_fail()
+    text = paths.reference_transmission().read_text(encoding="utf-8")
+    text, count = re.subn(r"^t_max_c = 150\.0$", "t_max_c = 100.0", text, flags=re.M)
+    assert count == 1, "the reference file's t_max_c is no longer 150"
+    box = tmp_path / "hot limit.toml"
+    box.write_text(text, encoding="utf-8")
+    done = _refused("parameter_study.py", "--quick", "--no-solver-check", "--no-progress",
+                    "--set", f"transmission_file={box}", "--vary", "oil_temperature=40,120",
+                    "--out", str(tmp_path / "never"))
+    assert done.returncode == 2, done.stderr
+    assert "--vary oil_temperature 120" in done.stderr and "[-20, 100] °C" in done.stderr, \
+        done.stderr
+    assert "oil_temperature 40:" not in done.stderr, done.stderr
+
+
+def test_temperature_sweep_refuses_a_temperature_given_twice(tmp_path):
+    done = _refused("temperature_sweep.py", "--no-map", "--temperatures", "40", "40",
+                    "--out", str(tmp_path / "never"))
+    assert done.returncode == 2, done.stderr
+    assert "--temperatures 40 is given twice" in done.stderr, done.stderr
+    assert not (tmp_path / "never").exists()
+
+
+def test_a_sweep_with_a_failed_run_finishes_and_exits_non_zero(tmp_path):
+    """The printed single film (model.flank_model = 2) shuts within about 10 ms at idle: of
+    the two runs one fails. The study finishes with the other's table, a summary line and
+    exit status 1 (it exited 0 with a partial table)."""
+    fmu_or_fail()
+    done = subprocess.run(
+        [sys.executable, str(EXAMPLES / "parameter_study.py"), "--vary",
+         "model.flank_model=two_flank,thesis_single_film", "--duration", "0.05", "--settle",
+         "0.01", "--no-solver-check", "--no-progress", "--workers", "1", "--out", str(tmp_path)],
+        cwd=str(ROOT), capture_output=True, text=True, timeout=170)
+    assert done.returncode == 1, (done.stdout[-2000:], done.stderr[-3000:])
+    assert "1 of 2 runs failed" in done.stderr, done.stderr[-3000:]
+    rows = read_csv(tmp_path / "study.csv")
+    assert {r["model.flank_model"] for r in rows} == {"1"}, rows[:1]  # two_flank
+    assert (tmp_path / "sweep_failures.csv").is_file()
+    assert_report_links_resolve(tmp_path / "report.html")
+
+
+def test_a_temperature_sweep_whose_runs_all_fail_writes_no_table_and_no_stale_figures(tmp_path):
+    """Every run fails (the printed single film at idle): no empty temperature_sweep.csv, no
+    "wrote" of one, exit status 1, and the figures an earlier run left in --out are gone."""
+    fmu_or_fail()
+    for name in ("temperature_sweep.csv", "rms_vs_temperature.png", "map_rms_acceleration.png"):
+        (tmp_path / name).write_bytes(b"from an earlier run")
+    done = subprocess.run(
+        [sys.executable, str(EXAMPLES / "temperature_sweep.py"), "--no-map", "--temperatures",
+         "40", "--flank-model", "thesis", "--duration", "0.05", "--settle", "0.01",
+         "--no-solver-check", "--no-progress", "--workers", "1", "--out", str(tmp_path)],
+        cwd=str(ROOT), capture_output=True, text=True, timeout=170)
+    assert done.returncode == 1, (done.stdout[-2000:], done.stderr[-3000:])
+    assert "wrote no table (no run succeeded)" in done.stdout, done.stdout
+    assert "1 of 1 runs failed" in done.stderr, done.stderr[-3000:]
+    for name in ("temperature_sweep.csv", "rms_vs_temperature.png", "map_rms_acceleration.png"):
+        assert not (tmp_path / name).exists(), name
+    assert (tmp_path / "sweep_failures.csv").is_file()
+    assert_report_links_resolve(tmp_path / "report.html")
+
+
+@pytest.mark.parametrize("script, default", [
+    ("idle_case.py", "out/"), ("vehicle_case2.py", "out/vehicle_case2/"),
+    ("rig_case.py", "out/rig_case/"), ("own_gearbox.py", "out/own_gearbox/"),
+])
+def test_only_the_main_job_writes_to_out_by_default(script, default):
+    """idle_case.py (scripts/demo.sh) owns out/; the other single-case scripts write to
+    out/<name> by default, as the sweeps do, so that none overwrites the demo's report."""
+    done = subprocess.run([sys.executable, str(EXAMPLES / script), "--help"], cwd=str(ROOT),
+                          capture_output=True, text=True, timeout=60,
+                          env={**os.environ, "MPLBACKEND": "Agg", "COLUMNS": "200"})
+    assert done.returncode == 0, done.stderr
+    assert f"output directory (default {default})" in " ".join(done.stdout.split()), done.stdout
 
 
 # =====================================================================================
@@ -990,7 +1215,7 @@ def test_parameter_study_writes_its_solver_check_figures_and_report(backlash_stu
     assert [float(r["mesh[3].backlash [um]"]) for r in checks] == [100.0, 200.0]
     for r in checks:  # the idle case at defaults: within 1 % (README "Solver")
         assert r["within_1_percent"] == "1", r
-        assert 0 <= float(r["worst_rms_deviation"]) < 0.01
+        assert 0 <= float(r["worst_rms_deviation_percent"]) < 1.0
     assert len([r for r in read_csv(out / "study.csv") if r["run"] == "converged"]) == 14
     for name in ("rms_acceleration_rad_s2", "peak_rattle_ratio", "min_drive_film_um",
                  "min_coast_film_um"):

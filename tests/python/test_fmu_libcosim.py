@@ -390,12 +390,12 @@ def test_an_fmu_error_stops_libcosim_with_the_fmus_message(fmu_path, model_descr
     assert execution.override.slave_real_values(0, [temperature], [float("nan")])
     assert not execution.execution.step(1), "a NaN oil temperature was accepted"
     message = get_last_error_message()
-    assert "`oil_temperature` = NaN: must be within [-50, 200] degC" in message, message
+    assert "`oil_temperature` = NaN: must be finite, and within [-50, 200] degC" in message, message
     assert CosimExecutionState(execution.execution.status().state) == CosimExecutionState.ERROR
     del execution  # libcosim terminates and frees the instance
     captured = capfd.readouterr()
     log = captured.out + captured.err  # libcosim's console log is standard output
-    assert "fmi2SetReal: `oil_temperature` = NaN: must be within" in log, log[-2000:]
+    assert "fmi2SetReal: `oil_temperature` = NaN: must be finite, and within" in log, log[-2000:]
     # libcosim cleans up with fmi2Terminate, which FMI 2 does not allow after an error; the
     # FMU refuses it and says the error came earlier.
     assert ("fmi2Terminate: illegal call sequence (not allowed in state Error, which an earlier "
