@@ -774,8 +774,8 @@ fn eigen_analysis_matches_thesis() {
     // reverse pinion (section 4.2), and its single-wheel frequency (314 Hz at 810 rpm) lies
     // close to the reverse wheel's (298 Hz), so it takes part in two modes: the lowest, with
     // the reverse wheel in phase, and one that it leads (the largest share), against the
-    // reverse wheel. The thesis's 250 Hz is compared with the lowest: 263 Hz here (+5 %; 30 %
-    // of the energy in the 1st wheel, 68 % in reverse). The one it leads is at 362 Hz (66 %),
+    // reverse wheel. The thesis's 250 Hz is compared with the lowest: 263 Hz here (+5 %; 29 %
+    // of the energy in the 1st wheel, 67 % in reverse). The one it leads is at 362 Hz (64 %),
     // 45 % above the thesis: README "Known differences from the thesis's pictures". Before
     // session 34 the linearisation left the reverse wheel's drag off the 1st film
     // (`coupled_wheels_settle_at_their_steady_films`) and put one mode, led by the 1st wheel,
