@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="IdleRattle" guid="{86ca7982-d8a6-b525-d120-37a80396c780}" description="Lubricated idle gear rattle of a seven-speed front-wheel-drive manual transaxle: 11-DOF tribo-dynamic model (seven loose wheels with hydrodynamic flank films and Petrov bore drag, lateral motion of both output shafts on tapered roller bearings), driven by the input-shaft motion and the oil temperature" version="0.1.0" generationTool="IdleRattle fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="IdleRattle" guid="{7e0a2333-1eaa-0a03-84a7-be29c4bf264f}" description="Lubricated idle gear rattle of a seven-speed front-wheel-drive manual transaxle: 11-DOF tribo-dynamic model (seven loose wheels with hydrodynamic flank films and Petrov bore drag, lateral motion of both output shafts on tapered roller bearings), driven by the input-shaft motion and the oil temperature" version="0.1.0" generationTool="IdleRattle fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="IdleRattle" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -298,87 +298,87 @@
       <Real unit="m" displayUnit="um"/>
     </ScalarVariable>
     <!-- index 55 -->
-    <ScalarVariable name="mesh[1].force" valueReference="54" description="Net normal film force, drive minus coast, summed over the teeth in contact (pair 1st)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="mesh[1].force" valueReference="54" description="Net normal film force, drive minus coast, summed over the teeth in contact (positive: the drive film pushes the wheel forward) (pair 1st)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
     <!-- index 56 -->
-    <ScalarVariable name="mesh[2].force" valueReference="55" description="Net normal film force, drive minus coast, summed over the teeth in contact (pair 2nd)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="mesh[2].force" valueReference="55" description="Net normal film force, drive minus coast, summed over the teeth in contact (positive: the drive film pushes the wheel forward) (pair 2nd)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
     <!-- index 57 -->
-    <ScalarVariable name="mesh[3].force" valueReference="56" description="Net normal film force, drive minus coast, summed over the teeth in contact (pair 3rd)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="mesh[3].force" valueReference="56" description="Net normal film force, drive minus coast, summed over the teeth in contact (positive: the drive film pushes the wheel forward) (pair 3rd)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
     <!-- index 58 -->
-    <ScalarVariable name="mesh[4].force" valueReference="57" description="Net normal film force, drive minus coast, summed over the teeth in contact (pair 4th)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="mesh[4].force" valueReference="57" description="Net normal film force, drive minus coast, summed over the teeth in contact (positive: the drive film pushes the wheel forward) (pair 4th)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
     <!-- index 59 -->
-    <ScalarVariable name="mesh[5].force" valueReference="58" description="Net normal film force, drive minus coast, summed over the teeth in contact (pair 5th)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="mesh[5].force" valueReference="58" description="Net normal film force, drive minus coast, summed over the teeth in contact (positive: the drive film pushes the wheel forward) (pair 5th)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
     <!-- index 60 -->
-    <ScalarVariable name="mesh[6].force" valueReference="59" description="Net normal film force, drive minus coast, summed over the teeth in contact (pair 6th)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="mesh[6].force" valueReference="59" description="Net normal film force, drive minus coast, summed over the teeth in contact (positive: the drive film pushes the wheel forward) (pair 6th)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
     <!-- index 61 -->
-    <ScalarVariable name="mesh[7].force" valueReference="60" description="Net normal film force, drive minus coast, summed over the teeth in contact (pair reverse)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="mesh[7].force" valueReference="60" description="Net normal film force, drive minus coast, summed over the teeth in contact (positive: the drive film pushes the wheel forward) (pair reverse)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
     <!-- index 62 -->
-    <ScalarVariable name="mesh[1].friction_force" valueReference="61" description="Flank friction force summed over teeth and flanks (eq. 3.40) (pair 1st)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="mesh[1].friction_force" valueReference="61" description="Flank friction force summed over teeth and flanks (eq. 3.40); a magnitude, applied against the wheel&apos;s rotation (pair 1st)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
     <!-- index 63 -->
-    <ScalarVariable name="mesh[2].friction_force" valueReference="62" description="Flank friction force summed over teeth and flanks (eq. 3.40) (pair 2nd)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="mesh[2].friction_force" valueReference="62" description="Flank friction force summed over teeth and flanks (eq. 3.40); a magnitude, applied against the wheel&apos;s rotation (pair 2nd)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
     <!-- index 64 -->
-    <ScalarVariable name="mesh[3].friction_force" valueReference="63" description="Flank friction force summed over teeth and flanks (eq. 3.40) (pair 3rd)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="mesh[3].friction_force" valueReference="63" description="Flank friction force summed over teeth and flanks (eq. 3.40); a magnitude, applied against the wheel&apos;s rotation (pair 3rd)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
     <!-- index 65 -->
-    <ScalarVariable name="mesh[4].friction_force" valueReference="64" description="Flank friction force summed over teeth and flanks (eq. 3.40) (pair 4th)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="mesh[4].friction_force" valueReference="64" description="Flank friction force summed over teeth and flanks (eq. 3.40); a magnitude, applied against the wheel&apos;s rotation (pair 4th)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
     <!-- index 66 -->
-    <ScalarVariable name="mesh[5].friction_force" valueReference="65" description="Flank friction force summed over teeth and flanks (eq. 3.40) (pair 5th)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="mesh[5].friction_force" valueReference="65" description="Flank friction force summed over teeth and flanks (eq. 3.40); a magnitude, applied against the wheel&apos;s rotation (pair 5th)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
     <!-- index 67 -->
-    <ScalarVariable name="mesh[6].friction_force" valueReference="66" description="Flank friction force summed over teeth and flanks (eq. 3.40) (pair 6th)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="mesh[6].friction_force" valueReference="66" description="Flank friction force summed over teeth and flanks (eq. 3.40); a magnitude, applied against the wheel&apos;s rotation (pair 6th)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
     <!-- index 68 -->
-    <ScalarVariable name="mesh[7].friction_force" valueReference="67" description="Flank friction force summed over teeth and flanks (eq. 3.40) (pair reverse)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="mesh[7].friction_force" valueReference="67" description="Flank friction force summed over teeth and flanks (eq. 3.40); a magnitude, applied against the wheel&apos;s rotation (pair reverse)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
     <!-- index 69 -->
-    <ScalarVariable name="mesh[1].drag_torque" valueReference="68" description="Petrov bore drag torque on the loose wheel (eq. 3.27) (pair 1st)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="mesh[1].drag_torque" valueReference="68" description="Petrov bore drag torque on the loose wheel (eq. 3.27), signed in the wheel&apos;s direction of rotation: negative while the wheel turns forward (it opposes the rotation) (pair 1st)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N.m"/>
     </ScalarVariable>
     <!-- index 70 -->
-    <ScalarVariable name="mesh[2].drag_torque" valueReference="69" description="Petrov bore drag torque on the loose wheel (eq. 3.27) (pair 2nd)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="mesh[2].drag_torque" valueReference="69" description="Petrov bore drag torque on the loose wheel (eq. 3.27), signed in the wheel&apos;s direction of rotation: negative while the wheel turns forward (it opposes the rotation) (pair 2nd)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N.m"/>
     </ScalarVariable>
     <!-- index 71 -->
-    <ScalarVariable name="mesh[3].drag_torque" valueReference="70" description="Petrov bore drag torque on the loose wheel (eq. 3.27) (pair 3rd)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="mesh[3].drag_torque" valueReference="70" description="Petrov bore drag torque on the loose wheel (eq. 3.27), signed in the wheel&apos;s direction of rotation: negative while the wheel turns forward (it opposes the rotation) (pair 3rd)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N.m"/>
     </ScalarVariable>
     <!-- index 72 -->
-    <ScalarVariable name="mesh[4].drag_torque" valueReference="71" description="Petrov bore drag torque on the loose wheel (eq. 3.27) (pair 4th)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="mesh[4].drag_torque" valueReference="71" description="Petrov bore drag torque on the loose wheel (eq. 3.27), signed in the wheel&apos;s direction of rotation: negative while the wheel turns forward (it opposes the rotation) (pair 4th)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N.m"/>
     </ScalarVariable>
     <!-- index 73 -->
-    <ScalarVariable name="mesh[5].drag_torque" valueReference="72" description="Petrov bore drag torque on the loose wheel (eq. 3.27) (pair 5th)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="mesh[5].drag_torque" valueReference="72" description="Petrov bore drag torque on the loose wheel (eq. 3.27), signed in the wheel&apos;s direction of rotation: negative while the wheel turns forward (it opposes the rotation) (pair 5th)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N.m"/>
     </ScalarVariable>
     <!-- index 74 -->
-    <ScalarVariable name="mesh[6].drag_torque" valueReference="73" description="Petrov bore drag torque on the loose wheel (eq. 3.27) (pair 6th)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="mesh[6].drag_torque" valueReference="73" description="Petrov bore drag torque on the loose wheel (eq. 3.27), signed in the wheel&apos;s direction of rotation: negative while the wheel turns forward (it opposes the rotation) (pair 6th)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N.m"/>
     </ScalarVariable>
     <!-- index 75 -->
-    <ScalarVariable name="mesh[7].drag_torque" valueReference="74" description="Petrov bore drag torque on the loose wheel (eq. 3.27) (pair reverse)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="mesh[7].drag_torque" valueReference="74" description="Petrov bore drag torque on the loose wheel (eq. 3.27), signed in the wheel&apos;s direction of rotation: negative while the wheel turns forward (it opposes the rotation) (pair reverse)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N.m"/>
     </ScalarVariable>
     <!-- index 76 -->
@@ -538,39 +538,39 @@
       <Real unit="m" displayUnit="um"/>
     </ScalarVariable>
     <!-- index 115 -->
-    <ScalarVariable name="bearing[1].force_x" valueReference="114" description="Tapered roller bearing force, x component (eq. 4.21) (bearing a)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="bearing[1].force_x" valueReference="114" description="Force of the tapered roller bearing on its shaft, x component (eq. 4.21; restoring: against the shaft&apos;s displacement) (bearing a)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
     <!-- index 116 -->
-    <ScalarVariable name="bearing[2].force_x" valueReference="115" description="Tapered roller bearing force, x component (eq. 4.21) (bearing b)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="bearing[2].force_x" valueReference="115" description="Force of the tapered roller bearing on its shaft, x component (eq. 4.21; restoring: against the shaft&apos;s displacement) (bearing b)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
     <!-- index 117 -->
-    <ScalarVariable name="bearing[3].force_x" valueReference="116" description="Tapered roller bearing force, x component (eq. 4.21) (bearing c)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="bearing[3].force_x" valueReference="116" description="Force of the tapered roller bearing on its shaft, x component (eq. 4.21; restoring: against the shaft&apos;s displacement) (bearing c)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
     <!-- index 118 -->
-    <ScalarVariable name="bearing[4].force_x" valueReference="117" description="Tapered roller bearing force, x component (eq. 4.21) (bearing d)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="bearing[4].force_x" valueReference="117" description="Force of the tapered roller bearing on its shaft, x component (eq. 4.21; restoring: against the shaft&apos;s displacement) (bearing d)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
     <!-- index 119 -->
-    <ScalarVariable name="bearing[1].force_y" valueReference="118" description="Tapered roller bearing force, y component (eq. 4.21) (bearing a)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="bearing[1].force_y" valueReference="118" description="Force of the tapered roller bearing on its shaft, y component (eq. 4.21; restoring: against the shaft&apos;s displacement) (bearing a)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
     <!-- index 120 -->
-    <ScalarVariable name="bearing[2].force_y" valueReference="119" description="Tapered roller bearing force, y component (eq. 4.21) (bearing b)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="bearing[2].force_y" valueReference="119" description="Force of the tapered roller bearing on its shaft, y component (eq. 4.21; restoring: against the shaft&apos;s displacement) (bearing b)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
     <!-- index 121 -->
-    <ScalarVariable name="bearing[3].force_y" valueReference="120" description="Tapered roller bearing force, y component (eq. 4.21) (bearing c)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="bearing[3].force_y" valueReference="120" description="Force of the tapered roller bearing on its shaft, y component (eq. 4.21; restoring: against the shaft&apos;s displacement) (bearing c)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
     <!-- index 122 -->
-    <ScalarVariable name="bearing[4].force_y" valueReference="121" description="Tapered roller bearing force, y component (eq. 4.21) (bearing d)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="bearing[4].force_y" valueReference="121" description="Force of the tapered roller bearing on its shaft, y component (eq. 4.21; restoring: against the shaft&apos;s displacement) (bearing d)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
     <!-- index 123 -->
-    <ScalarVariable name="input_shaft.reaction_torque" valueReference="122" description="Reaction torque of all meshes on the input shaft" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="input_shaft.reaction_torque" valueReference="122" description="Torque of all meshes (films and flank friction) on the input shaft, signed in its direction of rotation: negative at idle (a load). A driveline model adds it to the engine torque: J dw/dt = T_engine + reaction_torque" causality="output" variability="continuous" initial="calculated">
       <Real unit="N.m"/>
     </ScalarVariable>
     <!-- index 124 -->

@@ -971,3 +971,86 @@ fn help_after_a_command_prints_the_usage() {
         );
     }
 }
+
+/// `run` says what the FMU would log: a held angle (once), an angle that jumps against the
+/// extrapolated motion, and, where the jump shuts a film, the solver's stop without repeating
+/// its time; the rows computed before the stop are written, and the exit status is 1. (It
+/// wrote nothing and said only the error until session 34.)
+#[test]
+fn run_prints_the_fmus_warnings_and_keeps_the_rows_before_a_failure() {
+    let dir = std::env::temp_dir().join(format!("idle-rattle-cli-warn-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let run = |name: &str, csv: &str| {
+        let (inp, out) = (
+            dir.join(format!("{name}.in.csv")),
+            dir.join(format!("{name}.out.csv")),
+        );
+        std::fs::write(&inp, csv).unwrap();
+        let done = bin()
+            .args([
+                "run",
+                "--input",
+                inp.to_str().unwrap(),
+                "--output",
+                out.to_str().unwrap(),
+            ])
+            .output()
+            .unwrap();
+        let rows = std::fs::read_to_string(&out)
+            .map(|s| s.lines().count())
+            .unwrap_or(0);
+        (done, rows)
+    };
+    // The angle at t = 0.0021 s (row 22) jumps by 2e-4 rad, 8.5 um at the 6th pair's pitch
+    // line: far beyond its 1.7 um film.
+    let jump: String = steady_idle_csv(40)
+        .lines()
+        .enumerate()
+        .map(|(k, line)| {
+            if k == 22 {
+                let t = 21.0 * 1e-4;
+                format!("{t:?},{:?},84.823,0.0,39.4\n", 84.823 * t + 2e-4)
+            } else {
+                format!("{line}\n")
+            }
+        })
+        .collect();
+    let (done, rows) = run("jump", &jump);
+    let err = String::from_utf8_lossy(&done.stderr);
+    assert_eq!(done.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("warning: [0.0021")
+            && err.contains("0.0022] s: input_shaft.angle")
+            && err.contains("jumps by +2.000e-4 rad"),
+        "{err}"
+    );
+    assert!(
+        err.contains("error: solver stopped at t = 0.0021")
+            && !err.contains("at t = 0.0021: solver"),
+        "{err}"
+    );
+    assert!(
+        err.contains("has the rows up to the last communication point computed"),
+        "{err}"
+    );
+    assert_eq!(rows, 1 + 22, "header and the rows at 0 .. 0.0021 s");
+    // A held angle (always 0 while the speed turns the shaft) is said once and runs.
+    let held: String = steady_idle_csv(20)
+        .lines()
+        .enumerate()
+        .map(|(k, line)| {
+            if k == 0 {
+                format!("{line}\n")
+            } else {
+                let t = (k - 1) as f64 * 1e-4;
+                format!("{t:?},0.0,84.823,0.0,39.4\n")
+            }
+        })
+        .collect();
+    let (done, rows) = run("held", &held);
+    let err = String::from_utf8_lossy(&done.stderr);
+    assert!(done.status.success(), "{err}");
+    assert_eq!(err.matches("taken as not connected").count(), 1, "{err}");
+    assert_eq!(rows, 1 + 21);
+    let _ = std::fs::remove_dir_all(&dir);
+}

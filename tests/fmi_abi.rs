@@ -993,6 +993,16 @@ fn invalid_values_are_rejected_with_name_value_and_range_and_change_nothing() {
             && m.text.contains("[0.000001, 0.001] m")),
         "{m:?}"
     );
+    // A dimensionless range has no unit after it (it once read "[0.1, 100] 1").
+    let f = Fmu::new("invalid-dimensionless");
+    assert_eq!(f.set_real("excitation.order[1].number", 0.0), ERROR);
+    assert!(
+        f.messages().iter().any(|m| m
+            .text
+            .ends_with("`excitation.order[1].number` = 0: must be within [0.1, 100]")),
+        "{:?}",
+        f.messages()
+    );
     // NaN and ±inf are said to be so first also where the variable has a plain range
     // (docs/errors.md, "Values").
     for (name, value) in [
@@ -2289,4 +2299,55 @@ fn pairs_the_one_dof_model_does_not_integrate_raise_no_flag() {
         assert_eq!(flag(m), fmi2False, "mesh[{m}].regime_warning");
     }
     assert!(!f.logged("regime_warning on"), "{:?}", f.messages());
+}
+
+/// A master that holds every input between updates every 10th step (1e-4 s steps, 810 rpm with
+/// the 2nd order at 420 rad/s²) sends, at its first update, an angle that jumps against the
+/// motion the FMU integrated from the held speed, and the film shuts: Discard (a read-only
+/// probe, session 34). A smaller communication step cannot help there, so the Discard says
+/// the hold built the jump and how to avoid it; a master that sends consistent inputs at every
+/// step runs the same case without any.
+#[test]
+fn a_discard_after_held_inputs_names_the_hold() {
+    let w = variables::IDLE_SPEED_RAD_S;
+    let (amplitude, omega) = (420.0, 2.0 * w);
+    let kinematics = |t: f64| {
+        (
+            w * t + amplitude / omega.powi(2) * (1.0 - (omega * t).cos()),
+            w + amplitude / omega * (omega * t).sin(),
+            amplitude * (omega * t).cos(),
+        )
+    };
+    let run = |hold: usize| -> (Vec<fmi2Status>, Fmu) {
+        let f = Fmu::new("hold");
+        assert_eq!(f.init(0.0), OK, "{:?}", f.messages());
+        let mut statuses = Vec::new();
+        for k in 0..30 {
+            let t = k as f64 * 1e-4;
+            if k % hold == 0 {
+                let (angle, speed, acceleration) = kinematics(t);
+                f.set_real("input_shaft.angle", angle);
+                f.set_real("input_shaft.speed", speed);
+                f.set_real("input_shaft.acceleration", acceleration);
+            }
+            let status = unsafe { fmi2DoStep(f.c, t, 1e-4, fmi2True) };
+            statuses.push(status);
+            if status == DISCARD {
+                break;
+            }
+        }
+        (statuses, f)
+    };
+    let (statuses, held) = run(10);
+    assert_eq!(statuses.last(), Some(&DISCARD), "{statuses:?}");
+    assert_eq!(statuses.len(), 11, "{statuses:?}");
+    assert!(
+        held.logged("the 9 step(s) before this one held input_shaft.angle")
+            && held.logged("no smaller step removes"),
+        "{:?}",
+        held.messages()
+    );
+    let (statuses, driven) = run(1);
+    assert!(statuses.iter().all(|s| *s == OK), "{statuses:?}");
+    assert!(!driven.logged("held input_shaft.angle"));
 }

@@ -270,8 +270,9 @@ fn moving_mesh_mean_film_matches_cycle_average_of_equilibrium() {
 }
 
 /// Energy: over a transient run (wheels started centred, idle excitation) the work of the films
-/// on the wheels equals the drag and friction dissipation plus the change of kinetic energy,
-/// within 0.1 %.
+/// on the wheels equals the work of drag and friction on them plus the change of kinetic
+/// energy, within 0.1 %. (The drag dissipates; the friction, applied at the pitch radii as eq.
+/// 3.3 prints it, returns its work to the pinions: README departure 15.)
 #[test]
 fn energy_balance_over_a_transient() {
     for method in [SolverMethod::Adaptive, SolverMethod::ThesisFixed] {

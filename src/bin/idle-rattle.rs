@@ -36,7 +36,10 @@ const USAGE: &str = "usage:
       [, input_shaft.jerk]; row k's inputs apply from t_k to t_(k+1); OUT.csv gets
       time and every FMU output, one row per communication point. With
       --set excitation.enabled=true the input shaft follows the FMU's built-in
-      excitation, as in the FMU, and IN.csv gives only the times and the oil temperature
+      excitation, as in the FMU, and IN.csv gives only the times and the oil temperature.
+      The FMU's warnings (initial state, held or jumping input angles) go to stderr; where
+      the model stops (the FMU's Discard), OUT.csv keeps the rows computed before it and
+      the exit status is 1
   idle-rattle converge [--input IN.csv | --speed-rpm N --oil-temp C --step DT --window W]
                        [--settle S] [--set NAME=VALUE ...] [--reference-max-step S]
                        [--reference-tolerance M] [--limit PCT] [--spread N]
@@ -648,9 +651,15 @@ fn run(args: &[String]) -> Result<(), String> {
         }
     }
     let config = config_from(&params)?;
+    let excitation_on = params.excitation_enabled;
     let mut sim = Simulation::new(config).map_err(|e| e.to_string())?;
     sim.initialize(rows[0].0, &rows[0].1)
         .map_err(|e| e.to_string())?;
+    // The FMU's warnings, on stderr: those of the initial state, and each step's input check
+    // (below), as `fmi2ExitInitializationMode` and `fmi2DoStep` log them.
+    for w in sim.warnings() {
+        eprintln!("warning: {w}");
+    }
     let outputs: Vec<_> = VARIABLES
         .iter()
         .filter(|v| v.causality == Causality::Output)
@@ -678,14 +687,50 @@ fn run(args: &[String]) -> Result<(), String> {
         csv.push('\n');
     };
     write_row(&sim, &mut csv);
+    let mut held_reported = false;
+    let mut failure = None;
     for k in 0..rows.len() - 1 {
-        let t_next = rows[k + 1].0;
-        sim.advance(t_next, &rows[k].1)
-            .map_err(|e| format!("at t = {}: {e}", rows[k].0))?;
-        write_row(&sim, &mut csv);
+        let (t, t_next) = (rows[k].0, rows[k + 1].0);
+        let result = sim.advance(t_next, &rows[k].1);
+        let check = *sim.input_check();
+        if matches!(result, Ok(()) | Err(idle_rattle::Error::Solver(_))) {
+            if check.angle_held && !held_reported {
+                held_reported = true;
+                eprintln!(
+                    "warning: [{t}, {t_next}] s: {}",
+                    idle_rattle::fmi2::model::held_angle_text(rows[k].1.angle, rows[k].1.speed)
+                );
+            }
+            if check.warn {
+                eprintln!(
+                    "warning: [{t}, {t_next}] s: {}",
+                    idle_rattle::fmi2::model::input_jump_text(
+                        &check,
+                        rows[k].1.angle,
+                        excitation_on
+                    )
+                );
+            }
+        }
+        match result {
+            Ok(()) => write_row(&sim, &mut csv),
+            Err(e) => {
+                // A solver stop names its own time; the rows before it are kept.
+                failure = Some(match e {
+                    idle_rattle::Error::Solver(_) => e.to_string(),
+                    _ => format!("at t = {t}: {e}"),
+                });
+                break;
+            }
+        }
     }
     std::fs::write(&output, csv).map_err(|e| format!("{output}: {e}"))?;
-    Ok(())
+    match failure {
+        Some(e) => Err(format!(
+            "{e} ({output} has the rows up to the last communication point computed)"
+        )),
+        None => Ok(()),
+    }
 }
 
 /// A number option's value: finite, and positive where `positive`.

@@ -544,6 +544,10 @@ struct Built {
     /// (once per run; part of the FMU state, so that a restored run warns as the
     /// uninterrupted one did).
     held_angle_reported: bool,
+    /// How many steps in a row, up to the last one, held `input_shaft.angle` (0 after a step
+    /// that drove it): a Discard that follows a hold names it, since a smaller step cannot
+    /// remove a jump the hold built up (part of the FMU state, as the flag above).
+    held_steps: u32,
     /// [`definition_fingerprint`] of the transmission definition the model was built from:
     /// a serialised state restores only onto the same definition.
     definition: u64,
@@ -668,6 +672,7 @@ impl IdleRattle {
                 eigen_warning,
                 resource_warning,
                 held_angle_reported: false,
+                held_steps: 0,
                 definition,
                 excitation,
             });
@@ -736,7 +741,21 @@ fn mesh_label(index: usize) -> String {
 
 /// The warning text of an input-angle jump (see [`crate::simulation::InputCheck`]);
 /// `excitation`: the built-in excitation drives the shaft (the master sets no input).
-fn input_jump_text(check: &InputCheck, angle: f64, excitation: bool) -> String {
+/// The warning, once per run, that `input_shaft.angle` is held while the speed turns the
+/// shaft (the FMU's and `idle-rattle run`'s).
+pub fn held_angle_text(angle: f64, speed: f64) -> String {
+    format!(
+        "input_shaft.angle = {angle} rad is the value of the previous step although \
+         input_shaft.speed = {speed} rad/s turns the shaft: taken as not connected, so the FMU \
+         integrates the angle from the speed, acceleration and jerk (said once per run; set \
+         input_shaft.angle at every step to drive it: a master that holds every input between \
+         slower updates will see the next angle it sends jump against this motion)"
+    )
+}
+
+/// The warning of an input step whose angle jumps against the motion extrapolated from the
+/// previous inputs (the FMU's and `idle-rattle run`'s).
+pub fn input_jump_text(check: &InputCheck, angle: f64, excitation: bool) -> String {
     let advice = if excitation {
         "The built-in excitation drives the shaft (excitation.enabled), so no input is at \
          fault: the communication step is too long for its orders; take a shorter one"
@@ -884,7 +903,12 @@ fn out_of_declared_range(var: &Variable, value: f64) -> String {
 }
 
 fn range_text(var: &Variable) -> String {
-    let unit = var.unit.map(|u| format!(" {u}")).unwrap_or_default();
+    // The dimensionless unit "1" is no unit to print after a number.
+    let unit = var
+        .unit
+        .filter(|u| *u != "1")
+        .map(|u| format!(" {u}"))
+        .unwrap_or_default();
     if let (Some(lo), Some(hi)) = (var.min_nonzero, var.max) {
         return format!(
             "must be 0 (use the transmission file's value) or within [{lo}, {hi}]{unit}"
@@ -1158,19 +1182,22 @@ impl FmuModel for IdleRattle {
             Err(_) => None,
         };
         let mut status = Status::Ok;
+        let held_before = built.held_steps;
+        if let Some(c) = &check {
+            built.held_steps = if c.angle_held {
+                built.held_steps.saturating_add(1)
+            } else {
+                0
+            };
+        }
         if check.is_some_and(|c| c.angle_held) && !built.held_angle_reported {
             built.held_angle_reported = true;
             logger.log(
                 Status::Warning,
                 LogCategory::StatusWarning,
                 &format!(
-                    "fmi2DoStep [{t_start}, {t_end}] s: input_shaft.angle = {} rad is the value \
-                     of the previous step although input_shaft.speed = {} rad/s turns the shaft: \
-                     taken as not connected, so the FMU integrates the angle from the speed, \
-                     acceleration and jerk (said once per run; set input_shaft.angle at every \
-                     step to drive it: a master that holds every input between slower updates \
-                     will see the next angle it sends jump against this motion)",
-                    inputs.angle, inputs.speed
+                    "fmi2DoStep [{t_start}, {t_end}] s: {}",
+                    held_angle_text(inputs.angle, inputs.speed)
                 ),
             );
             status = Status::Warning;
@@ -1243,6 +1270,15 @@ impl FmuModel for IdleRattle {
                         mesh_label(check.worst_pair)
                     ));
                 }
+                if held_before > 0 {
+                    message.push_str(&format!(
+                        "; the {held_before} step(s) before this one held input_shaft.angle \
+                         (taken as not connected): a held input builds up a jump over the \
+                         whole hold that no smaller step removes; send the angle, speed and \
+                         acceleration at every step (interpolated between the master's \
+                         updates)"
+                    ));
+                }
                 Err(StepFailure::Discard {
                     time: sim.time(),
                     message,
@@ -1292,6 +1328,7 @@ impl FmuModel for IdleRattle {
                     w.f64(f);
                 }
                 w.bool(b.held_angle_reported);
+                w.u32(b.held_steps);
                 w.u64(b.definition);
                 w.bytes(&b.simulation.serialize_state());
             }
@@ -1366,6 +1403,7 @@ impl FmuModel for IdleRattle {
                 *f = r.f64("eigen.frequency")?;
             }
             let held_angle_reported = r.bool("held-angle warning flag")?;
+            let held_steps = r.u32("held-angle step count")?;
             let saved_definition = r.u64("transmission definition fingerprint")?;
             let sim_bytes = r.bytes("simulation state")?;
             // Rebuild the simulation from the saved parameters (this reloads the transmission
@@ -1406,6 +1444,7 @@ impl FmuModel for IdleRattle {
                 eigen_warning: None,
                 resource_warning: None,
                 held_angle_reported,
+                held_steps,
                 definition,
                 excitation,
             });

@@ -26,8 +26,9 @@ pub const STATE_MAGIC: [u8; 8] = *b"IDLERATL";
 /// the transmission definition, so that a state restores only onto the gearbox it was saved
 /// with; 10: that fingerprint leaves out the free-text `description`; 11: the built-in
 /// excitation's parameters, `excitation.enabled`, the mean speed and the four orders' number,
-/// amplitude and phase; 12: the outputs' `wheel_rattle_ratio`).
-pub const STATE_FORMAT_VERSION: u32 = 12;
+/// amplitude and phase; 12: the outputs' `wheel_rattle_ratio`; 13: the count of steps that held
+/// the angle before the last one, for the Discard's advice).
+pub const STATE_FORMAT_VERSION: u32 = 13;
 /// Marks a live in-memory snapshot (best-effort check of pointers handed back by the master).
 pub const SNAPSHOT_MAGIC: u64 = 0x4944_4c45_5354_4154; // "IDLESTAT"
 

@@ -720,13 +720,17 @@ pub const TEMPLATES: &[Variable] =
         .unit("m")
         .display("um"),
         Variable::output(per_pair("mesh", "force"), Real, OutputField::FilmForce,
-            "Net normal film force, drive minus coast, summed over the teeth in contact")
+            "Net normal film force, drive minus coast, summed over the teeth in contact \
+             (positive: the drive film pushes the wheel forward)")
         .unit("N"),
         Variable::output(per_pair("mesh", "friction_force"), Real, OutputField::FrictionForce,
-            "Flank friction force summed over teeth and flanks (eq. 3.40)")
+            "Flank friction force summed over teeth and flanks (eq. 3.40); a magnitude, \
+             applied against the wheel's rotation")
         .unit("N"),
         Variable::output(per_pair("mesh", "drag_torque"), Real, OutputField::DragTorque,
-            "Petrov bore drag torque on the loose wheel (eq. 3.27)")
+            "Petrov bore drag torque on the loose wheel (eq. 3.27), signed in the wheel's \
+             direction of rotation: negative while the wheel turns forward (it opposes the \
+             rotation)")
         .unit("N.m"),
         Variable::output(per_pair("mesh", "rattle_ratio"), Real, OutputField::RattleRatio,
             "Rattle ratio: inertia torque of the acceleration the pinion imposes on the wheel \
@@ -754,14 +758,18 @@ pub const TEMPLATES: &[Variable] =
         .unit("m")
         .display("um"),
         Variable::output(per_bearing("bearing", "force_x"), Real, OutputField::BearingForceX,
-            "Tapered roller bearing force, x component (eq. 4.21)")
+            "Force of the tapered roller bearing on its shaft, x component (eq. 4.21; \
+             restoring: against the shaft's displacement)")
         .unit("N"),
         Variable::output(per_bearing("bearing", "force_y"), Real, OutputField::BearingForceY,
-            "Tapered roller bearing force, y component (eq. 4.21)")
+            "Force of the tapered roller bearing on its shaft, y component (eq. 4.21; \
+             restoring: against the shaft's displacement)")
         .unit("N"),
         Variable::output(scalar("input_shaft.reaction_torque"), Real,
             OutputField::InputReactionTorque,
-            "Reaction torque of all meshes on the input shaft")
+            "Torque of all meshes (films and flank friction) on the input shaft, signed in its \
+             direction of rotation: negative at idle (a load). A driveline model adds it to \
+             the engine torque: J dw/dt = T_engine + reaction_torque")
         .unit("N.m"),
         Variable::output(scalar("oil_viscosity"), Real, OutputField::OilViscosity,
             "Dynamic viscosity of the oil at the input temperature")
