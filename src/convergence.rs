@@ -65,6 +65,11 @@ pub struct CaseSummary {
     pub stats: StepStats,
     /// Whether each pair is in the model (false outside a 1-DOF model's pair).
     pub active: [bool; PAIRS],
+    /// Standard deviation of each output-shaft coordinate (x1, y1, x2, y2) at the
+    /// communication points of the window \[m\]; `None` where the model holds the shafts (7 and
+    /// 1 DOF). Not part of the verdict: the shafts' fast modes (1.7–2.1 kHz) are resolved more
+    /// coarsely than the wheels' motion (README "What the outputs mean").
+    pub shaft_std: Option<[f64; 4]>,
 }
 
 /// Run `config` through `rows` and summarise the window.
@@ -94,6 +99,7 @@ pub fn summarise(
     let mut min_film = [f64::INFINITY; PAIRS];
     let mut window_intervals = 0;
     let mut stats = StepStats::default();
+    let (mut shaft_sum, mut shaft_sum_of_squares) = ([0.0; 4], [0.0; 4]);
     for k in 0..rows.len() - 1 {
         sim.advance(rows[k + 1].0, &rows[k].1)?;
         stats += *sim.stats();
@@ -104,8 +110,22 @@ pub fn summarise(
                 sum_of_squares[i] += o.wheel_acceleration[i].powi(2);
                 min_film[i] = min_film[i].min(o.min_drive_film[i]);
             }
+            for (j, x) in o.shaft_displacement.iter().enumerate() {
+                shaft_sum[j] += x;
+                shaft_sum_of_squares[j] += x * x;
+            }
         }
     }
+    let n = window_intervals as f64;
+    let shafts_free = sim.dynamics().active()[crate::solver::N - 4..]
+        .iter()
+        .any(|a| *a);
+    let shaft_std = (shafts_free && window_intervals > 0).then(|| {
+        std::array::from_fn(|j| {
+            let mean = shaft_sum[j] / n;
+            (shaft_sum_of_squares[j] / n - mean * mean).max(0.0).sqrt()
+        })
+    });
     if window_intervals == 0 {
         return Err(Error::value(
             "settle",
@@ -122,6 +142,7 @@ pub fn summarise(
         window_intervals,
         stats,
         active: sim.dynamics().pairs.each_ref().map(|p| p.active),
+        shaft_std,
     })
 }
 
@@ -167,6 +188,21 @@ impl Deviations {
     /// The largest |deviation| of the RMS accelerations and the pair it is at.
     pub fn worst_rms(&self) -> (f64, usize) {
         worst(&self.rms_wheel_acceleration)
+    }
+
+    /// The relative deviations of the shafts' standard deviations (x1, y1, x2, y2) of `run`
+    /// from `converged`, where both let the shafts move (informational: not in the verdict).
+    pub fn shafts(run: &CaseSummary, converged: &CaseSummary) -> Option<[f64; 4]> {
+        let (a, b) = (run.shaft_std?, converged.shaft_std?);
+        Some(std::array::from_fn(|j| {
+            if a[j] == b[j] {
+                0.0
+            } else if b[j] > 0.0 {
+                a[j] / b[j] - 1.0
+            } else {
+                f64::INFINITY
+            }
+        }))
     }
 
     /// The largest |deviation| of the minimum films and the pair it is at.
@@ -394,6 +430,7 @@ mod tests {
             window_intervals: 1,
             stats: StepStats::default(),
             active: [true; PAIRS],
+            shaft_std: None,
         };
         let mut up = base.clone();
         up.rms_wheel_acceleration[0] = 112.0; // +12 %

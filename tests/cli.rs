@@ -1054,3 +1054,28 @@ fn run_prints_the_fmus_warnings_and_keeps_the_rows_before_a_failure() {
     assert_eq!(rows, 1 + 21);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `converge` also compares the shafts' standard deviations, outside the verdict: at the
+/// defaults `shaft[1].x` moves 7–15 % more than in the converged run (README "What the outputs
+/// mean"; a read-only probe found it, session 34) while the wheels and films are within 1 %,
+/// and `max_step` 1e-5 s brings every shaft coordinate within 2 %. The 7-DOF model holds the
+/// shafts and reports none.
+#[test]
+fn converge_reports_the_shafts_outside_the_verdict() {
+    let window = ["--settle", "0.2", "--window", "0.4"];
+    let (code, v) = converge_json(&window);
+    assert_eq!(code, 0, "{v}");
+    let shafts = json_numbers(&v["deviation"]["shaft_std_not_in_verdict"]);
+    assert_eq!(shafts.len(), 4, "{v}");
+    assert!(shafts[0] > 0.05 && shafts[0] < 0.3, "{shafts:?}");
+    let mut args = window.to_vec();
+    args.extend(["--set", "solver.max_step=1e-5"]);
+    let (code, v) = converge_json(&args);
+    assert_eq!(code, 0, "{v}");
+    let shafts = json_numbers(&v["deviation"]["shaft_std_not_in_verdict"]);
+    assert!(shafts.iter().all(|d| d.abs() < 0.02), "{shafts:?}");
+    let mut args = window.to_vec();
+    args.extend(["--set", "model.dof=7"]);
+    let (_, v) = converge_json(&args);
+    assert!(v["deviation"]["shaft_std_not_in_verdict"].is_null(), "{v}");
+}

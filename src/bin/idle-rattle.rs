@@ -48,7 +48,8 @@ const USAGE: &str = "usage:
       converged ones (tolerance 1e-11 m, max_step 2e-6 s, no jump correction), and print
       per pair the deviation of the RMS wheel acceleration (at the communication points
       after --settle, default 0.3 s) and of the minimum drive film (over every substep of
-      that window). The case is IN.csv's inputs, or the built-in idle excitation (default
+      that window; beside them, outside the verdict, the standard deviations of the
+      shafts' x and y in the 11-DOF model). The case is IN.csv's inputs, or the built-in idle excitation (default
       engine orders) at N rpm (810) and C °C (39.4), DT s steps (1e-4), a W s window (1.0).
       With --spread N the converged run is repeated N times with the oil temperature
       offset by +K, -K, +2K, ... (K = 0.001 °C): each pair's spread, the largest change of
@@ -887,6 +888,7 @@ fn converge(args: &[String]) -> Result<Verdict, String> {
     let d = Deviations::between(&run_summary, &reference_summary);
     let (worst_rms, rms_pair) = d.worst_rms();
     let (worst_film, film_pair) = d.worst_min_film();
+    let shafts = Deviations::shafts(&run_summary, &reference_summary);
     let limit = limit_percent / 100.0;
     let verdict = Verdict::of(&d, &spread, limit);
     let within = verdict == Verdict::Within;
@@ -900,6 +902,7 @@ fn converge(args: &[String]) -> Result<Verdict, String> {
                 "wall_time_s": seconds,
                 "rms_wheel_acceleration_rad_per_s2": s.rms_wheel_acceleration.to_vec(),
                 "min_drive_film_m": s.min_drive_film.to_vec(),
+                "shaft_std_m": s.shaft_std.map(|x| x.to_vec()),
             })
         };
         println!(
@@ -912,6 +915,7 @@ fn converge(args: &[String]) -> Result<Verdict, String> {
                 "deviation": {
                     "rms_wheel_acceleration": d.rms_wheel_acceleration.to_vec(),
                     "min_drive_film": d.min_drive_film.to_vec(),
+                    "shaft_std_not_in_verdict": shafts.map(|x| x.to_vec()),
                 },
                 "worst": {
                     "rms_wheel_acceleration": worst_rms, "rms_pair": PAIR_NAMES[rms_pair],
@@ -1000,6 +1004,27 @@ fn converge(args: &[String]) -> Result<Verdict, String> {
         PAIR_NAMES[film_pair],
         if within { "within" } else { "OUTSIDE" }
     );
+    if let (Some(dev), Some(run), Some(conv)) =
+        (shafts, run_summary.shaft_std, reference_summary.shaft_std)
+    {
+        let cells: Vec<String> = ["x1", "y1", "x2", "y2"]
+            .iter()
+            .enumerate()
+            .map(|(j, name)| {
+                format!(
+                    "{name} {:.2} against {:.2} nm ({:+.2} %)",
+                    run[j] * 1e9,
+                    conv[j] * 1e9,
+                    100.0 * dev[j]
+                )
+            })
+            .collect();
+        println!(
+            "Shafts (not in the verdict; their 1.7–2.1 kHz modes need max_step ≈ 1e-5 s): \
+             standard deviation {}",
+            cells.join(", ")
+        );
+    }
     if with_spread {
         let (spread_rms, spread_rms_pair) = spread.worst_rms();
         let (spread_film, spread_film_pair) = spread.worst_min_film();
