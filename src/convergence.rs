@@ -117,9 +117,7 @@ pub fn summarise(
         }
     }
     let n = window_intervals as f64;
-    let shafts_free = sim.dynamics().active()[crate::solver::N - 4..]
-        .iter()
-        .any(|a| *a);
+    let shafts_free = sim.config().variant == crate::simulation::Variant::Full;
     let shaft_std = (shafts_free && window_intervals > 0).then(|| {
         std::array::from_fn(|j| {
             let mean = shaft_sum[j] / n;
@@ -162,15 +160,6 @@ pub struct Deviations {
 impl Deviations {
     /// The deviations of `run` from `converged`.
     pub fn between(run: &CaseSummary, converged: &CaseSummary) -> Self {
-        let relative = |a: f64, b: f64| {
-            if a == b {
-                0.0
-            } else if b != 0.0 && b.is_finite() && a.is_finite() {
-                a / b - 1.0
-            } else {
-                f64::INFINITY
-            }
-        };
         let mut out = Self {
             rms_wheel_acceleration: [0.0; PAIRS],
             min_drive_film: [0.0; PAIRS],
@@ -194,20 +183,24 @@ impl Deviations {
     /// from `converged`, where both let the shafts move (informational: not in the verdict).
     pub fn shafts(run: &CaseSummary, converged: &CaseSummary) -> Option<[f64; 4]> {
         let (a, b) = (run.shaft_std?, converged.shaft_std?);
-        Some(std::array::from_fn(|j| {
-            if a[j] == b[j] {
-                0.0
-            } else if b[j] > 0.0 {
-                a[j] / b[j] - 1.0
-            } else {
-                f64::INFINITY
-            }
-        }))
+        Some(std::array::from_fn(|j| relative(a[j], b[j])))
     }
 
     /// The largest |deviation| of the minimum films and the pair it is at.
     pub fn worst_min_film(&self) -> (f64, usize) {
         worst(&self.min_drive_film)
+    }
+}
+
+/// (a − b) / b, the deviation of [`Deviations`]: 0 for equal figures, +∞ where only one is
+/// finite or b is 0 and a is not.
+fn relative(a: f64, b: f64) -> f64 {
+    if a == b {
+        0.0
+    } else if b != 0.0 && b.is_finite() && a.is_finite() {
+        a / b - 1.0
+    } else {
+        f64::INFINITY
     }
 }
 

@@ -6,9 +6,14 @@ fn bin() -> Command {
     Command::new(env!("CARGO_BIN_EXE_idle-rattle"))
 }
 
-/// `idle-rattle run` on `input` written to `dir/name.in.csv`, with `extra` arguments; it must
-/// succeed, and the output CSV is returned.
-fn run_csv(dir: &std::path::Path, name: &str, input: &str, extra: &[&str]) -> String {
+/// `idle-rattle run` on `input` written to `dir/name.in.csv`, with `extra` arguments: the
+/// finished process and the output CSV (None where none was written).
+fn run_cli(
+    dir: &std::path::Path,
+    name: &str,
+    input: &str,
+    extra: &[&str],
+) -> (std::process::Output, Option<String>) {
     let (inp, out) = (
         dir.join(format!("{name}.in.csv")),
         dir.join(format!("{name}.out.csv")),
@@ -25,12 +30,18 @@ fn run_csv(dir: &std::path::Path, name: &str, input: &str, extra: &[&str]) -> St
         .args(extra)
         .output()
         .unwrap();
+    (done, std::fs::read_to_string(out).ok())
+}
+
+/// [`run_cli`], which must succeed: the output CSV.
+fn run_csv(dir: &std::path::Path, name: &str, input: &str, extra: &[&str]) -> String {
+    let (done, csv) = run_cli(dir, name, input, extra);
     assert!(
         done.status.success(),
         "{}",
         String::from_utf8_lossy(&done.stderr)
     );
-    std::fs::read_to_string(out).unwrap()
+    csv.expect("the output CSV")
 }
 
 /// A `run` input: `intervals` communication steps of 1e-4 s at a constant 84.823 rad/s
@@ -981,25 +992,8 @@ fn run_prints_the_fmus_warnings_and_keeps_the_rows_before_a_failure() {
     let dir = std::env::temp_dir().join(format!("idle-rattle-cli-warn-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let run = |name: &str, csv: &str| {
-        let (inp, out) = (
-            dir.join(format!("{name}.in.csv")),
-            dir.join(format!("{name}.out.csv")),
-        );
-        std::fs::write(&inp, csv).unwrap();
-        let done = bin()
-            .args([
-                "run",
-                "--input",
-                inp.to_str().unwrap(),
-                "--output",
-                out.to_str().unwrap(),
-            ])
-            .output()
-            .unwrap();
-        let rows = std::fs::read_to_string(&out)
-            .map(|s| s.lines().count())
-            .unwrap_or(0);
-        (done, rows)
+        let (done, out) = run_cli(&dir, name, csv, &[]);
+        (done, out.map_or(0, |s| s.lines().count()))
     };
     // The angle at t = 0.0021 s (row 22) jumps by 2e-4 rad, 8.5 um at the 6th pair's pitch
     // line: far beyond its 1.7 um film.

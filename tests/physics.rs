@@ -71,20 +71,27 @@ fn run_constant(sim: &mut Simulation, inputs: &Inputs, until: f64, dt: f64) {
     }
 }
 
+/// A run of `variant` with the teeth held at mesh angle 0.013 rad, no flank friction and every
+/// wheel started centred in its backlash, at a constant 810 rpm and 39.4 °C up to `until` s.
+fn settled_frozen_mesh(variant: Variant, until: f64) -> Simulation {
+    let mut cfg = Config::reference().unwrap();
+    cfg.variant = variant;
+    cfg.film.flank_friction = false;
+    cfg.film.frozen_mesh_angle = Some(0.013);
+    cfg.initial.drive_film_fraction = Some(0.5);
+    let mut sim = Simulation::new(cfg).unwrap();
+    let ins = steady_inputs(39.4);
+    sim.initialize(0.0, &ins).unwrap();
+    run_constant(&mut sim, &ins, until, 1e-3);
+    sim
+}
+
 /// Frozen mesh, constant pinion speed, no flank friction: each wheel, started centred in its
 /// backlash, settles at the closed-form equilibrium film within 0.5 %.
 #[test]
 fn frozen_mesh_settles_at_closed_form_equilibrium() {
     for pair in [0usize, 1, 4, 5] {
-        let mut cfg = Config::reference().unwrap();
-        cfg.variant = Variant::SinglePair(pair);
-        cfg.film.flank_friction = false;
-        cfg.film.frozen_mesh_angle = Some(0.013);
-        cfg.initial.drive_film_fraction = Some(0.5);
-        let mut sim = Simulation::new(cfg).unwrap();
-        let ins = steady_inputs(39.4);
-        sim.initialize(0.0, &ins).unwrap();
-        run_constant(&mut sim, &ins, 0.3, 1e-3);
+        let sim = settled_frozen_mesh(Variant::SinglePair(pair), 0.3);
         let h = sim.outputs().drive_film[pair];
         let expected = closed_form_film(&sim, pair, 0.013, RPM810);
         assert!(
@@ -110,15 +117,7 @@ fn frozen_mesh_settles_at_closed_form_equilibrium() {
 #[test]
 fn coupled_wheels_settle_at_their_steady_films() {
     for variant in [Variant::Torsional, Variant::Full] {
-        let mut cfg = Config::reference().unwrap();
-        cfg.variant = variant;
-        cfg.film.flank_friction = false;
-        cfg.film.frozen_mesh_angle = Some(0.013);
-        cfg.initial.drive_film_fraction = Some(0.5);
-        let mut sim = Simulation::new(cfg).unwrap();
-        let ins = steady_inputs(39.4);
-        sim.initialize(0.0, &ins).unwrap();
-        run_constant(&mut sim, &ins, 0.4, 1e-3);
+        let sim = settled_frozen_mesh(variant, 0.4);
         let d = sim.dynamics();
         let first_ratio = d.pairs[0].geometry.ratio();
         let reverse = &d.pairs[6];
@@ -155,15 +154,7 @@ fn coupled_wheels_settle_at_their_steady_films() {
     // The 1-DOF model of the 1st pair has no reverse wheel on it and settles at the unloaded
     // film, but the eigen-analysis's 12-DOF model (section 4.5) always has the reverse pinion
     // on the 1st wheel, so its 1st-pair film is still the loaded one.
-    let mut cfg = Config::reference().unwrap();
-    cfg.variant = Variant::SinglePair(0);
-    cfg.film.flank_friction = false;
-    cfg.film.frozen_mesh_angle = Some(0.013);
-    cfg.initial.drive_film_fraction = Some(0.5);
-    let mut sim = Simulation::new(cfg).unwrap();
-    let ins = steady_inputs(39.4);
-    sim.initialize(0.0, &ins).unwrap();
-    run_constant(&mut sim, &ins, 0.4, 1e-3);
+    let sim = settled_frozen_mesh(Variant::SinglePair(0), 0.4);
     let d = sim.dynamics();
     let unloaded = closed_form_film(&sim, 0, 0.013, RPM810);
     assert!((sim.outputs().drive_film[0] / unloaded - 1.0).abs() < 0.005);

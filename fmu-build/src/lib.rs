@@ -628,8 +628,10 @@ pub fn thesis_departures(readme: &str) -> Result<(Vec<String>, Vec<String>), Str
             if !paragraph.is_empty() {
                 intro.push(std::mem::take(&mut paragraph));
             }
-        } else if line.starts_with(' ') && !items.is_empty() && paragraph.is_empty() {
-            let item = items.last_mut().expect("not empty");
+        } else if let Some(item) = items
+            .last_mut()
+            .filter(|_| line.starts_with(' ') && paragraph.is_empty())
+        {
             item.push(' ');
             item.push_str(line.trim());
         } else {
@@ -659,15 +661,13 @@ pub fn inline_markdown(text: &str) -> String {
             out.push_str(&format!("<code>{}</code>", html_escape(part)));
             continue;
         }
-        let escaped = html_escape(part);
-        let mut bold = escaped.split("**").enumerate().map(|(j, piece)| {
+        for (j, piece) in html_escape(part).split("**").enumerate() {
             if j % 2 == 1 {
-                format!("<b>{piece}</b>")
+                out.push_str(&format!("<b>{piece}</b>"));
             } else {
-                emphasis(piece)
+                out.push_str(&emphasis(piece));
             }
-        });
-        out.extend(&mut bold);
+        }
     }
     out
 }

@@ -365,34 +365,17 @@ pub fn drive_inputs(excitation: Option<&IdleExcitation>, t: f64, given: &Inputs)
     }
 }
 
-/// Why the reference transaxle comes from the compiled-in copy although the master gave a
-/// resources directory (it is not there, or has no `reference-transaxle.toml`): an edited
-/// copy in the extracted FMU is then not what runs, and the master should know. `None` where
-/// the file is read from the directory, or no directory was given (`fmi2Instantiate` warned
-/// then).
-pub fn reference_fallback_note(name: &str, resources: Option<&Path>) -> Option<String> {
-    let dir = resources?;
-    if name != REFERENCE_FILE_NAME || dir.join(name).is_file() {
-        return None;
-    }
-    let why = if dir.is_dir() {
-        "has no such file"
-    } else {
-        "does not exist"
-    };
-    Some(format!(
-        "`transmission_file` = \"{name}\": the resources directory {} {why}, so the \
-         compiled-in copy of the reference transaxle runs (the file this FMU ships); an edited \
-         copy would not be read (check fmuResourceLocation)",
-        dir.display()
-    ))
-}
-
 /// Load the transmission definition named by `transmission_file`: an absolute path is used as
 /// is; a relative one (normally a bare file name) is looked up in the FMU's resources
 /// directory. Without a resources directory, the reference name gives the compiled-in
-/// reference transaxle.
-pub fn load_transmission(name: &str, resources: Option<&Path>) -> Result<TransmissionDef, String> {
+/// reference transaxle. Beside the definition, the note to log where the compiled-in copy
+/// stands in for a resources directory the master gave (it is not there, or has no
+/// `reference-transaxle.toml`): an edited copy in the extracted FMU is then not what runs.
+pub fn load_transmission(
+    name: &str,
+    resources: Option<&Path>,
+) -> Result<(TransmissionDef, Option<String>), String> {
+    let compiled_in = || TransmissionDef::reference().map_err(|e| e.to_string());
     if name.is_empty() {
         return Err(
             "`transmission_file` = \"\": must name a transmission definition (TOML)".into(),
@@ -400,15 +383,26 @@ pub fn load_transmission(name: &str, resources: Option<&Path>) -> Result<Transmi
     }
     let path = Path::new(name);
     if path.is_absolute() {
-        return load_definition_file(name, path);
+        return Ok((load_definition_file(name, path)?, None));
     }
     match resources {
         Some(dir) => {
             let candidate = dir.join(path);
             if candidate.is_file() {
-                load_definition_file(name, &candidate)
+                Ok((load_definition_file(name, &candidate)?, None))
             } else if name == REFERENCE_FILE_NAME {
-                TransmissionDef::reference().map_err(|e| e.to_string())
+                let why = if dir.is_dir() {
+                    "has no such file"
+                } else {
+                    "does not exist"
+                };
+                let note = format!(
+                    "`transmission_file` = \"{name}\": the resources directory {} {why}, so \
+                     the compiled-in copy of the reference transaxle runs (the file this FMU \
+                     ships); an edited copy would not be read (check fmuResourceLocation)",
+                    dir.display()
+                );
+                Ok((compiled_in()?, Some(note)))
             } else {
                 Err(format!(
                     "`transmission_file` = \"{name}\": no such file in the FMU's resources \
@@ -418,9 +412,8 @@ pub fn load_transmission(name: &str, resources: Option<&Path>) -> Result<Transmi
                 ))
             }
         }
-        None if name == REFERENCE_FILE_NAME => {
-            TransmissionDef::reference().map_err(|e| e.to_string())
-        }
+        // fmi2Instantiate warned that no resources directory was given.
+        None if name == REFERENCE_FILE_NAME => Ok((compiled_in()?, None)),
         None => Err(format!(
             "`transmission_file` = \"{name}\": the master gave no fmuResourceLocation, so a \
              relative name cannot be resolved; give an absolute path"
@@ -537,7 +530,7 @@ struct Built {
     /// start.
     eigen_warning: Option<String>,
     /// That the reference transaxle came from the compiled-in copy although a resources
-    /// directory was given ([`reference_fallback_note`]), said once at
+    /// directory was given ([`load_transmission`]'s note), said once at
     /// `fmi2ExitInitializationMode` as a warning.
     resource_warning: Option<String>,
     /// Whether the master has been told that `input_shaft.angle` is taken as not driven
@@ -631,14 +624,10 @@ impl IdleRattle {
     /// Build (configure, initialise, eigen-analyse) the simulation if it is not built yet.
     fn ensure_built(&mut self) -> Result<&mut Built, String> {
         if self.built.is_none() {
-            let transmission = load_transmission(
+            let (transmission, resource_warning) = load_transmission(
                 &self.parameters.transmission_file,
                 self.resources.as_deref(),
             )?;
-            let resource_warning = reference_fallback_note(
-                &self.parameters.transmission_file,
-                self.resources.as_deref(),
-            );
             let definition = definition_fingerprint(&transmission);
             let config = self
                 .parameters
@@ -1408,7 +1397,7 @@ impl FmuModel for IdleRattle {
             let sim_bytes = r.bytes("simulation state")?;
             // Rebuild the simulation from the saved parameters (this reloads the transmission
             // file), then overwrite its dynamic state.
-            let transmission = load_transmission(
+            let (transmission, _) = load_transmission(
                 &model.parameters.transmission_file,
                 model.resources.as_deref(),
             )?;
