@@ -12,7 +12,9 @@ Each run returns the per-gear metrics of :func:`idlerattle.analysis.gear_metrics
 backlash and bore clearance the model used (``effective_backlash_um``,
 ``effective_bore_clearance_um``) and, if asked, a few output time series. A failed run is
 reported with its parameters and the FMU's log, and the sweep goes on; a task that dies (e.g.
-a worker crash) fails only its own points. A tqdm bar counts completed tasks.
+a worker crash) fails only its own points. A tqdm bar counts finished runs: each task reports
+every run it ends as a dask event (``Worker.log_event`` on a topic of this sweep, which the
+client subscribes to), and a finished task counts whatever of its runs had not been reported.
 """
 
 from __future__ import annotations
@@ -25,6 +27,8 @@ import logging
 import math
 import shutil
 import tempfile
+import threading
+import uuid
 import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -117,10 +121,24 @@ def _extract_once(fmu_bytes: bytes, digest: str) -> Path:
     return target
 
 
+def _report_run_done(topic: str | None, index: int) -> None:
+    """Tell the client (its progress bar) that the run ``index`` has ended, as an event on
+    ``topic``; nothing when there is no topic or this is not running on a dask worker."""
+    if topic is None:
+        return
+    try:
+        from distributed import get_worker
+
+        get_worker().log_event(topic, {"index": index})
+    except Exception:  # not on a worker, or an old scheduler: the task's end counts the run
+        pass
+
+
 def run_partition(fmu_bytes: bytes, digest: str, indexed_points: list, settle_s: float,
-                  keep: tuple[str, ...]) -> list[dict]:
+                  keep: tuple[str, ...], progress_topic: str | None = None) -> list[dict]:
     """One task: instantiate the FMU once, run every point (reset in between), return one
-    record per point: {'index', 'ok', 'rows' | 'error', 'log', 'series'}."""
+    record per point: {'index', 'ok', 'rows' | 'error', 'log', 'series'}. With
+    ``progress_topic``, each run's end is reported as a dask event on that topic."""
     from .run import FmuSession
 
     unzip_dir = _extract_once(fmu_bytes, digest)
@@ -151,6 +169,7 @@ def run_partition(fmu_bytes: bytes, digest: str, indexed_points: list, settle_s:
                 record.update(ok=False, error=f"{type(err).__name__}: {err}",
                               log=list(session.log)[-40:])
             records.append(record)
+            _report_run_done(progress_topic, index)
     except Exception as err:  # the FMU could not even be instantiated: fail every point
         done = {r["index"] for r in records}
         for index, point in indexed_points:
@@ -173,6 +192,43 @@ def _package_zip() -> Path:
         for file in sorted(package.glob("*.py")):
             archive.write(file, f"idlerattle/{file.name}")
     return target
+
+
+class _RunProgress:
+    """A sweep's finished runs, each counted once: from the workers' events as the runs end
+    (``by_event``) and, for any not reported, when their task finishes; shown on a tqdm bar
+    when ``show``. The events arrive on the client's own thread, hence the lock."""
+
+    def __init__(self, total: int, description: str, show: bool):
+        self.seen: set[int] = set()
+        self.by_event = 0
+        self._lock = threading.Lock()
+        self.bar = None
+        if show:
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=total, unit="run", desc=description)
+
+    def count(self, index: int, by_event: bool) -> None:
+        with self._lock:
+            if index in self.seen:
+                return
+            self.seen.add(index)
+            self.by_event += int(by_event)
+            if self.bar is not None:
+                self.bar.update(1)
+
+    def on_event(self, event) -> None:
+        """The handler of ``Client.subscribe_topic``: ``event`` is (timestamp, message)."""
+        try:
+            index = int(event[1]["index"])
+        except (TypeError, KeyError, ValueError, IndexError):
+            return
+        self.count(index, by_event=True)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
 
 
 def _partitions(points: list[SweepPoint], count: int) -> list[list]:
@@ -203,7 +259,8 @@ def run_sweep(
     fmu_file = paths.require_fmu(fmu)
     fmu_bytes = fmu_file.read_bytes()
     digest = hashlib.sha256(fmu_bytes).hexdigest()
-    cluster = client = bar = None
+    cluster = client = run_progress = None
+    topic = f"idlerattle-sweep-{uuid.uuid4().hex}" if progress else None
     package_zip = None
     # Everything made here is released in the `finally` below, also when a step of the set-up
     # fails (an upload the scheduler refuses, a client that cannot start).
@@ -226,17 +283,16 @@ def run_sweep(
         workers = max(1, len(client.scheduler_info().get("workers", {})))
         chunks = _partitions(points, partitions or 2 * workers)
         fmu_future = client.scatter(fmu_bytes, broadcast=True)
+        if progress:
+            run_progress = _RunProgress(
+                len(points), f"sweep ({len(chunks)} tasks on {workers} workers)", show=True)
+            client.subscribe_topic(topic, run_progress.on_event)
         futures = {
             client.submit(run_partition, fmu_future, digest, chunk, settle_s, tuple(keep),
-                          pure=False): chunk
+                          topic, pure=False): chunk
             for chunk in chunks
         }
         records: list[dict] = []
-        if progress:
-            from tqdm import tqdm
-
-            bar = tqdm(total=len(futures), unit="task",
-                       desc=f"sweep ({len(points)} runs, {len(futures)} tasks)")
         for future in as_completed(futures):
             chunk = futures[future]
             try:
@@ -247,12 +303,18 @@ def run_sweep(
                                     "parameters": dict(point.spec.parameters),
                                     "error": f"task failed: {type(err).__name__}: {err}",
                                     "log": []})
-            if bar is not None:
-                bar.update(1)
+            if run_progress is not None:
+                for index, _ in chunk:
+                    run_progress.count(index, by_event=False)
     finally:
-        if bar is not None:
-            bar.close()
+        if run_progress is not None:
+            run_progress.close()
         if client is not None:
+            if topic is not None:
+                try:
+                    client.unsubscribe_topic(topic)
+                except Exception:  # the client is going anyway
+                    pass
             client.close()
         if cluster is not None:
             cluster.close()

@@ -807,6 +807,48 @@ def test_a_failed_run_is_reported_and_the_sweep_goes_on(scheduler_address):
     assert any("backlash" in line for line in failure["log"]), failure["log"]
 
 
+def test_the_sweep_progress_counts_each_run_as_it_ends(scheduler_address, monkeypatch):
+    """The progress bar counts runs, not tasks: with four runs in one task, the worker's event
+    for the first run reaches the client before the task has finished (before, the bar moved
+    once per task, 2 × workers steps for a study of any size), and every run is counted once."""
+    from idlerattle import sweep
+    from idlerattle.run import RunSpec
+    from idlerattle.sweep import SweepPoint, run_sweep
+
+    fmu_or_fail()
+    calls, bars = [], []
+    real_count = sweep._RunProgress.count
+
+    def count(self, index, by_event):
+        calls.append((index, by_event))
+        bars.append(self)
+        real_count(self, index, by_event)
+
+    monkeypatch.setattr(sweep._RunProgress, "count", count)
+    ex = signals.engine_idle_excitation()
+    points = [SweepPoint(RunSpec(ex, 39.4, 0.1, 1e-4, {"model.dof": 1}), {"case": k})
+              for k in range(4)]
+    result = run_sweep(points, scheduler=scheduler_address, partitions=1, settle_s=0.01,
+                       progress=True)
+    assert not result.failures and {r["case"] for r in result.rows} == {0, 1, 2, 3}
+    assert (0, True) in calls, f"the first run was only counted when its task ended: {calls}"
+    (bar,) = set(bars)
+    assert bar.seen == {0, 1, 2, 3} and bar.bar.n == 4, (bar.seen, bar.bar.n)
+
+
+def test_a_run_outside_a_dask_worker_reports_no_progress_and_still_runs():
+    """run_partition called directly (no worker to send events from) runs its points."""
+    from idlerattle.run import RunSpec
+    from idlerattle.sweep import SweepPoint, run_partition
+
+    fmu_file = fmu_or_fail()
+    data = Path(fmu_file).read_bytes()
+    point = SweepPoint(RunSpec(signals.engine_idle_excitation(), 39.4, 0.05, 1e-4,
+                               {"model.dof": 1}), {"case": "direct"})
+    (record,) = run_partition(data, "direct-call", [(0, point)], 0.01, (), "some-topic")
+    assert record["ok"], record.get("error")
+
+
 def test_a_sweep_whose_set_up_fails_releases_what_it_made(scheduler_address, monkeypatch):
     """An upload the scheduler refuses (after the client and the package zip exist): the error
     propagates, the client is closed and the zip's temporary directory is gone (before, both
