@@ -57,6 +57,24 @@ impl IdleExcitation {
         }
     }
 
+    /// The largest input-shaft speed the excitation can reach \[rad/s\]: Ω + Σ |A_n| / (n Ω),
+    /// the mean speed plus each order's speed amplitude (α = A_n cos(n Ω t + θ_n) integrates
+    /// to a speed swing of A_n / (n Ω)), all in phase at worst. NaN when Ω or an order is 0.
+    pub fn peak_speed(&self) -> f64 {
+        let omega = self.mean_speed;
+        let swing: f64 = self
+            .orders
+            .iter()
+            .map(|o| o.amplitude.abs() / (o.order * omega))
+            .sum();
+        let peak = omega.abs() + swing;
+        if peak.is_finite() {
+            peak
+        } else {
+            f64::NAN
+        }
+    }
+
     /// Scale every order's amplitude by `factor`.
     pub fn scaled(mut self, factor: f64) -> Self {
         for o in &mut self.orders {
@@ -103,6 +121,38 @@ impl IdleExcitation {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The peak speed by hand at 810 rpm with the default orders: 84.823 rad/s +
+    /// 25/84.823 + 420/169.646 + 60/339.292 + 20/508.938 = 87.810 rad/s; a single order in
+    /// phase reaches it (sampled), and a zero mean speed has none.
+    #[test]
+    fn peak_speed_by_hand() {
+        let x = IdleExcitation::thesis_case_1();
+        assert!(
+            (x.peak_speed() - 87.8100).abs() < 1e-3,
+            "{}",
+            x.peak_speed()
+        );
+        let one = IdleExcitation {
+            mean_speed: 100.0,
+            orders: vec![EngineOrder {
+                order: 2.0,
+                amplitude: 400.0,
+                phase: 0.3,
+            }],
+            oil_temperature: 40.0,
+        };
+        let sampled = (0..20_000)
+            .map(|k| one.at(k as f64 * 1e-6 * std::f64::consts::PI).speed)
+            .fold(f64::MIN, f64::max);
+        assert!((one.peak_speed() - 102.0).abs() < 1e-12);
+        assert!((sampled - 102.0).abs() < 1e-3, "{sampled}");
+        let none = IdleExcitation {
+            mean_speed: 0.0,
+            ..x
+        };
+        assert!(none.peak_speed().is_nan());
+    }
 
     /// Angle, speed and acceleration are consistent: central differences of the angle give the
     /// speed, of the speed the acceleration.

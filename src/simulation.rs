@@ -152,6 +152,21 @@ impl Default for SolverSettings {
     }
 }
 
+/// The ranges [`Simulation::new`] accepts for the solver's settings and the initial film
+/// fraction, `(lowest, highest)`, inclusive. The FMU's variable table declares its parameters
+/// with these same constants (`src/fmi2/variables.rs`), so the library, the FMU, its model
+/// description and `idle-rattle --set` agree on every bound.
+/// Thesis mode's fixed step \[s\] (the thesis uses 1e-6 s, section 3.7).
+pub const FIXED_STEP_RANGE: (f64, f64) = (1e-9, 1e-4);
+/// The local error tolerance on displacements \[m\] (thesis mode: ξ of eq. 3.41).
+pub const TOLERANCE_RANGE: (f64, f64) = (1e-15, 1e-6);
+/// The adaptive solver's smallest substep \[s\] (not an FMU parameter).
+pub const MIN_STEP_RANGE: (f64, f64) = (1e-15, 1e-4);
+/// The adaptive solver's largest substep \[s\].
+pub const MAX_STEP_RANGE: (f64, f64) = (1e-8, 1e-2);
+/// The initial drive-flank film as a fraction of the backlash.
+pub const DRIVE_FILM_FRACTION_RANGE: (f64, f64) = (0.01, 0.99);
+
 /// Default of [`SolverSettings::max_step`] \[s\]: at 810 rpm and 39.4 °C (the thesis's idle
 /// case) the minimum films are within 0.6 % of a converged run with it, and at 900 rpm within
 /// 0.53 % (README "Choosing the production settings").
@@ -447,6 +462,46 @@ impl EnergyLedger {
     }
 }
 
+/// The rejection of an evaluation whose generalised force on `coordinate` (q_1..q_7 the
+/// wheels in thesis order, then x1, y1, x2, y2 of the output shafts), or with `derivative` a
+/// derivative of it, is NaN or infinite: the coordinate named, and the mesh for a wheel.
+fn non_finite_force(coordinate: usize, derivative: bool) -> Rejection {
+    const FORCE: [&str; N] = [
+        "the torque on the 1st wheel is NaN or infinite",
+        "the torque on the 2nd wheel is NaN or infinite",
+        "the torque on the 3rd wheel is NaN or infinite",
+        "the torque on the 4th wheel is NaN or infinite",
+        "the torque on the 5th wheel is NaN or infinite",
+        "the torque on the 6th wheel is NaN or infinite",
+        "the torque on the reverse wheel is NaN or infinite",
+        "the force on output shaft 1 along x is NaN or infinite",
+        "the force on output shaft 1 along y is NaN or infinite",
+        "the force on output shaft 2 along x is NaN or infinite",
+        "the force on output shaft 2 along y is NaN or infinite",
+    ];
+    const DERIVATIVE: [&str; N] = [
+        "a derivative of the torque on the 1st wheel is NaN or infinite",
+        "a derivative of the torque on the 2nd wheel is NaN or infinite",
+        "a derivative of the torque on the 3rd wheel is NaN or infinite",
+        "a derivative of the torque on the 4th wheel is NaN or infinite",
+        "a derivative of the torque on the 5th wheel is NaN or infinite",
+        "a derivative of the torque on the 6th wheel is NaN or infinite",
+        "a derivative of the torque on the reverse wheel is NaN or infinite",
+        "a derivative of the force on output shaft 1 along x is NaN or infinite",
+        "a derivative of the force on output shaft 1 along y is NaN or infinite",
+        "a derivative of the force on output shaft 2 along x is NaN or infinite",
+        "a derivative of the force on output shaft 2 along y is NaN or infinite",
+    ];
+    let table = if derivative { &DERIVATIVE } else { &FORCE };
+    Rejection {
+        mesh: (coordinate < PAIRS).then_some(coordinate),
+        cause: table
+            .get(coordinate)
+            .copied()
+            .unwrap_or("a generalised force is NaN or infinite"),
+    }
+}
+
 /// The [`System`] the integrator sees: the dynamics plus the diagnostics accumulated at every
 /// accepted substep.
 struct Stepper<'a> {
@@ -483,6 +538,9 @@ impl System for Stepper<'_> {
     }
     fn check_step(&mut self, t0: f64, q0: &Vector, t1: f64, q1: &Vector) -> Result<(), Rejection> {
         self.dynamics.check_step(t0, q0, t1, q1)
+    }
+    fn non_finite(&self, coordinate: usize, derivative: bool) -> Rejection {
+        non_finite_force(coordinate, derivative)
     }
     fn on_accept(&mut self, t: f64, h: f64, q: &Vector, v: &Vector, _a: &Vector) {
         if self.tracker.energy.enabled {
@@ -580,6 +638,10 @@ pub struct Simulation {
     /// Work buffers of the integrator and the stepper, kept so that `advance` does not zero
     /// them at every call (scratch, not state: nothing in them outlives a call).
     workspace: Workspace,
+    /// The normal backlash and the bore clearance of each pair \[m\] as the model uses them:
+    /// the configuration's override, else the transmission file's value.
+    backlash: [f64; PAIRS],
+    bore_clearance: [f64; PAIRS],
 }
 
 /// The work buffers [`Simulation::advance`] lends to the integrator (see
@@ -673,26 +735,27 @@ impl Simulation {
             }
         }
         let s = &config.solver;
-        for (name, v, lo, hi) in [
-            ("solver.fixed_step", s.fixed_step, 1e-9, 1e-3),
-            ("solver.tolerance", s.tolerance, 1e-15, 1e-5),
-            ("solver.min_step", s.min_step, 1e-15, 1e-4),
-            ("solver.max_step", s.max_step, 1e-8, 1e-2),
+        for (name, v, (lo, hi), unit) in [
+            ("solver.fixed_step", s.fixed_step, FIXED_STEP_RANGE, "s"),
+            ("solver.tolerance", s.tolerance, TOLERANCE_RANGE, "m"),
+            ("solver.min_step", s.min_step, MIN_STEP_RANGE, "s"),
+            ("solver.max_step", s.max_step, MAX_STEP_RANGE, "s"),
         ] {
             if !(v.is_finite() && v >= lo && v <= hi) {
                 return Err(Error::value(
                     name,
-                    v,
-                    format!("must be in [{lo:e}, {hi:e}]"),
+                    format!("{v:e} {unit}"),
+                    format!("must be in [{lo:e}, {hi:e}] {unit}"),
                 ));
             }
         }
         if let Some(f) = config.initial.drive_film_fraction {
-            if !(f.is_finite() && f > 0.0 && f < 1.0) {
+            let (lo, hi) = DRIVE_FILM_FRACTION_RANGE;
+            if !(f.is_finite() && (lo..=hi).contains(&f)) {
                 return Err(Error::value(
                     "initial.drive_film_fraction",
                     f,
-                    "must be in (0, 1)",
+                    format!("must be in [{lo}, {hi}] (a fraction of the backlash)"),
                 ));
             }
         }
@@ -735,8 +798,23 @@ impl Simulation {
             last_input_angle: 0.0,
             solver_memory: newmark::SolverMemory::default(),
             workspace: Workspace::default(),
+            backlash,
+            bore_clearance: clearance,
             config,
         })
+    }
+
+    /// The normal backlash of pair `i` (thesis order, 0..7) \[m\] as the model uses it: the
+    /// override of [`Config::backlash`], else the transmission file's value; `None` for no
+    /// such pair.
+    pub fn backlash(&self, i: usize) -> Option<f64> {
+        self.backlash.get(i).copied()
+    }
+
+    /// The bore clearance of wheel `i` \[m\] as the model uses it (the override of
+    /// [`Config::bore_clearance`], else the file's value); `None` for no such pair.
+    pub fn bore_clearance(&self, i: usize) -> Option<f64> {
+        self.bore_clearance.get(i).copied()
     }
 
     /// The configuration this simulation was built from.
@@ -1311,7 +1389,57 @@ impl Simulation {
                 |b| *b = reader.borrow_mut().u() != 0,
             );
         }
-        // All values read: commit.
+        // A dynamic state no run could have made (the checksum of the FMU state protects
+        // against corruption in transit, not against a forged or hand-edited buffer): refused
+        // here rather than handing NaN or inf to the master with fmi2OK later.
+        let state_rule = |field: &str, index: Option<usize>, value: f64, rule: &str| {
+            let at = index.map(|i| format!("[{i}]")).unwrap_or_default();
+            Error::State(format!(
+                "serialized model state: {field}{at} = {value:e}: {rule} in any state a run \
+                 can reach"
+            ))
+        };
+        let finite = |field: &str, values: &[f64]| -> Result<(), Error> {
+            match values.iter().position(|x| !x.is_finite()) {
+                Some(i) => Err(state_rule(
+                    field,
+                    (values.len() > 1).then_some(i),
+                    values[i],
+                    "must be finite",
+                )),
+                None => Ok(()),
+            }
+        };
+        finite("time", &[st.t])?;
+        finite("displacement", st.q.as_slice())?;
+        finite("velocity", st.v.as_slice())?;
+        finite("acceleration", st.a.as_slice())?;
+        finite(
+            "input motion",
+            &[pm.t0, pm.angle, pm.speed, pm.acceleration, pm.jerk],
+        )?;
+        finite("mesh phase", &s0)?;
+        if !(st.h_next.is_finite() && st.h_next >= 0.0) {
+            return Err(state_rule(
+                "next substep",
+                None,
+                st.h_next,
+                "must be finite and >= 0",
+            ));
+        }
+        if initialized {
+            // (Before initialisation the temperature is not known yet: NaN.)
+            finite("oil temperature", &[temperature])?;
+            if !(viscosity.is_finite() && viscosity > 0.0) {
+                return Err(state_rule(
+                    "viscosity",
+                    None,
+                    viscosity,
+                    "must be finite and > 0",
+                ));
+            }
+        }
+        // All values read and checked: commit.
         self.state = st;
         self.solver_memory = solver_memory;
         self.dynamics.pinion = pm;
@@ -1364,5 +1492,34 @@ impl Reader<'_> {
     }
     fn u(&mut self) -> u64 {
         u64::from_le_bytes(self.raw())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The coordinate of a non-finite force is named as the thesis numbers the bodies (the
+    /// wheels 1st..reverse, then the two output shafts' x and y), with the mesh for a wheel.
+    #[test]
+    fn a_non_finite_force_names_its_coordinate() {
+        let r = non_finite_force(0, false);
+        assert_eq!(
+            (r.mesh, r.cause),
+            (Some(0), "the torque on the 1st wheel is NaN or infinite")
+        );
+        let r = non_finite_force(6, true);
+        assert_eq!(r.mesh, Some(6));
+        assert!(r
+            .cause
+            .starts_with("a derivative of the torque on the reverse wheel"));
+        let r = non_finite_force(SHAFT0 + 1, false);
+        assert_eq!(r.mesh, None);
+        assert!(r.cause.contains("output shaft 1 along y"), "{}", r.cause);
+        let r = non_finite_force(SHAFT0 + 2, false);
+        assert!(r.cause.contains("output shaft 2 along x"), "{}", r.cause);
+        assert!(non_finite_force(N, false)
+            .cause
+            .contains("generalised force"));
     }
 }

@@ -663,8 +663,7 @@ fn run_follows_the_builtin_excitation() {
     let refusal = String::from_utf8_lossy(&refused.stderr);
     assert!(!refused.status.success());
     assert!(
-        refusal.contains("`excitation.order[2].amplitude` = -5")
-            && refusal.contains("[0, 1000000]"),
+        refusal.contains("`excitation.order[2].amplitude` = -5") && refusal.contains("[0, 1e6]"),
         "{refusal}"
     );
     let driven = run(&given, "driven", &[]);

@@ -167,7 +167,7 @@ fn excitation_parameters_read_back_and_are_checked() {
     assert_eq!(f.set_real("excitation.order[2].amplitude", -5.0), ERROR);
     let log = f.messages_with(ERROR, "logStatusError").join("\n");
     assert!(
-        log.contains("`excitation.order[2].amplitude` = -5") && log.contains("[0, 1000000]"),
+        log.contains("`excitation.order[2].amplitude` = -5") && log.contains("[0, 1e6]"),
         "{log}"
     );
 }

@@ -449,6 +449,58 @@ fn instantiate_checks_guid_type_and_name() {
         "{texts:?}"
     );
 
+    // A GUID or a resource location whose bytes are not UTF-8 is said to be so (both once
+    // read "is NULL" / "no fmuResourceLocation given").
+    recorder.messages.lock().unwrap().clear();
+    let c = unsafe {
+        fmi2Instantiate(
+            c"x".as_ptr(),
+            fmi2Type_fmi2CoSimulation,
+            c"\xff\xfe".as_ptr(),
+            null(),
+            &functions,
+            0,
+            0,
+        )
+    };
+    assert!(c.is_null());
+    let expected_guid = guid.to_str().unwrap();
+    let texts_of = |r: &Recorder| -> Vec<String> {
+        r.messages
+            .lock()
+            .unwrap()
+            .iter()
+            .map(|m| m.text.clone())
+            .collect()
+    };
+    let texts = texts_of(&recorder);
+    assert!(
+        texts
+            .iter()
+            .any(|t| t.contains("fmuGUID is not UTF-8") && t.contains(expected_guid)),
+        "{texts:?}"
+    );
+    let c = unsafe {
+        fmi2Instantiate(
+            c"x".as_ptr(),
+            fmi2Type_fmi2CoSimulation,
+            guid.as_ptr(),
+            c"file:///tmp/\xff".as_ptr(),
+            &functions,
+            0,
+            0,
+        )
+    };
+    assert!(!c.is_null());
+    let texts = texts_of(&recorder);
+    assert!(
+        texts
+            .iter()
+            .any(|t| t.contains("fmuResourceLocation is not UTF-8")),
+        "{texts:?}"
+    );
+    unsafe { fmi2FreeInstance(c) };
+
     // The instance name is copied: messages carry it after the caller's string is gone.
     let fmu = Fmu::new("copied name");
     assert_eq!(fmu.set_real("wheel[1].speed", 1.0), ERROR);
@@ -990,7 +1042,7 @@ fn invalid_values_are_rejected_with_name_value_and_range_and_change_nothing() {
     let m = f.messages();
     assert!(
         m.iter().any(|m| m.text.contains("`mesh[2].backlash` = NaN: must be finite, and 0 (use the transmission file's value) or within")
-            && m.text.contains("[0.000001, 0.001] m")),
+            && m.text.contains("[1e-6, 0.001] m")),
         "{m:?}"
     );
     // A dimensionless range has no unit after it (it once read "[0.1, 100] 1").
@@ -1020,7 +1072,7 @@ fn invalid_values_are_rejected_with_name_value_and_range_and_change_nothing() {
     let f = Fmu::new("invalid1");
     assert_eq!(f.set_real("mesh[2].bore_clearance", -1e-5), ERROR);
     assert!(
-        f.logged("`mesh[2].bore_clearance` = -0.00001: must be 0 (use the transmission file's value) or within [0.0000001, 0.001] m"),
+        f.logged("`mesh[2].bore_clearance` = -1e-5: must be 0 (use the transmission file's value) or within [1e-7, 0.001] m"),
         "{:?}",
         f.messages()
     );
@@ -1226,6 +1278,32 @@ fn do_step_rejects_nonpositive_or_nan_step() {
         assert_eq!(unsafe { fmi2DoStep(f.c, 0.0, h, 1) }, ERROR, "h = {h}");
         assert!(f.logged("communicationStepSize"), "{:?}", f.messages());
     }
+}
+
+/// A positive step below the time resolution at t (t + h == t in f64) is refused naming
+/// communicationStepSize and the resolution; it once failed inside the model with a message
+/// about an internal `t_end`. A step just above the resolution is taken.
+#[test]
+fn a_step_below_the_time_resolution_is_refused_by_name() {
+    let f = Fmu::new("tiny-h");
+    assert_eq!(f.init(0.0), OK);
+    let mut t = 0.0;
+    for _ in 0..10 {
+        assert_eq!(f.step(t, 1e-3), OK);
+        t += 1e-3;
+    }
+    let ulp = t.next_up() - t; // 1.7e-18 s at t = 0.01 s
+    assert!(t + 0.4 * ulp == t && t + 1e-12 > t);
+    assert_eq!(f.step(t, 1e-12), OK, "{:?}", f.messages());
+    let t = t + 1e-12;
+    assert_eq!(f.step(t, 0.4 * (t.next_up() - t)), ERROR);
+    assert!(
+        f.logged("communicationStepSize = ")
+            && f.logged("is below the time resolution at t = ")
+            && !f.logged("t_end"),
+        "{:?}",
+        f.messages()
+    );
 }
 
 #[test]

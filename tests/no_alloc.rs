@@ -152,24 +152,32 @@ fn advance_allocates_nothing_after_the_first_call() {
 // ---------------------------------------------------------------------------------------------
 // fmi2DoStep, called directly.
 
-/// A logger that records nothing. FMI's logger is variadic and Rust cannot define a variadic
-/// function; one with the five fixed arguments is called correctly by a variadic call on the
-/// x86-64 System V and AArch64 Linux ABIs (extra arguments are ignored), as in
-/// tests/fmi_abi.rs.
-extern "C" fn silent_logger(
+/// Messages the counting logger has received.
+static MESSAGES: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+
+/// A logger that counts the messages it receives (allocating nothing). FMI's logger is
+/// variadic and Rust cannot define a variadic function; one with the five fixed arguments is
+/// called correctly by a variadic call on the x86-64 System V and AArch64 Linux ABIs (extra
+/// arguments are ignored), as in tests/fmi_abi.rs.
+extern "C" fn counting_logger(
     _env: fmi2ComponentEnvironment,
     _instance: fmi2String,
     _status: fmi2Status,
     _category: fmi2String,
     _message: fmi2String,
 ) {
+    MESSAGES.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
 }
 
 type FixedLogger =
     extern "C" fn(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String);
 
-fn silent() -> fmi2CallbackLogger {
-    // SAFETY: see `silent_logger`.
+fn counting() -> fmi2CallbackLogger {
+    as_variadic(counting_logger)
+}
+
+fn as_variadic(logger: FixedLogger) -> fmi2CallbackLogger {
+    // SAFETY: see `counting_logger`.
     Some(unsafe {
         std::mem::transmute::<
             FixedLogger,
@@ -181,7 +189,7 @@ fn silent() -> fmi2CallbackLogger {
                 fmi2String,
                 ...
             ),
-        >(silent_logger as FixedLogger)
+        >(logger)
     })
 }
 
@@ -209,8 +217,17 @@ fn resources_uri() -> String {
 #[test]
 fn do_step_allocates_nothing() {
     let _guard = serial();
+    // Logging off (the status categories only, which send nothing here), and all categories
+    // on: the trace of every call, logSolver's line of every step and logEvents' impacts are
+    // sent from buffers the logger keeps, so they allocate nothing either.
+    for logging_on in [false, true] {
+        do_step_allocates_nothing_with(logging_on);
+    }
+}
+
+fn do_step_allocates_nothing_with(logging_on: bool) {
     let functions = fmi2CallbackFunctions {
-        logger: silent(),
+        logger: counting(),
         allocateMemory: None,
         freeMemory: None,
         stepFinished: None,
@@ -251,7 +268,7 @@ fn do_step_allocates_nothing() {
                 location.as_ptr(),
                 &functions,
                 fmi2False,
-                fmi2False,
+                fmi2Boolean::from(logging_on),
             );
             assert!(!c.is_null(), "fmi2Instantiate failed");
             let on = fmi2Boolean::from(builtin);
@@ -294,14 +311,24 @@ fn do_step_allocates_nothing() {
             };
             step(0, &mut values);
             let mut total = 0;
+            let messages_before = MESSAGES.load(std::sync::atomic::Ordering::Relaxed);
             for k in 1..300 {
                 total += step(k, &mut values);
             }
+            let messages = MESSAGES.load(std::sync::atomic::Ordering::Relaxed) - messages_before;
             assert!(values.iter().all(|v| v.is_finite()));
             assert_eq!(
-            total, 0,
-            "{total} heap allocations in 299 calls of fmi2DoStep (built-in excitation: {builtin})"
-        );
+                total, 0,
+                "{total} heap allocations in 299 calls of fmi2DoStep (built-in excitation: \
+                 {builtin}, logging on: {logging_on}; {messages} messages)"
+            );
+            // The control: with logging on, the calls did send messages (at least the trace
+            // and logSolver's line of each fmi2DoStep, and the traces of the set/get calls).
+            if logging_on {
+                assert!(messages >= 4 * 299, "{messages} messages in 299 steps");
+            } else {
+                assert_eq!(messages, 0, "{messages} messages with logging off");
+            }
             fmi2FreeInstance(c);
         }
     }
@@ -417,8 +444,8 @@ fn spread(values: &[f64]) -> f64 {
     hi / lo - 1.0
 }
 
-/// The cost per simulated second of a run of each of `spans` agrees within 10 % with that of
-/// the fresh 1 s runs timed beside it, the work (substeps and evaluations per simulated
+/// The cost per simulated second of a run of each of `spans`, over that of the fresh 1 s runs
+/// timed beside it, and 1 (the 1 s runs) are all within 10 % of each other, the work (substeps and evaluations per simulated
 /// second) of every span and of the 1 s runs within 2 %, and no run grows the RSS by 1 MiB.
 ///
 /// The timing is paired ([`paired_cost`]) because the host's speed drifts: session 14 saw
@@ -461,7 +488,11 @@ fn check_linear(spans: &[f64]) {
             "work per simulated second grows with the span: substeps {substeps:?}, \
              evaluations {evaluations:?}"
         );
-        let ok = ratios.iter().all(|r| (r - 1.0).abs() < 0.10);
+        // Within 10 % of each other, the 1 s runs (ratio 1) included: 0.91 and 1.09 are each
+        // within 10 % of the 1 s runs but 20 % apart, and fail.
+        let mut all = vec![1.0];
+        all.extend(&ratios);
+        let ok = spread(&all) < 0.10;
         attempts.push(ratios);
         if ok {
             return;
@@ -469,7 +500,8 @@ fn check_linear(spans: &[f64]) {
     }
     panic!(
         "cost per simulated second of runs of {spans:?} s over that of the 1 s runs timed \
-         beside them differs from 1 by more than 10 % in three measurements: {attempts:?}"
+         beside them: these ratios and 1 are not within 10 % of each other in three \
+         measurements: {attempts:?}"
     );
 }
 

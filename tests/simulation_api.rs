@@ -102,6 +102,56 @@ fn bad_overrides_name_the_variable_and_range() {
         .contains("solver.fixed_step"));
 }
 
+/// The library refuses what the FMU's model description declares out of range, at the same
+/// bounds (before session 35 it took a tolerance up to 1e-5 m, a fixed step up to 1e-3 s and
+/// an initial film fraction in (0, 1), which the FMU and `idle-rattle --set` refuse).
+#[test]
+fn the_library_takes_the_ranges_the_fmu_declares() {
+    use idle_rattle::fmi2::variables::by_name;
+    type Setter = fn(&mut Config, f64);
+    let cases: [(&str, Setter, f64); 4] = [
+        ("solver.tolerance", |c, v| c.solver.tolerance = v, 1e-9),
+        ("solver.fixed_step", |c, v| c.solver.fixed_step = v, 1e-6),
+        ("solver.max_step", |c, v| c.solver.max_step = v, 5e-5),
+        (
+            "initial.drive_film_fraction",
+            |c, v| c.initial.drive_film_fraction = Some(v),
+            0.5,
+        ),
+    ];
+    for (name, set, _) in cases {
+        let var = by_name(name).unwrap();
+        let (lo, hi) = (var.min.unwrap(), var.max.unwrap());
+        for (value, accepted) in [
+            (lo, true),
+            (hi, true),
+            (hi * 1.01, false),
+            (lo * 0.99, false),
+        ] {
+            let mut cfg = Config::reference().unwrap();
+            set(&mut cfg, value);
+            match Simulation::new(cfg) {
+                Ok(_) => assert!(
+                    accepted,
+                    "{name} = {value:e} accepted, above {hi:e} or below {lo:e}"
+                ),
+                Err(e) => {
+                    let e = e.to_string();
+                    assert!(
+                        !accepted,
+                        "{name} = {value:e} refused inside [{lo:e}, {hi:e}]: {e}"
+                    );
+                    assert!(e.contains(name) && e.contains("must be in ["), "{e}");
+                }
+            }
+        }
+    }
+    // The bounds themselves, from the and the thesis's numbers rather than the table:
+    // thesis mode's 1 µs step and production's 1e-9 m tolerance are well inside.
+    assert!(by_name("solver.fixed_step").unwrap().max.unwrap() >= 1e-6);
+    assert!(by_name("solver.tolerance").unwrap().max.unwrap() >= 1e-9);
+}
+
 #[test]
 fn angle_jumps_against_the_speed_integral_are_flagged() {
     let (mut sim, x) = started();
@@ -195,6 +245,48 @@ fn state_round_trip_and_rejection() {
     let before = copy.serialize_state();
     assert!(copy.deserialize_state(&saved[..saved.len() - 8]).is_err());
     assert_eq!(copy.serialize_state(), before);
+}
+
+/// A state buffer of the right length whose values no run could reach (a forged or
+/// hand-edited FMU state: the FMU's checksum cannot tell) is refused, naming the value, and
+/// changes nothing; before session 35 NaN and inf were taken and reached the outputs.
+#[test]
+fn a_state_no_run_can_reach_is_refused() {
+    let (mut sim, _) = started();
+    let saved = sim.serialize_state();
+    let word = |k: usize| k * 8..(k + 1) * 8;
+    // The layout: t, q[11], v[11], a[11], h_next, ... (each an f64).
+    for (k, value, expected) in [
+        (0, f64::NAN, "time = NaN: must be finite"),
+        (
+            1 + 3,
+            f64::INFINITY,
+            "displacement[3] = inf: must be finite",
+        ),
+        (12, f64::NAN, "velocity[0] = NaN"),
+        (23 + 10, f64::NEG_INFINITY, "acceleration[10] = -inf"),
+        (34, -1.0, "next substep = -1e0: must be finite and >= 0"),
+    ] {
+        let mut forged = saved.clone();
+        forged[word(k)].copy_from_slice(&value.to_le_bytes());
+        let e = sim.deserialize_state(&forged).unwrap_err().to_string();
+        assert!(e.contains(expected), "{e}");
+        assert_eq!(
+            sim.serialize_state(),
+            saved,
+            "a refused state changed the simulation"
+        );
+    }
+    // The control: the saved words themselves at those places are what the layout says.
+    assert_eq!(
+        f64::from_le_bytes(saved[word(0)].try_into().unwrap()),
+        sim.time()
+    );
+    assert_eq!(
+        f64::from_le_bytes(saved[word(12)].try_into().unwrap()),
+        sim.state().v[0]
+    );
+    sim.deserialize_state(&saved).unwrap();
 }
 
 /// An input angle nobody drives (held at its start value while the speed turns the shaft, as

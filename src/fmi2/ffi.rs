@@ -26,7 +26,7 @@ use sys::{
     fmi2Real, fmi2Status, fmi2StatusKind, fmi2String, fmi2Type, fmi2ValueReference,
 };
 
-use super::instance::{mask, FmuState, Instance, InstantiateArgs};
+use super::instance::{mask, CText, FmuState, Instance, InstantiateArgs};
 use super::logger::{LogCategory, Logger, Status};
 use super::model::IdleRattle;
 use super::state::SNAPSHOT_MAGIC;
@@ -199,11 +199,20 @@ unsafe fn slice_out<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
 
 /// A C string as UTF-8 (`None` for NULL or invalid UTF-8).
 unsafe fn text<'a>(s: fmi2String) -> Option<&'a str> {
+    // SAFETY: as `c_text`'s.
+    unsafe { c_text(s) }.text()
+}
+
+/// A C string argument: NULL, not UTF-8, or its text.
+unsafe fn c_text<'a>(s: fmi2String) -> CText<'a> {
     if s.is_null() {
-        return None;
+        return CText::Null;
     }
     // SAFETY: non-NULL and NUL-terminated per the contract.
-    unsafe { CStr::from_ptr(s) }.to_str().ok()
+    match unsafe { CStr::from_ptr(s) }.to_str() {
+        Ok(t) => CText::Text(t),
+        Err(_) => CText::NotUtf8,
+    }
 }
 
 /// A snapshot pointer handed back by the master, if it is one of ours.
@@ -258,8 +267,13 @@ pub unsafe extern "C" fn fmi2Instantiate(
     // SAFETY: NULL or a valid callback struct, copied before this call returns.
     let functions = unsafe { functions.as_ref() };
     // SAFETY: strings per the contract.
-    let (name, guid, location) =
-        unsafe { (text(instanceName), text(fmuGUID), text(fmuResourceLocation)) };
+    let (name, guid, location) = unsafe {
+        (
+            text(instanceName),
+            c_text(fmuGUID),
+            c_text(fmuResourceLocation),
+        )
+    };
     instantiate_guarded(functions, name, || {
         let Some(name) = name.filter(|n| !n.is_empty()) else {
             Logger::new(functions, "?", true)

@@ -351,6 +351,11 @@ pub fn resource_location_bytes(uri: &str, windows: bool) -> Result<Vec<u8>, Stri
             // file://host/share/dir: the network share //host/share/dir.
             return Ok(percent_decode(&format!("//{rest}")));
         }
+        if rest.is_empty() {
+            return Err(format!(
+                "fmuResourceLocation \"{uri}\": no path after \"file://\" (use file:///path)"
+            ));
+        }
         return Err(format!(
             "fmuResourceLocation \"{uri}\": host \"{}\" is not local (use file:///path)",
             rest.split('/').next().unwrap_or("")
@@ -417,14 +422,33 @@ pub struct Instance<M: FmuModel> {
     string_buffer: Vec<CString>,
 }
 
+/// A C string argument as the master passed it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CText<'a> {
+    Null,
+    /// Not NULL, but its bytes are not UTF-8.
+    NotUtf8,
+    Text(&'a str),
+}
+
+impl<'a> CText<'a> {
+    /// The text, if there is one.
+    pub fn text(self) -> Option<&'a str> {
+        match self {
+            CText::Text(t) => Some(t),
+            CText::Null | CText::NotUtf8 => None,
+        }
+    }
+}
+
 /// Arguments of `fmi2Instantiate`, converted to Rust types by the FFI layer.
 #[derive(Debug, Clone, Copy)]
 pub struct InstantiateArgs<'a> {
     pub instance_name: &'a str,
     pub is_co_simulation: bool,
-    pub guid: Option<&'a str>,
+    pub guid: CText<'a>,
     pub expected_guid: &'a str,
-    pub resource_location: Option<&'a str>,
+    pub resource_location: CText<'a>,
     pub functions: Option<&'a fmi2CallbackFunctions>,
     pub logging_on: bool,
 }
@@ -438,8 +462,8 @@ impl<M: FmuModel> Instance<M> {
             return None;
         }
         match args.guid {
-            Some(g) if g == args.expected_guid => {}
-            Some(g) => {
+            CText::Text(g) if g == args.expected_guid => {}
+            CText::Text(g) => {
                 logger.error(&format!(
                     "fmi2Instantiate: GUID mismatch: the master passed {g}, this binary is {} \
                      (modelDescription.xml and binary come from different builds)",
@@ -447,13 +471,32 @@ impl<M: FmuModel> Instance<M> {
                 ));
                 return None;
             }
-            None => {
+            CText::Null => {
                 logger.error("fmi2Instantiate: fmuGUID is NULL");
+                return None;
+            }
+            CText::NotUtf8 => {
+                logger.error(&format!(
+                    "fmi2Instantiate: fmuGUID is not UTF-8 (this binary's GUID is {}: pass the \
+                     guid attribute of its modelDescription.xml)",
+                    args.expected_guid
+                ));
                 return None;
             }
         }
         let resources = match args.resource_location {
-            None | Some("") => {
+            CText::NotUtf8 => {
+                logger.log(
+                    Status::Warning,
+                    LogCategory::StatusWarning,
+                    "fmi2Instantiate: fmuResourceLocation is not UTF-8 (a URI percent-encodes \
+                     every non-ASCII byte, RFC 3986), so it is not used; only absolute \
+                     transmission file paths and the compiled-in reference transaxle are \
+                     available",
+                );
+                None
+            }
+            CText::Null | CText::Text("") => {
                 logger.log(
                     Status::Warning,
                     LogCategory::StatusWarning,
@@ -462,7 +505,7 @@ impl<M: FmuModel> Instance<M> {
                 );
                 None
             }
-            Some(uri) => match parse_resource_location(uri) {
+            CText::Text(uri) => match parse_resource_location(uri) {
                 Ok(p) => {
                     if !p.is_dir() {
                         logger.log(
@@ -957,11 +1000,21 @@ impl<M: FmuModel> Instance<M> {
         if !t.is_finite() || (t - now).abs() > tolerance {
             return self.fail(&format!(
                 "fmi2DoStep: currentCommunicationPoint = {t:?} does not match the FMU's time \
-                 {now} (relative tolerance {TIME_TOLERANCE})"
+                 {now} (relative tolerance {TIME_TOLERANCE:e})"
             ));
         }
         let next = self.layer.clock.after(h);
         let t_end = next.now();
+        if t_end <= now {
+            // Positive, but below what an f64 resolves at this time: the step would end where
+            // it starts (the model would otherwise refuse an interval of zero length).
+            return self.fail(&format!(
+                "fmi2DoStep: communicationStepSize = {h:e} s is below the time resolution at \
+                 t = {now} s (the next representable time is {:e} s later): the step would \
+                 end where it starts",
+                now.next_up() - now
+            ));
+        }
         if t_end.is_nan() || t_end > MAX_TIME {
             return self.fail(&format!(
                 "fmi2DoStep: communicationStepSize = {h:?} s: the step would end at {t_end:?} s, \
@@ -1270,6 +1323,12 @@ mod tests {
         assert_eq!(p("file:///a/100%/b").as_deref(), Ok("/a/100%/b"));
         assert_eq!(p("/plain/path").as_deref(), Ok("/plain/path"));
         assert!(p("http://x/y").is_err_and(|e| e.contains("http://x/y")));
+        // No host and no path: said so (it once read `host "" is not local`).
+        assert!(
+            p("file://").is_err_and(|e| e.contains("no path after")),
+            "{:?}",
+            p("file://")
+        );
         // A host: a network share on Windows, an error elsewhere (both rules: below).
         assert_eq!(
             p("file://server/share").is_err(),

@@ -20,7 +20,9 @@
 //!   logging": the trace (`logAll`), the solver (`logSolver`) and the event (`logEvents`)
 //!   messages; see [`Logger::set_debug_logging`] for the rules.
 
+use std::cell::RefCell;
 use std::ffi::{CStr, CString};
+use std::fmt;
 
 use super::types as sys;
 use sys::{fmi2CallbackFunctions, fmi2CallbackLogger, fmi2ComponentEnvironment, fmi2Status};
@@ -160,28 +162,36 @@ impl LogCategory {
 
 /// Double every `#` that does not start a value-reference escape `#<r|i|b|s><digits>#`.
 pub fn escape_hashes(message: &str) -> String {
+    let mut out = Vec::with_capacity(message.len() + 8);
+    escape_hashes_into(message, &mut out);
+    out.pop(); // the NUL
+    String::from_utf8(out).unwrap_or_default()
+}
+
+/// [`escape_hashes`] of `message` into `out` (cleared first) as a C string: interior NUL bytes
+/// become `?` and a NUL ends it. `out` keeps its capacity, so a message no longer than the
+/// longest one before costs no allocation.
+fn escape_hashes_into(message: &str, out: &mut Vec<u8>) {
+    out.clear();
     let bytes = message.as_bytes();
-    let mut out = String::with_capacity(message.len() + 8);
     let mut i = 0;
-    let mut copied = 0;
-    while i < bytes.len() {
-        if bytes.get(i) == Some(&b'#') {
-            let escape_len = value_reference_escape_len(&bytes[i..]);
-            out.push_str(&message[copied..i]);
-            if escape_len > 0 {
-                out.push_str(&message[i..i + escape_len]);
-                i += escape_len;
-            } else {
-                out.push_str("##");
-                i += 1;
+    while let Some(&b) = bytes.get(i) {
+        match b {
+            b'#' => {
+                let escape_len = value_reference_escape_len(&bytes[i..]);
+                if escape_len > 0 {
+                    out.extend_from_slice(&bytes[i..i + escape_len]);
+                    i += escape_len;
+                    continue;
+                }
+                out.extend_from_slice(b"##");
             }
-            copied = i;
-        } else {
-            i += 1;
+            0 => out.push(b'?'),
+            _ => out.push(b),
         }
+        i += 1;
     }
-    out.push_str(&message[copied..]);
-    out
+    out.push(0);
 }
 
 /// Length of a `#r12#` escape at the start of `bytes`, 0 if there is none.
@@ -202,12 +212,49 @@ fn value_reference_escape_len(bytes: &[u8]) -> usize {
 }
 
 /// The instance's logger: the copied callback and the category switches.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub struct Logger {
     callback: fmi2CallbackLogger,
     environment: fmi2ComponentEnvironment,
     instance_name: CString,
     enabled: [bool; LOG_CATEGORIES.len()],
+    /// The message being sent, formatted and escaped, kept between messages: once they have
+    /// grown to the longest message, sending one allocates nothing (issue 5: no heap
+    /// allocation inside `fmi2DoStep`, with logging on as well as off).
+    buffers: RefCell<MessageBuffers>,
+}
+
+/// See [`Logger::buffers`].
+#[derive(Debug, Default)]
+struct MessageBuffers {
+    formatted: String,
+    sent: Vec<u8>,
+}
+
+/// The bytes [`Logger::buffers`] hold from instantiation: every message of a doStep (the
+/// trace, logSolver's and logEvents' lines, 60–330 bytes) fits, so none of them allocates.
+const MESSAGE_CAPACITY: usize = 1024;
+
+impl MessageBuffers {
+    fn with_capacity(bytes: usize) -> Self {
+        MessageBuffers {
+            formatted: String::with_capacity(bytes),
+            sent: Vec::with_capacity(bytes + 16),
+        }
+    }
+}
+
+impl Clone for Logger {
+    /// The same callback, name and switches, with buffers of its own.
+    fn clone(&self) -> Self {
+        Logger {
+            callback: self.callback,
+            environment: self.environment,
+            instance_name: self.instance_name.clone(),
+            enabled: self.enabled,
+            buffers: RefCell::new(MessageBuffers::with_capacity(MESSAGE_CAPACITY)),
+        }
+    }
 }
 
 impl Logger {
@@ -236,6 +283,7 @@ impl Logger {
             environment,
             instance_name: to_c_string(instance_name),
             enabled,
+            buffers: RefCell::new(MessageBuffers::with_capacity(MESSAGE_CAPACITY)),
         }
     }
 
@@ -295,6 +343,14 @@ impl Logger {
     /// Send `message` with `status` under `category` (non-OK statuses always use their own
     /// `logStatus...` category), if enabled.
     pub fn log(&self, status: Status, category: LogCategory, message: &str) {
+        self.log_args(status, category, format_args!("{message}"));
+    }
+
+    /// [`Logger::log`] of a message given as `format_args!`, formatted (only when it will be
+    /// sent) into the logger's kept buffers, so that a message allocates nothing once the
+    /// buffers have grown to it. A message sent while another is being sent (a master whose
+    /// callback calls back into the FMU) uses buffers of its own.
+    pub fn log_args(&self, status: Status, category: LogCategory, message: fmt::Arguments) {
         let category = LogCategory::for_status(status, category);
         if !self.enabled(category) {
             return;
@@ -302,10 +358,23 @@ impl Logger {
         let Some(callback) = self.callback else {
             return;
         };
-        let text = to_c_string(&escape_hashes(message));
+        let mut own = MessageBuffers::default();
+        let mut kept = self.buffers.try_borrow_mut();
+        let buffers = match kept.as_deref_mut() {
+            Ok(buffers) => buffers,
+            Err(_) => &mut own,
+        };
+        buffers.formatted.clear();
+        if fmt::write(&mut buffers.formatted, message).is_err() {
+            buffers
+                .formatted
+                .push_str("(a log message that could not be formatted)");
+        }
+        escape_hashes_into(&buffers.formatted, &mut buffers.sent);
         // SAFETY: the callback is the master's fmi2CallbackLogger, called with valid
-        // NUL-terminated strings that outlive the call, the format "%s" and exactly one
-        // `const char*` vararg that matches it.
+        // NUL-terminated strings that outlive the call (`sent` ends in the NUL that
+        // `escape_hashes_into` put there), the format "%s" and exactly one `const char*`
+        // vararg that matches it.
         unsafe {
             callback(
                 self.environment,
@@ -313,7 +382,7 @@ impl Logger {
                 status.to_fmi(),
                 category.name().as_ptr(),
                 c"%s".as_ptr(),
-                text.as_ptr(),
+                buffers.sent.as_ptr().cast::<std::ffi::c_char>(),
             );
         }
     }

@@ -284,12 +284,12 @@ impl Parameters {
             return Ok(None);
         }
         let omega = self.excitation_mean_speed;
-        let peak = omega
-            + self
-                .excitation_orders
-                .iter()
-                .map(|o| o.amplitude.abs() / (o.order * omega))
-                .sum::<f64>();
+        let excitation = IdleExcitation {
+            mean_speed: omega,
+            orders: self.excitation_orders.to_vec(),
+            oil_temperature: f64::NAN,
+        };
+        let peak = excitation.peak_speed();
         if peak.is_nan() || peak > MAX_INPUT_SPEED {
             return Err(format!(
                 "`excitation.mean_speed` = {omega} rad/s with the orders of \
@@ -298,11 +298,7 @@ impl Parameters {
                  an input speed may have; lower the mean speed or the amplitudes"
             ));
         }
-        Ok(Some(IdleExcitation {
-            mean_speed: omega,
-            orders: self.excitation_orders.to_vec(),
-            oil_temperature: f64::NAN,
-        }))
+        Ok(Some(excitation))
     }
 
     /// The initial drive-film fraction (`initial.steady_film`, `initial.drive_film_fraction`).
@@ -692,22 +688,12 @@ impl IdleRattle {
         let Some(built) = self.built(may_initialize)? else {
             return Ok(f64::NAN);
         };
-        let config = built.simulation.config();
-        let pair = config.transmission.pairs.get(element);
-        let (set, from_file) = match what {
-            CalculatedField::EffectiveBacklash => (
-                config.backlash.get(element),
-                pair.map(|p| p.backlash_um * 1e-6),
-            ),
-            _ => (
-                config.bore_clearance.get(element),
-                pair.map(|p| p.bore_clearance_um * 1e-6),
-            ),
+        let sim = &built.simulation;
+        let used = match what {
+            CalculatedField::EffectiveBacklash => sim.backlash(element),
+            _ => sim.bore_clearance(element),
         };
-        set.copied()
-            .flatten()
-            .or(from_file)
-            .ok_or_else(|| format!("transmission definition has no pair {}", element + 1))
+        used.ok_or_else(|| format!("transmission definition has no pair {}", element + 1))
     }
 
     /// The input or parameter changed: before initialisation is complete the built
@@ -720,12 +706,23 @@ impl IdleRattle {
 }
 
 /// Name of pair `index` (0-based, thesis order) as the log writes it: `mesh[3] (3rd)`.
-fn mesh_label(index: usize) -> String {
-    let name = crate::transmission::PAIR_NAMES
-        .get(index)
-        .copied()
-        .unwrap_or("?");
-    format!("mesh[{}] ({name})", index + 1)
+fn mesh_label(index: usize) -> MeshLabel {
+    MeshLabel(index)
+}
+
+/// A pair named as its variables are, `mesh[5] (5th)`, written without allocating (the
+/// logEvents messages of every interval use it).
+#[derive(Debug, Clone, Copy)]
+struct MeshLabel(usize);
+
+impl std::fmt::Display for MeshLabel {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let name = crate::transmission::PAIR_NAMES
+            .get(self.0)
+            .copied()
+            .unwrap_or("?");
+        write!(f, "mesh[{}] ({name})", self.0 + 1)
+    }
 }
 
 /// The warning text of an input-angle jump (see [`crate::simulation::InputCheck`]);
@@ -798,10 +795,10 @@ fn log_events(logger: &Logger, before: &Outputs, after: &Outputs, t_start: f64, 
         let impacts_before = before.impacts.get(pair).copied().unwrap_or(0);
         let impacts_after = after.impacts.get(pair).copied().unwrap_or(0);
         if impacts_after > impacts_before {
-            logger.log(
+            logger.log_args(
                 Status::Ok,
                 LogCategory::Events,
-                &format!(
+                format_args!(
                     "t = {t_end:.9} s: {} impact(s) on {label}, {impacts_after} in total",
                     impacts_after - impacts_before,
                 ),
@@ -818,10 +815,10 @@ fn log_events(logger: &Logger, before: &Outputs, after: &Outputs, t_start: f64, 
         };
         let threshold = REGIME_FILM_THRESHOLD * 1e6;
         if is && !was {
-            logger.log(
+            logger.log_args(
                 Status::Ok,
                 LogCategory::Events,
-                &format!(
+                format_args!(
                     "t = {t_end:.9} s: regime_warning on for {label}: minimum film {:.4} um \
                      ({flank} flank) in [{t_start:.9}, {t_end:.9}] s, below the {threshold} um \
                      validity threshold of the isoviscous rigid hydrodynamic film (eq. 3.25); \
@@ -830,10 +827,10 @@ fn log_events(logger: &Logger, before: &Outputs, after: &Outputs, t_start: f64, 
                 ),
             );
         } else if was && !is {
-            logger.log(
+            logger.log_args(
                 Status::Ok,
                 LogCategory::Events,
-                &format!(
+                format_args!(
                     "t = {t_end:.9} s: regime_warning off for {label}: minimum film {:.4} um in \
                      [{t_start:.9}, {t_end:.9}] s, back above {threshold} um",
                     film * 1e6
@@ -879,7 +876,7 @@ pub fn check_declared_range(var: &Variable, value: f64) -> Result<(), String> {
 #[inline(never)]
 fn out_of_declared_range(var: &Variable, value: f64) -> String {
     if value.is_finite() {
-        value_error(var, value, range_text(var))
+        value_error(var, Number(value), range_text(var))
     } else {
         // NaN or ±inf: say so first (docs/errors.md, "Values"), with the range beside it.
         let range = range_text(var);
@@ -891,6 +888,22 @@ fn out_of_declared_range(var: &Variable, value: f64) -> String {
     }
 }
 
+/// A number as a user reads it in a message: plainly between 1e-3 and 1e6 (`0.99`, `2000`),
+/// else in exponent form (`2e-6`, not `0.000002`; `1e-15`, not fifteen zeros).
+#[derive(Debug, Clone, Copy)]
+struct Number(f64);
+
+impl std::fmt::Display for Number {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let x = self.0;
+        if x == 0.0 || !x.is_finite() || (1e-3..1e6).contains(&x.abs()) {
+            write!(f, "{x}")
+        } else {
+            write!(f, "{x:e}")
+        }
+    }
+}
+
 fn range_text(var: &Variable) -> String {
     // The dimensionless unit "1" is no unit to print after a number.
     let unit = var
@@ -898,12 +911,12 @@ fn range_text(var: &Variable) -> String {
         .filter(|u| *u != "1")
         .map(|u| format!(" {u}"))
         .unwrap_or_default();
-    if let (Some(lo), Some(hi)) = (var.min_nonzero, var.max) {
+    if let (Some(lo), Some(hi)) = (var.min_nonzero.map(Number), var.max.map(Number)) {
         return format!(
             "must be 0 (use the transmission file's value) or within [{lo}, {hi}]{unit}"
         );
     }
-    match (var.min, var.max) {
+    match (var.min.map(Number), var.max.map(Number)) {
         (Some(lo), Some(hi)) => format!("must be within [{lo}, {hi}]{unit}"),
         (Some(lo), None) => format!("must be >= {lo}{unit}"),
         (None, Some(hi)) => format!("must be <= {hi}{unit}"),
@@ -1130,7 +1143,7 @@ impl FmuModel for IdleRattle {
                          excitation, mean speed {} rad/s ({:.1} rpm), orders {}; \
                          input_shaft.angle, .speed, .acceleration and .jerk are ignored",
                         x.mean_speed,
-                        x.mean_speed * 30.0 / std::f64::consts::PI,
+                        x.mean_speed * super::variables::RPM_PER_RAD_S,
                         orders.join(", ")
                     ),
                 );
@@ -1203,10 +1216,10 @@ impl FmuModel for IdleRattle {
             status = Status::Warning;
         }
         if logger.enabled(LogCategory::Solver) {
-            logger.log(
+            logger.log_args(
                 Status::Ok,
                 LogCategory::Solver,
-                &format!(
+                format_args!(
                     "doStep [{t_start:.9}, {t_end:.9}] s: {} substeps",
                     outputs.substeps
                 ),
@@ -1613,15 +1626,32 @@ mod tests {
             }
             for bad in [0.5 * lo, -lo, 1.1e-3, f64::NAN, f64::INFINITY] {
                 let e = model.check_real(var, bad).err().unwrap_or_default();
+                // Numbers below 1e-3 in exponent form (`5e-7`, `[1e-6, 0.001]`).
                 assert!(
-                    e.contains(&format!("`{}` = {bad}", var.name))
+                    e.contains(&format!("`{}` = {}", var.name, Number(bad)))
                         && e.contains("0 (use the transmission file's value) or within")
                         && e.contains("must be finite") != bad.is_finite()
-                        && e.contains(&format!("[{lo}, 0.001] m")),
+                        && e.contains(&format!("[{lo:e}, 0.001] m")),
                     "{e}"
                 );
             }
         }
+    }
+
+    /// The message form of numbers: plain from 1e-3 up to 1e6, exponent form outside.
+    #[test]
+    fn numbers_in_messages() {
+        let text = |x: f64| Number(x).to_string();
+        assert_eq!(text(0.001), "0.001");
+        assert_eq!(text(0.99), "0.99");
+        assert_eq!(text(2000.0), "2000");
+        assert_eq!(text(-0.5), "-0.5");
+        assert_eq!(text(0.0), "0");
+        assert_eq!(text(2e-6), "2e-6");
+        assert_eq!(text(-1e-5), "-1e-5");
+        assert_eq!(text(1e-15), "1e-15");
+        assert_eq!(text(1e6), "1e6");
+        assert_eq!(text(f64::NAN), "NaN");
     }
 
     /// A solver failure no single mesh caused is attributed to the thinnest film.

@@ -11,7 +11,9 @@
 //! shafts j = 1, 2; bearings k = 1..4 = a, b (shaft 1), c, d (shaft 2); modes k = 1..12,
 //! ascending frequency.
 
-use crate::simulation::{Inputs, Outputs};
+use crate::simulation::{
+    Inputs, Outputs, DRIVE_FILM_FRACTION_RANGE, FIXED_STEP_RANGE, MAX_STEP_RANGE, TOLERANCE_RANGE,
+};
 use crate::transmission::PAIR_NAMES;
 use crate::transmission::{BACKLASH_RANGE_UM, BORE_CLEARANCE_RANGE_UM};
 
@@ -827,13 +829,13 @@ pub const TEMPLATES: &[Variable] =
         Variable::parameter(scalar("solver.fixed_step"), Real, ParameterField::FixedStep,
             Start::Real(1e-6), "Substep of the thesis fixed-step scheme")
         .unit("s")
-        .range(1e-9, 1e-4),
+        .range(FIXED_STEP_RANGE.0, FIXED_STEP_RANGE.1),
         Variable::parameter(scalar("solver.tolerance"), Real, ParameterField::Tolerance,
             Start::Real(1e-9),
             "Local error tolerance on displacements (normal-plane gap for wheels, metres for \
              shafts); thesis mode: the convergence criterion of eq. 3.41")
         .unit("m")
-        .range(1e-15, 1e-6),
+        .range(TOLERANCE_RANGE.0, TOLERANCE_RANGE.1),
         Variable::parameter(scalar("initial.steady_film"), Boolean,
             ParameterField::SteadyFilm, Start::Boolean(true),
             "Start every pair at the steady film of the initial speed and temperature (false: \
@@ -843,7 +845,7 @@ pub const TEMPLATES: &[Variable] =
             "Initial drive-flank film as a fraction of the backlash (0.5 = wheel centred), used \
              when initial.steady_film = false")
         .unit("1")
-        .range(0.01, 0.99),
+        .range(DRIVE_FILM_FRACTION_RANGE.0, DRIVE_FILM_FRACTION_RANGE.1),
         // ---- calculated parameters -----------------------------------------------------
         Variable::new(per_mode("eigen.frequency"), Real, Causality::CalculatedParameter,
             Slot::Calculated(CalculatedField::EigenFrequency),
@@ -882,7 +884,7 @@ pub const TEMPLATES: &[Variable] =
              Above about 900 rpm solver.speed_scaled_max_step lowers it further (README \
              \"Choosing the production settings\")")
         .unit("s")
-        .range(1e-8, 1e-2),
+        .range(MAX_STEP_RANGE.0, MAX_STEP_RANGE.1),
         // Last, so that the value references of the variables above stay as they were.
         Variable::parameter(scalar("solver.speed_scaled_max_step"), Boolean,
             ParameterField::SpeedScaledMaxStep, Start::Boolean(true),

@@ -124,6 +124,20 @@ pub trait System {
     ) -> Result<(), Rejection> {
         Ok(())
     }
+    /// The rejection of an evaluation whose generalised force on `coordinate` (or, with
+    /// `derivative`, one of its derivatives) came out NaN or infinite: what the coordinate is,
+    /// and the mesh when it is a wheel's. Default: the coordinate's number.
+    fn non_finite(&self, coordinate: usize, derivative: bool) -> Rejection {
+        let _ = coordinate;
+        Rejection {
+            mesh: None,
+            cause: if derivative {
+                "a derivative of a generalised force is NaN or infinite"
+            } else {
+                "a generalised force is NaN or infinite"
+            },
+        }
+    }
 }
 
 /// The integrator's state: time, displacement, velocity, acceleration, and the step the

@@ -27,7 +27,7 @@
 //! allocates on the heap while stepping (the LU factorisation is nalgebra's fixed-size one);
 //! only the error paths build a `String`.
 
-use super::{Evaluation, Jumps, NewmarkState, Rejection, StepStats, System, Vector, N};
+use super::{Evaluation, Jumps, Matrix, NewmarkState, Rejection, StepStats, System, Vector, N};
 use crate::error::SolverError;
 use crate::isa::Isa;
 
@@ -818,11 +818,25 @@ fn evaluate<S: System>(
     if finite {
         Ok(())
     } else {
-        Err(Rejection {
-            mesh: None,
-            cause: "the force evaluation returned a non-finite value",
-        })
+        Err(non_finite_rejection(sys, eval, jacobian))
     }
+}
+
+/// Which coordinate's force (or derivative) was not finite, as [`System::non_finite`] names it.
+#[cold]
+#[inline(never)]
+fn non_finite_rejection<S: System>(sys: &S, eval: &Evaluation, jacobian: bool) -> Rejection {
+    if let Some(i) = eval.force.iter().position(|x| !x.is_finite()) {
+        return sys.non_finite(i, false);
+    }
+    // A Jacobian entry (row i: the derivative of Q_i).
+    let row = |m: &Matrix| (0..N).find(|&i| m.row(i).iter().any(|x| !x.is_finite()));
+    let i = if jacobian {
+        row(&eval.d_force_dq).or_else(|| row(&eval.d_force_dv))
+    } else {
+        None
+    };
+    sys.non_finite(i.unwrap_or(0), true)
 }
 
 /// The larger of a running maximum and a new non-negative term, a NaN term ignored (the
@@ -1577,7 +1591,81 @@ fn resolution_error(time: f64, h: f64) -> SolverError {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::solver::{Matrix, MAX_JUMPS};
+    use crate::solver::MAX_JUMPS;
+
+    /// A system whose evaluation gives NaN in one force (or one Jacobian row) and names its
+    /// coordinates itself: the rejection carries that name (before session 35 every such
+    /// evaluation read "the force evaluation returned a non-finite value").
+    #[test]
+    fn a_non_finite_force_is_rejected_by_the_systems_name_for_it() {
+        struct Named;
+        impl System for Named {
+            fn mass(&self) -> &Vector {
+                unreachable!()
+            }
+            fn active(&self) -> &[bool; N] {
+                unreachable!()
+            }
+            fn error_weights(&self) -> &Vector {
+                unreachable!()
+            }
+            fn evaluate(
+                &mut self,
+                _t: f64,
+                q: &Vector,
+                _v: &Vector,
+                jacobian: bool,
+                out: &mut Evaluation,
+            ) -> Result<(), Rejection> {
+                out.force = Vector::zeros();
+                out.force[4] = q[0]; // NaN when q[0] is
+                if jacobian {
+                    out.d_force_dq = Matrix::zeros();
+                    out.d_force_dv = Matrix::zeros();
+                    out.d_force_dv[(8, 2)] = q[1];
+                }
+                Ok(())
+            }
+            fn on_accept(&mut self, _t: f64, _h: f64, _q: &Vector, _v: &Vector, _a: &Vector) {}
+            fn non_finite(&self, coordinate: usize, derivative: bool) -> Rejection {
+                const NAMES: [&str; 4] = ["force 4", "force 8", "derivative of 8", "other"];
+                let k = match (coordinate, derivative) {
+                    (4, false) => 0,
+                    (8, false) => 1,
+                    (8, true) => 2,
+                    _ => 3,
+                };
+                Rejection {
+                    mesh: Some(coordinate),
+                    cause: NAMES[k],
+                }
+            }
+        }
+        let mut eval = Evaluation::default();
+        let mut stats = StepStats::default();
+        let v = Vector::zeros();
+        let mut q = Vector::zeros();
+        q[0] = f64::NAN;
+        let r = evaluate(&mut Named, 0.0, &q, &v, true, &mut eval, &mut stats).unwrap_err();
+        assert_eq!((r.mesh, r.cause), (Some(4), "force 4"));
+        q[0] = 0.0;
+        q[1] = f64::INFINITY;
+        let r = evaluate(&mut Named, 0.0, &q, &v, true, &mut eval, &mut stats).unwrap_err();
+        assert_eq!((r.mesh, r.cause), (Some(8), "derivative of 8"));
+        // Without the Jacobian the same state is finite, and a finite one passes.
+        assert!(evaluate(&mut Named, 0.0, &q, &v, false, &mut eval, &mut stats).is_ok());
+        assert!(evaluate(
+            &mut Named,
+            0.0,
+            &Vector::zeros(),
+            &v,
+            true,
+            &mut eval,
+            &mut stats
+        )
+        .is_ok());
+        assert_eq!(stats.evaluations, 4);
+    }
 
     /// A nonlinear 11-coordinate system for the solver alone: hardening springs coupled to
     /// their neighbours, damping, a harmonic drive, a force that jumps when q₀ changes sign
