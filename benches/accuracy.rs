@@ -105,13 +105,13 @@ fn deviations_per_pair(run: &RunStats, reference: &RunStats) -> String {
     )
 }
 
-/// Largest relative deviation over the pairs of (RMS acceleration, minimum film).
+/// Largest relative deviation over the pairs of (RMS acceleration, minimum film); NaN when
+/// any pair's is.
 fn deviation(run: &RunStats, reference: &RunStats) -> (f64, f64) {
     let mut d = (0.0f64, 0.0f64);
     for i in 0..PAIRS {
-        d.0 = d.0.max((run.rms[i] / reference.rms[i] - 1.0).abs());
-        d.1 =
-            d.1.max((run.min_film[i] / reference.min_film[i] - 1.0).abs());
+        d.0 = support::worse(d.0, (run.rms[i] / reference.rms[i] - 1.0).abs());
+        d.1 = support::worse(d.1, (run.min_film[i] / reference.min_film[i] - 1.0).abs());
     }
     d
 }

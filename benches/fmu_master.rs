@@ -212,11 +212,12 @@ fn run_fmu(import: &Fmi2Import, step: f64, settle: f64, window: f64) -> (Timing,
     (timing, acc.finish())
 }
 
+/// The largest relative deviation over the pairs; NaN when any pair's is.
 fn max_relative_deviation(a: &[f64; PAIRS], b: &[f64; PAIRS]) -> f64 {
     a.iter()
         .zip(b)
         .map(|(x, y)| (x / y - 1.0).abs())
-        .fold(0.0, f64::max)
+        .fold(0.0, support::worse)
 }
 
 fn main() {

@@ -315,11 +315,14 @@ def main(argv=None) -> int:
         parser.error(f"--vary {driven[0]}: with the FMU's built-in excitation "
                      "(excitation.enabled) the input shaft ignores the script's excitation; "
                      "vary excitation.mean_speed or excitation.order[k].amplitude instead")
-    unused = [n for n in sorted(varied) if n.startswith("excitation.") and n != "excitation.enabled"]
-    if unused and not builtin:
-        parser.error(f"--vary {unused[0]}: the FMU's excitation.* parameters act only with its "
-                     "built-in excitation (--set excitation.enabled=true); the script's own "
-                     "excitation is varied with --vary speed=… or excitation_scale=…")
+    # The same for a fixed setting: excitation.* without excitation.enabled changes nothing.
+    for names, option in ((sorted(varied), "--vary"), (sorted(base), "--set")):
+        unused = [n for n in names if n.startswith("excitation.") and n != "excitation.enabled"]
+        if unused and not builtin:
+            parser.error(f"{option} {unused[0]}: the FMU's excitation.* parameters act only "
+                         "with its built-in excitation (--set excitation.enabled=true); the "
+                         "script's own excitation is set with --speed and --excitation-scale, "
+                         "varied with --vary speed=… or excitation_scale=…")
     check = not args.no_solver_check
     notes_check = ""
     if check and any(n.startswith("solver.") for n in varied):

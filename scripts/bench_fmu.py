@@ -15,9 +15,12 @@ an fmpy user can write for this case).
 Reports, as medians of ``--repeats`` runs:
 
 - wall time per simulated second of the whole loop;
-- the share of it spent outside ``fmi2DoStep`` (every doStep call is timed with
-  ``time.perf_counter``; the rest is fmpy's ctypes marshalling of setReal/getReal, the
-  Python loop and the timer itself);
+- the share of it spent outside ``fmi2DoStep`` (every call of the C function is timed with
+  ``time.perf_counter``, in the fmpy loops through :class:`TimedCFunction` in place of the
+  ctypes function fmpy calls; the rest is fmpy's Python wrappers, its ctypes marshalling of
+  setReal/getReal, the Python loop and the timer itself; before session 35 the fmpy loops
+  counted fmpy's own ``doStep`` wrapper as inside, about 0.5 µs a step, 5 points of the
+  share);
 - the accuracy: RMS wheel accelerations (sampled at the communication points of the window)
   and minimum drive films (over the window) against a converged reference computed in the
   same run — production mode at a tolerance 100× tighter (1e-11 m) and a 2e-6 s step cap,
@@ -87,6 +90,39 @@ def excitation(t):
         angle = angle + amplitude / (w * w) * (1.0 - np.cos(arg))
         jerk = jerk - amplitude * w * np.sin(arg)
     return angle, speed, acceleration, jerk
+
+
+class TimedCFunction:
+    """Stands in for one of the ctypes functions fmpy calls (``FMU2Slave._functions``, which
+    fmpy 0.3's ``_call`` looks up at every call) and adds up the time spent inside the C call
+    itself, so that "inside fmi2DoStep" is the FMU's own call in every loop, as in the raw
+    ctypes loop, and fmpy's Python wrapper around it (``doStep`` → ``_call``: the argument
+    conversion, the status check) counts as outside, where it is spent."""
+
+    def __init__(self, slave, name: str):
+        self.slave, self.name = slave, name
+        self.function = slave._functions[name]
+        self.argnames = getattr(self.function, "argnames", None)
+        self.argtypes = self.function.argtypes
+        self.restype = self.function.restype
+        self.seconds = 0.0
+
+    @classmethod
+    def install(cls, slave, name: str) -> "TimedCFunction":
+        timed = cls(slave, name)
+        slave._functions[name] = timed
+        return timed
+
+    def uninstall(self) -> None:
+        self.slave._functions[self.name] = self.function
+
+    def __call__(self, *args):
+        clock = time.perf_counter
+        t0 = clock()
+        try:
+            return self.function(*args)
+        finally:
+            self.seconds += clock() - t0
 
 
 @dataclass
@@ -233,16 +269,6 @@ class Fmu:
         from fmpy import simulate_fmu
         from fmpy.fmi2 import FMU2Slave
 
-        # (fmpy picks the FMI version's functions by the class name's prefix.)
-        class FMU2TimedSlave(FMU2Slave):
-            in_do_step = 0.0
-
-            def doStep(self, *args, **kwargs):
-                t0 = time.perf_counter()
-                try:
-                    return super().doStep(*args, **kwargs)
-                finally:
-                    self.in_do_step += time.perf_counter() - t0
 
         start_values = {}
         if tolerance is not None:
@@ -263,10 +289,11 @@ class Fmu:
             signals[name] = column
         by_vr = {v.valueReference: v.name for v in self.md.modelVariables}
         output_names = [by_vr[vr] for vr in self.outputs]
-        slave = FMU2TimedSlave(guid=self.md.guid, unzipDirectory=self.unzipdir,
-                           modelIdentifier=self.md.coSimulation.modelIdentifier,
-                           instanceName="bench")
+        slave = FMU2Slave(guid=self.md.guid, unzipDirectory=self.unzipdir,
+                          modelIdentifier=self.md.coSimulation.modelIdentifier,
+                          instanceName="bench")
         slave.instantiate(loggingOn=False)
+        timed = TimedCFunction.install(slave, "fmi2DoStep")
         try:
             start = time.perf_counter()
             result = simulate_fmu(str(self.path), model_description=self.md,
@@ -283,36 +310,38 @@ class Fmu:
             raise RuntimeError(f"simulate_fmu recorded {len(result)} rows, expected {n + 1} "
                                f"at every {step:g} s")
         values = np.column_stack([result[name][1:] for name in output_names])
-        return Run(label=label, step=step, wall=wall, in_do_step=slave.in_do_step,
+        return Run(label=label, step=step, wall=wall, in_do_step=timed.seconds,
                    simulated=settle + window, settle=settle,
                    acceleration=values[:, :PAIRS], min_film=values[:, PAIRS:])
 
     @staticmethod
     def _loop_fmpy(slave, inputs, outputs, rows, times, step, values):
         set_real, do_step, get_real = slave.setReal, slave.doStep, slave.getReal
+        timed = TimedCFunction.install(slave, "fmi2DoStep")
         clock = time.perf_counter
-        in_do_step = 0.0
-        start = clock()
-        for k in range(len(values)):
-            set_real(inputs, rows[k])
-            t0 = clock()
-            do_step(currentCommunicationPoint=times[k], communicationStepSize=step)
-            in_do_step += clock() - t0
-            values[k] = get_real(outputs)
-        return clock() - start, in_do_step
+        try:
+            start = clock()
+            for k in range(len(values)):
+                set_real(inputs, rows[k])
+                do_step(currentCommunicationPoint=times[k], communicationStepSize=step)
+                values[k] = get_real(outputs)
+            return clock() - start, timed.seconds
+        finally:
+            timed.uninstall()
 
     @staticmethod
     def _loop_fmpy_builtin(slave, outputs, times, step, values):
         do_step, get_real = slave.doStep, slave.getReal
+        timed = TimedCFunction.install(slave, "fmi2DoStep")
         clock = time.perf_counter
-        in_do_step = 0.0
-        start = clock()
-        for k in range(len(values)):
-            t0 = clock()
-            do_step(currentCommunicationPoint=times[k], communicationStepSize=step)
-            in_do_step += clock() - t0
-            values[k] = get_real(outputs)
-        return clock() - start, in_do_step
+        try:
+            start = clock()
+            for k in range(len(values)):
+                do_step(currentCommunicationPoint=times[k], communicationStepSize=step)
+                values[k] = get_real(outputs)
+            return clock() - start, timed.seconds
+        finally:
+            timed.uninstall()
 
     @staticmethod
     def _loop_raw(slave, inputs, outputs, rows, times, step, values):

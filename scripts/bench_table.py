@@ -86,6 +86,15 @@ def parse_timing(text: str) -> dict[str, dict[str, str]]:
     return timing
 
 
+def within_each_other(values: list[float], fraction: float) -> bool:
+    """Whether every value is within ``fraction`` of every other (largest / smallest − 1 below
+    it; NaN or a value ≤ 0 is not): issue 5's "within 10 % of each other" for the cost per
+    simulated second of the 1, 10 and 60 s runs (the 1 s runs as 1)."""
+    if not values or not all(math.isfinite(v) and v > 0 for v in values):
+        return False
+    return max(values) / min(values) - 1.0 < fraction
+
+
 def parse_linear_cost(no_alloc: str) -> tuple[list[float], list[int]] | None:
     """The ratios and resident-memory growths [KiB] of the 10 s and 60 s spans from the
     output of `cargo test --release --test no_alloc -- --include-ignored --nocapture` (the
@@ -148,7 +157,8 @@ def judge_targets(
     if production:
         from_init = production["ms_per_simulated_second"]
         ok = (
-            max(production_settled_ms, from_init) <= PRODUCTION_MS_PER_SIMULATED_SECOND
+            all(math.isfinite(x) and x <= PRODUCTION_MS_PER_SIMULATED_SECOND
+                for x in (production_settled_ms, from_init))
             and worst_deviation(production) <= ACCURACY
         )
         figures = (
@@ -214,14 +224,15 @@ def judge_targets(
     figures = f"{peer['ratio']:.0f}× ({peer['ratio_case']}" + (
         ")" if peer["equal_or_better_accuracy"] else "; the peer NOT as accurate)"
     )
-    targets.append(("≥ 100× the SciPy peer at equal or better accuracy, one run", figures, verdict(ok)))
+    targets.append(("≥ 100× the SciPy peer at equal or better (worst-case) accuracy, one run",
+                    figures, verdict(ok)))
 
     linear = parse_linear_cost(no_alloc)
     if linear:
         ratios, growth_kib = linear
         ok = (
             len(growth_kib) == len(ratios)
-            and all(abs(r - 1) < LINEAR_COST for r in ratios)
+            and within_each_other([1.0, *ratios], LINEAR_COST)
             and all(g < FLAT_MEMORY_KIB for g in growth_kib)
         )
         figures = "ratios " + ", ".join(f"{r:.3f}" for r in ratios)
@@ -229,7 +240,7 @@ def judge_targets(
     else:
         ok, figures = False, "not measured (see no_alloc.txt)"
     targets.append(
-        ("cost linear in simulated time (10 s and 60 s against 1 s within 10 %), flat memory", figures, verdict(ok))
+        ("cost linear in simulated time (1, 10 and 60 s within 10 % of each other), flat memory", figures, verdict(ok))
     )
 
     passed = [name for name in ALLOCATION_TESTS if f"test {name} ... ok" in no_alloc]
@@ -338,7 +349,7 @@ def main(out: Path, criterion: Path) -> None:
                      f"{deviations(r)}{spread}",
                      "scripts/scipy_peer.py"))
     rows.append(("FMU / SciPy peer speed ratio", f"{peer['ratio']:.0f}×",
-                 ("at equal or better accuracy" if peer["equal_or_better_accuracy"] else "peer NOT as accurate") + f" ({peer['ratio_case']})",
+                 ("at equal or better worst-case accuracy" if peer["equal_or_better_accuracy"] else "peer NOT as accurate") + f" ({peer['ratio_case']})",
                  "scripts/scipy_peer.py"))
 
     print((out / "machine.txt").read_text().strip())

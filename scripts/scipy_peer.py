@@ -356,6 +356,26 @@ def run_peer(g: Gearbox, settle: float, window: float, method: str, tolerance: f
     return wall, rms, min_film, evaluations[0]
 
 
+
+def choose_peer(fmu_accuracy: tuple[float, float], peers: list[dict]) -> tuple[dict, bool]:
+    """The peer row the headline ratio is taken against, and whether it is at equal or better
+    accuracy. The rule is worst-case: a peer qualifies when its worse deviation (the larger of
+    ΔRMS and Δmin film over the pairs) is at most the FMU's worse one, and the fastest such
+    peer is chosen; with none, the most accurate peer by the same measure (and False). This
+    is the stricter reading of "equal or better accuracy" here: the peer at atol 1e-8 m
+    (ΔRMS 0.57 %, Δmin film 0.77 %) qualifies against the FMU's 0.16 / 0.98 %, though its
+    RMS is worse; requiring each metric to be at least as good would pick the much slower
+    atol 1e-10 m peer and a ratio several times higher."""
+    fmu_worst = max(fmu_accuracy)
+
+    def worst(row: dict) -> float:
+        return max(row["max_rel_dev_rms"], row["max_rel_dev_min_film"])
+
+    good = [r for r in peers if worst(r) <= fmu_worst]
+    if good:
+        return min(good, key=lambda r: r["wall_s"]), True
+    return min(peers, key=worst), False
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--fmu", type=Path, default=bench_fmu.DEFAULT_FMU)
@@ -428,13 +448,7 @@ def main(argv=None) -> int:
              "ms_per_simulated_second": fmu_run.ms_per_simulated_second,
              "wall_s_all": [r.wall for r in fmu_runs],
              "max_rel_dev_rms": fmu_acc[0], "max_rel_dev_min_film": fmu_acc[1]}] + peer_rows
-    # Ratio at equal or better accuracy: the fastest peer run at least as accurate as the
-    # FMU in both metrics (else the most accurate peer run, and the ratio says so).
-    fmu_worst = max(fmu_acc)
-    peers = rows[1:]
-    good = [r for r in peers if max(r["max_rel_dev_rms"], r["max_rel_dev_min_film"]) <= fmu_worst]
-    chosen = (min(good, key=lambda r: r["wall_s"]) if good else
-              min(peers, key=lambda r: max(r["max_rel_dev_rms"], r["max_rel_dev_min_film"])))
+    chosen, good = choose_peer(fmu_acc, rows[1:])
     ratio = chosen["ratio"]
     print(f"# machine: {bench_fmu.machine()}")
     print(f"# case: 11-DOF idle, reference transaxle, 810 rpm, 39.4 °C; {args.settle} s settle"
@@ -447,7 +461,8 @@ def main(argv=None) -> int:
     for r in rows:
         print(f"{r['case']:<48} {r['wall_s']:>8.3f} {r['ms_per_simulated_second']:>10.1f} "
               f"{100 * r['max_rel_dev_rms']:>8.3f}% {100 * r['max_rel_dev_min_film']:>9.3f}%")
-    qualifier = "at equal or better accuracy" if good else "(NO peer run reached the FMU's accuracy)"
+    qualifier = ("at equal or better worst-case accuracy" if good
+                 else "(NO peer run reached the FMU's worst-case accuracy)")
     print(f"FMU / peer speed ratio {qualifier}: {ratio:.0f}x (peer: {chosen['case']}, median"
           f" of {len(chosen['ratios'])} runs' ratios"
           f" {', '.join(f'{r:.0f}' for r in chosen['ratios'])}, each against the median of"

@@ -80,7 +80,7 @@ def rig_case() -> CaseStudy:
 
 
 def add_common_arguments(parser: argparse.ArgumentParser, default_duration_s: float = 1.0,
-                         default_out: str = "out") -> None:
+                         default_out: str = "out", default_tolerance: float = 1e-9) -> None:
     """The options of a single-case script; ``default_out`` is its --out default (``out`` for
     idle_case.py, the demo's folder; ``out/<name>`` for the others, so that none overwrites
     another's report)."""
@@ -105,17 +105,21 @@ def add_common_arguments(parser: argparse.ArgumentParser, default_duration_s: fl
                         help="model.flank_model: two_flank (default) or thesis (the printed single "
                              "film and squeeze sign, for comparison only: at idle it shuts a film "
                              "within about 10 ms; README, 'Where the model departs')")
-    add_solver_arguments(parser)
+    add_solver_arguments(parser, default_tolerance)
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument("--no-solver-check", action="store_true",
                         help="skip the second run with converged solver settings that checks "
                              "the first (README \"Checking a study's settings\")")
 
 
-def add_solver_arguments(parser: argparse.ArgumentParser) -> None:
-    """--tolerance and --max-step (solver.tolerance, solver.max_step), for every script that simulates."""
+def add_solver_arguments(parser: argparse.ArgumentParser, default_tolerance: float = 1e-9) -> None:
+    """--tolerance and --max-step (solver.tolerance, solver.max_step), for every script that
+    simulates; ``default_tolerance`` is the one the script's case runs at (the rig case's is
+    5e-11 m)."""
+    shown = f"{default_tolerance:g}".replace("e-0", "e-")
     parser.add_argument("--tolerance", type=float, default=None,
-                        help="solver.tolerance [m] (default 1e-9; cold oil: 5e-11, README \"Cold oil\")")
+                        help=f"solver.tolerance [m] (default {shown}; cold oil: 5e-11, README "
+                             "\"Cold oil\")")
     parser.add_argument("--max-step", type=float, default=None,
                         help="solver.max_step [s] (default 5e-5, lowered above idle speed; "
                              "cold oil: 5e-6)")
@@ -398,7 +402,8 @@ def main_for(study_factory, description: str, argv=None, default_out: str = "out
     """Command line of a single-case script (--out defaults to ``default_out``)."""
     study = study_factory()
     parser = argparse.ArgumentParser(description=description)
-    add_common_arguments(parser, study.default_duration_s, default_out)
+    add_common_arguments(parser, study.default_duration_s, default_out,
+                         study.parameters.get("solver.tolerance", 1e-9))
     args = parser.parse_args(argv)
     return run_study(study, args)
 

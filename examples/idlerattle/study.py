@@ -33,15 +33,29 @@ import numpy as np
 SPEED_UNITS = {"rpm": 1.0, "rad/s": 60.0 / (2.0 * math.pi)}
 SPECIAL_AXES = ("oil_temperature", "speed", "excitation_scale")
 #: Clearance overrides whose 0 means "the transmission file's value" (which an axis could not
-#: place), and the smallest value the FMU takes otherwise [m] (src/fmi2/model.rs).
+#: place), and the smallest value the FMU takes otherwise [m] (the FMU's rule, src/fmi2/
+#: variables.rs `zero_or_range`, which the model description cannot declare; tests/python/
+#: test_examples.py checks that the FMU refuses and takes the same values).
 OVERRIDE_FLOORS = {"backlash": 1e-6, "bore_clearance": 1e-7}
-#: The largest input-shaft speed the FMU takes [rad/s] (input_shaft.speed's declared range).
-MAX_INPUT_SPEED_RAD_S = 2000.0
-#: Integer parameters that take only some values of their declared range.
+#: Integer parameters that take only some values of their declared range (the FMU's rule in
+#: src/fmi2/model.rs, which the model description cannot declare).
 ALLOWED_VALUES = {"model.dof": (1, 7, 11)}
-#: Inputs the excitation drives (not available as axes).
-DRIVEN_INPUTS = ("input_shaft.angle", "input_shaft.speed", "input_shaft.acceleration",
-                 "input_shaft.jerk")
+
+
+def max_input_speed_rad_s(model_description) -> float:
+    """The largest input-shaft speed the FMU takes [rad/s]: ``input_shaft.speed``'s declared
+    maximum in the model description."""
+    for v in model_description.modelVariables:
+        if v.name == "input_shaft.speed" and v.max is not None:
+            return float(v.max)
+    raise StudyError("the FMU's model description declares no maximum for input_shaft.speed")
+
+
+def driven_inputs(model_description) -> set[str]:
+    """The inputs the excitation drives (every input but the oil temperature), which cannot be
+    study axes."""
+    return {v.name for v in model_description.modelVariables
+            if v.causality == "input" and v.name != "oil_temperature"}
 
 _NUMBER = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(.*?)\s*$")
 
@@ -189,10 +203,11 @@ def resolve_axis(text: str, model_description, what: str = "--vary") -> Axis:
             if unit not in SPEED_UNITS:
                 raise StudyError(f"{axis}: unit {unit!r}: the mean speed is in rpm or rad/s")
             rpm = value * SPEED_UNITS[unit]
-            limit = MAX_INPUT_SPEED_RAD_S * SPEED_UNITS["rad/s"]
+            max_rad_s = max_input_speed_rad_s(model_description)
+            limit = max_rad_s * SPEED_UNITS["rad/s"]
             if not 0.0 < rpm <= limit:
                 raise StudyError(f"{axis}: {value:g} {unit}: the mean speed must be > 0 and at "
-                                 f"most {limit:.0f} rpm ({MAX_INPUT_SPEED_RAD_S:g} rad/s, the "
+                                 f"most {limit:.0f} rpm ({max_rad_s:g} rad/s, the "
                                  "input shaft's declared range)")
             values.append(rpm)
             shown.append(rpm)
@@ -223,7 +238,7 @@ def resolve_axis(text: str, model_description, what: str = "--vary") -> Axis:
         if bad:
             v = variables[bad[0]]
             hint = (" (the excitation drives it; vary speed or excitation_scale)"
-                    if v.name in DRIVEN_INPUTS else "")
+                    if v.name in driven_inputs(model_description) else "")
             raise StudyError(f"{axis}: {v.name} has causality {v.causality!r}; only parameters "
                              f"can be varied{hint}")
         types = {variables[n].type for n in targets}

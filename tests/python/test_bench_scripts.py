@@ -236,3 +236,58 @@ def test_scipy_peer_script_runs_end_to_end(fmu_path, cli_path, tmp_path, capsys)
     assert peer_row["ratios"] == pytest.approx([w / b for w, b in zip(walls, besides)])
     assert result["ratio"] == pytest.approx(sum(peer_row["ratios"]) / 2)
     assert peer_row["wall_s"] == pytest.approx(sum(walls) / 2)
+
+
+def _peer_row(label: str, rms: float, film: float, wall: float) -> dict:
+    return {"case": label, "max_rel_dev_rms": rms, "max_rel_dev_min_film": film, "wall_s": wall,
+            "ratio": wall / 0.005}
+
+
+def test_the_peer_of_the_headline_ratio_is_chosen_by_worst_case_accuracy():
+    """The rule of issue 5's "equal or better accuracy", worked by hand on session 34's
+    figures: the FMU is 0.16 % (RMS) / 0.98 % (films) off, so its worse deviation is 0.98 %.
+    The 1e-8 m peer's worse one is 0.77 % (≤ 0.98 %: qualifies, and it is the fastest that
+    does); the 1e-7 m peer's 1.2 % does not, though it is faster."""
+    fmu = (0.0016, 0.0098)
+    peers = [_peer_row("1e-7", 0.012, 0.009, 0.2), _peer_row("1e-8", 0.0057, 0.0077, 0.6),
+             _peer_row("1e-10", 0.0006, 0.0042, 3.9)]
+    chosen, good = scipy_peer.choose_peer(fmu, peers)
+    assert (chosen["case"], good) == ("1e-8", True)
+    # With no peer as accurate, the most accurate one, flagged.
+    chosen, good = scipy_peer.choose_peer((0.0001, 0.0002), peers)
+    assert (chosen["case"], good) == ("1e-10", False)
+    # Equal counts as good enough.
+    chosen, good = scipy_peer.choose_peer((0.0077, 0.0), peers)
+    assert (chosen["case"], good) == ("1e-8", True)
+
+
+def test_the_fmpy_loops_time_the_c_call_alone():
+    """`TimedCFunction` adds up the time inside the function fmpy calls and nothing of fmpy's
+    wrapper around it: a stand-in slave whose C function takes 20 ms and whose Python wrapper
+    spends 30 ms more is timed at about 20 ms a call (before session 35 the fmpy loops timed
+    the wrapper too), and uninstalling puts the function back."""
+    import time
+
+    def c_function(*args):
+        time.sleep(0.020)
+        return 0
+
+    c_function.argtypes, c_function.restype = [], int
+
+    class Slave:
+        def __init__(self):
+            self._functions = {"fmi2DoStep": c_function}
+
+        def doStep(self):  # fmpy's doStep → _call: look the function up, call, check
+            time.sleep(0.030)
+            return self._functions["fmi2DoStep"]()
+
+    slave = Slave()
+    timed = bench_fmu.TimedCFunction.install(slave, "fmi2DoStep")
+    start = time.perf_counter()
+    for _ in range(3):
+        assert slave.doStep() == 0
+    total = time.perf_counter() - start
+    assert 0.060 <= timed.seconds < 0.5 * total, (timed.seconds, total)
+    timed.uninstall()
+    assert slave._functions["fmi2DoStep"] is c_function

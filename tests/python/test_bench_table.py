@@ -108,6 +108,11 @@ JUST_BEYOND = [
     ("production minimum films 1.01 % off", ("accuracy_rows", 0, "max_rel_dev_min_film"), 0.0101, 0),
     ("production RMS 1.01 % off", ("accuracy_rows", 0, "max_rel_dev_rms"), 0.0101, 0),
     ("production accuracy NaN", ("accuracy_rows", 0, "max_rel_dev_rms"), float("nan"), 0),
+    # NaN times are misses (Python's max(20, nan) is 20: the from-initialisation NaN once
+    # passed).
+    ("production settled NaN", ("production_settled_ms",), float("nan"), 0),
+    ("production from initialisation NaN", ("accuracy_rows", 0, "ms_per_simulated_second"),
+     float("nan"), 0),
     ("thesis criterion median 201 ns", ("thesis_criterion_ns",), 201.0, 1),
     ("thesis criterion median NaN (not measured)", ("thesis_criterion_ns",), float("nan"), 1),
     ("thesis short-sample median 201 ns", ("timing", "thesis", "median"), "201.0", 1),
@@ -130,6 +135,8 @@ def test_a_figure_just_beyond_its_bound_misses_that_target_alone(what, path, val
     [
         ("a 60 s ratio of 1.101", "ratios [0.984, 0.981]", "ratios [0.984, 1.101]", 4),
         ("a 10 s ratio of 0.899", "ratios [0.984, 0.981]", "ratios [0.899, 0.981]", 4),
+        # Each within 10 % of the 1 s runs, but 17 % apart from each other.
+        ("10 s at 0.92 and 60 s at 1.08", "ratios [0.984, 0.981]", "ratios [0.920, 1.080]", 4),
         ("1 MiB of growth", "growth [0, 12] KiB", "growth [0, 1024] KiB", 4),
         ("no growth printed", "; resident memory growth [0, 12] KiB\nok\ntest the",
          "\nok\ntest the", 4),

@@ -1029,6 +1029,51 @@ def model_description():
     return read_model_description(str(fmu_or_fail()))
 
 
+def test_the_studys_own_copies_of_the_fmus_rules_agree_with_the_fmu(model_description):
+    """The two rules of the FMU that its model description cannot declare, which the study
+    checks before anything runs: a clearance override is 0 or at least OVERRIDE_FLOORS, and
+    model.dof is one of ALLOWED_VALUES. The FMU itself must take and refuse the same values
+    (so a change to one side fails here, not in a user's study)."""
+    import shutil
+    import tempfile
+
+    from fmpy import extract
+    from fmpy.fmi2 import FMU2Slave
+    from idlerattle.study import ALLOWED_VALUES, OVERRIDE_FLOORS
+
+    variables = {v.name: v for v in model_description.modelVariables}
+    unzip = extract(str(fmu_or_fail()), tempfile.mkdtemp(prefix="idlerattle-rules-"))
+    try:
+        def accepted(name, value) -> bool:
+            slave = FMU2Slave(guid=model_description.guid, unzipDirectory=unzip,
+                              modelIdentifier=model_description.coSimulation.modelIdentifier,
+                              instanceName="rules")
+            slave.instantiate(loggingOn=False)
+            try:
+                vr = [variables[name].valueReference]
+                if isinstance(value, int):
+                    slave.setInteger(vr, [value])
+                else:
+                    slave.setReal(vr, [value])
+                return True
+            except Exception:
+                return False
+            finally:
+                slave.freeInstance()
+
+        for member, floor in OVERRIDE_FLOORS.items():
+            for pair in (1, 7):
+                name = f"mesh[{pair}].{member}"
+                assert accepted(name, 0.0) and accepted(name, floor), name
+                assert not accepted(name, 0.99 * floor), name
+        for name, allowed in ALLOWED_VALUES.items():
+            lo, hi = int(variables[name].min), int(variables[name].max)
+            for value in range(lo, hi + 1):
+                assert accepted(name, value) == (value in allowed), (name, value)
+    finally:
+        shutil.rmtree(unzip, ignore_errors=True)
+
+
 def test_study_axes_convert_the_fmus_units_by_hand(model_description):
     from idlerattle.study import resolve_axis
 
@@ -1121,6 +1166,9 @@ def test_study_axis_errors_name_the_axis_the_value_and_the_rule(model_descriptio
     (["--vary", "mesh[3].backlash=100um", "--set", "mesh[3].backlash=50um"],
      "both an axis and a fixed setting"),
     (["--vary", "excitation.mean_speed=600,1000rpm"], "--set excitation.enabled=true"),
+    # A fixed excitation.* setting without the built-in excitation changed nothing, silently.
+    (["--vary", "mesh[3].backlash=100,200um", "--set", "excitation.order[2].amplitude=0"],
+     "--set excitation.order[2].amplitude: the FMU's excitation.* parameters act only"),
     (["--vary", "oil_temperature=40", "--speed", "30000"], "--speed speed: 30000 rpm"),
 ])
 def test_parameter_study_refuses_a_bad_study_before_running(tmp_path, args, message):
