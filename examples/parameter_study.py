@@ -45,6 +45,7 @@ from idlerattle.cases import (  # noqa: E402
     QUICK_SETTLE_S,
     add_solver_arguments,
     durations,
+    check_solver_arguments,
     model_options,
     output_dir,
     solver_check,
@@ -277,6 +278,7 @@ def main(argv=None) -> int:
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_sweep_arguments(parser)
     args = parser.parse_args(argv)
+    check_solver_arguments(parser, args, getattr(args, "fmu", None))
 
     from fmpy import read_model_description
 
@@ -408,7 +410,7 @@ def main(argv=None) -> int:
         links.append(("sweep_failures.csv", failures.name))
     report.write_figure_page(out / "report.html", "IdleRattle — parameter study", notes,
                              figures, links)
-    print(f"wrote {table or 'no table (no run succeeded)'}, {len(figures)} figures and "
+    print(f"wrote {table or 'no table (no run of the study succeeded)'}, {len(figures)} figures and "
           f"{out / 'report.html'}")
     summary = failure_summary(result, failures)
     if summary:

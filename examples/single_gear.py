@@ -41,6 +41,7 @@ from idlerattle.cases import (  # noqa: E402
     SOLVER_CHECK_LIMIT,
     add_solver_arguments,
     durations,
+    check_solver_arguments,
     model_options,
     output_dir,
     pair_frequencies,
@@ -200,6 +201,7 @@ def main(argv=None) -> int:
     add_sweep_arguments(parser)
     args = parser.parse_args(argv)
     check_scheduler_argument(parser, args)
+    check_solver_arguments(parser, args, getattr(args, "fmu", None))
     duration, settle = durations(args, DEFAULT_DURATION_S, QUICK_DURATION_S)
     temperatures = QUICK_TEMPERATURES if args.quick else TEMPERATURES
     backlashes = QUICK_BACKLASHES_UM if args.quick else BACKLASHES_UM
@@ -302,7 +304,7 @@ def main(argv=None) -> int:
         links.append(("single_gear_series.npz", series_file.name))
     report.write_figure_page(out / "report.html", "IdleRattle — single-gear study (thesis 3.8)",
                              notes, figures, links)
-    print(f"wrote {table or 'no table (no run succeeded)'}, {len(figures)} figures and "
+    print(f"wrote {table or 'no table (no run of the study succeeded)'}, {len(figures)} figures and "
           f"{out / 'report.html'}")
     summary = failure_summary(result, failures)
     if summary:

@@ -19,7 +19,7 @@ none is left from an earlier one. Every temperature is checked by the FMU itself
 initialisation each: the transmission's viscosity law, [-20, 150] °C for the reference
 transaxle) before the cluster starts, and a value given twice is refused. A failed run is
 reported and the sweep goes on; the script then ends with a summary line and exit status 1
-(no table at all when no run succeeded).
+(no table at all when no run of the study succeeded).
 
     python examples/temperature_sweep.py [--quick] [--scheduler tcp://HOST:PORT] [--out DIR]
 """
@@ -43,6 +43,7 @@ from idlerattle.cases import (  # noqa: E402
     QUICK_SETTLE_S,
     add_solver_arguments,
     durations,
+    check_solver_arguments,
     model_options,
     output_dir,
     solver_check,
@@ -196,6 +197,7 @@ def main(argv=None) -> int:
                         help="do not rerun each temperature of sweep 1 with converged settings")
     add_sweep_arguments(parser)
     args = parser.parse_args(argv)
+    check_solver_arguments(parser, args, getattr(args, "fmu", None))
 
     duration, settle = durations(args, DEFAULT_DURATION_S, QUICK_DURATION_S)
     temperatures = args.temperatures or (QUICK_TEMPERATURES if args.quick else DEFAULT_TEMPERATURES)
@@ -275,7 +277,7 @@ def main(argv=None) -> int:
         links.append(("sweep_failures.csv", failures.name))
     report.write_figure_page(out / "report.html", "IdleRattle — oil temperature sweep", notes,
                              figures, links)
-    print(f"wrote {table or 'no table (no run succeeded)'}, {len(figures)} figures and "
+    print(f"wrote {table or 'no table (no run of the study succeeded)'}, {len(figures)} figures and "
           f"{out / 'report.html'}")
     summary = failure_summary(result, failures)
     if summary:

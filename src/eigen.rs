@@ -107,12 +107,18 @@ pub fn linearise_pair(
         let h = dynamics
             .steady_drive_film_loaded(i, angle, pinion_speed, load)
             .ok_or_else(|| {
-            Error::value(
-                format!("mesh[{}]", i + 1),
-                format!("{pinion_speed} rad/s"),
-                "no steady film at this speed and temperature (drag exceeds what the film can carry)",
-            )
-        })?;
+                Error::value(
+                    format!("mesh[{}]", i + 1),
+                    format!("{pinion_speed} rad/s"),
+                    if pinion_speed == 0.0 {
+                        "no steady film at standstill (an unmoving pinion entrains no oil, so no \
+                     film carries the wheel: there is no operating point to linearise about)"
+                    } else {
+                        "no steady film at this speed and temperature (drag exceeds what the film \
+                     can carry)"
+                    },
+                )
+            })?;
         let (cd, cc) = dynamics.contacts(i, angle);
         let kd = film_force(
             &FlankSums::new(&cd, cos_bb, pinion_speed, w_w),

@@ -962,23 +962,40 @@ fn inspect_warns_about_values_the_geometry_contradicts() {
     assert_eq!(report.matches("warning:").count(), 5, "{report}");
 }
 
-/// `--help` or `-h` after a command prints the usage and succeeds, as it does alone.
+/// `--help` or `-h` after a command, or `help COMMAND`, prints that command's usage (and only
+/// it: before session 35 every command's) and succeeds; alone, every command's.
 #[test]
-fn help_after_a_command_prints_the_usage() {
-    for args in [
-        &["--help"][..],
-        &["inspect", "--help"],
-        &["modes", "-h"],
-        &["run", "--help"],
-        &["converge", "--speed-rpm", "900", "--help"],
+fn help_after_a_command_prints_that_commands_usage() {
+    for (args, command) in [
+        (&["--help"][..], None),
+        (&["help"][..], None),
+        (&["inspect", "--help"], Some("inspect FILE")),
+        (&["modes", "-h"], Some("modes FILE")),
+        (&["run", "--help"], Some("run --input")),
+        (&["help", "run"], Some("run --input")),
+        (
+            &["converge", "--speed-rpm", "900", "--help"],
+            Some("converge [--input"),
+        ),
     ] {
         let done = bin().args(args).output().unwrap();
         let out = String::from_utf8_lossy(&done.stdout);
         assert!(done.status.success(), "{args:?}: {done:?}");
-        assert!(
-            out.starts_with("usage:") && out.contains("idle-rattle inspect FILE"),
-            "{args:?}: {out}"
-        );
+        assert!(out.starts_with("usage:"), "{args:?}: {out}");
+        let synopses = out.matches("\n  idle-rattle ").count();
+        match command {
+            None => assert_eq!(synopses, 4, "{args:?}: {out}"),
+            Some(c) => {
+                assert_eq!(synopses, 1, "{args:?}: {out}");
+                assert!(out.contains(&format!("idle-rattle {c}")), "{args:?}: {out}");
+                // The note on FILE for the commands that take one, and only for them.
+                assert_eq!(
+                    out.contains("FILE may be `reference`"),
+                    c.contains("FILE"),
+                    "{out}"
+                );
+            }
+        }
     }
 }
 

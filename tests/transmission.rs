@@ -358,7 +358,7 @@ fn rejects_values_no_gearbox_has() {
             |d| d.pairs[0].normal_module_mm = 0.00235,
             "pairs[0] (1st).normal_module_mm",
             "0.00235",
-            "within [0.1, 50] mm",
+            "within [0.1, 50] mm (is it in metres? the field is in mm)",
         ),
         (
             |d| d.pairs[0].face_width_mm = 0.019,

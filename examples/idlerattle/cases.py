@@ -11,7 +11,7 @@ import sys
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
-from . import GEAR_NAMES, PAIRS, analysis, frequencies, plots, report, signals
+from . import GEAR_NAMES, PAIRS, analysis, frequencies, paths, plots, report, signals
 from .run import DEFAULT_OUTPUT_INTERVAL_S, RunFailed, RunSpec, simulate
 
 #: Simulated time of a --quick run [s] and its settling time [s].
@@ -80,7 +80,8 @@ def rig_case() -> CaseStudy:
 
 
 def add_common_arguments(parser: argparse.ArgumentParser, default_duration_s: float = 1.0,
-                         default_out: str = "out", default_tolerance: float = 1e-9) -> None:
+                         default_out: str = "out", default_tolerance: float = 1e-9,
+                         default_max_step: float | None = None) -> None:
     """The options of a single-case script; ``default_out`` is its --out default (``out`` for
     idle_case.py, the demo's folder; ``out/<name>`` for the others, so that none overwrites
     another's report)."""
@@ -105,24 +106,29 @@ def add_common_arguments(parser: argparse.ArgumentParser, default_duration_s: fl
                         help="model.flank_model: two_flank (default) or thesis (the printed single "
                              "film and squeeze sign, for comparison only: at idle it shuts a film "
                              "within about 10 ms; README, 'Where the model departs')")
-    add_solver_arguments(parser, default_tolerance)
+    add_solver_arguments(parser, default_tolerance, default_max_step)
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument("--no-solver-check", action="store_true",
                         help="skip the second run with converged solver settings that checks "
                              "the first (README \"Checking a study's settings\")")
 
 
-def add_solver_arguments(parser: argparse.ArgumentParser, default_tolerance: float = 1e-9) -> None:
+def add_solver_arguments(parser: argparse.ArgumentParser, default_tolerance: float = 1e-9,
+                         default_max_step: float | None = None) -> None:
     """--tolerance and --max-step (solver.tolerance, solver.max_step), for every script that
-    simulates; ``default_tolerance`` is the one the script's case runs at (the rig case's is
-    5e-11 m)."""
-    shown = f"{default_tolerance:g}".replace("e-0", "e-")
+    simulates; ``default_tolerance`` and ``default_max_step`` are the ones the script's case
+    runs at (the rig case's tolerance is 5e-11 m; own_gearbox.py's 5e-11 m and 5e-6 s; None:
+    the FMU's, 5e-5 s lowered above idle speed)."""
+    def shown(x: float) -> str:
+        return f"{x:g}".replace("e-0", "e-")
+
     parser.add_argument("--tolerance", type=float, default=None,
-                        help=f"solver.tolerance [m] (default {shown}; cold oil: 5e-11, README "
-                             "\"Cold oil\")")
+                        help=f"solver.tolerance [m] (default {shown(default_tolerance)}; cold "
+                             "oil: 5e-11, README \"Cold oil\")")
+    max_step = ("5e-5, lowered above idle speed" if default_max_step is None
+                else shown(default_max_step))
     parser.add_argument("--max-step", type=float, default=None,
-                        help="solver.max_step [s] (default 5e-5, lowered above idle speed; "
-                             "cold oil: 5e-6)")
+                        help=f"solver.max_step [s] (default {max_step}; cold oil: 5e-6)")
 
 
 def check_durations(duration: float, settle: float, output_interval: float) -> None:
@@ -174,6 +180,32 @@ def model_options(args) -> dict:
     if getattr(args, "max_step", None) is not None:
         options["solver.max_step"] = args.max_step
     return options
+
+
+def check_solver_arguments(parser: argparse.ArgumentParser, args, fmu=None) -> None:
+    """Refuse, before anything runs (exit status 2), a --tolerance or --max-step outside the
+    range the FMU declares for solver.tolerance / solver.max_step (every run would otherwise
+    fail at fmi2SetReal, and a sweep report each one). Nothing is checked when the FMU is not
+    built yet (the runs then say so)."""
+    given = {"solver.tolerance": ("--tolerance", getattr(args, "tolerance", None)),
+             "solver.max_step": ("--max-step", getattr(args, "max_step", None))}
+    if all(value is None for _, value in given.values()):
+        return
+    fmu_file = Path(fmu) if fmu else paths.fmu_path()
+    if not fmu_file.is_file():
+        return
+    from fmpy import read_model_description
+
+    variables = {v.name: v for v in read_model_description(str(fmu_file)).modelVariables}
+    for name, (option, value) in given.items():
+        var = variables.get(name)
+        if value is None or var is None:
+            continue
+        lo = float(var.min) if var.min is not None else -math.inf
+        hi = float(var.max) if var.max is not None else math.inf
+        if not (math.isfinite(value) and lo <= value <= hi):
+            parser.error(f"{option} {value:g}: {name} must be within [{lo:g}, {hi:g}] "
+                         f"{var.unit or ''} (the FMU's declared range)".rstrip())
 
 
 def aliasing_warning(output_interval_s: float, marks: dict, natural_hz) -> str | None:
@@ -405,9 +437,11 @@ def main_for(study_factory, description: str, argv=None, default_out: str = "out
     add_common_arguments(parser, study.default_duration_s, default_out,
                          study.parameters.get("solver.tolerance", 1e-9))
     args = parser.parse_args(argv)
+    check_solver_arguments(parser, args, getattr(args, "fmu", None))
     return run_study(study, args)
 
 
 __all__ = ["CaseStudy", "GEAR_NAMES", "run_study", "main_for", "add_solver_arguments",
+           "check_solver_arguments",
            "solver_check", "solver_check_verdict", "describe_solver_check", "vehicle_case1",
            "vehicle_case2", "rig_case"]

@@ -337,15 +337,22 @@ def run_sweep(
 
 def scheduler_address_problem(address: str, raise_it: bool = False) -> str | None:
     """Why ``address`` (``--scheduler``) is no dask scheduler address, or None when it is one
-    (e.g. ``tcp://host:8786``, ``host:8786``); with ``raise_it``, :class:`SchedulerUnavailable`
+    (e.g. ``tcp://host:8786``, or ``host:8786``, which dask reads as tcp); with ``raise_it``, :class:`SchedulerUnavailable`
     instead of the text."""
     from distributed.comm import parse_address
     from distributed.comm.addressing import parse_host_port
 
+    from distributed.comm.registry import backends
+
     problem = None
     try:
         scheme, location = parse_address(address)
-        if scheme in _HOST_PORT_SCHEMES:
+        if scheme not in backends:
+            # (distributed would refuse it only when connecting, and the script would report
+            # a scheduler that did not answer.)
+            problem = (f"unknown scheme {scheme!r}: dask speaks "
+                       f"{', '.join(sorted(backends))}")
+        elif scheme in _HOST_PORT_SCHEMES:
             _, port = parse_host_port(location)
             if not 0 < int(port) < 65536:
                 problem = f"port {port} is outside 1–65535"

@@ -62,9 +62,20 @@ FILE may be `reference` for the shipped reference transaxle.";
 fn main() -> ExitCode {
     quiet_on_closed_output();
     let args: Vec<String> = std::env::args().skip(1).collect();
-    // `idle-rattle COMMAND --help` (or -h anywhere) is the usage, not an unknown option.
-    if args.iter().any(|a| a == "--help" || a == "-h") {
-        println!("{USAGE}");
+    // `idle-rattle COMMAND --help` (or -h anywhere), and `idle-rattle help [COMMAND]`: that
+    // command's usage (all of it without a known command), not an unknown option.
+    let help_for = match args.first().map(String::as_str) {
+        Some("help") => Some(args.get(1).map(String::as_str)),
+        first if args.iter().any(|a| a == "--help" || a == "-h") => Some(first),
+        _ => None,
+    };
+    if let Some(command) = help_for {
+        println!(
+            "{}",
+            command
+                .and_then(command_usage)
+                .unwrap_or_else(|| USAGE.to_string())
+        );
         return ExitCode::SUCCESS;
     }
     let result = match args.first().map(String::as_str) {
@@ -90,6 +101,26 @@ fn main() -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+/// The part of [`USAGE`] for one command (its synopsis and description, and the note on
+/// FILE for the commands that take one); `None` for a name that is no command.
+fn command_usage(command: &str) -> Option<String> {
+    let start = format!("  idle-rattle {command} ");
+    let mut lines = USAGE.lines().skip_while(|l| !l.starts_with(&start));
+    let first = lines.next()?;
+    let mut text = format!("usage:\n{first}");
+    for line in lines.take_while(|l| !l.starts_with("  idle-rattle ") && l.starts_with(' ')) {
+        text.push('\n');
+        text.push_str(line);
+    }
+    if first.contains(" FILE") {
+        if let Some(note) = USAGE.lines().find(|l| l.starts_with("FILE ")) {
+            text.push('\n');
+            text.push_str(note);
+        }
+    }
+    Some(text)
 }
 
 /// `println!` panics when stdout cannot be written (`| head` closing the pipe, a full disk):

@@ -226,7 +226,14 @@ pub(crate) fn check_pair_fields(
             origin,
             f("normal_module_mm"),
             pair.normal_module_mm,
-            format!("the normal module must be within [{lo}, {hi}] mm"),
+            format!(
+                "the normal module must be within [{lo}, {hi}] mm{}",
+                if pair.normal_module_mm < lo && pair.normal_module_mm * 1e3 >= lo {
+                    " (is it in metres? the field is in mm)"
+                } else {
+                    ""
+                }
+            ),
         ));
     }
     let (lo, hi) = NORMAL_PRESSURE_ANGLE_RANGE_DEG;

@@ -483,8 +483,9 @@ def test_own_gearbox_with_file_and_trace(tmp_path):
     trace.write_text("time_s,speed_rpm\n" + "".join(f"{a:.6f},{b:.6f}\n" for a, b in zip(t, speed_rpm)),
                      encoding="utf-8")
     out = tmp_path / "out"
-    # At −10 °C oil: the defaults are more than 1 % off there (README "Cold oil"), and the
-    # solver check says so and names the remedy.
+    # At −10 °C oil, where the FMU's defaults are more than 1 % off (README "Cold oil"):
+    # own_gearbox.py runs a measured trace at 5e-11 m and 5e-6 s, and its solver check finds
+    # that within 1 % (0.64 % in session 35; with the FMU's defaults, below, it is not).
     done = run_example("own_gearbox.py", "--transmission", str(gearbox), "--trace", str(trace),
                        "--temperature", "-10", "--quick", "--no-progress", "--out", str(out))
     rows = assert_case_outputs(out, done)
@@ -498,6 +499,12 @@ def test_own_gearbox_with_file_and_trace(tmp_path):
         assert np.max(np.abs(films - backlash)) < 1e-12, (pair, films.min(), films.max())
     mean_rpm = np.mean(data["in:input_shaft.speed"]) * 30.0 / np.pi
     assert mean_rpm == pytest.approx(700.0, abs=0.5), mean_rpm
+    line = next(l for l in done.stdout.splitlines() if l.startswith("solver check: against"))
+    assert line.endswith(": within 1 %"), line
+    # The FMU's defaults, given explicitly: the check says they are off and names the remedy.
+    done = run_example("own_gearbox.py", "--transmission", str(gearbox), "--trace", str(trace),
+                       "--temperature", "-10", "--quick", "--no-progress", "--tolerance", "1e-9",
+                       "--max-step", "5e-5", "--out", str(tmp_path / "defaults"))
     line = next(l for l in done.stdout.splitlines() if l.startswith("solver check: against"))
     assert "MORE THAN 1 % OFF" in line and "--tolerance 5e-11" in line, line
 
@@ -882,6 +889,36 @@ def test_a_sweep_whose_set_up_fails_releases_what_it_made(scheduler_address, mon
     assert set(temp.glob("idlerattle-pkg-*")) == before
 
 
+@pytest.mark.parametrize("script", ["idle_case.py", "rig_case.py", "own_gearbox.py",
+                                    "single_gear.py", "temperature_sweep.py",
+                                    "parameter_study.py"])
+def test_solver_options_outside_the_fmus_range_are_refused_before_running(tmp_path, script):
+    """--tolerance 1 once ran every point of single_gear.py into fmi2SetReal's refusal and
+    then reported "wrote no table" beside "4 of 8 runs failed"."""
+    for option, value, rule in (("--tolerance", "1", "solver.tolerance must be within [1e-15, "),
+                                ("--max-step", "0.5", "solver.max_step must be within [1e-08, ")):
+        done = _refused(script, "--quick", "--no-progress", option, value,
+                        "--out", str(tmp_path / "never"))
+        assert done.returncode == 2, done.stderr
+        assert f"{option} {value}: {rule}" in done.stderr, done.stderr
+        assert not (tmp_path / "never").exists()
+
+
+@pytest.mark.parametrize("address, accepted", [
+    ("tcp://127.0.0.1:8786", True),
+    ("127.0.0.1:8786", True),  # dask reads HOST:PORT as tcp
+    ("http://127.0.0.1:8786", False),  # once accepted, then reported as no answer in 10 s
+    ("tcp://127.0.0.1:0", False),
+])
+def test_scheduler_addresses_are_judged_by_dasks_schemes(address, accepted):
+    from idlerattle.sweep import scheduler_address_problem
+
+    problem = scheduler_address_problem(address)
+    assert (problem is None) == accepted, problem
+    if not accepted:
+        assert f"--scheduler {address}: not a dask scheduler address" in problem, problem
+
+
 @pytest.mark.parametrize("script, args", [
     ("temperature_sweep.py", ["--no-map", "--temperatures", "40"]),
     ("single_gear.py", []),
@@ -996,7 +1033,7 @@ def test_a_temperature_sweep_whose_runs_all_fail_writes_no_table_and_no_stale_fi
          "--no-solver-check", "--no-progress", "--workers", "1", "--out", str(tmp_path)],
         cwd=str(ROOT), capture_output=True, text=True, timeout=170)
     assert done.returncode == 1, (done.stdout[-2000:], done.stderr[-3000:])
-    assert "wrote no table (no run succeeded)" in done.stdout, done.stdout
+    assert "wrote no table (no run of the study succeeded)" in done.stdout, done.stdout
     assert "1 of 1 runs failed" in done.stderr, done.stderr[-3000:]
     for name in ("temperature_sweep.csv", "rms_vs_temperature.png", "map_rms_acceleration.png"):
         assert not (tmp_path / name).exists(), name
