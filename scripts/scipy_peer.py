@@ -365,13 +365,20 @@ def choose_peer(fmu_accuracy: tuple[float, float], peers: list[dict]) -> tuple[d
     is the stricter reading of "equal or better accuracy" here: the peer at atol 1e-8 m
     (ΔRMS 0.57 %, Δmin film 0.77 %) qualifies against the FMU's 0.16 / 0.98 %, though its
     RMS is worse; requiring each metric to be at least as good would pick the much slower
-    atol 1e-10 m peer and a ratio several times higher."""
-    fmu_worst = max(fmu_accuracy)
+    atol 1e-10 m peer and a ratio several times higher. A NaN deviation counts as infinitely
+    far off, on either side: a peer with one never qualifies, and an FMU with one is matched
+    by no peer."""
+    def worse(values) -> float:
+        """The larger deviation; infinite when either is NaN (Python's max would drop it)."""
+        values = [float(v) for v in values]
+        return math.inf if any(math.isnan(v) for v in values) else max(values)
+
+    fmu_worst = worse(fmu_accuracy)
 
     def worst(row: dict) -> float:
-        return max(row["max_rel_dev_rms"], row["max_rel_dev_min_film"])
+        return worse((row["max_rel_dev_rms"], row["max_rel_dev_min_film"]))
 
-    good = [r for r in peers if worst(r) <= fmu_worst]
+    good = [r for r in peers if worst(r) <= fmu_worst and math.isfinite(fmu_worst)]
     if good:
         return min(good, key=lambda r: r["wall_s"]), True
     return min(peers, key=worst), False

@@ -462,9 +462,34 @@ impl EnergyLedger {
     }
 }
 
-/// The rejection of an evaluation whose generalised force on `coordinate` (q_1..q_7 the
-/// wheels in thesis order, then x1, y1, x2, y2 of the output shafts), or with `derivative` a
-/// derivative of it, is NaN or infinite: the coordinate named, and the mesh for a wheel.
+/// The rejection of an evaluation some of whose generalised forces (`non_finite[i]`, the
+/// coordinates q_1..q_7 the wheels in thesis order, then x1, y1, x2, y2 of the output shafts)
+/// or, with `derivative`, their derivatives are NaN or infinite. A mesh's forces reach its
+/// wheel and the shaft coordinates, so the first wheel that is not finite names the mesh; but the 1st
+/// wheel is the reverse pair's pinion, so a non-finite 1st or reverse mesh makes both wheels'
+/// torques non-finite, and then neither is blamed alone (the FMU's message then names the
+/// thinnest film of the interval as the likeliest culprit). Without a wheel, the first shaft
+/// coordinate (a bearing law) is named.
+fn non_finite_forces(non_finite: &[bool; N], derivative: bool) -> Rejection {
+    const REVERSE: usize = PAIRS - 1;
+    if non_finite[0] && non_finite[REVERSE] {
+        return Rejection {
+            mesh: None,
+            cause: if derivative {
+                "derivatives of the torques on the 1st and the reverse wheels are NaN or \
+                 infinite (the 1st wheel is the reverse pair's pinion: either mesh can be the \
+                 cause)"
+            } else {
+                "the torques on the 1st and the reverse wheels are NaN or infinite (the 1st \
+                 wheel is the reverse pair's pinion: either mesh can be the cause)"
+            },
+        };
+    }
+    non_finite_force(non_finite.iter().position(|&b| b).unwrap_or(N), derivative)
+}
+
+/// [`non_finite_forces`] of the one coordinate `coordinate`: its name, and the mesh for a
+/// wheel.
 fn non_finite_force(coordinate: usize, derivative: bool) -> Rejection {
     const FORCE: [&str; N] = [
         "the torque on the 1st wheel is NaN or infinite",
@@ -539,8 +564,8 @@ impl System for Stepper<'_> {
     fn check_step(&mut self, t0: f64, q0: &Vector, t1: f64, q1: &Vector) -> Result<(), Rejection> {
         self.dynamics.check_step(t0, q0, t1, q1)
     }
-    fn non_finite(&self, coordinate: usize, derivative: bool) -> Rejection {
-        non_finite_force(coordinate, derivative)
+    fn non_finite(&self, non_finite: &[bool; N], derivative: bool) -> Rejection {
+        non_finite_forces(non_finite, derivative)
     }
     fn on_accept(&mut self, t: f64, h: f64, q: &Vector, v: &Vector, _a: &Vector) {
         if self.tracker.energy.enabled {
@@ -1521,5 +1546,37 @@ mod tests {
         assert!(non_finite_force(N, false)
             .cause
             .contains("generalised force"));
+        // A NaN that starts in the reverse mesh reaches the 1st wheel, its pinion, too: both
+        // are named and neither mesh blamed alone (it once read "the 1st wheel", mesh[1]).
+        let mut mask = [false; N];
+        for i in [0, PAIRS - 1, SHAFT0, SHAFT0 + 1] {
+            mask[i] = true;
+        }
+        let r = non_finite_forces(&mask, false);
+        assert_eq!(r.mesh, None);
+        assert!(
+            r.cause.contains("1st and the reverse wheels"),
+            "{}",
+            r.cause
+        );
+        // One wheel and the shafts it sits on: that wheel's mesh.
+        let mut mask = [false; N];
+        for i in [3, SHAFT0 + 2, SHAFT0 + 3] {
+            mask[i] = true;
+        }
+        let r = non_finite_forces(&mask, true);
+        assert_eq!(r.mesh, Some(3));
+        assert!(
+            r.cause
+                .starts_with("a derivative of the torque on the 4th wheel"),
+            "{}",
+            r.cause
+        );
+        // Only a shaft (a bearing law): the shaft.
+        let mut mask = [false; N];
+        mask[SHAFT0 + 2] = true;
+        assert!(non_finite_forces(&mask, false)
+            .cause
+            .contains("output shaft 2 along x"));
     }
 }

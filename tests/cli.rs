@@ -997,6 +997,13 @@ fn help_after_a_command_prints_that_commands_usage() {
             }
         }
     }
+    // Help for a command there is not: the unknown command's error, as without `help`.
+    for args in [&["help", "nosuch"][..], &["nosuch", "--help"]] {
+        let done = bin().args(args).output().unwrap();
+        assert!(!done.status.success(), "{args:?}: {done:?}");
+        let err = String::from_utf8_lossy(&done.stderr);
+        assert!(err.contains("unknown command `nosuch`"), "{args:?}: {err}");
+    }
 }
 
 /// `run` says what the FMU would log: a held angle (once), an angle that jumps against the

@@ -218,8 +218,9 @@ fn resources_uri() -> String {
 fn do_step_allocates_nothing() {
     let _guard = serial();
     // Logging off (the status categories only, which send nothing here), and all categories
-    // on: the trace of every call, logSolver's line of every step and logEvents' impacts are
-    // sent from buffers the logger keeps, so they allocate nothing either.
+    // on: the trace of every call and logSolver's line of every step are sent from buffers the
+    // logger keeps, so they allocate nothing either (logEvents' lines are formatted the same
+    // way, through `log_args`; this 30 ms window has no impact or regime change to send).
     for logging_on in [false, true] {
         do_step_allocates_nothing_with(logging_on);
     }

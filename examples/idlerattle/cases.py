@@ -122,13 +122,15 @@ def add_solver_arguments(parser: argparse.ArgumentParser, default_tolerance: flo
     def shown(x: float) -> str:
         return f"{x:g}".replace("e-0", "e-")
 
+    cold = "; cold oil: 5e-11, README \"Cold oil\"" if default_tolerance > 5e-11 else ""
     parser.add_argument("--tolerance", type=float, default=None,
-                        help=f"solver.tolerance [m] (default {shown(default_tolerance)}; cold "
-                             "oil: 5e-11, README \"Cold oil\")")
-    max_step = ("5e-5, lowered above idle speed" if default_max_step is None
-                else shown(default_max_step))
+                        help=f"solver.tolerance [m] (default {shown(default_tolerance)}{cold})")
+    if default_max_step is None:
+        max_step = "5e-5, lowered above idle speed; cold oil: 5e-6"
+    else:
+        max_step = shown(default_max_step) + ("; cold oil: 5e-6" if default_max_step > 5e-6 else "")
     parser.add_argument("--max-step", type=float, default=None,
-                        help=f"solver.max_step [s] (default {max_step}; cold oil: 5e-6)")
+                        help=f"solver.max_step [s] (default {max_step})")
 
 
 def check_durations(duration: float, settle: float, output_interval: float) -> None:
@@ -204,8 +206,11 @@ def check_solver_arguments(parser: argparse.ArgumentParser, args, fmu=None) -> N
         lo = float(var.min) if var.min is not None else -math.inf
         hi = float(var.max) if var.max is not None else math.inf
         if not (math.isfinite(value) and lo <= value <= hi):
-            parser.error(f"{option} {value:g}: {name} must be within [{lo:g}, {hi:g}] "
-                         f"{var.unit or ''} (the FMU's declared range)".rstrip())
+            def shown(x: float) -> str:
+                return f"{x:g}".replace("e-0", "e-").replace("e+0", "e")
+
+            parser.error(f"{option} {shown(value)}: {name} must be within [{shown(lo)}, "
+                         f"{shown(hi)}] {var.unit or ''} (the FMU's declared range)".rstrip())
 
 
 def aliasing_warning(output_interval_s: float, marks: dict, natural_hz) -> str | None:

@@ -57,7 +57,8 @@ const USAGE: &str = "usage:
       motion is chaotic they are not, and a miss within the spread is no solver error).
       Exit status 0 if every deviation is within PCT % (1), 2 if not, 3 if some are not
       but every such deviation is within the spread, 1 on an error
-FILE may be `reference` for the shipped reference transaxle.";
+FILE may be `reference` for the shipped reference transaxle.
+`idle-rattle COMMAND --help` or `idle-rattle help COMMAND`: that command's usage alone.";
 
 fn main() -> ExitCode {
     quiet_on_closed_output();
@@ -70,12 +71,16 @@ fn main() -> ExitCode {
         _ => None,
     };
     if let Some(command) = help_for {
-        println!(
-            "{}",
-            command
-                .and_then(command_usage)
-                .unwrap_or_else(|| USAGE.to_string())
-        );
+        match command.map(|c| (c, command_usage(c))) {
+            None => println!("{USAGE}"),
+            Some((_, Some(usage))) => println!("{usage}"),
+            // `--help` alone is the first argument: every command's usage.
+            Some(("--help" | "-h", None)) => println!("{USAGE}"),
+            Some((other, None)) => {
+                eprintln!("error: unknown command `{other}`\n{USAGE}");
+                return ExitCode::FAILURE;
+            }
+        }
         return ExitCode::SUCCESS;
     }
     let result = match args.first().map(String::as_str) {

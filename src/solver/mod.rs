@@ -124,11 +124,11 @@ pub trait System {
     ) -> Result<(), Rejection> {
         Ok(())
     }
-    /// The rejection of an evaluation whose generalised force on `coordinate` (or, with
-    /// `derivative`, one of its derivatives) came out NaN or infinite: what the coordinate is,
-    /// and the mesh when it is a wheel's. Default: the coordinate's number.
-    fn non_finite(&self, coordinate: usize, derivative: bool) -> Rejection {
-        let _ = coordinate;
+    /// The rejection of an evaluation some of whose generalised forces (`non_finite[i]`: Q_i,
+    /// or with `derivative` a derivative of Q_i) came out NaN or infinite: which coordinates
+    /// they are, and the mesh where one can be named. Default: no names.
+    fn non_finite(&self, non_finite: &[bool; N], derivative: bool) -> Rejection {
+        let _ = non_finite;
         Rejection {
             mesh: None,
             cause: if derivative {

@@ -27,7 +27,7 @@
 //! allocates on the heap while stepping (the LU factorisation is nalgebra's fixed-size one);
 //! only the error paths build a `String`.
 
-use super::{Evaluation, Jumps, Matrix, NewmarkState, Rejection, StepStats, System, Vector, N};
+use super::{Evaluation, Jumps, NewmarkState, Rejection, StepStats, System, Vector, N};
 use crate::error::SolverError;
 use crate::isa::Isa;
 
@@ -822,21 +822,22 @@ fn evaluate<S: System>(
     }
 }
 
-/// Which coordinate's force (or derivative) was not finite, as [`System::non_finite`] names it.
+/// Which coordinates' forces (else derivatives) were not finite, as [`System::non_finite`]
+/// names them.
 #[cold]
 #[inline(never)]
 fn non_finite_rejection<S: System>(sys: &S, eval: &Evaluation, jacobian: bool) -> Rejection {
-    if let Some(i) = eval.force.iter().position(|x| !x.is_finite()) {
-        return sys.non_finite(i, false);
+    let forces: [bool; N] = std::array::from_fn(|i| !eval.force[i].is_finite());
+    if forces.contains(&true) {
+        return sys.non_finite(&forces, false);
     }
-    // A Jacobian entry (row i: the derivative of Q_i).
-    let row = |m: &Matrix| (0..N).find(|&i| m.row(i).iter().any(|x| !x.is_finite()));
-    let i = if jacobian {
-        row(&eval.d_force_dq).or_else(|| row(&eval.d_force_dv))
-    } else {
-        None
-    };
-    sys.non_finite(i.unwrap_or(0), true)
+    // The Jacobians' rows (row i: the derivatives of Q_i).
+    let rows: [bool; N] = std::array::from_fn(|i| {
+        jacobian
+            && (eval.d_force_dq.row(i).iter().any(|x| !x.is_finite())
+                || eval.d_force_dv.row(i).iter().any(|x| !x.is_finite()))
+    });
+    sys.non_finite(&rows, true)
 }
 
 /// The larger of a running maximum and a new non-negative term, a NaN term ignored (the
@@ -1591,7 +1592,7 @@ fn resolution_error(time: f64, h: f64) -> SolverError {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::solver::MAX_JUMPS;
+    use crate::solver::{Matrix, MAX_JUMPS};
 
     /// A system whose evaluation gives NaN in one force (or one Jacobian row) and names its
     /// coordinates itself: the rejection carries that name (before session 35 every such
@@ -1627,16 +1628,17 @@ mod tests {
                 Ok(())
             }
             fn on_accept(&mut self, _t: f64, _h: f64, _q: &Vector, _v: &Vector, _a: &Vector) {}
-            fn non_finite(&self, coordinate: usize, derivative: bool) -> Rejection {
+            fn non_finite(&self, non_finite: &[bool; N], derivative: bool) -> Rejection {
                 const NAMES: [&str; 4] = ["force 4", "force 8", "derivative of 8", "other"];
-                let k = match (coordinate, derivative) {
-                    (4, false) => 0,
-                    (8, false) => 1,
-                    (8, true) => 2,
+                let only = |i: usize| (0..N).all(|k| non_finite[k] == (k == i));
+                let k = match derivative {
+                    false if only(4) => 0,
+                    false if only(8) => 1,
+                    true if only(8) => 2,
                     _ => 3,
                 };
                 Rejection {
-                    mesh: Some(coordinate),
+                    mesh: non_finite.iter().position(|&b| b),
                     cause: NAMES[k],
                 }
             }
@@ -1652,6 +1654,13 @@ mod tests {
         q[1] = f64::INFINITY;
         let r = evaluate(&mut Named, 0.0, &q, &v, true, &mut eval, &mut stats).unwrap_err();
         assert_eq!((r.mesh, r.cause), (Some(8), "derivative of 8"));
+        // Every non-finite entry is passed on, not only the first.
+        q[1] = 0.0;
+        q[0] = f64::NAN;
+        let r = evaluate(&mut Named, 0.0, &q, &v, false, &mut eval, &mut stats).unwrap_err();
+        assert_eq!((r.mesh, r.cause), (Some(4), "force 4"));
+        q[0] = 0.0;
+        q[1] = f64::INFINITY;
         // Without the Jacobian the same state is finite, and a finite one passes.
         assert!(evaluate(&mut Named, 0.0, &q, &v, false, &mut eval, &mut stats).is_ok());
         assert!(evaluate(
@@ -1664,7 +1673,7 @@ mod tests {
             &mut stats
         )
         .is_ok());
-        assert_eq!(stats.evaluations, 4);
+        assert_eq!(stats.evaluations, 5);
     }
 
     /// A nonlinear 11-coordinate system for the solver alone: hardening springs coupled to

@@ -291,3 +291,15 @@ def test_the_fmpy_loops_time_the_c_call_alone():
     assert 0.060 <= timed.seconds < 0.5 * total, (timed.seconds, total)
     timed.uninstall()
     assert slave._functions["fmi2DoStep"] is c_function
+
+
+def test_a_nan_deviation_never_counts_as_accurate():
+    """NaN in either metric is infinitely far off: a peer with a NaN film deviation does not
+    qualify however fast (Python's max(0.001, nan) is 0.001: it once did), and an FMU with a
+    NaN is matched by no peer."""
+    nan = float("nan")
+    peers = [_peer_row("nan film", 0.001, nan, 0.1), _peer_row("1e-8", 0.0057, 0.0077, 0.6)]
+    chosen, good = scipy_peer.choose_peer((0.0016, 0.0098), peers)
+    assert (chosen["case"], good) == ("1e-8", True)
+    chosen, good = scipy_peer.choose_peer((0.0016, nan), peers)
+    assert good is False

@@ -895,8 +895,8 @@ def test_a_sweep_whose_set_up_fails_releases_what_it_made(scheduler_address, mon
 def test_solver_options_outside_the_fmus_range_are_refused_before_running(tmp_path, script):
     """--tolerance 1 once ran every point of single_gear.py into fmi2SetReal's refusal and
     then reported "wrote no table" beside "4 of 8 runs failed"."""
-    for option, value, rule in (("--tolerance", "1", "solver.tolerance must be within [1e-15, "),
-                                ("--max-step", "0.5", "solver.max_step must be within [1e-08, ")):
+    for option, value, rule in (("--tolerance", "1e-5", "solver.tolerance must be within [1e-15, 1e-6] m"),
+                                ("--max-step", "0.5", "solver.max_step must be within [1e-8, 0.01] s")):
         done = _refused(script, "--quick", "--no-progress", option, value,
                         "--out", str(tmp_path / "never"))
         assert done.returncode == 2, done.stderr
