@@ -109,6 +109,14 @@ def parse_linear_cost(no_alloc: str) -> tuple[list[float], list[int]] | None:
     return ratios, growth_kib
 
 
+def parse_linear_wall_ratios(no_alloc: str) -> list[float] | None:
+    """The 10 s and 60 s spans' ratios in wall time (since session 35; shown beside the thread
+    CPU time ratios the target is judged on), or None when the output has none."""
+    lines = [l for l in no_alloc.splitlines() if "spans [10.0, 60.0]" in l]
+    found = re.search(r"in wall time[^\[]*\[([^\]]*)\]", lines[-1]) if lines else None
+    return [float(x) for x in found.group(1).split(",")] if found else None
+
+
 def measured_clock(timing: dict[str, dict[str, str]], mode: str) -> float | None:
     """The core clock [GHz] `substep_timing` measured in `mode`, or None where it gave none
     that can be used (missing, NaN, not positive)."""
@@ -236,6 +244,9 @@ def judge_targets(
             and all(g < FLAT_MEMORY_KIB for g in growth_kib)
         )
         figures = "ratios " + ", ".join(f"{r:.3f}" for r in ratios)
+        wall = parse_linear_wall_ratios(no_alloc)
+        if wall:
+            figures += " (wall time, not judged: " + ", ".join(f"{r:.3f}" for r in wall) + ")"
         figures += "; resident memory growth " + (", ".join(str(g) for g in growth_kib) or "?") + " KiB"
     else:
         ok, figures = False, "not measured (see no_alloc.txt)"

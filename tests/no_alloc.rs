@@ -407,24 +407,30 @@ fn advance_counting(
 /// the measurement moves both alike). Returns the long run's and the short runs' CPU seconds
 /// per simulated second, the long run's and one short run's substeps and evaluations per
 /// simulated second, and the long run's RSS growth \[bytes\].
-fn paired_cost(span: f64) -> (f64, f64, (f64, f64), (f64, f64), i64) {
+/// The span's and the 1 s runs' cost per simulated second in thread CPU time, the same in wall
+/// time (`.5`), their work per simulated second, and the resident memory's growth.
+#[allow(clippy::type_complexity)]
+fn paired_cost(span: f64) -> (f64, f64, (f64, f64), (f64, f64), i64, (f64, f64)) {
     let (mut sim, x, mut step) = settled_simulation();
     let rss_before = resident_bytes() as i64;
     let piece_steps = (PIECE / DT).round() as usize;
     let pieces = (span / PIECE).round() as usize;
     let (mut long_cpu, mut short_cpu) = (0.0, 0.0);
+    let (mut long_wall, mut short_wall) = (0.0, 0.0);
     let (mut work, mut short_work) = ((0, 0), (0, 0));
     for _ in 0..pieces {
-        let start = thread_cpu_time();
+        let (start, wall) = (thread_cpu_time(), std::time::Instant::now());
         let piece = advance_counting(&mut sim, &x, step, step + piece_steps);
         long_cpu += thread_cpu_time() - start;
+        long_wall += wall.elapsed().as_secs_f64();
         work = (work.0 + piece.0, work.1 + piece.1);
         step += piece_steps;
         let (mut short, x_short, first) = settled_simulation();
-        let start = thread_cpu_time();
+        let (start, wall) = (thread_cpu_time(), std::time::Instant::now());
         // Every short run is the same deterministic run: its work is the 1 s reference.
         short_work = advance_counting(&mut short, &x_short, first, first + piece_steps);
         short_cpu += thread_cpu_time() - start;
+        short_wall += wall.elapsed().as_secs_f64();
     }
     let simulated = pieces as f64 * PIECE;
     let grew = resident_bytes() as i64 - rss_before;
@@ -435,6 +441,7 @@ fn paired_cost(span: f64) -> (f64, f64, (f64, f64), (f64, f64), i64) {
         per_second(work, simulated),
         per_second(short_work, PIECE),
         grew,
+        (long_wall / simulated, short_wall / simulated),
     )
 }
 
@@ -462,8 +469,10 @@ fn check_linear(spans: &[f64]) {
         let (mut substeps, mut evaluations) = (Vec::new(), Vec::new());
         let mut costs = Vec::new();
         let mut growths_kib = Vec::new();
+        let mut wall_ratios = Vec::new();
         for &span in spans {
-            let (long, short, work, short_work, growth) = paired_cost(span);
+            let (long, short, work, short_work, growth, wall) = paired_cost(span);
+            wall_ratios.push(wall.0 / wall.1);
             if substeps.is_empty() {
                 substeps.push(short_work.0);
                 evaluations.push(short_work.1);
@@ -481,7 +490,9 @@ fn check_linear(spans: &[f64]) {
         eprintln!(
             "spans {spans:?} s: CPU time per simulated second (span, the 1 s runs beside it) \
              {costs:?} ms, ratios {ratios:.3?}; substeps per s (1 s, spans) {substeps:?}, \
-             evaluations per s {evaluations:?}; resident memory growth {growths_kib:?} KiB"
+             evaluations per s {evaluations:?}; resident memory growth {growths_kib:?} KiB; \
+             the same ratios in wall time (not judged: the guest can be descheduled) \
+             {wall_ratios:.3?}"
         );
         // The work is deterministic: no retry.
         assert!(

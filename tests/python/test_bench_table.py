@@ -157,6 +157,21 @@ def test_the_no_alloc_output_decides_linear_cost_and_allocation(what, old, new, 
     assert verdicts(run) == expected, what
 
 
+def test_the_wall_time_ratios_are_shown_beside_and_not_judged():
+    """Since session 35 the linear-cost test also prints the span ratios in wall time, which
+    issue 5's wording names; they are shown, while the verdict stays on thread CPU time (the
+    guest can be descheduled for longer than 10 % of a span)."""
+    run = passing_run()
+    run["no_alloc"] = run["no_alloc"].replace(
+        "resident memory growth [0, 12] KiB",
+        "resident memory growth [0, 12] KiB; the same ratios in wall time (not judged: the guest "
+        "can be descheduled) [1.250, 0.990]")
+    targets = bench_table.judge_targets(**run)
+    _, figures, verdict = targets[4]
+    assert "ratios 0.984, 0.981 (wall time, not judged: 1.250, 0.990)" in figures, figures
+    assert verdict == "met"
+
+
 def test_missing_parts_are_misses_not_passes():
     run = passing_run()
     run["no_alloc"] = ""
