@@ -152,10 +152,11 @@ impl Default for SolverSettings {
     }
 }
 
-/// The ranges [`Simulation::new`] accepts for the solver's settings and the initial film
-/// fraction, `(lowest, highest)`, inclusive. The FMU's variable table declares its parameters
-/// with these same constants (`src/fmi2/variables.rs`), so the library, the FMU, its model
-/// description and `idle-rattle --set` agree on every bound.
+// The ranges `Simulation::new` accepts for the solver's settings and the initial film
+// fraction, `(lowest, highest)`, inclusive. The FMU's variable table declares its parameters
+// with these same constants (src/fmi2/variables.rs), so the library, the FMU, its model
+// description and `idle-rattle --set` agree on every bound.
+
 /// Thesis mode's fixed step \[s\] (the thesis uses 1e-6 s, section 3.7).
 pub const FIXED_STEP_RANGE: (f64, f64) = (1e-9, 1e-4);
 /// The local error tolerance on displacements \[m\] (thesis mode: ξ of eq. 3.41).
@@ -465,11 +466,11 @@ impl EnergyLedger {
 /// The rejection of an evaluation some of whose generalised forces (`non_finite[i]`, the
 /// coordinates q_1..q_7 the wheels in thesis order, then x1, y1, x2, y2 of the output shafts)
 /// or, with `derivative`, their derivatives are NaN or infinite. A mesh's forces reach its
-/// wheel and the shaft coordinates, so the first wheel that is not finite names the mesh; but the 1st
-/// wheel is the reverse pair's pinion, so a non-finite 1st or reverse mesh makes both wheels'
-/// torques non-finite, and then neither is blamed alone (the FMU's message then names the
-/// thinnest film of the interval as the likeliest culprit). Without a wheel, the first shaft
-/// coordinate (a bearing law) is named.
+/// wheel and the shaft coordinates, so the first wheel that is not finite names the mesh; but
+/// the 1st wheel is the reverse pair's pinion, so a non-finite 1st or reverse mesh makes both
+/// wheels' torques non-finite, and then neither is blamed alone (the FMU's message then names
+/// the thinnest film of the interval as the likeliest culprit). Without a wheel, the first
+/// shaft coordinate (a bearing law) is named.
 fn non_finite_forces(non_finite: &[bool; N], derivative: bool) -> Rejection {
     const REVERSE: usize = PAIRS - 1;
     if non_finite[0] && non_finite[REVERSE] {

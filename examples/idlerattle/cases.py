@@ -113,22 +113,24 @@ def add_common_arguments(parser: argparse.ArgumentParser, default_duration_s: fl
                              "the first (README \"Checking a study's settings\")")
 
 
+def _number_text(x: float) -> str:
+    """A number as the FMU's messages write it: 1e-5, not 1e-05."""
+    return f"{x:g}".replace("e-0", "e-").replace("e+0", "e")
+
+
 def add_solver_arguments(parser: argparse.ArgumentParser, default_tolerance: float = 1e-9,
                          default_max_step: float | None = None) -> None:
     """--tolerance and --max-step (solver.tolerance, solver.max_step), for every script that
     simulates; ``default_tolerance`` and ``default_max_step`` are the ones the script's case
     runs at (the rig case's tolerance is 5e-11 m; own_gearbox.py's 5e-11 m and 5e-6 s; None:
     the FMU's, 5e-5 s lowered above idle speed)."""
-    def shown(x: float) -> str:
-        return f"{x:g}".replace("e-0", "e-")
-
     cold = "; cold oil: 5e-11, README \"Cold oil\"" if default_tolerance > 5e-11 else ""
     parser.add_argument("--tolerance", type=float, default=None,
-                        help=f"solver.tolerance [m] (default {shown(default_tolerance)}{cold})")
+                        help=f"solver.tolerance [m] (default {_number_text(default_tolerance)}{cold})")
     if default_max_step is None:
         max_step = "5e-5, lowered above idle speed; cold oil: 5e-6"
     else:
-        max_step = shown(default_max_step) + ("; cold oil: 5e-6" if default_max_step > 5e-6 else "")
+        max_step = _number_text(default_max_step) + ("; cold oil: 5e-6" if default_max_step > 5e-6 else "")
     parser.add_argument("--max-step", type=float, default=None,
                         help=f"solver.max_step [s] (default {max_step})")
 
@@ -206,11 +208,8 @@ def check_solver_arguments(parser: argparse.ArgumentParser, args, fmu=None) -> N
         lo = float(var.min) if var.min is not None else -math.inf
         hi = float(var.max) if var.max is not None else math.inf
         if not (math.isfinite(value) and lo <= value <= hi):
-            def shown(x: float) -> str:
-                return f"{x:g}".replace("e-0", "e-").replace("e+0", "e")
-
-            parser.error(f"{option} {shown(value)}: {name} must be within [{shown(lo)}, "
-                         f"{shown(hi)}] {var.unit or ''} (the FMU's declared range)".rstrip())
+            parser.error(f"{option} {_number_text(value)}: {name} must be within [{_number_text(lo)}, "
+                         f"{_number_text(hi)}] {var.unit or ''} (the FMU's declared range)".rstrip())
 
 
 def aliasing_warning(output_interval_s: float, marks: dict, natural_hz) -> str | None:
