@@ -195,19 +195,17 @@ def _package_zip() -> Path:
 
 
 class _RunProgress:
-    """A sweep's finished runs, each counted once: from the workers' events as the runs end
-    (``by_event``) and, for any not reported, when their task finishes; shown on a tqdm bar
-    when ``show``. The events arrive on the client's own thread, hence the lock."""
+    """A sweep's finished runs on a tqdm bar, each counted once: from the workers' events as
+    the runs end (``by_event``) and, for any not reported, when their task finishes. The
+    events arrive on the client's own thread, hence the lock."""
 
-    def __init__(self, total: int, description: str, show: bool):
+    def __init__(self, total: int, description: str):
+        from tqdm import tqdm
+
         self.seen: set[int] = set()
         self.by_event = 0
         self._lock = threading.Lock()
-        self.bar = None
-        if show:
-            from tqdm import tqdm
-
-            self.bar = tqdm(total=total, unit="run", desc=description)
+        self.bar = tqdm(total=total, unit="run", desc=description)
 
     def count(self, index: int, by_event: bool) -> None:
         with self._lock:
@@ -215,8 +213,7 @@ class _RunProgress:
                 return
             self.seen.add(index)
             self.by_event += int(by_event)
-            if self.bar is not None:
-                self.bar.update(1)
+            self.bar.update(1)
 
     def on_event(self, event) -> None:
         """The handler of ``Client.subscribe_topic``: ``event`` is (timestamp, message)."""
@@ -227,8 +224,7 @@ class _RunProgress:
         self.count(index, by_event=True)
 
     def close(self) -> None:
-        if self.bar is not None:
-            self.bar.close()
+        self.bar.close()
 
 
 def _partitions(points: list[SweepPoint], count: int) -> list[list]:
@@ -285,7 +281,7 @@ def run_sweep(
         fmu_future = client.scatter(fmu_bytes, broadcast=True)
         if progress:
             run_progress = _RunProgress(
-                len(points), f"sweep ({len(chunks)} tasks on {workers} workers)", show=True)
+                len(points), f"sweep ({len(chunks)} tasks on {workers} workers)")
             client.subscribe_topic(topic, run_progress.on_event)
         futures = {
             client.submit(run_partition, fmu_future, digest, chunk, settle_s, tuple(keep),

@@ -67,6 +67,7 @@ fn main() -> ExitCode {
     // command's usage (all of it without a known command), not an unknown option.
     let help_for = match args.first().map(String::as_str) {
         Some("help") => Some(args.get(1).map(String::as_str)),
+        Some("--help" | "-h") => Some(None),
         first if args.iter().any(|a| a == "--help" || a == "-h") => Some(first),
         _ => None,
     };
@@ -74,8 +75,6 @@ fn main() -> ExitCode {
         match command.map(|c| (c, command_usage(c))) {
             None => println!("{USAGE}"),
             Some((_, Some(usage))) => println!("{usage}"),
-            // `--help` alone is the first argument: every command's usage.
-            Some(("--help" | "-h", None)) => println!("{USAGE}"),
             Some((other, None)) => {
                 eprintln!("error: unknown command `{other}`\n{USAGE}");
                 return ExitCode::FAILURE;

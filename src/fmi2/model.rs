@@ -705,13 +705,9 @@ impl IdleRattle {
     }
 }
 
-/// Name of pair `index` (0-based, thesis order) as the log writes it: `mesh[3] (3rd)`.
-fn mesh_label(index: usize) -> MeshLabel {
-    MeshLabel(index)
-}
-
-/// A pair named as its variables are, `mesh[5] (5th)`, written without allocating (the
-/// logEvents messages of every interval use it).
+/// Pair `.0` (0-based, thesis order) named as the log writes it, as its variables are:
+/// `mesh[5] (5th)`, written without allocating (the logEvents messages of every interval use
+/// it).
 #[derive(Debug, Clone, Copy)]
 struct MeshLabel(usize);
 
@@ -757,7 +753,7 @@ pub fn input_jump_text(check: &InputCheck, angle: f64, excitation: bool) -> Stri
          that much at once. {advice}",
         check.angle_jump,
         check.pitch_line_jump * 1e6,
-        mesh_label(check.worst_pair),
+        MeshLabel(check.worst_pair),
         INPUT_JUMP_WARNING * 1e6
     )
 }
@@ -780,7 +776,7 @@ fn thinnest_film_text(outputs: &Outputs) -> String {
     match thinnest {
         Some((pair, flank, film)) => format!(
             "thinnest film of the interval: {}, {flank} flank, {:.4} um",
-            mesh_label(pair),
+            MeshLabel(pair),
             film * 1e6
         ),
         None => "no finite film in the interval".to_string(),
@@ -791,7 +787,7 @@ fn thinnest_film_text(outputs: &Outputs) -> String {
 /// pair's `regime_warning` turning on (naming the minimum film and its flank) or off.
 fn log_events(logger: &Logger, before: &Outputs, after: &Outputs, t_start: f64, t_end: f64) {
     for pair in 0..PAIRS {
-        let label = mesh_label(pair);
+        let label = MeshLabel(pair);
         let impacts_before = before.impacts.get(pair).copied().unwrap_or(0);
         let impacts_after = after.impacts.get(pair).copied().unwrap_or(0);
         if impacts_after > impacts_before {
@@ -1115,13 +1111,16 @@ impl FmuModel for IdleRattle {
 
     fn initialize(&mut self, logger: &Logger) -> Result<Status, String> {
         let built = self.ensure_built()?;
-        let warnings = built.simulation.warnings();
-        for w in warnings
+        let mut status = Status::Ok;
+        for w in built
+            .simulation
+            .warnings()
             .iter()
             .chain(&built.resource_warning)
             .chain(&built.eigen_warning)
         {
             logger.log(Status::Warning, LogCategory::StatusWarning, w);
+            status = Status::Warning;
         }
         if logger.enabled(LogCategory::Events) {
             if let Some(x) = &built.excitation {
@@ -1152,14 +1151,7 @@ impl FmuModel for IdleRattle {
             let t = built.simulation.time();
             log_events(logger, &Outputs::default(), outputs, t, t);
         }
-        let status = if warnings.is_empty()
-            && built.eigen_warning.is_none()
-            && built.resource_warning.is_none()
-        {
-            Status::Ok
-        } else {
-            Status::Warning
-        };
+
         self.initialized = true;
         Ok(status)
     }
@@ -1237,7 +1229,7 @@ impl FmuModel for IdleRattle {
                     Some(m) => format!(
                         "solver stopped at t = {} s, {}: {}",
                         e.time,
-                        mesh_label(m),
+                        MeshLabel(m),
                         e.cause
                     ),
                     None => format!(
@@ -1269,7 +1261,7 @@ impl FmuModel for IdleRattle {
                          it with a smaller communication step",
                         check.angle_jump,
                         check.pitch_line_jump * 1e6,
-                        mesh_label(check.worst_pair)
+                        MeshLabel(check.worst_pair)
                     ));
                 }
                 if held_before > 0 {
