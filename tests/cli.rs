@@ -117,6 +117,13 @@ fn inspect_json_has_table_6_1() {
         let fr = p["rolling_frequency_hz"].as_f64().unwrap();
         assert!((fr / f_roll[i] - 1.0).abs() < 0.02);
     }
+    // The backlash is the value resources/reference-transaxle.toml gives, not the model's
+    // metres converted back (the 3rd pair's 110 µm read 109.99999999999999 before session 36).
+    let backlash: Vec<f64> = pairs
+        .iter()
+        .map(|p| p["backlash_um"].as_f64().unwrap())
+        .collect();
+    assert_eq!(backlash, [150.0, 130.0, 110.0, 100.0, 100.0, 90.0, 120.0]);
     let nf: Vec<f64> = v["natural_frequencies_hz"]
         .as_array()
         .unwrap()

@@ -84,6 +84,30 @@ def peak_near(
     return float(np.max(amplitude[band])) if np.any(band) else 0.0
 
 
+#: The shaft and bearing outputs of the 11-DOF model (held, so constant, in the 7- and 1-DOF
+#: models).
+SHAFT_OUTPUTS = tuple(f"shaft[{j}].{axis}" for j in (1, 2) for axis in ("x", "y"))
+BEARING_OUTPUTS = tuple(f"bearing[{k}].force_{axis}" for k in (1, 2, 3, 4) for axis in ("x", "y"))
+
+
+def shaft_metrics(outputs: dict[str, np.ndarray], time: np.ndarray, settle_s: float) -> dict:
+    """The standard deviation (about the mean, at the communication points after
+    ``settle_s``) of each shaft displacement [m] and bearing force [N] output that moves; an
+    empty dict where the model holds the shafts. The same figure `idle-rattle converge` prints
+    for the shafts (``shaft_std`` of ``idle_rattle::convergence::CaseSummary``)."""
+    check_settle(time, settle_s)
+    mask = settled_mask(time, settle_s)
+    found = {}
+    for name in SHAFT_OUTPUTS + BEARING_OUTPUTS:
+        values = outputs.get(name)
+        if values is None:
+            continue
+        window = np.asarray(values, dtype=float)[mask]
+        if np.ptp(window) > 0.0:  # a constant's np.std can be a rounding error above 0
+            found[name] = float(np.std(window))
+    return found
+
+
 def rms(values: np.ndarray) -> float:
     """Root mean square (about zero, as the thesis's figure 6.5)."""
     v = np.asarray(values, dtype=float)

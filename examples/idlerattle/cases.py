@@ -269,6 +269,10 @@ CONVERGED_DESCRIPTION = (
 #: Largest relative deviation the solver check accepts (1 %, the accuracy the README states).
 SOLVER_CHECK_LIMIT = 0.01
 
+#: The `solver.max_step` [s] that resolves the shaft modes (1.7–2.1 kHz) on the idle case: every
+#: shaft and bearing output within 1.5 % of a converged run (README "What the outputs mean").
+SHAFT_MAX_STEP_S = 1e-5
+
 
 def solver_check(rows: list[dict], converged_rows: list[dict]) -> dict:
     """Per-gear relative deviations of the RMS wheel acceleration and the minimum drive film
@@ -326,6 +330,47 @@ def solver_check_verdict(check: dict, advice: bool = True) -> str:
             f"the minimum drive films within {100 * film_dev:.2f} % ({film_gear}): {verdict}")
 
 
+def shaft_check(metrics: dict, converged_metrics: dict) -> dict | None:
+    """The relative deviations of the shafts' and bearing forces' standard deviations
+    (:func:`analysis.shaft_metrics`) of a run from the converged run, the worst of each kind
+    with its output; ``None`` where either run holds the shafts. Outside the verdict, as in
+    `idle-rattle converge`: the shaft modes (1.7–2.1 kHz) need a finer ``solver.max_step``
+    than the wheels (README "What the outputs mean")."""
+    names = [n for n in metrics if n in converged_metrics]
+    if not names:
+        return None
+    deviations = {n: metrics[n] / converged_metrics[n] - 1.0 for n in names}
+    worst = {}
+    for kind, prefix in (("shafts", "shaft["), ("bearings", "bearing[")):
+        of_kind = [n for n in names if n.startswith(prefix)]
+        if of_kind:
+            w = max(of_kind, key=lambda n: abs(deviations[n]))
+            worst[kind] = (deviations[w], w)
+    within = all(abs(v) <= SOLVER_CHECK_LIMIT for v, _ in worst.values())
+    return {"deviations": deviations, "worst": worst, "within_limit": within}
+
+
+def describe_shaft_check(check: dict, max_step_s: float | None = None) -> str:
+    """One line for the console and the report, e.g. "shafts and bearings, outside the
+    solver check's verdict: their standard deviations are at worst +14.6 % (shaft[1].x) and
+    +7.1 % (bearing[1].force_y) off the converged run's; where ... use --max-step 1e-5".
+    ``max_step_s`` is the run's ``solver.max_step`` (None: the FMU's default, 5e-5 s): the
+    remedy asks for 1e-5 s (README "What the outputs mean": every shaft and bearing output
+    within 1.5 % there) or, where the run already used that or less, for half its step."""
+    parts = [f"{100.0 * v:+.1f} % ({name})" for v, name in check["worst"].values()]
+    line = ("shafts and bearings, outside the solver check's verdict: their standard "
+            f"deviations are at worst {' and '.join(parts)} off the converged run's")
+    if not check["within_limit"]:
+        if max_step_s is None or max_step_s > SHAFT_MAX_STEP_S:
+            remedy = f"use --max-step {_number_text(SHAFT_MAX_STEP_S)}"
+        else:
+            remedy = (f"use a --max-step below this run's {_number_text(max_step_s)} s, "
+                      f"e.g. {_number_text(max_step_s / 2)}")
+        line += (f"; where the shaft or bearing spectra are the result, {remedy} "
+                 "(README \"What the outputs mean\")")
+    return line
+
+
 def describe_solver_check(check: dict, wall_time_s: float) -> str:
     """One line for the console and the report."""
     return (f"solver check: against the same run with converged settings "
@@ -361,7 +406,7 @@ def run_study(study: CaseStudy, args, extra_notes: list[str] | None = None) -> d
         raise SystemExit(1) from None
     rows = [r for r in analysis.gear_metrics(result.outputs, result.time, settle)
             if r["pair"] in study.pairs]
-    check, check_line = None, None
+    check, check_line, shafts, shaft_line = None, None, None, None
     if not getattr(args, "no_solver_check", False):
         print("solver check: the same run with converged solver settings")
         converged_spec = replace(spec, parameters={**parameters, **CONVERGED_PARAMETERS},
@@ -375,6 +420,10 @@ def run_study(study: CaseStudy, args, extra_notes: list[str] | None = None) -> d
                           if r["pair"] in study.pairs]
         check = solver_check(rows, converged_rows)
         check_line = describe_solver_check(check, converged.wall_time_s)
+        shafts = shaft_check(analysis.shaft_metrics(result.outputs, result.time, settle),
+                             analysis.shaft_metrics(converged.outputs, converged.time, settle))
+        if shafts is not None:
+            shaft_line = describe_shaft_check(shafts, parameters.get("solver.max_step"))
     natural = result.natural_frequencies()
     marks, cli_natural, problems = pair_frequencies(
         study.transmission, study.excitation.mean_speed_rpm, study.oil_temperature_c)
@@ -416,6 +465,8 @@ def run_study(study: CaseStudy, args, extra_notes: list[str] | None = None) -> d
         notes.append(aliasing)
     if check_line:
         notes.append(check_line)
+    if shaft_line:
+        notes.append(shaft_line)
     notes += extra_notes or []
     report.write_html(out / "report.html", f"IdleRattle — {study.title}, oil "
                       f"{study.oil_temperature_c:g} °C", rows, natural, figures, notes)
@@ -429,9 +480,11 @@ def run_study(study: CaseStudy, args, extra_notes: list[str] | None = None) -> d
         print(aliasing)
     if check_line:
         print(check_line)
+    if shaft_line:
+        print(shaft_line)
     print(f"wrote {out / 'summary.csv'}, {out / 'report.html'} and {len(figures)} figures")
     return {"rows": rows, "figures": figures, "result": result, "natural": natural,
-            "solver_check": check}
+            "solver_check": check, "shaft_check": shafts}
 
 
 def main_for(study_factory, description: str, argv=None, default_out: str = "out") -> dict:
@@ -447,5 +500,6 @@ def main_for(study_factory, description: str, argv=None, default_out: str = "out
 
 __all__ = ["CaseStudy", "GEAR_NAMES", "run_study", "main_for", "add_solver_arguments",
            "check_solver_arguments",
-           "solver_check", "solver_check_verdict", "describe_solver_check", "vehicle_case1",
+           "solver_check", "solver_check_verdict", "describe_solver_check", "shaft_check",
+           "describe_shaft_check", "vehicle_case1",
            "vehicle_case2", "rig_case"]

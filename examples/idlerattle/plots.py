@@ -21,7 +21,13 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from . import GEAR_NAMES  # noqa: E402
-from .analysis import RATTLE_THRESHOLD, amplitude_spectrum, settled_mask  # noqa: E402
+from .analysis import (  # noqa: E402
+    BEARING_OUTPUTS as _BEARING_OUTPUTS,
+    RATTLE_THRESHOLD,
+    SHAFT_OUTPUTS as _SHAFT_OUTPUTS,
+    amplitude_spectrum,
+    settled_mask,
+)
 
 #: Upper frequency of the wheel and film spectra [Hz] (mesh frequencies ≤ 510 Hz, third
 #: rolling harmonics ≤ 910 Hz at idle).
@@ -241,10 +247,6 @@ def input_spectrum(time, inputs, ctx: PlotContext) -> Path:
     ax_f.set_title("input-shaft acceleration spectrum (cf. thesis figure 3.10)", fontsize=9)
     fig.tight_layout()
     return _save(fig, ctx, "input_excitation.png")
-
-
-_SHAFT_OUTPUTS = [f"shaft[{j}].{axis}" for j in (1, 2) for axis in ("x", "y")]
-_BEARING_OUTPUTS = [f"bearing[{k}].force_{axis}" for k in (1, 2, 3, 4) for axis in ("x", "y")]
 
 
 def _moving(outputs, names) -> bool:

@@ -340,7 +340,7 @@ fn inspect(args: &[String], modes_only: bool) -> Result<(), String> {
     }
     warnings.extend(plausibility_warnings(&def, &a.file)?);
     let mut pairs = Vec::new();
-    for (i, p) in d.pairs.iter().enumerate() {
+    for (i, (p, file_pair)) in d.pairs.iter().zip(&def.pairs).enumerate() {
         let g = &p.geometry;
         let pinion_speed = if i == idle_rattle::transmission::REVERSE {
             first_wheel_speed
@@ -368,7 +368,8 @@ fn inspect(args: &[String], modes_only: bool) -> Result<(), String> {
             // on a finer grid than the model's (which needs only the strongest of them).
             "forcing_harmonics": g.rolling_forcing_harmonics::<RIPPLE_HARMONICS>(4 * RIPPLE_SAMPLES),
             "ripple_harmonic": p.ripple_harmonic,
-            "backlash_um": p.backlash * 1e6,
+            // The file's value itself: converting the model's metres back gives 109.99999999999999.
+            "backlash_um": file_pair.backlash_um,
             "wheel_speed_rpm": pinion_speed * g.ratio() * 30.0 / std::f64::consts::PI,
             "drag_torque_nm": p.drag_per_viscosity * eta * pinion_speed * g.ratio(),
             "steady_film_um": lin.map(|l| l.mean_drive_film * 1e6),

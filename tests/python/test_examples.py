@@ -337,6 +337,50 @@ def test_solver_check_by_hand():
                                           "solver.max_step": 2e-6, "solver.jump_correction": False}
 
 
+def test_shaft_check_by_hand():
+    """The shafts' and bearings' line beside the solver check: each moving output's standard
+    deviation after the settling time (a sinusoid of amplitude a sampled over whole periods:
+    a/√2, whatever its offset), the run's over the converged run's minus 1 with its sign, the
+    worst of each kind by magnitude; held shafts (constant outputs) are left out."""
+    t = np.arange(0, 3001) * 1e-4
+    wave = np.sin(2 * np.pi * 100.0 * t)  # 100 samples a period, 20 whole periods after 0.1 s
+
+    def outputs(shaft_x, bearing_y, held=False):
+        o = {name: np.full(t.size, 3e-6) for name in analysis.SHAFT_OUTPUTS}
+        o.update({name: np.full(t.size, 50.0) for name in analysis.BEARING_OUTPUTS})
+        if not held:
+            o["shaft[1].x"] = 1e-6 + shaft_x * wave
+            o["shaft[2].y"] = 2e-8 * wave
+            o["bearing[1].force_y"] = 40.0 + bearing_y * wave
+            o["bearing[3].force_x"] = 2.0 * wave
+        return o
+
+    run = analysis.shaft_metrics(outputs(2.3e-8, 9.0), t, 0.1)
+    assert sorted(run) == ["bearing[1].force_y", "bearing[3].force_x", "shaft[1].x", "shaft[2].y"]
+    assert run["shaft[1].x"] == pytest.approx(2.3e-8 / math.sqrt(2), rel=1e-3)
+    assert run["bearing[1].force_y"] == pytest.approx(9.0 / math.sqrt(2), rel=1e-3)
+    converged = analysis.shaft_metrics(outputs(2.0e-8, 10.0), t, 0.1)
+    check = cases.shaft_check(run, converged)
+    assert check["worst"]["shafts"] == (pytest.approx(0.15, abs=1e-9), "shaft[1].x")
+    assert check["worst"]["bearings"] == (pytest.approx(-0.10, abs=1e-9), "bearing[1].force_y")
+    assert check["deviations"]["shaft[2].y"] == pytest.approx(0.0, abs=1e-12)
+    assert not check["within_limit"]
+    line = cases.describe_shaft_check(check)
+    assert "outside the solver check's verdict" in line
+    assert "+15.0 % (shaft[1].x) and -10.0 % (bearing[1].force_y)" in line
+    assert "--max-step 1e-5" in line
+    # A run at 1e-5 s or finer is not told to use 1e-5 s: half its own step instead (the shipped
+    # sample trace through own_gearbox.py, at 5e-6 s: shaft[2].x 1.1 % off; at 2.5e-6 s 0.1 %).
+    assert "--max-step 1e-5" in cases.describe_shaft_check(check, 2e-5)
+    finer = cases.describe_shaft_check(check, 5e-6)
+    assert "--max-step below this run's 5e-6 s, e.g. 2.5e-6" in finer and "1e-5" not in finer
+    close = cases.shaft_check(analysis.shaft_metrics(outputs(2.01e-8, 10.05), t, 0.1), converged)
+    assert close["within_limit"] and "--max-step" not in cases.describe_shaft_check(close)
+    # the 7- and 1-DOF models hold the shafts: no line at all
+    held = analysis.shaft_metrics(outputs(0.0, 0.0, held=True), t, 0.1)
+    assert held == {} and cases.shaft_check(held, converged) is None
+
+
 def test_solver_check_csv_gives_the_deviations_in_percent(tmp_path):
     """solver_check.csv: the unit in the column name and percent in the cells, as printed."""
     def row(pair, rms, film):
@@ -360,6 +404,16 @@ def test_idle_case_writes_the_report(idle_case):
     line = next(l for l in done.stdout.splitlines() if l.startswith("solver check: against"))
     assert line.endswith("within 1 %"), line
     assert "solver check: against" in (out / "report.html").read_text(encoding="utf-8")
+    # Beside it, outside its verdict, the shafts and bearings: at the defaults their fast modes
+    # are resolved more coarsely (README "What the outputs mean": shaft[1].x 15 % off a
+    # converged run, found with `idle-rattle run`; `idle-rattle converge` +14 %), so the line
+    # gives the worst of each kind and the remedy.
+    line = next(l for l in done.stdout.splitlines() if l.startswith("shafts and bearings"))
+    worst = re.search(r"at worst \+([0-9.]+) % \(shaft\[1\]\.[xy]\) and [+-]([0-9.]+) % "
+                      r"\(bearing\[[1-4]\]\.force_[xy]\)", line)
+    assert worst and 5.0 < float(worst[1]) < 30.0 and float(worst[2]) > 1.0, line
+    assert "--max-step 1e-5" in line
+    assert "shafts and bearings, outside" in (out / "report.html").read_text(encoding="utf-8")
     # matplotlib takes most of the run's time: a line says so before the figures are written
     lines = done.stdout.splitlines()
     at = lines.index(f"writing 25 figures to {out} ...")
