@@ -6,7 +6,10 @@
 //!   |∂W/∂h| at the steady operating point (wheel turning with its pinion, film at the
 //!   quasi-static balance of film torque against drag and friction, ∂h/∂t = 0). With two
 //!   flanks both films stiffen the pair: K0 = ⟨|∂W_drive/∂h| + |∂W_coast/∂h|⟩. Only the first
-//!   Fourier term K0 is kept, as in the thesis.
+//!   Fourier term K0 is kept, as in the thesis. The mean is over the pinion mesh angle
+//!   φ_mp = ε_α 2π / z_p, the period of the modelled contact pattern (`PairGeometry::contacts`),
+//!   where eq. 4.23 prints a fundamental period of 2π / N_i, one tooth pitch, which is not a
+//!   period of the stiffness eq. 3.6–3.17 give (README departure 18).
 //! - Stiffness matrix (figure 4.7): each pair contributes c·m·K0 g gᵀ through its transverse
 //!   force (g = ∂s/∂q, s the pitch-circle displacement of eq. 4.12–4.15; c = cos α_wt cos β_b the
 //!   force mapping of eq. 3.26, m the gap mapping) and, through its radial force (eq. 4.8), the
@@ -16,6 +19,11 @@
 //!   (the printed divide by cos α_n cos β against the force mapping cos α_n cos β of eq.
 //!   3.26, without profile shift), and (cos α_wt cos β_b)², 0.68–0.75 on the reference
 //!   transaxle, with the corrected gap mapping (README departures 1 and 18).
+//! - The shaft rows (eq. 4.30–4.33): the same c·m·K0 g gᵀ gives them the film's stiffness in
+//!   the shaft coordinates too (on the y1 and y2 diagonals and, through the reverse pair of eq.
+//!   4.15, between x1, y1, x2, y2), and the radial coupling spans all 12 columns. That is the
+//!   linearisation of the equations of motion this crate integrates. Eq. 4.30–4.33 and figure
+//!   4.7 print only the bearings' K_x1 … K_y2 on the shaft–shaft block (README departure 18).
 //! - Inertia matrix eq. 4.35; eigenproblem eq. 4.34/4.36 solved as the eigenvalues of
 //!   M^{-1/2} K M^{-1/2} (general real matrix: the radial coupling makes K non-symmetric),
 //!   mode shapes by inverse iteration.

@@ -6,7 +6,9 @@
 //!   within 0.03 % with a = 9.486e-5 Pa·s, b = 1067.45 °C, c = 130.27 °C);
 //! - **Walther / ASTM D341** log10 log10(ν + 0.7) = A − B log10(T_K), from ν40 and ν100
 //!   [mm²/s], with η = ν ρ(T) and ρ(T) = ρ15 (1 − α_ρ (T − 15 °C)), α_ρ = 6.4e-4 /K (a typical
-//!   mineral/synthetic gear-oil expansion coefficient).
+//!   mineral/synthetic gear-oil expansion coefficient; an assumption of this crate, not from the
+//!   thesis, which gives viscosities only: it moves η by 1.6 % between 15 and 40 °C, and the
+//!   Vogel law, which the reference uses, does not use it).
 //!
 //! Each law has a stated validity range; a temperature outside it is an error, never an
 //! extrapolation.

@@ -14,6 +14,19 @@
 //!   at position `s` the wheel's transverse radius of curvature is `√(r_ow² − r_bw²) − s` and the
 //!   pinion's is `c_c sin α_wt − ρ_w`.
 //!
+//! # Involute geometry the thesis takes as given
+//! The thesis starts from a pair's radii and contact ratios; a definition gives teeth,
+//! module, angles, profile shifts and centre distance. What connects them is standard
+//! involute gear geometry (ISO 21771, DIN 3960), not numbered in the thesis, and cited here
+//! as such: the working pressure angle's involute relation
+//! inv α_wt = inv α_t + 2 tan α_n (x_p + x_w) / (z_p + z_w), the tip radius of an addendum
+//! r_a = r + (h*_a + x) m_n, the transverse tooth thickness at the tip
+//! s_at = 2 r_a [(π/2 + 2 x tan α_n) / z + inv α_t − inv α_at], the transverse contact ratio
+//! ε_α = Z_act / p_tb (the path of contact of eq. 3.4 over the transverse base pitch) and the
+//! overlap ratio ε_β = F_w sin β / (π m_n); and the angles ε1, ε2 between the shafts of the
+//! thesis's figure 4.2, which it draws but does not give, from the triangle of the three
+//! centre distances (the law of cosines).
+//!
 //! # Operating (working) pressure angle
 //! The thesis writes α_t (the transverse pressure angle of the reference circle) in eq. 3.4,
 //! 3.15, 3.19 and 3.20. That is exact only for a pair running at its standard centre distance
@@ -344,7 +357,8 @@ impl PairGeometry {
         }
         let alpha_wt = ((r_bp + r_bw) / c_c).acos();
 
-        // Centre distance implied by the profile shifts (involute function relation).
+        // Centre distance implied by the profile shifts (the involute function relation of
+        // ISO 21771 / DIN 3960; not in the thesis, see the module doc).
         let x_sum = def.pinion_profile_shift + def.wheel_profile_shift;
         let inv_from_shifts = involute(alpha_t) + 2.0 * alpha_n.tan() * x_sum / (z_p + z_w);
         let shift_for_given =
@@ -425,8 +439,8 @@ impl PairGeometry {
                 ));
             }
         }
-        // Pointed teeth: the transverse tooth thickness at the tip circle,
-        // s_at = 2 r_a [(π/2 + 2 x tan α_n)/z + inv α_t − inv α_at], cos α_at = r_b / r_a,
+        // Pointed teeth: the transverse tooth thickness at the tip circle (ISO 21771; not in
+        // the thesis), s_at = 2 r_a [(π/2 + 2 x tan α_n)/z + inv α_t − inv α_at], cos α_at = r_b / r_a,
         // must be positive (a tip beyond the point where the two flanks meet is impossible).
         for (tip, base, z, x, name, gear) in [
             (
@@ -465,7 +479,8 @@ impl PairGeometry {
             }
         }
 
-        // Eq. 3.4 with the working pressure angle.
+        // Eq. 3.4 with the working pressure angle; ε_α = Z_act / p_tb, the transverse contact
+        // ratio's definition (ISO 21771; the thesis uses it, e.g. in table 6.1, without a formula).
         let action_length = c_c * alpha_wt.sin();
         let pinion_path = (r_op * r_op - r_bp * r_bp).sqrt();
         let wheel_path = (r_ow * r_ow - r_bw * r_bw).sqrt();
@@ -530,6 +545,7 @@ impl PairGeometry {
         let diagonal_length = (z_act * z_act + face_width * face_width).sqrt();
         let diagonal_gradient = z_act.atan2(face_width);
         let diagonal_pitch = p_tb * beta_b.cos() / (diagonal_gradient + beta_b).sin();
+        // The overlap ratio ε_β = F_w sin β / (π m_n) (ISO 21771; not in the thesis).
         let overlap_ratio = face_width * beta.sin() / (PI * m_n);
         if !(eps_alpha + overlap_ratio < MAX_TEETH as f64) {
             return Err(DefinitionError::new(
@@ -726,7 +742,9 @@ impl PairGeometry {
     /// - eq. 3.14: tooth n = 0..=N_beh + N_front is at diagonal position
     ///   l_l + (n − N_beh) L_pitch, i.e. at transverse position (l_l + (n − N_beh) L_pitch) sin γ
     ///   (eq. 3.14's φ_jp r_bp; written without the division by l_l so that l_l = 0 is fine);
-    /// - eq. 3.15: ρ_w = √(r_ow² − r_bw²) − φ_jp r_bp, ρ_p = c_c sin α_wt − ρ_w;
+    /// - eq. 3.15: ρ_w = √(r_ow² − r_bw²) − φ_jp r_bp, ρ_p = c_c sin α_wt − ρ_w (the printed
+    ///   root also spans − φ_jp r_bp, which adds a length to areas: a typesetting slip, read as
+    ///   the distance along the path of contact from its start, as figure 3.3 draws it);
     /// - eq. 3.17: r_eq = ρ_p ρ_w / ((ρ_p + ρ_w) cos β_b).
     ///
     /// Deviation from eq. 3.15 as printed: the thesis divides both transverse radii of
@@ -1003,7 +1021,9 @@ impl TransmissionGeometry {
             }
         }
 
-        // The triangle of shaft axes: input–shaft 1, input–shaft 2, shaft 1–shaft 2.
+        // The triangle of shaft axes: input–shaft 1, input–shaft 2, shaft 1–shaft 2. Its angles
+        // (law of cosines) are the ε1, ε2 of thesis figure 4.2 and eq. 4.15, which the thesis
+        // draws but gives no values for.
         let [p1, _, _, _, p5, _, p_rev] = &pairs;
         let input_to_1 = p1.centre_distance;
         let input_to_2 = p5.centre_distance;

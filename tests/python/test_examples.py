@@ -440,7 +440,7 @@ def test_idle_case_physics_is_sane(idle_case):
     nat = [float(r["frequency_hz"]) for r in read_csv(out / "natural_frequencies.csv")]
     # one rigid-body mode (the free input/wheel rotation, ≈ 0 Hz) at most; the four highest
     # are the output-shaft modes of thesis 6.3 (1775, 1800, 2016, 2139 Hz), each within 3 %
-    # (the model's: 1778, 1798, 2061, 2095 Hz, README "Calibration")
+    # (the model's: 1778, 1799, 2061, 2095 Hz, README "Calibration")
     physics_check(sum(f > 1.0 for f in nat) >= 11, f"natural frequencies {nat}")
     shaft = sorted(nat)[-4:]
     physics_check(all(abs(f / thesis - 1.0) < 0.03
