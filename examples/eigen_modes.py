@@ -113,11 +113,13 @@ def plot_shapes(modes, labels, title, out: Path) -> Path:
         ax.set_ylim(-1.1, 1.1)
         ax.set_xticks(range(len(values)))
         ax.set_xticklabels(labels, rotation=90, fontsize=7)
-        ax.set_ylabel("normalised amplitude [–]", fontsize=7)
+        ax.set_ylabel("√M φ, largest 1 [–]", fontsize=7)
         ax.set_title(f"mode {k}: {mode.frequency_hz:.1f} Hz", fontsize=9)
     for ax in axes.ravel()[len(modes):]:
         ax.axis("off")
-    fig.suptitle(title + " (coordinates: input shaft and wheel angles, output-shaft x/y; sign = phase)", fontsize=10)
+    fig.suptitle(title + " (mass-weighted √M φ over the input shaft and wheel angles and the "
+                 "output-shaft x/y: a bar's square is that coordinate's share of the modal kinetic "
+                 "energy; sign = phase)", fontsize=10)
     fig.tight_layout()
     path = out / "mode_shapes.png"
     fig.savefig(path, dpi=100)
@@ -192,7 +194,11 @@ def main(argv=None) -> int:
             warnings.append(disagreement_warning(found_modes))
         figures.append(plot_shapes(modes, labels, "Mode shapes — " + title, out))
         links.append(("mode_shapes.csv", "mode_shapes.csv"))
-        print(f"{len(modes)} mode shapes plotted")
+        notes.append("mode shapes (mode_shapes.csv and the bars) are mass-weighted, √M φ with the "
+                     "largest entry 1, so that angles and shaft displacements compare; φ itself "
+                     "is the entry over √M (`idle-rattle modes FILE --json`: `displacement`, "
+                     "`inertia`)")
+        print(f"{len(modes)} mode shapes plotted (mass-weighted, √M φ)")
     for warning in warnings:
         print(warning)
         print(warning, file=sys.stderr)

@@ -49,7 +49,7 @@ from idlerattle.cases import (  # noqa: E402
     solver_check_verdict,
     write_solver_check_csv,
 )
-from idlerattle.plots import WHEEL_SPECTRUM_MAX_HZ, PlotContext, mark_pair, spectrum_axes  # noqa: E402
+from idlerattle.plots import PlotContext, mark_pair, spectrum_axes  # noqa: E402
 from idlerattle.run import DEFAULT_OUTPUT_INTERVAL_S, RunSpec  # noqa: E402
 from idlerattle.sweep import (  # noqa: E402
     SweepPoint,
@@ -70,6 +70,10 @@ QUICK_CLEARANCES_UM = [10.0, 60.0]
 DEFAULT_DURATION_S = 1.0
 QUICK_DURATION_S = 0.4
 SPEED_RPM = 810.0
+#: Upper frequency of the wheel spectra [Hz]: above the band thesis figure 3.21 shows at 10 µm
+#: bore clearance and 20 °C (centred on 1604 Hz; this model's single-wheel mode there is near
+#: 1200 Hz), which the case studies' 1200 Hz would cut off.
+SPECTRUM_MAX_HZ = 2000.0
 KEEP = (f"wheel[{PAIR}].acceleration", f"mesh[{PAIR}].film_thickness",
         f"mesh[{PAIR}].coast_film_thickness", f"mesh[{PAIR}].rattle_ratio",
         "input_shaft.acceleration")
@@ -110,30 +114,44 @@ def mark_solver_checks(rows, checks) -> None:
                              f"OFF {100.0 * max(rms_dev, film_dev):.1f} %")
 
 
-def point_figure(series, tags, ctx: PlotContext, out: Path) -> Path:
+def point_figure(series, tags, ctx: PlotContext, out: Path, verdict: str | None = None) -> Path:
+    """One point's figure: the wheel's spectrum, the rattle ratio and the two films (each on
+    its own axis: the coast film is about the backlash, the drive film a few µm). ``verdict``
+    is the point's solver check ("within 1 %" or "OFF x %"); an OFF point says so on the
+    figure, since its numbers are not converged."""
     time = series["time"]
     mask = settled_mask(time, ctx.settle_s)
     t = time[mask]
     fig, (ax_f, ax_r, ax_h) = plt.subplots(3, 1, figsize=(10, 9))
-    spectrum_axes(ax_f, t, series[f"wheel[{PAIR}].acceleration"][mask], WHEEL_SPECTRUM_MAX_HZ, "rad/s²")
-    mark_pair(ax_f, ctx, PAIR, WHEEL_SPECTRUM_MAX_HZ)
+    spectrum_axes(ax_f, t, series[f"wheel[{PAIR}].acceleration"][mask], SPECTRUM_MAX_HZ, "rad/s²")
+    mark_pair(ax_f, ctx, PAIR, SPECTRUM_MAX_HZ)
     ax_f.set_title(
         f"Single gear (5th, 1 DOF, {SPEED_RPM:g} rpm) — oil {tags['temperature_c']:g} °C, backlash "
         f"{tags['backlash_um']:g} µm, bore clearance {tags['bore_clearance_um']:g} µm — wheel "
         "acceleration spectrum", fontsize=9)
+    if verdict is not None and verdict.startswith("OFF"):
+        ax_f.text(0.01, 0.95, f"solver check {verdict} of the converged run: not converged",
+                  transform=ax_f.transAxes, va="top", fontsize=9, color="tab:red",
+                  bbox={"facecolor": "white", "edgecolor": "tab:red"})
     ax_r.plot(t, series[f"mesh[{PAIR}].rattle_ratio"][mask], linewidth=0.7)
     ax_r.axhline(RATTLE_THRESHOLD, color="tab:red", linestyle="--", label="rattle threshold RR = 1")
     ax_r.set_ylabel("rattle ratio [–]")
     ax_r.set_xlabel(f"time [s] (first {ctx.settle_s:g} s discarded as settling)")
     ax_r.legend(fontsize=8, loc="upper right")
     ax_r.grid(True, alpha=0.3)
-    ax_h.plot(t, series[f"mesh[{PAIR}].film_thickness"][mask] * 1e6, linewidth=0.7, label="drive flank")
+    drive_line, = ax_h.plot(t, series[f"mesh[{PAIR}].film_thickness"][mask] * 1e6,
+                            linewidth=0.7, color="tab:blue", label="drive flank (left axis)")
+    ax_h.set_ylabel("drive-flank film [µm]", color="tab:blue")
+    lines = [drive_line]
     coast = series.get(f"mesh[{PAIR}].coast_film_thickness")
     if coast is not None:
-        ax_h.plot(t, coast[mask] * 1e6, linewidth=0.7, label="coast flank")
-    ax_h.set_ylabel("film thickness [µm]")
+        ax_c = ax_h.twinx()
+        coast_line, = ax_c.plot(t, coast[mask] * 1e6, linewidth=0.7, color="tab:orange",
+                                label="coast flank (right axis)")
+        ax_c.set_ylabel("coast-flank film [µm]", color="tab:orange")
+        lines.append(coast_line)
     ax_h.set_xlabel(f"time [s] (first {ctx.settle_s:g} s discarded as settling)")
-    ax_h.legend(fontsize=8, loc="upper right")
+    ax_h.legend(handles=lines, fontsize=8, loc="upper right")
     ax_h.grid(True, alpha=0.3)
     fig.tight_layout()
     path = out / (f"single_T{tags['temperature_c']:g}_b{tags['backlash_um']:g}_"
@@ -158,10 +176,10 @@ def overview_figure(result, ctx: PlotContext, temperatures, clearances, out: Pat
         first = not ax.lines
         color = "tab:blue" if tags["backlash_um"] == min(BACKLASHES_UM) else "tab:orange"
         spectrum_axes(ax, series["time"][mask], series[f"wheel[{PAIR}].acceleration"][mask],
-                      WHEEL_SPECTRUM_MAX_HZ, "rad/s²", label=f"backlash {tags['backlash_um']:g} µm",
+                      SPECTRUM_MAX_HZ, "rad/s²", label=f"backlash {tags['backlash_um']:g} µm",
                       color=color)
         if first:
-            mark_pair(ax, ctx, PAIR, WHEEL_SPECTRUM_MAX_HZ, label_orders=False)
+            mark_pair(ax, ctx, PAIR, SPECTRUM_MAX_HZ, label_orders=False)
         ax.legend(loc="upper right", fontsize=6)
         ax.set_title(f"{tags['temperature_c']:g} °C, clearance {tags['bore_clearance_um']:g} µm",
                      fontsize=8)
@@ -257,11 +275,13 @@ def main(argv=None) -> int:
                                             for name, values in series.items()})
     marks, _, problems = pair_frequencies(None, SPEED_RPM, temperatures[0])
     figures = []
+    verdicts = {r["point"]: r.get("solver_check") for r in result.rows}
     for index, point in enumerate(points):
         if index in result.series:
             ctx = PlotContext("Single gear", point.spec.oil_temperature_c, settle, out,
                               excitation.marked_frequencies(), marks)
-            figures.append(point_figure(result.series[index], point.tags, ctx, out))
+            figures.append(point_figure(result.series[index], point.tags, ctx, out,
+                                        verdicts.get(index)))
     if result.series:
         ctx = PlotContext("Single gear", temperatures[0], settle, out, excitation.marked_frequencies(), marks)
         figures.insert(0, overview_figure(result, ctx, temperatures, clearances, out))

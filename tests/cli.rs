@@ -232,7 +232,22 @@ fn bad_file_and_bad_options_are_reported() {
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
-        err.contains("\"/nonexistent/box.toml\": no such file;"),
+        err.contains("FILE = \"/nonexistent/box.toml\": no such file;"),
+        "{err}"
+    );
+    // The file came as inspect's FILE argument: the message says so, not the FMU parameter.
+    let dir = std::env::temp_dir().join(format!("idle-rattle-cli-file-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let unknown = dir.join("unknown-field.toml");
+    std::fs::write(&unknown, "x = 1\n").unwrap();
+    let out = bin().arg("inspect").arg(&unknown).output().unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success()
+            && err.starts_with("error: FILE = ")
+            && err.contains("unknown field `x`")
+            && !err.contains("transmission_file"),
         "{err}"
     );
     let out = bin()
@@ -330,6 +345,62 @@ fn modes_json() {
             .map(|x| x.as_f64().unwrap().abs())
             .fold(0.0, f64::max);
         assert!(largest > 1e-3, "{m}");
+    }
+    // The shapes are mass-weighted, and say so; as displacements (shape / √M) the rigid-body
+    // rotation is the gear train's kinematics: each wheel turns at its ratio to the input,
+    // z_p / z_w (Table 6.1: 13/48 for the 1st, 38/29 for the 6th), the reverse wheel at the 1st
+    // wheel's speed times 30/36.
+    assert!(v["shape_scaling"]
+        .as_str()
+        .unwrap()
+        .starts_with("mass-weighted (√M φ"));
+    let rigid: Vec<f64> = modes[0]["displacement"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    assert!(modes[0]["frequency_hz"].as_f64().unwrap() < 1e-3);
+    let wheels = [
+        13.0 / 48.0,
+        22.0 / 43.0,
+        29.0 / 37.0,
+        38.0 / 35.0,
+        35.0 / 34.0,
+        38.0 / 29.0,
+    ];
+    for (i, ratio) in wheels.iter().enumerate() {
+        let r = rigid[1 + i] / rigid[0];
+        assert!(
+            (r / ratio - 1.0).abs() < 1e-9,
+            "wheel {}: {r} against {ratio}",
+            i + 1
+        );
+    }
+    let reverse = rigid[7] / rigid[0];
+    assert!(
+        (reverse / (13.0 / 48.0 * 30.0 / 36.0) - 1.0).abs() < 1e-9,
+        "{reverse}"
+    );
+    assert!(
+        rigid.iter().all(|x| x.abs() <= 1.0) && rigid.contains(&1.0),
+        "{rigid:?}"
+    );
+    // The mass-weighted shape is the displacement times √M, up to the common scale.
+    let inertia: Vec<f64> = v["inertia"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    let weighted = modes[0]["shape"].as_array().unwrap();
+    let scale = weighted[0].as_f64().unwrap() / (rigid[0] * inertia[0].sqrt());
+    for k in 0..8 {
+        let w = weighted[k].as_f64().unwrap();
+        assert!(
+            (w - scale * rigid[k] * inertia[k].sqrt()).abs() < 1e-12,
+            "{k}"
+        );
     }
 }
 
@@ -910,7 +981,7 @@ fn transmission_file_names_on_the_command_line() {
     }
     let missing = String::from_utf8_lossy(&run("nosuch.toml").stderr).to_string();
     assert!(
-        missing.contains("\"nosuch.toml\": no such file")
+        missing.contains("`transmission_file` = \"nosuch.toml\": no such file")
             && missing.contains(&dir.display().to_string())
             && !missing.contains("fmuResourceLocation"),
         "{missing}"

@@ -205,13 +205,15 @@ fn parse_inspect(args: &[String]) -> Result<InspectArgs, String> {
 /// A transmission definition named on the command line: `reference` (or the FMU's own name for
 /// it, `reference-transaxle.toml`, when no such file is in the working directory) or a path,
 /// relative to the working directory. Errors in a file name the field's line, as the FMU's do.
-fn load(file: &str) -> Result<TransmissionDef, String> {
+fn load(file: &str, given_as: &str) -> Result<TransmissionDef, String> {
     use idle_rattle::fmi2::model::{load_definition_file, REFERENCE_FILE_NAME};
     let path = std::path::Path::new(file);
     if file == "reference" || (file == REFERENCE_FILE_NAME && !path.exists()) {
         TransmissionDef::reference().map_err(|e| e.to_string())
     } else if path.exists() {
-        load_definition_file(file, path)
+        // The FMU layer's messages name the FMU parameter; here the file may have come as the
+        // command's FILE argument instead.
+        load_definition_file(file, path).map_err(|e| e.replacen(TRANSMISSION_FILE, given_as, 1))
     } else {
         let here = if path.is_absolute() {
             String::new()
@@ -222,15 +224,46 @@ fn load(file: &str) -> Result<TransmissionDef, String> {
             format!(" (a relative path is taken from the working directory, {dir})")
         };
         Err(format!(
-            "`transmission_file` = \"{file}\": no such file{here}; give a path to a \
+            "{given_as} = \"{file}\": no such file{here}; give a path to a \
              transmission definition, or `reference` for the reference transaxle"
         ))
     }
 }
 
+/// How the FMU parameter that names a transmission file appears in messages.
+const TRANSMISSION_FILE: &str = "`transmission_file`";
+
+/// How `inspect` and `modes` name their file argument in messages.
+const FILE_ARGUMENT: &str = "FILE";
+
+/// How `modes` scales its shapes (`idle_rattle::eigen::Modes::shapes`).
+const SHAPE_SCALING: &str = "mass-weighted (√M φ, so the squares are each coordinate's share \
+     of the modal kinetic energy), the largest entry +1";
+
+/// How `modes --json` scales its `displacement` shapes.
+const DISPLACEMENT_SCALING: &str = "the coordinates themselves (φ = shape / √M: angles in rad \
+     and shaft displacements in m, relative to each other), the largest |entry| 1, the signs \
+     of the mass-weighted shape";
+
+/// A mass-weighted mode shape as displacements φ = shape / √M, scaled to the largest |entry|
+/// = 1 (the rigid-body rotation then gives the gear ratios: 13/48 for the 1st wheel).
+fn displacement_shape(shape: &[f64], inertia: &[f64]) -> Vec<f64> {
+    let phi: Vec<f64> = shape
+        .iter()
+        .zip(inertia)
+        .map(|(x, m)| x / m.sqrt())
+        .collect();
+    let largest = phi.iter().fold(0.0_f64, |a, x| a.max(x.abs()));
+    if largest > 0.0 {
+        phi.iter().map(|x| x / largest).collect()
+    } else {
+        phi
+    }
+}
+
 fn inspect(args: &[String], modes_only: bool) -> Result<(), String> {
     let a = parse_inspect(args)?;
-    let def = load(&a.file)?;
+    let def = load(&a.file, FILE_ARGUMENT)?;
     let sim = Simulation::new(Config::new(def.clone())).map_err(|e| e.to_string())?;
     let inputs = Inputs {
         speed: a.speed_rpm * std::f64::consts::PI / 30.0,
@@ -258,18 +291,26 @@ fn inspect(args: &[String], modes_only: bool) -> Result<(), String> {
                 .frequencies_hz
                 .iter()
                 .zip(&m.shapes)
-                .map(|(f, s)| json!({"frequency_hz": f, "shape": s.to_vec()}))
+                .map(|(f, s)| {
+                    json!({"frequency_hz": f, "shape": s.to_vec(),
+                           "displacement": displacement_shape(s, &m.inertia)})
+                })
                 .collect();
             println!(
                 "{}",
                 json!({"coordinates": COORDINATES.to_vec(), "speed_rpm": a.speed_rpm,
-                       "oil_temperature_c": a.oil_temp, "modes": list, "warnings": warnings})
+                       "oil_temperature_c": a.oil_temp, "modes": list, "warnings": warnings,
+                       "shape_scaling": SHAPE_SCALING,
+                       "displacement_scaling": DISPLACEMENT_SCALING,
+                       "inertia": m.inertia.to_vec(),
+                       "inertia_units": COORDINATES.map(|c| if c.len() == 2 { "kg" } else { "kg m²" })})
             );
         } else {
             println!(
                 "Natural frequencies and mode shapes at {} rpm, {} °C",
                 a.speed_rpm, a.oil_temp
             );
+            println!("Mode shapes: {SHAPE_SCALING}; --json also gives them as displacements");
             print!("{:>10}", "f [Hz]");
             for c in COORDINATES {
                 print!("{c:>8}");
@@ -412,7 +453,7 @@ fn inspect(args: &[String], modes_only: bool) -> Result<(), String> {
         d.epsilon[1].to_degrees()
     );
     println!(
-        "{:<8}{:>7}{:>9}{:>8}{:>8}{:>11}{:>11}{:>10}{:>10}{:>10}{:>9}{:>16}",
+        "{:<8}{:>7}{:>9}{:>8}{:>8}{:>11}{:>11}{:>13}{:>10}{:>10}{:>9}{:>16}",
         "pair",
         "z_p/z_w",
         "c_c mm",
@@ -420,7 +461,7 @@ fn inspect(args: &[String], modes_only: bool) -> Result<(), String> {
         "ε_β",
         "f_mesh Hz",
         "f_roll Hz",
-        "b µm",
+        "backlash µm",
         "drag mNm",
         "h_ss µm",
         "f_w Hz",
@@ -435,7 +476,7 @@ fn inspect(args: &[String], modes_only: bool) -> Result<(), String> {
             .as_f64()
             .unwrap_or(f64::NAN);
         println!(
-            "{:<8}{:>7}{:>9.2}{:>8.3}{:>8.3}{:>11.2}{:>11.2}{:>10.0}{:>10.2}{:>10.2}{:>9.0}{:>16}",
+            "{:<8}{:>7}{:>9.2}{:>8.3}{:>8.3}{:>11.2}{:>11.2}{:>13.0}{:>10.2}{:>10.2}{:>9.0}{:>16}",
             p["name"].as_str().unwrap_or(""),
             format!("{}/{}", p["pinion_teeth"], p["wheel_teeth"]),
             f("centre_distance_mm"),
@@ -490,7 +531,7 @@ fn set_parameter(params: &mut Parameters, kv: Option<&String>) -> Result<(), Str
 /// The library configuration the FMU would build from `params` (`transmission_file` a path
 /// or a name the FMU resolves).
 fn config_from(params: &Parameters) -> Result<Config, String> {
-    let def = load(&params.transmission_file)?;
+    let def = load(&params.transmission_file, TRANSMISSION_FILE)?;
     params.config(def).map_err(|e| e.to_string())
 }
 

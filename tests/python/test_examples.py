@@ -590,6 +590,36 @@ def test_single_gear_quick(single_gear):
     assert_report_links_resolve(out / "report.html")
 
 
+def test_single_gear_point_figure_shows_what_section_3_8_is_about(tmp_path, monkeypatch):
+    """A point's figure: the spectrum reaches 2000 Hz (thesis figure 3.21's 10 µm band is at
+    1604 Hz), the coast film has its own axis (it is about the backlash, the drive film a few
+    µm), and a point the solver check found off says so on the figure itself."""
+    spec = importlib.util.spec_from_file_location("single_gear_module", EXAMPLES / "single_gear.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    kept = []
+    monkeypatch.setattr(module.plt, "close", kept.append)
+    t = np.arange(0, 4001) * 1e-4
+    pair = module.PAIR
+    series = {"time": t, f"wheel[{pair}].acceleration": np.sin(2 * np.pi * 1600.0 * t),
+              f"mesh[{pair}].film_thickness": 1.5e-6 + 0.2e-6 * np.sin(2 * np.pi * 26 * t),
+              f"mesh[{pair}].coast_film_thickness": 156e-6 - 0.2e-6 * np.sin(2 * np.pi * 26 * t),
+              f"mesh[{pair}].rattle_ratio": 0.2 + 0.0 * t}
+    tags = {"temperature_c": 20.0, "backlash_um": 158.0, "bore_clearance_um": 10.0}
+    ctx = module.PlotContext("Single gear", 20.0, 0.1, tmp_path, {}, {})
+    for verdict in ("within 1 %", "OFF 17.1 %"):
+        module.point_figure(series, tags, ctx, tmp_path, verdict)
+    ok, off = kept
+    spectrum, _, drive, coast = ok.axes
+    assert spectrum.get_xlim()[1] == pytest.approx(2000.0)
+    assert drive.get_ylabel() == "drive-flank film [µm]"
+    assert coast.get_ylabel() == "coast-flank film [µm]"
+    assert drive.get_ylim()[1] < 2.0 and coast.get_ylim()[0] > 150.0  # each film on its scale
+    marks = [x.get_text() for x in off.axes[0].texts if "not converged" in x.get_text()]
+    assert marks == ["solver check OFF 17.1 % of the converged run: not converged"]
+    assert not [x for x in ok.axes[0].texts if "not converged" in x.get_text()]
+
+
 def test_single_gear_checks_every_point_against_converged_settings(single_gear):
     """Each point also runs with converged settings (as the sweeps do). Hot oil with a wide
     bore clearance is far off at the defaults (80 °C, 60 µm: about 30 % on the RMS
