@@ -987,8 +987,16 @@ fn transmission_file_names_on_the_command_line() {
         "{missing}"
     );
     let broken = String::from_utf8_lossy(&run("bad.toml").stderr).to_string();
+    // The line of the 1st pair's backlash in the file, counted here (1-based).
+    let line = reference
+        .lines()
+        .position(|l| l.trim() == "backlash_um = 150.0")
+        .unwrap()
+        + 1;
     assert!(
-        broken.contains("`pairs[0] (1st).backlash_um` (line 126) = 5000"),
+        broken.contains(&format!(
+            "`pairs[0] (1st).backlash_um` (line {line}) = 5000"
+        )),
         "{broken}"
     );
     let no_oil = String::from_utf8_lossy(&run("no-oil.toml").stderr).to_string();
