@@ -8,8 +8,8 @@ modes ≈ 1775/1800 Hz and 2016/2139 Hz). Mode shapes, as bar plots over the 12 
 come from ``idle-rattle modes FILE --json``; when that subcommand is missing they are skipped
 with a message.
 
-Writes to --out: natural_frequencies.csv, natural_frequencies.png, mode_shapes.csv and
-mode_shapes.png (when available), report.html.
+Writes to --out: natural_frequencies.csv, natural_frequencies.png, mode_shapes.csv
+(mass-weighted, √M φ) and mode_shapes.png (when available), report.html.
 
     python examples/eigen_modes.py [--speed-rpm N] [--temperature C] [--quick] [--out DIR]
 """
@@ -118,8 +118,8 @@ def plot_shapes(modes, labels, title, out: Path) -> Path:
     for ax in axes.ravel()[len(modes):]:
         ax.axis("off")
     fig.suptitle(title + " (mass-weighted √M φ over the input shaft and wheel angles and the "
-                 "output-shaft x/y: a bar's square is that coordinate's share of the modal kinetic "
-                 "energy; sign = phase)", fontsize=10)
+                 "output-shaft x/y: a bar's square is proportional to that coordinate's share of "
+                 "the modal kinetic energy; sign = phase)", fontsize=10)
     fig.tight_layout()
     path = out / "mode_shapes.png"
     fig.savefig(path, dpi=100)
@@ -193,11 +193,12 @@ def main(argv=None) -> int:
         if found_modes:
             warnings.append(disagreement_warning(found_modes))
         figures.append(plot_shapes(modes, labels, "Mode shapes — " + title, out))
-        links.append(("mode_shapes.csv", "mode_shapes.csv"))
+        links.append(("mode_shapes.csv (mass-weighted, √M φ)", "mode_shapes.csv"))
         notes.append("mode shapes (mode_shapes.csv and the bars) are mass-weighted, √M φ with the "
-                     "largest entry 1, so that angles and shaft displacements compare; φ itself "
-                     "is the entry over √M (`idle-rattle modes FILE --json`: `displacement`, "
-                     "`inertia`)")
+                     "largest |entry| 1, so that angles and shaft displacements compare (the "
+                     "squares are proportional to the coordinates' shares of the modal kinetic "
+                     "energy); `idle-rattle modes FILE --json` also gives them as mass-normalised "
+                     "displacements (`displacement`, φᵀ M φ = 1) with the inertias (`inertia`)")
         print(f"{len(modes)} mode shapes plotted (mass-weighted, √M φ)")
     for warning in warnings:
         print(warning)

@@ -71,8 +71,8 @@ DEFAULT_DURATION_S = 1.0
 QUICK_DURATION_S = 0.4
 SPEED_RPM = 810.0
 #: Upper frequency of the wheel spectra [Hz]: above the band thesis figure 3.21 shows at 10 µm
-#: bore clearance and 20 °C (centred on 1604 Hz; this model's single-wheel mode there is near
-#: 1200 Hz), which the case studies' 1200 Hz would cut off.
+#: bore clearance and 20 °C (centred on 1604 Hz; this model's spectrum there has its band near
+#: 1585 Hz), which the case studies' 1200 Hz would cut off.
 SPECTRUM_MAX_HZ = 2000.0
 KEEP = (f"wheel[{PAIR}].acceleration", f"mesh[{PAIR}].film_thickness",
         f"mesh[{PAIR}].coast_film_thickness", f"mesh[{PAIR}].rattle_ratio",
@@ -114,6 +114,17 @@ def mark_solver_checks(rows, checks) -> None:
                              f"OFF {100.0 * max(rms_dev, film_dev):.1f} %")
 
 
+def off_label(verdict: str) -> str:
+    """The figure's words for a point the solver check found off ("OFF 17.1 %")."""
+    return f"not converged: {verdict.removeprefix('OFF ')} off the converged run (solver check)"
+
+
+def mark_off(ax, verdict: str) -> None:
+    """Say on ``ax`` that its point's numbers are not converged."""
+    ax.text(0.01, 0.95, off_label(verdict), transform=ax.transAxes, va="top", fontsize=8,
+            color="tab:red", bbox={"facecolor": "white", "edgecolor": "tab:red"})
+
+
 def point_figure(series, tags, ctx: PlotContext, out: Path, verdict: str | None = None) -> Path:
     """One point's figure: the wheel's spectrum, the rattle ratio and the two films (each on
     its own axis: the coast film is about the backlash, the drive film a few µm). ``verdict``
@@ -130,9 +141,7 @@ def point_figure(series, tags, ctx: PlotContext, out: Path, verdict: str | None 
         f"{tags['backlash_um']:g} µm, bore clearance {tags['bore_clearance_um']:g} µm — wheel "
         "acceleration spectrum", fontsize=9)
     if verdict is not None and verdict.startswith("OFF"):
-        ax_f.text(0.01, 0.95, f"solver check {verdict} of the converged run: not converged",
-                  transform=ax_f.transAxes, va="top", fontsize=9, color="tab:red",
-                  bbox={"facecolor": "white", "edgecolor": "tab:red"})
+        mark_off(ax_f, verdict)
     ax_r.plot(t, series[f"mesh[{PAIR}].rattle_ratio"][mask], linewidth=0.7)
     ax_r.axhline(RATTLE_THRESHOLD, color="tab:red", linestyle="--", label="rattle threshold RR = 1")
     ax_r.set_ylabel("rattle ratio [–]")
@@ -146,10 +155,18 @@ def point_figure(series, tags, ctx: PlotContext, out: Path, verdict: str | None 
     coast = series.get(f"mesh[{PAIR}].coast_film_thickness")
     if coast is not None:
         ax_c = ax_h.twinx()
-        coast_line, = ax_c.plot(t, coast[mask] * 1e6, linewidth=0.7, color="tab:orange",
+        coast_um = coast[mask] * 1e6
+        coast_line, = ax_c.plot(t, coast_um, linewidth=0.7, color="tab:orange",
                                 label="coast flank (right axis)")
         ax_c.set_ylabel("coast-flank film [µm]", color="tab:orange")
         lines.append(coast_line)
+        drive_um = series[f"mesh[{PAIR}].film_thickness"][mask] * 1e6
+        if drive_um.size and coast_um.size and drive_um.max() > 0.5 * coast_um.min():
+            # the wheel crosses the backlash: one scale for both, so where they cross means
+            # what it shows
+            top = 1.05 * max(drive_um.max(), coast_um.max())
+            ax_h.set_ylim(0.0, top)
+            ax_c.set_ylim(0.0, top)
     ax_h.set_xlabel(f"time [s] (first {ctx.settle_s:g} s discarded as settling)")
     ax_h.legend(handles=lines, fontsize=8, loc="upper right")
     ax_h.grid(True, alpha=0.3)
@@ -161,7 +178,8 @@ def point_figure(series, tags, ctx: PlotContext, out: Path, verdict: str | None 
     return path
 
 
-def overview_figure(result, ctx: PlotContext, temperatures, clearances, out: Path) -> Path:
+def overview_figure(result, ctx: PlotContext, temperatures, clearances, out: Path,
+                    verdicts: dict | None = None) -> Path:
     fig, axes = plt.subplots(len(clearances), len(temperatures), squeeze=False,
                              figsize=(4.2 * len(temperatures), 3.0 * len(clearances)))
     for index, point in enumerate(result.points):
@@ -180,6 +198,15 @@ def overview_figure(result, ctx: PlotContext, temperatures, clearances, out: Pat
                       color=color)
         if first:
             mark_pair(ax, ctx, PAIR, SPECTRUM_MAX_HZ, label_orders=False)
+        verdict = (verdicts or {}).get(index)
+        if verdict is not None and verdict.startswith("OFF"):
+            # short, at the bottom left (the legend is at the top right)
+            row = sum(1 for x in ax.texts if "not converged" in x.get_text())
+            ax.text(0.02, 0.04 + 0.11 * row,
+                    f"{tags['backlash_um']:g} µm: not converged "
+                    f"({verdict.removeprefix('OFF ')} off)",
+                    transform=ax.transAxes, va="bottom", fontsize=7, color="tab:red",
+                    bbox={"facecolor": "white", "edgecolor": "tab:red"})
         ax.legend(loc="upper right", fontsize=6)
         ax.set_title(f"{tags['temperature_c']:g} °C, clearance {tags['bore_clearance_um']:g} µm",
                      fontsize=8)
@@ -284,7 +311,7 @@ def main(argv=None) -> int:
                                         verdicts.get(index)))
     if result.series:
         ctx = PlotContext("Single gear", temperatures[0], settle, out, excitation.marked_frequencies(), marks)
-        figures.insert(0, overview_figure(result, ctx, temperatures, clearances, out))
+        figures.insert(0, overview_figure(result, ctx, temperatures, clearances, out, verdicts))
     leading = (("temperature_c", "T [°C]", "{:g}"), ("backlash_um", "backlash [µm]", "{:g}"),
                ("bore_clearance_um", "clearance [µm]", "{:g}"))
     if checks:

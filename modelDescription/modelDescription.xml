@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="IdleRattle" guid="{d851fc18-f9e9-5337-3ba0-39ea486f45a8}" description="Lubricated idle gear rattle of a seven-speed front-wheel-drive manual transaxle: 11-DOF tribo-dynamic model (seven loose wheels with hydrodynamic flank films and Petrov bore drag, lateral motion of both output shafts on tapered roller bearings), driven by the input-shaft motion and the oil temperature" version="0.1.0" generationTool="IdleRattle fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="IdleRattle" guid="{70f2d45f-76b4-49e6-0c42-2823d7b8e520}" description="Lubricated idle gear rattle of a seven-speed front-wheel-drive manual transaxle: 11-DOF tribo-dynamic model (seven loose wheels with hydrodynamic flank films and Petrov bore drag, lateral motion of both output shafts on tapered roller bearings), driven by the input-shaft motion and the oil temperature" version="0.1.0" generationTool="IdleRattle fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="IdleRattle" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -26,6 +26,14 @@
       <BaseUnit m="1"/>
       <DisplayUnit name="um" factor="1000000"/>
       <DisplayUnit name="mm" factor="1000"/>
+    </Unit>
+    <Unit name="m/s">
+      <BaseUnit m="1" s="-1"/>
+      <DisplayUnit name="mm/s" factor="1000"/>
+    </Unit>
+    <Unit name="m/s2">
+      <BaseUnit m="1" s="-2"/>
+      <DisplayUnit name="g" factor="0.10197162129779283"/>
     </Unit>
     <Unit name="s">
       <BaseUnit s="1"/>
@@ -382,31 +390,31 @@
       <Real unit="N.m"/>
     </ScalarVariable>
     <!-- index 76 -->
-    <ScalarVariable name="mesh[1].rattle_ratio" valueReference="75" description="Rattle ratio: inertia torque of the acceleration the pinion imposes on the wheel over the drag torque (the wheel separates when above 1) (pair 1st)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="mesh[1].rattle_ratio" valueReference="75" description="Rattle ratio: inertia torque of the acceleration the pinion imposes on the wheel over the drag torque; above 1 the drag cannot give the wheel the pinion&apos;s acceleration (the rattle threshold of thesis section 3.8.2; the wheel leaves its drive flank where the pinion decelerates) (pair 1st)" causality="output" variability="continuous" initial="calculated">
       <Real unit="1"/>
     </ScalarVariable>
     <!-- index 77 -->
-    <ScalarVariable name="mesh[2].rattle_ratio" valueReference="76" description="Rattle ratio: inertia torque of the acceleration the pinion imposes on the wheel over the drag torque (the wheel separates when above 1) (pair 2nd)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="mesh[2].rattle_ratio" valueReference="76" description="Rattle ratio: inertia torque of the acceleration the pinion imposes on the wheel over the drag torque; above 1 the drag cannot give the wheel the pinion&apos;s acceleration (the rattle threshold of thesis section 3.8.2; the wheel leaves its drive flank where the pinion decelerates) (pair 2nd)" causality="output" variability="continuous" initial="calculated">
       <Real unit="1"/>
     </ScalarVariable>
     <!-- index 78 -->
-    <ScalarVariable name="mesh[3].rattle_ratio" valueReference="77" description="Rattle ratio: inertia torque of the acceleration the pinion imposes on the wheel over the drag torque (the wheel separates when above 1) (pair 3rd)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="mesh[3].rattle_ratio" valueReference="77" description="Rattle ratio: inertia torque of the acceleration the pinion imposes on the wheel over the drag torque; above 1 the drag cannot give the wheel the pinion&apos;s acceleration (the rattle threshold of thesis section 3.8.2; the wheel leaves its drive flank where the pinion decelerates) (pair 3rd)" causality="output" variability="continuous" initial="calculated">
       <Real unit="1"/>
     </ScalarVariable>
     <!-- index 79 -->
-    <ScalarVariable name="mesh[4].rattle_ratio" valueReference="78" description="Rattle ratio: inertia torque of the acceleration the pinion imposes on the wheel over the drag torque (the wheel separates when above 1) (pair 4th)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="mesh[4].rattle_ratio" valueReference="78" description="Rattle ratio: inertia torque of the acceleration the pinion imposes on the wheel over the drag torque; above 1 the drag cannot give the wheel the pinion&apos;s acceleration (the rattle threshold of thesis section 3.8.2; the wheel leaves its drive flank where the pinion decelerates) (pair 4th)" causality="output" variability="continuous" initial="calculated">
       <Real unit="1"/>
     </ScalarVariable>
     <!-- index 80 -->
-    <ScalarVariable name="mesh[5].rattle_ratio" valueReference="79" description="Rattle ratio: inertia torque of the acceleration the pinion imposes on the wheel over the drag torque (the wheel separates when above 1) (pair 5th)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="mesh[5].rattle_ratio" valueReference="79" description="Rattle ratio: inertia torque of the acceleration the pinion imposes on the wheel over the drag torque; above 1 the drag cannot give the wheel the pinion&apos;s acceleration (the rattle threshold of thesis section 3.8.2; the wheel leaves its drive flank where the pinion decelerates) (pair 5th)" causality="output" variability="continuous" initial="calculated">
       <Real unit="1"/>
     </ScalarVariable>
     <!-- index 81 -->
-    <ScalarVariable name="mesh[6].rattle_ratio" valueReference="80" description="Rattle ratio: inertia torque of the acceleration the pinion imposes on the wheel over the drag torque (the wheel separates when above 1) (pair 6th)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="mesh[6].rattle_ratio" valueReference="80" description="Rattle ratio: inertia torque of the acceleration the pinion imposes on the wheel over the drag torque; above 1 the drag cannot give the wheel the pinion&apos;s acceleration (the rattle threshold of thesis section 3.8.2; the wheel leaves its drive flank where the pinion decelerates) (pair 6th)" causality="output" variability="continuous" initial="calculated">
       <Real unit="1"/>
     </ScalarVariable>
     <!-- index 82 -->
-    <ScalarVariable name="mesh[7].rattle_ratio" valueReference="81" description="Rattle ratio: inertia torque of the acceleration the pinion imposes on the wheel over the drag torque (the wheel separates when above 1) (pair reverse)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="mesh[7].rattle_ratio" valueReference="81" description="Rattle ratio: inertia torque of the acceleration the pinion imposes on the wheel over the drag torque; above 1 the drag cannot give the wheel the pinion&apos;s acceleration (the rattle threshold of thesis section 3.8.2; the wheel leaves its drive flank where the pinion decelerates) (pair reverse)" causality="output" variability="continuous" initial="calculated">
       <Real unit="1"/>
     </ScalarVariable>
     <!-- index 83 -->
@@ -845,6 +853,38 @@
     <ScalarVariable name="excitation.order[4].phase" valueReference="190" description="Built-in excitation: phase theta_k of order k (engine order 4)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="rad" start="0"/>
     </ScalarVariable>
+    <!-- index 192 -->
+    <ScalarVariable name="shaft[1].velocity_x" valueReference="191" description="Lateral velocity of the output shaft, x direction (the integrator&apos;s, at the communication point) (output shaft 1)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s"/>
+    </ScalarVariable>
+    <!-- index 193 -->
+    <ScalarVariable name="shaft[2].velocity_x" valueReference="192" description="Lateral velocity of the output shaft, x direction (the integrator&apos;s, at the communication point) (output shaft 2)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s"/>
+    </ScalarVariable>
+    <!-- index 194 -->
+    <ScalarVariable name="shaft[1].velocity_y" valueReference="193" description="Lateral velocity of the output shaft, y direction (the integrator&apos;s, at the communication point) (output shaft 1)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s"/>
+    </ScalarVariable>
+    <!-- index 195 -->
+    <ScalarVariable name="shaft[2].velocity_y" valueReference="194" description="Lateral velocity of the output shaft, y direction (the integrator&apos;s, at the communication point) (output shaft 2)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s"/>
+    </ScalarVariable>
+    <!-- index 196 -->
+    <ScalarVariable name="shaft[1].acceleration_x" valueReference="195" description="Lateral acceleration of the output shaft, x direction: the acceleration of its bearings too (one rigid shaft), what an accelerometer on a bearing housing reads before the housing&apos;s own dynamics (output shaft 1)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s2"/>
+    </ScalarVariable>
+    <!-- index 197 -->
+    <ScalarVariable name="shaft[2].acceleration_x" valueReference="196" description="Lateral acceleration of the output shaft, x direction: the acceleration of its bearings too (one rigid shaft), what an accelerometer on a bearing housing reads before the housing&apos;s own dynamics (output shaft 2)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s2"/>
+    </ScalarVariable>
+    <!-- index 198 -->
+    <ScalarVariable name="shaft[1].acceleration_y" valueReference="197" description="Lateral acceleration of the output shaft, y direction: the acceleration of its bearings too (one rigid shaft), what an accelerometer on a bearing housing reads before the housing&apos;s own dynamics (output shaft 1)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s2"/>
+    </ScalarVariable>
+    <!-- index 199 -->
+    <ScalarVariable name="shaft[2].acceleration_y" valueReference="198" description="Lateral acceleration of the output shaft, y direction: the acceleration of its bearings too (one rigid shaft), what an accelerometer on a bearing housing reads before the housing&apos;s own dynamics (output shaft 2)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s2"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
@@ -968,6 +1008,14 @@
       <Unknown index="123" dependencies=""/>
       <Unknown index="124" dependencies=""/>
       <Unknown index="125" dependencies=""/>
+      <Unknown index="192" dependencies=""/>
+      <Unknown index="193" dependencies=""/>
+      <Unknown index="194" dependencies=""/>
+      <Unknown index="195" dependencies=""/>
+      <Unknown index="196" dependencies=""/>
+      <Unknown index="197" dependencies=""/>
+      <Unknown index="198" dependencies=""/>
+      <Unknown index="199" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="6"/>
@@ -1116,6 +1164,14 @@
       <Unknown index="173"/>
       <Unknown index="174"/>
       <Unknown index="175"/>
+      <Unknown index="192"/>
+      <Unknown index="193"/>
+      <Unknown index="194"/>
+      <Unknown index="195"/>
+      <Unknown index="196"/>
+      <Unknown index="197"/>
+      <Unknown index="198"/>
+      <Unknown index="199"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -354,12 +354,14 @@ fn modes_json() {
         .as_str()
         .unwrap()
         .starts_with("mass-weighted (√M φ"));
-    let rigid: Vec<f64> = modes[0]["displacement"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|x| x.as_f64().unwrap())
-        .collect();
+    let numbers = |x: &serde_json::Value| -> Vec<f64> {
+        x.as_array()
+            .unwrap()
+            .iter()
+            .map(|y| y.as_f64().unwrap())
+            .collect()
+    };
+    let rigid = numbers(&modes[0]["displacement"]);
     assert!(modes[0]["frequency_hz"].as_f64().unwrap() < 1e-3);
     let wheels = [
         13.0 / 48.0,
@@ -382,25 +384,41 @@ fn modes_json() {
         (reverse / (13.0 / 48.0 * 30.0 / 36.0) - 1.0).abs() < 1e-9,
         "{reverse}"
     );
-    assert!(
-        rigid.iter().all(|x| x.abs() <= 1.0) && rigid.contains(&1.0),
-        "{rigid:?}"
-    );
-    // The mass-weighted shape is the displacement times √M, up to the common scale.
-    let inertia: Vec<f64> = v["inertia"]
+    // The inertia diagonal is the model's: the file's input-shaft and wheel inertias and the
+    // shafts' masses (kg, twice each: x and y), in the units it names.
+    let def = idle_rattle::transmission::TransmissionDef::reference().unwrap();
+    let inertia = numbers(&v["inertia"]);
+    assert_eq!(inertia[0], def.input_shaft_inertia);
+    for (i, p) in def.pairs.iter().enumerate() {
+        assert_eq!(inertia[1 + i], p.wheel_inertia, "{}", p.name);
+    }
+    for (k, shaft) in def.shafts.iter().enumerate() {
+        assert_eq!(inertia[8 + 2 * k], shaft.mass);
+        assert_eq!(inertia[9 + 2 * k], shaft.mass);
+    }
+    let units: Vec<&str> = v["inertia_units"]
         .as_array()
         .unwrap()
         .iter()
-        .map(|x| x.as_f64().unwrap())
+        .map(|u| u.as_str().unwrap())
         .collect();
-    let weighted = modes[0]["shape"].as_array().unwrap();
-    let scale = weighted[0].as_f64().unwrap() / (rigid[0] * inertia[0].sqrt());
-    for k in 0..8 {
-        let w = weighted[k].as_f64().unwrap();
-        assert!(
-            (w - scale * rigid[k] * inertia[k].sqrt()).abs() < 1e-12,
-            "{k}"
-        );
+    assert_eq!(units[..8], ["kg m²"; 8]);
+    assert_eq!(units[8..], ["kg"; 4]);
+    // Every mode, shafts included: the displacements are mass-normalised (φᵀ M φ = 1) and are
+    // the mass-weighted shape over √M, up to one positive factor per mode.
+    for m in modes {
+        let phi = numbers(&m["displacement"]);
+        let weighted = numbers(&m["shape"]);
+        let energy: f64 = phi.iter().zip(&inertia).map(|(x, j)| j * x * x).sum();
+        assert!((energy - 1.0).abs() < 1e-12, "{m}: φᵀ M φ = {energy}");
+        let norm = weighted.iter().map(|x| x * x).sum::<f64>().sqrt();
+        for k in 0..12 {
+            let expected = weighted[k] / (inertia[k].sqrt() * norm);
+            assert!(
+                (phi[k] - expected).abs() <= 1e-12 * expected.abs().max(1.0),
+                "{m} {k}"
+            );
+        }
     }
 }
 

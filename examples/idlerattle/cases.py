@@ -269,8 +269,10 @@ CONVERGED_DESCRIPTION = (
 #: Largest relative deviation the solver check accepts (1 %, the accuracy the README states).
 SOLVER_CHECK_LIMIT = 0.01
 
-#: The `solver.max_step` [s] that resolves the shaft modes (1.7–2.1 kHz) on the idle case: every
-#: shaft and bearing output within 1.5 % of a converged run (README "What the outputs mean").
+#: The `solver.max_step` [s] that resolves the shaft modes (1.7–2.1 kHz): on the idle case every
+#: shaft and bearing output within 1.5 % of a converged run (README "What the outputs mean"),
+#: the worst of their standard deviations within 0.4 % on its --quick run, 0.3 % on vehicle case
+#: 2's and 0.5 % on the rig case's (session 36).
 SHAFT_MAX_STEP_S = 1e-5
 
 

@@ -237,28 +237,32 @@ const TRANSMISSION_FILE: &str = "`transmission_file`";
 const FILE_ARGUMENT: &str = "FILE";
 
 /// How `modes` scales its shapes (`idle_rattle::eigen::Modes::shapes`).
-const SHAPE_SCALING: &str = "mass-weighted (√M φ, so the squares are each coordinate's share \
-     of the modal kinetic energy), the largest entry +1";
+const SHAPE_SCALING: &str = "mass-weighted (√M φ, so the squares are proportional to each \
+     coordinate's share of the modal kinetic energy), scaled to the largest |entry| 1 and that \
+     entry positive";
 
 /// How `modes --json` scales its `displacement` shapes.
-const DISPLACEMENT_SCALING: &str = "the coordinates themselves (φ = shape / √M: angles in rad \
-     and shaft displacements in m, relative to each other), the largest |entry| 1, the signs \
-     of the mass-weighted shape";
+const DISPLACEMENT_SCALING: &str = "mass-normalised displacements: φ = shape / √M scaled so that \
+     φᵀ M φ = 1 (angles in rad/√(kg m²), shaft displacements in m/√kg; the signs of the \
+     mass-weighted shape)";
 
-/// A mass-weighted mode shape as displacements φ = shape / √M, scaled to the largest |entry|
-/// = 1 (the rigid-body rotation then gives the gear ratios: 13/48 for the 1st wheel).
+/// A mass-weighted mode shape s = √M φ as the mass-normalised displacements φ with
+/// φᵀ M φ = Σ s_i² / |s|² = 1, which do not depend on the units the angles and the shaft
+/// displacements are given in (the rigid-body rotation gives the gear ratios: the 1st wheel's
+/// entry over the input's is 13/48).
 fn displacement_shape(shape: &[f64], inertia: &[f64]) -> Vec<f64> {
-    let phi: Vec<f64> = shape
+    let norm = shape.iter().map(|x| x * x).sum::<f64>().sqrt();
+    shape
         .iter()
         .zip(inertia)
-        .map(|(x, m)| x / m.sqrt())
-        .collect();
-    let largest = phi.iter().fold(0.0_f64, |a, x| a.max(x.abs()));
-    if largest > 0.0 {
-        phi.iter().map(|x| x / largest).collect()
-    } else {
-        phi
-    }
+        .map(|(x, m)| {
+            if norm > 0.0 {
+                x / (m.sqrt() * norm)
+            } else {
+                0.0
+            }
+        })
+        .collect()
 }
 
 fn inspect(args: &[String], modes_only: bool) -> Result<(), String> {

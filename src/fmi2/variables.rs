@@ -236,6 +236,10 @@ pub enum OutputField {
     RegimeWarning,
     ShaftX,
     ShaftY,
+    ShaftVelocityX,
+    ShaftVelocityY,
+    ShaftAccelerationX,
+    ShaftAccelerationY,
     BearingForceX,
     BearingForceY,
     InputReactionTorque,
@@ -265,6 +269,10 @@ impl OutputField {
             // shaft_displacement = [x1, y1, x2, y2]
             OutputField::ShaftX => o.shaft_displacement.get(2 * element).copied(),
             OutputField::ShaftY => o.shaft_displacement.get(2 * element + 1).copied(),
+            OutputField::ShaftVelocityX => o.shaft_velocity.get(2 * element).copied(),
+            OutputField::ShaftVelocityY => o.shaft_velocity.get(2 * element + 1).copied(),
+            OutputField::ShaftAccelerationX => o.shaft_acceleration.get(2 * element).copied(),
+            OutputField::ShaftAccelerationY => o.shaft_acceleration.get(2 * element + 1).copied(),
             // bearing_force = [a_x, a_y, b_x, b_y, c_x, c_y, d_x, d_y]
             OutputField::BearingForceX => o.bearing_force.get(2 * element).copied(),
             OutputField::BearingForceY => o.bearing_force.get(2 * element + 1).copied(),
@@ -736,7 +744,9 @@ pub const TEMPLATES: &[Variable] =
         .unit("N.m"),
         Variable::output(per_pair("mesh", "rattle_ratio"), Real, OutputField::RattleRatio,
             "Rattle ratio: inertia torque of the acceleration the pinion imposes on the wheel \
-             over the drag torque (the wheel separates when above 1)")
+             over the drag torque; above 1 the drag cannot give the wheel the pinion's \
+             acceleration (the rattle threshold of thesis section 3.8.2; the wheel leaves its \
+             drive flank where the pinion decelerates)")
         .unit("1"),
         Variable::output(per_pair("mesh", "wheel_rattle_ratio"), Real,
             OutputField::WheelRattleRatio,
@@ -930,6 +940,27 @@ pub const TEMPLATES: &[Variable] =
             ParameterField::ExcitationOrderPhase, Start::Real(0.0),
             "Built-in excitation: phase theta_k of order k")
         .unit("rad"),
+        // Since session 36, after the rest so that every earlier value reference stays.
+        Variable::output(per_shaft("shaft", "velocity_x"), Real, OutputField::ShaftVelocityX,
+            "Lateral velocity of the output shaft, x direction (the integrator's, at the \
+             communication point)")
+        .unit("m/s"),
+        Variable::output(per_shaft("shaft", "velocity_y"), Real, OutputField::ShaftVelocityY,
+            "Lateral velocity of the output shaft, y direction (the integrator's, at the \
+             communication point)")
+        .unit("m/s"),
+        Variable::output(per_shaft("shaft", "acceleration_x"), Real,
+            OutputField::ShaftAccelerationX,
+            "Lateral acceleration of the output shaft, x direction: the acceleration of its \
+             bearings too (one rigid shaft), what an accelerometer on a bearing housing reads \
+             before the housing's own dynamics")
+        .unit("m/s2"),
+        Variable::output(per_shaft("shaft", "acceleration_y"), Real,
+            OutputField::ShaftAccelerationY,
+            "Lateral acceleration of the output shaft, y direction: the acceleration of its \
+             bearings too (one rigid shaft), what an accelerometer on a bearing housing reads \
+             before the housing's own dynamics")
+        .unit("m/s2"),
     ]
     };
 
@@ -1052,7 +1083,7 @@ pub const RPM_PER_RAD_S: f64 = 30.0 / std::f64::consts::PI;
 
 /// The unit definitions (every unit and display unit used by a variable, plus kg.m2 for
 /// inertias).
-pub static UNITS: [UnitDefinition; 15] = [
+pub static UNITS: [UnitDefinition; 17] = [
     UnitDefinition {
         name: "1",
         base: base(0, 0, 0, 0, 0),
@@ -1090,6 +1121,16 @@ pub static UNITS: [UnitDefinition; 15] = [
         name: "m",
         base: base(0, 1, 0, 0, 0),
         display_units: &[display("um", 1e6), display("mm", 1e3)],
+    },
+    UnitDefinition {
+        name: "m/s",
+        base: base(0, 1, -1, 0, 0),
+        display_units: &[display("mm/s", 1e3)],
+    },
+    UnitDefinition {
+        name: "m/s2",
+        base: base(0, 1, -2, 0, 0),
+        display_units: &[display("g", 1.0 / 9.80665)],
     },
     UnitDefinition {
         name: "s",
@@ -1389,19 +1430,22 @@ mod tests {
         // 5 inputs; outputs 15 per pair (13 Real + impacts + regime_warning) x 7, 4 shaft
         // coordinates, 8 bearing forces, 3 scalars; parameters 1 + 2 x 7 + 8; 12 modes; the
         // jump-correction switch; the effective clearances 2 x 7; the step cap; the switch of
-        // its speed scaling; the built-in excitation: switch, mean speed, 3 x 4 orders (last).
+        // its speed scaling; the built-in excitation: switch, mean speed, 3 x 4 orders; the
+        // shafts' velocities and accelerations, 2 x 2 each (last, since session 36).
         assert_eq!(
             VARIABLE_COUNT,
-            5 + 15 * 7 + 4 + 8 + 3 + 1 + 14 + 8 + 12 + 1 + 14 + 1 + 1 + 2 + 3 * 4
+            5 + 15 * 7 + 4 + 8 + 3 + 1 + 14 + 8 + 12 + 1 + 14 + 1 + 1 + 2 + 3 * 4 + 8
         );
         let jump = by_name("solver.jump_correction").map(|v| v.value_reference);
-        assert_eq!(jump, Some(VARIABLE_COUNT as u32 - 31));
+        assert_eq!(jump, Some(VARIABLE_COUNT as u32 - 39));
         for (from_end, name) in [
-            (17, "mesh[7].effective_bore_clearance"),
-            (16, "solver.max_step"),
-            (15, "solver.speed_scaled_max_step"),
-            (14, "excitation.enabled"),
-            (1, "excitation.order[4].phase"),
+            (25, "mesh[7].effective_bore_clearance"),
+            (24, "solver.max_step"),
+            (23, "solver.speed_scaled_max_step"),
+            (22, "excitation.enabled"),
+            (9, "excitation.order[4].phase"),
+            (8, "shaft[1].velocity_x"),
+            (1, "shaft[2].acceleration_y"),
         ] {
             assert_eq!(VARIABLES[VARIABLE_COUNT - from_end].full_name(), name);
         }

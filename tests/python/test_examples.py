@@ -609,14 +609,30 @@ def test_single_gear_point_figure_shows_what_section_3_8_is_about(tmp_path, monk
     ctx = module.PlotContext("Single gear", 20.0, 0.1, tmp_path, {}, {})
     for verdict in ("within 1 %", "OFF 17.1 %"):
         module.point_figure(series, tags, ctx, tmp_path, verdict)
-    ok, off = kept
+    ok, off = kept[:2]
     spectrum, _, drive, coast = ok.axes
     assert spectrum.get_xlim()[1] == pytest.approx(2000.0)
     assert drive.get_ylabel() == "drive-flank film [µm]"
     assert coast.get_ylabel() == "coast-flank film [µm]"
     assert drive.get_ylim()[1] < 2.0 and coast.get_ylim()[0] > 150.0  # each film on its scale
+    # a wheel that crosses the backlash: both films on one scale
+    crossing = dict(series)
+    crossing[f"mesh[{pair}].film_thickness"] = 80e-6 + 75e-6 * np.sin(2 * np.pi * 26 * t)
+    crossing[f"mesh[{pair}].coast_film_thickness"] = 80e-6 - 75e-6 * np.sin(2 * np.pi * 26 * t)
+    module.point_figure(crossing, tags, ctx, tmp_path, "within 1 %")
+    _, _, drive, coast = kept[-1].axes
+    assert drive.get_ylim() == coast.get_ylim() and drive.get_ylim()[0] == 0.0
+    # the overview marks the off point's panel, and only it
+    from types import SimpleNamespace
+    points = [SimpleNamespace(tags={**tags, "temperature_c": temp}) for temp in (20.0, 80.0)]
+    result = SimpleNamespace(points=points, series={0: series, 1: series})
+    module.overview_figure(result, ctx, [20.0, 80.0], [10.0], tmp_path,
+                           {0: "within 1 %", 1: "OFF 30.2 %"})
+    panels = kept[-1].axes
+    texts = [[x.get_text() for x in ax.texts if "not converged" in x.get_text()] for ax in panels]
+    assert texts == [[], ["158 µm: not converged (30.2 % off)"]]
     marks = [x.get_text() for x in off.axes[0].texts if "not converged" in x.get_text()]
-    assert marks == ["solver check OFF 17.1 % of the converged run: not converged"]
+    assert marks == ["not converged: 17.1 % off the converged run (solver check)"]
     assert not [x for x in ok.axes[0].texts if "not converged" in x.get_text()]
 
 

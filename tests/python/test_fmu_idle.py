@@ -215,6 +215,39 @@ def test_speed_scaled_max_step_parameter_reaches_the_solver(fmu_path, model_desc
     assert steps[False].mean() < 4, steps[False]
 
 
+def test_shaft_velocities_and_accelerations_are_the_integrators(fmu_path):
+    """`shaft[j].velocity_*` and `.acceleration_*` (the bearings' accelerations, what an
+    accelerometer on a housing sees) are the integrator's v and a: in thesis mode with the
+    communication step equal to its 1 µs step, consecutive outputs obey the linear
+    acceleration method's relations (thesis section 3.7, β = 1/6, γ = 1/2) exactly,
+    v₁ = v₀ + h (a₀ + a₁) / 2 and x₁ = x₀ + h v₀ + h² (a₀ / 3 + a₁ / 6), in x and y of both
+    shafts, and the shafts move. (Sampled coarser, the accelerations are not the difference
+    quotients of the velocities: at 1 µs sampling 17 % of the power of `shaft[2].acceleration_y`
+    lies at 3–10 kHz and 5 % above 10 kHz, the mesh's force jumps; README "What the outputs
+    mean".)"""
+    step, stop = 1e-6, 0.004
+    times = np.arange(0.0, stop + step / 2, step)
+    names = [f"shaft[{j}].{kind}{axis}" for j in (1, 2) for axis in ("x", "y")
+             for kind in ("", "velocity_", "acceleration_")]
+    result = fmpy.simulate_fmu(str(fmu_path), start_time=0.0, stop_time=stop,
+                               output_interval=step, input=idle_inputs(times),
+                               start_values={"solver.method": 2, "solver.fixed_step": step},
+                               output=names)
+    t = np.asarray(result["time"], dtype=float)
+    h = np.diff(t)
+    assert np.allclose(h, step, rtol=1e-6), "one 1 µs step per communication step"
+    for j in (1, 2):
+        for axis in ("x", "y"):
+            x = np.asarray(result[f"shaft[{j}].{axis}"], dtype=float)
+            v = np.asarray(result[f"shaft[{j}].velocity_{axis}"], dtype=float)
+            a = np.asarray(result[f"shaft[{j}].acceleration_{axis}"], dtype=float)
+            assert np.std(a[1000:]) > 0.0 and np.std(v[1000:]) > 0.0, f"shaft[{j}].{axis}"
+            dv = v[1:] - v[:-1] - h * (a[:-1] + a[1:]) / 2
+            dx = x[1:] - x[:-1] - h * v[:-1] - h * h * (a[:-1] / 3 + a[1:] / 6)
+            assert np.max(np.abs(dv)) <= 1e-9 * np.max(np.abs(v)), f"shaft[{j}] v_{axis}"
+            assert np.max(np.abs(dx)) <= 1e-9 * np.max(np.abs(x)), f"shaft[{j}] {axis}"
+
+
 def test_default_experiment_runs_without_an_input_signal(fmu_path, model_description):
     """`fmpy.simulate_fmu(fmu)` with nothing but the FMU: the master holds every input at its
     start value (angle 0 rad while the speed is 810 rpm), so the FMU integrates the angle and
