@@ -22,8 +22,10 @@ pub const IMPACT_REARM: f64 = 0.5;
 /// torque, R = I_w |φ̈| / |T_drag|. The thesis prints it with the wheel's own acceleration φ̈_w
 /// (`Outputs::wheel_rattle_ratio`); the FMU's `rattle_ratio` passes the acceleration the pinion
 /// imposes on the wheel, φ̈_p r_p / r_w, Seaman et al.'s threshold (thesis 2.6): R > 1 means
-/// the drag cannot make the wheel follow its pinion's deceleration, so the wheel separates.
-/// That choice is README departure 19.
+/// the drag cannot give the wheel its pinion's acceleration. Where the pinion decelerates, the
+/// wheel then leaves its drive flank; where it accelerates, the drive film pushes it on (the
+/// thesis finds the threshold crossed mainly there, figure 3.14; README "What the outputs
+/// mean"). That choice is README departure 19.
 #[inline]
 pub fn rattle_ratio(wheel_inertia: f64, imposed_acceleration: f64, drag_torque: f64) -> f64 {
     let drag = drag_torque.abs();
