@@ -352,18 +352,22 @@ def shaft_check(metrics: dict, converged_metrics: dict) -> dict | None:
     return {"deviations": deviations, "worst": worst, "within_limit": within}
 
 
-def describe_shaft_check(check: dict, max_step_s: float | None = None) -> str:
+def describe_shaft_check(check: dict, max_step_s: float | None = None,
+                         thesis_mode: bool = False) -> str:
     """One line for the console and the report, e.g. "shafts and bearings, outside the
     solver check's verdict: their standard deviations are at worst +14.6 % (shaft[1].x) and
     +7.1 % (bearing[1].force_y) off the converged run's; where ... use --max-step 1e-5".
     ``max_step_s`` is the run's ``solver.max_step`` (None: the FMU's default, 5e-5 s): the
     remedy asks for 1e-5 s (README "What the outputs mean": every shaft and bearing output
-    within 1.5 % there) or, where the run already used that or less, for half its step."""
+    within 1.5 % there) or, where the run already used that or less, for half its step; in
+    thesis mode (``thesis_mode``), where no max_step applies, for a smaller fixed step."""
     parts = [f"{100.0 * v:+.1f} % ({name})" for v, name in check["worst"].values()]
     line = ("shafts and bearings, outside the solver check's verdict: their standard "
             f"deviations are at worst {' and '.join(parts)} off the converged run's")
     if not check["within_limit"]:
-        if max_step_s is None or max_step_s > SHAFT_MAX_STEP_S:
+        if thesis_mode:
+            remedy = "use a smaller solver.fixed_step (thesis mode has no max_step)"
+        elif max_step_s is None or max_step_s > SHAFT_MAX_STEP_S:
             remedy = f"use --max-step {_number_text(SHAFT_MAX_STEP_S)}"
         else:
             remedy = (f"use a --max-step below this run's {_number_text(max_step_s)} s, "
@@ -425,7 +429,9 @@ def run_study(study: CaseStudy, args, extra_notes: list[str] | None = None) -> d
         shafts = shaft_check(analysis.shaft_metrics(result.outputs, result.time, settle),
                              analysis.shaft_metrics(converged.outputs, converged.time, settle))
         if shafts is not None:
-            shaft_line = describe_shaft_check(shafts, parameters.get("solver.max_step"))
+            shaft_line = describe_shaft_check(
+                shafts, parameters.get("solver.max_step"),
+                parameters.get("solver.method") == SOLVER_METHODS["thesis"])
     natural = result.natural_frequencies()
     marks, cli_natural, problems = pair_frequencies(
         study.transmission, study.excitation.mean_speed_rpm, study.oil_temperature_c)

@@ -246,6 +246,15 @@ const DISPLACEMENT_SCALING: &str = "mass-normalised displacements: φ = shape / 
      φᵀ M φ = 1 (angles in rad/√(kg m²), shaft displacements in m/√kg; the signs of the \
      mass-weighted shape)";
 
+/// The unit of each entry of the eigen-analysis's inertia diagonal: the input shaft's and the
+/// wheels' rotational inertias, then the shafts' masses (x1, y1, x2, y2).
+fn inertia_units() -> Vec<&'static str> {
+    let first_shaft = 1 + idle_rattle::physics::dynamics::SHAFT0;
+    (0..COORDINATES.len())
+        .map(|k| if k < first_shaft { "kg m²" } else { "kg" })
+        .collect()
+}
+
 /// A mass-weighted mode shape s = √M φ as the mass-normalised displacements φ with
 /// φᵀ M φ = Σ s_i² / |s|² = 1, which do not depend on the units the angles and the shaft
 /// displacements are given in (the rigid-body rotation gives the gear ratios: the 1st wheel's
@@ -307,7 +316,7 @@ fn inspect(args: &[String], modes_only: bool) -> Result<(), String> {
                        "shape_scaling": SHAPE_SCALING,
                        "displacement_scaling": DISPLACEMENT_SCALING,
                        "inertia": m.inertia.to_vec(),
-                       "inertia_units": COORDINATES.map(|c| if c.len() == 2 { "kg" } else { "kg m²" })})
+                       "inertia_units": inertia_units()})
             );
         } else {
             println!(

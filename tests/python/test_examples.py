@@ -374,6 +374,8 @@ def test_shaft_check_by_hand():
     assert "--max-step 1e-5" in cases.describe_shaft_check(check, 2e-5)
     finer = cases.describe_shaft_check(check, 5e-6)
     assert "--max-step below this run's 5e-6 s, e.g. 2.5e-6" in finer and "1e-5" not in finer
+    thesis = cases.describe_shaft_check(check, None, thesis_mode=True)
+    assert "smaller solver.fixed_step" in thesis and "--max-step" not in thesis
     close = cases.shaft_check(analysis.shaft_metrics(outputs(2.01e-8, 10.05), t, 0.1), converged)
     assert close["within_limit"] and "--max-step" not in cases.describe_shaft_check(close)
     # the 7- and 1-DOF models hold the shafts: no line at all
