@@ -323,7 +323,7 @@ fn inspect(args: &[String], modes_only: bool) -> Result<(), String> {
                 "Natural frequencies and mode shapes at {} rpm, {} °C",
                 a.speed_rpm, a.oil_temp
             );
-            println!("Mode shapes: {SHAPE_SCALING}; --json also gives them as displacements");
+            println!("Mode shapes: {SHAPE_SCALING}; --json also gives them as mass-normalised displacements");
             print!("{:>10}", "f [Hz]");
             for c in COORDINATES {
                 print!("{c:>8}");
