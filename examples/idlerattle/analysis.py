@@ -108,6 +108,43 @@ def shaft_metrics(outputs: dict[str, np.ndarray], time: np.ndarray, settle_s: fl
     return found
 
 
+#: The pairs whose meshes act on each output shaft (thesis section 4.3: pairs 1–4 on shaft 1,
+#: 5 and 6 on shaft 2, the reverse pair between the two).
+SHAFT_PAIRS = {1: (1, 2, 3, 4, 7), 2: (5, 6, 7)}
+
+
+def name_line(frequency_hz: float, pair_frequencies: dict, pairs, natural_hz,
+              resolution_hz: float, max_harmonic: int = 12) -> str:
+    """What a spectral line at ``frequency_hz`` is: a harmonic n ≤ ``max_harmonic`` of a pair's
+    rolling or meshing frequency (``pair_frequencies``: pair → (f_mesh, f_roll), of ``pairs``)
+    within the spectrum's ``resolution_hz`` (the ladders of harmonics are dense: a wider
+    window would name nearly any line), the closest if several, a forced line that moves with
+    the speed; else a natural
+    frequency within 1 % ("mode k"), or within 3 % ("near mode k": at the default max_step the
+    shaft modes come out a few per cent low, README "What the outputs mean"); else nothing
+    known ("")."""
+    close = resolution_hz
+    best = None
+    for pair in pairs:
+        mesh, roll = pair_frequencies.get(pair, (None, None))
+        for kind, base in (("f_roll", roll), ("f_mesh", mesh)):
+            if not base:
+                continue
+            n = round(frequency_hz / base)
+            if 1 <= n <= max_harmonic and abs(frequency_hz - n * base) <= close:
+                miss = abs(frequency_hz - n * base)
+                if best is None or miss < best[0]:
+                    best = (miss, f"{n} × {kind} of the {GEAR_NAMES[pair - 1]} pair "
+                                  f"({n * base:.0f} Hz), forced")
+    if best is not None:
+        return best[1]
+    for limit, words in ((0.01, "mode"), (0.03, "near mode")):
+        for k, f in enumerate(natural_hz, start=1):
+            if f > 1.0 and abs(frequency_hz / f - 1.0) <= limit:
+                return f"{words} {k} ({f:.0f} Hz)"
+    return ""
+
+
 def rms(values: np.ndarray) -> float:
     """Root mean square (about zero, as the thesis's figure 6.5)."""
     v = np.asarray(values, dtype=float)

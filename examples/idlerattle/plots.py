@@ -25,8 +25,11 @@ from .analysis import (  # noqa: E402
     BEARING_OUTPUTS as _BEARING_OUTPUTS,
     RATTLE_THRESHOLD,
     SHAFT_OUTPUTS as _SHAFT_OUTPUTS,
+    SHAFT_PAIRS,
     amplitude_spectrum,
+    name_line,
     settled_mask,
+    top_peaks,
 )
 
 #: Upper frequency of the wheel and film spectra [Hz] (mesh frequencies ≤ 510 Hz, third
@@ -263,13 +266,35 @@ def shaft_spectra(time, outputs, ctx: PlotContext) -> Path | None:
     t = np.asarray(time)[mask]
     fig, axes = plt.subplots(2, 2, figsize=(12, 7.5))
     for ax, name in zip(axes.ravel(), names):
-        spectrum_axes(ax, t, np.asarray(outputs[name])[mask], SHAFT_SPECTRUM_MAX_HZ, "µm", 1e6)
+        values = np.asarray(outputs[name])[mask]
+        spectrum_axes(ax, t, values, SHAFT_SPECTRUM_MAX_HZ, "µm", 1e6)
         mark_natural(ax, ctx, SHAFT_SPECTRUM_MAX_HZ, 500.0)
         ax.set_title(f"output shaft {name[6]} {name[-1]} displacement", fontsize=9)
-    fig.suptitle(ctx.title("output-shaft displacement spectra (natural frequencies marked)"),
-                 fontsize=10)
+        label_strongest_line(ax, t, values, int(name[6]), ctx)
+    fig.suptitle(ctx.title("output-shaft displacement spectra (natural frequencies marked; "
+                           "the strongest line above 500 Hz named)"), fontsize=10)
     fig.tight_layout()
     return _save(fig, ctx, "shaft_spectra.png")
+
+
+def label_strongest_line(ax, t, values, shaft: int, ctx: PlotContext) -> str:
+    """Name the strongest line of a shaft spectrum above 500 Hz on ``ax``
+    (:func:`analysis.name_line`): a forced harmonic of a pair on that shaft, or a natural
+    frequency (on the reference transaxle at idle shaft 2's is a forced 6 × f_roll of the 6th
+    pair, not a mode; README "Known differences"). Returns the label."""
+    dt = float(t[1] - t[0])
+    f_max = min(SHAFT_SPECTRUM_MAX_HZ, 0.5 / dt)
+    freqs, amp = amplitude_spectrum(values, dt)
+    peaks = top_peaks(freqs, amp, f_max, 1, f_min=500.0)
+    if not peaks:
+        return ""
+    frequency = peaks[0][0]
+    what = name_line(frequency, ctx.pair_frequencies, SHAFT_PAIRS[shaft],
+                     ctx.natural_frequencies_hz, float(freqs[1] - freqs[0]))
+    label = f"strongest line above 500 Hz: {frequency:.0f} Hz" + (f" = {what}" if what else "")
+    ax.text(0.01, 0.02, label, transform=ax.transAxes, va="bottom", fontsize=7,
+            bbox={"facecolor": "white", "edgecolor": "0.6"})
+    return label
 
 
 def bearing_spectra(time, outputs, ctx: PlotContext) -> Path | None:

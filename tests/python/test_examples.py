@@ -32,7 +32,7 @@ ROOT = Path(__file__).resolve().parents[2]
 EXAMPLES = ROOT / "examples"
 sys.path.insert(0, str(EXAMPLES))
 
-from idlerattle import GEAR_NAMES, analysis, cases, paths, report, signals  # noqa: E402
+from idlerattle import GEAR_NAMES, analysis, cases, paths, plots, report, signals  # noqa: E402
 from idlerattle.run import load_npz  # noqa: E402
 
 from conftest import THESIS_VISCOSITY  # noqa: E402  (thesis 3.8 / 6.3, dynamic viscosity [Pa·s])
@@ -381,6 +381,35 @@ def test_shaft_check_by_hand():
     # the 7- and 1-DOF models hold the shafts: no line at all
     held = analysis.shaft_metrics(outputs(0.0, 0.0, held=True), t, 0.1)
     assert held == {} and cases.shaft_check(held, converged) is None
+
+
+def test_spectral_lines_are_named_by_hand():
+    """The shaft spectra's strongest line: a harmonic of a rolling or meshing frequency of a
+    pair on that shaft within the resolution is named as forced, before any mode;
+    else a natural frequency within 1 %, or "near" one within 3 %; else nothing. Shaft 2 of the
+    idle case: 6 × the 6th pair's f_roll (263.07 Hz at 810 rpm) = 1578.4 Hz."""
+    marks = {6: (526.7, 263.07), 5: (472.5, 259.6), 1: (175.5, 121.04)}
+    natural = [0.0, 262.9, 1777.7, 1799.0, 2060.6, 2094.5]
+    shaft2 = analysis.SHAFT_PAIRS[2]
+    assert analysis.name_line(1579.0, marks, shaft2, natural, 1.25) == (
+        "6 × f_roll of the 6th pair (1578 Hz), forced")
+    # 1590 Hz is no harmonic of the 1st pair's within 1.25 Hz (9 × 175.5 = 1579.5), nor a mode
+    assert analysis.name_line(1590.0, marks, (1,), natural, 1.25) == ""
+    # where two ladders meet, the closer harmonic is taken
+    assert analysis.name_line(1579.4, marks, (1, 6), natural, 1.25).startswith("9 × f_mesh of the 1st")
+    assert analysis.name_line(2070.0, {}, shaft2, natural, 1.25) == "mode 5 (2061 Hz)"
+    assert analysis.name_line(1737.0, {}, (1,), natural, 1.25) == "near mode 3 (1778 Hz)"
+    assert analysis.name_line(1600.0, {}, (1,), natural, 1.25) == ""
+    assert analysis.SHAFT_PAIRS == {1: (1, 2, 3, 4, 7), 2: (5, 6, 7)}
+    # on a figure: a strong line at 6 f_roll of the 6th and a weaker one at a mode
+    t = np.arange(0, 8000) * 1e-4
+    values = 1e-8 * np.sin(2 * np.pi * 1578.42 * t) + 3e-9 * np.sin(2 * np.pi * 2060.6 * t)
+    ctx = plots.PlotContext("test", 39.4, 0.0, Path("."), [], marks, natural)
+    fig, ax = plots.plt.subplots()
+    label = plots.label_strongest_line(ax, t, values, 2, ctx)
+    plots.plt.close(fig)
+    assert label == ("strongest line above 500 Hz: 1578 Hz = 6 × f_roll of the 6th pair "
+                     "(1578 Hz), forced"), label
 
 
 def test_solver_check_csv_gives_the_deviations_in_percent(tmp_path):
