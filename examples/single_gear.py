@@ -119,10 +119,11 @@ def off_label(verdict: str) -> str:
     return f"not converged: {verdict.removeprefix('OFF ')} off the converged run (solver check)"
 
 
-def mark_off(ax, verdict: str) -> None:
-    """Say on ``ax`` that its point's numbers are not converged."""
-    ax.text(0.01, 0.95, off_label(verdict), transform=ax.transAxes, va="top", fontsize=8,
-            color="tab:red", bbox={"facecolor": "white", "edgecolor": "tab:red"})
+def mark_off(ax, text: str, x: float = 0.01, y: float = 0.95, va: str = "top",
+             fontsize: float = 8) -> None:
+    """Say ``text`` on ``ax`` in the red box of a point that is not converged."""
+    ax.text(x, y, text, transform=ax.transAxes, va=va, fontsize=fontsize, color="tab:red",
+            bbox={"facecolor": "white", "edgecolor": "tab:red"})
 
 
 def point_figure(series, tags, ctx: PlotContext, out: Path, verdict: str | None = None) -> Path:
@@ -141,15 +142,16 @@ def point_figure(series, tags, ctx: PlotContext, out: Path, verdict: str | None 
         f"{tags['backlash_um']:g} µm, bore clearance {tags['bore_clearance_um']:g} µm — wheel "
         "acceleration spectrum", fontsize=9)
     if verdict is not None and verdict.startswith("OFF"):
-        mark_off(ax_f, verdict)
+        mark_off(ax_f, off_label(verdict))
     ax_r.plot(t, series[f"mesh[{PAIR}].rattle_ratio"][mask], linewidth=0.7)
     ax_r.axhline(RATTLE_THRESHOLD, color="tab:red", linestyle="--", label="rattle threshold RR = 1")
     ax_r.set_ylabel("rattle ratio [–]")
     ax_r.set_xlabel(f"time [s] (first {ctx.settle_s:g} s discarded as settling)")
     ax_r.legend(fontsize=8, loc="upper right")
     ax_r.grid(True, alpha=0.3)
-    drive_line, = ax_h.plot(t, series[f"mesh[{PAIR}].film_thickness"][mask] * 1e6,
-                            linewidth=0.7, color="tab:blue", label="drive flank (left axis)")
+    drive_um = series[f"mesh[{PAIR}].film_thickness"][mask] * 1e6
+    drive_line, = ax_h.plot(t, drive_um, linewidth=0.7, color="tab:blue",
+                            label="drive flank (left axis)")
     ax_h.set_ylabel("drive-flank film [µm]", color="tab:blue")
     lines = [drive_line]
     coast = series.get(f"mesh[{PAIR}].coast_film_thickness")
@@ -160,7 +162,6 @@ def point_figure(series, tags, ctx: PlotContext, out: Path, verdict: str | None 
                                 label="coast flank (right axis)")
         ax_c.set_ylabel("coast-flank film [µm]", color="tab:orange")
         lines.append(coast_line)
-        drive_um = series[f"mesh[{PAIR}].film_thickness"][mask] * 1e6
         if drive_um.size and coast_um.size and drive_um.max() > 0.5 * coast_um.min():
             # the wheel crosses the backlash: one scale for both, so where they cross means
             # what it shows
@@ -202,11 +203,9 @@ def overview_figure(result, ctx: PlotContext, temperatures, clearances, out: Pat
         if verdict is not None and verdict.startswith("OFF"):
             # short, at the bottom left (the legend is at the top right)
             row = sum(1 for x in ax.texts if "not converged" in x.get_text())
-            ax.text(0.02, 0.04 + 0.11 * row,
-                    f"{tags['backlash_um']:g} µm: not converged "
-                    f"({verdict.removeprefix('OFF ')} off)",
-                    transform=ax.transAxes, va="bottom", fontsize=7, color="tab:red",
-                    bbox={"facecolor": "white", "edgecolor": "tab:red"})
+            mark_off(ax, f"{tags['backlash_um']:g} µm: not converged "
+                         f"({verdict.removeprefix('OFF ')} off)",
+                     x=0.02, y=0.04 + 0.11 * row, va="bottom", fontsize=7)
         ax.legend(loc="upper right", fontsize=6)
         ax.set_title(f"{tags['temperature_c']:g} °C, clearance {tags['bore_clearance_um']:g} µm",
                      fontsize=8)
